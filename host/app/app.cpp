@@ -143,6 +143,7 @@ class AppUi final : public render::UiModel {
     if (!p || p->info(param_index, &info) != SB_OK || !(info.flags & SB_PARAM_REBUILD)) return;
     std::string error;
     if (!app_.scene_.rebuild(item, &error)) app_.message(SB_LOG_ERROR, error);
+    else app_.view_centre_.reset();  // the object changed: the old centre means nothing now
   }
   void on_item_visible(size_t item, bool visible) override {
     auto& items = app_.scene_.items();
@@ -150,6 +151,7 @@ class AppUi final : public render::UiModel {
       items[item].visible = visible;
       ++items[item].geometry_version;
       app_.scene_.publish();
+      app_.view_centre_.reset();
     }
   }
   render::Picker modes() override { return picker(SB_KIND_MODE, app_.mode_ ? app_.mode_->id() : ""); }
@@ -256,6 +258,8 @@ Application::Application(Options options) : options_(std::move(options)) {
   // [shadow query] Stateless (everything lives in the frames): one instance serves the
   // modes and the host's own probe-depth lookups.
   services_.set(SB_SERVICE_SHADOW_QUERY, static_cast<sb::IShadowQuery*>(&shadow_query_));
+  // [view centre] Modes move the screen centre for the camera and the hand together.
+  services_.set(SB_SERVICE_VIEW_CENTRE, static_cast<sb::IViewCentre*>(&view_centre_));
 }
 
 Application::~Application() { shutdown(); }
@@ -345,6 +349,8 @@ bool Application::load_workshop() {
     view.rotation = *r;
   }
   scene_.set_view(view);
+  // [view centre] The scene's saved centre; kept by the first mode (only a change resets it).
+  if (scene.centre) view_centre_.set_centre(scene.centre->data());
   // [issue 4, visual modes] Render options: the profile's, the scene's on top, then --render.
   if (profile_.render) render_options_ = *profile_.render;
   if (scene.render) render_options_ = *scene.render;
@@ -516,6 +522,7 @@ bool Application::select_mode(const PluginChoice& choice) {
     if (mode_->get()) mode_->get()->deactivate();
     mode_.reset();
     report_.mode.clear();
+    view_centre_.reset();  // [view centre] a new mode starts at the origin
   }
   if (!mode->check("activate", mode->get()->activate())) {
     message(SB_LOG_ERROR, "mode '" + choice.id + "' did not activate: " + mode->context().last_error());
@@ -640,6 +647,7 @@ int Application::run() {
   sc.rate_hz = options_.servo_rate_hz;
   sc.tick_budget_us = options_.tick_budget_us;
   servo_ = std::make_unique<haptics::ServoLoop>(frames_, sc);
+  view_centre_.attach(servo_.get());  // from now on every centre change reaches the ticks
 
   // A device that cannot open (no window for the mouse, no PHANToM) is not fatal.
   std::optional<PluginChoice> device = options_.device ? options_.device : profile_.device;
@@ -790,6 +798,7 @@ int Application::run_interactive() {
         if (e.key == keys.reset_view) {
           scene_.set_rotation(initial_rotation);
           renderer_->set_camera(initial_camera);
+          view_centre_.reset();
         }
       }
       if (e.type == SB_UI_SCROLL && (e.modifiers & 2u)) {  // ctrl+wheel: the mouse probe's depth
@@ -908,6 +917,13 @@ void Application::render_frame(double t_s, bool draw_ui, const std::vector<SbUiE
     in.ui_events = ui_events.data();
     in.view = &frames_.latest()->abi();
     mode_->check("frame", mode_->get()->frame(&in));
+  }
+  // [view centre] The camera looks at the centre the mode (or the scene) chose this frame;
+  // the probe's shadow position already includes it (the servo loop adds it).
+  {
+    render::Camera3 cam = renderer_->camera();
+    cam.target = view_centre_.centre();
+    renderer_->set_camera(cam);
   }
   // The probe, always on top so it is never lost behind a sheet.
   const haptics::ProbeSnapshot probe = servo_ ? servo_->latest_probe() : haptics::ProbeSnapshot{};
@@ -1119,6 +1135,8 @@ bool Application::save_workshop() {
     s.rotation = r;
     s.projection = scene_.view().projection == core::Projection::Perspective ? "perspective" : "orthographic";
     s.eye_distance = scene_.view().eye_distance;
+    if (view_centre_.centre() != glm::dvec3(0.0))
+      s.centre = std::array<double, 3>{view_centre_.centre().x, view_centre_.centre().y, view_centre_.centre().z};
     s.render = render_options_;
     if (!save_atomically(options_.save_scene, scene_to_json(s), &error)) {
       message(SB_LOG_ERROR, error);

@@ -16,6 +16,7 @@
 #include "report.h"
 #include "scene_model.h"
 #include "shadow_query_service.h"
+#include "view_centre_service.h"
 #include "workshop_files.h"
 
 namespace sb::render {
@@ -79,6 +80,9 @@ class Application {
   SceneModel scene_{frames_};
   SceneService scene_service_{scene_};
   ShadowQueryService shadow_query_;
+  // The screen centre in shadow space: the camera's target and the probe mapping's offset
+  // (sb.view_centre.v1); reset on reset view, mode change and object change.
+  ViewCentreService view_centre_;
   std::unique_ptr<audio::AudioService> audio_;
   std::unique_ptr<render::Window> window_;
   std::unique_ptr<render::Renderer> renderer_;

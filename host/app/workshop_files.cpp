@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -272,6 +273,17 @@ std::optional<SceneSpec> read_scene(const std::string& path, std::string* error)
           throw FileError{"/view/eye_distance", "eye_distance must be a positive number"};
         s.eye_distance = v["eye_distance"].get<double>();
       }
+      if (v.contains("centre")) {
+        const json& c = v["centre"];
+        if (!c.is_array() || c.size() != 3) throw FileError{"/view/centre", "\"centre\" must be 3 numbers (x, y, z in su)"};
+        std::array<double, 3> x{};
+        for (size_t k = 0; k < 3; ++k) {
+          if (!c[k].is_number() || !std::isfinite(c[k].get<double>()))
+            throw FileError{"/view/centre/" + std::to_string(k), "not a finite number"};
+          x[k] = c[k].get<double>();
+        }
+        s.centre = x;
+      }
     }
     s.render = read_render(j);
     return s;
@@ -349,6 +361,7 @@ std::string scene_to_json(const SceneSpec& s) {
   json view{{"projection", s.projection}, {"eye_distance", s.eye_distance}};
   if (s.rotation) view["rotation"] = *s.rotation;
   if (!s.view.empty()) view["planes"] = s.view;
+  if (s.centre) view["centre"] = *s.centre;
   j["view"] = view;
   if (s.render) j["render"] = render::render_options_to_json(*s.render);
   return j.dump(2) + "\n";

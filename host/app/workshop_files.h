@@ -25,6 +25,7 @@ struct SceneSpec {
   std::string view;                                // plane angles as on the command line
   std::string projection = "orthographic";         // or "perspective"
   double eye_distance = 5.0;
+  std::optional<std::array<double, 3>> centre;     // view centre, the screen centre's shadow point [su]
   std::optional<render::RenderOptions> render;     // "render": the visual modes (issue 4)
 };
 

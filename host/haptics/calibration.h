@@ -2,6 +2,8 @@
 // shadow axes: x right, y up, z towards the viewer) and back for forces.
 //   shadow[i] = sign[i] * su_per_m * (device[axis[i]] - centre_m[axis[i]])
 // Forces are newtons on both sides: only the axis permutation and signs apply.
+// The servo loop adds the view centre (ServoLoop::set_view_centre) to the shadow position
+// after this mapping: the calibration itself is fixed per device, the centre moves.
 #pragma once
 
 #include <shadowbench/device.h>

@@ -63,6 +63,7 @@ ServoLoop::ServoLoop(core::ShadowFrameExchange& frames, const ServoConfig& confi
     p_pos_[i].store(0);
     p_vel_[i].store(0);
     p_force_[i].store(0);
+    centre_in_[i].store(0);
   }
   set_tick_budget_us(config_.tick_budget_us);
   rate_hz_.store(config_.rate_hz > 0 ? config_.rate_hz : 1000.0);
@@ -147,6 +148,22 @@ bool ServoLoop::set_calibration(const Calibration& calibration) {
   pending_.has_calibration = true;
   pending_.calibration = calibration;
   return commit_request();
+}
+
+bool ServoLoop::set_view_centre(const double* centre_su) {
+  SB_ASSERT_NOT_HAPTIC();
+  if (!centre_su || !finite3(centre_su)) return false;
+  // Seqlock writer (main is the only writer): odd while the three values change.
+  const uint32_t s = centre_seq_.load(std::memory_order_relaxed);
+  centre_seq_.store(s + 1, std::memory_order_relaxed);
+  std::atomic_thread_fence(std::memory_order_release);
+  for (int i = 0; i < 3; ++i) centre_in_[i].store(centre_su[i], std::memory_order_relaxed);
+  centre_seq_.store(s + 2, std::memory_order_release);
+  return true;
+}
+
+void ServoLoop::view_centre(double* out_su) const {
+  for (int i = 0; i < 3; ++i) out_su[i] = centre_in_[i].load(std::memory_order_relaxed);
 }
 
 // [SECTION] Start and stop
@@ -340,6 +357,16 @@ void ServoLoop::apply_requests() {
   applied_seq_.store(seq, std::memory_order_release);
 }
 
+void ServoLoop::adopt_view_centre() {
+  const uint32_t s1 = centre_seq_.load(std::memory_order_acquire);
+  if (s1 & 1u) return;  // main is writing: this tick keeps the previous centre
+  double c[3];
+  for (int i = 0; i < 3; ++i) c[i] = centre_in_[i].load(std::memory_order_relaxed);
+  std::atomic_thread_fence(std::memory_order_acquire);
+  if (centre_seq_.load(std::memory_order_relaxed) != s1) return;
+  for (int i = 0; i < 3; ++i) centre_[i] = c[i];
+}
+
 void ServoLoop::write_zero() {
   if (!device_) return;
   SbForce f{};
@@ -389,6 +416,7 @@ void ServoLoop::tick_once(double t_s) {
   // lock-free ring and debug builds can check the ABI's thread notes.
   core::this_thread_role() = core::ThreadRole::Haptic;
   apply_requests();
+  adopt_view_centre();
   const double period = 1.0 / rate_hz_.load(std::memory_order_relaxed);
   const double dt = have_last_t_ ? t_s - last_t_s_ : period;
   last_t_s_ = t_s;
@@ -416,6 +444,7 @@ void ServoLoop::tick_once(double t_s) {
       filter_.reengage();
     } else {
       device_to_shadow_position(calibration_, st.position_m, snap.position);
+      for (int i = 0; i < 3; ++i) snap.position[i] += centre_[i];  // device centre -> view centre
       device_to_shadow_velocity(calibration_, st.velocity_m_per_s, snap.velocity);
 
       const core::ShadowFrame* frame = frames_.acquire();

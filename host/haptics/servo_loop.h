@@ -10,6 +10,10 @@
 // The haptic thread never allocates, takes a lock, logs or does I/O: the event queue, the
 // timing buffer and the probe snapshot are preallocated, and requests from main (mode,
 // device, calibration) are handed over through atomics and applied between ticks.
+// The view centre (set_view_centre) is a translation of shadow space: the probe's shadow
+// position is the calibrated device position plus the centre, so the hand follows the
+// camera when a mode moves the screen centre (thesis 4.5.1: graphics and haptics in
+// tandem). Velocities and forces are unchanged by it.
 // Shutdown order (stop()): zero force, disable output, stop the loop; then the caller
 // deactivates the mode and closes the device.
 #pragma once
@@ -81,6 +85,13 @@ class ServoLoop {
   bool set_mode(IMode* mode);
   // [main] Applied between ticks; false if invalid (calibration_valid) or on a timeout.
   bool set_calibration(const Calibration& calibration);
+  // [main] The shadow point the device's workspace centre maps to [su] (3 doubles):
+  // probe = calibrated position + centre from the next tick on. Never waits: three
+  // atomics under a sequence number, adopted by the haptic thread at the start of a tick.
+  // False (centre unchanged) for null or non-finite input.
+  bool set_view_centre(const double* centre_su);
+  // [main] The centre last set (origin at construction) [su].
+  void view_centre(double* out_su) const;
   // [main] Overrun threshold for the mode call [us]; takes effect on the next tick.
   void set_tick_budget_us(double budget_us);
 
@@ -145,6 +156,7 @@ class ServoLoop {
   void realtime_main();                     // [haptic] thread body
   void lockstep_main();                     // [haptic] thread body
   void configure_filter_for(const SbDeviceCaps& caps);  // [haptic or stopped main]
+  void adopt_view_centre();                 // [haptic] start of a tick
 
   core::ShadowFrameExchange& frames_;
   const ServoConfig config_;
@@ -169,6 +181,7 @@ class ServoLoop {
   bool have_last_t_ = false;
   uint32_t last_buttons_ = 0;
   bool last_faulted_ = false;
+  double centre_[3] = {0, 0, 0};  // the view centre this tick adds [su]
   SbShadowView empty_view_{};   // handed to modes before the first frame is published
   Callback callback_;
 
@@ -191,6 +204,11 @@ class ServoLoop {
   std::atomic<double> p_t_{0}, p_pos_[3], p_vel_[3], p_force_[3];
   std::atomic<uint32_t> p_buttons_{0};
   std::atomic<bool> p_valid_{false};
+
+  // The view centre from main: odd sequence while main writes; a tick that sees a write in
+  // progress keeps the previous centre (it never waits).
+  std::atomic<uint32_t> centre_seq_{0};
+  std::atomic<double> centre_in_[3];
 
   // Tick durations [ns], a ring of the latest stats_capacity ticks.
   std::unique_ptr<std::atomic<uint32_t>[]> tick_ns_;

@@ -7,6 +7,7 @@ add_executable(test_modes
   rolling_manifold_test.cpp
   ${CMAKE_SOURCE_DIR}/host/app/shadow_query_service.cpp)
 target_include_directories(test_modes PRIVATE ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/plugins/modes/sticky)
+target_include_directories(test_modes PRIVATE ${CMAKE_SOURCE_DIR}/plugins/modes/rolling_manifold)  # rolling_manifold: its state extension and math
 target_link_libraries(test_modes PRIVATE sb_loader sb_core GTest::gtest_main sb_warnings)
 target_compile_definitions(test_modes PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_modes ${SB_MODE_TEST_PLUGINS})
