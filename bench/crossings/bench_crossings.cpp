@@ -68,6 +68,34 @@ BENCHMARK(BM_crossing_marks_update)
     ->MinTime(0.5)
     ->UseRealTime();
 
+// The curves alone, by thread count: how well the broad phase and pair tests scale.
+void BM_shadow_curves_threads(benchmark::State& state) {
+  const sb::core::Surface& s = surface(int(state.range(0)), int(state.range(1)));
+  if (s.triangles.empty()) {
+    state.SkipWithError("spun_knot did not build");
+    return;
+  }
+  sb::core::View4 v;
+  const glm::dmat4 base = sb::core::so4_from_angles({0.3, 0.2, 0.1, 0.5, 0.4, 0.3});
+  sb::core::ShadowOptions opt;
+  opt.threads = unsigned(state.range(2));
+  double angle = 0;
+  size_t curves = 0;
+  for (auto _ : state) {
+    angle += 0.01;
+    v.rotation = sb::core::plane_rotation(sb::core::Plane::XW, angle) * base;
+    curves += sb::core::shadow_self_intersections(s, v, opt).size();
+  }
+  state.counters["triangles"] = double(s.triangles.size());
+  state.counters["curves"] = double(curves) / double(state.iterations());
+}
+BENCHMARK(BM_shadow_curves_threads)
+    ->Args({96, 520, 1})
+    ->Args({96, 520, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5)
+    ->UseRealTime();
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -13,6 +13,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <thread>
@@ -21,7 +22,6 @@
 #include <unordered_map>
 
 namespace sb::core {
-
 namespace {
 
 using glm::dvec3;
@@ -216,7 +216,31 @@ void parallel_ranges(size_t n, unsigned threads, Fn&& fn) {
   for (std::thread& t : pool) t.join();
 }
 
-constexpr double MAX_CELLS = 1000;  // per axis; cell indices fit in 16 bits
+// Stable LSD radix sort of a by its high 32 bits, 11 bits a pass; `parts` threads count
+// and scatter a slice each, digit by digit and then slice by slice, so order is kept.
+void radix_sort_high32(std::vector<uint64_t>& a, std::vector<uint64_t>& tmp, unsigned parts) {
+  const size_t n = a.size();
+  parts = std::max(1u, parts);
+  tmp.resize(n);
+  std::vector<std::array<uint32_t, 2048>> hist(parts);
+  for (int shift = 32; shift < 64; shift += 11) {
+    for (auto& h : hist) h.fill(0);
+    parallel_ranges(n, parts, [&](size_t b, size_t e, unsigned t) {
+      for (size_t p = b; p < e; ++p) ++hist[t][(a[p] >> shift) & 2047u];
+    });
+    uint32_t running = 0;
+    for (size_t d = 0; d < 2048; ++d)
+      for (unsigned t = 0; t < parts; ++t) running += std::exchange(hist[t][d], running);
+    parallel_ranges(n, parts, [&](size_t b, size_t e, unsigned t) {
+      for (size_t p = b; p < e; ++p) tmp[hist[t][(a[p] >> shift) & 2047u]++] = a[p];
+    });
+    a.swap(tmp);
+  }
+}
+
+constexpr double MAX_CELLS = 1000;
+// Runs of cells handed to the threads: enough that a slow run does not leave one idle.
+constexpr unsigned CHUNKS_PER_THREAD = 32;  // per axis; cell indices fit in 16 bits
 
 // Memory the broad phase reuses from call to call on the same thread, so a view change
 // does not map and fault in fresh pages (it holds about 40 bytes per item of the largest
@@ -224,8 +248,17 @@ constexpr double MAX_CELLS = 1000;  // per axis; cell indices fit in 16 bits
 template <int D>
 struct GridScratch {
   std::vector<double> extents;
+  std::vector<char> kind;                          // per item: in the grid, big or empty
+  std::vector<uint32_t> big;                       // the big items, tested against all
+  struct Ranged {
+    std::array<uint16_t, 2 * D> range;
+    uint32_t item;
+  };
+  std::vector<Ranged> by_x;                        // items by the low x of their boxes
+  std::vector<uint64_t> sort_keys, sort_keys2;     // (low x key << 32 | item) while sorting
   std::vector<std::array<uint16_t, 2 * D>> range;  // per item: first cells, then last cells
-  std::vector<uint32_t> count;                     // counting sort over all cells
+  std::vector<uint32_t> count;                     // radix-sort fallback: one digit's counts
+  std::vector<std::vector<uint32_t>> part_count;   // counting sort: per thread, per cell
   std::vector<std::pair<uint64_t, uint32_t>> inc, inc2;  // (cell, item): radix-sort fallback
   std::vector<uint32_t> items;                     // items, grouped by cell
   std::vector<uint64_t> keys;                      // per non-empty cell: its index
@@ -235,6 +268,14 @@ struct GridScratch {
 // Calls visit(cell coordinates) for every cell of item i's box range, last axis fastest.
 template <int D, class Visit>
 void for_cells(const std::array<uint16_t, 2 * D>& r, Visit&& visit) {
+  if constexpr (D == 3) {  // the shadow's case, on the hot path: plain loops
+    for (uint32_t x = r[0]; x <= r[3]; ++x)
+      for (uint32_t y = r[1]; y <= r[4]; ++y)
+        for (uint32_t z = r[2]; z <= r[5]; ++z) visit(std::array<uint32_t, 3>{x, y, z});
+    return;
+  }
+  for (int k = 0; k < D; ++k)
+    if (r[k] > r[D + k]) return;  // an empty range
   std::array<uint32_t, D> c;
   for (int k = 0; k < D; ++k) c[k] = r[k];
   for (;;) {
@@ -248,6 +289,47 @@ void for_cells(const std::array<uint16_t, 2 * D>& r, Visit&& visit) {
   }
 }
 
+// A double rounded down / up to a float: a float box holds its double box, so a test on
+// the float boxes never misses an overlap (the exact tests decide afterwards). Nudging by
+// 2^-22 relative (four times the float rounding error) and 1e-37 absolute (subnormals)
+// before converting is branch-free and always enough.
+float round_down(double x) { return float(x - std::abs(x) * 0x1p-22 - 1e-37); }
+float round_up(double x) { return float(x + std::abs(x) * 0x1p-22 + 1e-37); }
+
+// The box [lo, hi] as floats rounded outwards (low corner, then high corner); an empty or
+// NaN box becomes [+inf, -inf], which meets nothing and sorts after every sweep.
+template <int D>
+std::array<float, 2 * D> float_box(const std::array<double, D>& lo, const std::array<double, D>& hi) {
+  std::array<float, 2 * D> b;
+  bool empty = false;
+  for (int k = 0; k < D; ++k) {
+    b[k] = round_down(lo[k]);
+    b[D + k] = round_up(hi[k]);
+    empty |= !(lo[k] <= hi[k]);
+  }
+  if (empty)
+    for (int k = 0; k < D; ++k) b[k] = HUGE_VALF, b[D + k] = -HUGE_VALF;
+  return b;
+}
+
+// Lanes of the sweep's inner loop (GCC vector extensions: SSE2 pairs, AVX when enabled).
+constexpr size_t LANES = 4;
+using FloatLanes = float __attribute__((vector_size(4 * LANES)));
+using IntLanes = int32_t __attribute__((vector_size(4 * LANES)));
+template <class V, class T>
+[[gnu::always_inline]] inline V load_lanes(const T* p) {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// Order-preserving map of a float to an unsigned key (negative floats reversed).
+uint32_t float_key(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+}
+
 // Calls pair(chunk, i, j) (i < j) once for every two items whose closed D-dimensional
 // boxes overlap and whose vertex triples share no vertex (adjacent in the mesh). The
 // grid's cell is about three times the median box (the median, not the mean: a few long
@@ -257,7 +339,7 @@ void for_cells(const std::array<uint16_t, 2 * D>& r, Visit&& visit) {
 // (chunks); with threads > 1 the chunks go to worker threads, so pair() may touch only
 // per-chunk state. Returns the number of chunks used.
 template <int D, class Pair>
-size_t overlapping_boxes(const std::vector<std::array<double, 2 * D>>& boxes, const std::vector<glm::u32vec3>& verts,
+size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, const std::vector<glm::u32vec3>& verts,
                          unsigned threads, Pair&& pair) {
   const size_t n = boxes.size();
   if (n < 2) return 0;
@@ -269,26 +351,57 @@ size_t overlapping_boxes(const std::vector<std::array<double, 2 * D>>& boxes, co
   hi.fill(-HUGE_VAL);
   // The median of a sample of at most ~8k boxes: the cell size is only a heuristic (the
   // result does not depend on the grid), and a full nth_element is a serial ~1 ms at 100k.
+  // Empty boxes (NaN corners) meet nothing and are left out of everything.
+  auto extent = [&](size_t i) {  // the box's longest side; +inf when infinite, -1 when empty
+    double e = 0;
+    for (int k = 0; k < D; ++k) {
+      const double side = double(boxes[i][D + k]) - double(boxes[i][k]);
+      e = side >= 0 ? std::max(e, side) : -1;  // NaN side: empty
+      if (e < 0) break;
+    }
+    return e;
+  };
   const size_t stride = std::max<size_t>(1, n / 8192);
   sc.extents.clear();
-  for (size_t i = 0; i < n; ++i) {
-    const auto& b = boxes[i];
-    for (int k = 0; k < D; ++k) {
-      lo[k] = std::min(lo[k], b[k]);
-      hi[k] = std::max(hi[k], b[D + k]);
-    }
+  for (size_t i = 0; i < n; i += stride)
+    if (const double e = extent(i); e >= 0) sc.extents.push_back(e);
+  const double median = sc.extents.empty() ? 0 : [&] {
+    const size_t mid = sc.extents.size() / 2;
+    std::nth_element(sc.extents.begin(), sc.extents.begin() + ptrdiff_t(mid), sc.extents.end());
+    return sc.extents[mid];
+  }();
+  // Boxes far larger than the median (a vertex near the 4D eye in perspective, sent far
+  // out or to infinity) would cover a great many cells and stretch the grid: they are kept
+  // apart and tested against every box instead.
+  const double big = 64 * median;
+  sc.big.clear();
+  std::vector<char>& kind = sc.kind;  // per item: 0 in the grid, 1 big, 2 empty
+  kind.resize(n);
+  {
+    std::array<double, 2 * D> none;
+    for (int k = 0; k < D; ++k) none[k] = HUGE_VAL, none[D + k] = -HUGE_VAL;
+    std::vector<std::array<double, 2 * D>> part(std::max(1u, threads), none);  // a slice's bounds
+    parallel_ranges(n, threads, [&](size_t b, size_t e, unsigned t) {
+      std::array<double, 2 * D> r = none;
+      for (size_t i = b; i < e; ++i) {
+        const double x = extent(i);
+        kind[i] = x < 0 ? 2 : (x > big || !std::isfinite(x)) ? 1 : 0;
+        if (kind[i] != 0) continue;
+        for (int k = 0; k < D; ++k) {
+          r[k] = std::min(r[k], double(boxes[i][k]));
+          r[D + k] = std::max(r[D + k], double(boxes[i][D + k]));
+        }
+      }
+      part[t] = r;
+    });
+    for (const auto& r : part)
+      for (int k = 0; k < D; ++k) lo[k] = std::min(lo[k], r[k]), hi[k] = std::max(hi[k], r[D + k]);
   }
-  for (size_t i = 0; i < n; i += stride) {
-    const auto& b = boxes[i];
-    double e = 0;
-    for (int k = 0; k < D; ++k) e = std::max(e, b[D + k] - b[k]);
-    sc.extents.push_back(e);
-  }
-  const size_t mid = sc.extents.size() / 2;
-  std::nth_element(sc.extents.begin(), sc.extents.begin() + ptrdiff_t(mid), sc.extents.end());
+  for (uint32_t i = 0; i < n; ++i)
+    if (kind[i] == 1) sc.big.push_back(i);
   // Three times the median box: measured faster than twice at 100k triangles (fewer cells
   // per box and a smaller counting array outweigh the longer per-cell sweeps).
-  double cell = 3 * sc.extents[mid];
+  double cell = 3 * median;
   double span = 0;
   for (int k = 0; k < D; ++k) span = std::max(span, hi[k] - lo[k]);
   if (!(cell > span / MAX_CELLS)) cell = span / MAX_CELLS;
@@ -307,6 +420,10 @@ size_t overlapping_boxes(const std::vector<std::array<double, 2 * D>>& boxes, co
     cl.fill(1);
     size_t inc = 0;
     for (size_t i = b; i < e; ++i) {
+      if (kind[i] != 0) {  // in no cell: an empty range
+        for (int k = 0; k < D; ++k) sc.range[i][k] = 1, sc.range[i][D + k] = 0;
+        continue;
+      }
       size_t m = 1;
       for (int k = 0; k < D; ++k) {
         sc.range[i][k] = cell_of(boxes[i][k], k);
@@ -326,6 +443,22 @@ size_t overlapping_boxes(const std::vector<std::array<double, 2 * D>>& boxes, co
     for (int k = 0; k < D; ++k) cells[k] = std::max(cells[k], part_cells[t][k]);
     incidences += part_inc[t];
   }
+  // The items by the low x of their boxes, with their cell ranges beside them: filling the
+  // cells in this order leaves every cell sorted for its sweep, and the two passes of the
+  // counting sort read memory in order.
+  sc.sort_keys.resize(n);
+  sc.sort_keys2.resize(n);
+  parallel_ranges(n, threads, [&](size_t b, size_t e, unsigned) {
+    for (size_t i = b; i < e; ++i) sc.sort_keys[i] = uint64_t(float_key(boxes[i][0])) << 32 | i;
+  });
+  radix_sort_high32(sc.sort_keys, sc.sort_keys2, threads);
+  sc.by_x.resize(n);
+  parallel_ranges(n, threads, [&](size_t b, size_t e, unsigned) {
+    for (size_t p = b; p < e; ++p) {
+      const uint32_t i = uint32_t(sc.sort_keys[p]);
+      sc.by_x[p] = {sc.range[i], i};
+    }
+  });
   auto key_of = [&](const std::array<uint32_t, D>& c) {
     uint64_t key = 0;
     for (int k = 0; k < D; ++k) key = key * cells[k] + c[k];
@@ -333,28 +466,42 @@ size_t overlapping_boxes(const std::vector<std::array<double, 2 * D>>& boxes, co
   };
   uint64_t total = 1;
   for (int k = 0; k < D; ++k) total *= cells[k];
-  // Items grouped by cell, cells in increasing index, items increasing within a cell.
+  // Items grouped by cell, cells in increasing index, items by low x within a cell.
   sc.items.resize(incidences);
   sc.keys.clear();
   sc.starts.clear();
   if (total <= 8 * incidences + 4096) {
-    // Counting sort: two passes over the incidences, generated in item order (stable).
-    sc.count.assign(total + 1, 0);
-    for (size_t i = 0; i < n; ++i) for_cells<D>(sc.range[i], [&](const auto& c) { ++sc.count[key_of(c) + 1]; });
+    // Counting sort, two passes over the incidences: each thread counts, then fills, one
+    // slice of the x order; the cells' offsets go cell by cell, thread by thread, so every
+    // cell's items stay in x order (the sort is stable).
+    const unsigned parts = threads > 1 && n >= 4096 ? threads : 1;
+    sc.part_count.resize(std::max<size_t>(sc.part_count.size(), parts));
+    parallel_ranges(n, parts, [&](size_t b, size_t e, unsigned t) {
+      std::vector<uint32_t>& count = sc.part_count[t];
+      count.assign(total, 0);
+      for (size_t p = b; p < e; ++p) for_cells<D>(sc.by_x[p].range, [&](const auto& c) { ++count[key_of(c)]; });
+    });
+    uint32_t running = 0;
     for (uint64_t k = 0; k < total; ++k) {
-      if (sc.count[k + 1] > 0) {
+      const uint32_t first = running;
+      for (unsigned t = 0; t < parts; ++t) running += std::exchange(sc.part_count[t][k], running);
+      if (running > first) {
         sc.keys.push_back(k);
-        sc.starts.push_back(sc.count[k]);
+        sc.starts.push_back(first);
       }
-      sc.count[k + 1] += sc.count[k];
     }
-    for (uint32_t i = 0; i < n; ++i)
-      for_cells<D>(sc.range[i], [&](const auto& c) { sc.items[sc.count[key_of(c)]++] = i; });
+    parallel_ranges(n, parts, [&](size_t b, size_t e, unsigned t) {
+      std::vector<uint32_t>& next = sc.part_count[t];
+      for (size_t p = b; p < e; ++p) {
+        const uint32_t i = sc.by_x[p].item;
+        for_cells<D>(sc.by_x[p].range, [&](const auto& c) { sc.items[next[key_of(c)]++] = i; });
+      }
+    });
   } else {
     // A sparse grid (thin, widely spread input): LSD radix sort of the (cell, item) pairs.
     sc.inc.clear();
-    for (uint32_t i = 0; i < n; ++i)
-      for_cells<D>(sc.range[i], [&](const auto& c) { sc.inc.push_back({key_of(c), i}); });
+    for (const auto& r : sc.by_x)  // LSD radix sort is stable: cells stay sorted by x
+      for_cells<D>(r.range, [&](const auto& c) { sc.inc.push_back({key_of(c), r.item}); });
     int bits = 0;
     while (bits < 64 && (uint64_t(1) << bits) < total) ++bits;
     constexpr int DIGIT = 11;
@@ -379,7 +526,7 @@ size_t overlapping_boxes(const std::vector<std::array<double, 2 * D>>& boxes, co
   sc.starts.push_back(uint32_t(incidences));
   const size_t ncells = sc.keys.size();
   // Chunks of about equal work (a cell's work ~ its pair count).
-  const size_t nchunks = threads == 1 ? 1 : std::min<size_t>(ncells, threads * 8);
+  const size_t nchunks = threads == 1 ? 1 : std::min<size_t>(ncells, threads * CHUNKS_PER_THREAD);
   std::vector<size_t> chunk_begin{0};  // first cell of each chunk, then ncells
   if (nchunks > 1) {
     auto work_of = [&](size_t c) {
@@ -397,16 +544,14 @@ size_t overlapping_boxes(const std::vector<std::array<double, 2 * D>>& boxes, co
   const size_t used = chunk_begin.size() - 1;
   constexpr unsigned FULL = (1u << D) - 1;
   auto run_chunk = [&](size_t chunk) {
-    // A cell's items sorted by the low x of their boxes, so each box meets only the boxes
-    // that start before it ends (a sweep), then gathered axis by axis for the inner loop.
+    // A cell's items come sorted by the low x of their boxes, so each box meets only the
+    // boxes that start before it ends (a sweep); they are gathered axis by axis, as floats
+    // and 32-bit indices, so the inner loop runs four or more lanes at a time.
     // mask bit k: the item's box starts in this cell's slab of axis k; the cell holds the
     // low corner of two boxes' overlap exactly when their masks together have every bit.
-    std::vector<std::pair<double, uint32_t>> order;
-    std::array<std::vector<double>, D> blo, bhi;
-    std::vector<uint8_t> mask;
-    std::vector<glm::u32vec3> v;
-    std::array<std::vector<uint32_t>, 3> vx;  // v, axis by axis
-    std::vector<uint8_t> hit;
+    std::array<std::vector<float>, D> blo, bhi;
+    std::vector<int32_t> mask, vx[3];  // the items' vertex indices, axis by axis
+    std::vector<uint32_t> id;
     for (size_t c = chunk_begin[chunk]; c < chunk_begin[chunk + 1]; ++c) {
       const uint32_t s = sc.starts[c], e = sc.starts[c + 1];
       if (e - s < 2) continue;
@@ -416,65 +561,51 @@ size_t overlapping_boxes(const std::vector<std::array<double, 2 * D>>& boxes, co
         here[k] = uint16_t(key % cells[k]);
         key /= cells[k];
       }
-      order.clear();
-      for (uint32_t p = s; p < e; ++p) order.push_back({boxes[sc.items[p]][0], sc.items[p]});
-      if (order.size() <= 32) {  // the usual cell: insertion sort beats introsort's setup
-        for (size_t x = 1; x < order.size(); ++x)
-          for (size_t y = x; y > 0 && order[y] < order[y - 1]; --y) std::swap(order[y], order[y - 1]);
-      } else {
-        std::sort(order.begin(), order.end());
-      }
-      const size_t m = order.size();
+      const size_t m = e - s;
+      // LANES of padding after the last item: never in a sweep (low x = +inf), no mask.
       for (int k = 0; k < D; ++k) {
-        blo[k].resize(m);
-        bhi[k].resize(m);
+        blo[k].assign(m + LANES, HUGE_VALF);
+        bhi[k].assign(m + LANES, -HUGE_VALF);
       }
-      mask.resize(m);
-      v.resize(m);
-      for (auto& x : vx) x.resize(m);
+      mask.assign(m + LANES, 0);
+      for (auto& x : vx) x.assign(m + LANES, -1);
+      id.resize(m);
       for (size_t p = 0; p < m; ++p) {
-        const uint32_t it = order[p].second;
-        unsigned bits = 0;
+        const uint32_t it = sc.items[s + p];
+        int32_t bits = 0;
         for (int k = 0; k < D; ++k) {
           blo[k][p] = boxes[it][k];
           bhi[k][p] = boxes[it][D + k];
-          bits |= unsigned(sc.range[it][k] == here[k]) << k;
+          bits |= int32_t(sc.range[it][k] == here[k]) << k;
         }
-        mask[p] = uint8_t(bits);
-        v[p] = verts[it];
+        mask[p] = bits;
+        id[p] = it;
+        vx[0][p] = int32_t(verts[it].x), vx[1][p] = int32_t(verts[it].y), vx[2][p] = int32_t(verts[it].z);
       }
-      std::array<const double*, D> lo_, hi_;  // plain pointers: pair() may not move them
-      for (int k = 0; k < D; ++k) {
-        lo_[k] = blo[k].data();
-        hi_[k] = bhi[k].data();
-      }
-      for (size_t p = 0; p < m; ++p) vx[0][p] = v[p].x, vx[1][p] = v[p].y, vx[2][p] = v[p].z;
-      hit.resize(m);
-      const uint8_t* mk = mask.data();
-      const uint32_t *v0 = vx[0].data(), *v1 = vx[1].data(), *v2 = vx[2].data();
-      uint8_t* h = hit.data();
-      for (size_t p = 0; p < m; ++p) {
-        // The sweep's run: the boxes that start before box p ends. Then one branch-free,
-        // fixed-length (vectorisable) pass flags the pairs that pass the other axes, the
-        // owner cell and the shared-vertex test (adjacent is connectivity, not an
-        // intersection); most fail one or another, unpredictably.
-        const double end = hi_[0][p];
-        size_t qe = p + 1;
-        while (qe < m && lo_[0][qe] <= end) ++qe;
-        const unsigned mp = mk[p];
-        const uint32_t a0 = v0[p], a1 = v1[p], a2 = v2[p];
-        for (size_t q = p + 1; q < qe; ++q) {
-          bool ok = (mp | mk[q]) == FULL;
-          for (int k = 1; k < D; ++k) ok &= (lo_[k][q] <= hi_[k][p]) & (lo_[k][p] <= hi_[k][q]);
-          const uint32_t b0 = v0[q], b1 = v1[q], b2 = v2[q];
-          const bool shared = (a0 == b0) | (a0 == b1) | (a0 == b2) | (a1 == b0) | (a1 == b1) | (a1 == b2) |
-                              (a2 == b0) | (a2 == b1) | (a2 == b2);
-          h[q] = uint8_t(ok & !shared);
-        }
-        for (size_t q = p + 1; q < qe; ++q) {
-          if (!h[q]) continue;
-          const uint32_t i = order[p].second, j = order[q].second;
-          pair(chunk, std::min(i, j), std::max(i, j));
+      for (size_t p = 0; p + 1 < m; ++p) {
+        // The sweep's run: the boxes that start before box p ends, LANES at a time; each
+        // lane passes the x test, the other axes, the owner cell and the shared-vertex
+        // test (adjacent is connectivity, not an intersection). Most lanes fail one or
+        // another, unpredictably, so the test is branch-free; the rare hits go to pair().
+        const float end = bhi[0][p];
+        const IntLanes mp = IntLanes{} + mask[p];
+        const IntLanes a0 = IntLanes{} + vx[0][p], a1 = IntLanes{} + vx[1][p], a2 = IntLanes{} + vx[2][p];
+        FloatLanes plo[D], phi[D];
+        for (int k = 0; k < D; ++k) plo[k] = FloatLanes{} + blo[k][p], phi[k] = FloatLanes{} + bhi[k][p];
+        for (size_t q = p + 1; q < m && blo[0][q] <= end; q += LANES) {  // q < m: end may be +inf
+          IntLanes ok = load_lanes<FloatLanes>(&blo[0][q]) <= phi[0];
+          ok &= (mp | load_lanes<IntLanes>(&mask[q])) == int32_t(FULL);
+          for (int k = 1; k < D; ++k)
+            ok &= (load_lanes<FloatLanes>(&blo[k][q]) <= phi[k]) & (plo[k] <= load_lanes<FloatLanes>(&bhi[k][q]));
+          const IntLanes b0 = load_lanes<IntLanes>(&vx[0][q]), b1 = load_lanes<IntLanes>(&vx[1][q]),
+                         b2 = load_lanes<IntLanes>(&vx[2][q]);
+          ok &= ~((a0 == b0) | (a0 == b1) | (a0 == b2) | (a1 == b0) | (a1 == b1) | (a1 == b2) | (a2 == b0) |
+                  (a2 == b1) | (a2 == b2));
+          int32_t any = 0;
+          for (size_t l = 0; l < LANES; ++l) any |= ok[l];
+          if (!any) continue;
+          for (size_t l = 0; l < LANES; ++l)
+            if (ok[l]) pair(chunk, std::min(id[p], id[q + l]), std::max(id[p], id[q + l]));
         }
       }
     }
@@ -490,6 +621,19 @@ size_t overlapping_boxes(const std::vector<std::array<double, 2 * D>>& boxes, co
     for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
     worker();
     for (std::thread& t : pool) t.join();
+  }
+  // Each big box against every box that is not empty (big ones once per pair).
+  for (uint32_t b : sc.big) {
+    const auto& bb = boxes[b];
+    const glm::u32vec3 vb = verts[b];
+    for (uint32_t j = 0; j < n; ++j) {
+      if (j == b || kind[j] == 2 || (kind[j] == 1 && j < b)) continue;
+      bool ok = true;
+      for (int k = 0; k < D; ++k) ok &= boxes[j][k] <= bb[D + k] && bb[k] <= boxes[j][D + k];
+      const glm::u32vec3 vj = verts[j];
+      for (int x = 0; x < 3; ++x) ok &= vb[x] != vj.x && vb[x] != vj.y && vb[x] != vj.z;
+      if (ok) pair(size_t(0), std::min(b, j), std::max(b, j));
+    }
   }
   return used;
 }
@@ -528,11 +672,11 @@ EmbeddingCheck check_parts(const std::vector<const Surface*>& parts, const Embed
   const double diag = pos.empty() ? 0 : glm::length(hi - lo);
   const double tol = options.tolerance >= 0 ? options.tolerance : 1e-9 * diag;
   out.tolerance = tol;
-  std::vector<std::array<double, 8>> boxes(tris.size());
+  std::vector<std::array<float, 8>> boxes(tris.size());
   for (size_t i = 0; i < tris.size(); ++i) {
     const dvec4 &a = pos[tris[i].v.x], &b = pos[tris[i].v.y], &c = pos[tris[i].v.z];
     const dvec4 mn = glm::min(a, glm::min(b, c)) - dvec4(tol), mx = glm::max(a, glm::max(b, c)) + dvec4(tol);
-    boxes[i] = {mn.x, mn.y, mn.z, mn.w, mx.x, mx.y, mx.z, mx.w};
+    boxes[i] = float_box<4>({mn.x, mn.y, mn.z, mn.w}, {mx.x, mx.y, mx.z, mx.w});
   }
   std::vector<glm::u32vec3> verts(tris.size());
   for (size_t i = 0; i < tris.size(); ++i) verts[i] = tris[i].v;
@@ -637,7 +781,6 @@ double depth_at(const Shadow& sh, const glm::u32vec3& t, const dvec3& x) {
 
 struct PlaneOf {
   dvec3 n, a;  // normal (unnormalised) and a point
-  bool ok;
 };
 
 // Signed side of vertex v against a plane, with 0 treated as positive (a symbolic
@@ -671,20 +814,23 @@ int crossings(const Shadow& sh, const glm::u32vec3& t, const PlaneOf& pl, uint32
   return n;
 }
 
-PlaneOf plane_of(const Shadow& sh, const glm::u32vec3& t) {
+// The normal of shadow triangle t (unnormalised); zero for a degenerate (zero-area in
+// the shadow) one. Only the normal is kept per triangle: the point is its first vertex,
+// which the pair test loads anyway, and 24 bytes a triangle keep the random reads fewer.
+dvec3 normal_of(const Shadow& sh, const glm::u32vec3& t) {
   const dvec3 a = sh.p[t.x];
   const dvec3 n = glm::cross(sh.p[t.y] - a, sh.p[t.z] - a);
   // Squared lengths: |n| > 1e-12 |e1| |e2| without three square roots per triangle.
   const double e1 = glm::dot(sh.p[t.y] - a, sh.p[t.y] - a), e2 = glm::dot(sh.p[t.z] - a, sh.p[t.z] - a);
-  return {n, a, glm::dot(n, n) > 1e-24 * e1 * e2};
+  return glm::dot(n, n) > 1e-24 * e1 * e2 ? n : dvec3(0);
 }
 
 // The intersection segment of two shadow triangles, if any (transverse case only).
-bool triangle_segment(const Shadow& sh, const std::vector<glm::u32vec3>& tris, const std::vector<PlaneOf>& planes,
+bool triangle_segment(const Shadow& sh, const std::vector<glm::u32vec3>& tris, const std::vector<dvec3>& normals,
                       uint32_t fa, uint32_t fb, Segment* seg) {
-  const PlaneOf &pa = planes[fa], &pb = planes[fb];
-  if (!pa.ok || !pb.ok) return false;
+  if (normals[fa] == dvec3(0) || normals[fb] == dvec3(0)) return false;
   const glm::u32vec3 &ta = tris[fa], &tb = tris[fb];
+  const PlaneOf pa{normals[fa], sh.p[ta.x]}, pb{normals[fb], sh.p[tb.x]};
   // Quick rejection: all of one triangle on one side of the other's plane (the same sign
   // rule as crossings(), which finds two crossings exactly when the signs differ).
   auto one_side = [&](const glm::u32vec3& t, const PlaneOf& pl) {
@@ -849,8 +995,8 @@ namespace {
 struct ShadowScratch {
   Shadow sh;
   std::vector<glm::u32vec3> tris;
-  std::vector<PlaneOf> planes;
-  std::vector<std::array<double, 6>> boxes;
+  std::vector<dvec3> normals;
+  std::vector<std::array<float, 6>> boxes;
   std::vector<std::vector<Segment>> chunk_segs;
 };
 
@@ -863,40 +1009,56 @@ std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4
   // Small meshes stay on the calling thread: starting workers costs more than it saves.
   unsigned threads = options.threads > 0 ? options.threads : std::min(8u, std::thread::hardware_concurrency());
   if (s.triangles.size() < 2000 || threads == 0) threads = 1;
-  sh.p.resize(s.positions.size());
-  sh.w.resize(s.positions.size());
-  parallel_ranges(s.positions.size(), threads, [&](size_t b, size_t e, unsigned) {
+  const size_t nv = s.positions.size();
+  sh.p.resize(nv);
+  sh.w.resize(nv);
+  // Projection, shadow bounds and the triangles' index check, each thread its slice.
+  std::vector<std::array<dvec3, 2>> part_bounds(threads, {dvec3(HUGE_VAL), dvec3(-HUGE_VAL)});
+  parallel_ranges(nv, threads, [&](size_t b, size_t e, unsigned t) {
+    dvec3 lo(HUGE_VAL), hi(-HUGE_VAL);
     for (size_t i = b; i < e; ++i) {
       const ShadowPoint sp = project(view, s.positions[i]);
       sh.p[i] = sp.position;
       sh.w[i] = sp.w;
+      if (std::isfinite(sp.position.x) && std::isfinite(sp.position.y) && std::isfinite(sp.position.z))
+        lo = glm::min(lo, sp.position), hi = glm::max(hi, sp.position);  // for the weld tolerance
     }
+    part_bounds[t] = {lo, hi};
   });
   dvec3 lo(HUGE_VAL), hi(-HUGE_VAL);
-  for (const dvec3& q : sh.p) {
-    lo = glm::min(lo, q);
-    hi = glm::max(hi, q);
+  for (const auto& b : part_bounds) lo = glm::min(lo, b[0]), hi = glm::max(hi, b[1]);
+  std::atomic<bool> bad_index{false};
+  parallel_ranges(s.triangles.size(), threads, [&](size_t b, size_t e, unsigned) {
+    bool bad = false;
+    for (size_t f = b; f < e; ++f) {
+      const glm::u32vec3& t = s.triangles[f];
+      bad |= !(t.x < nv && t.y < nv && t.z < nv);
+    }
+    if (bad) bad_index = true;
+  });
+  // A copy without the bad triangles only when there are any (a broken file).
+  if (bad_index) {
+    sc.tris.clear();
+    for (const glm::u32vec3& t : s.triangles)
+      if (t.x < nv && t.y < nv && t.z < nv) sc.tris.push_back(t);
   }
-  std::vector<glm::u32vec3>& tris = sc.tris;
-  tris.clear();
-  for (const glm::u32vec3& t : s.triangles)
-    if (t.x < sh.p.size() && t.y < sh.p.size() && t.z < sh.p.size()) tris.push_back(t);
-  sc.planes.resize(tris.size());
+  const std::vector<glm::u32vec3>& tris = bad_index ? sc.tris : s.triangles;
+  sc.normals.resize(tris.size());
   sc.boxes.resize(tris.size());
   parallel_ranges(tris.size(), threads, [&](size_t b, size_t e, unsigned) {
     for (size_t i = b; i < e; ++i) {
-      sc.planes[i] = plane_of(sh, tris[i]);
+      sc.normals[i] = normal_of(sh, tris[i]);
       const dvec3 &p0 = sh.p[tris[i].x], &p1 = sh.p[tris[i].y], &p2 = sh.p[tris[i].z];
       const dvec3 mn = glm::min(p0, glm::min(p1, p2)), mx = glm::max(p0, glm::max(p1, p2));
-      sc.boxes[i] = {mn.x, mn.y, mn.z, mx.x, mx.y, mx.z};
+      sc.boxes[i] = float_box<3>({mn.x, mn.y, mn.z}, {mx.x, mx.y, mx.z});
     }
   });
-  sc.chunk_segs.resize(std::max<size_t>(sc.chunk_segs.size(), threads == 1 ? 1 : threads * 8));
+  sc.chunk_segs.resize(std::max<size_t>(sc.chunk_segs.size(), threads == 1 ? 1 : threads * CHUNKS_PER_THREAD));
   for (auto& c : sc.chunk_segs) c.clear();
-  const auto& planes = sc.planes;
+  const auto& normals = sc.normals;
   const size_t chunks = overlapping_boxes<3>(sc.boxes, tris, threads, [&](size_t chunk, uint32_t i, uint32_t j) {
     Segment seg;
-    if (triangle_segment(sh, tris, planes, i, j, &seg)) sc.chunk_segs[chunk].push_back(seg);
+    if (triangle_segment(sh, tris, normals, i, j, &seg)) sc.chunk_segs[chunk].push_back(seg);
   });
   std::vector<Segment> segs;
   for (size_t c = 0; c < chunks; ++c) segs.insert(segs.end(), sc.chunk_segs[c].begin(), sc.chunk_segs[c].end());
@@ -917,7 +1079,7 @@ std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4
       g.face_b = face_of[g.face_b];
     }
   }
-  const double diag = sh.p.empty() ? 0 : glm::length(hi - lo);
+  const double diag = lo.x <= hi.x ? glm::length(hi - lo) : 0;
   const double weld = options.weld_tolerance >= 0 ? options.weld_tolerance : 1e-9 * diag;
   return chain(segs, weld);
 }

@@ -182,27 +182,48 @@ void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32ve
   out->near_triangles = out->far_triangles = 0;
   if (neighbours.size() != nf) return;  // stale adjacency: no marks rather than a bad read
 
-  std::vector<glm::dvec3> shadow(nv);
-  for (size_t i = 0; i < nv; ++i) shadow[i] = core::project(view, s.positions[i]).position;
+  // Scratch kept by the calling thread between updates (a view change then allocates and
+  // faults in nothing): the vertices are projected only where the bands reach, a small
+  // part of the mesh, and each array is cleared by a new generation, not by a pass.
+  struct Scratch {
+    std::vector<glm::dvec3> shadow;
+    std::vector<uint32_t> projected, stamp;  // generation that projected / reached it
+    uint32_t generation = 0;
+  };
+  static thread_local Scratch sc;
+  if (sc.shadow.size() < nv) sc.shadow.resize(nv), sc.projected.assign(nv, 0);
+  if (sc.stamp.size() < nf) sc.stamp.assign(nf, 0);
+  if (sc.generation >= UINT32_MAX - 1 - 2 * out->curves.size()) {  // one per call and flood
+    std::fill(sc.projected.begin(), sc.projected.end(), 0u);
+    std::fill(sc.stamp.begin(), sc.stamp.end(), 0u);
+    sc.generation = 0;
+  }
+  const uint32_t call_generation = ++sc.generation;
+  auto shadow = [&](uint32_t v) -> const glm::dvec3& {
+    if (sc.projected[v] != call_generation) {
+      sc.shadow[v] = core::project(view, s.positions[v]).position;
+      sc.projected[v] = call_generation;
+    }
+    return sc.shadow[v];
+  };
   // Conservative test per triangle: its bounding sphere (centroid, farthest corner) comes
   // within reach of the segment; the fragment shader then cuts the band exactly.
   auto bounding_sphere = [&](uint32_t f, glm::dvec3* c, double* r) {
     const auto& t = s.triangles[f];
     if (t[0] >= nv || t[1] >= nv || t[2] >= nv) return false;
-    *c = (shadow[t[0]] + shadow[t[1]] + shadow[t[2]]) / 3.0;
-    *r = std::max({glm::length(shadow[t[0]] - *c), glm::length(shadow[t[1]] - *c),
-                   glm::length(shadow[t[2]] - *c)});
+    const glm::dvec3 &a = shadow(t[0]), &b = shadow(t[1]), &d = shadow(t[2]);
+    *c = (a + b + d) / 3.0;
+    *r = std::max({glm::length(a - *c), glm::length(b - *c), glm::length(d - *c)});
     return true;
   };
 
   // One multi-source breadth-first search per curve and sheet: every triangle is tested
   // once, against the segments in a window around the one that reached it, so the cost
   // is the band's size, not segments x band (which grows as resolution^3).
-  std::vector<uint32_t> stamp(nf, 0);
+  std::vector<uint32_t>& stamp = sc.stamp;
   std::vector<std::pair<uint32_t, int32_t>> queue;  // (face, nearest segment found)
-  uint32_t stamp_id = 0;
   auto flood = [&](const core::ShadowCurve& c, int32_t base, int32_t count, int32_t window, bool far) {
-    ++stamp_id;
+    const uint32_t stamp_id = ++sc.generation;
     queue.clear();
     const std::vector<uint32_t>& seeds = far ? c.far_face : c.near_face;
     auto segment = [&](int32_t k, glm::dvec3* a, glm::dvec3* b) {
@@ -219,8 +240,13 @@ void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32ve
         if (c.closed) lo = 0, hi = count - 1;  // the window wraps: test the whole curve
         lo = std::max(lo, 0), hi = std::min(hi, count - 1);
       }
-      if (far) widen(m.far_lo, m.far_hi, base + lo), widen(m.far_lo, m.far_hi, base + hi);
-      else widen(m.near_lo, m.near_hi, base + lo), widen(m.near_lo, m.near_hi, base + hi);
+      if (far) {
+        out->far_triangles += m.far_lo < 0;
+        widen(m.far_lo, m.far_hi, base + lo), widen(m.far_lo, m.far_hi, base + hi);
+      } else {
+        out->near_triangles += m.near_lo < 0;
+        widen(m.near_lo, m.near_hi, base + lo), widen(m.near_lo, m.near_hi, base + hi);
+      }
     };
     // A face can be the seed of several consecutive segments: mark it for each.
     for (int32_t k = 0; k < count; ++k) {
@@ -238,7 +264,9 @@ void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32ve
         glm::dvec3 centre;
         double radius = 0;
         if (!bounding_sphere(n, &centre, &radius)) continue;
-        for (int32_t j = -window; j <= window; ++j) {
+        // Nearest segments first (0, +1, -1, +2, ...): a neighbour in the band stops early.
+        for (int32_t i = 0; i <= 2 * window; ++i) {
+          const int32_t j = (i & 1) ? (i + 1) / 2 : -(i / 2);
           glm::dvec3 a, b;
           const int32_t kj = index(k + j);
           segment(kj, &a, &b);
@@ -270,10 +298,6 @@ void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32ve
         std::clamp(mean > 0 ? std::ceil(2.0 * reach / mean) + 2 : 64.0, 2.0, 64.0));
     flood(c, base, count, window, false);
     flood(c, base, count, window, true);
-  }
-  for (const TriangleMark& m : out->marks) {
-    out->near_triangles += m.near_lo >= 0;
-    out->far_triangles += m.far_lo >= 0;
   }
   out->mark_ms = ms_since(t0);
 }

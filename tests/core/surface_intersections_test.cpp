@@ -752,5 +752,21 @@ TEST(shadow_self_intersections, skipped_bad_triangles_keep_the_surface_face_numb
                      "bad triangle");
 }
 
+TEST(shadow_self_intersections, non_finite_vertices_meet_nothing_and_leave_the_rest_alone) {
+  // A perspective view can send a vertex to infinity (w = eye distance) and a broken file
+  // can hold NaN: their triangles must not end the grid's sweeps early or read past them.
+  Surface clean = clifford(40);
+  Surface s = clean;
+  const uint32_t inf_v = uint32_t(s.positions.size()), nan_v = inf_v + 1;
+  s.positions.push_back({HUGE_VAL, 0.0, 0.0, 0.0});
+  s.positions.push_back({std::nan(""), 0.0, 0.0, 0.0});
+  // Appended after every real face, so the face numbers of the clean surface still hold.
+  s.triangles.push_back({0, 1, inf_v});
+  s.triangles.push_back({2, 3, nan_v});
+  s.triangles.push_back({inf_v, nan_v, 5});
+  for (const View4& v : test_views())
+    expect_same_curves(shadow_self_intersections(s, v), shadow_self_intersections(clean, v), 1e-12, "non-finite");
+}
+
 }  // namespace
 }  // namespace sb::core
