@@ -1,6 +1,7 @@
 // bench_crossings: what a 4D view change costs the crossing_marks / cutaway modes: the
 // shadow self-intersection curves, then the per-triangle marks (compute_crossing_marks),
-// on the spun trefoil at 2.8k and ~100k triangles, the view turning in XW each iteration.
+// on the spun trefoil and the Clifford torus at ~2.8k and ~100k triangles, the view
+// turning in XW each iteration.
 // The GL upload (#F x 16 B of marks + the segments) is timed by the e2e test; it needs a
 // display. Run: build/<dir>/bin/bench_crossings (see docs/VISUAL_MODES_KNOTS.md).
 #include <benchmark/benchmark.h>
@@ -8,6 +9,7 @@
 #include <cstdio>
 #include <map>
 #include <string>
+#include <tuple>
 #include <utility>
 
 #include "knot_fixtures.h"
@@ -20,21 +22,33 @@ sb::test::PluginHarness& harness() {
   return h;
 }
 
-const sb::core::Surface& surface(int res_u, int res_v) {
-  static std::map<std::pair<int, int>, sb::core::Surface> cache;
-  auto it = cache.find({res_u, res_v});
+// The object plugin `id` (spun_knot or flat_torus, the Clifford torus) at res_u x res_v.
+const sb::core::Surface& surface(const std::string& id, int res_u, int res_v) {
+  static std::map<std::tuple<std::string, int, int>, sb::core::Surface> cache;
+  const auto key = std::make_tuple(id, res_u, res_v);
+  auto it = cache.find(key);
   if (it == cache.end()) {
     std::string error;
-    it = cache.emplace(std::make_pair(res_u, res_v), sb::test::spun_trefoil(harness(), res_u, res_v, &error)).first;
-    if (it->second.triangles.empty()) std::fprintf(stderr, "bench_crossings: %s\n", error.c_str());
+    sb::core::Surface s;
+    if (id == "spun_knot") {
+      s = sb::test::spun_trefoil(harness(), res_u, res_v, &error);
+    } else if (auto obj = harness().host.create_object(id, &error)) {
+      sb::core::Geometry g;
+      if (sb::loader::set_param_text(obj->get()->parameters(), "resolution_u", std::to_string(res_u), &error) &&
+          sb::loader::set_param_text(obj->get()->parameters(), "resolution_v", std::to_string(res_v), &error) &&
+          sb::loader::build_geometry(*obj, &g, &error) && !g.surfaces.empty())
+        s = g.surfaces[0];
+    }
+    if (s.triangles.empty()) std::fprintf(stderr, "bench_crossings: %s: %s\n", id.c_str(), error.c_str());
+    it = cache.emplace(key, std::move(s)).first;
   }
   return it->second;
 }
 
-void BM_crossing_marks_update(benchmark::State& state) {
-  const sb::core::Surface& s = surface(int(state.range(0)), int(state.range(1)));
+void crossing_marks_update(benchmark::State& state, const std::string& id) {
+  const sb::core::Surface& s = surface(id, int(state.range(0)), int(state.range(1)));
   if (s.triangles.empty()) {
-    state.SkipWithError("spun_knot did not build");
+    state.SkipWithError("the object did not build");
     return;
   }
   const auto nb = sb::render::triangle_neighbours(s);
@@ -58,8 +72,10 @@ void BM_crossing_marks_update(benchmark::State& state) {
   state.counters["segments"] = double(segments) / n;
   state.counters["marked_tris"] = double(marked) / n;
 }
-// resolution_u x resolution_v: 24 x 60 (2.8k triangles), 24 x 120 (the default, 5.7k),
-// 96 x 520 (100k).
+void BM_crossing_marks_update(benchmark::State& state) { crossing_marks_update(state, "spun_knot"); }
+void BM_crossing_marks_update_clifford(benchmark::State& state) { crossing_marks_update(state, "flat_torus"); }
+// Spun trefoil, resolution_u x resolution_v: 24 x 60 (2.8k triangles), 24 x 120 (the
+// default, 5.7k), 96 x 520 (100k). Clifford torus: 38 x 38 (2.9k), 224 x 224 (100k).
 BENCHMARK(BM_crossing_marks_update)
     ->Args({24, 60})
     ->Args({24, 120})
@@ -67,10 +83,16 @@ BENCHMARK(BM_crossing_marks_update)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(0.5)
     ->UseRealTime();
+BENCHMARK(BM_crossing_marks_update_clifford)
+    ->Args({38, 38})
+    ->Args({224, 224})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5)
+    ->UseRealTime();
 
 // The curves alone, by thread count: how well the broad phase and pair tests scale.
 void BM_shadow_curves_threads(benchmark::State& state) {
-  const sb::core::Surface& s = surface(int(state.range(0)), int(state.range(1)));
+  const sb::core::Surface& s = surface("spun_knot", int(state.range(0)), int(state.range(1)));
   if (s.triangles.empty()) {
     state.SkipWithError("spun_knot did not build");
     return;

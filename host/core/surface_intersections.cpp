@@ -216,24 +216,15 @@ void parallel_ranges(size_t n, unsigned threads, Fn&& fn) {
   for (std::thread& t : pool) t.join();
 }
 
-// Stable LSD radix sort of a by its high 32 bits, 11 bits a pass; `parts` threads count
-// and scatter a slice each, digit by digit and then slice by slice, so order is kept.
-void radix_sort_high32(std::vector<uint64_t>& a, std::vector<uint64_t>& tmp, unsigned parts) {
-  const size_t n = a.size();
-  parts = std::max(1u, parts);
-  tmp.resize(n);
-  std::vector<std::array<uint32_t, 2048>> hist(parts);
-  for (int shift = 32; shift < 64; shift += 11) {
-    for (auto& h : hist) h.fill(0);
-    parallel_ranges(n, parts, [&](size_t b, size_t e, unsigned t) {
-      for (size_t p = b; p < e; ++p) ++hist[t][(a[p] >> shift) & 2047u];
-    });
-    uint32_t running = 0;
-    for (size_t d = 0; d < 2048; ++d)
-      for (unsigned t = 0; t < parts; ++t) running += std::exchange(hist[t][d], running);
-    parallel_ranges(n, parts, [&](size_t b, size_t e, unsigned t) {
-      for (size_t p = b; p < e; ++p) tmp[hist[t][(a[p] >> shift) & 2047u]++] = a[p];
-    });
+// Stable LSD radix sort of a by bits [32, 48) (a 16-bit key above a 32-bit payload), in
+// two passes of 8 bits.
+void radix_sort_key16(std::vector<uint64_t>& a, std::vector<uint64_t>& tmp) {
+  tmp.resize(a.size());
+  for (int shift = 32; shift < 48; shift += 8) {
+    std::array<uint32_t, 257> start{};
+    for (uint64_t x : a) ++start[((x >> shift) & 255u) + 1];
+    for (size_t d = 1; d < start.size(); ++d) start[d] += start[d - 1];
+    for (uint64_t x : a) tmp[start[(x >> shift) & 255u]++] = x;
     a.swap(tmp);
   }
 }
@@ -255,7 +246,7 @@ struct GridScratch {
     uint32_t item;
   };
   std::vector<Ranged> by_x;                        // items by the low x of their boxes
-  std::vector<uint64_t> sort_keys, sort_keys2;     // (low x key << 32 | item) while sorting
+  std::vector<uint64_t> sort_keys, sort_keys2;     // (x key << 32 | item) while sorting
   std::vector<std::array<uint16_t, 2 * D>> range;  // per item: first cells, then last cells
   std::vector<uint32_t> count;                     // radix-sort fallback: one digit's counts
   std::vector<std::vector<uint32_t>> part_count;   // counting sort: per thread, per cell
@@ -312,10 +303,18 @@ std::array<float, 2 * D> float_box(const std::array<double, D>& lo, const std::a
   return b;
 }
 
-// Lanes of the sweep's inner loop (GCC vector extensions: SSE2 pairs, AVX when enabled).
-constexpr size_t LANES = 4;
-using FloatLanes = float __attribute__((vector_size(4 * LANES)));
-using IntLanes = int32_t __attribute__((vector_size(4 * LANES)));
+// The sweep's inner loop tests W pairs at once in GCC vector types: W = 8 where the CPU
+// has AVX2 (chosen at run time), else W = 4 (SSE2, every x86-64). PAD >= the largest W.
+constexpr size_t PAD = 8;
+template <size_t W>
+struct Lanes {
+  typedef float Float __attribute__((vector_size(4 * W)));
+  typedef int32_t Int __attribute__((vector_size(4 * W)));
+};
+// The lane code is always inlined, so a 32-byte vector never crosses a call (GCC's note
+// that AVX vectors change the calling convention is moot here).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
 template <class V, class T>
 [[gnu::always_inline]] inline V load_lanes(const T* p) {
   V v;
@@ -323,11 +322,69 @@ template <class V, class T>
   return v;
 }
 
-// Order-preserving map of a float to an unsigned key (negative floats reversed).
-uint32_t float_key(float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, sizeof u);
-  return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+// One grid cell's items, gathered axis by axis (floats and 32-bit indices), sorted by the
+// x key of their low end, with PAD entries of padding after the last (no mask bits).
+template <int D>
+struct CellItems {
+  std::array<std::vector<float>, D> lo, hi;
+  std::vector<int32_t> mask, v[3];  // owner-cell bits; vertex indices, corner by corner
+  std::vector<int32_t> key_lo, key_hi;  // x keys of the box's ends (the sweep's order)
+  std::vector<uint32_t> id;
+  size_t m = 0;
+};
+
+// The sweep over one cell: every box meets the boxes whose low x key is at most its high
+// one (the boxes that start before it ends), W lanes at a time; a lane passes the box test
+// on every axis, the owner cell (the masks
+// together have every bit) and the shared-vertex test (adjacent is connectivity, not an
+// intersection). Most lanes fail one or another, unpredictably, so the test is
+// branch-free; the rare hits go to pair(chunk, i, j), i < j.
+template <int D, size_t W, class Pair>
+[[gnu::always_inline]] inline void sweep_cell_lanes(const CellItems<D>& c, size_t chunk, Pair& pair) {
+  using F = typename Lanes<W>::Float;
+  using I = typename Lanes<W>::Int;
+  constexpr int32_t FULL = (1 << D) - 1;
+  const size_t m = c.m;
+  std::array<const float*, D> lo, hi;  // plain pointers: pair() may not move them
+  for (int k = 0; k < D; ++k) lo[k] = c.lo[k].data(), hi[k] = c.hi[k].data();
+  const int32_t *mk = c.mask.data(), *v0 = c.v[0].data(), *v1 = c.v[1].data(), *v2 = c.v[2].data();
+  for (size_t p = 0; p + 1 < m; ++p) {
+    const int32_t end = c.key_hi[p];
+    const int32_t* key = c.key_lo.data();
+    const I mp = I{} + mk[p], a0 = I{} + v0[p], a1 = I{} + v1[p], a2 = I{} + v2[p];
+    F plo[D], phi[D];
+    for (int k = 0; k < D; ++k) plo[k] = F{} + lo[k][p], phi[k] = F{} + hi[k][p];
+    for (size_t q = p + 1; q < m && key[q] <= end; q += W) {
+      I ok = (mp | load_lanes<I>(mk + q)) == FULL;
+      for (int k = 0; k < D; ++k) ok &= (load_lanes<F>(lo[k] + q) <= phi[k]) & (plo[k] <= load_lanes<F>(hi[k] + q));
+      const I b0 = load_lanes<I>(v0 + q), b1 = load_lanes<I>(v1 + q), b2 = load_lanes<I>(v2 + q);
+      ok &= ~((a0 == b0) | (a0 == b1) | (a0 == b2) | (a1 == b0) | (a1 == b1) | (a1 == b2) | (a2 == b0) |
+              (a2 == b1) | (a2 == b2));
+      uint64_t words[W / 2], any = 0;  // any lane set: an OR of 64-bit words, not of lanes
+      std::memcpy(words, &ok, sizeof ok);
+      for (size_t w = 0; w < W / 2; ++w) any |= words[w];
+      if (!any) continue;
+      for (size_t l = 0; l < W; ++l)
+        if (ok[l]) pair(chunk, std::min(c.id[p], c.id[q + l]), std::max(c.id[p], c.id[q + l]));
+    }
+  }
+}
+
+#pragma GCC diagnostic pop
+
+template <int D, class Pair>
+[[gnu::target("avx2")]] void sweep_cell_avx2(const CellItems<D>& c, size_t chunk, Pair& pair) {
+  sweep_cell_lanes<D, 8>(c, chunk, pair);
+}
+template <int D, class Pair>
+void sweep_cell_sse2(const CellItems<D>& c, size_t chunk, Pair& pair) {
+  sweep_cell_lanes<D, 4>(c, chunk, pair);
+}
+template <int D, class Pair>
+void sweep_cell(const CellItems<D>& c, size_t chunk, Pair& pair) {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) sweep_cell_avx2<D>(c, chunk, pair);
+  else sweep_cell_sse2<D>(c, chunk, pair);
 }
 
 // Calls pair(chunk, i, j) (i < j) once for every two items whose closed D-dimensional
@@ -407,6 +464,13 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
   if (!(cell > span / MAX_CELLS)) cell = span / MAX_CELLS;
   if (!(cell > 0)) cell = 1;
   const double inv_cell = 1 / cell;
+  // The sweep's order: the low x quantised to 16 bits across the grid (monotone, so boxes
+  // that overlap in x have lo key <= the other's hi key; ties in any order).
+  const double x_scale = hi[0] > lo[0] ? 65535 / (hi[0] - lo[0]) : 0;
+  auto x_key = [&](float v) -> int32_t {
+    const double t = (double(v) - lo[0]) * x_scale;
+    return t >= 0 ? (t < 65535 ? int32_t(t) : 65535) : 0;
+  };
   auto cell_of = [&](double v, int k) {  // floor, clamped to [0, MAX_CELLS + 1]; NaN: 0
     const double x = (v - lo[k]) * inv_cell;
     return x >= 0 ? (x < MAX_CELLS + 1 ? uint16_t(x) : uint16_t(MAX_CELLS + 1)) : uint16_t(0);
@@ -415,21 +479,25 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
   std::vector<std::array<uint64_t, D>> part_cells(threads);
   std::vector<size_t> part_inc(threads, 0);
   sc.range.resize(n);
+  sc.sort_keys.resize(n);
+  sc.sort_keys2.resize(n);
   parallel_ranges(n, threads, [&](size_t b, size_t e, unsigned t) {
     std::array<uint64_t, D> cl;
     cl.fill(1);
     size_t inc = 0;
     for (size_t i = b; i < e; ++i) {
+      sc.sort_keys[i] = uint64_t(x_key(boxes[i][0])) << 32 | i;
       if (kind[i] != 0) {  // in no cell: an empty range
         for (int k = 0; k < D; ++k) sc.range[i][k] = 1, sc.range[i][D + k] = 0;
         continue;
       }
       size_t m = 1;
       for (int k = 0; k < D; ++k) {
-        sc.range[i][k] = cell_of(boxes[i][k], k);
-        sc.range[i][D + k] = std::max(sc.range[i][k], cell_of(boxes[i][D + k], k));  // NaN-safe
-        cl[k] = std::max<uint64_t>(cl[k], sc.range[i][D + k] + 1u);
-        m *= size_t(sc.range[i][D + k] - sc.range[i][k] + 1);
+        auto& r = sc.range[i];
+        r[k] = cell_of(boxes[i][k], k);
+        r[D + k] = std::max(r[k], cell_of(boxes[i][D + k], k));  // NaN-safe
+        cl[k] = std::max<uint64_t>(cl[k], r[D + k] + 1u);
+        m *= size_t(r[D + k] - r[k] + 1);
       }
       inc += m;
     }
@@ -446,12 +514,7 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
   // The items by the low x of their boxes, with their cell ranges beside them: filling the
   // cells in this order leaves every cell sorted for its sweep, and the two passes of the
   // counting sort read memory in order.
-  sc.sort_keys.resize(n);
-  sc.sort_keys2.resize(n);
-  parallel_ranges(n, threads, [&](size_t b, size_t e, unsigned) {
-    for (size_t i = b; i < e; ++i) sc.sort_keys[i] = uint64_t(float_key(boxes[i][0])) << 32 | i;
-  });
-  radix_sort_high32(sc.sort_keys, sc.sort_keys2, threads);
+  radix_sort_key16(sc.sort_keys, sc.sort_keys2);
   sc.by_x.resize(n);
   parallel_ranges(n, threads, [&](size_t b, size_t e, unsigned) {
     for (size_t p = b; p < e; ++p) {
@@ -542,16 +605,11 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
   }
   chunk_begin.push_back(ncells);
   const size_t used = chunk_begin.size() - 1;
-  constexpr unsigned FULL = (1u << D) - 1;
   auto run_chunk = [&](size_t chunk) {
-    // A cell's items come sorted by the low x of their boxes, so each box meets only the
-    // boxes that start before it ends (a sweep); they are gathered axis by axis, as floats
-    // and 32-bit indices, so the inner loop runs four or more lanes at a time.
+    // A cell's items come sorted by the low x of their boxes (the sweep's order).
     // mask bit k: the item's box starts in this cell's slab of axis k; the cell holds the
     // low corner of two boxes' overlap exactly when their masks together have every bit.
-    std::array<std::vector<float>, D> blo, bhi;
-    std::vector<int32_t> mask, vx[3];  // the items' vertex indices, axis by axis
-    std::vector<uint32_t> id;
+    CellItems<D> ci;
     for (size_t c = chunk_begin[chunk]; c < chunk_begin[chunk + 1]; ++c) {
       const uint32_t s = sc.starts[c], e = sc.starts[c + 1];
       if (e - s < 2) continue;
@@ -561,53 +619,31 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
         here[k] = uint16_t(key % cells[k]);
         key /= cells[k];
       }
-      const size_t m = e - s;
-      // LANES of padding after the last item: never in a sweep (low x = +inf), no mask.
+      const size_t m = ci.m = e - s;
       for (int k = 0; k < D; ++k) {
-        blo[k].assign(m + LANES, HUGE_VALF);
-        bhi[k].assign(m + LANES, -HUGE_VALF);
+        ci.lo[k].assign(m + PAD, HUGE_VALF);
+        ci.hi[k].assign(m + PAD, -HUGE_VALF);
       }
-      mask.assign(m + LANES, 0);
-      for (auto& x : vx) x.assign(m + LANES, -1);
-      id.resize(m);
+      ci.mask.assign(m + PAD, 0);
+      for (auto& x : ci.v) x.assign(m + PAD, -1);
+      ci.key_lo.resize(m);
+      ci.key_hi.resize(m);
+      ci.id.resize(m);
       for (size_t p = 0; p < m; ++p) {
         const uint32_t it = sc.items[s + p];
         int32_t bits = 0;
         for (int k = 0; k < D; ++k) {
-          blo[k][p] = boxes[it][k];
-          bhi[k][p] = boxes[it][D + k];
+          ci.lo[k][p] = boxes[it][k];
+          ci.hi[k][p] = boxes[it][D + k];
           bits |= int32_t(sc.range[it][k] == here[k]) << k;
         }
-        mask[p] = bits;
-        id[p] = it;
-        vx[0][p] = int32_t(verts[it].x), vx[1][p] = int32_t(verts[it].y), vx[2][p] = int32_t(verts[it].z);
+        ci.mask[p] = bits;
+        ci.key_lo[p] = x_key(boxes[it][0]);
+        ci.key_hi[p] = x_key(boxes[it][D]);
+        ci.id[p] = it;
+        for (int x = 0; x < 3; ++x) ci.v[x][p] = int32_t(verts[it][x]);
       }
-      for (size_t p = 0; p + 1 < m; ++p) {
-        // The sweep's run: the boxes that start before box p ends, LANES at a time; each
-        // lane passes the x test, the other axes, the owner cell and the shared-vertex
-        // test (adjacent is connectivity, not an intersection). Most lanes fail one or
-        // another, unpredictably, so the test is branch-free; the rare hits go to pair().
-        const float end = bhi[0][p];
-        const IntLanes mp = IntLanes{} + mask[p];
-        const IntLanes a0 = IntLanes{} + vx[0][p], a1 = IntLanes{} + vx[1][p], a2 = IntLanes{} + vx[2][p];
-        FloatLanes plo[D], phi[D];
-        for (int k = 0; k < D; ++k) plo[k] = FloatLanes{} + blo[k][p], phi[k] = FloatLanes{} + bhi[k][p];
-        for (size_t q = p + 1; q < m && blo[0][q] <= end; q += LANES) {  // q < m: end may be +inf
-          IntLanes ok = load_lanes<FloatLanes>(&blo[0][q]) <= phi[0];
-          ok &= (mp | load_lanes<IntLanes>(&mask[q])) == int32_t(FULL);
-          for (int k = 1; k < D; ++k)
-            ok &= (load_lanes<FloatLanes>(&blo[k][q]) <= phi[k]) & (plo[k] <= load_lanes<FloatLanes>(&bhi[k][q]));
-          const IntLanes b0 = load_lanes<IntLanes>(&vx[0][q]), b1 = load_lanes<IntLanes>(&vx[1][q]),
-                         b2 = load_lanes<IntLanes>(&vx[2][q]);
-          ok &= ~((a0 == b0) | (a0 == b1) | (a0 == b2) | (a1 == b0) | (a1 == b1) | (a1 == b2) | (a2 == b0) |
-                  (a2 == b1) | (a2 == b2));
-          int32_t any = 0;
-          for (size_t l = 0; l < LANES; ++l) any |= ok[l];
-          if (!any) continue;
-          for (size_t l = 0; l < LANES; ++l)
-            if (ok[l]) pair(chunk, std::min(id[p], id[q + l]), std::max(id[p], id[q + l]));
-        }
-      }
+      sweep_cell<D>(ci, chunk, pair);
     }
   };
   if (used == 1) {
@@ -815,8 +851,8 @@ int crossings(const Shadow& sh, const glm::u32vec3& t, const PlaneOf& pl, uint32
 }
 
 // The normal of shadow triangle t (unnormalised); zero for a degenerate (zero-area in
-// the shadow) one. Only the normal is kept per triangle: the point is its first vertex,
-// which the pair test loads anyway, and 24 bytes a triangle keep the random reads fewer.
+// the shadow) one. Computed where a pair test needs it, from the vertices it loads
+// anyway: cheaper than writing and then randomly reading an array of 24 B a triangle.
 dvec3 normal_of(const Shadow& sh, const glm::u32vec3& t) {
   const dvec3 a = sh.p[t.x];
   const dvec3 n = glm::cross(sh.p[t.y] - a, sh.p[t.z] - a);
@@ -826,11 +862,11 @@ dvec3 normal_of(const Shadow& sh, const glm::u32vec3& t) {
 }
 
 // The intersection segment of two shadow triangles, if any (transverse case only).
-bool triangle_segment(const Shadow& sh, const std::vector<glm::u32vec3>& tris, const std::vector<dvec3>& normals,
-                      uint32_t fa, uint32_t fb, Segment* seg) {
-  if (normals[fa] == dvec3(0) || normals[fb] == dvec3(0)) return false;
+bool triangle_segment(const Shadow& sh, const std::vector<glm::u32vec3>& tris, uint32_t fa, uint32_t fb,
+                      Segment* seg) {
   const glm::u32vec3 &ta = tris[fa], &tb = tris[fb];
-  const PlaneOf pa{normals[fa], sh.p[ta.x]}, pb{normals[fb], sh.p[tb.x]};
+  const PlaneOf pa{normal_of(sh, ta), sh.p[ta.x]}, pb{normal_of(sh, tb), sh.p[tb.x]};
+  if (pa.n == dvec3(0) || pb.n == dvec3(0)) return false;
   // Quick rejection: all of one triangle on one side of the other's plane (the same sign
   // rule as crossings(), which finds two crossings exactly when the signs differ).
   auto one_side = [&](const glm::u32vec3& t, const PlaneOf& pl) {
@@ -994,8 +1030,6 @@ namespace {
 // The per-call arrays, kept per calling thread between calls (see GridScratch).
 struct ShadowScratch {
   Shadow sh;
-  std::vector<glm::u32vec3> tris;
-  std::vector<dvec3> normals;
   std::vector<std::array<float, 6>> boxes;
   std::vector<std::vector<Segment>> chunk_segs;
 };
@@ -1027,38 +1061,27 @@ std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4
   });
   dvec3 lo(HUGE_VAL), hi(-HUGE_VAL);
   for (const auto& b : part_bounds) lo = glm::min(lo, b[0]), hi = glm::max(hi, b[1]);
-  std::atomic<bool> bad_index{false};
-  parallel_ranges(s.triangles.size(), threads, [&](size_t b, size_t e, unsigned) {
-    bool bad = false;
-    for (size_t f = b; f < e; ++f) {
-      const glm::u32vec3& t = s.triangles[f];
-      bad |= !(t.x < nv && t.y < nv && t.z < nv);
-    }
-    if (bad) bad_index = true;
-  });
-  // A copy without the bad triangles only when there are any (a broken file).
-  if (bad_index) {
-    sc.tris.clear();
-    for (const glm::u32vec3& t : s.triangles)
-      if (t.x < nv && t.y < nv && t.z < nv) sc.tris.push_back(t);
-  }
-  const std::vector<glm::u32vec3>& tris = bad_index ? sc.tris : s.triangles;
-  sc.normals.resize(tris.size());
+  // A triangle naming a missing vertex (a broken file) gets an empty box: it meets
+  // nothing, is never read, and the others keep their face numbers.
+  const std::vector<glm::u32vec3>& tris = s.triangles;
   sc.boxes.resize(tris.size());
   parallel_ranges(tris.size(), threads, [&](size_t b, size_t e, unsigned) {
     for (size_t i = b; i < e; ++i) {
-      sc.normals[i] = normal_of(sh, tris[i]);
-      const dvec3 &p0 = sh.p[tris[i].x], &p1 = sh.p[tris[i].y], &p2 = sh.p[tris[i].z];
+      const glm::u32vec3& t = tris[i];
+      if (!(t.x < nv && t.y < nv && t.z < nv)) {
+        sc.boxes[i] = float_box<3>({1, 1, 1}, {0, 0, 0});
+        continue;
+      }
+      const dvec3 &p0 = sh.p[t.x], &p1 = sh.p[t.y], &p2 = sh.p[t.z];
       const dvec3 mn = glm::min(p0, glm::min(p1, p2)), mx = glm::max(p0, glm::max(p1, p2));
       sc.boxes[i] = float_box<3>({mn.x, mn.y, mn.z}, {mx.x, mx.y, mx.z});
     }
   });
   sc.chunk_segs.resize(std::max<size_t>(sc.chunk_segs.size(), threads == 1 ? 1 : threads * CHUNKS_PER_THREAD));
   for (auto& c : sc.chunk_segs) c.clear();
-  const auto& normals = sc.normals;
   const size_t chunks = overlapping_boxes<3>(sc.boxes, tris, threads, [&](size_t chunk, uint32_t i, uint32_t j) {
     Segment seg;
-    if (triangle_segment(sh, tris, normals, i, j, &seg)) sc.chunk_segs[chunk].push_back(seg);
+    if (triangle_segment(sh, tris, i, j, &seg)) sc.chunk_segs[chunk].push_back(seg);
   });
   std::vector<Segment> segs;
   for (size_t c = 0; c < chunks; ++c) segs.insert(segs.end(), sc.chunk_segs[c].begin(), sc.chunk_segs[c].end());
@@ -1067,18 +1090,6 @@ std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4
   std::sort(segs.begin(), segs.end(), [](const Segment& a, const Segment& b) {
     return a.face_a < b.face_a || (a.face_a == b.face_a && a.face_b < b.face_b);
   });
-  // Map back to the surface's face indices (tris skipped none unless indices were bad).
-  if (tris.size() != s.triangles.size()) {
-    std::vector<uint32_t> face_of;
-    for (uint32_t f = 0; f < s.triangles.size(); ++f) {
-      const glm::u32vec3 t = s.triangles[f];
-      if (t.x < sh.p.size() && t.y < sh.p.size() && t.z < sh.p.size()) face_of.push_back(f);
-    }
-    for (Segment& g : segs) {
-      g.face_a = face_of[g.face_a];
-      g.face_b = face_of[g.face_b];
-    }
-  }
   const double diag = lo.x <= hi.x ? glm::length(hi - lo) : 0;
   const double weld = options.weld_tolerance >= 0 ? options.weld_tolerance : 1e-9 * diag;
   return chain(segs, weld);
