@@ -1,10 +1,12 @@
 #include "render/crossing_marks.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <map>
+#include <thread>
 #include <utility>
 
 #include <glm/gtc/type_ptr.hpp>
@@ -182,103 +184,12 @@ void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32ve
   out->near_triangles = out->far_triangles = 0;
   if (neighbours.size() != nf) return;  // stale adjacency: no marks rather than a bad read
 
-  // Scratch kept by the calling thread between updates (a view change then allocates and
-  // faults in nothing): the vertices are projected only where the bands reach, a small
-  // part of the mesh, and each array is cleared by a new generation, not by a pass.
-  struct Scratch {
-    std::vector<glm::dvec3> shadow;
-    std::vector<uint32_t> projected, stamp;  // generation that projected / reached it
-    uint32_t generation = 0;
+  // The segments of every curve first (the floods read them), with each curve's window.
+  struct CurveBand {
+    const core::ShadowCurve* c;
+    int32_t base, count, window;
   };
-  static thread_local Scratch sc;
-  if (sc.shadow.size() < nv) sc.shadow.resize(nv), sc.projected.assign(nv, 0);
-  if (sc.stamp.size() < nf) sc.stamp.assign(nf, 0);
-  if (sc.generation >= UINT32_MAX - 1 - 2 * out->curves.size()) {  // one per call and flood
-    std::fill(sc.projected.begin(), sc.projected.end(), 0u);
-    std::fill(sc.stamp.begin(), sc.stamp.end(), 0u);
-    sc.generation = 0;
-  }
-  const uint32_t call_generation = ++sc.generation;
-  auto shadow = [&](uint32_t v) -> const glm::dvec3& {
-    if (sc.projected[v] != call_generation) {
-      sc.shadow[v] = core::project(view, s.positions[v]).position;
-      sc.projected[v] = call_generation;
-    }
-    return sc.shadow[v];
-  };
-  // Conservative test per triangle: its bounding sphere (centroid, farthest corner) comes
-  // within reach of the segment; the fragment shader then cuts the band exactly.
-  auto bounding_sphere = [&](uint32_t f, glm::dvec3* c, double* r) {
-    const auto& t = s.triangles[f];
-    if (t[0] >= nv || t[1] >= nv || t[2] >= nv) return false;
-    const glm::dvec3 &a = shadow(t[0]), &b = shadow(t[1]), &d = shadow(t[2]);
-    *c = (a + b + d) / 3.0;
-    *r = std::max({glm::length(a - *c), glm::length(b - *c), glm::length(d - *c)});
-    return true;
-  };
-
-  // One multi-source breadth-first search per curve and sheet: every triangle is tested
-  // once, against the segments in a window around the one that reached it, so the cost
-  // is the band's size, not segments x band (which grows as resolution^3).
-  std::vector<uint32_t>& stamp = sc.stamp;
-  std::vector<std::pair<uint32_t, int32_t>> queue;  // (face, nearest segment found)
-  auto flood = [&](const core::ShadowCurve& c, int32_t base, int32_t count, int32_t window, bool far) {
-    const uint32_t stamp_id = ++sc.generation;
-    queue.clear();
-    const std::vector<uint32_t>& seeds = far ? c.far_face : c.near_face;
-    auto segment = [&](int32_t k, glm::dvec3* a, glm::dvec3* b) {
-      *a = glm::dvec3(out->segments[2 * (base + k)]);
-      *b = glm::dvec3(out->segments[2 * (base + k) + 1]);
-    };
-    auto index = [&](int32_t k) {  // wraps on closed curves, clamps on open ones
-      return c.closed ? ((k % count) + count) % count : std::clamp(k, 0, count - 1);
-    };
-    auto mark = [&](uint32_t f, int32_t k) {  // segments k +- window as this sheet
-      TriangleMark& m = out->marks[f];
-      int32_t lo = k - window, hi = k + window;
-      if (lo < 0 || hi >= count) {
-        if (c.closed) lo = 0, hi = count - 1;  // the window wraps: test the whole curve
-        lo = std::max(lo, 0), hi = std::min(hi, count - 1);
-      }
-      if (far) {
-        out->far_triangles += m.far_lo < 0;
-        widen(m.far_lo, m.far_hi, base + lo), widen(m.far_lo, m.far_hi, base + hi);
-      } else {
-        out->near_triangles += m.near_lo < 0;
-        widen(m.near_lo, m.near_hi, base + lo), widen(m.near_lo, m.near_hi, base + hi);
-      }
-    };
-    // A face can be the seed of several consecutive segments: mark it for each.
-    for (int32_t k = 0; k < count; ++k) {
-      if (seeds[k] >= nf) continue;
-      mark(seeds[k], k);
-      if (stamp[seeds[k]] != stamp_id) stamp[seeds[k]] = stamp_id, queue.emplace_back(seeds[k], k);
-    }
-    for (size_t q = 0; q < queue.size(); ++q) {
-      const auto [f, k] = queue[q];
-      mark(f, k);
-      for (int e = 0; e < 3; ++e) {
-        const uint32_t n = neighbours[f][e];
-        if (n >= nf || stamp[n] == stamp_id) continue;
-        stamp[n] = stamp_id;
-        glm::dvec3 centre;
-        double radius = 0;
-        if (!bounding_sphere(n, &centre, &radius)) continue;
-        // Nearest segments first (0, +1, -1, +2, ...): a neighbour in the band stops early.
-        for (int32_t i = 0; i <= 2 * window; ++i) {
-          const int32_t j = (i & 1) ? (i + 1) / 2 : -(i / 2);
-          glm::dvec3 a, b;
-          const int32_t kj = index(k + j);
-          segment(kj, &a, &b);
-          if (point_segment_distance(centre, a, b) <= reach + radius) {
-            queue.emplace_back(n, kj);
-            break;
-          }
-        }
-      }
-    }
-  };
-
+  std::vector<CurveBand> bands;
   for (const core::ShadowCurve& c : out->curves) {
     const size_t np = c.points.size();
     const auto count = static_cast<int32_t>(std::min(c.near_face.size(), c.far_face.size()));
@@ -296,8 +207,121 @@ void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32ve
     const double mean = length / count;
     const auto window = static_cast<int32_t>(
         std::clamp(mean > 0 ? std::ceil(2.0 * reach / mean) + 2 : 64.0, 2.0, 64.0));
-    flood(c, base, count, window, false);
-    flood(c, base, count, window, true);
+    bands.push_back({&c, base, count, window});
+  }
+
+  // Scratch kept by the calling thread between updates, one set per sheet (the near and
+  // the far floods run side by side): a view change then allocates and faults in nothing.
+  // The vertices are projected only where the bands reach, a small part of the mesh, and
+  // each array is cleared by a new generation, not by a pass.
+  struct Scratch {
+    std::vector<glm::dvec3> shadow;
+    std::vector<uint32_t> projected, stamp;  // generation that projected / reached it
+    uint32_t generation = 0;
+    std::vector<std::pair<uint32_t, int32_t>> queue;  // (face, nearest segment found)
+  };
+  static thread_local std::array<Scratch, 2> scratch;
+  for (Scratch& sc : scratch) {
+    if (sc.shadow.size() < nv) sc.shadow.resize(nv), sc.projected.assign(nv, 0);
+    if (sc.stamp.size() < nf) sc.stamp.assign(nf, 0);
+    if (sc.generation >= UINT32_MAX - 1 - bands.size()) {  // one per call and flood
+      std::fill(sc.projected.begin(), sc.projected.end(), 0u);
+      std::fill(sc.stamp.begin(), sc.stamp.end(), 0u);
+      sc.generation = 0;
+    }
+  }
+
+  // One multi-source breadth-first search per curve and sheet: every triangle is tested
+  // once, against the segments in a window around the one that reached it, so the cost
+  // is the band's size, not segments x band (which grows as resolution^3). A far flood
+  // writes only the far half of a TriangleMark and far_triangles, a near one the others.
+  auto floods = [&](Scratch& sc, bool far) {
+    const uint32_t call_generation = ++sc.generation;
+    auto shadow = [&](uint32_t v) -> const glm::dvec3& {
+      if (sc.projected[v] != call_generation) {
+        sc.shadow[v] = core::project(view, s.positions[v]).position;
+        sc.projected[v] = call_generation;
+      }
+      return sc.shadow[v];
+    };
+    // Conservative test per triangle: its bounding sphere (centroid, farthest corner)
+    // comes within reach of the segment; the fragment shader then cuts the band exactly.
+    auto bounding_sphere = [&](uint32_t f, glm::dvec3* c, double* r) {
+      const auto& t = s.triangles[f];
+      if (t[0] >= nv || t[1] >= nv || t[2] >= nv) return false;
+      const glm::dvec3 &a = shadow(t[0]), &b = shadow(t[1]), &d = shadow(t[2]);
+      *c = (a + b + d) / 3.0;
+      *r = std::max({glm::length(a - *c), glm::length(b - *c), glm::length(d - *c)});
+      return true;
+    };
+    size_t& marked = far ? out->far_triangles : out->near_triangles;
+    for (const CurveBand& band : bands) {
+      const core::ShadowCurve& c = *band.c;
+      const int32_t base = band.base, count = band.count, window = band.window;
+      const uint32_t stamp_id = ++sc.generation;
+      std::vector<uint32_t>& stamp = sc.stamp;
+      auto& queue = sc.queue;
+      queue.clear();
+      const std::vector<uint32_t>& seeds = far ? c.far_face : c.near_face;
+      auto segment = [&](int32_t k, glm::dvec3* a, glm::dvec3* b) {
+        *a = glm::dvec3(out->segments[2 * (base + k)]);
+        *b = glm::dvec3(out->segments[2 * (base + k) + 1]);
+      };
+      auto index = [&](int32_t k) {  // wraps on closed curves, clamps on open ones
+        return c.closed ? ((k % count) + count) % count : std::clamp(k, 0, count - 1);
+      };
+      auto mark = [&](uint32_t f, int32_t k) {  // segments k +- window as this sheet
+        TriangleMark& m = out->marks[f];
+        int32_t lo = k - window, hi = k + window;
+        if (lo < 0 || hi >= count) {
+          if (c.closed) lo = 0, hi = count - 1;  // the window wraps: test the whole curve
+          lo = std::max(lo, 0), hi = std::min(hi, count - 1);
+        }
+        int32_t& mlo = far ? m.far_lo : m.near_lo;
+        int32_t& mhi = far ? m.far_hi : m.near_hi;
+        marked += mlo < 0;
+        widen(mlo, mhi, base + lo), widen(mlo, mhi, base + hi);
+      };
+      // A face can be the seed of several consecutive segments: mark it for each.
+      for (int32_t k = 0; k < count; ++k) {
+        if (seeds[k] >= nf) continue;
+        mark(seeds[k], k);
+        if (stamp[seeds[k]] != stamp_id) stamp[seeds[k]] = stamp_id, queue.emplace_back(seeds[k], k);
+      }
+      for (size_t q = 0; q < queue.size(); ++q) {
+        const auto [f, k] = queue[q];
+        mark(f, k);
+        for (int e = 0; e < 3; ++e) {
+          const uint32_t n = neighbours[f][e];
+          if (n >= nf || stamp[n] == stamp_id) continue;
+          stamp[n] = stamp_id;
+          glm::dvec3 centre;
+          double radius = 0;
+          if (!bounding_sphere(n, &centre, &radius)) continue;
+          // Nearest segments first (0, +1, -1, +2, ...): a neighbour in the band stops early.
+          for (int32_t i = 0; i <= 2 * window; ++i) {
+            const int32_t j = (i & 1) ? (i + 1) / 2 : -(i / 2);
+            glm::dvec3 a, b;
+            const int32_t kj = index(k + j);
+            segment(kj, &a, &b);
+            if (point_segment_distance(centre, a, b) <= reach + radius) {
+              queue.emplace_back(n, kj);
+              break;
+            }
+          }
+        }
+      }
+    }
+  };
+  // Large meshes: the near floods on a second thread while this one does the far ones.
+  Scratch &near_scratch = scratch[0], &far_scratch = scratch[1];  // this thread's, by name
+  if (nf >= 20000 && std::thread::hardware_concurrency() > 1) {
+    std::thread near([&] { floods(near_scratch, false); });
+    floods(far_scratch, true);
+    near.join();
+  } else {
+    floods(near_scratch, false);
+    floods(far_scratch, true);
   }
   out->mark_ms = ms_since(t0);
 }
