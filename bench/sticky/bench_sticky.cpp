@@ -39,6 +39,7 @@ struct Harness {
     log.set_echo(false);
     registry.scan({SB_BENCH_PLUGIN_DIR});
     services.set(SB_SERVICE_SHADOW_QUERY, static_cast<sb::IShadowQuery*>(&query));
+    services.set(SB_SERVICE_SHADOW_QUERY_V2, static_cast<sb::IShadowQuery2*>(&query));
   }
 };
 Harness& harness() {

@@ -258,6 +258,7 @@ Application::Application(Options options) : options_(std::move(options)) {
   // [shadow query] Stateless (everything lives in the frames): one instance serves the
   // modes and the host's own probe-depth lookups.
   services_.set(SB_SERVICE_SHADOW_QUERY, static_cast<sb::IShadowQuery*>(&shadow_query_));
+  services_.set(SB_SERVICE_SHADOW_QUERY_V2, static_cast<sb::IShadowQuery2*>(&shadow_query_));
   // [view centre] Modes move the screen centre for the camera and the hand together.
   services_.set(SB_SERVICE_VIEW_CENTRE, static_cast<sb::IViewCentre*>(&view_centre_));
 }

@@ -88,11 +88,50 @@ int32_t ShadowQueryService::points_within(const SbShadowView* view, const double
     sink.item = i;
     if (items[i].surface && items[i].surface_index)
       total += core::surface_within(*items[i].surface, *items[i].surface_index, qv, p3, radius, &NearestSink::add,
-                                    &sink);
+                                    &sink, f->view_boxes(i));
     else if (items[i].curve && items[i].curve_index)
       total += core::curve_within(*items[i].curve, *items[i].curve_index, qv, p3, radius, &NearestSink::add, &sink);
   }
   *count = total;
+  return SB_OK;
+}
+
+namespace {
+
+// Appends hits in the order found (the outside-depth query is not sorted).
+struct AppendSink {
+  SbClosestPoint* out;
+  uint32_t capacity;
+  uint32_t kept;
+  uint32_t item;
+  static void add(void* ctx, const core::IndexHit& h) {
+    auto* s = static_cast<AppendSink*>(ctx);
+    if (s->kept < s->capacity) s->out[s->kept++] = to_abi(s->item, h);
+  }
+};
+
+}  // namespace
+
+int32_t ShadowQueryService::points_within_outside_depth(const SbShadowView* view, const double* p3, double radius,
+                                                        double w_lo, double w_hi, SbClosestPoint* out,
+                                                        uint32_t capacity, uint32_t* count) noexcept {
+  const core::ShadowFrame* f = core::ShadowFrame::from_abi(view);
+  if (!f || !p3 || !count || !finite3(p3) || !(radius >= 0) || !(w_lo <= w_hi) || (capacity && !out))
+    return SB_ERR_INVALID_ARGUMENT;
+  const core::QueryView qv = query_view(*view);
+  AppendSink sink{out, capacity, 0, 0};
+  const auto& items = f->items();
+  for (uint32_t i = 0; i < items.size() && sink.kept < capacity; ++i) {
+    sink.item = i;
+    const uint32_t left = capacity - sink.kept;
+    if (items[i].surface && items[i].surface_index)
+      core::surface_within_outside_depth(*items[i].surface, *items[i].surface_index, qv, p3, radius, w_lo, w_hi, left,
+                                         &AppendSink::add, &sink, f->view_boxes(i));
+    else if (items[i].curve && items[i].curve_index)
+      core::curve_within_outside_depth(*items[i].curve, *items[i].curve_index, qv, p3, radius, w_lo, w_hi, left,
+                                       &AppendSink::add, &sink);
+  }
+  *count = sink.kept;
   return SB_OK;
 }
 

@@ -89,6 +89,17 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
   abi_.owner = this;
   slot_ = register_view(&abi_.view);
 
+  // The exact shadow boxes of every surface's BVH nodes under this view, so the haptic
+  // thread's searches near the probe visit a few nodes instead of every node whose 4D box
+  // might reach (about 1 ms per 100k triangles here; larger meshes keep the 4D boxes).
+  {
+    const QueryView qv = make_query_view(v.rotation, v.projection == SB_PROJECTION_PERSPECTIVE, v.eye_distance);
+    view_boxes_.resize(items_.size());
+    for (size_t i = 0; i < items_.size(); ++i)
+      if (items_[i].surface && items_[i].surface_index && items_[i].surface->triangles.size() <= kViewBoxesMaxTriangles)
+        view_boxes_[i] = view_node_boxes(*items_[i].surface, *items_[i].surface_index, qv);
+  }
+
   // Crossings of the curve items, once per frame on the publishing (main) thread, so
   // modes read them on the haptic thread for free.
   std::vector<const Curve*> curves;

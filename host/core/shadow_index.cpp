@@ -5,6 +5,7 @@
 #include "shadow_index.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -397,6 +398,43 @@ void project_q(const QueryView& v, const double* p, double* out3, double* w) {
   *w = q[3];
 }
 
+namespace {
+float float_down(double x) { return float(x - std::abs(x) * 0x1p-22 - 1e-37); }  // <= x
+float float_up(double x) { return float(x + std::abs(x) * 0x1p-22 + 1e-37); }    // >= x
+}  // namespace
+
+std::vector<float> view_node_boxes(const Surface& s, const SurfaceIndex& idx, const QueryView& v) {
+  const Bvh4& bvh = idx.bvh;
+  const size_t nv = s.positions.size();
+  std::vector<std::array<double, 4>> q(nv);  // shadow x, y, z and w per vertex
+  for (size_t i = 0; i < nv; ++i) {
+    project_q(v, &s.positions[i].x, q[i].data(), &q[i][3]);
+    // At or behind the 4D eye a perspective shadow has no finite box: keep the 4D bounds.
+    if (v.perspective && !(q[i][3] < v.eye * (1 - 1e-9))) return {};
+    if (!std::isfinite(q[i][0]) || !std::isfinite(q[i][1]) || !std::isfinite(q[i][2])) return {};
+  }
+  const size_t n = bvh.nodes.size();
+  std::vector<float> out(8 * n);
+  // Children come after their parent (left = this + 1, right = first): one backward pass.
+  for (size_t at = n; at-- > 0;) {
+    const BvhNode& node = bvh.nodes[at];
+    float* b = &out[8 * at];
+    if (node.count) {
+      double lo[4] = {HUGE_VAL, HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[4] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+      for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+        const glm::u32vec3& t = s.triangles[bvh.order[k]];
+        for (int c = 0; c < 3; ++c)
+          for (int a = 0; a < 4; ++a) lo[a] = std::min(lo[a], q[t[c]][a]), hi[a] = std::max(hi[a], q[t[c]][a]);
+      }
+      for (int a = 0; a < 4; ++a) b[a] = float_down(lo[a]), b[4 + a] = float_up(hi[a]);
+    } else {
+      const float *l = &out[8 * (at + 1)], *r = &out[8 * size_t(node.first)];
+      for (int a = 0; a < 4; ++a) b[a] = std::min(l[a], r[a]), b[4 + a] = std::max(l[4 + a], r[4 + a]);
+    }
+  }
+  return out;
+}
+
 void closest_on_triangle(const double* p, const double* a, const double* b, const double* c, double* bary) {
   // Ericson's Voronoi-region method: vertex regions, edge regions, then the face.
   double ab[3], ac[3], ap[3];
@@ -660,9 +698,25 @@ inline bool ortho_may_reach_f(const QueryView& v, const float* box, __m128 pf, f
 // Children are tested before they are pushed (same visiting order as testing on pop: the
 // right child is pushed first, the left popped first). Leaf(i, radius2) returns false for
 // a primitive that cannot be within the radius, without computing its closest point.
+// What a within-query leaves out and when it stops: hits whose w lies inside [lo, hi]
+// (and whole subtrees whose w range does), and the search after `limit` hits.
+struct WithinFilter {
+  bool depth = false;
+  double lo = 0, hi = 0;
+  uint32_t limit = UINT32_MAX;
+};
+
+// True when every point of node n's 4D box has its w (row 3 of R: the same before the
+// perspective division) inside [lo, hi].
+inline bool node_w_inside(const QueryView& v, const BvhNode& n, double lo, double hi) {
+  double c = 0, h = 0;
+  for (int k = 0; k < 4; ++k) c += v.r[3][k] * n.centre[k], h += v.abs_r[3][k] * n.half[k];
+  return c - h >= lo && c + h <= hi;
+}
+
 template <bool kPerspective, class Leaf>
 uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, double radius, Leaf&& leaf, HitSink sink,
-                     void* ctx) {
+                     void* ctx, const WithinFilter& filter, const float* view_boxes) {
   const double radius2 = radius * radius;
   const BvhNode* nodes = bvh.nodes.data();
 #if defined(__SSE2__)
@@ -685,7 +739,28 @@ uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, doubl
     return kPerspective ? node_lower_bound2(v, nodes[i], p) <= radius2 : ortho_may_reach(v, nodes[i], p, radius2);
   };
 #endif
-  if (!reach(0)) return 0;
+  // A subtree wholly inside the depth window holds nothing to report.
+  auto visit_4d = [&](uint32_t i) {
+    return reach(i) && !(filter.depth && node_w_inside(v, nodes[i], filter.lo, filter.hi));
+  };
+  // With the frame's exact shadow boxes (view_node_boxes): a point-box distance and the
+  // box's own w range. The boxes are rounded outwards, p's rounding is covered by 1e-6 of
+  // its size.
+  const float pxf[3] = {float(p[0]), float(p[1]), float(p[2])};
+  const float slop = float(1e-6 * (std::abs(p[0]) + std::abs(p[1]) + std::abs(p[2]) + radius) + 1e-30);
+  const float reach2 = (float(radius) + slop) * (float(radius) + slop);
+  auto visit_boxes = [&](uint32_t i) {
+    const float* b = view_boxes + 8 * size_t(i);
+    float d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const float e = std::max(std::max(b[a] - pxf[a], pxf[a] - b[4 + a]), 0.0f);
+      d2 += e * e;
+    }
+    if (d2 > reach2) return false;
+    return !(filter.depth && b[3] >= filter.lo && b[7] <= filter.hi);
+  };
+  auto visit = [&](uint32_t i) { return view_boxes ? visit_boxes(i) : visit_4d(i); };
+  if (filter.limit == 0 || !visit(0)) return 0;
   uint32_t found = 0;
   uint32_t stack[kStack];
   int top = 0;
@@ -697,27 +772,27 @@ uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, doubl
     if (n.count) {
       for (uint32_t i = n.first; i < n.first + n.count; ++i) {
         if (!leaf(bvh.order[i], radius2, &h)) continue;
-        if (h.distance <= radius) {
-          ++found;
-          if (sink) sink(ctx, h);
-        }
+        if (h.distance > radius || (filter.depth && h.w >= filter.lo && h.w <= filter.hi)) continue;
+        ++found;
+        if (sink) sink(ctx, h);
+        if (found >= filter.limit) return found;
       }
       continue;
     }
     if (top + 2 > kStack) continue;
     const uint32_t l = at + 1, r = n.first;
-    if (reach(r)) stack[top++] = r;
-    if (reach(l)) stack[top++] = l;
+    if (visit(r)) stack[top++] = r;
+    if (visit(l)) stack[top++] = l;
   }
   return found;
 }
 
 template <class Leaf>
 uint32_t within_in(const Bvh4& bvh, const QueryView& v, const double* p, double radius, Leaf&& leaf, HitSink sink,
-                   void* ctx) {
+                   void* ctx, const WithinFilter& filter = {}, const float* view_boxes = nullptr) {
   if (bvh.nodes.empty()) return 0;
-  return v.perspective ? within_impl<true>(bvh, v, p, radius, leaf, sink, ctx)
-                       : within_impl<false>(bvh, v, p, radius, leaf, sink, ctx);
+  return v.perspective ? within_impl<true>(bvh, v, p, radius, leaf, sink, ctx, filter, view_boxes)
+                       : within_impl<false>(bvh, v, p, radius, leaf, sink, ctx, filter, view_boxes);
 }
 
 // Squared distance from p to the box of three points: a lower bound of the distance to
@@ -767,10 +842,10 @@ bool curve_closest(const Curve& c, const CurveIndex& idx, const QueryView& v, co
 }
 
 uint32_t surface_within(const Surface& s, const SurfaceIndex& idx, const QueryView& v, const double* p, double radius,
-                        HitSink sink, void* ctx) {
+                        HitSink sink, void* ctx, const float* view_boxes) {
   return within_in(
       idx.bvh, v, p, radius, [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, p, r2, h); },
-      sink, ctx);
+      sink, ctx, WithinFilter{}, view_boxes);
 }
 
 uint32_t curve_within(const Curve& c, const CurveIndex& idx, const QueryView& v, const double* p, double radius,
@@ -782,6 +857,25 @@ uint32_t curve_within(const Curve& c, const CurveIndex& idx, const QueryView& v,
         return true;
       },
       sink, ctx);
+}
+
+uint32_t surface_within_outside_depth(const Surface& s, const SurfaceIndex& idx, const QueryView& v, const double* p,
+                                      double radius, double w_lo, double w_hi, uint32_t limit, HitSink sink, void* ctx,
+                                      const float* view_boxes) {
+  return within_in(
+      idx.bvh, v, p, radius, [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, p, r2, h); },
+      sink, ctx, WithinFilter{true, w_lo, w_hi, limit}, view_boxes);
+}
+
+uint32_t curve_within_outside_depth(const Curve& c, const CurveIndex& idx, const QueryView& v, const double* p,
+                                    double radius, double w_lo, double w_hi, uint32_t limit, HitSink sink, void* ctx) {
+  return within_in(
+      idx.bvh, v, p, radius,
+      [&](uint32_t i, double, IndexHit* h) {
+        *h = segment_hit(c, i, v, p);
+        return true;
+      },
+      sink, ctx, WithinFilter{true, w_lo, w_hi, limit});
 }
 
 }  // namespace sb::core

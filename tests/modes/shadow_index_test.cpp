@@ -91,6 +91,66 @@ TEST(shadow_index, within_finds_every_hit_of_brute_force_on_a_far_offset_surface
   EXPECT_EQ(queries_with_hits, 360u) << "every query point lies on the surface";
 }
 
+// The other-sheet search: exactly the brute-force hits within r whose w is outside the
+// window (the own sheet's subtrees are skipped, never a hit outside it), and with a limit
+// it stops at that many, each a real outside hit. The same with a frame's exact shadow
+// boxes of the nodes (view_node_boxes) in place of the 4D boxes, in both projections.
+TEST(shadow_index, within_outside_depth_equals_brute_force_and_stops_at_its_limit) {
+  auto s = spun_trefoil();
+  const core::SurfaceIndex idx = core::build_surface_index(*s);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  struct Seen {
+    std::vector<core::IndexHit> hits;
+    static void add(void* ctx, const core::IndexHit& h) { static_cast<Seen*>(ctx)->hits.push_back(h); }
+  };
+  size_t outside_total = 0, inside_total = 0;
+  for (int view = 0; view < 8; ++view) {
+    core::View4 v4;
+    v4.rotation = random_rotation(rng);
+    if (view % 2) v4.projection = core::Projection::Perspective, v4.eye_distance = 3.0;
+    const core::QueryView qv = core::make_query_view(v4);
+    const std::vector<float> boxes = core::view_node_boxes(*s, idx, qv);
+    ASSERT_EQ(boxes.size(), 8 * idx.bvh.nodes.size());
+    for (int k = 0; k < 40; ++k) {
+      const double p[3] = {u(rng), u(rng), u(rng)};
+      const core::IndexHit nearest = brute(*s, qv, p);
+      const double r = nearest.distance + 0.15;
+      const double w_lo = nearest.w - 0.05, w_hi = nearest.w + 0.05;  // the nearest point's sheet
+      uint32_t n_brute = 0;
+      for (uint32_t f = 0; f < s->triangles.size(); ++f) {
+        const core::IndexHit h = core::triangle_hit(*s, f, qv, p);
+        if (h.distance > r) continue;
+        const bool inside = h.w >= w_lo && h.w <= w_hi;
+        n_brute += !inside, inside_total += inside;
+      }
+      outside_total += n_brute;
+      Seen all;
+      EXPECT_EQ(core::surface_within_outside_depth(*s, idx, qv, p, r, w_lo, w_hi, UINT32_MAX, &Seen::add, &all),
+                n_brute)
+          << "view " << view << " point " << k;
+      for (const core::IndexHit& h : all.hits) EXPECT_TRUE(h.distance <= r && (h.w < w_lo || h.w > w_hi));
+      Seen two;
+      EXPECT_EQ(core::surface_within_outside_depth(*s, idx, qv, p, r, w_lo, w_hi, 2, &Seen::add, &two),
+                std::min<uint32_t>(n_brute, 2));
+      for (const core::IndexHit& h : two.hits) EXPECT_TRUE(h.distance <= r && (h.w < w_lo || h.w > w_hi));
+      EXPECT_EQ(core::surface_within_outside_depth(*s, idx, qv, p, r, w_lo, w_hi, UINT32_MAX, nullptr, nullptr,
+                                                   boxes.data()),
+                n_brute);
+      uint32_t n_all = 0;
+      for (uint32_t f = 0; f < s->triangles.size(); ++f) n_all += core::triangle_hit(*s, f, qv, p).distance <= r;
+      EXPECT_EQ(core::surface_within(*s, idx, qv, p, r, nullptr, nullptr, boxes.data()), n_all);
+    }
+  }
+  // A perspective eye inside the object: no finite shadow box, the 4D boxes stay in use.
+  core::View4 close;
+  close.projection = core::Projection::Perspective, close.eye_distance = 0.2;
+  EXPECT_TRUE(core::view_node_boxes(*s, idx, core::make_query_view(close)).empty());
+  // The case is not vacuous: both kinds of hit occur.
+  EXPECT_GT(outside_total, 100u);
+  EXPECT_GT(inside_total, 100u);
+}
+
 TEST(shadow_index, adjacency_is_symmetric_and_complete_on_a_closed_torus) {
   core::Geometry g = build("flat_torus", {});
   const core::Surface& s = g.surfaces.at(0);

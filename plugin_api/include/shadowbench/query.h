@@ -8,6 +8,8 @@
 #include "shadow.h"
 
 #define SB_SERVICE_SHADOW_QUERY "sb.shadow_query.v1"  // sb::IShadowQuery
+// Added after ABI 1.0 (null in older hosts: fall back to v1). The same object as v1.
+#define SB_SERVICE_SHADOW_QUERY_V2 "sb.shadow_query.v2"  // sb::IShadowQuery2
 #define SB_NO_NEIGHBOR 0xFFFFFFFFu
 
 extern "C" {
@@ -60,6 +62,22 @@ class IShadowQuery {
 
  protected:
   ~IShadowQuery() = default;
+};
+
+// v1 and one query more; its vtable starts with v1's, so a v2 pointer is a v1 pointer.
+class IShadowQuery2 : public IShadowQuery {
+ public:
+  // [haptic or main] Like points_within, leaving out every triangle / segment whose closest
+  // point has its depth w inside [w_lo, w_hi] (the probe's own sheet, as its depth +- a
+  // gap), and stopping once capacity points are found: *count = how many were written, in
+  // no particular order. The index skips whole regions inside the depth window, so asking
+  // "is another sheet near?" costs about what the answer does, not the own sheet's size.
+  virtual int32_t points_within_outside_depth(const SbShadowView* view, const double* p3, double radius,
+                                              double w_lo, double w_hi, SbClosestPoint* out, uint32_t capacity,
+                                              uint32_t* count) noexcept = 0;
+
+ protected:
+  ~IShadowQuery2() = default;
 };
 
 }  // namespace sb

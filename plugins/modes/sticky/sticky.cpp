@@ -185,6 +185,8 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
 
   int32_t activate() noexcept override {
     query_ = static_cast<sb::IShadowQuery*>(host_->query_service(SB_SERVICE_SHADOW_QUERY));
+    // v2 (a newer host) skips the own sheet inside the index; without it, v1 and a filter.
+    query2_ = static_cast<sb::IShadowQuery2*>(host_->query_service(SB_SERVICE_SHADOW_QUERY_V2));
     if (!query_) return SB_ERR_UNSUPPORTED;
     // Everything the tick touches is a member array: nothing to allocate later.
     in_contact_ = false;
@@ -200,7 +202,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
     max_faces_seen_.store(0, std::memory_order_relaxed);
     return SB_OK;
   }
-  void deactivate() noexcept override { query_ = nullptr; }
+  void deactivate() noexcept override { query_ = nullptr, query2_ = nullptr; }
 
   int32_t get_stats(SbModeStats* out) noexcept override {
     if (!out || out->struct_size < sizeof(SbModeStats)) return SB_ERR_INVALID_ARGUMENT;
@@ -484,14 +486,20 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   void check_other_sheet(const SbShadowView& v, const Hit& h) {
     SbClosestPoint near[kNear];
     uint32_t count = 0;
-    if (query_->points_within(&v, h.pos, params_.value(GAP), near, kNear, &count) != SB_OK) return;
     const double w_gap = params_.value(W_GAP);
+    // Candidates: points within the gap in the shadow. Those within w_gap of our depth are
+    // our own sheet (continuous in w) or a real near-contact in R^4, not an illusory
+    // crossing; v2 leaves them out inside the index, v1's are skipped below.
+    const int32_t rc = query2_ ? query2_->points_within_outside_depth(&v, h.pos, params_.value(GAP), h.w - w_gap,
+                                                                      h.w + w_gap, near, kNear, &count)
+                               : query_->points_within(&v, h.pos, params_.value(GAP), near, kNear, &count);
+    if (rc != SB_OK) return;
     bool found = false;
     double other_w = 0;
     for (uint32_t k = 0; k < std::min(count, kNear); ++k) {
       const SbClosestPoint& c = near[k];
-      if (c.item == item_) {
-        if (std::abs(c.w - h.w) <= w_gap) continue;  // our own sheet (continuous in w)
+      if (std::abs(c.w - h.w) <= w_gap) continue;
+      if (c.item == item_) {  // our sheet where it is steep in w: the faces of our walk
         bool mine = false;
         for (uint32_t j = 0; j < local_n_ && !mine; ++j) mine = local_[j] == c.element;
         if (mine) continue;
@@ -675,6 +683,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   sb::IHost* host_;
   sb::ParamTable params_;
   sb::IShadowQuery* query_ = nullptr;
+  sb::IShadowQuery2* query2_ = nullptr;
   const SbTickInput* in_ = nullptr;
   SbTickOutput* out_ = nullptr;
 
