@@ -108,7 +108,8 @@ template <class BoxFn>
 struct Builder {
   BoxFn& box;  // box(i, &lo, &hi): primitive i's 4D bounds
   const std::vector<uint64_t>& codes;
-  Bvh4& out;
+  const std::vector<uint32_t>& order;  // primitives in code order (leaves index into it)
+  Bvh4& out;                           // its nodes, boxf and depth (order may be elsewhere)
 
   // Builds the node for order[b, e) at out.nodes[at]; returns its box through blo/bhi.
   void build(uint32_t at, uint32_t b, uint32_t e, uint32_t depth, glm::dvec4* blo, glm::dvec4* bhi) {
@@ -117,7 +118,7 @@ struct Builder {
       glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
       for (uint32_t i = b; i < e; ++i) {
         glm::dvec4 pl, ph;
-        box(out.order[i], &pl, &ph);
+        box(order[i], &pl, &ph);
         l = glm::min(l, pl);
         h = glm::max(h, ph);
       }
@@ -125,6 +126,22 @@ struct Builder {
       *blo = l, *bhi = h;
       return;
     }
+    const uint32_t split = split_of(b, e);
+    const uint32_t left = uint32_t(out.nodes.size());
+    out.nodes.emplace_back();
+    glm::dvec4 ll, lh, rl, rh;
+    build(left, b, split, depth + 1, &ll, &lh);
+    const uint32_t right = uint32_t(out.nodes.size());
+    out.nodes.emplace_back();
+    build(right, split, e, depth + 1, &rl, &rh);
+    const glm::dvec4 l = glm::min(ll, rl), h = glm::max(lh, rh);
+    set(at, l, h, right, 0);
+    *blo = l, *bhi = h;
+  }
+
+  // Where order[b, e) splits: at the highest bit in which its first and last codes differ
+  // (the middle when all codes are equal).
+  uint32_t split_of(uint32_t b, uint32_t e) const {
     uint32_t split = b + (e - b) / 2;
     const uint64_t first = codes[b], last = codes[e - 1];
     if (first != last) {
@@ -138,16 +155,7 @@ struct Builder {
       }
       if (l > b && l < e) split = l;
     }
-    const uint32_t left = uint32_t(out.nodes.size());
-    out.nodes.emplace_back();
-    glm::dvec4 ll, lh, rl, rh;
-    build(left, b, split, depth + 1, &ll, &lh);
-    const uint32_t right = uint32_t(out.nodes.size());
-    out.nodes.emplace_back();
-    build(right, split, e, depth + 1, &rl, &rh);
-    const glm::dvec4 l = glm::min(ll, rl), h = glm::max(lh, rh);
-    set(at, l, h, right, 0);
-    *blo = l, *bhi = h;
+    return split;
   }
 
   void set(uint32_t at, const glm::dvec4& l, const glm::dvec4& h, uint32_t first, uint32_t count) {
@@ -175,25 +183,45 @@ struct Builder {
 
 namespace {
 
+// Runs fn(begin, end) over two halves of [0, n) at once (the second on a new thread) when
+// n is large, else over all of it here.
+template <class Fn>
+void two_halves(size_t n, Fn&& fn) {
+  if (n < 100000) {
+    fn(size_t(0), n);
+    return;
+  }
+  std::thread second([&] { fn(n / 2, n); });
+  fn(size_t(0), n / 2);
+  second.join();
+}
+
 template <class BoxFn>
 Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   Bvh4 out;
   if (n == 0) return out;
-  glm::dvec4 blo(std::numeric_limits<double>::infinity()), bhi(-std::numeric_limits<double>::infinity());
-  // Two passes over the boxes (bounds of the centroids, then codes): recomputing a box is
-  // cheaper than writing and reading back an array of them.
-  for (size_t i = 0; i < n; ++i) {
-    glm::dvec4 l, h;
-    box(uint32_t(i), &l, &h);
-    const glm::dvec4 c = 0.5 * (l + h);
-    blo = glm::min(blo, c);
-    bhi = glm::max(bhi, c);
-  }
+  // Two passes over the boxes (bounds of the centroids, then codes), each on two threads
+  // for a large mesh: recomputing a box is cheaper than writing and reading back an array.
+  std::array<std::array<glm::dvec4, 2>, 2> half_bounds;
+  for (auto& hb : half_bounds) hb = {glm::dvec4(HUGE_VAL), glm::dvec4(-HUGE_VAL)};
+  two_halves(n, [&](size_t b, size_t e) {
+    glm::dvec4 lo(HUGE_VAL), hi(-HUGE_VAL);
+    for (size_t i = b; i < e; ++i) {
+      glm::dvec4 l, h;
+      box(uint32_t(i), &l, &h);
+      const glm::dvec4 c = 0.5 * (l + h);
+      lo = glm::min(lo, c);
+      hi = glm::max(hi, c);
+    }
+    half_bounds[b == 0 ? 0 : 1] = {lo, hi};
+  });
+  const glm::dvec4 blo = glm::min(half_bounds[0][0], half_bounds[1][0]);
+  const glm::dvec4 bhi = glm::max(half_bounds[0][1], half_bounds[1][1]);
   std::vector<uint64_t> codes(n);
   out.order.resize(n);
   glm::dvec4 scale;
   for (int k = 0; k < 4; ++k) scale[k] = bhi[k] > blo[k] ? 1023.0 / (bhi[k] - blo[k]) : 0.0;
-  for (size_t i = 0; i < n; ++i) {
+  auto code_of = [&](size_t i) {
     glm::dvec4 l, h;
     box(uint32_t(i), &l, &h);
     const glm::dvec4 c = 0.5 * (l + h);
@@ -202,16 +230,76 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
       const double q = std::clamp((c[k] - blo[k]) * scale[k], 0.0, 1023.0);
       code |= spread4(uint64_t(q)) << (3 - k);
     }
-    codes[i] = code;
-    out.order[i] = uint32_t(i);
+    return code;
+  };
+  if (n <= (size_t(1) << 24)) {
+    // Every mesh the app makes: (code << 24 | primitive) packed in one word, the digit
+    // histograms counted as the codes are made, then four 11-bit passes of 8 bytes each.
+    constexpr int kDigits = 4;  // the 40-bit code in bits 24..63
+    std::vector<uint64_t> a(n), b(n);
+    std::array<std::array<std::array<uint32_t, 2048>, kDigits>, 2> hist{};
+    two_halves(n, [&](size_t lo, size_t hi) {
+      auto& hg = hist[lo == 0 ? 0 : 1];
+      for (size_t i = lo; i < hi; ++i) {
+        const uint64_t x = code_of(i) << 24 | i;
+        a[i] = x;
+        for (int d = 0; d < kDigits; ++d) ++hg[d][(x >> (24 + 11 * d)) & 0x7FF];
+      }
+    });
+    for (int d = 0; d < kDigits; ++d) {
+      uint32_t sum = 0, nonzero = 0;
+      std::array<uint32_t, 2048> start;
+      for (size_t v = 0; v < 2048; ++v) {
+        const uint32_t c = hist[0][d][v] + hist[1][d][v];
+        nonzero += c > 0;
+        start[v] = sum;
+        sum += c;
+      }
+      if (nonzero <= 1) continue;  // a digit equal in every code
+      const int shift = 24 + 11 * d;
+      for (uint64_t x : a) b[start[(x >> shift) & 0x7FF]++] = x;
+      a.swap(b);
+    }
+    for (size_t i = 0; i < n; ++i) codes[i] = a[i] >> 24, out.order[i] = uint32_t(a[i] & 0xFFFFFF);
+  } else {
+    two_halves(n, [&](size_t lo, size_t hi) {
+      for (size_t i = lo; i < hi; ++i) codes[i] = code_of(i), out.order[i] = uint32_t(i);
+    });
+    radix_sort(codes, out.order);
   }
-  radix_sort(codes, out.order);
   out.nodes.reserve(n + 1);
   out.boxf.reset(new float[8 * (2 * n + 1)]);  // a binary tree over n leaves-or-fewer has < 2n nodes
   out.nodes.emplace_back();
-  Builder<BoxFn> b{box, codes, out};
+  Builder<BoxFn> b{box, codes, out.order, out};
   glm::dvec4 l, h;
-  b.build(0, 0, uint32_t(n), 1, &l, &h);
+  if (n < 100000 || n <= kLeafSize) {
+    b.build(0, 0, uint32_t(n), 1, &l, &h);
+    return out;
+  }
+  // A large tree: the root's two subtrees build at once, the right one into its own node
+  // array, appended after the left one (preorder: left child = this + 1, right = first).
+  const uint32_t split = b.split_of(0, uint32_t(n));
+  Bvh4 right_tree;
+  right_tree.nodes.reserve(2 * (n - split) + 1);
+  right_tree.boxf.reset(new float[8 * (2 * (n - split) + 1)]);
+  right_tree.nodes.emplace_back();
+  glm::dvec4 rl, rh;
+  std::thread right_builder([&] {
+    Builder<BoxFn> rb{box, codes, out.order, right_tree};
+    rb.build(0, split, uint32_t(n), 2, &rl, &rh);
+  });
+  out.nodes.emplace_back();
+  glm::dvec4 ll, lh;
+  b.build(1, 0, split, 2, &ll, &lh);
+  right_builder.join();
+  const uint32_t offset = uint32_t(out.nodes.size());
+  for (BvhNode node : right_tree.nodes) {
+    if (!node.count) node.first += offset;  // an internal node's right child; leaves index order
+    out.nodes.push_back(node);
+  }
+  std::memcpy(out.boxf.get() + 8 * size_t(offset), right_tree.boxf.get(), sizeof(float) * 8 * right_tree.nodes.size());
+  out.depth = std::max(out.depth, right_tree.depth);
+  b.set(0, glm::min(ll, rl), glm::max(lh, rh), offset, 0);
   return out;
 }
 

@@ -1,5 +1,6 @@
 // The shadow index answers like brute force under any view (orthographic and perspective),
 // its adjacency is the mesh's, and the query service maps a tick's view to its frame.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -221,6 +222,56 @@ TEST(shadow_query, frame_crossings_are_the_knot_analysis_of_its_curves) {
   ASSERT_EQ(harness().query.crossings(&f.abi(), buf, 8, &n), SB_OK);
   EXPECT_EQ(n, 3u) << f.crossing_error();
   for (uint32_t i = 0; i < std::min(n, 8u); ++i) EXPECT_EQ(buf[i].index, i + 1);
+}
+
+// Meshes of 100k+ triangles build the root's two subtrees on two threads and splice them:
+// the tree must still be a tree over every triangle once, each box holding its children,
+// and answer like brute force.
+TEST(shadow_index, a_large_mesh_built_on_two_threads_is_a_whole_tree_that_answers_like_brute_force) {
+  core::Geometry g = build("flat_torus", {{"resolution_u", "200"}, {"resolution_v", "300"}});
+  const core::Surface& s = g.surfaces.at(0);
+  ASSERT_EQ(s.triangles.size(), 120000u);
+  const core::SurfaceIndex idx = core::build_surface_index(s);
+  const auto& nodes = idx.bvh.nodes;
+  std::vector<int> seen(s.triangles.size(), 0);
+  auto contains = [](const core::BvhNode& outer, const core::BvhNode& inner) {
+    for (int k = 0; k < 4; ++k)
+      if (inner.centre[k] - inner.half[k] < outer.centre[k] - outer.half[k] - 1e-9 ||
+          inner.centre[k] + inner.half[k] > outer.centre[k] + outer.half[k] + 1e-9)
+        return false;
+    return true;
+  };
+  size_t visited = 0, bad_boxes = 0;
+  std::vector<uint32_t> stack{0};
+  while (!stack.empty()) {
+    const uint32_t at = stack.back();
+    stack.pop_back();
+    ASSERT_LT(at, nodes.size());
+    ++visited;
+    const core::BvhNode& n = nodes[at];
+    if (n.count) {
+      for (uint32_t i = n.first; i < n.first + n.count; ++i) ++seen[idx.bvh.order[i]];
+      continue;
+    }
+    bad_boxes += !contains(n, nodes[at + 1]) + !contains(n, nodes[n.first]);
+    stack.push_back(at + 1);
+    stack.push_back(n.first);
+  }
+  EXPECT_EQ(visited, nodes.size()) << "every node reachable exactly once";
+  EXPECT_EQ(bad_boxes, 0u);
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), std::ptrdiff_t(seen.size())) << "every triangle in one leaf";
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  core::View4 v4;
+  v4.rotation = random_rotation(rng);
+  const core::QueryView qv = core::make_query_view(v4);
+  for (int k = 0; k < 4; ++k) {
+    const double p[3] = {u(rng), u(rng), u(rng)};
+    const core::IndexHit b = brute(s, qv, p);
+    core::IndexHit h;
+    ASSERT_TRUE(core::surface_closest(s, idx, qv, p, 1e9, &h));
+    EXPECT_NEAR(h.distance, b.distance, 1e-12) << "point " << k;
+  }
 }
 
 TEST(shadow_index, build_of_a_million_triangles_is_timed) {
