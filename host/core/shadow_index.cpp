@@ -220,7 +220,11 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   std::vector<uint64_t> codes(n);
   out.order.resize(n);
   glm::dvec4 scale;
-  for (int k = 0; k < 4; ++k) scale[k] = bhi[k] > blo[k] ? 1023.0 / (bhi[k] - blo[k]) : 0.0;
+  // One scale for all four axes: the Morton cells are cubes, so the splits at code bits
+  // follow the shape (per-axis scales would cut a long, thin object across too early).
+  double span = 0;
+  for (int k = 0; k < 4; ++k) span = std::max(span, bhi[k] - blo[k]);
+  for (int k = 0; k < 4; ++k) scale[k] = span > 0 ? 1023.0 / span : 0.0;
   auto code_of = [&](size_t i) {
     glm::dvec4 l, h;
     box(uint32_t(i), &l, &h);
