@@ -311,6 +311,29 @@ TEST(sticky, sheet_continuity_on_the_flat_torus_over_10_random_views_uv_error_be
   EXPECT_GT(events, 0u) << "passing through illusory intersections raises crossing events";
 }
 
+// An older host has no sb.shadow_query.v2: the mode falls back to v1's points_within and
+// the same depth filter, and must raise the same crossing events along the same paths.
+TEST(sticky, without_shadow_query_v2_the_other_sheet_check_raises_the_same_crossing_events) {
+  core::Geometry g = build("flat_torus", {});
+  auto s = std::make_shared<const core::Surface>(std::move(g.surfaces.at(0)));
+  auto events_over_views = [&] {
+    std::mt19937 rng(77);
+    size_t events = 0;
+    for (int v = 0; v < 4; ++v) {
+      core::View4 view;
+      view.rotation = random_rotation(rng);
+      events += trace_continuity(s, view, 2 * kPi, 2 * kPi, 2 * kPi / 30, 2 * kPi / 30, 0).crossing_events;
+    }
+    return events;
+  };
+  const size_t with_v2 = events_over_views();
+  harness().services.set(SB_SERVICE_SHADOW_QUERY_V2, nullptr);  // the modes made next see no v2
+  const size_t with_v1 = events_over_views();
+  harness().services.set(SB_SERVICE_SHADOW_QUERY_V2, static_cast<sb::IShadowQuery2*>(&harness().query));
+  EXPECT_GT(with_v1, 0u);
+  EXPECT_EQ(with_v1, with_v2);
+}
+
 TEST(sticky, sheet_continuity_on_the_spun_trefoil_over_10_random_views_uv_error_below_2_cells) {
   core::Geometry g = build("spun_knot", {{"resolution_u", "20"}, {"resolution_v", "70"}});  // 2800 triangles
   auto s = std::make_shared<const core::Surface>(std::move(g.surfaces.at(0)));
