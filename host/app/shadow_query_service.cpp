@@ -88,7 +88,7 @@ int32_t ShadowQueryService::points_within(const SbShadowView* view, const double
     sink.item = i;
     if (items[i].surface && items[i].surface_index)
       total += core::surface_within(*items[i].surface, *items[i].surface_index, qv, p3, radius, &NearestSink::add,
-                                    &sink, f->view_boxes(i));
+                                    &sink, f->view_shadow(i));
     else if (items[i].curve && items[i].curve_index)
       total += core::curve_within(*items[i].curve, *items[i].curve_index, qv, p3, radius, &NearestSink::add, &sink);
   }
@@ -126,7 +126,7 @@ int32_t ShadowQueryService::points_within_outside_depth(const SbShadowView* view
     const uint32_t left = capacity - sink.kept;
     if (items[i].surface && items[i].surface_index)
       core::surface_within_outside_depth(*items[i].surface, *items[i].surface_index, qv, p3, radius, w_lo, w_hi, left,
-                                         &AppendSink::add, &sink, f->view_boxes(i));
+                                         &AppendSink::add, &sink, f->view_shadow(i));
     else if (items[i].curve && items[i].curve_index)
       core::curve_within_outside_depth(*items[i].curve, *items[i].curve_index, qv, p3, radius, w_lo, w_hi, left,
                                        &AppendSink::add, &sink);

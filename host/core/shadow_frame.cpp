@@ -94,10 +94,10 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
   // might reach (about 1 ms per 100k triangles here; larger meshes keep the 4D boxes).
   {
     const QueryView qv = make_query_view(v.rotation, v.projection == SB_PROJECTION_PERSPECTIVE, v.eye_distance);
-    view_boxes_.resize(items_.size());
+    view_shadows_.resize(items_.size());
     for (size_t i = 0; i < items_.size(); ++i)
       if (items_[i].surface && items_[i].surface_index && items_[i].surface->triangles.size() <= kViewBoxesMaxTriangles)
-        view_boxes_[i] = view_node_boxes(*items_[i].surface, *items_[i].surface_index, qv);
+        view_shadows_[i] = core::view_shadow(*items_[i].surface, *items_[i].surface_index, qv);
   }
 
   // Crossings of the curve items, once per frame on the publishing (main) thread, so

@@ -66,10 +66,10 @@ class ShadowFrame {
   // analysis failed (crossing_error() says why).
   const std::vector<FrameCrossing>& crossings() const { return crossings_; }
   const std::string& crossing_error() const { return crossing_error_; }
-  // view_node_boxes of surface item i under this frame's view (computed at construction
-  // for surfaces of up to kViewBoxesMaxTriangles), or null: then queries use the 4D boxes.
-  const float* view_boxes(size_t i) const {
-    return i < view_boxes_.size() && !view_boxes_[i].empty() ? view_boxes_[i].data() : nullptr;
+  // view_shadow of surface item i under this frame's view (computed at construction for
+  // surfaces of up to kViewBoxesMaxTriangles), or null: then queries use the 4D boxes.
+  const ViewShadow* view_shadow(size_t i) const {
+    return i < view_shadows_.size() && !view_shadows_[i].empty() ? &view_shadows_[i] : nullptr;
   }
   static constexpr size_t kViewBoxesMaxTriangles = 200000;
 
@@ -79,7 +79,7 @@ class ShadowFrame {
   std::vector<ShadowItemData> items_;
   std::vector<SbShadowItem> abi_items_;
   ShadowFrameAbi abi_{};
-  std::vector<std::vector<float>> view_boxes_;  // per item
+  std::vector<ViewShadow> view_shadows_;  // per item
   std::vector<FrameCrossing> crossings_;
   std::string crossing_error_;
   int slot_ = -1;  // in the live-view table from_abi searches

@@ -495,32 +495,37 @@ float float_down(double x) { return float(x - std::abs(x) * 0x1p-22 - 1e-37); } 
 float float_up(double x) { return float(x + std::abs(x) * 0x1p-22 + 1e-37); }    // >= x
 }  // namespace
 
-std::vector<float> view_node_boxes(const Surface& s, const SurfaceIndex& idx, const QueryView& v) {
+ViewShadow view_shadow(const Surface& s, const SurfaceIndex& idx, const QueryView& v) {
   const Bvh4& bvh = idx.bvh;
   const size_t nv = s.positions.size();
-  std::vector<std::array<double, 4>> q(nv);  // shadow x, y, z and w per vertex
+  ViewShadow out;
+  std::vector<double>& q = out.vertices;  // shadow x, y, z and w per vertex
+  q.resize(4 * nv);
   for (size_t i = 0; i < nv; ++i) {
-    project_q(v, &s.positions[i].x, q[i].data(), &q[i][3]);
+    double* qi = &q[4 * i];
+    project_q(v, &s.positions[i].x, qi, &qi[3]);
     // At or behind the 4D eye a perspective shadow has no finite box: keep the 4D bounds.
-    if (v.perspective && !(q[i][3] < v.eye * (1 - 1e-9))) return {};
-    if (!std::isfinite(q[i][0]) || !std::isfinite(q[i][1]) || !std::isfinite(q[i][2])) return {};
+    if ((v.perspective && !(qi[3] < v.eye * (1 - 1e-9))) || !std::isfinite(qi[0]) || !std::isfinite(qi[1]) ||
+        !std::isfinite(qi[2]))
+      return {};
   }
   const size_t n = bvh.nodes.size();
-  std::vector<float> out(8 * n);
+  std::vector<float>& boxes = out.node_boxes;
+  boxes.resize(8 * n);
   // Children come after their parent (left = this + 1, right = first): one backward pass.
   for (size_t at = n; at-- > 0;) {
     const BvhNode& node = bvh.nodes[at];
-    float* b = &out[8 * at];
+    float* b = &boxes[8 * at];
     if (node.count) {
       double lo[4] = {HUGE_VAL, HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[4] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
       for (uint32_t k = node.first; k < node.first + node.count; ++k) {
         const glm::u32vec3& t = s.triangles[bvh.order[k]];
         for (int c = 0; c < 3; ++c)
-          for (int a = 0; a < 4; ++a) lo[a] = std::min(lo[a], q[t[c]][a]), hi[a] = std::max(hi[a], q[t[c]][a]);
+          for (int a = 0; a < 4; ++a) lo[a] = std::min(lo[a], q[4 * t[c] + a]), hi[a] = std::max(hi[a], q[4 * t[c] + a]);
       }
       for (int a = 0; a < 4; ++a) b[a] = float_down(lo[a]), b[4 + a] = float_up(hi[a]);
     } else {
-      const float *l = &out[8 * (at + 1)], *r = &out[8 * size_t(node.first)];
+      const float *l = &boxes[8 * (at + 1)], *r = &boxes[8 * size_t(node.first)];
       for (int a = 0; a < 4; ++a) b[a] = std::min(l[a], r[a]), b[4 + a] = std::max(l[4 + a], r[4 + a]);
     }
   }
@@ -809,6 +814,7 @@ inline bool node_w_inside(const QueryView& v, const BvhNode& n, double lo, doubl
 template <bool kPerspective, class Leaf>
 uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, double radius, Leaf&& leaf, HitSink sink,
                      void* ctx, const WithinFilter& filter, const float* view_boxes) {
+  // view_boxes: the frame's ViewShadow::node_boxes, or null.
   const double radius2 = radius * radius;
   const BvhNode* nodes = bvh.nodes.data();
 #if defined(__SSE2__)
@@ -835,7 +841,7 @@ uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, doubl
   auto visit_4d = [&](uint32_t i) {
     return reach(i) && !(filter.depth && node_w_inside(v, nodes[i], filter.lo, filter.hi));
   };
-  // With the frame's exact shadow boxes (view_node_boxes): a point-box distance and the
+  // With the frame's exact shadow boxes (view_shadow): a point-box distance and the
   // box's own w range. The boxes are rounded outwards, p's rounding is covered by 1e-6 of
   // its size.
   const float pxf[3] = {float(p[0]), float(p[1]), float(p[2])};
@@ -881,7 +887,8 @@ uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, doubl
 
 template <class Leaf>
 uint32_t within_in(const Bvh4& bvh, const QueryView& v, const double* p, double radius, Leaf&& leaf, HitSink sink,
-                   void* ctx, const WithinFilter& filter = {}, const float* view_boxes = nullptr) {
+                   void* ctx, const WithinFilter& filter = {}, const ViewShadow* shadow = nullptr) {
+  const float* view_boxes = shadow ? shadow->node_boxes.data() : nullptr;
   if (bvh.nodes.empty()) return 0;
   return v.perspective ? within_impl<true>(bvh, v, p, radius, leaf, sink, ctx, filter, view_boxes)
                        : within_impl<false>(bvh, v, p, radius, leaf, sink, ctx, filter, view_boxes);
@@ -901,12 +908,23 @@ inline bool box3_may_reach(const double (*q)[3], int count, const double* p, dou
   return d2 <= radius2 * (1 + 1e-9) + 1e-300;
 }
 
-// triangle_hit with an early out; the same result whenever it returns true.
-bool triangle_hit_within(const Surface& s, uint32_t f, const QueryView& v, const double* p, double radius2,
-                         IndexHit* out) {
+// triangle_hit with early outs; the same result whenever it returns true. projected: the
+// view's vertices (ViewShadow::vertices) or null to project here; w_window: when set, a
+// triangle whose three vertices' w lie inside it (so every point of it does) is skipped.
+bool triangle_hit_within(const Surface& s, uint32_t f, const QueryView& v, const double* projected, const double* p,
+                         double radius2, const double* w_window, IndexHit* out) {
   const glm::u32vec3& tri = s.triangles[f];
   double q[3][3], w[3];
-  for (int k = 0; k < 3; ++k) project_q(v, &s.positions[tri[k]].x, q[k], &w[k]);
+  for (int k = 0; k < 3; ++k) {
+    if (projected) {
+      const double* c = projected + 4 * size_t(tri[k]);
+      q[k][0] = c[0], q[k][1] = c[1], q[k][2] = c[2], w[k] = c[3];
+    } else {
+      project_q(v, &s.positions[tri[k]].x, q[k], &w[k]);
+    }
+  }
+  if (w_window && std::min({w[0], w[1], w[2]}) >= w_window[0] && std::max({w[0], w[1], w[2]}) <= w_window[1])
+    return false;
   if (!box3_may_reach(q, 3, p, radius2)) return false;
   IndexHit& h = *out;
   h.element = f;
@@ -934,10 +952,12 @@ bool curve_closest(const Curve& c, const CurveIndex& idx, const QueryView& v, co
 }
 
 uint32_t surface_within(const Surface& s, const SurfaceIndex& idx, const QueryView& v, const double* p, double radius,
-                        HitSink sink, void* ctx, const float* view_boxes) {
+                        HitSink sink, void* ctx, const ViewShadow* shadow) {
+  const double* q = shadow ? shadow->vertices.data() : nullptr;
   return within_in(
-      idx.bvh, v, p, radius, [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, p, r2, h); },
-      sink, ctx, WithinFilter{}, view_boxes);
+      idx.bvh, v, p, radius,
+      [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, q, p, r2, nullptr, h); }, sink, ctx,
+      WithinFilter{}, shadow);
 }
 
 uint32_t curve_within(const Curve& c, const CurveIndex& idx, const QueryView& v, const double* p, double radius,
@@ -953,10 +973,13 @@ uint32_t curve_within(const Curve& c, const CurveIndex& idx, const QueryView& v,
 
 uint32_t surface_within_outside_depth(const Surface& s, const SurfaceIndex& idx, const QueryView& v, const double* p,
                                       double radius, double w_lo, double w_hi, uint32_t limit, HitSink sink, void* ctx,
-                                      const float* view_boxes) {
+                                      const ViewShadow* shadow) {
+  const double* q = shadow ? shadow->vertices.data() : nullptr;
+  const double window[2] = {w_lo, w_hi};
   return within_in(
-      idx.bvh, v, p, radius, [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, p, r2, h); },
-      sink, ctx, WithinFilter{true, w_lo, w_hi, limit}, view_boxes);
+      idx.bvh, v, p, radius,
+      [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, q, p, r2, window, h); }, sink,
+      ctx, WithinFilter{true, w_lo, w_hi, limit}, shadow);
 }
 
 uint32_t curve_within_outside_depth(const Curve& c, const CurveIndex& idx, const QueryView& v, const double* p,

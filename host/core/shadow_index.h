@@ -88,11 +88,18 @@ QueryView make_query_view(const View4& view);
 // Shadow position and w of p under the view.
 void project_q(const QueryView& v, const double* p4, double* out3, double* w);
 
-// Per BVH node of idx, the exact box of its triangles' shadow under v: x, y, z, w lows,
-// then highs (8 floats a node, rounded outwards). Much tighter than the 4D boxes mapped
-// into the shadow, which bound every view at once; O(vertices + nodes), so a frame computes
-// it once for its view. Empty when some vertex is at or behind a perspective eye.
-std::vector<float> view_node_boxes(const Surface& s, const SurfaceIndex& idx, const QueryView& v);
+// A surface's shadow under one view, for the queries: the projected vertices (x, y, z, w
+// each, exactly project_q's) and per BVH node of idx the exact box of its triangles'
+// shadow: x, y, z, w lows, then highs (8 floats a node, rounded outwards). Much tighter
+// than the 4D boxes mapped into the shadow, which bound every view at once; O(vertices +
+// nodes), so a frame computes it once for its view. Empty when some vertex is at or
+// behind a perspective eye (or not finite).
+struct ViewShadow {
+  std::vector<double> vertices;  // 4 per vertex
+  std::vector<float> node_boxes;  // 8 per node
+  bool empty() const { return node_boxes.empty(); }
+};
+ViewShadow view_shadow(const Surface& s, const SurfaceIndex& idx, const QueryView& v);
 
 // The closest point of triangle (a, b, c) to p in 3D (region method, Ericson 5.1.5 /
 // thesis 5.5-5.6): barycentrics out (sum 1).
@@ -120,9 +127,10 @@ bool curve_closest(const Curve& c, const CurveIndex& idx, const QueryView& v, co
 // Every element within radius: calls keep(hit) for each (keep is a plain callback so
 // nothing allocates). Returns how many were found.
 using HitSink = void (*)(void* ctx, const IndexHit& hit);
-// view_boxes: view_node_boxes(s, idx, v) for this very view, or null (the 4D boxes).
+// shadow: view_shadow(s, idx, v) for this very view, or null (the 4D boxes, projecting
+// as it goes). The answer is the same either way.
 uint32_t surface_within(const Surface& s, const SurfaceIndex& idx, const QueryView& v, const double* p, double radius,
-                        HitSink sink, void* ctx, const float* view_boxes = nullptr);
+                        HitSink sink, void* ctx, const ViewShadow* shadow = nullptr);
 uint32_t curve_within(const Curve& c, const CurveIndex& idx, const QueryView& v, const double* p, double radius,
                       HitSink sink, void* ctx);
 // The same, leaving out every element whose hit has its w inside [w_lo, w_hi] (the sheet
@@ -131,7 +139,7 @@ uint32_t curve_within(const Curve& c, const CurveIndex& idx, const QueryView& v,
 // search for another sheet costs about what finding it does, not the own sheet's size.
 uint32_t surface_within_outside_depth(const Surface& s, const SurfaceIndex& idx, const QueryView& v, const double* p,
                                       double radius, double w_lo, double w_hi, uint32_t limit, HitSink sink, void* ctx,
-                                      const float* view_boxes = nullptr);
+                                      const ViewShadow* shadow = nullptr);
 uint32_t curve_within_outside_depth(const Curve& c, const CurveIndex& idx, const QueryView& v, const double* p,
                                     double radius, double w_lo, double w_hi, uint32_t limit, HitSink sink, void* ctx);
 

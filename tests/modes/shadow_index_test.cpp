@@ -95,7 +95,7 @@ TEST(shadow_index, within_finds_every_hit_of_brute_force_on_a_far_offset_surface
 // The other-sheet search: exactly the brute-force hits within r whose w is outside the
 // window (the own sheet's subtrees are skipped, never a hit outside it), and with a limit
 // it stops at that many, each a real outside hit. The same with a frame's exact shadow
-// boxes of the nodes (view_node_boxes) in place of the 4D boxes, in both projections.
+// boxes of the nodes (view_shadow) in place of the 4D boxes, in both projections.
 TEST(shadow_index, within_outside_depth_equals_brute_force_and_stops_at_its_limit) {
   auto s = spun_trefoil();
   const core::SurfaceIndex idx = core::build_surface_index(*s);
@@ -111,8 +111,8 @@ TEST(shadow_index, within_outside_depth_equals_brute_force_and_stops_at_its_limi
     v4.rotation = random_rotation(rng);
     if (view % 2) v4.projection = core::Projection::Perspective, v4.eye_distance = 3.0;
     const core::QueryView qv = core::make_query_view(v4);
-    const std::vector<float> boxes = core::view_node_boxes(*s, idx, qv);
-    ASSERT_EQ(boxes.size(), 8 * idx.bvh.nodes.size());
+    const core::ViewShadow vs = core::view_shadow(*s, idx, qv);
+    ASSERT_EQ(vs.node_boxes.size(), 8 * idx.bvh.nodes.size());
     for (int k = 0; k < 40; ++k) {
       const double p[3] = {u(rng), u(rng), u(rng)};
       const core::IndexHit nearest = brute(*s, qv, p);
@@ -136,17 +136,17 @@ TEST(shadow_index, within_outside_depth_equals_brute_force_and_stops_at_its_limi
                 std::min<uint32_t>(n_brute, 2));
       for (const core::IndexHit& h : two.hits) EXPECT_TRUE(h.distance <= r && (h.w < w_lo || h.w > w_hi));
       EXPECT_EQ(core::surface_within_outside_depth(*s, idx, qv, p, r, w_lo, w_hi, UINT32_MAX, nullptr, nullptr,
-                                                   boxes.data()),
+                                                   &vs),
                 n_brute);
       uint32_t n_all = 0;
       for (uint32_t f = 0; f < s->triangles.size(); ++f) n_all += core::triangle_hit(*s, f, qv, p).distance <= r;
-      EXPECT_EQ(core::surface_within(*s, idx, qv, p, r, nullptr, nullptr, boxes.data()), n_all);
+      EXPECT_EQ(core::surface_within(*s, idx, qv, p, r, nullptr, nullptr, &vs), n_all);
     }
   }
   // A perspective eye inside the object: no finite shadow box, the 4D boxes stay in use.
   core::View4 close;
   close.projection = core::Projection::Perspective, close.eye_distance = 0.2;
-  EXPECT_TRUE(core::view_node_boxes(*s, idx, core::make_query_view(close)).empty());
+  EXPECT_TRUE(core::view_shadow(*s, idx, core::make_query_view(close)).empty());
   // The case is not vacuous: both kinds of hit occur.
   EXPECT_GT(outside_total, 100u);
   EXPECT_GT(inside_total, 100u);
