@@ -152,4 +152,20 @@ struct Rig {
   }
 };
 
+// An in-process mode around a function, for behaviours no fixture has.
+class FnMode final : public IMode {
+ public:
+  explicit FnMode(std::function<int32_t(const SbTickInput*, SbTickOutput*)> fn) : fn_(std::move(fn)) {}
+  void destroy() noexcept override {}
+  void* query_interface(const char*) noexcept override { return nullptr; }
+  IParameters* parameters() noexcept override { return nullptr; }
+  int32_t activate() noexcept override { return SB_OK; }
+  void deactivate() noexcept override {}
+  int32_t tick(const SbTickInput* in, SbTickOutput* out) noexcept override { return fn_(in, out); }
+  int32_t frame(const SbFrameInput*) noexcept override { return SB_OK; }
+
+ private:
+  std::function<int32_t(const SbTickInput*, SbTickOutput*)> fn_;
+};
+
 }  // namespace sb::test

@@ -20,22 +20,6 @@ using haptics::ServoConfig;
 constexpr double MAX_N = 3.3;  // the simulated device's declared maximum
 constexpr double EPS = 1e-12;
 
-// An in-process mode around a function, for behaviours no fixture has.
-class FnMode final : public IMode {
- public:
-  explicit FnMode(std::function<int32_t(const SbTickInput*, SbTickOutput*)> fn) : fn_(std::move(fn)) {}
-  void destroy() noexcept override {}
-  void* query_interface(const char*) noexcept override { return nullptr; }
-  IParameters* parameters() noexcept override { return nullptr; }
-  int32_t activate() noexcept override { return SB_OK; }
-  void deactivate() noexcept override {}
-  int32_t tick(const SbTickInput* in, SbTickOutput* out) noexcept override { return fn_(in, out); }
-  int32_t frame(const SbFrameInput*) noexcept override { return SB_OK; }
-
- private:
-  std::function<int32_t(const SbTickInput*, SbTickOutput*)> fn_;
-};
-
 std::vector<std::string> custom_events(haptics::ServoLoop& loop) {
   std::vector<std::string> names;
   loop.drain_events([&](const SbEvent& e) {

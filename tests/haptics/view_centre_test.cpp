@@ -17,22 +17,6 @@ using namespace sb;
 using namespace sb::test;
 using haptics::RunKind;
 
-// An in-process mode around a function.
-class FnMode final : public IMode {
- public:
-  explicit FnMode(std::function<int32_t(const SbTickInput*, SbTickOutput*)> fn) : fn_(std::move(fn)) {}
-  void destroy() noexcept override {}
-  void* query_interface(const char*) noexcept override { return nullptr; }
-  IParameters* parameters() noexcept override { return nullptr; }
-  int32_t activate() noexcept override { return SB_OK; }
-  void deactivate() noexcept override {}
-  int32_t tick(const SbTickInput* in, SbTickOutput* out) noexcept override { return fn_(in, out); }
-  int32_t frame(const SbFrameInput*) noexcept override { return SB_OK; }
-
- private:
-  std::function<int32_t(const SbTickInput*, SbTickOutput*)> fn_;
-};
-
 // A still hand at device (0.03, -0.02, 0) m; calibration 10 su/m, shadow x = -device y.
 Rig still_rig() {
   return Rig(Rig::quiet_config(), [](IParameters* p) {
