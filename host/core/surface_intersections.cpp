@@ -229,9 +229,9 @@ void radix_sort_key16(std::vector<uint64_t>& a, std::vector<uint64_t>& tmp) {
   }
 }
 
-constexpr double MAX_CELLS = 1000;
+constexpr double MAX_CELLS = 1000;  // per axis; cell indices fit in 16 bits
 // Runs of cells handed to the threads: enough that a slow run does not leave one idle.
-constexpr unsigned CHUNKS_PER_THREAD = 32;  // per axis; cell indices fit in 16 bits
+constexpr unsigned CHUNKS_PER_THREAD = 32;
 
 // Memory the broad phase reuses from call to call on the same thread, so a view change
 // does not map and fault in fresh pages (it holds about 40 bytes per item of the largest
@@ -303,8 +303,9 @@ std::array<float, 2 * D> float_box(const std::array<double, D>& lo, const std::a
   return b;
 }
 
-// The sweep's inner loop tests W pairs at once in GCC vector types: W = 8 where the CPU
-// has AVX2 (chosen at run time), else W = 4 (SSE2, every x86-64). PAD >= the largest W.
+// The sweep's inner loop tests W pairs at once in GCC vector types: W = 8 where an x86-64
+// CPU has AVX2 (chosen at run time), else W = 4 (SSE2 on every x86-64, NEON or plain code
+// elsewhere). PAD >= the largest W.
 constexpr size_t PAD = 8;
 template <size_t W>
 struct Lanes {
@@ -335,10 +336,9 @@ struct CellItems {
 
 // The sweep over one cell: every box meets the boxes whose low x key is at most its high
 // one (the boxes that start before it ends), W lanes at a time; a lane passes the box test
-// on every axis, the owner cell (the masks
-// together have every bit) and the shared-vertex test (adjacent is connectivity, not an
-// intersection). Most lanes fail one or another, unpredictably, so the test is
-// branch-free; the rare hits go to pair(chunk, i, j), i < j.
+// on every axis, the owner cell (the masks together have every bit) and the shared-vertex
+// test (adjacent is connectivity, not an intersection). Most lanes fail one or another,
+// unpredictably, so the test is branch-free; the rare hits go to pair(chunk, i, j), i < j.
 template <int D, size_t W, class Pair>
 [[gnu::always_inline]] inline void sweep_cell_lanes(const CellItems<D>& c, size_t chunk, Pair& pair) {
   using F = typename Lanes<W>::Float;
@@ -372,19 +372,24 @@ template <int D, size_t W, class Pair>
 
 #pragma GCC diagnostic pop
 
+#if defined(__x86_64__)
 template <int D, class Pair>
 [[gnu::target("avx2")]] void sweep_cell_avx2(const CellItems<D>& c, size_t chunk, Pair& pair) {
   sweep_cell_lanes<D, 8>(c, chunk, pair);
 }
+#endif
 template <int D, class Pair>
-void sweep_cell_sse2(const CellItems<D>& c, size_t chunk, Pair& pair) {
+void sweep_cell_4(const CellItems<D>& c, size_t chunk, Pair& pair) {
   sweep_cell_lanes<D, 4>(c, chunk, pair);
 }
 template <int D, class Pair>
-void sweep_cell(const CellItems<D>& c, size_t chunk, Pair& pair) {
+void sweep_cell(const CellItems<D>& c, size_t chunk, Pair& pair, bool wide) {
+#if defined(__x86_64__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) sweep_cell_avx2<D>(c, chunk, pair);
-  else sweep_cell_sse2<D>(c, chunk, pair);
+  if (avx2 && wide) return sweep_cell_avx2<D>(c, chunk, pair);
+#endif
+  (void)wide;
+  sweep_cell_4<D>(c, chunk, pair);
 }
 
 // Calls pair(chunk, i, j) (i < j) once for every two items whose closed D-dimensional
@@ -397,7 +402,7 @@ void sweep_cell(const CellItems<D>& c, size_t chunk, Pair& pair) {
 // per-chunk state. Returns the number of chunks used.
 template <int D, class Pair>
 size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, const std::vector<glm::u32vec3>& verts,
-                         unsigned threads, Pair&& pair) {
+                         unsigned threads, bool wide_lanes, Pair&& pair) {
   const size_t n = boxes.size();
   if (n < 2) return 0;
   static thread_local GridScratch<D> tls;
@@ -643,7 +648,7 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
         ci.id[p] = it;
         for (int x = 0; x < 3; ++x) ci.v[x][p] = int32_t(verts[it][x]);
       }
-      sweep_cell<D>(ci, chunk, pair);
+      sweep_cell<D>(ci, chunk, pair, wide_lanes);
     }
   };
   if (used == 1) {
@@ -726,7 +731,7 @@ EmbeddingCheck check_parts(const std::vector<const Surface*>& parts, const Embed
     std::nth_element(out.pairs.begin(), out.pairs.begin() + ptrdiff_t(options.max_reported), out.pairs.end(), before);
     out.pairs.resize(options.max_reported);
   };
-  overlapping_boxes<4>(boxes, verts, 1, [&](size_t, uint32_t i, uint32_t j) {
+  overlapping_boxes<4>(boxes, verts, 1, true, [&](size_t, uint32_t i, uint32_t j) {
     const FlatTriangle &A = tris[i], &B = tris[j];
     ++out.candidate_pairs;
     const double d2 = triangle_dist2(pos[A.v.x], pos[A.v.y], pos[A.v.z], pos[B.v.x], pos[B.v.y], pos[B.v.z], tol * tol);
@@ -1079,10 +1084,11 @@ std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4
   });
   sc.chunk_segs.resize(std::max<size_t>(sc.chunk_segs.size(), threads == 1 ? 1 : threads * CHUNKS_PER_THREAD));
   for (auto& c : sc.chunk_segs) c.clear();
-  const size_t chunks = overlapping_boxes<3>(sc.boxes, tris, threads, [&](size_t chunk, uint32_t i, uint32_t j) {
+  auto pair_test = [&](size_t chunk, uint32_t i, uint32_t j) {
     Segment seg;
     if (triangle_segment(sh, tris, i, j, &seg)) sc.chunk_segs[chunk].push_back(seg);
-  });
+  };
+  const size_t chunks = overlapping_boxes<3>(sc.boxes, tris, threads, options.wide_lanes, pair_test);
   std::vector<Segment> segs;
   for (size_t c = 0; c < chunks; ++c) segs.insert(segs.end(), sc.chunk_segs[c].begin(), sc.chunk_segs[c].end());
   // A canonical order (a pair of faces gives at most one segment), so the curves, their

@@ -95,6 +95,9 @@ struct ShadowOptions {
   // Threads for the projection, the grid and the pair tests; 0: the hardware's (at most
   // 8). Meshes under 2000 triangles always use one. The result does not depend on it.
   unsigned threads = 0;
+  // 8-lane (AVX2) box tests where the CPU has them; false: the 4-lane code that CPUs
+  // without AVX2 run (for tests). The result does not depend on it.
+  bool wide_lanes = true;
 };
 
 // The curves of the shadow of s under view. Coplanar and degenerate (zero-area in the

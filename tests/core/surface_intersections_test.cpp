@@ -743,6 +743,22 @@ TEST(shadow_self_intersections, result_does_not_depend_on_the_thread_count) {
   }
 }
 
+TEST(shadow_self_intersections, result_does_not_depend_on_the_lane_width) {
+  // The 4-lane box tests (CPUs without AVX2) find exactly what the 8-lane ones do.
+  const Surface s = wobbly_clifford(60, 0.01);
+  for (const View4& v : test_views()) {
+    ShadowOptions narrow;
+    narrow.wide_lanes = false;
+    const auto a = shadow_self_intersections(s, v), b = shadow_self_intersections(s, v, narrow);
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].points, b[i].points);
+      EXPECT_EQ(a[i].near_face, b[i].near_face);
+      EXPECT_EQ(a[i].far_face, b[i].far_face);
+    }
+  }
+}
+
 TEST(shadow_self_intersections, skipped_bad_triangles_keep_the_surface_face_numbers) {
   // A triangle naming a missing vertex is skipped; the faces after it keep their indices.
   Surface s = clifford(40);
