@@ -91,7 +91,8 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
 
   // The exact shadow boxes of every surface's BVH nodes under this view, so the haptic
   // thread's searches near the probe visit a few nodes instead of every node whose 4D box
-  // might reach (about 1 ms per 100k triangles here; larger meshes keep the 4D boxes).
+  // might reach (1.4 ms at 100k triangles here, 3.9 ms at 200k: larger meshes keep the
+  // 4D boxes, whose depth pruning already serves them).
   {
     const QueryView qv = make_query_view(v.rotation, v.projection == SB_PROJECTION_PERSPECTIVE, v.eye_distance);
     view_shadows_.resize(items_.size());

@@ -71,7 +71,7 @@ class ShadowFrame {
   const ViewShadow* view_shadow(size_t i) const {
     return i < view_shadows_.size() && !view_shadows_[i].empty() ? &view_shadows_[i] : nullptr;
   }
-  static constexpr size_t kViewBoxesMaxTriangles = 200000;
+  static constexpr size_t kViewBoxesMaxTriangles = 120000;  // 1.4 ms a publish at 100k here
 
  private:
   uint64_t generation_;
