@@ -68,8 +68,8 @@ TEST(contact_e2e, ticks_at_contact_and_release_and_a_pull_tone_rising_with_force
 
   // Ticks: short, on time, the release one lower.
   const Burst &tick_on = bursts[0], &tone = bursts[1], &tick_off = bursts[2];
-  EXPECT_NEAR(tick_on.start_s, sent_contact, 0.08);
-  EXPECT_NEAR(tick_off.start_s, sent_release, 0.08);
+  EXPECT_NEAR(tick_on.start_s, sent_contact, kWavClockSlack_s);
+  EXPECT_NEAR(tick_off.start_s, sent_release, kWavClockSlack_s);
   EXPECT_LE(tick_on.end_s - tick_on.start_s, 0.08) << "a tick, not a tone";
   EXPECT_LE(tick_off.end_s - tick_off.start_s, 0.08) << "a tick, not a tone";
   const double f_on = sb::audio::test::dominant_hz(slice(mono, rate, tick_on.start_s, tick_on.end_s), rate);
@@ -79,8 +79,8 @@ TEST(contact_e2e, ticks_at_contact_and_release_and_a_pull_tone_rising_with_force
   EXPECT_LT(f_off, 0.85 * f_on) << "the release tick should sound lower";
 
   // The tone: silent while resting in contact, sounding while pulled, off when released.
-  EXPECT_NEAR(tone.start_s, sent_pull, 0.08);
-  EXPECT_NEAR(tone.end_s, sent_off, 0.08);
+  EXPECT_NEAR(tone.start_s, sent_pull, kWavClockSlack_s);
+  EXPECT_NEAR(tone.end_s, sent_off, kWavClockSlack_s);
   const size_t w = 4096;  // ~85 ms at 48 kHz: the force moves < 0.2 N within it
   double previous = 0;
   for (double frac : {0.1, 0.3, 0.5, 0.7, 0.9}) {

@@ -68,7 +68,7 @@ TEST(crossing_words_e2e, trefoil_traversal_gives_a_word_burst_at_each_crossing_a
     std::printf("event %d (%s) sent at %.3f s: onset %.3f s (%+.0f ms), %.3f s long, centroid %.0f Hz\n", i,
                 is_over ? "over" : "under", sent_s[size_t(i)], b.start_s, 1000 * (b.start_s - sent_s[size_t(i)]),
                 b.end_s - b.start_s, c);
-    EXPECT_NEAR(b.start_s, sent_s[size_t(i)], 0.08) << "event " << i;
+    EXPECT_NEAR(b.start_s, sent_s[size_t(i)], kWavClockSlack_s) << "event " << i;
     EXPECT_NEAR(b.end_s - b.start_s, is_over ? over.length_s : under.length_s, 0.08) << "event " << i;
     (is_over ? over_c : under_c).push_back(c);
   }

@@ -60,7 +60,7 @@ TEST(gauss_narrator_e2e, speaks_each_crossing_number_at_its_time_and_done_when_t
   for (int i = 0; i < 7; ++i) {
     const std::string file = i == 6 ? "sounds/done.wav" : "sounds/numbers/" + std::to_string(std::abs(walk[i])) + ".wav";
     const Burst& b = bursts[size_t(i)];
-    EXPECT_NEAR(b.start_s, sent_s[size_t(i)], 0.08) << "crossing " << i;
+    EXPECT_NEAR(b.start_s, sent_s[size_t(i)], kWavClockSlack_s) << "crossing " << i;
     EXPECT_NEAR(b.end_s - b.start_s, asset_length_s(file), 0.08) << "crossing " << i << " should say " << file;
   }
   EXPECT_TRUE(host.warnings.empty());

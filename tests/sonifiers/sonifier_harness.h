@@ -83,6 +83,13 @@ inline SbEvent event(uint32_t type, double t_s, int32_t a, int32_t b) {
   return e;
 }
 
+// How far a sound's start in the WAV may be from the wall-clock moment its event was sent.
+// The wave writer's clock is its sample count: when the writer thread stalls (a loaded
+// machine, a sanitizer build) it falls behind the wall clock and then catches up, so
+// sounds land early or late in the file by up to ~0.1 s there. Events in these tests are
+// 0.5 s or more apart, so this still tells each one from its neighbours.
+constexpr double kWavClockSlack_s = 0.15;
+
 // A WAV-writing service (one per process: OpenAL Soft reads its configuration once) and
 // the moment it opened, which is time 0 of the recording.
 struct Recording {
