@@ -311,6 +311,39 @@ TEST(sticky, sheet_continuity_on_the_flat_torus_over_10_random_views_uv_error_be
   EXPECT_GT(events, 0u) << "passing through illusory intersections raises crossing events";
 }
 
+// One sheet whose depth climbs fast (w = 5x) and nothing else: within the check's gap the
+// sheet's own points differ in w by far more than w_gap, beyond the faces of the walk. The
+// check must see they are its own sheet (connected to the contact inside the gap): no
+// crossing event, though the probe crosses the whole sheet.
+TEST(sticky, a_single_sheet_steep_in_w_raises_no_crossing_event) {
+  auto s = std::make_shared<core::Surface>();
+  const int n = 100;  // 100 x 100 cells on [-1, 1]^2
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const double x = -1 + 2.0 * i / n, y = -1 + 2.0 * j / n;
+      s->positions.push_back({x, y, 0, 5 * x});
+    }
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const uint32_t a = uint32_t(j * (n + 1) + i), b = a + 1, c = a + uint32_t(n + 1), d = c + 1;
+      s->triangles.push_back({a, b, d});
+      s->triangles.push_back({a, d, c});
+    }
+  std::vector<core::ShadowItemData> items(1);
+  items[0].surface = s;
+  core::ShadowFrame frame(1, core::View4{}, std::move(items));
+  ModeDriver d(std::map<std::string, std::string>{
+      {"intersection_gap", "0.1"}, {"slack", "0.001"}, {"check_every", "1"}, {"damping", "0"}});
+  for (int k = 0; k <= 2000; ++k) {
+    const double t = k / 2000.0;
+    const double p[3] = {-0.8 + 1.6 * t, -0.3 + 0.6 * t, 0.002};
+    d.step(frame.abi(), p);
+  }
+  const SbModeStats st = d.read();
+  EXPECT_EQ(st.contact_ticks, 2001u);
+  EXPECT_EQ(st.crossing_events, 0u);
+}
+
 // An older host has no sb.shadow_query.v2: the mode falls back to v1's points_within and
 // the same depth filter, and must raise the same crossing events along the same paths.
 TEST(sticky, without_shadow_query_v2_the_other_sheet_check_raises_the_same_crossing_events) {

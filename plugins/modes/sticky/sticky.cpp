@@ -140,6 +140,20 @@ Hit triangle_hit(ProjCache& pc, const SbShadowView& v, const SbShadowItem& it, u
   return h;
 }
 
+// A lower bound of the shadow distance from p to triangle f: the distance to the box of
+// its projected vertices (the triangle lies inside it).
+double triangle_box_distance(ProjCache& pc, const SbShadowView& v, const SbShadowItem& it, uint32_t f, const double* p) {
+  const uint32_t* t = it.triangles + 3 * size_t(f);
+  const double *a = pc.get(v, it, t[0]), *b = pc.get(v, it, t[1]), *c = pc.get(v, it, t[2]);
+  double d2 = 0;
+  for (int i = 0; i < 3; ++i) {
+    const double lo = std::min({a[i], b[i], c[i]}), hi = std::max({a[i], b[i], c[i]});
+    const double e = p[i] < lo ? lo - p[i] : (p[i] > hi ? p[i] - hi : 0.0);
+    d2 += e * e;
+  }
+  return std::sqrt(d2);
+}
+
 bool share_vertex(const SbShadowItem& it, uint32_t a, uint32_t b) {
   const uint32_t* x = it.triangles + 3 * size_t(a);
   const uint32_t* y = it.triangles + 3 * size_t(b);
@@ -496,12 +510,17 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
     if (rc != SB_OK) return;
     bool found = false;
     double other_w = 0;
+    bool piece_built = false;
     for (uint32_t k = 0; k < std::min(count, kNear); ++k) {
       const SbClosestPoint& c = near[k];
       if (std::abs(c.w - h.w) <= w_gap) continue;
-      if (c.item == item_) {  // our sheet where it is steep in w: the faces of our walk
+      if (c.item == item_) {  // our sheet where it is steep in w?
         bool mine = false;
         for (uint32_t j = 0; j < local_n_ && !mine; ++j) mine = local_[j] == c.element;
+        if (!mine) {
+          if (!piece_built) build_own_piece(v, v.items[item_], h), piece_built = true;
+          mine = !piece_complete_ || visited(c.element);
+        }
         if (mine) continue;
       }
       found = true;
@@ -515,6 +534,40 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
       bump(crossing_events_);
     }
     near_other_ = found;
+  }
+
+  // Our sheet's piece inside the check's ball: the faces reached from the contact face
+  // through faces within the gap of the contact point, into the visited set (a new
+  // generation). Within the ball, a face of our item not in this piece lies on another
+  // sheet, however steep our sheet is in w there. A face counts as within when its box is
+  // (a lower bound of its distance: the piece may reach a little further, never less far).
+  // At most kMaxFaces; when the cap is hit the piece is incomplete and the check raises
+  // nothing (no false crossing).
+  void build_own_piece(const SbShadowView& v, const SbShadowItem& it, const Hit& h) {
+    if (++stamp_now_ == 0) {
+      std::memset(stamp_, 0, sizeof(stamp_));
+      stamp_now_ = 1;
+    }
+    const double reach = params_.value(GAP) * (1 + 1e-9) + 1e-12;  // the query's own radius, rounding aside
+    uint32_t queue[kMaxFaces];
+    uint32_t head = 0, n = 0;
+    queue[n++] = element_;
+    mark(element_);
+    piece_complete_ = true;
+    while (head < n) {
+      uint32_t nb[3];
+      if (query_->triangle_neighbors(&v, item_, queue[head++], nb) != SB_OK) continue;
+      for (uint32_t g : nb) {
+        if (g == SB_NO_NEIGHBOR || g >= it.triangle_count || visited(g)) continue;
+        mark(g);
+        if (triangle_box_distance(pc_, v, it, g, h.pos) > reach) continue;
+        if (n == kMaxFaces) {
+          piece_complete_ = false;
+          return;
+        }
+        queue[n++] = g;
+      }
+    }
   }
 
   // [SECTION] Curves
@@ -684,6 +737,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   sb::ParamTable params_;
   sb::IShadowQuery* query_ = nullptr;
   sb::IShadowQuery2* query2_ = nullptr;
+  bool piece_complete_ = true;  // build_own_piece did not hit its cap
   const SbTickInput* in_ = nullptr;
   SbTickOutput* out_ = nullptr;
 
