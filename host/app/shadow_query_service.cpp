@@ -135,6 +135,35 @@ int32_t ShadowQueryService::points_within_outside_depth(const SbShadowView* view
   return SB_OK;
 }
 
+int32_t ShadowQueryService::nearest_sheet_crossing(const SbShadowView* view, uint32_t item, const double* p3,
+                                                   double radius, SbSheetCrossing* out) noexcept {
+  const core::ShadowFrame* f = core::ShadowFrame::from_abi(view);
+  if (!f || !p3 || !out || !finite3(p3) || !(radius >= 0) || item >= f->items().size())
+    return SB_ERR_INVALID_ARGUMENT;
+  const core::SheetCrossings* x = f->sheet_crossings(item);
+  if (!x) return SB_ERR_UNSUPPORTED;
+  static const core::QueryView identity = core::make_query_view(core::View4{});  // lines are in shadow space
+  *out = SbSheetCrossing{};
+  out->struct_size = sizeof(SbSheetCrossing);
+  double best = radius;
+  for (size_t c = 0; c < x->lines.size(); ++c) {
+    core::IndexHit h;
+    if (!core::curve_closest(x->lines[c], x->indexes[c], identity, p3, best, &h) || h.distance > best) continue;
+    const core::ShadowCurve& sc = x->curves[c];
+    const size_t n = sc.points.size(), k = h.element, k1 = (k + 1) % n;
+    if (k >= sc.near_face.size() || k >= n) continue;
+    const double t = h.bary[1];
+    best = h.distance;
+    out->found = 1;
+    for (int i = 0; i < 3; ++i) out->position[i] = h.position[i];
+    out->distance = h.distance;
+    out->near_w = sc.near_w[k] + t * (sc.near_w[k1] - sc.near_w[k]);
+    out->far_w = sc.far_w[k] + t * (sc.far_w[k1] - sc.far_w[k]);
+    out->near_face = sc.near_face[k], out->far_face = sc.far_face[k];
+  }
+  return SB_OK;
+}
+
 int32_t ShadowQueryService::triangle_neighbors(const SbShadowView* view, uint32_t item, uint32_t triangle,
                                                uint32_t* out3) noexcept {
   const core::ShadowFrame* f = core::ShadowFrame::from_abi(view);

@@ -20,6 +20,8 @@ class ShadowQueryService final : public sb::IShadowQuery2 {
   int32_t points_within_outside_depth(const SbShadowView* view, const double* p3, double radius, double w_lo,
                                       double w_hi, SbClosestPoint* out, uint32_t capacity,
                                       uint32_t* count) noexcept override;
+  int32_t nearest_sheet_crossing(const SbShadowView* view, uint32_t item, const double* p3, double radius,
+                                 SbSheetCrossing* out) noexcept override;
 };
 
 }  // namespace sb::app

@@ -101,6 +101,26 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
         view_shadows_[i] = core::view_shadow(*items_[i].surface, *items_[i].surface_index, qv);
   }
 
+  // The shadow's self-intersection curves of small surfaces, so the sticky mode hears each
+  // passage through one from the curves themselves (over/under from their two depths).
+  sheet_crossings_.resize(items_.size());
+  for (size_t i = 0; i < items_.size(); ++i) {
+    const Surface* s = items_[i].surface.get();
+    if (!s || s->triangles.empty() || s->triangles.size() > kSheetCrossingsMaxTriangles) continue;
+    auto x = std::make_unique<SheetCrossings>();
+    ShadowOptions one;
+    one.threads = 1;
+    x->curves = shadow_self_intersections(*s, view_, one);
+    for (const ShadowCurve& c : x->curves) {
+      Curve line;
+      line.closed = c.closed;
+      for (const glm::dvec3& q : c.points) line.positions.push_back(glm::dvec4(q, 0.0));
+      x->indexes.push_back(build_curve_index(line));
+      x->lines.push_back(std::move(line));
+    }
+    sheet_crossings_[i] = std::move(x);
+  }
+
   // Crossings of the curve items, once per frame on the publishing (main) thread, so
   // modes read them on the haptic thread for free.
   std::vector<const Curve*> curves;

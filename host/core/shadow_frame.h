@@ -13,6 +13,7 @@
 #include "geometry.h"
 #include "shadow_index.h"
 #include "so4.h"
+#include "surface_intersections.h"
 
 namespace sb::core {
 
@@ -33,6 +34,15 @@ struct FrameCrossing {
   double over_t, under_t;
   int32_t sign;
   double position[2];
+};
+
+// The curves where a surface's shadow passes through itself under one frame's view, each
+// as a polyline in shadow space (w = 0) with its segment index, so the haptic thread can
+// ask how near the probe is to the nearest one.
+struct SheetCrossings {
+  std::vector<ShadowCurve> curves;
+  std::vector<Curve> lines;         // curves[i] as (x, y, z, 0)
+  std::vector<CurveIndex> indexes;  // of lines[i]
 };
 
 class ShadowFrame;
@@ -72,6 +82,12 @@ class ShadowFrame {
     return i < view_shadows_.size() && !view_shadows_[i].empty() ? &view_shadows_[i] : nullptr;
   }
   static constexpr size_t kViewBoxesMaxTriangles = 120000;  // 1.4 ms a publish at 100k here
+  // The self-intersection curves of surface item i's shadow under this frame's view
+  // (computed at construction for surfaces of up to kSheetCrossingsMaxTriangles), or null.
+  const SheetCrossings* sheet_crossings(size_t i) const {
+    return i < sheet_crossings_.size() && sheet_crossings_[i] ? sheet_crossings_[i].get() : nullptr;
+  }
+  static constexpr size_t kSheetCrossingsMaxTriangles = 6000;  // ~2 ms a publish at 5.7k here
 
  private:
   uint64_t generation_;
@@ -80,6 +96,7 @@ class ShadowFrame {
   std::vector<SbShadowItem> abi_items_;
   ShadowFrameAbi abi_{};
   std::vector<ViewShadow> view_shadows_;  // per item
+  std::vector<std::unique_ptr<const SheetCrossings>> sheet_crossings_;  // per item
   std::vector<FrameCrossing> crossings_;
   std::string crossing_error_;
   int slot_ = -1;  // in the live-view table from_abi searches

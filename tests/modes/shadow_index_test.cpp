@@ -9,6 +9,7 @@
 
 #include <core/knots/knot_diagram.h>
 #include <core/shadow_index.h>
+#include <core/surface_intersections.h>
 
 #include "test_util.h"
 
@@ -209,6 +210,62 @@ TEST(shadow_query, service_maps_the_tick_view_to_its_frame_and_refuses_others) {
   uint32_t nb[3];
   EXPECT_EQ(q.triangle_neighbors(&f->abi(), 0, 0, nb), SB_OK);
   EXPECT_EQ(q.triangle_neighbors(&f->abi(), 0, uint32_t(s->triangles.size()), nb), SB_ERR_INVALID_ARGUMENT);
+}
+
+// The frame of a small surface carries its shadow's self-intersection curves; the query
+// answers with the nearest point on them (brute force over every segment agrees), the two
+// sheets' depths there, and nothing beyond the radius. A large surface has none.
+TEST(shadow_query, nearest_sheet_crossing_is_the_nearest_point_of_the_shadows_self_intersection_curves) {
+  auto s = spun_trefoil();  // 2800 triangles
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  core::View4 view;
+  view.rotation = random_rotation(rng);
+  auto f = frame_of(s, view);
+  const auto curves = core::shadow_self_intersections(*s, view);
+  ASSERT_FALSE(curves.empty());
+  sb::IShadowQuery2& q = harness().query;
+  size_t found = 0;
+  for (int k = 0; k < 60; ++k) {
+    // Near a point of some curve, or anywhere.
+    const core::ShadowCurve& c = curves[size_t(k) % curves.size()];
+    const glm::dvec3 on = c.points[size_t(k * 7) % c.points.size()];
+    const double jitter = k % 3 == 0 ? 0.5 : 0.01;
+    const double p[3] = {on.x + jitter * u(rng), on.y + jitter * u(rng), on.z + jitter * u(rng)};
+    double best = HUGE_VAL;
+    for (const core::ShadowCurve& cc : curves) {
+      const size_t n = cc.points.size(), segs = cc.closed ? n : n - 1;
+      for (size_t i = 0; i < segs; ++i) {
+        const double a[3] = {cc.points[i].x, cc.points[i].y, cc.points[i].z};
+        const double b[3] = {cc.points[(i + 1) % n].x, cc.points[(i + 1) % n].y, cc.points[(i + 1) % n].z};
+        const double t = core::closest_on_segment(p, a, b);
+        double d2 = 0;
+        for (int j = 0; j < 3; ++j) d2 += (a[j] + t * (b[j] - a[j]) - p[j]) * (a[j] + t * (b[j] - a[j]) - p[j]);
+        best = std::min(best, std::sqrt(d2));
+      }
+    }
+    const double radius = 0.05;
+    SbSheetCrossing x{};
+    x.struct_size = sizeof x;
+    ASSERT_EQ(q.nearest_sheet_crossing(&f->abi(), 0, p, radius, &x), SB_OK);
+    EXPECT_EQ(x.found != 0, best <= radius) << "point " << k;
+    if (!x.found) continue;
+    ++found;
+    EXPECT_NEAR(x.distance, best, 1e-12) << "point " << k;
+    EXPECT_GE(x.near_w, x.far_w);
+    EXPECT_LT(x.near_face, s->triangles.size());
+    EXPECT_LT(x.far_face, s->triangles.size());
+  }
+  EXPECT_GT(found, 20u);
+  EXPECT_LT(found, 60u);
+  // A surface over kSheetCrossingsMaxTriangles: the frame did not compute them.
+  auto big = spun_trefoil(40, 100);  // 8000 triangles
+  auto fb = frame_of(big, view);
+  SbSheetCrossing x{};
+  x.struct_size = sizeof x;
+  const double p[3] = {0, 0, 0};
+  EXPECT_EQ(q.nearest_sheet_crossing(&fb->abi(), 0, p, 0.05, &x), SB_ERR_UNSUPPORTED);
+  EXPECT_EQ(q.nearest_sheet_crossing(&fb->abi(), 7, p, 0.05, &x), SB_ERR_INVALID_ARGUMENT);
 }
 
 TEST(shadow_query, frame_crossings_are_the_knot_analysis_of_its_curves) {

@@ -36,6 +36,17 @@ struct SbCrossingInfo {
   double position[2];       // screen-plane position (shadow x, y) [su]
 };
 
+// The nearest point of a self-intersection curve of a surface item's shadow (where the
+// shadow passes through itself) under the frame's view.
+struct SbSheetCrossing {
+  uint32_t struct_size;
+  uint32_t found;         // 1 when a curve point lies within the radius asked
+  double position[3];     // that point, in shadow space [su]
+  double distance;        // from the query point [su]
+  double near_w, far_w;   // the depths of the two sheets there (near: the larger w)
+  uint32_t near_face, far_face;  // the two sheets' triangles there
+};
+
 }  // extern "C"
 
 namespace sb {
@@ -75,6 +86,12 @@ class IShadowQuery2 : public IShadowQuery {
   virtual int32_t points_within_outside_depth(const SbShadowView* view, const double* p3, double radius,
                                               double w_lo, double w_hi, SbClosestPoint* out, uint32_t capacity,
                                               uint32_t* count) noexcept = 0;
+  // [haptic or main] The nearest point within radius of p3 on the curves where surface
+  // item's shadow passes through itself (out->found = 0 when none is that near). The host
+  // computes those curves with the frame for small surfaces only: SB_ERR_UNSUPPORTED when
+  // it did not for this item (then use points_within_outside_depth).
+  virtual int32_t nearest_sheet_crossing(const SbShadowView* view, uint32_t item, const double* p3, double radius,
+                                         SbSheetCrossing* out) noexcept = 0;
 
  protected:
   ~IShadowQuery2() = default;

@@ -140,20 +140,6 @@ Hit triangle_hit(ProjCache& pc, const SbShadowView& v, const SbShadowItem& it, u
   return h;
 }
 
-// A lower bound of the shadow distance from p to triangle f: the distance to the box of
-// its projected vertices (the triangle lies inside it).
-double triangle_box_distance(ProjCache& pc, const SbShadowView& v, const SbShadowItem& it, uint32_t f, const double* p) {
-  const uint32_t* t = it.triangles + 3 * size_t(f);
-  const double *a = pc.get(v, it, t[0]), *b = pc.get(v, it, t[1]), *c = pc.get(v, it, t[2]);
-  double d2 = 0;
-  for (int i = 0; i < 3; ++i) {
-    const double lo = std::min({a[i], b[i], c[i]}), hi = std::max({a[i], b[i], c[i]});
-    const double e = p[i] < lo ? lo - p[i] : (p[i] > hi ? p[i] - hi : 0.0);
-    d2 += e * e;
-  }
-  return std::sqrt(d2);
-}
-
 bool share_vertex(const SbShadowItem& it, uint32_t a, uint32_t b) {
   const uint32_t* x = it.triangles + 3 * size_t(a);
   const uint32_t* y = it.triangles + 3 * size_t(b);
@@ -498,6 +484,25 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   }
 
   void check_other_sheet(const SbShadowView& v, const Hit& h) {
+    // A lone surface whose frame carries its shadow's self-intersection curves (small
+    // meshes): another sheet is near exactly where one of those curves is, and which sheet
+    // is over comes from the curve's own two depths.
+    if (query2_ && v.item_count == 1) {
+      SbSheetCrossing x{};
+      x.struct_size = sizeof x;
+      if (query2_->nearest_sheet_crossing(&v, item_, h.pos, params_.value(GAP), &x) == SB_OK) {
+        const bool found = x.found != 0;
+        if (found && !near_other_) {
+          ++passages_;
+          // Ours is the sheet whose depth at the curve is nearer the contact's.
+          const bool over = std::abs(h.w - x.near_w) <= std::abs(h.w - x.far_w);
+          emit(SB_EVENT_CROSSING, int32_t(passages_), over ? 1 : 0, h.pos, h.w);
+          bump(crossing_events_);
+        }
+        near_other_ = found;
+        return;
+      }
+    }
     SbClosestPoint near[kNear];
     uint32_t count = 0;
     const double w_gap = params_.value(W_GAP);
@@ -539,10 +544,10 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   // Our sheet's piece inside the check's ball: the faces reached from the contact face
   // through faces within the gap of the contact point, into the visited set (a new
   // generation). Within the ball, a face of our item not in this piece lies on another
-  // sheet, however steep our sheet is in w there. A face counts as within when its box is
-  // (a lower bound of its distance: the piece may reach a little further, never less far).
-  // At most kMaxFaces; when the cap is hit the piece is incomplete and the check raises
-  // nothing (no false crossing).
+  // sheet, however steep our sheet is in w there. A face counts as within by its exact
+  // distance: with its box instead, a coarse mesh's piece leaks along the sheet to the
+  // other one (a test caught it). At most kMaxFaces; when the cap is hit the piece is
+  // incomplete and the check raises nothing (no false crossing).
   void build_own_piece(const SbShadowView& v, const SbShadowItem& it, const Hit& h) {
     if (++stamp_now_ == 0) {
       std::memset(stamp_, 0, sizeof(stamp_));
@@ -560,7 +565,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
       for (uint32_t g : nb) {
         if (g == SB_NO_NEIGHBOR || g >= it.triangle_count || visited(g)) continue;
         mark(g);
-        if (triangle_box_distance(pc_, v, it, g, h.pos) > reach) continue;
+        if (triangle_hit(pc_, v, it, g, h.pos).d > reach) continue;
         if (n == kMaxFaces) {
           piece_complete_ = false;
           return;
