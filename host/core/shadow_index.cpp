@@ -236,7 +236,14 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
     }
     return code;
   };
-  if (n <= (size_t(1) << 24)) {
+  if (n < 4096) {
+    // Small: the packed words (code << 24 | primitive, all distinct) by std::sort, the same
+    // order the radix sort gives, without its 64 KB of histograms.
+    std::vector<uint64_t> a(n);
+    for (size_t i = 0; i < n; ++i) a[i] = code_of(i) << 24 | i;
+    std::sort(a.begin(), a.end());
+    for (size_t i = 0; i < n; ++i) codes[i] = a[i] >> 24, out.order[i] = uint32_t(a[i] & 0xFFFFFF);
+  } else if (n <= (size_t(1) << 24)) {
     // Every mesh the app makes: (code << 24 | primitive) packed in one word, the digit
     // histograms counted as the codes are made, then four 11-bit passes of 8 bytes each.
     constexpr int kDigits = 4;  // the 40-bit code in bits 24..63
