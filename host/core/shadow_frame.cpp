@@ -101,10 +101,11 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
         view_shadows_[i] = core::view_shadow(*items_[i].surface, *items_[i].surface_index, qv);
   }
 
-  // The shadow's self-intersection curves of small surfaces, so the sticky mode hears each
-  // passage through one from the curves themselves (over/under from their two depths).
+  // The shadow's self-intersection curves of a lone small surface, so the sticky mode hears
+  // each passage through one from the curves themselves (over/under from their two
+  // depths). With several items it searches instead (crossings between items too).
   sheet_crossings_.resize(items_.size());
-  for (size_t i = 0; i < items_.size(); ++i) {
+  for (size_t i = 0; i < items_.size() && items_.size() == 1; ++i) {
     const Surface* s = items_[i].surface.get();
     if (!s || s->triangles.empty() || s->triangles.size() > kSheetCrossingsMaxTriangles) continue;
     auto x = std::make_unique<SheetCrossings>();

@@ -83,7 +83,8 @@ class ShadowFrame {
   }
   static constexpr size_t kViewBoxesMaxTriangles = 120000;  // 1.4 ms a publish at 100k here
   // The self-intersection curves of surface item i's shadow under this frame's view
-  // (computed at construction for surfaces of up to kSheetCrossingsMaxTriangles), or null.
+  // (computed at construction when the frame holds just that surface, of up to
+  // kSheetCrossingsMaxTriangles), or null.
   const SheetCrossings* sheet_crossings(size_t i) const {
     return i < sheet_crossings_.size() && sheet_crossings_[i] ? sheet_crossings_[i].get() : nullptr;
   }
