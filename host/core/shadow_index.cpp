@@ -587,12 +587,11 @@ double closest_on_segment(const double* p, const double* a, const double* b) {
   return std::clamp((ab[0] * ap[0] + ab[1] * ap[1] + ab[2] * ap[2]) / l2, 0.0, 1.0);
 }
 
-IndexHit triangle_hit(const Surface& s, uint32_t f, const QueryView& v, const double* p) {
-  IndexHit h;
+namespace {
+// The hit on triangle f from its projected corners q (shadow) and depths w.
+void hit_from_projected(uint32_t f, const double (*q)[3], const double* w, const double* p, IndexHit* out) {
+  IndexHit& h = *out;
   h.element = f;
-  const glm::u32vec3& tri = s.triangles[f];
-  double q[3][3], w[3];
-  for (int k = 0; k < 3; ++k) project_q(v, &s.positions[tri[k]].x, q[k], &w[k]);
   closest_on_triangle(p, q[0], q[1], q[2], h.bary);
   double d2 = 0;
   for (int i = 0; i < 3; ++i) {
@@ -601,6 +600,15 @@ IndexHit triangle_hit(const Surface& s, uint32_t f, const QueryView& v, const do
   }
   h.w = h.bary[0] * w[0] + h.bary[1] * w[1] + h.bary[2] * w[2];
   h.distance = std::sqrt(d2);
+}
+}  // namespace
+
+IndexHit triangle_hit(const Surface& s, uint32_t f, const QueryView& v, const double* p) {
+  const glm::u32vec3& tri = s.triangles[f];
+  double q[3][3], w[3];
+  for (int k = 0; k < 3; ++k) project_q(v, &s.positions[tri[k]].x, q[k], &w[k]);
+  IndexHit h;
+  hit_from_projected(f, q, w, p, &h);
   return h;
 }
 
@@ -933,16 +941,7 @@ bool triangle_hit_within(const Surface& s, uint32_t f, const QueryView& v, const
   if (w_window && std::min({w[0], w[1], w[2]}) >= w_window[0] && std::max({w[0], w[1], w[2]}) <= w_window[1])
     return false;
   if (!box3_may_reach(q, 3, p, radius2)) return false;
-  IndexHit& h = *out;
-  h.element = f;
-  closest_on_triangle(p, q[0], q[1], q[2], h.bary);
-  double d2 = 0;
-  for (int i = 0; i < 3; ++i) {
-    h.position[i] = h.bary[0] * q[0][i] + h.bary[1] * q[1][i] + h.bary[2] * q[2][i];
-    d2 += (h.position[i] - p[i]) * (h.position[i] - p[i]);
-  }
-  h.w = h.bary[0] * w[0] + h.bary[1] * w[1] + h.bary[2] * w[2];
-  h.distance = std::sqrt(d2);
+  hit_from_projected(f, q, w, p, out);
   return true;
 }
 
