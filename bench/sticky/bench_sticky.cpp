@@ -227,12 +227,26 @@ void BM_Tick(benchmark::State& state) {
   std::uniform_real_distribution<double> a(-3.1, 3.1);
   view.rotation = core::so4_from_angles({a(rng), a(rng), a(rng), a(rng), a(rng), a(rng)});
   const auto path = surface_walk(*s, view, state.range(0) == 0 ? 2000 : 20000, 4, 9);
-  core::ShadowFrameExchange frames;
+  // arg 2: 1 = the frame's shadow self-intersection curves serve the other-sheet check
+  // (computed with the frame up to 6000 triangles, by the exchange's background worker
+  // above: the run starts once they are in); 0 = no background worker, so a large mesh's
+  // check searches the shadow (what a tick does until the curves of a new view are in).
+  const bool curves = state.range(2) != 0;
+  core::ShadowFrameExchange frames(curves);
+  double curves_ms = 0;
   {
     std::vector<core::ShadowItemData> items(1);
     items[0].surface = s;
+    items[0].surface_index = core::surface_index_for(s);
+    const auto t0 = std::chrono::steady_clock::now();
     frames.publish(std::make_unique<const core::ShadowFrame>(1, view, std::move(items)));
+    if (curves && !frames.wait_for_background(60)) {
+      state.SkipWithError("the background curves took over 60 s");
+      return;
+    }
+    curves_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
+  const bool have_curves = frames.latest()->sheet_crossings(0) != nullptr;
   std::unique_ptr<loader::DeviceInstance> dev_keep;
   sb::IDevice* dev = make_device(&dev_keep);
   if (!dev) {
@@ -278,6 +292,10 @@ void BM_Tick(benchmark::State& state) {
   state.counters["median_us"] = ts.median_us;
   state.counters["p999_us"] = ts.p999_us;
   state.counters["max_us"] = ts.max_us;
+  if (have_curves)
+    std::printf("other-sheet check from the shadow's curves (publish to curves in: %.1f ms)\n", curves_ms);
+  else
+    std::printf("other-sheet check by searching the shadow (no curves)\n");
   std::printf("tick (device -> sticky -> filter -> device), %zu triangles, %llu ticks: median %.3f us, p99 %.3f us, "
               "p99.9 %.3f us, max %.1f us; contact %llu ticks, local model median %u max %u, sheet jumps %llu, "
               "crossing events %llu\n",
@@ -285,7 +303,7 @@ void BM_Tick(benchmark::State& state) {
               (unsigned long long)st.contact_ticks, st.local_model_faces_median, st.local_model_faces_max,
               (unsigned long long)st.sheet_jumps, (unsigned long long)st.crossing_events);
 }
-BENCHMARK(BM_Tick)->Args({0, 20000})->Args({1, 20000})->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(5);
+BENCHMARK(BM_Tick)->Args({0, 20000, 1})->Args({1, 20000, 1})->Args({1, 20000, 0})->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(5);
 
 // The sticky mode's tick alone (no servo loop, no device), on the spun trefoil (arg 0) or
 // the 1M torus (arg 1); arg 2 = check_every (100: the other-sheet check nearly off).

@@ -2,11 +2,12 @@ add_library(sb_core STATIC
   geometry_ops.cpp
   shadow_frame.cpp
   shadow_index.cpp
+  sheet_crossings_worker.cpp
   so4.cpp
   surface_intersections.cpp
   knots/crossings.cpp
   knots/invariants.cpp
 )
 target_include_directories(sb_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore PRIVATE sb_warnings)
+target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads PRIVATE sb_warnings)
 add_subdirectory(export)

@@ -47,6 +47,8 @@ const ShadowFrame* ShadowFrame::from_abi(const SbShadowView* view) {
 }
 
 ShadowFrame::~ShadowFrame() {
+  for (const auto& x : sheet_slots_)
+    if (x) x->abandon();
   if (slot_ >= 0) g_live[slot_].store(nullptr, std::memory_order_release);
 }
 
@@ -101,25 +103,15 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
         view_shadows_[i] = core::view_shadow(*items_[i].surface, *items_[i].surface_index, qv);
   }
 
-  // The shadow's self-intersection curves of a lone small surface, so the sticky mode hears
-  // each passage through one from the curves themselves (over/under from their two
-  // depths). With several items it searches instead (crossings between items too).
-  sheet_crossings_.resize(items_.size());
-  for (size_t i = 0; i < items_.size() && items_.size() == 1; ++i) {
-    const Surface* s = items_[i].surface.get();
-    if (!s || s->triangles.empty() || s->triangles.size() > kSheetCrossingsMaxTriangles) continue;
-    auto x = std::make_unique<SheetCrossings>();
-    ShadowOptions one;
-    one.threads = 1;
-    x->curves = shadow_self_intersections(*s, view_, one);
-    for (const ShadowCurve& c : x->curves) {
-      Curve line;
-      line.closed = c.closed;
-      for (const glm::dvec3& q : c.points) line.positions.push_back(glm::dvec4(q, 0.0));
-      x->indexes.push_back(build_curve_index(line));
-      x->lines.push_back(std::move(line));
-    }
-    sheet_crossings_[i] = std::move(x);
+  // The shadow's self-intersection curves of a lone surface, so the sticky mode hears each
+  // passage through one from the curves themselves (over/under from their two depths):
+  // now for a small one, in the exchange's background for a large one. With several items
+  // it searches instead (crossings between items too).
+  sheet_slots_.resize(items_.size());
+  if (items_.size() == 1 && items_[0].surface && !items_[0].surface->triangles.empty()) {
+    const size_t n = items_[0].surface->triangles.size();
+    if (n <= kSheetCrossingsBackgroundMaxTriangles) sheet_slots_[0] = std::make_shared<SheetCrossingsSlot>();
+    if (n <= kSheetCrossingsMaxTriangles) sheet_slots_[0]->fill(make_sheet_crossings(*items_[0].surface, view_, 1));
   }
 
   // Crossings of the curve items, once per frame on the publishing (main) thread, so
@@ -161,7 +153,7 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
   }
 }
 
-ShadowFrameExchange::ShadowFrameExchange() = default;
+ShadowFrameExchange::ShadowFrameExchange(bool background_analysis) : background_(background_analysis) {}
 
 ShadowFrameExchange::~ShadowFrameExchange() {
   // The reader has stopped by now (the servo loop is joined before the exchange dies).
@@ -170,6 +162,15 @@ ShadowFrameExchange::~ShadowFrameExchange() {
 }
 
 void ShadowFrameExchange::publish(std::unique_ptr<const ShadowFrame> frame) {
+  if (background_) {
+    std::vector<SheetCrossingsJob> jobs;
+    for (size_t i = 0; i < frame->items().size(); ++i) {
+      const auto& slot = frame->sheet_crossings_slot(i);
+      if (slot && !slot->get()) jobs.push_back({slot, frame->items()[i].surface, frame->view()});
+    }
+    if (!jobs.empty() && !worker_) worker_ = std::make_unique<SheetCrossingsWorker>();
+    if (worker_) worker_->submit(std::move(jobs));  // also drops the older frames' queued jobs
+  }
   const ShadowFrame* old = current_.exchange(frame.release(), std::memory_order_acq_rel);
   if (old) retired_.push_back(old);
   reclaim();
@@ -195,6 +196,10 @@ const ShadowFrame* ShadowFrameExchange::acquire() {
     if (again == f) return f;
     f = again;
   }
+}
+
+bool ShadowFrameExchange::wait_for_background(double timeout_s) {
+  return !worker_ || worker_->wait_idle(timeout_s);
 }
 
 void ShadowFrameExchange::release() { in_use_.store(nullptr, std::memory_order_seq_cst); }

@@ -12,6 +12,7 @@
 
 #include "geometry.h"
 #include "shadow_index.h"
+#include "sheet_crossings_worker.h"
 #include "so4.h"
 #include "surface_intersections.h"
 
@@ -43,6 +44,29 @@ struct SheetCrossings {
   std::vector<ShadowCurve> curves;
   std::vector<Curve> lines;         // curves[i] as (x, y, z, 0)
   std::vector<CurveIndex> indexes;  // of lines[i]
+};
+
+// One item's SheetCrossings under one frame's view, filled once: by the frame's constructor
+// (small surfaces) or later by the exchange's background worker (large ones). Shared by
+// the frame and the worker, so a worker still busy when the frame goes writes into a slot
+// nobody reads.
+class SheetCrossingsSlot {
+ public:
+  // [any] The curves, or null while they are being computed. Lock-free.
+  const SheetCrossings* get() const { return ready_.load(std::memory_order_acquire); }
+  // [constructor or worker] At most once.
+  void fill(std::shared_ptr<const SheetCrossings> x) {
+    owned_ = std::move(x);
+    ready_.store(owned_.get(), std::memory_order_release);
+  }
+  // The frame has gone: nobody will read this slot.
+  void abandon() { abandoned_.store(true, std::memory_order_relaxed); }
+  bool abandoned() const { return abandoned_.load(std::memory_order_relaxed); }
+
+ private:
+  std::shared_ptr<const SheetCrossings> owned_;
+  std::atomic<const SheetCrossings*> ready_{nullptr};
+  std::atomic<bool> abandoned_{false};
 };
 
 class ShadowFrame;
@@ -82,13 +106,17 @@ class ShadowFrame {
     return i < view_shadows_.size() && !view_shadows_[i].empty() ? &view_shadows_[i] : nullptr;
   }
   static constexpr size_t kViewBoxesMaxTriangles = 120000;  // 1.4 ms a publish at 100k here
-  // The self-intersection curves of surface item i's shadow under this frame's view
-  // (computed at construction when the frame holds just that surface, of up to
-  // kSheetCrossingsMaxTriangles), or null.
+  // The self-intersection curves of surface item i's shadow under this frame's view, when
+  // the frame holds just that surface, or null. Surfaces of up to
+  // kSheetCrossingsMaxTriangles have them from construction; larger ones, up to
+  // kSheetCrossingsBackgroundMaxTriangles, once the exchange's worker has computed them
+  // (sheet_crossings_slot(i) is then set and pending until filled).
   const SheetCrossings* sheet_crossings(size_t i) const {
-    return i < sheet_crossings_.size() && sheet_crossings_[i] ? sheet_crossings_[i].get() : nullptr;
+    return i < sheet_slots_.size() && sheet_slots_[i] ? sheet_slots_[i]->get() : nullptr;
   }
+  const std::shared_ptr<SheetCrossingsSlot>& sheet_crossings_slot(size_t i) const { return sheet_slots_.at(i); }
   static constexpr size_t kSheetCrossingsMaxTriangles = 6000;  // ~2 ms a publish at 5.7k here
+  static constexpr size_t kSheetCrossingsBackgroundMaxTriangles = 2000000;  // ~450 ms, 300 MB scratch
 
  private:
   uint64_t generation_;
@@ -97,7 +125,7 @@ class ShadowFrame {
   std::vector<SbShadowItem> abi_items_;
   ShadowFrameAbi abi_{};
   std::vector<ViewShadow> view_shadows_;  // per item
-  std::vector<std::unique_ptr<const SheetCrossings>> sheet_crossings_;  // per item
+  std::vector<std::shared_ptr<SheetCrossingsSlot>> sheet_slots_;  // per item; null: never computed
   std::vector<FrameCrossing> crossings_;
   std::string crossing_error_;
   int slot_ = -1;  // in the live-view table from_abi searches
@@ -105,9 +133,11 @@ class ShadowFrame {
 
 // Single writer (main), single reader (haptic). The reader announces the frame it uses
 // (a hazard pointer); the writer frees retired frames only when the reader is elsewhere.
+// With background analysis (the default), publishing a frame whose sheet crossings are
+// pending hands them to a worker thread (started on first need).
 class ShadowFrameExchange {
  public:
-  ShadowFrameExchange();
+  explicit ShadowFrameExchange(bool background_analysis = true);
   ~ShadowFrameExchange();
   ShadowFrameExchange(const ShadowFrameExchange&) = delete;
   ShadowFrameExchange& operator=(const ShadowFrameExchange&) = delete;
@@ -121,12 +151,16 @@ class ShadowFrameExchange {
   void release();
   // [main] The latest published frame (the main thread's own view of it).
   const ShadowFrame* latest() const { return current_.load(std::memory_order_acquire); }
+  // [main, tests] Waits until the background worker has nothing left to do; false on timeout.
+  bool wait_for_background(double timeout_s);
 
  private:
   void reclaim();
   std::atomic<const ShadowFrame*> current_{nullptr};
   std::atomic<const ShadowFrame*> in_use_{nullptr};  // the reader's hazard pointer
   std::vector<const ShadowFrame*> retired_;         // main thread only
+  bool background_;
+  std::unique_ptr<SheetCrossingsWorker> worker_;
 };
 
 }  // namespace sb::core

@@ -2,6 +2,7 @@
 #include "core/shadow_frame.h"
 
 #include <atomic>
+#include <cmath>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -123,6 +124,104 @@ TEST(ShadowFrameExchange, reader_sees_increasing_intact_frames_under_concurrent_
   ASSERT_NE(f, nullptr);
   EXPECT_EQ(f->generation(), FRAMES);
   EXPECT_TRUE(intact(*f));
+}
+
+// The Clifford torus (cos u, sin u, cos v, sin v) on an n x n grid, 2 n^2 triangles: its
+// shadow passes through itself under a generic view.
+std::shared_ptr<const Surface> clifford_torus(int n) {
+  auto s = std::make_shared<Surface>();
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double u = 2 * M_PI * i / n, v = 2 * M_PI * j / n;
+      s->positions.push_back({std::cos(u), std::sin(u), std::cos(v), std::sin(v)});
+    }
+  auto at = [n](int i, int j) { return uint32_t((j % n) * n + (i % n)); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      s->triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      s->triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  return s;
+}
+
+std::unique_ptr<const ShadowFrame> frame_of(uint64_t g, const std::vector<std::shared_ptr<const Surface>>& surfaces,
+                                            const View4& view) {
+  std::vector<ShadowItemData> items;
+  for (const auto& s : surfaces) items.push_back({s, nullptr, nullptr, nullptr});
+  return std::make_unique<const ShadowFrame>(g, view, std::move(items));
+}
+
+View4 turned(double a) {
+  View4 v;
+  v.rotation = so4_from_angles({0.3 + a, 0.7, -0.4, 1.1 - a, 0.2, -0.9});
+  return v;
+}
+
+void expect_same_curves(const SheetCrossings& x, const std::vector<ShadowCurve>& want) {
+  ASSERT_EQ(x.curves.size(), want.size());
+  ASSERT_EQ(x.lines.size(), want.size());
+  ASSERT_EQ(x.indexes.size(), want.size());
+  for (size_t c = 0; c < want.size(); ++c) {
+    EXPECT_EQ(x.curves[c].points, want[c].points);
+    EXPECT_EQ(x.curves[c].near_face, want[c].near_face);
+    EXPECT_EQ(x.lines[c].positions.size(), want[c].points.size());
+  }
+}
+
+// A lone surface too large to have its shadow's self-intersection curves computed at
+// publish gets them from the exchange's worker: the same curves as computed directly. A
+// frame of the same surface under the same view reuses them at once; frames that went by
+// before their turn are skipped; a frame of two surfaces or an exchange without background
+// analysis gets none.
+TEST(ShadowFrameExchange, a_large_lone_surface_gets_its_sheet_crossings_from_the_background_worker) {
+  const auto s = clifford_torus(60);  // 7200 triangles
+  ASSERT_GT(s->triangles.size(), ShadowFrame::kSheetCrossingsMaxTriangles);
+  const auto want = shadow_self_intersections(*s, turned(0));
+  ASSERT_FALSE(want.empty());
+
+  ShadowFrameExchange x;
+  x.publish(frame_of(1, {s}, turned(0)));
+  ASSERT_TRUE(x.wait_for_background(60));
+  ASSERT_NE(x.latest()->sheet_crossings(0), nullptr);
+  expect_same_curves(*x.latest()->sheet_crossings(0), want);
+  const SheetCrossings* first = x.latest()->sheet_crossings(0);
+
+  x.publish(frame_of(2, {s}, turned(0)));  // same surface, same view: no wait
+  EXPECT_EQ(x.latest()->sheet_crossings(0), first);
+
+  // A user turning the view: each publish supersedes the last; the newest gets its curves.
+  for (int k = 1; k <= 8; ++k) x.publish(frame_of(2 + uint64_t(k), {s}, turned(0.05 * k)));
+  ASSERT_TRUE(x.wait_for_background(60));
+  ASSERT_NE(x.latest()->sheet_crossings(0), nullptr);
+  expect_same_curves(*x.latest()->sheet_crossings(0), shadow_self_intersections(*s, turned(0.4)));
+
+  x.publish(frame_of(20, {s, clifford_torus(4)}, turned(0)));  // two items: they search instead
+  ASSERT_TRUE(x.wait_for_background(60));
+  EXPECT_EQ(x.latest()->sheet_crossings(0), nullptr);
+
+  ShadowFrameExchange quiet(false);
+  quiet.publish(frame_of(1, {s}, turned(0)));
+  EXPECT_TRUE(quiet.wait_for_background(0));
+  EXPECT_EQ(quiet.latest()->sheet_crossings(0), nullptr);
+}
+
+// The exchange goes (the app closing) while the worker computes a frame's curves: the
+// worker finishes into a slot nobody reads, the exchange's destructor waits for it, and
+// nothing is left holding the frames' slots or the surface.
+TEST(ShadowFrameExchange, closing_while_the_worker_computes_frees_everything) {
+  std::weak_ptr<const Surface> surface;
+  std::vector<std::weak_ptr<SheetCrossingsSlot>> slots;
+  for (int k = 0; k < 3; ++k) {
+    auto s = clifford_torus(80);
+    surface = s;
+    ShadowFrameExchange x;
+    x.publish(frame_of(1, {s}, turned(0.1 * k)));
+    slots.push_back(x.latest()->sheet_crossings_slot(0));
+    x.publish(frame_of(2, {std::move(s)}, turned(0.1 * k + 0.05)));
+    slots.push_back(x.latest()->sheet_crossings_slot(0));
+  }
+  EXPECT_TRUE(surface.expired());
+  for (const auto& w : slots) EXPECT_TRUE(w.expired());
 }
 
 }  // namespace

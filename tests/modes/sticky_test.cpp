@@ -189,16 +189,27 @@ void shadow_bary(const core::Surface& s, uint32_t f, const core::View4& v, const
 struct ContinuityResult {
   size_t ticks = 0, curves = 0, waypoints = 0, crossing_events = 0;
   double max_uv_error = 0;  // in cells
+  struct Contact {
+    uint32_t face;
+    double bary[3];
+  };
+  std::vector<Contact> contacts;  // per tick
+  std::vector<SbEvent> events;    // the mode's, t_s = tick number x 1 ms
 };
 
 // Traces a closed (u, v) path through a point of each sheet of every self-intersection
 // curve of the shadow, and checks the contact stays on the sheet: faces mesh-adjacent
 // tick to tick, the contact's (u, v) within tolerance of the scripted one, no release.
+// On frame_of(s, view) unless given a frame of s under view.
 ContinuityResult trace_continuity(const std::shared_ptr<const core::Surface>& s, const core::View4& view,
-                                  double period_u, double period_v, double cell_u, double cell_v, double pole_margin) {
+                                  double period_u, double period_v, double cell_u, double cell_v, double pole_margin,
+                                  const core::ShadowFrame* given = nullptr,
+                                  const std::map<std::string, std::string>& params = {{"alpha", "40"},
+                                                                                      {"damping", "0"}}) {
   ContinuityResult res;
   UvLocator loc(*s, period_u, period_v);
-  auto frame = frame_of(s, view);
+  std::unique_ptr<core::ShadowFrame> own = given ? nullptr : frame_of(s, view);
+  const core::ShadowFrame* frame = given ? given : own.get();
   const auto curves = core::shadow_self_intersections(*s, view);
   res.curves = curves.size();
   // Waypoints: the first point of each curve, on its near and on its far sheet.
@@ -249,7 +260,7 @@ ContinuityResult trace_continuity(const std::shared_ptr<const core::Surface>& s,
   }
   order.push_back(start);  // closed
 
-  ModeDriver d(std::map<std::string, std::string>{{"alpha", "40"}, {"damping", "0"}});
+  ModeDriver d(params);
   const double offset[3] = {0.002, -0.001, 0.0015};  // the hand is never exactly on the surface
   uint32_t last_face = SB_NO_NEIGHBOR;
   bool contact_seen = false;
@@ -279,6 +290,7 @@ ContinuityResult trace_continuity(const std::shared_ptr<const core::Surface>& s,
             << "jump " << last_face << " -> " << st.contact_element << " at tick " << res.ticks;
       }
       last_face = st.contact_element;
+      res.contacts.push_back({st.contact_element, {st.contact_bary[0], st.contact_bary[1], st.contact_bary[2]}});
       const glm::dvec2 got = loc.uv_at(st.contact_element, st.contact_bary);
       const glm::dvec2 err = loc.delta(q, got);
       const double cells = std::max(std::abs(err.x) / cell_u, std::abs(err.y) / cell_v);
@@ -290,6 +302,7 @@ ContinuityResult trace_continuity(const std::shared_ptr<const core::Surface>& s,
   EXPECT_EQ(st.sheet_jumps, 0u);
   EXPECT_LE(st.local_model_faces_max, 64u);
   res.crossing_events = st.crossing_events;
+  res.events = d.events;
   return res;
 }
 
@@ -366,6 +379,101 @@ TEST(sticky, without_shadow_query_v2_the_other_sheet_check_still_raises_crossing
   harness().services.set(SB_SERVICE_SHADOW_QUERY_V2, static_cast<sb::IShadowQuery2*>(&harness().query));
   EXPECT_GT(with_v1, 0u);
   EXPECT_GT(with_v2, 0u);
+}
+
+// Steps across shared edges from face a to face b (breadth first), at most max_steps.
+size_t mesh_steps(const core::SurfaceIndex& idx, uint32_t a, uint32_t b, size_t max_steps) {
+  std::vector<uint32_t> seen_at(idx.neighbors.size(), ~0u), ring{a}, next;
+  seen_at[a] = 0;
+  for (size_t step = 0; step <= max_steps && !ring.empty(); ++step) {
+    for (uint32_t f : ring) {
+      if (f == b) return step;
+      for (int e = 0; e < 3; ++e) {
+        const uint32_t g = idx.neighbors[f][e];
+        if (g < seen_at.size() && seen_at[g] == ~0u) seen_at[g] = uint32_t(step + 1), next.push_back(g);
+      }
+    }
+    ring.swap(next);
+    next.clear();
+  }
+  return max_steps + 1;
+}
+
+// A surface too large for the frame to compute its shadow's self-intersection curves at
+// publish gets them from the exchange's background worker; from then on the mode's
+// crossing events are the walk's passages into those curves' gap, one for one: at the
+// ticks where the contact point comes within intersection_gap of a curve (brute force over
+// every curve segment here), over when the contact's sheet is the upper one there (the
+// curve's upper face is fewer mesh steps from the contact face than its lower face). The
+// paths pass every curve's end, a pinch point, where the two sheets become one.
+TEST(sticky, on_a_large_surface_crossing_events_are_the_passages_through_the_background_curves_one_for_one) {
+  core::Geometry g = build("flat_torus", {{"resolution_u", "60"}, {"resolution_v", "60"}});
+  auto s = std::make_shared<const core::Surface>(std::move(g.surfaces.at(0)));
+  ASSERT_GT(s->triangles.size(), core::ShadowFrame::kSheetCrossingsMaxTriangles);
+  constexpr double kGap = 0.02;
+  std::mt19937 rng(5);
+  size_t events = 0, over = 0, under = 0;
+  for (int v = 0; v < 12; ++v) {
+    core::View4 view;
+    view.rotation = random_rotation(rng);
+    core::ShadowFrameExchange frames;
+    frames.publish(frame_of(s, view));
+    ASSERT_TRUE(frames.wait_for_background(60));
+    const core::ShadowFrame* frame = frames.latest();
+    ASSERT_NE(frame->sheet_crossings(0), nullptr) << "view " << v;
+    const ContinuityResult r = trace_continuity(s, view, 2 * kPi, 2 * kPi, 2 * kPi / 60, 2 * kPi / 60, 0, frame,
+                                                {{"alpha", "40"}, {"damping", "0"}, {"check_every", "1"}});
+    // The passages the curves say the walk made.
+    const auto curves = core::shadow_self_intersections(*s, view);
+    const auto index = core::surface_index_for(s);
+    std::vector<std::pair<size_t, int>> expected;  // tick, over (1), under (0), either (-1)
+    bool near = false;
+    for (size_t k = 0; k < r.contacts.size(); ++k) {
+      const core::ShadowPoint c = core::project(view, point4(*s, r.contacts[k].face, r.contacts[k].bary));
+      const double p[3] = {c.position.x, c.position.y, c.position.z};
+      double best = HUGE_VAL;
+      uint32_t near_face = 0, far_face = 0;
+      for (const core::ShadowCurve& cc : curves) {
+        const size_t n = cc.points.size(), segs = cc.closed ? n : n - 1;
+        for (size_t i = 0; i < segs; ++i) {
+          const size_t j = (i + 1) % n;
+          const double a[3] = {cc.points[i].x, cc.points[i].y, cc.points[i].z};
+          const double b[3] = {cc.points[j].x, cc.points[j].y, cc.points[j].z};
+          const double t = core::closest_on_segment(p, a, b);
+          double d2 = 0;
+          for (int e = 0; e < 3; ++e) d2 += (a[e] + t * (b[e] - a[e]) - p[e]) * (a[e] + t * (b[e] - a[e]) - p[e]);
+          if (std::sqrt(d2) >= best) continue;
+          best = std::sqrt(d2);
+          near_face = cc.near_face[i], far_face = cc.far_face[i];
+        }
+      }
+      ASSERT_GT(std::abs(best - kGap), 1e-9) << "tick " << k << " is on the gap's edge: pick another view";
+      const bool now = best <= kGap;
+      if (now && !near) {
+        const size_t to_near = mesh_steps(*index, r.contacts[k].face, near_face, 200);
+        const size_t to_far = mesh_steps(*index, r.contacts[k].face, far_face, 200);
+        // Within a step of each other (by a pinch point, where the two sheets are one and
+        // the point may lie on more faces of either): either answer.
+        const bool clear = to_near > to_far + 1 || to_far > to_near + 1;
+        expected.push_back({k, !clear ? -1 : to_near < to_far ? 1 : 0});
+      }
+      near = now;
+    }
+    std::vector<SbEvent> got;
+    for (const SbEvent& e : r.events)
+      if (e.type == SB_EVENT_CROSSING) got.push_back(e);
+    ASSERT_EQ(got.size(), expected.size()) << "view " << v;
+    for (size_t i = 0; i < expected.size(); ++i) {
+      EXPECT_EQ(std::lround(got[i].t_s * 1e3) - 1, long(expected[i].first)) << "view " << v << " event " << i;
+      if (expected[i].second >= 0) EXPECT_EQ(got[i].b, expected[i].second) << "view " << v << " event " << i;
+      over += expected[i].second == 1;
+      under += expected[i].second == 0;
+    }
+    events += expected.size();
+  }
+  EXPECT_GE(events, 20u);
+  EXPECT_GE(over, 5u);  // both sheets are walked on, and most answers are clear
+  EXPECT_GE(under, 5u);
 }
 
 TEST(sticky, sheet_continuity_on_the_spun_trefoil_over_10_random_views_uv_error_below_2_cells) {

@@ -88,8 +88,9 @@ class IShadowQuery2 : public IShadowQuery {
                                               uint32_t* count) noexcept = 0;
   // [haptic or main] The nearest point within radius of p3 on the curves where surface
   // item's shadow passes through itself (out->found = 0 when none is that near). The host
-  // computes those curves with the frame only for a frame of one small surface:
-  // SB_ERR_UNSUPPORTED when it did not for this item (then use points_within_outside_depth).
+  // computes those curves only for a frame of one surface: with the frame for a small one,
+  // in the background for a large one (220 ms at 1M triangles here). SB_ERR_UNSUPPORTED
+  // while it has not (yet) for this item: then use points_within_outside_depth.
   virtual int32_t nearest_sheet_crossing(const SbShadowView* view, uint32_t item, const double* p3, double radius,
                                          SbSheetCrossing* out) noexcept = 0;
 
