@@ -494,8 +494,9 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
         const bool found = x.found != 0;
         if (found && !near_other_) {
           ++passages_;
-          // Ours is the sheet whose depth at the curve is nearer the contact's.
-          const bool over = std::abs(h.w - x.near_w) <= std::abs(h.w - x.far_w);
+          // Ours is the sheet whose depth at the curve is nearer our sheet's depth there.
+          const double w = depth_of_own_sheet_at(v, v.items[item_], h, x.position);
+          const bool over = std::abs(w - x.near_w) <= std::abs(w - x.far_w);
           emit(SB_EVENT_CROSSING, int32_t(passages_), over ? 1 : 0, h.pos, h.w);
           bump(crossing_events_);
         }
@@ -539,6 +540,29 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
       bump(crossing_events_);
     }
     near_other_ = found;
+  }
+
+  // Our sheet's depth at shadow point x (a point of a sheet crossing within the gap): its
+  // faces followed from the contact face down the shadow distance to x, a few faces. Near
+  // a pinch point, where the sheet is steep in w, the contact's own depth may be nearer
+  // the other sheet's at x than its own. When the descent stops short of x: the
+  // contact's depth.
+  double depth_of_own_sheet_at(const SbShadowView& v, const SbShadowItem& it, const Hit& h, const double* x) {
+    const double reached = 1e-3 * params_.value(GAP) + 1e-12;
+    Hit at = triangle_hit(pc_, v, it, h.face, x);
+    for (int step = 0; step < 64 && at.d > reached; ++step) {
+      uint32_t nb[3];
+      if (query_->triangle_neighbors(&v, item_, at.face, nb) != SB_OK) break;
+      Hit best = at;
+      for (uint32_t g : nb) {
+        if (g == SB_NO_NEIGHBOR || g >= it.triangle_count) continue;
+        const Hit t = triangle_hit(pc_, v, it, g, x);
+        if (t.d < best.d) best = t;
+      }
+      if (best.face == at.face) break;
+      at = best;
+    }
+    return at.d <= reached ? at.w : h.w;
   }
 
   // Our sheet's piece inside the check's ball: the faces reached from the contact face
