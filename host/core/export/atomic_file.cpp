@@ -24,7 +24,12 @@ bool write_file_atomic(const std::string& path, const std::string& bytes, std::s
   }
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  const std::string tmp = (dir / ("." + target.filename().string() + ".tmp." + std::to_string(getpid()))).string();
+  // Appended piece by piece: GCC 12's -O3 warns (-Wrestrict, a false positive) on "." + string.
+  std::string name = ".";
+  name += target.filename().string();
+  name += ".tmp.";
+  name += std::to_string(getpid());
+  const std::string tmp = (dir / name).string();
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return set_error(error, "cannot create " + tmp);
   size_t done = 0;

@@ -121,8 +121,8 @@ bool write_obj_shadow(const Geometry& g, const View4& view, const std::string& p
     }
     if (c.positions.size() >= 2) {
       out += "l";
-      for (size_t i = 0; i < c.positions.size(); ++i) out += " " + std::to_string(base + i);
-      if (c.closed) out += " " + std::to_string(base);
+      for (size_t i = 0; i < c.positions.size(); ++i) out += ' ', out += std::to_string(base + i);
+      if (c.closed) out += ' ', out += std::to_string(base);
       out += "\n";
     }
     base += c.positions.size();
