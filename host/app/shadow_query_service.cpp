@@ -1,6 +1,9 @@
 #include "shadow_query_service.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstring>
 
 #include <core/shadow_frame.h>
 #include <core/shadow_index.h>
@@ -140,11 +143,12 @@ int32_t ShadowQueryService::nearest_sheet_crossing(const SbShadowView* view, uin
   const core::ShadowFrame* f = core::ShadowFrame::from_abi(view);
   if (!f || !p3 || !out || !finite3(p3) || !(radius >= 0) || item >= f->items().size())
     return SB_ERR_INVALID_ARGUMENT;
+  if (out->struct_size < offsetof(SbSheetCrossing, near_item)) return SB_ERR_SIZE;
   const core::SheetCrossings* x = f->sheet_crossings(item);
   if (!x) return SB_ERR_UNSUPPORTED;
   static const core::QueryView identity = core::make_query_view(core::View4{});  // lines are in shadow space
-  *out = SbSheetCrossing{};
-  out->struct_size = sizeof(SbSheetCrossing);
+  SbSheetCrossing r{};
+  r.struct_size = std::min<uint32_t>(out->struct_size, sizeof r);
   double best = radius;
   for (size_t c = 0; c < x->lines.size(); ++c) {
     core::IndexHit h;
@@ -154,13 +158,15 @@ int32_t ShadowQueryService::nearest_sheet_crossing(const SbShadowView* view, uin
     if (k >= sc.near_face.size() || k >= n) continue;
     const double t = h.bary[1];
     best = h.distance;
-    out->found = 1;
-    for (int i = 0; i < 3; ++i) out->position[i] = h.position[i];
-    out->distance = h.distance;
-    out->near_w = sc.near_w[k] + t * (sc.near_w[k1] - sc.near_w[k]);
-    out->far_w = sc.far_w[k] + t * (sc.far_w[k1] - sc.far_w[k]);
-    out->near_face = sc.near_face[k], out->far_face = sc.far_face[k];
+    r.found = 1;
+    for (int i = 0; i < 3; ++i) r.position[i] = h.position[i];
+    r.distance = h.distance;
+    r.near_w = sc.near_w[k] + t * (sc.near_w[k1] - sc.near_w[k]);
+    r.far_w = sc.far_w[k] + t * (sc.far_w[k1] - sc.far_w[k]);
+    r.near_face = sc.near_face[k], r.far_face = sc.far_face[k];
+    r.near_item = x->near_item[c][k], r.far_item = x->far_item[c][k];
   }
+  std::memcpy(out, &r, r.struct_size);
   return SB_OK;
 }
 

@@ -103,15 +103,24 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
         view_shadows_[i] = core::view_shadow(*items_[i].surface, *items_[i].surface_index, qv);
   }
 
-  // The shadow's self-intersection curves of a lone surface, so the sticky mode hears each
-  // passage through one from the curves themselves (over/under from their two depths):
-  // now for a small one, in the exchange's background for a large one. With several items
-  // it searches instead (crossings between items too).
+  // Where the surfaces' shadows pass through themselves and each other, so the sticky mode
+  // hears each passage through one from the curves themselves (over/under from their two
+  // depths): now for small frames, in the exchange's background for large ones. With a
+  // curve item it searches instead (a surface's shadow meets curves too).
   sheet_slots_.resize(items_.size());
-  if (items_.size() == 1 && items_[0].surface && !items_[0].surface->triangles.empty()) {
-    const size_t n = items_[0].surface->triangles.size();
-    if (n <= kSheetCrossingsBackgroundMaxTriangles) sheet_slots_[0] = std::make_shared<SheetCrossingsSlot>();
-    if (n <= kSheetCrossingsMaxTriangles) sheet_slots_[0]->fill(make_sheet_crossings(*items_[0].surface, view_, 1));
+  size_t triangles = 0;
+  bool surfaces_only = !items_.empty();
+  std::vector<const Surface*> surfaces;
+  for (const ShadowItemData& it : items_) {
+    surfaces_only &= it.surface && !it.surface->triangles.empty();
+    if (it.surface) triangles += it.surface->triangles.size(), surfaces.push_back(it.surface.get());
+  }
+  if (surfaces_only && triangles <= kSheetCrossingsBackgroundMaxTriangles) {
+    for (auto& slot : sheet_slots_) slot = std::make_shared<SheetCrossingsSlot>();
+    if (triangles <= kSheetCrossingsMaxTriangles) {
+      const auto x = make_sheet_crossings(surfaces, view_, 1);
+      for (size_t i = 0; i < items_.size(); ++i) sheet_slots_[i]->fill(x[i]);
+    }
   }
 
   // Crossings of the curve items, once per frame on the publishing (main) thread, so
@@ -163,13 +172,18 @@ ShadowFrameExchange::~ShadowFrameExchange() {
 
 void ShadowFrameExchange::publish(std::unique_ptr<const ShadowFrame> frame) {
   if (background_) {
-    std::vector<SheetCrossingsJob> jobs;
-    for (size_t i = 0; i < frame->items().size(); ++i) {
-      const auto& slot = frame->sheet_crossings_slot(i);
-      if (slot && !slot->get()) jobs.push_back({slot, frame->items()[i].surface, frame->view()});
+    std::optional<SheetCrossingsJob> job;
+    const auto& items = frame->items();
+    if (!items.empty() && frame->sheet_crossings_slot(0) && !frame->sheet_crossings_slot(0)->get()) {
+      job.emplace();
+      job->view = frame->view();
+      for (size_t i = 0; i < items.size(); ++i) {
+        job->slots.push_back(frame->sheet_crossings_slot(i));
+        job->surfaces.push_back(items[i].surface);
+      }
     }
-    if (!jobs.empty() && !worker_) worker_ = std::make_unique<SheetCrossingsWorker>();
-    if (worker_) worker_->submit(std::move(jobs));  // also drops the older frames' queued jobs
+    if (job && !worker_) worker_ = std::make_unique<SheetCrossingsWorker>();
+    if (worker_) worker_->submit(std::move(job));  // also drops an older frame's queued job
   }
   const ShadowFrame* old = current_.exchange(frame.release(), std::memory_order_acq_rel);
   if (old) retired_.push_back(old);

@@ -37,11 +37,12 @@ struct FrameCrossing {
   double position[2];
 };
 
-// The curves where a surface's shadow passes through itself under one frame's view, each
-// as a polyline in shadow space (w = 0) with its segment index, so the haptic thread can
-// ask how near the probe is to the nearest one.
+// The curves where a surface item's shadow passes through itself or through another
+// surface item's under one frame's view, each as a polyline in shadow space (w = 0) with
+// its segment index, so the haptic thread can ask how near the probe is to the nearest.
 struct SheetCrossings {
-  std::vector<ShadowCurve> curves;
+  std::vector<ShadowCurve> curves;  // faces: triangles of the items below
+  std::vector<std::vector<uint32_t>> near_item, far_item;  // per curve, per segment: whose faces
   std::vector<Curve> lines;         // curves[i] as (x, y, z, 0)
   std::vector<CurveIndex> indexes;  // of lines[i]
 };
@@ -106,11 +107,12 @@ class ShadowFrame {
     return i < view_shadows_.size() && !view_shadows_[i].empty() ? &view_shadows_[i] : nullptr;
   }
   static constexpr size_t kViewBoxesMaxTriangles = 120000;  // 1.4 ms a publish at 100k here
-  // The self-intersection curves of surface item i's shadow under this frame's view, when
-  // the frame holds just that surface, or null. Surfaces of up to
-  // kSheetCrossingsMaxTriangles have them from construction; larger ones, up to
+  // The curves where surface item i's shadow meets itself or another surface item's under
+  // this frame's view, when the frame holds only surfaces, or null. Frames of up to
+  // kSheetCrossingsMaxTriangles in all have them from construction; larger ones, up to
   // kSheetCrossingsBackgroundMaxTriangles, once the exchange's worker has computed them
-  // (sheet_crossings_slot(i) is then set and pending until filled).
+  // (sheet_crossings_slot(i) is then set and pending until filled). With a curve item
+  // there are none: the sticky mode searches (a surface's shadow meets curves too).
   const SheetCrossings* sheet_crossings(size_t i) const {
     return i < sheet_slots_.size() && sheet_slots_[i] ? sheet_slots_[i]->get() : nullptr;
   }

@@ -1,5 +1,6 @@
 #include "sheet_crossings_worker.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 
@@ -13,20 +14,101 @@
 
 namespace sb::core {
 
-std::shared_ptr<const SheetCrossings> make_sheet_crossings(const Surface& surface, const View4& view,
-                                                           unsigned threads) {
-  auto x = std::make_shared<SheetCrossings>();
-  ShadowOptions options;
-  options.threads = threads;
-  x->curves = shadow_self_intersections(surface, view, options);
-  for (const ShadowCurve& c : x->curves) {
+namespace {
+
+std::shared_ptr<const SheetCrossings> indexed(SheetCrossings x) {
+  for (const ShadowCurve& c : x.curves) {
     Curve line;
     line.closed = c.closed;
     for (const glm::dvec3& q : c.points) line.positions.push_back(glm::dvec4(q, 0.0));
-    x->indexes.push_back(build_curve_index(line));
-    x->lines.push_back(std::move(line));
+    x.indexes.push_back(build_curve_index(line));
+    x.lines.push_back(std::move(line));
   }
-  return x;
+  return std::make_shared<const SheetCrossings>(std::move(x));
+}
+
+// Surface `item`'s share of curve c of the union mesh: the runs of segments with one of
+// its faces (all of c for a crossing of two of its own sheets), faces made local.
+void add_share(SheetCrossings* x, const ShadowCurve& c, uint32_t item, const std::vector<uint32_t>& first_face) {
+  auto item_of = [&](uint32_t f) {
+    return uint32_t(std::upper_bound(first_face.begin(), first_face.end(), f) - first_face.begin() - 1);
+  };
+  const size_t n = c.points.size(), segs = c.near_face.size();
+  if (n < 2 || segs == 0) return;
+  std::vector<char> mine(segs);
+  size_t count = 0;
+  for (size_t k = 0; k < segs; ++k) count += mine[k] = item_of(c.near_face[k]) == item || item_of(c.far_face[k]) == item;
+  if (count == 0) return;
+  // A run starts after a segment that is not ours (a closed curve wholly ours stays closed).
+  const bool whole = c.closed && count == segs;
+  size_t start = 0;
+  if (c.closed && !whole)
+    while (mine[start]) ++start;
+  ShadowCurve* run = nullptr;
+  for (size_t step = 0; step < segs; ++step) {
+    const size_t k = c.closed ? (start + step) % segs : step;
+    if (!mine[k]) {
+      run = nullptr;
+      continue;
+    }
+    if (!run) {
+      x->curves.emplace_back();
+      x->near_item.emplace_back();
+      x->far_item.emplace_back();
+      run = &x->curves.back();
+      run->closed = whole;
+      run->points.push_back(c.points[k]);
+      run->near_w.push_back(c.near_w[k]);
+      run->far_w.push_back(c.far_w[k]);
+    }
+    const size_t k1 = (k + 1) % n;
+    if (!(whole && step + 1 == segs)) {  // a closed run's last segment ends at its first point
+      run->points.push_back(c.points[k1]);
+      run->near_w.push_back(c.near_w[k1]);
+      run->far_w.push_back(c.far_w[k1]);
+    }
+    const uint32_t ni = item_of(c.near_face[k]), fi = item_of(c.far_face[k]);
+    run->near_face.push_back(c.near_face[k] - first_face[ni]);
+    run->far_face.push_back(c.far_face[k] - first_face[fi]);
+    x->near_item.back().push_back(ni);
+    x->far_item.back().push_back(fi);
+  }
+}
+
+}  // namespace
+
+std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const std::vector<const Surface*>& surfaces,
+                                                                        const View4& view, unsigned threads) {
+  ShadowOptions options;
+  options.threads = threads;
+  std::vector<std::shared_ptr<const SheetCrossings>> out;
+  if (surfaces.size() == 1) {
+    SheetCrossings x;
+    x.curves = shadow_self_intersections(*surfaces[0], view, options);
+    for (const ShadowCurve& c : x.curves) {
+      x.near_item.emplace_back(c.near_face.size(), 0u);
+      x.far_item.emplace_back(c.near_face.size(), 0u);
+    }
+    out.push_back(indexed(std::move(x)));
+    return out;
+  }
+  // Several surfaces: one mesh of them all, so crossings between two are found like a
+  // surface's own (the mesh's connectivity still keeps them apart).
+  Surface all;
+  std::vector<uint32_t> first_face;
+  for (const Surface* s : surfaces) {
+    const uint32_t base = uint32_t(all.positions.size());
+    first_face.push_back(uint32_t(all.triangles.size()));
+    all.positions.insert(all.positions.end(), s->positions.begin(), s->positions.end());
+    for (const glm::u32vec3& t : s->triangles) all.triangles.push_back(t + glm::u32vec3(base));
+  }
+  const std::vector<ShadowCurve> curves = shadow_self_intersections(all, view, options);
+  for (uint32_t i = 0; i < surfaces.size(); ++i) {
+    SheetCrossings x;
+    for (const ShadowCurve& c : curves) add_share(&x, c, i, first_face);
+    out.push_back(indexed(std::move(x)));
+  }
+  return out;
 }
 
 namespace {
@@ -42,31 +124,32 @@ SheetCrossingsWorker::~SheetCrossingsWorker() {
   {
     std::lock_guard lock(mutex_);
     stop_ = true;
-    queue_.clear();
+    queued_.reset();
   }
   wake_.notify_all();
   thread_.join();
 }
 
 bool SheetCrossingsWorker::reuse(SheetCrossingsJob& job) {
-  if (!last_ || last_surface_.lock() != job.surface || !same_view(last_view_, job.view)) return false;
-  job.slot->fill(last_);
+  if (last_.size() != job.surfaces.size() || !same_view(last_view_, job.view)) return false;
+  for (size_t i = 0; i < job.surfaces.size(); ++i)
+    if (last_surfaces_[i].lock() != job.surfaces[i]) return false;
+  for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill(last_[i]);
   return true;
 }
 
-void SheetCrossingsWorker::submit(std::vector<SheetCrossingsJob> jobs) {
+void SheetCrossingsWorker::submit(std::optional<SheetCrossingsJob> job) {
   {
     std::lock_guard lock(mutex_);
-    queue_.clear();
-    for (SheetCrossingsJob& j : jobs)
-      if (j.slot && j.surface && !reuse(j)) queue_.push_back(std::move(j));
+    queued_.reset();
+    if (job && !reuse(*job)) queued_ = std::move(job);
   }
   wake_.notify_all();
 }
 
 bool SheetCrossingsWorker::wait_idle(double timeout_s) {
   std::unique_lock lock(mutex_);
-  return idle_.wait_for(lock, std::chrono::duration<double>(timeout_s), [this] { return queue_.empty() && !busy_; });
+  return idle_.wait_for(lock, std::chrono::duration<double>(timeout_s), [this] { return !queued_ && !busy_; });
 }
 
 void SheetCrossingsWorker::run() {
@@ -76,22 +159,24 @@ void SheetCrossingsWorker::run() {
 #endif
   std::unique_lock lock(mutex_);
   for (;;) {
-    if (queue_.empty()) idle_.notify_all();
-    wake_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+    if (!queued_) idle_.notify_all();
+    wake_.wait(lock, [this] { return stop_ || queued_; });
     if (stop_) return;
-    SheetCrossingsJob job = std::move(queue_.front());
-    queue_.erase(queue_.begin());
-    if (job.slot->abandoned()) continue;
+    SheetCrossingsJob job = std::move(*queued_);
+    queued_.reset();
+    if (job.slots.empty() || job.slots[0]->abandoned()) continue;
     busy_ = true;
     lock.unlock();
-    std::shared_ptr<const SheetCrossings> x = make_sheet_crossings(*job.surface, job.view, 1);
-    job.slot->fill(x);
-    std::weak_ptr<const Surface> done_surface = job.surface;
+    std::vector<const Surface*> surfaces;
+    for (const auto& s : job.surfaces) surfaces.push_back(s.get());
+    std::vector<std::shared_ptr<const SheetCrossings>> x = make_sheet_crossings(surfaces, job.view, 1);
+    for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill(x[i]);
+    std::vector<std::weak_ptr<const Surface>> done(job.surfaces.begin(), job.surfaces.end());
     const View4 done_view = job.view;
-    job = SheetCrossingsJob{};  // may free the surface: outside the lock, never on the haptic thread
+    job = SheetCrossingsJob{};  // may free the surfaces: outside the lock, never on the haptic thread
     lock.lock();
     busy_ = false;
-    last_surface_ = std::move(done_surface), last_view_ = done_view, last_ = std::move(x);
+    last_surfaces_ = std::move(done), last_view_ = done_view, last_ = std::move(x);
   }
 }
 

@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -18,13 +19,16 @@ namespace sb::core {
 struct SheetCrossings;
 class SheetCrossingsSlot;
 
-// The curves of surface under view, with a segment index per curve (shadow space, w = 0).
-std::shared_ptr<const SheetCrossings> make_sheet_crossings(const Surface& surface, const View4& view,
-                                                           unsigned threads);
+// Where the surfaces' shadows under view pass through themselves and each other, per
+// surface: [i] holds the curves, or the pieces of curves, on which one of the two sheets
+// is surface i's, with a segment index per curve (shadow space, w = 0).
+std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const std::vector<const Surface*>& surfaces,
+                                                                        const View4& view, unsigned threads);
 
+// One frame's surfaces and their slots (slots[i] for surfaces[i]).
 struct SheetCrossingsJob {
-  std::shared_ptr<SheetCrossingsSlot> slot;
-  std::shared_ptr<const Surface> surface;
+  std::vector<std::shared_ptr<SheetCrossingsSlot>> slots;
+  std::vector<std::shared_ptr<const Surface>> surfaces;
   View4 view;
 };
 
@@ -38,10 +42,10 @@ class SheetCrossingsWorker {
   SheetCrossingsWorker(const SheetCrossingsWorker&) = delete;
   SheetCrossingsWorker& operator=(const SheetCrossingsWorker&) = delete;
 
-  // [main] The jobs of the newest frame; jobs of older frames not started yet are dropped
-  // (their frames are no longer current). A job whose surface and view are the last
-  // finished job's is filled at once from that result.
-  void submit(std::vector<SheetCrossingsJob> jobs);
+  // [main] The job of the newest frame (none: nothing to do for it); an older frame's job
+  // not started yet is dropped (that frame is no longer current). A job whose surfaces and
+  // view are the last finished job's is filled at once from that result.
+  void submit(std::optional<SheetCrossingsJob> job);
   // [main, tests] Waits until no job is queued or running; false on timeout.
   bool wait_idle(double timeout_s);
 
@@ -51,11 +55,11 @@ class SheetCrossingsWorker {
 
   std::mutex mutex_;
   std::condition_variable wake_, idle_;
-  std::vector<SheetCrossingsJob> queue_;
+  std::optional<SheetCrossingsJob> queued_;
   bool busy_ = false, stop_ = false;
-  std::weak_ptr<const Surface> last_surface_;
+  std::vector<std::weak_ptr<const Surface>> last_surfaces_;
   View4 last_view_;
-  std::shared_ptr<const SheetCrossings> last_;
+  std::vector<std::shared_ptr<const SheetCrossings>> last_;
   std::thread thread_;  // last: starts after the members above exist
 };
 

@@ -195,14 +195,76 @@ TEST(ShadowFrameExchange, a_large_lone_surface_gets_its_sheet_crossings_from_the
   ASSERT_NE(x.latest()->sheet_crossings(0), nullptr);
   expect_same_curves(*x.latest()->sheet_crossings(0), shadow_self_intersections(*s, turned(0.4)));
 
-  x.publish(frame_of(20, {s, clifford_torus(4)}, turned(0)));  // two items: they search instead
+  x.publish(frame_of(20, {s, clifford_torus(4)}, turned(0)));  // two surfaces: both get theirs
   ASSERT_TRUE(x.wait_for_background(60));
-  EXPECT_EQ(x.latest()->sheet_crossings(0), nullptr);
+  EXPECT_NE(x.latest()->sheet_crossings(0), nullptr);
+  EXPECT_NE(x.latest()->sheet_crossings(1), nullptr);
+
+  {  // with a curve item: none (the sticky mode searches, curves included)
+    std::vector<ShadowItemData> items{{s, nullptr, nullptr, nullptr}, {nullptr, std::make_shared<Curve>(), nullptr, nullptr}};
+    x.publish(std::make_unique<const ShadowFrame>(21, turned(0), std::move(items)));
+    ASSERT_TRUE(x.wait_for_background(60));
+    EXPECT_EQ(x.latest()->sheet_crossings(0), nullptr);
+  }
 
   ShadowFrameExchange quiet(false);
   quiet.publish(frame_of(1, {s}, turned(0)));
   EXPECT_TRUE(quiet.wait_for_background(0));
   EXPECT_EQ(quiet.latest()->sheet_crossings(0), nullptr);
+}
+
+// Distance from shadow point p to the shadow of triangle f of s.
+double distance_to_face(const Surface& s, uint32_t f, const View4& view, const glm::dvec3& p) {
+  glm::dvec3 q[3];
+  for (int k = 0; k < 3; ++k) q[k] = project(view, s.positions[s.triangles[f][k]]).position;
+  const double pp[3] = {p.x, p.y, p.z}, a[3] = {q[0].x, q[0].y, q[0].z}, b[3] = {q[1].x, q[1].y, q[1].z},
+               c[3] = {q[2].x, q[2].y, q[2].z};
+  double bary[3];
+  closest_on_triangle(pp, a, b, c, bary);
+  return glm::length(bary[0] * q[0] + bary[1] * q[1] + bary[2] * q[2] - p);
+}
+
+// A frame of two surfaces: each one's curves are its share of the curves of one mesh of
+// both (its own crossings and those with the other), every segment lying on the two faces
+// it names, of the items it names.
+TEST(ShadowFrame, two_surfaces_share_the_curves_where_their_shadows_meet_themselves_and_each_other) {
+  const auto a = clifford_torus(30);
+  auto b = std::make_shared<Surface>(*clifford_torus(24));
+  const glm::dmat4 turn = so4_from_angles({0.4, -0.3, 0.8, 0.2, -0.6, 0.5});
+  for (glm::dvec4& p : b->positions) p = 0.9 * (turn * p);
+  const View4 view = turned(0.2);
+  const auto f = frame_of(1, {a, b}, view);  // 3000 triangles: computed with the frame
+  const std::vector<const Surface*> items{a.get(), b.get()};
+  size_t own[2] = {0, 0}, between[2] = {0, 0};
+  for (uint32_t i = 0; i < 2; ++i) {
+    const SheetCrossings* x = f->sheet_crossings(i);
+    ASSERT_NE(x, nullptr);
+    ASSERT_EQ(x->near_item.size(), x->curves.size());
+    for (size_t c = 0; c < x->curves.size(); ++c) {
+      const ShadowCurve& sc = x->curves[c];
+      ASSERT_EQ(sc.near_face.size(), sc.closed ? sc.points.size() : sc.points.size() - 1);
+      for (size_t k = 0; k < sc.near_face.size(); ++k) {
+        const uint32_t ni = x->near_item[c][k], fi = x->far_item[c][k];
+        ASSERT_LT(ni, 2u);
+        ASSERT_LT(fi, 2u);
+        EXPECT_TRUE(ni == i || fi == i);
+        ASSERT_LT(sc.near_face[k], items[ni]->triangles.size());
+        ASSERT_LT(sc.far_face[k], items[fi]->triangles.size());
+        const glm::dvec3 mid = 0.5 * (sc.points[k] + sc.points[(k + 1) % sc.points.size()]);
+        EXPECT_LT(distance_to_face(*items[ni], sc.near_face[k], view, mid), 1e-9);
+        EXPECT_LT(distance_to_face(*items[fi], sc.far_face[k], view, mid), 1e-9);
+        (ni == fi ? own : between)[i] += 1;
+      }
+    }
+  }
+  // Both shares hold the same segments between the two; the own ones are each surface's.
+  EXPECT_GT(between[0], 0u);
+  EXPECT_EQ(between[0], between[1]);
+  size_t self_a = 0, self_b = 0;
+  for (const ShadowCurve& c : shadow_self_intersections(*a, view)) self_a += c.near_face.size();
+  for (const ShadowCurve& c : shadow_self_intersections(*b, view)) self_b += c.near_face.size();
+  EXPECT_EQ(own[0], self_a);
+  EXPECT_EQ(own[1], self_b);
 }
 
 // The exchange goes (the app closing) while the worker computes a frame's curves: the

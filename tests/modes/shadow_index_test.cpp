@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
+#include <cstring>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -255,6 +257,20 @@ TEST(shadow_query, nearest_sheet_crossing_is_the_nearest_point_of_the_shadows_se
     EXPECT_GE(x.near_w, x.far_w);
     EXPECT_LT(x.near_face, s->triangles.size());
     EXPECT_LT(x.far_face, s->triangles.size());
+    EXPECT_EQ(x.near_item, 0u);  // a lone surface: both sheets are its own
+    EXPECT_EQ(x.far_item, 0u);
+    // A plugin built before near_item existed: the host writes no further than its struct.
+    struct Older {
+      SbSheetCrossing head;
+      uint32_t after[2];
+    } older;
+    std::memset(&older, 0xAB, sizeof older);
+    older.head.struct_size = uint32_t(offsetof(SbSheetCrossing, near_item));
+    ASSERT_EQ(q.nearest_sheet_crossing(&f->abi(), 0, p, radius, &older.head), SB_OK);
+    EXPECT_EQ(older.head.distance, x.distance);
+    EXPECT_EQ(older.head.near_item, 0xABABABABu);
+    older.head.struct_size = 8;
+    EXPECT_EQ(q.nearest_sheet_crossing(&f->abi(), 0, p, radius, &older.head), SB_ERR_SIZE);
   }
   EXPECT_GT(found, 20u);
   EXPECT_LT(found, 60u);

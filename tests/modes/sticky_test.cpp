@@ -399,6 +399,92 @@ size_t mesh_steps(const core::SurfaceIndex& idx, uint32_t a, uint32_t b, size_t 
   return max_steps + 1;
 }
 
+struct EventTally {
+  size_t events = 0, over = 0, under = 0, between_items = 0;
+};
+
+// Walks surfaces[0] (the Clifford torus at 60 x 60) on a frame of all the surfaces that got
+// its curves from the exchange's background worker, with a check every tick, and compares
+// the mode's crossing events with the passages the curves say the walk made.
+void expect_events_are_the_curves_passages(const std::vector<std::shared_ptr<const core::Surface>>& surfaces,
+                                           const core::View4& view, int v, EventTally* tally) {
+  constexpr double kGap = 0.02;
+  const auto& s = surfaces[0];
+  core::ShadowFrameExchange frames;
+  {
+    std::vector<core::ShadowItemData> items;
+    for (const auto& x : surfaces) items.push_back({x, nullptr, nullptr, nullptr});
+    frames.publish(std::make_unique<core::ShadowFrame>(1, view, std::move(items)));
+  }
+  ASSERT_TRUE(frames.wait_for_background(60));
+  const core::ShadowFrame* frame = frames.latest();
+  ASSERT_NE(frame->sheet_crossings(0), nullptr) << "view " << v;
+  const ContinuityResult r = trace_continuity(s, view, 2 * kPi, 2 * kPi, 2 * kPi / 60, 2 * kPi / 60, 0, frame,
+                                              {{"alpha", "40"}, {"damping", "0"}, {"check_every", "1"}});
+  // The truth from one mesh of all the surfaces (item 0's faces first).
+  core::Surface all;
+  for (const auto& x : surfaces) {
+    const uint32_t base = uint32_t(all.positions.size());
+    all.positions.insert(all.positions.end(), x->positions.begin(), x->positions.end());
+    for (const glm::u32vec3& t : x->triangles) all.triangles.push_back(t + glm::u32vec3(base));
+  }
+  const auto curves = core::shadow_self_intersections(all, view);
+  const core::SurfaceIndex index = core::build_surface_index(all);
+  std::vector<std::pair<size_t, int>> expected;  // tick, over (1), under (0), either (-1)
+  bool near = false;
+  for (size_t k = 0; k < r.contacts.size(); ++k) {
+    const core::ShadowPoint c = core::project(view, point4(*s, r.contacts[k].face, r.contacts[k].bary));
+    const double p[3] = {c.position.x, c.position.y, c.position.z};
+    double best = HUGE_VAL;
+    uint32_t near_face = 0, far_face = 0;
+    for (const core::ShadowCurve& cc : curves) {
+      const size_t n = cc.points.size(), segs = cc.closed ? n : n - 1;
+      for (size_t i = 0; i < segs; ++i) {
+        const size_t j = (i + 1) % n;
+        const double a[3] = {cc.points[i].x, cc.points[i].y, cc.points[i].z};
+        const double b[3] = {cc.points[j].x, cc.points[j].y, cc.points[j].z};
+        const double t = core::closest_on_segment(p, a, b);
+        double d2 = 0;
+        for (int e = 0; e < 3; ++e) d2 += (a[e] + t * (b[e] - a[e]) - p[e]) * (a[e] + t * (b[e] - a[e]) - p[e]);
+        if (std::sqrt(d2) >= best) continue;
+        best = std::sqrt(d2);
+        near_face = cc.near_face[i], far_face = cc.far_face[i];
+      }
+    }
+    ASSERT_GT(std::abs(best - kGap), 1e-9) << "tick " << k << " is on the gap's edge: pick another view";
+    const bool now = best <= kGap;
+    if (now && !near) {
+      const size_t to_near = mesh_steps(index, r.contacts[k].face, near_face, 200);
+      const size_t to_far = mesh_steps(index, r.contacts[k].face, far_face, 200);
+      // Within a step of each other (by a pinch point, where the two sheets are one and
+      // the point may lie on more faces of either): either answer.
+      const bool clear = to_near > to_far + 1 || to_far > to_near + 1;
+      expected.push_back({k, !clear ? -1 : to_near < to_far ? 1 : 0});
+      const uint32_t item0 = uint32_t(s->triangles.size());
+      tally->between_items += (near_face < item0) != (far_face < item0);
+    }
+    near = now;
+  }
+  std::vector<SbEvent> got;
+  for (const SbEvent& e : r.events)
+    if (e.type == SB_EVENT_CROSSING) got.push_back(e);
+  ASSERT_EQ(got.size(), expected.size()) << "view " << v;
+  for (size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(std::lround(got[i].t_s * 1e3) - 1, long(expected[i].first)) << "view " << v << " event " << i;
+    if (expected[i].second >= 0) {
+      EXPECT_EQ(got[i].b, expected[i].second) << "view " << v << " event " << i;
+    }
+    tally->over += expected[i].second == 1;
+    tally->under += expected[i].second == 0;
+  }
+  tally->events += expected.size();
+}
+
+std::shared_ptr<const core::Surface> clifford_60() {
+  core::Geometry g = build("flat_torus", {{"resolution_u", "60"}, {"resolution_v", "60"}});
+  return std::make_shared<const core::Surface>(std::move(g.surfaces.at(0)));
+}
+
 // A surface too large for the frame to compute its shadow's self-intersection curves at
 // publish gets them from the exchange's background worker; from then on the mode's
 // crossing events are the walk's passages into those curves' gap, one for one: at the
@@ -407,73 +493,42 @@ size_t mesh_steps(const core::SurfaceIndex& idx, uint32_t a, uint32_t b, size_t 
 // curve's upper face is fewer mesh steps from the contact face than its lower face). The
 // paths pass every curve's end, a pinch point, where the two sheets become one.
 TEST(sticky, on_a_large_surface_crossing_events_are_the_passages_through_the_background_curves_one_for_one) {
-  core::Geometry g = build("flat_torus", {{"resolution_u", "60"}, {"resolution_v", "60"}});
-  auto s = std::make_shared<const core::Surface>(std::move(g.surfaces.at(0)));
+  const auto s = clifford_60();
   ASSERT_GT(s->triangles.size(), core::ShadowFrame::kSheetCrossingsMaxTriangles);
-  constexpr double kGap = 0.02;
   std::mt19937 rng(5);
-  size_t events = 0, over = 0, under = 0;
+  EventTally tally;
   for (int v = 0; v < 12; ++v) {
     core::View4 view;
     view.rotation = random_rotation(rng);
-    core::ShadowFrameExchange frames;
-    frames.publish(frame_of(s, view));
-    ASSERT_TRUE(frames.wait_for_background(60));
-    const core::ShadowFrame* frame = frames.latest();
-    ASSERT_NE(frame->sheet_crossings(0), nullptr) << "view " << v;
-    const ContinuityResult r = trace_continuity(s, view, 2 * kPi, 2 * kPi, 2 * kPi / 60, 2 * kPi / 60, 0, frame,
-                                                {{"alpha", "40"}, {"damping", "0"}, {"check_every", "1"}});
-    // The passages the curves say the walk made.
-    const auto curves = core::shadow_self_intersections(*s, view);
-    const auto index = core::surface_index_for(s);
-    std::vector<std::pair<size_t, int>> expected;  // tick, over (1), under (0), either (-1)
-    bool near = false;
-    for (size_t k = 0; k < r.contacts.size(); ++k) {
-      const core::ShadowPoint c = core::project(view, point4(*s, r.contacts[k].face, r.contacts[k].bary));
-      const double p[3] = {c.position.x, c.position.y, c.position.z};
-      double best = HUGE_VAL;
-      uint32_t near_face = 0, far_face = 0;
-      for (const core::ShadowCurve& cc : curves) {
-        const size_t n = cc.points.size(), segs = cc.closed ? n : n - 1;
-        for (size_t i = 0; i < segs; ++i) {
-          const size_t j = (i + 1) % n;
-          const double a[3] = {cc.points[i].x, cc.points[i].y, cc.points[i].z};
-          const double b[3] = {cc.points[j].x, cc.points[j].y, cc.points[j].z};
-          const double t = core::closest_on_segment(p, a, b);
-          double d2 = 0;
-          for (int e = 0; e < 3; ++e) d2 += (a[e] + t * (b[e] - a[e]) - p[e]) * (a[e] + t * (b[e] - a[e]) - p[e]);
-          if (std::sqrt(d2) >= best) continue;
-          best = std::sqrt(d2);
-          near_face = cc.near_face[i], far_face = cc.far_face[i];
-        }
-      }
-      ASSERT_GT(std::abs(best - kGap), 1e-9) << "tick " << k << " is on the gap's edge: pick another view";
-      const bool now = best <= kGap;
-      if (now && !near) {
-        const size_t to_near = mesh_steps(*index, r.contacts[k].face, near_face, 200);
-        const size_t to_far = mesh_steps(*index, r.contacts[k].face, far_face, 200);
-        // Within a step of each other (by a pinch point, where the two sheets are one and
-        // the point may lie on more faces of either): either answer.
-        const bool clear = to_near > to_far + 1 || to_far > to_near + 1;
-        expected.push_back({k, !clear ? -1 : to_near < to_far ? 1 : 0});
-      }
-      near = now;
-    }
-    std::vector<SbEvent> got;
-    for (const SbEvent& e : r.events)
-      if (e.type == SB_EVENT_CROSSING) got.push_back(e);
-    ASSERT_EQ(got.size(), expected.size()) << "view " << v;
-    for (size_t i = 0; i < expected.size(); ++i) {
-      EXPECT_EQ(std::lround(got[i].t_s * 1e3) - 1, long(expected[i].first)) << "view " << v << " event " << i;
-      if (expected[i].second >= 0) EXPECT_EQ(got[i].b, expected[i].second) << "view " << v << " event " << i;
-      over += expected[i].second == 1;
-      under += expected[i].second == 0;
-    }
-    events += expected.size();
+    expect_events_are_the_curves_passages({s}, view, v, &tally);
   }
-  EXPECT_GE(events, 20u);
-  EXPECT_GE(over, 5u);  // both sheets are walked on, and most answers are clear
-  EXPECT_GE(under, 5u);
+  EXPECT_GE(tally.events, 20u);
+  EXPECT_GE(tally.over, 5u);  // both sheets are walked on, and most answers are clear
+  EXPECT_GE(tally.under, 5u);
+}
+
+// Two surfaces (a second, smaller Clifford torus turned in R^4: disjoint from the first,
+// their shadows cross): the passages through the curves between them are events too, and
+// over/under says whether the walked surface is the upper one there.
+TEST(sticky, crossing_events_between_two_surfaces_are_the_passages_through_the_curves_between_them) {
+  const auto s = clifford_60();
+  auto other = std::make_shared<core::Surface>();
+  {
+    core::Geometry g = build("flat_torus", {{"resolution_u", "40"}, {"resolution_v", "40"}});
+    *other = std::move(g.surfaces.at(0));
+    const glm::dmat4 turn = core::so4_from_angles({0.4, -0.3, 0.8, 0.2, -0.6, 0.5});
+    for (glm::dvec4& p : other->positions) p = 0.9 * (turn * p);
+  }
+  std::mt19937 rng(8);
+  EventTally tally;
+  for (int v = 0; v < 6; ++v) {
+    core::View4 view;
+    view.rotation = random_rotation(rng);
+    expect_events_are_the_curves_passages({s, other}, view, v, &tally);
+  }
+  EXPECT_GE(tally.between_items, 5u);
+  EXPECT_GE(tally.over, 5u);
+  EXPECT_GE(tally.under, 5u);
 }
 
 TEST(sticky, sheet_continuity_on_the_spun_trefoil_over_10_random_views_uv_error_below_2_cells) {

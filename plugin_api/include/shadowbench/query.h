@@ -36,15 +36,18 @@ struct SbCrossingInfo {
   double position[2];       // screen-plane position (shadow x, y) [su]
 };
 
-// The nearest point of a self-intersection curve of a surface item's shadow (where the
-// shadow passes through itself) under the frame's view.
+// The nearest point of a curve where a surface item's shadow passes through itself or
+// through another surface item's shadow, under the frame's view.
 struct SbSheetCrossing {
   uint32_t struct_size;
   uint32_t found;         // 1 when a curve point lies within the radius asked
   double position[3];     // that point, in shadow space [su]
   double distance;        // from the query point [su]
   double near_w, far_w;   // the depths of the two sheets there (near: the larger w)
-  uint32_t near_face, far_face;  // the two sheets' triangles there
+  uint32_t near_face, far_face;  // the two sheets' triangles there (of near_item, far_item)
+  // Appended: the items the two sheets belong to (both the item asked about for its own
+  // sheets; one of them when the other is another surface's).
+  uint32_t near_item, far_item;
 };
 
 }  // extern "C"
@@ -87,10 +90,12 @@ class IShadowQuery2 : public IShadowQuery {
                                               double w_lo, double w_hi, SbClosestPoint* out, uint32_t capacity,
                                               uint32_t* count) noexcept = 0;
   // [haptic or main] The nearest point within radius of p3 on the curves where surface
-  // item's shadow passes through itself (out->found = 0 when none is that near). The host
-  // computes those curves only for a frame of one surface: with the frame for a small one,
-  // in the background for a large one (220 ms at 1M triangles here). SB_ERR_UNSUPPORTED
-  // while it has not (yet) for this item: then use points_within_outside_depth.
+  // item's shadow passes through itself or another surface item's (out->found = 0 when
+  // none is that near). The host computes those curves only for a frame of surfaces alone:
+  // with the frame for small ones, in the background for large ones (220 ms at 1M
+  // triangles here). SB_ERR_UNSUPPORTED while it has not (yet): then use
+  // points_within_outside_depth. Writes out->struct_size bytes at most (the fields before
+  // near_item at least, else SB_ERR_SIZE).
   virtual int32_t nearest_sheet_crossing(const SbShadowView* view, uint32_t item, const double* p3, double radius,
                                          SbSheetCrossing* out) noexcept = 0;
 

@@ -484,19 +484,25 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   }
 
   void check_other_sheet(const SbShadowView& v, const Hit& h) {
-    // A lone surface whose frame carries its shadow's self-intersection curves (small
-    // meshes): another sheet is near exactly where one of those curves is, and which sheet
-    // is over comes from the curve's own two depths.
-    if (query2_ && v.item_count == 1) {
+    // A frame of surfaces that carries the curves where their shadows pass through
+    // themselves and each other: another sheet is near exactly where one of those curves
+    // is, and which sheet is over comes from the curve's own two depths.
+    if (query2_) {
       SbSheetCrossing x{};
       x.struct_size = sizeof x;
       if (query2_->nearest_sheet_crossing(&v, item_, h.pos, params_.value(GAP), &x) == SB_OK) {
         const bool found = x.found != 0;
         if (found && !near_other_) {
           ++passages_;
-          // Ours is the sheet whose depth at the curve is nearer our sheet's depth there.
-          const double w = depth_of_own_sheet_at(v, v.items[item_], h, x.position);
-          const bool over = std::abs(w - x.near_w) <= std::abs(w - x.far_w);
+          // Against another item's sheet, ours is the one of our item; against our own,
+          // the one whose depth at the curve is nearer our sheet's depth there.
+          bool over;
+          if (x.struct_size >= sizeof x && x.near_item != x.far_item) {
+            over = x.near_item == item_;
+          } else {
+            const double w = depth_of_own_sheet_at(v, v.items[item_], h, x.position);
+            over = std::abs(w - x.near_w) <= std::abs(w - x.far_w);
+          }
           emit(SB_EVENT_CROSSING, int32_t(passages_), over ? 1 : 0, h.pos, h.w);
           bump(crossing_events_);
         }
