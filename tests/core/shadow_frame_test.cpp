@@ -267,6 +267,44 @@ TEST(ShadowFrame, two_surfaces_share_the_curves_where_their_shadows_meet_themsel
   EXPECT_EQ(own[1], self_b);
 }
 
+// The haptic thread reads a frame's curves while the worker fills them: it sees none or
+// all of them, never waits, and every frame it sees with curves has its own view's.
+TEST(ShadowFrameExchange, a_reader_sees_no_curves_or_whole_curves_while_the_worker_fills_them) {
+  const auto s = clifford_torus(60);
+  std::vector<size_t> want;  // curve point totals per view
+  for (int k = 0; k < 6; ++k) {
+    size_t n = 0;
+    for (const ShadowCurve& c : shadow_self_intersections(*s, turned(0.1 * k))) n += c.points.size();
+    want.push_back(n);
+  }
+  ShadowFrameExchange x;
+  std::atomic<bool> stop{false};
+  std::atomic<size_t> seen{0}, wrong{0};
+  std::thread reader([&] {
+    while (!stop.load()) {
+      const ShadowFrame* f = x.acquire();
+      if (!f) continue;
+      if (const SheetCrossings* c = f->sheet_crossings(0)) {
+        size_t n = 0;
+        for (const ShadowCurve& sc : c->curves) n += sc.points.size();
+        wrong += n != want[f->generation() % want.size()] || c->lines.size() != c->curves.size();
+        ++seen;
+      }
+      x.release();
+    }
+  });
+  for (uint64_t g = 0; g < 24; ++g) {
+    x.publish(frame_of(g, {s}, turned(0.1 * double(g % want.size()))));
+    if (g % 4 == 3) {
+      EXPECT_TRUE(x.wait_for_background(60));  // not ASSERT: the reader must be joined
+    }
+  }
+  stop = true;
+  reader.join();
+  EXPECT_GT(seen.load(), 0u);
+  EXPECT_EQ(wrong.load(), 0u);
+}
+
 // The exchange goes (the app closing) while the worker computes a frame's curves: the
 // worker finishes into a slot nobody reads, the exchange's destructor waits for it, and
 // nothing is left holding the frames' slots or the surface.
