@@ -33,6 +33,13 @@ int register_view(const SbShadowView* v) {
   return -1;  // full: this frame answers no queries (more than 256 frames alive at once)
 }
 
+// The first scalar of a vector of packed glm vectors (dvec4: 4 doubles), null when empty
+// (an empty item: no element to take the address of).
+template <class V>
+const auto* first_of(const std::vector<V>& v) {
+  return v.empty() ? nullptr : &v.front().x;
+}
+
 }  // namespace
 
 const ShadowFrame* ShadowFrame::from_abi(const SbShadowView* view) {
@@ -66,13 +73,13 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
     if (it.surface) {
       a.dim = it.surface->source_dim;
       a.vertex_count = uint32_t(it.surface->positions.size());
-      a.positions = &it.surface->positions.data()->x;  // dvec4 is 4 packed doubles
+      a.positions = first_of(it.surface->positions);
       a.triangle_count = uint32_t(it.surface->triangles.size());
-      a.triangles = &it.surface->triangles.data()->x;
+      a.triangles = first_of(it.surface->triangles);
     } else if (it.curve) {
       a.dim = it.curve->source_dim;
       a.vertex_count = uint32_t(it.curve->positions.size());
-      a.positions = &it.curve->positions.data()->x;
+      a.positions = first_of(it.curve->positions);
       a.closed_curve = it.curve->closed ? 1 : 0;
     }
     abi_items_.push_back(a);
