@@ -51,7 +51,7 @@ void crossing_marks_update(benchmark::State& state, const std::string& id) {
     state.SkipWithError("the object did not build");
     return;
   }
-  const auto nb = sb::render::triangle_neighbours(s);
+  const auto nb = sb::core::triangle_adjacency(s);
   sb::core::View4 v;
   const glm::dmat4 base = sb::core::so4_from_angles({0.3, 0.2, 0.1, 0.5, 0.4, 0.3});
   sb::render::CrossingMarksData d;

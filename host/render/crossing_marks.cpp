@@ -153,25 +153,6 @@ struct GpuVertex {  // as the scene renderer's: position, tangent_u, tangent_v (
 
 }  // namespace
 
-std::vector<glm::u32vec3> triangle_neighbours(const core::Surface& s) {
-  constexpr uint32_t NONE = UINT32_MAX;
-  std::vector<glm::u32vec3> nb(s.triangles.size(), glm::u32vec3(NONE));
-  // Edge (min, max) -> first (face, edge) seen; a hash would be faster but this runs
-  // once per geometry change, not per view.
-  std::map<std::pair<uint32_t, uint32_t>, std::pair<uint32_t, int>> first;
-  for (uint32_t f = 0; f < s.triangles.size(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t a = s.triangles[f][k], b = s.triangles[f][(k + 1) % 3];
-      const auto key = std::minmax(a, b);
-      auto [it, inserted] = first.try_emplace({key.first, key.second}, f, k);
-      if (!inserted && nb[it->second.first][it->second.second] == NONE) {
-        nb[it->second.first][it->second.second] = f;
-        nb[f][k] = it->second.first;
-      }
-    }
-  return nb;
-}
-
 void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32vec3>& neighbours,
                             const core::View4& view, double reach, CrossingMarksData* out) {
   auto t0 = Clock::now();
@@ -366,7 +347,7 @@ bool CrossingMarksPass::init(std::string* error) {
 }
 
 void CrossingMarksPass::set_surface(const core::Surface& s) {
-  neighbours_ = triangle_neighbours(s);
+  neighbours_ = std::make_shared<const std::vector<glm::u32vec3>>(core::triangle_adjacency(s));
   vertex_count_ = s.positions.size();
   face_count_ = s.triangles.size();
   if (!prog_) return;
@@ -393,20 +374,20 @@ void CrossingMarksPass::set_surface(const core::Surface& s) {
 
 void CrossingMarksPass::update(const core::Surface& s, const core::View4& view) {
   if (s.positions.size() != vertex_count_ || s.triangles.size() != face_count_ ||
-      neighbours_.size() != s.triangles.size() || (prog_ && index_count_ == 0 && !s.triangles.empty()))
+      !neighbours_ || neighbours_->size() != s.triangles.size() || (prog_ && index_count_ == 0 && !s.triangles.empty()))
     set_surface(s);
   view_ = view;
-  compute_crossing_marks(s, neighbours_, view, std::max(params_.width, params_.cut_width), &data_);
+  compute_crossing_marks(s, *neighbours_, view, std::max(params_.width, params_.cut_width), &data_);
   upload_data();
 }
 
 void CrossingMarksPass::launch(std::shared_ptr<const core::Surface> s, const core::View4& view) {
-  // The worker owns copies of what it reads: the main thread may replace neighbours_.
+  // The worker holds what it reads: the main thread may replace neighbours_ meanwhile.
   job_ = std::async(std::launch::async, [s = std::move(s), nb = neighbours_, view,
                                          reach = std::max(params_.width, params_.cut_width)] {
     Result r;
     r.view = view;
-    compute_crossing_marks(*s, nb, view, reach, &r.data);
+    compute_crossing_marks(*s, *nb, view, reach, &r.data);
     return r;
   });
 }
@@ -414,7 +395,7 @@ void CrossingMarksPass::launch(std::shared_ptr<const core::Surface> s, const cor
 void CrossingMarksPass::update_async(std::shared_ptr<const core::Surface> s, const core::View4& view) {
   if (!s) return;
   if (s->triangles.size() != face_count_ || s->positions.size() != vertex_count_ ||
-      neighbours_.size() != s->triangles.size())
+      !neighbours_ || neighbours_->size() != s->triangles.size())
     set_surface(*s);
   if (job_.valid()) {  // one at a time; the newest request replaces an older queued one
     queued_surface_ = std::move(s);

@@ -29,6 +29,7 @@
 #include <glm/glm.hpp>
 
 #include "core/geometry.h"
+#include "core/shadow_index.h"
 #include "core/so4.h"
 #include "core/surface_intersections.h"
 #include "render/camera.h"
@@ -65,12 +66,8 @@ struct CrossingMarksData {
   double intersect_ms = 0, mark_ms = 0, upload_ms = 0;  // update() cost by stage
 };
 
-// Edge adjacency of the triangles: #F x 3 neighbour face (or UINT32_MAX), edge k joining
-// corners k and k+1. Non-manifold edges keep one neighbour.
-std::vector<glm::u32vec3> triangle_neighbours(const core::Surface& s);
-
 // The marks for s under view (no GL): what update() computes before uploading.
-// neighbours: triangle_neighbours(s). reach: the larger of width and cut_width [su].
+// neighbours: core::triangle_adjacency(s). reach: the larger of width and cut_width [su].
 void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32vec3>& neighbours,
                             const core::View4& view, double reach, CrossingMarksData* out);
 
@@ -125,7 +122,7 @@ class CrossingMarksPass {
   GLuint marks_buf_ = 0, marks_tex_ = 0, seg_buf_ = 0, seg_tex_ = 0;
   GLsizei index_count_ = 0;
   size_t vertex_count_ = 0, face_count_ = 0;
-  std::vector<glm::u32vec3> neighbours_;
+  std::shared_ptr<const std::vector<glm::u32vec3>> neighbours_;  // core::triangle_adjacency
   core::View4 view_;
   CrossingMarksParams params_;
   CrossingMarksData data_;

@@ -51,7 +51,7 @@ TEST(compute_crossing_marks, marks_the_two_faces_of_every_curve_segment_on_the_r
   std::string error;
   const core::Surface s = test::spun_trefoil(harness(), 0, 0, &error);
   ASSERT_FALSE(s.triangles.empty()) << error;
-  const auto nb = triangle_neighbours(s);
+  const auto nb = core::triangle_adjacency(s);
   CrossingMarksData d;
   compute_crossing_marks(s, nb, generic_view(), 0.05, &d);
   ASSERT_FALSE(d.curves.empty());
