@@ -707,14 +707,18 @@ int Application::run_scripted() {
     const double t_s = double(ticks_done) / rate;
     control_step(t_s);
     step_view_animation(t_s);
+    bool rendered = false;
     if (frames_done < frames_total) {
       if (ui_ && options_.show_ui && frames_done % 30 == 0) {  // stats() sorts: not every frame
         ui_->refresh_stats();
         ui_->set_fps(60.0);  // scripted frames are one per 1/60 s of servo time
       }
-      if (window_) render_frame(t_s, options_.show_ui, {}, frames_done + 1 == frames_total);
+      if (window_) render_frame(t_s, options_.show_ui, {}, frames_done + 1 == frames_total), rendered = true;
       ++frames_done;
     }
+    // A step not rendered (no window, or ticks only) is still a frame for the mode: modes
+    // that work per frame (rolling_manifold turns the view) behave as they do on screen.
+    if (!rendered) mode_frame(t_s, {});
     if (paced) std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(t_s));
   }
   report_.frames = frames_done;
@@ -900,6 +904,17 @@ void Application::sync_renderer() {
   }
 }
 
+void Application::mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events) {
+  if (!mode_ || !mode_->get() || !frames_.latest()) return;
+  SbFrameInput in{};
+  in.struct_size = sizeof in;
+  in.t_s = t_s;
+  in.ui_event_count = uint32_t(ui_events.size());
+  in.ui_events = ui_events.data();
+  in.view = &frames_.latest()->abi();
+  mode_->check("frame", mode_->get()->frame(&in));
+}
+
 void Application::render_frame(double t_s, bool draw_ui, const std::vector<SbUiEvent>& ui_events, bool last) {
   window_->make_current();
   last_frame_t_s_ = t_s;
@@ -910,15 +925,7 @@ void Application::render_frame(double t_s, bool draw_ui, const std::vector<SbUiE
                            options_.scripted());
   window_->begin_ui_frame();
   overlay_->begin_frame();
-  if (mode_ && mode_->get()) {
-    SbFrameInput in{};
-    in.struct_size = sizeof in;
-    in.t_s = t_s;
-    in.ui_event_count = uint32_t(ui_events.size());
-    in.ui_events = ui_events.data();
-    in.view = &frames_.latest()->abi();
-    mode_->check("frame", mode_->get()->frame(&in));
-  }
+  mode_frame(t_s, ui_events);
   // [view centre] The camera looks at the centre the mode (or the scene) chose this frame;
   // the probe's shadow position already includes it (the servo loop adds it).
   {

@@ -2,6 +2,7 @@
 // determinism, and clear errors for bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -238,6 +239,25 @@ TEST_F(ScriptedRun, malformed_scene_files_name_file_line_and_reason) {
   r = run_shadowbench("--no-such-flag");
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.output.find("unknown argument '--no-such-flag'"), std::string::npos) << r.output;
+}
+
+// Without a window the modes still get their frames (one per 1/60 s of servo time): the
+// rolling manifold turns the 4D view and moves the view centre in a headless run as it
+// does on screen (it stayed at the start view before).
+TEST_F(ScriptedRun, a_headless_rolling_manifold_run_turns_the_view_as_on_screen) {
+  RunResult r = run_shadowbench("--headless --ticks 2000 --object flat_torus --mode rolling_manifold "
+                                "--device simulated --no-sonifier --save-scene " + path("s.json"));
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const json view = read_json(path("s.json"))["view"];
+  ASSERT_EQ(view["rotation"].size(), 16u);
+  double off_identity = 0;
+  for (int k = 0; k < 16; ++k)
+    off_identity = std::max(off_identity, std::abs(view["rotation"][k].get<double>() - (k % 5 == 0 ? 1.0 : 0.0)));
+  EXPECT_GT(off_identity, 0.1);
+  ASSERT_TRUE(view.contains("centre")) << view.dump();
+  double c2 = 0;
+  for (int i = 0; i < 3; ++i) c2 += view["centre"][i].get<double>() * view["centre"][i].get<double>();
+  EXPECT_GT(std::sqrt(c2), 0.01);
 }
 
 TEST_F(ScriptedRun, a_saved_scene_and_profile_bring_the_same_workshop_back) {
