@@ -118,7 +118,8 @@ bool same_view(const View4& a, const View4& b) {
 }
 }  // namespace
 
-SheetCrossingsWorker::SheetCrossingsWorker() : thread_([this] { run(); }) {}
+SheetCrossingsWorker::SheetCrossingsWorker()
+    : threads_(std::max(1u, std::thread::hardware_concurrency() / 2)), thread_([this] { run(); }) {}
 
 SheetCrossingsWorker::~SheetCrossingsWorker() {
   {
@@ -169,7 +170,7 @@ void SheetCrossingsWorker::run() {
     lock.unlock();
     std::vector<const Surface*> surfaces;
     for (const auto& s : job.surfaces) surfaces.push_back(s.get());
-    std::vector<std::shared_ptr<const SheetCrossings>> x = make_sheet_crossings(surfaces, job.view, 1);
+    std::vector<std::shared_ptr<const SheetCrossings>> x = make_sheet_crossings(surfaces, job.view, threads_);
     for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill(x[i]);
     std::vector<std::weak_ptr<const Surface>> done(job.surfaces.begin(), job.surfaces.end());
     const View4 done_view = job.view;

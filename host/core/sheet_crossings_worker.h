@@ -32,9 +32,9 @@ struct SheetCrossingsJob {
   View4 view;
 };
 
-// One thread at low priority (nice 10), one core: the other core stays with the haptic
-// and main threads. Its scratch arrays (~150 bytes per triangle of the largest surface)
-// live as long as the worker.
+// One thread at low priority (nice 10) computing on half the cores (one of two here: the
+// other stays with the haptic and main threads). Its scratch arrays (~150 bytes per
+// triangle of the largest surface, per computing thread) live as long as the worker.
 class SheetCrossingsWorker {
  public:
   SheetCrossingsWorker();
@@ -60,6 +60,7 @@ class SheetCrossingsWorker {
   std::vector<std::weak_ptr<const Surface>> last_surfaces_;
   View4 last_view_;
   std::vector<std::shared_ptr<const SheetCrossings>> last_;
+  const unsigned threads_;  // for shadow_self_intersections
   std::thread thread_;  // last: starts after the members above exist
 };
 
