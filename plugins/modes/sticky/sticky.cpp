@@ -361,6 +361,13 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
 
   // [SECTION] Surfaces: the local model
 
+  // An empty visited set (a new generation of stamps).
+  void new_visited_set() {
+    if (++stamp_now_ == 0) {  // wrapped: clear once every 2^32 generations
+      std::memset(stamp_, 0, sizeof(stamp_));
+      stamp_now_ = 1;
+    }
+  }
   bool visited(uint32_t f) const {
     uint32_t h = (f * 2654435761u) & (kHash - 1);
     while (stamp_[h] == stamp_now_) {
@@ -406,11 +413,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   // Best-first walk over edge neighbours from the contact face. Returns the nearest face
   // of the sheet; *examined = faces whose distance was computed (the local model size).
   Hit walk(const SbShadowView& v, const SbShadowItem& it, const double* p, uint32_t* examined) {
-    ++stamp_now_;
-    if (stamp_now_ == 0) {  // wrapped: clear once every 2^32 ticks
-      std::memset(stamp_, 0, sizeof(stamp_));
-      stamp_now_ = 1;
-    }
+    new_visited_set();
     heap_n_ = 0;
     const uint32_t cap = uint32_t(std::clamp<double>(params_.value(MAX_FACES), 4, kMaxFaces));
     Hit best = triangle_hit(pc_, v, it, element_, p, true);
@@ -579,10 +582,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   // other one (a test caught it). At most kMaxFaces; when the cap is hit the piece is
   // incomplete and the check raises nothing (no false crossing).
   void build_own_piece(const SbShadowView& v, const SbShadowItem& it, const Hit& h) {
-    if (++stamp_now_ == 0) {
-      std::memset(stamp_, 0, sizeof(stamp_));
-      stamp_now_ = 1;
-    }
+    new_visited_set();
     const double reach = params_.value(GAP) * (1 + 1e-9) + 1e-12;  // the query's own radius, rounding aside
     uint32_t queue[kMaxFaces];
     uint32_t head = 0, n = 0;
