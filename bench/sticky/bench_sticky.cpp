@@ -228,9 +228,10 @@ void BM_Tick(benchmark::State& state) {
   view.rotation = core::so4_from_angles({a(rng), a(rng), a(rng), a(rng), a(rng), a(rng)});
   const auto path = surface_walk(*s, view, state.range(0) == 0 ? 2000 : 20000, 4, 9);
   // arg 2: 1 = the frame's shadow self-intersection curves serve the other-sheet check
-  // (computed with the frame up to 6000 triangles, by the exchange's background worker
-  // above: the run starts once they are in); 0 = no background worker, so a large mesh's
-  // check searches the shadow (what a tick does until the curves of a new view are in).
+  // (computed with the frame up to 6000 triangles, beyond that by the exchange's
+  // background worker: the run starts once they are in); 0 = no background worker, so a
+  // large mesh's check searches the shadow (what a tick does until a new view's curves
+  // are in).
   const bool curves = state.range(2) != 0;
   core::ShadowFrameExchange frames(curves);
   double curves_ms = 0;
