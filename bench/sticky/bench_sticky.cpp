@@ -5,12 +5,14 @@
 //               median / p99.9 on the spun trefoil (~2800 triangles) and a 1M-triangle torus
 //   BM_Build    shadow index build (BVH + adjacency) for 1M triangles
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <random>
+#include <thread>
 #include <ctime>
 
 #include <benchmark/benchmark.h>
@@ -231,8 +233,10 @@ void BM_Tick(benchmark::State& state) {
   // (computed with the frame up to 6000 triangles, beyond that by the exchange's
   // background worker: the run starts once they are in); 0 = no background worker, so a
   // large mesh's check searches the shadow (what a tick does until a new view's curves
-  // are in).
-  const bool curves = state.range(2) != 0;
+  // are in); 2 = as 1, and while the ticks run a second thread publishes a new view every
+  // 16 ms (turned by 1e-7 rad: the walk stays on the surface), as a user turning the view
+  // does: each new frame's check searches until its curves are in, with the worker busy.
+  const bool curves = state.range(2) != 0, turning = state.range(2) == 2;
   core::ShadowFrameExchange frames(curves);
   double curves_ms = 0;
   {
@@ -248,6 +252,7 @@ void BM_Tick(benchmark::State& state) {
     curves_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
   const bool have_curves = frames.latest()->sheet_crossings(0) != nullptr;
+  uint64_t views_published = 0, views_with_curves = 0;
   std::unique_ptr<loader::DeviceInstance> dev_keep;
   sb::IDevice* dev = make_device(&dev_keep);
   if (!dev) {
@@ -282,8 +287,25 @@ void BM_Tick(benchmark::State& state) {
     loop.set_mode(&mode);
     loop.start(haptics::RunKind::Lockstep);
     loop.run_ticks(1000);
+    std::atomic<bool> stop{false};
+    std::thread publisher;
+    if (turning)
+      publisher = std::thread([&] {  // from here on the exchange's only writer
+        for (uint64_t g = 2; !stop.load(); ++g) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(16));
+          core::View4 turned = view;
+          turned.rotation = core::plane_rotation(core::Plane::XW, 1e-7 * double(g)) * view.rotation;
+          std::vector<core::ShadowItemData> items(1);
+          items[0].surface = s;
+          frames.publish(std::make_unique<const core::ShadowFrame>(g, turned, std::move(items)));
+          ++views_published;
+          if (frames.latest()->sheet_crossings(0)) ++views_with_curves;  // filled at once: none
+        }
+      });
     for (auto _ : state) loop.run_ticks(uint64_t(state.range(1)));
     state.SetItemsProcessed(int64_t(state.iterations()) * state.range(1));
+    stop = true;
+    if (publisher.joinable()) publisher.join();
     ts = loop.stats();
     loop.stop();
   }
@@ -293,7 +315,10 @@ void BM_Tick(benchmark::State& state) {
   state.counters["median_us"] = ts.median_us;
   state.counters["p999_us"] = ts.p999_us;
   state.counters["max_us"] = ts.max_us;
-  if (have_curves)
+  if (turning)
+    std::printf("view turning: %llu new views published during the run, every 16 ms (first curves in: %.1f ms)\n",
+                (unsigned long long)views_published, curves_ms);
+  else if (have_curves)
     std::printf("other-sheet check from the shadow's curves (publish to curves in: %.1f ms)\n", curves_ms);
   else
     std::printf("other-sheet check by searching the shadow (no curves)\n");
@@ -304,7 +329,7 @@ void BM_Tick(benchmark::State& state) {
               (unsigned long long)st.contact_ticks, st.local_model_faces_median, st.local_model_faces_max,
               (unsigned long long)st.sheet_jumps, (unsigned long long)st.crossing_events);
 }
-BENCHMARK(BM_Tick)->Args({0, 20000, 1})->Args({1, 20000, 1})->Args({1, 20000, 0})->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(5);
+BENCHMARK(BM_Tick)->Args({0, 20000, 1})->Args({1, 20000, 1})->Args({1, 20000, 0})->Args({1, 20000, 2})->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(5);
 
 // The sticky mode's tick alone (no servo loop, no device), on the spun trefoil (arg 0) or
 // the 1M torus (arg 1); arg 2 = check_every (100: the other-sheet check nearly off).
