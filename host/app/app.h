@@ -61,8 +61,8 @@ class Application {
   int run_interactive();
   void control_step(double t_s);   // events -> sonifiers and report; continuous values
   void render_frame(double t_s, bool draw_ui, const std::vector<SbUiEvent>& ui_events, bool last);
-  // The active mode's frame() (its per-frame work: rolling_manifold turns the view there),
-  // with or without a window.
+  // [main] The active mode's frame() (its per-frame work: rolling_manifold turns the view
+  // there), with or without a window.
   void mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events);
   void sync_renderer();            // uploads geometry that changed
   // The 4D depth w of the scene point nearest the probe's shadow position (0 when empty).

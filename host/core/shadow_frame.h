@@ -60,7 +60,7 @@ class SheetCrossingsSlot {
     owned_ = std::move(x);
     ready_.store(owned_.get(), std::memory_order_release);
   }
-  // The frame has gone: nobody will read this slot.
+  // [main] The frame has gone: nobody will read this slot.
   void abandon() { abandoned_.store(true, std::memory_order_relaxed); }
   bool abandoned() const { return abandoned_.load(std::memory_order_relaxed); }
 

@@ -19,8 +19,8 @@ namespace sb::core {
 struct SheetCrossings;
 class SheetCrossingsSlot;
 
-// Where the surfaces' shadows under view pass through themselves and each other, per
-// surface: [i] holds the curves, or the pieces of curves, on which one of the two sheets
+// [any thread] Where the surfaces' shadows under view pass through themselves and each
+// other, per surface: [i] holds the curves, or the pieces of curves, on which one of the two sheets
 // is surface i's, with a segment index per curve (shadow space, w = 0).
 std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const std::vector<const Surface*>& surfaces,
                                                                         const View4& view, unsigned threads);
