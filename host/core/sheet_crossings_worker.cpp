@@ -97,10 +97,14 @@ std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const st
   Surface all;
   std::vector<uint32_t> first_face;
   for (const Surface* s : surfaces) {
-    const uint32_t base = uint32_t(all.positions.size());
+    const uint32_t base = uint32_t(all.positions.size()), nv = uint32_t(s->positions.size());
     first_face.push_back(uint32_t(all.triangles.size()));
     all.positions.insert(all.positions.end(), s->positions.begin(), s->positions.end());
-    for (const glm::u32vec3& t : s->triangles) all.triangles.push_back(t + glm::u32vec3(base));
+    for (const glm::u32vec3& t : s->triangles) {
+      glm::u32vec3 u;  // a bad index stays bad (never another surface's vertex)
+      for (int k = 0; k < 3; ++k) u[k] = t[k] < nv ? t[k] + base : UINT32_MAX;
+      all.triangles.push_back(u);
+    }
   }
   const std::vector<ShadowCurve> curves = shadow_self_intersections(all, view, options);
   for (uint32_t i = 0; i < surfaces.size(); ++i) {

@@ -265,6 +265,18 @@ TEST(ShadowFrame, two_surfaces_share_the_curves_where_their_shadows_meet_themsel
   for (const ShadowCurve& c : shadow_self_intersections(*b, view)) self_b += c.near_face.size();
   EXPECT_EQ(own[0], self_a);
   EXPECT_EQ(own[1], self_b);
+
+  // A triangle of the first with a bad index (past its vertices, inside the second's once
+  // the two are one mesh) crosses nothing: the shares stay as they were.
+  auto bad = std::make_shared<Surface>(*a);
+  bad->triangles.push_back({0, 1, uint32_t(a->positions.size() + 5)});
+  const auto fb = frame_of(2, {bad, b}, view);
+  for (uint32_t i = 0; i < 2; ++i) {
+    size_t n = 0, m = 0;
+    for (const ShadowCurve& c : fb->sheet_crossings(i)->curves) n += c.near_face.size();
+    for (const ShadowCurve& c : f->sheet_crossings(i)->curves) m += c.near_face.size();
+    EXPECT_EQ(n, m) << "item " << i;
+  }
 }
 
 // The haptic thread reads a frame's curves while the worker fills them: it sees none or
