@@ -1,7 +1,7 @@
-// The background worker that computes a large surface's shadow self-intersection curves
-// for a published frame (220 ms at 1M triangles on one core here: too slow for the main
-// thread at publish). The haptic thread never waits for it: until a frame's curves are
-// filled in, the sticky mode searches the shadow instead.
+// The background worker that computes the curves where a published frame's surfaces'
+// shadows pass through themselves and each other, for frames too large to do it at publish
+// (220 ms at 1M triangles on one core here). The haptic thread never waits for it: until
+// a frame's curves are filled in, the sticky mode searches the shadow instead.
 #pragma once
 
 #include <condition_variable>
@@ -20,8 +20,8 @@ struct SheetCrossings;
 class SheetCrossingsSlot;
 
 // [any thread] Where the surfaces' shadows under view pass through themselves and each
-// other, per surface: [i] holds the curves, or the pieces of curves, on which one of the two sheets
-// is surface i's, with a segment index per curve (shadow space, w = 0).
+// other, per surface: [i] holds the curves, or the pieces of curves, on which one of the
+// two sheets is surface i's, with a segment index per curve (shadow space, w = 0).
 std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const std::vector<const Surface*>& surfaces,
                                                                         const View4& view, unsigned threads);
 
