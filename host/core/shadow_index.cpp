@@ -527,10 +527,13 @@ ViewShadow view_shadow(const Surface& s, const SurfaceIndex& idx, const QueryVie
       double lo[4] = {HUGE_VAL, HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[4] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
       for (uint32_t k = node.first; k < node.first + node.count; ++k) {
         const glm::u32vec3& t = s.triangles[bvh.order[k]];
+        if (t.x >= nv || t.y >= nv || t.z >= nv) continue;  // a bad index: an empty box, as in the build
         for (int c = 0; c < 3; ++c)
           for (int a = 0; a < 4; ++a) lo[a] = std::min(lo[a], q[4 * t[c] + a]), hi[a] = std::max(hi[a], q[4 * t[c] + a]);
       }
-      for (int a = 0; a < 4; ++a) b[a] = float_down(lo[a]), b[4 + a] = float_up(hi[a]);
+      for (int a = 0; a < 4; ++a)
+        if (lo[a] <= hi[a]) b[a] = float_down(lo[a]), b[4 + a] = float_up(hi[a]);
+        else b[a] = HUGE_VALF, b[4 + a] = -HUGE_VALF;  // nothing in it: meets no query
     } else {
       const float *l = &boxes[8 * (at + 1)], *r = &boxes[8 * size_t(node.first)];
       for (int a = 0; a < 4; ++a) b[a] = std::min(l[a], r[a]), b[4 + a] = std::max(l[4 + a], r[4 + a]);
