@@ -1,8 +1,9 @@
 // End to end (thesis 3.3.3.2, 4.4): crossing_words.so drives the real AudioService writing
 // a WAV through OpenAL Soft's wave writer while a scripted traversal of the trefoil passes
 // its crossings in Gauss-code order ("-1 2 -3 1 -2 3": under, over, under, over, under,
-// over) every 0.5 s in real time. With eyes closed the user must hear one word at each
-// crossing, at its time, and tell over from under: a burst per event within 80 ms of it,
+// over) every 0.8 s in real time. With eyes closed the user must hear one word at each
+// crossing, at its time, and tell over from under: a burst per event near its time
+// (kWavClockSlack_s),
 // and the bursts of "over" and "under" spectrally apart as the two files are.
 #include "sonifier_harness.h"
 
@@ -38,7 +39,9 @@ TEST(crossing_words_e2e, trefoil_traversal_gives_a_word_burst_at_each_crossing_a
 
   // The trefoil's Gauss code -1 2 -3 1 -2 3; the mode's crossing indices are 0-based.
   const int code[6] = {-1, 2, -3, 1, -2, 3};
-  const double spacing_s = 0.5, lead_s = 0.3;
+  // 0.8 s apart: a stalled wave writer (a loaded CI machine) once delayed one word by 0.14 s,
+  // leaving less than find_bursts' 80 ms merge gap before the next at 0.5 s.
+  const double spacing_s = 0.8, lead_s = 0.3;
   std::vector<double> sent_s;  // recording time at which each event reached the sonifier
   const auto t0 = Clock::now();
   for (int i = 0; i < 6; ++i) {
