@@ -3,8 +3,8 @@
 // its crossings in Gauss-code order ("-1 2 -3 1 -2 3": under, over, under, over, under,
 // over) every 0.8 s in real time. With eyes closed the user must hear one word at each
 // crossing, at its time, and tell over from under: a burst per event near its time
-// (kWavClockSlack_s),
-// and the bursts of "over" and "under" spectrally apart as the two files are.
+// (kWavClockSlack_s), and the bursts of "over" and "under" spectrally apart as the two
+// files are.
 #include "sonifier_harness.h"
 
 namespace {
