@@ -1,6 +1,6 @@
 // End to end (thesis 6.3, 4.4): gauss_narrator.so with speak_numbers on, through the real
 // AudioService writing a WAV. Walking the trefoil (-1 2 -3 1 -2 3, then -1 again) every
-// 0.5 s, an eyes-closed user hears each crossing's number at its time and "done" when the
+// 0.8 s, an eyes-closed user hears each crossing's number at its time and "done" when the
 // code closes, while the status-bar text reads the code.
 #include "sonifier_harness.h"
 
@@ -32,7 +32,9 @@ TEST(gauss_narrator_e2e, speaks_each_crossing_number_at_its_time_and_done_when_t
   ASSERT_EQ(s->activate(), SB_OK);
 
   const int walk[7] = {-1, 2, -3, 1, -2, 3, -1};
-  const double spacing_s = 0.5, lead_s = 0.3;
+  // 0.8 s apart: at 0.5 s a stalled wave writer (a loaded CI machine) can delay a word
+  // into the next one's 80 ms merge gap (seen with crossing_words).
+  const double spacing_s = 0.8, lead_s = 0.3;
   std::vector<double> sent_s;
   const auto t0 = Clock::now();
   for (int i = 0; i < 7; ++i) {
