@@ -33,7 +33,9 @@ void CrossingPasses::update(const SceneModel& scene, const render::RenderOptions
       Marks m{s, std::make_unique<render::CrossingMarksPass>()};
       std::string error;
       if (!m.pass->init(&error)) continue;  // the surface is then simply not drawn with marks
-      m.pass->set_surface(*s);
+      // The adjacency the scene's shadow index already has (built when the geometry came).
+      const std::shared_ptr<const core::SurfaceIndex> index = core::surface_index_for(s);
+      m.pass->set_surface(*s, std::shared_ptr<const std::vector<glm::u32vec3>>(index, &index->neighbors));
       marks_.push_back(std::move(m));
     }
     marked_generation_ = 0;

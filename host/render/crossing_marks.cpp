@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
-#include <map>
 #include <thread>
 #include <utility>
 
@@ -346,8 +345,10 @@ bool CrossingMarksPass::init(std::string* error) {
   return true;
 }
 
-void CrossingMarksPass::set_surface(const core::Surface& s) {
-  neighbours_ = std::make_shared<const std::vector<glm::u32vec3>>(core::triangle_adjacency(s));
+void CrossingMarksPass::set_surface(const core::Surface& s, std::shared_ptr<const std::vector<glm::u32vec3>> neighbours) {
+  neighbours_ = neighbours && neighbours->size() == s.triangles.size()
+                    ? std::move(neighbours)
+                    : std::make_shared<const std::vector<glm::u32vec3>>(core::triangle_adjacency(s));
   vertex_count_ = s.positions.size();
   face_count_ = s.triangles.size();
   if (!prog_) return;

@@ -79,8 +79,9 @@ class CrossingMarksPass {
   CrossingMarksPass& operator=(const CrossingMarksPass&) = delete;
 
   bool init(std::string* error);
-  // Uploads the surface and its adjacency (when the geometry changes).
-  void set_surface(const core::Surface& s);
+  // Uploads the surface and takes its adjacency (when the geometry changes): `neighbours`
+  // when given (core::triangle_adjacency(s), e.g. the shadow index's), else computed here.
+  void set_surface(const core::Surface& s, std::shared_ptr<const std::vector<glm::u32vec3>> neighbours = nullptr);
   void set_params(const CrossingMarksParams& p) { params_ = p; }
   const CrossingMarksParams& params() const { return params_; }
   // On each change of the 4D view (or of params): recomputes the curves and the marks
