@@ -9,6 +9,20 @@ namespace {
 double length3(const double* v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 }  // namespace
 
+const char* device_limits_problem(const SbDeviceCaps& caps) {
+  if (!(caps.flags & SB_DEVICE_FORCE_OUTPUT)) return nullptr;  // no force: the limits are unused
+  if (!std::isfinite(caps.max_force_n) || caps.max_force_n <= 0.0)
+    return "max_force_n must be a finite number above 0";
+  if (!std::isfinite(caps.continuous_force_n) || caps.continuous_force_n <= 0.0)
+    return "continuous_force_n must be a finite number above 0";
+  return nullptr;
+}
+
+double effective_force_cap_n(double requested_n) {
+  if (!std::isfinite(requested_n) || requested_n <= 0.0) return DEFAULT_FORCE_CAP_N;
+  return std::min(requested_n, ABSOLUTE_FORCE_CAP_N);
+}
+
 SafetyFilter::SafetyFilter(const SafetyParams& params) : params_(params) {}
 
 void SafetyFilter::configure(const SafetyParams& params) {
@@ -16,12 +30,24 @@ void SafetyFilter::configure(const SafetyParams& params) {
   reset();
 }
 
-void SafetyFilter::reset() {
+void SafetyFilter::restart() {
   last_[0] = last_[1] = last_[2] = 0.0;
-  faulted_ = false;
   engaged_ = false;
   small_ticks_ = 0;
   ramp_t_s_ = 0.0;
+  limit_eff_n_ = -1.0;  // the output is zero, so L may start at the heat limit
+}
+
+void SafetyFilter::reset() {
+  restart();
+  faulted_ = false;
+}
+
+void SafetyFilter::reengage() { restart(); }
+
+void SafetyFilter::rearm() {
+  if (faulted_) ++counters_.rearms;
+  reset();
 }
 
 double SafetyFilter::limit_n(double heat) const {
@@ -46,8 +72,9 @@ void SafetyFilter::zero_output(double out_n[3]) {
 
 void SafetyFilter::apply(const double requested_n[3], double dt_s, double heat, bool overran,
                          double out_n[3]) {
-  // 1. Non-finite: latched until reset(), so a plugin that produced NaN once cannot
-  // push again before someone re-engages it deliberately.
+  // 1. Non-finite: latched until reset() or rearm(), so a plugin that produced NaN once
+  // cannot push again before someone re-arms it deliberately (an invalid device state
+  // only re-engages, which keeps the fault).
   const bool finite = std::isfinite(requested_n[0]) && std::isfinite(requested_n[1]) &&
                       std::isfinite(requested_n[2]);
   if (!finite) {
@@ -64,14 +91,28 @@ void SafetyFilter::apply(const double requested_n[3], double dt_s, double heat, 
   if (overran || stalled) {
     if (overran) ++counters_.overruns;
     if (stalled) ++counters_.stalls;
-    reset();
+    restart();
     zero_output(out_n);
     return;
   }
   dt_s = std::max(0.0, dt_s);
+  const double max_step = params_.max_force_n * params_.slew_per_ms * (dt_s * 1000.0);
 
-  // 3. Clamp the vector's length (not each axis: that would change its direction).
-  const double limit = limit_n(heat);
+  // 3. Clamp the vector's length (not each axis: that would change its direction) to L,
+  // which follows the heat limit by at most one slew step per tick. A heat value that
+  // makes no sense counts as hot: the continuous limit is the safe guess.
+  double h = -1.0;
+  if (params_.reports_heat) {
+    h = heat;
+    if (!(h >= 0.0 && h <= 1.0)) {
+      ++counters_.heat_invalid;
+      h = 1.0;
+    }
+  }
+  const double target_limit = limit_n(h);
+  if (limit_eff_n_ < 0.0) limit_eff_n_ = target_limit;
+  else limit_eff_n_ += std::clamp(target_limit - limit_eff_n_, -max_step, max_step);
+  const double limit = limit_eff_n_;
   double f[3] = {requested_n[0], requested_n[1], requested_n[2]};
   const double len = length3(f);
   if (len > limit) {
@@ -95,23 +136,24 @@ void SafetyFilter::apply(const double requested_n[3], double dt_s, double heat, 
   const double gain = ramp_gain();
   for (double& c : f) c *= gain;
 
-  // 5. Rate limit on the output: step towards the target by at most max_step.
-  const double max_step = params_.max_force_n * params_.slew_per_ms * (dt_s * 1000.0);
-  double d[3] = {f[0] - last_[0], f[1] - last_[1], f[2] - last_[2]};
+  // 5. Rate limit on the output: step towards the target by at most max_step. The
+  // previous output may lie above L (heat lowered it this tick, by at most max_step):
+  // pull it back onto L first, out of the same step budget, so both bounds hold.
+  double base[3] = {last_[0], last_[1], last_[2]};
+  double budget = max_step;
+  const double bl = length3(base);
+  if (bl > limit) {
+    const double s = limit / bl;
+    for (double& c : base) c *= s;
+    budget = std::max(0.0, budget - (bl - limit));
+  }
+  double d[3] = {f[0] - base[0], f[1] - base[1], f[2] - base[2]};
   const double dl = length3(d);
-  if (dl > max_step) {
-    const double s = dl > 0.0 ? max_step / dl : 0.0;
+  if (dl > budget) {
+    const double s = dl > 0.0 ? budget / dl : 0.0;
     for (double& c : d) c *= s;
   }
-  for (int i = 0; i < 3; ++i) out_n[i] = last_[i] + d[i];
-
-  // The previous output may lie above a limit that heat has since lowered.
-  const double ol = length3(out_n);
-  if (ol > limit) {
-    const double s = limit / ol;
-    for (int i = 0; i < 3; ++i) out_n[i] *= s;
-  }
-  for (int i = 0; i < 3; ++i) last_[i] = out_n[i];
+  for (int i = 0; i < 3; ++i) out_n[i] = last_[i] = base[i] + d[i];
 }
 
 }  // namespace sb::haptics

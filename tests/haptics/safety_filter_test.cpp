@@ -1,6 +1,7 @@
-// SafetyFilter: one test per rule of DESIGN.md "Safety of force output".
+// SafetyFilter: one test per rule of docs/USER.md "The safety filter".
 #include "haptics/safety_filter.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -24,6 +25,14 @@ SafetyParams instant() {
   return p;
 }
 
+SafetyParams with_heat(SafetyParams p) {
+  p.reports_heat = true;
+  return p;
+}
+
+// The slew limit per 1 ms tick at the default 3.3 N peak and 1/20 per ms [N].
+constexpr double STEP = 3.3 / 20;
+
 // Runs n ticks of a constant request; returns the last output.
 void run(SafetyFilter& f, double fx, double fy, double fz, int n, double* out, double dt = DT, double heat = -1) {
   const double r[3] = {fx, fy, fz};
@@ -46,13 +55,38 @@ TEST(SafetyFilter, NonFiniteGivesZeroAndLatchesFault) {
   EXPECT_EQ(f.counters().faults, 2u);
   run(f, 1, 0, 0, 100, out);  // finite again: still zero, latched
   EXPECT_EQ(len(out), 0.0);
-  f.reengage();  // a mode switch clears it, then the gate applies again
+  f.reset();  // a new start, device or mode clears it, then the gate applies again
   EXPECT_FALSE(f.faulted());
   run(f, 1, 0, 0, 10, out);
   EXPECT_EQ(len(out), 0.0);
   run(f, 0, 0, 0, 5, out);
   run(f, 1, 0, 0, 1, out);
   EXPECT_DOUBLE_EQ(out[0], 1.0);
+}
+
+TEST(SafetyFilter, FaultStaysLatchedThroughReengageUntilRearm) {
+  SafetyFilter f(instant());
+  double out[3];
+  run(f, 0, 0, 0, 5, out);
+  const double bad[3] = {NAN_, 0, 0};
+  f.apply(bad, DT, -1, false, out);
+  ASSERT_TRUE(f.faulted());
+  f.reengage();  // what an invalid device sample does: it must not release the fault
+  EXPECT_TRUE(f.faulted());
+  run(f, 0, 0, 0, 5, out);
+  run(f, 1, 0, 0, 1000, out);
+  EXPECT_EQ(len(out), 0.0);
+  EXPECT_EQ(f.counters().rearms, 0u);
+  f.rearm();  // the user re-arms: gate first, then force again
+  EXPECT_FALSE(f.faulted());
+  EXPECT_EQ(f.counters().rearms, 1u);
+  run(f, 1, 0, 0, 1, out);
+  EXPECT_EQ(len(out), 0.0);
+  run(f, 0, 0, 0, 5, out);
+  run(f, 1, 0, 0, 1, out);
+  EXPECT_DOUBLE_EQ(out[0], 1.0);
+  f.rearm();  // nothing latched: not counted
+  EXPECT_EQ(f.counters().rearms, 1u);
 }
 
 TEST(SafetyFilter, ClampsVectorLengthNotAxes) {
@@ -68,7 +102,7 @@ TEST(SafetyFilter, ClampsVectorLengthNotAxes) {
 }
 
 TEST(SafetyFilter, HeatLowersLimitLinearlyToContinuous) {
-  SafetyFilter f(instant());
+  SafetyFilter f(with_heat(instant()));
   EXPECT_DOUBLE_EQ(f.limit_n(-1), 3.3);   // unknown
   EXPECT_DOUBLE_EQ(f.limit_n(NAN_), 3.3);
   EXPECT_DOUBLE_EQ(f.limit_n(0.0), 3.3);
@@ -82,16 +116,107 @@ TEST(SafetyFilter, HeatLowersLimitLinearlyToContinuous) {
   EXPECT_NEAR(len(out), 0.88, 1e-12);
 }
 
-TEST(SafetyFilter, HeatRisingWhileAtLimitStillClamps) {
+TEST(SafetyFilter, HeatRisingWhileAtLimitLowersItAtTheSlewRate) {
   SafetyParams p;
-  p.ramp_s = 0.0;  // keep the default rate limit: the output lags a falling limit
-  SafetyFilter f(p);
+  p.ramp_s = 0.0;  // keep the default rate limit
+  SafetyFilter f(with_heat(p));
   double out[3];
   run(f, 0, 0, 0, 5, out);
   run(f, 10, 0, 0, 100, out, DT, 0.0);
   EXPECT_NEAR(len(out), 3.3, 1e-12);
+  double prev = len(out);
+  for (int k = 0; k < 14; ++k) {  // (3.3 - 0.88) / STEP = 14.7 ticks down to the continuous limit
+    run(f, 10, 0, 0, 1, out, DT, 1.0);
+    EXPECT_NEAR(prev - len(out), STEP, 1e-9) << k;
+    prev = len(out);
+  }
   run(f, 10, 0, 0, 1, out, DT, 1.0);
-  EXPECT_LE(len(out), 0.88 + 1e-12);
+  EXPECT_NEAR(len(out), 0.88, 1e-12);
+  run(f, 10, 0, 0, 100, out, DT, 1.0);
+  EXPECT_NEAR(len(out), 0.88, 1e-12);
+}
+
+TEST(SafetyFilter, HeatTogglingNeverStepsMoreThanTheSlewLimit) {
+  SafetyParams p;
+  p.ramp_s = 0.0;
+  SafetyFilter f(with_heat(p));
+  double out[3], prev[3] = {0, 0, 0};
+  run(f, 0, 0, 0, 5, out);
+  uint32_t lcg = 12345;
+  double max_step = 0;
+  for (int k = 0; k < 5000; ++k) {
+    // Hot and cool every few ticks, with the request turning round: the worst case for
+    // a clamp that follows the heat at once.
+    lcg = lcg * 1664525u + 1013904223u;
+    const double heat = (k / 3) % 2 ? 1.0 : 0.0;
+    const double a = 0.002 * k;
+    const double r[3] = {10 * std::cos(a), 10 * std::sin(a), double(lcg % 7) - 3.0};
+    f.apply(r, DT, heat, false, out);
+    const double d[3] = {out[0] - prev[0], out[1] - prev[1], out[2] - prev[2]};
+    max_step = std::max(max_step, len(d));
+    EXPECT_LE(len(out), f.effective_limit_n() + 1e-12);
+    EXPECT_LE(len(out), 3.3 + 1e-12);
+    for (int i = 0; i < 3; ++i) prev[i] = out[i];
+  }
+  EXPECT_LE(max_step, STEP + 1e-12);
+  EXPECT_GT(max_step, 0.5 * STEP);  // the limit was binding: the test looked at something
+}
+
+TEST(SafetyFilter, NonsenseHeatCountsAsHotAndIsCounted) {
+  SafetyFilter f(with_heat(instant()));
+  double out[3];
+  run(f, 0, 0, 0, 5, out, DT, 0.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  uint64_t n = 0;
+  for (double heat : {NAN_, 5.0, -inf, inf, -1.0, -0.01, 1.01}) {
+    run(f, 10, 0, 0, 1, out, DT, heat);
+    EXPECT_NEAR(len(out), 0.88, 1e-12) << heat;
+    EXPECT_EQ(f.counters().heat_invalid, ++n) << heat;
+  }
+  run(f, 10, 0, 0, 1, out, DT, 0.0);  // a sensible value again: the peak, not counted
+  EXPECT_NEAR(len(out), 3.3, 1e-12);
+  EXPECT_EQ(f.counters().heat_invalid, n);
+}
+
+TEST(SafetyFilter, HeatIsIgnoredWhenTheDeviceDoesNotReportIt) {
+  SafetyFilter f(instant());  // reports_heat false
+  double out[3];
+  run(f, 0, 0, 0, 5, out);
+  run(f, 10, 0, 0, 1, out, DT, 1.0);
+  EXPECT_NEAR(len(out), 3.3, 1e-12);
+  run(f, 10, 0, 0, 1, out, DT, NAN_);
+  EXPECT_NEAR(len(out), 3.3, 1e-12);
+  EXPECT_EQ(f.counters().heat_invalid, 0u);
+}
+
+TEST(SafetyFilter, DeviceLimitsMustBeFiniteAndPositive) {
+  SbDeviceCaps c{};
+  c.struct_size = sizeof c;
+  c.flags = SB_DEVICE_FORCE_OUTPUT;
+  c.max_force_n = 3.3;
+  c.continuous_force_n = 0.88;
+  EXPECT_EQ(sb::haptics::device_limits_problem(c), nullptr);
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double bad : {NAN_, inf, -inf, -1.0, 0.0}) {
+    SbDeviceCaps m = c;
+    m.max_force_n = bad;
+    EXPECT_NE(sb::haptics::device_limits_problem(m), nullptr) << bad;
+    SbDeviceCaps k = c;
+    k.continuous_force_n = bad;
+    EXPECT_NE(sb::haptics::device_limits_problem(k), nullptr) << bad;
+    k.flags = 0;  // no force output: the limits are unused
+    EXPECT_EQ(sb::haptics::device_limits_problem(k), nullptr) << bad;
+  }
+}
+
+TEST(SafetyFilter, ForceCapHasADefaultAndAnAbsoluteMaximum) {
+  using sb::haptics::effective_force_cap_n;
+  EXPECT_EQ(effective_force_cap_n(5.0), 5.0);
+  EXPECT_EQ(effective_force_cap_n(sb::haptics::DEFAULT_FORCE_CAP_N), sb::haptics::DEFAULT_FORCE_CAP_N);
+  EXPECT_EQ(effective_force_cap_n(1e30), sb::haptics::ABSOLUTE_FORCE_CAP_N);
+  EXPECT_EQ(effective_force_cap_n(NAN_), sb::haptics::DEFAULT_FORCE_CAP_N);
+  EXPECT_EQ(effective_force_cap_n(-2.0), sb::haptics::DEFAULT_FORCE_CAP_N);
+  EXPECT_LE(sb::haptics::DEFAULT_FORCE_CAP_N, sb::haptics::ABSOLUTE_FORCE_CAP_N);
 }
 
 TEST(SafetyFilter, LimitsChangePerTickScaledByDt) {
