@@ -71,6 +71,7 @@ ServoLoop::ServoLoop(core::ShadowFrameExchange& frames, const ServoConfig& confi
   for (int i = 0; i < 4; ++i) empty_view_.rotation[i * 5] = 1.0;
   empty_view_.eye_distance = 5.0;
   callback_.loop = this;
+  force_cap_n_ = effective_force_cap_n(config_.force_cap_n);
 }
 
 ServoLoop::~ServoLoop() { stop(); }
@@ -78,6 +79,38 @@ ServoLoop::~ServoLoop() { stop(); }
 void ServoLoop::set_tick_budget_us(double budget_us) {
   const double ns = std::isfinite(budget_us) && budget_us > 0 ? budget_us * 1000.0 : 1e15;
   budget_ns_.store(int64_t(std::min(ns, 1e15)), std::memory_order_relaxed);
+}
+
+// The hand-over protocol, and why it is safe. The haptic thread reads pending_ only in
+// apply_requests, only while request_seq_ is ahead of applied_seq_, and stores
+// applied_seq_ (release) after its last read. Main writes pending_ only in set_device,
+// set_mode, set_calibration and rearm, each after begin_request() returned true, that is
+// once applied_seq_ (acquire) has caught up with every request it published, or while no
+// haptic thread runs (stopped: the thread was joined, or the device's servo stopped).
+// So the two never touch pending_ at the same time, and a request that timed out is
+// never overwritten: later ones are refused until it has been applied. A pointer handed
+// over (mode, device) may be used by the haptic thread from the moment its request is
+// published until a later request replacing it has been applied, or the loop stopped;
+// set_mode's false return and requested_mode() tell the caller which pointers that
+// covers, and request_pending() when it ends.
+bool ServoLoop::request_pending() const {
+  return applied_seq_.load(std::memory_order_acquire) != request_counter_;
+}
+
+bool ServoLoop::begin_request() {
+  if (!request_pending()) return true;
+  switch (state_) {
+    case State::Stopped:
+      apply_requests();  // left over from a timed-out request: main owns the haptic state now
+      return true;
+    case State::Lockstep:
+      run_command(0, false);  // cannot happen (lockstep requests never time out); harmless
+      return true;
+    case State::RealTime:
+    case State::DeviceThread:
+      return wait_for(applied_seq_, request_counter_, std::chrono::milliseconds(config_.request_timeout_ms));
+  }
+  return false;
 }
 
 bool ServoLoop::commit_request() {
@@ -92,7 +125,7 @@ bool ServoLoop::commit_request() {
       return true;
     case State::RealTime:
     case State::DeviceThread:
-      return wait_for(applied_seq_, seq, std::chrono::milliseconds(2000));
+      return wait_for(applied_seq_, seq, std::chrono::milliseconds(config_.request_timeout_ms));
   }
   return false;
 }
@@ -104,6 +137,8 @@ int32_t ServoLoop::set_device(IDevice* device) {
   if (device) {
     const int32_t rc = device->capabilities(&caps);
     if (rc != SB_OK) return rc;
+    // Whatever a plugin declares, a force device needs limits that mean something.
+    if (device_limits_problem(caps)) return SB_ERR_INVALID_ARGUMENT;
   }
   IDevice* old = device_main_;
   const bool threads_involved = (old && (caps_main_.flags & SB_DEVICE_OWNS_SERVO_THREAD)) ||
@@ -112,6 +147,7 @@ int32_t ServoLoop::set_device(IDevice* device) {
     // A device's own servo thread cannot hand over to another's between ticks: restart.
     const RunKind kind = state_ == State::Lockstep ? RunKind::Lockstep : RunKind::RealTime;
     stop();
+    begin_request();  // stopped: applies a leftover request, never fails
     device_main_ = device;
     caps_main_ = caps;
     pending_ = Pending{};
@@ -121,6 +157,7 @@ int32_t ServoLoop::set_device(IDevice* device) {
     commit_request();
     return start(kind);
   }
+  if (!begin_request()) return SB_ERR_STATE;
   pending_ = Pending{};
   pending_.has_device = true;
   pending_.device = device;
@@ -136,14 +173,25 @@ int32_t ServoLoop::set_device(IDevice* device) {
 
 bool ServoLoop::set_mode(IMode* mode) {
   SB_ASSERT_NOT_HAPTIC();
+  if (!begin_request()) return false;  // refused: mode_main_ stays, the loop never sees mode
   pending_ = Pending{};
   pending_.has_mode = true;
   pending_.mode = mode;
+  mode_main_ = mode;
+  return commit_request();
+}
+
+bool ServoLoop::rearm() {
+  SB_ASSERT_NOT_HAPTIC();
+  if (!begin_request()) return false;
+  pending_ = Pending{};
+  pending_.has_rearm = true;
   return commit_request();
 }
 
 bool ServoLoop::set_calibration(const Calibration& calibration) {
   if (!calibration_valid(calibration)) return false;
+  if (!begin_request()) return false;
   pending_ = Pending{};
   pending_.has_calibration = true;
   pending_.calibration = calibration;
@@ -317,6 +365,8 @@ SafetyCounters ServoLoop::safety_counters() const {
   c.faults = c_faults_.load(std::memory_order_relaxed);
   c.overruns = c_overruns_.load(std::memory_order_relaxed);
   c.stalls = c_stalls_.load(std::memory_order_relaxed);
+  c.heat_invalid = c_heat_invalid_.load(std::memory_order_relaxed);
+  c.rearms = c_rearms_.load(std::memory_order_relaxed);
   return c;
 }
 
@@ -331,10 +381,12 @@ void ServoLoop::configure_filter_for(const SbDeviceCaps& caps) {
                                                 : 1000.0;
   rate_hz_.store(rate, std::memory_order_relaxed);
   p.period_s = 1.0 / rate;
-  if (std::isfinite(caps.max_force_n) && caps.max_force_n >= 0) p.max_force_n = caps.max_force_n;
-  if (std::isfinite(caps.continuous_force_n) && caps.continuous_force_n >= 0)
-    p.continuous_force_n = caps.continuous_force_n;
-  if (!(caps.flags & SB_DEVICE_FORCE_OUTPUT)) p.max_force_n = p.continuous_force_n = 0.0;
+  // The device's limits (set_device refused unusable ones; anything else gives zero
+  // force), never above the host's cap.
+  const bool force = (caps.flags & SB_DEVICE_FORCE_OUTPUT) && !device_limits_problem(caps);
+  p.max_force_n = force ? std::min(caps.max_force_n, force_cap_n_) : 0.0;
+  p.continuous_force_n = force ? std::min(caps.continuous_force_n, p.max_force_n) : 0.0;
+  p.reports_heat = (caps.flags & SB_DEVICE_REPORTS_HEAT) != 0;
   filter_.configure(p);
 }
 
@@ -350,9 +402,13 @@ void ServoLoop::apply_requests() {
     have_last_t_ = false;
   }
   if (r.has_mode) {
+    // A new mode starts clean (a latched fault belonged to the old one); the same mode
+    // handed over again (focus regained) only re-engages, so its fault stays latched.
+    if (r.mode != mode_) filter_.reset();
+    else filter_.reengage();
     mode_ = r.mode;
-    filter_.reengage();
   }
+  if (r.has_rearm) filter_.rearm();
   if (r.has_calibration) calibration_ = r.calibration;
   applied_seq_.store(seq, std::memory_order_release);
 }
@@ -521,6 +577,9 @@ void ServoLoop::tick_once(double t_s) {
   c_faults_.store(c.faults, std::memory_order_relaxed);
   c_overruns_.store(c.overruns, std::memory_order_relaxed);
   c_stalls_.store(c.stalls, std::memory_order_relaxed);
+  c_heat_invalid_.store(c.heat_invalid, std::memory_order_relaxed);
+  c_rearms_.store(c.rearms, std::memory_order_relaxed);
+  c_faulted_.store(filter_.faulted(), std::memory_order_relaxed);
   ++tick_index_;
   record_tick_ns(uint64_t(std::max<int64_t>(0, ns_between(t0, Clock::now()))));
   ticks_done_.store(tick_index_, std::memory_order_release);

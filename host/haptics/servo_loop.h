@@ -45,6 +45,12 @@ struct ServoConfig {
   uint32_t stats_capacity = 1u << 18;  // tick times kept for stats() (the latest ones)
   uint32_t event_capacity = 4096;      // events buffered between drains
   SafetyParams safety;              // max/continuous force and period come from the device
+  // The host's force cap [N]: the filter's limit is min(device max, cap). Non-finite or
+  // <= 0 means DEFAULT_FORCE_CAP_N; never above ABSOLUTE_FORCE_CAP_N (safety_filter.h).
+  double force_cap_n = DEFAULT_FORCE_CAP_N;
+  // How long a request from main (mode, device, calibration, re-arm) waits for a haptic
+  // thread that ticks on its own before it gives up [ms].
+  uint32_t request_timeout_ms = 2000;
 };
 
 enum class RunKind { RealTime, Lockstep };
@@ -77,12 +83,32 @@ class ServoLoop {
 
   // [main] Uses an open device (or none: null). Reads its caps for the filter limits and
   // the rate; the old device gets zero force and output disabled; the caller closes it
-  // after this returns. The filter re-engages. Errors: the device's capabilities() code.
+  // after this returns. The filter is reset. Errors: the device's capabilities() code;
+  // SB_ERR_INVALID_ARGUMENT for a force device whose declared limits are unusable
+  // (device_limits_problem says why; the device is not used); SB_ERR_STATE while an
+  // earlier request is still pending.
   int32_t set_device(IDevice* device);
-  // [main] Ticks an active mode (or none: null) from the next tick on; returns once the
-  // haptic thread has let go of the old one (false on a timeout: do not deactivate it
-  // then). The filter re-engages.
+  // [main] Ticks an active mode (or none: null) from the next tick on; returns true once
+  // the haptic thread has let go of the old one. A different mode resets the filter
+  // (clearing a latched fault); the same one again only re-engages it.
+  // False in two cases, told apart by requested_mode():
+  //  - refused (an earlier request is still pending): requested_mode() != mode; the loop
+  //    never saw mode, the caller may deactivate and destroy it.
+  //  - timed out: requested_mode() == mode; the haptic thread may take it at any time
+  //    and may still be ticking the old one. The caller must keep both active and alive
+  //    until request_pending() is false (then the loop holds requested_mode()).
   bool set_mode(IMode* mode);
+  // [main] The mode of the latest accepted set_mode (null at construction).
+  IMode* requested_mode() const { return mode_main_; }
+  // [main] An accepted request the haptic thread has not applied yet.
+  bool request_pending() const;
+  // [main] Clears a latched safety fault (the user re-arms): the filter starts over,
+  // gate and ramp first. False on a timeout or while an earlier request is pending.
+  bool rearm();
+  // [any] A non-finite force latched the filter's fault as of the latest tick.
+  bool fault_latched() const { return c_faulted_.load(std::memory_order_relaxed); }
+  // [any] The host's force cap in use [N] (config's force_cap_n after its limits).
+  double force_cap_n() const { return force_cap_n_; }
   // [main] Applied between ticks; false if invalid (calibration_valid) or on a timeout.
   bool set_calibration(const Calibration& calibration);
   // [main] The shadow point the device's workspace centre maps to [su] (3 doubles):
@@ -138,7 +164,7 @@ class ServoLoop {
   // A request from main, read by the haptic thread once request_seq_ moves on. Main
   // writes it only after the previous one was applied (applied_seq_ caught up).
   struct Pending {
-    bool has_mode = false, has_device = false, has_calibration = false;
+    bool has_mode = false, has_device = false, has_calibration = false, has_rearm = false;
     IMode* mode = nullptr;
     IDevice* device = nullptr;
     SbDeviceCaps caps{};
@@ -146,6 +172,7 @@ class ServoLoop {
   };
 
   void apply_requests();                    // [haptic] between ticks
+  bool begin_request();                     // [main] true once pending_ may be written
   bool commit_request();                    // [main] publishes pending_, waits for it
   void run_command(uint64_t ticks, bool quit);  // [main] Lockstep handshake
   void tick_once(double t_s);               // [haptic] one whole tick
@@ -165,6 +192,8 @@ class ServoLoop {
   State state_ = State::Stopped;
   IDevice* device_main_ = nullptr;
   SbDeviceCaps caps_main_{};
+  IMode* mode_main_ = nullptr;  // the latest accepted set_mode
+  double force_cap_n_ = DEFAULT_FORCE_CAP_N;
   uint64_t request_counter_ = 0;
   uint64_t command_counter_ = 0;
   std::thread thread_;
@@ -196,6 +225,8 @@ class ServoLoop {
   std::atomic<double> force_max_n_{0.0};
   std::atomic<uint64_t> ticks_done_{0};
   std::atomic<uint64_t> c_clamped_{0}, c_faults_{0}, c_overruns_{0}, c_stalls_{0};
+  std::atomic<uint64_t> c_heat_invalid_{0}, c_rearms_{0};
+  std::atomic<bool> c_faulted_{false};
   SpscQueue<SbEvent> events_;
 
   // Seqlock for latest_probe(): odd while the haptic thread writes.
