@@ -12,6 +12,8 @@
 //   [x] grid-constrained drawing (param grid_m > 0, thesis 3.4.3.2): the probe moves
 //       along the nearest grid line
 //   [ ] real force output (none: pseudo-haptics only moves the cursor)
+//   [x] emergency stop (sb.device.emergency_stop.v1): the force that slows the cursor is
+//       taken as zero from then on, until the device is reopened
 //   [ ] works without a window: open() fails with a sentence saying so
 //   [ ] a warp lands on the next frame, not the next tick: until it lands the driver
 //       keeps measuring hand motion from the old cursor position (see read_state)
@@ -20,6 +22,9 @@
 #include <atomic>
 #include <cmath>
 
+#include <cstring>
+
+#include <shadowbench/emergency_stop.h>
 #include <shadowbench/shadowbench.h>
 
 #include "pseudo_haptics.h"
@@ -28,7 +33,7 @@ namespace {
 
 enum Param : uint32_t { HALF_WIDTH, WHEEL_STEP, PSEUDO, STOP_FORCE, GRID };
 
-class Mouse final : public sb::IDevice {
+class Mouse final : public sb::IDevice, public sb::IEmergencyStop {
  public:
   explicit Mouse(sb::IHost* host)
       : host_(host),
@@ -39,7 +44,13 @@ class Mouse final : public sb::IDevice {
                  sb::param_double("grid_m", "Drawing grid spacing (0: off)", 0, 0.1, 0, "m")}) {}
 
   void destroy() noexcept override { delete this; }
-  void* query_interface(const char*) noexcept override { return nullptr; }
+  void* query_interface(const char* id) noexcept override {
+    if (id && std::strcmp(id, SB_INTERFACE_DEVICE) == 0) return static_cast<sb::IDevice*>(this);
+    if (id && std::strcmp(id, SB_INTERFACE_EMERGENCY_STOP) == 0) return static_cast<sb::IEmergencyStop*>(this);
+    return nullptr;
+  }
+  // [any, async-signal-safe] One atomic store; write_force renders zero from then on.
+  void emergency_stop() noexcept override { estop_.store(true); }
   sb::IParameters* parameters() noexcept override { return &params_; }
 
   int32_t capabilities(SbDeviceCaps* caps) noexcept override {
@@ -77,6 +88,7 @@ class Mouse final : public sb::IDevice {
     have_last_ = false;
     warp_pending_ = false;
     for (double& f : force_) f = 0;
+    estop_.store(false);
     return SB_OK;
   }
   void close() noexcept override { pointer_ = nullptr; }
@@ -118,7 +130,7 @@ class Mouse final : public sb::IDevice {
   }
   int32_t write_force(const SbForce* f) noexcept override {
     if (!f || f->struct_size < sizeof(SbForce)) return SB_ERR_SIZE;
-    const bool on = output_enabled_.load(std::memory_order_relaxed);
+    const bool on = output_enabled_.load(std::memory_order_relaxed) && !estop_.load();
     for (int i = 0; i < 3; ++i) force_[i] = (on && std::isfinite(f->force_n[i])) ? f->force_n[i] : 0.0;
     return SB_OK;
   }
@@ -181,6 +193,7 @@ class Mouse final : public sb::IDevice {
   bool warp_pending_ = false;
   double force_[3] = {0, 0, 0};
   std::atomic<bool> output_enabled_{false};
+  std::atomic<bool> estop_{false};  // emergency_stop() since open()
 };
 
 }  // namespace

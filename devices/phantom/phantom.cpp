@@ -12,6 +12,13 @@
 //   [x] a device or communication error mid-run flags the state FAULT (sticky until the
 //       device is reopened); the host then sends zero force, and the driver sends zero too
 //   [x] shutdown order: zero force, disable output, stop scheduler, unschedule, disable device
+//   [x] emergency stop (sb.device.emergency_stop.v1): a flag the scheduler's next frame
+//       obeys (zero force from then on, until reopened). HDAPI calls are not
+//       async-signal-safe and HD_CURRENT_FORCE may only be set inside a frame on the
+//       scheduler thread, so the stop never calls libHD itself: the zero lands within one
+//       servo frame (1 ms) while the scheduler runs. Caveat: when the scheduler thread is
+//       the one that crashed, no further frame comes; the device keeps the last frame's
+//       force until the process is gone and the driver stops it
 //   [ ] orientation (gimbal angles, HD_CURRENT_TRANSFORM): not read; SbDeviceState is 3-DOF
 //   [ ] torque output (6-DOF PHANToM Premium): not sent
 //   [ ] calibration procedure (hdUpdateCalibration): left to the vendor's tools
@@ -27,6 +34,7 @@
 #include <cstring>
 #include <string>
 
+#include <shadowbench/emergency_stop.h>
 #include <shadowbench/shadowbench.h>
 
 #include "hdapi.h"
@@ -70,7 +78,7 @@ const char* hd_error_name(HDerror e) {
   }
 }
 
-class Phantom final : public sb::IDevice {
+class Phantom final : public sb::IDevice, public sb::IEmergencyStop {
  public:
   explicit Phantom(sb::IHost* host)
       : host_(host),
@@ -84,8 +92,12 @@ class Phantom final : public sb::IDevice {
     delete this;
   }
   void* query_interface(const char* id) noexcept override {
-    return (id && std::strcmp(id, SB_INTERFACE_DEVICE) == 0) ? static_cast<sb::IDevice*>(this) : nullptr;
+    if (id && std::strcmp(id, SB_INTERFACE_DEVICE) == 0) return static_cast<sb::IDevice*>(this);
+    if (id && std::strcmp(id, SB_INTERFACE_EMERGENCY_STOP) == 0) return static_cast<sb::IEmergencyStop*>(this);
+    return nullptr;
   }
+  // [any, async-signal-safe] One atomic store, no libHD call (see the checklist above).
+  void emergency_stop() noexcept override { estop_.store(true); }
   sb::IParameters* parameters() noexcept override { return &params_; }
 
   int32_t capabilities(SbDeviceCaps* caps) noexcept override {
@@ -120,6 +132,7 @@ class Phantom final : public sb::IDevice {
       fault_.store(false);
       fault_code_.store(HD_SUCCESS);
       output_enabled_.store(false);
+      estop_.store(false);
       open_ = true;
       return SB_OK;
     });
@@ -167,7 +180,7 @@ class Phantom final : public sb::IDevice {
     if (force->struct_size < sizeof(SbForce)) return SB_ERR_SIZE;
     if (!open_) return SB_ERR_STATE;
     const bool send = output_enabled_.load(std::memory_order_relaxed) && !fault_.load(std::memory_order_relaxed) &&
-                      !quit_.load(std::memory_order_relaxed);
+                      !quit_.load(std::memory_order_relaxed) && !estop_.load();
     HDdouble f[3];
     for (int i = 0; i < 3; ++i) f[i] = (send && std::isfinite(force->force_n[i])) ? force->force_n[i] : 0.0;
     if (in_frame_) hd_.hdSetDoublev(HD_CURRENT_FORCE, f);  // HDAPI forces are already in N
@@ -332,7 +345,7 @@ class Phantom final : public sb::IDevice {
     frame_state_ = s;
 
     const bool quitting = quit_.load(std::memory_order_acquire);
-    if (quitting) {
+    if (quitting || estop_.load()) {
       const HDdouble zero[3] = {0, 0, 0};
       hd_.hdSetDoublev(HD_CURRENT_FORCE, zero);
     } else if (cb_) {
@@ -384,6 +397,7 @@ class Phantom final : public sb::IDevice {
   std::atomic<HDerror> fault_code_{HD_SUCCESS};
   std::atomic<bool> quit_{false};
   std::atomic<bool> done_{false};
+  std::atomic<bool> estop_{false};  // emergency_stop() since open(): zero in every frame
 };
 
 }  // namespace

@@ -13,6 +13,8 @@
 //       parameter here, because only the host can create the recorded device)
 //   [ ] force output: forces sent to a replay are accepted and dropped (nothing moves);
 //       wrap the replay in a TraceRecorder to record them
+//   [ ] emergency stop (sb.device.emergency_stop.v1): not offered, as there is no force
+//       to stop; a TraceRecorder around the replay offers it and records the zero
 //   [ ] interpolation between rows (hold only, for exact round trips)
 #include <algorithm>
 #include <cmath>

@@ -9,6 +9,7 @@
 // the same bytes.
 #pragma once
 
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include <vector>
 
 #include <shadowbench/device.h>
+#include <shadowbench/emergency_stop.h>
 
 namespace sb::trace {
 
@@ -187,7 +189,10 @@ inline bool read_trace(const std::string& path, Trace* out, std::string* error) 
 // Design: recording is a wrapper (the host, or a test, puts it between the servo loop
 // and the real device) rather than a "record_from" parameter of the replay plugin,
 // because only the host can create and own the recorded device.
-class TraceRecorder final : public IDevice {
+// The recorder always offers the emergency stop (sb.device.emergency_stop.v1): it zeroes
+// the latest row's force, records zero for every later write, sends zero to the device,
+// and passes the stop on to the device when it has one.
+class TraceRecorder final : public IDevice, public IEmergencyStop {
  public:
   // inner outlives the recorder; the recorder does not destroy it.
   TraceRecorder(IDevice* inner, std::string device_id, size_t capacity)
@@ -202,19 +207,25 @@ class TraceRecorder final : public IDevice {
       t.workspace_min_m[i] = caps_.workspace_min_m[i];
       t.workspace_max_m[i] = caps_.workspace_max_m[i];
     }
-    t.rows.assign(rows_.begin(), rows_.begin() + long(count_));
+    t.rows.assign(rows_.begin(), rows_.begin() + long(count_.load()));
     return t;
   }
   size_t dropped() const { return dropped_; }
 
   void destroy() noexcept override {}  // owned by whoever made it
-  void* query_interface(const char* id) noexcept override { return inner_->query_interface(id); }
+  void* query_interface(const char* id) noexcept override {
+    if (id && std::strcmp(id, SB_INTERFACE_EMERGENCY_STOP) == 0) return static_cast<IEmergencyStop*>(this);
+    return inner_->query_interface(id);
+  }
   IParameters* parameters() noexcept override { return inner_->parameters(); }
   int32_t capabilities(SbDeviceCaps* caps) noexcept override { return inner_->capabilities(caps); }
   int32_t open() noexcept override {
     count_ = 0;
     dropped_ = 0;
+    estop_.store(false);
     const int32_t rc = inner_->open();
+    inner_stop_ = rc == SB_OK ? static_cast<IEmergencyStop*>(inner_->query_interface(SB_INTERFACE_EMERGENCY_STOP))
+                              : nullptr;
     caps_ = SbDeviceCaps{};
     caps_.struct_size = sizeof caps_;
     has_ws_ = rc == SB_OK && inner_->capabilities(&caps_) == SB_OK;
@@ -225,8 +236,9 @@ class TraceRecorder final : public IDevice {
   int32_t read_state(double t_s, SbDeviceState* out) noexcept override {
     const int32_t rc = inner_->read_state(t_s, out);
     if (rc != SB_OK) return rc;
-    if (count_ < rows_.size()) {
-      TraceRow& r = rows_[count_++];
+    const size_t n = count_.load();
+    if (n < rows_.size()) {
+      TraceRow& r = rows_[n];
       r = TraceRow{};
       r.t_s = out->t_s;
       for (int i = 0; i < 3; ++i) {
@@ -236,15 +248,33 @@ class TraceRecorder final : public IDevice {
       r.buttons = out->buttons;
       r.flags = out->flags;
       r.heat = out->heat;
+      count_.store(n + 1);
     } else {
       ++dropped_;
     }
     return rc;
   }
   int32_t write_force(const SbForce* force) noexcept override {
-    if (force && force->struct_size >= sizeof(SbForce) && count_ > 0 && count_ <= rows_.size())
-      for (int i = 0; i < 3; ++i) rows_[count_ - 1].force_n[i] = force->force_n[i];
-    return inner_->write_force(force);
+    if (!force || force->struct_size < sizeof(SbForce)) return inner_->write_force(force);
+    SbForce f = *force;
+    if (estop_.load()) f.force_n[0] = f.force_n[1] = f.force_n[2] = 0.0;
+    const size_t n = count_.load();
+    if (n > 0 && n <= rows_.size()) {
+      for (int i = 0; i < 3; ++i) rows_[n - 1].force_n[i] = f.force_n[i];
+      // A stop that came between the check and the stores above zeroed the row first:
+      // the row must end at zero, as the device does.
+      if (estop_.load()) rows_[n - 1].force_n[0] = rows_[n - 1].force_n[1] = rows_[n - 1].force_n[2] = 0.0;
+    }
+    return inner_->write_force(&f);
+  }
+  // [any, async-signal-safe] Only atomics, stores into the preallocated rows, and the
+  // device's own emergency stop. While the process dies the haptic thread may still
+  // write the same row; the order above makes the zero its last value.
+  void emergency_stop() noexcept override {
+    estop_.store(true);
+    const size_t n = count_.load();
+    if (n > 0 && n <= rows_.size()) rows_[n - 1].force_n[0] = rows_[n - 1].force_n[1] = rows_[n - 1].force_n[2] = 0.0;
+    if (inner_stop_) inner_stop_->emergency_stop();
   }
   int32_t start_servo(IServoCallback* cb) noexcept override { return inner_->start_servo(cb); }
   void stop_servo() noexcept override { inner_->stop_servo(); }
@@ -253,7 +283,10 @@ class TraceRecorder final : public IDevice {
   IDevice* inner_;
   std::string id_;
   std::vector<TraceRow> rows_;
-  size_t count_ = 0, dropped_ = 0;
+  std::atomic<size_t> count_{0};  // rows filled; read by emergency_stop from any thread
+  size_t dropped_ = 0;
+  std::atomic<bool> estop_{false};
+  IEmergencyStop* inner_stop_ = nullptr;  // the device's own, looked up at open()
   SbDeviceCaps caps_{};
   bool has_ws_ = false;
 };

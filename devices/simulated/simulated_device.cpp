@@ -9,7 +9,14 @@
 // [x] workspace box +-0.1 m (the hand stops at its walls)
 // [x] record of every written force (extension sb.simulated.record.v1, CSV on close)
 // [x] optional own servo thread (param own_thread) to exercise SB_DEVICE_OWNS_SERVO_THREAD
+// [x] emergency stop (sb.device.emergency_stop.v1): zero force, latched until reopened
+// [x] last_force_file: the latest force rendered, in a memory-mapped file that survives
+//     a crash of the host (SbSimulatedLastForce in simulated_record.h)
 // [ ] buttons (declares none), heat (not reported)
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
@@ -23,6 +30,9 @@
 #include <thread>
 #include <vector>
 
+#include <new>
+
+#include <shadowbench/emergency_stop.h>
 #include <shadowbench/shadowbench.h>
 
 #include "simulated_record.h"
@@ -48,6 +58,7 @@ enum Param : uint32_t {
   P_RECORD_CAPACITY,
   P_RECORD,
   P_OWN_THREAD,
+  P_LAST_FORCE_FILE,
 };
 
 enum Figure { FIG_CIRCLE, FIG_LISSAJOUS, FIG_LINE, FIG_FIGURE8, FIG_STILL };
@@ -60,7 +71,7 @@ struct RecordEntry {
   double t, f[3];
 };
 
-class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
+class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, public sb::IEmergencyStop {
  public:
   explicit SimulatedDevice(sb::IHost* host)
       : host_(host),
@@ -80,6 +91,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
             sb::param_int("record_capacity", "Record capacity", 0, 100000000, 200000),
             sb::param_string("record", "Record CSV file", ""),
             sb::param_bool("own_thread", "Own servo thread", false),
+            sb::param_string("last_force_file", "Last force file (survives a crash)", ""),
         }) {}
 
   // [SECTION] IDevice
@@ -93,6 +105,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
     if (!id) return nullptr;
     if (std::strcmp(id, SB_INTERFACE_DEVICE) == 0) return static_cast<sb::IDevice*>(this);
     if (std::strcmp(id, SB_SIMULATED_RECORD_V1) == 0) return static_cast<sb::ISimulatedRecord*>(this);
+    if (std::strcmp(id, SB_INTERFACE_EMERGENCY_STOP) == 0) return static_cast<sb::IEmergencyStop*>(this);
     return nullptr;
   }
 
@@ -126,6 +139,8 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
       path_.clear();
       const std::string& file = params_.text(P_PATH);
       if (!file.empty() && !load_path(file)) return SB_ERR_IO;
+      if (!map_last_force(params_.text(P_LAST_FORCE_FILE))) return SB_ERR_IO;
+      estop_.store(false);
       // Snapshot the numeric parameters: the haptic thread reads these plain copies.
       figure_ = int(params_.value(P_FIGURE));
       size_m_ = params_.value(P_SIZE);
@@ -156,6 +171,8 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
     stop_servo();
     const std::string& out = params_.text(P_RECORD);
     if (!out.empty()) write_record(out);
+    if (last_) munmap(static_cast<void*>(last_), sizeof(SbSimulatedLastForce));
+    last_ = nullptr;
     open_ = false;
   }
 
@@ -184,7 +201,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
     if (!force) return SB_ERR_INVALID_ARGUMENT;
     if (force->struct_size < sizeof(SbForce)) return SB_ERR_SIZE;
     if (!open_) return SB_ERR_STATE;
-    const bool on = output_enabled_.load(std::memory_order_relaxed);
+    const bool on = output_enabled_.load(std::memory_order_relaxed) && !estop_.load();
     double given[3];
     for (int i = 0; i < 3; ++i) {
       given[i] = on ? force->force_n[i] : 0.0;
@@ -198,7 +215,24 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
     } else {
       record_dropped_.fetch_add(1, std::memory_order_relaxed);
     }
+    if (last_) {
+      publish_last(given, last_t_);
+      // An emergency stop between our check above and this store wrote its zero first:
+      // write it again, so the file's last word is the zero (all seq_cst).
+      if (estop_.load()) publish_last(ZERO);
+    }
     return SB_OK;
+  }
+
+  // [SECTION] IEmergencyStop
+
+  // [any, async-signal-safe] A flag and a few stores into memory mapped at open().
+  void emergency_stop() noexcept override {
+    estop_.store(true);
+    if (last_) {
+      publish_last(ZERO);
+      last_->emergency_stopped.store(1);
+    }
   }
 
   int32_t start_servo(sb::IServoCallback* cb) noexcept override {
@@ -362,6 +396,38 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
     }
   }
 
+  static constexpr double ZERO[3] = {0, 0, 0};
+
+  // [main] Maps the last-force file (created or truncated); true when none is asked for.
+  bool map_last_force(const std::string& file) {
+    if (last_) munmap(static_cast<void*>(last_), sizeof(SbSimulatedLastForce));
+    last_ = nullptr;
+    if (file.empty()) return true;
+    const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0 || ftruncate(fd, sizeof(SbSimulatedLastForce)) != 0) {
+      log_error(file, 0, std::strerror(errno));
+      if (fd >= 0) ::close(fd);
+      return false;
+    }
+    void* m = mmap(nullptr, sizeof(SbSimulatedLastForce), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    ::close(fd);  // the mapping keeps the file
+    if (m == MAP_FAILED) {
+      log_error(file, 0, std::strerror(errno));
+      return false;
+    }
+    last_ = new (m) SbSimulatedLastForce{};  // zero-filled by ftruncate; atomics in place
+    last_->magic.store(SB_SIMULATED_LAST_FORCE_MAGIC);
+    return true;
+  }
+
+  // [haptic, or an emergency stop] The latest force into the mapped file.
+  // t_s < 0: keep the time already there (an emergency stop has no state of its own).
+  void publish_last(const double* f, double t_s = -1.0) {
+    for (int i = 0; i < 3; ++i) last_->force_n[i].store(f[i]);
+    if (t_s >= 0.0) last_->t_s.store(t_s);
+    last_->writes.fetch_add(1);
+  }
+
   // [main] Writes t_s,fx,fy,fz per recorded force.
   void write_record(const std::string& file) {
     std::FILE* f = std::fopen(file.c_str(), "w");
@@ -416,6 +482,8 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
   std::atomic<uint64_t> record_dropped_{0};
   std::thread servo_;
   std::atomic<bool> servo_quit_{false};
+  std::atomic<bool> estop_{false};  // emergency_stop() since open()
+  SbSimulatedLastForce* last_ = nullptr;  // the mapped last_force_file, or null
 };
 
 }  // namespace

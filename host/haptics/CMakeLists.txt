@@ -1,6 +1,7 @@
-# sb_haptics: the servo loop, the safety filter and the device calibration.
+# sb_haptics: the servo loop, the safety filter, the device calibration and the crash guard.
 add_library(sb_haptics STATIC
   calibration.cpp
+  crash_guard.cpp
   safety_filter.cpp
   servo_loop.cpp
 )

@@ -6,6 +6,8 @@
 #include <string>
 #include <thread>
 
+#include <shadowbench/emergency_stop.h>
+
 #include "haptics/calibration.h"
 #include "plugin_fixture.h"
 
@@ -194,6 +196,25 @@ TEST(Phantom, CommunicationErrorFlagsFaultAndCutsForce) {
   r.loop->stop();
   r.p.dev->close();
   EXPECT_TRUE(r.p.host.logged("HD_COMM_ERROR"));
+}
+
+TEST(Phantom, EmergencyStopZeroesTheNextFramesWithoutCallingLibHd) {
+  LoopRig r;
+  r.start();
+  r.fake.wait_frames(400);
+  ASSERT_NE(pos(r.fake.calls(), "force nonzero"), std::string::npos) << r.fake.calls();
+  auto* stop = static_cast<IEmergencyStop*>(r.p.dev->query_interface(SB_INTERFACE_EMERGENCY_STOP));
+  ASSERT_TRUE(stop);
+  const size_t before = r.fake.calls().size();
+  stop->emergency_stop();
+  const std::string during = r.fake.calls().substr(before);
+  r.fake.wait_frames(r.fake.frames() + 50);
+  // At most the frame in flight may still send its force; every one after it is zero.
+  const std::string after = r.fake.calls().substr(before);
+  const size_t first_zero = pos(after, "force zero");
+  ASSERT_NE(first_zero, std::string::npos) << after;
+  EXPECT_EQ(pos(after, "force nonzero", first_zero), std::string::npos) << after;
+  EXPECT_EQ(pos(during, "hdDisable"), std::string::npos) << "the stop itself made no libHD call";
 }
 
 TEST(Phantom, ShutdownZeroesThenDisablesOutputThenStopsThenDisablesDevice) {

@@ -1,0 +1,40 @@
+// Fail safe on crashes: when the process is about to die (a fatal signal, or
+// std::terminate after an exception escaped a noexcept plugin method), command zero force
+// through every open device that offers sb.device.emergency_stop.v1, then let the
+// process die as it would have.
+//
+// The open devices sit in a fixed-size table of atomics (no allocation, no locks), so the
+// handlers may walk it from any thread at any moment. Devices are registered right after
+// open() and unregistered right before close(). The handlers:
+//   - SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT: zero every device, write one line to
+//     stderr (write(2)), restore the disposition that was there before (the default
+//     action, or a sanitizer's reporter) and raise the signal again;
+//   - std::terminate: zero every device, then the previous terminate handler (the
+//     runtime's prints the exception and aborts; SIGABRT zeroes again, harmlessly).
+// Limits: a stack overflow on a thread without an alternate signal stack (only the thread
+// that installed the handlers has one) dies without the handler; SIGKILL cannot be
+// caught. Devices without the interface keep their last force until the driver notices.
+#pragma once
+
+#include <shadowbench/device.h>
+
+namespace sb::haptics {
+
+// At most this many devices are open at once (one is the norm; a swap briefly has two).
+constexpr int MAX_GUARDED_DEVICES = 8;
+
+// [main] Installs the signal and terminate handlers; idempotent. Also gives the calling
+// thread an alternate signal stack, so a stack overflow there is still handled.
+void install_crash_handlers();
+
+// [main, after device->open()] Remembers the device's emergency stop. False when it has
+// none (nothing to call) or the table is full.
+bool guard_device(IDevice* device);
+// [main, before device->close()] Forgets it; after this returns no handler calls it.
+void unguard_device(IDevice* device);
+
+// [any, async-signal-safe] Calls emergency_stop() on every guarded device; returns how
+// many. What the handlers do; tests call it directly.
+int emergency_stop_all() noexcept;
+
+}  // namespace sb::haptics
