@@ -34,6 +34,7 @@
 
 #include <config.h>
 #include <core/thread_role.h>
+#include <haptics/crash_guard.h>
 #include <render/best_view.h>
 #include <render/overlay.h>
 #include <render/renderer.h>
@@ -172,6 +173,7 @@ class AppUi final : public render::UiModel {
   }
   render::ViewUiState view_state() override { return view_; }
   void on_best_view() override { app_.start_best_view(app_.last_frame_t_s_); }
+  void on_rearm() override { app_.rearm_force(); }
   bool calibration(Calibration* out) override {
     if (!app_.device_) return false;
     const haptics::Calibration& c = app_.calibration_;
@@ -218,6 +220,7 @@ class AppUi final : public render::UiModel {
       st.tick_us = ts.median_us;
     }
     st.fps = fps_;
+    st.force_fault = app_.servo_ && app_.servo_->fault_latched();
     st.messages = app_.ui_messages_;
     for (auto& s : app_.sonifiers_) {  // e.g. gauss_narrator's code so far
       if (!s->get()) continue;
@@ -478,15 +481,38 @@ bool Application::select_device(const PluginChoice& choice) {
                               "; going on without a device");
     return false;
   }
-  // Hand the new device to the loop first: it zeroes the old one's force and lets go.
-  if (servo_->set_device(served) != SB_OK) {
-    dev->get()->close();
-    message(SB_LOG_ERROR, "device '" + choice.id + "' gave no capabilities; going on with the previous one");
-    return false;
-  }
+  haptics::guard_device(served);  // from now until close, a crash zeroes its force
   SbDeviceCaps caps{};
   caps.struct_size = sizeof caps;
-  dev->get()->capabilities(&caps);
+  const bool have_caps = dev->get()->capabilities(&caps) == SB_OK;
+  // Hand the new device to the loop first: it zeroes the old one's force and lets go.
+  if (const int32_t rc = servo_->set_device(served); rc != SB_OK) {
+    haptics::unguard_device(served);
+    dev->get()->close();
+    const char* bad_limits = have_caps ? haptics::device_limits_problem(caps) : nullptr;
+    if (rc == SB_ERR_INVALID_ARGUMENT && bad_limits) {
+      char values[96];
+      std::snprintf(values, sizeof values, "max_force_n = %g N, continuous_force_n = %g N", caps.max_force_n,
+                    caps.continuous_force_n);
+      message(SB_LOG_ERROR, "device plugin '" + choice.id + "' (" + dev->path() + ") declares " + values + ": " +
+                                bad_limits + "; device refused, going on with the previous one");
+    } else if (rc == SB_ERR_STATE) {
+      message(SB_LOG_ERROR, "device '" + choice.id + "': the servo loop is still busy with an earlier change; "
+                            "going on with the previous one");
+    } else {
+      message(SB_LOG_ERROR, "device '" + choice.id + "' gave no capabilities; going on with the previous one");
+    }
+    return false;
+  }
+  if ((caps.flags & SB_DEVICE_FORCE_OUTPUT) && caps.max_force_n > servo_->force_cap_n()) {
+    char line[160];
+    std::snprintf(line, sizeof line, "declares a peak force of %g N; forces are capped at %g N", caps.max_force_n,
+                  servo_->force_cap_n());
+    message(SB_LOG_WARN, "device '" + choice.id + "' " + line + " (the profile's haptics.max_force_n, default " +
+                             std::to_string(int(haptics::DEFAULT_FORCE_CAP_N)) + " N, at most " +
+                             std::to_string(int(haptics::ABSOLUTE_FORCE_CAP_N)) + " N)");
+  }
+  heat_reported_ = false;
   // The profile's calibration when it has one, else the workspace box mapped onto the shadow.
   const haptics::Calibration cal = profile_.calibration ? *profile_.calibration
                                    : haptics::calibration_for_workspace(caps, 1.1 * scene_.shadow_radius());
@@ -494,10 +520,12 @@ bool Application::select_device(const PluginChoice& choice) {
   calibration_ = cal;
   report_.su_per_m = cal.su_per_m;
   for (int i = 0; i < 3; ++i) report_.centre_m[i] = cal.centre_m[i];
+  haptics::unguard_device(served_);
   if (device_ && device_->get()) device_->get()->close();
   if (recorder_) write_recording();  // a device swap ends the recording of the old one
   device_ = std::move(dev);
   if (recorder) recorder_ = std::move(recorder);
+  served_ = served;
   report_.device = choice.id;
   return true;
 }
@@ -514,24 +542,27 @@ bool Application::select_mode(const PluginChoice& choice) {
     return false;
   }
   // Never two modes active at once: the loop lets go of the old one (zero force), it is
-  // deactivated, then the new one is activated and handed over (the filter re-engages).
+  // deactivated, then the new one is activated and handed over (the filter is reset).
   if (mode_) {
-    if (!servo_->set_mode(nullptr)) {
-      message(SB_LOG_ERROR, "the servo loop did not let go of mode '" + mode_->id() + "' in time");
-      return false;
-    }
-    if (mode_->get()) mode_->get()->deactivate();
-    mode_.reset();
+    retire_mode(std::move(mode_));
     report_.mode.clear();
     view_centre_.reset();  // [view centre] a new mode starts at the origin
+  }
+  if (!parked_modes_.empty()) {
+    message(SB_LOG_ERROR, "the servo loop has not let go of the previous mode yet; choose '" + choice.id +
+                              "' again in a moment");
+    return false;
   }
   if (!mode->check("activate", mode->get()->activate())) {
     message(SB_LOG_ERROR, "mode '" + choice.id + "' did not activate: " + mode->context().last_error());
     return false;
   }
   if (!servo_->set_mode(mode->get())) {
-    mode->get()->deactivate();
-    message(SB_LOG_ERROR, "the servo loop did not take the new mode in time");
+    message(SB_LOG_ERROR, "the servo loop did not take the new mode '" + choice.id + "' in time");
+    // Timed out: the haptic thread may take it any moment, so it stays active and alive
+    // until the loop has let go of it again. Refused: the loop never saw it.
+    if (servo_->requested_mode() == mode->get()) retire_mode(std::move(mode));
+    else mode->get()->deactivate();
     return false;
   }
   mode_ = std::move(mode);
@@ -570,11 +601,10 @@ void Application::remove_sonifier(const std::string& id) {
 
 void Application::check_failed_plugins() {
   if (servo_) {
-    if (sb::IMode* failed = servo_->take_failed_mode(); failed && mode_ && mode_->get() == failed) {
+    if (sb::IMode* failed = servo_->take_failed_mode(); failed && mode_ && mode_->get() == failed)
       mode_->disable("tick returned an error");
-      failed->deactivate();
-      message(SB_LOG_ERROR, mode_->disabled_reason() + "; the force is zero until another mode is chosen");
-    }
+    retire_disabled_plugins();
+    report_safety_notices();
   }
   std::string error;
   log_.drain([&](const loader::LogLine& l) {
@@ -582,6 +612,65 @@ void Application::check_failed_plugins() {
     ui_messages_.push_back(l.text);
   });
   if (ui_messages_.size() > 50) ui_messages_.erase(ui_messages_.begin(), ui_messages_.end() - 50);
+}
+
+void Application::retire_disabled_plugins() {
+  if (mode_ && mode_->disabled()) {
+    message(SB_LOG_ERROR, mode_->disabled_reason() + "; the force is zero until another mode is chosen");
+    retire_mode(std::move(mode_));
+  }
+  // Sonifiers are called from main only: skipping them stops the calls; they still get
+  // their deactivate before destroy.
+  for (auto it = sonifiers_.begin(); it != sonifiers_.end();) {
+    if (!(*it)->disabled()) {
+      ++it;
+      continue;
+    }
+    if ((*it)->raw()) (*it)->raw()->deactivate();
+    it = sonifiers_.erase(it);
+  }
+  settle_parked_modes();
+}
+
+void Application::retire_mode(std::unique_ptr<loader::ModeInstance> mode) {
+  if (!mode) return;
+  const std::string id = mode->id();
+  parked_modes_.push_back(std::move(mode));
+  settle_parked_modes();
+  if (!parked_modes_.empty())
+    message(SB_LOG_WARN, "the servo loop has not let go of mode '" + id + "' yet; it stays loaded until it has");
+}
+
+void Application::settle_parked_modes() {
+  if (parked_modes_.empty()) return;
+  if (servo_) {
+    bool held = false;
+    for (const auto& m : parked_modes_) held |= servo_->requested_mode() == m->raw();
+    // Let go of it; while stopped this also applies a request left over from a timeout.
+    if ((held || !servo_->running()) && !servo_->set_mode(nullptr)) return;
+    if (servo_->request_pending()) return;  // the haptic thread may still use any of them
+  }
+  for (auto& m : parked_modes_)
+    if (m->raw()) m->raw()->deactivate();
+  parked_modes_.clear();  // destroyed only now, when nothing can call them
+}
+
+void Application::rearm_force() {
+  if (!servo_) return;
+  const bool was = servo_->fault_latched();
+  if (!servo_->rearm()) {
+    message(SB_LOG_ERROR, "re-arm: the servo loop did not answer in time");
+    return;
+  }
+  if (was) message(SB_LOG_INFO, "force re-armed: it ramps in again once the mode asks for a small force");
+}
+
+void Application::report_safety_notices() {
+  if (heat_reported_ || servo_->safety_counters().heat_invalid == 0) return;
+  heat_reported_ = true;
+  message(SB_LOG_WARN, "device '" + (device_ ? device_->id() : std::string("?")) +
+                           "' reports heat values outside 0..1 (or not a number); they count as hot: "
+                           "the force limit is the device's continuous force");
 }
 
 // [SECTION] scripted and interactive runs
@@ -597,6 +686,7 @@ int Application::run() {
   }
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  haptics::install_crash_handlers();  // a crash zeroes every open device before the process dies
   scan_plugins();
   log_.drain([](const loader::LogLine&) {});
   if (options_.list_plugins) return list_plugins();
@@ -647,6 +737,11 @@ int Application::run() {
   haptics::ServoConfig sc;
   sc.rate_hz = options_.servo_rate_hz;
   sc.tick_budget_us = options_.tick_budget_us;
+  sc.force_cap_n = profile_.max_force_n.value_or(haptics::DEFAULT_FORCE_CAP_N);
+  if (profile_.max_force_n && *profile_.max_force_n > haptics::ABSOLUTE_FORCE_CAP_N)
+    message(SB_LOG_WARN, "the profile's haptics.max_force_n (" + std::to_string(*profile_.max_force_n) +
+                             " N) is above the host's absolute limit; forces are capped at " +
+                             std::to_string(int(haptics::ABSOLUTE_FORCE_CAP_N)) + " N");
   servo_ = std::make_unique<haptics::ServoLoop>(frames_, sc);
   view_centre_.attach(servo_.get());  // from now on every centre change reaches the ticks
 
@@ -747,6 +842,7 @@ int key_code(const std::string& name) {
 
 struct KeyBindings {
   int screenshot = GLFW_KEY_F12, reset_view = GLFW_KEY_R, quit = GLFW_KEY_ESCAPE, best_view = GLFW_KEY_B;
+  int rearm = GLFW_KEY_A;  // clears a latched safety fault
 };
 
 KeyBindings key_bindings(const std::map<std::string, std::string>& names,
@@ -754,9 +850,11 @@ KeyBindings key_bindings(const std::map<std::string, std::string>& names,
   KeyBindings k;
   for (const auto& [action, key] : names) {
     int* slot = action == "screenshot" ? &k.screenshot : action == "reset_view" ? &k.reset_view
-              : action == "quit" ? &k.quit : action == "best_view" ? &k.best_view : nullptr;
+              : action == "quit" ? &k.quit : action == "best_view" ? &k.best_view
+              : action == "rearm" ? &k.rearm : nullptr;
     const int code = key_code(key);
-    if (!slot) warn("profile key binding '" + action + "' is not an action (screenshot, reset_view, quit, best_view)");
+    if (!slot)
+      warn("profile key binding '" + action + "' is not an action (screenshot, reset_view, quit, best_view, rearm)");
     else if (code < 0) warn("profile key binding " + action + " = '" + key + "' is not a key name");
     else *slot = code;
   }
@@ -800,6 +898,7 @@ int Application::run_interactive() {
         if (e.key == keys.quit) window_->request_close();
         if (e.key == keys.screenshot) screenshot_requested_ = true;
         if (e.key == keys.best_view) start_best_view(last_frame_t_s_);
+        if (e.key == keys.rearm) rearm_force();
         if (e.key == keys.reset_view) {
           scene_.set_rotation(initial_rotation);
           renderer_->set_camera(initial_camera);
@@ -912,7 +1011,7 @@ void Application::mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events
   in.ui_event_count = uint32_t(ui_events.size());
   in.ui_events = ui_events.data();
   in.view = &frames_.latest()->abi();
-  mode_->check("frame", mode_->get()->frame(&in));
+  if (!mode_->check("frame", mode_->get()->frame(&in))) retire_disabled_plugins();  // out of the loop before the next tick
 }
 
 void Application::render_frame(double t_s, bool draw_ui, const std::vector<SbUiEvent>& ui_events, bool last) {
@@ -1070,10 +1169,15 @@ void Application::shutdown() {
     report_.safety_faults = c.faults;
     report_.safety_overruns = c.overruns;
     report_.safety_stalls = c.stalls;
+    report_.safety_heat_invalid = c.heat_invalid;
+    report_.safety_rearms = c.rearms;
+    report_.safety_fault_latched = servo_->fault_latched();
+    report_.force_cap_n = servo_->force_cap_n();
     report_.events_dropped = servo_->dropped_events();
     control_step(double(report_.ticks) / std::max(1.0, report_.servo_rate_hz));  // the last events
     servo_->set_mode(nullptr);
     servo_->set_device(nullptr);
+    settle_parked_modes();  // stopped: nothing can call them any more
   }
   // [mode stats] The mode's own statistics (sb.mode_stats.v1), read once it stopped ticking.
   if (mode_ && mode_->get()) {
@@ -1089,11 +1193,13 @@ void Application::shutdown() {
       }
     }
   }
-  if (mode_ && mode_->get()) mode_->get()->deactivate();
+  if (mode_ && mode_->raw()) mode_->raw()->deactivate();  // disabled or not: deactivate before destroy
+  haptics::unguard_device(served_);
+  served_ = nullptr;
   if (device_ && device_->get()) device_->get()->close();
   recording_written_ = write_recording();
   for (auto& s : sonifiers_)
-    if (s->get()) s->get()->deactivate();
+    if (s->raw()) s->raw()->deactivate();
   sonifiers_.clear();
   mode_.reset();
   device_.reset();

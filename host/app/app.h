@@ -68,6 +68,16 @@ class Application {
   // The 4D depth w of the scene point nearest the probe's shadow position (0 when empty).
   double probe_depth_w(const haptics::ProbeSnapshot& probe);
   void check_failed_plugins();
+  // [SECTION] force safety: plugins leave the loop before they are destroyed
+  // A disabled mode leaves the servo loop (zero force from the next tick), is deactivated
+  // and destroyed; a disabled sonifier is deactivated and destroyed.
+  void retire_disabled_plugins();
+  // Parks a mode the loop was given, then settles: it is deactivated and destroyed only
+  // once the servo loop can no longer call it (ServoLoop::set_mode's contract).
+  void retire_mode(std::unique_ptr<loader::ModeInstance> mode);
+  void settle_parked_modes();
+  void rearm_force();              // the user re-arms a latched safety fault
+  void report_safety_notices();    // once per device: nonsense heat values
   void shutdown();
   bool write_outputs();
   bool save_workshop();            // --save-scene / --save-profile
@@ -99,6 +109,10 @@ class Application {
   std::unique_ptr<sb::trace::TraceRecorder> recorder_;  // --record: sits between the loop and device_
   bool write_recording();
   std::unique_ptr<loader::ModeInstance> mode_;
+  // Modes handed to the loop whose hand-over has not finished: active and alive until it has.
+  std::vector<std::unique_ptr<loader::ModeInstance>> parked_modes_;
+  sb::IDevice* served_ = nullptr;  // what the loop and the crash guard hold: recorder_ or device_
+  bool heat_reported_ = false;     // the current device's nonsense heat was reported
   std::vector<std::unique_ptr<loader::SonifierInstance>> sonifiers_;
   std::vector<uint32_t> render_handles_;       // per scene part, in scene order
   std::vector<uint64_t> uploaded_versions_;    // per item

@@ -36,8 +36,10 @@ std::string Report::to_json() const {
   j["tick_us"] = {{"median", tick_median_us}, {"p99", tick_p99_us}, {"p999", tick_p999_us}, {"max", tick_max_us}};
   j["frame_ms"] = {{"host_median", frame_host_ms_median}};
   j["force_n"] = {{"max", force_max_n}};
-  j["safety"] = {{"clamped", safety_clamped}, {"faults", safety_faults}, {"overruns", safety_overruns},
-                 {"stalls", safety_stalls}};
+  j["safety"] = {{"clamped", safety_clamped},   {"faults", safety_faults},
+                 {"overruns", safety_overruns}, {"stalls", safety_stalls},
+                 {"heat_invalid", safety_heat_invalid}, {"rearms", safety_rearms},
+                 {"fault_latched", safety_fault_latched}, {"force_cap_n", force_cap_n}};
   json ev = json::array();
   for (const ReportEvent& e : events) {
     json x{{"t", e.t_s}, {"type", e.type}, {"a", e.a}, {"b", e.b},

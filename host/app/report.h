@@ -25,6 +25,9 @@ struct Report {
   double frame_host_ms_median = 0;     // renderer host time per frame (wall clock)
   double force_max_n = 0;
   uint64_t safety_clamped = 0, safety_faults = 0, safety_overruns = 0, safety_stalls = 0;
+  uint64_t safety_heat_invalid = 0, safety_rearms = 0;
+  bool safety_fault_latched = false;   // at the end of the run
+  double force_cap_n = 0;              // the host's force cap in use [N]
   uint64_t events_dropped = 0;
   std::vector<ReportEvent> events;
   std::string object_summary;          // JSON array text of the items

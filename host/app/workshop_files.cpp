@@ -328,6 +328,15 @@ std::optional<ProfileSpec> read_profile(const std::string& path, std::string* er
     }
     p.render = read_render(j);
     if (j.contains("calibration")) p.calibration = read_calibration(j["calibration"]);
+    if (j.contains("haptics")) {
+      require_object(j["haptics"], "/haptics", "\"haptics\"");
+      if (j["haptics"].contains("max_force_n")) {
+        const json& v = j["haptics"]["max_force_n"];
+        if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() <= 0.0)
+          throw FileError{"/haptics/max_force_n", "the force cap must be a number of newtons above 0"};
+        p.max_force_n = v.get<double>();
+      }
+    }
     return p;
   } catch (const FileError& fe) {
     *error = where(path, text, fe);
@@ -376,6 +385,7 @@ std::string profile_to_json(const ProfileSpec& p) {
   j["sonifiers"] = sons;
   j["keys"] = p.keys;
   if (p.render) j["render"] = render::render_options_to_json(*p.render);
+  if (p.max_force_n) j["haptics"] = {{"max_force_n", *p.max_force_n}};
   if (p.calibration) {
     const haptics::Calibration& c = *p.calibration;
     std::string axes;

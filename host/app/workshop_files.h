@@ -39,6 +39,7 @@ struct ProfileSpec {
   std::map<std::string, std::string> keys;  // action -> key name ("screenshot": "F12")
   std::optional<render::RenderOptions> render;  // "render": the visual modes (issue 4)
   std::optional<haptics::Calibration> calibration;  // "calibration": device workspace -> shadow space
+  std::optional<double> max_force_n;  // "haptics": {"max_force_n"}: the host's force cap [N], > 0
 };
 
 // Read a file; on failure nullopt and *error = "FILE:LINE: reason".

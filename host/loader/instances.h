@@ -33,6 +33,9 @@ class PluginInstance {
   const std::string& path() const { return path_; }
   // The interface, or null once disabled: callers skip a disabled instance.
   Interface* get() const { return disabled_ ? nullptr : iface_; }
+  // The interface even when disabled, for the lifetime calls that must still come
+  // (deactivate before destroy); nothing else.
+  Interface* raw() const { return iface_; }
   bool disabled() const { return disabled_; }
   const std::string& disabled_reason() const { return reason_; }
   HostContext& context() { return *ctx_; }

@@ -131,6 +131,12 @@ void draw_status(UiModel& model, const ImVec2& display) {
                                  ImGuiWindowFlags_NoNav;
   if (ImGui::Begin("##status", nullptr, flags)) {
     ImGui::Text("servo %.0f Hz | tick %.1f us | %.1f fps", st.servo_hz, st.tick_us, st.fps);
+    if (st.force_fault) {  // force is off until the user says otherwise
+      ImGui::SameLine();
+      ImGui::TextColored(ImVec4(1.0f, 0.35f, 0.3f, 1.0f), "force off: safety fault");
+      ImGui::SameLine();
+      if (ImGui::SmallButton("re-arm")) model.on_rearm();
+    }
     if (!st.narration.empty()) {
       ImGui::SameLine();
       ImGui::TextDisabled("|");

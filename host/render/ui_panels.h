@@ -56,6 +56,7 @@ struct StatusInfo {
   double fps = 0.0;        // frame rate
   std::vector<std::string> messages;  // newest last; the last few are shown
   std::string narration;              // a sonifier's running text (e.g. the Gauss code so far), or ""
+  bool force_fault = false;           // the safety filter's fault is latched: force is off until re-armed
 };
 
 // What the panels read and whom they tell about changes. Reads happen every frame, so
@@ -85,6 +86,8 @@ class UiModel {
   // The "best view" button: turn smoothly to the most informative view ([3.5] for curves,
   // the largest shadow of the neighbourhood under the probe for surfaces).
   virtual void on_best_view() {}
+  // The "re-arm" button, shown while StatusInfo::force_fault: clears the latched fault.
+  virtual void on_rearm() {}
   // The device calibration (workspace -> shadow space), shown and adjustable in the panel.
   struct Calibration {
     double su_per_m = 10;       // shadow units per device metre

@@ -12,3 +12,13 @@ target_compile_definitions(test_e2e_scripted_run PRIVATE
   SB_EXAMPLE_PLUGIN_DIR="${CMAKE_BINARY_DIR}/docs/example_plugin")
 # Several of these write real-time WAVs and check their timing: run them alone.
 gtest_discover_tests(test_e2e_scripted_run PROPERTIES LABELS e2e RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# Failing safe: a disabled mode stops at once; crashes zero the device (fixture plugins
+# misbehave on command; the simulated device's last_force_file outlives the host).
+add_executable(test_e2e_fail_safe fail_safe_test.cpp)
+target_link_libraries(test_e2e_fail_safe PRIVATE GTest::gtest_main sb_warnings)
+target_include_directories(test_e2e_fail_safe PRIVATE ${CMAKE_SOURCE_DIR}/devices/simulated)
+add_dependencies(test_e2e_fail_safe shadowbench simulated flat_torus test_misbehave)
+target_compile_definitions(test_e2e_fail_safe PRIVATE
+  SB_BIN="$<TARGET_FILE:shadowbench>"
+  SB_FIXTURE_MODES_DIR="${CMAKE_BINARY_DIR}/fixtures/modes")
+gtest_discover_tests(test_e2e_fail_safe PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 60)

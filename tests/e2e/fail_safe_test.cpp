@@ -1,0 +1,162 @@
+// The shadowbench binary failing safe: a disabled mode stops pushing at once, and a crash
+// (fatal signal, an exception escaping a plugin) zeroes the device before the process
+// dies. The simulated device's last_force_file is a shared mapping: it still holds the
+// last force the device rendered after the host is gone.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+
+#include "simulated_record.h"
+
+namespace {
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int status = -1;  // as waitpid reports it (through the shell)
+  std::string output;
+  bool exited_ok() const { return WIFEXITED(status) && WEXITSTATUS(status) == 0; }
+};
+
+RunResult run_shadowbench(const std::string& args) {
+  const std::string cmd = std::string(SB_BIN) + " --plugin-dir " + SB_FIXTURE_MODES_DIR + " " + args + " 2>&1";
+  RunResult r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  r.status = pclose(p);
+  return r;
+}
+
+class FailSafe : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("sb_failsafe_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+// The simulated device's record CSV: one force per write, in order.
+std::vector<std::array<double, 3>> read_forces(const std::string& file) {
+  std::vector<std::array<double, 3>> out;
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::array<double, 3> f{};
+    double t = 0;
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf", &t, &f[0], &f[1], &f[2]) == 4) out.push_back(f);
+  }
+  return out;
+}
+
+double length(const std::array<double, 3>& f) { return std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]); }
+
+struct LastForce {
+  uint64_t magic = 0, writes = 0, emergency_stopped = 0;
+  double t_s = 0, force_n[3] = {0, 0, 0};
+  double length() const { return std::sqrt(force_n[0] * force_n[0] + force_n[1] * force_n[1] + force_n[2] * force_n[2]); }
+};
+
+// Read as plain bytes, as any other process would.
+LastForce read_last_force(const std::string& file) {
+  LastForce lf;
+  std::ifstream in(file, std::ios::binary);
+  uint64_t w[7] = {};
+  in.read(reinterpret_cast<char*>(w), sizeof w);
+  if (in.gcount() != std::streamsize(sizeof w)) return lf;
+  lf.magic = w[0];
+  lf.writes = w[1];
+  lf.emergency_stopped = w[2];
+  std::memcpy(&lf.t_s, &w[3], 8);
+  std::memcpy(lf.force_n, &w[4], 24);
+  return lf;
+}
+
+TEST_F(FailSafe, a_mode_disabled_in_frame_stops_pushing_within_one_tick) {
+  // 3000 ticks, a frame every 17 (1000 Hz / 60): frame 150 comes after tick 2550, when the
+  // force has ramped in to 1.5 N; it throws, and the very next tick must be at zero.
+  const RunResult r = run_shadowbench(
+      "--headless --object flat_torus --ticks 3000 --no-sonifier --report " + path("r.json") +
+      " --device simulated:figure=still,record=" + path("forces.csv") + " --mode test_misbehave:frame_throws_at=150");
+  ASSERT_TRUE(r.exited_ok()) << r.output;
+  EXPECT_NE(r.output.find("frame failed on purpose"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("plugin disabled"), std::string::npos) << r.output;
+  const auto forces = read_forces(path("forces.csv"));
+  ASSERT_GE(forces.size(), 3000u);
+  constexpr size_t THREW_AFTER = 150 * 17;
+  EXPECT_NEAR(length(forces[THREW_AFTER - 1]), 1.5, 1e-9) << "the force was on before frame() threw";
+  for (size_t i = THREW_AFTER; i < forces.size(); ++i)
+    ASSERT_EQ(length(forces[i]), 0.0) << "tick " << i << ": the disabled mode still pushes";
+}
+
+// Runs the host with a mode that crashes on the haptic thread at tick 2500 (force 1.5 N by
+// then), the simulated device under the --record wrapper; returns what the device was
+// left with.
+LastForce crash_run(const std::string& how, const std::string& lf, const std::string& trace,
+                    std::string* output, int* status) {
+  const RunResult r = run_shadowbench("--headless --object flat_torus --ticks 4000 --no-sonifier --record " + trace +
+                                      " --device simulated:figure=still,last_force_file=" + lf +
+                                      " --mode test_misbehave:crash=" + how + ",crash_at_tick=2500");
+  *output = r.output;
+  *status = r.status;
+  return read_last_force(lf);
+}
+
+void expect_zeroed_by_the_crash_handler(const std::string& how, const std::string& lf,
+                                        const std::string& trace) {
+  std::string out;
+  int status = 0;
+  const LastForce f = crash_run(how, lf, trace, &out, &status);
+  EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the run was meant to die:\n" << out;
+  ASSERT_EQ(f.magic, SB_SIMULATED_LAST_FORCE_MAGIC) << out;
+  EXPECT_GE(f.writes, 2500u) << out;  // it ran up to the crash
+  EXPECT_EQ(f.emergency_stopped, 1u) << out;
+  EXPECT_EQ(f.length(), 0.0) << "the device was left pushing after the crash:\n" << out;
+  EXPECT_NE(out.find("zero force commanded to 1 device(s)"), std::string::npos) << out;
+}
+
+TEST_F(FailSafe, a_segfault_on_the_haptic_thread_zeroes_the_device) {
+  expect_zeroed_by_the_crash_handler("segv", path("last.bin"), path("trace.csv"));
+}
+
+TEST_F(FailSafe, an_abort_zeroes_the_device) {
+  expect_zeroed_by_the_crash_handler("abort", path("last.bin"), path("trace.csv"));
+}
+
+TEST_F(FailSafe, an_exception_escaping_a_plugin_zeroes_the_device) {
+  expect_zeroed_by_the_crash_handler("throw", path("last.bin"), path("trace.csv"));
+}
+
+TEST_F(FailSafe, without_a_crash_the_same_run_ends_at_zero_by_the_normal_shutdown) {
+  // The control: the file shows the force flowing and the ordinary stop's zero, no
+  // emergency stop.
+  std::string out;
+  int status = 0;
+  const LastForce f = crash_run("none", path("last.bin"), path("trace.csv"), &out, &status);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  ASSERT_EQ(f.magic, SB_SIMULATED_LAST_FORCE_MAGIC) << out;
+  EXPECT_GE(f.writes, 4000u);
+  EXPECT_EQ(f.emergency_stopped, 0u);
+  EXPECT_EQ(f.length(), 0.0);
+}
+
+}  // namespace
