@@ -9,15 +9,19 @@
 // the same bytes.
 #pragma once
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <shadowbench/device.h>
+
+#include "read_file.h"
 
 namespace sb::trace {
 
@@ -71,36 +75,36 @@ inline bool write_trace(const std::string& path, const Trace& t, std::string* er
   return true;
 }
 
-// [main] Reads a trace; on the first problem false with *error = "file:line: reason".
-inline bool read_trace(const std::string& path, Trace* out, std::string* error) {
+// Limits (docs/FORMATS.md): a trace is a regular file of at most MAX_BYTES with at most
+// MAX_ROWS rows; the recorder keeps at most MAX_ROWS, so what it writes reads back.
+constexpr uint64_t MAX_BYTES = uint64_t(512) << 20;  // 512 MiB
+constexpr size_t MAX_ROWS = 2000000;                  // 33 minutes at 1 kHz
+constexpr size_t MAX_LINE = 2047;                     // characters, without the newline
+
+// [any] Parses the text of a trace; on the first problem false with
+// *error = "NAME:LINE: reason".
+inline bool parse_trace_text(std::string_view text, const std::string& name, Trace* out, std::string* error,
+                             size_t max_rows = MAX_ROWS) {
+  int line_no = 0;
   auto fail = [&](int line, const std::string& why) {
-    if (error) *error = path + ":" + std::to_string(line) + ": " + why;
+    if (error) *error = name + ":" + std::to_string(line) + ": " + why;
     return false;
   };
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) {
-    if (error) *error = path + ": " + std::strerror(errno);
-    return false;
-  }
   Trace t;
-  std::string line;
-  int line_no = 0;
-  bool header = false, ok = true;
-  char buf[2048];
-  while (ok && std::fgets(buf, sizeof buf, f)) {
+  bool header = false;
+  size_t pos = 0;
+  while (pos < text.size()) {
     ++line_no;
-    line = buf;
-    if (line.empty() || line.back() != '\n') {
-      if (!std::feof(f)) {
-        ok = fail(line_no, "line too long");
-        break;
-      }
-    } else {
-      line.pop_back();
-    }
+    size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    std::string line(text.substr(pos, end - pos));
+    pos = end + 1;
+    if (line.size() > MAX_LINE) return fail(line_no, "line too long");
+    // strtod stops at a NUL: a line with one is not text.
+    if (line.find('\0') != std::string::npos) return fail(line_no, "not a text file (a NUL byte)");
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line_no == 1) {
-      if (line != TRACE_MAGIC) ok = fail(1, std::string("not a device trace (expected \"") + TRACE_MAGIC + "\")");
+      if (line != TRACE_MAGIC) return fail(1, std::string("not a device trace (expected \"") + TRACE_MAGIC + "\")");
       continue;
     }
     if (!header) {
@@ -109,27 +113,20 @@ inline bool read_trace(const std::string& path, Trace* out, std::string* error) 
         double* w[6] = {&t.workspace_min_m[0], &t.workspace_min_m[1], &t.workspace_min_m[2],
                         &t.workspace_max_m[0], &t.workspace_max_m[1], &t.workspace_max_m[2]};
         const char* s = line.c_str() + 14;
-        for (int i = 0; i < 6 && ok; ++i) {
-          char* end = nullptr;
-          *w[i] = std::strtod(s, &end);
-          if (end == s || !std::isfinite(*w[i]) || (i < 5 && *end != ',') || (i == 5 && *end != '\0'))
-            ok = fail(line_no, "workspace_m: expected 6 comma-separated numbers minx,miny,minz,maxx,maxy,maxz");
-          s = end + 1;
+        for (int i = 0; i < 6; ++i) {
+          char* stop = nullptr;
+          *w[i] = std::strtod(s, &stop);
+          if (stop == s || !std::isfinite(*w[i]) || (i < 5 && *stop != ',') || (i == 5 && *stop != '\0'))
+            return fail(line_no, "workspace_m: expected 6 comma-separated numbers minx,miny,minz,maxx,maxy,maxz");
+          s = stop + 1;
         }
-        if (!ok) break;
         for (int i = 0; i < 3; ++i)
-          if (!(t.workspace_min_m[i] < t.workspace_max_m[i])) {
-            ok = fail(line_no, "workspace_m: each min must be below its max");
-            break;
-          }
-        if (!ok) break;
+          if (!(t.workspace_min_m[i] < t.workspace_max_m[i]))
+            return fail(line_no, "workspace_m: each min must be below its max");
         t.has_workspace = true;
       }
       if (!line.empty() && line[0] == '#') continue;
-      if (line != TRACE_COLUMNS) {
-        ok = fail(line_no, std::string("expected the column header \"") + TRACE_COLUMNS + "\"");
-        break;
-      }
+      if (line != TRACE_COLUMNS) return fail(line_no, std::string("expected the column header \"") + TRACE_COLUMNS + "\"");
       header = true;
       continue;
     }
@@ -139,46 +136,45 @@ inline bool read_trace(const std::string& path, Trace* out, std::string* error) 
                      &r.velocity_m_per_s[1], &r.velocity_m_per_s[2], nullptr, nullptr, &r.heat,
                      &r.force_n[0], &r.force_n[1], &r.force_n[2]};
     const char* s = line.c_str();
-    for (int i = 0; i < 13 && ok; ++i) {
-      char* end = nullptr;
+    for (int i = 0; i < 13; ++i) {
+      const std::string column = "column " + std::to_string(i + 1);
+      char* stop = nullptr;
       errno = 0;
       if (i == 7 || i == 8) {
-        const unsigned long v = std::strtoul(s, &end, 10);
-        if (end == s || errno == ERANGE || v > 0xffffffffUL || *s == '-') {
-          ok = fail(line_no, std::string("column ") + std::to_string(i + 1) + ": expected an unsigned integer");
-          break;
-        }
+        const unsigned long v = std::strtoul(s, &stop, 10);
+        if (stop == s || errno == ERANGE || v > 0xffffffffUL || *s == '-')
+          return fail(line_no, column + ": expected an unsigned integer");
         (i == 7 ? r.buttons : r.flags) = uint32_t(v);
       } else {
-        *d[i] = std::strtod(s, &end);
-        if (end == s || errno == ERANGE) {
-          ok = fail(line_no, std::string("column ") + std::to_string(i + 1) + ": expected a number");
-          break;
-        }
+        *d[i] = std::strtod(s, &stop);
+        // ERANGE and isfinite refuse 1e400, inf and nan alike: a replayed state is finite.
+        if (stop == s || errno == ERANGE || !std::isfinite(*d[i]))
+          return fail(line_no, column + ": expected a finite number");
       }
-      s = end;
+      s = stop;
       if (i < 12) {
-        if (*s != ',') {
-          ok = fail(line_no, "expected 13 comma-separated columns");
-          break;
-        }
+        if (*s != ',') return fail(line_no, "expected 13 comma-separated columns");
         ++s;
       } else if (*s != '\0') {
-        ok = fail(line_no, "unexpected text after the 13th column");
+        return fail(line_no, "unexpected text after the 13th column");
       }
     }
-    if (!ok) break;
-    if (!std::isfinite(r.t_s) || (!t.rows.empty() && r.t_s < t.rows.back().t_s)) {
-      ok = fail(line_no, "times must be finite and must not decrease");
-      break;
-    }
+    if (!t.rows.empty() && r.t_s < t.rows.back().t_s) return fail(line_no, "times must be finite and must not decrease");
+    if (t.rows.size() >= max_rows) return fail(line_no, "more than " + std::to_string(max_rows) + " rows");
     t.rows.push_back(r);
   }
-  std::fclose(f);
-  if (ok && !header) ok = fail(line_no, "no column header line");
-  if (ok && t.rows.empty()) ok = fail(line_no, "no samples");
-  if (ok && out) *out = std::move(t);
-  return ok;
+  if (!header) return fail(line_no, "no column header line");
+  if (t.rows.empty()) return fail(line_no, "no samples");
+  if (out) *out = std::move(t);
+  return true;
+}
+
+// [main] Reads a trace (a regular file of at most MAX_BYTES); on the first problem false
+// with *error = "file:line: reason" (or "file: reason" when it cannot be read at all).
+inline bool read_trace(const std::string& path, Trace* out, std::string* error) {
+  std::string text;
+  if (!files::read_text_file(path, MAX_BYTES, "a device trace", &text, error)) return false;
+  return parse_trace_text(text, path, out, error);
 }
 
 // Wraps a device and records its stream: every read_state adds a row, and the force
@@ -191,7 +187,7 @@ class TraceRecorder final : public IDevice {
  public:
   // inner outlives the recorder; the recorder does not destroy it.
   TraceRecorder(IDevice* inner, std::string device_id, size_t capacity)
-      : inner_(inner), id_(std::move(device_id)), rows_(capacity) {}
+      : inner_(inner), id_(std::move(device_id)), rows_(std::min(capacity, MAX_ROWS)) {}
 
   // [main, after close or stop] The recorded trace.
   Trace trace() const {

@@ -6,6 +6,7 @@
 // [x] 3 DOF position and velocity, device coordinates [m]
 // [x] force output (SB_DEVICE_FORCE_OUTPUT), max 3.3 N / continuous 0.88 N (PHANToM Omni-like)
 // [x] figures: circle, lissajous, line, figure8, still; or a CSV path file t_s,x_m,y_m,z_m
+//     (path_file.h: a regular file of at most 64 MiB and 1,000,000 points)
 // [x] workspace box +-0.1 m (the hand stops at its walls)
 // [x] record of every written force (extension sb.simulated.record.v1, CSV on close)
 // [x] optional own servo thread (param own_thread) to exercise SB_DEVICE_OWNS_SERVO_THREAD
@@ -25,6 +26,7 @@
 
 #include <shadowbench/shadowbench.h>
 
+#include "path_file.h"
 #include "simulated_record.h"
 
 namespace {
@@ -52,9 +54,7 @@ enum Param : uint32_t {
 
 enum Figure { FIG_CIRCLE, FIG_LISSAJOUS, FIG_LINE, FIG_FIGURE8, FIG_STILL };
 
-struct PathPoint {
-  double t, p[3];
-};
+using sb::path_file::PathPoint;
 
 struct RecordEntry {
   double t, f[3];
@@ -237,60 +237,12 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord {
  private:
   // [SECTION] Path and physics
 
-  // [main] Reads the CSV path; on the first bad line logs "file:line: reason" and fails.
+  // [main] Reads the CSV path (path_file.h); on the first problem logs "file:line: reason".
   bool load_path(const std::string& file) {
-    std::FILE* f = std::fopen(file.c_str(), "r");
-    if (!f) {
-      log_error(file, 0, std::strerror(errno));
-      return false;
-    }
-    char line[1024];
-    int line_no = 0;
-    bool ok = true;
-    while (ok && std::fgets(line, sizeof line, f)) {
-      ++line_no;
-      char* s = line;
-      while (*s == ' ' || *s == '\t') ++s;
-      if (*s == '#' || *s == '\n' || *s == '\r' || *s == '\0') continue;
-      PathPoint p{};
-      double* fields[4] = {&p.t, &p.p[0], &p.p[1], &p.p[2]};
-      for (int i = 0; i < 4 && ok; ++i) {
-        char* end = nullptr;
-        errno = 0;
-        *fields[i] = std::strtod(s, &end);
-        if (end == s || errno == ERANGE || !std::isfinite(*fields[i])) {
-          log_error(file, line_no, "expected 4 numbers t_s,x_m,y_m,z_m");
-          ok = false;
-          break;
-        }
-        s = end;
-        while (*s == ' ' || *s == '\t') ++s;
-        if (i < 3) {
-          if (*s != ',') {
-            log_error(file, line_no, "expected 4 comma-separated numbers t_s,x_m,y_m,z_m");
-            ok = false;
-          }
-          ++s;
-        }
-      }
-      if (!ok) break;
-      if (*s != '\n' && *s != '\r' && *s != '\0' && *s != '#') {
-        log_error(file, line_no, "unexpected text after the 4th number");
-        ok = false;
-      } else if (!path_.empty() && p.t <= path_.back().t) {
-        log_error(file, line_no, "times must increase from line to line");
-        ok = false;
-      } else {
-        path_.push_back(p);
-      }
-    }
-    std::fclose(f);
-    if (ok && path_.empty()) {
-      log_error(file, line_no, "no path points");
-      ok = false;
-    }
-    if (!ok) path_.clear();
-    return ok;
+    std::string error;
+    if (sb::path_file::read_path_file(file, &path_, &error)) return true;
+    if (host_) host_->log(SB_LOG_ERROR, error.c_str());
+    return false;
   }
 
   void log_error(const std::string& file, int line_no, const char* reason) {

@@ -12,3 +12,8 @@ set_target_properties(sb_knot_curves PROPERTIES
 # Parametric grid meshes with welded seams (header only), for the surface plugins.
 add_library(sb_surface_grid INTERFACE)
 target_include_directories(sb_surface_grid INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Reading a whole input file with a size limit, refusing directories, FIFOs and devices
+# (header only): the replay, simulated and oogl_file plugins and the host share it.
+add_library(sb_read_file INTERFACE)
+target_include_directories(sb_read_file INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})

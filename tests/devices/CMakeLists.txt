@@ -23,7 +23,7 @@ gtest_discover_tests(test_devices_phantom PROPERTIES LABELS unit)
 add_executable(test_devices_replay replay_test.cpp)
 target_include_directories(test_devices_replay PRIVATE ${SB_HAPTICS_TESTS_DIR} ${SB_DEVICES_DIR}/simulated
   ${SB_DEVICES_DIR}/replay)
-target_link_libraries(test_devices_replay PRIVATE sb_haptics GTest::gtest_main ${CMAKE_DL_LIBS} sb_warnings)
+target_link_libraries(test_devices_replay PRIVATE sb_haptics sb_read_file GTest::gtest_main ${CMAKE_DL_LIBS} sb_warnings)
 target_compile_definitions(test_devices_replay PRIVATE
   SB_TEST_REPLAY_SO="$<TARGET_FILE:replay>"
   SB_TEST_SIMULATED_SO="$<TARGET_FILE:simulated>")

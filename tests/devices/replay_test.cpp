@@ -1,5 +1,8 @@
 // The replay device and the trace recorder: a recorded session replays to the same
 // bytes; speed, seek and loop; trace errors with file:line.
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -154,6 +157,13 @@ TEST(Replay, BadTracesNameFileLineAndReason) {
       {hdr + "0.5,0,0,0,0,0,0,0,1,-1,0,0,0\n0.1,0,0,0,0,0,0,0,1,-1,0,0,0\n", ":5: times must"},
       {hdr, ":3: no samples"},
       {hdr + "0,0,0,0,0,0,0,0,1,-1,0,0,0 junk\n", ":4: unexpected text"},
+      // Beyond a double, or not finite: strtod gives inf or nan, which were replayed.
+      {hdr + "0,1e400,0,0,0,0,0,0,1,-1,0,0,0\n", ":4: column 2: expected a finite number"},
+      {hdr + "0,0,0,0,0,0,0,0,1,-1,-1e309,0,0\n", ":4: column 11: expected a finite number"},
+      {hdr + "0,0,inf,0,0,0,0,0,1,-1,0,0,0\n", ":4: column 3: expected a finite number"},
+      {hdr + "0,0,0,0,0,nan,0,0,1,-1,0,0,0\n", ":4: column 6: expected a finite number"},
+      {hdr + "0,0,0,0,0,0,0," + std::string(310, '9') + ",1,-1,0,0,0\n", ":4: column 8: expected an unsigned integer"},
+      {hdr + "0,0,0,0,0,0,0,0,1,-1,0,0,0\n" + std::string(3000, '0') + "\n", ":5: line too long"},
   };
   int i = 0;
   for (const Case& c : cases) {
@@ -166,6 +176,39 @@ TEST(Replay, BadTracesNameFileLineAndReason) {
   Player none(temp("missing.trace"));
   EXPECT_EQ(none.dev->open(), SB_ERR_IO);
   EXPECT_TRUE(none.host.logged("missing.trace: "));
+}
+
+// A FIFO blocked open() forever, /dev/zero was read without bound; a directory is named.
+TEST(Replay, OnlyRegularFilesWithinTheLimitAreRead) {
+  const std::string fifo = temp("replay.fifo");
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  struct Case {
+    std::string path, expect;
+  } cases[] = {{fifo, fifo + ": is not a regular file (a FIFO)"},
+               {"/dev/zero", "/dev/zero: is not a regular file (a character device)"},
+               {::testing::TempDir(), ::testing::TempDir() + ": is a directory"}};
+  for (const Case& c : cases) {
+    Player p(c.path);
+    EXPECT_EQ(p.dev->open(), SB_ERR_IO) << c.path;
+    EXPECT_TRUE(p.host.logged(c.expect)) << (p.host.lines.empty() ? "(no log)" : p.host.lines.back());
+  }
+  ::unlink(fifo.c_str());
+}
+
+TEST(Replay, RowCountIsLimitedAndTheRecorderKeepsNoMore) {
+  const std::string hdr = std::string(sb::trace::TRACE_MAGIC) + "\n" + sb::trace::TRACE_COLUMNS + "\n";
+  const std::string row = "0,0,0,0,0,0,0,0,1,-1,0,0,0\n";
+  Trace t;
+  std::string error;
+  EXPECT_TRUE(sb::trace::parse_trace_text(hdr + row + row, "a.trace", &t, &error, 2)) << error;
+  EXPECT_FALSE(sb::trace::parse_trace_text(hdr + row + row + row, "a.trace", &t, &error, 2));
+  EXPECT_EQ(error, "a.trace:5: more than 2 rows");
+  EXPECT_FALSE(sb::trace::parse_trace_text(hdr + row + std::string("\0\0\n", 3), "a.trace", &t, &error));
+  EXPECT_EQ(error, "a.trace:4: not a text file (a NUL byte)");
+  // A recorder asked for a capacity beyond the limit (--ticks 1e12) allocated it all.
+  TraceRecorder huge(nullptr, "x", size_t(1) << 40);
+  EXPECT_EQ(huge.trace().rows.size(), 0u);
 }
 
 }  // namespace

@@ -1,7 +1,10 @@
 // The OOGL reader on every real Geomview and MeshView file, on hand-broken files, and on
 // random corruptions of small ones.
+#include <sys/stat.h>
+
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <random>
 
 #include "formats_fixture.h"
@@ -151,11 +154,79 @@ TEST(oogl_read_file, unsupported_files_are_refused_with_file_line_and_reason) {
   }
 }
 
+// A 4MESH pasted into itself many times reached 1.5 GB: the element limits hold for the
+// file with all it includes, with the limit in the message.
+TEST(oogl_read_text, element_counts_are_limited_per_file) {
+  const std::string mesh = "4MESH\n2 2\n0 0 0 0\n1 0 0 0\n0 1 0 0\n1 1 0 0\n";  // 4 vertices, 1 quad
+  std::string pasted;
+  for (int i = 0; i < 10; ++i) pasted += mesh;
+  oogl::ReadOptions o;
+  o.max_vertices = 40;
+  oogl::Parts p;
+  std::string error;
+  EXPECT_TRUE(oogl::read_text(pasted, "p.4mesh", &p, &error, o)) << error;
+  EXPECT_EQ(p.surfaces.size(), 10u);
+  o.max_vertices = 39;
+  EXPECT_FALSE(oogl::read_text(pasted, "p.4mesh", &p, &error, o));
+  EXPECT_EQ(error, "p.4mesh:56: more than 39 vertices in the file with its includes (the limit for one OOGL file)");
+  o = {};
+  o.max_faces = 3;
+  EXPECT_FALSE(oogl::read_text(pasted, "p.4mesh", &p, &error, o));
+  EXPECT_NE(error.find("p.4mesh:20: more than 3 faces"), std::string::npos) << error;
+  o = {};
+  o.max_triangles = 1;
+  EXPECT_FALSE(oogl::read_text("OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n", "q.off", &p, &error, o));
+  EXPECT_EQ(error, "q.off:7: more than 1 triangles in the file with its includes (the limit for one OOGL file)");
+  o = {};
+  o.max_points = 2;
+  EXPECT_FALSE(oogl::read_text("VECT\n1 3 0\n3\n0\n0 0 0\n1 0 0\n2 0 0\n", "v.vect", &p, &error, o));
+  EXPECT_NE(error.find("v.vect:2: more than 2 curve points"), std::string::npos) << error;
+  // The defaults, as docs/FORMATS.md gives them.
+  o = {};
+  EXPECT_EQ(o.max_file_bytes, uint64_t(256) << 20);
+  EXPECT_EQ(o.max_vertices, 2000000u);
+  EXPECT_EQ(o.max_faces, 2000000u);
+  EXPECT_EQ(o.max_triangles, 4000000u);
+  EXPECT_EQ(o.max_points, 2000000u);
+}
+
+TEST(oogl_read_text, numbers_beyond_a_double_are_refused) {
+  oogl::Parts p;
+  std::string error;
+  EXPECT_FALSE(oogl::read_text("OFF\n3 1 0\n0 0 0\n1e400 0 0\n0 1 0\n3 0 1 2\n", "t.off", &p, &error));
+  EXPECT_EQ(error, "t.off:4: vertex 1: expected a number, got '1e400'");
+  EXPECT_FALSE(oogl::read_text("OFF\n" + std::string(310, '3') + " 1 0\n", "t.off", &p, &error));
+  EXPECT_NE(error.find("t.off:2: expected the vertex count (an integer)"), std::string::npos) << error;
+}
+
+// A FIFO (given, or included) blocked the reader forever; a directory read as empty.
+TEST(oogl_read_file, only_regular_files_are_read) {
+  const fs::path dir = temp_dir();
+  const std::string fifo = (dir / "f.off").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  oogl::Parts p;
+  std::string error;
+  EXPECT_FALSE(oogl::read_file(fifo, &p, &error));
+  EXPECT_EQ(error, fifo + ": is not a regular file (a FIFO)");
+  EXPECT_FALSE(oogl::read_file(dir.string(), &p, &error));
+  EXPECT_EQ(error, dir.string() + ": is a directory");
+  EXPECT_FALSE(oogl::read_file("/dev/zero", &p, &error));
+  EXPECT_EQ(error, "/dev/zero: is not a regular file (a character device)");
+  const std::string list = (dir / "l.list").string();
+  std::ofstream(list) << "LIST\n< f.off\n";
+  EXPECT_FALSE(oogl::read_file(list, &p, &error));
+  EXPECT_EQ(error.rfind(list + ":2: ", 0), 0u) << error;
+  oogl::ReadOptions small;
+  small.max_file_bytes = 8;
+  EXPECT_FALSE(oogl::read_file(list, &p, &error, small));
+  EXPECT_EQ(error, list + ": is 13 bytes, over the limit of 8 bytes for an OOGL file with its includes");
+}
+
 TEST(oogl_read_file, a_missing_file_is_named) {
   oogl::Parts p;
   std::string error;
   EXPECT_FALSE(oogl::read_file("/nonexistent/x.off", &p, &error));
-  EXPECT_NE(error.find("/nonexistent/x.off:0: cannot open file"), std::string::npos) << error;
+  EXPECT_NE(error.find("/nonexistent/x.off: cannot open: "), std::string::npos) << error;
 }
 
 TEST(oogl_read_text, malformed_files_give_file_line_and_reason) {

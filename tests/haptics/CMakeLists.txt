@@ -17,6 +17,7 @@ endfunction()
 sb_add_haptics_test(safety_filter)
 sb_add_haptics_test(calibration)
 sb_add_haptics_test(simulated_device)
+target_link_libraries(test_haptics_simulated_device PRIVATE sb_read_file)  # path_file.h
 sb_add_haptics_test(servo_loop)
 # The view centre (sb.view_centre.v1): the loop's mapping and the app's service.
 sb_add_haptics_test(view_centre)

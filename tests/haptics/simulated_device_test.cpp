@@ -1,8 +1,13 @@
 // The simulated device: caps, following its path, feeling forces, path files, the record.
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <vector>
 
+#include "path_file.h"
 #include "plugin_fixture.h"
 
 namespace {
@@ -135,6 +140,37 @@ TEST(SimulatedDevice, BadPathLineNamesFileLineAndReason) {
   set_string_param(missing.dev->parameters(), "path", "/nonexistent/path.csv");
   EXPECT_NE(missing.dev->open(), SB_OK);
   EXPECT_TRUE(missing.host.logged("/nonexistent/path.csv"));
+}
+
+// /dev/zero as a path file spun forever (every NUL "line" was skipped as blank) and a FIFO
+// blocked open(); numbers beyond a double are refused like any bad number.
+TEST(SimulatedDevice, PathFilesMustBeRegularTextFilesWithFiniteNumbers) {
+  const std::string fifo = ::testing::TempDir() + "sim_path.fifo";
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string zeros = temp_file("sim_path_zeros.csv", "");
+  { std::ofstream(zeros, std::ios::binary) << std::string("0,0,0,0\n\0\0\0\0\n", 12); }
+  const std::string huge = temp_file("sim_path_1e400.csv", "0,0,0,0\n1,1e400,0,0\n");
+  const std::string digits = temp_file("sim_path_digits.csv", ("0,-" + std::string(310, '1') + ",0,0\n").c_str());
+  struct Case {
+    std::string path, expect;
+  } cases[] = {{fifo, fifo + ": is not a regular file (a FIFO)"},
+               {"/dev/zero", "/dev/zero: is not a regular file (a character device)"},
+               {zeros, zeros + ":2: not a text file (a NUL byte)"},
+               {huge, huge + ":2: expected 4 numbers"},
+               {digits, digits + ":1: expected 4 numbers"}};
+  for (const Case& c : cases) {
+    Device d;
+    set_string_param(d.dev->parameters(), "path", c.path.c_str());
+    EXPECT_NE(d.dev->open(), SB_OK) << c.path;
+    EXPECT_TRUE(d.host.logged(c.expect)) << (d.host.lines.empty() ? "(no log)" : d.host.lines[0]);
+  }
+  ::unlink(fifo.c_str());
+  std::vector<sb::path_file::PathPoint> points;
+  std::string error;
+  EXPECT_FALSE(sb::path_file::parse_path_text("0,0,0,0\n1,0,0,0\n2,0,0,0\n", "p.csv", &points, &error, 2));
+  EXPECT_EQ(error, "p.csv:3: more than 2 path points");
+  EXPECT_TRUE(points.empty());
 }
 
 TEST(SimulatedDevice, RecordsForcesAndWritesCsvOnClose) {

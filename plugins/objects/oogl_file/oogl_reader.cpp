@@ -8,13 +8,13 @@
 // allocated for it, so a lying header costs an error message, not memory.
 #include "oogl_reader.h"
 
+#include "read_file.h"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 namespace sb::oogl {
@@ -204,6 +204,8 @@ struct Shared {
   Parts* out;
   std::vector<std::string> include_stack;  // canonical paths being read
   uint32_t files_read = 0;
+  // What the file and its includes have used of the limits in ReadOptions.
+  uint64_t bytes = 0, vertices = 0, faces = 0, triangles = 0, points = 0;
 };
 
 class Parser {
@@ -271,6 +273,20 @@ class Parser {
       fail(line, what + " " + std::to_string(n) + " cannot fit in the " + std::to_string(lex_.remaining()) +
                      " bytes left in the file");
   }
+  // Counts n more elements against a per-file limit (ReadOptions) before they are read.
+  void charge(uint64_t* used, uint64_t n, uint64_t limit, uint32_t line, const char* what) {
+    if (n > limit - *used)
+      fail(line, "more than " + std::to_string(limit) + " " + what +
+                     " in the file with its includes (the limit for one OOGL file)");
+    *used += n;
+  }
+  void charge_vertices(uint64_t n, uint32_t line) { charge(&sh_->vertices, n, sh_->options->max_vertices, line, "vertices"); }
+  void charge_faces(uint64_t n, uint32_t line) { charge(&sh_->faces, n, sh_->options->max_faces, line, "faces"); }
+  void charge_triangles(uint64_t n, uint32_t line) {
+    charge(&sh_->triangles, n, sh_->options->max_triangles, line, "triangles");
+  }
+  void charge_points(uint64_t n, uint32_t line) { charge(&sh_->points, n, sh_->options->max_points, line, "curve points"); }
+
   bool binary_follows() {
     Token t;
     const auto st = lex_.save();
@@ -414,38 +430,13 @@ class Parser {
     if (std::find(sh_->include_stack.begin(), sh_->include_stack.end(), canon) != sh_->include_stack.end())
       fail(name.line, "include cycle: " + show(name.text) + " is already being read");
     std::string text, err;
-    if (!slurp(p.string(), sh_->options->max_file_bytes, &text, &err)) fail(name.line, err);
+    if (!files::read_text_file(p.string(), sh_->options->max_file_bytes - sh_->bytes,
+                               "an OOGL file with its includes", &text, &err))
+      fail(name.line, err);
+    sh_->bytes += text.size();
     sh_->include_stack.push_back(canon);
     Parser(text, p.string(), sh_).run();
     sh_->include_stack.pop_back();
-  }
-
- public:
-  static bool slurp(const std::string& path, uint64_t max_bytes, std::string* text, std::string* err) {
-    std::ifstream f(path, std::ios::binary);
-    if (!f) {
-      *err = path + ":0: cannot open file: " + std::strerror(errno);
-      return false;
-    }
-    f.seekg(0, std::ios::end);
-    const std::streamoff size = f.tellg();
-    if (size < 0) {
-      *err = path + ":0: cannot read file size";
-      return false;
-    }
-    if (uint64_t(size) > max_bytes) {
-      *err = path + ":0: file is " + std::to_string(size) + " bytes, over the " + std::to_string(max_bytes) +
-             " byte limit";
-      return false;
-    }
-    f.seekg(0);
-    text->resize(size_t(size));
-    f.read(text->data(), size);
-    if (!f) {
-      *err = path + ":0: read error";
-      return false;
-    }
-    return true;
   }
 
  private:
@@ -584,6 +575,8 @@ class Parser {
       check_fits(nv, bytes_per_vertex, line, "vertex count");
       check_fits(nf, 4, line, "face count");
     }
+    charge_vertices(nv, line);
+    charge_faces(nf, line);
     read_vertices(&s, nv, l, binary, line);
     s.polygon_sizes.reserve(nf);
     std::vector<uint32_t> idx;
@@ -620,6 +613,7 @@ class Parser {
       } else {
         colorspec(fl, 8, what);
       }
+      if (n >= 3) charge_triangles(n - 2, fl);
       s.polygon_sizes.push_back(uint32_t(n));
       s.polygon_indices.insert(s.polygon_indices.end(), idx.begin(), idx.end());
       fan(&s, idx.data(), uint32_t(n));
@@ -644,12 +638,15 @@ class Parser {
     if (nu > (1u << 30) || nv > (1u << 30) || nu * nv > (uint64_t(1) << 31))
       fail(line, "mesh grid " + std::to_string(nu) + " x " + std::to_string(nv) + " is too large");
     check_fits(nu * nv, (binary ? 4ull : 2ull) * l.numbers(), line, "mesh vertex count");
-    read_vertices(&s, nu * nv, l, binary, line, uint32_t(nu));
-    s.grid_u = uint32_t(nu), s.grid_v = uint32_t(nv);
-    s.wrap_u = k.wrap_u, s.wrap_v = k.wrap_v;
     // Quads (i,j) (i+1,j) (i+1,j+1) (i,j+1), counter-clockwise in (u,v); the wrapped
     // directions add the quads that join the last row or column to the first.
     const uint64_t qu = k.wrap_u && nu > 2 ? nu : nu - 1, qv = k.wrap_v && nv > 2 ? nv : nv - 1;
+    charge_vertices(nu * nv, line);
+    charge_faces(qu * qv, line);
+    charge_triangles(2 * qu * qv, line);
+    read_vertices(&s, nu * nv, l, binary, line, uint32_t(nu));
+    s.grid_u = uint32_t(nu), s.grid_v = uint32_t(nv);
+    s.wrap_u = k.wrap_u, s.wrap_v = k.wrap_v;
     s.polygon_sizes.assign(qu * qv, 4);
     s.polygon_indices.reserve(qu * qv * 4);
     s.triangles.reserve(qu * qv * 6);
@@ -682,6 +679,7 @@ class Parser {
       nverts = count("the vertex count", each * l.comps);
       ncolors = count("the colour count", each * 4);
     }
+    charge_points(nverts, line);
     std::vector<int64_t> nvs(np), ncs(np);
     uint64_t vsum = 0, csum = 0;
     for (uint64_t i = 0; i < np; ++i) {
@@ -744,12 +742,18 @@ class Parser {
     uint64_t nq = 0;
     if (binary) {
       nq = bin_count(line, "quad count", 16ull * l.numbers());
+      charge_vertices(4 * nq, line);
+      charge_faces(nq, line);
+      charge_triangles(2 * nq, line);
       read_vertices(&s, nq * 4, l, binary, line);
     } else {
       // Quads run to end of file or '}': count the vertices by reading them one at a time.
       Token t;
       double v;
       while (lex_.peek(&t) && parse_double(t.text, &v)) {
+        charge_vertices(4, t.line);
+        charge_faces(1, t.line);
+        charge_triangles(2, t.line);
         Surface one;
         read_vertices(&one, 4, l, false, t.line);
         s.dim = one.dim;
@@ -774,6 +778,7 @@ class Parser {
     const Layout l = layout_for(k, line, false);
     const uint64_t nv = count("the vertex count", 2ull * l.comps, &line);
     const uint64_t np = count("the polyline count", 2);
+    charge_points(nv, line);
     Surface all;
     read_vertices(&all, nv, l, false, line);
     for (uint64_t p = 0; p < np; ++p) {
@@ -781,6 +786,7 @@ class Parser {
       const std::string what = "polyline " + std::to_string(p);
       const uint64_t n = count(what + " size", 2, &pl);
       if (n == 0) fail(pl, what + " has no vertices");
+      charge_points(n, pl);
       Curve c;
       c.source = where(pl);
       c.dim = l.dim;
@@ -833,6 +839,7 @@ bool read_text(std::string_view text, const std::string& name, Parts* out, std::
                const ReadOptions& options) {
   *out = Parts{};
   Shared sh{&options, out, {}, 0};
+  sh.bytes = std::min<uint64_t>(text.size(), options.max_file_bytes);
   std::error_code ec;
   sh.include_stack.push_back(std::filesystem::weakly_canonical(name, ec).string());
   try {
@@ -856,11 +863,9 @@ bool read_text(std::string_view text, const std::string& name, Parts* out, std::
 }
 
 bool read_file(const std::string& path, Parts* out, std::string* error, const ReadOptions& options) {
-  std::string text, err;
-  if (!Parser::slurp(path, options.max_file_bytes, &text, &err)) {
-    if (error) *error = err;
+  std::string text;
+  if (!files::read_text_file(path, options.max_file_bytes, "an OOGL file with its includes", &text, error))
     return false;
-  }
   return read_text(text, path, out, error, options);
 }
 

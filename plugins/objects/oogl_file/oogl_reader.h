@@ -46,13 +46,20 @@ struct Parts {
   std::vector<std::string> warnings;  // "FILE:LINE: what was skipped and why"
 };
 
+// Limits (docs/FORMATS.md) hold for one file with everything it includes, so a file
+// pasted into itself many times costs a message, not the memory.
 struct ReadOptions {
   bool follow_includes = true;      // `< file` inside a LIST or block, relative to the includer
   uint32_t max_include_depth = 16;
-  uint64_t max_file_bytes = uint64_t(1) << 30;
+  uint64_t max_file_bytes = uint64_t(256) << 20;  // 256 MiB, the file and its includes together
+  uint64_t max_vertices = 2000000;   // surface vertices
+  uint64_t max_faces = 2000000;      // polygons (OFF faces, MESH and QUAD quads)
+  uint64_t max_triangles = 4000000;  // after fan triangulation
+  uint64_t max_points = 2000000;     // curve points (VECT, SKEL)
 };
 
-// Reads an OOGL file. On failure returns false and sets *error to "FILE:LINE: reason";
+// Reads an OOGL file (a regular file: no directory, FIFO or device). On failure returns
+// false and sets *error to "FILE:LINE: reason" ("FILE: reason" when it cannot be read);
 // *out is then unspecified. A file with nothing readable in it (only INST, BEZ, ...) fails.
 bool read_file(const std::string& path, Parts* out, std::string* error, const ReadOptions& options = {});
 
