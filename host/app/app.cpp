@@ -8,6 +8,7 @@
 #include "app.h"
 
 #include "crossing_passes.h"
+#include "json_text.h"
 #include "scene_info.h"
 #include "shadow_query_service.h"  // [shadow query]
 
@@ -279,6 +280,7 @@ void Application::scan_plugins() {
   else if (const char* env = std::getenv("SHADOWBENCH_PLUGIN_PATH")) dirs = loader::split_path_list(env);
   else dirs = loader::default_plugin_path();
   for (const std::string& d : options_.plugin_dirs) dirs.push_back(d);
+  for (const std::string& d : profile_.plugin_dirs) dirs.push_back(d);
   registry_.scan(dirs);
 }
 
@@ -294,7 +296,7 @@ int Application::list_plugins() {
                      {"state", r.loaded ? "loaded" : "refused"},
                      {"reason", r.reason}});
     }
-    std::printf("%s\n", nlohmann::json{{"plugins", arr}}.dump(2).c_str());
+    std::printf("%s\n", json_text(nlohmann::json{{"plugins", arr}}, 2).c_str());
     return 0;
   }
   std::printf("%-16s %-9s %-8s %-7s %s\n", "id", "kind", "state", "version", "file / reason");
@@ -306,7 +308,7 @@ int Application::list_plugins() {
   return 0;
 }
 
-bool Application::load_workshop() {
+bool Application::load_profile() {
   std::string error;
   const std::string profile_path = options_.profile.empty() ? assets_dir() + "/profiles/default.json" : options_.profile;
   if (auto p = read_profile(profile_path, &error)) {
@@ -317,6 +319,11 @@ bool Application::load_workshop() {
   } else {
     message(SB_LOG_WARN, error + " (going on without a profile)");
   }
+  return true;
+}
+
+bool Application::load_workshop() {
+  std::string error;
   SceneSpec scene;
   // --object items replace the profile's scene; with --scene they are added to that file's items.
   const std::string scene_path = !options_.scene.empty() ? options_.scene : (options_.objects.empty() ? profile_.scene : "");
@@ -360,9 +367,16 @@ bool Application::load_workshop() {
     return false;
   }
   // An item that fails (bad parameter, a plugin that throws) is left out with the reason;
-  // the rest of the scene still loads.
-  for (const SceneItemSpec& item : scene.items)
-    if (!scene_.add_item(*plugins_, item, &error)) message(SB_LOG_ERROR, error + "; item left out");
+  // the rest of the scene still loads, except for --info and --export, whose output
+  // would silently lack it.
+  const bool inspecting = options_.info || !options_.export_format.empty();
+  bool all_items = true;
+  for (const SceneItemSpec& item : scene.items) {
+    if (scene_.add_item(*plugins_, item, &error)) continue;
+    message(SB_LOG_ERROR, inspecting ? error : error + "; item left out");
+    all_items = false;
+  }
+  if (inspecting && !all_items) return false;
   if (scene_.items().empty()) message(SB_LOG_WARN, "the scene is empty: add objects with --object ID or a --scene file");
   scene_radius4_ = 0;
   for (const SceneItem& it : scene_.items()) {
@@ -429,11 +443,16 @@ void Application::open_audio() {
 
 namespace {
 
+// "FILE:LINE: " when a profile gave the choice: refusals name where it was.
+std::string from_file(const PluginChoice& choice) { return choice.source.empty() ? "" : choice.source + ": "; }
+
 bool apply_params(sb::IParameters* params, const PluginChoice& choice, const char* kind, std::string* error) {
-  for (const auto& [k, v] : choice.params) {
+  for (size_t i = 0; i < choice.params.size(); ++i) {
+    const auto& [k, v] = choice.params[i];
     std::string why;
     if (!loader::set_param_text(params, k, v, &why)) {
-      *error = std::string(kind) + " '" + choice.id + "' " + why;
+      const std::string at = i < choice.param_sources.size() ? choice.param_sources[i] + ": " : from_file(choice);
+      *error = at + kind + " '" + choice.id + "' " + why;
       return false;
     }
   }
@@ -446,7 +465,7 @@ bool Application::select_device(const PluginChoice& choice) {
   std::string error;
   auto dev = plugins_->create_device(choice.id, &error);
   if (!dev) {
-    message(SB_LOG_ERROR, "device: " + error);
+    message(SB_LOG_ERROR, from_file(choice) + "device: " + error);
     return false;
   }
   if (!apply_params(dev->get()->parameters(), choice, "device", &error)) {
@@ -506,7 +525,7 @@ bool Application::select_mode(const PluginChoice& choice) {
   std::string error;
   auto mode = plugins_->create_mode(choice.id, &error);
   if (!mode) {
-    message(SB_LOG_ERROR, "mode: " + error);
+    message(SB_LOG_ERROR, from_file(choice) + "mode: " + error);
     return false;
   }
   if (!apply_params(mode->get()->parameters(), choice, "mode", &error)) {
@@ -543,7 +562,7 @@ bool Application::add_sonifier(const PluginChoice& choice) {
   std::string error;
   auto son = plugins_->create_sonifier(choice.id, &error);
   if (!son) {
-    message(SB_LOG_ERROR, "sonifier: " + error);
+    message(SB_LOG_ERROR, from_file(choice) + "sonifier: " + error);
     return false;
   }
   if (!apply_params(son->get()->parameters(), choice, "sonifier", &error)) {
@@ -597,6 +616,7 @@ int Application::run() {
   }
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  if (!load_profile()) return 1;
   scan_plugins();
   log_.drain([](const loader::LogLine&) {});
   if (options_.list_plugins) return list_plugins();
@@ -1105,7 +1125,7 @@ void Application::shutdown() {
     for (const auto& c : it.curves) v += c->positions.size(), ++curves;
     items.push_back({{"object", it.object->id()}, {"vertices", v}, {"faces", f}, {"curves", curves}});
   }
-  report_.object_summary = items.dump();
+  report_.object_summary = json_text(items);
   if (!frame_host_ms_.empty()) {
     std::vector<double> sorted = frame_host_ms_;
     std::sort(sorted.begin(), sorted.end());

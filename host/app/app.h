@@ -46,6 +46,7 @@ class Application {
   friend class AppUi;
 
   // [SECTION] set-up, each returning false with a message already printed
+  bool load_profile();  // before scan_plugins: the profile may name plugin folders
   void scan_plugins();
   int list_plugins();
   bool load_workshop();

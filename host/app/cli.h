@@ -15,6 +15,10 @@ namespace sb::app {
 struct PluginChoice {
   std::string id;
   std::vector<std::pair<std::string, std::string>> params;
+  // "FILE:LINE" of the choice and of each parameter value (parallel to params) when a
+  // profile gave it, for messages; empty from the command line.
+  std::string source = {};
+  std::vector<std::string> param_sources = {};
 };
 
 struct Options {

@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "json_text.h"
+
 namespace sb::app {
 
 const char* event_type_name(uint32_t type) {
@@ -63,7 +65,7 @@ std::string Report::to_json() const {
     j["contact_ticks"] = contact_ticks;
     j["sheet_jumps"] = sheet_jumps;
   }
-  return j.dump(2) + "\n";
+  return json_text(j, 2) + "\n";
 }
 
 }  // namespace sb::app

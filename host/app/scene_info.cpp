@@ -9,6 +9,8 @@
 #include <core/knots/knot_diagram.h>
 #include <core/surface_intersections.h>
 
+#include "json_text.h"
+
 namespace sb::app {
 using nlohmann::json;
 
@@ -71,7 +73,7 @@ json item_info(const SceneItem& it, size_t index, const core::View4& view, const
   return j;
 }
 
-std::string text_of(const json& v) { return v.is_null() ? "-" : v.is_string() ? v.get<std::string>() : v.dump(); }
+std::string text_of(const json& v) { return v.is_null() ? "-" : v.is_string() ? v.get<std::string>() : json_text(v); }
 
 std::string poly_text(const json& p, const char* var) {
   if (p.is_null()) return "-";
@@ -86,7 +88,7 @@ std::string poly_text(const json& p, const char* var) {
 std::string scene_info(const SceneModel& scene, bool as_json, const std::string& knot_table) {
   json items = json::array();
   for (size_t i = 0; i < scene.items().size(); ++i) items.push_back(item_info(scene.items()[i], i, scene.view(), knot_table));
-  if (as_json) return json{{"items", items}}.dump(2) + "\n";
+  if (as_json) return json_text(json{{"items", items}}, 2) + "\n";
   std::string out;
   for (const json& it : items) {
     out += it["id"].get<std::string>() + " (" + it["object"].get<std::string>() + ")\n";
@@ -172,7 +174,7 @@ bool export_scene(const SceneModel& scene, const std::string& format, const std:
                     {"position", {c.position.x, c.position.y}}, {"over_z", c.over_z}, {"under_z", c.under_z}});
     json out{{"crossings", cs}, {"writhe", d->writhe}, {"gauss", d->gauss}, {"signed_gauss", d->signed_gauss},
              {"pd", d->pd}, {"perturbed", d->perturbed}, {"note", d->note}};
-    return core::write_file_atomic(path, out.dump(2) + "\n", error);
+    return core::write_file_atomic(path, json_text(out, 2) + "\n", error);
   }
   *error = "unknown export format '" + format + "' (formats: " + export_formats() + ")";
   return false;

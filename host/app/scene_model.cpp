@@ -1,6 +1,7 @@
 #include "scene_model.h"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include <core/geometry_ops.h>
@@ -43,18 +44,23 @@ void adopt(SceneItem& item, core::Geometry&& g) {
 }  // namespace
 
 bool SceneModel::add_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error) {
+  // An item from a scene file is named by its file and line (of the parameter at fault).
+  auto at = [&](size_t param) {
+    const std::string& s = param < spec.param_sources.size() ? spec.param_sources[param] : spec.source;
+    return s.empty() ? s : s + ": ";
+  };
   SceneItem item;
   item.object = host.create_object(spec.object, error);
-  if (!item.object) return false;
-  for (const auto& [key, value] : spec.params) {
+  if (!item.object) return *error = at(SIZE_MAX) + *error, false;
+  for (size_t i = 0; i < spec.params.size(); ++i) {
     std::string why;
-    if (!loader::set_param_text(item.object->get()->parameters(), key, value, &why)) {
-      *error = "object '" + spec.object + "' " + why;
+    if (!loader::set_param_text(item.object->get()->parameters(), spec.params[i].first, spec.params[i].second, &why)) {
+      *error = at(i) + "object '" + spec.object + "' " + why;
       return false;
     }
   }
   core::Geometry g;
-  if (!loader::build_geometry(*item.object, &g, error)) return false;
+  if (!loader::build_geometry(*item.object, &g, error)) return *error = at(SIZE_MAX) + *error, false;
   adopt(item, std::move(g));
   items_.push_back(std::move(item));
   publish();

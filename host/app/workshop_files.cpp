@@ -1,33 +1,107 @@
 #include "workshop_files.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
+#include <unordered_map>
 
 #include <nlohmann/json.hpp>
+
+#include <core/export/atomic_file.h>
+#include <read_file.h>
+
+#include "json_text.h"
 
 namespace sb::app {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// [SECTION] locating a JSON pointer in the text
+// [SECTION] locating JSON pointers in the text
 
-int json_line_of(const std::string& text, const std::string& pointer) {
-  // Split the pointer into tokens.
-  std::vector<std::string> target;
-  for (size_t i = 1; i <= pointer.size() && !pointer.empty();) {
-    size_t j = pointer.find('/', i);
-    if (j == std::string::npos) j = pointer.size();
-    target.push_back(pointer.substr(i, j - i));
-    i = j + 1;
+namespace {
+
+// "~" and "/" escaped as a JSON pointer token (RFC 6901).
+std::string pointer_token(const std::string& key) {
+  std::string t;
+  for (char c : key) {
+    if (c == '~') t += "~0";
+    else if (c == '/') t += "~1";
+    else t += c;
   }
+  return t;
+}
+
+void append_utf8(uint32_t cp, std::string* out) {
+  if (cp < 0x80) {
+    *out += char(cp);
+  } else if (cp < 0x800) {
+    *out += char(0xc0 | (cp >> 6));
+    *out += char(0x80 | (cp & 0x3f));
+  } else if (cp < 0x10000) {
+    *out += char(0xe0 | (cp >> 12));
+    *out += char(0x80 | ((cp >> 6) & 0x3f));
+    *out += char(0x80 | (cp & 0x3f));
+  } else {
+    *out += char(0xf0 | (cp >> 18));
+    *out += char(0x80 | ((cp >> 12) & 0x3f));
+    *out += char(0x80 | ((cp >> 6) & 0x3f));
+    *out += char(0x80 | (cp & 0x3f));
+  }
+}
+
+// The string whose opening quote is at text[*i], decoded as nlohmann decodes it (so a key
+// matches the document's); *i is left on the closing quote. The text is valid JSON.
+std::string json_string_at(const std::string& text, size_t* i) {
+  auto hex4 = [&](size_t at) {
+    uint32_t v = 0;
+    for (size_t k = at; k < at + 4 && k < text.size(); ++k) {
+      const char h = text[k];
+      v = v * 16 + uint32_t(h <= '9' ? h - '0' : (h | 0x20) - 'a' + 10);
+    }
+    return v;
+  };
+  std::string s;
+  size_t k = *i + 1;
+  for (; k < text.size() && text[k] != '"'; ++k) {
+    if (text[k] != '\\' || k + 1 >= text.size()) {
+      s += text[k];
+      continue;
+    }
+    const char e = text[++k];
+    switch (e) {
+      case 'b': s += '\b'; break;
+      case 'f': s += '\f'; break;
+      case 'n': s += '\n'; break;
+      case 'r': s += '\r'; break;
+      case 't': s += '\t'; break;
+      case 'u': {
+        uint32_t cp = hex4(k + 1);
+        k += 4;
+        if (cp >= 0xd800 && cp < 0xdc00 && k + 6 < text.size() && text[k + 1] == '\\' && text[k + 2] == 'u') {
+          cp = 0x10000 + ((cp - 0xd800) << 10) + (hex4(k + 3) - 0xdc00);
+          k += 6;
+        }
+        append_utf8(cp, &s);
+        break;
+      }
+      default: s += e;  // \" \\ \/
+    }
+  }
+  *i = k;
+  return s;
+}
+
+}  // namespace
+
+std::vector<int> json_lines_of(const std::string& text, const std::vector<std::string>& pointers) {
+  std::vector<int> lines(pointers.size(), 0);
+  std::unordered_map<std::string, std::vector<size_t>> wanted;
+  for (size_t k = 0; k < pointers.size(); ++k) {
+    if (pointers[k].empty()) lines[k] = 1;
+    else wanted[pointers[k]].push_back(k);
+  }
+  size_t left = wanted.size();
   // Walk the text keeping the path to the current value; a tiny tokenizer suffices
   // because the text has already parsed as valid JSON.
   struct Level {
@@ -37,32 +111,28 @@ int json_line_of(const std::string& text, const std::string& pointer) {
   };
   std::vector<Level> stack;
   int line = 1;
-  std::string last_string;
   bool expecting_value = true;
-  auto current_matches = [&]() {
-    if (stack.size() != target.size()) return false;
-    for (size_t k = 0; k < stack.size(); ++k) {
-      std::string tok = stack[k].array ? std::to_string(stack[k].index) : stack[k].key;
-      if (tok != target[k]) return false;
-    }
-    return true;
+  std::string current;
+  auto arrive = [&]() {  // a value starts here: is its pointer wanted?
+    current.clear();
+    for (const Level& l : stack) current += "/" + (l.array ? std::to_string(l.index) : l.key);
+    auto it = wanted.find(current);
+    if (it == wanted.end()) return;
+    for (size_t k : it->second) lines[k] = line;
+    wanted.erase(it);
+    --left;
   };
-  if (target.empty()) return 1;
-  for (size_t i = 0; i < text.size(); ++i) {
+  for (size_t i = 0; i < text.size() && left > 0; ++i) {
     char c = text[i];
     if (c == '\n') { ++line; continue; }
     if (c == ' ' || c == '\t' || c == '\r') continue;
     if (c == '"') {
-      std::string s;
-      for (++i; i < text.size() && text[i] != '"'; ++i) {
-        if (text[i] == '\\' && i + 1 < text.size()) ++i;
-        s += text[i];
-      }
+      const std::string s = json_string_at(text, &i);
       if (!stack.empty() && !stack.back().array && !expecting_value) {
-        stack.back().key = s;  // an object key
+        stack.back().key = pointer_token(s);  // an object key
         continue;
       }
-      if (expecting_value && current_matches()) return line;
+      if (expecting_value) arrive();
       expecting_value = false;
       continue;
     }
@@ -73,7 +143,7 @@ int json_line_of(const std::string& text, const std::string& pointer) {
       continue;
     }
     if (c == '{' || c == '[') {
-      if (current_matches()) return line;
+      arrive();
       stack.push_back({c == '[', 0, ""});
       expecting_value = (c == '[');
       continue;
@@ -84,12 +154,14 @@ int json_line_of(const std::string& text, const std::string& pointer) {
       continue;
     }
     // A bare literal (number, true, false, null).
-    if (expecting_value && current_matches()) return line;
+    if (expecting_value) arrive();
     while (i + 1 < text.size() && std::strchr(",]}\n \t\r", text[i + 1]) == nullptr) ++i;
     expecting_value = false;
   }
-  return 0;
+  return lines;
 }
+
+int json_line_of(const std::string& text, const std::string& pointer) { return json_lines_of(text, {pointer})[0]; }
 
 // [SECTION] reading
 
@@ -101,19 +173,64 @@ struct FileError {
   std::string reason;
 };
 
-bool read_text(const std::string& path, std::string* text, std::string* error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    *error = path + ": cannot open: " + std::strerror(errno);
-    return false;
+// The nlohmann message without its "[json.exception.kind.N] " prefix.
+std::string json_reason(const std::exception& e) {
+  std::string what = e.what();
+  const size_t cut = what.find("] ");
+  return what.rfind("[json.exception.", 0) == 0 && cut != std::string::npos ? what.substr(cut + 2) : what;
+}
+
+// The first line where text nests deeper than max_depth (outside strings), or 0.
+int line_too_deep(const std::string& text, int max_depth) {
+  int depth = 0, line = 1;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    else if (c == '"') {
+      for (++i; i < text.size() && text[i] != '"'; ++i) {
+        if (text[i] == '\\') ++i;
+        else if (text[i] == '\n') ++line;
+      }
+    } else if (c == '{' || c == '[') {
+      if (++depth > max_depth) return line;
+    } else if (c == '}' || c == ']') {
+      --depth;
+    }
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  *text = ss.str();
-  return true;
+  return 0;
+}
+
+// The first number literal (outside strings) that overflows a double, and its line.
+bool find_overflow(const std::string& text, int* line_out, std::string* token) {
+  int line = 1;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    else if (c == '"') {
+      for (++i; i < text.size() && text[i] != '"'; ++i)
+        if (text[i] == '\\') ++i;
+    } else if (c == '-' || (c >= '0' && c <= '9')) {
+      size_t j = i;
+      while (j < text.size() && std::strchr("0123456789+-.eE", text[j]) != nullptr) ++j;
+      const std::string number = text.substr(i, j - i);
+      if (!std::isfinite(std::strtod(number.c_str(), nullptr))) {
+        *line_out = line;
+        *token = number.size() > 24 ? number.substr(0, 20) + "... (" + std::to_string(number.size()) + " characters)"
+                                    : number;
+        return true;
+      }
+      i = j - 1;
+    }
+  }
+  return false;
 }
 
 bool parse_json(const std::string& path, const std::string& text, json* out, std::string* error) {
+  if (const int deep = line_too_deep(text, JSON_MAX_DEPTH)) {
+    *error = path + ":" + std::to_string(deep) + ": arrays and objects nested more than " +
+             std::to_string(JSON_MAX_DEPTH) + " deep";
+    return false;
+  }
   try {
     *out = json::parse(text);
     return true;
@@ -125,14 +242,42 @@ bool parse_json(const std::string& path, const std::string& text, json* out, std
     std::string what = e.what();
     size_t cut = what.find("parse error");
     *error = path + ":" + std::to_string(line) + ": not valid JSON: " + (cut == std::string::npos ? what : what.substr(cut));
-    return false;
+  } catch (const json::out_of_range& e) {
+    // nlohmann refuses a number beyond a double (1e400, a 310-digit integer) without
+    // saying where: find it.
+    int line = 1;
+    std::string token;
+    if (find_overflow(text, &line, &token))
+      *error = path + ":" + std::to_string(line) + ": the number " + token + " is beyond the range of a double";
+    else
+      *error = path + ":1: not valid JSON: " + json_reason(e);
+  } catch (const json::exception& e) {
+    *error = path + ":1: not valid JSON: " + json_reason(e);
+  } catch (const std::exception& e) {  // std::bad_alloc
+    *error = path + ":1: cannot read: " + e.what();
   }
+  return false;
 }
 
 std::string where(const std::string& path, const std::string& text, const FileError& fe) {
   int line = json_line_of(text, fe.pointer);
   return path + ":" + std::to_string(line > 0 ? line : 1) + ": " + fe.reason + " (at " +
          (fe.pointer.empty() ? "/" : fe.pointer) + ")";
+}
+
+// While a file is read, each `source` field holds its JSON pointer; this turns them all
+// into "FILE:LINE" with one pass over the text.
+void locate(const std::vector<std::string*>& fields, const std::string& name, const std::string& text) {
+  std::vector<std::string> pointers;
+  pointers.reserve(fields.size());
+  for (const std::string* f : fields) pointers.push_back(*f);
+  const std::vector<int> lines = json_lines_of(text, pointers);
+  for (size_t k = 0; k < fields.size(); ++k) *fields[k] = name + ":" + std::to_string(std::max(lines[k], 1));
+}
+
+void add_fields(PluginChoice& c, std::vector<std::string*>* fields) {
+  fields->push_back(&c.source);
+  for (std::string& s : c.param_sources) fields->push_back(&s);
 }
 
 std::string value_text(const json& v) {
@@ -145,14 +290,27 @@ void require_object(const json& j, const std::string& ptr, const char* what) {
   if (!j.is_object()) throw FileError{ptr, std::string(what) + " must be a JSON object"};
 }
 
+void require_at_most(const json& j, size_t limit, const std::string& ptr, const char* what) {
+  if (j.size() > limit)
+    throw FileError{ptr, std::to_string(j.size()) + " " + what + ", over the limit of " + std::to_string(limit)};
+}
+
 std::vector<std::pair<std::string, std::string>> read_params(const json& j, const std::string& ptr) {
   std::vector<std::pair<std::string, std::string>> out;
   if (j.is_null()) return out;
   require_object(j, ptr, "\"params\"");
   for (const auto& [k, v] : j.items()) {
-    if (v.is_object() || v.is_array()) throw FileError{ptr + "/" + k, "parameter values are numbers, booleans or strings"};
+    if (v.is_object() || v.is_array())
+      throw FileError{ptr + "/" + pointer_token(k), "parameter values are numbers, booleans or strings"};
     out.emplace_back(k, value_text(v));
   }
+  return out;
+}
+
+// The JSON pointer of each parameter's value, for locate().
+std::vector<std::string> param_pointers(const std::string& ptr, const std::vector<std::pair<std::string, std::string>>& params) {
+  std::vector<std::string> out;
+  for (const auto& kv : params) out.push_back(ptr + "/" + pointer_token(kv.first));
   return out;
 }
 
@@ -169,17 +327,21 @@ PluginChoice read_choice(const json& j, const std::string& ptr) {
   PluginChoice c;
   if (j.is_string()) {
     c.id = j.get<std::string>();
-    return c;
+  } else {
+    require_object(j, ptr, "a plugin choice");
+    c.id = read_string(j, "id", ptr, true);
+    if (j.contains("params")) {
+      c.params = read_params(j["params"], ptr + "/params");
+      c.param_sources = param_pointers(ptr + "/params", c.params);
+    }
   }
-  require_object(j, ptr, "a plugin choice");
-  c.id = read_string(j, "id", ptr, true);
-  if (j.contains("params")) c.params = read_params(j["params"], ptr + "/params");
+  c.source = ptr;
   return c;
 }
 
 void check_version(const json& j, const char* key, int version) {
   if (!j.contains(key)) throw FileError{"", std::string("missing \"") + key + "\": " + std::to_string(version) + " (is this the right kind of file?)"};
-  if (!j[key].is_number_integer() || j[key].get<int>() != version)
+  if (!j[key].is_number_integer() || j[key] != version)
     throw FileError{std::string("/") + key, "unsupported version; this Shadowbench reads version " + std::to_string(version)};
 }
 
@@ -227,26 +389,65 @@ std::optional<render::RenderOptions> read_render(const json& j) {
   return o;
 }
 
+std::vector<std::string*> source_fields(SceneSpec& s) {
+  std::vector<std::string*> fields;
+  for (SceneItemSpec& it : s.items) {
+    fields.push_back(&it.source);
+    for (std::string& p : it.param_sources) fields.push_back(&p);
+  }
+  return fields;
+}
+
+std::vector<std::string*> source_fields(ProfileSpec& p) {
+  std::vector<std::string*> fields;
+  if (p.device) add_fields(*p.device, &fields);
+  if (p.mode) add_fields(*p.mode, &fields);
+  for (PluginChoice& c : p.sonifiers) add_fields(c, &fields);
+  return fields;
+}
+
+// Parses text as JSON and hands the document to read(); every failure becomes one
+// "FILE:LINE: reason" in *error, whatever threw it.
+template <class Spec, class Read>
+std::optional<Spec> parse_with(const std::string& text, const std::string& name, std::string* error, Read read) {
+  json j;
+  if (!parse_json(name, text, &j, error)) return std::nullopt;
+  try {
+    Spec spec = read(j);
+    locate(source_fields(spec), name, text);
+    return spec;
+  } catch (const FileError& fe) {
+    *error = where(name, text, fe);
+  } catch (const json::exception& e) {
+    *error = name + ":1: " + json_reason(e);
+  } catch (const std::exception& e) {
+    *error = name + ":1: cannot read: " + e.what();
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
-std::optional<SceneSpec> read_scene(const std::string& path, std::string* error) {
-  std::string text;
-  json j;
-  if (!read_text(path, &text, error) || !parse_json(path, text, &j, error)) return std::nullopt;
-  try {
+std::optional<SceneSpec> parse_scene_text(const std::string& text, const std::string& name, std::string* error) {
+  return parse_with<SceneSpec>(text, name, error, [](const json& j) {
     require_object(j, "", "a scene");
     check_version(j, "shadowbench_scene", 1);
     SceneSpec s;
     if (j.contains("items")) {
       if (!j["items"].is_array()) throw FileError{"/items", "\"items\" must be an array"};
+      require_at_most(j["items"], SCENE_MAX_ITEMS, "/items", "items");
+      s.items.reserve(j["items"].size());
       for (size_t i = 0; i < j["items"].size(); ++i) {
         const std::string ptr = "/items/" + std::to_string(i);
         const json& it = j["items"][i];
         require_object(it, ptr, "an item");
-        SceneItemSpec item;
+        SceneItemSpec& item = s.items.emplace_back();
         item.object = read_string(it, "object", ptr, true);
-        if (it.contains("params")) item.params = read_params(it["params"], ptr + "/params");
-        s.items.push_back(std::move(item));
+        if (it.contains("params")) {
+          item.params = read_params(it["params"], ptr + "/params");
+          item.param_sources = param_pointers(ptr + "/params", item.params);
+        }
+        item.source = ptr;
       }
     }
     if (j.contains("view")) {
@@ -287,19 +488,15 @@ std::optional<SceneSpec> read_scene(const std::string& path, std::string* error)
     }
     s.render = read_render(j);
     return s;
-  } catch (const FileError& fe) {
-    *error = where(path, text, fe);
-    return std::nullopt;
-  }
+  });
 }
 
-std::optional<ProfileSpec> read_profile(const std::string& path, std::string* error) {
-  std::string text;
-  json j;
-  if (!read_text(path, &text, error) || !parse_json(path, text, &j, error)) return std::nullopt;
-  try {
+std::optional<ProfileSpec> parse_profile_text(const std::string& text, const std::string& name, std::string* error) {
+  return parse_with<ProfileSpec>(text, name, error, [&name](const json& j) {
     require_object(j, "", "a profile");
     check_version(j, "shadowbench_profile", 1);
+    // Relative paths in a profile are relative to the profile's own folder.
+    const fs::path folder = fs::path(name).parent_path();
     ProfileSpec p;
     p.name = read_string(j, "name", "", false);
     if (j.contains("plugins")) {
@@ -309,30 +506,56 @@ std::optional<ProfileSpec> read_profile(const std::string& path, std::string* er
         p.plugins.push_back(j["plugins"][i].get<std::string>());
       }
     }
+    if (j.contains("plugin_dirs")) {
+      const json& d = j["plugin_dirs"];
+      if (!d.is_array()) throw FileError{"/plugin_dirs", "\"plugin_dirs\" must be an array of folder names"};
+      require_at_most(d, PROFILE_MAX_PLUGIN_DIRS, "/plugin_dirs", "plugin folders");
+      for (size_t i = 0; i < d.size(); ++i) {
+        const std::string ptr = "/plugin_dirs/" + std::to_string(i);
+        if (!d[i].is_string() || d[i].get<std::string>().empty())
+          throw FileError{ptr, "a plugin folder must be a non-empty string"};
+        fs::path dir(d[i].get<std::string>());
+        if (dir.is_relative()) dir = folder / dir;
+        std::error_code ec;
+        dir = fs::absolute(dir, ec).lexically_normal();
+        if (!fs::is_directory(dir, ec))
+          throw FileError{ptr, "plugin folder " + dir.string() + (fs::exists(dir, ec) ? " is not a folder" : " does not exist")};
+        p.plugin_dirs.push_back(dir.string());
+      }
+    }
     p.scene = read_string(j, "scene", "", false);
-    if (!p.scene.empty() && fs::path(p.scene).is_relative())
-      p.scene = (fs::path(path).parent_path() / p.scene).lexically_normal().string();
+    if (!p.scene.empty() && fs::path(p.scene).is_relative()) p.scene = (folder / p.scene).lexically_normal().string();
     if (j.contains("device")) p.device = read_choice(j["device"], "/device");
     if (j.contains("mode")) p.mode = read_choice(j["mode"], "/mode");
     if (j.contains("sonifiers")) {
       if (!j["sonifiers"].is_array()) throw FileError{"/sonifiers", "\"sonifiers\" must be an array"};
+      require_at_most(j["sonifiers"], PROFILE_MAX_SONIFIERS, "/sonifiers", "sonifiers");
       for (size_t i = 0; i < j["sonifiers"].size(); ++i)
         p.sonifiers.push_back(read_choice(j["sonifiers"][i], "/sonifiers/" + std::to_string(i)));
     }
     if (j.contains("keys")) {
       require_object(j["keys"], "/keys", "\"keys\"");
       for (const auto& [k, v] : j["keys"].items()) {
-        if (!v.is_string()) throw FileError{"/keys/" + k, "a key binding must be a key name string"};
+        if (!v.is_string()) throw FileError{"/keys/" + pointer_token(k), "a key binding must be a key name string"};
         p.keys[k] = v.get<std::string>();
       }
     }
     p.render = read_render(j);
     if (j.contains("calibration")) p.calibration = read_calibration(j["calibration"]);
     return p;
-  } catch (const FileError& fe) {
-    *error = where(path, text, fe);
-    return std::nullopt;
-  }
+  });
+}
+
+std::optional<SceneSpec> read_scene(const std::string& path, std::string* error) {
+  std::string text;
+  if (!files::read_text_file(path, SCENE_MAX_BYTES, "a scene", &text, error)) return std::nullopt;
+  return parse_scene_text(text, path, error);
+}
+
+std::optional<ProfileSpec> read_profile(const std::string& path, std::string* error) {
+  std::string text;
+  if (!files::read_text_file(path, PROFILE_MAX_BYTES, "a profile", &text, error)) return std::nullopt;
+  return parse_profile_text(text, path, error);
 }
 
 // [SECTION] writing
@@ -364,11 +587,12 @@ std::string scene_to_json(const SceneSpec& s) {
   if (s.centre) view["centre"] = *s.centre;
   j["view"] = view;
   if (s.render) j["render"] = render::render_options_to_json(*s.render);
-  return j.dump(2) + "\n";
+  return json_text(j, 2) + "\n";
 }
 
 std::string profile_to_json(const ProfileSpec& p) {
   json j{{"shadowbench_profile", 1}, {"name", p.name}, {"plugins", p.plugins}, {"scene", p.scene}};
+  if (!p.plugin_dirs.empty()) j["plugin_dirs"] = p.plugin_dirs;
   if (p.device) j["device"] = choice_json(*p.device);
   if (p.mode) j["mode"] = choice_json(*p.mode);
   json sons = json::array();
@@ -385,56 +609,11 @@ std::string profile_to_json(const ProfileSpec& p) {
                         {"axes", axes},
                         {"signs", {c.sign[0], c.sign[1], c.sign[2]}}};
   }
-  return j.dump(2) + "\n";
+  return json_text(j, 2) + "\n";
 }
 
 bool save_atomically(const std::string& path, const std::string& text, std::string* error) {
-  const fs::path target(path);
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::string name = ".";  // built by appending: GCC 12 warns falsely (-Wrestrict) on "." + std::string
-  name += target.filename().string();
-  name += ".tmpXXXXXX";
-  std::string tmp = (dir / name).string();
-  int fd = mkstemp(tmp.data());
-  if (fd < 0) {
-    *error = path + ": cannot create a temporary file in " + dir.string() + ": " + std::strerror(errno);
-    return false;
-  }
-  auto fail = [&](const char* step) {
-    *error = path + ": " + step + ": " + std::strerror(errno);
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    return false;
-  };
-  size_t done = 0;
-  while (done < text.size()) {
-    ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return fail("write failed");
-    }
-    done += size_t(n);
-  }
-  if (::fsync(fd) != 0) return fail("fsync failed");
-  if (::fchmod(fd, 0644) != 0) return fail("chmod failed");
-  if (::close(fd) != 0) {
-    fd = -1;
-    ::unlink(tmp.c_str());
-    *error = path + ": close failed: " + std::strerror(errno);
-    return false;
-  }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    *error = path + ": rename failed: " + std::strerror(errno);
-    ::unlink(tmp.c_str());
-    return false;
-  }
-  // Make the rename itself durable.
-  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
-  return true;
+  return core::write_file_atomic(path, text, error);
 }
 
 }  // namespace sb::app

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
@@ -14,9 +16,21 @@
 
 namespace sb::app {
 
+// Limits (docs/FORMATS.md): over one, a file is refused with the limit in the message.
+constexpr uint64_t SCENE_MAX_BYTES = uint64_t(16) << 20;  // 16 MiB
+constexpr uint64_t PROFILE_MAX_BYTES = uint64_t(1) << 20;  // 1 MiB
+constexpr size_t SCENE_MAX_ITEMS = 256;
+constexpr size_t PROFILE_MAX_SONIFIERS = 64;
+constexpr size_t PROFILE_MAX_PLUGIN_DIRS = 64;
+constexpr int JSON_MAX_DEPTH = 64;  // arrays and objects inside each other
+
 struct SceneItemSpec {
   std::string object;                                  // plugin id
   std::vector<std::pair<std::string, std::string>> params;  // stable id -> value text
+  // "FILE:LINE" of the item and of each parameter value (parallel to params) when read
+  // from a file, for messages about them; empty for --object items.
+  std::string source = {};
+  std::vector<std::string> param_sources = {};
 };
 
 struct SceneSpec {
@@ -32,6 +46,7 @@ struct SceneSpec {
 struct ProfileSpec {
   std::string name;
   std::vector<std::string> plugins;  // enabled plugin ids; empty = all found
+  std::vector<std::string> plugin_dirs;  // plugin folders to scan too, absolute (given relative to the profile)
   std::string scene;                 // scene file, relative to the profile's folder
   std::optional<PluginChoice> device;
   std::optional<PluginChoice> mode;
@@ -41,19 +56,28 @@ struct ProfileSpec {
   std::optional<haptics::Calibration> calibration;  // "calibration": device workspace -> shadow space
 };
 
-// Read a file; on failure nullopt and *error = "FILE:LINE: reason".
+// Read a file; on failure nullopt and *error = "FILE:LINE: reason" ("FILE: reason" when
+// the file cannot be read: missing, a directory, a FIFO or a device, over the size limit).
 std::optional<SceneSpec> read_scene(const std::string& path, std::string* error);
 std::optional<ProfileSpec> read_profile(const std::string& path, std::string* error);
+// The same for text already read; name is the file name for messages (and, for a
+// profile, the folder its relative paths start from). Never throws.
+std::optional<SceneSpec> parse_scene_text(const std::string& text, const std::string& name, std::string* error);
+std::optional<ProfileSpec> parse_profile_text(const std::string& text, const std::string& name, std::string* error);
 
 std::string scene_to_json(const SceneSpec& scene);
 std::string profile_to_json(const ProfileSpec& profile);
 
-// Writes text to path atomically: a temporary file in the same folder, fsync, rename,
-// fsync of the folder. A crash leaves either the old file or the new one, never half.
+// Writes text to path atomically (core::write_file_atomic): a temporary file in the same
+// folder, fsync, rename, fsync of the folder. A crash leaves either the old file or the
+// new one, never half; the next save removes the temporary file a killed one left.
 bool save_atomically(const std::string& path, const std::string& text, std::string* error);
 
 // The 1-based line on which the value at a JSON pointer ("/items/0/object") starts in
-// text, or 0 when it cannot be found. Used to point errors at the right line.
+// text, or 0 when it cannot be found. Used to point errors at the right line. The text
+// must be valid JSON.
 int json_line_of(const std::string& text, const std::string& pointer);
+// The same for many pointers in one pass over the text.
+std::vector<int> json_lines_of(const std::string& text, const std::vector<std::string>& pointers);
 
 }  // namespace sb::app

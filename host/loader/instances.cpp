@@ -305,6 +305,13 @@ bool set_param_text(sb::IParameters* params, std::string_view key, std::string_v
       return false;
     }
   }
+  // An integer, a choice index or a bool takes whole numbers only: 3.5 would be rounded
+  // by the plugin and the file would not mean what it says.
+  if (info.type != SB_PARAM_DOUBLE && number != std::floor(number)) {
+    *error = "value " + std::string(text) + " for '" + std::string(key) + "' is not a whole number (the parameter is " +
+             (info.type == SB_PARAM_INT ? "an integer" : info.type == SB_PARAM_BOOL ? "a boolean" : "a choice index") + ")";
+    return false;
+  }
   if (number < info.min_value || number > info.max_value) {
     char range[96];
     std::snprintf(range, sizeof range, "[%g, %g]", info.min_value, info.max_value);

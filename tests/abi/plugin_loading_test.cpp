@@ -117,6 +117,26 @@ TEST(plugin_loading, object_flat_torus_builds_through_the_abi) {
   EXPECT_NE(error.find("no parameter 'no_such'"), std::string::npos);
 }
 
+// A fractional value for an integer, choice or bool parameter was rounded by the plugin,
+// so "resolution_u: 3.5" in a scene was taken silently as 4.
+TEST(plugin_loading, whole_number_parameters_refuse_fractions) {
+  Harness h;
+  h.registry.scan({SB_TEST_PLUGIN_DIR});
+  std::string error;
+  auto obj = h.host.create_object("flat_torus", &error);
+  ASSERT_TRUE(obj) << error;
+  sb::IParameters* params = obj->get()->parameters();
+  EXPECT_FALSE(set_param_text(params, "resolution_u", "3.5", &error));
+  EXPECT_NE(error.find("value 3.5 for 'resolution_u' is not a whole number (the parameter is an integer)"),
+            std::string::npos) << error;
+  EXPECT_TRUE(set_param_text(params, "resolution_u", "12.0", &error)) << error;  // whole, written as a float
+  for (const ParamValue& v : read_params(params)) {
+    if (v.id == "resolution_u") {
+      EXPECT_EQ(v.number, 12.0);
+    }
+  }
+}
+
 TEST(plugin_loading, mode_inspect_ticks_through_the_abi_with_a_viscous_force) {
   Harness h;
   h.registry.scan({SB_TEST_PLUGIN_DIR});

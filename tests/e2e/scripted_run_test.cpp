@@ -241,6 +241,56 @@ TEST_F(ScriptedRun, malformed_scene_files_name_file_line_and_reason) {
   EXPECT_NE(r.output.find("unknown argument '--no-such-flag'"), std::string::npos) << r.output;
 }
 
+// --info with a bad parameter printed the error, then "the scene is empty", and exited 0.
+TEST_F(ScriptedRun, info_and_export_with_a_refused_item_fail_with_its_error_only) {
+  RunResult r = run_shadowbench("--object flat_torus:resolution_u=3.5 --info");
+  EXPECT_NE(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("value 3.5 for 'resolution_u' is not a whole number"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("the scene is empty"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("item left out"), std::string::npos) << r.output;
+  r = run_shadowbench("--object flat_torus --object no_such_object --export obj --out " + path("x.obj"));
+  EXPECT_NE(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("no loaded plugin with id 'no_such_object'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("x.obj")));
+}
+
+// A profile could not name plugin folders: --profile with the user's own plugins started
+// an empty scene and exited 0.
+TEST_F(ScriptedRun, a_profile_names_its_plugin_folders_relative_to_itself) {
+  fs::create_directories(dir_ / "workshop");
+  const fs::path rel = fs::relative(SB_EXAMPLE_PLUGIN_DIR, dir_ / "workshop");
+  {
+    std::ofstream f(path("workshop/p.json"));
+    f << "{\"shadowbench_profile\": 1, \"plugin_dirs\": [\"" << rel.string() << "\"]}\n";
+  }
+  RunResult r = run_shadowbench("--profile " + path("workshop/p.json") + " --object hello_curve --info --json");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("\"vertices\""), std::string::npos) << r.output;
+  {
+    std::ofstream f(path("workshop/bad.json"));
+    f << "{\"shadowbench_profile\": 1,\n \"plugin_dirs\": [\"my-plugins\"]}\n";
+  }
+  r = run_shadowbench("--profile " + path("workshop/bad.json") + " --headless --ticks 1");
+  EXPECT_NE(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find(path("workshop/bad.json") + ":2: plugin folder " + path("workshop/my-plugins") +
+                          " does not exist"),
+            std::string::npos)
+      << r.output;
+}
+
+// A message with invalid UTF-8 (here an unknown plugin id) aborted the run when the report
+// was written (nlohmann type_error 316).
+TEST_F(ScriptedRun, a_report_with_invalid_utf8_in_a_message_is_written) {
+  RunResult r = run_shadowbench("--headless --ticks 10 --object flat_torus --object \"$(printf 'bad\\377')\" --report " +
+                                path("r.json"));
+  EXPECT_EQ(r.rc, 0) << r.output;
+  const json j = read_json(path("r.json"));
+  bool found = false;
+  for (const json& m : j["messages"])
+    if (m.get<std::string>().find("bad\xef\xbf\xbd") != std::string::npos) found = true;
+  EXPECT_TRUE(found) << j["messages"].dump();
+}
+
 // Without a window the modes still get their frames (one per 1/60 s of servo time): the
 // rolling manifold turns the 4D view and moves the view centre in a headless run as it
 // does on screen (it stayed at the start view before).
