@@ -1,5 +1,7 @@
-# libFuzzer target for the OOGL reader, built with clang++ directly (the project compiler is
-# g++) like tests/abi builds its clang fixture; ctest runs it for a bounded time.
+# libFuzzer targets, one per file format the workbench reads (OOGL, scene, profile, device
+# trace, simulated-hand path), built with clang++ directly (the project compiler is g++)
+# like tests/abi builds its clang fixture. Each runs the real reader on text for a bounded
+# time from its corpus (corpus/<format>/: real files and the hostile inputs, README).
 find_program(SB_FUZZ_CLANGXX NAMES clang++-14 clang++)
 set(SB_FUZZ_OK FALSE)
 if(SB_FUZZ_CLANGXX)
@@ -15,25 +17,53 @@ if(SB_FUZZ_CLANGXX)
   endif()
 endif()
 if(NOT SB_FUZZ_OK)
-  message(WARNING "clang++ with the libFuzzer runtime not found (install clang-14 and libclang-rt-14-dev): the OOGL fuzz test is skipped")
+  message(WARNING "clang++ with the libFuzzer runtime not found (install clang-14 and libclang-rt-14-dev): the fuzz tests are skipped")
   return()
 endif()
 
-set(reader_dir ${CMAKE_SOURCE_DIR}/plugins/objects/oogl_file)
-set(fuzzer ${CMAKE_CURRENT_BINARY_DIR}/oogl_reader_fuzzer)
-add_custom_command(
-  OUTPUT ${fuzzer}
-  COMMAND ${SB_FUZZ_CLANGXX} -std=c++17 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
-          -Wall -Wextra -I${reader_dir} ${CMAKE_CURRENT_SOURCE_DIR}/oogl_reader_fuzz.cpp ${reader_dir}/oogl_reader.cpp
-          -o ${fuzzer}
-  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/oogl_reader_fuzz.cpp ${reader_dir}/oogl_reader.cpp ${reader_dir}/oogl_reader.h
-  COMMENT "Building the OOGL reader fuzzer with clang++")
-add_custom_target(oogl_reader_fuzzer ALL DEPENDS ${fuzzer})
+# Seconds each target runs in ctest: five of them stay under a minute together.
+set(SB_FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs in ctest")
 
-# A scratch corpus copy: libFuzzer writes new inputs into the first corpus folder.
-add_test(NAME fuzz.oogl_reader
-         COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1:abort_on_error=0
-                 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
-                 sh -c "rm -rf work && mkdir -p work && ${fuzzer} -max_total_time=20 -timeout=10 -rss_limit_mb=1024 -max_len=4096 -print_final_stats=1 work ${CMAKE_CURRENT_SOURCE_DIR}/corpus"
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(fuzz.oogl_reader PROPERTIES LABELS "fuzz" TIMEOUT 120)
+# sb_add_fuzzer(<name> HARNESS <file> SOURCES <reader sources> INCLUDES <dirs> CORPUS <format>)
+function(sb_add_fuzzer name)
+  cmake_parse_arguments(ARG "" "HARNESS;CORPUS;STD" "SOURCES;INCLUDES" ${ARGN})
+  if(NOT ARG_STD)
+    set(ARG_STD c++17)
+  endif()
+  set(fuzzer ${CMAKE_CURRENT_BINARY_DIR}/${name}_fuzzer)
+  set(includes)
+  foreach(dir ${ARG_INCLUDES})
+    list(APPEND includes -I${dir})
+  endforeach()
+  add_custom_command(
+    OUTPUT ${fuzzer}
+    COMMAND ${SB_FUZZ_CLANGXX} -std=${ARG_STD} -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+            -Wall -Wextra ${includes} ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_HARNESS} ${ARG_SOURCES} -o ${fuzzer}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_HARNESS} ${ARG_SOURCES}
+    IMPLICIT_DEPENDS CXX ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_HARNESS}
+    COMMENT "Building the ${name} fuzzer with clang++")
+  add_custom_target(${name}_fuzzer ALL DEPENDS ${fuzzer})
+  # A scratch corpus copy: libFuzzer writes new inputs into the first corpus folder.
+  add_test(NAME fuzz.${name}
+           COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1:abort_on_error=0
+                   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+                   sh -c "rm -rf work_${name} && mkdir -p work_${name} && ${fuzzer} -max_total_time=${SB_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=1024 -max_len=4096 -print_final_stats=1 work_${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${ARG_CORPUS}"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(fuzz.${name} PROPERTIES LABELS "fuzz" TIMEOUT 120)
+endfunction()
+
+set(shared_dir ${CMAKE_SOURCE_DIR}/plugins/shared)
+set(oogl_dir ${CMAKE_SOURCE_DIR}/plugins/objects/oogl_file)
+sb_add_fuzzer(oogl_reader HARNESS oogl_reader_fuzz.cpp CORPUS oogl
+              SOURCES ${oogl_dir}/oogl_reader.cpp INCLUDES ${oogl_dir} ${shared_dir})
+sb_add_fuzzer(trace HARNESS trace_fuzz.cpp CORPUS trace
+              INCLUDES ${CMAKE_SOURCE_DIR}/devices/replay ${shared_dir} ${SB_PLUGIN_API_INCLUDE})
+sb_add_fuzzer(path_file HARNESS path_fuzz.cpp CORPUS path
+              INCLUDES ${CMAKE_SOURCE_DIR}/devices/simulated ${shared_dir})
+# The scene and profile readers as the host runs them, without the application.
+set(workshop_sources ${CMAKE_SOURCE_DIR}/host/app/workshop_files.cpp ${CMAKE_SOURCE_DIR}/host/render/render_options.cpp
+    ${CMAKE_SOURCE_DIR}/host/core/export/atomic_file.cpp)
+set(workshop_includes ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/host/core ${shared_dir}
+    ${SB_PLUGIN_API_INCLUDE})
+sb_add_fuzzer(scene HARNESS scene_fuzz.cpp CORPUS scene STD c++20 SOURCES ${workshop_sources} INCLUDES ${workshop_includes})
+sb_add_fuzzer(profile HARNESS profile_fuzz.cpp CORPUS profile STD c++20 SOURCES ${workshop_sources} INCLUDES ${workshop_includes})
