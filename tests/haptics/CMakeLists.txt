@@ -17,10 +17,12 @@ endfunction()
 sb_add_haptics_test(safety_filter)
 sb_add_haptics_test(calibration)
 sb_add_haptics_test(simulated_device)
+target_link_libraries(test_haptics_simulated_device PRIVATE sb_read_file)  # path_file.h
 sb_add_haptics_test(servo_loop)
 sb_add_haptics_test(servo_loop_safety)
 sb_add_haptics_test(crash_guard)
 target_include_directories(test_haptics_crash_guard PRIVATE ${CMAKE_SOURCE_DIR}/devices/replay)
+target_link_libraries(test_haptics_crash_guard PRIVATE sb_read_file)  # trace.h
 # The view centre (sb.view_centre.v1): the loop's mapping and the app's service.
 sb_add_haptics_test(view_centre)
 target_sources(test_haptics_view_centre PRIVATE ${CMAKE_SOURCE_DIR}/host/app/view_centre_service.cpp)
