@@ -4,6 +4,7 @@ add_library(sb_core STATIC
   shadow_index.cpp
   sheet_crossings_worker.cpp
   so4.cpp
+  thread_role.cpp
   surface_intersections.cpp
   knots/crossings.cpp
   knots/invariants.cpp

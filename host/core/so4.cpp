@@ -6,6 +6,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <utility>
 
 namespace sb::core {
@@ -117,6 +118,27 @@ double orthonormality_error(const glm::dmat4& r) {
     for (int j = 0; j < 4; ++j)
       e = std::max(e, std::abs(glm::dot(r[i], r[j]) - (i == j ? 1.0 : 0.0)));
   return e;
+}
+
+std::optional<glm::dmat4> checked_rotation(const glm::dmat4& r, std::string* error, double tolerance) {
+  auto refuse = [&](const std::string& why) -> std::optional<glm::dmat4> {
+    if (error) *error = why;
+    return std::nullopt;
+  };
+  for (int row = 0; row < 4; ++row)
+    for (int col = 0; col < 4; ++col)
+      if (!std::isfinite(r[col][row]))
+        return refuse("entry (" + std::to_string(row) + ", " + std::to_string(col) + ") is not finite");
+  // Finite entries can still overflow the products (1e200): a non-finite error refuses too.
+  const double e = orthonormality_error(r);
+  if (!(e <= tolerance)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "not a rotation: not orthonormal (max |R^T R - I| = %.3g, tolerance %.3g)", e,
+                  tolerance);
+    return refuse(buf);
+  }
+  if (glm::determinant(r) < 0.0) return refuse("not a rotation: determinant -1 (a reflection)");
+  return reorthonormalize(r);
 }
 
 // [5.2.1] r_i is the cofactor of entry (i, 3) of the matrix with columns a, b, c, r, so

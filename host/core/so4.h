@@ -35,6 +35,18 @@ glm::dmat4 reorthonormalize(const glm::dmat4& r);
 // max |R^T R - I| over entries.
 double orthonormality_error(const glm::dmat4& r);
 
+// How far a rotation from outside the host (a plugin, a file, the command line) may be
+// from orthonormal, as orthonormality_error: what rounding and 4-digit hand-typed entries
+// leave, far below what a wrong matrix shows (a zero row, a scale, a shear).
+constexpr double ROTATION_TOLERANCE = 1e-3;
+// A view rotation from outside the host, checked: every entry finite, orthonormal within
+// tolerance, determinant +1. Returns it re-orthonormalised (the drift removed), or
+// nullopt with *error (if given) set to a sentence saying why it is not a rotation
+// ("entry (2, 3) is not finite", "not orthonormal: max |R^T R - I| = 1 (tolerance
+// 0.001)", "determinant -1: a reflection, not a rotation").
+std::optional<glm::dmat4> checked_rotation(const glm::dmat4& r, std::string* error,
+                                           double tolerance = ROTATION_TOLERANCE);
+
 // The 4D cross product: the vector orthogonal to a, b, c with |result| = 3-volume of the
 // parallelepiped and det[a b c result] > 0 [5.1 of the thesis' 5.2.1].
 glm::dvec4 cross4(const glm::dvec4& a, const glm::dvec4& b, const glm::dvec4& c);

@@ -1,7 +1,11 @@
-// Which host thread this is, so debug builds can assert the ABI's thread notes.
+// Which host thread this is, so host services can refuse calls their ABI note forbids
+// (a [main] service called from the haptic thread) in every build, and debug builds can
+// assert the thread notes of host calls into plugins.
 #pragma once
 
 #include <cassert>
+#include <cstdint>
+#include <functional>
 
 namespace sb::core {
 
@@ -11,6 +15,18 @@ inline ThreadRole& this_thread_role() {
   thread_local ThreadRole role = ThreadRole::Other;
   return role;
 }
+
+// [any] For a host service method documented [main]: true when the caller is the haptic
+// thread, which must not touch main-thread state (the scene, the view centre, OpenAL).
+// The call is then counted per method (lock-free, no allocation: a fixed table) so the
+// main thread can log it once; the method refuses it (SB_ERR_STATE, or does nothing when
+// it returns void). method: a string literal such as "IScene::set_view".
+bool refuse_on_haptic(const char* method) noexcept;
+// [any] How many calls to method were refused so far in this process.
+uint64_t haptic_refusals(const char* method) noexcept;
+// [main] Calls fn(method, calls) once for each method whose first refusal has not been
+// reported yet; later refusals of the same method are counted but not reported again.
+void report_new_haptic_refusals(const std::function<void(const char* method, uint64_t calls)>& fn);
 
 }  // namespace sb::core
 

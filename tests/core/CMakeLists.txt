@@ -6,6 +6,7 @@ function(sb_add_core_test name)
 endfunction()
 
 sb_add_core_test(so4)
+sb_add_core_test(thread_role)
 sb_add_core_test(geometry_ops)
 sb_add_core_test(shadow_frame)
 add_subdirectory(knots)

@@ -262,5 +262,56 @@ TEST(parse_view, errors_name_the_bad_token) {
   EXPECT_FALSE(parse_view("nope", nullptr));  // no error sink: still fails cleanly
 }
 
+TEST(checked_rotation, refuses_what_is_not_a_rotation_and_says_why) {
+  struct Case {
+    const char* name;
+    glm::dmat4 m;
+    const char* must_mention;
+  };
+  glm::dmat4 rank3(1.0);
+  rank3[3] = rank3[2];  // two equal columns
+  glm::dmat4 nan(1.0);
+  nan[1][2] = std::nan("");
+  glm::dmat4 inf(1.0);
+  inf[0][0] = INFINITY;
+  glm::dmat4 reflection(1.0);
+  reflection[3][3] = -1.0;
+  glm::dmat4 huge(1.0);
+  huge[0][0] = 1e300;  // finite, but R^T R overflows
+  const Case cases[] = {
+      {"all zero", glm::dmat4(0.0), "orthonormal"},   {"rank deficient", rank3, "orthonormal"},
+      {"scaled", glm::dmat4(2.0), "orthonormal"},     {"NaN", nan, "(2, 1) is not finite"},
+      {"infinite", inf, "not finite"},                 {"reflection", reflection, "determinant -1"},
+      {"overflowing", huge, "orthonormal"},
+      {"sheared", plane_rotation(Plane::XW, 0.3) + glm::dmat4(glm::dvec4(0), glm::dvec4(0.01, 0, 0, 0),
+                                                             glm::dvec4(0), glm::dvec4(0)),
+       "orthonormal"},
+  };
+  for (const Case& c : cases) {
+    std::string why;
+    EXPECT_FALSE(checked_rotation(c.m, &why)) << c.name;
+    EXPECT_NE(why.find(c.must_mention), std::string::npos) << c.name << " -> " << why;
+  }
+  EXPECT_FALSE(checked_rotation(glm::dmat4(0.0), nullptr));  // no sink: still refused
+}
+
+TEST(checked_rotation, takes_a_rotation_with_drift_and_returns_it_exact) {
+  const glm::dmat4 r = so4_from_angles({0.3, -0.2, 0.9, 0.7, -1.1, 0.4});
+  std::string why;
+  const auto same = checked_rotation(r, &why);
+  ASSERT_TRUE(same) << why;
+  EXPECT_LT(max_abs_diff(*same, r), 1e-14);
+  // Four-digit entries, as a hand-written scene holds: accepted and made orthonormal.
+  glm::dmat4 typed = r;
+  for (int c = 0; c < 4; ++c)
+    for (int k = 0; k < 4; ++k) typed[c][k] = std::round(typed[c][k] * 1e4) / 1e4;
+  ASSERT_GT(orthonormality_error(typed), 1e-6);
+  const auto fixed = checked_rotation(typed, &why);
+  ASSERT_TRUE(fixed) << why;
+  EXPECT_LT(orthonormality_error(*fixed), 1e-14);
+  EXPECT_GT(glm::determinant(*fixed), 0.0);
+  EXPECT_LT(max_abs_diff(*fixed, r), 1e-3);
+}
+
 }  // namespace
 }  // namespace sb::core
