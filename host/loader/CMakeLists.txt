@@ -1,6 +1,7 @@
 configure_file(config.h.in ${CMAKE_CURRENT_BINARY_DIR}/config.h @ONLY)
 add_library(sb_loader STATIC
   plugin_registry.cpp
+  audio_view.cpp
   host_context.cpp
   host_log.cpp
   instances.cpp

@@ -1,5 +1,7 @@
 #include "host_context.h"
 
+#include <cstring>
+
 #include <core/thread_role.h>
 
 namespace sb::loader {
@@ -11,6 +13,22 @@ void HostContext::log(int32_t level, const char* message) noexcept {
     log_.write(level, id_.c_str(), message);
   } catch (...) {
     // Logging must never throw back into a plugin.
+  }
+}
+
+void* HostContext::query_service(const char* id) noexcept {
+  if (core::refuse_on_haptic("IHost::query_service")) return nullptr;
+  try {
+    void* service = services_.get(id);
+    if (!service || std::strcmp(id, SB_SERVICE_AUDIO) != 0) return service;
+    auto* audio = static_cast<sb::IAudio*>(service);
+    if (!audio_view_ || audio_view_->service() != audio) {
+      if (audio_view_) retired_views_.push_back(std::move(audio_view_));
+      audio_view_ = std::make_unique<AudioView>(audio, *this);
+    }
+    return static_cast<sb::IAudio*>(audio_view_.get());
+  } catch (...) {
+    return nullptr;
   }
 }
 

@@ -2,10 +2,13 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <shadowbench/host.h>
 
+#include "audio_view.h"
 #include "host_log.h"
 
 namespace sb::loader {
@@ -32,7 +35,9 @@ class HostContext final : public sb::IHost {
 
   void log(int32_t level, const char* message) noexcept override;
   const char* assets_dir() noexcept override { return assets_.c_str(); }
-  void* query_service(const char* id) noexcept override { return services_.get(id); }
+  // [main] The service by id; SB_SERVICE_AUDIO is this instance's own AudioView over the
+  // shared service (its tones are its own). From the haptic thread: null, logged once.
+  void* query_service(const char* id) noexcept override;
 
   const std::string& plugin_id() const { return id_; }
   // The last error-level line this plugin logged, for the disabled-plugin message.
@@ -44,6 +49,9 @@ class HostContext final : public sb::IHost {
   const ServiceTable& services_;
   std::string assets_;
   std::string last_error_;  // main thread only
+  std::unique_ptr<AudioView> audio_view_;  // made at the first query for audio
+  // Views of a service the table no longer offers: the plugin may still hold them.
+  std::vector<std::unique_ptr<AudioView>> retired_views_;
 };
 
 }  // namespace sb::loader

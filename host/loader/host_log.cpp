@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include <shadowbench/abi.h>
+
 #include <core/thread_role.h>
 
 namespace sb::loader {
@@ -38,6 +40,19 @@ void HostLog::drain(const std::function<void(const LogLine&)>& sink) {
     lines.push_back({s.level, s.text});
   }
   tail_.store(tail, std::memory_order_release);
+  // After the ring's lines: the loss is noticed once the lines before it are shown.
+  const uint64_t dropped = dropped_.load(std::memory_order_relaxed);
+  if (dropped > dropped_reported_) {
+    lines.push_back({SB_LOG_WARN, "[host] " + std::to_string(dropped - dropped_reported_) +
+                                      " log lines dropped (the haptic thread logged faster than the log is read)"});
+    dropped_reported_ = dropped;
+  }
+  core::report_new_haptic_refusals([&](const char* method, uint64_t calls) {
+    lines.push_back({SB_LOG_ERROR, std::string("[host] ") + method +
+                                       " is main-thread only and was called from the haptic thread (a tick): refused "
+                                       "with SB_ERR_STATE (" + std::to_string(calls) +
+                                       (calls == 1 ? " call" : " calls") + " so far; later ones are refused silently)"});
+  });
   static const char* const names[] = {"debug", "info", "warning", "error"};
   for (const LogLine& l : lines) {
     if (echo_ && l.level >= 1) {
