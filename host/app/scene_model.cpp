@@ -5,6 +5,7 @@
 
 #include <core/geometry_ops.h>
 #include <core/shadow_index.h>
+#include <core/thread_role.h>
 
 namespace sb::app {
 
@@ -156,15 +157,28 @@ size_t SceneModel::triangle_count() const {
 }
 
 void SceneService::get_view(double* rotation16) noexcept {
+  if (core::refuse_on_haptic("IScene::get_view")) return;
   if (rotation16) to_row_major(scene_.view().rotation, rotation16);
 }
 
+int32_t SceneService::refuse_view(const std::string& why) {
+  ++refused_views_;
+  if (why != last_refusal_ && log_) {
+    last_refusal_ = why;
+    log_("IScene::set_view refused: " + why + "; the view is unchanged");
+  }
+  return SB_ERR_INVALID_ARGUMENT;
+}
+
 int32_t SceneService::set_view(const double* rotation16) noexcept {
-  if (!rotation16) return SB_ERR_INVALID_ARGUMENT;
-  for (int i = 0; i < 16; ++i)
-    if (!std::isfinite(rotation16[i])) return SB_ERR_INVALID_ARGUMENT;
+  if (core::refuse_on_haptic("IScene::set_view")) return SB_ERR_STATE;
   try {
-    scene_.set_rotation(from_row_major(rotation16));
+    if (!rotation16) return refuse_view("a null matrix");
+    std::string why;
+    const std::optional<glm::dmat4> r = core::checked_rotation(from_row_major(rotation16), &why);
+    if (!r) return refuse_view(why);
+    last_refusal_.clear();
+    scene_.set_rotation(*r);
   } catch (...) {
     return SB_ERR_EXCEPTION;
   }
@@ -172,6 +186,7 @@ int32_t SceneService::set_view(const double* rotation16) noexcept {
 }
 
 void SceneService::post_event(const SbEvent* event) noexcept {
+  if (core::refuse_on_haptic("IScene::post_event")) return;
   if (!event || event->struct_size < sizeof(SbEvent)) return;
   try {
     events_.push_back(*event);

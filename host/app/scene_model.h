@@ -2,6 +2,7 @@
 // owns it; every change publishes a new immutable shadow frame for the haptic thread.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -64,18 +65,32 @@ class SceneModel {
   uint64_t generation_ = 0;
 };
 
-// The IScene service modes use: the view and posting events, applied by the app.
+// The IScene service modes use: the view and posting events, applied by the app. Every
+// method is [main]: from the haptic thread each is refused (SB_ERR_STATE or nothing) and
+// logged once (core::refuse_on_haptic), so a tick can never publish a frame or race the
+// main thread's event list.
 class SceneService final : public sb::IScene {
  public:
-  explicit SceneService(SceneModel& scene) : scene_(scene) {}
+  // log receives one sentence per refused set_view (the first of each reason in a row).
+  explicit SceneService(SceneModel& scene, std::function<void(const std::string&)> log = {})
+      : scene_(scene), log_(std::move(log)) {}
+  void set_log(std::function<void(const std::string&)> log) { log_ = std::move(log); }
   void get_view(double* rotation16) noexcept override;
+  // Refuses (SB_ERR_INVALID_ARGUMENT, the reason logged, the view unchanged) a matrix that
+  // is not a rotation: see core::checked_rotation. Drift within its tolerance is removed.
   int32_t set_view(const double* rotation16) noexcept override;
   void post_event(const SbEvent* event) noexcept override;
   // [main] Events posted since the last call.
   std::vector<SbEvent> take_events();
+  // [main] set_view calls refused for their matrix.
+  uint64_t refused_views() const { return refused_views_; }
 
  private:
+  int32_t refuse_view(const std::string& why);
   SceneModel& scene_;
+  std::function<void(const std::string&)> log_;
+  std::string last_refusal_;  // logged once until another reason (or an accepted view) comes
+  uint64_t refused_views_ = 0;
   std::vector<SbEvent> events_;
 };
 

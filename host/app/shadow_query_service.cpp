@@ -16,6 +16,9 @@ core::QueryView query_view(const SbShadowView& v) {
   return core::make_query_view(v.rotation, v.projection == SB_PROJECTION_PERSPECTIVE, v.eye_distance);
 }
 
+// The fields nearest_sheet_crossing needs at least: those before the appended items.
+constexpr uint32_t SHEET_CROSSING_MIN_SIZE = offsetof(SbSheetCrossing, near_item);
+
 SbClosestPoint to_abi(uint32_t item, const core::IndexHit& h) {
   SbClosestPoint c{};
   c.struct_size = sizeof(SbClosestPoint);
@@ -59,6 +62,9 @@ int32_t ShadowQueryService::closest_point(const SbShadowView* view, const double
                                           SbClosestPoint* out) noexcept {
   const core::ShadowFrame* f = core::ShadowFrame::from_abi(view);
   if (!f || !p3 || !out || !finite3(p3) || !(max_distance >= 0)) return SB_ERR_INVALID_ARGUMENT;
+  // The caller's struct may be older (shorter) than ours: never write past its size.
+  if (out->struct_size < sizeof(SbClosestPoint)) return SB_ERR_SIZE;
+  const uint32_t out_size = std::min<uint32_t>(out->struct_size, sizeof(SbClosestPoint));
   const core::QueryView qv = query_view(*view);
   double best = max_distance;
   bool found = false;
@@ -72,7 +78,9 @@ int32_t ShadowQueryService::closest_point(const SbShadowView* view, const double
       hit = core::curve_closest(*items[i].curve, *items[i].curve_index, qv, p3, best, &h);
     if (hit && h.distance <= best) {
       best = h.distance;
-      *out = to_abi(i, h);
+      SbClosestPoint c = to_abi(i, h);
+      c.struct_size = out_size;
+      std::memcpy(static_cast<void*>(out), &c, out_size);
       found = true;
     }
   }
@@ -143,7 +151,7 @@ int32_t ShadowQueryService::nearest_sheet_crossing(const SbShadowView* view, uin
   const core::ShadowFrame* f = core::ShadowFrame::from_abi(view);
   if (!f || !p3 || !out || !finite3(p3) || !(radius >= 0) || item >= f->items().size())
     return SB_ERR_INVALID_ARGUMENT;
-  if (out->struct_size < offsetof(SbSheetCrossing, near_item)) return SB_ERR_SIZE;
+  if (out->struct_size < SHEET_CROSSING_MIN_SIZE) return SB_ERR_SIZE;
   const core::SheetCrossings* x = f->sheet_crossings(item);
   if (!x) return SB_ERR_UNSUPPORTED;
   static const core::QueryView identity = core::make_query_view(core::View4{});  // lines are in shadow space

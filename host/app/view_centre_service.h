@@ -19,7 +19,8 @@ namespace sb::app {
 
 class ViewCentreService final : public sb::IViewCentre {
  public:
-  // [main] IViewCentre.
+  // [main] IViewCentre. From the haptic thread: refused (SB_ERR_STATE; get_centre writes
+  // nothing) and logged once.
   void get_centre(double* xyz3) noexcept override;
   int32_t set_centre(const double* xyz3) noexcept override;
 

@@ -20,6 +20,8 @@
 
 #include <unistd.h>
 
+#include <core/thread_role.h>
+
 #include "wav_file.h"
 
 namespace sb::audio {
@@ -233,7 +235,14 @@ void AudioService::close() noexcept {
 }
 
 void AudioService::check_thread() const {
-  assert(std::this_thread::get_id() == owner_ && "sb::IAudio methods are [main] only");
+  assert(std::this_thread::get_id() == owner_ && "the host closes audio on the thread that opened it");
+}
+
+// OpenAL state and the id maps are the owner's: a call from the haptic thread (a mode's
+// tick that found the service) or any other thread is refused in every build.
+bool AudioService::off_owner_thread(const char* method) const {
+  if (core::refuse_on_haptic(method)) return true;
+  return std::this_thread::get_id() != owner_;
 }
 
 int32_t AudioService::report(int32_t status, const std::string& sentence) {
@@ -302,7 +311,7 @@ bool AudioService::start_tone_loop(Tone& tone, double freq_hz) {
 // [SECTION] sb::IAudio
 
 int32_t AudioService::create_tone(uint32_t waveform, double freq_hz, double gain, uint32_t* out_id) noexcept {
-  check_thread();
+  if (off_owner_thread("IAudio::create_tone")) return SB_ERR_STATE;
   if (!out_id || waveform > SB_WAVE_SQUARE || !std::isfinite(freq_hz) || freq_hz <= 0 || !std::isfinite(gain))
     return SB_ERR_INVALID_ARGUMENT;
   reap(false);
@@ -322,7 +331,7 @@ int32_t AudioService::create_tone(uint32_t waveform, double freq_hz, double gain
 }
 
 int32_t AudioService::set_tone(uint32_t id, double freq_hz, double gain) noexcept {
-  check_thread();
+  if (off_owner_thread("IAudio::set_tone")) return SB_ERR_STATE;
   auto it = tones_.find(id);
   if (it == tones_.end() || !std::isfinite(freq_hz) || freq_hz <= 0 || !std::isfinite(gain))
     return SB_ERR_INVALID_ARGUMENT;
@@ -345,7 +354,7 @@ int32_t AudioService::set_tone(uint32_t id, double freq_hz, double gain) noexcep
 }
 
 void AudioService::destroy_tone(uint32_t id) noexcept {
-  check_thread();
+  if (off_owner_thread("IAudio::destroy_tone")) return;
   auto it = tones_.find(id);
   if (it == tones_.end()) return;
   const Tone tone = it->second;
@@ -364,7 +373,7 @@ void AudioService::destroy_tone(uint32_t id) noexcept {
 }
 
 int32_t AudioService::create_sound(const float* samples, uint32_t count, uint32_t rate_hz, uint32_t* out_id) noexcept {
-  check_thread();
+  if (off_owner_thread("IAudio::create_sound")) return SB_ERR_STATE;
   if (!samples || count == 0 || rate_hz == 0 || rate_hz > 768000 || !out_id) return SB_ERR_INVALID_ARGUMENT;
   reap(false);
   try {
@@ -393,7 +402,7 @@ int32_t AudioService::create_sound(const float* samples, uint32_t count, uint32_
 }
 
 int32_t AudioService::load_sound(const char* path, uint32_t* out_id) noexcept {
-  check_thread();
+  if (off_owner_thread("IAudio::load_sound")) return SB_ERR_STATE;
   if (!path || !*path || !out_id) return SB_ERR_INVALID_ARGUMENT;
   try {
     std::filesystem::path p(path);
@@ -415,7 +424,7 @@ int32_t AudioService::load_sound(const char* path, uint32_t* out_id) noexcept {
 }
 
 int32_t AudioService::play_sound(uint32_t id, double gain, double pitch) noexcept {
-  check_thread();
+  if (off_owner_thread("IAudio::play_sound")) return SB_ERR_STATE;
   auto it = sounds_.find(id);
   if (it == sounds_.end() || !std::isfinite(gain) || !std::isfinite(pitch) || pitch <= 0)
     return SB_ERR_INVALID_ARGUMENT;
@@ -448,7 +457,7 @@ int32_t AudioService::play_sound(uint32_t id, double gain, double pitch) noexcep
 }
 
 void AudioService::destroy_sound(uint32_t id) noexcept {
-  check_thread();
+  if (off_owner_thread("IAudio::destroy_sound")) return;
   auto it = sounds_.find(id);
   if (it == sounds_.end()) return;
   if (it->second) {

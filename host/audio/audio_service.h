@@ -61,7 +61,10 @@ class AudioService final : public sb::IAudio {
   // calls it for the sounds a sonifier made when that sonifier is destroyed.
   void destroy_sound(uint32_t id) noexcept;
 
-  // sb::IAudio, all [main]. Ids are never reused within one service.
+  // sb::IAudio, all [main]: from another thread (the haptic thread above all) each call is
+  // refused (SB_ERR_STATE, or nothing) and a haptic one logged once. Ids are never reused
+  // within one service. Each sonifier sees the service through its own loader::AudioView,
+  // which keeps it to the ids it created.
   int32_t create_tone(uint32_t waveform, double freq_hz, double gain, uint32_t* out_id) noexcept override;
   int32_t set_tone(uint32_t id, double freq_hz, double gain) noexcept override;
   void destroy_tone(uint32_t id) noexcept override;
@@ -86,6 +89,7 @@ class AudioService final : public sb::IAudio {
   bool start_tone_loop(Tone& tone, double freq_hz);
   void reap(bool all);
   void check_thread() const;
+  bool off_owner_thread(const char* method) const;
 
   AudioOptions options_;
   std::thread::id owner_;

@@ -3,6 +3,7 @@
 #include <imgui.h>
 #include <imgui_internal.h>  // ImGuiContext::WithinFrameScope: labels only inside a frame
 
+#include "core/thread_role.h"
 #include "render/shader_sources.h"
 
 namespace sb::render {
@@ -34,9 +35,11 @@ bool Overlay::init(std::string* error) {
   return true;
 }
 
-// The ABI methods are noexcept: an allocation failure drops the primitive.
+// The ABI methods are noexcept: an allocation failure drops the primitive. They are
+// [main, inside IMode::frame]: from a tick they would race the frame's lists, so the
+// haptic thread's calls are dropped and logged once.
 void Overlay::point(const double* p3, const float* rgba, float size_px) noexcept {
-  if (!p3 || !rgba) return;
+  if (core::refuse_on_haptic("IOverlay::point") || !p3 || !rgba) return;
   try {
     points_.push_back({{p3[0], p3[1], p3[2]}, {rgba[0], rgba[1], rgba[2], rgba[3]}, size_px});
   } catch (...) {
@@ -44,7 +47,7 @@ void Overlay::point(const double* p3, const float* rgba, float size_px) noexcept
 }
 
 void Overlay::line(const double* a3, const double* b3, const float* rgba, float width_px) noexcept {
-  if (!a3 || !b3 || !rgba) return;
+  if (core::refuse_on_haptic("IOverlay::line") || !a3 || !b3 || !rgba) return;
   try {
     lines_.push_back({{a3[0], a3[1], a3[2]}, {b3[0], b3[1], b3[2]},
                       {rgba[0], rgba[1], rgba[2], rgba[3]}, width_px});
@@ -53,7 +56,7 @@ void Overlay::line(const double* a3, const double* b3, const float* rgba, float 
 }
 
 void Overlay::label(const double* p3, const float* rgba, const char* text) noexcept {
-  if (!p3 || !rgba || !text) return;
+  if (core::refuse_on_haptic("IOverlay::label") || !p3 || !rgba || !text) return;
   try {
     labels_.push_back({{p3[0], p3[1], p3[2]}, {rgba[0], rgba[1], rgba[2], rgba[3]}, text});
   } catch (...) {

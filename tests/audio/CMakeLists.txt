@@ -6,7 +6,7 @@ gtest_discover_tests(test_audio_wav_file PROPERTIES LABELS unit)
 # Each test runs in its own process (gtest_discover_tests), which the WAV-output tests
 # need: OpenAL Soft fixes its configuration at a process's first ALC call.
 add_executable(test_audio_service audio_service_test.cpp)
-target_link_libraries(test_audio_service PRIVATE sb_audio GTest::gtest_main sb_warnings)
+target_link_libraries(test_audio_service PRIVATE sb_audio sb_core GTest::gtest_main sb_warnings)
 gtest_discover_tests(test_audio_service PROPERTIES LABELS unit)
 
 add_executable(test_audio_depth_tone_e2e depth_tone_e2e_test.cpp)

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "audio/wav_file.h"
+#include "core/thread_role.h"
 #include "spectrum.h"
 
 using sb::audio::AudioOptions;
@@ -75,6 +76,29 @@ TEST(AudioService, silent_service_accepts_every_valid_call_and_rejects_invalid_o
   a->close();
   a->close();
   EXPECT_EQ(a->create_tone(SB_WAVE_SQUARE, 440, 0.5, &tone), SB_OK);  // still usable after close
+}
+
+// The service is [main] only: a mode's tick that found it (or any other thread) is
+// refused in every build, before OpenAL or the id maps are touched.
+TEST(AudioService, calls_from_the_haptic_thread_are_refused) {
+  auto a = open_silent();
+  uint32_t tone = 0;
+  ASSERT_EQ(a->create_tone(SB_WAVE_SINE, 440, 0.5, &tone), SB_OK);
+  int32_t created = SB_OK, set = SB_OK;
+  uint32_t other = 0;
+  std::thread haptic([&] {
+    sb::core::this_thread_role() = sb::core::ThreadRole::Haptic;
+    created = a->create_tone(SB_WAVE_SINE, 220, 0.5, &other);
+    set = a->set_tone(tone, 880, 0.1);
+    a->destroy_tone(tone);
+  });
+  haptic.join();
+  EXPECT_EQ(created, SB_ERR_STATE);
+  EXPECT_EQ(other, 0u);
+  EXPECT_EQ(set, SB_ERR_STATE);
+  EXPECT_GE(sb::core::haptic_refusals("IAudio::create_tone"), 1u);
+  EXPECT_GE(sb::core::haptic_refusals("IAudio::destroy_tone"), 1u);
+  EXPECT_EQ(a->set_tone(tone, 880, 0.1), SB_OK);  // the tone was not destroyed
 }
 
 TEST(AudioService, bad_wav_file_error_names_the_file_and_the_reason) {

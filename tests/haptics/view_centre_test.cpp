@@ -8,6 +8,7 @@
 #include <functional>
 #include <thread>
 
+#include "core/thread_role.h"
 #include "plugin_fixture.h"
 #include "view_centre_service.h"
 
@@ -162,6 +163,26 @@ TEST(ViewCentre, service_refuses_bad_input_resets_and_reaches_the_loop) {
   for (int i = 0; i < 3; ++i) EXPECT_EQ(c[i], 0.0);
   EXPECT_EQ(service.centre(), glm::dvec3(0.0));
   service.attach(nullptr);
+}
+
+// [main] only: a tick that found the service cannot move the centre under the main thread.
+TEST(ViewCentre, service_refuses_the_haptic_thread) {
+  app::ViewCentreService service;
+  const double at[3] = {1, 2, 3};
+  ASSERT_EQ(service.set_centre(at), SB_OK);
+  int32_t rc = SB_OK;
+  double got[3] = {-1, -1, -1};
+  std::thread haptic([&] {
+    core::this_thread_role() = core::ThreadRole::Haptic;
+    const double moved[3] = {9, 9, 9};
+    rc = service.set_centre(moved);
+    service.get_centre(got);
+  });
+  haptic.join();
+  EXPECT_EQ(rc, SB_ERR_STATE);
+  EXPECT_EQ(service.centre(), glm::dvec3(1, 2, 3));
+  EXPECT_EQ(got[0], -1.0);  // nothing written
+  EXPECT_GE(core::haptic_refusals("IViewCentre::set_centre"), 1u);
 }
 
 }  // namespace

@@ -197,6 +197,7 @@ TEST(shadow_query, service_maps_the_tick_view_to_its_frame_and_refuses_others) {
   auto f = frame_of(s, core::View4{});
   sb::IShadowQuery& q = harness().query;
   SbClosestPoint c{};
+  c.struct_size = sizeof c;
   const double p[3] = {0.1, 0.2, 0.0};
   EXPECT_EQ(q.closest_point(&f->abi(), p, 10.0, &c), SB_OK);
   EXPECT_LT(c.element, s->triangles.size());

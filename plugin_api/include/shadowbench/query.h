@@ -58,11 +58,16 @@ class IShadowQuery {
  public:
   // [haptic or main] The closest point of any item of view's frame to p3 (shadow space)
   // within max_distance. SB_OK, or SB_ERR_UNSUPPORTED when nothing is that close.
-  // view must be the SbShadowView the host handed out (a tick's in->view).
+  // view must be the SbShadowView the host handed out (a tick's in->view). The caller sets
+  // out->struct_size (at least sizeof(SbClosestPoint) of ABI 1.0, else SB_ERR_SIZE); the
+  // host writes no more than that many bytes.
   virtual int32_t closest_point(const SbShadowView* view, const double* p3, double max_distance,
                                 SbClosestPoint* out) noexcept = 0;
   // [haptic or main] Every triangle / segment within radius of p3, its closest point each,
   // nearest first; writes at most capacity, *count = how many were found in all.
+  // Arrays (here, crossings and points_within_outside_depth) are written element by
+  // element at the ABI 1.0 size: SbClosestPoint and SbCrossingInfo never grow, as a
+  // larger element would move every element after the first in an older caller's array.
   virtual int32_t points_within(const SbShadowView* view, const double* p3, double radius, SbClosestPoint* out,
                                 uint32_t capacity, uint32_t* count) noexcept = 0;
   // [haptic or main] The neighbours of triangle t of a surface item across its edges
