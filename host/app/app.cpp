@@ -219,6 +219,9 @@ class AppUi final : public render::UiModel {
     }
     st.fps = fps_;
     st.messages = app_.ui_messages_;
+    st.servo_scheduling = scheduling_cache_;
+    st.stalls = stalls_cache_;
+    st.log_lines_dropped = app_.log_.dropped();
     for (auto& s : app_.sonifiers_) {  // e.g. gauss_narrator's code so far
       if (!s->get()) continue;
       auto* text = static_cast<sb::ISonifierText*>(s->get()->query_interface(SB_INTERFACE_SONIFIER_TEXT));
@@ -228,7 +231,10 @@ class AppUi final : public render::UiModel {
   }
   void set_fps(double fps) { fps_ = fps; }
   void refresh_stats() {
-    if (app_.servo_) stats_cache_ = app_.servo_->stats();
+    if (!app_.servo_) return;
+    stats_cache_ = app_.servo_->stats();
+    scheduling_cache_ = app_.servo_->servo_scheduling();
+    stalls_cache_ = app_.servo_->safety_counters().stalls;
   }
   render::ViewUiState view_{};
 
@@ -247,6 +253,8 @@ class AppUi final : public render::UiModel {
   Application& app_;
   double fps_ = 0;
   haptics::TickStats stats_cache_;
+  std::string scheduling_cache_;
+  uint64_t stalls_cache_ = 0;
 };
 
 // [SECTION] set-up
@@ -261,6 +269,7 @@ Application::Application(Options options) : options_(std::move(options)) {
   services_.set(SB_SERVICE_SHADOW_QUERY_V2, static_cast<sb::IShadowQuery2*>(&shadow_query_));
   // [view centre] Modes move the screen centre for the camera and the hand together.
   services_.set(SB_SERVICE_VIEW_CENTRE, static_cast<sb::IViewCentre*>(&view_centre_));
+  scene_service_.set_log([this](const std::string& why) { message(SB_LOG_ERROR, "mode: " + why); });
 }
 
 Application::~Application() { shutdown(); }
@@ -584,6 +593,19 @@ void Application::check_failed_plugins() {
   if (ui_messages_.size() > 50) ui_messages_.erase(ui_messages_.begin(), ui_messages_.end() - 50);
 }
 
+// The servo loop dropped the device (its reads kept failing): say so and let it go.
+void Application::check_failed_device() {
+  std::string why;
+  if (!servo_ || !servo_->take_failed_device(&why)) return;
+  const std::string id = device_ ? device_->id() : "?";
+  message(SB_LOG_ERROR, "device '" + id + "' disabled: " + why +
+                            "; its output is off and the force zero, and the run goes on without it");
+  servo_->set_device(nullptr);
+  if (device_ && device_->get()) device_->get()->close();
+  if (recorder_) write_recording();  // the recorder wraps the device that is going
+  device_.reset();
+}
+
 // [SECTION] scripted and interactive runs
 
 int Application::run() {
@@ -839,6 +861,7 @@ int Application::run_interactive() {
 
 void Application::control_step(double t_s) {
   check_failed_plugins();
+  check_failed_device();
   const std::string mode_id = mode_ ? mode_->id() : "";
   std::vector<SbEvent> events;
   servo_->drain_events([&](const SbEvent& e) { events.push_back(e); });
@@ -1070,6 +1093,9 @@ void Application::shutdown() {
     report_.safety_faults = c.faults;
     report_.safety_overruns = c.overruns;
     report_.safety_stalls = c.stalls;
+    report_.device_stalls = servo_->device_stalls();
+    report_.servo_scheduling = servo_->servo_scheduling();
+    report_.log_lines_dropped = log_.dropped();
     report_.events_dropped = servo_->dropped_events();
     control_step(double(report_.ticks) / std::max(1.0, report_.servo_rate_hz));  // the last events
     servo_->set_mode(nullptr);

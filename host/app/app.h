@@ -68,6 +68,7 @@ class Application {
   // The 4D depth w of the scene point nearest the probe's shadow position (0 when empty).
   double probe_depth_w(const haptics::ProbeSnapshot& probe);
   void check_failed_plugins();
+  void check_failed_device();
   void shutdown();
   bool write_outputs();
   bool save_workshop();            // --save-scene / --save-profile

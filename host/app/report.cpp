@@ -37,7 +37,9 @@ std::string Report::to_json() const {
   j["frame_ms"] = {{"host_median", frame_host_ms_median}};
   j["force_n"] = {{"max", force_max_n}};
   j["safety"] = {{"clamped", safety_clamped}, {"faults", safety_faults}, {"overruns", safety_overruns},
-                 {"stalls", safety_stalls}};
+                 {"stalls", safety_stalls}, {"device_stalls", device_stalls}};
+  j["servo_scheduling"] = servo_scheduling;
+  j["log_lines_dropped"] = log_lines_dropped;
   json ev = json::array();
   for (const ReportEvent& e : events) {
     json x{{"t", e.t_s}, {"type", e.type}, {"a", e.a}, {"b", e.b},

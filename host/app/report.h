@@ -26,6 +26,9 @@ struct Report {
   double force_max_n = 0;
   uint64_t safety_clamped = 0, safety_faults = 0, safety_overruns = 0, safety_stalls = 0;
   uint64_t events_dropped = 0;
+  uint64_t device_stalls = 0;          // ticks whose read_state blocked past the budget (in stalls too)
+  uint64_t log_lines_dropped = 0;      // haptic-thread log lines the full ring lost
+  std::string servo_scheduling;        // what the servo thread got: "SCHED_FIFO 80, memory locked, core 3"
   std::vector<ReportEvent> events;
   std::string object_summary;          // JSON array text of the items
   std::string mode, device;

@@ -2,6 +2,7 @@
 add_library(sb_haptics STATIC
   calibration.cpp
   safety_filter.cpp
+  realtime_thread.cpp
   servo_loop.cpp
 )
 target_include_directories(sb_haptics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)

@@ -183,6 +183,12 @@ int32_t ServoLoop::start(RunKind kind) {
   cmd_quit_.store(false);
   zero_request_.store(false);
   zero_ack_.store(false);
+  fail_device_ = nullptr;
+  scheduling_ready_.store(false);
+  if (kind == RunKind::Lockstep) scheduling_ = "lockstep: ticked on request, normal scheduling (no real-time needed)";
+  else if (device_thread) scheduling_ = "the device's own servo thread (its scheduling is the device's)";
+  else scheduling_.clear();  // the servo thread fills it in
+  if (!scheduling_.empty()) scheduling_ready_.store(true, std::memory_order_release);
   if (device_) device_->set_output_enabled(1);  // the filter's gate and ramp protect the start
   if (device_thread) {
     state_ = State::DeviceThread;
@@ -229,6 +235,8 @@ void ServoLoop::stop() {
   } else {
     quit_.store(true);
     thread_.join();
+    release_pinning(grant_);  // the other threads may use the servo's core again
+    grant_ = RealtimeGrant{};
   }
   frames_.release();  // the reader has stopped; drop its hazard pointer
   state_ = State::Stopped;
@@ -256,6 +264,28 @@ void ServoLoop::run_command(uint64_t ticks, bool quit) {
 // [SECTION] Main-thread readers
 
 IMode* ServoLoop::take_failed_mode() { return failed_mode_.exchange(nullptr, std::memory_order_acq_rel); }
+
+IDevice* ServoLoop::take_failed_device(std::string* why) {
+  IDevice* d = failed_device_.exchange(nullptr, std::memory_order_acq_rel);
+  if (d && why) {
+    const std::string span = " on every tick for " + std::to_string(failed_device_ticks_.load()) + " ticks (" +
+                             std::to_string(config_.device_fail_s) + " s)";
+    const int32_t rc = failed_device_status_.load();
+    if (failed_device_stalled_.load())
+      *why = "read_state took longer than the tick budget" + span;
+    else if (rc != SB_OK)
+      *why = "read_state returned status " + std::to_string(rc) + span;
+    else if (failed_device_flags_.load() & SB_STATE_FAULT)
+      *why = "read_state reported a device fault" + span;
+    else
+      *why = "read_state gave non-finite positions or velocities" + span;
+  }
+  return d;
+}
+
+std::string ServoLoop::servo_scheduling() const {
+  return scheduling_ready_.load(std::memory_order_acquire) ? scheduling_ : std::string();
+}
 
 size_t ServoLoop::drain_events(const std::function<void(const SbEvent&)>& fn) {
   size_t n = 0;
@@ -316,7 +346,7 @@ SafetyCounters ServoLoop::safety_counters() const {
   c.clamped_ticks = c_clamped_.load(std::memory_order_relaxed);
   c.faults = c_faults_.load(std::memory_order_relaxed);
   c.overruns = c_overruns_.load(std::memory_order_relaxed);
-  c.stalls = c_stalls_.load(std::memory_order_relaxed);
+  c.stalls = c_stalls_.load(std::memory_order_relaxed) + c_device_stalls_.load(std::memory_order_relaxed);
   return c;
 }
 
@@ -410,6 +440,41 @@ void ServoLoop::record_tick_ns(uint64_t ns) {
   if (ns > tick_ns_max_.load(std::memory_order_relaxed)) tick_ns_max_.store(ns, std::memory_order_relaxed);
 }
 
+bool ServoLoop::device_failing(bool read_failed, bool stalled, double t_s, int64_t read_ns, int32_t rc,
+                               uint32_t flags) {
+  const bool failed = read_failed || stalled;
+  if (device_ != fail_device_) {
+    fail_device_ = device_;
+    fail_ticks_ = 0;
+  }
+  if (!failed) {
+    fail_ticks_ = 0;
+    return false;
+  }
+  if (fail_ticks_++ == 0) {
+    fail_since_t_s_ = t_s;
+    fail_wall_ns_ = 0;
+  }
+  fail_wall_ns_ += read_ns;
+  fail_status_ = rc;
+  fail_flags_ = flags;
+  fail_stalled_ = !read_failed;
+  const double limit = config_.device_fail_s;
+  return t_s - fail_since_t_s_ >= limit || double(fail_wall_ns_) * 1e-9 >= limit;
+}
+
+void ServoLoop::drop_failed_device() {
+  write_zero();
+  device_->set_output_enabled(0);
+  failed_device_status_.store(fail_status_, std::memory_order_relaxed);
+  failed_device_flags_.store(fail_flags_, std::memory_order_relaxed);
+  failed_device_ticks_.store(fail_ticks_, std::memory_order_relaxed);
+  failed_device_stalled_.store(fail_stalled_, std::memory_order_relaxed);
+  failed_device_.store(device_, std::memory_order_release);
+  device_ = nullptr;  // the loop goes on without it; main hears of it and closes it
+  filter_.reengage();
+}
+
 void ServoLoop::tick_once(double t_s) {
   const auto t0 = Clock::now();
   // Whichever thread ticks (ours or a device's) is the haptic thread: logging goes to the
@@ -430,9 +495,16 @@ void ServoLoop::tick_once(double t_s) {
   if (device_) {
     SbDeviceState st{};
     st.struct_size = sizeof st;
+    const auto r0 = Clock::now();
     const int32_t rc = device_->read_state(t_s, &st);
-    const bool valid = rc == SB_OK && (st.flags & SB_STATE_VALID) && !(st.flags & SB_STATE_FAULT) &&
-                       finite3(st.position_m) && finite3(st.velocity_m_per_s);
+    // Wall time even in lockstep, as for the mode call: a read that blocks would hold the
+    // last force that long on a real device, and a scripted run must show it.
+    const int64_t read_ns = ns_between(r0, Clock::now());
+    const bool read_stalled = read_ns > budget_ns_.load(std::memory_order_relaxed);
+    const bool finite = finite3(st.position_m) && finite3(st.velocity_m_per_s);
+    const bool failed = rc != SB_OK || (st.flags & SB_STATE_FAULT) || ((st.flags & SB_STATE_VALID) && !finite);
+    const bool valid = !failed && (st.flags & SB_STATE_VALID);
+    const bool drop_device = device_failing(failed, read_stalled, t_s, read_ns, rc, st.flags);
     snap.valid = valid;
     snap.buttons = valid ? st.buttons : last_buttons_;
 
@@ -490,6 +562,14 @@ void ServoLoop::tick_once(double t_s) {
       }
       const double heat = (caps_.flags & SB_DEVICE_REPORTS_HEAT) ? st.heat : -1.0;
       filter_.apply(requested, dt, heat, overran, out_dev);
+      if (read_stalled) {
+        // The device held the loop up: zero now and re-engage, as after a stall of the
+        // loop. The mode was still ticked, so its ticks stay the same in a lockstep run.
+        filter_.reengage();
+        for (double& v : out_dev) v = 0.0;
+        c_device_stalls_.fetch_add(1, std::memory_order_relaxed);
+        push_event(SB_EVENT_CUSTOM, t_s, 0, 0, "device_stall");
+      }
       if (overran) push_event(SB_EVENT_CUSTOM, t_s, 0, 0, "tick_overrun");
       if (filter_.faulted() && !last_faulted_) push_event(SB_EVENT_CUSTOM, t_s, 0, 0, "safety_fault");
     }
@@ -500,8 +580,9 @@ void ServoLoop::tick_once(double t_s) {
     for (int i = 0; i < 3; ++i) f.force_n[i] = out_dev[i];
     device_->write_force(&f);
     if (zero_request_.load(std::memory_order_relaxed)) zero_ack_.store(true, std::memory_order_release);
+    if (drop_device) drop_failed_device();
 
-    if (valid && st.buttons != last_buttons_) {
+    if (valid && !drop_device && st.buttons != last_buttons_) {
       for (int b = 0; b < 32; ++b) {
         const uint32_t bit = 1u << b;
         if ((st.buttons ^ last_buttons_) & bit) push_event(SB_EVENT_BUTTON, t_s, b, (st.buttons & bit) ? 1 : 0, nullptr);
@@ -549,6 +630,10 @@ void ServoLoop::lockstep_main() {
 }
 
 void ServoLoop::realtime_main() {
+  // Before the first tick: asking allocates and reads /proc.
+  grant_ = make_this_thread_realtime(config_.realtime);
+  scheduling_ = grant_.text;
+  scheduling_ready_.store(true, std::memory_order_release);
   const double rate = rate_hz_.load(std::memory_order_relaxed);
   const int64_t period_ns = int64_t(1e9 / rate);
   const int64_t spin_ns = int64_t(std::max(0.0, config_.spin_us) * 1000.0);

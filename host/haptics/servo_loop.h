@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 #include <thread>
 
 #include <shadowbench/device.h>
@@ -29,6 +30,7 @@
 #include <shadowbench/mode.h>
 
 #include "calibration.h"
+#include "realtime_thread.h"
 #include "safety_filter.h"
 #include "spsc_queue.h"
 
@@ -45,6 +47,15 @@ struct ServoConfig {
   uint32_t stats_capacity = 1u << 18;  // tick times kept for stats() (the latest ones)
   uint32_t event_capacity = 4096;      // events buffered between drains
   SafetyParams safety;              // max/continuous force and period come from the device
+  // RealTime: what the servo thread asks for (SCHED_FIFO, locked memory, its own core);
+  // what it got is servo_scheduling().
+  RealtimeRequest realtime;
+  // A device whose reads keep failing this long is dropped [s]: read_state returned an
+  // error, or a state flagged SB_STATE_FAULT or VALID with non-finite values, or a read
+  // longer than the tick budget, on every tick for device_fail_s of servo time (or, in
+  // lockstep, device_fail_s of wall time spent blocked in those reads). A state that is
+  // merely not VALID (the mouse outside the window) is no failure.
+  double device_fail_s = 1.0;
 };
 
 enum class RunKind { RealTime, Lockstep };
@@ -108,6 +119,20 @@ class ServoLoop {
   // [main] The mode whose tick returned an error (it is no longer ticked), or null.
   // The caller deactivates and disables it.
   IMode* take_failed_mode();
+  // [main] The device the haptic thread dropped because its reads kept failing
+  // (ServoConfig::device_fail_s), or null: its force was zeroed and its output disabled,
+  // and the loop ticks without a device from then on. *why (if given) says what failed,
+  // e.g. "read_state returned status -4 on every tick for 1 s". The caller should
+  // set_device(nullptr) and close it.
+  IDevice* take_failed_device(std::string* why = nullptr);
+  // [main] What the servo thread got from the system, e.g. "SCHED_FIFO 80, memory
+  // locked, core 3", "SCHED_OTHER nice -5 (SCHED_FIFO not permitted), ..." or how a
+  // lockstep run is ticked; "" before start() (or while the thread is still asking).
+  std::string servo_scheduling() const;
+  // [any] Ticks whose read_state took longer than the tick budget (measured in wall time,
+  // lockstep too); each zeroes the force like a stall and is counted in
+  // safety_counters().stalls as well.
+  uint64_t device_stalls() const { return c_device_stalls_.load(std::memory_order_relaxed); }
   // [main] Calls fn for each queued event in order; returns how many.
   size_t drain_events(const std::function<void(const SbEvent&)>& fn);
   // [any] Events lost because the queue was full.
@@ -157,6 +182,9 @@ class ServoLoop {
   void lockstep_main();                     // [haptic] thread body
   void configure_filter_for(const SbDeviceCaps& caps);  // [haptic or stopped main]
   void adopt_view_centre();                 // [haptic] start of a tick
+  // [haptic] After a read: counts a failing run; true once it lasted device_fail_s.
+  bool device_failing(bool read_failed, bool stalled, double t_s, int64_t read_ns, int32_t rc, uint32_t flags);
+  void drop_failed_device();                // [haptic] zero, output off, no more calls
 
   core::ShadowFrameExchange& frames_;
   const ServoConfig config_;
@@ -182,6 +210,13 @@ class ServoLoop {
   uint32_t last_buttons_ = 0;
   bool last_faulted_ = false;
   double centre_[3] = {0, 0, 0};  // the view centre this tick adds [su]
+  IDevice* fail_device_ = nullptr;  // the device the counts below are about
+  uint64_t fail_ticks_ = 0;       // consecutive failed reads of the current device
+  double fail_since_t_s_ = 0;     // servo time of the first of them [s]
+  int64_t fail_wall_ns_ = 0;      // wall time spent in them [ns]
+  int32_t fail_status_ = SB_OK;   // the last failed read's status
+  uint32_t fail_flags_ = 0;       // ... and its state flags
+  bool fail_stalled_ = false;     // ... which were fine, but the read blocked
   SbShadowView empty_view_{};   // handed to modes before the first frame is published
   Callback callback_;
 
@@ -193,6 +228,17 @@ class ServoLoop {
   std::atomic<int64_t> budget_ns_{1000000};
   std::atomic<double> rate_hz_{1000.0};
   std::atomic<IMode*> failed_mode_{nullptr};
+  std::atomic<IDevice*> failed_device_{nullptr};
+  std::atomic<int32_t> failed_device_status_{0};
+  std::atomic<uint32_t> failed_device_flags_{0};
+  std::atomic<uint64_t> failed_device_ticks_{0};
+  std::atomic<bool> failed_device_stalled_{false};  // its reads blocked rather than failed
+  std::atomic<uint64_t> c_device_stalls_{0};
+  // servo_scheduling(): written by main (lockstep, device thread) or by the servo thread
+  // before its first tick, then published through scheduling_ready_.
+  std::string scheduling_;
+  std::atomic<bool> scheduling_ready_{false};
+  RealtimeGrant grant_;  // the servo thread's, released by stop()
   std::atomic<double> force_max_n_{0.0};
   std::atomic<uint64_t> ticks_done_{0};
   std::atomic<uint64_t> c_clamped_{0}, c_faults_{0}, c_overruns_{0}, c_stalls_{0};

@@ -130,7 +130,19 @@ void draw_status(UiModel& model, const ImVec2& display) {
                                  ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
                                  ImGuiWindowFlags_NoNav;
   if (ImGui::Begin("##status", nullptr, flags)) {
-    ImGui::Text("servo %.0f Hz | tick %.1f us | %.1f fps", st.servo_hz, st.tick_us, st.fps);
+    ImGui::Text("servo %.0f Hz | tick %.1f us | %llu stalls | %.1f fps", st.servo_hz, st.tick_us,
+                static_cast<unsigned long long>(st.stalls), st.fps);
+    if (!st.servo_scheduling.empty()) {  // whether the servo thread got real-time scheduling
+      ImGui::SameLine();
+      ImGui::TextDisabled("| %s", st.servo_scheduling.c_str());
+    }
+    if (st.log_lines_dropped > 0) {
+      ImGui::SameLine();
+      ImGui::TextDisabled("|");
+      ImGui::SameLine();
+      ImGui::TextColored(ImVec4(1.0f, 0.7f, 0.2f, 1.0f), "%llu log lines dropped",
+                         static_cast<unsigned long long>(st.log_lines_dropped));
+    }
     if (!st.narration.empty()) {
       ImGui::SameLine();
       ImGui::TextDisabled("|");

@@ -56,6 +56,9 @@ struct StatusInfo {
   double fps = 0.0;        // frame rate
   std::vector<std::string> messages;  // newest last; the last few are shown
   std::string narration;              // a sonifier's running text (e.g. the Gauss code so far), or ""
+  std::string servo_scheduling;       // what the servo thread got ("SCHED_FIFO 80, memory locked, core 3")
+  uint64_t stalls = 0;                // ticks zeroed by a stall of the loop or the device
+  uint64_t log_lines_dropped = 0;     // haptic-thread log lines lost to a full queue
 };
 
 // What the panels read and whom they tell about changes. Reads happen every frame, so
