@@ -3,10 +3,20 @@
 //   BM_ServoTick      Time = run_ticks(N) wall time; items_per_second = ticks/s (1e9/that = ns per tick)
 //   counters          median_ns / p99_ns / p999_ns / max_ns of the whole tick as the
 //                     haptic thread measures it (read_state -> mode -> filter -> write_force)
+//   BM_ServoRealTimeStalls/RT  5 s of real-time servo loop while every core is kept busy
+//                     (as llvmpipe rendering does under Xvfb); RT 1 asks for real-time
+//                     scheduling, RT 0 does not. Counters: ticks, stalls, stall_pct; the
+//                     label says what scheduling the servo thread got.
 #include <dlfcn.h>
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
@@ -101,6 +111,53 @@ void BM_ServoTick(benchmark::State& state) {
 }
 // Real time: the main thread only waits while the servo thread ticks.
 BENCHMARK(BM_ServoTick)->Arg(10000)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// Stalls of the real-time loop under full CPU load: what an interactive session with
+// rendering costs the hand. Not a pass/fail test: the result depends on the machine and
+// on whether SCHED_FIFO is permitted (the label says).
+void BM_ServoRealTimeStalls(benchmark::State& state) {
+  NullHost host;
+  sb::IDevice* dev = make_device(&host);
+  if (!dev) {
+    state.SkipWithError("cannot load " SB_BENCH_SIMULATED_SO);
+    return;
+  }
+  sb::core::ShadowFrameExchange frames;
+  sb::haptics::ServoConfig cfg;
+  cfg.realtime.enabled = state.range(0) != 0;
+  ViscousMode mode;
+  uint64_t ticks = 0, stalls = 0;
+  std::string scheduling;
+  for (auto _ : state) {
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> load;
+    for (unsigned i = 0; i < std::max(1u, std::thread::hardware_concurrency()); ++i)
+      load.emplace_back([&] {
+        volatile double x = 1;
+        while (!stop.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
+      });
+    sb::haptics::ServoLoop loop(frames, cfg);
+    loop.set_device(dev);
+    loop.set_mode(&mode);
+    loop.start(sb::haptics::RunKind::RealTime);
+    std::this_thread::sleep_for(std::chrono::seconds(5));
+    loop.stop();
+    stop = true;
+    for (auto& t : load) t.join();
+    ticks = loop.tick_count();
+    stalls = loop.safety_counters().stalls;
+    scheduling = loop.servo_scheduling();
+  }
+  dev->close();
+  dev->destroy();
+  state.counters["ticks"] = double(ticks);
+  state.counters["stalls"] = double(stalls);
+  state.counters["stall_pct"] = ticks ? 100.0 * double(stalls) / double(ticks) : 0.0;
+  state.SetLabel(scheduling);
+  std::printf("real-time servo under load (%s): %llu ticks, %llu stalls (%.3f %%)\n", scheduling.c_str(),
+              (unsigned long long)ticks, (unsigned long long)stalls, ticks ? 100.0 * double(stalls) / double(ticks) : 0.0);
+}
+BENCHMARK(BM_ServoRealTimeStalls)->ArgName("RT")->Arg(1)->Arg(0)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 }  // namespace
 

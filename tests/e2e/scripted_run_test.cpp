@@ -125,6 +125,10 @@ TEST_F(ScriptedRun, report_has_the_documented_keys) {
   EXPECT_LE(j["force_n"]["max"].get<double>(), 3.3);  // the simulated device's maximum
   EXPECT_TRUE(j["safety"]["clamped"].is_number_integer());
   EXPECT_TRUE(j["safety"]["faults"].is_number_integer());
+  EXPECT_TRUE(j["safety"]["device_stalls"].is_number_integer());
+  EXPECT_EQ(j["log_lines_dropped"], 0);
+  ASSERT_TRUE(j["servo_scheduling"].is_string());
+  EXPECT_EQ(j["servo_scheduling"].get<std::string>().rfind("lockstep", 0), 0u) << j["servo_scheduling"];
   EXPECT_TRUE(j["events"].is_array());
   EXPECT_EQ(j["items"][0]["object"], "flat_torus");
   EXPECT_EQ(j["items"][0]["faces"], 1800);

@@ -20,6 +20,7 @@ sb_add_haptics_test(simulated_device)
 sb_add_haptics_test(servo_loop)
 # Devices whose reads block or keep failing (an in-process wrapper of the simulated one).
 sb_add_haptics_test(device_failure)
+sb_add_haptics_test(realtime_thread)
 # The view centre (sb.view_centre.v1): the loop's mapping and the app's service.
 sb_add_haptics_test(view_centre)
 target_sources(test_haptics_view_centre PRIVATE ${CMAKE_SOURCE_DIR}/host/app/view_centre_service.cpp)
