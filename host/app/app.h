@@ -79,6 +79,7 @@ class Application {
   void settle_parked_modes();
   void rearm_force();              // the user re-arms a latched safety fault
   void report_safety_notices();    // once per device: nonsense heat values
+  void check_failed_device();
   void shutdown();
   bool write_outputs();
   bool save_workshop();            // --save-scene / --save-profile

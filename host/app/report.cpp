@@ -40,8 +40,11 @@ std::string Report::to_json() const {
   j["force_n"] = {{"max", force_max_n}};
   j["safety"] = {{"clamped", safety_clamped},   {"faults", safety_faults},
                  {"overruns", safety_overruns}, {"stalls", safety_stalls},
-                 {"heat_invalid", safety_heat_invalid}, {"rearms", safety_rearms},
-                 {"fault_latched", safety_fault_latched}, {"force_cap_n", force_cap_n}};
+                 {"device_stalls", device_stalls}, {"heat_invalid", safety_heat_invalid},
+                 {"rearms", safety_rearms},     {"fault_latched", safety_fault_latched},
+                 {"force_cap_n", force_cap_n}};
+  j["servo_scheduling"] = servo_scheduling;
+  j["log_lines_dropped"] = log_lines_dropped;
   json ev = json::array();
   for (const ReportEvent& e : events) {
     json x{{"t", e.t_s}, {"type", e.type}, {"a", e.a}, {"b", e.b},

@@ -29,9 +29,10 @@ const timespec PROCESS_START = [] {
   return t;
 }();
 
-bool before_process_start(const timespec& t) {
-  return t.tv_sec < PROCESS_START.tv_sec || (t.tv_sec == PROCESS_START.tv_sec && t.tv_nsec < PROCESS_START.tv_nsec);
-}
+// File times come from the kernel's coarse clock, a few milliseconds behind
+// CLOCK_REALTIME: a file this process wrote at once may look older than its start. Only a
+// file from a full second before the start counts; a later leftover goes at the next run.
+bool before_process_start(const timespec& t) { return t.tv_sec < PROCESS_START.tv_sec - 1; }
 
 // `.NAME.tmpXXXXXX` (mkstemp's six characters) or `.NAME.tmp.PID` (older versions).
 bool is_temp_of(const std::string& entry, const std::string& prefix) {
