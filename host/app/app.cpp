@@ -446,6 +446,12 @@ bool apply_params(sb::IParameters* params, const PluginChoice& choice, const cha
 }  // namespace
 
 bool Application::select_device(const PluginChoice& choice) {
+  settle_parked_devices();
+  if (!parked_devices_.empty()) {
+    message(SB_LOG_ERROR, "the servo loop has not let go of the previous device yet; choose '" + choice.id +
+                              "' again in a moment");
+    return false;
+  }
   std::string error;
   auto dev = plugins_->create_device(choice.id, &error);
   if (!dev) {
@@ -486,7 +492,10 @@ bool Application::select_device(const PluginChoice& choice) {
   caps.struct_size = sizeof caps;
   const bool have_caps = dev->get()->capabilities(&caps) == SB_OK;
   // Hand the new device to the loop first: it zeroes the old one's force and lets go.
-  if (const int32_t rc = servo_->set_device(served); rc != SB_OK) {
+  const int32_t handed = servo_->set_device(served);
+  // Timed out: the loop took the new device but may still use the old one (parked below).
+  const bool timed_out = handed == SB_ERR_STATE && servo_->requested_device() == served;
+  if (const int32_t rc = handed; rc != SB_OK && !timed_out) {
     haptics::unguard_device(served);
     dev->get()->close();
     const char* bad_limits = have_caps ? haptics::device_limits_problem(caps) : nullptr;
@@ -520,9 +529,15 @@ bool Application::select_device(const PluginChoice& choice) {
   calibration_ = cal;
   report_.su_per_m = cal.su_per_m;
   for (int i = 0; i < 3; ++i) report_.centre_m[i] = cal.centre_m[i];
-  haptics::unguard_device(served_);
-  if (device_ && device_->get()) device_->get()->close();
-  if (recorder_) write_recording();  // a device swap ends the recording of the old one
+  if (timed_out) {
+    message(SB_LOG_WARN, "the servo loop did not take device '" + choice.id +
+                             "' in time; the previous device stays open (output off) until it lets go");
+    parked_devices_.push_back({std::move(device_), std::move(recorder_), served_});
+  } else {
+    haptics::unguard_device(served_);
+    if (device_ && device_->get()) device_->get()->close();
+    if (recorder_) write_recording();  // a device swap ends the recording of the old one
+  }
   device_ = std::move(dev);
   if (recorder) recorder_ = std::move(recorder);
   served_ = served;
@@ -604,6 +619,7 @@ void Application::check_failed_plugins() {
     if (sb::IMode* failed = servo_->take_failed_mode(); failed && mode_ && mode_->get() == failed)
       mode_->disable("tick returned an error");
     retire_disabled_plugins();
+    settle_parked_devices();
     report_safety_notices();
   }
   std::string error;
@@ -653,6 +669,19 @@ void Application::settle_parked_modes() {
   for (auto& m : parked_modes_)
     if (m->raw()) m->raw()->deactivate();
   parked_modes_.clear();  // destroyed only now, when nothing can call them
+}
+
+void Application::settle_parked_devices() {
+  if (parked_devices_.empty() || (servo_ && servo_->running() && servo_->request_pending())) return;
+  for (ParkedDevice& p : parked_devices_) {  // the loop holds the new device now, or is stopped
+    haptics::unguard_device(p.served);
+    if (p.device && p.device->get()) p.device->get()->close();
+    if (p.recorder) {
+      recorder_ = std::move(p.recorder);  // null meanwhile: select_device waits for this
+      write_recording();
+    }
+  }
+  parked_devices_.clear();
 }
 
 void Application::rearm_force() {
@@ -1178,6 +1207,7 @@ void Application::shutdown() {
     servo_->set_mode(nullptr);
     servo_->set_device(nullptr);
     settle_parked_modes();  // stopped: nothing can call them any more
+    settle_parked_devices();
   }
   // [mode stats] The mode's own statistics (sb.mode_stats.v1), read once it stopped ticking.
   if (mode_ && mode_->get()) {

@@ -76,6 +76,8 @@ class Application {
   // once the servo loop can no longer call it (ServoLoop::set_mode's contract).
   void retire_mode(std::unique_ptr<loader::ModeInstance> mode);
   void settle_parked_modes();
+  // Closes the devices parked by a timed-out set_device once the loop has let go of them.
+  void settle_parked_devices();
   void rearm_force();              // the user re-arms a latched safety fault
   void report_safety_notices();    // once per device: nonsense heat values
   void shutdown();
@@ -111,6 +113,13 @@ class Application {
   std::unique_ptr<loader::ModeInstance> mode_;
   // Modes handed to the loop whose hand-over has not finished: active and alive until it has.
   std::vector<std::unique_ptr<loader::ModeInstance>> parked_modes_;
+  // Devices the loop may still use after a timed-out set_device: open, guarded, alive.
+  struct ParkedDevice {
+    std::unique_ptr<loader::DeviceInstance> device;
+    std::unique_ptr<sb::trace::TraceRecorder> recorder;  // its --record wrapper, if any
+    sb::IDevice* served = nullptr;                       // what the loop and the guard held
+  };
+  std::vector<ParkedDevice> parked_devices_;
   sb::IDevice* served_ = nullptr;  // what the loop and the crash guard hold: recorder_ or device_
   bool heat_reported_ = false;     // the current device's nonsense heat was reported
   std::vector<std::unique_ptr<loader::SonifierInstance>> sonifiers_;

@@ -157,18 +157,19 @@ int32_t ServoLoop::set_device(IDevice* device) {
     commit_request();
     return start(kind);
   }
-  if (!begin_request()) return SB_ERR_STATE;
+  if (!begin_request()) return SB_ERR_STATE;  // refused: requested_device() stays old
   pending_ = Pending{};
   pending_.has_device = true;
   pending_.device = device;
   pending_.caps = caps;
-  commit_request();
   device_main_ = device;
   caps_main_ = caps;
-  // The haptic thread wrote zero to the old device when it let go of it.
+  const bool applied = commit_request();
+  // Applied: the haptic thread wrote zero to the old device when it let go of it. Timed
+  // out: it may still write one more force; with output off the device renders none.
   if (old && old != device) old->set_output_enabled(0);
   if (device && running()) device->set_output_enabled(1);
-  return SB_OK;
+  return applied ? SB_OK : SB_ERR_STATE;
 }
 
 bool ServoLoop::set_mode(IMode* mode) {
@@ -219,6 +220,7 @@ void ServoLoop::view_centre(double* out_su) const {
 int32_t ServoLoop::start(RunKind kind) {
   SB_ASSERT_NOT_HAPTIC();
   if (running()) return SB_ERR_STATE;
+  if (request_pending()) apply_requests();  // left over from a timeout: never start on a stale device
   const bool device_thread = device_ && (caps_.flags & SB_DEVICE_OWNS_SERVO_THREAD);
   if (device_thread && kind == RunKind::Lockstep) return SB_ERR_UNSUPPORTED;
   // Stopped: the haptic state is main's to reset.

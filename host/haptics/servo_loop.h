@@ -83,11 +83,18 @@ class ServoLoop {
 
   // [main] Uses an open device (or none: null). Reads its caps for the filter limits and
   // the rate; the old device gets zero force and output disabled; the caller closes it
-  // after this returns. The filter is reset. Errors: the device's capabilities() code;
-  // SB_ERR_INVALID_ARGUMENT for a force device whose declared limits are unusable
-  // (device_limits_problem says why; the device is not used); SB_ERR_STATE while an
-  // earlier request is still pending.
+  // once the hand-over is done. The filter is reset. Errors: the device's capabilities()
+  // code; SB_ERR_INVALID_ARGUMENT for a force device whose declared limits are unusable
+  // (device_limits_problem says why; the device is not used); SB_ERR_STATE in two cases,
+  // told apart by requested_device() as set_mode's are:
+  //  - refused (an earlier request is still pending): requested_device() != device; the
+  //    loop never saw device and still holds the old one;
+  //  - timed out: requested_device() == device; the haptic thread may take it at any time
+  //    and may still be using the old one (its output is already disabled). The caller
+  //    must keep both open and alive until request_pending() is false or the loop stopped.
   int32_t set_device(IDevice* device);
+  // [main] The device of the latest accepted set_device (null at construction).
+  IDevice* requested_device() const { return device_main_; }
   // [main] Ticks an active mode (or none: null) from the next tick on; returns true once
   // the haptic thread has let go of the old one. A different mode resets the filter
   // (clearing a latched fault); the same one again only re-engages it.

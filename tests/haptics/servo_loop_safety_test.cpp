@@ -288,4 +288,36 @@ TEST(ServoLoopHandOver, ATimedOutSetModeIsKeptAndNeverOverwritten) {
   r.loop->stop();
 }
 
+TEST(ServoLoopHandOver, ATimedOutSetDeviceIsReportedAndTheOldDeviceStaysInUseUntilApplied) {
+  ServoConfig cfg = Rig::quiet_config();
+  cfg.request_timeout_ms = 30;
+  LoopRig r(cfg);
+  ASSERT_EQ(r.loop->set_device(&r.device), SB_OK);
+  StallableMode a;
+  ASSERT_TRUE(r.loop->set_mode(&a.mode));
+  ASSERT_EQ(r.loop->start(RunKind::RealTime), SB_OK);
+  spin_until([&] { return a.ticks.load() > 5; });
+  a.hold = true;  // the haptic thread is stuck inside a tick that will write to r.device
+  spin_until([&] { return a.held.load(); });
+
+  ScriptedDevice next;
+  // Timed out: not OK, and told apart from a refusal by requested_device().
+  EXPECT_EQ(r.loop->set_device(&next), SB_ERR_STATE);
+  EXPECT_EQ(r.loop->requested_device(), &next);
+  EXPECT_TRUE(r.loop->request_pending());  // the old device must stay open and alive
+  ScriptedDevice third;
+  EXPECT_EQ(r.loop->set_device(&third), SB_ERR_STATE);  // refused, never overwritten
+  EXPECT_EQ(r.loop->requested_device(), &next);
+
+  const size_t old_before = r.device.forces.size();
+  a.hold = false;  // the stalled tick ends: it still writes its force to the old device
+  spin_until([&] { return !r.loop->request_pending(); });
+  spin_until([&] { return a.ticks.load() > 20; });
+  r.loop->stop();
+  // Only now may the caller close the old device: it was written to after the timeout.
+  EXPECT_GT(r.device.forces.size(), old_before);
+  EXPECT_FALSE(next.forces.empty());  // the request landed
+  EXPECT_TRUE(third.forces.empty());
+}
+
 }  // namespace
