@@ -2,9 +2,11 @@
 
 #include <sched.h>
 #include <signal.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -33,7 +35,20 @@ struct sigaction g_previous[SIGNAL_COUNT];
 std::terminate_handler g_previous_terminate = nullptr;
 bool g_installed = false;  // main only
 // A fixed alternate stack: SIGSTKSZ is not a constant in every libc.
-alignas(64) char g_alt_stack[64 * 1024];
+constexpr size_t ALT_STACK_BYTES = 64 * 1024;
+alignas(64) char g_alt_stack[ALT_STACK_BYTES];
+
+// Alternate stacks for servo threads, claimed without allocation (a device's own servo
+// thread claims one inside its first tick). owner: the kernel thread id, 0 when free.
+constexpr int THREAD_STACKS = 8;
+struct ThreadStack {
+  std::atomic<pid_t> owner{0};
+  alignas(64) char bytes[ALT_STACK_BYTES];
+};
+ThreadStack g_thread_stacks[THREAD_STACKS];
+
+pid_t this_tid() { return pid_t(::syscall(SYS_gettid)); }
+bool thread_alive(pid_t tid) { return ::syscall(SYS_tgkill, ::getpid(), tid, 0) == 0 || errno != ESRCH; }
 
 // [SECTION] async-signal-safe output (write(2) only)
 
@@ -119,6 +134,45 @@ void install_crash_handlers() {
     ::sigaction(FATAL_SIGNALS[i], &sa, &g_previous[i]);
   }
   g_previous_terminate = std::set_terminate(on_terminate);
+}
+
+bool ensure_alt_signal_stack() noexcept {
+  const int saved_errno = errno;
+  stack_t current{};
+  if (::sigaltstack(nullptr, &current) != 0) return false;
+  if (!(current.ss_flags & SS_DISABLE)) return true;  // one already (ours, or a sanitizer's)
+  const pid_t tid = this_tid();
+  // A free slot first; else one whose thread has exited (a device's servo thread that a
+  // stop ended without telling us).
+  for (int pass = 0; pass < 2; ++pass) {
+    for (ThreadStack& t : g_thread_stacks) {
+      pid_t expected = t.owner.load();
+      if (expected != 0 && (pass == 0 || thread_alive(expected))) continue;
+      if (!t.owner.compare_exchange_strong(expected, tid)) continue;
+      stack_t alt{};
+      alt.ss_sp = t.bytes;
+      alt.ss_size = sizeof t.bytes;
+      const bool ok = ::sigaltstack(&alt, nullptr) == 0;
+      if (!ok) t.owner.store(0);
+      errno = saved_errno;
+      return ok;
+    }
+  }
+  errno = saved_errno;
+  return false;
+}
+
+void release_alt_signal_stack() noexcept {
+  const int saved_errno = errno;
+  const pid_t tid = this_tid();
+  for (ThreadStack& t : g_thread_stacks) {
+    if (t.owner.load() != tid) continue;
+    stack_t off{};
+    off.ss_flags = SS_DISABLE;
+    ::sigaltstack(&off, nullptr);
+    t.owner.store(0);
+  }
+  errno = saved_errno;
 }
 
 bool guard_device(IDevice* device) {

@@ -11,9 +11,13 @@
 //     action, or a sanitizer's reporter) and raise the signal again;
 //   - std::terminate: zero every device, then the previous terminate handler (the
 //     runtime's prints the exception and aborts; SIGABRT zeroes again, harmlessly).
-// Limits: a stack overflow on a thread without an alternate signal stack (only the thread
-// that installed the handlers has one) dies without the handler; SIGKILL cannot be
-// caught. Devices without the interface keep their last force until the driver notices.
+// A handler needs a stack to run on: the thread that installs the handlers and every
+// servo thread (the loop's own, and a device's own from its first tick) get an alternate
+// signal stack, so a stack overflow there is still handled.
+// Limits: a stack overflow on any other thread (render, workers, a driver's helper
+// threads) dies without the handler; so does one on a device thread when all
+// THREAD_STACKS slots are held by live threads; SIGKILL cannot be caught. Devices
+// without the interface keep their last force until the driver notices.
 #pragma once
 
 #include <shadowbench/device.h>
@@ -26,6 +30,13 @@ constexpr int MAX_GUARDED_DEVICES = 8;
 // [main] Installs the signal and terminate handlers; idempotent. Also gives the calling
 // thread an alternate signal stack, so a stack overflow there is still handled.
 void install_crash_handlers();
+
+// [any thread, async-signal-safe, no allocation] Gives the calling thread an alternate
+// signal stack from a fixed pool unless it has one already; true when it has one. A slot
+// whose thread has exited is taken back when the pool runs out.
+bool ensure_alt_signal_stack() noexcept;
+// [the thread that called ensure_alt_signal_stack, before it exits] Gives its slot back.
+void release_alt_signal_stack() noexcept;
 
 // [main, after device->open()] Remembers the device's emergency stop. False when it has
 // none (nothing to call) or the table is full.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/shadow_frame.h"
+#include "crash_guard.h"
 #include "core/thread_role.h"
 
 namespace sb::haptics {
@@ -374,7 +375,16 @@ SafetyCounters ServoLoop::safety_counters() const {
 
 // [SECTION] Haptic thread
 
-void ServoLoop::Callback::tick(double t_s) noexcept { loop->tick_once(t_s); }
+void ServoLoop::Callback::tick(double t_s) noexcept {
+  // The device's thread gets an alternate signal stack on its first tick (a syscall, no
+  // allocation), so the crash guard's handler runs even after a stack overflow there.
+  thread_local bool alt_stack_tried = false;
+  if (!alt_stack_tried) {
+    alt_stack_tried = true;
+    ensure_alt_signal_stack();
+  }
+  loop->tick_once(t_s);
+}
 
 void ServoLoop::configure_filter_for(const SbDeviceCaps& caps) {
   SafetyParams p = config_.safety;
@@ -588,6 +598,7 @@ void ServoLoop::tick_once(double t_s) {
 }
 
 void ServoLoop::lockstep_main() {
+  ensure_alt_signal_stack();  // the crash guard's handler runs even after a stack overflow
   uint64_t handled = 0;
   for (;;) {
     cmd_seq_.wait(handled, std::memory_order_acquire);  // idle: no tick is running
@@ -605,11 +616,13 @@ void ServoLoop::lockstep_main() {
     handled = seq;
     done_seq_.store(seq, std::memory_order_release);
     done_seq_.notify_one();
-    if (quit) return;
+    if (quit) break;
   }
+  release_alt_signal_stack();
 }
 
 void ServoLoop::realtime_main() {
+  ensure_alt_signal_stack();  // the crash guard's handler runs even after a stack overflow
   const double rate = rate_hz_.load(std::memory_order_relaxed);
   const int64_t period_ns = int64_t(1e9 / rate);
   const int64_t spin_ns = int64_t(std::max(0.0, config_.spin_us) * 1000.0);
@@ -632,6 +645,7 @@ void ServoLoop::realtime_main() {
       clock_gettime(CLOCK_MONOTONIC, &now);
     } while (diff_ns(now, deadline) > 0);  // spin the last few microseconds
   }
+  release_alt_signal_stack();
 }
 
 }  // namespace sb::haptics

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -27,8 +28,9 @@ struct RunResult {
   bool exited_ok() const { return WIFEXITED(status) && WEXITSTATUS(status) == 0; }
 };
 
-RunResult run_shadowbench(const std::string& args) {
-  const std::string cmd = std::string(SB_BIN) + " --plugin-dir " + SB_FIXTURE_MODES_DIR + " " + args + " 2>&1";
+// env: assignments put before the command (e.g. "ASAN_OPTIONS=...").
+RunResult run_shadowbench(const std::string& args, const std::string& env = "") {
+  const std::string cmd = (env.empty() ? "" : env + " ") + std::string(SB_BIN) + " --plugin-dir " + SB_FIXTURE_MODES_DIR + " " + args + " 2>&1";
   RunResult r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -112,20 +114,21 @@ TEST_F(FailSafe, a_mode_disabled_in_frame_stops_pushing_within_one_tick) {
 // then), the simulated device under the --record wrapper; returns what the device was
 // left with.
 LastForce crash_run(const std::string& how, const std::string& lf, const std::string& trace,
-                    std::string* output, int* status) {
+                    std::string* output, int* status, const std::string& env = "") {
   const RunResult r = run_shadowbench("--headless --object flat_torus --ticks 4000 --no-sonifier --record " + trace +
                                       " --device simulated:figure=still,last_force_file=" + lf +
-                                      " --mode test_misbehave:crash=" + how + ",crash_at_tick=2500");
+                                      " --mode test_misbehave:crash=" + how + ",crash_at_tick=2500",
+                                      env);
   *output = r.output;
   *status = r.status;
   return read_last_force(lf);
 }
 
 void expect_zeroed_by_the_crash_handler(const std::string& how, const std::string& lf,
-                                        const std::string& trace) {
+                                        const std::string& trace, const std::string& env = "") {
   std::string out;
   int status = 0;
-  const LastForce f = crash_run(how, lf, trace, &out, &status);
+  const LastForce f = crash_run(how, lf, trace, &out, &status, env);
   EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the run was meant to die:\n" << out;
   ASSERT_EQ(f.magic, SB_SIMULATED_LAST_FORCE_MAGIC) << out;
   EXPECT_GE(f.writes, 2500u) << out;  // it ran up to the crash
@@ -136,6 +139,14 @@ void expect_zeroed_by_the_crash_handler(const std::string& how, const std::strin
 
 TEST_F(FailSafe, a_segfault_on_the_haptic_thread_zeroes_the_device) {
   expect_zeroed_by_the_crash_handler("segv", path("last.bin"), path("trace.csv"));
+}
+
+TEST_F(FailSafe, a_stack_overflow_on_the_servo_thread_zeroes_the_device) {
+  // The handler needs a stack of its own: the servo thread's is used up. AddressSanitizer
+  // gives every thread one; told not to, the host's own must do (as in a release build).
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  const std::string env = "ASAN_OPTIONS='" + std::string(asan ? asan : "") + ":use_sigaltstack=0'";
+  expect_zeroed_by_the_crash_handler("overflow", path("last.bin"), path("trace.csv"), env);
 }
 
 TEST_F(FailSafe, an_abort_zeroes_the_device) {

@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <shadowbench/emergency_stop.h>
 
@@ -171,6 +173,81 @@ void die_segv() { ::raise(SIGSEGV); }
 void die_abort() { std::abort(); }
 void die_bus() { ::raise(SIGBUS); }
 void die_throw() noexcept { throw_out(); }  // noexcept -> std::terminate
+
+// What a fresh thread looks like without a sanitizer: no alternate signal stack. The
+// sanitizer's own (if any) goes back before the thread exits, for the sanitizer to free.
+struct NoAltStack {
+  stack_t saved{};
+  bool ok = false;
+  NoAltStack() {
+    stack_t off{};
+    off.ss_flags = SS_DISABLE;
+    ok = ::sigaltstack(&off, &saved) == 0;
+  }
+  ~NoAltStack() {
+    if (ok && !(saved.ss_flags & SS_DISABLE)) ::sigaltstack(&saved, nullptr);
+  }
+};
+
+bool has_alt_stack() {
+  stack_t cur{};
+  return ::sigaltstack(nullptr, &cur) == 0 && !(cur.ss_flags & SS_DISABLE);
+}
+
+TEST(CrashGuard, ServoThreadsGetAnAlternateSignalStackFromAPoolThatTakesBackExitedThreads) {
+  // More threads than slots, each holding its slot until all have tried.
+  constexpr int N = 12;
+  std::atomic<int> tried{0}, got{0};
+  std::atomic<bool> go_on{false};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < N; ++i) {
+    threads.emplace_back([&, i] {
+      NoAltStack fresh;
+      const bool ok = fresh.ok && !has_alt_stack() && haptics::ensure_alt_signal_stack() && has_alt_stack();
+      if (ok) got.fetch_add(1);
+      tried.fetch_add(1);
+      while (!go_on.load()) std::this_thread::yield();
+      // A loop thread gives its slot back; odd ones exit holding it (a device's thread).
+      if (ok && i % 2 == 0) {
+        haptics::release_alt_signal_stack();
+        EXPECT_FALSE(has_alt_stack());
+      }
+    });
+  }
+  while (tried.load() < N) std::this_thread::yield();
+  EXPECT_GE(got.load(), 1);
+  EXPECT_LT(got.load(), N);  // the pool is bounded (no allocation)
+  go_on = true;
+  for (auto& t : threads) t.join();
+  // Every slot is free again or held by an exited thread: all of these get one.
+  for (int round = 0; round < 2; ++round) {
+    std::atomic<int> ok{0};
+    std::vector<std::thread> again;
+    std::atomic<int> started{0};
+    for (int i = 0; i < got.load(); ++i)
+      again.emplace_back([&] {
+        NoAltStack fresh;
+        if (fresh.ok && haptics::ensure_alt_signal_stack() && has_alt_stack()) ok.fetch_add(1);
+        started.fetch_add(1);
+        while (started.load() < got.load()) std::this_thread::yield();  // all alive at once
+      });
+    for (auto& t : again) t.join();
+    EXPECT_EQ(ok.load(), got.load()) << "round " << round;
+  }
+  // A thread that has one (its own, or a sanitizer's) keeps it.
+  std::thread([] {
+    NoAltStack fresh;
+    char mine[64 * 1024];
+    stack_t alt{};
+    alt.ss_sp = mine;
+    alt.ss_size = sizeof mine;
+    ASSERT_EQ(::sigaltstack(&alt, nullptr), 0);
+    EXPECT_TRUE(haptics::ensure_alt_signal_stack());
+    stack_t cur{};
+    ::sigaltstack(nullptr, &cur);
+    EXPECT_EQ(cur.ss_sp, static_cast<void*>(mine));
+  }).join();
+}
 
 TEST(CrashGuardDeathTest, FatalSignalsAndTerminateZeroTheDeviceBeforeTheProcessDies) {
   // "fast" (fork) style: the child computes the same file name as the parent.
