@@ -608,7 +608,7 @@ bool Application::add_sonifier(const PluginChoice& choice) {
 void Application::remove_sonifier(const std::string& id) {
   for (auto it = sonifiers_.begin(); it != sonifiers_.end(); ++it) {
     if ((*it)->id() != id) continue;
-    if ((*it)->get()) (*it)->get()->deactivate();
+    if ((*it)->raw()) (*it)->raw()->deactivate();  // disabled or not: deactivate before destroy
     sonifiers_.erase(it);
     return;
   }

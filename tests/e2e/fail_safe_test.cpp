@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -30,7 +31,8 @@ struct RunResult {
 
 // env: assignments put before the command (e.g. "ASAN_OPTIONS=...").
 RunResult run_shadowbench(const std::string& args, const std::string& env = "") {
-  const std::string cmd = (env.empty() ? "" : env + " ") + std::string(SB_BIN) + " --plugin-dir " + SB_FIXTURE_MODES_DIR + " " + args + " 2>&1";
+  const std::string cmd = (env.empty() ? "" : env + " ") + std::string(SB_BIN) + " --plugin-dir " +
+                          SB_FIXTURE_MODES_DIR + " --plugin-dir " + SB_FIXTURE_SONIFIERS_DIR + " " + args + " 2>&1";
   RunResult r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -108,6 +110,41 @@ TEST_F(FailSafe, a_mode_disabled_in_frame_stops_pushing_within_one_tick) {
   EXPECT_NEAR(length(forces[THREW_AFTER - 1]), 1.5, 1e-9) << "the force was on before frame() threw";
   for (size_t i = THREW_AFTER; i < forces.size(); ++i)
     ASSERT_EQ(length(forces[i]), 0.0) << "tick " << i << ": the disabled mode still pushes";
+}
+
+std::vector<std::string> read_lines(const std::string& file) {
+  std::vector<std::string> out;
+  std::ifstream in(file);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+// A sonifier whose 30th update() fails (thrown and caught by sb::guard, or the status
+// returned bare): after that call it gets its deactivate, then its destroy, and nothing
+// else, though the run goes on for hundreds of steps.
+void expect_a_failed_sonifier_is_never_called_again(const std::string& how, const std::string& log,
+                                                     const std::string& report) {
+  const RunResult r = run_shadowbench("--headless --object flat_torus --ticks 3000 --report " + report +
+                                      " --device simulated:figure=circle --mode test_misbehave"
+                                      " --sonifier test_misbehave_sonifier:fail_at=30,how=" + how + ",call_log=" + log);
+  ASSERT_TRUE(r.exited_ok()) << r.output;
+  EXPECT_NE(r.output.find("plugin disabled"), std::string::npos) << r.output;
+  const std::vector<std::string> calls = read_lines(log);
+  size_t failed = calls.size();
+  for (size_t i = 0; i < calls.size(); ++i)
+    if (calls[i] == "fails") failed = std::min(failed, i);
+  ASSERT_LT(failed, calls.size()) << "it never failed; " << r.output;
+  const std::vector<std::string> after(calls.begin() + long(failed) + 1, calls.end());
+  const std::vector<std::string> expected = {"deactivate", "destroy", "destroy after the tone"};
+  EXPECT_EQ(after, expected) << how << ": the calls after the failure";
+}
+
+TEST_F(FailSafe, a_sonifier_that_throws_is_deactivated_destroyed_and_never_called_again) {
+  expect_a_failed_sonifier_is_never_called_again("guard", path("calls.txt"), path("r.json"));
+}
+
+TEST_F(FailSafe, a_sonifier_that_returns_the_exception_status_is_treated_the_same) {
+  expect_a_failed_sonifier_is_never_called_again("status", path("calls.txt"), path("r.json"));
 }
 
 // Runs the host with a mode that crashes on the haptic thread at tick 2500 (force 1.5 N by
