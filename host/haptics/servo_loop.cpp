@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/shadow_frame.h"
+#include "crash_guard.h"
 #include "core/thread_role.h"
 
 namespace sb::haptics {
@@ -157,18 +158,19 @@ int32_t ServoLoop::set_device(IDevice* device) {
     commit_request();
     return start(kind);
   }
-  if (!begin_request()) return SB_ERR_STATE;
+  if (!begin_request()) return SB_ERR_STATE;  // refused: requested_device() stays old
   pending_ = Pending{};
   pending_.has_device = true;
   pending_.device = device;
   pending_.caps = caps;
-  commit_request();
   device_main_ = device;
   caps_main_ = caps;
-  // The haptic thread wrote zero to the old device when it let go of it.
+  const bool applied = commit_request();
+  // Applied: the haptic thread wrote zero to the old device when it let go of it. Timed
+  // out: it may still write one more force; with output off the device renders none.
   if (old && old != device) old->set_output_enabled(0);
   if (device && running()) device->set_output_enabled(1);
-  return SB_OK;
+  return applied ? SB_OK : SB_ERR_STATE;
 }
 
 bool ServoLoop::set_mode(IMode* mode) {
@@ -219,6 +221,7 @@ void ServoLoop::view_centre(double* out_su) const {
 int32_t ServoLoop::start(RunKind kind) {
   SB_ASSERT_NOT_HAPTIC();
   if (running()) return SB_ERR_STATE;
+  if (request_pending()) apply_requests();  // left over from a timeout: never start on a stale device
   const bool device_thread = device_ && (caps_.flags & SB_DEVICE_OWNS_SERVO_THREAD);
   if (device_thread && kind == RunKind::Lockstep) return SB_ERR_UNSUPPORTED;
   // Stopped: the haptic state is main's to reset.
@@ -402,7 +405,16 @@ SafetyCounters ServoLoop::safety_counters() const {
 
 // [SECTION] Haptic thread
 
-void ServoLoop::Callback::tick(double t_s) noexcept { loop->tick_once(t_s); }
+void ServoLoop::Callback::tick(double t_s) noexcept {
+  // The device's thread gets an alternate signal stack on its first tick (a syscall, no
+  // allocation), so the crash guard's handler runs even after a stack overflow there.
+  thread_local bool alt_stack_tried = false;
+  if (!alt_stack_tried) {
+    alt_stack_tried = true;
+    ensure_alt_signal_stack();
+  }
+  loop->tick_once(t_s);
+}
 
 void ServoLoop::configure_filter_for(const SbDeviceCaps& caps) {
   SafetyParams p = config_.safety;
@@ -667,6 +679,7 @@ void ServoLoop::tick_once(double t_s) {
 }
 
 void ServoLoop::lockstep_main() {
+  ensure_alt_signal_stack();  // the crash guard's handler runs even after a stack overflow
   uint64_t handled = 0;
   for (;;) {
     cmd_seq_.wait(handled, std::memory_order_acquire);  // idle: no tick is running
@@ -684,11 +697,13 @@ void ServoLoop::lockstep_main() {
     handled = seq;
     done_seq_.store(seq, std::memory_order_release);
     done_seq_.notify_one();
-    if (quit) return;
+    if (quit) break;
   }
+  release_alt_signal_stack();
 }
 
 void ServoLoop::realtime_main() {
+  ensure_alt_signal_stack();  // the crash guard's handler runs even after a stack overflow
   // Before the first tick: asking allocates and reads /proc.
   grant_ = make_this_thread_realtime(config_.realtime);
   scheduling_ = grant_.text;
@@ -715,6 +730,7 @@ void ServoLoop::realtime_main() {
       clock_gettime(CLOCK_MONOTONIC, &now);
     } while (diff_ns(now, deadline) > 0);  // spin the last few microseconds
   }
+  release_alt_signal_stack();
 }
 
 }  // namespace sb::haptics

@@ -9,6 +9,8 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -27,8 +29,10 @@ struct RunResult {
   bool exited_ok() const { return WIFEXITED(status) && WEXITSTATUS(status) == 0; }
 };
 
-RunResult run_shadowbench(const std::string& args) {
-  const std::string cmd = std::string(SB_BIN) + " --plugin-dir " + SB_FIXTURE_MODES_DIR + " " + args + " 2>&1";
+// env: assignments put before the command (e.g. "ASAN_OPTIONS=...").
+RunResult run_shadowbench(const std::string& args, const std::string& env = "") {
+  const std::string cmd = (env.empty() ? "" : env + " ") + std::string(SB_BIN) + " --plugin-dir " +
+                          SB_FIXTURE_MODES_DIR + " --plugin-dir " + SB_FIXTURE_SONIFIERS_DIR + " " + args + " 2>&1";
   RunResult r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -108,24 +112,60 @@ TEST_F(FailSafe, a_mode_disabled_in_frame_stops_pushing_within_one_tick) {
     ASSERT_EQ(length(forces[i]), 0.0) << "tick " << i << ": the disabled mode still pushes";
 }
 
+std::vector<std::string> read_lines(const std::string& file) {
+  std::vector<std::string> out;
+  std::ifstream in(file);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+// A sonifier whose 30th update() fails (thrown and caught by sb::guard, or the status
+// returned bare): after that call it gets its deactivate, then its destroy, and nothing
+// else, though the run goes on for hundreds of steps.
+void expect_a_failed_sonifier_is_never_called_again(const std::string& how, const std::string& log,
+                                                     const std::string& report) {
+  const RunResult r = run_shadowbench("--headless --object flat_torus --ticks 3000 --report " + report +
+                                      " --device simulated:figure=circle --mode test_misbehave"
+                                      " --sonifier test_misbehave_sonifier:fail_at=30,how=" + how + ",call_log=" + log);
+  ASSERT_TRUE(r.exited_ok()) << r.output;
+  EXPECT_NE(r.output.find("plugin disabled"), std::string::npos) << r.output;
+  const std::vector<std::string> calls = read_lines(log);
+  size_t failed = calls.size();
+  for (size_t i = 0; i < calls.size(); ++i)
+    if (calls[i] == "fails") failed = std::min(failed, i);
+  ASSERT_LT(failed, calls.size()) << "it never failed; " << r.output;
+  const std::vector<std::string> after(calls.begin() + long(failed) + 1, calls.end());
+  const std::vector<std::string> expected = {"deactivate", "destroy", "destroy after the tone"};
+  EXPECT_EQ(after, expected) << how << ": the calls after the failure";
+}
+
+TEST_F(FailSafe, a_sonifier_that_throws_is_deactivated_destroyed_and_never_called_again) {
+  expect_a_failed_sonifier_is_never_called_again("guard", path("calls.txt"), path("r.json"));
+}
+
+TEST_F(FailSafe, a_sonifier_that_returns_the_exception_status_is_treated_the_same) {
+  expect_a_failed_sonifier_is_never_called_again("status", path("calls.txt"), path("r.json"));
+}
+
 // Runs the host with a mode that crashes on the haptic thread at tick 2500 (force 1.5 N by
 // then), the simulated device under the --record wrapper; returns what the device was
 // left with.
 LastForce crash_run(const std::string& how, const std::string& lf, const std::string& trace,
-                    std::string* output, int* status) {
+                    std::string* output, int* status, const std::string& env = "") {
   const RunResult r = run_shadowbench("--headless --object flat_torus --ticks 4000 --no-sonifier --record " + trace +
                                       " --device simulated:figure=still,last_force_file=" + lf +
-                                      " --mode test_misbehave:crash=" + how + ",crash_at_tick=2500");
+                                      " --mode test_misbehave:crash=" + how + ",crash_at_tick=2500",
+                                      env);
   *output = r.output;
   *status = r.status;
   return read_last_force(lf);
 }
 
 void expect_zeroed_by_the_crash_handler(const std::string& how, const std::string& lf,
-                                        const std::string& trace) {
+                                        const std::string& trace, const std::string& env = "") {
   std::string out;
   int status = 0;
-  const LastForce f = crash_run(how, lf, trace, &out, &status);
+  const LastForce f = crash_run(how, lf, trace, &out, &status, env);
   EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the run was meant to die:\n" << out;
   ASSERT_EQ(f.magic, SB_SIMULATED_LAST_FORCE_MAGIC) << out;
   EXPECT_GE(f.writes, 2500u) << out;  // it ran up to the crash
@@ -136,6 +176,14 @@ void expect_zeroed_by_the_crash_handler(const std::string& how, const std::strin
 
 TEST_F(FailSafe, a_segfault_on_the_haptic_thread_zeroes_the_device) {
   expect_zeroed_by_the_crash_handler("segv", path("last.bin"), path("trace.csv"));
+}
+
+TEST_F(FailSafe, a_stack_overflow_on_the_servo_thread_zeroes_the_device) {
+  // The handler needs a stack of its own: the servo thread's is used up. AddressSanitizer
+  // gives every thread one; told not to, the host's own must do (as in a release build).
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  const std::string env = "ASAN_OPTIONS='" + std::string(asan ? asan : "") + ":use_sigaltstack=0'";
+  expect_zeroed_by_the_crash_handler("overflow", path("last.bin"), path("trace.csv"), env);
 }
 
 TEST_F(FailSafe, an_abort_zeroes_the_device) {
