@@ -53,6 +53,11 @@ void AudioView::destroy_tone(uint32_t id) noexcept {
   tones_.erase(id);
 }
 
+void AudioView::release_tones() noexcept {
+  for (uint32_t id : tones_) audio_->destroy_tone(id);
+  tones_.clear();
+}
+
 int32_t AudioView::create_sound(const float* samples, uint32_t count, uint32_t rate_hz, uint32_t* out_id) noexcept {
   if (core::refuse_on_haptic("IAudio::create_sound")) return SB_ERR_STATE;
   if (!out_id) return SB_ERR_INVALID_ARGUMENT;

@@ -34,6 +34,9 @@ class AudioView final : public sb::IAudio {
   // [main] The ids this instance holds now.
   size_t tone_count() const { return tones_.size(); }
   size_t sound_count() const { return sounds_.size(); }
+  // [main] Destroys every tone this instance still holds: a plugin that was disabled (or
+  // forgot) must not leave a tone sounding after it is gone.
+  void release_tones() noexcept;
 
  private:
   int32_t refuse(const char* method, const char* what, uint32_t id);

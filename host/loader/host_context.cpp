@@ -32,4 +32,12 @@ void* HostContext::query_service(const char* id) noexcept {
   }
 }
 
+void HostContext::release_audio() noexcept {
+  try {
+    if (audio_view_ && services_.get(SB_SERVICE_AUDIO) == static_cast<void*>(audio_view_->service()))
+      audio_view_->release_tones();
+  } catch (...) {  // the lookup cannot allocate for this id; nothing to undo if it did
+  }
+}
+
 }  // namespace sb::loader

@@ -39,6 +39,10 @@ class HostContext final : public sb::IHost {
   // shared service (its tones are its own). From the haptic thread: null, logged once.
   void* query_service(const char* id) noexcept override;
 
+  // [main, after the instance is destroyed] Silences the tones it left, when the service
+  // they came from is still the one the host offers.
+  void release_audio() noexcept;
+
   const std::string& plugin_id() const { return id_; }
   // The last error-level line this plugin logged, for the disabled-plugin message.
   const std::string& last_error() const { return last_error_; }

@@ -25,6 +25,7 @@ class PluginInstance {
       : id_(rec.id), path_(rec.path), ctx_(std::move(ctx)), iface_(iface), registry_(reg) {}
   ~PluginInstance() {
     if (iface_) iface_->destroy();
+    ctx_->release_audio();
   }
   PluginInstance(const PluginInstance&) = delete;
   PluginInstance& operator=(const PluginInstance&) = delete;

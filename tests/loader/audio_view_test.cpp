@@ -108,6 +108,27 @@ TEST(audio_view, a_stale_id_is_refused_and_sounds_are_owned_too) {
   EXPECT_EQ(t.audio.plays[sound], 1);
 }
 
+// A sonifier disabled mid-tone (or one that forgets) leaves nothing sounding once the host
+// lets it go; another instance's tones, and a service the host no longer offers, are left.
+TEST(audio_view, the_tones_an_instance_left_are_silenced_when_it_goes) {
+  Two t;
+  sb::IAudio* a = t.audio_of(t.a);
+  sb::IAudio* b = t.audio_of(t.b);
+  uint32_t a1 = 0, a2 = 0, b1 = 0;
+  ASSERT_EQ(a->create_tone(SB_WAVE_SINE, 440, 0.5, &a1), SB_OK);
+  ASSERT_EQ(a->create_tone(SB_WAVE_SINE, 660, 0.5, &a2), SB_OK);
+  ASSERT_EQ(b->create_tone(SB_WAVE_SINE, 220, 0.5, &b1), SB_OK);
+  t.a.release_audio();
+  EXPECT_EQ(t.audio.tones.count(a1), 0u);
+  EXPECT_EQ(t.audio.tones.count(a2), 0u);
+  EXPECT_EQ(t.audio.tones.count(b1), 1u);
+  // The service was replaced (audio reopened): b's old tones belong to a service gone.
+  FakeAudio other;
+  t.services.set(SB_SERVICE_AUDIO, static_cast<sb::IAudio*>(&other));
+  t.b.release_audio();
+  EXPECT_EQ(t.audio.tones.count(b1), 1u);
+}
+
 TEST(audio_view, the_haptic_thread_gets_no_service) {
   Two t;
   void* got = &t;
