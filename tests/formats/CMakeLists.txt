@@ -5,6 +5,6 @@ target_link_libraries(test_formats PRIVATE sb_oogl_reader sb_export sb_loader GT
 target_compile_definitions(test_formats PRIVATE
   SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}"
   SB_TEST_GEOMVIEW_DIR="/usr/share/geomview/geom"
-  SB_TEST_MESHVIEW_DIR="${CMAKE_SOURCE_DIR}/../shared/data/meshview")
+  SB_TEST_MESHVIEW_DIR="${CMAKE_SOURCE_DIR}/tests/data/meshview")
 add_dependencies(test_formats oogl_file)
 gtest_discover_tests(test_formats PROPERTIES LABELS unit)

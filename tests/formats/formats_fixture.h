@@ -20,8 +20,9 @@ inline bool have_geomview() { return std::filesystem::is_directory(geomview_dir(
 inline bool have_meshview() { return std::filesystem::is_directory(meshview_dir()); }
 #define SB_NEED_GEOMVIEW() \
   if (!sb::test::have_geomview()) GTEST_SKIP() << "/usr/share/geomview/geom missing: install geomview (apt-get install geomview)"
+// The MeshView samples ship with the tests (tests/data/meshview): missing is a failure, not a skip.
 #define SB_NEED_MESHVIEW() \
-  if (!sb::test::have_meshview()) GTEST_SKIP() << "../shared/data/meshview missing"
+  ASSERT_TRUE(sb::test::have_meshview()) << sb::test::meshview_dir() << " missing: the tests' own data"
 
 // A fresh folder per test under the system temp dir.
 inline std::filesystem::path temp_dir() {

@@ -36,7 +36,7 @@ struct Harness {
 };
 
 // Jones polynomials in x = t^(1/2): 3_1 .. 8_19 copied from
-// /work/shared/data/knots/reference.json (Regina 7.3); 9_33 is Regina's census knot 9ah_38
+// tests/data/knots/reference.json (Regina 7.3); 9_33 is Regina's census knot 9ah_38
 // (the only 9-crossing knot of determinant 61); links from Regina's ExampleLink.
 const std::map<std::string, Polynomial>& reference() {
   static const std::map<std::string, Polynomial> r = {

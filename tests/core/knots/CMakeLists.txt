@@ -2,7 +2,7 @@
 add_executable(test_core_knots knots_test.cpp)
 target_link_libraries(test_core_knots PRIVATE sb_core GTest::gtest_main Threads::Threads sb_warnings)
 target_compile_definitions(test_core_knots PRIVATE
-  SB_KNOTS_REFERENCE="${CMAKE_SOURCE_DIR}/../shared/data/knots/reference.json"
+  SB_KNOTS_REFERENCE="${CMAKE_SOURCE_DIR}/tests/data/knots/reference.json"
   SB_KNOTS_TABLE="${CMAKE_SOURCE_DIR}/assets/knots/invariants.json"
   SB_KNOTS_CODES_OUT="${CMAKE_CURRENT_BINARY_DIR}/knot_codes.txt")
 gtest_discover_tests(test_core_knots TEST_PREFIX "core." DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)

@@ -1,5 +1,5 @@
 // Tests of host/core/knots: crossings, writhe, codes, degenerate views, Jones, Alexander,
-// identification. Reference values: shared/data/knots/reference.json (Regina 7.3).
+// identification. Reference values: tests/data/knots/reference.json (Regina 7.3).
 #include "core/knots/knot_diagram.h"
 
 #include <chrono>

@@ -54,7 +54,7 @@ def alexander_from_conway(link):
 def cmd_table(ref_path, out_path):
     ref = json.load(open(ref_path))["knots"]
     out = {"about": ("Invariants of the catalogue knots. jones: Jones polynomial in x = t^(1/2) "
-                     "(Regina's convention), copied from shared/data/knots/reference.json (Regina 7.3 "
+                     "(Regina's convention), copied from tests/data/knots/reference.json (Regina 7.3 "
                      "from the DT codes there) and re-checked by regina_tools.py; one chirality, the "
                      "mirror negates powers. alexander: in t, symmetric, positive leading coefficient, "
                      "computed by Regina 7.3 as the HOMFLY polynomial at alpha = 1 (the Conway polynomial) "

@@ -5,7 +5,7 @@ Closes a braid word into a PD code (KnotTheory / Regina convention: X[a,b,c,d] w
 the incoming under-strand, then counterclockwise; strands run upward, sigma_i > 0 is a
 positive crossing with the strand from position i passing over), lets Regina compute
 the Jones polynomial, and either
-  verify: checks each catalogue braid word against /work/shared/data/knots/reference.json
+  verify: checks each catalogue braid word against tests/data/knots/reference.json
           (and 9_33 against Regina's knot census entry 9ah_38), or
   search: enumerates 3- and 4-strand words of a given length whose closure is a knot
           with a target Jones polynomial (either chirality).
@@ -14,9 +14,12 @@ Run: regina-python tests/objects/tools/braid_search.py verify
 """
 import itertools
 import json
+import os
 import sys
 
 import regina
+
+REFERENCE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "data", "knots", "reference.json")
 
 CATALOGUE = {  # keep in step with plugins/shared/knot_curves.cpp
     "3_1": (2, [1, 1, 1]),
@@ -109,7 +112,7 @@ def census(label):
 
 
 def verify():
-    ref = json.load(open("/work/shared/data/knots/reference.json"))["knots"]
+    ref = json.load(open(REFERENCE))["knots"]
     ok = True
     for name, (n, word) in CATALOGUE.items():
         j = jones(n, word)
