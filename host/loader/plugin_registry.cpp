@@ -1,13 +1,18 @@
 #include "plugin_registry.h"
 
 #include <dlfcn.h>
+#include <elf.h>
+#include <fcntl.h>
+#include <link.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 
 #include "config.h"
 
@@ -26,13 +31,133 @@ const char* kind_name(uint32_t kind) {
 
 namespace {
 
-// Reading the first bytes first gives "not an ELF shared library" instead of dlopen's
-// less helpful "invalid ELF header" and never maps a non-library.
-bool is_elf(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  char magic[4] = {};
-  in.read(magic, 4);
-  return in.gcount() == 4 && std::memcmp(magic, "\x7f" "ELF", 4) == 0;
+// [SECTION] checks before dlopen
+// dlopen maps a library's segments as its program headers say; a file shorter than they
+// claim (a copy still in progress) maps pages past its end, and the first touch of one is
+// a SIGBUS in the loader, not an error. So the headers are read with plain reads first and
+// the library is refused unless the file holds everything they point at. Each check's
+// reason is the one docs/ABI.md lists, in its order.
+
+// The host's own ELF identity: a library must match it to be mapped at all.
+#if defined(__x86_64__)
+constexpr uint16_t kHostMachine = EM_X86_64;
+#elif defined(__aarch64__)
+constexpr uint16_t kHostMachine = EM_AARCH64;
+#elif defined(__i386__)
+constexpr uint16_t kHostMachine = EM_386;
+#elif defined(__arm__)
+constexpr uint16_t kHostMachine = EM_ARM;
+#elif defined(__riscv)
+constexpr uint16_t kHostMachine = EM_RISCV;
+#elif defined(__powerpc64__)
+constexpr uint16_t kHostMachine = EM_PPC64;
+#elif defined(__s390x__)
+constexpr uint16_t kHostMachine = EM_S390;
+#else
+#error "add this architecture's EM_ value"
+#endif
+constexpr unsigned char kHostClass = sizeof(void*) == 8 ? ELFCLASS64 : ELFCLASS32;
+constexpr unsigned char kHostData = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__ ? ELFDATA2LSB : ELFDATA2MSB;
+using Ehdr = ElfW(Ehdr);
+using Phdr = ElfW(Phdr);
+using Shdr = ElfW(Shdr);
+
+std::string machine_name(uint16_t m) {
+  switch (m) {
+    case EM_X86_64: return "x86-64";
+    case EM_AARCH64: return "AArch64";
+    case EM_386: return "i386";
+    case EM_ARM: return "ARM";
+    case EM_RISCV: return "RISC-V";
+    case EM_PPC64: return "PowerPC64";
+    case EM_S390: return "s390";
+    default: return "machine " + std::to_string(m);
+  }
+}
+
+// Reads exactly n bytes at offset, false on a short read or an error.
+bool read_at(int fd, uint64_t offset, void* out, size_t n) {
+  auto* p = static_cast<char*>(out);
+  while (n > 0) {
+    const ssize_t got = ::pread(fd, p, n, off_t(offset));
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) return false;
+    p += got, n -= size_t(got), offset += uint64_t(got);
+  }
+  return true;
+}
+
+// end = offset + count * size, false when that overflows (a hostile header).
+bool table_end(uint64_t offset, uint64_t count, uint64_t size, uint64_t* end) {
+  uint64_t bytes = 0;
+  return !__builtin_mul_overflow(count, size, &bytes) && !__builtin_add_overflow(offset, bytes, end);
+}
+
+// "" when the file is a regular file holding a whole ELF library for this host, else the
+// refusal reason. Never maps the file; opens it non-blocking so a FIFO cannot hang the scan.
+std::string check_library_file(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return std::string("cannot read: ") + std::strerror(errno);
+  if (!S_ISREG(st.st_mode)) return S_ISDIR(st.st_mode) ? "not a regular file (a folder)" : "not a regular file";
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return std::string("cannot read: ") + std::strerror(errno);
+  struct Close {
+    int fd;
+    ~Close() { ::close(fd); }
+  } closer{fd};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) return "not a regular file";  // swapped since stat()
+  const uint64_t size = uint64_t(st.st_size);
+
+  unsigned char ident[EI_NIDENT] = {};
+  const bool have_ident = read_at(fd, 0, ident, sizeof ident);
+  if (size < 4 || std::memcmp(ident, ELFMAG, SELFMAG) != 0) return "not an ELF shared library";
+  if (!have_ident) return "truncated: " + std::to_string(size) + " bytes, its headers need " + std::to_string(sizeof(Ehdr));
+  if (ident[EI_CLASS] != kHostClass)
+    return std::string("not a ") + (kHostClass == ELFCLASS64 ? "64" : "32") + "-bit ELF file (ELF class " +
+           std::to_string(ident[EI_CLASS]) + ")";
+  if (ident[EI_DATA] != kHostData) return "ELF byte order differs from this host's";
+  Ehdr eh{};
+  if (!read_at(fd, 0, &eh, sizeof eh))
+    return "truncated: " + std::to_string(size) + " bytes, its headers need " + std::to_string(sizeof eh);
+  if (eh.e_machine != kHostMachine)
+    return "built for " + machine_name(eh.e_machine) + ", this host is " + machine_name(kHostMachine);
+
+  // Everything the headers point at must lie inside the file. ELF's extended numbering
+  // (e_phnum == PN_XNUM, e_shnum == 0 with a table) keeps the real counts in section 0.
+  const std::string broken = "broken ELF headers: ";
+  uint64_t need = sizeof eh;
+  uint64_t phnum = eh.e_phnum, shnum = eh.e_shnum;
+  if (eh.e_shoff != 0) {
+    if (eh.e_shentsize != sizeof(Shdr)) return broken + "section header size " + std::to_string(eh.e_shentsize);
+    Shdr first{};
+    if (read_at(fd, eh.e_shoff, &first, sizeof first)) {  // absent when the file was cut short
+      if (shnum == 0) shnum = first.sh_size;
+      if (phnum == PN_XNUM) phnum = first.sh_info;
+    }
+    uint64_t end = 0;
+    if (!table_end(eh.e_shoff, std::max<uint64_t>(shnum, 1), sizeof(Shdr), &end))
+      return broken + "section header table out of range";
+    need = std::max(need, end);
+  }
+  if (phnum > 0) {
+    if (eh.e_phentsize != sizeof(Phdr)) return broken + "program header size " + std::to_string(eh.e_phentsize);
+    uint64_t end = 0;
+    if (!table_end(eh.e_phoff, phnum, sizeof(Phdr), &end)) return broken + "program header table out of range";
+    need = std::max(need, end);
+    if (end <= size) {
+      // Inside the file: each segment's bytes must be too.
+      for (uint64_t i = 0; i < phnum; ++i) {
+        Phdr ph{};
+        if (!read_at(fd, eh.e_phoff + i * sizeof(Phdr), &ph, sizeof ph)) return "cannot read its program headers";
+        uint64_t seg_end = 0;
+        if (__builtin_add_overflow(uint64_t(ph.p_offset), uint64_t(ph.p_filesz), &seg_end))
+          return broken + "segment " + std::to_string(i) + " out of range";
+        need = std::max(need, seg_end);
+      }
+    }
+  }
+  if (need > size) return "truncated: " + std::to_string(size) + " bytes, its headers need " + std::to_string(need);
+  return "";
 }
 
 bool valid_id(const char* id) {
@@ -52,7 +177,8 @@ void PluginRegistry::scan(const std::vector<std::string>& dirs) {
     if (!fs::is_directory(dir, ec)) continue;
     std::vector<std::string> files;
     for (const auto& entry : fs::directory_iterator(dir, ec)) {
-      if (entry.path().extension() == ".so" && entry.is_regular_file(ec)) files.push_back(entry.path().string());
+      // Not only regular files: a FIFO or a folder named .so is refused with its reason, not skipped.
+      if (entry.path().extension() == ".so") files.push_back(entry.path().string());
     }
     if (ec) std::fprintf(stderr, "shadowbench: cannot read plugin folder %s: %s\n", dir.c_str(), ec.message().c_str());
     std::sort(files.begin(), files.end());
@@ -68,7 +194,7 @@ void PluginRegistry::load_file(const std::string& path) {
     rec.reason = std::move(reason);
     records_.push_back(std::move(rec));
   };
-  if (!is_elf(path)) return refuse("not an ELF shared library");
+  if (std::string why = check_library_file(path); !why.empty()) return refuse(std::move(why));
   // RTLD_LOCAL keeps each plugin's symbols to itself; RTLD_NOW finds missing symbols here.
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) {

@@ -29,8 +29,9 @@ const char* kind_name(uint32_t kind);  // "object", "mode", "device", "sonifier"
 
 class PluginRegistry {
  public:
-  // [main] Loads every regular file ending in .so in each folder, in order (file names
-  // sorted within a folder). Missing folders are skipped silently; unreadable ones logged.
+  // [main] Loads every entry ending in .so in each folder, in order (file names sorted
+  // within a folder); one that is not a regular file is refused. Missing folders are
+  // skipped silently; unreadable ones logged.
   void scan(const std::vector<std::string>& dirs);
   // [main] Loads one file; the outcome is appended to records().
   void load_file(const std::string& path);

@@ -2,7 +2,14 @@
 // rest, and drives each plugin kind through the ABI only.
 #include <gtest/gtest.h>
 
+#include <elf.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include <loader/instances.h>
@@ -70,6 +77,69 @@ TEST(plugin_loading, broken_plugins_are_refused_with_file_and_reason_and_the_res
   for (const std::string& id : shipped_ids()) EXPECT_NE(reg.find(id), nullptr) << id;
   // The duplicate did not replace the original.
   EXPECT_EQ(reg.find("flat_torus")->path.find(SB_TEST_FIXTURE_DIR), std::string::npos);
+}
+
+// Broken copies of a real plugin, made here: a half-finished copy into the plugin folder,
+// libraries for another class or machine, and names that are not files. dlopen would map
+// the truncated ones and die of SIGBUS; the loader must refuse each from its headers.
+TEST(plugin_loading, truncated_foreign_and_non_regular_files_are_refused_before_dlopen) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("sb_abi_broken_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path real = fs::path(SB_TEST_PLUGIN_DIR) / "flat_torus.so";
+  std::ifstream in(real, std::ios::binary);
+  const std::string bytes(std::istreambuf_iterator<char>(in), {});
+  ASSERT_GT(bytes.size(), 2000u) << real;
+  auto write = [&](const char* name, std::string b) { std::ofstream(dir / name, std::ios::binary) << b; };
+  write("cut_1000.so", bytes.substr(0, 1000));
+  write("cut_100.so", bytes.substr(0, 100));  // inside the program header table
+  write("cut_10.so", bytes.substr(0, 10));    // inside the ELF header
+  std::string other = bytes;
+  other[EI_CLASS] = ELFCLASS32;
+  write("class_32.so", other);
+  other = bytes;
+  const uint16_t machine = EM_X86_64 == reinterpret_cast<const Elf64_Ehdr*>(bytes.data())->e_machine ? EM_AARCH64 : EM_X86_64;
+  std::memcpy(&other[offsetof(Elf64_Ehdr, e_machine)], &machine, sizeof machine);
+  write("other_machine.so", other);
+  write("whole_copy.so", bytes);
+  ASSERT_EQ(::mkfifo((dir / "fifo.so").c_str(), 0600), 0);
+  fs::create_directory(dir / "folder.so");
+
+  PluginRegistry reg;
+  reg.scan({dir.string()});  // returns (no SIGBUS, no FIFO wait) and records every entry
+  const std::string full = std::to_string(bytes.size());
+  struct Expect {
+    const char* file;
+    std::string reason;
+  };
+  const Expect cases[] = {
+      {"cut_1000.so", "truncated: 1000 bytes, its headers need "},
+      {"cut_100.so", "truncated: 100 bytes, its headers need "},
+      {"cut_10.so", "truncated: 10 bytes, its headers need 64"},
+      {"class_32.so", "not a 64-bit ELF file (ELF class 1)"},
+      {"other_machine.so", machine == EM_AARCH64 ? "built for AArch64, this host is x86-64" : "built for x86-64"},
+      {"fifo.so", "not a regular file"},
+      {"folder.so", "not a regular file (a folder)"},
+  };
+  for (const Expect& e : cases) {
+    const PluginRecord* r = record_for_file(reg, e.file);
+    ASSERT_NE(r, nullptr) << e.file << " was not seen";
+    EXPECT_FALSE(r->loaded) << e.file;
+    EXPECT_EQ(r->reason.rfind(e.reason, 0), 0u) << e.file << ": " << r->reason;
+    EXPECT_EQ(r->handle, nullptr) << e.file << " was mapped";
+  }
+  // What the truncated copies need is past their end and within the whole library.
+  for (const char* f : {"cut_1000.so", "cut_100.so"}) {
+    const std::string& reason = record_for_file(reg, f)->reason;
+    const uint64_t need = std::stoull(reason.substr(reason.rfind(' ') + 1));
+    EXPECT_GT(need, std::stoull(reason.substr(reason.find(':') + 2)));
+    EXPECT_LE(need, bytes.size()) << reason << " (the whole file has " << full << ")";
+  }
+  const PluginRecord* whole = record_for_file(reg, "whole_copy.so");
+  ASSERT_NE(whole, nullptr);
+  EXPECT_TRUE(whole->loaded) << whole->reason;
+  fs::remove_all(dir);
 }
 
 TEST(plugin_loading, a_method_that_throws_disables_the_instance_and_names_file_and_reason) {
