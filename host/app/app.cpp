@@ -1111,7 +1111,7 @@ void Application::shutdown() {
     std::sort(sorted.begin(), sorted.end());
     report_.frame_host_ms_median = sorted[sorted.size() / 2];
   }
-  if (!options_.audio_out.empty() && audio_ && !audio_->silent()) report_.audio = options_.audio_out;
+  if (audio_ && audio_->wav_written()) report_.audio = options_.audio_out;  // close() above finalised it
   overlay_.reset();
   renderer_.reset();
   services_.set(SB_SERVICE_POINTER, nullptr);

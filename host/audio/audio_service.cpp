@@ -228,8 +228,20 @@ void AudioService::close() noexcept {
   alcCloseDevice(static_cast<ALCdevice*>(device_));  // the wave writer finalises the header here
   context_ = device_ = nullptr;
   rate_hz_ = 0;
-  std::lock_guard<std::mutex> lock(process_audio().mutex);
-  process_audio().service_open = false;
+  {
+    std::lock_guard<std::mutex> lock(process_audio().mutex);
+    process_audio().service_open = false;
+  }
+  if (!options_.wav_out.empty()) {
+    // The wave writer's file is WAVE_FORMAT_EXTENSIBLE, which many readers refuse.
+    std::string why;
+    try {
+      wav_written_ = rewrite_wav_as_pcm16(options_.wav_out, &why);
+    } catch (const std::exception& e) {
+      why = options_.wav_out + ": " + e.what();
+    }
+    if (!wav_written_) report(SB_ERR_IO, "cannot finalise the WAV output: " + why);
+  }
 }
 
 void AudioService::check_thread() const {

@@ -2,7 +2,9 @@
 //
 //   [x] looping tones (sine, triangle, square) with click-free glides of pitch and gain
 //   [x] one-shot sounds from float samples or WAV files, overlapping plays from a pool
-//   [x] WAV output through OpenAL Soft's wave-writer backend (real time, see below)
+//   [x] WAV output through OpenAL Soft's wave-writer backend (real time, see below),
+//       rewritten as plain 16-bit PCM on close (the writer's WAVE_FORMAT_EXTENSIBLE is
+//       refused by common readers, Python's `wave` among them)
 //   [x] a silent service when audio is off or no device opens: every call succeeds
 //   [ ] 3D positioning, effects, capture
 //
@@ -47,8 +49,11 @@ class AudioService final : public sb::IAudio {
   ~AudioService();  // [main] close()
 
   // [main] Stops every source, frees buffers and closes the device; with wav_out this
-  // finalises the WAV header. Idempotent; afterwards the service is silent.
+  // finalises the WAV file as plain 16-bit PCM (format tag 1). Idempotent; afterwards the
+  // service is silent. A failure to finalise goes to options.log and last_error().
   void close() noexcept;
+  // [main] True once close() has finalised the WAV file of wav_out.
+  bool wav_written() const noexcept { return wav_written_; }
 
   // [main] True when nothing can play (disabled, no device, or closed).
   bool silent() const noexcept { return device_ == nullptr; }
@@ -98,6 +103,7 @@ class AudioService final : public sb::IAudio {
   std::vector<uint32_t> pool_;           // sources for one-shot plays
   std::vector<Dying> dying_;
   std::string last_error_;
+  bool wav_written_ = false;
 };
 
 }  // namespace sb::audio

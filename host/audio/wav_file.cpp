@@ -1,6 +1,9 @@
 #include "wav_file.h"
 
+#include <unistd.h>
+
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
@@ -42,6 +45,7 @@ bool parse_wav(const uint8_t* bytes, size_t size, const std::string& name, WavDa
     if (std::memcmp(chunk, "fmt ", 4) == 0) {
       if (chunk_size < 16 || body + 16 > size) return fail(error, name, "truncated 'fmt ' chunk");
       format = le16(bytes + body);
+      out->format_tag = format;
       channels = le16(bytes + body + 2);
       rate = le32(bytes + body + 4);
       block_align = le16(bytes + body + 12);
@@ -112,23 +116,47 @@ bool read_wav(const std::string& path, WavData* out, std::string* error) {
 
 bool write_wav_mono16(const std::string& path, const float* samples, size_t count, uint32_t rate_hz,
                       std::string* error) {
+  return write_wav_pcm16(path, samples, count, 1, rate_hz, error);
+}
+
+bool write_wav_pcm16(const std::string& path, const float* samples, size_t count, uint32_t channels,
+                     uint32_t rate_hz, std::string* error) {
+  if (channels == 0 || channels > 0xFFFF || count % channels != 0 || rate_hz == 0)
+    return fail(error, path, "bad WAV layout (" + std::to_string(count) + " samples, " + std::to_string(channels) +
+                                 " channels, " + std::to_string(rate_hz) + " Hz)");
+  if (count * 2 > 0xFFFFFFFFull - 36) return fail(error, path, "too long for a WAV file (4 GB)");
   std::vector<uint8_t> b;
+  b.reserve(44 + count * 2);
   auto put16 = [&](uint32_t v) { b.push_back(uint8_t(v)); b.push_back(uint8_t(v >> 8)); };
   auto put32 = [&](uint32_t v) { put16(v & 0xFFFF); put16(v >> 16); };
   auto tag = [&](const char* t) { b.insert(b.end(), t, t + 4); };
-  const uint32_t data_bytes = uint32_t(count * 2);
+  const uint32_t data_bytes = uint32_t(count * 2), block = 2 * channels;
   tag("RIFF"); put32(36 + data_bytes); tag("WAVE");
-  tag("fmt "); put32(16); put16(FORMAT_PCM); put16(1); put32(rate_hz); put32(rate_hz * 2); put16(2); put16(16);
+  tag("fmt "); put32(16); put16(FORMAT_PCM); put16(channels); put32(rate_hz); put32(rate_hz * block); put16(block); put16(16);
   tag("data"); put32(data_bytes);
   for (size_t i = 0; i < count; ++i) {
-    float v = samples[i] < -1.0f ? -1.0f : samples[i] > 1.0f ? 1.0f : samples[i];
-    put16(uint16_t(int16_t(v * 32767.0f)));
+    // The reader's scale (s / 32768), so a 16-bit file rewritten keeps every sample exactly.
+    const float x = std::isfinite(samples[i]) ? samples[i] : 0.0f;
+    const long q = std::lround(double(x) * 32768.0);
+    put16(uint16_t(int16_t(q < -32768 ? -32768 : q > 32767 ? 32767 : q)));
   }
-  std::FILE* f = std::fopen(path.c_str(), "wb");
+  // Beside the target and renamed over it: a reader never sees a half-written file.
+  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) return fail(error, path, std::string("cannot create: ") + std::strerror(errno));
   const bool ok = std::fwrite(b.data(), 1, b.size(), f) == b.size();
-  if (std::fclose(f) != 0 || !ok) return fail(error, path, "write error");
+  if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return fail(error, path, "write error");
+  }
   return true;
+}
+
+bool rewrite_wav_as_pcm16(const std::string& path, std::string* error) {
+  WavData w;
+  if (!read_wav(path, &w, error)) return false;
+  if (w.format_tag == FORMAT_PCM && w.bits_per_sample == 16) return true;
+  return write_wav_pcm16(path, w.samples.data(), w.samples.size(), w.channels, w.rate_hz, error);
 }
 
 }  // namespace sb::audio

@@ -150,6 +150,10 @@ TEST(AudioService, wav_output_holds_the_tone_for_the_time_the_service_was_open) 
   sb::audio::WavData w;
   ASSERT_TRUE(sb::audio::read_wav(o.wav_out, &w, &err)) << err;
   EXPECT_EQ(w.rate_hz, rate);
+  // Plain PCM, not the wave writer's WAVE_FORMAT_EXTENSIBLE (0xFFFE) that strict readers refuse.
+  EXPECT_TRUE(a->wav_written()) << a->last_error();
+  EXPECT_EQ(w.format_tag, 1u);
+  EXPECT_EQ(w.bits_per_sample, 16u);
   const double seconds = double(w.frames()) / w.rate_hz;
   // The wave writer renders in real time: the file is as long as the service was open.
   EXPECT_NEAR(seconds, held_s, 0.15);

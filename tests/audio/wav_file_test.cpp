@@ -53,6 +53,71 @@ TEST(read_wav, mono16_round_trip_within_one_lsb) {
   std::filesystem::remove(path);
 }
 
+// The header fields as a strict reader (Python's wave) checks them: plain PCM, 16 bits.
+void expect_plain_pcm16_header(const std::string& path, uint16_t channels, uint32_t rate) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  ASSERT_NE(f, nullptr) << path;
+  uint8_t h[44] = {};
+  const size_t got = std::fread(h, 1, sizeof h, f);
+  std::fclose(f);
+  ASSERT_EQ(got, sizeof h) << path;
+  auto u16 = [&](int at) { return uint32_t(h[at] | h[at + 1] << 8); };
+  auto u32 = [&](int at) { return u16(at) | u16(at + 2) << 16; };
+  EXPECT_EQ(std::memcmp(h, "RIFF", 4), 0);
+  EXPECT_EQ(std::memcmp(h + 8, "WAVEfmt ", 8), 0);
+  EXPECT_EQ(u32(16), 16u) << "fmt chunk size";
+  EXPECT_EQ(u16(20), 1u) << "format tag (1 = PCM; 0xFFFE = extensible)";
+  EXPECT_EQ(u16(22), channels);
+  EXPECT_EQ(u32(24), rate);
+  EXPECT_EQ(u32(28), rate * channels * 2) << "byte rate";
+  EXPECT_EQ(u16(32), channels * 2) << "block align";
+  EXPECT_EQ(u16(34), 16u) << "bits per sample";
+  EXPECT_EQ(std::memcmp(h + 36, "data", 4), 0);
+}
+
+TEST(write_wav_pcm16, writes_plain_pcm_and_rewrites_an_extensible_file_sample_for_sample) {
+  // An extensible 16-bit stereo image, as OpenAL Soft's wave writer makes them.
+  std::vector<uint8_t> b;
+  auto p16 = [&](uint32_t v) { b.push_back(uint8_t(v)); b.push_back(uint8_t(v >> 8)); };
+  auto p32 = [&](uint32_t v) { p16(v & 0xFFFF); p16(v >> 16); };
+  auto tag4 = [&](const char* t) { b.insert(b.end(), t, t + 4); };
+  const std::vector<int16_t> pcm = {0, 1, -1, 32767, -32768, 1234, -4321, 77};
+  tag4("RIFF"); p32(uint32_t(60 + pcm.size() * 2)); tag4("WAVE");
+  tag4("fmt "); p32(40); p16(0xFFFE); p16(2); p32(44100); p32(44100 * 4); p16(4); p16(16);
+  p16(22); p16(16); p32(3);  // cbSize, valid bits, channel mask
+  p16(1); p16(0); p32(0x00100000); p32(0xAA000080); p32(0x719B3800);  // KSDATAFORMAT_SUBTYPE_PCM
+  tag4("data"); p32(uint32_t(pcm.size() * 2));
+  for (int16_t v : pcm) p16(uint16_t(v));
+  const std::string path = temp_path("ext.wav");
+  {
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    std::fwrite(b.data(), 1, b.size(), f);
+    std::fclose(f);
+  }
+  WavData before;
+  std::string err;
+  ASSERT_TRUE(read_wav(path, &before, &err)) << err;
+  EXPECT_EQ(before.format_tag, 0xFFFE);
+  ASSERT_TRUE(sb::audio::rewrite_wav_as_pcm16(path, &err)) << err;
+  expect_plain_pcm16_header(path, 2, 44100);
+  WavData after;
+  ASSERT_TRUE(read_wav(path, &after, &err)) << err;
+  EXPECT_EQ(after.format_tag, 1);
+  EXPECT_EQ(after.channels, 2u);
+  EXPECT_EQ(after.samples, before.samples);  // exact: the same 16-bit values
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp" + std::to_string(::getpid())));
+
+  const std::vector<float> mono = {0.0f, 0.5f, -0.5f, 2.0f, NAN};
+  ASSERT_TRUE(sb::audio::write_wav_mono16(path, mono.data(), mono.size(), 8000, &err)) << err;
+  expect_plain_pcm16_header(path, 1, 8000);
+  ASSERT_TRUE(read_wav(path, &after, &err)) << err;
+  EXPECT_EQ(after.samples, (std::vector<float>{0.0f, 0.5f, -0.5f, 32767 / 32768.0f, 0.0f}));  // clamped; NaN is 0
+  EXPECT_FALSE(sb::audio::write_wav_pcm16(path, mono.data(), mono.size(), 2, 8000, &err));  // 5 samples, 2 channels
+  EXPECT_NE(err.find("bad WAV layout"), std::string::npos) << err;
+  std::filesystem::remove(path);
+}
+
 TEST(read_wav, missing_file_names_the_file_and_the_reason) {
   WavData w;
   std::string err;

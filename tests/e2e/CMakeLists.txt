@@ -12,3 +12,13 @@ target_compile_definitions(test_e2e_scripted_run PRIVATE
   SB_EXAMPLE_PLUGIN_DIR="${CMAKE_BINARY_DIR}/docs/example_plugin")
 # Several of these write real-time WAVs and check their timing: run them alone.
 gtest_discover_tests(test_e2e_scripted_run PROPERTIES LABELS e2e RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+
+# The WAV a run writes, read by Python's wave module (a strict reader: plain PCM only).
+find_program(SB_PYTHON3 python3)
+if(SB_PYTHON3)
+  add_test(NAME e2e.wav_output_reads_with_python_wave
+           COMMAND ${SB_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/wav_python_check.py $<TARGET_FILE:shadowbench>)
+  set_tests_properties(e2e.wav_output_reads_with_python_wave PROPERTIES LABELS e2e RUN_SERIAL TRUE TIMEOUT 120)
+else()
+  message(STATUS "python3 not found: e2e.wav_output_reads_with_python_wave is not registered")
+endif()

@@ -177,6 +177,8 @@ TEST_F(ScriptedRun, depth_tone_pitch_rises_with_the_probe_depth_w) {
   sb::audio::WavData wav;
   std::string error;
   ASSERT_TRUE(sb::audio::read_wav(path("tone.wav"), &wav, &error)) << error;
+  EXPECT_EQ(wav.format_tag, 1u) << "plain PCM, not WAVE_FORMAT_EXTENSIBLE";
+  EXPECT_EQ(read_json(path("r.json"))["outputs"]["audio"], path("tone.wav"));
   std::vector<float> mono(wav.frames());
   for (size_t i = 0; i < mono.size(); ++i) mono[i] = wav.mono(i);
   ASSERT_GT(mono.size(), size_t(wav.rate_hz * 2)) << "the WAV should last about the 2.4 s of the run";
