@@ -361,8 +361,7 @@ bool Application::load_workshop() {
   }
   // An item that fails (bad parameter, a plugin that throws) is left out with the reason;
   // the rest of the scene still loads.
-  for (const SceneItemSpec& item : scene.items)
-    if (!scene_.add_item(*plugins_, item, &error)) message(SB_LOG_ERROR, error + "; item left out");
+  scene_.add_items(*plugins_, scene.items, [&](size_t, const std::string& why) { message(SB_LOG_ERROR, why + "; item left out"); });
   if (scene_.items().empty()) message(SB_LOG_WARN, "the scene is empty: add objects with --object ID or a --scene file");
   scene_radius4_ = 0;
   for (const SceneItem& it : scene_.items()) {

@@ -43,6 +43,28 @@ void adopt(SceneItem& item, core::Geometry&& g) {
 }  // namespace
 
 bool SceneModel::add_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error) {
+  if (!build_item(host, spec, error)) return false;
+  publish();
+  return true;
+}
+
+bool SceneModel::add_items(loader::PluginHost& host, const std::vector<SceneItemSpec>& specs,
+                           const std::function<void(size_t, const std::string&)>& on_error,
+                           const std::function<bool()>& stop) {
+  bool finished = true;
+  for (size_t i = 0; i < specs.size(); ++i) {
+    if (stop && stop()) {
+      finished = false;
+      break;
+    }
+    std::string error;
+    if (!build_item(host, specs[i], &error) && on_error) on_error(i, error);
+  }
+  publish();
+  return finished;
+}
+
+bool SceneModel::build_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error) {
   SceneItem item;
   item.object = host.create_object(spec.object, error);
   if (!item.object) return false;
@@ -57,7 +79,6 @@ bool SceneModel::add_item(loader::PluginHost& host, const SceneItemSpec& spec, s
   if (!loader::build_geometry(*item.object, &g, error)) return false;
   adopt(item, std::move(g));
   items_.push_back(std::move(item));
-  publish();
   return true;
 }
 

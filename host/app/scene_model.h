@@ -2,6 +2,7 @@
 // owns it; every change publishes a new immutable shadow frame for the haptic thread.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,9 +30,17 @@ class SceneModel {
  public:
   explicit SceneModel(core::ShadowFrameExchange& frames) : frames_(frames) {}
 
-  // [main] Creates, configures and builds one item. False with *error naming the
-  // object and the reason; the scene is left as it was.
+  // [main] Creates, configures and builds one item, then publishes. False with *error
+  // naming the object and the reason; the scene is left as it was.
   bool add_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error);
+  // [main] Adds the items of specs in order and publishes one frame for them all: a frame
+  // analyses every item (sheet crossings are pairwise), so one publish per item made
+  // loading N items cost O(N^2) analyses. An item that fails is left out, reported through
+  // on_error(index in specs, message). Between items, stop() (when given) may end the
+  // load early: then the items added so far are published and the result is false.
+  bool add_items(loader::PluginHost& host, const std::vector<SceneItemSpec>& specs,
+                 const std::function<void(size_t, const std::string&)>& on_error,
+                 const std::function<bool()>& stop = {});
   // [main] Rebuilds item i after a parameter change. On failure the old geometry stays.
   bool rebuild(size_t i, std::string* error);
 
@@ -45,6 +54,8 @@ class SceneModel {
 
   // [main] Publishes the current items and view as a new shadow frame.
   void publish();
+  // [main] Frames published so far (each one analyses the whole scene once).
+  uint64_t publish_count() const { return generation_; }
 
   // [main] The range of w over every vertex in the current view, for colour and sound.
   void depth_range(double* w_min, double* w_max) const;
@@ -61,6 +72,7 @@ class SceneModel {
   core::ShadowFrameExchange& frames_;
   std::vector<SceneItem> items_;
   core::View4 view_;
+  bool build_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error);  // no publish
   uint64_t generation_ = 0;
 };
 

@@ -78,9 +78,11 @@ void add_share(SheetCrossings* x, const ShadowCurve& c, uint32_t item, const std
 }  // namespace
 
 std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const std::vector<const Surface*>& surfaces,
-                                                                        const View4& view, unsigned threads) {
+                                                                        const View4& view, unsigned threads,
+                                                                        const std::atomic<bool>* cancel) {
   ShadowOptions options;
   options.threads = threads;
+  options.cancel = cancel;
   std::vector<std::shared_ptr<const SheetCrossings>> out;
   if (surfaces.size() == 1) {
     SheetCrossings x;
@@ -131,6 +133,7 @@ SheetCrossingsWorker::~SheetCrossingsWorker() {
     stop_ = true;
     queued_.reset();
   }
+  cancel_.store(true, std::memory_order_relaxed);
   wake_.notify_all();
   thread_.join();
 }
@@ -174,7 +177,8 @@ void SheetCrossingsWorker::run() {
     lock.unlock();
     std::vector<const Surface*> surfaces;
     for (const auto& s : job.surfaces) surfaces.push_back(s.get());
-    std::vector<std::shared_ptr<const SheetCrossings>> x = make_sheet_crossings(surfaces, job.view, threads_);
+    std::vector<std::shared_ptr<const SheetCrossings>> x = make_sheet_crossings(surfaces, job.view, threads_, &cancel_);
+    if (cancel_.load(std::memory_order_relaxed)) return;  // incomplete; the worker is going
     for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill(x[i]);
     std::vector<std::weak_ptr<const Surface>> done(job.surfaces.begin(), job.surfaces.end());
     const View4 done_view = job.view;

@@ -4,6 +4,7 @@
 // a frame's curves are filled in, the sticky mode searches the shadow instead.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
@@ -22,8 +23,10 @@ class SheetCrossingsSlot;
 // [any thread] Where the surfaces' shadows under view pass through themselves and each
 // other, per surface: [i] holds the curves, or the pieces of curves, on which one of the
 // two sheets is surface i's, with a segment index per curve (shadow space, w = 0).
+// With cancel set and raised meanwhile, the result is incomplete: drop it.
 std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const std::vector<const Surface*>& surfaces,
-                                                                        const View4& view, unsigned threads);
+                                                                        const View4& view, unsigned threads,
+                                                                        const std::atomic<bool>* cancel = nullptr);
 
 // One frame's surfaces and their slots (slots[i] for surfaces[i]).
 struct SheetCrossingsJob {
@@ -38,7 +41,7 @@ struct SheetCrossingsJob {
 class SheetCrossingsWorker {
  public:
   SheetCrossingsWorker();
-  ~SheetCrossingsWorker();  // waits for the job in progress (at most one)
+  ~SheetCrossingsWorker();  // abandons the job in progress (nobody will read it) and joins
   SheetCrossingsWorker(const SheetCrossingsWorker&) = delete;
   SheetCrossingsWorker& operator=(const SheetCrossingsWorker&) = delete;
 
@@ -57,6 +60,7 @@ class SheetCrossingsWorker {
   std::condition_variable wake_, idle_;
   std::optional<SheetCrossingsJob> queued_;
   bool busy_ = false, stop_ = false;
+  std::atomic<bool> cancel_{false};  // raised by the destructor: the running job stops early
   std::vector<std::weak_ptr<const Surface>> last_surfaces_;
   View4 last_view_;
   std::vector<std::shared_ptr<const SheetCrossings>> last_;

@@ -399,10 +399,12 @@ void sweep_cell(const CellItems<D>& c, size_t chunk, Pair& pair, bool wide) {
 // reported only from the cell holding the low corner of the boxes' overlap. Cells are
 // visited in increasing order, split into at most 8 * threads runs of consecutive cells
 // (chunks); with threads > 1 the chunks go to worker threads, so pair() may touch only
-// per-chunk state. Returns the number of chunks used.
+// per-chunk state. Returns the number of chunks used. With cancel raised (by another
+// thread) the sweep stops at the next cell and the pairs reported are incomplete.
 template <int D, class Pair>
 size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, const std::vector<glm::u32vec3>& verts,
-                         unsigned threads, bool wide_lanes, Pair&& pair) {
+                         unsigned threads, bool wide_lanes, Pair&& pair,
+                         const std::atomic<bool>* cancel = nullptr) {
   const size_t n = boxes.size();
   if (n < 2) return 0;
   static thread_local GridScratch<D> tls;
@@ -616,6 +618,7 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
     // low corner of two boxes' overlap exactly when their masks together have every bit.
     CellItems<D> ci;
     for (size_t c = chunk_begin[chunk]; c < chunk_begin[chunk + 1]; ++c) {
+      if (cancel && cancel->load(std::memory_order_relaxed)) return;
       const uint32_t s = sc.starts[c], e = sc.starts[c + 1];
       if (e - s < 2) continue;
       std::array<uint16_t, D> here;
@@ -665,6 +668,7 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
   }
   // Each big box against every box that is not empty (big ones once per pair).
   for (uint32_t b : sc.big) {
+    if (cancel && cancel->load(std::memory_order_relaxed)) break;
     const auto& bb = boxes[b];
     const glm::u32vec3 vb = verts[b];
     for (uint32_t j = 0; j < n; ++j) {
@@ -1084,11 +1088,14 @@ std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4
   });
   sc.chunk_segs.resize(std::max<size_t>(sc.chunk_segs.size(), threads == 1 ? 1 : threads * CHUNKS_PER_THREAD));
   for (auto& c : sc.chunk_segs) c.clear();
+  const std::atomic<bool>* cancel = options.cancel;
   auto pair_test = [&](size_t chunk, uint32_t i, uint32_t j) {
+    if (cancel && cancel->load(std::memory_order_relaxed)) return;
     Segment seg;
     if (triangle_segment(sh, tris, i, j, &seg)) sc.chunk_segs[chunk].push_back(seg);
   };
-  const size_t chunks = overlapping_boxes<3>(sc.boxes, tris, threads, options.wide_lanes, pair_test);
+  const size_t chunks = overlapping_boxes<3>(sc.boxes, tris, threads, options.wide_lanes, pair_test, cancel);
+  if (cancel && cancel->load(std::memory_order_relaxed)) return {};
   std::vector<Segment> segs;
   for (size_t c = 0; c < chunks; ++c) segs.insert(segs.end(), sc.chunk_segs[c].begin(), sc.chunk_segs[c].end());
   // A canonical order (a pair of faces gives at most one segment), so the curves, their

@@ -12,6 +12,8 @@
 // are never tested against each other (their contact is the mesh's own connectivity).
 #pragma once
 
+#include <atomic>
+
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -98,6 +100,9 @@ struct ShadowOptions {
   // 8-lane (AVX2) box tests where the CPU has them; false: the 4-lane code that CPUs
   // without AVX2 run (for tests). The result does not depend on it.
   bool wide_lanes = true;
+  // Set (by another thread) to abandon the computation: the pair tests stop and the
+  // result is empty. The owner of a background job sets it when nobody will read it.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 // The curves of the shadow of s under view. Coplanar and degenerate (zero-area in the

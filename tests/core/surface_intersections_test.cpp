@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -740,6 +741,26 @@ TEST(shadow_self_intersections, result_does_not_depend_on_the_thread_count) {
     }
     EXPECT_EQ(a[i].near_face, b[i].near_face);
     EXPECT_EQ(a[i].far_face, b[i].far_face);
+  }
+}
+
+TEST(shadow_self_intersections, a_raised_cancel_flag_abandons_the_work_and_a_lowered_one_changes_nothing) {
+  // The background worker raises it when its frame's exchange goes (exit, SIGTERM), so a
+  // shutdown never waits for a job nobody will read.
+  const Surface s = wobbly_clifford(60, 0.01);
+  const View4 v = test_views()[1];
+  std::atomic<bool> cancel{false};
+  ShadowOptions plain, watched;
+  watched.cancel = &cancel;
+  for (unsigned threads : {1u, 4u}) {
+    plain.threads = watched.threads = threads;
+    const auto a = shadow_self_intersections(s, v, plain), b = shadow_self_intersections(s, v, watched);
+    ASSERT_FALSE(a.empty());
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].points, b[i].points);
+    cancel = true;
+    EXPECT_TRUE(shadow_self_intersections(s, v, watched).empty()) << threads << " threads";
+    cancel = false;
   }
 }
 
