@@ -95,16 +95,48 @@ std::array<double, 6> angles_from_so4(const glm::dmat4& r) {
   return t;
 }
 
+namespace {
+
+// |v| without underflow or overflow: scaled by the largest entry first, so a column of
+// 1e-320 entries (denormals, whose squares are 0) keeps its direction. 0 for a zero or
+// non-finite vector.
+double safe_length(const glm::dvec4& v) {
+  double m = 0.0;
+  for (int i = 0; i < 4; ++i) m = std::max(m, std::abs(v[i]));
+  if (!(m > 0.0) || !std::isfinite(m)) return 0.0;
+  return m * glm::length(v / m);
+}
+
+// v minus its components along q[0..c-1] (orthonormal), two modified Gram-Schmidt passes:
+// the second removes what rounding left of the first.
+glm::dvec4 orthogonal_part(const glm::dmat4& q, int c, glm::dvec4 v) {
+  for (int pass = 0; pass < 2; ++pass)
+    for (int k = 0; k < c; ++k) v -= glm::dot(q[k], v) * q[k];
+  return v;
+}
+
+}  // namespace
+
 glm::dmat4 reorthonormalize(const glm::dmat4& r) {
   glm::dmat4 q = r;
   for (int c = 0; c < 4; ++c) {
-    // Modified Gram-Schmidt, two passes: the second removes what rounding left of the
-    // first, so the result is orthonormal to ~1 ulp even for a badly drifted input.
-    for (int pass = 0; pass < 2; ++pass)
-      for (int k = 0; k < c; ++k) q[c] -= glm::dot(q[k], q[c]) * q[k];
-    const double n = glm::length(q[c]);
-    assert(n > 1e-150 && "reorthonormalize: columns are linearly dependent (not a rotation)");
-    q[c] /= n;
+    const double before = safe_length(r[c]);
+    glm::dvec4 v = before > 0.0 ? orthogonal_part(q, c, r[c] / before) : glm::dvec4(0.0);
+    double n = safe_length(v);
+    // A column with (numerically) no direction of its own: zero, non-finite, or dependent
+    // on the earlier ones. Any completion of the basis is a rotation; the axis with the most
+    // left after projection is the best conditioned (with c < 4 unit columns, one keeps
+    // at least 1/2 of its length). Never NaN, whatever the input.
+    if (!(n > 1e-9)) {
+      n = 0.0;
+      for (int k = 0; k < 4; ++k) {
+        glm::dvec4 e(0.0);
+        e[k] = 1.0;
+        const glm::dvec4 u = orthogonal_part(q, c, e);
+        if (safe_length(u) > n) v = u, n = safe_length(u);
+      }
+    }
+    q[c] = v / n;
   }
   // Gram-Schmidt keeps the handedness of the input; a reflection becomes a rotation.
   if (glm::determinant(q) < 0.0) q[3] = -q[3];

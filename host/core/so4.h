@@ -30,7 +30,10 @@ glm::dmat4 so4_from_angles(const std::array<double, 6>& angles);
 // usual non-uniqueness of Euler-like angles): so4_from_angles(angles_from_so4(R)) == R.
 std::array<double, 6> angles_from_so4(const glm::dmat4& r);
 
-// Nearest orthonormal matrix (Gram-Schmidt on columns, then sign fix to det +1).
+// Nearest orthonormal matrix (Gram-Schmidt on columns, then sign fix to det +1). Total:
+// tiny (denormal) columns keep their direction; a zero, non-finite or dependent column
+// is replaced by a completion of the basis, so the result is always in SO(4), never NaN.
+// Callers that must refuse a matrix that is not a rotation check orthonormality_error.
 glm::dmat4 reorthonormalize(const glm::dmat4& r);
 // max |R^T R - I| over entries.
 double orthonormality_error(const glm::dmat4& r);

@@ -149,6 +149,34 @@ TEST(reorthonormalize, repairs_drift_and_fixes_a_reflection) {
   EXPECT_NEAR(glm::determinant(reorthonormalize(reflection)), 1.0, 1e-14);
 }
 
+TEST(reorthonormalize, is_total_denormal_columns_keep_their_direction_and_dead_ones_are_completed) {
+  // A scene's rotation with a 1e-320 entry on the diagonal: the column's squared length
+  // underflows to 0, which divided it by zero and turned the whole view into NaN (then
+  // the crossing analysis of that view asked for gigabytes).
+  glm::dmat4 tiny(1.0);
+  tiny[0][0] = 1e-320;
+  const glm::dmat4 q = reorthonormalize(tiny);
+  EXPECT_LT(max_abs_diff(q, glm::dmat4(1.0)), 1e-15);
+  std::mt19937_64 rng(5);
+  const glm::dmat4 r = so4_from_angles(random_angles(rng));
+  std::vector<glm::dmat4> bad;
+  bad.push_back(glm::dmat4(0.0));               // all zero
+  bad.push_back(r), bad.back()[2] = r[1];       // two equal columns
+  bad.push_back(r), bad.back()[3] = glm::dvec4(0.0);
+  bad.push_back(r), bad.back()[1] *= 1e-300;    // tiny but independent: kept
+  bad.push_back(r), bad.back()[0] = glm::dvec4(std::nan(""), 0, 0, 0);
+  bad.push_back(r), bad.back()[3] = glm::dvec4(HUGE_VAL, 1, 0, 0);
+  for (size_t i = 0; i < bad.size(); ++i) {
+    const glm::dmat4 p = reorthonormalize(bad[i]);
+    for (int c = 0; c < 4; ++c)
+      for (int k = 0; k < 4; ++k) ASSERT_TRUE(std::isfinite(p[c][k])) << "case " << i;
+    EXPECT_LT(orthonormality_error(p), 1e-14) << "case " << i;
+    EXPECT_NEAR(glm::determinant(p), 1.0, 1e-14) << "case " << i;
+  }
+  EXPECT_LT(max_abs_diff(reorthonormalize(bad[3]), r), 1e-12);  // the tiny column's direction
+  EXPECT_LT(glm::length(reorthonormalize(bad[1])[0] - r[0]), 1e-12);  // earlier columns kept
+}
+
 TEST(cross4, orthogonal_to_its_inputs_with_positive_orientation) {
   std::mt19937_64 rng(11);
   for (int i = 0; i < 10000; ++i) {

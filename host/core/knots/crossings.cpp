@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -51,29 +52,59 @@ std::string fmt_point(glm::dvec2 p) {
 
 // [SECTION] Candidate pairs (uniform grid)
 
-// Pairs (i < j) of segments whose 2D bounding boxes (grown by tol) share a grid cell.
-std::vector<std::pair<uint32_t, uint32_t>> candidate_pairs(const std::vector<Seg>& segs, double tol) {
+// The most candidate pairs (and grid entries) one view may cost, for n segments: a
+// generic shadow has O(n) of them; only a degenerate one (a curve seen edge-on, collapsed
+// to a line or a point) approaches n^2 / 2, which at the 200k points a frame allows would
+// be tens of GB. Past the budget the view is refused before anything is allocated.
+size_t pair_budget(size_t n) { return 32 * n + 1000000; }
+
+// Pairs (i < j) of segments whose 2D bounding boxes (grown by tol) share a grid cell, or
+// nullopt when they would be more than pair_budget (*count says how many).
+std::optional<std::vector<std::pair<uint32_t, uint32_t>>> candidate_pairs(const std::vector<Seg>& segs, double tol,
+                                                                          size_t* count) {
   glm::dvec2 lo(1e300), hi(-1e300);
   for (const Seg& s : segs) {
     lo = glm::min(lo, glm::min(xy(s.a), xy(s.b)));
     hi = glm::max(hi, glm::max(xy(s.a), xy(s.b)));
   }
   const size_t n = segs.size();
+  const size_t budget = pair_budget(n);
   const int g = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(n))), 1, 1024);
   const glm::dvec2 size = glm::max(hi - lo, glm::dvec2(1e-300));
   auto cell = [&](double v, double l, double sz) {
     return std::clamp(static_cast<int>((v - l) / sz * g), 0, g - 1);
   };
-  std::vector<std::vector<uint32_t>> cells(static_cast<size_t>(g) * g);
-  for (uint32_t i = 0; i < n; ++i) {
+  auto span = [&](uint32_t i, int* x0, int* x1, int* y0, int* y1) {
     const glm::dvec2 a = glm::min(xy(segs[i].a), xy(segs[i].b)) - tol;
     const glm::dvec2 b = glm::max(xy(segs[i].a), xy(segs[i].b)) + tol;
-    const int x0 = cell(a.x, lo.x, size.x), x1 = cell(b.x, lo.x, size.x);
-    const int y0 = cell(a.y, lo.y, size.y), y1 = cell(b.y, lo.y, size.y);
+    *x0 = cell(a.x, lo.x, size.x), *x1 = cell(b.x, lo.x, size.x);
+    *y0 = cell(a.y, lo.y, size.y), *y1 = cell(b.y, lo.y, size.y);
+  };
+  // Count first: the grid entries, then the pairs, each within the budget.
+  size_t entries = 0;
+  std::vector<uint32_t> per_cell(static_cast<size_t>(g) * g, 0);
+  for (uint32_t i = 0; i < n; ++i) {
+    int x0, x1, y0, y1;
+    span(i, &x0, &x1, &y0, &y1);
+    entries += size_t(x1 - x0 + 1) * size_t(y1 - y0 + 1);
+    if (entries > budget) return *count = entries, std::nullopt;
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) ++per_cell[static_cast<size_t>(y) * g + x];
+  }
+  size_t pairs = 0;
+  for (uint32_t c : per_cell) pairs += size_t(c) * (c ? c - 1 : 0) / 2;
+  *count = pairs;
+  if (pairs > budget) return std::nullopt;
+  std::vector<std::vector<uint32_t>> cells(per_cell.size());
+  for (size_t k = 0; k < cells.size(); ++k) cells[k].reserve(per_cell[k]);
+  for (uint32_t i = 0; i < n; ++i) {
+    int x0, x1, y0, y1;
+    span(i, &x0, &x1, &y0, &y1);
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) cells[static_cast<size_t>(y) * g + x].push_back(i);
   }
   std::vector<uint64_t> keys;
+  keys.reserve(pairs);
   for (const auto& c : cells)
     for (size_t p = 0; p < c.size(); ++p)
       for (size_t q = p + 1; q < c.size(); ++q)
@@ -110,7 +141,15 @@ Attempt attempt_view(const std::vector<Seg>& segs, const std::vector<Comp>& comp
                       std::to_string(s.comp) + " (its shadow is a point) near " + fmt_point(xy(s.a));
       return at;
     }
-  for (const auto& [i, j] : candidate_pairs(segs, vtol)) {
+  size_t count = 0;
+  const auto candidates = candidate_pairs(segs, vtol, &count);
+  if (!candidates) {
+    at.degenerate = "the shadow is too concentrated to analyse (" + std::to_string(count) +
+                    " candidate segment pairs or grid entries, more than " + std::to_string(pair_budget(segs.size())) +
+                    " for " + std::to_string(segs.size()) + " segments; is the curve seen edge-on?)";
+    return at;  // a nudged view may spread the shadow out: the next attempt counts again
+  }
+  for (const auto& [i, j] : *candidates) {
     const Seg& p = segs[i];
     const Seg& q = segs[j];
     const glm::dvec2 r = xy(p.b) - xy(p.a), s = xy(q.b) - xy(q.a);
@@ -310,6 +349,9 @@ std::optional<KnotDiagram> analyse(const std::vector<const Curve*>& curves, cons
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || !std::isfinite(p.w))
         return fail("crossing analysis: curve " + std::to_string(c) + " has a non-finite point");
   }
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(view.rotation[c][r])) return fail("crossing analysis: the view rotation is not finite");
   bool all_closed = true;
   for (const Curve* c : curves) all_closed = all_closed && c->closed;
 
@@ -354,6 +396,8 @@ std::optional<KnotDiagram> analyse(const std::vector<const Curve*>& curves, cons
         s += glm::length(b - a);
       }
     }
+    if (!std::isfinite(lo.x + lo.y + lo.z + hi.x + hi.y + hi.z))
+      return fail("crossing analysis: the shadow is not finite (points too far out for this view)");
     const double L = std::max(glm::length(hi - lo), 1e-300);
     Attempt at = attempt_view(segs, comps, L);
     if (at.degenerate.empty()) {

@@ -83,6 +83,19 @@ TEST(analyse, trefoil_has_3_crossings_and_writhe_3_by_handedness) {
   EXPECT_EQ(jones(d.writhe > 0 ? d : m), ref_jones("3_1"));
 }
 
+TEST(analyse, a_non_finite_view_is_refused_with_a_sentence_before_any_work) {
+  const Curve t = torus_2q(3);
+  View4 v;
+  v.rotation[0][0] = std::nan("");
+  std::string err;
+  EXPECT_FALSE(analyse({&t}, v, &err));
+  EXPECT_NE(err.find("view rotation is not finite"), std::string::npos) << err;
+  v.rotation = glm::dmat4(1.0);
+  v.rotation[1][1] = 1e308, v.rotation[1][0] = 1e308;  // finite, but the shadow overflows
+  EXPECT_FALSE(analyse({&t}, v, &err));
+  EXPECT_NE(err.find("shadow is not finite"), std::string::npos) << err;
+}
+
 TEST(analyse, cinquefoil_has_5_crossings) {
   const KnotDiagram d = must_analyse(torus_2q(5));
   EXPECT_EQ(d.crossings.size(), 5u);
