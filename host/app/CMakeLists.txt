@@ -6,6 +6,7 @@ add_library(sb_app STATIC
   scene_info.cpp
   scene_model.cpp
   shadow_query_service.cpp
+  stop_signals.cpp
   view_centre_service.cpp
   workshop_files.cpp
 )

@@ -10,6 +10,7 @@
 #include "crossing_passes.h"
 #include "scene_info.h"
 #include "shadow_query_service.h"  // [shadow query]
+#include "stop_signals.h"
 
 #include <shadowbench/mode_stats.h>  // [mode stats]
 
@@ -26,6 +27,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -44,12 +46,6 @@
 
 namespace sb::app {
 namespace fs = std::filesystem;
-
-namespace {
-// Ctrl-C or a kill ends a run the same way as closing the window: zero force first.
-std::atomic<bool> g_stop_requested{false};
-extern "C" void on_stop_signal(int) { g_stop_requested.store(true); }
-}  // namespace
 
 std::string assets_dir() {
   if (const char* env = std::getenv("SHADOWBENCH_ASSETS")) return env;
@@ -361,7 +357,13 @@ bool Application::load_workshop() {
   }
   // An item that fails (bad parameter, a plugin that throws) is left out with the reason;
   // the rest of the scene still loads.
-  scene_.add_items(*plugins_, scene.items, [&](size_t, const std::string& why) { message(SB_LOG_ERROR, why + "; item left out"); });
+  if (!scene_.add_items(*plugins_, scene.items,
+                        [&](size_t, const std::string& why) { message(SB_LOG_ERROR, why + "; item left out"); },
+                        stop_requested)) {
+    message(SB_LOG_WARN, "stopped while loading " + std::to_string(scene_.items().size()) + " of " +
+                             std::to_string(scene.items.size()) + " items");
+    return false;
+  }
   if (scene_.items().empty()) message(SB_LOG_WARN, "the scene is empty: add objects with --object ID or a --scene file");
   scene_radius4_ = 0;
   for (const SceneItem& it : scene_.items()) {
@@ -594,8 +596,11 @@ int Application::run() {
     std::printf("shadowbench %s (plugin ABI %d.%d)\n", SB_VERSION_STRING, SB_ABI_MAJOR, SB_ABI_MINOR);
     return 0;
   }
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
+  // Ctrl-C or a kill ends a run the same way as closing the window: zero force first.
+  // Until a device opens there is no force to zero, so a stop that the loading loops
+  // cannot reach in time (one long plugin call) ends the process at once.
+  install_stop_signals();
+  std::optional<ExitSafeSection> setup(std::in_place, "loading plugins");
   scan_plugins();
   log_.drain([](const loader::LogLine&) {});
   if (options_.list_plugins) return list_plugins();
@@ -617,8 +622,12 @@ int Application::run() {
     if (!options_.ticks && !options_.frames) options_.frames = 180;  // 3 s of servo time
     options_.show_ui = true;
   }
-  if (!load_workshop()) return 1;
+  {
+    ExitSafeSection loading("loading the scene");
+    if (!load_workshop()) return stop_requested() ? stopped_status() : 1;
+  }
   if (options_.info || !options_.export_format.empty()) {
+    ExitSafeSection analysing("analysing the scene");
     check_failed_plugins();
     glm::dmat4 best;
     if (options_.best_view && best_view_target(&best)) scene_.set_rotation(best);
@@ -642,6 +651,8 @@ int Application::run() {
     if (!options_.screenshot.empty()) return 1;  // the picture was asked for and cannot be made
   }
   open_audio();
+  setup.reset();  // from here on a device may be open: only the ordered shutdown may end the run
+  if (stop_requested()) return stopped_status();
 
   haptics::ServoConfig sc;
   sc.rate_hz = options_.servo_rate_hz;
@@ -692,7 +703,7 @@ int Application::run_scripted() {
   const auto wall_start = std::chrono::steady_clock::now();
   uint64_t ticks_done = 0, frames_done = 0;
   // Frames are spread evenly over the ticks; the last frame comes after the last tick.
-  while ((ticks_done < ticks_total || frames_done < frames_total) && !g_stop_requested.load()) {
+  while ((ticks_done < ticks_total || frames_done < frames_total) && !stop_requested()) {
     uint64_t n = std::min(ticks_per_frame, ticks_total - ticks_done);
     if (frames_total > 0 && ticks_total > 0) {
       const uint64_t due = (frames_done + 1) * ticks_total / frames_total;
@@ -780,7 +791,7 @@ int Application::run_interactive() {
   double wheel = 0;
   uint64_t frames = 0;
   bool had_focus = true;
-  while (!window_->should_close() && !g_stop_requested.load()) {
+  while (!window_->should_close() && !stop_requested()) {
     window_->poll_events();
     // Focus loss zeroes the force (DESIGN: safety); on return it ramps in again.
     const bool focus = glfwGetWindowAttrib(window_->handle(), GLFW_FOCUSED) != 0;

@@ -51,17 +51,13 @@ bool SceneModel::add_item(loader::PluginHost& host, const SceneItemSpec& spec, s
 bool SceneModel::add_items(loader::PluginHost& host, const std::vector<SceneItemSpec>& specs,
                            const std::function<void(size_t, const std::string&)>& on_error,
                            const std::function<bool()>& stop) {
-  bool finished = true;
   for (size_t i = 0; i < specs.size(); ++i) {
-    if (stop && stop()) {
-      finished = false;
-      break;
-    }
+    if (stop && stop()) return false;  // the app is quitting: no frame for a half-built scene
     std::string error;
     if (!build_item(host, specs[i], &error) && on_error) on_error(i, error);
   }
   publish();
-  return finished;
+  return true;
 }
 
 bool SceneModel::build_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error) {

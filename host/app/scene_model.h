@@ -37,7 +37,7 @@ class SceneModel {
   // analyses every item (sheet crossings are pairwise), so one publish per item made
   // loading N items cost O(N^2) analyses. An item that fails is left out, reported through
   // on_error(index in specs, message). Between items, stop() (when given) may end the
-  // load early: then the items added so far are published and the result is false.
+  // load early: the result is then false and nothing is published (the app is quitting).
   bool add_items(loader::PluginHost& host, const std::vector<SceneItemSpec>& specs,
                  const std::function<void(size_t, const std::string&)>& on_error,
                  const std::function<bool()>& stop = {});

@@ -59,13 +59,12 @@ TEST(scene_model, a_failing_item_is_left_out_with_its_index_and_the_rest_load) {
   EXPECT_EQ(h.scene.publish_count(), 1u);
 }
 
-TEST(scene_model, a_stop_request_ends_the_load_between_items_and_publishes_what_was_built) {
+TEST(scene_model, a_stop_request_ends_the_load_between_items_without_publishing) {
   Harness h;
   size_t asked = 0;
   EXPECT_FALSE(h.scene.add_items(h.host, small_tori(20), {}, [&] { return ++asked > 5; }));
   EXPECT_EQ(h.scene.items().size(), 5u);  // asked before each item: the sixth question stopped it
-  EXPECT_EQ(h.scene.publish_count(), 1u);
-  EXPECT_EQ(h.frames.latest()->items().size(), 5u);
+  EXPECT_EQ(h.scene.publish_count(), 0u);  // quitting: no frame analysed for nothing
 }
 
 }  // namespace

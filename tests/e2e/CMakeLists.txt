@@ -22,3 +22,13 @@ if(SB_PYTHON3)
 else()
   message(STATUS "python3 not found: e2e.wav_output_reads_with_python_wave is not registered")
 endif()
+
+# SIGTERM during a load: the process ends at once with 143 (no sleeps: it waits for the
+# host's first output line, then signals).
+add_executable(test_e2e_stop_signals stop_signal_test.cpp)
+target_link_libraries(test_e2e_stop_signals PRIVATE GTest::gtest_main sb_warnings)
+add_dependencies(test_e2e_stop_signals shadowbench flat_torus)
+target_compile_definitions(test_e2e_stop_signals PRIVATE
+  SB_BIN="$<TARGET_FILE:shadowbench>"
+  SB_FIXTURE_DIR="${CMAKE_BINARY_DIR}/fixtures/abi")
+gtest_discover_tests(test_e2e_stop_signals TEST_PREFIX "e2e." PROPERTIES LABELS e2e)
