@@ -45,6 +45,24 @@ void adopt(SceneItem& item, core::Geometry&& g) {
 }  // namespace
 
 bool SceneModel::add_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error) {
+  if (!build_item(host, spec, error)) return false;
+  publish();
+  return true;
+}
+
+bool SceneModel::add_items(loader::PluginHost& host, const std::vector<SceneItemSpec>& specs,
+                           const std::function<void(size_t, const std::string&)>& on_error,
+                           const std::function<bool()>& stop) {
+  for (size_t i = 0; i < specs.size(); ++i) {
+    if (stop && stop()) return false;  // the app is quitting: no frame for a half-built scene
+    std::string error;
+    if (!build_item(host, specs[i], &error) && on_error) on_error(i, error);
+  }
+  publish();
+  return true;
+}
+
+bool SceneModel::build_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error) {
   // An item from a scene file is named by its file and line (of the parameter at fault).
   auto at = [&](size_t param) {
     const std::string& s = param < spec.param_sources.size() ? spec.param_sources[param] : spec.source;
@@ -64,7 +82,6 @@ bool SceneModel::add_item(loader::PluginHost& host, const SceneItemSpec& spec, s
   if (!loader::build_geometry(*item.object, &g, error)) return *error = at(SIZE_MAX) + *error, false;
   adopt(item, std::move(g));
   items_.push_back(std::move(item));
-  publish();
   return true;
 }
 

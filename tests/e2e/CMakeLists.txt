@@ -23,3 +23,23 @@ target_compile_definitions(test_e2e_fail_safe PRIVATE
   SB_FIXTURE_MODES_DIR="${CMAKE_BINARY_DIR}/fixtures/modes"
   SB_FIXTURE_SONIFIERS_DIR="${CMAKE_BINARY_DIR}/fixtures/sonifiers")
 gtest_discover_tests(test_e2e_fail_safe PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 60)
+
+# The WAV a run writes, read by Python's wave module (a strict reader: plain PCM only).
+find_program(SB_PYTHON3 python3)
+if(SB_PYTHON3)
+  add_test(NAME e2e.wav_output_reads_with_python_wave
+           COMMAND ${SB_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/wav_python_check.py $<TARGET_FILE:shadowbench>)
+  set_tests_properties(e2e.wav_output_reads_with_python_wave PROPERTIES LABELS e2e RUN_SERIAL TRUE TIMEOUT 120)
+else()
+  message(STATUS "python3 not found: e2e.wav_output_reads_with_python_wave is not registered")
+endif()
+
+# SIGTERM during a load: the process ends at once with 143 (no sleeps: it waits for the
+# host's first output line, then signals).
+add_executable(test_e2e_stop_signals stop_signal_test.cpp)
+target_link_libraries(test_e2e_stop_signals PRIVATE GTest::gtest_main sb_warnings)
+add_dependencies(test_e2e_stop_signals shadowbench flat_torus)
+target_compile_definitions(test_e2e_stop_signals PRIVATE
+  SB_BIN="$<TARGET_FILE:shadowbench>"
+  SB_FIXTURE_DIR="${CMAKE_BINARY_DIR}/fixtures/abi")
+gtest_discover_tests(test_e2e_stop_signals TEST_PREFIX "e2e." PROPERTIES LABELS e2e)
