@@ -90,11 +90,11 @@ TEST(stop_signals, sigterm_during_a_long_load_of_many_items_ends_the_process_at_
 
 TEST(stop_signals, sigterm_inside_one_long_object_build_ends_the_process_at_once) {
   // One build call cannot be interrupted: if the signal lands inside it, the watchdog ends
-  // the process (no device is open) while the plugin still computes its 8M vertices; if it
+  // the process (no device is open) while the plugin still computes its 1M vertices; if it
   // lands before, the load stops before the item. Either way: status 143, not a finished
   // run (before, the build ran to its end and the run then stopped with status 0). The
   // watchdog itself is tested in tests/app/stop_signals_test.cpp.
-  const Stopped r = stop_while_loading({"--object", "flat_torus:resolution_u=4096,resolution_v=2048"});
+  const Stopped r = stop_while_loading({"--object", "flat_torus:resolution_u=1024,resolution_v=1024"});
   ASSERT_GE(r.after_kill_s, 0) << r.output;
   EXPECT_EQ(r.status, 128 + SIGTERM) << r.output;
   EXPECT_LT(r.after_kill_s, 5.0) << r.output;

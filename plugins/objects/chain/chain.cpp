@@ -29,8 +29,8 @@ class Chain final : public sb::IObject {
   explicit Chain(sb::IHost* host)
       : host_(host),
         params_({sb::param_int("links", "Number of parts (spheres and ribbons)", 1, 31, 5, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_sphere", "Sphere longitude steps", 4, 2048, 24, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_ribbon", "Ribbon steps around", 8, 8192, 48, SB_PARAM_REBUILD)}) {}
+                 sb::param_int("resolution_sphere", "Sphere longitude steps", 4, 256, 24, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_ribbon", "Ribbon steps around", 8, 2048, 48, SB_PARAM_REBUILD)}) {}
 
   void destroy() noexcept override { delete this; }
   void* query_interface(const char*) noexcept override { return nullptr; }

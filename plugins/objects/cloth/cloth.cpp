@@ -17,8 +17,8 @@ class Cloth final : public sb::IObject {
  public:
   explicit Cloth(sb::IHost* host)
       : host_(host),
-        params_({sb::param_int("resolution_u", "Steps in x", 1, 4096, 20, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_v", "Steps in y", 1, 4096, 20, SB_PARAM_REBUILD),
+        params_({sb::param_int("resolution_u", "Steps in x", 1, 1023, 20, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_v", "Steps in y", 1, 1023, 20, SB_PARAM_REBUILD),
                  sb::param_double("size_u", "Size in x", 0.001, 100, 2, "su", SB_PARAM_REBUILD),
                  sb::param_double("size_v", "Size in y", 0.001, 100, 2, "su", SB_PARAM_REBUILD)}) {}
 

@@ -32,8 +32,8 @@ class Fermat final : public sb::IObject {
   explicit Fermat(sb::IHost* host)
       : host_(host),
         params_({sb::param_int("n", "Degree n", 2, 8, 3, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_u", "Steps in x per patch (even)", 2, 1024, 16, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_v", "Steps in y per patch", 1, 1024, 8, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_u", "Steps in x per patch (even)", 2, 126, 16, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_v", "Steps in y per patch", 1, 126, 8, SB_PARAM_REBUILD),
                  sb::param_double("extent", "Cut-off |x| <= a", 0.05, 4, 1, "", SB_PARAM_REBUILD),
                  sb::param_double("scale", "Scale", 0.01, 100, 1, "su", SB_PARAM_REBUILD)}) {}
 

@@ -15,8 +15,8 @@ class FlatTorus final : public sb::IObject {
  public:
   explicit FlatTorus(sb::IHost* host)
       : host_(host),
-        params_({sb::param_int("resolution_u", "Resolution in u", 3, 4096, 30, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_v", "Resolution in v", 3, 4096, 30, SB_PARAM_REBUILD),
+        params_({sb::param_int("resolution_u", "Resolution in u", 3, 1024, 30, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_v", "Resolution in v", 3, 1024, 30, SB_PARAM_REBUILD),
                  sb::param_double("radius_u", "Radius of the (x,y) circle", 0.01, 100, 1, "su", SB_PARAM_REBUILD),
                  sb::param_double("radius_v", "Radius of the (z,w) circle", 0.01, 100, 1, "su", SB_PARAM_REBUILD)}) {}
 

@@ -24,8 +24,8 @@ class KleinBottle final : public sb::IObject {
  public:
   explicit KleinBottle(sb::IHost* host)
       : host_(host),
-        params_({sb::param_int("resolution_u", "Steps around the core circle", 3, 4096, 40, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_v", "Steps around the tube", 3, 4096, 20, SB_PARAM_REBUILD),
+        params_({sb::param_int("resolution_u", "Steps around the core circle", 3, 1024, 40, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_v", "Steps around the tube", 3, 1024, 20, SB_PARAM_REBUILD),
                  sb::param_double("radius", "Core circle radius R", 0.01, 100, 1.5, "su", SB_PARAM_REBUILD),
                  sb::param_double("tube_radius", "Tube radius r (< R)", 0.01, 100, 0.6, "su", SB_PARAM_REBUILD)}) {}
 

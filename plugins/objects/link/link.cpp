@@ -16,7 +16,7 @@ class Link final : public sb::IObject {
   explicit Link(sb::IHost* host)
       : host_(host),
         params_({sb::param_string("name", "Link (hopf, whitehead, borromean, unlink)", "borromean", SB_PARAM_REBUILD),
-                 sb::param_int("points", "Points per component", 16, 1000000, 400, SB_PARAM_REBUILD)}) {}
+                 sb::param_int("points", "Points per component", 16, 300000, 400, SB_PARAM_REBUILD)}) {}
 
   void destroy() noexcept override { delete this; }
   void* query_interface(const char*) noexcept override { return nullptr; }

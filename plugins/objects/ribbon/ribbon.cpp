@@ -22,7 +22,7 @@ class Ribbon final : public sb::IObject {
   explicit Ribbon(sb::IHost* host)
       : host_(host),
         params_({sb::param_int("resolution_u", "Steps around", 3, 8192, 64, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_v", "Steps across", 1, 1024, 4, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_v", "Steps across", 1, 127, 4, SB_PARAM_REBUILD),
                  sb::param_double("radius", "Radius R", 0.01, 100, 1, "su", SB_PARAM_REBUILD),
                  sb::param_double("width", "Width 2h", 0.001, 100, 0.4, "su", SB_PARAM_REBUILD),
                  sb::param_int("twists", "Full turns of the width in (z, w)", -16, 16, 1, SB_PARAM_REBUILD)}) {}

@@ -31,8 +31,8 @@ class RomanSurface final : public sb::IObject {
  public:
   explicit RomanSurface(sb::IHost* host)
       : host_(host),
-        params_({sb::param_int("resolution_u", "Longitude steps (even)", 4, 4096, 40, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_v", "Steps from the pole to the equator", 2, 4096, 21, SB_PARAM_REBUILD),
+        params_({sb::param_int("resolution_u", "Longitude steps (even)", 4, 1024, 40, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_v", "Steps from the pole to the equator", 2, 512, 21, SB_PARAM_REBUILD),
                  sb::param_double("scale", "Scale", 0.01, 100, 2, "su", SB_PARAM_REBUILD)}) {}
 
   void destroy() noexcept override { delete this; }

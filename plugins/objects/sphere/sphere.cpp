@@ -18,8 +18,8 @@ class Sphere final : public sb::IObject {
  public:
   explicit Sphere(sb::IHost* host)
       : host_(host),
-        params_({sb::param_int("resolution_u", "Longitude steps", 3, 4096, 40, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_v", "Latitude steps", 2, 4096, 20, SB_PARAM_REBUILD),
+        params_({sb::param_int("resolution_u", "Longitude steps", 3, 1024, 40, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_v", "Latitude steps", 2, 1024, 20, SB_PARAM_REBUILD),
                  sb::param_double("radius", "Radius", 1e-3, 100, 1, "su", SB_PARAM_REBUILD),
                  sb::param_double("centre_x", "Centre x", -100, 100, 0, "su", SB_PARAM_REBUILD),
                  sb::param_double("centre_y", "Centre y", -100, 100, 0, "su", SB_PARAM_REBUILD),

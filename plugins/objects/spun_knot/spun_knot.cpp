@@ -168,8 +168,8 @@ class SpunKnot final : public sb::IObject {
         params_({sb::param_string("knot", "Knot (catalogue name)", "3_1", SB_PARAM_REBUILD),
                  sb::param_bool("mirror", "Mirror image", false, SB_PARAM_REBUILD),
                  sb::param_int("twist", "Twists k (Zeeman; 0 = Artin's spun knot)", -12, 12, 0, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_u", "Steps of the spin angle", 3, 2048, 24, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_v", "Steps along the arc", 8, 8192, 120, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_u", "Steps of the spin angle", 3, 512, 24, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_v", "Steps along the arc", 8, 2048, 120, SB_PARAM_REBUILD),
                  sb::param_double("scale", "Scale", 0.01, 100, 0.5, "su", SB_PARAM_REBUILD)}) {}
 
   void destroy() noexcept override { delete this; }

@@ -25,8 +25,8 @@ class Veronese final : public sb::IObject {
  public:
   explicit Veronese(sb::IHost* host)
       : host_(host),
-        params_({sb::param_int("resolution_u", "Longitude steps (even)", 4, 4096, 40, SB_PARAM_REBUILD),
-                 sb::param_int("resolution_v", "Steps from the pole to the equator", 2, 4096, 21, SB_PARAM_REBUILD),
+        params_({sb::param_int("resolution_u", "Longitude steps (even)", 4, 1024, 40, SB_PARAM_REBUILD),
+                 sb::param_int("resolution_v", "Steps from the pole to the equator", 2, 512, 21, SB_PARAM_REBUILD),
                  sb::param_double("mix", "Angle between V4 and V5 in the 4th axis", -89, 89, 10, "deg",
                                   SB_PARAM_REBUILD),
                  sb::param_double("scale", "Scale", 0.01, 100, 1.5, "su", SB_PARAM_REBUILD)}) {}
