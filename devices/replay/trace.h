@@ -95,15 +95,9 @@ inline bool parse_trace_text(std::string_view text, const std::string& name, Tra
   Trace t;
   bool header = false;
   size_t pos = 0;
-  while (pos < text.size()) {
-    ++line_no;
-    size_t end = text.find('\n', pos);
-    if (end == std::string_view::npos) end = text.size();
-    std::string line(text.substr(pos, end - pos));
-    pos = end + 1;
-    if (line.size() > MAX_LINE) return fail(line_no, "line too long");
-    // strtod stops at a NUL: a line with one is not text.
-    if (line.find('\0') != std::string::npos) return fail(line_no, "not a text file (a NUL byte)");
+  std::string line, why;
+  while (files::next_text_line(text, &pos, &line_no, MAX_LINE, &line, &why) || !why.empty()) {
+    if (!why.empty()) return fail(line_no, why);
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line_no == 1) {
       if (line != TRACE_MAGIC) return fail(1, std::string("not a device trace (expected \"") + TRACE_MAGIC + "\")");

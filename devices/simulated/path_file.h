@@ -35,15 +35,9 @@ inline bool parse_path_text(std::string_view text, const std::string& name, std:
     return false;
   };
   size_t pos = 0;
-  while (pos < text.size()) {
-    ++line_no;
-    size_t end = text.find('\n', pos);
-    if (end == std::string_view::npos) end = text.size();
-    std::string line(text.substr(pos, end - pos));
-    pos = end + 1;
-    if (line.size() > MAX_LINE) return fail("line longer than " + std::to_string(MAX_LINE) + " characters");
-    // strtod stops at a NUL: a line with one is not text.
-    if (line.find('\0') != std::string::npos) return fail("not a text file (a NUL byte)");
+  std::string line, why;
+  while (files::next_text_line(text, &pos, &line_no, MAX_LINE, &line, &why) || !why.empty()) {
+    if (!why.empty()) return fail(why);
     const char* s = line.c_str();
     while (*s == ' ' || *s == '\t') ++s;
     if (*s == '#' || *s == '\r' || *s == '\0') continue;

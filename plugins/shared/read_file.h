@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <string_view>
 #include <utility>
 
 namespace sb::files {
@@ -87,6 +88,24 @@ inline bool read_text_file(const std::string& path, uint64_t max_bytes, const ch
   out.resize(done);
   *text = std::move(out);
   return true;
+}
+
+// The line-based readers' splitter (device traces, path files): the next line of text
+// from *pos into *line, without its '\n', counting *line_no from 1. false at the end, or
+// with *why set for a line longer than max_line or one holding a NUL byte (strtod would
+// stop there: such a file is not text).
+inline bool next_text_line(std::string_view text, size_t* pos, int* line_no, size_t max_line, std::string* line,
+                           std::string* why) {
+  why->clear();
+  if (*pos >= text.size()) return false;
+  ++*line_no;
+  size_t end = text.find('\n', *pos);
+  if (end == std::string_view::npos) end = text.size();
+  line->assign(text.substr(*pos, end - *pos));
+  *pos = end + 1;
+  if (line->size() > max_line) *why = "line longer than " + std::to_string(max_line) + " characters";
+  else if (line->find('\0') != std::string::npos) *why = "not a text file (a NUL byte)";
+  return why->empty();
 }
 
 }  // namespace sb::files

@@ -163,7 +163,7 @@ TEST(Replay, BadTracesNameFileLineAndReason) {
       {hdr + "0,0,inf,0,0,0,0,0,1,-1,0,0,0\n", ":4: column 3: expected a finite number"},
       {hdr + "0,0,0,0,0,nan,0,0,1,-1,0,0,0\n", ":4: column 6: expected a finite number"},
       {hdr + "0,0,0,0,0,0,0," + std::string(310, '9') + ",1,-1,0,0,0\n", ":4: column 8: expected an unsigned integer"},
-      {hdr + "0,0,0,0,0,0,0,0,1,-1,0,0,0\n" + std::string(3000, '0') + "\n", ":5: line too long"},
+      {hdr + "0,0,0,0,0,0,0,0,1,-1,0,0,0\n" + std::string(3000, '0') + "\n", ":5: line longer than 2047 characters"},
   };
   int i = 0;
   for (const Case& c : cases) {
