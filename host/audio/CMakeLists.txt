@@ -5,4 +5,4 @@ add_library(sb_audio STATIC
 )
 target_include_directories(sb_audio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 # FindOpenAL (CMake >= 3.25) provides OpenAL::OpenAL; OpenAL is private to the host.
-target_link_libraries(sb_audio PUBLIC sb_plugin_api PRIVATE sb_core OpenAL::OpenAL sb_warnings)
+target_link_libraries(sb_audio PUBLIC sb_plugin_api PRIVATE sb_core sb_read_file OpenAL::OpenAL sb_warnings)

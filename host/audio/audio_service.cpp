@@ -422,7 +422,7 @@ int32_t AudioService::load_sound(const char* path, uint32_t* out_id) noexcept {
     WavData wav;
     std::string why;
     // Parsed even when silent, so a bad file is reported the same way with audio off.
-    if (!read_wav(p.string(), &wav, &why)) return report(SB_ERR_IO, why);
+    if (!read_wav(p.string(), &wav, &why, SOUND_MAX_BYTES)) return report(SB_ERR_IO, why);
     if (wav.frames() == 0) return report(SB_ERR_IO, p.string() + ": no samples");
     if (wav.frames() > UINT32_MAX) return report(SB_ERR_IO, p.string() + ": too long");
     std::vector<float> mono(wav.frames());

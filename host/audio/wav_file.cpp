@@ -1,5 +1,7 @@
 #include "wav_file.h"
 
+#include "read_file.h"
+
 #include <unistd.h>
 
 #include <cerrno>
@@ -101,17 +103,14 @@ bool parse_wav(const uint8_t* bytes, size_t size, const std::string& name, WavDa
   return fail(error, name, have_fmt ? "no 'data' chunk" : "no 'fmt ' chunk");
 }
 
-bool read_wav(const std::string& path, WavData* out, std::string* error) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return fail(error, path, std::string("cannot open: ") + std::strerror(errno));
-  std::vector<uint8_t> bytes;
-  uint8_t buf[1 << 16];
-  size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
-  const bool read_error = std::ferror(f) != 0;
-  std::fclose(f);
-  if (read_error) return fail(error, path, "read error");
-  return parse_wav(bytes.data(), bytes.size(), path, out, error);
+bool read_wav(const std::string& path, WavData* out, std::string* error, uint64_t max_bytes) {
+  std::string bytes;
+  std::string why;
+  if (!files::read_text_file(path, max_bytes, "a WAV file", &bytes, &why)) {
+    if (error) *error = why;
+    return false;
+  }
+  return parse_wav(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), path, out, error);
 }
 
 bool write_wav_mono16(const std::string& path, const float* samples, size_t count, uint32_t rate_hz,

@@ -24,9 +24,15 @@ struct WavData {
   float mono(size_t frame) const;
 };
 
-// [any] Reads path into *out. On failure returns false and sets *error to a sentence
-// naming the file and the reason ("x.wav: not a RIFF/WAVE file").
-bool read_wav(const std::string& path, WavData* out, std::string* error);
+// The largest WAV read [bytes]: RIFF's own limit (the host's recordings), and the limit
+// for a sound a plugin loads (a few seconds of effect: 64 MiB is minutes of stereo float).
+constexpr uint64_t WAV_MAX_BYTES = uint64_t(4) << 30;
+constexpr uint64_t SOUND_MAX_BYTES = uint64_t(64) << 20;
+
+// [any] Reads path into *out: a regular file of at most max_bytes (never blocks on a FIFO
+// or reads a device without bound). On failure returns false and sets *error to a
+// sentence naming the file and the reason ("x.wav: not a RIFF/WAVE file").
+bool read_wav(const std::string& path, WavData* out, std::string* error, uint64_t max_bytes = WAV_MAX_BYTES);
 
 // [any] Parses a WAV image held in memory; name is used in error messages only.
 bool parse_wav(const uint8_t* bytes, size_t size, const std::string& name, WavData* out,

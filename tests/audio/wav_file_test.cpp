@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 using sb::audio::parse_wav;
@@ -124,6 +125,33 @@ TEST(read_wav, missing_file_names_the_file_and_the_reason) {
   EXPECT_FALSE(read_wav("/nonexistent/dir/sound.wav", &w, &err));
   EXPECT_NE(err.find("/nonexistent/dir/sound.wav"), std::string::npos) << err;
   EXPECT_NE(err.find("No such file"), std::string::npos) << err;
+}
+
+// A sound a plugin asks to load may name anything: /dev/zero was read until memory ran
+// out, a FIFO would block the main thread for good.
+TEST(read_wav, only_regular_files_within_the_limit_are_read) {
+  WavData w;
+  std::string err;
+  EXPECT_FALSE(read_wav("/dev/zero", &w, &err, sb::audio::SOUND_MAX_BYTES));
+  EXPECT_NE(err.find("/dev/zero: is not a regular file"), std::string::npos) << err;
+  const std::string fifo = temp_path("fifo.wav");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_FALSE(read_wav(fifo, &w, &err));
+  EXPECT_NE(err.find("is not a regular file (a FIFO)"), std::string::npos) << err;
+  std::remove(fifo.c_str());
+  EXPECT_FALSE(read_wav(std::filesystem::temp_directory_path().string(), &w, &err));
+  EXPECT_NE(err.find("is a directory"), std::string::npos) << err;
+  // A real file one byte over the limit is refused, with the limit in the message.
+  const std::vector<uint8_t> img = wav_image(1, 1, 8000, 16, std::vector<uint8_t>(64, 0));
+  const std::string path = temp_path("big.wav");
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  ASSERT_TRUE(f);
+  std::fwrite(img.data(), 1, img.size(), f);
+  std::fclose(f);
+  EXPECT_FALSE(read_wav(path, &w, &err, img.size() - 1));
+  EXPECT_NE(err.find("over the limit"), std::string::npos) << err;
+  EXPECT_TRUE(read_wav(path, &w, &err, img.size())) << err;
+  std::remove(path.c_str());
 }
 
 TEST(parse_wav, rejects_what_it_cannot_read_with_a_reason) {
