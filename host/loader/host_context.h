@@ -46,6 +46,8 @@ class HostContext final : public sb::IHost {
   const std::string& plugin_id() const { return id_; }
   // The last error-level line this plugin logged, for the disabled-plugin message.
   const std::string& last_error() const { return last_error_; }
+  // [main] Forgets it, so that a call's failure is told with that call's own reason.
+  void clear_last_error() { last_error_.clear(); }
 
  private:
   std::string id_;

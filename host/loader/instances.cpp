@@ -187,9 +187,14 @@ bool build_geometry(ObjectInstance& object, core::Geometry* out, std::string* er
   }
   core::Geometry geometry;
   GeometrySink sink(&geometry);
+  object.context().clear_last_error();
   int32_t status = obj->build(&sink);
   if (!object.check("build", status)) {
-    *error = object.path() + ": build failed" + (sink.error().empty() ? "" : ": " + sink.error()) +
+    // The reason: what the sink refused, else what the plugin logged as an error (e.g. the
+    // file, line and reason of a bad OOGL file), so --info and --export say it too.
+    const std::string& logged = object.context().last_error();
+    const std::string why = !sink.error().empty() ? sink.error() : logged;
+    *error = object.path() + ": build failed" + (why.empty() ? "" : ": " + why) +
              (object.disabled() ? " (" + object.disabled_reason() + ")" : "");
     return false;
   }

@@ -260,6 +260,18 @@ TEST_F(ScriptedRun, info_and_export_with_a_refused_item_fail_with_its_error_only
   EXPECT_FALSE(fs::exists(path("x.obj")));
 }
 
+// --info said only "oogl_file.so: build failed": the plugin's own reason (the file, line
+// and what is wrong) was logged apart, not in the error the user acts on.
+TEST_F(ScriptedRun, info_with_an_object_that_fails_to_build_gives_the_plugins_reason) {
+  {
+    std::ofstream f(path("bad.off"));
+    f << "OFF\n3 1 0\n0 0 0\n1 0 0\nnan 1 0\n3 0 1 2\n";
+  }
+  RunResult r = run_shadowbench("--object oogl_file:path=" + path("bad.off") + " --info");
+  EXPECT_NE(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("build failed: " + path("bad.off") + ":5:"), std::string::npos) << r.output;
+}
+
 // A profile could not name plugin folders: --profile with the user's own plugins started
 // an empty scene and exited 0.
 TEST_F(ScriptedRun, a_profile_names_its_plugin_folders_relative_to_itself) {
