@@ -833,10 +833,14 @@ int Application::run() {
   servo_ = std::make_unique<haptics::ServoLoop>(frames_, sc);
   view_centre_.attach(servo_.get());  // from now on every centre change reaches the ticks
 
-  // A device that cannot open (no window for the mouse, no PHANToM) is not fatal.
+  // A device that cannot open (no window for the mouse, no PHANToM) is not fatal in a
+  // session; a scripted run that names its device (or sonifier) has asked for something
+  // it cannot do, and a report of a run without it would mislead: it fails.
   std::optional<PluginChoice> device = options_.device ? options_.device : profile_.device;
   if (!device) device = PluginChoice{options_.scripted() ? "simulated" : "mouse", {}};
-  if (!select_device(*device) && !options_.device && options_.scripted() && device->id != "simulated") {
+  const bool device_ok = select_device(*device);
+  if (!device_ok && options_.device && options_.scripted()) return 1;
+  if (!device_ok && !options_.device && options_.scripted() && device->id != "simulated") {
     // The profile's device (often the mouse) cannot serve a scripted run: use the virtual hand.
     message(SB_LOG_INFO, "using the simulated device for this scripted run");
     select_device(PluginChoice{"simulated", {}});
@@ -845,7 +849,8 @@ int Application::run() {
   if (!mode) mode = PluginChoice{"inspect", {}};
   if (!select_mode(*mode) && options_.mode) return 1;
   if (!options_.no_sonifiers) {
-    for (const PluginChoice& s : options_.sonifiers.empty() ? profile_.sonifiers : options_.sonifiers) add_sonifier(s);
+    for (const PluginChoice& s : options_.sonifiers.empty() ? profile_.sonifiers : options_.sonifiers)
+      if (!add_sonifier(s) && !options_.sonifiers.empty() && options_.scripted()) return 1;
   }
 
   if (options_.best_view) start_best_view(0.0);

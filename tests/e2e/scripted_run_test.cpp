@@ -272,6 +272,18 @@ TEST_F(ScriptedRun, info_with_an_object_that_fails_to_build_gives_the_plugins_re
   EXPECT_NE(r.output.find("build failed: " + path("bad.off") + ":5:"), std::string::npos) << r.output;
 }
 
+// A scripted run whose named device or sonifier was refused went on without it and
+// exited 0, with a report of a run nobody asked for.
+TEST_F(ScriptedRun, a_scripted_run_whose_named_device_or_sonifier_is_refused_fails) {
+  RunResult r = run_shadowbench("--headless --object flat_torus --ticks 10 --device simulated:path=" +
+                                path("none.csv") + " --report " + path("r.json"));
+  EXPECT_NE(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find(path("none.csv")), std::string::npos) << r.output;
+  r = run_shadowbench("--headless --object flat_torus --ticks 10 --sonifier no_such_sonifier");
+  EXPECT_NE(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("no_such_sonifier"), std::string::npos) << r.output;
+}
+
 // A profile could not name plugin folders: --profile with the user's own plugins started
 // an empty scene and exited 0.
 TEST_F(ScriptedRun, a_profile_names_its_plugin_folders_relative_to_itself) {
