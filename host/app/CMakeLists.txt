@@ -1,10 +1,13 @@
 add_library(sb_app STATIC
   app.cpp
+  app_ui.cpp
+  commands.cpp
   cli.cpp
   crossing_passes.cpp
   report.cpp
   scene_info.cpp
   scene_model.cpp
+  session.cpp
   shadow_query_service.cpp
   stop_signals.cpp
   view_centre_service.cpp

@@ -31,6 +31,8 @@ namespace sb::app {
 class PointerService;
 class CrossingPasses;
 class AppUi;
+class Session;
+class Commands;
 
 class Application {
  public:
@@ -43,8 +45,6 @@ class Application {
   int run();
 
  private:
-  friend class AppUi;
-
   // [SECTION] set-up, each returning false with a message already printed
   bool load_profile();  // before scan_plugins: the profile may name plugin folders
   void scan_plugins();
@@ -52,10 +52,6 @@ class Application {
   bool load_workshop();
   bool open_window();
   void open_audio();
-  bool select_device(const PluginChoice& choice);
-  bool select_mode(const PluginChoice& choice);
-  bool add_sonifier(const PluginChoice& choice);
-  void remove_sonifier(const std::string& id);
 
   // [SECTION] running
   int run_scripted();
@@ -66,22 +62,8 @@ class Application {
   // there), with or without a window.
   void mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events);
   void sync_renderer();            // uploads geometry that changed
-  // The 4D depth w of the scene point nearest the probe's shadow position (0 when empty).
-  double probe_depth_w(const haptics::ProbeSnapshot& probe);
+  // The session's per-step checks (failed and disabled plugins), then the log's lines.
   void check_failed_plugins();
-  // [SECTION] force safety: plugins leave the loop before they are destroyed
-  // A disabled mode leaves the servo loop (zero force from the next tick), is deactivated
-  // and destroyed; a disabled sonifier is deactivated and destroyed.
-  void retire_disabled_plugins();
-  // Parks a mode the loop was given, then settles: it is deactivated and destroyed only
-  // once the servo loop can no longer call it (ServoLoop::set_mode's contract).
-  void retire_mode(std::unique_ptr<loader::ModeInstance> mode);
-  void settle_parked_modes();
-  // Closes the devices parked by a timed-out set_device once the loop has let go of them.
-  void settle_parked_devices();
-  void rearm_force();              // the user re-arms a latched safety fault
-  void report_safety_notices();    // once per device: nonsense heat values
-  void check_failed_device();
   void shutdown();
   bool write_outputs();
   bool save_workshop();            // --save-scene / --save-profile
@@ -108,23 +90,9 @@ class Application {
   std::unique_ptr<CrossingPasses> crossing_passes_;  // knot diagram, crossing marks, cutaway
   bool surfaces_uploaded_ = true;                    // the renderer draws the surfaces itself
   std::unique_ptr<AppUi> ui_;
-  std::unique_ptr<haptics::ServoLoop> servo_;
-  std::unique_ptr<loader::DeviceInstance> device_;
-  std::unique_ptr<sb::trace::TraceRecorder> recorder_;  // --record: sits between the loop and device_
-  bool write_recording();
-  std::unique_ptr<loader::ModeInstance> mode_;
-  // Modes handed to the loop whose hand-over has not finished: active and alive until it has.
-  std::vector<std::unique_ptr<loader::ModeInstance>> parked_modes_;
-  // Devices the loop may still use after a timed-out set_device: open, guarded, alive.
-  struct ParkedDevice {
-    std::unique_ptr<loader::DeviceInstance> device;
-    std::unique_ptr<sb::trace::TraceRecorder> recorder;  // its --record wrapper, if any
-    sb::IDevice* served = nullptr;                       // what the loop and the guard held
-  };
-  std::vector<ParkedDevice> parked_devices_;
-  sb::IDevice* served_ = nullptr;  // what the loop and the crash guard hold: recorder_ or device_
-  bool heat_reported_ = false;     // the current device's nonsense heat was reported
-  std::vector<std::unique_ptr<loader::SonifierInstance>> sonifiers_;
+  // Device, mode, sonifiers and the servo loop; destroyed before the window and audio.
+  std::unique_ptr<Session> session_;
+  std::unique_ptr<Commands> commands_;  // what the UI and the keys ask for, routed to their owner
   std::vector<uint32_t> render_handles_;       // per scene part, in scene order
   std::vector<uint64_t> uploaded_versions_;    // per item
   std::vector<double> frame_host_ms_;
@@ -144,10 +112,9 @@ class Application {
   void step_view_animation(double t_s);
   Report report_;
   double scene_radius4_ = 1.0;  // max |p| over the scene: w of any view lies in [-r, r]
-  render::RenderOptions render_options_;  // issue 4: profile "render", then scene's, then --render
+  render::RenderOptions render_options_;  // profile "render", then scene's, then --render
   bool shut_down_ = false;
   double last_frame_t_s_ = 0;
-  haptics::Calibration calibration_;  // in use for the current device
   bool recording_written_ = true;
   bool screenshot_requested_ = false;
 };

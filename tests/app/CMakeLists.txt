@@ -28,3 +28,9 @@ target_link_libraries(test_app_scene_model PRIVATE sb_app GTest::gtest_main sb_w
 target_compile_definitions(test_app_scene_model PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_scene_model flat_torus torus_knot)
 gtest_discover_tests(test_app_scene_model TEST_PREFIX "app." PROPERTIES LABELS unit)
+# The UI's command interface without a window: AppUi -> AppCommands -> session and scene.
+add_executable(test_app_commands commands_test.cpp)
+target_link_libraries(test_app_commands PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_commands PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_app_commands flat_torus inspect simulated)
+gtest_discover_tests(test_app_commands TEST_PREFIX "app." PROPERTIES LABELS unit)

@@ -1,0 +1,115 @@
+#include "app_ui.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include <shadowbench/sonifier_text.h>
+
+namespace sb::app {
+
+std::vector<render::PluginRow> AppUi::plugins() {
+  std::vector<render::PluginRow> rows;
+  for (const loader::PluginRecord& r : src_.registry.records())
+    rows.push_back({r.id.empty() ? std::filesystem::path(r.path).filename().string() : r.id, loader::kind_name(r.kind),
+                    r.path, r.version, r.loaded, r.reason});
+  return rows;
+}
+
+std::vector<render::SceneItemRow> AppUi::items() {
+  std::vector<render::SceneItemRow> rows;
+  auto& items = src_.scene.items();
+  for (size_t i = 0; i < items.size(); ++i) {
+    SceneItem& it = items[i];
+    rows.push_back({it.object->id(), it.object->get() ? it.object->get()->parameters() : nullptr, it.visible,
+                    i < src_.item_summaries.size() ? src_.item_summaries[i] : ""});
+  }
+  return rows;
+}
+
+render::Picker AppUi::modes() {
+  return {offered(SB_KIND_MODE), src_.session.mode() ? src_.session.mode()->id() : ""};
+}
+
+render::Picker AppUi::devices() {
+  return {offered(SB_KIND_DEVICE), src_.session.device() ? src_.session.device()->id() : ""};
+}
+
+std::vector<render::SonifierRow> AppUi::sonifiers() {
+  std::vector<render::SonifierRow> rows;
+  const auto& active = src_.session.sonifiers();
+  for (const std::string& id : offered(SB_KIND_SONIFIER)) {
+    bool on = std::any_of(active.begin(), active.end(), [&](auto& s) { return s->id() == id; });
+    rows.push_back({id, on});
+  }
+  return rows;
+}
+
+void AppUi::on_view_state_changed(const render::ViewUiState& s) {
+  view_ = s;
+  commands_.set_projection(s.perspective, s.eye_distance);
+}
+
+bool AppUi::calibration(Calibration* out) {
+  if (!src_.session.device()) return false;
+  const haptics::Calibration& c = src_.session.calibration();
+  out->su_per_m = c.su_per_m;
+  for (int i = 0; i < 3; ++i) {
+    out->centre_m[i] = c.centre_m[i];
+    out->flip[i] = c.sign[i] < 0;
+  }
+  for (int k = 0; k < 6; ++k)
+    if (kOrders[k][0] == c.axis[0] && kOrders[k][1] == c.axis[1]) out->axis_order = k;
+  return true;
+}
+
+void AppUi::on_calibration_changed(const Calibration& in) {
+  haptics::Calibration c;
+  c.su_per_m = in.su_per_m;
+  for (int i = 0; i < 3; ++i) {
+    c.centre_m[i] = in.centre_m[i];
+    c.axis[i] = kOrders[in.axis_order][i];
+    c.sign[i] = in.flip[i] ? -1.0 : 1.0;
+  }
+  commands_.set_calibration(c);
+}
+
+render::StatusInfo AppUi::status() {
+  render::StatusInfo st;
+  const haptics::ServoLoop* servo = src_.session.servo();
+  if (servo) {
+    st.servo_hz = servo->rate_hz();
+    st.tick_us = stats_cache_.median_us;
+  }
+  st.fps = fps_;
+  st.force_fault = servo && servo->fault_latched();
+  st.messages = src_.messages;
+  st.servo_scheduling = scheduling_cache_;
+  st.stalls = stalls_cache_;
+  st.log_lines_dropped = src_.log.dropped();
+  for (auto& s : src_.session.sonifiers()) {  // e.g. gauss_narrator's code so far
+    if (!s->get()) continue;
+    auto* text = static_cast<sb::ISonifierText*>(s->get()->query_interface(SB_INTERFACE_SONIFIER_TEXT));
+    if (text && text->text() && *text->text()) st.narration += (st.narration.empty() ? "" : "  ") + std::string(text->text());
+  }
+  return st;
+}
+
+void AppUi::refresh_stats() {
+  const haptics::ServoLoop* servo = src_.session.servo();
+  if (!servo) return;
+  stats_cache_ = servo->stats();
+  scheduling_cache_ = servo->servo_scheduling();
+  stalls_cache_ = servo->safety_counters().stalls;
+}
+
+std::vector<std::string> AppUi::offered(uint32_t kind) const {
+  std::vector<std::string> ids = src_.registry.ids_of_kind(kind);
+  const auto& allow = src_.profile.plugins;
+  if (allow.empty()) return ids;
+  std::vector<std::string> out;
+  for (const std::string& id : ids)
+    if (std::find(allow.begin(), allow.end(), id) != allow.end()) out.push_back(id);
+  return out;
+}
+
+}  // namespace sb::app

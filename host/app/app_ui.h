@@ -1,0 +1,74 @@
+// The UI's model: what the side panel and the status bar show, read from the parts that
+// own it, and every change the user makes sent as an AppCommands command. It edits no
+// state of its own accord beyond the panel's view settings (view_).
+// Thread: main.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <haptics/servo_loop.h>
+#include <loader/host_log.h>
+#include <loader/plugin_registry.h>
+#include <render/ui_panels.h>
+
+#include "commands.h"
+#include "scene_model.h"
+#include "session.h"
+#include "workshop_files.h"
+
+namespace sb::app {
+
+// What the panels read; each reference outlives the AppUi.
+struct UiSources {
+  const loader::PluginRegistry& registry;
+  const ProfileSpec& profile;         // the pickers offer its plugin list when it has one
+  const Session& session;
+  SceneModel& scene;                  // the items' parameter sets, which the panel's widgets edit
+  const std::vector<std::string>& item_summaries;  // one line per item
+  const std::vector<std::string>& messages;        // the last lines given to the user
+  const loader::HostLog& log;
+};
+
+class AppUi final : public render::UiModel {
+ public:
+  AppUi(AppCommands& commands, UiSources sources) : commands_(commands), src_(sources) {}
+
+  std::vector<render::PluginRow> plugins() override;
+  std::vector<render::SceneItemRow> items() override;
+  void on_param_changed(size_t item, uint32_t param_index) override { commands_.param_changed(item, param_index); }
+  void on_item_visible(size_t item, bool visible) override { commands_.set_item_visible(item, visible); }
+  render::Picker modes() override;
+  void on_mode_selected(const std::string& id) override { commands_.select_mode(id); }
+  render::Picker devices() override;
+  void on_device_selected(const std::string& id) override { commands_.select_device(id); }
+  std::vector<render::SonifierRow> sonifiers() override;
+  void on_sonifier_enabled(const std::string& id, bool enabled) override { commands_.set_sonifier(id, enabled); }
+  render::ViewUiState view_state() override { return view_; }
+  void on_view_state_changed(const render::ViewUiState& s) override;
+  void on_best_view() override { commands_.best_view(); }
+  void on_rearm() override { commands_.rearm(); }
+  bool calibration(Calibration* out) override;
+  void on_calibration_changed(const Calibration& in) override;
+  void on_calibration_auto() override { commands_.calibrate_for_workspace(); }
+  render::StatusInfo status() override;
+
+  void set_fps(double fps) { fps_ = fps; }
+  void refresh_stats();  // the servo statistics the status bar shows (stats() sorts: not every frame)
+  // The View section's state: depth range, projection, visual modes.
+  render::ViewUiState view_{};
+
+ private:
+  // The ids the pickers offer: the profile's list when it has one, else every loaded one.
+  std::vector<std::string> offered(uint32_t kind) const;
+  static constexpr int kOrders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+
+  AppCommands& commands_;
+  UiSources src_;
+  double fps_ = 0;
+  haptics::TickStats stats_cache_;
+  std::string scheduling_cache_;
+  uint64_t stalls_cache_ = 0;
+};
+
+}  // namespace sb::app

@@ -1,0 +1,74 @@
+// The commands the UI (and a script or a test) may give the workbench: the only way the
+// panels change the session or the scene. AppCommands is the interface; Commands routes
+// each command to the part that owns the state (the session, the scene model, the view
+// centre; the view animation and the camera through hooks the application sets).
+// Thread: main.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include <haptics/calibration.h>
+
+#include "scene_model.h"
+#include "session.h"
+#include "view_centre_service.h"
+
+namespace sb::app {
+
+class AppCommands {
+ public:
+  virtual ~AppCommands() = default;
+
+  // Session. Each returns false (with a message already given) when nothing changed.
+  virtual bool select_mode(const std::string& id) = 0;
+  virtual bool select_device(const std::string& id) = 0;
+  virtual void set_sonifier(const std::string& id, bool enabled) = 0;
+  virtual void rearm() = 0;  // clears a latched safety fault
+  virtual bool set_calibration(const haptics::Calibration& c) = 0;
+  virtual void calibrate_for_workspace() = 0;
+
+  // Scene. set_param sets item `item`'s parameter `key` from text and then acts as
+  // param_changed; param_changed is for a value already set (the panel's widgets write
+  // it): a parameter flagged SB_PARAM_REBUILD rebuilds the item.
+  virtual bool set_param(size_t item, const std::string& key, const std::string& value, std::string* error) = 0;
+  virtual void param_changed(size_t item, uint32_t param_index) = 0;
+  virtual void set_item_visible(size_t item, bool visible) = 0;
+  virtual void set_projection(bool perspective, double eye_distance) = 0;
+
+  // View.
+  virtual void best_view() = 0;   // turn smoothly to the most informative view
+  virtual void reset_view() = 0;  // the starting rotation, camera and centre
+};
+
+class Commands final : public AppCommands {
+ public:
+  Commands(Session& session, SceneModel& scene, ViewCentreService& view_centre, Session::MessageFn message)
+      : session_(session), scene_(scene), view_centre_(view_centre), message_(std::move(message)) {}
+  // The frame loop's part of best_view and reset_view; without them the command does nothing.
+  std::function<void()> on_best_view;
+  std::function<void()> on_reset_view;
+
+  bool select_mode(const std::string& id) override;
+  bool select_device(const std::string& id) override;
+  void set_sonifier(const std::string& id, bool enabled) override;
+  void rearm() override;
+  bool set_calibration(const haptics::Calibration& c) override;
+  void calibrate_for_workspace() override;
+  bool set_param(size_t item, const std::string& key, const std::string& value, std::string* error) override;
+  void param_changed(size_t item, uint32_t param_index) override;
+  void set_item_visible(size_t item, bool visible) override;
+  void set_projection(bool perspective, double eye_distance) override;
+  void best_view() override;
+  void reset_view() override;
+
+ private:
+  Session& session_;
+  SceneModel& scene_;
+  ViewCentreService& view_centre_;
+  Session::MessageFn message_;
+};
+
+}  // namespace sb::app
