@@ -4,6 +4,7 @@ add_library(sb_app STATIC
   commands.cpp
   cli.cpp
   crossing_passes.cpp
+  frame_loop.cpp
   report.cpp
   scene_info.cpp
   scene_model.cpp

@@ -1,5 +1,8 @@
+// The application: set-up (profile, plugins, scene, window, audio), then a scripted or an
+// interactive run, then the ordered shutdown and the outputs. The parts it wires together
+// are the session (session.h), the frame loop (frame_loop.h) and the UI's commands
+// (commands.h, app_ui.h).
 // Index
-// [SECTION] services the app offers plugins (pointer)
 // [SECTION] set-up
 // [SECTION] scripted and interactive runs
 // [SECTION] shutdown and outputs
@@ -7,9 +10,9 @@
 
 #include "app_ui.h"
 #include "commands.h"
+#include "frame_loop.h"
 #include "session.h"
 
-#include "crossing_passes.h"
 #include "json_text.h"
 #include "scene_info.h"
 #include "stop_signals.h"
@@ -18,7 +21,6 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cmath>
@@ -32,16 +34,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include <shadowbench/sonifier_text.h>
-
 #include <config.h>
 #include <core/thread_role.h>
 #include <haptics/crash_guard.h>  // install_crash_handlers
-#include <render/best_view.h>
-#include <render/overlay.h>
 #include <render/renderer.h>
-#include <render/screenshot.h>
-#include <render/ui_panels.h>
 #include <render/view_controller.h>
 #include <render/window.h>
 
@@ -53,61 +49,6 @@ std::string assets_dir() {
   return SB_SOURCE_ASSETS_DIR;
 }
 
-// [SECTION] services the app offers plugins (pointer)
-
-// The cursor as the mouse device reads it: written by main each frame, read by the
-// haptic thread; fields are separate atomics (a torn read mixes two frames, harmless).
-class PointerService final : public sb::IPointer {
- public:
-  explicit PointerService(GLFWwindow* window) : window_(window) {}
-  // [main] Samples GLFW and applies a pending warp.
-  void update(double wheel) {
-    double x = 0, y = 0;
-    int w = 0, h = 0;
-    if (warp_pending_.exchange(false)) glfwSetCursorPos(window_, warp_x_.load(), warp_y_.load());
-    glfwGetCursorPos(window_, &x, &y);
-    glfwGetWindowSize(window_, &w, &h);
-    x_ = x;
-    y_ = y;
-    w_ = w;
-    h_ = h;
-    wheel_ = wheel;
-    uint32_t b = 0;
-    for (int i = 0; i < 3; ++i) b |= glfwGetMouseButton(window_, i) == GLFW_PRESS ? (1u << i) : 0u;
-    buttons_ = b;
-    uint32_t m = 0;
-    if (glfwGetKey(window_, GLFW_KEY_LEFT_SHIFT) == GLFW_PRESS || glfwGetKey(window_, GLFW_KEY_RIGHT_SHIFT) == GLFW_PRESS) m |= 1;
-    if (glfwGetKey(window_, GLFW_KEY_LEFT_CONTROL) == GLFW_PRESS || glfwGetKey(window_, GLFW_KEY_RIGHT_CONTROL) == GLFW_PRESS) m |= 2;
-    if (glfwGetKey(window_, GLFW_KEY_LEFT_ALT) == GLFW_PRESS || glfwGetKey(window_, GLFW_KEY_RIGHT_ALT) == GLFW_PRESS) m |= 4;
-    modifiers_ = m;
-    inside_ = glfwGetWindowAttrib(window_, GLFW_FOCUSED) && x >= 0 && y >= 0 && x < w && y < h;
-  }
-  int32_t get(SbPointerState* out) noexcept override {
-    if (!out || out->struct_size < sizeof(SbPointerState)) return SB_ERR_SIZE;
-    *out = SbPointerState{};
-    out->struct_size = sizeof(SbPointerState);
-    out->x_px = x_;
-    out->y_px = y_;
-    out->width_px = w_;
-    out->height_px = h_;
-    out->wheel = wheel_;
-    out->buttons = buttons_;
-    out->modifiers = modifiers_;
-    out->inside = inside_ ? 1 : 0;
-    return SB_OK;
-  }
-  void warp(double x_px, double y_px) noexcept override {
-    warp_x_ = x_px;
-    warp_y_ = y_px;
-    warp_pending_ = true;
-  }
-
- private:
-  GLFWwindow* window_;
-  std::atomic<double> x_{0}, y_{0}, w_{1}, h_{1}, wheel_{0}, warp_x_{0}, warp_y_{0};
-  std::atomic<uint32_t> buttons_{0}, modifiers_{0};
-  std::atomic<bool> inside_{false}, warp_pending_{false};
-};
 
 // [SECTION] set-up
 
@@ -126,7 +67,8 @@ Application::Application(Options options) : options_(std::move(options)) {
   session_ = std::make_unique<Session>(options_, profile_, *plugins_, services_, frames_, scene_, scene_service_,
                                        shadow_query_, view_centre_, report_, say);
   commands_ = std::make_unique<Commands>(*session_, scene_, view_centre_, say);
-  commands_->on_best_view = [this] { start_best_view(last_frame_t_s_); };
+  frame_loop_ = std::make_unique<FrameLoop>(options_, services_, frames_, scene_, *session_, view_centre_, report_, say);
+  commands_->on_best_view = [this] { frame_loop_->start_best_view(frame_loop_->last_frame_t_s()); };
 }
 
 Application::~Application() { shutdown(); }
@@ -225,9 +167,10 @@ bool Application::load_workshop() {
   // The scene's saved centre; kept by the first mode (only a change resets it).
   if (scene.centre) view_centre_.set_centre(scene.centre->data());
   // Render options: the profile's, the scene's on top, then --render.
-  if (profile_.render) render_options_ = *profile_.render;
-  if (scene.render) render_options_ = *scene.render;
-  if (!options_.render_text.empty() && !render::parse_render_options(options_.render_text, &render_options_, &error)) {
+  render::RenderOptions& render_options = frame_loop_->render_options();
+  if (profile_.render) render_options = *profile_.render;
+  if (scene.render) render_options = *scene.render;
+  if (!options_.render_text.empty() && !render::parse_render_options(options_.render_text, &render_options, &error)) {
     message(SB_LOG_ERROR, "--render: " + error);
     return false;
   }
@@ -257,46 +200,7 @@ bool Application::load_workshop() {
   }
   if (!(scene_radius4_ > 0)) scene_radius4_ = 1;
   session_->set_scene_radius4(scene_radius4_);
-  return true;
-}
-
-bool Application::open_window() {
-  render::WindowOptions wo;
-  wo.width = options_.width;
-  wo.height = options_.height;
-  wo.visible = !options_.scripted();
-  wo.vsync = !options_.scripted();
-  wo.imgui = true;
-  std::string error;
-  window_ = render::Window::create(wo, &error);
-  if (!window_) {
-    message(SB_LOG_ERROR, "cannot open a window: " + error);
-    return false;
-  }
-  renderer_ = std::make_unique<render::Renderer>();
-  overlay_ = std::make_unique<render::Overlay>();
-  if (!renderer_->init(&error) || !overlay_->init(&error)) {
-    message(SB_LOG_ERROR, "cannot start the renderer: " + error);
-    return false;
-  }
-  crossing_passes_ = std::make_unique<CrossingPasses>();
-  if (!crossing_passes_->init(*renderer_, &error)) {
-    message(SB_LOG_ERROR, "cannot start the knot-diagram pass: " + error);
-    return false;
-  }
-  render::Camera3 cam;
-  cam.distance = 3.2 * std::max(1.0, scene_.shadow_radius());
-  renderer_->set_camera(cam);
-  pointer_ = std::make_unique<PointerService>(window_->handle());
-  services_.set(SB_SERVICE_POINTER, static_cast<sb::IPointer*>(pointer_.get()));
-  services_.set(SB_SERVICE_OVERLAY, static_cast<sb::IOverlay*>(overlay_.get()));
-  ui_ = std::make_unique<AppUi>(*commands_, UiSources{registry_, profile_, *session_, scene_, item_summaries_,
-                                                       ui_messages_, log_});
-  ui_->view_.w_min = float(-scene_radius4_);
-  ui_->view_.w_max = float(scene_radius4_);
-  ui_->view_.eye_distance = scene_.view().eye_distance;
-  ui_->view_.perspective = scene_.view().projection == core::Projection::Perspective;
-  ui_->view_.render = render_options_;  // the View section edits these from now on
+  frame_loop_->set_scene_radius4(scene_radius4_);
   return true;
 }
 
@@ -358,7 +262,7 @@ int Application::run() {
     ExitSafeSection analysing("analysing the scene");
     check_failed_plugins();
     glm::dmat4 best;
-    if (options_.best_view && best_view_target(&best)) scene_.set_rotation(best);
+    if (options_.best_view && frame_loop_->best_view_target(&best)) scene_.set_rotation(best);
     if (options_.info) std::fputs(scene_info(scene_, options_.json, assets_dir() + "/knots/invariants.json").c_str(), stdout);
     std::string error;
     if (!options_.export_format.empty() &&
@@ -370,7 +274,7 @@ int Application::run() {
   }
 
   const bool want_window = !options_.headless || !options_.screenshot.empty();
-  if (want_window && !open_window()) {
+  if (want_window && !frame_loop_->open_window({*commands_, registry_, profile_, ui_messages_, log_})) {
     if (!options_.scripted()) {
       message(SB_LOG_ERROR, "no display for the interactive workbench; for a scripted run without one use "
                             "--headless (e.g. --headless --ticks 1000 --report r.json), or xvfb-run for pictures");
@@ -407,7 +311,7 @@ int Application::run() {
     for (const PluginChoice& s : options_.sonifiers.empty() ? profile_.sonifiers : options_.sonifiers) session_->add_sonifier(s);
   }
 
-  if (options_.best_view) start_best_view(0.0);
+  if (options_.best_view) frame_loop_->start_best_view(0.0);
   const int rc = options_.scripted() ? run_scripted() : run_interactive();
   const bool saved = save_workshop();
   shutdown();
@@ -422,11 +326,13 @@ int Application::run() {
 
 int Application::run_scripted() {
   haptics::ServoLoop* servo = session_->servo();
+  FrameLoop& frame = *frame_loop_;
+  AppUi* ui = frame.ui();
   const double rate = servo->rate_hz() > 0 ? servo->rate_hz() : options_.servo_rate_hz;
   const uint64_t ticks_per_frame = std::max<uint64_t>(1, uint64_t(std::llround(rate / 60.0)));
   uint64_t frames_total = options_.frames.value_or(0);
   const uint64_t ticks_total = options_.ticks.value_or(frames_total * ticks_per_frame);
-  if (frames_total == 0 && window_ && !options_.screenshot.empty()) frames_total = 1;
+  if (frames_total == 0 && frame.window() && !options_.screenshot.empty()) frames_total = 1;
   if (servo->start(haptics::RunKind::Lockstep) != SB_OK) {
     message(SB_LOG_ERROR, "the servo loop cannot run in lockstep with this device (it owns its servo thread)");
     return 1;
@@ -449,19 +355,19 @@ int Application::run_scripted() {
     ticks_done += n;
     const double t_s = double(ticks_done) / rate;
     control_step(t_s);
-    step_view_animation(t_s);
+    frame.step_view_animation(t_s);
     bool rendered = false;
     if (frames_done < frames_total) {
-      if (ui_ && options_.show_ui && frames_done % 30 == 0) {  // stats() sorts: not every frame
-        ui_->refresh_stats();
-        ui_->set_fps(60.0);  // scripted frames are one per 1/60 s of servo time
+      if (ui && options_.show_ui && frames_done % 30 == 0) {  // stats() sorts: not every frame
+        ui->refresh_stats();
+        ui->set_fps(60.0);  // scripted frames are one per 1/60 s of servo time
       }
-      if (window_) render_frame(t_s, options_.show_ui, {}, frames_done + 1 == frames_total), rendered = true;
+      if (frame.window()) frame.render_frame(t_s, options_.show_ui, {}, frames_done + 1 == frames_total), rendered = true;
       ++frames_done;
     }
     // A step not rendered (no window, or ticks only) is still a frame for the mode: modes
     // that work per frame (rolling_manifold turns the view) behave as they do on screen.
-    if (!rendered) mode_frame(t_s, {});
+    if (!rendered) frame.mode_frame(t_s, {});
     if (paced) std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(t_s));
   }
   report_.frames = frames_done;
@@ -512,7 +418,9 @@ KeyBindings key_bindings(const std::map<std::string, std::string>& names,
 }  // namespace
 
 int Application::run_interactive() {
-  if (!window_) return 1;
+  if (!frame_loop_->window()) return 1;
+  render::Window& window = *frame_loop_->window();
+  render::Renderer& renderer = *frame_loop_->renderer();
   if (session_->servo()->start(haptics::RunKind::RealTime) != SB_OK) {
     message(SB_LOG_ERROR, "the servo loop did not start");
     return 1;
@@ -520,10 +428,10 @@ int Application::run_interactive() {
   render::ViewController view_control;
   const KeyBindings keys = key_bindings(profile_.keys, [this](const std::string& m) { message(SB_LOG_WARN, m); });
   const glm::dmat4 initial_rotation = scene_.view().rotation;
-  const render::Camera3 initial_camera = renderer_->camera();
+  const render::Camera3 initial_camera = renderer.camera();
   commands_->on_reset_view = [this, initial_rotation, initial_camera] {
     scene_.set_rotation(initial_rotation);
-    renderer_->set_camera(initial_camera);
+    frame_loop_->renderer()->set_camera(initial_camera);
     view_centre_.reset();
   };
   const auto start = std::chrono::steady_clock::now();
@@ -532,19 +440,19 @@ int Application::run_interactive() {
   double wheel = 0;
   uint64_t frames = 0;
   bool had_focus = true;
-  while (!window_->should_close() && !stop_requested()) {
-    window_->poll_events();
+  while (!window.should_close() && !stop_requested()) {
+    window.poll_events();
     // Focus loss zeroes the force; on return it ramps in again.
-    const bool focus = glfwGetWindowAttrib(window_->handle(), GLFW_FOCUSED) != 0;
+    const bool focus = glfwGetWindowAttrib(window.handle(), GLFW_FOCUSED) != 0;
     if (focus != had_focus && session_->device() && session_->device()->get()) {
       session_->focus_changed(focus);
       had_focus = focus;
     }
     std::vector<SbUiEvent> pass_on;
-    for (const SbUiEvent& e : window_->take_events()) {
+    for (const SbUiEvent& e : window.take_events()) {
       if (e.type == SB_UI_KEY && e.action == 1) {
-        if (e.key == keys.quit) window_->request_close();
-        if (e.key == keys.screenshot) screenshot_requested_ = true;
+        if (e.key == keys.quit) window.request_close();
+        if (e.key == keys.screenshot) frame_loop_->request_screenshot();
         if (e.key == keys.best_view) commands_->best_view();
         if (e.key == keys.rearm) commands_->rearm();
         if (e.key == keys.reset_view) commands_->reset_view();
@@ -554,24 +462,24 @@ int Application::run_interactive() {
         continue;
       }
       glm::dmat4 rot = scene_.view().rotation;
-      render::Camera3 cam = renderer_->camera();
+      render::Camera3 cam = renderer.camera();
       if (view_control.handle(e, &rot, &cam)) {
         scene_.set_rotation(rot);
-        renderer_->set_camera(cam);
+        renderer.set_camera(cam);
         continue;
       }
       pass_on.push_back(e);
     }
-    pointer_->update(wheel);
+    update_pointer(*frame_loop_->pointer(), wheel);
     const double t_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     control_step(t_s);
-    render_frame(t_s, true, pass_on, false);
+    frame_loop_->render_frame(t_s, true, pass_on, false);
     ++frames;
     ++frames_since;
     auto now = std::chrono::steady_clock::now();
     if (now - last_fps > std::chrono::milliseconds(500)) {
-      ui_->set_fps(frames_since / std::chrono::duration<double>(now - last_fps).count());
-      ui_->refresh_stats();
+      frame_loop_->ui()->set_fps(frames_since / std::chrono::duration<double>(now - last_fps).count());
+      frame_loop_->ui()->refresh_stats();
       frames_since = 0;
       last_fps = now;
     }
@@ -595,183 +503,6 @@ void Application::check_failed_plugins() {
   if (ui_messages_.size() > 50) ui_messages_.erase(ui_messages_.begin(), ui_messages_.end() - 50);
 }
 
-void Application::sync_renderer() {
-  auto& items = scene_.items();
-  if (uploaded_versions_.size() != items.size()) {
-    renderer_->clear();
-    render_handles_.clear();
-    uploaded_versions_.assign(items.size(), 0);
-  }
-  // With crossing marks or the cutaway on, the marks pass draws the surfaces instead.
-  const bool renderer_draws_surfaces = !CrossingPasses::draws_surfaces(render_options_);
-  bool changed = renderer_draws_surfaces != surfaces_uploaded_;
-  surfaces_uploaded_ = renderer_draws_surfaces;
-  for (size_t i = 0; i < items.size(); ++i) changed |= uploaded_versions_[i] != items[i].geometry_version;
-  if (!changed) return;
-  // Geometry changed (a rebuild or visibility): re-upload everything; rare, never per rotation.
-  renderer_->clear();
-  render_handles_.clear();
-  static const glm::vec4 palette[] = {{0.85f, 0.62f, 0.30f, 1}, {0.35f, 0.65f, 0.90f, 1}, {0.55f, 0.80f, 0.45f, 1},
-                                      {0.85f, 0.45f, 0.60f, 1}};
-  size_t k = 0;
-  for (size_t i = 0; i < items.size(); ++i) {
-    uploaded_versions_[i] = items[i].geometry_version;
-    if (!items[i].visible) continue;
-    render::ItemStyle style;
-    style.colour = palette[k++ % 4];
-    if (renderer_draws_surfaces)
-      for (const auto& s : items[i].surfaces) render_handles_.push_back(renderer_->add_surface(*s, style));
-    for (const auto& c : items[i].curves) render_handles_.push_back(renderer_->add_curve(*c, style));
-  }
-}
-
-void Application::mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events) {
-  loader::ModeInstance* mode = session_->mode();
-  if (!mode || !mode->get() || !frames_.latest()) return;
-  SbFrameInput in{};
-  in.struct_size = sizeof in;
-  in.t_s = t_s;
-  in.ui_event_count = uint32_t(ui_events.size());
-  in.ui_events = ui_events.data();
-  in.view = &frames_.latest()->abi();
-  if (!mode->check("frame", mode->get()->frame(&in))) session_->retire_disabled_plugins();  // out of the loop before the next tick
-}
-
-void Application::render_frame(double t_s, bool draw_ui, const std::vector<SbUiEvent>& ui_events, bool last) {
-  window_->make_current();
-  last_frame_t_s_ = t_s;
-  step_view_animation(t_s);
-  if (ui_) render_options_ = ui_->view_.render;
-  sync_renderer();
-  crossing_passes_->update(scene_, render_options_, frames_.latest() ? frames_.latest()->generation() : 0,
-                           options_.scripted());
-  window_->begin_ui_frame();
-  overlay_->begin_frame();
-  mode_frame(t_s, ui_events);
-  // The camera looks at the centre the mode (or the scene) chose this frame;
-  // the probe's shadow position already includes it (the servo loop adds it).
-  {
-    render::Camera3 cam = renderer_->camera();
-    cam.target = view_centre_.centre();
-    renderer_->set_camera(cam);
-  }
-  // The probe, always on top so it is never lost behind a sheet.
-  const haptics::ProbeSnapshot probe = session_->latest_probe();
-  const bool have_device = session_->device() != nullptr;
-  if (probe.valid && have_device) {
-    static const float colour[4] = {1.0f, 1.0f, 0.2f, 1.0f};
-    overlay_->set_depth_test(false);
-    overlay_->point(probe.position, colour, 10.0f);
-  }
-  if (draw_ui && ui_) {
-    refresh_item_summaries(t_s);
-    render::draw_panels(*ui_);
-  }
-  render::RenderSettings rs = renderer_->settings();
-  if (ui_) {
-    rs.depth_colour = ui_->view_.depth_colour;
-    rs.w_min = ui_->view_.w_min;
-    rs.w_max = ui_->view_.w_max;
-  }
-  renderer_->set_settings(rs);
-  renderer_->set_view(scene_.view());
-  // Options from the UI (seeded from profile/scene/--render), and
-  // the probe for the tunnel and the trail (its w: the depth of the sheet under it).
-  if (ui_) render_options_ = ui_->view_.render;
-  renderer_->set_options(render_options_);
-  renderer_->set_probe(glm::dvec3(probe.position[0], probe.position[1], probe.position[2]), probe.valid && have_device);
-  if (probe.valid && have_device && render_options_.probe_trail.on) {
-    renderer_->add_probe_sample(glm::dvec3(probe.position[0], probe.position[1], probe.position[2]),
-                                session_->probe_depth_w(probe));
-  }
-  int fw = 0, fh = 0;
-  window_->framebuffer_size(&fw, &fh);
-  render::FrameStats st = renderer_->render(fw, fh, overlay_.get());
-  frame_host_ms_.push_back(st.host_ms);
-  window_->render_ui();
-  if (screenshot_requested_ || (last && !options_.screenshot.empty())) {
-    std::string path = options_.screenshot;
-    if (path.empty()) path = "shadowbench-" + std::to_string(std::time(nullptr)) + ".png";
-    std::string error;
-    // A requested size is rendered again offscreen, independent of the window.
-    bool saved = false;
-    if (options_.shot_width > 0 && (options_.shot_width != fw || options_.shot_height != fh)) {
-      render::OffscreenTarget shot;
-      saved = shot.create(options_.shot_width, options_.shot_height, &error);
-      if (saved) {
-        shot.bind();
-        renderer_->render(options_.shot_width, options_.shot_height, overlay_.get());
-        saved = render::save_png(path, options_.shot_width, options_.shot_height, &error);
-        render::OffscreenTarget::unbind();
-      }
-    } else {
-      saved = render::save_png(path, fw, fh, &error);
-    }
-    if (!saved) message(SB_LOG_ERROR, error);
-    else report_.screenshot = path;
-    if (screenshot_requested_) message(SB_LOG_INFO, "screenshot saved to " + path);
-    screenshot_requested_ = false;
-  }
-  window_->swap_buffers();
-}
-
-bool Application::best_view_target(glm::dmat4* rotation) {
-  std::vector<const core::Curve*> curves;
-  for (const SceneItem& it : scene_.items())
-    if (it.visible)
-      for (const auto& c : it.curves) curves.push_back(c.get());
-  if (!curves.empty()) {
-    *rotation = render::best_knot_view(curves, scene_.view()).rotation;
-    return true;
-  }
-  // Surfaces: the neighbourhood under the probe (or the scene centre), a fifth of its size.
-  const haptics::ProbeSnapshot probe = session_->latest_probe();
-  const glm::dvec3 at = probe.valid ? glm::dvec3(probe.position[0], probe.position[1], probe.position[2]) : glm::dvec3(0.0);
-  glm::dvec4 centre;
-  const core::Surface* surface = nullptr;
-  if (!scene_.nearest_surface_vertex(at, &centre, &surface)) return false;
-  const auto faces = render::faces_near(*surface, centre, 0.2 * scene_radius4_);
-  if (faces.empty()) return false;
-  *rotation = render::best_area_view(*surface, faces, scene_.view()).rotation;
-  return true;
-}
-
-void Application::start_best_view(double t_s) {
-  glm::dmat4 target;
-  if (!best_view_target(&target)) {
-    message(SB_LOG_WARN, "best view: the scene has nothing to look at");
-    return;
-  }
-  view_animation_ = std::make_unique<render::ViewAnimation>();
-  view_animation_->start(scene_.view().rotation, target, 1.0);
-  view_animation_t0_ = t_s;
-}
-
-void Application::step_view_animation(double t_s) {
-  if (!view_animation_) return;
-  const double t = t_s - view_animation_t0_;
-  scene_.set_rotation(view_animation_->at(t));
-  if (view_animation_->done(t)) view_animation_.reset();
-}
-
-void Application::refresh_item_summaries(double t_s) {
-  const uint64_t key = frames_.latest() ? frames_.latest()->generation() : 0;  // bumps on view and geometry changes
-  if (key != summary_key_) {
-    summary_key_ = key;
-    view_changed_at_s_ = t_s;
-    summary_has_surfaces_ = false;
-    item_summaries_.clear();
-    for (size_t i = 0; i < scene_.items().size(); ++i)
-      item_summaries_.push_back(item_summary(scene_.items()[i], i, scene_.view(), assets_dir() + "/knots/invariants.json",
-                                             false));
-  } else if (!summary_has_surfaces_ && t_s - view_changed_at_s_ > 0.4) {
-    summary_has_surfaces_ = true;
-    for (size_t i = 0; i < scene_.items().size() && i < item_summaries_.size(); ++i)
-      if (!scene_.items()[i].surfaces.empty())
-        item_summaries_[i] = item_summary(scene_.items()[i], i, scene_.view(), assets_dir() + "/knots/invariants.json", true);
-  }
-}
-
 // [SECTION] shutdown and outputs
 
 void Application::shutdown() {
@@ -789,17 +520,13 @@ void Application::shutdown() {
     items.push_back({{"object", it.object->id()}, {"vertices", v}, {"faces", f}, {"curves", curves}});
   }
   report_.object_summary = json_text(items);
-  if (!frame_host_ms_.empty()) {
-    std::vector<double> sorted = frame_host_ms_;
+  if (!frame_loop_->frame_host_ms().empty()) {
+    std::vector<double> sorted = frame_loop_->frame_host_ms();
     std::sort(sorted.begin(), sorted.end());
     report_.frame_host_ms_median = sorted[sorted.size() / 2];
   }
   if (audio_ && audio_->wav_written()) report_.audio = options_.audio_out;  // close() above finalised it
-  overlay_.reset();
-  renderer_.reset();
-  services_.set(SB_SERVICE_POINTER, nullptr);
-  pointer_.reset();
-  window_.reset();
+  frame_loop_->close_window();
 }
 
 namespace {
@@ -828,7 +555,7 @@ bool Application::save_workshop() {
     s.eye_distance = scene_.view().eye_distance;
     if (view_centre_.centre() != glm::dvec3(0.0))
       s.centre = std::array<double, 3>{view_centre_.centre().x, view_centre_.centre().y, view_centre_.centre().z};
-    s.render = render_options_;
+    s.render = frame_loop_->render_options();
     if (!save_atomically(options_.save_scene, scene_to_json(s), &error)) {
       message(SB_LOG_ERROR, error);
       ok = false;
@@ -836,7 +563,7 @@ bool Application::save_workshop() {
   }
   if (!options_.save_profile.empty()) {
     ProfileSpec p = profile_;
-    p.render = render_options_;
+    p.render = frame_loop_->render_options();
     if (session_->device()) p.calibration = session_->calibration();
     if (!options_.save_scene.empty()) p.scene = fs::absolute(options_.save_scene).string();
     else if (!options_.scene.empty()) p.scene = fs::absolute(options_.scene).string();

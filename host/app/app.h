@@ -19,20 +19,11 @@
 #include "view_centre_service.h"
 #include "workshop_files.h"
 
-namespace sb::render {
-class ViewAnimation;
-class Window;
-class Renderer;
-class Overlay;
-}  // namespace sb::render
-
 namespace sb::app {
 
-class PointerService;
-class CrossingPasses;
-class AppUi;
 class Session;
 class Commands;
+class FrameLoop;
 
 class Application {
  public:
@@ -50,18 +41,12 @@ class Application {
   void scan_plugins();
   int list_plugins();
   bool load_workshop();
-  bool open_window();
   void open_audio();
 
   // [SECTION] running
   int run_scripted();
   int run_interactive();
   void control_step(double t_s);   // events -> sonifiers and report; continuous values
-  void render_frame(double t_s, bool draw_ui, const std::vector<SbUiEvent>& ui_events, bool last);
-  // [main] The active mode's frame() (its per-frame work: rolling_manifold turns the view
-  // there), with or without a window.
-  void mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events);
-  void sync_renderer();            // uploads geometry that changed
   // The session's per-step checks (failed and disabled plugins), then the log's lines.
   void check_failed_plugins();
   void shutdown();
@@ -83,40 +68,16 @@ class Application {
   // (sb.view_centre.v1); reset on reset view, mode change and object change.
   ViewCentreService view_centre_;
   std::unique_ptr<audio::AudioService> audio_;
-  std::unique_ptr<render::Window> window_;
-  std::unique_ptr<render::Renderer> renderer_;
-  std::unique_ptr<render::Overlay> overlay_;
-  std::unique_ptr<PointerService> pointer_;
-  std::unique_ptr<CrossingPasses> crossing_passes_;  // knot diagram, crossing marks, cutaway
-  bool surfaces_uploaded_ = true;                    // the renderer draws the surfaces itself
-  std::unique_ptr<AppUi> ui_;
+  // The window, renderer and UI; destroyed after the session (and before audio).
+  std::unique_ptr<FrameLoop> frame_loop_;
   // Device, mode, sonifiers and the servo loop; destroyed before the window and audio.
   std::unique_ptr<Session> session_;
   std::unique_ptr<Commands> commands_;  // what the UI and the keys ask for, routed to their owner
-  std::vector<uint32_t> render_handles_;       // per scene part, in scene order
-  std::vector<uint64_t> uploaded_versions_;    // per item
-  std::vector<double> frame_host_ms_;
   std::vector<std::string> ui_messages_;
-  // The UI's one-line summary per item, recomputed when the view or geometry changes
-  // (curves at once; surfaces once the view has rested, as their checks take milliseconds).
-  std::vector<std::string> item_summaries_;
-  uint64_t summary_key_ = 0;      // view/geometry state the summaries describe
-  bool summary_has_surfaces_ = false;
-  double view_changed_at_s_ = 0;
-  void refresh_item_summaries(double t_s);
-  // The best view ([3.5] for curves, the probe's neighbourhood for surfaces), animated.
-  std::unique_ptr<render::ViewAnimation> view_animation_;
-  double view_animation_t0_ = 0;
-  bool best_view_target(glm::dmat4* rotation);
-  void start_best_view(double t_s);
-  void step_view_animation(double t_s);
   Report report_;
   double scene_radius4_ = 1.0;  // max |p| over the scene: w of any view lies in [-r, r]
-  render::RenderOptions render_options_;  // profile "render", then scene's, then --render
   bool shut_down_ = false;
-  double last_frame_t_s_ = 0;
   bool recording_written_ = true;
-  bool screenshot_requested_ = false;
 };
 
 // The directory holding assets (shaders, profiles, scenes): SHADOWBENCH_ASSETS, or the

@@ -1,0 +1,139 @@
+// The frame loop: the window, the renderer and what one frame does, in order: the mode's
+// frame, the view animation and the camera, the overlay (the probe), the UI panels, the
+// scene's render and the screenshot. Also the best-view search the UI and --best-view ask
+// for, and the per-item summaries the panel shows.
+// Thread: main (the window's GL context is current here only).
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include <core/shadow_frame.h>
+#include <loader/host_log.h>
+#include <loader/instances.h>
+#include <loader/plugin_registry.h>
+#include <render/render_options.h>
+#include <shadowbench/mode.h>
+
+#include "cli.h"
+#include "report.h"
+#include "scene_model.h"
+#include "session.h"
+#include "view_centre_service.h"
+#include "workshop_files.h"
+
+namespace sb::render {
+class ViewAnimation;
+class Window;
+class Renderer;
+class Overlay;
+}  // namespace sb::render
+
+namespace sb::app {
+
+class AppCommands;
+class AppUi;
+class CrossingPasses;
+class PointerService;
+
+class FrameLoop {
+ public:
+  FrameLoop(const Options& options, loader::ServiceTable& services, core::ShadowFrameExchange& frames,
+            SceneModel& scene, Session& session, ViewCentreService& view_centre, Report& report,
+            Session::MessageFn message);
+  ~FrameLoop();
+  FrameLoop(const FrameLoop&) = delete;
+  FrameLoop& operator=(const FrameLoop&) = delete;
+
+  // What the UI reads besides the session and the scene.
+  struct UiFeeds {
+    AppCommands& commands;
+    const loader::PluginRegistry& registry;
+    const ProfileSpec& profile;
+    const std::vector<std::string>& messages;
+    const loader::HostLog& log;
+  };
+  // [main] Opens the window, the renderer, the overlay and the UI; registers the pointer
+  // and overlay services. False with a message already given.
+  bool open_window(const UiFeeds& feeds);
+  // [main] Releases them in reverse order and unregisters the pointer; idempotent.
+  void close_window();
+
+  // One frame with a window; `last` takes the --screenshot.
+  void render_frame(double t_s, bool draw_ui, const std::vector<SbUiEvent>& ui_events, bool last);
+  // The active mode's frame() (its per-frame work: rolling_manifold turns the view there),
+  // with or without a window.
+  void mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events);
+
+  // The best view ([3.5] for curves, the probe's neighbourhood for surfaces), animated.
+  bool best_view_target(glm::dmat4* rotation);
+  void start_best_view(double t_s);
+  void step_view_animation(double t_s);
+
+  void request_screenshot() { screenshot_requested_ = true; }
+  double last_frame_t_s() const { return last_frame_t_s_; }
+  // The profile's, then the scene's, then --render; the View section edits them from the
+  // window's opening on.
+  render::RenderOptions& render_options() { return render_options_; }
+  void set_scene_radius4(double r) { scene_radius4_ = r; }
+  // The renderer's host time of each frame rendered so far [ms].
+  const std::vector<double>& frame_host_ms() const { return frame_host_ms_; }
+
+  render::Window* window() { return window_.get(); }
+  render::Renderer* renderer() { return renderer_.get(); }
+  PointerService* pointer() { return pointer_.get(); }
+  AppUi* ui() { return ui_.get(); }
+
+ private:
+  // The steps of render_frame, in order.
+  void prepare_scene();                      // render options from the UI, uploads, passes
+  void follow_view_centre();                 // the camera looks at the centre chosen this frame
+  void draw_probe(const haptics::ProbeSnapshot& probe, bool have_device);
+  void draw_panels(double t_s);
+  void render_scene(const haptics::ProbeSnapshot& probe, bool have_device, int* fw, int* fh);
+  void save_screenshot(bool last, int fw, int fh);
+
+  void sync_renderer();  // uploads geometry that changed
+  void refresh_item_summaries(double t_s);
+
+  const Options& options_;
+  loader::ServiceTable& services_;
+  core::ShadowFrameExchange& frames_;
+  SceneModel& scene_;
+  Session& session_;
+  ViewCentreService& view_centre_;
+  Report& report_;
+  Session::MessageFn message_;
+
+  std::unique_ptr<render::Window> window_;
+  std::unique_ptr<render::Renderer> renderer_;
+  std::unique_ptr<render::Overlay> overlay_;
+  std::unique_ptr<PointerService> pointer_;
+  std::unique_ptr<CrossingPasses> crossing_passes_;  // knot diagram, crossing marks, cutaway
+  bool surfaces_uploaded_ = true;                    // the renderer draws the surfaces itself
+  std::unique_ptr<AppUi> ui_;
+  std::vector<uint32_t> render_handles_;     // per scene part, in scene order
+  std::vector<uint64_t> uploaded_versions_;  // per item
+  std::vector<double> frame_host_ms_;
+  // The UI's one-line summary per item, recomputed when the view or geometry changes
+  // (curves at once; surfaces once the view has rested, as their checks take milliseconds).
+  std::vector<std::string> item_summaries_;
+  uint64_t summary_key_ = 0;  // view/geometry state the summaries describe
+  bool summary_has_surfaces_ = false;
+  double view_changed_at_s_ = 0;
+  std::unique_ptr<render::ViewAnimation> view_animation_;
+  double view_animation_t0_ = 0;
+  double scene_radius4_ = 1.0;  // max |p| over the scene: w of any view lies in [-r, r]
+  render::RenderOptions render_options_;
+  double last_frame_t_s_ = 0;
+  bool screenshot_requested_ = false;
+};
+
+// [main] Samples the cursor for the mouse device (see PointerService in frame_loop.cpp).
+void update_pointer(PointerService& pointer, double wheel);
+
+}  // namespace sb::app
