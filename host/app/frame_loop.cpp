@@ -144,11 +144,10 @@ void FrameLoop::render_frame(double t_s, bool draw_ui, const std::vector<SbUiEve
   mode_frame(t_s, ui_events);
   follow_view_centre();
   const haptics::ProbeSnapshot probe = session_.latest_probe();
-  const bool have_device = session_.device() != nullptr;
-  draw_probe(probe, have_device);
+  draw_probe(probe);
   if (draw_ui && ui_) draw_panels(t_s);
   int fw = 0, fh = 0;
-  render_scene(probe, have_device, &fw, &fh);
+  render_scene(probe, &fw, &fh);
   window_->render_ui();
   save_screenshot(last, fw, fh);
   window_->swap_buffers();
@@ -169,9 +168,9 @@ void FrameLoop::follow_view_centre() {
   renderer_->set_camera(cam);
 }
 
-void FrameLoop::draw_probe(const haptics::ProbeSnapshot& probe, bool have_device) {
+void FrameLoop::draw_probe(const haptics::ProbeSnapshot& probe) {
   // The probe, always on top so it is never lost behind a sheet.
-  if (probe.valid && have_device) {
+  if (probe.valid && session_.device()) {
     static const float colour[4] = {1.0f, 1.0f, 0.2f, 1.0f};
     overlay_->set_depth_test(false);
     overlay_->point(probe.position, colour, 10.0f);
@@ -183,7 +182,8 @@ void FrameLoop::draw_panels(double t_s) {
   render::draw_panels(*ui_);
 }
 
-void FrameLoop::render_scene(const haptics::ProbeSnapshot& probe, bool have_device, int* fw, int* fh) {
+void FrameLoop::render_scene(const haptics::ProbeSnapshot& probe, int* fw, int* fh) {
+  const bool have_device = session_.device() != nullptr;  // the panels may just have chosen one
   render::RenderSettings rs = renderer_->settings();
   if (ui_) {
     rs.depth_colour = ui_->view_.depth_colour;

@@ -92,9 +92,9 @@ class FrameLoop {
   // The steps of render_frame, in order.
   void prepare_scene();                      // render options from the UI, uploads, passes
   void follow_view_centre();                 // the camera looks at the centre chosen this frame
-  void draw_probe(const haptics::ProbeSnapshot& probe, bool have_device);
+  void draw_probe(const haptics::ProbeSnapshot& probe);
   void draw_panels(double t_s);
-  void render_scene(const haptics::ProbeSnapshot& probe, bool have_device, int* fw, int* fh);
+  void render_scene(const haptics::ProbeSnapshot& probe, int* fw, int* fh);
   void save_screenshot(bool last, int fw, int fh);
 
   void sync_renderer();  // uploads geometry that changed
