@@ -88,12 +88,19 @@ void SafetyFilter::apply(const double requested_n[3], double dt_s, double heat, 
 
   // 2. Overrun / stall: zero now, then start over (gate + ramp) like a mode switch.
   const bool stalled = !std::isfinite(dt_s) || dt_s > params_.stall_periods * params_.period_s;
+  bool hold_zero = false;
   if (overran || stalled) {
     if (overran) ++counters_.overruns;
     if (stalled) ++counters_.stalls;
-    restart();
-    zero_output(out_n);
-    return;
+    if (engaged_) {
+      restart();
+      zero_output(out_n);
+      return;
+    }
+    // Disengaged, the output is zero already: this tick stays zero, but the gate keeps
+    // counting, so a slow first call (a cold cache, a page fault) does not shift a
+    // lockstep run's forces by a tick.
+    hold_zero = true;
   }
   dt_s = std::max(0.0, dt_s);
   const double max_step = params_.max_force_n * params_.slew_per_ms * (dt_s * 1000.0);
@@ -132,6 +139,10 @@ void SafetyFilter::apply(const double requested_n[3], double dt_s, double heat, 
     }
   } else {
     ramp_t_s_ += dt_s;
+  }
+  if (hold_zero) {
+    zero_output(out_n);
+    return;
   }
   const double gain = ramp_gain();
   for (double& c : f) c *= gain;

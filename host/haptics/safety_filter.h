@@ -3,6 +3,7 @@
 //   1. non-finite request  -> zero and a latched fault, cleared only by reset() (start,
 //                              a new device, a new mode) or rearm() (the user)
 //   2. overrun or stall     -> zero this tick, then re-engage as after a mode switch
+//                              (before engaging: zero this tick, the gate keeps counting)
 //   3. length clamp         -> |f| <= L, where L follows the heat limit (max, lowered
 //                              linearly to the continuous max as heat 0.5 -> 1) at no more
 //                              than the slew rate

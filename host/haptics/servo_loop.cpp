@@ -629,11 +629,13 @@ void ServoLoop::tick_once(double t_s) {
         }
       }
       const double heat = (caps_.flags & SB_DEVICE_REPORTS_HEAT) ? st.heat : -1.0;
+      const bool was_engaged = filter_.engaged();
       filter_.apply(requested, dt, heat, overran, out_dev);
       if (read_stalled) {
         // The device held the loop up: zero now and re-engage, as after a stall of the
         // loop. The mode was still ticked, so its ticks stay the same in a lockstep run.
-        filter_.reengage();
+        // Before engaging the output is zero anyway (the filter's rule 2 says why).
+        if (was_engaged) filter_.reengage();
         for (double& v : out_dev) v = 0.0;
         c_device_stalls_.fetch_add(1, std::memory_order_relaxed);
         push_event(SB_EVENT_CUSTOM, t_s, 0, 0, "device_stall");

@@ -289,6 +289,28 @@ TEST(SafetyFilter, OverrunZeroesThatTickAndReengages) {
   EXPECT_EQ(len(out), 0.0);
 }
 
+// A slow first call (before the gate opens) must not shift when force engages: lockstep
+// runs would give different forces for the same inputs on a busy machine.
+TEST(SafetyFilter, AnOverrunBeforeEngagingIsCountedButDoesNotRestartTheGate) {
+  SafetyFilter f(instant());
+  double out[3];
+  run(f, 0.05, 0, 0, 2, out);
+  const double r[3] = {0.05, 0, 0};
+  f.apply(r, DT, -1, true, out);
+  EXPECT_EQ(len(out), 0.0);
+  EXPECT_EQ(f.counters().overruns, 1u);
+  run(f, 0.05, 0, 0, 1, out);
+  EXPECT_FALSE(f.engaged());
+  run(f, 0.05, 0, 0, 1, out);  // the fifth small tick, counting the overrun's
+  EXPECT_TRUE(f.engaged());
+  // An overrun on the tick that opens the gate still gives zero on that tick.
+  SafetyFilter g(instant());
+  run(g, 0.05, 0, 0, 4, out);
+  g.apply(r, DT, -1, true, out);
+  EXPECT_TRUE(g.engaged());
+  EXPECT_EQ(len(out), 0.0);
+}
+
 TEST(SafetyFilter, StallZeroes) {
   SafetyFilter f(instant());
   double out[3];
