@@ -8,9 +8,12 @@
 //   [SECTION] Alexander: determinant mod p at many points, interpolated
 //   [SECTION] Text and identification
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <numeric>
 #include <sstream>
 
@@ -393,36 +396,74 @@ bool same_up_to_unit(const Polynomial& a, const Polynomial& b) {
 }
 }  // namespace
 
-std::optional<std::string> identify(const Polynomial& jones_poly, const Polynomial& alex,
-                                    const std::string& table, bool* mirror_out) {
-  nlohmann::json j;
+namespace {
+
+// A knot table as identify reads it: per knot (in the file's order), its tabulated Jones
+// and Alexander polynomials.
+struct KnotTable {
+  struct Entry {
+    std::string name;
+    Polynomial jones, alexander;
+  };
+  std::vector<Entry> knots;
+};
+
+std::atomic<size_t> g_table_parses{0};
+
+// Null when the table cannot be read or parsed (a malformed entry spoils the table).
+std::shared_ptr<const KnotTable> parse_table(const std::string& table) {
+  g_table_parses.fetch_add(1, std::memory_order_relaxed);
   try {
+    nlohmann::json j;
     const size_t first = table.find_first_not_of(" \t\r\n");
     if (first != std::string::npos && table[first] == '{') {
       j = nlohmann::json::parse(table);
     } else {
       std::ifstream in(table);
-      if (!in) return std::nullopt;
+      if (!in) return nullptr;
       j = nlohmann::json::parse(in);
     }
-    const Polynomial jm = mirror(jones_poly);
-    for (const auto& [name, k] : j.at("knots").items()) {
-      const Polynomial tj = poly_from_json(k.at("jones"));
-      const Polynomial ta = poly_from_json(k.at("alexander"));
-      if (!same_up_to_unit(ta, alex)) continue;
-      if (tj == jones_poly) {
-        if (mirror_out) *mirror_out = false;
-        return name;
-      }
-      if (tj == jm) {
-        if (mirror_out) *mirror_out = true;
-        return name;
-      }
-    }
+    auto t = std::make_shared<KnotTable>();
+    for (const auto& [name, k] : j.at("knots").items())
+      t->knots.push_back({name, poly_from_json(k.at("jones")), poly_from_json(k.at("alexander"))});
+    return t;
   } catch (const std::exception&) {
-    return std::nullopt;
+    return nullptr;
+  }
+}
+
+// Tables are read once per path (or JSON text) for the life of the process: identify runs
+// on every view change while a user drags, and the file does not change under a session.
+std::shared_ptr<const KnotTable> table_for(const std::string& table) {
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const KnotTable>> tables;
+  std::lock_guard lock(mutex);
+  auto it = tables.find(table);
+  if (it == tables.end()) it = tables.emplace(table, parse_table(table)).first;
+  return it->second;
+}
+
+}  // namespace
+
+std::optional<std::string> identify(const Polynomial& jones_poly, const Polynomial& alex,
+                                    const std::string& table, bool* mirror_out) {
+  const std::shared_ptr<const KnotTable> t = table_for(table);
+  if (!t) return std::nullopt;
+  const Polynomial jm = mirror(jones_poly);
+  for (const KnotTable::Entry& k : t->knots) {
+    if (!same_up_to_unit(k.alexander, alex)) continue;
+    if (k.jones == jones_poly) {
+      if (mirror_out) *mirror_out = false;
+      return k.name;
+    }
+    if (k.jones == jm) {
+      if (mirror_out) *mirror_out = true;
+      return k.name;
+    }
   }
   return std::nullopt;
 }
+
+size_t knot_table_parses() { return g_table_parses.load(std::memory_order_relaxed); }
 
 }  // namespace sb::core::knots

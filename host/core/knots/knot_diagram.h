@@ -91,8 +91,11 @@ std::string to_json(const Polynomial& p);
 // Looks the invariants up in a table (a path to assets/knots/invariants.json, or the JSON
 // text itself when it starts with '{'). Returns the name ("5_2") and sets *mirror when the
 // Jones polynomial matches the mirror of the tabulated chirality (false for amphichiral
-// knots). nullopt when nothing matches or the table cannot be read.
+// knots). nullopt when nothing matches or the table cannot be read. Each table is read and
+// parsed once per process (per path or text) and kept. [any thread]
 std::optional<std::string> identify(const Polynomial& jones, const Polynomial& alexander,
                                     const std::string& table_path_or_json, bool* mirror);
+// [tests] How many times identify has read and parsed a table.
+size_t knot_table_parses();
 
 }  // namespace sb::core::knots

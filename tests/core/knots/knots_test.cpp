@@ -394,5 +394,32 @@ TEST(codes, pd_text_round_trips_through_our_parser_and_is_written_for_regina) {
   EXPECT_EQ(written, 15);
 }
 
+TEST(identify, reads_each_table_once_however_often_it_is_asked) {
+  // A path of its own (a copy of the table), so no earlier call in this process has read it.
+  const std::string path = ::testing::TempDir() + "identify_once_table.json";
+  {
+    std::ifstream in(SB_KNOTS_TABLE);
+    std::ofstream out(path);
+    out << in.rdbuf();
+  }
+  const KnotDiagram d = must_analyse(figure_eight());
+  const Polynomial j = jones(d), a = alexander(d);
+  const size_t before = knot_table_parses();
+  bool mir = true;
+  for (int k = 0; k < 50; ++k) EXPECT_EQ(identify(j, a, path, &mir).value_or("none"), "4_1");
+  EXPECT_FALSE(mir);
+  EXPECT_EQ(knot_table_parses() - before, 1u);
+  // The kept table answers as a fresh read does (every catalogue knot, mirror or not).
+  for (const auto& [name, pd] : CATALOGUE_PD) {
+    std::string err;
+    const auto e = diagram_from_pd(pd, &err);
+    ASSERT_TRUE(e) << name;
+    const Polynomial ej = jones(*e), ea = alexander(*e);
+    EXPECT_EQ(identify(ej, ea, path, &mir).value_or("none"), name);
+    EXPECT_EQ(identify(mirror(ej), ea, path, &mir).value_or("none"), name);
+  }
+  EXPECT_EQ(knot_table_parses() - before, 1u);
+}
+
 }  // namespace
 }  // namespace sb::core::knots
