@@ -45,7 +45,7 @@ void CrossingPasses::update(const SceneModel& scene, const render::RenderOptions
   if (frame_generation != marked_generation_) {
     marked_generation_ = frame_generation;
     for (Marks& m : marks_) {
-      if (synchronous) m.pass->update(*m.surface, scene.view());
+      if (synchronous) m.pass->update(m.surface, scene.view());
       else m.pass->update_async(m.surface, scene.view());
     }
   }

@@ -6,6 +6,7 @@
 
 #include <core/export/atomic_file.h>
 #include <core/export/export.h>
+#include <core/derived_data.h>
 #include <core/knots/knot_diagram.h>
 #include <core/surface_intersections.h>
 
@@ -33,22 +34,22 @@ json item_info(const SceneItem& it, size_t index, const core::View4& view, const
   for (const char* k : {"crossings", "writhe", "gauss", "pd", "alexander", "jones", "name", "self_intersection_curves",
                         "embedded"})
     j[k] = nullptr;
+  // Every fact below is derived_data()'s: computed once for this geometry (and view) and
+  // shared with the shadow frame, the crossing marks and the next summary.
+  core::DerivedData& derived = core::derived_data();
   if (!it.curves.empty()) {
-    std::vector<const core::Curve*> curves;
-    for (const auto& c : it.curves) curves.push_back(c.get());
-    std::string error;
-    if (auto d = core::knots::analyse(curves, view, &error)) {
+    const std::shared_ptr<const core::KnotAnalysis> a = derived.knot_analysis(it.curves, view);
+    if (const auto& d = a->diagram) {
       j["crossings"] = d->crossings.size();
       j["writhe"] = d->writhe;
       j["gauss"] = d->gauss.empty() ? json(nullptr) : json(d->gauss);
       j["pd"] = d->pd;
-      const auto jones = core::knots::jones(*d);
-      j["jones"] = polynomial_json(jones);
-      if (d->components == 1) {
-        const auto alex = core::knots::alexander(*d);
-        j["alexander"] = polynomial_json(alex);
+      const std::shared_ptr<const core::KnotInvariants> inv = derived.knot_invariants(it.curves, view);
+      j["jones"] = polynomial_json(inv->jones);
+      if (inv->alexander) {
+        j["alexander"] = polynomial_json(*inv->alexander);
         bool mirror = false;
-        if (auto name = core::knots::identify(jones, alex, knot_table, &mirror)) {
+        if (auto name = core::knots::identify(inv->jones, *inv->alexander, knot_table, &mirror)) {
           j["name"] = *name;
           j["mirror"] = mirror;  // the mirror image of the tabulated chirality
         }
@@ -57,18 +58,16 @@ json item_info(const SceneItem& it, size_t index, const core::View4& view, const
       if (d->perturbed) j["note"] = d->note;
     } else {
       j["embedded"] = false;
-      j["note"] = error;
+      j["note"] = a->error;
     }
   }
   if (!it.surfaces.empty() && with_surfaces) {
     size_t curves = 0;
-    for (const auto& s : it.surfaces) curves += core::shadow_self_intersections(*s, view).size();
+    for (const auto& s : it.surfaces) curves += derived.shadow_curves(s, view)->size();
     j["self_intersection_curves"] = curves;
-    std::vector<core::Surface> parts;
-    for (const auto& s : it.surfaces) parts.push_back(*s);
-    const core::EmbeddingCheck e = core::check_embedded_r4(parts);
-    j["embedded"] = e.embedded;
-    if (!e.embedded && !e.problem.empty()) j["note"] = e.problem;
+    const std::shared_ptr<const core::EmbeddingCheck> e = derived.embedding(it.surfaces);  // not the view's
+    j["embedded"] = e->embedded;
+    if (!e->embedded && !e->problem.empty()) j["note"] = e->problem;
   }
   return j;
 }
@@ -135,11 +134,13 @@ const char* export_formats() { return "4off, 4mesh, obj, stl, knot, crossings"; 
 bool export_scene(const SceneModel& scene, const std::string& format, const std::string& path, std::string* error) {
   core::Geometry all;
   std::vector<const core::Curve*> curves;
+  core::CurveSet curve_set;
   for (const SceneItem& it : scene.items()) {
     for (const auto& s : it.surfaces) all.surfaces.push_back(*s);
     for (const auto& c : it.curves) {
       all.curves.push_back(*c);
       curves.push_back(c.get());
+      curve_set.push_back(c);
     }
   }
   if (format == "4off" || format == "4mesh") {
@@ -165,8 +166,12 @@ bool export_scene(const SceneModel& scene, const std::string& format, const std:
       return false;
     }
     if (format == "knot") return core::write_knot_txt(curves, path, error);
-    auto d = core::knots::analyse(curves, scene.view(), error);
-    if (!d) return false;
+    const std::shared_ptr<const core::KnotAnalysis> a = core::derived_data().knot_analysis(curve_set, scene.view());
+    if (!a->diagram) {
+      *error = a->error;
+      return false;
+    }
+    const core::knots::KnotDiagram* d = &*a->diagram;
     json cs = json::array();
     for (const auto& c : d->crossings)
       cs.push_back({{"index", c.index}, {"sign", c.sign}, {"over_component", c.over_component},

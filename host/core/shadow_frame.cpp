@@ -5,6 +5,7 @@
 #include <string>
 #include <type_traits>
 
+#include "derived_data.h"
 #include "knots/knot_diagram.h"
 
 namespace sb::core {
@@ -117,54 +118,53 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
   sheet_slots_.resize(items_.size());
   size_t triangles = 0;
   bool surfaces_only = !items_.empty();
-  std::vector<const Surface*> surfaces;
+  SurfaceSet surfaces;
   for (const ShadowItemData& it : items_) {
     surfaces_only &= it.surface && !it.surface->triangles.empty();
-    if (it.surface) triangles += it.surface->triangles.size(), surfaces.push_back(it.surface.get());
+    if (it.surface) triangles += it.surface->triangles.size(), surfaces.push_back(it.surface);
   }
   if (surfaces_only && triangles <= kSheetCrossingsBackgroundMaxTriangles) {
     for (auto& slot : sheet_slots_) slot = std::make_shared<SheetCrossingsSlot>();
-    if (triangles <= kSheetCrossingsMaxTriangles) {
-      const auto x = make_sheet_crossings(surfaces, view_, 1);
-      for (size_t i = 0; i < items_.size(); ++i) sheet_slots_[i]->fill(x[i]);
-    }
+    // Small frames compute now; large ones take what is already known (a view seen
+    // before, or asked for by another consumer) and leave the rest to the worker.
+    const auto x = triangles <= kSheetCrossingsMaxTriangles ? derived_data().sheet_crossings(surfaces, view_, 1)
+                                                            : derived_data().find_sheet_crossings(surfaces, view_);
+    if (x)
+      for (size_t i = 0; i < items_.size(); ++i) sheet_slots_[i]->fill((*x)[i]);
   }
 
-  // Crossings of the curve items, once per frame on the publishing (main) thread, so
-  // modes read them on the haptic thread for free.
-  std::vector<const Curve*> curves;
+  // Crossings of the curve items, on the publishing (main) thread, so modes read them on
+  // the haptic thread for free; the analysis itself is derived_data()'s, shared with --info
+  // and the UI's summaries.
+  CurveSet curves;
   std::vector<uint32_t> curve_item;
   for (size_t i = 0; i < items_.size(); ++i)
     if (items_[i].curve && items_[i].curve->closed && items_[i].curve->positions.size() >= 3) {
-      curves.push_back(items_[i].curve.get());
+      curves.push_back(items_[i].curve);
       curve_item.push_back(uint32_t(i));
     }
   size_t points = 0;
-  for (const Curve* c : curves) points += c->positions.size();
+  for (const auto& c : curves) points += c->positions.size();
   constexpr size_t kMaxCrossingPoints = 200000;  // the analysis runs on every published frame
   if (points > kMaxCrossingPoints) {
     crossing_error_ = "crossings not computed: " + std::to_string(points) + " curve points (more than " +
                       std::to_string(kMaxCrossingPoints) + ")";
   } else if (!curves.empty()) {
-    try {
-      std::string error;
-      if (auto d = knots::analyse(curves, view_, &error)) {
-        for (const knots::Crossing& c : d->crossings) {
-          FrameCrossing f{};
-          f.index = c.index;
-          f.over_item = curve_item[c.over_component];
-          f.under_item = curve_item[c.under_component];
-          f.over_segment = c.over_segment, f.under_segment = c.under_segment;
-          f.over_t = c.over_t, f.under_t = c.under_t;
-          f.sign = c.sign;
-          f.position[0] = c.position.x, f.position[1] = c.position.y;
-          crossings_.push_back(f);
-        }
-      } else {
-        crossing_error_ = error;
+    const std::shared_ptr<const KnotAnalysis> a = derived_data().knot_analysis(curves, view_);
+    if (a->diagram) {
+      for (const knots::Crossing& c : a->diagram->crossings) {
+        FrameCrossing f{};
+        f.index = c.index;
+        f.over_item = curve_item[c.over_component];
+        f.under_item = curve_item[c.under_component];
+        f.over_segment = c.over_segment, f.under_segment = c.under_segment;
+        f.over_t = c.over_t, f.under_t = c.under_t;
+        f.sign = c.sign;
+        f.position[0] = c.position.x, f.position[1] = c.position.y;
+        crossings_.push_back(f);
       }
-    } catch (const std::exception& e) {
-      crossing_error_ = e.what();
+    } else {
+      crossing_error_ = a->error;
     }
   }
 }

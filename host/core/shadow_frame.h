@@ -96,8 +96,8 @@ class ShadowFrame {
   const SbShadowView& abi() const { return abi_.view; }
   // The frame a view handed out by abi() belongs to; null for any other view.
   static const ShadowFrame* from_abi(const SbShadowView* view);
-  // The crossings of the curve items under the view (knots::analyse over all curves,
-  // computed at construction, on the publishing thread). Empty without curves or when the
+  // The crossings of the curve items under the view (knots::analyse over all curves, taken
+  // from derived_data() at construction, on the publishing thread). Empty without curves or when the
   // analysis failed (crossing_error() says why).
   const std::vector<FrameCrossing>& crossings() const { return crossings_; }
   const std::string& crossing_error() const { return crossing_error_; }
@@ -110,8 +110,9 @@ class ShadowFrame {
   // The curves where surface item i's shadow meets itself or another surface item's under
   // this frame's view, when the frame holds only surfaces, or null. Frames of up to
   // kSheetCrossingsMaxTriangles in all have them from construction; larger ones, up to
-  // kSheetCrossingsBackgroundMaxTriangles, once the exchange's worker has computed them
-  // (sheet_crossings_slot(i) is then set and pending until filled). With a curve item
+  // kSheetCrossingsBackgroundMaxTriangles, from construction when derived_data() holds them
+  // already, else once the exchange's worker has computed them (sheet_crossings_slot(i) is
+  // then set and pending until filled). With a curve item
   // there are none: the sticky mode searches (a surface's shadow meets curves too).
   const SheetCrossings* sheet_crossings(size_t i) const {
     return i < sheet_slots_.size() && sheet_slots_[i] ? sheet_slots_[i]->get() : nullptr;

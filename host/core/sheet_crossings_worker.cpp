@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 
 #if defined(__linux__)
 #include <sys/resource.h>
@@ -10,6 +9,7 @@
 #include <unistd.h>
 #endif
 
+#include "derived_data.h"
 #include "shadow_frame.h"
 
 namespace sb::core {
@@ -85,13 +85,7 @@ std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const st
   options.cancel = cancel;
   std::vector<std::shared_ptr<const SheetCrossings>> out;
   if (surfaces.size() == 1) {
-    SheetCrossings x;
-    x.curves = shadow_self_intersections(*surfaces[0], view, options);
-    for (const ShadowCurve& c : x.curves) {
-      x.near_item.emplace_back(c.near_face.size(), 0u);
-      x.far_item.emplace_back(c.near_face.size(), 0u);
-    }
-    out.push_back(indexed(std::move(x)));
+    out.push_back(sheet_crossings_of_one(shadow_self_intersections(*surfaces[0], view, options)));
     return out;
   }
   // Several surfaces: one mesh of them all, so crossings between two are found like a
@@ -117,12 +111,15 @@ std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const st
   return out;
 }
 
-namespace {
-bool same_view(const View4& a, const View4& b) {
-  return a.projection == b.projection && a.eye_distance == b.eye_distance &&
-         std::memcmp(&a.rotation, &b.rotation, sizeof a.rotation) == 0;
+std::shared_ptr<const SheetCrossings> sheet_crossings_of_one(std::vector<ShadowCurve> curves) {
+  SheetCrossings x;
+  x.curves = std::move(curves);
+  for (const ShadowCurve& c : x.curves) {
+    x.near_item.emplace_back(c.near_face.size(), 0u);
+    x.far_item.emplace_back(c.near_face.size(), 0u);
+  }
+  return indexed(std::move(x));
 }
-}  // namespace
 
 SheetCrossingsWorker::SheetCrossingsWorker()
     : threads_(std::max(1u, std::thread::hardware_concurrency() / 2)), thread_([this] { run(); }) {}
@@ -139,10 +136,9 @@ SheetCrossingsWorker::~SheetCrossingsWorker() {
 }
 
 bool SheetCrossingsWorker::reuse(SheetCrossingsJob& job) {
-  if (last_.size() != job.surfaces.size() || !same_view(last_view_, job.view)) return false;
-  for (size_t i = 0; i < job.surfaces.size(); ++i)
-    if (last_surfaces_[i].lock() != job.surfaces[i]) return false;
-  for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill(last_[i]);
+  const auto x = derived_data().find_sheet_crossings(job.surfaces, job.view);
+  if (!x || x->size() != job.slots.size()) return false;
+  for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill((*x)[i]);
   return true;
 }
 
@@ -175,17 +171,13 @@ void SheetCrossingsWorker::run() {
     if (job.slots.empty() || job.slots[0]->abandoned()) continue;
     busy_ = true;
     lock.unlock();
-    std::vector<const Surface*> surfaces;
-    for (const auto& s : job.surfaces) surfaces.push_back(s.get());
-    std::vector<std::shared_ptr<const SheetCrossings>> x = make_sheet_crossings(surfaces, job.view, threads_, &cancel_);
-    if (cancel_.load(std::memory_order_relaxed)) return;  // incomplete; the worker is going
-    for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill(x[i]);
-    std::vector<std::weak_ptr<const Surface>> done(job.surfaces.begin(), job.surfaces.end());
-    const View4 done_view = job.view;
+    auto x = derived_data().sheet_crossings(job.surfaces, job.view, threads_, &cancel_);
+    if (cancel_.load(std::memory_order_relaxed)) return;  // incomplete (not kept); the worker is going
+    for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill((*x)[i]);
     job = SheetCrossingsJob{};  // may free the surfaces: outside the lock, never on the haptic thread
+    x.reset();
     lock.lock();
     busy_ = false;
-    last_surfaces_ = std::move(done), last_view_ = done_view, last_ = std::move(x);
   }
 }
 

@@ -14,6 +14,7 @@
 
 #include "geometry.h"
 #include "so4.h"
+#include "surface_intersections.h"
 
 namespace sb::core {
 
@@ -27,6 +28,8 @@ class SheetCrossingsSlot;
 std::vector<std::shared_ptr<const SheetCrossings>> make_sheet_crossings(const std::vector<const Surface*>& surfaces,
                                                                         const View4& view, unsigned threads,
                                                                         const std::atomic<bool>* cancel = nullptr);
+// [any thread] make_sheet_crossings of one surface from its shadow_self_intersections.
+std::shared_ptr<const SheetCrossings> sheet_crossings_of_one(std::vector<ShadowCurve> curves);
 
 // One frame's surfaces and their slots (slots[i] for surfaces[i]).
 struct SheetCrossingsJob {
@@ -46,24 +49,22 @@ class SheetCrossingsWorker {
   SheetCrossingsWorker& operator=(const SheetCrossingsWorker&) = delete;
 
   // [main] The job of the newest frame (none: nothing to do for it); an older frame's job
-  // not started yet is dropped (that frame is no longer current). A job whose surfaces and
-  // view are the last finished job's is filled at once from that result.
+  // not started yet is dropped (that frame is no longer current). A job whose curves are
+  // already in derived_data() is filled at once from there; the worker puts what it
+  // computes there, so a job is never computed twice.
   void submit(std::optional<SheetCrossingsJob> job);
   // [main, tests] Waits until no job is queued or running; false on timeout.
   bool wait_idle(double timeout_s);
 
  private:
   void run();
-  bool reuse(SheetCrossingsJob& job);  // under mutex_
+  static bool reuse(SheetCrossingsJob& job);
 
   std::mutex mutex_;
   std::condition_variable wake_, idle_;
   std::optional<SheetCrossingsJob> queued_;
   bool busy_ = false, stop_ = false;
   std::atomic<bool> cancel_{false};  // raised by the destructor: the running job stops early
-  std::vector<std::weak_ptr<const Surface>> last_surfaces_;
-  View4 last_view_;
-  std::vector<std::shared_ptr<const SheetCrossings>> last_;
   const unsigned threads_;  // for shadow_self_intersections
   std::thread thread_;  // last: starts after the members above exist
 };

@@ -10,6 +10,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "core/derived_data.h"
 #include "render/gl_util.h"
 
 namespace sb::render {
@@ -152,12 +153,33 @@ struct GpuVertex {  // as the scene renderer's: position, tangent_u, tangent_v (
 
 }  // namespace
 
+namespace {
+// The per-triangle marks of out->curves (the shadow curves of s under view).
+void mark_curves(const core::Surface& s, const std::vector<glm::u32vec3>& neighbours, const core::View4& view,
+                 double reach, CrossingMarksData* out);
+}  // namespace
+
 void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32vec3>& neighbours,
                             const core::View4& view, double reach, CrossingMarksData* out) {
-  auto t0 = Clock::now();
+  const auto t0 = Clock::now();
   out->curves = core::shadow_self_intersections(s, view);
   out->intersect_ms = ms_since(t0);
-  t0 = Clock::now();
+  mark_curves(s, neighbours, view, reach, out);
+}
+
+void compute_crossing_marks(const std::shared_ptr<const core::Surface>& s,
+                            const std::vector<glm::u32vec3>& neighbours, const core::View4& view, double reach,
+                            CrossingMarksData* out) {
+  const auto t0 = Clock::now();
+  out->curves = *core::derived_data().shadow_curves(s, view);
+  out->intersect_ms = ms_since(t0);
+  mark_curves(*s, neighbours, view, reach, out);
+}
+
+namespace {
+void mark_curves(const core::Surface& s, const std::vector<glm::u32vec3>& neighbours, const core::View4& view,
+                 double reach, CrossingMarksData* out) {
+  const auto t0 = Clock::now();
   const size_t nf = s.triangles.size(), nv = s.positions.size();
   out->marks.assign(nf, TriangleMark{});
   out->segments.clear();
@@ -305,6 +327,7 @@ void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32ve
   }
   out->mark_ms = ms_since(t0);
 }
+}  // namespace
 
 CrossingMarksPass::~CrossingMarksPass() {
   if (job_.valid()) job_.wait();
@@ -382,13 +405,23 @@ void CrossingMarksPass::update(const core::Surface& s, const core::View4& view) 
   upload_data();
 }
 
+void CrossingMarksPass::update(const std::shared_ptr<const core::Surface>& s, const core::View4& view) {
+  if (!s) return;
+  if (s->positions.size() != vertex_count_ || s->triangles.size() != face_count_ || !neighbours_ ||
+      neighbours_->size() != s->triangles.size() || (prog_ && index_count_ == 0 && !s->triangles.empty()))
+    set_surface(*s);
+  view_ = view;
+  compute_crossing_marks(s, *neighbours_, view, std::max(params_.width, params_.cut_width), &data_);
+  upload_data();
+}
+
 void CrossingMarksPass::launch(std::shared_ptr<const core::Surface> s, const core::View4& view) {
   // The worker holds what it reads: the main thread may replace neighbours_ meanwhile.
   job_ = std::async(std::launch::async, [s = std::move(s), nb = neighbours_, view,
                                          reach = std::max(params_.width, params_.cut_width)] {
     Result r;
     r.view = view;
-    compute_crossing_marks(*s, *nb, view, reach, &r.data);
+    compute_crossing_marks(s, *nb, view, reach, &r.data);
     return r;
   });
 }

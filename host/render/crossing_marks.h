@@ -70,6 +70,11 @@ struct CrossingMarksData {
 // neighbours: core::triangle_adjacency(s). reach: the larger of width and cut_width [su].
 void compute_crossing_marks(const core::Surface& s, const std::vector<glm::u32vec3>& neighbours,
                             const core::View4& view, double reach, CrossingMarksData* out);
+// The same with the curves from core::derived_data() (computed once per surface and view,
+// shared with the shadow frame and --info).
+void compute_crossing_marks(const std::shared_ptr<const core::Surface>& s,
+                            const std::vector<glm::u32vec3>& neighbours, const core::View4& view, double reach,
+                            CrossingMarksData* out);
 
 class CrossingMarksPass {
  public:
@@ -88,6 +93,8 @@ class CrossingMarksPass {
   // and uploads them (per-triangle marks #F x 16 B, segments). Calls set_surface first
   // when s has a different size from the uploaded one.
   void update(const core::Surface& s, const core::View4& view);
+  // The same with the curves from core::derived_data() (update_async takes them from there too).
+  void update(const std::shared_ptr<const core::Surface>& s, const core::View4& view);
   const CrossingMarksData& data() const { return data_; }
 
   // The same, off the main thread, for surfaces whose update takes longer than a frame

@@ -28,3 +28,10 @@ target_link_libraries(test_app_scene_model PRIVATE sb_app GTest::gtest_main sb_w
 target_compile_definitions(test_app_scene_model PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_scene_model flat_torus torus_knot)
 gtest_discover_tests(test_app_scene_model TEST_PREFIX "app." PROPERTIES LABELS unit)
+# scene_info (--info, the UI's item summaries): derived facts computed once, from core::derived_data().
+add_executable(test_app_scene_info scene_info_test.cpp)
+target_link_libraries(test_app_scene_info PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_scene_info PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}"
+  SB_KNOTS_TABLE="${CMAKE_SOURCE_DIR}/assets/knots/invariants.json")
+add_dependencies(test_app_scene_info flat_torus torus_knot)
+gtest_discover_tests(test_app_scene_info TEST_PREFIX "app." PROPERTIES LABELS unit)

@@ -207,8 +207,10 @@ TEST(ShadowFrameExchange, a_large_lone_surface_gets_its_sheet_crossings_from_the
     EXPECT_EQ(x.latest()->sheet_crossings(0), nullptr);
   }
 
+  // Without background analysis nothing computes them (in a view not seen before: curves
+  // already known for a surface and view are handed to every frame that shows them).
   ShadowFrameExchange quiet(false);
-  quiet.publish(frame_of(1, {s}, turned(0)));
+  quiet.publish(frame_of(1, {s}, turned(0.9)));
   EXPECT_TRUE(quiet.wait_for_background(0));
   EXPECT_EQ(quiet.latest()->sheet_crossings(0), nullptr);
 }

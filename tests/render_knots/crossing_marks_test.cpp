@@ -10,7 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include <core/derived_data.h>
 #include <core/geometry_ops.h>
+#include <core/shadow_frame.h>
 
 #include "gl_fixture.h"
 #include "knot_fixtures.h"
@@ -73,6 +75,33 @@ TEST(compute_crossing_marks, marks_the_two_faces_of_every_curve_segment_on_the_r
   std::printf("  %zu triangles, %zu curves, %zu segments: %zu near / %zu far marked; %.2f + %.2f ms\n",
               s.triangles.size(), d.curves.size(), segments, d.near_triangles, d.far_triangles,
               d.intersect_ms, d.mark_ms);
+}
+
+// The marks take their curves from core::derived_data(), where the shadow frame and --info
+// take theirs: one computation for a surface and view, and the same marks as computed
+// directly.
+TEST(compute_crossing_marks, shares_the_curves_of_a_surface_and_view_with_the_frame) {
+  std::string error;
+  const auto s = std::make_shared<const core::Surface>(test::spun_trefoil(harness(), 0, 0, &error));
+  ASSERT_FALSE(s->triangles.empty()) << error;
+  const auto nb = core::triangle_adjacency(*s);
+  core::DerivedData& derived = core::derived_data();
+  const auto before = derived.counts();
+  std::vector<core::ShadowItemData> items{{s, nullptr, nullptr, nullptr}};
+  const core::ShadowFrame frame(1, generic_view(), items);
+  CrossingMarksData shared, again, direct;
+  compute_crossing_marks(s, nb, generic_view(), 0.05, &shared);
+  compute_crossing_marks(s, nb, generic_view(), 0.05, &again);
+  EXPECT_EQ(derived.counts().shadow_curves - before.shadow_curves, 1u);
+  compute_crossing_marks(*s, nb, generic_view(), 0.05, &direct);
+  ASSERT_EQ(shared.curves.size(), direct.curves.size());
+  for (size_t c = 0; c < direct.curves.size(); ++c) EXPECT_EQ(shared.curves[c].points, direct.curves[c].points);
+  EXPECT_EQ(shared.segments, direct.segments);
+  ASSERT_EQ(shared.marks.size(), direct.marks.size());
+  for (size_t t = 0; t < direct.marks.size(); ++t) {
+    EXPECT_EQ(shared.marks[t].near_lo, direct.marks[t].near_lo);
+    EXPECT_EQ(shared.marks[t].far_hi, direct.marks[t].far_hi);
+  }
 }
 
 class CrossingMarksE2E : public ::testing::Test {

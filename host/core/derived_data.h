@@ -1,0 +1,93 @@
+// Facts derived from scene geometry, each with one owner: computed on first request, kept
+// for what it depends on (the geometry's identity, and the view where it matters) and
+// shared by every consumer: the shadow frame, its background worker, the crossing marks,
+// --info and the UI's item summaries.
+//
+// Keys hold the geometry weakly (an entry whose geometry has gone is dropped and never
+// keeps it alive) and each kind keeps only its few most recent keys: a drag makes a new
+// view per frame, and what comes back is the current view asked for by another consumer.
+// A second request for a key being computed waits for that computation instead of
+// repeating it.
+//
+// Threads: [main] and background threads, never [haptic] (requests lock and allocate; the
+// haptic thread reads what a shadow frame took from here).
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry.h"
+#include "knots/knot_diagram.h"
+#include "shadow_frame.h"
+#include "so4.h"
+#include "surface_intersections.h"
+
+namespace sb::core {
+
+using CurveSet = std::vector<std::shared_ptr<const Curve>>;
+using SurfaceSet = std::vector<std::shared_ptr<const Surface>>;
+// Per surface of a SurfaceSet (make_sheet_crossings).
+using SheetCrossingsSet = std::vector<std::shared_ptr<const SheetCrossings>>;
+
+// knots::analyse of some curves under one view.
+struct KnotAnalysis {
+  std::optional<knots::KnotDiagram> diagram;
+  std::string error;  // why there is no diagram (analyse's error, or an exception's text)
+};
+
+// The invariants of an analysed diagram.
+struct KnotInvariants {
+  knots::Polynomial jones;
+  std::optional<knots::Polynomial> alexander;  // knots only (one component)
+};
+
+class DerivedData {
+ public:
+  DerivedData();
+  ~DerivedData();
+  DerivedData(const DerivedData&) = delete;
+  DerivedData& operator=(const DerivedData&) = delete;
+
+  // The crossings, Gauss and PD codes of curves (together, as one link) under view.
+  std::shared_ptr<const KnotAnalysis> knot_analysis(const CurveSet& curves, const View4& view);
+  // Jones and Alexander of knot_analysis(curves, view); null when that has no diagram.
+  std::shared_ptr<const KnotInvariants> knot_invariants(const CurveSet& curves, const View4& view);
+
+  // shadow_self_intersections(*s, view) (the result does not depend on threads). With
+  // cancel raised during the computation the result is incomplete and not kept.
+  std::shared_ptr<const std::vector<ShadowCurve>> shadow_curves(const std::shared_ptr<const Surface>& s,
+                                                                const View4& view, unsigned threads = 1,
+                                                                const std::atomic<bool>* cancel = nullptr);
+  // make_sheet_crossings(surfaces, view): for one surface, from shadow_curves. Cancel as above.
+  std::shared_ptr<const SheetCrossingsSet> sheet_crossings(const SurfaceSet& surfaces, const View4& view,
+                                                           unsigned threads = 1,
+                                                           const std::atomic<bool>* cancel = nullptr);
+  // The same if already computed, else null; never computes nor waits.
+  std::shared_ptr<const SheetCrossingsSet> find_sheet_crossings(const SurfaceSet& surfaces, const View4& view);
+
+  // check_embedded_r4 of the parts (one item's surfaces): it does not depend on the view.
+  std::shared_ptr<const EmbeddingCheck> embedding(const SurfaceSet& parts);
+
+  // [tests] How many times each fact has been computed (not served from the cache).
+  struct Counts {
+    size_t knot_analyses = 0, knot_invariants = 0, shadow_curves = 0, sheet_crossings = 0, embedding_checks = 0;
+  };
+  Counts counts() const;
+
+ private:
+  struct Tables;
+  std::unique_ptr<Tables> t_;
+};
+
+// The process's derived data, shared by the frame, the app and the render passes.
+DerivedData& derived_data();
+
+// Two views give the same projection (bit-equal rotation, same projection and eye).
+bool same_view(const View4& a, const View4& b);
+
+}  // namespace sb::core
