@@ -34,3 +34,10 @@ target_link_libraries(test_app_commands PRIVATE sb_app GTest::gtest_main sb_warn
 target_compile_definitions(test_app_commands PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_commands flat_torus inspect simulated)
 gtest_discover_tests(test_app_commands TEST_PREFIX "app." PROPERTIES LABELS unit)
+# scene_info (--info, the UI's item summaries): derived facts computed once, from core::derived_data().
+add_executable(test_app_scene_info scene_info_test.cpp)
+target_link_libraries(test_app_scene_info PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_scene_info PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}"
+  SB_KNOTS_TABLE="${CMAKE_SOURCE_DIR}/assets/knots/invariants.json")
+add_dependencies(test_app_scene_info flat_torus torus_knot)
+gtest_discover_tests(test_app_scene_info TEST_PREFIX "app." PROPERTIES LABELS unit)
