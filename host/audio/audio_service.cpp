@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <numbers>
 #include <optional>
 
 #include <unistd.h>
@@ -81,7 +82,7 @@ std::vector<int16_t> tone_loop(uint32_t waveform, double freq_hz, uint32_t rate_
   const size_t n = size_t(std::max(2.0, std::round(k * rate_hz / freq_hz)));
   *base_hz = k * rate_hz / double(n);
   std::vector<double> wave(n, 0.0);
-  const double two_pi = 6.283185307179586;
+  const double two_pi = 2 * std::numbers::pi;
   for (size_t i = 0; i < n; ++i) {
     const double phase = two_pi * k * double(i) / double(n);
     if (waveform == SB_WAVE_SINE) {

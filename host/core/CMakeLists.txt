@@ -10,5 +10,5 @@ add_library(sb_core STATIC
   knots/invariants.cpp
 )
 target_include_directories(sb_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads PRIVATE sb_warnings)
+target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads PRIVATE sb_math sb_warnings)
 add_subdirectory(export)

@@ -1,8 +1,12 @@
 // Shadow index: Morton-sorted 4D BVH and triangle adjacency (see shadow_index.h).
 //
-// Index: [SECTION] Radix sort  [SECTION] BVH build  [SECTION] Adjacency
+// Index: [SECTION] Sorting by key  [SECTION] BVH build  [SECTION] Adjacency
 //        [SECTION] Cache  [SECTION] Projection and primitives  [SECTION] Traversal
 #include "shadow_index.h"
+
+#include <closest_point.h>
+
+#include "radix_sort.h"
 
 #include <algorithm>
 #include <array>
@@ -21,69 +25,29 @@
 
 namespace sb::core {
 
-// [SECTION] Radix sort
+// [SECTION] Sorting by key
 
 namespace {
 
-// LSD radix sort of (key, value) by key, 11-bit digits (the 2048 counters stay in L1),
-// skipping digits that are equal in every key. Stable, so equal keys keep their order.
-// When keys have <= 40 bits and values < 2^24 (every mesh the app makes), both travel
-// packed in one 64-bit word: 8 bytes moved per pass instead of 12, and every digit's
-// histogram comes from one read of the input.
-void radix_sort(std::vector<uint64_t>& keys, std::vector<uint32_t>& values) {
+// Sorts (key, value) pairs by key, stably. When keys have <= 40 bits and values < 2^24
+// (every mesh the app makes), both travel packed in one 64-bit word: 8 bytes moved per
+// pass instead of 16.
+void sort_by_key(std::vector<uint64_t>& keys, std::vector<uint32_t>& values) {
   const size_t n = keys.size();
   if (n < 2) return;
-  uint64_t all_or = 0, all_and = ~uint64_t(0);
-  for (uint64_t k : keys) all_or |= k, all_and &= k;
-  const uint64_t varying = all_or ^ all_and;
+  uint64_t all_or = 0;
+  for (uint64_t k : keys) all_or |= k;
   if ((all_or >> 40) == 0 && n <= (size_t(1) << 24)) {
-    constexpr int kDigits = 4;  // 44 bits of code above the 24 value bits
-    std::vector<uint64_t> a(n), b(n);
-    static thread_local uint32_t count[kDigits][2048];
-    std::memset(count, 0, sizeof(count));
-    for (size_t i = 0; i < n; ++i) {
-      const uint64_t k = keys[i];
-      a[i] = (k << 24) | values[i];
-      for (int d = 0; d < kDigits; ++d) ++count[d][(k >> (11 * d)) & 0x7FF];
-    }
-    for (int d = 0; d < kDigits; ++d) {
-      const int shift = 11 * d;
-      if (((varying >> shift) & 0x7FF) == 0) continue;
-      uint32_t sum = 0;
-      for (uint32_t& c : count[d]) {
-        const uint32_t t = c;
-        c = sum;
-        sum += t;
-      }
-      uint32_t* slot = count[d];
-      for (size_t i = 0; i < n; ++i) b[slot[(a[i] >> (24 + shift)) & 0x7FF]++] = a[i];
-      a.swap(b);
-    }
+    std::vector<uint64_t> a(n), tmp;
+    for (size_t i = 0; i < n; ++i) a[i] = (keys[i] << 24) | values[i];
+    radix_sort(a, tmp, 24, 64, [](uint64_t x) { return x; });
     for (size_t i = 0; i < n; ++i) keys[i] = a[i] >> 24, values[i] = uint32_t(a[i] & 0xFFFFFF);
     return;
   }
-  std::vector<uint64_t> k2(n);
-  std::vector<uint32_t> v2(n);
-  uint32_t count[2048];
-  for (int shift = 0; shift < 64; shift += 11) {
-    if (((varying >> shift) & 0x7FF) == 0) continue;
-    std::fill(count, count + 2048, 0u);
-    for (uint64_t k : keys) ++count[(k >> shift) & 0x7FF];
-    uint32_t sum = 0;
-    for (uint32_t& c : count) {
-      uint32_t t = c;
-      c = sum;
-      sum += t;
-    }
-    for (size_t i = 0; i < n; ++i) {
-      uint32_t& slot = count[(keys[i] >> shift) & 0x7FF];
-      k2[slot] = keys[i];
-      v2[slot] = values[i];
-      ++slot;
-    }
-    keys.swap(k2);
-    values.swap(v2);
-  }
+  std::vector<std::pair<uint64_t, uint32_t>> a(n), tmp;
+  for (size_t i = 0; i < n; ++i) a[i] = {keys[i], values[i]};
+  radix_sort(a, tmp, 0, 64, [](const std::pair<uint64_t, uint32_t>& x) { return x.first; });
+  for (size_t i = 0; i < n; ++i) keys[i] = a[i].first, values[i] = a[i].second;
 }
 
 // Spreads the low 16 bits of x so that bit i lands at bit 4i (10 used: 40-bit codes).
@@ -276,7 +240,7 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
     two_halves(n, [&](size_t lo, size_t hi) {
       for (size_t i = lo; i < hi; ++i) codes[i] = code_of(i), out.order[i] = uint32_t(i);
     });
-    radix_sort(codes, out.order);
+    sort_by_key(codes, out.order);
   }
   out.nodes.reserve(n + 1);
   out.boxf.reset(new float[8 * (2 * n + 1)]);  // a binary tree over n leaves-or-fewer has < 2n nodes
@@ -497,11 +461,6 @@ void project_q(const QueryView& v, const double* p, double* out3, double* w) {
   *w = q[3];
 }
 
-namespace {
-float float_down(double x) { return float(x - std::abs(x) * 0x1p-22 - 1e-37); }  // <= x
-float float_up(double x) { return float(x + std::abs(x) * 0x1p-22 + 1e-37); }    // >= x
-}  // namespace
-
 ViewShadow view_shadow(const Surface& s, const SurfaceIndex& idx, const QueryView& v) {
   const Bvh4& bvh = idx.bvh;
   const size_t nv = s.positions.size();
@@ -543,43 +502,7 @@ ViewShadow view_shadow(const Surface& s, const SurfaceIndex& idx, const QueryVie
 }
 
 void closest_on_triangle(const double* p, const double* a, const double* b, const double* c, double* bary) {
-  // Ericson's Voronoi-region method: vertex regions, edge regions, then the face.
-  double ab[3], ac[3], ap[3];
-  for (int i = 0; i < 3; ++i) ab[i] = b[i] - a[i], ac[i] = c[i] - a[i], ap[i] = p[i] - a[i];
-  auto dot = [](const double* x, const double* y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; };
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) { bary[0] = 1, bary[1] = 0, bary[2] = 0; return; }
-  double bp[3];
-  for (int i = 0; i < 3; ++i) bp[i] = p[i] - b[i];
-  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) { bary[0] = 0, bary[1] = 1, bary[2] = 0; return; }
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double t = d1 / (d1 - d3);
-    bary[0] = 1 - t, bary[1] = t, bary[2] = 0;
-    return;
-  }
-  double cp[3];
-  for (int i = 0; i < 3; ++i) cp[i] = p[i] - c[i];
-  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) { bary[0] = 0, bary[1] = 0, bary[2] = 1; return; }
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double t = d2 / (d2 - d6);
-    bary[0] = 1 - t, bary[1] = 0, bary[2] = t;
-    return;
-  }
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    bary[0] = 0, bary[1] = 1 - t, bary[2] = t;
-    return;
-  }
-  const double sum = va + vb + vc;
-  if (!(std::abs(sum) > 0)) { bary[0] = 1, bary[1] = 0, bary[2] = 0; return; }  // degenerate
-  const double denom = 1.0 / sum;
-  const double v = vb * denom, w = vc * denom;
-  bary[0] = 1 - v - w, bary[1] = v, bary[2] = w;
+  geom::closest_on_triangle(p, a, b, c, bary);
 }
 
 double closest_on_segment(const double* p, const double* a, const double* b) {

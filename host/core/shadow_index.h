@@ -101,8 +101,9 @@ struct ViewShadow {
 };
 ViewShadow view_shadow(const Surface& s, const SurfaceIndex& idx, const QueryView& v);
 
-// The closest point of triangle (a, b, c) to p in 3D (region method, Ericson 5.1.5 /
-// thesis 5.5-5.6): barycentrics out (sum 1).
+// The closest point of triangle (a, b, c) to p in 3D: barycentrics out (sum 1). The
+// sticky mode, which cannot link the host, computes it with the same code
+// (plugins/shared/closest_point.h).
 void closest_on_triangle(const double* p, const double* a, const double* b, const double* c, double* bary3);
 // The closest point of segment (a, b) to p: parameter in [0, 1].
 double closest_on_segment(const double* p, const double* a, const double* b);

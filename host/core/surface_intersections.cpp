@@ -9,6 +9,8 @@
 //   [SECTION] Shadow curves: chaining
 #include "surface_intersections.h"
 
+#include "radix_sort.h"
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -216,19 +218,6 @@ void parallel_ranges(size_t n, unsigned threads, Fn&& fn) {
   for (std::thread& t : pool) t.join();
 }
 
-// Stable LSD radix sort of a by bits [32, 48) (a 16-bit key above a 32-bit payload), in
-// two passes of 8 bits.
-void radix_sort_key16(std::vector<uint64_t>& a, std::vector<uint64_t>& tmp) {
-  tmp.resize(a.size());
-  for (int shift = 32; shift < 48; shift += 8) {
-    std::array<uint32_t, 257> start{};
-    for (uint64_t x : a) ++start[((x >> shift) & 255u) + 1];
-    for (size_t d = 1; d < start.size(); ++d) start[d] += start[d - 1];
-    for (uint64_t x : a) tmp[start[(x >> shift) & 255u]++] = x;
-    a.swap(tmp);
-  }
-}
-
 constexpr double MAX_CELLS = 1000;  // per axis; cell indices fit in 16 bits
 // Runs of cells handed to the threads: enough that a slow run does not leave one idle.
 constexpr unsigned CHUNKS_PER_THREAD = 32;
@@ -248,7 +237,6 @@ struct GridScratch {
   std::vector<Ranged> by_x;                        // items by the low x of their boxes
   std::vector<uint64_t> sort_keys, sort_keys2;     // (x key << 32 | item) while sorting
   std::vector<std::array<uint16_t, 2 * D>> range;  // per item: first cells, then last cells
-  std::vector<uint32_t> count;                     // radix-sort fallback: one digit's counts
   std::vector<std::vector<uint32_t>> part_count;   // counting sort: per thread, per cell
   std::vector<std::pair<uint64_t, uint32_t>> inc, inc2;  // (cell, item): radix-sort fallback
   std::vector<uint32_t> items;                     // items, grouped by cell
@@ -280,13 +268,6 @@ void for_cells(const std::array<uint16_t, 2 * D>& r, Visit&& visit) {
   }
 }
 
-// A double rounded down / up to a float: a float box holds its double box, so a test on
-// the float boxes never misses an overlap (the exact tests decide afterwards). Nudging by
-// 2^-22 relative (four times the float rounding error) and 1e-37 absolute (subnormals)
-// before converting is branch-free and always enough.
-float round_down(double x) { return float(x - std::abs(x) * 0x1p-22 - 1e-37); }
-float round_up(double x) { return float(x + std::abs(x) * 0x1p-22 + 1e-37); }
-
 // The box [lo, hi] as floats rounded outwards (low corner, then high corner); an empty or
 // NaN box becomes [+inf, -inf], which meets nothing and sorts after every sweep.
 template <int D>
@@ -294,8 +275,8 @@ std::array<float, 2 * D> float_box(const std::array<double, D>& lo, const std::a
   std::array<float, 2 * D> b;
   bool empty = false;
   for (int k = 0; k < D; ++k) {
-    b[k] = round_down(lo[k]);
-    b[D + k] = round_up(hi[k]);
+    b[k] = float_down(lo[k]);
+    b[D + k] = float_up(hi[k]);
     empty |= !(lo[k] <= hi[k]);
   }
   if (empty)
@@ -521,7 +502,7 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
   // The items by the low x of their boxes, with their cell ranges beside them: filling the
   // cells in this order leaves every cell sorted for its sweep, and the two passes of the
   // counting sort read memory in order.
-  radix_sort_key16(sc.sort_keys, sc.sort_keys2);
+  radix_sort(sc.sort_keys, sc.sort_keys2, 32, 48, [](uint64_t x) { return x; });
   sc.by_x.resize(n);
   parallel_ranges(n, threads, [&](size_t b, size_t e, unsigned) {
     for (size_t p = b; p < e; ++p) {
@@ -574,17 +555,7 @@ size_t overlapping_boxes(const std::vector<std::array<float, 2 * D>>& boxes, con
       for_cells<D>(r.range, [&](const auto& c) { sc.inc.push_back({key_of(c), r.item}); });
     int bits = 0;
     while (bits < 64 && (uint64_t(1) << bits) < total) ++bits;
-    constexpr int DIGIT = 11;
-    constexpr uint64_t MASK = (1u << DIGIT) - 1;
-    sc.inc2.resize(sc.inc.size());
-    for (int shift = 0; shift < bits; shift += DIGIT) {
-      sc.count.assign(MASK + 1, 0);
-      for (const auto& e : sc.inc) ++sc.count[(e.first >> shift) & MASK];
-      uint32_t sum = 0;
-      for (uint32_t& c : sc.count) sum += std::exchange(c, sum);
-      for (const auto& e : sc.inc) sc.inc2[sc.count[(e.first >> shift) & MASK]++] = e;
-      sc.inc.swap(sc.inc2);
-    }
+    radix_sort(sc.inc, sc.inc2, 0, bits, [](const std::pair<uint64_t, uint32_t>& e) { return e.first; });
     for (size_t p = 0; p < sc.inc.size(); ++p) {
       if (p == 0 || sc.inc[p].first != sc.inc[p - 1].first) {
         sc.keys.push_back(sc.inc[p].first);

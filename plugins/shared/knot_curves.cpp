@@ -14,10 +14,12 @@
 #include <cmath>
 #include <numeric>
 
+#include "sb_math.h"
+
 namespace sb::knots {
 namespace {
 
-constexpr double TAU = 6.283185307179586;
+using sb::math::TAU;
 
 struct Braid {
   const char* name;

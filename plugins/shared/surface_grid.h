@@ -19,6 +19,8 @@
 
 #include <shadowbench/shadowbench.h>
 
+#include "sb_math.h"
+
 namespace sg {
 
 using Vec4 = std::array<double, 4>;
@@ -161,8 +163,8 @@ inline GridSpec rp2_hemisphere_grid(uint32_t nu, uint32_t nv) {
   GridSpec g;
   g.nu = nu;
   g.nv = nv;
-  g.u1 = 6.283185307179586;
-  g.v1 = 1.5707963267948966;
+  g.u1 = sb::math::TAU;
+  g.v1 = sb::math::PI / 2;
   g.identify = rp2_rule(nu, nv);
   g.pole_v0 = true;
   return g;

@@ -1,1 +1,2 @@
 sb_add_plugin(sticky SOURCES sticky.cpp)
+target_link_libraries(sticky PRIVATE sb_math)

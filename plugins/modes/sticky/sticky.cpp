@@ -23,6 +23,7 @@
 #include <shadowbench/mode_stats.h>
 #include <shadowbench/shadowbench.h>
 
+#include "closest_point.h"
 #include "kalman.h"
 
 namespace {
@@ -47,32 +48,7 @@ double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1]
 
 void project(const SbShadowView& v, const double* p4, double* out3, double* w) { sb::project_point(v, p4, out3, w); }
 
-// Region-method closest point on a triangle (thesis 5.5, 5.6; Ericson 5.1.5), barycentrics.
-void closest_on_triangle(const double* p, const double* a, const double* b, const double* c, double* bary) {
-  double ab[3], ac[3], ap[3], bp[3], cp[3];
-  for (int i = 0; i < 3; ++i) ab[i] = b[i] - a[i], ac[i] = c[i] - a[i], ap[i] = p[i] - a[i];
-  const double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
-  if (d1 <= 0 && d2 <= 0) { bary[0] = 1, bary[1] = 0, bary[2] = 0; return; }
-  for (int i = 0; i < 3; ++i) bp[i] = p[i] - b[i];
-  const double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
-  if (d3 >= 0 && d4 <= d3) { bary[0] = 0, bary[1] = 1, bary[2] = 0; return; }
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) { const double t = d1 / (d1 - d3); bary[0] = 1 - t, bary[1] = t, bary[2] = 0; return; }
-  for (int i = 0; i < 3; ++i) cp[i] = p[i] - c[i];
-  const double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
-  if (d6 >= 0 && d5 <= d6) { bary[0] = 0, bary[1] = 0, bary[2] = 1; return; }
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) { const double t = d2 / (d2 - d6); bary[0] = 1 - t, bary[1] = 0, bary[2] = t; return; }
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    bary[0] = 0, bary[1] = 1 - t, bary[2] = t;
-    return;
-  }
-  const double sum = va + vb + vc;
-  if (!(std::abs(sum) > 0)) { bary[0] = 1, bary[1] = 0, bary[2] = 0; return; }
-  bary[1] = vb / sum, bary[2] = vc / sum, bary[0] = 1 - bary[1] - bary[2];
-}
+using sb::geom::closest_on_triangle;
 
 struct Hit {
   uint32_t face = SB_NO_NEIGHBOR;

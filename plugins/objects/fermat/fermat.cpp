@@ -19,10 +19,11 @@
 #include <shadowbench/shadowbench.h>
 
 #include "surface_grid.h"
+#include "sb_math.h"
 
 namespace {
 
-constexpr double PI = 3.141592653589793;
+using sb::math::PI;
 using C = std::complex<double>;
 
 enum Param : uint32_t { N, RES_X, RES_Y, EXTENT, SCALE };

@@ -5,9 +5,12 @@
 
 #include <shadowbench/shadowbench.h>
 
+#include "sb_math.h"
+#include "surface_grid.h"
+
 namespace {
 
-constexpr double TAU = 6.283185307179586;
+using sb::math::TAU;
 
 enum Param : uint32_t { RES_U, RES_V, RADIUS_U, RADIUS_V };
 
@@ -28,45 +31,32 @@ class FlatTorus final : public sb::IObject {
     return sb::guard(host_, "flat_torus build", [&]() -> int32_t {
       const uint32_t nu = uint32_t(params_.value(RES_U)), nv = uint32_t(params_.value(RES_V));
       const double a = params_.value(RADIUS_U), b = params_.value(RADIUS_V);
-      std::vector<double> pos, uv, tu, tv;
-      pos.reserve(size_t(nu) * nv * 4);
+      sg::Mesh m;
+      m.pos.reserve(size_t(nu) * nv * 4);
       // The grid wraps in both directions, so vertex (i, j) is shared, never duplicated:
       // the mesh is closed and manifold with Euler characteristic 0.
       for (uint32_t j = 0; j < nv; ++j) {
         const double v = TAU * j / nv;
         for (uint32_t i = 0; i < nu; ++i) {
           const double u = TAU * i / nu;
-          pos.insert(pos.end(), {a * std::cos(u), a * std::sin(u), b * std::cos(v), b * std::sin(v)});
-          uv.insert(uv.end(), {u, v});
-          tu.insert(tu.end(), {-a * std::sin(u), a * std::cos(u), 0.0, 0.0});
-          tv.insert(tv.end(), {0.0, 0.0, -b * std::sin(v), b * std::cos(v)});
+          m.pos.insert(m.pos.end(), {a * std::cos(u), a * std::sin(u), b * std::cos(v), b * std::sin(v)});
+          m.uv.insert(m.uv.end(), {u, v});
+          m.tu.insert(m.tu.end(), {-a * std::sin(u), a * std::cos(u), 0.0, 0.0});
+          m.tv.insert(m.tv.end(), {0.0, 0.0, -b * std::sin(v), b * std::cos(v)});
         }
       }
-      std::vector<uint32_t> tri;
-      tri.reserve(size_t(nu) * nv * 6);
+      m.tri.reserve(size_t(nu) * nv * 6);
       auto at = [&](uint32_t i, uint32_t j) { return (j % nv) * nu + (i % nu); };
       for (uint32_t j = 0; j < nv; ++j) {
         for (uint32_t i = 0; i < nu; ++i) {
-          tri.insert(tri.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1)});
-          tri.insert(tri.end(), {at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+          m.tri.insert(m.tri.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+          m.tri.insert(m.tri.end(), {at(i, j), at(i + 1, j + 1), at(i, j + 1)});
         }
       }
-      SbSurface s{};
-      s.struct_size = sizeof s;
-      s.name = "Clifford torus";
-      s.dim = 4;
-      s.vertex_count = nu * nv;
-      s.positions = pos.data();
-      s.uv = uv.data();
-      s.tangent_u = tu.data();
-      s.tangent_v = tv.data();
-      s.triangle_count = uint32_t(tri.size() / 3);
-      s.triangles = tri.data();
-      s.grid_u = nu;
-      s.grid_v = nv;
-      s.flags = SB_SURFACE_WRAP_U | SB_SURFACE_WRAP_V | SB_SURFACE_CLOSED | SB_SURFACE_ORIENTABLE |
-                SB_SURFACE_EMBEDDED;
-      s.euler_characteristic = 0;
+      m.grid_u = nu;
+      m.grid_v = nv;
+      const SbSurface s = m.surface("Clifford torus", SB_SURFACE_WRAP_U | SB_SURFACE_WRAP_V | SB_SURFACE_CLOSED |
+                                                          SB_SURFACE_ORIENTABLE | SB_SURFACE_EMBEDDED, 0);
       return sink->add_surface(&s);
     });
   }

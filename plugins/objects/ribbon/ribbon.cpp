@@ -10,10 +10,11 @@
 #include <shadowbench/shadowbench.h>
 
 #include "surface_grid.h"
+#include "sb_math.h"
 
 namespace {
 
-constexpr double PI = 3.141592653589793;
+using sb::math::PI;
 
 enum Param : uint32_t { RES_U, RES_V, RADIUS, WIDTH, TWISTS };
 

@@ -7,10 +7,11 @@
 #include <shadowbench/shadowbench.h>
 
 #include "surface_grid.h"
+#include "sb_math.h"
 
 namespace {
 
-constexpr double PI = 3.141592653589793;
+using sb::math::PI;
 
 enum Param : uint32_t { RES_U, RES_V, RADIUS, CX, CY, CZ, CW, RXY, RYZ, RZX, RXW, RYW, RZW };
 

@@ -36,10 +36,11 @@
 
 #include "knot_curves.h"
 #include "surface_grid.h"
+#include "sb_math.h"
 
 namespace {
 
-constexpr double PI = 3.141592653589793;
+using sb::math::PI;
 using V3 = std::array<double, 3>;
 
 V3 operator+(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }

@@ -10,10 +10,11 @@
 #include <shadowbench/shadowbench.h>
 
 #include "knot_curves.h"
+#include "sb_math.h"
 
 namespace {
 
-constexpr double TAU = 6.283185307179586;
+using sb::math::TAU;
 
 enum Param : uint32_t { KNOT, MIRROR, POINTS, AMPLITUDE, WAVES };
 

@@ -9,6 +9,8 @@
 #include <cstring>
 #include <vector>
 
+#include "sb_math.h"
+
 namespace {
 
 enum Param : uint32_t { TICK_GAIN, TONE, TONE_GAIN, FORCE_MIN, FORCE_MAX, FREQ_LOW, FREQ_HIGH };
@@ -28,7 +30,7 @@ std::vector<float> make_tick() {
     const double t = double(i) / kTickRate;
     seed = seed * 1664525u + 1013904223u;
     const double noise = double(seed >> 8) / double(1u << 24) * 2.0 - 1.0;
-    const double raw = (std::sin(2 * M_PI * 2400.0 * t) + 0.3 * noise) * std::exp(-t / 0.004);
+    const double raw = (std::sin(sb::math::TAU * 2400.0 * t) + 0.3 * noise) * std::exp(-t / 0.004);
     lp += 0.5 * (raw - lp);  // one-pole low-pass, corner ~2.5 kHz: takes the edge off
     x[i] = float(lp);
     peak = std::max(peak, std::abs(lp));
