@@ -1,8 +1,9 @@
 // hello_curve: the example plugin of docs/ABI.md. A trefoil knot as a closed curve in
 // R^3, with its resolution as a parameter. It compiles with plugin_api/include alone.
 //
-//   g++ -std=c++17 -shared -fPIC -fvisibility=hidden -I plugin_api/include
-//     docs/example_plugin/hello_curve.cpp -o hello_curve.so
+// Built alone, from the checkout's root:
+//   g++ -std=c++17 -shared -fPIC -fvisibility=hidden -fvisibility-inlines-hidden -fno-gnu-unique
+//     -I plugin_api/include docs/example_plugin/hello_curve.cpp -o hello_curve.so
 //   shadowbench --plugin-dir . --object hello_curve:points=200
 #include <cmath>
 #include <vector>
@@ -45,15 +46,7 @@ class HelloCurve final : public sb::IObject {
   sb::ParamTable params_;
 };
 
-void* create(sb::IHost* host) {
-  try {
-    return static_cast<sb::IObject*>(new HelloCurve(host));
-  } catch (...) {
-    return nullptr;
-  }
-}
-
 }  // namespace
 
 SB_DECLARE_PLUGIN(SB_KIND_OBJECT, "hello_curve", "Hello curve (trefoil)", "1.0.0",
-                  "The example plugin from docs/ABI.md: a trefoil knot.", create);
+                  "The example plugin from docs/ABI.md: a trefoil knot.", sb::create_instance<HelloCurve>);

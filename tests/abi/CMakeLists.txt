@@ -24,7 +24,7 @@ if(SB_CLANGXX)
   add_custom_command(
     OUTPUT ${clang_plugin}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/fixtures/clang
-    COMMAND ${SB_CLANGXX} -std=c++17 -shared -fPIC -fvisibility=hidden -O1 -Wall -Wextra
+    COMMAND ${SB_CLANGXX} -std=c++17 -shared -fPIC -fvisibility=hidden -fvisibility-inlines-hidden -O1 -Wall -Wextra
             -I${SB_PLUGIN_API_INCLUDE} ${CMAKE_SOURCE_DIR}/docs/example_plugin/hello_curve.cpp -o ${clang_plugin}
     DEPENDS ${CMAKE_SOURCE_DIR}/docs/example_plugin/hello_curve.cpp
     COMMENT "Building the example plugin with clang++")
@@ -49,3 +49,7 @@ if(SB_CLANGXX)
   add_dependencies(test_abi_loading fixture_clang_plugin)
 endif()
 gtest_discover_tests(test_abi_loading)
+
+add_test(NAME abi.example_plugin_in_docs
+         COMMAND ${CMAKE_COMMAND} -DDOC=${CMAKE_SOURCE_DIR}/docs/ABI.md
+                 -DSRC=${CMAKE_SOURCE_DIR}/docs/example_plugin/hello_curve.cpp -P ${CMAKE_CURRENT_SOURCE_DIR}/example_in_docs.cmake)
