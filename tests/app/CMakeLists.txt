@@ -28,3 +28,10 @@ target_link_libraries(test_app_scene_model PRIVATE sb_app GTest::gtest_main sb_w
 target_compile_definitions(test_app_scene_model PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_scene_model flat_torus torus_knot)
 gtest_discover_tests(test_app_scene_model TEST_PREFIX "app." PROPERTIES LABELS unit)
+# The shadow query service on frames of real plugin geometry (plugin_geometry.h).
+add_executable(test_app_shadow_query_frames shadow_query_frames_test.cpp)
+target_include_directories(test_app_shadow_query_frames PRIVATE ${CMAKE_SOURCE_DIR}/tests/core)
+target_link_libraries(test_app_shadow_query_frames PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_shadow_query_frames PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_app_shadow_query_frames spun_knot knot)
+gtest_discover_tests(test_app_shadow_query_frames TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)

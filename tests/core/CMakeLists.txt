@@ -11,3 +11,12 @@ sb_add_core_test(geometry_ops)
 sb_add_core_test(shadow_frame)
 add_subdirectory(knots)
 sb_add_core_test(surface_intersections)
+
+# The shadow index on real plugin meshes (spun knot, flat torus, catalogue knot), built
+# through the loader as the host builds them (plugin_geometry.h).
+set(SB_CORE_TEST_PLUGINS flat_torus spun_knot knot)
+add_executable(test_core_shadow_index shadow_index_test.cpp)
+target_link_libraries(test_core_shadow_index PRIVATE sb_loader sb_core GTest::gtest_main sb_warnings)
+target_compile_definitions(test_core_shadow_index PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_core_shadow_index ${SB_CORE_TEST_PLUGINS})
+gtest_discover_tests(test_core_shadow_index TEST_PREFIX "core." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)

@@ -1,5 +1,5 @@
 # Device driver tests: phantom against a fake libHD, the spacemouse report parser, the
-# mouse's pseudo-haptic C/D ratio, and the replay trace round trip.
+# mouse's pseudo-haptic C/D ratio, the replay trace round trip, and the simulated device.
 set(SB_DEVICES_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../../devices)
 set(SB_HAPTICS_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../haptics)
 
@@ -45,3 +45,10 @@ target_compile_definitions(test_devices_pseudo_haptics PRIVATE
   SB_TEST_SIMULATED_SO="$<TARGET_FILE:simulated>")
 add_dependencies(test_devices_pseudo_haptics mouse simulated)
 gtest_discover_tests(test_devices_pseudo_haptics PROPERTIES LABELS unit)
+
+add_executable(test_devices_simulated simulated_device_test.cpp)
+target_include_directories(test_devices_simulated PRIVATE ${SB_HAPTICS_TESTS_DIR} ${SB_DEVICES_DIR}/simulated)
+target_link_libraries(test_devices_simulated PRIVATE sb_haptics sb_read_file GTest::gtest_main ${CMAKE_DL_LIBS} sb_warnings)
+target_compile_definitions(test_devices_simulated PRIVATE SB_TEST_SIMULATED_SO="$<TARGET_FILE:simulated>")
+add_dependencies(test_devices_simulated simulated)
+gtest_discover_tests(test_devices_simulated PROPERTIES LABELS unit)

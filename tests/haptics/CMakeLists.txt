@@ -1,5 +1,5 @@
-# Haptics tests: the safety filter, calibration, the simulated device and the servo loop
-# in lockstep with the fixture modes, loaded from their built .so files.
+# Haptics tests: the safety filter, calibration and the servo loop in lockstep with the
+# simulated device and the fixture modes, loaded from their built .so files.
 set(SB_SIM_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/../../devices/simulated)
 function(sb_add_haptics_test name)
   add_executable(test_haptics_${name} ${name}_test.cpp)
@@ -16,8 +16,6 @@ function(sb_add_haptics_test name)
 endfunction()
 sb_add_haptics_test(safety_filter)
 sb_add_haptics_test(calibration)
-sb_add_haptics_test(simulated_device)
-target_link_libraries(test_haptics_simulated_device PRIVATE sb_read_file)  # path_file.h
 sb_add_haptics_test(servo_loop)
 sb_add_haptics_test(servo_loop_safety)
 sb_add_haptics_test(crash_guard)

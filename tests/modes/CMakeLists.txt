@@ -1,12 +1,12 @@
-# The sticky and rolling_manifold modes and the shadow index / query service they use,
-# driven through the ABI with scripted probes on real plugin geometry.
+# The sticky and rolling_manifold modes, driven through the ABI with scripted probes on
+# real plugin geometry (tests/core/plugin_geometry.h) and the host's shadow query service.
 set(SB_MODE_TEST_PLUGINS sticky rolling_manifold flat_torus spun_knot knot)
 add_executable(test_modes
-  shadow_index_test.cpp
   sticky_test.cpp
   rolling_manifold_test.cpp
   ${CMAKE_SOURCE_DIR}/host/app/shadow_query_service.cpp)
-target_include_directories(test_modes PRIVATE ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/plugins/modes/sticky)
+target_include_directories(test_modes PRIVATE ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/plugins/modes/sticky
+                           ${CMAKE_SOURCE_DIR}/tests/core)
 target_include_directories(test_modes PRIVATE ${CMAKE_SOURCE_DIR}/plugins/modes/rolling_manifold)  # rolling_manifold: its state extension and math
 target_link_libraries(test_modes PRIVATE sb_loader sb_core GTest::gtest_main sb_warnings)
 target_compile_definitions(test_modes PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")

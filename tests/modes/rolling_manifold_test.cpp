@@ -1,4 +1,4 @@
-// rolling_manifold through the ABI (thesis 4.5.1-4.5.4, issue 5): from random views the
+// rolling_manifold through the ABI (thesis 4.5.1-4.5.4): from random views the
 // interest facet comes to lie in the screen plane (3D normal on the view axis, 4D plane
 // orthogonal to w) with P at the view centre; no frame turns the view by more than
 // max_step or moves the centre by more than max_centre_step; the walk crosses only into

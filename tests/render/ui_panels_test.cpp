@@ -1,5 +1,6 @@
 // The panels run headless (an ImGui context without a backend): they draw every model
-// row and parameter type, call back only on changes, and skip hidden parameters.
+// row and every parameter type (each visible parameter's value is read), call back only
+// on changes, and skip hidden parameters (a hidden one's value is never read).
 #include <gtest/gtest.h>
 #include <imgui.h>
 
@@ -21,6 +22,7 @@ class FakeParams final : public sb::IParameters {
     return SB_OK;
   }
   int32_t get(uint32_t i, double* out) noexcept override {
+    ++get_calls[i];
     *out = values[i];
     return SB_OK;
   }
@@ -29,7 +31,8 @@ class FakeParams final : public sb::IParameters {
     values[i] = v;
     return SB_OK;
   }
-  int32_t get_string(uint32_t, char* buf, uint32_t cap, uint32_t* needed) noexcept override {
+  int32_t get_string(uint32_t i, char* buf, uint32_t cap, uint32_t* needed) noexcept override {
+    ++get_calls[i];
     std::snprintf(buf, cap, "x.off");
     *needed = 6;
     return SB_OK;
@@ -40,6 +43,7 @@ class FakeParams final : public sb::IParameters {
   }
   double values[5] = {1.0, 3.0, 1.0, 1.0, 0.0};
   int info_calls[5] = {};
+  int get_calls[5] = {};  // get or get_string: the panel drew that parameter
   int sets = 0;
 };
 
@@ -88,6 +92,9 @@ TEST(UiPanels, draw_every_row_and_call_back_only_on_change) {
   EXPECT_EQ(model.callbacks, 0);
   EXPECT_EQ(model.params.sets, 0);
   EXPECT_GT(model.params.info_calls[0], 0);
+  // Parameter 2 is hidden; 0..4 are double, int, (hidden), choice and string.
+  for (int i : {0, 1, 3, 4}) EXPECT_GT(model.params.get_calls[i], 0) << "parameter " << i << " not drawn";
+  EXPECT_EQ(model.params.get_calls[2], 0) << "the hidden parameter was drawn";
   ImGui::DestroyContext();
 }
 
