@@ -1,5 +1,5 @@
 add_subdirectory(shared)
-# Folders, not sources, are discovered: a new plugin is one new folder (STYLE 1).
+# Folders, not sources, are discovered: a new plugin is one new folder (docs/ARCHITECTURE.md).
 # One folder per plugin; each CMakeLists is one sb_add_plugin call.
 foreach(kind objects modes sonifiers)
   file(GLOB plugin_dirs CONFIGURE_DEPENDS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/${kind}/*)

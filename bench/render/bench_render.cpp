@@ -1,5 +1,5 @@
 // bench_render: what a frame costs at 10k, 100k and 1M triangles (Clifford torus grids),
-// still and while the XW angle changes every frame. The claim under test (DESIGN.md): a
+// still and while the XW angle changes every frame. The claim under test (docs/ARCHITECTURE.md, Data flow): a
 // 4D rotation adds no per-vertex host work, so host_ms and bytes stay flat with size.
 //
 // Counters per benchmark (per frame, after the one upload frame):

@@ -1,4 +1,4 @@
-// bench_render_modes: the frame time of each visual mode (issue 4) at 10k, 100k and 1M
+// bench_render_modes: the frame time of each visual mode at 10k, 100k and 1M
 // triangles on this machine's GL (llvmpipe under Xvfb), the host-code share of it, and
 // the cost of exact transparency (depth peeling) against the plain render. The 4D view
 // turns every frame (an XW step), as when a user rotates. Plain main, not Google

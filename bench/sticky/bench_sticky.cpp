@@ -1,4 +1,4 @@
-// bench_sticky: the numbers of issue 5 for the sticky mode (printed; see docs/MODES.md).
+// bench_sticky: the sticky mode's measured numbers (printed; see docs/MODES.md).
 //   Table 4.1   local model faces (median, max) on a closed random walk over each model at
 //               the thesis' size, 4x and 16x; continuity (sheet jumps) alongside
 //   BM_Tick     servo tick (simulated device -> scripted probe -> sticky -> filter -> device)

@@ -1,22 +1,23 @@
 // mouse: the window's cursor as a probe, optionally with pseudo-haptics.
 //
 // Supports:
-//   [x] 2-DOF position from the cursor, mapped onto a square workspace (half_width_m)
-//   [x] depth (z) from ctrl+wheel (the plain wheel zooms the view)
-//   [x] three buttons
-//   [x] pseudo-haptics (param pseudo_haptics, thesis 3.4.3, Lecuyer): the force the mode
-//       writes changes the control/display ratio (pseudo_haptics.h): the cursor slows
-//       against resistance and stops at a collision (|F| >= stop_force_n); the device
-//       moves the cursor through the host's IPointer::warp, as the thesis' Program 2 does
-//       with SetCursorPos
-//   [x] grid-constrained drawing (param grid_m > 0, thesis 3.4.3.2): the probe moves
-//       along the nearest grid line
-//   [ ] real force output (none: pseudo-haptics only moves the cursor)
-//   [x] emergency stop (sb.device.emergency_stop.v1): the force that slows the cursor is
-//       taken as zero from then on, until the device is reopened
-//   [ ] works without a window: open() fails with a sentence saying so
-//   [ ] a warp lands on the next frame, not the next tick: until it lands the driver
-//       keeps measuring hand motion from the old cursor position (see read_state)
+//   - 2-DOF position from the cursor, mapped onto a square workspace (half_width_m)
+//   - depth (z) from ctrl+wheel (the plain wheel zooms the view)
+//   - three buttons
+//   - pseudo-haptics (param pseudo_haptics, thesis 3.4.3, Lecuyer): the force the mode
+//     writes changes the control/display ratio (pseudo_haptics.h): the cursor slows
+//     against resistance and stops at a collision (|F| >= stop_force_n); the device
+//     moves the cursor through the host's IPointer::warp, as the thesis' Program 2 does
+//     with SetCursorPos
+//   - grid-constrained drawing (param grid_m > 0, thesis 3.4.3.2): the probe moves
+//     along the nearest grid line
+//   - emergency stop (sb.device.emergency_stop.v1): the force that slows the cursor is
+//     taken as zero from then on, until the device is reopened
+// Limits:
+//   - real force output (none: pseudo-haptics only moves the cursor)
+//   - no window (headless runs): open() fails with a sentence saying so
+//   - a warp lands on the next frame, not the next tick: until it lands the driver
+//     keeps measuring hand motion from the old cursor position (see read_state)
 // With pseudo_haptics off and grid_m 0 it behaves exactly as before: position = cursor.
 #include <algorithm>
 #include <atomic>

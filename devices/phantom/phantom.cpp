@@ -2,28 +2,29 @@
 // OpenHaptics HDAPI, loaded at run time with dlopen: no build-time dependency.
 //
 // Supports:
-//   [x] 3-DOF position and velocity (HDAPI mm, mm/s -> m, m/s at the boundary)
-//   [x] buttons (HD_CURRENT_BUTTONS, bit i = button i)
-//   [x] 3-DOF force output (HD_CURRENT_FORCE, N), gated by hdEnable/hdDisable(HD_FORCE_OUTPUT)
-//   [x] workspace from HD_USABLE_WORKSPACE_DIMENSIONS; nominal max / continuous force,
-//       stiffness and damping limits (N/mm -> N/m)
-//   [x] motor temperature (HD_MOTOR_TEMPERATURE, hottest motor) -> SbDeviceState::heat
-//   [x] owns the servo thread: the HDAPI scheduler's callback runs the host's tick
-//   [x] a device or communication error mid-run flags the state FAULT (sticky until the
-//       device is reopened); the host then sends zero force, and the driver sends zero too
-//   [x] shutdown order: zero force, disable output, stop scheduler, unschedule, disable device
-//   [x] emergency stop (sb.device.emergency_stop.v1): a flag the scheduler's next frame
-//       obeys (zero force from then on, until reopened). HDAPI calls are not
-//       async-signal-safe and HD_CURRENT_FORCE may only be set inside a frame on the
-//       scheduler thread, so the stop never calls libHD itself: the zero lands within one
-//       servo frame (1 ms) while the scheduler runs. Caveat: when the scheduler thread is
-//       the one that crashed, no further frame comes; the device keeps the last frame's
-//       force until the process is gone and the driver stops it
-//   [ ] orientation (gimbal angles, HD_CURRENT_TRANSFORM): not read; SbDeviceState is 3-DOF
-//   [ ] torque output (6-DOF PHANToM Premium): not sent
-//   [ ] calibration procedure (hdUpdateCalibration): left to the vendor's tools
-//   [ ] several devices at once: one HDAPI device per process (the scheduler is global)
-//   [ ] the library is never dlclose()d (HDAPI keeps threads and state alive)
+//   - 3-DOF position and velocity (HDAPI mm, mm/s -> m, m/s at the boundary)
+//   - buttons (HD_CURRENT_BUTTONS, bit i = button i)
+//   - 3-DOF force output (HD_CURRENT_FORCE, N), gated by hdEnable/hdDisable(HD_FORCE_OUTPUT)
+//   - workspace from HD_USABLE_WORKSPACE_DIMENSIONS; nominal max / continuous force,
+//     stiffness and damping limits (N/mm -> N/m)
+//   - motor temperature (HD_MOTOR_TEMPERATURE, hottest motor) -> SbDeviceState::heat
+//   - owns the servo thread: the HDAPI scheduler's callback runs the host's tick
+//   - a device or communication error mid-run flags the state FAULT (sticky until the
+//     device is reopened); the host then sends zero force, and the driver sends zero too
+//   - shutdown order: zero force, disable output, stop scheduler, unschedule, disable device
+//   - emergency stop (sb.device.emergency_stop.v1): a flag the scheduler's next frame
+//     obeys (zero force from then on, until reopened). HDAPI calls are not
+//     async-signal-safe and HD_CURRENT_FORCE may only be set inside a frame on the
+//     scheduler thread, so the stop never calls libHD itself: the zero lands within one
+//     servo frame (1 ms) while the scheduler runs. Caveat: when the scheduler thread is
+//     the one that crashed, no further frame comes; the device keeps the last frame's
+//     force until the process is gone and the driver stops it
+// Limits:
+//   - orientation (gimbal angles, HD_CURRENT_TRANSFORM): not read; SbDeviceState is 3-DOF
+//   - torque output (6-DOF PHANToM Premium): not sent
+//   - calibration procedure (hdUpdateCalibration): left to the vendor's tools
+//   - several devices at once: one HDAPI device per process (the scheduler is global)
+//   - the library is never dlclose()d (HDAPI keeps threads and state alive)
 #include <dlfcn.h>
 
 #include <algorithm>

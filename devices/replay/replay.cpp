@@ -3,19 +3,20 @@
 // parameters, never on the wall clock.
 //
 // Supports:
-//   [x] position, velocity, buttons, state flags and heat as recorded
-//   [x] speed (velocity scaled with it), seek (start offset into the trace), loop
-//   [x] sample-and-hold: at playback time tau the latest row with t <= tau, so a replay
-//       at speed 1 on the recorded tick times reproduces the recorded states exactly
-//   [x] workspace from the trace's "# workspace_m" line (else the recorded positions' box)
-//   [x] trace errors name file:line and the reason; open() fails, never a crash
-//   [x] recording any device: trace.h's TraceRecorder wraps it (a wrapper, not a
-//       parameter here, because only the host can create the recorded device)
-//   [ ] force output: forces sent to a replay are accepted and dropped (nothing moves);
-//       wrap the replay in a TraceRecorder to record them
-//   [ ] emergency stop (sb.device.emergency_stop.v1): not offered, as there is no force
-//       to stop; a TraceRecorder around the replay offers it and records the zero
-//   [ ] interpolation between rows (hold only, for exact round trips)
+//   - position, velocity, buttons, state flags and heat as recorded
+//   - speed (velocity scaled with it), seek (start offset into the trace), loop
+//   - sample-and-hold: at playback time tau the latest row with t <= tau, so a replay
+//     at speed 1 on the recorded tick times reproduces the recorded states exactly
+//   - workspace from the trace's "# workspace_m" line (else the recorded positions' box)
+//   - trace errors name file:line and the reason; open() fails, never a crash
+//   - recording any device: trace.h's TraceRecorder wraps it (a wrapper, not a
+//     parameter here, because only the host can create the recorded device)
+// Limits:
+//   - force output: forces sent to a replay are accepted and dropped (nothing moves);
+//     wrap the replay in a TraceRecorder to record them
+//   - emergency stop (sb.device.emergency_stop.v1): not offered, as there is no force
+//     to stop; a TraceRecorder around the replay offers it and records the zero
+//   - interpolation between rows (hold only, for exact round trips)
 #include <algorithm>
 #include <cmath>
 #include <cstring>

@@ -3,17 +3,19 @@
 // written by the host acts on the mass too. Deterministic: read_state(t_s) integrates
 // with fixed substeps on an integer clock up to t_s.
 //
-// [x] 3 DOF position and velocity, device coordinates [m]
-// [x] force output (SB_DEVICE_FORCE_OUTPUT), max 3.3 N / continuous 0.88 N (PHANToM Omni-like)
-// [x] figures: circle, lissajous, line, figure8, still; or a CSV path file t_s,x_m,y_m,z_m
+// Supports:
+//   - 3 DOF position and velocity, device coordinates [m]
+//   - force output (SB_DEVICE_FORCE_OUTPUT), max 3.3 N / continuous 0.88 N (PHANToM Omni-like)
+//   - figures: circle, lissajous, line, figure8, still; or a CSV path file t_s,x_m,y_m,z_m
 //     (path_file.h: a regular file of at most 64 MiB and 1,000,000 points)
-// [x] workspace box +-0.1 m (the hand stops at its walls)
-// [x] record of every written force (extension sb.simulated.record.v1, CSV on close)
-// [x] optional own servo thread (param own_thread) to exercise SB_DEVICE_OWNS_SERVO_THREAD
-// [x] emergency stop (sb.device.emergency_stop.v1): zero force, latched until reopened
-// [x] last_force_file: the latest force rendered, in a memory-mapped file that survives
+//   - workspace box +-0.1 m (the hand stops at its walls)
+//   - record of every written force (extension sb.simulated.record.v1, CSV on close)
+//   - optional own servo thread (param own_thread) to exercise SB_DEVICE_OWNS_SERVO_THREAD
+//   - emergency stop (sb.device.emergency_stop.v1): zero force, latched until reopened
+//   - last_force_file: the latest force rendered, in a memory-mapped file that survives
 //     a crash of the host (SbSimulatedLastForce in simulated_record.h)
-// [ ] buttons (declares none), heat (not reported)
+// Limits:
+//   - buttons (declares none), heat (not reported)
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -38,10 +40,11 @@
 
 #include "path_file.h"
 #include "simulated_record.h"
+#include "sb_math.h"
 
 namespace {
 
-constexpr double PI = 3.14159265358979323846;
+using sb::math::PI;
 constexpr double WORKSPACE_M = 0.1;
 
 enum Param : uint32_t {

@@ -2,18 +2,19 @@
 // 3-D probe without force output.
 //
 // Supports:
-//   [x] vendors 0x046d (Logitech-era 3Dconnexion) and 0x256f (3Dconnexion), usage page 1
-//       usage 8 (multi-axis controller); the first match is opened
-//   [x] two-report devices (id 1 translation, id 2 rotation) and single-report devices
-//       (id 1, 13 bytes, translation + rotation); id 3 buttons (spacemouse_report.h)
-//   [x] rate control (deflection = velocity, integrated and held inside the workspace)
-//       or position control (deflection = position), param `control`
-//   [x] dead zone and full-scale counts as params
-//   [ ] rotation: parsed, not delivered (SbDeviceState has no orientation)
-//   [ ] force output: none (dof_out 0); the host's forces are accepted and dropped
-//   [ ] real-time reads: hid_read_timeout(0) is a non-blocking read(2) on hidraw, but it
-//       is a system call on the servo thread, not a guaranteed-bounded one
-//   [ ] hot-plug: unplugging flags the state FAULT; reopen the device to recover
+//   - vendors 0x046d (Logitech-era 3Dconnexion) and 0x256f (3Dconnexion), usage page 1
+//     usage 8 (multi-axis controller); the first match is opened
+//   - two-report devices (id 1 translation, id 2 rotation) and single-report devices
+//     (id 1, 13 bytes, translation + rotation); id 3 buttons (spacemouse_report.h)
+//   - rate control (deflection = velocity, integrated and held inside the workspace)
+//     or position control (deflection = position), param `control`
+//   - dead zone and full-scale counts as params
+// Limits:
+//   - rotation: parsed, not delivered (SbDeviceState has no orientation)
+//   - force output: none (dof_out 0); the host's forces are accepted and dropped
+//   - real-time reads: hid_read_timeout(0) is a non-blocking read(2) on hidraw, but it
+//     is a system call on the servo thread, not a guaranteed-bounded one
+//   - hot-plug: unplugging flags the state FAULT; reopen the device to recover
 #include <hidapi.h>
 
 #include <algorithm>

@@ -10,10 +10,10 @@
 #include "crossing_passes.h"
 #include "json_text.h"
 #include "scene_info.h"
-#include "shadow_query_service.h"  // [shadow query]
+#include "shadow_query_service.h"
 #include "stop_signals.h"
 
-#include <shadowbench/mode_stats.h>  // [mode stats]
+#include <shadowbench/mode_stats.h>
 
 #include <GLFW/glfw3.h>
 
@@ -263,11 +263,11 @@ Application::Application(Options options) : options_(std::move(options)) {
   core::this_thread_role() = core::ThreadRole::Main;
   plugins_ = std::make_unique<loader::PluginHost>(registry_, log_, services_, assets_dir());
   services_.set(SB_SERVICE_SCENE, static_cast<sb::IScene*>(&scene_service_));
-  // [shadow query] Stateless (everything lives in the frames): one instance serves the
+  // The shadow query is stateless (everything lives in the frames): one instance serves the
   // modes and the host's own probe-depth lookups.
   services_.set(SB_SERVICE_SHADOW_QUERY, static_cast<sb::IShadowQuery*>(&shadow_query_));
   services_.set(SB_SERVICE_SHADOW_QUERY_V2, static_cast<sb::IShadowQuery2*>(&shadow_query_));
-  // [view centre] Modes move the screen centre for the camera and the hand together.
+  // Modes move the screen centre for the camera and the hand together.
   services_.set(SB_SERVICE_VIEW_CENTRE, static_cast<sb::IViewCentre*>(&view_centre_));
   scene_service_.set_log([this](const std::string& why) { message(SB_LOG_ERROR, "mode: " + why); });
 }
@@ -365,9 +365,9 @@ bool Application::load_workshop() {
     view.rotation = *r;
   }
   scene_.set_view(view);
-  // [view centre] The scene's saved centre; kept by the first mode (only a change resets it).
+  // The scene's saved view centre; kept by the first mode (only a change resets it).
   if (scene.centre) view_centre_.set_centre(scene.centre->data());
-  // [issue 4, visual modes] Render options: the profile's, the scene's on top, then --render.
+  // Visual modes: the profile's render options, the scene's on top, then --render.
   if (profile_.render) render_options_ = *profile_.render;
   if (scene.render) render_options_ = *scene.render;
   if (!options_.render_text.empty() && !render::parse_render_options(options_.render_text, &render_options_, &error)) {
@@ -437,7 +437,7 @@ bool Application::open_window() {
   ui_->view_.w_max = float(scene_radius4_);
   ui_->view_.eye_distance = scene_.view().eye_distance;
   ui_->view_.perspective = scene_.view().projection == core::Projection::Perspective;
-  ui_->view_.render = render_options_;  // [issue 4] the View section edits these from now on
+  ui_->view_.render = render_options_;  // the View section edits these from now on
   return true;
 }
 
@@ -590,7 +590,7 @@ bool Application::select_mode(const PluginChoice& choice) {
   if (mode_) {
     retire_mode(std::move(mode_));
     report_.mode.clear();
-    view_centre_.reset();  // [view centre] a new mode starts at the origin
+    view_centre_.reset();  // a new mode starts with the view centre at the origin
   }
   if (!parked_modes_.empty()) {
     message(SB_LOG_ERROR, "the servo loop has not let go of the previous mode yet; choose '" + choice.id +
@@ -1114,7 +1114,7 @@ void Application::render_frame(double t_s, bool draw_ui, const std::vector<SbUiE
   window_->begin_ui_frame();
   overlay_->begin_frame();
   mode_frame(t_s, ui_events);
-  // [view centre] The camera looks at the centre the mode (or the scene) chose this frame;
+  // The camera looks at the view centre the mode (or the scene) chose this frame;
   // the probe's shadow position already includes it (the servo loop adds it).
   {
     render::Camera3 cam = renderer_->camera();
@@ -1140,7 +1140,7 @@ void Application::render_frame(double t_s, bool draw_ui, const std::vector<SbUiE
   }
   renderer_->set_settings(rs);
   renderer_->set_view(scene_.view());
-  // [issue 4, visual modes] Options from the UI (seeded from profile/scene/--render), and
+  // Visual modes from the UI (seeded from profile/scene/--render), and
   // the probe for the tunnel and the trail (its w: the depth of the sheet under it).
   if (ui_) render_options_ = ui_->view_.render;
   renderer_->set_options(render_options_);
@@ -1158,7 +1158,7 @@ void Application::render_frame(double t_s, bool draw_ui, const std::vector<SbUiE
     std::string path = options_.screenshot;
     if (path.empty()) path = "shadowbench-" + std::to_string(std::time(nullptr)) + ".png";
     std::string error;
-    // [issue 4] A requested size is rendered again offscreen, independent of the window.
+    // A requested size is rendered again offscreen, independent of the window.
     bool saved = false;
     if (options_.shot_width > 0 && (options_.shot_width != fw || options_.shot_height != fh)) {
       render::OffscreenTarget shot;
@@ -1243,7 +1243,7 @@ void Application::shutdown() {
   if (shut_down_) return;
   shut_down_ = true;
   if (servo_) {
-    // DESIGN.md's order: zero force, disable output, stop the loop; then close the device.
+    // Zero force, disable output, stop the loop; then close the device (docs/ARCHITECTURE.md).
     servo_->stop();
     haptics::TickStats ts = servo_->stats();
     report_.ticks = servo_->tick_count();
@@ -1272,7 +1272,7 @@ void Application::shutdown() {
     settle_parked_modes();  // stopped: nothing can call them any more
     settle_parked_devices();
   }
-  // [mode stats] The mode's own statistics (sb.mode_stats.v1), read once it stopped ticking.
+  // The mode's own statistics (sb.mode_stats.v1), read once it stopped ticking.
   if (mode_ && mode_->get()) {
     if (auto* ms = static_cast<sb::IModeStats*>(mode_->get()->query_interface(SB_INTERFACE_MODE_STATS))) {
       SbModeStats st{};

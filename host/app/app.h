@@ -144,7 +144,7 @@ class Application {
   void step_view_animation(double t_s);
   Report report_;
   double scene_radius4_ = 1.0;  // max |p| over the scene: w of any view lies in [-r, r]
-  render::RenderOptions render_options_;  // issue 4: profile "render", then scene's, then --render
+  render::RenderOptions render_options_;  // visual modes: profile "render", then scene's, then --render
   bool shut_down_ = false;
   double last_frame_t_s_ = 0;
   haptics::Calibration calibration_;  // in use for the current device

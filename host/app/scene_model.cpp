@@ -32,12 +32,12 @@ void adopt(SceneItem& item, core::Geometry&& g) {
     if (s.tangent_u.size() != s.positions.size() || s.tangent_v.size() != s.positions.size())
       core::estimate_tangents(s);
     item.surfaces.push_back(std::make_shared<const core::Surface>(std::move(s)));
-    core::surface_index_for(item.surfaces.back());  // [shadow index] built once per geometry, here on main
+    core::surface_index_for(item.surfaces.back());  // the shadow index: built once per geometry, here on main
   }
   for (core::Curve& c : g.curves) {
     if (c.arc_length.size() != c.positions.size()) core::compute_arc_length(c);
     item.curves.push_back(std::make_shared<const core::Curve>(std::move(c)));
-    core::curve_index_for(item.curves.back());  // [shadow index]
+    core::curve_index_for(item.curves.back());  // likewise
   }
   ++item.geometry_version;
 }
@@ -113,7 +113,7 @@ void SceneModel::publish() {
   std::vector<core::ShadowItemData> data;
   for (const SceneItem& it : items_) {
     if (!it.visible) continue;
-    // [shadow index] the cached index built in adopt() travels with the geometry.
+    // The cached shadow index built in adopt() travels with the geometry.
     for (const auto& s : it.surfaces) data.push_back({s, nullptr, core::surface_index_for(s), nullptr});
     for (const auto& c : it.curves) data.push_back({nullptr, c, nullptr, core::curve_index_for(c)});
   }

@@ -40,7 +40,7 @@ struct SceneSpec {
   std::string projection = "orthographic";         // or "perspective"
   double eye_distance = 5.0;
   std::optional<std::array<double, 3>> centre;     // view centre, the screen centre's shadow point [su]
-  std::optional<render::RenderOptions> render;     // "render": the visual modes (issue 4)
+  std::optional<render::RenderOptions> render;     // "render": the visual modes (docs/VISUAL_MODES.md)
 };
 
 struct ProfileSpec {
@@ -52,7 +52,7 @@ struct ProfileSpec {
   std::optional<PluginChoice> mode;
   std::vector<PluginChoice> sonifiers;
   std::map<std::string, std::string> keys;  // action -> key name ("screenshot": "F12")
-  std::optional<render::RenderOptions> render;  // "render": the visual modes (issue 4)
+  std::optional<render::RenderOptions> render;  // "render": the visual modes (docs/VISUAL_MODES.md)
   std::optional<haptics::Calibration> calibration;  // "calibration": device workspace -> shadow space
   std::optional<double> max_force_n;  // "haptics": {"max_force_n"}: the host's force cap [N], > 0
 };

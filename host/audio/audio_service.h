@@ -1,12 +1,14 @@
 // The host's audio service (SB_SERVICE_AUDIO) on OpenAL Soft.
 //
-//   [x] looping tones (sine, triangle, square) with click-free glides of pitch and gain
-//   [x] one-shot sounds from float samples or WAV files, overlapping plays from a pool
-//   [x] WAV output through OpenAL Soft's wave-writer backend (real time, see below),
+//   Supports:
+//     - looping tones (sine, triangle, square) with click-free glides of pitch and gain
+//     - one-shot sounds from float samples or WAV files, overlapping plays from a pool
+//     - WAV output through OpenAL Soft's wave-writer backend (real time, see below),
 //       rewritten as plain 16-bit PCM on close (the writer's WAVE_FORMAT_EXTENSIBLE is
 //       refused by common readers, Python's `wave` among them)
-//   [x] a silent service when audio is off or no device opens: every call succeeds
-//   [ ] 3D positioning, effects, capture
+//     - a silent service when audio is off or no device opens: every call succeeds
+//   Limits:
+//     - 3D positioning, effects, capture
 //
 // OpenAL Soft reads its configuration once per process, at the first ALC call. So the
 // first AudioService opened in a process decides whether output goes to a device or to

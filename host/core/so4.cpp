@@ -1,4 +1,4 @@
-// SO(4) rotations and the 4D -> 3D shadow projection (THESIS-MAP 1, thesis Appendix A).
+// SO(4) rotations and the 4D -> 3D shadow projection (thesis Appendix A).
 #include "so4.h"
 
 #include <algorithm>

@@ -3,7 +3,7 @@
 // Conventions: column vectors, p' = R p. glm::dmat4 is column-major: R[c][r].
 // Plane indices: x=0, y=1, z=2, w=3. A plane rotation in plane (a, b) by theta maps
 // e_a -> cos e_a + sin e_b and e_b -> -sin e_a + cos e_b (the standard one; the thesis'
-// printed XW matrix is garbled, THESIS-MAP 1).
+// printed XW matrix is garbled).
 #pragma once
 
 #include <array>

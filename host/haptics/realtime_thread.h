@@ -1,16 +1,18 @@
 // Real-time scheduling for the servo thread, asked for and recorded, never required.
 //
-//   [x] SCHED_FIFO at a moderate priority where permitted (root, CAP_SYS_NICE or
+//   Supports:
+//     - SCHED_FIFO at a moderate priority where permitted (root, CAP_SYS_NICE or
 //       RLIMIT_RTPRIO), else the best nice value setpriority allows (-20 .. 0)
-//   [x] mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) where it cannot starve the process:
+//     - mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) where it cannot starve the process:
 //       with CAP_IPC_LOCK (root) or an unlimited RLIMIT_MEMLOCK (a limited one would make
 //       later allocations fail once it is reached); not under AddressSanitizer, whose
 //       terabytes of shadow mappings cannot be locked
-//   [x] pinning, with 3 or more cores: the servo thread alone on the last core it may use,
+//     - pinning, with 3 or more cores: the servo thread alone on the last core it may use,
 //       every other thread of the process (main and render, OpenAL's mixer, Mesa's, the
 //       sheet-crossings worker) moved off it; threads made later inherit that from their
 //       creator. With 2 cores nothing is pinned: one core for everything else is too few
-//   [ ] isolating the core from other processes (isolcpus, cpusets): the system's business
+//   Limits:
+//     - isolating the core from other processes (isolcpus, cpusets): the system's business
 #pragma once
 
 #include <sched.h>

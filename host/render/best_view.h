@@ -2,11 +2,13 @@
 // 3D rotations of the shadow, the view that maximises the projected area of a chosen
 // neighbourhood of a surface, and a smooth animation between two SO(4) views.
 //
-// [x] knot_view_quality: I = sum_i (L_i/L_t log(L_i/L_t) + V(i)) [3.5]
-// [x] best_knot_view: Fibonacci-sphere sampling of view directions, then hill climbing
-// [x] best_area_view: shadow area of a face set maximised over SO(4)
-// [x] ViewAnimation: ease-in-out, in SO(4) at every step
-// [ ] the projected *length* of a touched curve neighbourhood (3.3.4): not yet
+// Supports:
+//   - knot_view_quality: I = sum_i (L_i/L_t log(L_i/L_t) + V(i)) [3.5]
+//   - best_knot_view: Fibonacci-sphere sampling of view directions, then hill climbing
+//   - best_area_view: shadow area of a face set maximised over SO(4)
+//   - ViewAnimation: ease-in-out, in SO(4) at every step
+// Limits:
+//   - the projected *length* of a touched curve neighbourhood (3.3.4): not yet
 //
 // Pure math on plain data, no GL. Threads: any.
 #pragma once

@@ -3,14 +3,16 @@
 // (larger w) is marked one colour and the farther another; cutaway removes the farther
 // sheet there, the exact analogue of the gap in a knot crossing diagram.
 //
-// [x] update() on each 4D view change: shadow_self_intersections, then per triangle the
+// Supports:
+//   - update() on each 4D view change: shadow_self_intersections, then per triangle the
 //     range of curve segments it lies near, as the near sheet and as the far sheet
 //     (breadth-first from each segment's two faces through shared edges)
-// [x] per-fragment exact distance to those segments (buffer textures, gl_PrimitiveID),
+//   - per-fragment exact distance to those segments (buffer textures, gl_PrimitiveID),
 //     so the band is exactly `width` [su] wide in the shadow whatever the mesh density
-// [x] cutaway: far-sheet fragments within cut_width discarded; marks and cutaway combine
-// [x] an ID image (triangle index + 1 as RGB) for tests and picking
-// [ ] a triangle far for one curve and near for another at the same place keeps both
+//   - cutaway: far-sheet fragments within cut_width discarded; marks and cutaway combine
+//   - an ID image (triangle index + 1 as RGB) for tests and picking
+// Limits:
+//   - a triangle far for one curve and near for another at the same place keeps both
 //     ranges and the far test wins (only at triple points of the shadow)
 //
 // The pass draws the whole surface itself (lit like the scene's surface.frag): with the

@@ -3,13 +3,15 @@
 // background colour, then as the line in the foreground colour, so a nearer strand's
 // background stroke breaks the strand passing under it on each side of the crossing.
 //
-// [x] Program 1 in painter's order: segments sorted far -> near from the 3D camera each
+// Supports:
+//   - Program 1 in painter's order: segments sorted far -> near from the 3D camera each
 //     frame (for the default camera, looking down -z, that is analyse()'s convention: the
 //     strand with the larger shadow z is over), so it is correct in any 4D view and any
 //     camera orbit with no per-view analysis and no depth buffer
-// [x] line width and gap (background clearance each side of the over-strand) in pixels
-// [x] orthographic and perspective 4D views, any 3D camera (shadow_to_clip)
-// [ ] round joins: long segments at sharp bends show a small notch (curves are dense)
+//   - line width and gap (background clearance each side of the over-strand) in pixels
+//   - orthographic and perspective 4D views, any 3D camera (shadow_to_clip)
+// Limits:
+//   - round joins: long segments at sharp bends show a small notch (curves are dense)
 //
 // Threads: [main], GL context current. Draws into the bound framebuffer over what is
 // there (a 2D overlay: no depth test, no depth writes).

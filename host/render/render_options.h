@@ -1,4 +1,4 @@
-// RenderOptions: the visual modes of the thesis (THESIS-MAP.md section 3) as combinable
+// RenderOptions: the visual modes of the thesis (docs/VISUAL_MODES.md) as combinable
 // switches with parameters, parsed from CLI text and read/written as JSON for scenes and
 // profiles. One table (describe_modes) drives the parser, the JSON, the UI and --help.
 //

@@ -1,11 +1,12 @@
 // The scene renderer: uploads 4D geometry once per change and projects it to the 3D
 // shadow on the GPU, so a 4D rotation changes only uniforms (no per-vertex CPU work).
 //
-// [x] surfaces: 4D positions + tangents, normals from projected tangents, two-sided light
-// [x] curves: screen-space ribbons of a given pixel width (no geometry shader)
-// [x] orthographic / perspective 4D projection; depth colour by w
-// [x] per-frame FrameStats (host time excluding GL, GL time, bytes uploaded)
-// [x] RenderOptions (render_options.h): depth colour maps + legend, screen door, exact
+// Supports:
+//   - surfaces: 4D positions + tangents, normals from projected tangents, two-sided light
+//   - curves: screen-space ribbons of a given pixel width (no geometry shader)
+//   - orthographic / perspective 4D projection; depth colour by w
+//   - per-frame FrameStats (host time excluding GL, GL time, bytes uploaded)
+//   - RenderOptions (render_options.h): depth colour maps + legend, screen door, exact
 //     transparency (depth peeling), tubes, floor shadow, tunnel, probe trail, wireframe,
 //     vertices, 4D axes gizmo, anaglyph. Cutaway / crossing marks / knot diagrams plug in
 //     as extra passes (add_pass below).

@@ -1,4 +1,4 @@
-// The view centre in the servo loop (issue 5, thesis 4.5.1: translation applied in tandem
+// The view centre in the servo loop (thesis 4.5.1: translation applied in tandem
 // to graphics and haptics): the probe's shadow position is the calibrated device position
 // plus the centre, from the next tick on, never torn between ticks; forces are unchanged by
 // it; and the app's sb.view_centre.v1 service refuses bad input and reaches the loop.

@@ -1,4 +1,4 @@
-// End-to-end checks of the visual modes (issue 4) on the pixels, under xvfb-run (Mesa
+// End-to-end checks of the visual modes on the pixels, under xvfb-run (Mesa
 // llvmpipe); skips without a display. Set SB_TEST_OUTPUT_DIR to keep the pictures.
 #include <algorithm>
 #include <cmath>

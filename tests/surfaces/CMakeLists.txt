@@ -1,4 +1,4 @@
-# The surface and curve objects of issue 3, built through the ABI from their .so files.
+# The surface and curve objects, built through the ABI from their .so files.
 set(SB_SURFACE_PLUGINS flat_torus spun_knot roman_surface veronese_rp2 klein_bottle sphere ribbon cloth string4d fermat chain)
 add_executable(test_surfaces surface_objects_test.cpp)
 target_link_libraries(test_surfaces PRIVATE sb_loader sb_core GTest::gtest_main sb_warnings)

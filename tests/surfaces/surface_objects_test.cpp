@@ -1,4 +1,4 @@
-// The surface objects of issue 3 through the ABI: topology, Euler characteristic,
+// The surface objects through the ABI: topology, Euler characteristic,
 // tangents, embedding in R^4 and the self-intersections of their 3D shadows, at the
 // default resolution and at 4x each resolution parameter.
 #include <gtest/gtest.h>

@@ -8,7 +8,11 @@ extern "C" {
 enum SbEventType : uint32_t {
   SB_EVENT_CONTACT = 1,    // the probe touched an item; a = item, b = face or segment
   SB_EVENT_RELEASE = 2,    // the probe left it
-  SB_EVENT_CROSSING = 3,   // the probe passed a visual crossing; a = crossing index, b = 1 over / 0 under
+  // The probe passed a visual crossing; b = 1 over / 0 under. a: on a curve, the index of
+  // the crossing (SbCrossingInfo::index); on a surface, where crossings have no index,
+  // the running count of passages since the mode was activated (1, 2, ...), and b = 1
+  // when the probe's sheet is the one nearer the 4D eye (larger w).
+  SB_EVENT_CROSSING = 3,
   SB_EVENT_COLLISION = 4,  // a real contact in the full dimension
   SB_EVENT_BUTTON = 5,     // a = button index, b = 1 down / 0 up
   SB_EVENT_CUSTOM = 100,   // plugin-defined; name says what

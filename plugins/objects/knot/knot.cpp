@@ -1,6 +1,6 @@
-// knot: the knot catalogue by Rolfsen name (0_1 ... 8_19, 9_33; thesis Figures 3.12 and
-// 3.17) as smooth closed curves, with mirror images. Sources and verification:
-// docs/KNOT_CATALOGUE.md; the curves: plugins/shared/knot_curves.h.
+// knot: the knot catalogue by Rolfsen name, 12 knots: every one from 0_1 to 7_1, and 8_18,
+// 8_19, 9_33 (thesis Figures 3.12 and 3.17), as smooth closed curves, with mirror images.
+// Sources and verification: docs/KNOT_CATALOGUE.md; the curves: plugins/shared/knot_curves.h.
 #include <string>
 #include <vector>
 
@@ -46,4 +46,4 @@ class Knot final : public sb::IObject {
 }  // namespace
 
 SB_DECLARE_PLUGIN(SB_KIND_OBJECT, "knot", "Knot catalogue", "1.0.0",
-                  "Knots from the Rolfsen table by name (0_1 to 9_33) as smooth closed curves.", sb::create_instance<Knot>);
+                  "12 knots of the Rolfsen table by name (0_1, 3_1 to 7_1, 8_18, 8_19, 9_33) as smooth closed curves.", sb::create_instance<Knot>);
