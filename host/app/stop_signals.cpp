@@ -10,6 +10,8 @@
 #include <cstring>
 #include <thread>
 
+#include <haptics/crash_guard.h>
+
 namespace sb::app {
 namespace {
 
@@ -41,8 +43,17 @@ void watchdog() {
     if (n <= 0) return;
     ::poll(nullptr, 0, int(kStopGraceS * 1000));
     const char* doing = g_exit_safe.load();
-    if (!g_stop.load() || !doing) continue;  // the app is on its way out, or must zero force first
+    if (!g_stop.load()) continue;
     const int sig = g_signal.load();
+    if (!doing) {
+      // A device may be open: the ordered shutdown zeroes force first. Devices leave the
+      // crash guard's table as they close, so one still there after kStuckShutdownS means
+      // the shutdown is stuck, and the emergency stop is the only zero left to command.
+      ::poll(nullptr, 0, int((kStuckShutdownS - kStopGraceS) * 1000));
+      if (haptics::emergency_stop_all() == 0) continue;  // closed: the shutdown goes on
+      put("shadowbench: the shutdown did not finish; zero force commanded through the emergency stop\n");
+      ::_exit(stopped_status());
+    }
     put("shadowbench: stopped by ");
     put(sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a stop request");
     put(" while ");

@@ -7,12 +7,16 @@
 // is open runs inside an ExitSafeSection: if a stop is still pending kStopGraceS after it
 // arrived while such a section is open, the watchdog ends the process at once. That is
 // safe there, as nothing can push a hand yet. Once a device is open, the normal shutdown
-// path is the only way out.
+// path is the way out; should it hang (a device's read that never returns holds the servo
+// loop, so the loop cannot stop), the watchdog waits kStuckShutdownS, then commands zero
+// force through every device that is still open (the crash guard's emergency stops) and
+// ends the process.
 #pragma once
 
 namespace sb::app {
 
-constexpr double kStopGraceS = 0.3;  // the app's own checks get this long before the watchdog acts
+constexpr double kStopGraceS = 0.3;       // the app's own checks get this long before the watchdog acts
+constexpr double kStuckShutdownS = 3.0;   // an ordered shutdown still holding a device after this is stuck
 
 // [main, once] Installs the handlers and starts the watchdog. Idempotent.
 void install_stop_signals();

@@ -194,6 +194,20 @@ TEST_F(FailSafe, an_exception_escaping_a_plugin_zeroes_the_device) {
   expect_zeroed_by_the_crash_handler("throw", path("last.bin"), path("trace.csv"));
 }
 
+// A stop while a plugin call never returns (here the mode's tick, as a device read that
+// blocks for good would): the ordered shutdown cannot run, so the watchdog commands zero
+// through the emergency stop and ends the process (it waits kStuckShutdownS, 3 s, first).
+TEST_F(FailSafe, a_stop_while_the_servo_loop_hangs_zeroes_the_device_and_exits) {
+  std::string out;
+  int status = 0;
+  const LastForce f = crash_run("term_and_hang", path("last.bin"), path("trace.csv"), &out, &status);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 143) << out;
+  ASSERT_EQ(f.magic, SB_SIMULATED_LAST_FORCE_MAGIC) << out;
+  EXPECT_EQ(f.emergency_stopped, 1u) << out;
+  EXPECT_EQ(f.length(), 0.0) << "the device was left pushing:\n" << out;
+  EXPECT_NE(out.find("zero force commanded through the emergency stop"), std::string::npos) << out;
+}
+
 TEST_F(FailSafe, without_a_crash_the_same_run_ends_at_zero_by_the_normal_shutdown) {
   // The control: the file shows the force flowing and the ordinary stop's zero, no
   // emergency stop.

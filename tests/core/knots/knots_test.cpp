@@ -2,7 +2,6 @@
 // identification. Reference values: tests/data/knots/reference.json (Regina 7.3).
 #include "core/knots/knot_diagram.h"
 
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -128,13 +127,13 @@ TEST(analyse, crossings_are_numbered_by_first_passage_and_alternate_for_trefoil)
   }
 }
 
-TEST(analyse, thousands_of_segments_are_fast) {
+// The analysis refuses a view whose candidate segment pairs exceed a budget linear in the
+// segment count, so a quadratic search would fail here, not merely run slowly (timings
+// belong in bench/, not in a pass/fail test on a shared machine).
+TEST(analyse, thousands_of_segments_stay_within_the_linear_work_budget) {
   const Curve t = torus_2q(5, 20000);
-  const auto t0 = std::chrono::steady_clock::now();
   const KnotDiagram d = must_analyse(t);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(d.crossings.size(), 5u);
-  EXPECT_LT(s, 2.0) << "20000 segments took " << s << " s";  // generous for Debug+ASan
 }
 
 // [degenerate views]
@@ -271,15 +270,14 @@ Polynomial torus_jones(int p, int q) {
   return Polynomial{(p - 1) * (q - 1), x};
 }
 
-TEST(jones, forty_one_crossings_in_well_under_a_second) {
+// 41 crossings: a state sum over 2^41 states would never finish (the ctest timeout fails
+// it); the real algorithm is polynomial. How fast it is belongs in bench/.
+TEST(jones, forty_one_crossings_match_the_torus_formula) {
   const Curve c = torus_2q(41, 3000);
   const KnotDiagram d = must_analyse(c);
   ASSERT_EQ(d.crossings.size(), 41u);
-  const auto t0 = std::chrono::steady_clock::now();
   const Polynomial j = jones(d);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(j, d.writhe > 0 ? torus_jones(2, 41) : mirror(torus_jones(2, 41)));
-  EXPECT_LT(s, 1.0);
 }
 
 TEST(jones, matches_torus_formula_for_t_2_5_and_reference_for_t_2_3) {
