@@ -18,6 +18,10 @@ bool calibration_valid(const Calibration& c) {
 
 Calibration calibration_for_workspace(const SbDeviceCaps& caps, double half_extent_su) {
   Calibration c;
+  // A workspace that is not a box of finite numbers says nothing usable: the default
+  // mapping, rather than a centre of NaN that would make every probe position NaN.
+  for (int i = 0; i < 3; ++i)
+    if (!std::isfinite(caps.workspace_min_m[i]) || !std::isfinite(caps.workspace_max_m[i])) return c;
   double half = 0.0;
   for (int i = 0; i < 3; ++i) {
     c.centre_m[i] = 0.5 * (caps.workspace_min_m[i] + caps.workspace_max_m[i]);

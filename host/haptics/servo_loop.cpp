@@ -418,9 +418,10 @@ void ServoLoop::Callback::tick(double t_s) noexcept {
 
 void ServoLoop::configure_filter_for(const SbDeviceCaps& caps) {
   SafetyParams p = config_.safety;
-  const double rate = config_.rate_hz > 0 ? config_.rate_hz
-                      : caps.servo_rate_hz > 0 ? caps.servo_rate_hz
-                                                : 1000.0;
+  // A device rate that is not a number, or past any device's (inf, 1e300), gives the default.
+  const bool device_rate_ok =
+      std::isfinite(caps.servo_rate_hz) && caps.servo_rate_hz > 0 && caps.servo_rate_hz <= 100000;
+  const double rate = config_.rate_hz > 0 ? config_.rate_hz : device_rate_ok ? caps.servo_rate_hz : 1000.0;
   rate_hz_.store(rate, std::memory_order_relaxed);
   p.period_s = 1.0 / rate;
   // The device's limits (set_device refused unusable ones; anything else gives zero

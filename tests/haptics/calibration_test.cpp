@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace {
 
 using namespace sb::haptics;
@@ -60,6 +62,21 @@ TEST(Calibration, RejectsNonPermutations) {
   Calibration e;
   e.su_per_m = 0;
   EXPECT_FALSE(calibration_valid(e));
+}
+
+// A hostile or broken device declaring a NaN or infinite workspace got a NaN centre, and
+// every probe position was NaN without a word.
+TEST(Calibration, ForWorkspaceIgnoresABoxThatIsNotFinite) {
+  for (double bad : {std::nan(""), double(INFINITY), -double(INFINITY)}) {
+    SbDeviceCaps caps{};
+    caps.struct_size = sizeof caps;
+    for (int i = 0; i < 3; ++i) caps.workspace_min_m[i] = -0.1, caps.workspace_max_m[i] = 0.1;
+    caps.workspace_min_m[1] = bad;
+    const Calibration c = calibration_for_workspace(caps, 1.0);
+    EXPECT_TRUE(calibration_valid(c));
+    for (int i = 0; i < 3; ++i) EXPECT_TRUE(std::isfinite(c.centre_m[i]));
+    EXPECT_TRUE(std::isfinite(c.su_per_m));
+  }
 }
 
 TEST(Calibration, ForWorkspaceCentresAndScales) {
