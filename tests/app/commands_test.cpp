@@ -8,16 +8,12 @@
 #include <core/thread_role.h>
 #include <session.h>
 
+#include "scene_harness.h"
+
 namespace sb::app {
 namespace {
 
-struct Harness {
-  loader::PluginRegistry registry;
-  loader::HostLog log;
-  loader::ServiceTable services;
-  loader::PluginHost host{registry, log, services, "/nonexistent-assets"};
-  core::ShadowFrameExchange frames{false};  // no background worker: everything inline
-  SceneModel scene{frames};
+struct Harness : SceneHarness {
   SceneService scene_service{scene};
   ShadowQueryService shadow_query;
   ViewCentreService view_centre;
@@ -33,9 +29,6 @@ struct Harness {
   render::UiModel& ui = app_ui;
 
   Harness() {
-    core::this_thread_role() = core::ThreadRole::Main;
-    log.set_echo(false);
-    registry.scan({SB_TEST_PLUGIN_DIR});
     services.set(SB_SERVICE_SCENE, static_cast<sb::IScene*>(&scene_service));
     services.set(SB_SERVICE_SHADOW_QUERY, static_cast<sb::IShadowQuery*>(&shadow_query));
     services.set(SB_SERVICE_SHADOW_QUERY_V2, static_cast<sb::IShadowQuery2*>(&shadow_query));

@@ -9,19 +9,13 @@
 #include <scene_model.h>
 #include <core/so4.h>
 
+#include "scene_harness.h"
+
 namespace sb::app {
 namespace {
 
-struct Harness {
-  loader::PluginRegistry registry;
-  loader::HostLog log;
-  loader::ServiceTable services;
-  loader::PluginHost host{registry, log, services, "/nonexistent-assets"};
-  core::ShadowFrameExchange frames{false};  // no background worker: everything inline
-  SceneModel scene{frames};
+struct Harness : SceneHarness {
   explicit Harness(const SceneItemSpec& spec) {
-    log.set_echo(false);
-    registry.scan({SB_TEST_PLUGIN_DIR});
     std::string error;
     EXPECT_TRUE(scene.add_item(host, spec, &error)) << error;
   }

@@ -3,23 +3,12 @@
 // one per item. Counted, not timed.
 #include <gtest/gtest.h>
 
-#include <scene_model.h>
+#include "scene_harness.h"
 
 namespace sb::app {
 namespace {
 
-struct Harness {
-  loader::PluginRegistry registry;
-  loader::HostLog log;
-  loader::ServiceTable services;
-  loader::PluginHost host{registry, log, services, "/nonexistent-assets"};
-  core::ShadowFrameExchange frames{false};  // no background worker: everything inline
-  SceneModel scene{frames};
-  Harness() {
-    log.set_echo(false);
-    registry.scan({SB_TEST_PLUGIN_DIR});
-  }
-};
+using Harness = SceneHarness;
 
 std::vector<SceneItemSpec> small_tori(size_t n) {
   std::vector<SceneItemSpec> specs;
