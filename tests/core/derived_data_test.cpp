@@ -10,6 +10,8 @@
 
 #include "core/shadow_frame.h"
 
+#include "clifford_torus.h"
+
 namespace sb::core {
 namespace {
 
@@ -21,23 +23,6 @@ std::shared_ptr<const Curve> trefoil(int n = 150) {
     c->positions.push_back({std::sin(t) + 2 * std::sin(2 * t), std::cos(t) - 2 * std::cos(2 * t), -std::sin(3 * t), 0.3});
   }
   return c;
-}
-
-// The Clifford torus on an n x n grid (2 n^2 triangles): its shadow meets itself.
-std::shared_ptr<const Surface> clifford_torus(int n) {
-  auto s = std::make_shared<Surface>();
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      const double u = 2 * M_PI * i / n, v = 2 * M_PI * j / n;
-      s->positions.push_back({std::cos(u), std::sin(u), std::cos(v), std::sin(v)});
-    }
-  auto at = [n](int i, int j) { return uint32_t((j % n) * n + (i % n)); };
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      s->triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
-      s->triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
-    }
-  return s;
 }
 
 View4 turned(double a) {
