@@ -46,3 +46,6 @@ target_include_directories(sb_render SYSTEM PRIVATE /usr/include/imgui/backends 
 target_link_libraries(sb_render
   PUBLIC sb_core sb_plugin_api glm::glm nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw OpenGL::GL
   PRIVATE sb_warnings)
+# The best-view search scores a few thousand candidate diagrams while the user waits; it
+# is optimised in every build so debug builds (and their tests) stay usable.
+set_source_files_properties(best_view.cpp PROPERTIES COMPILE_OPTIONS "-O2")

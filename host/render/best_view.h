@@ -4,7 +4,9 @@
 //
 // Supports:
 //   - knot_view_quality: I = sum_i (L_i/L_t log(L_i/L_t) + V(i)) [3.5]
-//   - best_knot_view: Fibonacci-sphere sampling of view directions, then hill climbing
+//   - strand_separation: how far apart the diagram's strands run, in [0, 1]
+//   - best_knot_view: a global search (Fibonacci-sphere view directions, then hill climbing
+//     from the best few) of [3.5] per segment plus the strand separation
 //   - best_area_view: shadow area of a face set maximised over SO(4)
 //   - ViewAnimation: ease-in-out, in SO(4) at every step
 // Limits:
@@ -37,23 +39,39 @@ struct KnotViewQuality {
 KnotViewQuality knot_view_quality(const std::vector<const core::Curve*>& curves,
                                   const core::View4& view);
 
+// How far apart the strands of the screen-plane diagram run, in [0, 1]: the mean over
+// segments of min(1, d_i / delta), d_i the distance from segment i's midpoint to the
+// nearest midpoint of the curves that is more than 2 delta away along its own curve (any
+// point of another curve counts), delta = a quarter of the curves' RMS radius about their
+// centroid in the 3D shadow (rotation invariant). 1: no two strands closer than delta
+// anywhere but at crossings; a view in which strands run close together, or an edge-on
+// view folding a curve back on itself, scores lower.
+double strand_separation(const std::vector<const core::Curve*>& curves, const core::View4& view);
+
 struct BestViewOptions {
   int samples = 160;              // view directions on the hemisphere (I(d) = I(-d))
-  int refine_iterations = 60;     // hill-climbing steps
+  int starts = 6;                 // the best samples refined by hill climbing (to ~1 degree)
+  int refine_iterations = 60;     // hill-climbing steps per start
   double initial_step_rad = 0.15; // first refinement step, halved when nothing improves
   double min_step_rad = 1e-3;
+  double separation_weight = 1.0; // score = I / segments + weight * strand_separation
+  int max_search_segments = 160;  // the search scores curves resampled to at most this many
 };
 
 struct BestView {
   glm::dmat4 rotation{1.0};  // the target View4::rotation
-  double quality = 0;        // at the target (I, or the shadow area [su^2])
-  double start_quality = 0;  // at the current view
+  double quality = 0;        // at the target: I [3.5] (curves) or the shadow area [su^2]
+  double start_quality = 0;  // the same at the current view
+  double score = 0;          // what the search maximised, at the target (areas: = quality)
+  double start_score = 0;    // the same at the current view
   int evaluations = 0;
 };
 
 // Rotations of the 3D shadow (acting on x, y, z after current.rotation; w untouched), so
-// the knot keeps its 4D placement: target = E(R3) * current.rotation. Never worse than
-// the current view (it is one of the candidates).
+// the knot keeps its 4D placement: target = E(R3) * current.rotation. The score is
+// I / segments + separation_weight * strand_separation, so the view has few crossed
+// segments and strands well apart (a closed braid: seen along its axis). Never worse
+// than the current view by that score on the full curves.
 BestView best_knot_view(const std::vector<const core::Curve*>& curves, const core::View4& current,
                         const BestViewOptions& options = {});
 

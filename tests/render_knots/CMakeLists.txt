@@ -1,7 +1,7 @@
 # Tests of the knot_diagram, crossing_marks/cutaway and best-view parts of host/render.
 # The e2e ones need a display (run under xvfb-run -a) and skip with a message without one.
 add_executable(test_render_knots_math best_view_test.cpp)
-target_link_libraries(test_render_knots_math PRIVATE sb_render sb_loader GTest::gtest_main sb_warnings)
+target_link_libraries(test_render_knots_math PRIVATE sb_render sb_loader sb_knot_curves GTest::gtest_main sb_warnings)
 gtest_discover_tests(test_render_knots_math TEST_PREFIX "render_knots." DISCOVERY_TIMEOUT 30
                      PROPERTIES LABELS unit)
 

@@ -6,8 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include "knot_curves.h"
 #include "knot_fixtures.h"
 #include "render/best_view.h"
+
+#include <random>
 
 namespace sb::render {
 namespace {
@@ -53,6 +56,77 @@ TEST(best_knot_view, improves_the_quality_from_a_bad_view_and_never_worsens_a_go
   EXPECT_NEAR(b.rotation[3][3], 1.0, 1e-12);
   const BestView g = best_knot_view({&k}, view_of(glm::dmat4(1.0)));
   EXPECT_GE(g.quality, g.start_quality);
+}
+
+// A closed braid's axis is object z (knot_curves.cpp: strands circle the z axis). Face-on:
+// that axis, after the view, within FACE_ON_DEG of the viewing direction (shadow z, the
+// camera's axis), either way (from the back the diagram is the mirror image).
+constexpr double FACE_ON_DEG = 10.0;
+
+double axis_angle_to_view_deg(const glm::dmat4& rotation) {
+  const glm::dvec3 a = glm::normalize(glm::dvec3(rotation * glm::dvec4(0, 0, 1, 0)));
+  return std::acos(std::min(1.0, std::abs(a.z))) * 180.0 / PI;
+}
+
+// A uniformly random rotation of R^3 (unit quaternion from four normals), embedded in SO(4).
+glm::dmat4 random_rotation3(std::mt19937& rng) {
+  std::normal_distribution<double> n;
+  double q[4];
+  double len = 0;
+  for (double& x : q) x = n(rng), len += x * x;
+  len = std::sqrt(len);
+  const double w = q[0] / len, x = q[1] / len, y = q[2] / len, z = q[3] / len;
+  glm::dmat4 r(1.0);
+  r[0][0] = 1 - 2 * (y * y + z * z), r[1][0] = 2 * (x * y - z * w), r[2][0] = 2 * (x * z + y * w);
+  r[0][1] = 2 * (x * y + z * w), r[1][1] = 1 - 2 * (x * x + z * z), r[2][1] = 2 * (y * z - x * w);
+  r[0][2] = 2 * (x * z - y * w), r[1][2] = 2 * (y * z + x * w), r[2][2] = 1 - 2 * (x * x + y * y);
+  return r;
+}
+
+core::Curve catalogue_knot(const std::string& name, uint32_t points = 400) {
+  std::vector<double> xyz;
+  std::string error;
+  EXPECT_TRUE(knots::knot_curve(name, false, points, &xyz, &error)) << error;
+  core::Curve c;
+  c.name = name;
+  c.source_dim = 3;
+  c.closed = true;
+  for (size_t i = 0; i + 2 < xyz.size(); i += 3) c.positions.emplace_back(xyz[i], xyz[i + 1], xyz[i + 2], 0.0);
+  return c;
+}
+
+TEST(best_knot_view, finds_the_catalogue_braids_face_on_from_20_random_starts) {
+  // 20 uniformly random starting rotations, dealt round the closed braids of the catalogue
+  // (each braid gets one or two; a search costs ~0.3 s in the sanitised debug build).
+  std::vector<std::string> braids;
+  for (const std::string& name : knots::knot_names())
+    if (name != "0_1") braids.push_back(name);  // one strand: the circle, no braid
+  std::vector<core::Curve> curves;
+  for (const std::string& name : braids) curves.push_back(catalogue_knot(name));
+  std::mt19937 rng(52);
+  for (int start = 0; start < 20; ++start) {
+    const size_t i = size_t(start) % braids.size();
+    const core::View4 from = view_of(random_rotation3(rng));
+    const BestView b = best_knot_view({&curves[i]}, from);
+    const double angle = axis_angle_to_view_deg(b.rotation);
+    std::printf("  %s from start %d (axis %.1f deg off): %.2f deg off\n", braids[i].c_str(), start,
+                axis_angle_to_view_deg(from.rotation), angle);
+    EXPECT_LE(angle, FACE_ON_DEG) << braids[i] << " from start " << start << ": the braid axis is " << angle
+                                  << " deg off the view direction";
+    EXPECT_GE(b.score, b.start_score) << braids[i];
+  }
+}
+
+TEST(best_knot_view, the_issue_view_of_5_2_ends_face_on) {
+  // --view yz=1.2,zx=0.5 on the closed braid 5_2 used to end oblique, strands close.
+  const core::Curve k = catalogue_knot("5_2");
+  const glm::dmat4 r = core::plane_rotation(core::Plane::ZX, 0.5) * core::plane_rotation(core::Plane::YZ, 1.2);
+  const BestView b = best_knot_view({&k}, view_of(r));
+  EXPECT_LE(axis_angle_to_view_deg(b.rotation), FACE_ON_DEG);
+  // Face-on the strands are as far apart as anywhere: an oblique view separates them less.
+  const double face_on = strand_separation({&k}, view_of(b.rotation));
+  const double oblique = strand_separation({&k}, view_of(core::plane_rotation(core::Plane::YZ, 0.6) * b.rotation));
+  EXPECT_GT(face_on, oblique + 0.02);
 }
 
 TEST(best_area_view, turns_a_patch_seen_edge_on_to_its_full_area) {
