@@ -437,6 +437,7 @@ int Application::run_interactive() {
   commands_->on_reset_view = [this, initial_rotation, initial_camera] {
     scene_.set_rotation(initial_rotation);
     frame_loop_->renderer()->set_camera(initial_camera);
+    frame_loop_->reset_camera_zoom();
     view_centre_.reset();
   };
   const auto start = std::chrono::steady_clock::now();

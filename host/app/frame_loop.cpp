@@ -119,15 +119,13 @@ bool FrameLoop::open_window(const UiFeeds& feeds) {
     return false;
   }
   render::Camera3 cam;
-  cam.distance = 3.2 * std::max(1.0, scene_.shadow_radius());
+  cam.distance = render::framing_distance(cam, framing_radius(), options_.width, options_.height, render::FreeArea{});
   renderer_->set_camera(cam);
   pointer_ = std::make_unique<PointerService>(window_->handle());
   services_.set(SB_SERVICE_POINTER, static_cast<sb::IPointer*>(pointer_.get()));
   services_.set(SB_SERVICE_OVERLAY, static_cast<sb::IOverlay*>(overlay_.get()));
   ui_ = std::make_unique<AppUi>(feeds.commands, UiSources{feeds.registry, feeds.profile, session_, scene_,
                                                           item_summaries_, feeds.messages, feeds.log});
-  ui_->view_.w_min = float(-scene_radius4_);
-  ui_->view_.w_max = float(scene_radius4_);
   ui_->view_.eye_distance = scene_.view().eye_distance;
   ui_->view_.perspective = scene_.view().projection == core::Projection::Perspective;
   ui_->view_.render = render_options_;  // the View section edits these from now on
@@ -145,6 +143,7 @@ void FrameLoop::render_frame(double t_s, bool draw_ui, const std::vector<SbUiEve
   follow_view_centre();
   const haptics::ProbeSnapshot probe = session_.latest_probe();
   draw_probe(probe);
+  free_area_ = render::FreeArea{};
   if (draw_ui && ui_) draw_panels(t_s);
   int fw = 0, fh = 0;
   render_scene(probe, &fw, &fh);
@@ -179,18 +178,11 @@ void FrameLoop::draw_probe(const haptics::ProbeSnapshot& probe) {
 
 void FrameLoop::draw_panels(double t_s) {
   refresh_item_summaries(t_s);
-  render::draw_panels(*ui_);
+  free_area_ = render::draw_panels(*ui_);
 }
 
 void FrameLoop::render_scene(const haptics::ProbeSnapshot& probe, int* fw, int* fh) {
   const bool have_device = session_.device() != nullptr;  // the panels may just have chosen one
-  render::RenderSettings rs = renderer_->settings();
-  if (ui_) {
-    rs.depth_colour = ui_->view_.depth_colour;
-    rs.w_min = ui_->view_.w_min;
-    rs.w_max = ui_->view_.w_max;
-  }
-  renderer_->set_settings(rs);
   renderer_->set_view(scene_.view());
   // Options from the UI (seeded from profile/scene/--render), and the probe for the tunnel
   // and the trail (its w: the depth of the sheet under it).
@@ -202,8 +194,30 @@ void FrameLoop::render_scene(const haptics::ProbeSnapshot& probe, int* fw, int* 
                                 session_.probe_depth_w(probe));
   }
   window_->framebuffer_size(fw, fh);
+  frame_camera(*fw, *fh, free_area_);
   render::FrameStats st = renderer_->render(*fw, *fh, overlay_.get());
   frame_host_ms_.push_back(st.host_ms);
+}
+
+double FrameLoop::framing_radius() const {
+  double r = std::max(scene_radius4_, 1e-6);
+  const core::View4& v = scene_.view();
+  // Perspective: the shadow of w grows by d / (d - w), at most d / (d - r) while the eye
+  // is outside the object; inside it the shadow is unbounded: frame what this view shows.
+  if (v.projection == core::Projection::Perspective)
+    r = v.eye_distance > 1.01 * r ? r * v.eye_distance / (v.eye_distance - r) : std::max(r, scene_.shadow_radius());
+  if (render_options_.tube.on) r += render_options_.tube.radius;
+  return r;
+}
+
+void FrameLoop::frame_camera(int fw, int fh, const render::FreeArea& area) {
+  render::Camera3 cam = renderer_->camera();
+  if (framed_distance_ > 0 && cam.distance > 0 && std::abs(cam.distance - framed_distance_) > 1e-9 * framed_distance_)
+    camera_zoom_ *= cam.distance / framed_distance_;  // the wheel moved it since the last frame
+  cam.lens_shift_ndc = render::framing_lens_shift(area);
+  cam.distance = camera_zoom_ * render::framing_distance(cam, framing_radius(), fw, fh, area);
+  framed_distance_ = cam.distance;
+  renderer_->set_camera(cam);
 }
 
 void FrameLoop::save_screenshot(bool last, int fw, int fh) {
@@ -218,7 +232,13 @@ void FrameLoop::save_screenshot(bool last, int fw, int fh) {
       saved = shot.create(options_.shot_width, options_.shot_height, &error);
       if (saved) {
         shot.bind();
+        // No panels in this picture: the object framed in the whole of it.
+        const render::Camera3 window_camera = renderer_->camera();
+        const double zoom = camera_zoom_, framed = framed_distance_;
+        frame_camera(options_.shot_width, options_.shot_height, render::FreeArea{});
         renderer_->render(options_.shot_width, options_.shot_height, overlay_.get());
+        renderer_->set_camera(window_camera);
+        camera_zoom_ = zoom, framed_distance_ = framed;
         saved = render::save_png(path, options_.shot_width, options_.shot_height, &error);
         render::OffscreenTarget::unbind();
       }

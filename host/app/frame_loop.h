@@ -16,6 +16,7 @@
 #include <loader/host_log.h>
 #include <loader/instances.h>
 #include <loader/plugin_registry.h>
+#include <render/camera.h>
 #include <render/render_options.h>
 #include <shadowbench/mode.h>
 
@@ -75,6 +76,13 @@ class FrameLoop {
   void step_view_animation(double t_s);
 
   void request_screenshot() { screenshot_requested_ = true; }
+  // The user's zoom back to 1: the object fills the free area again (reset view).
+  void reset_camera_zoom() { camera_zoom_ = 1.0; }
+  // The part of the window the panels left free in the last frame (all of it without UI).
+  const render::FreeArea& free_area() const { return free_area_; }
+  // A bound on the shadow's distance from the origin in every 4D view [su]: the scene's
+  // 4D radius, grown by perspective and by tubes.
+  double framing_radius() const;
   double last_frame_t_s() const { return last_frame_t_s_; }
   // The profile's, then the scene's, then --render; the View section edits them from the
   // window's opening on.
@@ -96,6 +104,9 @@ class FrameLoop {
   void draw_panels(double t_s);
   void render_scene(const haptics::ProbeSnapshot& probe, int* fw, int* fh);
   void save_screenshot(bool last, int fw, int fh);
+  // The camera's lens shift and distance for the free area of a fw x fh frame, keeping
+  // the user's zoom (the wheel changes the distance between frames).
+  void frame_camera(int fw, int fh, const render::FreeArea& area);
 
   void sync_renderer();  // uploads geometry that changed
   void refresh_item_summaries(double t_s);
@@ -131,6 +142,9 @@ class FrameLoop {
   render::RenderOptions render_options_;
   double last_frame_t_s_ = 0;
   bool screenshot_requested_ = false;
+  render::FreeArea free_area_;
+  double camera_zoom_ = 1.0;      // the user's distance / the framed distance
+  double framed_distance_ = 0.0;  // the distance frame_camera set last (0: none yet)
 };
 
 // [main] Samples the cursor for the mouse device (see PointerService in frame_loop.cpp).

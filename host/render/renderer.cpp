@@ -245,12 +245,9 @@ double Renderer::scene_radius4() const {
 
 glm::vec2 Renderer::depth_range() const {
   const auto& dc = options_.depth_colour;
-  if (dc.on) {
-    if (!dc.auto_range) return {dc.w_min, dc.w_max};
-    const float r = float(scene_radius4());
-    return {-r, r};
-  }
-  return {settings_.w_min, settings_.w_max};
+  if (!dc.auto_range) return {dc.w_min, dc.w_max};
+  const float r = float(scene_radius4());
+  return {-r, r};
 }
 
 void Renderer::add_probe_sample(const glm::dvec3& p, double w) {
@@ -315,8 +312,8 @@ void Renderer::set_common_uniforms(const Uniforms& u, const Frame& f, bool tube_
   glUniformMatrix4fv(u.view3, 1, GL_FALSE, glm::value_ptr(f.view3));
   glUniformMatrix4fv(u.proj3, 1, GL_FALSE, glm::value_ptr(f.proj3));
   glUniform1i(u.depth_z, 0);
-  glUniform1i(u.depth_colour, settings_.depth_colour || options_.depth_colour.on ? 1 : 0);
-  glUniform1i(u.map, options_.depth_colour.on ? options_.depth_colour.map : 0);
+  glUniform1i(u.depth_colour, options_.depth_colour.on ? 1 : 0);
+  glUniform1i(u.map, options_.depth_colour.map);
   glUniform2f(u.w_range, f.w_range.x, f.w_range.y);
 }
 
@@ -406,7 +403,7 @@ void Renderer::draw_geometry(const Frame& f, DrawKind kind) {
   for (const auto& [h, it] : items_) {
     if (!it.is_curve || !it.style.visible || it.count == 0) continue;
     glUniform1i(curve_u_.depth_z, it.in_r3 ? 1 : 0);
-    glUniform1i(curve_u_.depth_colour, (settings_.depth_colour || options_.depth_colour.on) && kind != DrawKind::Floor);
+    glUniform1i(curve_u_.depth_colour, options_.depth_colour.on && kind != DrawKind::Floor);
     glUniform4fv(curve_u_.colour, 1, glm::value_ptr(kind == DrawKind::Floor ? floor_colour : it.style.colour));
     glUniform1i(curve_u_.point_count, it.point_count);
     glUniform1f(curve_u_.width, it.style.line_width_px);

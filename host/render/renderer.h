@@ -66,10 +66,9 @@ struct PassContext {
 };
 using PassFn = std::function<void(const PassContext&)>;
 
+// What the picture is drawn on; the visual modes (depth colour among them) are RenderOptions.
 struct RenderSettings {
   glm::vec4 background{0.11f, 0.12f, 0.14f, 1.0f};
-  bool depth_colour = false;        // colour by 4D eye depth w instead of the base colour
-  float w_min = -1.0f, w_max = 1.0f;  // w mapped onto the ramp (far red .. near blue) [su]
   bool sync = false;                // glFinish at the end, so gl_ms includes the GPU work
 };
 

@@ -121,9 +121,11 @@ void draw_plugins(UiModel& model) {
     if (!r.loaded) ImGui::TextWrapped("%s: %s", r.file.c_str(), r.reason.c_str());
 }
 
+float status_height() { return ImGui::GetFrameHeight() + 8.0f; }
+
 void draw_status(UiModel& model, const ImVec2& display) {
   const StatusInfo st = model.status();
-  const float h = ImGui::GetFrameHeight() + 8.0f;
+  const float h = status_height();
   ImGui::SetNextWindowPos(ImVec2(0.0f, display.y - h));
   ImGui::SetNextWindowSize(ImVec2(display.x, h));
   const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
@@ -233,11 +235,38 @@ bool draw_render_options(RenderOptions* o) {
   return changed;
 }
 
-void draw_panels(UiModel& model) {
+FreeArea free_area_beside(double panel_x0, double panel_x1, double status_h, double display_w, double display_h) {
+  FreeArea a;
+  if (!(display_w > 1) || !(display_h > 1)) return a;
+  const double left = std::clamp(panel_x0, 0.0, display_w), right = std::clamp(panel_x1, 0.0, display_w);
+  // The object goes on the wider side of the panel.
+  if (display_w - right >= left) a.x0 = right / display_w;
+  else a.x1 = left / display_w;
+  a.y1 = std::clamp(1.0 - status_h / display_h, 0.05, 1.0);
+  if (a.x1 - a.x0 < 0.05) a.x0 = 0, a.x1 = 1;  // a panel over everything: frame the window
+  return a;
+}
+
+void initial_panel_rect(double display_w, double display_h, double* x, double* y, double* w, double* h) {
+  *x = 8.0;
+  *y = 8.0;
+  *w = std::clamp(0.4 * display_w, 220.0, 400.0);  // a narrow window keeps room for the object
+  *h = std::max(200.0, display_h - 60.0);
+}
+
+FreeArea draw_panels(UiModel& model) {
   const ImVec2 display = ImGui::GetIO().DisplaySize;
-  ImGui::SetNextWindowPos(ImVec2(8.0f, 8.0f), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowSize(ImVec2(400.0f, std::max(200.0f, display.y - 60.0f)), ImGuiCond_FirstUseEver);
-  if (ImGui::Begin("Shadowbench")) {
+  double px, py, pw, ph;
+  initial_panel_rect(display.x, display.y, &px, &py, &pw, &ph);
+  ImGui::SetNextWindowPos(ImVec2(float(px), float(py)), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(float(pw), float(ph)), ImGuiCond_FirstUseEver);
+  FreeArea free;
+  const bool open = ImGui::Begin("Shadowbench");
+  {
+    const ImVec2 pos = ImGui::GetWindowPos(), size = ImGui::GetWindowSize();
+    free = free_area_beside(pos.x, pos.x + size.x, status_height(), display.x, display.y);
+  }
+  if (open) {
     // Widgets take half the panel so labels (with their units) stay readable.
     ImGui::PushItemWidth(ImGui::GetWindowWidth() * 0.45f);
     if (ImGui::CollapsingHeader("Scene", ImGuiTreeNodeFlags_DefaultOpen)) {
@@ -306,6 +335,7 @@ void draw_panels(UiModel& model) {
   }
   ImGui::End();
   draw_status(model, display);
+  return free;
 }
 
 }  // namespace sb::render

@@ -11,6 +11,7 @@
 
 #include <shadowbench/params.h>
 
+#include "render/camera.h"
 #include "render/render_options.h"
 
 namespace sb::render {
@@ -41,9 +42,7 @@ struct SonifierRow {
 struct ViewUiState {
   bool perspective = false;
   double eye_distance = 5.0;  // [su]
-  bool depth_colour = false;
-  float w_min = -1.0f, w_max = 1.0f;  // [su]
-  RenderOptions render;               // the visual modes: a checkbox and parameters each
+  RenderOptions render;       // the visual modes (depth colour among them): a checkbox and parameters each
 };
 
 // The "render modes" part of the View section: a checkbox per mode, its parameters
@@ -103,8 +102,15 @@ class UiModel {
   virtual void on_calibration_auto() {}
 };
 
-// Draws the side panel and the status bar for the current display size.
-void draw_panels(UiModel& model);
+// Draws the side panel and the status bar for the current display size. Returns the part
+// of the display they leave free (the camera frames the object there).
+FreeArea draw_panels(UiModel& model);
+
+// The free area beside a side panel occupying [panel_x0, panel_x1] (any height) over a
+// status bar status_h tall, on a display_w x display_h display (pixels): the larger side.
+FreeArea free_area_beside(double panel_x0, double panel_x1, double status_h, double display_w, double display_h);
+// The side panel's first placement (before the user moves it) on a display, pixels.
+void initial_panel_rect(double display_w, double display_h, double* x, double* y, double* w, double* h);
 
 // Draws one parameter set's widgets (labels, ranges, units, groups as separators);
 // returns the indices whose value changed this frame. Exposed for mode/device panels.

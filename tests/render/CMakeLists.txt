@@ -14,6 +14,7 @@ endfunction()
 
 sb_add_render_test(view_controller)
 sb_add_render_test(ui_panels)
+sb_add_render_test(camera)
 sb_add_render_test(renderer_e2e LABELS e2e)
 # Issue 4 (visual modes): options parsing, tube frames, and every mode on the pixels.
 sb_add_render_test(render_options)

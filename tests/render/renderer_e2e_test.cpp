@@ -136,13 +136,15 @@ TEST_F(RenderE2E, depth_colouring_changes_the_picture) {
   renderer_.add_surface(test::clifford_torus(48, 48));
   renderer_.set_view(view_a());
   const auto plain = frame();
-  RenderSettings rs = renderer_.settings();
-  rs.depth_colour = true, rs.w_min = -1.0f, rs.w_max = 1.0f;
-  renderer_.set_settings(rs);
+  RenderOptions o = renderer_.options();
+  o.depth_colour.on = true, o.depth_colour.legend = false;
+  o.depth_colour.auto_range = false, o.depth_colour.w_min = -1.0f, o.depth_colour.w_max = 1.0f;
+  renderer_.set_options(o);
   const auto coloured = frame("torus_depth");
   EXPECT_GT(difference(plain, coloured), 0.10);
   // Same geometry: the silhouette (coverage) must not change, only the colours.
-  EXPECT_NEAR(coverage(plain, rs.background), coverage(coloured, rs.background), 0.01);
+  const glm::vec4 bg = renderer_.settings().background;
+  EXPECT_NEAR(coverage(plain, bg), coverage(coloured, bg), 0.01);
 }
 
 TEST_F(RenderE2E, perspective_changes_the_picture) {

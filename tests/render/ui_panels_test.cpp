@@ -62,7 +62,7 @@ class FakeModel final : public UiModel {
   void on_device_selected(const std::string&) override { ++callbacks; }
   std::vector<SonifierRow> sonifiers() override { return {{"crossing_voice", true}}; }
   void on_sonifier_enabled(const std::string&, bool) override { ++callbacks; }
-  ViewUiState view_state() override { return {true, 4.0, true, -1.0f, 1.0f, {}}; }
+  ViewUiState view_state() override { return {true, 4.0, {}}; }
   void on_view_state_changed(const ViewUiState&) override { ++callbacks; }
   StatusInfo status() override {
     return {1000.0, 12.5, 60.0, {"loaded 2 plugins", "ready"}, "U1 O2 U3", true, "SCHED_FIFO 80, memory locked, core 3", 2, 7};
