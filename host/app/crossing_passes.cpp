@@ -58,6 +58,9 @@ void CrossingPasses::draw(const render::PassContext& ctx) {
     render::CrossingMarksStyle style;
     style.marks = options_.crossing_marks.on;
     style.cutaway = options_.cutaway.on;
+    style.depth_colour = ctx.options->depth_colour.on;
+    style.map = ctx.options->depth_colour.map;
+    style.w_range = ctx.w_range;
     for (Marks& m : marks_) m.pass->draw(*ctx.camera, ctx.width, ctx.height, style, ctx.view);
   }
   if (options_.knot_diagram.on && !curves_.empty()) {

@@ -1,4 +1,5 @@
 #include "render/crossing_marks.h"
+#include "render/shader_sources.h"
 
 #include <algorithm>
 #include <array>
@@ -19,7 +20,8 @@ namespace {
 
 // The GLSL lives here, not in assets/shaders: embed_shaders.cmake defines each shader as a
 // namespace-scope const (internal linkage) unless render/shader_sources.h declares it
-// extern, and that header belongs to the scene renderer.
+// extern, and that header belongs to the scene renderer; its fragment prelude shade.glsl
+// (the depth colour maps) is shared, so both colour depth the same way.
 constexpr const char* CROSSING_MARKS_VERT = R"glsl(#version 330 core
 // crossing_marks / cutaway: the scene's 4D -> 3D projection (as project4.glsl and
 // surface.vert), self-contained so this pass does not follow their changes by accident.
@@ -62,7 +64,8 @@ void main() {
   gl_Position = u_proj3 * e;
 }
 )glsl";
-constexpr const char* CROSSING_MARKS_FRAG = R"glsl(#version 330 core
+constexpr const char* CROSSING_MARKS_FRAG = R"glsl(
+// (shade.glsl is prepended: the depth colour maps, as the scene's surfaces have them.)
 // crossing_marks / cutaway (thesis 5.1.3.1, Figure 5.6): the scene's surface lighting, plus
 // per fragment the exact shadow-space distance to the self-intersection segments this
 // triangle lies near (ranges per triangle from the CPU, indexed by gl_PrimitiveID).
@@ -106,7 +109,7 @@ void main() {
     frag_colour = vec4(float(id & 255), float((id >> 8) & 255), float((id >> 16) & 255), 255.0) / 255.0;
     return;
   }
-  vec3 base = u_colour.rgb;
+  vec3 base = base_colour(u_colour.rgb, v_w);  // depth colour composes with the marks
   if ((u_mode & 1) != 0) {
     if (d_far < u_width) base = u_far_colour.rgb;
     else if (distance_to(p, m.x, m.y) < u_width) base = u_near_colour.rgb;
@@ -342,7 +345,7 @@ CrossingMarksPass::~CrossingMarksPass() {
 
 bool CrossingMarksPass::init(std::string* error) {
   if (prog_) return true;
-  prog_ = build_program({CROSSING_MARKS_VERT}, {CROSSING_MARKS_FRAG},
+  prog_ = build_program({CROSSING_MARKS_VERT}, {shaders::shade_glsl, CROSSING_MARKS_FRAG},
                         "crossing_marks", error);
   if (!prog_) return false;
   u_.rot4 = glGetUniformLocation(prog_, "u_rot4");
@@ -359,6 +362,9 @@ bool CrossingMarksPass::init(std::string* error) {
   u_.width = glGetUniformLocation(prog_, "u_width");
   u_.cut_width = glGetUniformLocation(prog_, "u_cut_width");
   u_.mode = glGetUniformLocation(prog_, "u_mode");
+  u_.depth_colour = glGetUniformLocation(prog_, "u_depth_colour");
+  u_.map = glGetUniformLocation(prog_, "u_map");
+  u_.w_range = glGetUniformLocation(prog_, "u_w_range");
   glGenVertexArrays(1, &vao_);
   GLuint bufs[4];
   glGenBuffers(4, bufs);
@@ -497,6 +503,9 @@ void CrossingMarksPass::draw(const Camera3& camera, int width, int height, const
   glUniform1f(u_.width, float(params_.width));
   glUniform1f(u_.cut_width, float(params_.cut_width));
   glUniform1i(u_.mode, (style.marks ? 1 : 0) | (style.cutaway ? 2 : 0) | (style.id_colours ? 4 : 0));
+  glUniform1i(u_.depth_colour, style.depth_colour ? 1 : 0);
+  glUniform1i(u_.map, style.map);
+  glUniform2f(u_.w_range, style.w_range.x, style.w_range.y);
   glUniform1i(u_.marks, 0);
   glUniform1i(u_.segments, 1);
   glActiveTexture(GL_TEXTURE0);

@@ -46,6 +46,9 @@ struct CrossingMarksStyle {
   bool marks = true;
   bool cutaway = false;
   bool id_colours = false;  // unlit triangle index + 1 as 24-bit RGB (tests, picking)
+  bool depth_colour = false;  // the base colour by 4D depth w, as the scene's depth_color
+  int map = 0;                // ColourMap
+  glm::vec2 w_range{-1.0f, 1.0f};  // w mapped onto the map [su]
 };
 
 struct CrossingMarksParams {
@@ -139,7 +142,7 @@ class CrossingMarksPass {
   struct {
     GLint rot4 = -1, rot4_marks = -1, perspective = -1, eye_d = -1, view3 = -1, proj3 = -1;
     GLint colour = -1, near_colour = -1, far_colour = -1, marks = -1, segments = -1;
-    GLint width = -1, cut_width = -1, mode = -1;
+    GLint width = -1, cut_width = -1, mode = -1, depth_colour = -1, map = -1, w_range = -1;
   } u_;
 };
 

@@ -5,10 +5,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <numbers>
+#include <functional>
 #include <numeric>
 
 #include <gtest/gtest.h>
 
+#include "render/crossing_marks.h"
 #include "render/renderer.h"
 #include "render/screenshot.h"
 #include "render/window.h"
@@ -339,6 +341,75 @@ TEST_F(ModesE2E, extra_passes_run_after_the_scene_with_its_depth_and_camera) {
   renderer_.remove_pass(id);
   frame({});
   EXPECT_EQ(calls, 2);
+}
+
+// [SECTION] modes compose: depth colour survives every other mode
+
+// Object pixels whose green channel leads by a margin relative to its brightness (so edges
+// darkened by the wireframe still count): the ramp's middle (w near 0) is green, while the
+// plain orange, the marks' blue and red, and the background never are.
+double green_fraction(const Pixels& px, const std::function<bool(size_t)>& is_bg) {
+  size_t object = 0, green = 0;
+  for (size_t i = 0; i < px.size() / 4; ++i) {
+    if (is_bg(i)) continue;
+    ++object;
+    const int r = px[4 * i], g = px[4 * i + 1], b = px[4 * i + 2];
+    green += g > 24 && g - std::max(r, b) > 0.2 * g;
+  }
+  return object ? double(green) / double(object) : 0.0;
+}
+
+TEST_F(ModesE2E, depth_colour_survives_when_combined_with_each_other_mode) {
+  // The surface the way the app draws it: by the renderer, or by the crossing-marks pass
+  // when crossing_marks or cutaway is on (that pass then takes over the surface).
+  // Coarse enough that wireframe edges and vertex dots leave most of each facet's colour.
+  const core::Surface torus = test::clifford_torus(12, 12);
+  CrossingMarksPass marks;
+  std::string error;
+  ASSERT_TRUE(marks.init(&error)) << error;
+  marks.update(torus, view_a());
+  RenderOptions current;
+  renderer_.add_pass([&](const PassContext& c) {
+    if (!c.options->crossing_marks.on && !c.options->cutaway.on) return;
+    CrossingMarksStyle st;
+    st.marks = c.options->crossing_marks.on;
+    st.cutaway = c.options->cutaway.on;
+    st.depth_colour = c.options->depth_colour.on;
+    st.map = c.options->depth_colour.map;
+    st.w_range = c.w_range;
+    marks.draw(*c.camera, c.width, c.height, st, c.view);
+  });
+  ItemHandle item = 0;
+  auto render = [&](const RenderOptions& o) {
+    const bool by_pass = o.crossing_marks.on || o.cutaway.on;
+    if (by_pass && item) renderer_.remove(item), item = 0;
+    if (!by_pass && !item) item = renderer_.add_surface(torus);
+    return frame(o);
+  };
+  // The renderer's w range comes from its items: fix it so both draws map w alike.
+  RenderOptions dc;
+  dc.depth_colour.on = true, dc.depth_colour.legend = false;
+  dc.depth_colour.auto_range = false, dc.depth_colour.w_min = -1.0f, dc.depth_colour.w_max = 1.0f;
+  auto bg = [&](const Pixels& px) { return [&, p = &px](size_t i) { return is_bg(*p, i); }; };
+  const Pixels alone = render(dc);
+  const double g_alone = green_fraction(alone, bg(alone));
+  ASSERT_GT(g_alone, 0.10) << "depth colour alone shows the ramp's green middle";
+  RenderOptions names;
+  for (const ModeRef& m : describe_modes(names)) {
+    const std::string name = m.name;
+    // anaglyph: the stereo pair keeps one colour channel per eye, by design.
+    if (name == "depth_color" || name == "anaglyph") continue;
+    RenderOptions plain;
+    ASSERT_TRUE(parse_render_options(name, &plain, &error)) << error;
+    RenderOptions both = dc;
+    ASSERT_TRUE(parse_render_options(name, &both, &error)) << error;
+    const Pixels p0 = render(plain), p1 = render(both);
+    const double g0 = green_fraction(p0, bg(p0)), g1 = green_fraction(p1, bg(p1));
+    std::printf("  %-15s green: alone %.3f, with depth_color %.3f (depth_color alone %.3f)\n", name.c_str(), g0, g1,
+                g_alone);
+    EXPECT_LT(g0, 0.02) << name << " alone draws no depth colour";
+    EXPECT_GT(g1, 0.4 * g_alone) << name << " + depth_color lost the depth colour";
+  }
 }
 
 }  // namespace
