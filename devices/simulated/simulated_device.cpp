@@ -8,6 +8,9 @@
 //   - force output (SB_DEVICE_FORCE_OUTPUT), max 3.3 N / continuous 0.88 N (PHANToM Omni-like)
 //   - figures: circle, lissajous, line, figure8, still; or a CSV path file t_s,x_m,y_m,z_m
 //     (path_file.h: a regular file of at most 64 MiB and 1,000,000 points)
+//   - figure=trace: walks the scene's object at speed_m_per_s (the host's sb.object_path.v1:
+//     the first curve, or a loop over the front of the first surface, as the object lay
+//     when the device opened), round and round on a closed curve
 //   - workspace box +-0.1 m (the hand stops at its walls)
 //   - record of every written force (extension sb.simulated.record.v1, CSV on close)
 //   - optional own servo thread (param own_thread) to exercise SB_DEVICE_OWNS_SERVO_THREAD
@@ -36,6 +39,7 @@
 #include <new>
 
 #include <shadowbench/emergency_stop.h>
+#include <shadowbench/object_path.h>
 #include <shadowbench/shadowbench.h>
 
 #include "path_file.h"
@@ -64,9 +68,10 @@ enum Param : uint32_t {
   P_RECORD,
   P_OWN_THREAD,
   P_LAST_FORCE_FILE,
+  P_SPEED,
 };
 
-enum Figure { FIG_CIRCLE, FIG_LISSAJOUS, FIG_LINE, FIG_FIGURE8, FIG_STILL };
+enum Figure { FIG_CIRCLE, FIG_LISSAJOUS, FIG_LINE, FIG_FIGURE8, FIG_STILL, FIG_TRACE };
 
 using sb::path_file::PathPoint;
 
@@ -79,7 +84,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
   explicit SimulatedDevice(sb::IHost* host)
       : host_(host),
         params_({
-            sb::param_choice("figure", "Figure", "circle|lissajous|line|figure8|still", FIG_CIRCLE),
+            sb::param_choice("figure", "Figure", "circle|lissajous|line|figure8|still|trace", FIG_CIRCLE),
             sb::param_double("size_m", "Figure size", 0.0, WORKSPACE_M, 0.03, "m"),
             sb::param_double("period_s", "Figure period", 0.01, 1000.0, 4.0, "s"),
             sb::param_double("centre_x_m", "Centre x", -WORKSPACE_M, WORKSPACE_M, 0.0, "m"),
@@ -95,6 +100,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
             sb::param_string("record", "Record CSV file", ""),
             sb::param_bool("own_thread", "Own servo thread", false),
             sb::param_string("last_force_file", "Last force file (survives a crash)", ""),
+            sb::param_double("speed_m_per_s", "Tracing speed (figure trace)", 0.001, 1.0, 0.05, "m/s"),
         }) {}
 
   // [SECTION] IDevice
@@ -142,6 +148,9 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
       path_.clear();
       const std::string& file = params_.text(P_PATH);
       if (!file.empty() && !load_path(file)) return SB_ERR_IO;
+      loop_ = false;
+      if (file.empty() && int(params_.value(P_FIGURE)) == FIG_TRACE && !trace_object(params_.value(P_SPEED)))
+        return SB_ERR_UNSUPPORTED;
       if (!map_last_force(params_.text(P_LAST_FORCE_FILE))) return SB_ERR_IO;
       estop_.store(false);
       // Snapshot the numeric parameters: the haptic thread reads these plain copies.
@@ -292,8 +301,44 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
     host_->log(SB_LOG_ERROR, msg);
   }
 
+  // [main] The scene's object as the path, walked at speed [m/s]; false (logged) without
+  // the host service or anything to trace.
+  bool trace_object(double speed) {
+    auto* svc = host_ ? static_cast<sb::IObjectPath*>(host_->query_service(SB_SERVICE_OBJECT_PATH)) : nullptr;
+    if (!svc) {
+      if (host_) host_->log(SB_LOG_ERROR, "figure=trace: this host offers no object path (sb.object_path.v1)");
+      return false;
+    }
+    const double spacing = 0.0005;  // [m] finer than the hand's spring smooths anyway
+    uint32_t count = 0, closed = 0;
+    if (svc->sample_path(spacing, nullptr, 0, &count, &closed) != SB_OK || count < 2) {
+      if (host_) host_->log(SB_LOG_ERROR, "figure=trace: the scene has no curve or surface to trace");
+      return false;
+    }
+    std::vector<double> xyz(size_t(count) * 3);
+    if (svc->sample_path(spacing, xyz.data(), count, &count, &closed) != SB_OK) return false;
+    path_.clear();
+    double t = 0;
+    for (uint32_t i = 0; i < count; ++i) {
+      PathPoint p{};
+      p.t = t;
+      for (int k = 0; k < 3; ++k) p.p[k] = std::clamp(xyz[3 * i + k], -WORKSPACE_M, WORKSPACE_M);
+      if (i > 0) t += std::hypot(p.p[0] - path_.back().p[0], p.p[1] - path_.back().p[1], p.p[2] - path_.back().p[2]) / speed;
+      p.t = t;
+      if (i == 0 || p.t > path_.back().t) path_.push_back(p);
+    }
+    if (closed && path_.size() > 1) {  // back to the start, then round again
+      PathPoint p = path_.front();
+      p.t = path_.back().t + std::hypot(p.p[0] - path_.back().p[0], p.p[1] - path_.back().p[1], p.p[2] - path_.back().p[2]) / speed;
+      if (p.t > path_.back().t) path_.push_back(p);
+      loop_ = true;
+    }
+    return path_.size() > 1;
+  }
+
   // [haptic] The target position at time t [m].
   void target(double t, double* out) const {
+    if (loop_ && path_.size() > 1 && path_.back().t > 0) t = std::fmod(std::max(0.0, t), path_.back().t);
     if (!path_.empty()) {
       if (t <= path_.front().t) return copy3(path_.front().p, out);
       if (t >= path_.back().t) return copy3(path_.back().p, out);
@@ -422,6 +467,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
   sb::ParamTable params_;
   bool open_ = false;
   std::vector<PathPoint> path_;
+  bool loop_ = false;  // figure=trace on a closed path: round and round
   // Snapshot of the parameters at open(), read by the haptic thread.
   int figure_ = FIG_CIRCLE;
   double size_m_ = 0, period_s_ = 1, centre_[3] = {0, 0, 0};

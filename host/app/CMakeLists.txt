@@ -9,6 +9,7 @@ add_library(sb_app STATIC
   scene_info.cpp
   scene_model.cpp
   session.cpp
+  object_path_service.cpp
   shadow_query_service.cpp
   stop_signals.cpp
   view_centre_service.cpp

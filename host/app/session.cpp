@@ -37,7 +37,11 @@ Session::Session(const Options& options, const ProfileSpec& profile, loader::Plu
                  Report& report, MessageFn message)
     : options_(options), profile_(profile), plugins_(plugins), services_(services), frames_(frames), scene_(scene),
       scene_service_(scene_service), shadow_query_(shadow_query), view_centre_(view_centre), report_(report),
-      message_(std::move(message)) {}
+      message_(std::move(message)) {
+  services_.set(SB_SERVICE_OBJECT_PATH, static_cast<sb::IObjectPath*>(&object_path_));
+}
+
+Session::~Session() { services_.set(SB_SERVICE_OBJECT_PATH, nullptr); }
 
 void Session::start_servo(const haptics::ServoConfig& config) {
   servo_ = std::make_unique<haptics::ServoLoop>(frames_, config);
@@ -78,6 +82,9 @@ bool Session::select_device(const PluginChoice& choice) {
     recorder = std::make_unique<sb::trace::TraceRecorder>(dev->get(), choice.id, capacity);
   }
   sb::IDevice* served = recorder ? static_cast<sb::IDevice*>(recorder.get()) : dev->get();
+  // The calibration it will get (below), already known to a device that traces the object.
+  object_path_.set_calibration(profile_.calibration ? *profile_.calibration
+                                                    : haptics::calibration_for_workspace(model, 1.1 * scene_.shadow_radius()));
   const int32_t opened = served->open();
   if (opened == SB_ERR_EXCEPTION) dev->check("open", opened);
   if (opened != SB_OK) {

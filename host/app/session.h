@@ -21,6 +21,7 @@
 #include "report.h"
 #include "scene_model.h"
 #include "shadow_query_service.h"
+#include "object_path_service.h"
 #include "view_centre_service.h"
 #include "workshop_files.h"
 
@@ -35,6 +36,7 @@ class Session {
           loader::ServiceTable& services, core::ShadowFrameExchange& frames, SceneModel& scene,
           SceneService& scene_service, ShadowQueryService& shadow_query, ViewCentreService& view_centre,
           Report& report, MessageFn message);
+  ~Session();  // withdraws the services it registered
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
@@ -100,6 +102,7 @@ class Session {
   SceneService& scene_service_;
   ShadowQueryService& shadow_query_;
   ViewCentreService& view_centre_;
+  ObjectPathService object_path_{scene_, view_centre_};  // sb.object_path.v1, for scripted hands
   Report& report_;
   MessageFn message_;
 

@@ -52,3 +52,11 @@ target_link_libraries(test_devices_simulated PRIVATE sb_haptics sb_read_file GTe
 target_compile_definitions(test_devices_simulated PRIVATE SB_TEST_SIMULATED_SO="$<TARGET_FILE:simulated>")
 add_dependencies(test_devices_simulated simulated)
 gtest_discover_tests(test_devices_simulated PROPERTIES LABELS unit)
+
+# The simulated hand tracing the scene's object in a real scripted run (the binary).
+add_executable(test_devices_simulated_trace_e2e simulated_trace_e2e_test.cpp)
+target_link_libraries(test_devices_simulated_trace_e2e PRIVATE sb_audio nlohmann_json::nlohmann_json
+                      GTest::gtest_main sb_warnings)
+add_dependencies(test_devices_simulated_trace_e2e shadowbench simulated knot sticky crossing_words)
+target_compile_definitions(test_devices_simulated_trace_e2e PRIVATE SB_BIN="$<TARGET_FILE:shadowbench>")
+gtest_discover_tests(test_devices_simulated_trace_e2e PROPERTIES LABELS e2e RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
