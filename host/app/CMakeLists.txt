@@ -4,6 +4,7 @@ add_library(sb_app STATIC
   commands.cpp
   cli.cpp
   crossing_passes.cpp
+  demo.cpp
   frame_loop.cpp
   report.cpp
   scene_info.cpp

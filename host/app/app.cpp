@@ -239,21 +239,6 @@ int Application::run() {
   for (const loader::PluginRecord& r : registry_.records())
     if (!r.loaded) message(SB_LOG_WARN, "plugin " + r.path + " refused: " + r.reason);
 
-  if (options_.demo) {
-    if (options_.out_dir.empty()) options_.out_dir = "shadowbench-demo";
-    std::error_code ec;
-    fs::create_directories(options_.out_dir, ec);
-    if (ec) {
-      message(SB_LOG_ERROR, options_.out_dir + ": cannot create the output folder: " + ec.message());
-      return 1;
-    }
-    if (options_.screenshot.empty()) options_.screenshot = options_.out_dir + "/shadow.png";
-    if (options_.audio_out.empty()) options_.audio_out = options_.out_dir + "/depth_tone.wav";
-    if (options_.report.empty()) options_.report = options_.out_dir + "/report.json";
-    if (!options_.device) options_.device = PluginChoice{"simulated", {{"figure", "lissajous"}, {"size_m", "0.06"}, {"period_s", "3"}}};
-    if (!options_.ticks && !options_.frames) options_.frames = 180;  // 3 s of servo time
-    options_.show_ui = true;
-  }
   {
     ExitSafeSection loading("loading the scene");
     if (!load_workshop()) return stop_requested() ? stopped_status() : 1;
@@ -322,10 +307,6 @@ int Application::run() {
   shutdown();
   check_failed_plugins();  // the last log lines belong in the report
   const bool wrote = write_outputs();
-  if (options_.demo) {
-    std::printf("Shadowbench demo done.\n  picture: %s\n  sound:   %s\n  report:  %s\n", options_.screenshot.c_str(),
-                options_.audio_out.c_str(), options_.report.c_str());
-  }
   return rc != 0 ? rc : (wrote && saved && recording_written_ ? 0 : 1);
 }
 

@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "app.h"
+#include "demo.h"
 
 int main(int argc, char** argv) {
   std::string error;
@@ -10,6 +11,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "shadowbench: %s\n", error.c_str());
     return 2;
   }
+  if (options->demo && !options->help && !options->version) return sb::app::run_demo(*options);
   sb::app::Application app(std::move(*options));
   return app.run();
 }

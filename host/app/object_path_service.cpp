@@ -12,8 +12,9 @@ namespace sb::app {
 namespace {
 
 // A closed loop over the front of a surface's shadow: an ellipse in the screen plane at
-// 0.6 of the shadow's half-extent about its middle, each of its points lifted to the
-// front-most vertex found in a screen-plane grid cell around it.
+// 0.6 of the shadow's half-extent about its middle, each of its points at the depth (z)
+// of the front-most vertex near it, smoothed along the loop (vertex depths step from one
+// vertex to the next; the hand should glide, not climb stairs).
 std::vector<glm::dvec3> front_loop(const core::Surface& s, const core::View4& view) {
   std::vector<glm::dvec3> p;
   p.reserve(s.positions.size());
@@ -26,7 +27,7 @@ std::vector<glm::dvec3> front_loop(const core::Surface& s, const core::View4& vi
   }
   if (p.size() < 3) return {};
   const glm::dvec2 mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-  const double cell = std::max(1e-9, std::max(half.x, half.y) / 24.0);
+  const double cell = std::max(1e-9, std::max(half.x, half.y) / 32.0);
   std::map<std::pair<long, long>, glm::dvec3> front;  // the nearest-the-eye vertex per cell
   for (const glm::dvec3& x : p) {
     const auto key = std::make_pair(long(std::floor(x.x / cell)), long(std::floor(x.y / cell)));
@@ -39,16 +40,25 @@ std::vector<glm::dvec3> front_loop(const core::Surface& s, const core::View4& vi
     const double a = 2.0 * 3.141592653589793 * k / n;
     const glm::dvec2 at = mid + 0.6 * glm::dvec2(half.x * std::cos(a), half.y * std::sin(a));
     const long cx = long(std::floor(at.x / cell)), cy = long(std::floor(at.y / cell));
+    // The front-most vertex within two cells (a vertex spacing or so): a nearer cell may
+    // hold only a back sheet's vertex where the front sheet has none.
     const glm::dvec3* best = nullptr;
-    for (long r = 0; r <= 3 && !best; ++r)  // the nearest ring of cells holding a vertex
-      for (long dx = -r; dx <= r; ++dx)
-        for (long dy = -r; dy <= r; ++dy) {
-          auto it = front.find({cx + dx, cy + dy});
-          if (it != front.end() && (!best || it->second.z > best->z)) best = &it->second;
-        }
-    if (best) loop.push_back(*best);
+    for (long dx = -2; dx <= 2; ++dx)
+      for (long dy = -2; dy <= 2; ++dy) {
+        auto it = front.find({cx + dx, cy + dy});
+        if (it != front.end() && (!best || it->second.z > best->z)) best = &it->second;
+      }
+    if (best) loop.push_back(glm::dvec3(at, best->z));
   }
-  return loop;
+  std::vector<glm::dvec3> smooth = loop;
+  const int m = int(loop.size()), half_window = 6;
+  for (int k = 0; k < m; ++k) {
+    double z = 0;
+    for (int j = -half_window; j <= half_window; ++j) z += loop[size_t(((k + j) % m + m) % m)].z;
+    // A hair in front of the sheet: the smoothing cuts into convex parts.
+    smooth[size_t(k)].z = z / (2 * half_window + 1) + 0.03 * std::max(half.x, half.y);
+  }
+  return smooth;
 }
 
 }  // namespace
