@@ -1,6 +1,7 @@
 #include "app_ui.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include <shadowbench/sonifier_text.h>
@@ -81,6 +82,9 @@ render::StatusInfo AppUi::status() {
     st.tick_us = stats_cache_.median_us;
   }
   st.fps = fps_;
+  st.force_history_n = force_history_;
+  st.tick_us_history = tick_history_;
+  st.servo_hz_history = rate_history_;
   st.force_fault = servo && servo->fault_latched();
   st.messages = src_.messages;
   st.servo_scheduling = scheduling_cache_;
@@ -92,6 +96,18 @@ render::StatusInfo AppUi::status() {
     if (text && text->text() && *text->text()) st.narration += (st.narration.empty() ? "" : "  ") + std::string(text->text());
   }
   return st;
+}
+
+void AppUi::sample_live() {
+  auto push = [](std::vector<float>& h, double v) {
+    if (h.size() >= HISTORY) h.erase(h.begin());
+    h.push_back(std::isfinite(v) ? float(v) : 0.0f);
+  };
+  const haptics::ServoLoop* servo = src_.session.servo();
+  const haptics::ProbeSnapshot p = src_.session.latest_probe();
+  push(force_history_, std::hypot(p.force_n[0], p.force_n[1], p.force_n[2]));
+  push(tick_history_, servo ? stats_cache_.median_us : 0.0);
+  push(rate_history_, servo ? servo->rate_hz() : 0.0);
 }
 
 void AppUi::refresh_stats() {

@@ -54,6 +54,7 @@ class AppUi final : public render::UiModel {
   render::StatusInfo status() override;
 
   void set_fps(double fps) { fps_ = fps; }
+  void sample_live();    // [main] once per frame: the Live plots' next samples
   void refresh_stats();  // the servo statistics the status bar shows (stats() sorts: not every frame)
   // The View section's state: depth range, projection, visual modes.
   render::ViewUiState view_{};
@@ -66,6 +67,9 @@ class AppUi final : public render::UiModel {
   AppCommands& commands_;
   UiSources src_;
   double fps_ = 0;
+  // The Live plots: one sample per frame, the last HISTORY (10 s at 60 fps).
+  static constexpr size_t HISTORY = 600;
+  std::vector<float> force_history_, tick_history_, rate_history_;
   haptics::TickStats stats_cache_;
   std::string scheduling_cache_;
   uint64_t stalls_cache_ = 0;

@@ -178,6 +178,7 @@ void FrameLoop::draw_probe(const haptics::ProbeSnapshot& probe) {
 
 void FrameLoop::draw_panels(double t_s) {
   refresh_item_summaries(t_s);
+  ui_->sample_live();
   free_area_ = render::draw_panels(*ui_);
 }
 

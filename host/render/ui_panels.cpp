@@ -1,6 +1,8 @@
 #include "render/ui_panels.h"
 
 #include <algorithm>
+#include <cfloat>
+#include <cstdio>
 #include <cstring>
 
 #include <imgui.h>
@@ -329,6 +331,18 @@ FreeArea draw_panels(UiModel& model) {
       changed |= draw_render_options(&v.render);
       if (changed) model.on_view_state_changed(v);
       ImGui::TextDisabled("drag: turn 3D | shift/right drag: turn in 4D\nwheel: zoom | middle drag: orbit");
+    }
+    if (ImGui::CollapsingHeader("Live")) {  // where looking beats reading numbers
+      const StatusInfo st = model.status();
+      auto plot = [](const char* label, const std::vector<float>& v, const char* unit) {
+        if (v.empty()) return;
+        char overlay[48];
+        std::snprintf(overlay, sizeof overlay, "%.3g %s", double(v.back()), unit);
+        ImGui::PlotLines(label, v.data(), int(v.size()), 0, overlay, 0.0f, FLT_MAX, ImVec2(0, 48));
+      };
+      plot("force", st.force_history_n, "N");
+      plot("tick time", st.tick_us_history, "us");
+      plot("servo rate", st.servo_hz_history, "Hz");
     }
     if (ImGui::CollapsingHeader("Plugins")) draw_plugins(model);
     ImGui::PopItemWidth();

@@ -59,6 +59,10 @@ struct StatusInfo {
   std::string servo_scheduling;       // what the servo thread got ("SCHED_FIFO 80, memory locked, core 3")
   uint64_t stalls = 0;                // ticks zeroed by a stall of the loop or the device
   uint64_t log_lines_dropped = 0;     // haptic-thread log lines lost to a full queue
+  // The last seconds, oldest first, one sample per frame: plotted in the "Live" section.
+  std::vector<float> force_history_n;    // |force| sent to the device [N]
+  std::vector<float> tick_us_history;    // median mode tick time [us]
+  std::vector<float> servo_hz_history;   // servo loop rate [Hz]
 };
 
 // What the panels read and whom they tell about changes. Reads happen every frame, so

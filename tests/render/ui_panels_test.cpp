@@ -65,7 +65,7 @@ class FakeModel final : public UiModel {
   ViewUiState view_state() override { return {true, 4.0, {}}; }
   void on_view_state_changed(const ViewUiState&) override { ++callbacks; }
   StatusInfo status() override {
-    return {1000.0, 12.5, 60.0, {"loaded 2 plugins", "ready"}, "U1 O2 U3", true, "SCHED_FIFO 80, memory locked, core 3", 2, 7};
+    return {1000.0, 12.5, 60.0, {"loaded 2 plugins", "ready"}, "U1 O2 U3", true, "SCHED_FIFO 80, memory locked, core 3", 2, 7, {0.1f, 0.4f}, {12.0f, 13.0f}, {1000.0f, 999.0f}};
   }
   FakeParams params;
   int callbacks = 0;
