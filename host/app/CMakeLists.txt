@@ -4,11 +4,13 @@ add_library(sb_app STATIC
   commands.cpp
   cli.cpp
   crossing_passes.cpp
+  demo.cpp
   frame_loop.cpp
   report.cpp
   scene_info.cpp
   scene_model.cpp
   session.cpp
+  object_path_service.cpp
   shadow_query_service.cpp
   stop_signals.cpp
   view_centre_service.cpp
