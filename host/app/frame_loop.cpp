@@ -240,8 +240,13 @@ void FrameLoop::mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events) 
   in.t_s = t_s;
   in.ui_event_count = uint32_t(ui_events.size());
   in.ui_events = ui_events.data();
+  // The mode may set the view, which publishes a new frame: the one it was given stays
+  // alive until it returns.
+  frames_.pin(frames_.latest());
   in.view = &frames_.latest()->abi();
-  if (!mode->check("frame", mode->get()->frame(&in))) session_.retire_disabled_plugins();  // out of the loop before the next tick
+  const int32_t rc = mode->get()->frame(&in);
+  frames_.unpin();
+  if (!mode->check("frame", rc)) session_.retire_disabled_plugins();  // out of the loop before the next tick
 }
 
 void FrameLoop::sync_renderer() {

@@ -199,8 +199,8 @@ void ShadowFrameExchange::publish(std::unique_ptr<const ShadowFrame> frame) {
 
 void ShadowFrameExchange::reclaim() {
   const ShadowFrame* held = in_use_.load(std::memory_order_seq_cst);
-  auto keep = std::remove_if(retired_.begin(), retired_.end(), [held](const ShadowFrame* f) {
-    if (f == held) return false;
+  auto keep = std::remove_if(retired_.begin(), retired_.end(), [this, held](const ShadowFrame* f) {
+    if (f == held || f == pinned_) return false;
     delete f;
     return true;
   });

@@ -154,6 +154,13 @@ class ShadowFrameExchange {
   void release();
   // [main] The latest published frame (the main thread's own view of it).
   const ShadowFrame* latest() const { return current_.load(std::memory_order_acquire); }
+  // [main] While a main-thread call reads frame f (a mode's frame() gets it as its view
+  // and may set the view, which publishes), publish keeps f; unpin lets it go.
+  void pin(const ShadowFrame* f) { pinned_ = f; }
+  void unpin() {
+    pinned_ = nullptr;
+    reclaim();
+  }
   // [main, tests] Waits until the background worker has nothing left to do; false on timeout.
   bool wait_for_background(double timeout_s);
 
@@ -162,6 +169,7 @@ class ShadowFrameExchange {
   std::atomic<const ShadowFrame*> current_{nullptr};
   std::atomic<const ShadowFrame*> in_use_{nullptr};  // the reader's hazard pointer
   std::vector<const ShadowFrame*> retired_;         // main thread only
+  const ShadowFrame* pinned_ = nullptr;             // main thread only: see pin()
   bool background_;
   std::unique_ptr<SheetCrossingsWorker> worker_;
 };
