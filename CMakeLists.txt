@@ -26,6 +26,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# Lead/follow between stations (host/app/station_link.cpp): Debian's libmosquitto-dev.
+pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
 
 # Warnings for host code: a target, not global flags.
 add_library(sb_warnings INTERFACE)

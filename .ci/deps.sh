@@ -6,6 +6,7 @@ SB_PACKAGES=(
   nlohmann-json3-dev libstb-dev libgtest-dev libgmock-dev libbenchmark-dev
   libgl1-mesa-dri xvfb xauth sox espeak-ng
   libclang-rt-14-dev geomview regina-normal
+  libmosquitto-dev mosquitto
 )
 
 sb_missing_packages() {

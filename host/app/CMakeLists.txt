@@ -1,15 +1,20 @@
 add_library(sb_app STATIC
   app.cpp
   app_ui.cpp
+  app_workshop.cpp
+  autosave.cpp
   commands.cpp
   cli.cpp
   crossing_passes.cpp
   frame_loop.cpp
+  profile_chooser.cpp
   report.cpp
   scene_info.cpp
   scene_model.cpp
   session.cpp
+  session_recording.cpp
   shadow_query_service.cpp
+  station_link.cpp
   stop_signals.cpp
   view_centre_service.cpp
   workshop_files.cpp
@@ -18,7 +23,7 @@ add_library(sb_app STATIC
 target_include_directories(sb_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_SOURCE_DIR}
                            ${CMAKE_SOURCE_DIR}/devices/replay)
 target_link_libraries(sb_app PUBLIC sb_loader sb_core sb_export sb_haptics sb_audio sb_render sb_read_file nlohmann_json::nlohmann_json glfw
-                      PRIVATE sb_warnings)
+                      PRIVATE sb_warnings PkgConfig::MOSQUITTO PkgConfig::IMGUI)
 
 add_executable(shadowbench main.cpp)
 target_link_libraries(shadowbench PRIVATE sb_app sb_warnings)

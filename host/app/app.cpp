@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "frame_loop.h"
 #include "session.h"
+#include "station_link.h"
 
 #include "json_text.h"
 #include "scene_info.h"
@@ -69,6 +70,7 @@ Application::Application(Options options) : options_(std::move(options)) {
   commands_ = std::make_unique<Commands>(*session_, scene_, view_centre_, say);
   frame_loop_ = std::make_unique<FrameLoop>(options_, services_, frames_, scene_, *session_, view_centre_, report_, say);
   commands_->on_best_view = [this] { frame_loop_->start_best_view(frame_loop_->last_frame_t_s()); };
+  commands_->on_station = [this](size_t i) { return go_to_station(i); };
 }
 
 Application::~Application() { shutdown(); }
@@ -130,6 +132,8 @@ bool Application::load_profile() {
 }
 
 bool Application::load_workshop() {
+  // A replayed session starts from the scene it recorded.
+  if (replay_ && replay_->scene) return install_scene(*replay_->scene, options_.replay_session, false);
   std::string error;
   SceneSpec scene;
   // --object items replace the profile's scene; with --scene they are added to that file's items.
@@ -143,6 +147,11 @@ bool Application::load_workshop() {
     scene = *s;
   }
   for (const PluginChoice& c : options_.objects) scene.items.push_back({c.id, c.params});
+  return install_scene(scene, scene_path, options_.info || !options_.export_format.empty());
+}
+
+bool Application::install_scene(const SceneSpec& scene, const std::string& scene_path, bool inspecting) {
+  std::string error;
   core::View4 view;
   view.projection = scene.projection == "perspective" ? core::Projection::Perspective : core::Projection::Orthographic;
   view.eye_distance = scene.eye_distance;
@@ -155,7 +164,7 @@ bool Application::load_workshop() {
     }
     view.rotation = *r * view.rotation;
   }
-  if (!options_.view.empty()) {
+  if (!options_.view.empty() && !scene_installed_) {  // the command line's view is the first scene's
     auto r = core::parse_view(options_.view, &error);
     if (!r) {
       message(SB_LOG_ERROR, "--view: " + error);
@@ -177,7 +186,6 @@ bool Application::load_workshop() {
   // An item that fails (bad parameter, a plugin that throws) is left out with the reason;
   // the rest of the scene still loads, except for --info and --export, whose output
   // would silently lack it.
-  const bool inspecting = options_.info || !options_.export_format.empty();
   bool all_items = true;
   if (!scene_.add_items(*plugins_, scene.items,
                         [&](size_t, const std::string& why) {
@@ -201,6 +209,7 @@ bool Application::load_workshop() {
   if (!(scene_radius4_ > 0)) scene_radius4_ = 1;
   session_->set_scene_radius4(scene_radius4_);
   frame_loop_->set_scene_radius4(scene_radius4_);
+  scene_installed_ = true;
   return true;
 }
 
@@ -232,8 +241,10 @@ int Application::run() {
   install_stop_signals();
   haptics::install_crash_handlers();  // a crash zeroes every open device before the process dies
   std::optional<ExitSafeSection> setup(std::in_place, "loading plugins");
+  if (options_.list_profiles) return list_profiles_command();
+  if (!choose_profile()) return stop_requested() ? stopped_status() : 1;
   if (!load_profile()) return 1;
-  scan_plugins();
+  if (!chooser_scanned_) scan_plugins();
   log_.drain([](const loader::LogLine&) {});
   if (options_.list_plugins) return list_plugins();
   for (const loader::PluginRecord& r : registry_.records())
@@ -254,6 +265,7 @@ int Application::run() {
     if (!options_.ticks && !options_.frames) options_.frames = 180;  // 3 s of servo time
     options_.show_ui = true;
   }
+  if (!prepare_workshop()) return 1;
   {
     ExitSafeSection loading("loading the scene");
     if (!load_workshop()) return stop_requested() ? stopped_status() : 1;
@@ -273,14 +285,14 @@ int Application::run() {
     return 0;
   }
 
-  const bool want_window = !options_.headless || !options_.screenshot.empty();
-  if (want_window && !frame_loop_->open_window({*commands_, registry_, profile_, ui_messages_, log_})) {
+  const bool want_window = !options_.headless || !options_.screenshot.empty() || !options_.frames_out.empty();
+  if (want_window && !frame_loop_->open_window({*commands_, registry_, profile_, ui_messages_, log_, &workshop_})) {
     if (!options_.scripted()) {
       message(SB_LOG_ERROR, "no display for the interactive workbench; for a scripted run without one use "
                             "--headless (e.g. --headless --ticks 1000 --report r.json), or xvfb-run for pictures");
       return 1;
     }
-    if (!options_.screenshot.empty()) return 1;  // the picture was asked for and cannot be made
+    if (!options_.screenshot.empty() || !options_.frames_out.empty()) return 1;  // the pictures cannot be made
   }
   open_audio();
   setup.reset();  // from here on a device may be open: only the ordered shutdown may end the run
@@ -309,6 +321,8 @@ int Application::run() {
     session_->select_device(PluginChoice{"simulated", {}});
   }
   std::optional<PluginChoice> mode = options_.mode ? options_.mode : profile_.mode;
+  if (!options_.mode && workshop_.station < profile_.stations.size() && profile_.stations[workshop_.station].mode)
+    mode = profile_.stations[workshop_.station].mode;
   if (!mode) mode = PluginChoice{"inspect", {}};
   if (!session_->select_mode(*mode) && options_.mode) return 1;
   if (!options_.no_sonifiers) {
@@ -317,16 +331,23 @@ int Application::run() {
   }
 
   if (options_.best_view) frame_loop_->start_best_view(0.0);
+  if (!start_workshop_services()) {
+    shutdown();
+    finish_workshop();
+    return 1;
+  }
   const int rc = options_.scripted() ? run_scripted() : run_interactive();
+  publish_lead_state();  // the last frame's view reaches the followers too
   const bool saved = save_workshop();
   shutdown();
+  finish_workshop();
   check_failed_plugins();  // the last log lines belong in the report
   const bool wrote = write_outputs();
   if (options_.demo) {
     std::printf("Shadowbench demo done.\n  picture: %s\n  sound:   %s\n  report:  %s\n", options_.screenshot.c_str(),
                 options_.audio_out.c_str(), options_.report.c_str());
   }
-  return rc != 0 ? rc : (wrote && saved && recording_written_ ? 0 : 1);
+  return rc != 0 ? rc : (wrote && saved && recording_written_ && workshop_ok_ ? 0 : 1);
 }
 
 int Application::run_scripted() {
@@ -335,7 +356,7 @@ int Application::run_scripted() {
   AppUi* ui = frame.ui();
   const double rate = servo->rate_hz() > 0 ? servo->rate_hz() : options_.servo_rate_hz;
   const uint64_t ticks_per_frame = std::max<uint64_t>(1, uint64_t(std::llround(rate / 60.0)));
-  uint64_t frames_total = options_.frames.value_or(0);
+  uint64_t frames_total = options_.frames.value_or(replay_frames());
   const uint64_t ticks_total = options_.ticks.value_or(frames_total * ticks_per_frame);
   if (frames_total == 0 && frame.window() && !options_.screenshot.empty()) frames_total = 1;
   if (servo->start(haptics::RunKind::Lockstep) != SB_OK) {
@@ -344,6 +365,7 @@ int Application::run_scripted() {
   }
   // With a WAV file the wave writer renders in real time, so pace servo time to the clock.
   const bool paced = !options_.audio_out.empty() && audio_ && !audio_->silent();
+  wait_for_leader();
   const auto wall_start = std::chrono::steady_clock::now();
   uint64_t ticks_done = 0, frames_done = 0;
   // Frames are spread evenly over the ticks; the last frame comes after the last tick.
@@ -353,6 +375,7 @@ int Application::run_scripted() {
       const uint64_t due = (frames_done + 1) * ticks_total / frames_total;
       n = due > ticks_done ? due - ticks_done : 0;
     }
+    if (const auto due = replay_ticks(frames_done)) n = *due > ticks_done ? *due - ticks_done : 0;
     if (n > 0 && servo->run_ticks(n) != SB_OK) {
       message(SB_LOG_ERROR, "the servo loop stopped");
       return 1;
@@ -360,6 +383,7 @@ int Application::run_scripted() {
     ticks_done += n;
     const double t_s = double(ticks_done) / rate;
     control_step(t_s);
+    before_frame(frames_done, ticks_done, t_s);
     frame.step_view_animation(t_s);
     bool rendered = false;
     if (frames_done < frames_total) {
@@ -396,12 +420,18 @@ int key_code(const std::string& name) {
   if (name == "Space") return GLFW_KEY_SPACE;
   if (name == "Enter") return GLFW_KEY_ENTER;
   if (name == "Tab") return GLFW_KEY_TAB;
+  if (name == "PageUp") return GLFW_KEY_PAGE_UP;
+  if (name == "PageDown") return GLFW_KEY_PAGE_DOWN;
   return -1;
 }
 
 struct KeyBindings {
   int screenshot = GLFW_KEY_F12, reset_view = GLFW_KEY_R, quit = GLFW_KEY_ESCAPE, best_view = GLFW_KEY_B;
   int rearm = GLFW_KEY_A;  // clears a latched safety fault
+  // Stations: each has a second key (N and P), so a presenter's clicker (PageDown and
+  // PageUp) and a keyboard both step.
+  int next_station = GLFW_KEY_PAGE_DOWN, previous_station = GLFW_KEY_PAGE_UP;
+  int next_station_2 = GLFW_KEY_N, previous_station_2 = GLFW_KEY_P;
 };
 
 KeyBindings key_bindings(const std::map<std::string, std::string>& names,
@@ -410,10 +440,12 @@ KeyBindings key_bindings(const std::map<std::string, std::string>& names,
   for (const auto& [action, key] : names) {
     int* slot = action == "screenshot" ? &k.screenshot : action == "reset_view" ? &k.reset_view
               : action == "quit" ? &k.quit : action == "best_view" ? &k.best_view
-              : action == "rearm" ? &k.rearm : nullptr;
+              : action == "rearm" ? &k.rearm : action == "next_station" ? &k.next_station
+              : action == "previous_station" ? &k.previous_station : nullptr;
     const int code = key_code(key);
     if (!slot)
-      warn("profile key binding '" + action + "' is not an action (screenshot, reset_view, quit, best_view, rearm)");
+      warn("profile key binding '" + action +
+           "' is not an action (screenshot, reset_view, quit, best_view, rearm, next_station, previous_station)");
     else if (code < 0) warn("profile key binding " + action + " = '" + key + "' is not a key name");
     else *slot = code;
   }
@@ -461,6 +493,11 @@ int Application::run_interactive() {
         if (e.key == keys.best_view) commands_->best_view();
         if (e.key == keys.rearm) commands_->rearm();
         if (e.key == keys.reset_view) commands_->reset_view();
+        const size_t st = workshop_.station;
+        if ((e.key == keys.next_station || e.key == keys.next_station_2) && st + 1 < profile_.stations.size())
+          commands_->go_to_station(st + 1);
+        if ((e.key == keys.previous_station || e.key == keys.previous_station_2) && st > 0 && !profile_.stations.empty())
+          commands_->go_to_station(st - 1);
       }
       if (e.type == SB_UI_SCROLL && (e.modifiers & 2u)) {  // ctrl+wheel: the mouse probe's depth
         wheel += e.y;
@@ -478,6 +515,7 @@ int Application::run_interactive() {
     update_pointer(*frame_loop_->pointer(), wheel);
     const double t_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     control_step(t_s);
+    before_frame(frames, session_->servo()->tick_count(), t_s);
     frame_loop_->render_frame(t_s, true, pass_on, false);
     ++frames;
     ++frames_since;
@@ -544,24 +582,28 @@ PluginChoice choice_of(const std::string& id, sb::IParameters* params) {
 
 }  // namespace
 
+SceneSpec Application::current_scene_spec() {
+  SceneSpec s;
+  for (const SceneItem& it : scene_.items()) {
+    sb::IParameters* p = it.object->get() ? it.object->get()->parameters() : nullptr;
+    s.items.push_back({it.object->id(), choice_of(it.object->id(), p).params});
+  }
+  std::array<double, 16> r{};
+  to_row_major(scene_.view().rotation, r.data());
+  s.rotation = r;
+  s.projection = scene_.view().projection == core::Projection::Perspective ? "perspective" : "orthographic";
+  s.eye_distance = scene_.view().eye_distance;
+  if (view_centre_.centre() != glm::dvec3(0.0))
+    s.centre = std::array<double, 3>{view_centre_.centre().x, view_centre_.centre().y, view_centre_.centre().z};
+  s.render = frame_loop_->render_options();
+  return s;
+}
+
 bool Application::save_workshop() {
   std::string error;
   bool ok = true;
   if (!options_.save_scene.empty()) {
-    SceneSpec s;
-    for (const SceneItem& it : scene_.items()) {
-      sb::IParameters* p = it.object->get() ? it.object->get()->parameters() : nullptr;
-      s.items.push_back({it.object->id(), choice_of(it.object->id(), p).params});
-    }
-    std::array<double, 16> r{};
-    to_row_major(scene_.view().rotation, r.data());
-    s.rotation = r;
-    s.projection = scene_.view().projection == core::Projection::Perspective ? "perspective" : "orthographic";
-    s.eye_distance = scene_.view().eye_distance;
-    if (view_centre_.centre() != glm::dvec3(0.0))
-      s.centre = std::array<double, 3>{view_centre_.centre().x, view_centre_.centre().y, view_centre_.centre().z};
-    s.render = frame_loop_->render_options();
-    if (!save_atomically(options_.save_scene, scene_to_json(s), &error)) {
+    if (!save_atomically(options_.save_scene, scene_to_json(current_scene_spec()), &error)) {
       message(SB_LOG_ERROR, error);
       ok = false;
     }

@@ -12,7 +12,10 @@
 #include <loader/instances.h>
 #include <trace.h>
 
+#include "app_ui.h"  // WorkshopState
+#include "autosave.h"
 #include "cli.h"
+#include "session_recording.h"
 #include "report.h"
 #include "scene_model.h"
 #include "shadow_query_service.h"
@@ -24,6 +27,7 @@ namespace sb::app {
 class Session;
 class Commands;
 class FrameLoop;
+class StationLink;
 
 class Application {
  public:
@@ -54,6 +58,26 @@ class Application {
   bool save_workshop();            // --save-scene / --save-profile
   void message(int level, const std::string& text);  // to stderr, the UI and the report
 
+  // [SECTION] workshop (app_workshop.cpp): the chooser, stations, autosave, session
+  // recording and replay, lead/follow, the presenter window
+  bool choose_profile();        // the chooser: without --profile, with a display
+  int list_profiles_command();  // --list-profiles [--json]
+  bool prepare_workshop();      // before load_workshop: --station, --restore, --replay-session
+  bool start_workshop_services();  // once the plugins are chosen: autosave, recorder, link, presenter
+  // The scene's view, centre, render options and items (load_workshop's second half).
+  bool install_scene(const SceneSpec& scene, const std::string& source, bool inspecting);
+  bool replace_scene(const SceneSpec& scene, const std::string& source);  // at run time
+  bool go_to_station(size_t i);
+  SceneSpec current_scene_spec();  // what --save-scene and the autosave write
+  // Before each frame: replay, the leader's messages, the recording, the leader's
+  // publishing, the autosave; `ticks` the servo ticks done so far.
+  void before_frame(uint64_t frame, uint64_t ticks, double t_s);  // t_s: reserved for timed replays
+  std::optional<uint64_t> replay_ticks(uint64_t frame) const;  // a replay's ticks before frame
+  uint64_t replay_frames() const;
+  void publish_lead_state();  // a leader's changes since the last call, to the broker
+  void wait_for_leader();  // a scripted follower: the leader's state before the first frame
+  void finish_workshop();  // the ordered end: the recording closed, the autosave removed
+
   Options options_;
   ProfileSpec profile_;
   loader::HostLog log_;
@@ -77,6 +101,18 @@ class Application {
   Report report_;
   double scene_radius4_ = 1.0;  // max |p| over the scene: w of any view lies in [-r, r]
   bool shut_down_ = false;
+  WorkshopState workshop_;
+  std::unique_ptr<Autosave> autosave_;
+  std::optional<CrashedSession> crashed_;
+  double autosave_period_s_ = 0;
+  std::unique_ptr<SessionRecorder> session_recorder_;
+  std::optional<SessionScript> replay_;
+  size_t replay_next_ = 0;
+  std::unique_ptr<StationLink> link_;
+  std::string lead_last_view_, lead_last_scene_, lead_last_station_, follow_last_scene_;
+  bool workshop_ok_ = true;
+  bool scene_installed_ = false;
+  bool chooser_scanned_ = false;  // the chooser scanned the plugins (every listed profile's folders)  // the first scene is in: --view no longer applies  // false when the session recording failed
   bool recording_written_ = true;
 };
 

@@ -44,6 +44,36 @@ std::vector<render::SonifierRow> AppUi::sonifiers() {
   return rows;
 }
 
+render::WorkshopInfo AppUi::workshop() {
+  render::WorkshopInfo w;
+  const ProfileSpec& p = src_.profile;
+  w.title = p.title.empty() ? p.name : p.title;
+  w.station_count = p.stations.size();
+  if (src_.workshop) {
+    w.station = std::min(src_.workshop->station, w.station_count == 0 ? 0 : w.station_count - 1);
+    w.presenter_available = src_.workshop->presenter_available;
+    w.presenter_on = src_.workshop->presenter_on;
+    w.restore_offer = src_.workshop->restore_offer;
+  }
+  if (w.station < p.stations.size()) {
+    w.station_title = p.stations[w.station].title;
+    w.station_text = p.stations[w.station].text;
+  }
+  return w;
+}
+
+void AppUi::on_restore(bool restore) {
+  if (!src_.workshop || src_.workshop->restore_offer.empty()) return;
+  src_.workshop->restore_offer.clear();
+  if (src_.workshop->answer_restore) src_.workshop->answer_restore(restore);
+}
+
+bool AppUi::panel_hidden(const char* name) {
+  for (const std::string& h : src_.profile.hide_panels)
+    if (h == name) return true;
+  return false;
+}
+
 void AppUi::on_view_state_changed(const render::ViewUiState& s) {
   view_ = s;
   commands_.set_projection(s.perspective, s.eye_distance);

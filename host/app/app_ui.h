@@ -4,6 +4,7 @@
 // Thread: main.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,16 @@
 
 namespace sb::app {
 
+// The workshop's running state the panel shows: the current station, the presenter
+// window, a crashed session's autosave offered back. Owned by the application.
+struct WorkshopState {
+  size_t station = 0;
+  bool presenter_available = false;
+  bool presenter_on = false;
+  std::string restore_offer;                 // "" when there is nothing to offer
+  std::function<void(bool)> answer_restore;  // true: restore it, false: discard it
+};
+
 // What the panels read; each reference outlives the AppUi.
 struct UiSources {
   const loader::PluginRegistry& registry;
@@ -28,6 +39,7 @@ struct UiSources {
   const std::vector<std::string>& item_summaries;  // one line per item
   const std::vector<std::string>& messages;        // the last lines given to the user
   const loader::HostLog& log;
+  WorkshopState* workshop = nullptr;  // null: no stations, presenter or restore offer
 };
 
 class AppUi final : public render::UiModel {
@@ -52,6 +64,11 @@ class AppUi final : public render::UiModel {
   void on_calibration_changed(const Calibration& in) override;
   void on_calibration_auto() override { commands_.calibrate_for_workspace(); }
   render::StatusInfo status() override;
+  render::WorkshopInfo workshop() override;
+  void on_station(size_t i) override { commands_.go_to_station(i); }
+  void on_presenter(bool on) override { commands_.set_presenter(on); }
+  void on_restore(bool restore) override;
+  bool panel_hidden(const char* name) override;
 
   void set_fps(double fps) { fps_ = fps; }
   void refresh_stats();  // the servo statistics the status bar shows (stats() sorts: not every frame)

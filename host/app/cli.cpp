@@ -1,6 +1,7 @@
 #include "cli.h"
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
@@ -83,6 +84,21 @@ Scripted runs (lockstep time: the same inputs give the same report)
                             without a display); outputs go to --out-dir (default ./shadowbench-demo)
   --out-dir D               where --demo writes its pictures, sound and report
 
+Workshops (docs/USER.md, "Running a workshop")
+  --list-profiles [--json]  the profiles the chooser offers (started without --profile, with a display)
+  --station N               start at the profile's station N (1-based); PageDown/N and
+                            PageUp/P step through the stations in the window
+  --presenter               open a presenter window: the view alone, on a second monitor if any
+  --state-dir D             autosave folder (default $XDG_STATE_HOME/shadowbench)
+  --autosave S              autosave the scene every S seconds (default 30 in a window; 0: off)
+  --restore                 load the scene a session that did not shut down cleanly autosaved
+  --record-session F        record the session (commands, views, frames) to F, the device to F.trace
+  --replay-session F        replay a recorded session (a scripted run); with --frames-out
+  --frames-out D            save every rendered frame as D/frame_000001.png, ...
+  --lead HOST[:PORT]        publish profile, station, view and scene to an MQTT broker (port 1883)
+  --follow HOST[:PORT]      follow a leader through the broker: apply its station, view and scene
+  --room NAME               the room (topic shadowbench/NAME/...) for --lead and --follow
+
   --version                 print the version and ABI
   --help                    this text
 
@@ -160,6 +176,39 @@ std::optional<Options> parse_command_line(int argc, const char* const* argv, std
     else if (arg == "--demo") o.demo = true;
     else if (arg == "--show-ui") o.show_ui = true;
     else if (arg == "--no-sonifier") o.no_sonifiers = true;
+    else if (arg == "--list-profiles") o.list_profiles = true;
+    else if (arg == "--restore") o.restore = true;
+    else if (arg == "--presenter") o.presenter = true;
+    else if (arg == "--state-dir") { if (!value(&v)) return std::nullopt; o.state_dir = v; }
+    else if (arg == "--record-session") { if (!value(&v)) return std::nullopt; o.record_session = v; }
+    else if (arg == "--replay-session") { if (!value(&v)) return std::nullopt; o.replay_session = v; }
+    else if (arg == "--frames-out") { if (!value(&v)) return std::nullopt; o.frames_out = v; }
+    else if (arg == "--lead") { if (!value(&v)) return std::nullopt; o.lead = v; }
+    else if (arg == "--follow") { if (!value(&v)) return std::nullopt; o.follow = v; }
+    else if (arg == "--room") {
+      if (!value(&v)) return std::nullopt;
+      o.room = v;
+      if (o.room.empty() || o.room.find_first_of("/#+") != std::string::npos) {
+        *error = "--room needs a name without '/', '#' or '+', got '" + o.room + "'";
+        return std::nullopt;
+      }
+    }
+    else if (arg == "--station") {
+      if (!value(&v)) return std::nullopt;
+      if (!parse_u64(v, &o.station) || o.station == 0) {
+        *error = "--station needs a station number from 1, got '" + std::string(v) + "'";
+        return std::nullopt;
+      }
+    }
+    else if (arg == "--autosave") {
+      double d = 0;
+      if (!value(&v)) return std::nullopt;
+      if (!parse_double(v, &d) || !(d >= 0) || !std::isfinite(d)) {
+        *error = "--autosave needs a number of seconds (0: off), got '" + std::string(v) + "'";
+        return std::nullopt;
+      }
+      o.autosave_s = d;
+    }
     else if (arg == "--profile") { if (!value(&v)) return std::nullopt; o.profile = v; }
     else if (arg == "--scene") { if (!value(&v)) return std::nullopt; o.scene = v; }
     else if (arg == "--view") { if (!value(&v)) return std::nullopt; o.view = v; }
@@ -225,6 +274,10 @@ std::optional<Options> parse_command_line(int argc, const char* const* argv, std
       *error = "unknown argument '" + arg + "' (see --help)";
       return std::nullopt;
     }
+  }
+  if (!o.lead.empty() && !o.follow.empty()) {
+    *error = "--lead and --follow exclude each other: a station leads or follows";
+    return std::nullopt;
   }
   if (!o.export_format.empty() && o.export_out.empty()) {
     *error = "--export needs --out FILE";

@@ -56,10 +56,23 @@ struct Options {
   bool best_view = false;               // --best-view: start by turning to the best view
   std::string export_format;            // --export FORMAT
   std::string export_out;               // --out FILE
+  // Workshops (docs/USER.md, "Running a workshop")
+  uint64_t station = 0;                 // --station N: start at the profile's station N (1-based); 0: the first
+  bool list_profiles = false;           // --list-profiles [--json]: what the chooser offers
+  std::string state_dir;                // --state-dir D: autosave and crash marker (default $XDG_STATE_HOME/shadowbench)
+  std::optional<double> autosave_s;     // --autosave S: autosave period [s] (interactive default 30; 0 off)
+  bool restore = false;                 // --restore: load the scene a crashed session autosaved
+  std::string record_session;           // --record-session F: commands, views and frames (+ F.trace)
+  std::string replay_session;           // --replay-session F: play a recorded session back (scripted)
+  std::string frames_out;               // --frames-out D: every rendered frame as D/frame_NNNNNN.png
+  bool presenter = false;               // --presenter: a second window with the view alone
+  std::string lead;                     // --lead HOST[:PORT]: publish this station's workshop over MQTT
+  std::string follow;                   // --follow HOST[:PORT]: apply a leader's workshop
+  std::string room = "default";         // --room NAME: the MQTT topic prefix's room
   bool version = false;                 // --version
   bool help = false;                    // --help
   // A scripted run: lockstep time, no interaction, fixed outputs.
-  bool scripted() const { return ticks.has_value() || frames.has_value() || demo; }
+  bool scripted() const { return ticks.has_value() || frames.has_value() || demo || !replay_session.empty(); }
 };
 
 // Parses argv; on error returns nullopt with *error a sentence naming the argument.

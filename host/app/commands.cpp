@@ -1,6 +1,9 @@
 #include "commands.h"
 
+#include <cmath>
 #include <string_view>
+
+#include <nlohmann/json.hpp>
 
 #include <loader/instances.h>
 
@@ -20,20 +23,44 @@ int param_index(sb::IParameters* params, std::string_view key) {
 
 }  // namespace
 
-bool Commands::select_mode(const std::string& id) { return session_.select_mode(PluginChoice{id, {}}); }
+void Commands::tell(const nlohmann::json& command) {
+  if (on_command) on_command(command);
+}
 
-bool Commands::select_device(const std::string& id) { return session_.select_device(PluginChoice{id, {}}); }
+bool Commands::select_mode(const std::string& id) {
+  tell({{"cmd", "select_mode"}, {"id", id}});
+  return session_.select_mode(PluginChoice{id, {}});
+}
+
+bool Commands::select_device(const std::string& id) {
+  tell({{"cmd", "select_device"}, {"id", id}});
+  return session_.select_device(PluginChoice{id, {}});
+}
 
 void Commands::set_sonifier(const std::string& id, bool enabled) {
+  tell({{"cmd", "set_sonifier"}, {"id", id}, {"enabled", enabled}});
   if (enabled) session_.add_sonifier(PluginChoice{id, {}});
   else session_.remove_sonifier(id);
 }
 
-void Commands::rearm() { session_.rearm_force(); }
+void Commands::rearm() {
+  tell({{"cmd", "rearm"}});
+  session_.rearm_force();
+}
 
-bool Commands::set_calibration(const haptics::Calibration& c) { return session_.set_calibration(c); }
+bool Commands::set_calibration(const haptics::Calibration& c) {
+  tell({{"cmd", "set_calibration"},
+        {"su_per_m", c.su_per_m},
+        {"centre_m", {c.centre_m[0], c.centre_m[1], c.centre_m[2]}},
+        {"axis", {c.axis[0], c.axis[1], c.axis[2]}},
+        {"sign", {c.sign[0], c.sign[1], c.sign[2]}}});
+  return session_.set_calibration(c);
+}
 
-void Commands::calibrate_for_workspace() { session_.calibrate_for_workspace(); }
+void Commands::calibrate_for_workspace() {
+  tell({{"cmd", "calibrate_for_workspace"}});
+  session_.calibrate_for_workspace();
+}
 
 bool Commands::set_param(size_t item, const std::string& key, const std::string& value, std::string* error) {
   auto& items = scene_.items();
@@ -43,11 +70,14 @@ bool Commands::set_param(size_t item, const std::string& key, const std::string&
   }
   sb::IParameters* params = items[item].object->get()->parameters();
   std::string why;
+  tell({{"cmd", "set_param"}, {"item", item}, {"key", key}, {"value", value}});
   if (!loader::set_param_text(params, key, value, &why)) {
     *error = "object '" + items[item].object->id() + "' " + why;
     return false;
   }
+  in_set_param_ = true;
   param_changed(item, uint32_t(param_index(params, key)));
+  in_set_param_ = false;
   return true;
 }
 
@@ -57,6 +87,11 @@ void Commands::param_changed(size_t item, uint32_t param_index) {
   SbParamInfo info{};
   info.struct_size = sizeof info;
   sb::IParameters* p = items[item].object->get()->parameters();
+  // A value the panel's widget already set: told as the set_param that gives it again.
+  if (!in_set_param_ && on_command && p && p->info(param_index, &info) == SB_OK && info.id) {
+    for (const loader::ParamValue& v : loader::read_params(p))
+      if (v.id == info.id) tell({{"cmd", "set_param"}, {"item", item}, {"key", v.id}, {"value", loader::format_param(v, p)}});
+  }
   if (!p || p->info(param_index, &info) != SB_OK || !(info.flags & SB_PARAM_REBUILD)) return;
   std::string error;
   if (!scene_.rebuild(item, &error)) message_(SB_LOG_ERROR, error);
@@ -64,6 +99,7 @@ void Commands::param_changed(size_t item, uint32_t param_index) {
 }
 
 void Commands::set_item_visible(size_t item, bool visible) {
+  tell({{"cmd", "set_item_visible"}, {"item", item}, {"visible", visible}});
   auto& items = scene_.items();
   if (item >= items.size()) return;
   items[item].visible = visible;
@@ -73,6 +109,7 @@ void Commands::set_item_visible(size_t item, bool visible) {
 }
 
 void Commands::set_projection(bool perspective, double eye_distance) {
+  tell({{"cmd", "set_projection"}, {"perspective", perspective}, {"eye_distance", eye_distance}});
   core::View4 v = scene_.view();
   v.projection = perspective ? core::Projection::Perspective : core::Projection::Orthographic;
   v.eye_distance = eye_distance;
@@ -80,11 +117,112 @@ void Commands::set_projection(bool perspective, double eye_distance) {
 }
 
 void Commands::best_view() {
+  tell({{"cmd", "best_view"}});
   if (on_best_view) on_best_view();
 }
 
 void Commands::reset_view() {
+  tell({{"cmd", "reset_view"}});
   if (on_reset_view) on_reset_view();
+}
+
+bool Commands::go_to_station(size_t i) {
+  tell({{"cmd", "go_to_station"}, {"station", i}});
+  return on_station ? on_station(i) : false;
+}
+
+void Commands::set_presenter(bool on) {
+  // Not told: a presenter window belongs to one station's screens, not to the session.
+  if (on_presenter) on_presenter(on);
+}
+
+bool apply_command(AppCommands& c, const nlohmann::json& j, std::string* error) {
+  using nlohmann::json;
+  if (!j.is_object() || !j.contains("cmd") || !j["cmd"].is_string()) {
+    *error = "a command must be an object with a string \"cmd\"";
+    return false;
+  }
+  const std::string cmd = j["cmd"].get<std::string>();
+  // Each field read with its type checked, so a hostile file gives a sentence, not a throw.
+  auto field = [&](const char* key, json::value_t type, json* out) {
+    const bool number = type == json::value_t::number_float;
+    if (!j.contains(key) || (number ? !j[key].is_number() : type == json::value_t::number_unsigned
+                                                                  ? !j[key].is_number_unsigned()
+                                                                  : j[key].type() != type)) {
+      *error = "command '" + cmd + "': \"" + key + "\" is missing or of the wrong type";
+      return false;
+    }
+    *out = j[key];
+    return true;
+  };
+  json a, b, d;
+  using V = json::value_t;
+  if (cmd == "select_mode" || cmd == "select_device") {
+    if (!field("id", V::string, &a)) return false;
+    return cmd == "select_mode" ? c.select_mode(a.get<std::string>()) : c.select_device(a.get<std::string>());
+  }
+  if (cmd == "set_sonifier") {
+    if (!field("id", V::string, &a) || !field("enabled", V::boolean, &b)) return false;
+    c.set_sonifier(a.get<std::string>(), b.get<bool>());
+    return true;
+  }
+  if (cmd == "rearm") return c.rearm(), true;
+  if (cmd == "calibrate_for_workspace") return c.calibrate_for_workspace(), true;
+  if (cmd == "set_calibration") {
+    haptics::Calibration cal;
+    if (!field("su_per_m", V::number_float, &a) || !field("centre_m", V::array, &b) || !field("axis", V::array, &d))
+      return false;
+    json s;
+    if (!field("sign", V::array, &s)) return false;
+    if (b.size() != 3 || d.size() != 3 || s.size() != 3) {
+      *error = "command 'set_calibration': centre_m, axis and sign have 3 entries each";
+      return false;
+    }
+    cal.su_per_m = a.get<double>();
+    for (size_t i = 0; i < 3; ++i) {
+      if (!b[i].is_number() || !d[i].is_number_integer() || !s[i].is_number()) {
+        *error = "command 'set_calibration': an entry is not a number";
+        return false;
+      }
+      cal.centre_m[i] = b[i].get<double>();
+      cal.axis[i] = d[i].get<int>();
+      cal.sign[i] = s[i].get<double>();
+    }
+    return c.set_calibration(cal);
+  }
+  if (cmd == "set_param") {
+    if (!field("item", V::number_unsigned, &a) || !field("key", V::string, &b) || !field("value", V::string, &d))
+      return false;
+    std::string why;
+    if (!c.set_param(a.get<size_t>(), b.get<std::string>(), d.get<std::string>(), &why)) {
+      *error = "command 'set_param': " + why;
+      return false;
+    }
+    return true;
+  }
+  if (cmd == "set_item_visible") {
+    if (!field("item", V::number_unsigned, &a) || !field("visible", V::boolean, &b)) return false;
+    c.set_item_visible(a.get<size_t>(), b.get<bool>());
+    return true;
+  }
+  if (cmd == "set_projection") {
+    if (!field("perspective", V::boolean, &a) || !field("eye_distance", V::number_float, &b)) return false;
+    const double d_su = b.get<double>();
+    if (!(d_su > 0) || !std::isfinite(d_su)) {
+      *error = "command 'set_projection': eye_distance must be a positive number";
+      return false;
+    }
+    c.set_projection(a.get<bool>(), d_su);
+    return true;
+  }
+  if (cmd == "best_view") return c.best_view(), true;
+  if (cmd == "reset_view") return c.reset_view(), true;
+  if (cmd == "go_to_station") {
+    if (!field("station", V::number_unsigned, &a)) return false;
+    return c.go_to_station(a.get<size_t>());
+  }
+  *error = "unknown command '" + cmd + "'";
+  return false;
 }
 
 }  // namespace sb::app

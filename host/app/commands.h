@@ -11,6 +11,7 @@
 #include <string>
 
 #include <haptics/calibration.h>
+#include <nlohmann/json_fwd.hpp>
 
 #include "scene_model.h"
 #include "session.h"
@@ -41,7 +42,18 @@ class AppCommands {
   // View.
   virtual void best_view() = 0;   // turn smoothly to the most informative view
   virtual void reset_view() = 0;  // the starting rotation, camera and centre
+
+  // Workshop. go_to_station loads the profile's station i (its scene, and its mode when
+  // it names one); false with a message when there is no such station or it fails.
+  virtual bool go_to_station(size_t) { return false; }
+  virtual void set_presenter(bool) {}
 };
+
+// A command as JSON, as a session recording and a leader's messages carry it:
+// {"cmd": "set_param", "item": 0, "key": "name", "value": "4_1"}, {"cmd": "best_view"}, ...
+// (docs/FORMATS.md, "Session recordings"). apply_command gives it to `commands`; false
+// with *error naming the command and what is wrong (an unknown command, a missing field).
+bool apply_command(AppCommands& commands, const nlohmann::json& command, std::string* error);
 
 class Commands final : public AppCommands {
  public:
@@ -50,6 +62,12 @@ class Commands final : public AppCommands {
   // The frame loop's part of best_view and reset_view; without them the command does nothing.
   std::function<void()> on_best_view;
   std::function<void()> on_reset_view;
+  // The application's part of the workshop commands.
+  std::function<bool(size_t)> on_station;
+  std::function<void(bool)> on_presenter;
+  // Told every command given, as apply_command reads it, before it is carried out: the
+  // session recorder and a leader's link listen here. Each command is told once.
+  std::function<void(const nlohmann::json&)> on_command;
 
   bool select_mode(const std::string& id) override;
   bool select_device(const std::string& id) override;
@@ -63,12 +81,16 @@ class Commands final : public AppCommands {
   void set_projection(bool perspective, double eye_distance) override;
   void best_view() override;
   void reset_view() override;
+  bool go_to_station(size_t i) override;
+  void set_presenter(bool on) override;
 
  private:
+  void tell(const nlohmann::json& command);
   Session& session_;
   SceneModel& scene_;
   ViewCentreService& view_centre_;
   Session::MessageFn message_;
+  bool in_set_param_ = false;  // param_changed called by set_param, already told
 };
 
 }  // namespace sb::app

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <ctime>
 
 #include <render/best_view.h>
@@ -87,6 +88,8 @@ FrameLoop::FrameLoop(const Options& options, loader::ServiceTable& services, cor
 FrameLoop::~FrameLoop() { close_window(); }
 
 void FrameLoop::close_window() {
+  if (window_) window_->make_current();
+  offscreen_.reset();
   overlay_.reset();
   renderer_.reset();
   services_.set(SB_SERVICE_POINTER, nullptr);
@@ -125,7 +128,7 @@ bool FrameLoop::open_window(const UiFeeds& feeds) {
   services_.set(SB_SERVICE_POINTER, static_cast<sb::IPointer*>(pointer_.get()));
   services_.set(SB_SERVICE_OVERLAY, static_cast<sb::IOverlay*>(overlay_.get()));
   ui_ = std::make_unique<AppUi>(feeds.commands, UiSources{feeds.registry, feeds.profile, session_, scene_,
-                                                          item_summaries_, feeds.messages, feeds.log});
+                                                          item_summaries_, feeds.messages, feeds.log, feeds.workshop});
   ui_->view_.w_min = float(-scene_radius4_);
   ui_->view_.w_max = float(scene_radius4_);
   ui_->view_.eye_distance = scene_.view().eye_distance;
@@ -150,7 +153,55 @@ void FrameLoop::render_frame(double t_s, bool draw_ui, const std::vector<SbUiEve
   render_scene(probe, &fw, &fh);
   window_->render_ui();
   save_screenshot(last, fw, fh);
+  if (!options_.frames_out.empty()) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%06llu.png", static_cast<unsigned long long>(++frames_saved_));
+    std::string error;
+    if (!render::save_png(options_.frames_out + name, fw, fh, &error)) message_(SB_LOG_ERROR, error);
+  }
   window_->swap_buffers();
+}
+
+void FrameLoop::scene_replaced() {
+  uploaded_versions_.clear();  // new items may carry the old ones' versions
+  item_summaries_.clear();
+  summary_key_ = 0;
+  view_animation_.reset();
+  if (!renderer_) return;
+  render::Camera3 cam = renderer_->camera();
+  cam.distance = 3.2 * std::max(1.0, scene_.shadow_radius());
+  renderer_->set_camera(cam);
+  if (ui_) {
+    ui_->view_.w_min = float(-scene_radius4_);
+    ui_->view_.w_max = float(scene_radius4_);
+    ui_->view_.eye_distance = scene_.view().eye_distance;
+    ui_->view_.perspective = scene_.view().projection == core::Projection::Perspective;
+    ui_->view_.render = render_options_;
+  }
+}
+
+std::vector<uint8_t> FrameLoop::render_offscreen(int w, int h) {
+  if (!window_ || !renderer_) return {};
+  window_->make_current();
+  std::string error;
+  if (!offscreen_ || offscreen_->width() != w || offscreen_->height() != h) {
+    offscreen_ = std::make_unique<render::OffscreenTarget>();
+    if (!offscreen_->create(w, h, &error)) {
+      offscreen_.reset();
+      message_(SB_LOG_WARN, error);
+      return {};
+    }
+  }
+  sync_renderer();
+  crossing_passes_->update(scene_, render_options_, frames_.latest() ? frames_.latest()->generation() : 0, true);
+  renderer_->set_view(scene_.view());
+  renderer_->set_options(render_options_);
+  renderer_->set_probe(glm::dvec3(0.0), false);
+  offscreen_->bind();
+  renderer_->render(w, h, nullptr);
+  std::vector<uint8_t> px = render::read_pixels_rgba(w, h);
+  render::OffscreenTarget::unbind();
+  return px;
 }
 
 void FrameLoop::prepare_scene() {

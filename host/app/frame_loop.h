@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <memory>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@
 #include "workshop_files.h"
 
 namespace sb::render {
+class OffscreenTarget;
 class ViewAnimation;
 class Window;
 class Renderer;
@@ -37,6 +39,7 @@ namespace sb::app {
 
 class AppCommands;
 class AppUi;
+struct WorkshopState;
 class CrossingPasses;
 class PointerService;
 
@@ -56,6 +59,7 @@ class FrameLoop {
     const ProfileSpec& profile;
     const std::vector<std::string>& messages;
     const loader::HostLog& log;
+    WorkshopState* workshop = nullptr;  // stations, presenter, restore offer
   };
   // [main] Opens the window, the renderer, the overlay and the UI; registers the pointer
   // and overlay services. False with a message already given.
@@ -80,6 +84,14 @@ class FrameLoop {
   // window's opening on.
   render::RenderOptions& render_options() { return render_options_; }
   void set_scene_radius4(double r) { scene_radius4_ = r; }
+  // [main] The scene was replaced at run time (a station, a restore, a leader's scene):
+  // the camera fits it again, the depth range and visual modes follow it, and every
+  // item is uploaded afresh.
+  void scene_replaced();
+  // [main] The scene alone (no panels, no overlay labels) rendered offscreen at w x h,
+  // read back as RGBA rows bottom-up: the chooser's thumbnails and the presenter's
+  // picture. Empty when there is no window or the size is impossible.
+  std::vector<uint8_t> render_offscreen(int w, int h);
   // The renderer's host time of each frame rendered so far [ms].
   const std::vector<double>& frame_host_ms() const { return frame_host_ms_; }
 
@@ -131,6 +143,8 @@ class FrameLoop {
   render::RenderOptions render_options_;
   double last_frame_t_s_ = 0;
   bool screenshot_requested_ = false;
+  uint64_t frames_saved_ = 0;  // --frames-out: the numbered pictures written so far
+  std::unique_ptr<render::OffscreenTarget> offscreen_;  // render_offscreen's target, kept between calls
 };
 
 // [main] Samples the cursor for the mouse device (see PointerService in frame_loop.cpp).

@@ -109,6 +109,11 @@ void SceneModel::set_rotation(const glm::dmat4& rotation) {
   set_view(v);
 }
 
+void SceneModel::remove_all_items() {
+  items_.clear();  // the frames own the geometry they show: the haptic thread's stays valid
+  publish();
+}
+
 void SceneModel::publish() {
   std::vector<core::ShadowItemData> data;
   for (const SceneItem& it : items_) {

@@ -41,6 +41,8 @@ class SceneModel {
   bool add_items(loader::PluginHost& host, const std::vector<SceneItemSpec>& specs,
                  const std::function<void(size_t, const std::string&)>& on_error,
                  const std::function<bool()>& stop = {});
+  // [main] Removes every item (a station or a restored scene replaces them) and publishes.
+  void remove_all_items();
   // [main] Rebuilds item i after a parameter change. On failure the old geometry stays.
   bool rebuild(size_t i, std::string* error);
 

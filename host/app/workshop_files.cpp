@@ -403,6 +403,8 @@ std::vector<std::string*> source_fields(ProfileSpec& p) {
   if (p.device) add_fields(*p.device, &fields);
   if (p.mode) add_fields(*p.mode, &fields);
   for (PluginChoice& c : p.sonifiers) add_fields(c, &fields);
+  for (StationSpec& st : p.stations)
+    if (st.mode) add_fields(*st.mode, &fields);
   return fields;
 }
 
@@ -525,6 +527,41 @@ std::optional<ProfileSpec> parse_profile_text(const std::string& text, const std
     }
     p.scene = read_string(j, "scene", "", false);
     if (!p.scene.empty() && fs::path(p.scene).is_relative()) p.scene = (folder / p.scene).lexically_normal().string();
+    p.title = read_string(j, "title", "", false);
+    p.leader_notes = read_string(j, "leader_notes", "", false);
+    if (j.contains("stations")) {
+      const json& st = j["stations"];
+      if (!st.is_array()) throw FileError{"/stations", "\"stations\" must be an array of stations"};
+      require_at_most(st, PROFILE_MAX_STATIONS, "/stations", "stations");
+      for (size_t i = 0; i < st.size(); ++i) {
+        const std::string ptr = "/stations/" + std::to_string(i);
+        require_object(st[i], ptr, "a station");
+        StationSpec& s = p.stations.emplace_back();
+        s.title = read_string(st[i], "title", ptr, true);
+        s.text = read_string(st[i], "text", ptr, false);
+        s.scene = read_string(st[i], "scene", ptr, true);
+        if (s.scene.empty()) throw FileError{ptr + "/scene", "a station's scene must name a scene file"};
+        if (fs::path(s.scene).is_relative()) s.scene = (folder / s.scene).lexically_normal().string();
+        std::error_code ec;
+        if (!fs::is_regular_file(s.scene, ec))
+          throw FileError{ptr + "/scene", "station scene " + s.scene + (fs::exists(s.scene, ec) ? " is not a file" : " does not exist")};
+        if (st[i].contains("mode")) s.mode = read_choice(st[i]["mode"], ptr + "/mode");
+      }
+      if (p.scene.empty() && !p.stations.empty()) p.scene = p.stations.front().scene;
+    }
+    if (j.contains("hide_panels")) {
+      const json& h = j["hide_panels"];
+      if (!h.is_array()) throw FileError{"/hide_panels", "\"hide_panels\" must be an array of panel names"};
+      for (size_t i = 0; i < h.size(); ++i) {
+        const std::string ptr = "/hide_panels/" + std::to_string(i);
+        const std::string name = h[i].is_string() ? h[i].get<std::string>() : "";
+        bool known = false;
+        for (const char* n : PROFILE_PANELS) known |= name == n;
+        if (!known)
+          throw FileError{ptr, "a hidden panel is one of \"scene\", \"interaction\", \"calibration\", \"view\", \"plugins\""};
+        p.hide_panels.push_back(name);
+      }
+    }
     if (j.contains("device")) p.device = read_choice(j["device"], "/device");
     if (j.contains("mode")) p.mode = read_choice(j["mode"], "/mode");
     if (j.contains("sonifiers")) {
@@ -602,6 +639,18 @@ std::string scene_to_json(const SceneSpec& s) {
 std::string profile_to_json(const ProfileSpec& p) {
   json j{{"shadowbench_profile", 1}, {"name", p.name}, {"plugins", p.plugins}, {"scene", p.scene}};
   if (!p.plugin_dirs.empty()) j["plugin_dirs"] = p.plugin_dirs;
+  if (!p.title.empty()) j["title"] = p.title;
+  if (!p.leader_notes.empty()) j["leader_notes"] = p.leader_notes;
+  if (!p.stations.empty()) {
+    json st = json::array();
+    for (const StationSpec& s : p.stations) {
+      json one{{"title", s.title}, {"text", s.text}, {"scene", s.scene}};
+      if (s.mode) one["mode"] = choice_json(*s.mode);
+      st.push_back(one);
+    }
+    j["stations"] = st;
+  }
+  if (!p.hide_panels.empty()) j["hide_panels"] = p.hide_panels;
   if (p.device) j["device"] = choice_json(*p.device);
   if (p.mode) j["mode"] = choice_json(*p.mode);
   json sons = json::array();

@@ -22,6 +22,7 @@ constexpr uint64_t PROFILE_MAX_BYTES = uint64_t(1) << 20;  // 1 MiB
 constexpr size_t SCENE_MAX_ITEMS = 256;
 constexpr size_t PROFILE_MAX_SONIFIERS = 64;
 constexpr size_t PROFILE_MAX_PLUGIN_DIRS = 64;
+constexpr size_t PROFILE_MAX_STATIONS = 256;
 constexpr int JSON_MAX_DEPTH = 64;  // arrays and objects inside each other
 
 struct SceneItemSpec {
@@ -43,8 +44,21 @@ struct SceneSpec {
   std::optional<render::RenderOptions> render;     // "render": the visual modes (docs/VISUAL_MODES.md)
 };
 
+// One station of a workshop: a scene, the short text the panel shows beside it, and
+// optionally the mode to use there. The leader steps through them in order.
+struct StationSpec {
+  std::string title;
+  std::string text;
+  std::string scene;                  // scene file, absolute (given relative to the profile)
+  std::optional<PluginChoice> mode;   // the station's mode; absent: the profile's
+};
+
 struct ProfileSpec {
   std::string name;
+  std::string title;        // shown in the chooser and the panel; "" falls back to name
+  std::string leader_notes; // a paragraph for the workshop leader (the chooser shows it)
+  std::vector<StationSpec> stations;      // in order; the first one's scene opens when "scene" is absent
+  std::vector<std::string> hide_panels;   // panel names kept out of the side panel (PROFILE_PANELS)
   std::vector<std::string> plugins;  // enabled plugin ids; empty = all found
   std::vector<std::string> plugin_dirs;  // plugin folders to scan too, absolute (given relative to the profile)
   std::string scene;                 // scene file, relative to the profile's folder
@@ -56,6 +70,9 @@ struct ProfileSpec {
   std::optional<haptics::Calibration> calibration;  // "calibration": device workspace -> shadow space
   std::optional<double> max_force_n;  // "haptics": {"max_force_n"}: the host's force cap [N], > 0
 };
+
+// The side panel's sections a profile's "hide_panels" may name.
+inline constexpr const char* PROFILE_PANELS[] = {"scene", "interaction", "calibration", "view", "plugins"};
 
 // Read a file; on failure nullopt and *error = "FILE:LINE: reason" ("FILE: reason" when
 // the file cannot be read: missing, a directory, a FIFO or a device, over the size limit).

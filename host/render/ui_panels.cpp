@@ -233,6 +233,41 @@ bool draw_render_options(RenderOptions* o) {
   return changed;
 }
 
+// The workshop's title, the station with its text and the buttons to step, the presenter
+// toggle, and the offer to restore a crashed session's scene.
+static void draw_workshop(UiModel& model) {
+  const WorkshopInfo w = model.workshop();
+  if (!w.restore_offer.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.8f, 0.3f, 1.0f));
+    ImGui::TextWrapped("%s", w.restore_offer.c_str());
+    ImGui::PopStyleColor();
+    if (ImGui::Button("restore it")) model.on_restore(true);
+    ImGui::SameLine();
+    if (ImGui::Button("discard it")) model.on_restore(false);
+    ImGui::Separator();
+  }
+  if (w.title.empty() && w.station_count == 0 && !w.presenter_available) return;
+  if (!w.title.empty()) ImGui::TextWrapped("%s", w.title.c_str());
+  if (w.station_count > 0) {
+    ImGui::Text("Station %zu of %zu: %s", w.station + 1, w.station_count, w.station_title.c_str());
+    if (!w.station_text.empty()) ImGui::TextWrapped("%s", w.station_text.c_str());
+    ImGui::BeginDisabled(w.station == 0);
+    if (ImGui::Button("< previous")) model.on_station(w.station - 1);
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::BeginDisabled(w.station + 1 >= w.station_count);
+    if (ImGui::Button("next >")) model.on_station(w.station + 1);
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::TextDisabled("PageUp/PageDown, P/N");
+  }
+  if (w.presenter_available) {
+    bool on = w.presenter_on;
+    if (ImGui::Checkbox("presenter window", &on)) model.on_presenter(on);
+  }
+  ImGui::Separator();
+}
+
 void draw_panels(UiModel& model) {
   const ImVec2 display = ImGui::GetIO().DisplaySize;
   ImGui::SetNextWindowPos(ImVec2(8.0f, 8.0f), ImGuiCond_FirstUseEver);
@@ -240,7 +275,8 @@ void draw_panels(UiModel& model) {
   if (ImGui::Begin("Shadowbench")) {
     // Widgets take half the panel so labels (with their units) stay readable.
     ImGui::PushItemWidth(ImGui::GetWindowWidth() * 0.45f);
-    if (ImGui::CollapsingHeader("Scene", ImGuiTreeNodeFlags_DefaultOpen)) {
+    draw_workshop(model);
+    if (!model.panel_hidden("scene") && ImGui::CollapsingHeader("Scene", ImGuiTreeNodeFlags_DefaultOpen)) {
       const auto items = model.items();
       for (size_t k = 0; k < items.size(); ++k) {
         const auto& it = items[k];
@@ -259,7 +295,7 @@ void draw_panels(UiModel& model) {
         ImGui::PopID();
       }
     }
-    if (ImGui::CollapsingHeader("Interaction", ImGuiTreeNodeFlags_DefaultOpen)) {
+    if (!model.panel_hidden("interaction") && ImGui::CollapsingHeader("Interaction", ImGuiTreeNodeFlags_DefaultOpen)) {
       draw_picker("mode", model.modes(), model, &UiModel::on_mode_selected);
       draw_picker("device", model.devices(), model, &UiModel::on_device_selected);
       const auto sons = model.sonifiers();
@@ -270,7 +306,7 @@ void draw_panels(UiModel& model) {
       }
     }
     UiModel::Calibration cal;
-    if (model.calibration(&cal) && ImGui::CollapsingHeader("Device calibration")) {
+    if (!model.panel_hidden("calibration") && model.calibration(&cal) && ImGui::CollapsingHeader("Device calibration")) {
       bool changed = ImGui::InputDouble("shadow units per m", &cal.su_per_m, 0.5, 5.0, "%.3f");
       float c[3] = {float(cal.centre_m[0]), float(cal.centre_m[1]), float(cal.centre_m[2])};
       if (ImGui::DragFloat3("centre [m]", c, 0.001f, -1.0f, 1.0f, "%.3f")) {
@@ -286,7 +322,7 @@ void draw_panels(UiModel& model) {
       if (changed && cal.su_per_m > 0) model.on_calibration_changed(cal);
       if (ImGui::Button("fit the workspace to the shadow")) model.on_calibration_auto();
     }
-    if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) {
+    if (!model.panel_hidden("view") && ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) {
       if (ImGui::Button("best view")) model.on_best_view();
       ViewUiState v = model.view_state();
       bool changed = false;
@@ -301,7 +337,7 @@ void draw_panels(UiModel& model) {
       if (changed) model.on_view_state_changed(v);
       ImGui::TextDisabled("drag: turn 3D | shift/right drag: turn in 4D\nwheel: zoom | middle drag: orbit");
     }
-    if (ImGui::CollapsingHeader("Plugins")) draw_plugins(model);
+    if (!model.panel_hidden("plugins") && ImGui::CollapsingHeader("Plugins")) draw_plugins(model);
     ImGui::PopItemWidth();
   }
   ImGui::End();

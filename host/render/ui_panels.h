@@ -62,6 +62,17 @@ struct StatusInfo {
   uint64_t log_lines_dropped = 0;     // haptic-thread log lines lost to a full queue
 };
 
+// The workshop the panel's top section shows: the profile's title, the current station
+// and its text; empty title and no stations: the section is left out.
+struct WorkshopInfo {
+  std::string title;
+  size_t station = 0, station_count = 0;
+  std::string station_title, station_text;
+  bool presenter_available = false;  // a presenter window can be opened
+  bool presenter_on = false;
+  std::string restore_offer;  // a crashed session's autosave to offer back, or ""
+};
+
 // What the panels read and whom they tell about changes. Reads happen every frame, so
 // keep them cheap; callbacks run inside draw_panels.
 class UiModel {
@@ -101,6 +112,13 @@ class UiModel {
   virtual bool calibration(Calibration*) { return false; }  // false: no device
   virtual void on_calibration_changed(const Calibration&) {}
   virtual void on_calibration_auto() {}
+  // The workshop section: stations stepped in order, the presenter window, a restore
+  // offer after a crash. A panel named in the profile's "hide_panels" is left out.
+  virtual WorkshopInfo workshop() { return {}; }
+  virtual void on_station(size_t) {}
+  virtual void on_presenter(bool) {}
+  virtual void on_restore(bool) {}  // true: restore the autosaved scene; false: discard it
+  virtual bool panel_hidden(const char*) { return false; }  // "scene", "interaction", "calibration", "view", "plugins"
 };
 
 // Draws the side panel and the status bar for the current display size.

@@ -48,3 +48,16 @@ target_link_libraries(test_app_shadow_query_frames PRIVATE sb_app GTest::gtest_m
 target_compile_definitions(test_app_shadow_query_frames PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_shadow_query_frames spun_knot knot)
 gtest_discover_tests(test_app_shadow_query_frames TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# Workshops: profiles with stations, the chooser's list, session recordings, broker addresses.
+add_executable(test_app_workshop_profiles workshop_profiles_test.cpp)
+target_link_libraries(test_app_workshop_profiles PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_workshop_profiles PRIVATE SB_ASSETS="${CMAKE_SOURCE_DIR}/assets")
+gtest_discover_tests(test_app_workshop_profiles TEST_PREFIX "app." PROPERTIES LABELS unit)
+# The workshop tools through the binary: profiles render, autosave after SIGKILL, record
+# and replay, lead and follow through mosquitto.
+add_executable(test_app_workshop_runs workshop_runs_test.cpp)
+target_link_libraries(test_app_workshop_runs PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_workshop_runs PRIVATE SB_ASSETS="${CMAKE_SOURCE_DIR}/assets" SB_BIN="$<TARGET_FILE:shadowbench>")
+get_property(shipped GLOBAL PROPERTY SB_SHIPPED_PLUGINS)
+add_dependencies(test_app_workshop_runs shadowbench ${shipped})
+gtest_discover_tests(test_app_workshop_runs TEST_PREFIX "app." PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 60)
