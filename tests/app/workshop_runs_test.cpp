@@ -79,20 +79,42 @@ std::string read_bytes(const fs::path& p) {
   return ss.str();
 }
 
-TEST_F(WorkshopRuns, each_shipped_profile_and_each_of_its_stations_starts_headless_and_renders) {
+TEST_F(WorkshopRuns, each_shipped_profile_starts_headless_renders_and_steps_through_its_stations) {
   const auto entries = sb::app::list_profiles(SB_ASSETS "/profiles");
   ASSERT_GE(entries.size(), 4u);
   for (const auto& e : entries) {
     ASSERT_TRUE(e.profile) << e.error;
+    // Two frames per station; the step to station k comes before frame 2k, as the
+    // PageDown key's command would.
     const size_t stations = std::max<size_t>(1, e.profile->stations.size());
-    for (size_t s = 1; s <= stations; ++s) {
-      const fs::path shot = dir_ / (fs::path(e.path).stem().string() + "_" + std::to_string(s) + ".png");
-      const std::string station = e.profile->stations.empty() ? "" : " --station " + std::to_string(s);
-      ASSERT_EQ(run("--profile " + e.path + station + " --headless --frames 2 --size 160x120 --screenshot " +
-                    shot.string()),
-                0)
-          << e.path << " station " << s << "\n" << log();
-      EXPECT_GT(fs::file_size(shot), 500u) << shot;  // a picture, not an empty frame
+    const fs::path script = dir_ / "steps.jsonl", frames = dir_ / fs::path(e.path).stem();
+    fs::create_directories(frames);
+    {
+      std::ofstream f(script);
+      f << "{\"shadowbench_session\": 1}\n";
+      for (size_t k = 1; k < stations; ++k)
+        f << "{\"f\": " << 2 * k << ", \"commands\": [{\"cmd\": \"go_to_station\", \"station\": " << k << "}]}\n";
+    }
+    fs::remove(dir_ / "log.txt");
+    ASSERT_EQ(run("--profile " + e.path + " --headless --size 160x120 --frames " + std::to_string(2 * stations) +
+                  " --replay-session " + script.string() + " --frames-out " + frames.string()),
+              0)
+        << e.path << "\n" << log();
+    EXPECT_EQ(log().find("shadowbench: error:"), std::string::npos) << log();
+    for (size_t k = 0; k < stations; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%06zu.png", 2 * k + 2);
+      ASSERT_TRUE(fs::exists(frames / name)) << e.path << " station " << k + 1;
+      EXPECT_GT(fs::file_size(frames / name), 500u) << frames / name;  // a picture, not an empty frame
+      if (k > 0) {
+        std::snprintf(name, sizeof name, "frame_%06zu.png", 2 * k);
+        const std::string before = read_bytes(frames / name);
+        std::snprintf(name, sizeof name, "frame_%06zu.png", 2 * k + 2);
+        EXPECT_NE(before, read_bytes(frames / name)) << e.path << ": station " << k + 1 << " looks like station " << k;
+      }
+    }
+    if (stations > 1) {
+      EXPECT_NE(log().find("station " + std::to_string(stations) + ":"), std::string::npos) << log();
     }
   }
   // The chooser's list, as --list-profiles prints it, names each of them.
