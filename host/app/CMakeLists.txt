@@ -7,6 +7,7 @@ add_library(sb_app STATIC
   cli.cpp
   crossing_passes.cpp
   frame_loop.cpp
+  presenter.cpp
   profile_chooser.cpp
   report.cpp
   scene_info.cpp

@@ -278,6 +278,12 @@ bool Application::start_workshop_services() {
     }
     if (!options_.lead.empty()) link_->publish("profile", profile_to_json(profile_));
   }
+  commands_->on_presenter = [this](bool on) {
+    frame_loop_->set_presenter(on);
+    workshop_.presenter_on = frame_loop_->presenter_on();
+  };
+  workshop_.presenter_available = frame_loop_->window() != nullptr;
+  if (options_.presenter) commands_->set_presenter(true);  // a headless run without a window says so and goes on
   commands_->on_command = [this](const json& c) {
     if (session_recorder_) session_recorder_->command(c);
   };
@@ -312,6 +318,7 @@ void Application::wait_for_leader() {
 
 void Application::before_frame(uint64_t frame, uint64_t ticks, double) {
   render::Renderer* renderer = frame_loop_->renderer();
+  workshop_.presenter_on = frame_loop_->presenter_on();  // its own close button may have closed it
   // Replay: the frame's commands, then its view, camera and visual modes.
   while (replay_ && replay_next_ < replay_->frames.size() && replay_->frames[replay_next_].frame <= frame) {
     const SessionFrame& f = replay_->frames[replay_next_++];

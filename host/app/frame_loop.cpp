@@ -4,6 +4,7 @@
 #include "app_ui.h"
 #include "commands.h"
 #include "crossing_passes.h"
+#include "presenter.h"
 #include "scene_info.h"
 
 #include <GLFW/glfw3.h>
@@ -88,6 +89,7 @@ FrameLoop::FrameLoop(const Options& options, loader::ServiceTable& services, cor
 FrameLoop::~FrameLoop() { close_window(); }
 
 void FrameLoop::close_window() {
+  presenter_.reset();
   if (window_) window_->make_current();
   offscreen_.reset();
   overlay_.reset();
@@ -159,7 +161,44 @@ void FrameLoop::render_frame(double t_s, bool draw_ui, const std::vector<SbUiEve
     std::string error;
     if (!render::save_png(options_.frames_out + name, fw, fh, &error)) message_(SB_LOG_ERROR, error);
   }
+  present();
   window_->swap_buffers();
+}
+
+bool FrameLoop::set_presenter(bool on) {
+  if (!on) {
+    presenter_.reset();
+    if (window_) window_->make_current();
+    return true;
+  }
+  if (presenter_) return true;
+  if (!window_) {
+    message_(SB_LOG_WARN, "the presenter window needs the main window (this run has none)");
+    return false;
+  }
+  std::string error;
+  presenter_ = Presenter::open(!options_.scripted(), &error);
+  window_->make_current();
+  if (!presenter_) {
+    message_(SB_LOG_WARN, error);
+    return false;
+  }
+  message_(SB_LOG_INFO, "presenter window on " + presenter_->where());
+  return true;
+}
+
+void FrameLoop::present() {
+  if (!presenter_) return;
+  if (presenter_->closed()) {  // closed by its own window's button
+    set_presenter(false);
+    return;
+  }
+  int w = 0, h = 0;
+  presenter_->size(&w, &h);
+  if (w <= 0 || h <= 0) return;  // minimised
+  const std::vector<uint8_t> px = render_offscreen(w, h, false);
+  presenter_->show(px, w, h);
+  window_->make_current();
 }
 
 void FrameLoop::scene_replaced() {
@@ -180,7 +219,7 @@ void FrameLoop::scene_replaced() {
   }
 }
 
-std::vector<uint8_t> FrameLoop::render_offscreen(int w, int h) {
+std::vector<uint8_t> FrameLoop::render_offscreen(int w, int h, bool thumbnail) {
   if (!window_ || !renderer_) return {};
   window_->make_current();
   std::string error;
@@ -193,10 +232,11 @@ std::vector<uint8_t> FrameLoop::render_offscreen(int w, int h) {
     }
   }
   sync_renderer();
-  crossing_passes_->update(scene_, render_options_, frames_.latest() ? frames_.latest()->generation() : 0, true);
+  crossing_passes_->update(scene_, render_options_, frames_.latest() ? frames_.latest()->generation() : 0,
+                           thumbnail || options_.scripted());
   renderer_->set_view(scene_.view());
   renderer_->set_options(render_options_);
-  renderer_->set_probe(glm::dvec3(0.0), false);
+  if (thumbnail) renderer_->set_probe(glm::dvec3(0.0), false);
   offscreen_->bind();
   renderer_->render(w, h, nullptr);
   std::vector<uint8_t> px = render::read_pixels_rgba(w, h);

@@ -39,6 +39,7 @@ namespace sb::app {
 
 class AppCommands;
 class AppUi;
+class Presenter;
 struct WorkshopState;
 class CrossingPasses;
 class PointerService;
@@ -91,7 +92,12 @@ class FrameLoop {
   // [main] The scene alone (no panels, no overlay labels) rendered offscreen at w x h,
   // read back as RGBA rows bottom-up: the chooser's thumbnails and the presenter's
   // picture. Empty when there is no window or the size is impossible.
-  std::vector<uint8_t> render_offscreen(int w, int h);
+  // thumbnail: without the probe, crossing marks computed at once.
+  std::vector<uint8_t> render_offscreen(int w, int h, bool thumbnail = true);
+  // [main] The presenter window (presenter.h): the view alone, each frame after the main
+  // window's. False with a message when it cannot open (no main window, GLFW refuses).
+  bool set_presenter(bool on);
+  bool presenter_on() const { return presenter_ != nullptr; }
   // The renderer's host time of each frame rendered so far [ms].
   const std::vector<double>& frame_host_ms() const { return frame_host_ms_; }
 
@@ -145,6 +151,8 @@ class FrameLoop {
   bool screenshot_requested_ = false;
   uint64_t frames_saved_ = 0;  // --frames-out: the numbered pictures written so far
   std::unique_ptr<render::OffscreenTarget> offscreen_;  // render_offscreen's target, kept between calls
+  std::unique_ptr<Presenter> presenter_;                // closed before the main window
+  void present();                                       // render_frame's last step
 };
 
 // [main] Samples the cursor for the mouse device (see PointerService in frame_loop.cpp).

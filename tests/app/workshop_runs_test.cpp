@@ -202,6 +202,22 @@ TEST_F(WorkshopRuns, a_recorded_session_replays_to_the_same_frames_pixel_for_pix
   EXPECT_NE(read_bytes(a / "frame_000005.png"), read_bytes(a / "frame_000007.png"));
 }
 
+TEST_F(WorkshopRuns, a_presenter_window_opens_beside_a_scripted_run_and_a_headless_run_goes_on_without_one) {
+  const fs::path with = dir_ / "with.png", without = dir_ / "without.png";
+  const std::string scene = "--object flat_torus:resolution_u=12,resolution_v=8 --device simulated --no-sonifier --size 160x120 --frames 3 ";
+  ASSERT_EQ(run(scene + "--presenter --screenshot " + with.string()), 0) << log();
+  EXPECT_NE(log().find("presenter window on"), std::string::npos) << log();
+  ASSERT_EQ(run(scene + "--screenshot " + without.string()), 0) << log();
+  // The presenter leaves the main window's picture as it was.
+  EXPECT_EQ(read_bytes(with), read_bytes(without));
+  fs::remove(dir_ / "log.txt");
+  EXPECT_EQ(run("--headless --object flat_torus:resolution_u=6,resolution_v=6 --device simulated --no-sonifier "
+                "--ticks 20 --presenter"),
+            0)
+      << log();
+  EXPECT_NE(log().find("the presenter window needs the main window"), std::string::npos) << log();
+}
+
 int free_port() {
   const int s = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in addr{};
