@@ -113,6 +113,10 @@ bool Application::choose_profile() {
 }
 
 bool Application::go_to_station(size_t i) {
+  if (!options_.follow.empty() && !replay_) {
+    message(SB_LOG_WARN, "this station follows its leader: the leader steps the stations");
+    return false;
+  }
   if (i >= profile_.stations.size()) {
     message(SB_LOG_WARN, "there is no station " + std::to_string(i + 1) + " (the profile has " +
                              std::to_string(profile_.stations.size()) + ")");
@@ -360,13 +364,18 @@ void Application::before_frame(uint64_t frame, uint64_t ticks, double) {
       } else {
         // A station scene the leader has and we do not: keep the text, drop the check.
         auto j = json::parse(*profile, nullptr, false);
+        // Text fields only, each checked: a hostile message changes nothing else.
+        auto text = [](const json& o, const char* key) {
+          return o.is_object() && o.contains(key) && o[key].is_string() ? o[key].get<std::string>() : std::string();
+        };
         if (j.is_object()) {
-          profile_.title = j.value("title", j.value("name", std::string()));
-          profile_.leader_notes = j.value("leader_notes", std::string());
+          profile_.title = text(j, "title").empty() ? text(j, "name") : text(j, "title");
+          profile_.leader_notes = text(j, "leader_notes");
           profile_.stations.clear();
           if (j.contains("stations") && j["stations"].is_array())
             for (const json& s : j["stations"])
-              if (s.is_object()) profile_.stations.push_back({s.value("title", std::string()), s.value("text", std::string()), "", std::nullopt});
+              if (s.is_object() && profile_.stations.size() < PROFILE_MAX_STATIONS)
+                profile_.stations.push_back({text(s, "title"), text(s, "text"), "", std::nullopt});
         }
       }
     }

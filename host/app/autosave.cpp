@@ -68,7 +68,15 @@ std::optional<CrashedSession> Autosave::find_crashed() {
 
 void Autosave::forget_crashed(CrashedSession& c) {
   std::error_code ec;
-  if (!c.autosave.empty()) fs::remove(c.autosave, ec);
+  if (!c.autosave.empty()) {
+    // A save the kill interrupted leaves its temporary file (.NAME.tmpXXXXXX): its
+    // session is gone, so nobody else will clean it.
+    const fs::path a(c.autosave);
+    const std::string temp = "." + a.filename().string() + ".tmp";
+    for (const fs::directory_entry& e : fs::directory_iterator(a.parent_path(), ec))
+      if (e.path().filename().string().rfind(temp, 0) == 0) fs::remove(e.path(), ec);
+    fs::remove(c.autosave, ec);
+  }
   fs::remove(c.lock, ec);
   if (c.lock_fd >= 0) ::close(c.lock_fd);
   c.lock_fd = -1;

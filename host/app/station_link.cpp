@@ -15,6 +15,7 @@ namespace {
 
 constexpr const char* kKinds[] = {"profile", "station", "view", "scene"};
 constexpr size_t kInboxMax = 4096;  // a follower that stops reading drops the oldest
+constexpr uint64_t kPayloadMax = uint64_t(16) << 20;  // a scene file's limit (SCENE_MAX_BYTES)
 
 struct LibInit {
   LibInit() { mosquitto_lib_init(); }
@@ -121,7 +122,7 @@ void StationLink::on_disconnect(mosquitto*, void* self, int) { static_cast<Stati
 
 void StationLink::on_message(mosquitto*, void* self, const mosquitto_message* m) {
   auto* link = static_cast<StationLink*>(self);
-  if (!m || !m->topic) return;
+  if (!m || !m->topic || m->payloadlen < 0 || uint64_t(m->payloadlen) > kPayloadMax) return;
   const std::string topic = m->topic;
   if (topic.rfind(link->prefix_, 0) != 0) return;
   Message msg{topic.substr(link->prefix_.size()),

@@ -6,6 +6,7 @@
 #include <app_ui.h>
 #include <commands.h>
 #include <core/thread_role.h>
+#include <nlohmann/json.hpp>
 #include <session.h>
 
 #include "scene_harness.h"
@@ -109,6 +110,72 @@ TEST(app_commands, the_projection_and_view_commands_reach_the_scene_and_their_ho
   h.commands.reset_view();
   EXPECT_EQ(best, 1);
   EXPECT_EQ(reset, 1);
+}
+
+}  // namespace
+}  // namespace sb::app
+
+namespace sb::app {
+namespace {
+
+TEST(app_commands, every_command_is_told_as_json_that_apply_command_gives_back_the_same_way) {
+  Harness a;
+  std::vector<nlohmann::json> told;
+  a.commands.on_command = [&](const nlohmann::json& c) { told.push_back(c); };
+  std::string error;
+  ASSERT_TRUE(a.commands.set_param(0, "radius_u", "0.75", &error)) << error;
+  a.commands.set_item_visible(0, false);
+  a.commands.set_projection(true, 3.5);
+  a.commands.select_device("simulated");
+  // A panel widget sets the value itself and says so: told as the set_param that does it.
+  sb::IParameters* p = a.scene.items()[0].object->get()->parameters();
+  ASSERT_TRUE(loader::set_param_text(p, "radius_v", "0.25", &error)) << error;
+  for (uint32_t i = 0; i < p->count(); ++i) {
+    SbParamInfo info{};
+    info.struct_size = sizeof info;
+    if (p->info(i, &info) == SB_OK && std::string(info.id) == "radius_v") a.ui.on_param_changed(0, i);
+  }
+  ASSERT_EQ(told.size(), 5u);  // set_param once, not twice through param_changed
+  EXPECT_EQ(told[0]["cmd"], "set_param");
+  EXPECT_EQ(told[4]["key"], "radius_v");
+  // The same commands given to a second workbench leave it in the same state.
+  Harness b;
+  for (const nlohmann::json& c : told) EXPECT_TRUE(apply_command(b.commands, c, &error)) << c.dump() << ": " << error;
+  EXPECT_EQ(b.scene.items()[0].visible, false);
+  EXPECT_EQ(b.scene.view().projection, core::Projection::Perspective);
+  EXPECT_EQ(b.scene.view().eye_distance, 3.5);
+  ASSERT_NE(b.session.device(), nullptr);
+  EXPECT_EQ(b.session.device()->id(), "simulated");
+  const auto va = loader::read_params(a.scene.items()[0].object->get()->parameters());
+  const auto vb = loader::read_params(b.scene.items()[0].object->get()->parameters());
+  ASSERT_EQ(va.size(), vb.size());
+  for (size_t i = 0; i < va.size(); ++i)
+    EXPECT_EQ(loader::format_param(va[i], p), loader::format_param(vb[i], b.scene.items()[0].object->get()->parameters()));
+}
+
+TEST(app_commands, a_hostile_command_is_refused_with_a_sentence_and_changes_nothing) {
+  Harness h;
+  const char* bad[] = {
+      "7", "{}", "{\"cmd\": 3}", "{\"cmd\": \"format_disk\"}", "{\"cmd\": \"set_param\", \"item\": -1, \"key\": \"radius_u\", \"value\": \"1\"}",
+      "{\"cmd\": \"set_param\", \"item\": 0, \"key\": \"radius_u\", \"value\": 1}",
+      "{\"cmd\": \"set_param\", \"item\": 99, \"key\": \"radius_u\", \"value\": \"1\"}",
+      "{\"cmd\": \"set_projection\", \"perspective\": true, \"eye_distance\": -2}",
+      "{\"cmd\": \"set_projection\", \"perspective\": \"yes\", \"eye_distance\": 2}",
+      "{\"cmd\": \"set_item_visible\", \"item\": 0}",
+      "{\"cmd\": \"set_calibration\", \"su_per_m\": 10, \"centre_m\": [0, 0], \"axis\": [0, 1, 2], \"sign\": [1, 1, 1]}",
+      "{\"cmd\": \"set_calibration\", \"su_per_m\": 10, \"centre_m\": [0, 0, 0], \"axis\": [0.5, 1, 2], \"sign\": [1, 1, 1]}",
+      "{\"cmd\": \"go_to_station\", \"station\": \"one\"}",
+      "{\"cmd\": \"select_mode\"}",
+  };
+  const core::View4 before = h.scene.view();
+  for (const char* text : bad) {
+    std::string error;
+    EXPECT_FALSE(apply_command(h.commands, nlohmann::json::parse(text), &error)) << text;
+    EXPECT_FALSE(error.empty()) << text;
+  }
+  EXPECT_TRUE(h.scene.items()[0].visible);
+  EXPECT_EQ(h.scene.view().projection, before.projection);
+  EXPECT_EQ(h.scene.view().eye_distance, before.eye_distance);
 }
 
 }  // namespace

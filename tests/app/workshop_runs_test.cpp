@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "profile_chooser.h"
+#include "station_link.h"
 
 namespace {
 
@@ -276,6 +277,61 @@ TEST_F(WorkshopRuns, a_follower_takes_the_leaders_view_through_mosquitto_and_a_l
             0)
       << log();
   EXPECT_NE(log().find("going on alone"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+// Polls until pred() or about timeout_s have passed.
+template <class Pred>
+bool eventually(Pred pred, double timeout_s) {
+  for (int i = 0; i < int(timeout_s * 50); ++i) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return pred();
+}
+
+TEST_F(WorkshopRuns, a_link_outlives_its_broker_and_catches_up_when_it_returns) {
+  using sb::app::StationLink;
+  const char* broker = "/usr/sbin/mosquitto";
+  if (!fs::exists(broker)) GTEST_SKIP() << "no " << broker << " (Debian package mosquitto): the MQTT test cannot run";
+  const int port = free_port();
+  pid_t mosq = spawn({broker, "-p", std::to_string(port)}, dir_ / "broker.txt");
+  ASSERT_TRUE(eventually([&] { return port_open(port); }, 5));
+  const std::string at = "127.0.0.1:" + std::to_string(port);
+  std::string error;
+  auto lead = StationLink::open(at, "r", StationLink::Role::Lead, &error);
+  auto follow = StationLink::open(at, "r", StationLink::Role::Follow, &error);
+  ASSERT_TRUE(lead && follow) << error;
+  ASSERT_TRUE(eventually([&] { return lead->connected() && follow->connected(); }, 10));
+  std::vector<StationLink::Message> got;
+  auto received = [&](const std::string& payload) {
+    for (auto& m : follow->take()) got.push_back(m);
+    for (const auto& m : got)
+      if (m.what == "view" && m.payload == payload) return true;
+    return false;
+  };
+  lead->publish("view", "{\"n\": 1}");
+  ASSERT_TRUE(eventually([&] { return received("{\"n\": 1}"); }, 10));
+  // The broker goes: both links stay usable; publishing only queues.
+  kill(mosq, SIGKILL);
+  waitpid(mosq, nullptr, 0);
+  ASSERT_TRUE(eventually([&] { return !lead->connected() && !follow->connected(); }, 10));
+  lead->publish("view", "{\"n\": 2}");
+  got.clear();
+  EXPECT_FALSE(received("{\"n\": 2}"));
+  // It comes back on the same port: both reconnect and the leader's latest state arrives.
+  mosq = spawn({broker, "-p", std::to_string(port)}, dir_ / "broker.txt");
+  EXPECT_TRUE(eventually([&] { return received("{\"n\": 2}"); }, 20)) << "connects: " << lead->connects() << ", "
+                                                                         << follow->connects();
+  EXPECT_GE(lead->connects(), 2u);
+  EXPECT_GE(follow->connects(), 2u);
+  lead.reset();
+  follow.reset();
+  kill(mosq, SIGKILL);
+  waitpid(mosq, nullptr, 0);
 }
 
 }  // namespace
