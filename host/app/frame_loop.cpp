@@ -4,12 +4,14 @@
 #include "app_ui.h"
 #include "commands.h"
 #include "crossing_passes.h"
+#include "presenter.h"
 #include "scene_info.h"
 
 #include <GLFW/glfw3.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <ctime>
 
 #include <render/best_view.h>
@@ -87,6 +89,9 @@ FrameLoop::FrameLoop(const Options& options, loader::ServiceTable& services, cor
 FrameLoop::~FrameLoop() { close_window(); }
 
 void FrameLoop::close_window() {
+  presenter_.reset();
+  if (window_) window_->make_current();
+  offscreen_.reset();
   overlay_.reset();
   renderer_.reset();
   services_.set(SB_SERVICE_POINTER, nullptr);
@@ -125,7 +130,7 @@ bool FrameLoop::open_window(const UiFeeds& feeds) {
   services_.set(SB_SERVICE_POINTER, static_cast<sb::IPointer*>(pointer_.get()));
   services_.set(SB_SERVICE_OVERLAY, static_cast<sb::IOverlay*>(overlay_.get()));
   ui_ = std::make_unique<AppUi>(feeds.commands, UiSources{feeds.registry, feeds.profile, session_, scene_,
-                                                          item_summaries_, feeds.messages, feeds.log});
+                                                          item_summaries_, feeds.messages, feeds.log, feeds.workshop});
   ui_->view_.eye_distance = scene_.view().eye_distance;
   ui_->view_.perspective = scene_.view().projection == core::Projection::Perspective;
   ui_->view_.render = render_options_;  // the View section edits these from now on
@@ -149,7 +154,90 @@ void FrameLoop::render_frame(double t_s, bool draw_ui, const std::vector<SbUiEve
   render_scene(probe, &fw, &fh);
   window_->render_ui();
   save_screenshot(last, fw, fh);
+  if (!options_.frames_out.empty()) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%06llu.png", static_cast<unsigned long long>(++frames_saved_));
+    std::string error;
+    if (!render::save_png(options_.frames_out + name, fw, fh, &error)) message_(SB_LOG_ERROR, error);
+  }
+  present();
   window_->swap_buffers();
+}
+
+bool FrameLoop::set_presenter(bool on) {
+  if (!on) {
+    presenter_.reset();
+    if (window_) window_->make_current();
+    return true;
+  }
+  if (presenter_) return true;
+  if (!window_) {
+    message_(SB_LOG_WARN, "the presenter window needs the main window (this run has none)");
+    return false;
+  }
+  std::string error;
+  presenter_ = Presenter::open(!options_.scripted(), &error);
+  window_->make_current();
+  if (!presenter_) {
+    message_(SB_LOG_WARN, error);
+    return false;
+  }
+  message_(SB_LOG_INFO, "presenter window on " + presenter_->where());
+  return true;
+}
+
+void FrameLoop::present() {
+  if (!presenter_) return;
+  if (presenter_->closed()) {  // closed by its own window's button
+    set_presenter(false);
+    return;
+  }
+  int w = 0, h = 0;
+  presenter_->size(&w, &h);
+  if (w <= 0 || h <= 0) return;  // minimised
+  const std::vector<uint8_t> px = render_offscreen(w, h, false);
+  presenter_->show(px, w, h);
+  window_->make_current();
+}
+
+void FrameLoop::scene_replaced() {
+  uploaded_versions_.clear();  // new items may carry the old ones' versions
+  item_summaries_.clear();
+  summary_key_ = 0;
+  view_animation_.reset();
+  camera_zoom_ = 1.0;  // the next frame frames the new scene afresh
+  framed_distance_ = 0.0;
+  if (!renderer_) return;
+  if (ui_) {
+    ui_->view_.eye_distance = scene_.view().eye_distance;
+    ui_->view_.perspective = scene_.view().projection == core::Projection::Perspective;
+    ui_->view_.render = render_options_;
+  }
+}
+
+std::vector<uint8_t> FrameLoop::render_offscreen(int w, int h, bool thumbnail) {
+  if (!window_ || !renderer_) return {};
+  window_->make_current();
+  std::string error;
+  if (!offscreen_ || offscreen_->width() != w || offscreen_->height() != h) {
+    offscreen_ = std::make_unique<render::OffscreenTarget>();
+    if (!offscreen_->create(w, h, &error)) {
+      offscreen_.reset();
+      message_(SB_LOG_WARN, error);
+      return {};
+    }
+  }
+  sync_renderer();
+  crossing_passes_->update(scene_, render_options_, frames_.latest() ? frames_.latest()->generation() : 0,
+                           thumbnail || options_.scripted());
+  renderer_->set_view(scene_.view());
+  renderer_->set_options(render_options_);
+  if (thumbnail) renderer_->set_probe(glm::dvec3(0.0), false);
+  offscreen_->bind();
+  renderer_->render(w, h, nullptr);
+  std::vector<uint8_t> px = render::read_pixels_rgba(w, h);
+  render::OffscreenTarget::unbind();
+  return px;
 }
 
 void FrameLoop::prepare_scene() {
@@ -261,8 +349,13 @@ void FrameLoop::mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events) 
   in.t_s = t_s;
   in.ui_event_count = uint32_t(ui_events.size());
   in.ui_events = ui_events.data();
+  // The mode may set the view, which publishes a new frame: the one it was given stays
+  // alive until it returns.
+  frames_.pin(frames_.latest());
   in.view = &frames_.latest()->abi();
-  if (!mode->check("frame", mode->get()->frame(&in))) session_.retire_disabled_plugins();  // out of the loop before the next tick
+  const int32_t rc = mode->get()->frame(&in);
+  frames_.unpin();
+  if (!mode->check("frame", rc)) session_.retire_disabled_plugins();  // out of the loop before the next tick
 }
 
 void FrameLoop::sync_renderer() {

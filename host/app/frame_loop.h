@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <memory>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,7 @@
 #include "workshop_files.h"
 
 namespace sb::render {
+class OffscreenTarget;
 class ViewAnimation;
 class Window;
 class Renderer;
@@ -38,6 +40,8 @@ namespace sb::app {
 
 class AppCommands;
 class AppUi;
+class Presenter;
+struct WorkshopState;
 class CrossingPasses;
 class PointerService;
 
@@ -57,6 +61,7 @@ class FrameLoop {
     const ProfileSpec& profile;
     const std::vector<std::string>& messages;
     const loader::HostLog& log;
+    WorkshopState* workshop = nullptr;  // stations, presenter, restore offer
   };
   // [main] Opens the window, the renderer, the overlay and the UI; registers the pointer
   // and overlay services. False with a message already given.
@@ -88,6 +93,19 @@ class FrameLoop {
   // window's opening on.
   render::RenderOptions& render_options() { return render_options_; }
   void set_scene_radius4(double r) { scene_radius4_ = r; }
+  // [main] The scene was replaced at run time (a station, a restore, a leader's scene):
+  // the camera fits it again, the depth range and visual modes follow it, and every
+  // item is uploaded afresh.
+  void scene_replaced();
+  // [main] The scene alone (no panels, no overlay labels) rendered offscreen at w x h,
+  // read back as RGBA rows bottom-up: the chooser's thumbnails and the presenter's
+  // picture. Empty when there is no window or the size is impossible.
+  // thumbnail: without the probe, crossing marks computed at once.
+  std::vector<uint8_t> render_offscreen(int w, int h, bool thumbnail = true);
+  // [main] The presenter window (presenter.h): the view alone, each frame after the main
+  // window's. False with a message when it cannot open (no main window, GLFW refuses).
+  bool set_presenter(bool on);
+  bool presenter_on() const { return presenter_ != nullptr; }
   // The renderer's host time of each frame rendered so far [ms].
   const std::vector<double>& frame_host_ms() const { return frame_host_ms_; }
 
@@ -145,6 +163,10 @@ class FrameLoop {
   render::FreeArea free_area_;
   double camera_zoom_ = 1.0;      // the user's distance / the framed distance
   double framed_distance_ = 0.0;  // the distance frame_camera set last (0: none yet)
+  uint64_t frames_saved_ = 0;  // --frames-out: the numbered pictures written so far
+  std::unique_ptr<render::OffscreenTarget> offscreen_;  // render_offscreen's target, kept between calls
+  std::unique_ptr<Presenter> presenter_;                // closed before the main window
+  void present();                                       // render_frame's last step
 };
 
 // [main] Samples the cursor for the mouse device (see PointerService in frame_loop.cpp).
