@@ -34,3 +34,9 @@ function(sb_add_plugin id)
   # Catch undefined symbols at link time rather than at dlopen.
   target_link_options(${id} PRIVATE -Wl,--no-undefined)
 endfunction()
+
+# The installed package's name for sb_add_plugin (find_package(Shadowbench) provides it);
+# the same arguments, the same flags.
+function(shadowbench_add_plugin id)
+  sb_add_plugin(${id} ${ARGN})
+endfunction()

@@ -13,6 +13,10 @@ add_library(sb_app STATIC
   stop_signals.cpp
   view_centre_service.cpp
   workshop_files.cpp
+  plugin_describe.cpp
+  plugin_template.cpp
+  plugin_validator.cpp
+  plugin_checks.cpp
 )
 # The replay device's trace format (header only) is also what --record writes.
 target_include_directories(sb_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_SOURCE_DIR}

@@ -14,6 +14,9 @@
 #include "session.h"
 
 #include "json_text.h"
+#include "plugin_describe.h"
+#include "plugin_template.h"
+#include "plugin_validator.h"
 #include "scene_info.h"
 #include "stop_signals.h"
 
@@ -46,7 +49,8 @@ namespace fs = std::filesystem;
 
 std::string assets_dir() {
   if (const char* env = std::getenv("SHADOWBENCH_ASSETS")) return env;
-  return SB_SOURCE_ASSETS_DIR;
+  const std::string installed = loader::installed_dir("share/shadowbench/assets");
+  return installed.empty() ? SB_SOURCE_ASSETS_DIR : installed;
 }
 
 
@@ -95,14 +99,10 @@ int Application::list_plugins() {
   if (options_.json) {
     nlohmann::json arr = nlohmann::json::array();
     for (const loader::PluginRecord& r : registry_.records()) {
-      arr.push_back({{"id", r.id},
-                     {"kind", loader::kind_name(r.kind)},
-                     {"file", r.path},
-                     {"version", r.version},
-                     {"abi", std::to_string(r.abi_major) + "." + std::to_string(r.abi_minor)},
-                     {"state", r.loaded ? "loaded" : "refused"},
-                     {"reason", r.reason}});
+      // The same object --describe prints: descriptor fields and parameters.
+      arr.push_back(describe_plugin(*plugins_, r));
     }
+    log_.drain([](const loader::LogLine&) {});
     std::printf("%s\n", json_text(nlohmann::json{{"plugins", arr}}, 2).c_str());
     return 0;
   }
@@ -113,6 +113,28 @@ int Application::list_plugins() {
                 r.reason.c_str());
   }
   return 0;
+}
+
+int Application::describe() {
+  const loader::PluginRecord* record = registry_.find(options_.describe);
+  if (!record) {
+    // A refused file may carry the id too: say why it was refused.
+    for (const loader::PluginRecord& r : registry_.records())
+      if (r.id == options_.describe) record = &r;
+  }
+  if (!record) {
+    std::string known;
+    for (const loader::PluginRecord& r : registry_.records())
+      if (r.loaded) known += (known.empty() ? "" : ", ") + r.id;
+    message(SB_LOG_ERROR, "--describe: no plugin with id '" + options_.describe + "' (found: " +
+                              (known.empty() ? "none" : known) + ")");
+    return 1;
+  }
+  const nlohmann::json d = describe_plugin(*plugins_, *record);
+  log_.drain([](const loader::LogLine&) {});
+  if (options_.json) std::printf("%s\n", json_text(d, 2).c_str());
+  else std::fputs(describe_text(d).c_str(), stdout);
+  return record->loaded ? 0 : 1;
 }
 
 bool Application::load_profile() {
@@ -226,6 +248,19 @@ int Application::run() {
     std::printf("shadowbench %s (plugin ABI %d.%d)\n", SB_VERSION_STRING, SB_ABI_MAJOR, SB_ABI_MINOR);
     return 0;
   }
+  // Plugin authors' tools that need no scene.
+  if (!options_.validate_plugin.empty()) {
+    ValidateOptions vo;
+    vo.file = options_.validate_plugin;
+    vo.json = options_.json;
+    vo.tick_samples = options_.validate_tick_samples;
+    vo.params = options_.validate_params;
+    vo.tick_budget_us = options_.tick_budget_us;
+    return validate_plugin(vo);
+  }
+  if (!options_.new_plugin.empty())
+    return write_plugin_folder(options_.new_plugin[0], options_.new_plugin[1],
+                               options_.out_dir.empty() ? "." : options_.out_dir);
   // Ctrl-C or a kill ends a run the same way as closing the window: zero force first.
   // Until a device opens there is no force to zero, so a stop that the loading loops
   // cannot reach in time (one long plugin call) ends the process at once.
@@ -236,6 +271,7 @@ int Application::run() {
   scan_plugins();
   log_.drain([](const loader::LogLine&) {});
   if (options_.list_plugins) return list_plugins();
+  if (!options_.describe.empty()) return describe();
   for (const loader::PluginRecord& r : registry_.records())
     if (!r.loaded) message(SB_LOG_WARN, "plugin " + r.path + " refused: " + r.reason);
 

@@ -40,6 +40,7 @@ class Application {
   bool load_profile();  // before scan_plugins: the profile may name plugin folders
   void scan_plugins();
   int list_plugins();
+  int describe();  // --describe ID
   bool load_workshop();
   void open_audio();
 

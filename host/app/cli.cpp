@@ -51,6 +51,17 @@ Plugins
   --plugin-path A:B         replace the plugin search path (also SHADOWBENCH_PLUGIN_PATH)
   --plugin-dir D            add a plugin folder (repeatable)
   --list-plugins [--json]   list every plugin file found: loaded, or refused and why
+                            (with --json also each plugin's name, description and parameters)
+  --describe ID [--json]    a plugin's name, kind, description and parameters (type, range,
+                            default, unit, flags)
+  --validate-plugin FILE [--json]  check a plugin library against the ABI in child processes
+                            (lifetimes, call orders, parameters, determinism, tick time,
+                            threads, struct sizes, exceptions); exit status 1 on any failure
+  --validate-tick-samples N ticks per timing round of --validate-plugin (default 10000)
+  --validate-params k=v,... parameters set on every instance the validator makes (a plugin
+                            that needs one to work, e.g. oogl_file's path)
+  --new-plugin KIND NAME    write a plugin folder (KIND object, mode, device or sonifier) that
+                            builds against the installed package; into --out-dir (default .)
 
 Inspecting and exporting (no window, no servo loop)
   --info [--json]           per item: vertices, faces, components, crossings, writhe, Gauss and PD
@@ -220,6 +231,35 @@ std::optional<Options> parse_command_line(int argc, const char* const* argv, std
       }
       (arg == "--size" ? o.width : o.shot_width) = w;
       (arg == "--size" ? o.height : o.shot_height) = h;
+    }
+    else if (arg == "--describe") { if (!value(&v)) return std::nullopt; o.describe = v; }
+    else if (arg == "--validate-plugin") { if (!value(&v)) return std::nullopt; o.validate_plugin = v; }
+    else if (arg == "--validate-params") {
+      if (!value(&v)) return std::nullopt;
+      std::string why;
+      if (!parse_plugin_choice(std::string("x:") + v, &why)) {
+        *error = "--validate-params: " + why;
+        return std::nullopt;
+      }
+      o.validate_params = v;
+    }
+    else if (arg == "--validate-tick-samples") {
+      uint64_t n = 0;
+      if (!value(&v)) return std::nullopt;
+      if (!parse_u64(v, &n) || n < 10 || n > 10000000) {
+        *error = arg + " needs a whole number from 10 to 10000000, got '" + v + "'";
+        return std::nullopt;
+      }
+      o.validate_tick_samples = uint32_t(n);
+    }
+    else if (arg == "--new-plugin") {
+      const char* kind = nullptr;
+      const char* name = nullptr;
+      if (!value(&kind) || !value(&name)) {
+        *error = "--new-plugin needs KIND and NAME, e.g. --new-plugin object my_knot";
+        return std::nullopt;
+      }
+      o.new_plugin = {kind, name};
     }
     else {
       *error = "unknown argument '" + arg + "' (see --help)";

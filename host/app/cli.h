@@ -58,6 +58,13 @@ struct Options {
   std::string export_out;               // --out FILE
   bool version = false;                 // --version
   bool help = false;                    // --help
+  // Plugin authors' tools (docs/PLUGINS.md)
+  std::string describe;                 // --describe ID [--json]
+  std::string validate_plugin;          // --validate-plugin FILE [--json]
+  uint32_t validate_tick_samples = 10000;  // --validate-tick-samples N (ticks per timing round)
+  std::string validate_params;          // --validate-params k=v,...: set on every instance validated
+  std::vector<std::string> new_plugin;  // --new-plugin KIND NAME [--out-dir D]
+  bool watch = false;                   // --watch: reload a plugin file when it changes
   // A scripted run: lockstep time, no interaction, fixed outputs.
   bool scripted() const { return ticks.has_value() || frames.has_value() || demo; }
 };

@@ -2,8 +2,11 @@
 #include <cstdio>
 
 #include "app.h"
+#include "plugin_validator.h"
 
 int main(int argc, char** argv) {
+  // --validate-plugin runs its checks in children of this same executable.
+  if (argc > 1 && std::string(argv[1]) == sb::app::kValidateChildFlag) return sb::app::validate_plugin_child(argc, argv);
   std::string error;
   auto options = sb::app::parse_command_line(argc, argv, &error);
   if (!options) {

@@ -271,8 +271,18 @@ std::vector<std::string> split_path_list(std::string_view list) {
   return out;
 }
 
+std::string installed_dir(const char* relative) {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";
+  const fs::path dir = exe.parent_path().parent_path() / relative;
+  return fs::is_directory(dir, ec) ? dir.string() : "";
+}
+
 std::vector<std::string> default_plugin_path() {
-  std::vector<std::string> dirs{SB_BUILD_PLUGIN_DIR};
+  // An installed host uses the plugins installed beside it, not the build tree's.
+  const std::string installed = installed_dir("lib/shadowbench/plugins");
+  std::vector<std::string> dirs{installed.empty() ? std::string(SB_BUILD_PLUGIN_DIR) : installed};
   if (const char* home = std::getenv("HOME")) dirs.push_back(std::string(home) + "/.local/share/shadowbench/plugins");
   return dirs;
 }

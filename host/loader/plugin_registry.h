@@ -48,7 +48,11 @@ class PluginRegistry {
   std::vector<PluginRecord> records_;
 };
 
-// The default search path: the build's plugin folder, then ~/.local/share/shadowbench/plugins.
+// <prefix>/RELATIVE when this executable is <prefix>/bin/NAME and that folder exists (an
+// installed host), else "".
+std::string installed_dir(const char* relative);
+// The default search path: the installed plugin folder (<prefix>/lib/shadowbench/plugins)
+// for an installed host, else the build's plugin folder; then ~/.local/share/shadowbench/plugins.
 std::vector<std::string> default_plugin_path();
 // Splits "A:B:C" (empty parts dropped).
 std::vector<std::string> split_path_list(std::string_view list);

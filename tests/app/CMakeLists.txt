@@ -48,3 +48,22 @@ target_link_libraries(test_app_shadow_query_frames PRIVATE sb_app GTest::gtest_m
 target_compile_definitions(test_app_shadow_query_frames PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_shadow_query_frames spun_knot knot)
 gtest_discover_tests(test_app_shadow_query_frames TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The plugin authors' tools (--describe, --list-plugins --json, --validate-plugin), run as
+# a user runs them; the validator against every shipped plugin and each broken fixture.
+add_executable(test_app_plugin_tools plugin_tools_test.cpp)
+target_link_libraries(test_app_plugin_tools PRIVATE sb_loader nlohmann_json::nlohmann_json GTest::gtest_main sb_warnings)
+get_property(shipped GLOBAL PROPERTY SB_SHIPPED_PLUGINS)
+get_property(validator_fixtures GLOBAL PROPERTY SB_VALIDATOR_FIXTURES)
+list(JOIN shipped "," shipped_csv)
+target_compile_definitions(test_app_plugin_tools PRIVATE SB_BIN="$<TARGET_FILE:shadowbench>"
+  SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}" SB_TEST_SHIPPED="${shipped_csv}"
+  SB_TEST_VALIDATOR_FIXTURES="${CMAKE_BINARY_DIR}/fixtures/validator"
+  SB_TEST_MODE_FIXTURES="${CMAKE_BINARY_DIR}/fixtures/modes"
+  SB_TEST_ABI_FIXTURES="${CMAKE_BINARY_DIR}/fixtures/abi" SB_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data")
+add_dependencies(test_app_plugin_tools shadowbench ${shipped} ${validator_fixtures} test_sleeper)
+gtest_discover_tests(test_app_plugin_tools TEST_PREFIX "app." DISCOVERY_TIMEOUT 30)
+# cmake --install and the CMake package: --new-plugin folders built out of tree and loaded.
+add_test(NAME app.install_package_and_new_plugins
+         COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DWORK=${CMAKE_BINARY_DIR}/install_test
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_package_test.cmake)
+set_tests_properties(app.install_package_and_new_plugins PROPERTIES TIMEOUT 300)

@@ -1,0 +1,167 @@
+#include "plugin_describe.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace sb::app {
+
+namespace {
+
+const char* type_name(uint32_t type) {
+  switch (type) {
+    case SB_PARAM_DOUBLE: return "double";
+    case SB_PARAM_INT: return "int";
+    case SB_PARAM_BOOL: return "bool";
+    case SB_PARAM_CHOICE: return "choice";
+    case SB_PARAM_STRING: return "string";
+    default: return "unknown";
+  }
+}
+
+std::vector<std::string> choice_labels(const char* choices) {
+  std::vector<std::string> out;
+  if (!choices) return out;
+  std::string cur;
+  for (const char* c = choices;; ++c) {
+    if (*c == '|' || *c == '\0') {
+      out.push_back(cur);
+      cur.clear();
+      if (*c == '\0') break;
+    } else {
+      cur += *c;
+    }
+  }
+  return out;
+}
+
+// A number as the command line reads it back: integers without a fraction.
+nlohmann::json number(double v, uint32_t type) {
+  if (!std::isfinite(v)) return nullptr;
+  if (type != SB_PARAM_DOUBLE && std::fabs(v) < 9e15) return int64_t(std::llround(v));
+  return v;
+}
+
+std::string text_of(const nlohmann::json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_null()) return "-";
+  return v.dump();
+}
+
+}  // namespace
+
+nlohmann::json describe_parameters(sb::IParameters* params) {
+  nlohmann::json arr = nlohmann::json::array();
+  if (!params) return arr;
+  const uint32_t n = params->count();
+  for (uint32_t i = 0; i < n; ++i) {
+    SbParamInfo info{};
+    info.struct_size = sizeof info;
+    if (params->info(i, &info) != SB_OK || !info.id) continue;
+    nlohmann::json p;
+    p["id"] = info.id;
+    p["label"] = info.label ? info.label : "";
+    p["type"] = type_name(info.type);
+    // The default as the command line and scene files take it (k=v).
+    switch (info.type) {
+      case SB_PARAM_STRING: p["default"] = info.default_string ? info.default_string : ""; break;
+      case SB_PARAM_BOOL: p["default"] = info.default_value != 0; break;
+      case SB_PARAM_CHOICE: {
+        const auto labels = choice_labels(info.choices);
+        const long k = std::lround(info.default_value);
+        p["default"] = k >= 0 && size_t(k) < labels.size() ? nlohmann::json(labels[size_t(k)]) : number(info.default_value, info.type);
+        p["choices"] = labels;
+        break;
+      }
+      default:
+        p["default"] = number(info.default_value, info.type);
+        p["min"] = number(info.min_value, info.type);
+        p["max"] = number(info.max_value, info.type);
+    }
+    p["unit"] = info.unit ? info.unit : "";
+    p["group"] = info.group ? info.group : "";
+    nlohmann::json flags = nlohmann::json::array();
+    if (info.flags & SB_PARAM_REBUILD) flags.push_back("rebuild");
+    if (info.flags & SB_PARAM_READONLY) flags.push_back("readonly");
+    if (info.flags & SB_PARAM_HIDDEN) flags.push_back("hidden");
+    p["flags"] = flags;
+    arr.push_back(std::move(p));
+  }
+  return arr;
+}
+
+nlohmann::json describe_plugin(loader::PluginHost& host, const loader::PluginRecord& r) {
+  nlohmann::json d{{"id", r.id},
+                   {"name", r.name},
+                   {"kind", loader::kind_name(r.kind)},
+                   {"version", r.version},
+                   {"description", r.description},
+                   {"abi", std::to_string(r.abi_major) + "." + std::to_string(r.abi_minor)},
+                   {"file", r.path},
+                   {"state", r.loaded ? "loaded" : "refused"},
+                   {"reason", r.reason}};
+  if (!r.loaded) return d;
+  std::string error;
+  sb::IParameters* params = nullptr;
+  std::unique_ptr<loader::ObjectInstance> object;
+  std::unique_ptr<loader::ModeInstance> mode;
+  std::unique_ptr<loader::DeviceInstance> device;
+  std::unique_ptr<loader::SonifierInstance> sonifier;
+  switch (r.kind) {
+    case SB_KIND_OBJECT: if ((object = host.create_object(r.id, &error))) params = object->raw()->parameters(); break;
+    case SB_KIND_MODE: if ((mode = host.create_mode(r.id, &error))) params = mode->raw()->parameters(); break;
+    case SB_KIND_DEVICE: if ((device = host.create_device(r.id, &error))) params = device->raw()->parameters(); break;
+    case SB_KIND_SONIFIER: if ((sonifier = host.create_sonifier(r.id, &error))) params = sonifier->raw()->parameters(); break;
+    default: error = "unknown kind";
+  }
+  if (!object && !mode && !device && !sonifier) {
+    d["parameters_error"] = error;
+    return d;
+  }
+  d["parameters"] = describe_parameters(params);
+  return d;
+}
+
+std::string describe_text(const nlohmann::json& d) {
+  std::string out;
+  auto line = [&](const std::string& s) { out += s + "\n"; };
+  line(d.value("id", "") + " (" + d.value("kind", "") + " plugin \"" + d.value("name", "") + "\", version " +
+       d.value("version", "") + ", ABI " + d.value("abi", "") + ")");
+  if (!d.value("description", "").empty()) line("  " + d.value("description", ""));
+  line("  file: " + d.value("file", ""));
+  if (d.value("state", "") != "loaded") {
+    line("  refused: " + d.value("reason", ""));
+    return out;
+  }
+  if (d.contains("parameters_error")) {
+    line("  parameters unknown: " + d["parameters_error"].get<std::string>());
+    return out;
+  }
+  const nlohmann::json& ps = d["parameters"];
+  if (ps.empty()) {
+    line("  no parameters");
+    return out;
+  }
+  line("  parameters (set as ID:key=value,...):");
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "    %-20s %-7s %-24s %-12s %-6s %s", "key", "type", "range / choices", "default",
+                "unit", "[flags] label");
+  line(buf);
+  for (const nlohmann::json& p : ps) {
+    std::string range;
+    if (p.contains("choices")) {
+      for (const auto& c : p["choices"]) range += (range.empty() ? "" : "|") + c.get<std::string>();
+    } else if (p.contains("min")) {
+      range = "[" + text_of(p["min"]) + ", " + text_of(p["max"]) + "]";
+    }
+    std::string flags;
+    for (const auto& f : p["flags"]) flags += (flags.empty() ? "" : ",") + f.get<std::string>();
+    if (!flags.empty()) flags = "[" + flags + "] ";
+    std::snprintf(buf, sizeof buf, "    %-20s %-7s %-24s %-12s %-6s %s%s", p["id"].get<std::string>().c_str(),
+                  p["type"].get<std::string>().c_str(), range.c_str(), text_of(p["default"]).c_str(),
+                  p["unit"].get<std::string>().c_str(), flags.c_str(), p["label"].get<std::string>().c_str());
+    line(buf);
+  }
+  return out;
+}
+
+}  // namespace sb::app
