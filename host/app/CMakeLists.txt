@@ -17,6 +17,7 @@ add_library(sb_app STATIC
   plugin_template.cpp
   plugin_validator.cpp
   plugin_checks.cpp
+  plugin_reload.cpp
 )
 # The replay device's trace format (header only) is also what --record writes.
 target_include_directories(sb_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_SOURCE_DIR}

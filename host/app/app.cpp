@@ -15,6 +15,7 @@
 
 #include "json_text.h"
 #include "plugin_describe.h"
+#include "plugin_reload.h"
 #include "plugin_template.h"
 #include "plugin_validator.h"
 #include "scene_info.h"
@@ -353,6 +354,11 @@ int Application::run() {
   }
 
   if (options_.best_view) frame_loop_->start_best_view(0.0);
+  if (options_.watch) {
+    auto say = [this](int level, const std::string& text) { message(level, text); };
+    reloader_ = std::make_unique<PluginReloader>(registry_, *plugins_, *session_, scene_, say);
+    reloader_->watch_loaded();
+  }
   const int rc = options_.scripted() ? run_scripted() : run_interactive();
   const bool saved = save_workshop();
   shutdown();
@@ -530,6 +536,7 @@ int Application::run_interactive() {
 }
 
 void Application::control_step(double t_s) {
+  if (reloader_) reloader_->step();  // --watch
   check_failed_plugins();
   session_->check_failed_device();
   session_->sonify(t_s);

@@ -24,6 +24,7 @@ namespace sb::app {
 class Session;
 class Commands;
 class FrameLoop;
+class PluginReloader;
 
 class Application {
  public:
@@ -73,6 +74,7 @@ class Application {
   std::unique_ptr<FrameLoop> frame_loop_;
   // Device, mode, sonifiers and the servo loop; destroyed before the window and audio.
   std::unique_ptr<Session> session_;
+  std::unique_ptr<PluginReloader> reloader_;  // --watch
   std::unique_ptr<Commands> commands_;  // what the UI and the keys ask for, routed to their owner
   std::vector<std::string> ui_messages_;
   Report report_;

@@ -62,6 +62,7 @@ Plugins
                             that needs one to work, e.g. oogl_file's path)
   --new-plugin KIND NAME    write a plugin folder (KIND object, mode, device or sonifier) that
                             builds against the installed package; into --out-dir (default .)
+  --watch                   reload a plugin whose file changes, keeping its instances' parameters
 
 Inspecting and exporting (no window, no servo loop)
   --info [--json]           per item: vertices, faces, components, crossings, writhe, Gauss and PD
@@ -232,6 +233,7 @@ std::optional<Options> parse_command_line(int argc, const char* const* argv, std
       (arg == "--size" ? o.width : o.shot_width) = w;
       (arg == "--size" ? o.height : o.shot_height) = h;
     }
+    else if (arg == "--watch") o.watch = true;
     else if (arg == "--describe") { if (!value(&v)) return std::nullopt; o.describe = v; }
     else if (arg == "--validate-plugin") { if (!value(&v)) return std::nullopt; o.validate_plugin = v; }
     else if (arg == "--validate-params") {

@@ -237,6 +237,44 @@ void PluginRegistry::load_file(const std::string& path) {
   records_.push_back(std::move(rec));
 }
 
+const PluginRecord* PluginRegistry::reload(const std::string& source, std::string* error) {
+  size_t old = records_.size();
+  for (size_t i = 0; i < records_.size(); ++i)
+    if (records_[i].loaded && records_[i].source() == source) old = i;
+  if (old == records_.size()) {
+    *error = source + ": no loaded plugin came from this file";
+    return nullptr;
+  }
+  // A new name per reload: <tmp>/shadowbench-reload-<pid>/<stem>.<n>.so.
+  static int serial = 0;
+  std::error_code ec;
+  const fs::path dir = fs::temp_directory_path(ec) / ("shadowbench-reload-" + std::to_string(::getpid()));
+  fs::create_directories(dir, ec);
+  const fs::path copy = dir / (fs::path(source).stem().string() + "." + std::to_string(++serial) + ".so");
+  fs::copy_file(source, copy, fs::copy_options::overwrite_existing, ec);
+  if (ec) {
+    *error = source + ": cannot copy it for reloading: " + ec.message();
+    return nullptr;
+  }
+  const std::string id = records_[old].id;
+  records_[old].loaded = false;  // out of the way of the duplicate-id check
+  load_file(copy.string());
+  PluginRecord& fresh = records_.back();
+  fresh.origin = source;
+  if (fresh.loaded && fresh.id != id) {
+    fresh.loaded = false;
+    fresh.reason = "reloaded with id '" + fresh.id + "', not '" + id + "'";
+  }
+  if (!fresh.loaded) {
+    records_[old].loaded = true;
+    *error = source + ": reload refused: " + fresh.reason + " (the loaded version stays)";
+    return nullptr;
+  }
+  records_[old].reason = "replaced by a reload of " + source;
+  records_[old].descriptor = nullptr;
+  return &fresh;
+}
+
 void PluginRegistry::disable(std::string_view id, std::string reason) {
   for (PluginRecord& r : records_) {
     if (r.loaded && r.id == id) {

@@ -23,6 +23,9 @@ struct PluginRecord {
   std::string reason;       // why it was refused or disabled
   const SbPluginDescriptor* descriptor = nullptr;  // valid while loaded
   void* handle = nullptr;   // dlopen handle; never closed in production
+  std::string origin;       // the file a reload copied path from ("" when path is the original)
+  // The file the user knows this plugin by: origin for a reload copy, else path.
+  const std::string& source() const { return origin.empty() ? path : origin; }
 };
 
 const char* kind_name(uint32_t kind);  // "object", "mode", "device", "sonifier", "unknown"
@@ -35,6 +38,12 @@ class PluginRegistry {
   void scan(const std::vector<std::string>& dirs);
   // [main] Loads one file; the outcome is appended to records().
   void load_file(const std::string& path);
+  // [main] --watch: loads a fresh copy of a changed plugin file (copied to a new name, since
+  // dlopen of a name already open returns the old library) in place of the loaded plugin
+  // that came from source. The old record is marked replaced; its library stays mapped for
+  // the instances that still run its code. On failure (refused, another id) the old plugin
+  // stays loaded, the refusal is recorded, and *error says why. The new record, or null.
+  const PluginRecord* reload(const std::string& source, std::string* error);
   // [main] Marks a loaded plugin disabled (e.g. a method threw) with the reason.
   void disable(std::string_view id, std::string reason);
 

@@ -62,6 +62,14 @@ target_compile_definitions(test_app_plugin_tools PRIVATE SB_BIN="$<TARGET_FILE:s
   SB_TEST_ABI_FIXTURES="${CMAKE_BINARY_DIR}/fixtures/abi" SB_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data")
 add_dependencies(test_app_plugin_tools shadowbench ${shipped} ${validator_fixtures} test_sleeper)
 gtest_discover_tests(test_app_plugin_tools TEST_PREFIX "app." DISCOVERY_TIMEOUT 30)
+# --watch: a replaced plugin file reloaded in a session, instances recreated with their values.
+add_executable(test_app_plugin_reload plugin_reload_test.cpp)
+target_link_libraries(test_app_plugin_reload PRIVATE sb_app GTest::gtest_main sb_warnings)
+get_property(watch_fixtures GLOBAL PROPERTY SB_WATCH_FIXTURES)
+target_compile_definitions(test_app_plugin_reload PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}"
+  SB_WATCH_V1="${CMAKE_BINARY_DIR}/fixtures/watch/v1" SB_WATCH_V2="${CMAKE_BINARY_DIR}/fixtures/watch/v2")
+add_dependencies(test_app_plugin_reload simulated ${watch_fixtures})
+gtest_discover_tests(test_app_plugin_reload TEST_PREFIX "app." PROPERTIES LABELS unit)
 # cmake --install and the CMake package: --new-plugin folders built out of tree and loaded.
 add_test(NAME app.install_package_and_new_plugins
          COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DWORK=${CMAKE_BINARY_DIR}/install_test
