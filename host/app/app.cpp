@@ -15,6 +15,10 @@
 #include "station_link.h"
 
 #include "json_text.h"
+#include "plugin_describe.h"
+#include "plugin_reload.h"
+#include "plugin_template.h"
+#include "plugin_validator.h"
 #include "scene_info.h"
 #include "stop_signals.h"
 
@@ -47,7 +51,8 @@ namespace fs = std::filesystem;
 
 std::string assets_dir() {
   if (const char* env = std::getenv("SHADOWBENCH_ASSETS")) return env;
-  return SB_SOURCE_ASSETS_DIR;
+  const std::string installed = loader::installed_dir("share/shadowbench/assets");
+  return installed.empty() ? SB_SOURCE_ASSETS_DIR : installed;
 }
 
 
@@ -97,14 +102,10 @@ int Application::list_plugins() {
   if (options_.json) {
     nlohmann::json arr = nlohmann::json::array();
     for (const loader::PluginRecord& r : registry_.records()) {
-      arr.push_back({{"id", r.id},
-                     {"kind", loader::kind_name(r.kind)},
-                     {"file", r.path},
-                     {"version", r.version},
-                     {"abi", std::to_string(r.abi_major) + "." + std::to_string(r.abi_minor)},
-                     {"state", r.loaded ? "loaded" : "refused"},
-                     {"reason", r.reason}});
+      // The same object --describe prints: descriptor fields and parameters.
+      arr.push_back(describe_plugin(*plugins_, r));
     }
+    log_.drain([](const loader::LogLine&) {});
     std::printf("%s\n", json_text(nlohmann::json{{"plugins", arr}}, 2).c_str());
     return 0;
   }
@@ -115,6 +116,28 @@ int Application::list_plugins() {
                 r.reason.c_str());
   }
   return 0;
+}
+
+int Application::describe() {
+  const loader::PluginRecord* record = registry_.find(options_.describe);
+  if (!record) {
+    // A refused file may carry the id too: say why it was refused.
+    for (const loader::PluginRecord& r : registry_.records())
+      if (r.id == options_.describe) record = &r;
+  }
+  if (!record) {
+    std::string known;
+    for (const loader::PluginRecord& r : registry_.records())
+      if (r.loaded) known += (known.empty() ? "" : ", ") + r.id;
+    message(SB_LOG_ERROR, "--describe: no plugin with id '" + options_.describe + "' (found: " +
+                              (known.empty() ? "none" : known) + ")");
+    return 1;
+  }
+  const nlohmann::json d = describe_plugin(*plugins_, *record);
+  log_.drain([](const loader::LogLine&) {});
+  if (options_.json) std::printf("%s\n", json_text(d, 2).c_str());
+  else std::fputs(describe_text(d).c_str(), stdout);
+  return record->loaded ? 0 : 1;
 }
 
 bool Application::load_profile() {
@@ -235,6 +258,19 @@ int Application::run() {
     std::printf("shadowbench %s (plugin ABI %d.%d)\n", SB_VERSION_STRING, SB_ABI_MAJOR, SB_ABI_MINOR);
     return 0;
   }
+  // Plugin authors' tools that need no scene.
+  if (!options_.validate_plugin.empty()) {
+    ValidateOptions vo;
+    vo.file = options_.validate_plugin;
+    vo.json = options_.json;
+    vo.tick_samples = options_.validate_tick_samples;
+    vo.params = options_.validate_params;
+    vo.tick_budget_us = options_.tick_budget_us;
+    return validate_plugin(vo);
+  }
+  if (!options_.new_plugin.empty())
+    return write_plugin_folder(options_.new_plugin[0], options_.new_plugin[1],
+                               options_.out_dir.empty() ? "." : options_.out_dir);
   // Ctrl-C or a kill ends a run the same way as closing the window: zero force first.
   // Until a device opens there is no force to zero, so a stop that the loading loops
   // cannot reach in time (one long plugin call) ends the process at once.
@@ -247,6 +283,7 @@ int Application::run() {
   if (!chooser_scanned_) scan_plugins();
   log_.drain([](const loader::LogLine&) {});
   if (options_.list_plugins) return list_plugins();
+  if (!options_.describe.empty()) return describe();
   for (const loader::PluginRecord& r : registry_.records())
     if (!r.loaded) message(SB_LOG_WARN, "plugin " + r.path + " refused: " + r.reason);
 
@@ -320,6 +357,11 @@ int Application::run() {
     shutdown();
     finish_workshop();
     return 1;
+  }
+  if (options_.watch) {
+    auto say = [this](int level, const std::string& text) { message(level, text); };
+    reloader_ = std::make_unique<PluginReloader>(registry_, *plugins_, *session_, scene_, say);
+    reloader_->watch_loaded();
   }
   const int rc = options_.scripted() ? run_scripted() : run_interactive();
   publish_lead_state();  // the last frame's view reaches the followers too
@@ -514,6 +556,7 @@ int Application::run_interactive() {
 }
 
 void Application::control_step(double t_s) {
+  if (reloader_) reloader_->step();  // --watch
   check_failed_plugins();
   session_->check_failed_device();
   session_->sonify(t_s);

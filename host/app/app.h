@@ -28,6 +28,7 @@ class Session;
 class Commands;
 class FrameLoop;
 class StationLink;
+class PluginReloader;
 
 class Application {
  public:
@@ -44,6 +45,7 @@ class Application {
   bool load_profile();  // before scan_plugins: the profile may name plugin folders
   void scan_plugins();
   int list_plugins();
+  int describe();  // --describe ID
   bool load_workshop();
   void open_audio();
 
@@ -96,6 +98,7 @@ class Application {
   std::unique_ptr<FrameLoop> frame_loop_;
   // Device, mode, sonifiers and the servo loop; destroyed before the window and audio.
   std::unique_ptr<Session> session_;
+  std::unique_ptr<PluginReloader> reloader_;  // --watch
   std::unique_ptr<Commands> commands_;  // what the UI and the keys ask for, routed to their owner
   std::vector<std::string> ui_messages_;
   Report report_;
