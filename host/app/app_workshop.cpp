@@ -207,6 +207,10 @@ bool Application::prepare_workshop() {
       if (options_.sonifiers.empty()) options_.no_sonifiers = true;
     }
     if (replay_->servo_rate_hz) options_.servo_rate_hz = *replay_->servo_rate_hz;
+    if (replay_->size && !options_.size_given) {
+      options_.width = replay_->size->first;
+      options_.height = replay_->size->second;
+    }
   }
   if (!options_.record_session.empty() && options_.record.empty()) options_.record = options_.record_session + ".trace";
   return true;
@@ -259,7 +263,8 @@ bool Application::start_workshop_services() {
     json header{{"shadowbench_session", 1},
                 {"scene", json::parse(scene_to_json(current_scene_spec()))},
                 {"servo_rate_hz", session_->servo() ? session_->servo()->rate_hz() : options_.servo_rate_hz},
-                {"trace", fs::path(options_.record).filename().string()}};
+                {"trace", fs::path(options_.record).filename().string()},
+                {"size", {options_.width, options_.height}}};
     if (auto* m = session_->mode(); m && m->get()) header["mode"] = choice_json(current_choice(m->id(), m->get()->parameters()));
     if (auto* d = session_->device(); d && d->get()) header["device"] = choice_json(current_choice(d->id(), d->get()->parameters()));
     json sons = json::array();

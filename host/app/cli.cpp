@@ -267,6 +267,7 @@ std::optional<Options> parse_command_line(int argc, const char* const* argv, std
         *error = arg + " needs WxH between 16 and 8192, got '" + v + "'";
         return std::nullopt;
       }
+      if (arg == "--size") o.size_given = true;
       (arg == "--size" ? o.width : o.shot_width) = w;
       (arg == "--size" ? o.height : o.shot_height) = h;
     }

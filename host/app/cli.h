@@ -39,6 +39,7 @@ struct Options {
   std::optional<uint64_t> frames;       // --frames N
   std::string screenshot;               // --screenshot F.png
   int width = 1024, height = 768;       // --size WxH
+  bool size_given = false;              // --size was given (a replay keeps the recorded size otherwise)
   int shot_width = 0, shot_height = 0;  // --screenshot-size WxH (0: the window's size)
   std::string audio_out;                // --audio-out F.wav
   std::string report;                   // --report F.json

@@ -94,6 +94,13 @@ std::optional<SessionScript> read_session(const std::string& path, std::string* 
         if (t.is_relative()) t = fs::path(path).parent_path() / t;
         s.trace = t.lexically_normal().string();
       }
+      if (j.contains("size")) {
+        const json& z = j["size"];
+        if (!z.is_array() || z.size() != 2 || !z[0].is_number_integer() || !z[1].is_number_integer() ||
+            z[0].get<int64_t>() < 16 || z[1].get<int64_t>() < 16 || z[0].get<int64_t>() > 8192 || z[1].get<int64_t>() > 8192)
+          return fail("\"size\" must be [width, height], each from 16 to 8192");
+        s.size = std::make_pair(z[0].get<int>(), z[1].get<int>());
+      }
       if (j.contains("servo_rate_hz")) {
         if (!j["servo_rate_hz"].is_number() || !(j["servo_rate_hz"].get<double>() > 0))
           return fail("\"servo_rate_hz\" must be a positive number");

@@ -41,6 +41,7 @@ struct SessionScript {
   std::optional<std::vector<PluginChoice>> sonifiers;
   std::string trace;               // the device trace beside it, absolute; "" if none
   std::optional<double> servo_rate_hz;
+  std::optional<std::pair<int, int>> size;  // the window's size when recorded
   std::vector<SessionFrame> frames;  // by frame, ascending
 };
 

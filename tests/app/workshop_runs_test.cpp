@@ -188,7 +188,8 @@ TEST_F(WorkshopRuns, a_recorded_session_replays_to_the_same_frames_pixel_for_pix
             0)
       << log();
   ASSERT_TRUE(fs::exists(rec.string() + ".trace"));
-  ASSERT_EQ(run("--headless --size 160x120 --replay-session " + rec.string() + " --frames-out " + b.string()), 0)
+  // The recording keeps the window's size: the replay needs no --size.
+  ASSERT_EQ(run("--headless --replay-session " + rec.string() + " --frames-out " + b.string()), 0)
       << log();
   size_t n = 0;
   for (const auto& e : fs::directory_iterator(a)) {
