@@ -101,7 +101,7 @@ int Application::list_plugins() {
     nlohmann::json arr = nlohmann::json::array();
     for (const loader::PluginRecord& r : registry_.records()) {
       // The same object --describe prints: descriptor fields and parameters.
-      arr.push_back(describe_plugin(*plugins_, r));
+      arr.push_back(describe_plugin_isolated(*plugins_, r));
     }
     log_.drain([](const loader::LogLine&) {});
     std::printf("%s\n", json_text(nlohmann::json{{"plugins", arr}}, 2).c_str());
@@ -131,7 +131,7 @@ int Application::describe() {
                               (known.empty() ? "none" : known) + ")");
     return 1;
   }
-  const nlohmann::json d = describe_plugin(*plugins_, *record);
+  const nlohmann::json d = describe_plugin_isolated(*plugins_, *record);
   log_.drain([](const loader::LogLine&) {});
   if (options_.json) std::printf("%s\n", json_text(d, 2).c_str());
   else std::fputs(describe_text(d).c_str(), stdout);

@@ -100,7 +100,8 @@ Scripted runs (lockstep time: the same inputs give the same report)
 
 Interactive keys: drag rotates the shadow in 3D, shift-drag (or right-drag) rotates in the
 XW/YW planes, wheel zooms, F12 saves a screenshot, R resets the view, Esc quits.
-Docs: docs/USER.md (workshops), docs/ABI.md (writing plugins), docs/FORMATS.md (files).
+Docs: docs/USER.md (workshops), docs/ABI.md (writing plugins), docs/PLUGINS.md (plugin
+authors' tools), docs/FORMATS.md (files).
 )";
 }
 

@@ -1,7 +1,16 @@
 #include "plugin_describe.h"
 
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+
+#include "json_text.h"
 
 namespace sb::app {
 
@@ -118,6 +127,69 @@ nlohmann::json describe_plugin(loader::PluginHost& host, const loader::PluginRec
     return d;
   }
   d["parameters"] = describe_parameters(params);
+  return d;
+}
+
+nlohmann::json describe_plugin_isolated(loader::PluginHost& host, const loader::PluginRecord& r, double timeout_s) {
+  if (!r.loaded) return describe_plugin(host, r);  // refused: no plugin code to run
+  int fds[2];
+  if (::pipe(fds) != 0) return describe_plugin(host, r);
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return describe_plugin(host, r);
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    const std::string text = json_text(describe_plugin(host, r));
+    for (size_t at = 0; at < text.size();) {
+      const ssize_t n = ::write(fds[1], text.data() + at, text.size() - at);
+      if (n <= 0) break;
+      at += size_t(n);
+    }
+    ::_exit(0);  // no destructors, no exit handlers: the parent owns all of that
+  }
+  ::close(fds[1]);
+  std::string text;
+  bool hung = false;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (;;) {
+    pollfd p{fds[0], POLLIN, 0};
+    const int left = int(std::chrono::duration<double, std::milli>(until - std::chrono::steady_clock::now()).count());
+    if (left <= 0) {
+      hung = true;
+      break;
+    }
+    const int rc = ::poll(&p, 1, left);
+    if (rc < 0 && errno == EINTR) continue;
+    if (rc <= 0) {
+      hung = rc == 0;
+      break;
+    }
+    char buf[4096];
+    const ssize_t n = ::read(fds[0], buf, sizeof buf);
+    if (n <= 0) break;
+    text.append(buf, size_t(n));
+  }
+  ::close(fds[0]);
+  if (hung) ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  nlohmann::json d = nlohmann::json::parse(text, nullptr, false);
+  if (!hung && WIFEXITED(status) && WEXITSTATUS(status) == 0 && d.is_object()) return d;
+  // Only the descriptor, which the loader already read without running plugin code.
+  loader::PluginRecord fields = r;
+  fields.loaded = false;  // describe_plugin then reads the descriptor's fields only
+  d = describe_plugin(host, fields);
+  d["state"] = "loaded";
+  d["reason"] = "";
+  d["parameters_error"] = hung ? "creating an instance did not return within " + std::to_string(int(timeout_s)) + " s"
+                          : WIFSIGNALED(status) ? std::string("creating an instance crashed (signal ") +
+                                                      std::to_string(WTERMSIG(status)) + ", " + strsignal(WTERMSIG(status)) + ")"
+                                                : "creating an instance crashed or ended the process (exit status " +
+                                                      std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")";
   return d;
 }
 

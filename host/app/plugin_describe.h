@@ -16,6 +16,12 @@ namespace sb::app {
 // loaded and an instance could be created, else "parameters_error" saying why.
 nlohmann::json describe_plugin(loader::PluginHost& host, const loader::PluginRecord& record);
 
+// [main] describe_plugin run in a forked child, so that a plugin whose create crashes or
+// hangs (timeout_s) costs its own "parameters_error", not the listing: the parent never
+// runs plugin code for it.
+nlohmann::json describe_plugin_isolated(loader::PluginHost& host, const loader::PluginRecord& record,
+                                        double timeout_s = 10);
+
 // [main] The same as text for a person: a header and one line per parameter.
 std::string describe_text(const nlohmann::json& description);
 

@@ -139,6 +139,31 @@ TEST(plugin_tools, list_plugins_json_carries_the_descriptions) {
 // budget_us: the shipped plugins are held to a budget no machine load can break (timings
 // do not decide pass or fail in tests); the sleeper fixture's 5 ms sleep exceeds the
 // default 1000 us on any machine.
+TEST(plugin_tools, a_plugin_that_crashes_when_created_costs_only_its_own_parameters) {
+  // The fixture folder holds it beside plugins that work; the listing and --describe
+  // create instances in a child process, so the host lists everything and exits 0.
+  const CliRun r = run(kPath + " --plugin-dir " + SB_TEST_VALIDATOR_FIXTURES + " --list-plugins --json");
+  ASSERT_EQ(r.status, 0);
+  const nlohmann::json j = nlohmann::json::parse(r.out, nullptr, false);
+  ASSERT_TRUE(j.contains("plugins")) << r.out;
+  bool crashed = false, others = false;
+  for (const nlohmann::json& d : j["plugins"]) {
+    if (d.value("id", "") == "broken_crash_create") {
+      crashed = true;
+      EXPECT_FALSE(d.contains("parameters"));
+      EXPECT_NE(d.value("parameters_error", "").find("crashed"), std::string::npos) << d.dump();
+      EXPECT_EQ(d.value("state", ""), "loaded");
+    } else if (d.value("id", "") == "broken_random_build") {
+      others = d.contains("parameters") && d["parameters"].size() == 2;
+    }
+  }
+  EXPECT_TRUE(crashed);
+  EXPECT_TRUE(others);
+  const CliRun d = run(kPath + " --plugin-dir " + SB_TEST_VALIDATOR_FIXTURES + " --describe broken_crash_create");
+  EXPECT_EQ(d.status, 0);
+  EXPECT_NE(d.out.find("crashed"), std::string::npos) << d.out;
+}
+
 nlohmann::json validate(const std::string& file, const char* budget_us = "1000") {
   const CliRun r = run("--validate-plugin " + file + " --json --validate-tick-samples 300 --tick-budget-us " + budget_us);
   nlohmann::json j = nlohmann::json::parse(r.out, nullptr, false);
