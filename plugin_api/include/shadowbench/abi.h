@@ -8,7 +8,7 @@
 #include <cstdint>
 
 #define SB_ABI_MAJOR 1
-#define SB_ABI_MINOR 0
+#define SB_ABI_MINOR 1  // what each minor added: docs/ABI.md, section 1
 #define SB_PLUGIN_MAGIC 0x4C504253u  // "SBPL" little endian
 
 // The one C-linkage data symbol every plugin library exports.
@@ -72,5 +72,11 @@ struct SbPluginDescriptor {
 
 }  // extern "C"
 
-// Minimum size the host accepts: everything up to and including `create`.
-#define SB_PLUGIN_DESCRIPTOR_MIN_SIZE ((uint32_t)sizeof(SbPluginDescriptor))
+// Each struct's size in the minor that introduced it (64-bit builds), named
+// SB_<STRUCT>_SIZE_<major>_<minor>. A receiver needs at least the first size, reads no
+// further than the sender's struct_size and zero-fills the rest (docs/ABI.md, section 1).
+#define SB_PLUGIN_DESCRIPTOR_SIZE_1_0 56u
+
+// Minimum size the host accepts: everything up to and including `create` (ABI 1.0). A
+// larger descriptor (a newer plugin's) is read up to this size.
+#define SB_PLUGIN_DESCRIPTOR_MIN_SIZE SB_PLUGIN_DESCRIPTOR_SIZE_1_0

@@ -30,6 +30,7 @@ struct SbDeviceCaps {
   double workspace_max_m[3];
   double servo_rate_hz;             // the rate the device wants to be served at
 };
+#define SB_DEVICE_CAPS_SIZE_1_0 112u
 
 enum SbDeviceStateFlags : uint32_t {
   SB_STATE_VALID = 1u << 0,  // position and velocity are fresh
@@ -45,11 +46,13 @@ struct SbDeviceState {
   uint32_t buttons;            // bit i = button i down
   double heat;                 // 0 cool .. 1 at the thermal limit; < 0 when unknown
 };
+#define SB_DEVICE_STATE_SIZE_1_0 80u
 
 struct SbForce {
   uint32_t struct_size;
   double force_n[3];  // [N], device coordinates
 };
+#define SB_FORCE_SIZE_1_0 32u
 
 // The window pointer, for SB_SERVICE_POINTER.
 struct SbPointerState {
@@ -61,6 +64,7 @@ struct SbPointerState {
   uint32_t modifiers;           // bit 0 shift, 1 ctrl, 2 alt
   uint32_t inside;              // 1 when the window has focus and the cursor is inside
 };
+#define SB_POINTER_STATE_SIZE_1_0 64u
 
 }  // extern "C"
 

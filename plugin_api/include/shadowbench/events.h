@@ -18,6 +18,8 @@ enum SbEventType : uint32_t {
   SB_EVENT_CUSTOM = 100,   // plugin-defined; name says what
 };
 
+// An array element in SbTickOutput, so it never grows: an event's item id travels beside
+// it (SbTickOutput::event_item_id, mode.h).
 struct SbEvent {
   uint32_t struct_size;
   uint32_t type;       // SbEventType
@@ -26,5 +28,6 @@ struct SbEvent {
   double value[4];     // type-specific reals (e.g. a position in shadow space and w)
   const char* name;    // static string for SB_EVENT_CUSTOM, else null
 };
+#define SB_EVENT_SIZE_1_0 64u
 
 }  // extern "C"

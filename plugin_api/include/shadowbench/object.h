@@ -34,6 +34,7 @@ struct SbSurface {
   uint32_t flags;             // SbSurfaceFlags
   int32_t euler_characteristic;  // the expected V - E + F, for checks; INT32_MIN if unknown
 };
+#define SB_SURFACE_SIZE_1_0 88u
 
 // A polyline: a knot component, a string in R^4.
 struct SbCurve {
@@ -45,6 +46,7 @@ struct SbCurve {
   const double* arc_length;  // point_count cumulative arc length from point 0, or null
   uint32_t closed;           // 1: the last point joins the first
 };
+#define SB_CURVE_SIZE_1_0 48u
 
 }  // extern "C"
 

@@ -34,6 +34,7 @@ struct SbParamInfo {
   const char* choices;         // CHOICE: labels separated by '|', else null
   const char* default_string;  // STRING: the default, else null
 };
+#define SB_PARAM_INFO_SIZE_1_0 88u
 
 }  // extern "C"
 

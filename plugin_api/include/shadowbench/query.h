@@ -24,6 +24,7 @@ struct SbClosestPoint {
   double w;             // its 4D depth [su]
   double distance;      // from the query point, in shadow space [su]
 };
+#define SB_CLOSEST_POINT_SIZE_1_0 80u  // an array element: never grows
 
 // A crossing of a curve item's 2D diagram (screen x, y) under the frame's view.
 struct SbCrossingInfo {
@@ -35,6 +36,7 @@ struct SbCrossingInfo {
   int32_t sign;             // +1 right-handed, -1 left-handed
   double position[2];       // screen-plane position (shadow x, y) [su]
 };
+#define SB_CROSSING_INFO_SIZE_1_0 64u  // an array element: never grows
 
 // The nearest point of a curve where a surface item's shadow passes through itself or
 // through another surface item's shadow, under the frame's view.
@@ -49,6 +51,7 @@ struct SbSheetCrossing {
   // sheets; one of them when the other is another surface's).
   uint32_t near_item, far_item;
 };
+#define SB_SHEET_CROSSING_SIZE_1_0 72u
 
 }  // extern "C"
 

@@ -23,6 +23,7 @@ struct SbSonifyInput {
   double force_n;       // magnitude of the filtered force [N]
   uint32_t in_contact;  // 1 while the probe is in contact (0 when the mode reports none)
 };
+#define SB_SONIFY_INPUT_SIZE_1_0 88u
 
 }  // extern "C"
 
