@@ -11,5 +11,19 @@ add_library(sb_core STATIC
   knots/invariants.cpp
 )
 target_include_directories(sb_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads PRIVATE sb_math sb_warnings)
+target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads sb_bead_relax PRIVATE sb_math sb_warnings)
+
+# Exact proximity in any dimension and the bead relaxation model: the standard library
+# only, position-independent and hidden, so mode plugins link them statically as the host
+# does (include as "core/proximity.h", "core/bead_relax.h").
+add_library(sb_proximity STATIC proximity.cpp)
+add_library(sb_bead_relax STATIC bead_relax.cpp)
+target_link_libraries(sb_bead_relax PUBLIC sb_proximity)
+foreach(t sb_proximity sb_bead_relax)
+  target_include_directories(${t} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  target_compile_features(${t} PUBLIC cxx_std_17)
+  target_link_libraries(${t} PRIVATE sb_warnings)
+  set_target_properties(${t} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+                        VISIBILITY_INLINES_HIDDEN ON)
+endforeach()
 add_subdirectory(export)

@@ -21,3 +21,11 @@ target_link_libraries(test_core_shadow_index PRIVATE sb_loader sb_core GTest::gt
 target_compile_definitions(test_core_shadow_index PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_core_shadow_index ${SB_CORE_TEST_PLUGINS})
 gtest_discover_tests(test_core_shadow_index TEST_PREFIX "core." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+
+# Exact proximity in any dimension, against dense sampling (and the R^4 triangle primitive).
+sb_add_core_test(proximity)
+# The bead relaxation model and its no-passage rule, on catalogue knots named by the
+# host's invariants (knot_name.h).
+sb_add_core_test(bead_relax)
+target_link_libraries(test_core_bead_relax PRIVATE sb_knot_curves)
+target_compile_definitions(test_core_bead_relax PRIVATE SB_KNOTS_TABLE="${CMAKE_SOURCE_DIR}/assets/knots/invariants.json")

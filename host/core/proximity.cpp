@@ -1,0 +1,196 @@
+#include "proximity.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sb::core {
+namespace {
+
+double dot(const double* x, const double* y, uint32_t dim) {
+  double s = 0;
+  for (uint32_t i = 0; i < dim; ++i) s += x[i] * y[i];
+  return s;
+}
+
+// |x0 + sum_k lambda_k g(k)|: the length of a point of an affine hull, g(k) its directions.
+template <typename G>
+double residual(const double* x0, const G& g, const double* lambda, int n, uint32_t dim) {
+  double s = 0;
+  for (uint32_t i = 0; i < dim; ++i) {
+    double v = x0[i];
+    for (int k = 0; k < n; ++k) v += lambda[k] * g(k)[i];
+    s += v * v;
+  }
+  return std::sqrt(s);
+}
+
+// The unconstrained minimiser of |x0 + sum_k lambda_k g(k)|^2, k < n <= 4: the normal
+// equations (Gram matrix) by Gaussian elimination with partial pivoting. False when the
+// directions are (nearly) dependent: a degenerate face, whose lower faces hold the minimum.
+template <typename G>
+bool affine_minimiser(const double* x0, const G& g, int n, uint32_t dim, double* lambda) {
+  double m[4][5];
+  double scale = 0;
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < n; ++c) m[r][c] = dot(g(r), g(c), dim);
+    m[r][n] = -dot(g(r), x0, dim);
+    scale = std::max(scale, m[r][r]);
+  }
+  if (!(scale > 0)) return false;
+  for (int c = 0; c < n; ++c) {
+    int piv = c;
+    for (int r = c + 1; r < n; ++r)
+      if (std::abs(m[r][c]) > std::abs(m[piv][c])) piv = r;
+    // Relative to the largest squared edge: below this the face is flat to rounding.
+    if (!(std::abs(m[piv][c]) > 1e-12 * scale)) return false;
+    if (piv != c)
+      for (int k = 0; k <= n; ++k) std::swap(m[c][k], m[piv][k]);
+    for (int r = c + 1; r < n; ++r) {
+      const double f = m[r][c] / m[c][c];
+      for (int k = c; k <= n; ++k) m[r][k] -= f * m[c][k];
+    }
+  }
+  for (int r = n - 1; r >= 0; --r) {
+    double v = m[r][n];
+    for (int k = r + 1; k < n; ++k) v -= m[r][k] * lambda[k];
+    lambda[r] = v / m[r][r];
+    if (!std::isfinite(lambda[r])) return false;
+  }
+  return true;
+}
+
+constexpr uint32_t kMaxDim = 16;  // scratch size: the documented largest dim
+bool bad_dim(uint32_t dim) { return dim == 0 || dim > kMaxDim; }
+
+}  // namespace
+
+PointSegment closest_point_segment(const double* p, const double* a, const double* b, uint32_t dim) {
+  double ab2 = 0, abp = 0;
+  for (uint32_t i = 0; i < dim; ++i) ab2 += (b[i] - a[i]) * (b[i] - a[i]), abp += (b[i] - a[i]) * (p[i] - a[i]);
+  PointSegment r;
+  if (bad_dim(dim)) return r.distance = NAN, r;
+  r.t = ab2 > 0 ? std::clamp(abp / ab2, 0.0, 1.0) : 0.0;
+  double d2 = 0;
+  for (uint32_t i = 0; i < dim; ++i) {
+    const double v = a[i] + r.t * (b[i] - a[i]) - p[i];
+    d2 += v * v;
+  }
+  r.distance = std::sqrt(d2);
+  return r;
+}
+
+SegmentSegment closest_points_segment_segment(const double* p0, const double* p1, const double* q0,
+                                              const double* q1, uint32_t dim) {
+  SegmentSegment best;
+  if (bad_dim(dim)) return best.distance = NAN, best;
+  best.distance = INFINITY;
+  // Boundary of the (s, t) square: each endpoint against the other segment.
+  auto consider = [&](double s, double t, double d) {
+    if (d < best.distance) best.s = s, best.t = t, best.distance = d;
+  };
+  PointSegment e = closest_point_segment(p0, q0, q1, dim);
+  consider(0, e.t, e.distance);
+  e = closest_point_segment(p1, q0, q1, dim);
+  consider(1, e.t, e.distance);
+  e = closest_point_segment(q0, p0, p1, dim);
+  consider(e.t, 0, e.distance);
+  e = closest_point_segment(q1, p0, p1, dim);
+  consider(e.t, 1, e.distance);
+  // Interior critical point [5.2-5.4]: (p0 - q0) + s d1 - t d2 orthogonal to d1 and d2.
+  double x0[kMaxDim], d1[kMaxDim], d2[kMaxDim];
+  {
+    for (uint32_t i = 0; i < dim; ++i) x0[i] = p0[i] - q0[i], d1[i] = p1[i] - p0[i], d2[i] = q0[i] - q1[i];
+    auto g = [&](int k) -> const double* { return k == 0 ? d1 : d2; };
+    double lam[2];
+    if (affine_minimiser(x0, g, 2, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[1] < 1)
+      consider(lam[0], lam[1], residual(x0, g, lam, 2, dim));
+  }
+  return best;
+}
+
+PointTriangle closest_point_triangle(const double* p, const double* a, const double* b, const double* c,
+                                     uint32_t dim) {
+  PointTriangle best;
+  if (bad_dim(dim)) return best.distance = NAN, best;
+  best.distance = INFINITY;
+  auto edge = [&](const double* u, const double* v, int iu, int iv) {
+    const PointSegment e = closest_point_segment(p, u, v, dim);
+    if (e.distance < best.distance) {
+      best.distance = e.distance;
+      best.bary[0] = best.bary[1] = best.bary[2] = 0;
+      best.bary[iu] = 1 - e.t;
+      best.bary[iv] += e.t;
+    }
+  };
+  edge(a, b, 0, 1);
+  edge(b, c, 1, 2);
+  edge(c, a, 2, 0);
+  // Interior [5.5-5.6]: (a - p) + u (b - a) + v (c - a) orthogonal to both edges.
+  {
+    double x0[kMaxDim], e1[kMaxDim], e2[kMaxDim];
+    for (uint32_t i = 0; i < dim; ++i) x0[i] = a[i] - p[i], e1[i] = b[i] - a[i], e2[i] = c[i] - a[i];
+    auto g = [&](int k) -> const double* { return k == 0 ? e1 : e2; };
+    double lam[2];
+    if (affine_minimiser(x0, g, 2, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1) {
+      const double d = residual(x0, g, lam, 2, dim);
+      if (d < best.distance) {
+        best.distance = d;
+        best.bary[0] = 1 - lam[0] - lam[1], best.bary[1] = lam[0], best.bary[2] = lam[1];
+      }
+    }
+  }
+  return best;
+}
+
+double segment_triangle_distance(const double* p0, const double* p1, const double* a, const double* b,
+                                 const double* c, uint32_t dim) {
+  if (bad_dim(dim)) return NAN;
+  // The segment's endpoints against the triangle, the segment against its edges...
+  double best = std::min(closest_point_triangle(p0, a, b, c, dim).distance,
+                         closest_point_triangle(p1, a, b, c, dim).distance);
+  best = std::min(best, closest_points_segment_segment(p0, p1, a, b, dim).distance);
+  best = std::min(best, closest_points_segment_segment(p0, p1, b, c, dim).distance);
+  best = std::min(best, closest_points_segment_segment(p0, p1, c, a, dim).distance);
+  // ... and the segment's interior against the triangle's (where it pierces it in 3D).
+  {
+    double x0[kMaxDim], d[kMaxDim], e1[kMaxDim], e2[kMaxDim];
+    for (uint32_t i = 0; i < dim; ++i)
+      x0[i] = p0[i] - a[i], d[i] = p1[i] - p0[i], e1[i] = a[i] - b[i], e2[i] = a[i] - c[i];
+    auto g = [&](int k) -> const double* { return k == 0 ? d : k == 1 ? e1 : e2; };
+    double lam[3];
+    if (affine_minimiser(x0, g, 3, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[2] > 0 &&
+        lam[1] + lam[2] < 1)
+      best = std::min(best, residual(x0, g, lam, 3, dim));
+  }
+  return best;
+}
+
+double triangle_triangle_distance(const double* a0, const double* a1, const double* a2, const double* b0,
+                                  const double* b1, const double* b2, uint32_t dim) {
+  if (bad_dim(dim)) return NAN;
+  // Every face pair but interior-interior has an edge (or vertex) on one side.
+  double best = INFINITY;
+  const double* A[3] = {a0, a1, a2};
+  const double* B[3] = {b0, b1, b2};
+  for (int k = 0; k < 3; ++k) {
+    best = std::min(best, segment_triangle_distance(A[k], A[(k + 1) % 3], b0, b1, b2, dim));
+    best = std::min(best, segment_triangle_distance(B[k], B[(k + 1) % 3], a0, a1, a2, dim));
+  }
+  // Interior against interior: an isolated point for generic triangles in R^4.
+  if (dim >= 4) {
+    double x0[kMaxDim], g4[4][kMaxDim];
+    for (uint32_t i = 0; i < dim; ++i) {
+      x0[i] = a0[i] - b0[i];
+      g4[0][i] = a1[i] - a0[i], g4[1][i] = a2[i] - a0[i];
+      g4[2][i] = b0[i] - b1[i], g4[3][i] = b0[i] - b2[i];
+    }
+    auto g = [&](int k) -> const double* { return g4[k]; };
+    double lam[4];
+    if (affine_minimiser(x0, g, 4, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1 && lam[2] > 0 &&
+        lam[3] > 0 && lam[2] + lam[3] < 1)
+      best = std::min(best, residual(x0, g, lam, 4, dim));
+  }
+  return best;
+}
+
+}  // namespace sb::core

@@ -1,0 +1,147 @@
+// The bead model: the no-passage rule refuses a strand through another and lets the rest
+// move; relaxing catalogue knots (5_2, 8_18) keeps their names while the energy falls;
+// random moves checked by the rule never bring non-adjacent segments within the radius;
+// bad chains and parameters are refused with a reason.
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include <core/bead_relax.h>
+#include <core/proximity.h>
+
+#include "knot_curves.h"
+#include "knot_name.h"
+
+namespace sb::core {
+namespace {
+
+BeadChain catalogue_knot(const std::string& name, uint32_t beads) {
+  BeadChain c;
+  std::string error;
+  EXPECT_TRUE(sb::knots::knot_curve(name, false, beads, &c.points, &error)) << error;
+  return c;
+}
+
+TEST(no_passage, a_strand_moved_through_another_is_refused_and_frozen) {
+  // Segment 0 along x at z = 0; segment 2 along y at z = 1, to be moved to z = -1.
+  const std::vector<double> before = {-1, 0, 0, 1, 0, 0, 0, -1, 1, 0, 1, 1};
+  std::vector<double> after = before;
+  after[8] = after[11] = -1;
+  NoPassage np;
+  const auto refused = np.check(3, false, 4, before.data(), after.data(), {2, 3}, 0.1, false);
+  EXPECT_FALSE(refused.allowed);
+  EXPECT_EQ(refused.segment_a + refused.segment_b, 2u);
+  const auto frozen = np.check(3, false, 4, before.data(), after.data(), {2, 3}, 0.1, true);
+  EXPECT_TRUE(frozen.allowed);
+  EXPECT_EQ(frozen.frozen, 2u);
+  EXPECT_EQ(after, before);
+  // The same strand lowered only to z = 0.5 passes nothing.
+  after[8] = after[11] = 0.5;
+  EXPECT_TRUE(np.check(3, false, 4, before.data(), after.data(), {2, 3}, 0.1, false).allowed);
+  // ... but to z = 0.05 it would come within the radius.
+  after[8] = after[11] = 0.05;
+  EXPECT_FALSE(np.check(3, false, 4, before.data(), after.data(), {2, 3}, 0.1, false).allowed);
+}
+
+TEST(no_passage, random_checked_moves_keep_the_radius_and_the_knot_type) {
+  BeadChain c = catalogue_knot("5_2", 60);
+  const double radius = 0.9 * min_nonadjacent_distance(c);
+  ASSERT_GT(radius, 0);
+  const std::string start = sb::test::knot_type(c.points, 3).name;
+  ASSERT_EQ(start, "5_2");
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<uint32_t> bead(0, c.size() - 1);
+  std::normal_distribution<double> step(0, 0.15);
+  NoPassage np;
+  int accepted = 0;
+  for (int k = 0; k < 600; ++k) {
+    std::vector<double> after = c.points;
+    const uint32_t i = bead(rng);
+    for (int t = 0; t < 3; ++t) after[3 * i + t] += step(rng);
+    if (!np.check(3, true, c.size(), c.points.data(), after.data(), {i}, radius, false).allowed) continue;
+    ++accepted;
+    c.points = after;
+    ASSERT_GE(min_nonadjacent_distance(c), radius * (1 - 1e-12)) << "move " << k;
+    if (k % 20 == 0) {
+      ASSERT_EQ(sb::test::knot_type(c.points, 3).name, "5_2") << "move " << k;
+    }
+  }
+  EXPECT_GT(accepted, 100);  // the rule refuses what passes, not everything
+  EXPECT_EQ(sb::test::knot_type(c.points, 3).name, "5_2");
+}
+
+void relax_keeps_name(const std::string& name, uint32_t beads, int steps) {
+  BeadChain c = catalogue_knot(name, beads);
+  const auto before = sb::test::knot_type(c.points, 3);
+  ASSERT_EQ(before.name, name) << before.error;
+  BeadRelaxer r(c);
+  ASSERT_TRUE(r.error().empty()) << r.error();
+  const double e0 = r.energy().total();
+  double last = e0, moved = 0;
+  uint32_t accepted = 0;
+  for (int k = 0; k < steps; ++k) {
+    const auto s = r.step();
+    EXPECT_LE(s.energy, last + 1e-12 * std::abs(last)) << "step " << k;
+    last = s.energy;
+    accepted += s.accepted;
+  }
+  for (size_t i = 0; i < c.points.size(); i += 3)
+    moved = std::max(moved, std::hypot(r.chain().points[i] - c.points[i], r.chain().points[i + 1] - c.points[i + 1],
+                                       r.chain().points[i + 2] - c.points[i + 2]));
+  EXPECT_LT(r.energy().total(), 0.9 * e0) << name;
+  EXPECT_GT(accepted, uint32_t(steps / 2));
+  EXPECT_GT(moved, r.params().rest_length) << "the knot barely moved";
+  EXPECT_GT(min_nonadjacent_distance(r.chain()), 0);
+  const auto after = sb::test::knot_type(r.chain().points, 3);
+  EXPECT_EQ(after.name, name) << after.error;
+  EXPECT_EQ(after.mirror, before.mirror);
+}
+
+TEST(bead_relax, relaxing_5_2_keeps_its_name_and_lowers_the_energy) { relax_keeps_name("5_2", 100, 400); }
+TEST(bead_relax, relaxing_8_18_keeps_its_name_and_lowers_the_energy) { relax_keeps_name("8_18", 160, 400); }
+
+TEST(bead_relax, a_curve_in_r4_relaxes_without_touching_itself) {
+  BeadChain c;
+  c.dim = 4;
+  const int n = 80;
+  for (int i = 0; i < n; ++i) {  // a wobbly loop in R^4
+    const double t = 2 * M_PI * i / n;
+    for (double v : {std::cos(t), std::sin(t), 0.3 * std::cos(3 * t), 0.3 * std::sin(5 * t)}) c.points.push_back(v);
+  }
+  BeadRelaxer r(c);
+  ASSERT_TRUE(r.error().empty());
+  const double e0 = r.energy().total();
+  for (int k = 0; k < 200; ++k) r.step();
+  EXPECT_LT(r.energy().total(), e0);
+  EXPECT_GT(min_nonadjacent_distance(r.chain()), 0);
+}
+
+TEST(bead_relax, bad_chains_and_parameters_are_refused_with_a_reason) {
+  BeadChain c = catalogue_knot("3_1", 40);
+  BeadChain nan = c;
+  nan.points[7] = NAN;
+  EXPECT_NE(BeadRelaxer(nan).error().find("not finite"), std::string::npos);
+  BeadChain dup = c;
+  for (int t = 0; t < 3; ++t) dup.points[3 + t] = dup.points[t];
+  EXPECT_NE(BeadRelaxer(dup).error().find("coincide"), std::string::npos);
+  BeadChain few = c;
+  few.points.resize(9);
+  EXPECT_NE(BeadRelaxer(few).error().find("too few"), std::string::npos);
+  BeadChain odd = c;
+  odd.points.pop_back();
+  EXPECT_FALSE(BeadRelaxer(odd).error().empty());
+  BeadChain one = c;
+  one.dim = 1;
+  EXPECT_NE(BeadRelaxer(one).error().find("dimension"), std::string::npos);
+  BeadParams p;
+  p.d_max = -1;
+  BeadRelaxer bad(c, p);
+  EXPECT_FALSE(bad.error().empty());
+  const auto s = bad.step();  // does nothing
+  EXPECT_FALSE(s.accepted);
+}
+
+}  // namespace
+}  // namespace sb::core
