@@ -173,6 +173,21 @@ BeadEnergy energy_and_gradient(uint32_t dim, bool closed, uint32_t n, const doub
 
 }  // namespace
 
+void HashGrid::build(const double* centres, uint32_t n, uint32_t dim, double cell) {
+  dim_ = dim;
+  cell_ = cell > 0 && std::isfinite(cell) ? cell : 1;
+  const uint32_t t = table_size(n);
+  mask_ = t - 1;
+  keys_.resize(n);
+  for (uint32_t i = 0; i < n; ++i) keys_[i] = bucket_of(cell_of(centres + size_t(i) * dim, dim, cell_), mask_);
+  fill_buckets(keys_, t, &start_, &items_);
+}
+
+uint32_t HashGrid::around(const double* p, uint32_t* buckets) const {
+  if (start_.empty()) return 0;
+  return neighbour_buckets(cell_of(p, dim_, cell_), mask_, buckets);
+}
+
 BeadEnergy bead_energy(const BeadChain& chain, const BeadParams& params) {
   const uint32_t n = chain.size();
   if (chain.dim < 2 || chain.dim > kMaxDim || n < 3) return {};
@@ -247,9 +262,18 @@ NoPassage::Report NoPassage::check(uint32_t dim, bool closed, uint32_t n, const 
       for (uint32_t k = cell_start_[near[q]]; k < cell_start_[near[q] + 1]; ++k) {
         const uint32_t b = cell_items_[k];
         if (b == a || segments_adjacent(a, b, segs, closed) || (seg_mark_[b] && b < a)) continue;
+        const double limit = bead_radius + seg_move_[a] + seg_move_[b];
+        // Bounding spheres first: midpoints apart by more than the half lengths and the limit.
+        double mid = 0;
+        for (uint32_t t = 0; t < dim; ++t) {
+          const double x = 0.5 * (B(a)[t] + B(a + 1)[t] - B(b)[t] - B(b + 1)[t]);
+          mid += x * x;
+        }
+        const double bound = limit + 0.5 * (dist(B(a), B(a + 1), dim) + dist(B(b), B(b + 1), dim));
+        if (mid >= bound * bound) continue;
         const double d0 = closest_points_segment_segment(B(a), B(a + 1), B(b), B(b + 1), dim).distance;
         ++r.pairs_checked;
-        if (d0 < bead_radius + seg_move_[a] + seg_move_[b]) pairs_.push_back({a, b, d0});
+        if (d0 < limit) pairs_.push_back({a, b, d0});
       }
   }
   // Check; when freezing, reset the beads of each offending pair and check again (the

@@ -83,6 +83,30 @@ class NoPassage {
   std::vector<Pair> pairs_;
 };
 
+// A uniform hash grid of items by a centre point each, over the first three coordinates
+// (projection to x, y, z shortens no distance, so it bounds neighbours in any dim): the
+// broad phase of the no-passage checks, for beads, segments and triangles alike.
+class HashGrid {
+ public:
+  // centres: n points of dim doubles; cell > 0 [su].
+  void build(const double* centres, uint32_t n, uint32_t dim, double cell);
+  // The items whose centre lies in one of the 27 cells around p, each once (and maybe a
+  // few others: callers test the exact distance). Valid until the next build.
+  template <typename F>
+  void near(const double* p, F&& f) const {
+    uint32_t buckets[27];
+    const uint32_t m = around(p, buckets);
+    for (uint32_t q = 0; q < m; ++q)
+      for (uint32_t k = start_[buckets[q]]; k < start_[buckets[q] + 1]; ++k) f(items_[k]);
+  }
+
+ private:
+  uint32_t around(const double* p, uint32_t* buckets) const;
+  uint32_t dim_ = 3, mask_ = 0;
+  double cell_ = 1;
+  std::vector<uint32_t> keys_, start_, items_;
+};
+
 // A relaxation in progress.
 class BeadRelaxer {
  public:

@@ -12,3 +12,12 @@ target_link_libraries(test_modes PRIVATE sb_loader sb_core GTest::gtest_main sb_
 target_compile_definitions(test_modes PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_modes ${SB_MODE_TEST_PLUGINS})
 gtest_discover_tests(test_modes TEST_PREFIX "modes." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The shadow_edit mode's geometry driven directly: random drags with preserve_type on 5_2
+# (named by the host's invariants) and preserve_embedding on the spun trefoil.
+add_executable(test_modes_shadow_edit shadow_edit_test.cpp)
+target_include_directories(test_modes_shadow_edit PRIVATE ${CMAKE_SOURCE_DIR}/tests/core)
+target_link_libraries(test_modes_shadow_edit PRIVATE shadow_edit_core sb_knot_curves sb_loader sb_core GTest::gtest_main sb_warnings)
+target_compile_definitions(test_modes_shadow_edit PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}"
+                           SB_KNOTS_TABLE="${CMAKE_SOURCE_DIR}/assets/knots/invariants.json")
+add_dependencies(test_modes_shadow_edit spun_knot)
+gtest_discover_tests(test_modes_shadow_edit TEST_PREFIX "modes." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
