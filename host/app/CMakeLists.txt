@@ -7,6 +7,7 @@ add_library(sb_app STATIC
   frame_loop.cpp
   report.cpp
   scene_info.cpp
+  scene_edit_service.cpp
   scene_model.cpp
   session.cpp
   shadow_query_service.cpp

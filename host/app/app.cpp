@@ -56,6 +56,8 @@ Application::Application(Options options) : options_(std::move(options)) {
   core::this_thread_role() = core::ThreadRole::Main;
   plugins_ = std::make_unique<loader::PluginHost>(registry_, log_, services_, assets_dir());
   services_.set(SB_SERVICE_SCENE, static_cast<sb::IScene*>(&scene_service_));
+  services_.set(SB_SERVICE_SCENE_EDIT, static_cast<sb::ISceneEdit*>(&scene_edit_));
+  scene_edit_.set_log([this](const std::string& why) { message(SB_LOG_ERROR, "mode: " + why); });
   // Stateless (everything lives in the frames): one instance serves the
   // modes and the host's own probe-depth lookups.
   services_.set(SB_SERVICE_SHADOW_QUERY, static_cast<sb::IShadowQuery*>(&shadow_query_));
@@ -461,6 +463,12 @@ int Application::run_interactive() {
         if (e.key == keys.best_view) commands_->best_view();
         if (e.key == keys.rearm) commands_->rearm();
         if (e.key == keys.reset_view) commands_->reset_view();
+        // Ctrl+Z undoes the last edit, Ctrl+Shift+Z redoes it.
+        if (e.key == GLFW_KEY_Z && (e.modifiers & 2u)) {
+          if (!((e.modifiers & 1u) ? scene_.redo() : scene_.undo()))
+            message(SB_LOG_INFO, (e.modifiers & 1u) ? "nothing to redo" : "nothing to undo");
+          continue;
+        }
       }
       if (e.type == SB_UI_SCROLL && (e.modifiers & 2u)) {  // ctrl+wheel: the mouse probe's depth
         wheel += e.y;
@@ -494,6 +502,7 @@ int Application::run_interactive() {
 }
 
 void Application::control_step(double t_s) {
+  scene_edit_.apply_grabs();  // a tick's grabbed vertices, in the frame the next tick reads
   check_failed_plugins();
   session_->check_failed_device();
   session_->sonify(t_s);
@@ -522,7 +531,7 @@ void Application::shutdown() {
     size_t v = 0, f = 0, curves = 0;
     for (const auto& s : it.surfaces) v += s->positions.size(), f += s->triangles.size();
     for (const auto& c : it.curves) v += c->positions.size(), ++curves;
-    items.push_back({{"object", it.object->id()}, {"vertices", v}, {"faces", f}, {"curves", curves}});
+    items.push_back({{"object", it.object_id()}, {"vertices", v}, {"faces", f}, {"curves", curves}});
   }
   report_.object_summary = json_text(items);
   if (!frame_loop_->frame_host_ms().empty()) {
@@ -550,8 +559,8 @@ bool Application::save_workshop() {
   if (!options_.save_scene.empty()) {
     SceneSpec s;
     for (const SceneItem& it : scene_.items()) {
-      sb::IParameters* p = it.object->get() ? it.object->get()->parameters() : nullptr;
-      s.items.push_back({it.object->id(), choice_of(it.object->id(), p).params});
+      sb::IParameters* p = it.object && it.object->get() ? it.object->get()->parameters() : nullptr;
+      s.items.push_back({it.object_id(), choice_of(it.object_id(), p).params});
     }
     std::array<double, 16> r{};
     to_row_major(scene_.view().rotation, r.data());

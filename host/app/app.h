@@ -14,6 +14,7 @@
 
 #include "cli.h"
 #include "report.h"
+#include "scene_edit_service.h"
 #include "scene_model.h"
 #include "shadow_query_service.h"
 #include "view_centre_service.h"
@@ -63,6 +64,8 @@ class Application {
   core::ShadowFrameExchange frames_;
   SceneModel scene_{frames_};
   SceneService scene_service_{scene_};
+  // sb.scene_edit.v1: modes' checked edits, undo, and the grab channel applied each step.
+  SceneEditService scene_edit_{scene_};
   ShadowQueryService shadow_query_;
   // The screen centre in shadow space: the camera's target and the probe mapping's offset
   // (sb.view_centre.v1); reset on reset view, mode change and object change.

@@ -20,7 +20,7 @@ std::vector<render::SceneItemRow> AppUi::items() {
   auto& items = src_.scene.items();
   for (size_t i = 0; i < items.size(); ++i) {
     SceneItem& it = items[i];
-    rows.push_back({it.object->id(), it.object->get() ? it.object->get()->parameters() : nullptr, it.visible,
+    rows.push_back({it.object_id(), it.object && it.object->get() ? it.object->get()->parameters() : nullptr, it.visible,
                     i < src_.item_summaries.size() ? src_.item_summaries[i] : ""});
   }
   return rows;

@@ -37,7 +37,7 @@ void Commands::calibrate_for_workspace() { session_.calibrate_for_workspace(); }
 
 bool Commands::set_param(size_t item, const std::string& key, const std::string& value, std::string* error) {
   auto& items = scene_.items();
-  if (item >= items.size() || !items[item].object->get()) {
+  if (item >= items.size() || !items[item].object || !items[item].object->get()) {
     *error = "there is no item " + std::to_string(item);
     return false;
   }
@@ -53,7 +53,7 @@ bool Commands::set_param(size_t item, const std::string& key, const std::string&
 
 void Commands::param_changed(size_t item, uint32_t param_index) {
   auto& items = scene_.items();
-  if (item >= items.size() || !items[item].object->get()) return;
+  if (item >= items.size() || !items[item].object || !items[item].object->get()) return;
   SbParamInfo info{};
   info.struct_size = sizeof info;
   sb::IParameters* p = items[item].object->get()->parameters();

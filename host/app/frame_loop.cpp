@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstring>
 #include <ctime>
 
 #include <render/best_view.h>
@@ -50,17 +51,18 @@ class PointerService final : public sb::IPointer {
     inside_ = glfwGetWindowAttrib(window_, GLFW_FOCUSED) && x >= 0 && y >= 0 && x < w && y < h;
   }
   int32_t get(SbPointerState* out) noexcept override {
-    if (!out || out->struct_size < sizeof(SbPointerState)) return SB_ERR_SIZE;
-    *out = SbPointerState{};
-    out->struct_size = sizeof(SbPointerState);
-    out->x_px = x_;
-    out->y_px = y_;
-    out->width_px = w_;
-    out->height_px = h_;
-    out->wheel = wheel_;
-    out->buttons = buttons_;
-    out->modifiers = modifiers_;
-    out->inside = inside_ ? 1 : 0;
+    if (!out || out->struct_size < SB_POINTER_STATE_SIZE_1_0) return SB_ERR_SIZE;
+    SbPointerState st{};
+    st.struct_size = std::min<uint32_t>(out->struct_size, sizeof st);  // no further than the caller's struct
+    st.x_px = x_;
+    st.y_px = y_;
+    st.width_px = w_;
+    st.height_px = h_;
+    st.wheel = wheel_;
+    st.buttons = buttons_;
+    st.modifiers = modifiers_;
+    st.inside = inside_ ? 1 : 0;
+    std::memcpy(static_cast<void*>(out), &st, st.struct_size);
     return SB_OK;
   }
   void warp(double x_px, double y_px) noexcept override {
@@ -240,7 +242,34 @@ void FrameLoop::mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events) 
   in.t_s = t_s;
   in.ui_event_count = uint32_t(ui_events.size());
   in.ui_events = ui_events.data();
-  in.view = &frames_.latest()->abi();
+  in.view = &frames_.latest()->abi_for_minor(mode->abi_minor());
+  // ABI 1.1: the probe as the latest tick saw it, and the camera for mouse picking.
+  SbProbe probe{};
+  const haptics::ProbeSnapshot snap = session_.latest_probe();
+  if (snap.valid) {
+    probe.struct_size = sizeof probe;
+    probe.t_s = snap.t_s;
+    for (int i = 0; i < 3; ++i) probe.position[i] = snap.position[i], probe.velocity[i] = snap.velocity[i];
+    probe.buttons = snap.buttons;
+    probe.su_per_m = session_.calibration().su_per_m;
+    in.probe = &probe;
+  }
+  SbCamera camera{};
+  if (renderer_ && window_) {
+    int w = 0, h = 0;
+    window_->window_size(&w, &h);  // UI events are in window pixels
+    if (w > 0 && h > 0) {
+      camera.struct_size = sizeof camera;
+      camera.width_px = uint32_t(w);
+      camera.height_px = uint32_t(h);
+      const glm::dmat4 m = renderer_->shadow_to_clip(w, h);
+      to_row_major(m, camera.shadow_to_clip);
+      to_row_major(glm::inverse(m), camera.clip_to_shadow);
+      const glm::dvec3 eye = renderer_->camera().eye();
+      for (int i = 0; i < 3; ++i) camera.eye[i] = eye[i];
+      in.camera = &camera;
+    }
+  }
   if (!mode->check("frame", mode->get()->frame(&in))) session_.retire_disabled_plugins();  // out of the loop before the next tick
 }
 

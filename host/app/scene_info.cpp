@@ -23,8 +23,8 @@ json polynomial_json(const core::knots::Polynomial& p) { return json{{"min_power
 json item_info(const SceneItem& it, size_t index, const core::View4& view, const std::string& knot_table,
                bool with_surfaces = true) {
   json j;
-  j["id"] = it.object->id() + "-" + std::to_string(index + 1);
-  j["object"] = it.object->id();
+  j["id"] = it.object_id() + "-" + std::to_string(index + 1);
+  j["object"] = it.object_id();
   size_t vertices = 0, faces = 0;
   for (const auto& s : it.surfaces) vertices += s->positions.size(), faces += s->triangles.size();
   for (const auto& c : it.curves) vertices += c->positions.size();

@@ -22,30 +22,38 @@ void to_row_major(const glm::dmat4& r, double* m) {
     for (int col = 0; col < 4; ++col) m[row * 4 + col] = r[col][row];
 }
 
-namespace {
-
-// Copies built geometry into shared immutable parts, filling what the object left out.
-void adopt(SceneItem& item, core::Geometry&& g) {
+// Copies built geometry into shared immutable parts, filling what the object left out. A
+// rebuild keeps the parts' ids in order (the i-th surface stays the i-th); extra parts get
+// new ones.
+void SceneModel::adopt(SceneItem& item, core::Geometry&& g) {
+  const std::vector<PartMeta> old_s = item.surface_meta, old_c = item.curve_meta;
   item.surfaces.clear();
   item.curves.clear();
+  item.surface_meta.clear();
+  item.curve_meta.clear();
   for (core::Surface& s : g.surfaces) {
     if (s.tangent_u.size() != s.positions.size() || s.tangent_v.size() != s.positions.size())
       core::estimate_tangents(s);
     item.surfaces.push_back(std::make_shared<const core::Surface>(std::move(s)));
     core::surface_index_for(item.surfaces.back());  // the shadow index: built once per geometry, here on main
+    const size_t k = item.surface_meta.size();
+    item.surface_meta.push_back({k < old_s.size() ? old_s[k].id : new_id(), new_version(), version_counter_});
   }
   for (core::Curve& c : g.curves) {
     if (c.arc_length.size() != c.positions.size()) core::compute_arc_length(c);
     item.curves.push_back(std::make_shared<const core::Curve>(std::move(c)));
     core::curve_index_for(item.curves.back());  // likewise
+    const size_t k = item.curve_meta.size();
+    item.curve_meta.push_back({k < old_c.size() ? old_c[k].id : new_id(), new_version(), version_counter_});
   }
+  item.edited = false;
   ++item.geometry_version;
+  geometry_dirty_ = true;
 }
-
-}  // namespace
 
 bool SceneModel::add_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error) {
   if (!build_item(host, spec, error)) return false;
+  clear_history();  // an undo step never spans a new object
   publish();
   return true;
 }
@@ -58,6 +66,7 @@ bool SceneModel::add_items(loader::PluginHost& host, const std::vector<SceneItem
     std::string error;
     if (!build_item(host, specs[i], &error) && on_error) on_error(i, error);
   }
+  clear_history();
   publish();
   return true;
 }
@@ -93,12 +102,14 @@ bool SceneModel::rebuild(size_t i, std::string* error) {
   core::Geometry g;
   if (!loader::build_geometry(*items_[i].object, &g, error)) return false;
   adopt(items_[i], std::move(g));
+  clear_history();  // the steps before name geometry the rebuild replaced
   publish();
   return true;
 }
 
 void SceneModel::set_view(const core::View4& view) {
   view_ = view;
+  ++view_generation_;
   view_.rotation = core::reorthonormalize(view.rotation);
   publish();
 }
@@ -114,10 +125,19 @@ void SceneModel::publish() {
   for (const SceneItem& it : items_) {
     if (!it.visible) continue;
     // The cached shadow index built in adopt() travels with the geometry.
-    for (const auto& s : it.surfaces) data.push_back({s, nullptr, core::surface_index_for(s), nullptr});
-    for (const auto& c : it.curves) data.push_back({nullptr, c, nullptr, core::curve_index_for(c)});
+    for (size_t k = 0; k < it.surfaces.size(); ++k) {
+      const PartMeta& m = it.surface_meta[k];
+      data.push_back({it.surfaces[k], nullptr, core::surface_index_for(it.surfaces[k]), nullptr, m.id, m.version, m.topology});
+    }
+    for (size_t k = 0; k < it.curves.size(); ++k) {
+      const PartMeta& m = it.curve_meta[k];
+      data.push_back({nullptr, it.curves[k], nullptr, core::curve_index_for(it.curves[k]), m.id, m.version, m.topology});
+    }
   }
-  frames_.publish(std::make_unique<const core::ShadowFrame>(++generation_, view_, std::move(data)));
+  if (geometry_dirty_) ++geometry_generation_, geometry_dirty_ = false;
+  if (view_generation_ == 0) view_generation_ = 1;
+  frames_.publish(std::make_unique<const core::ShadowFrame>(++generation_, view_, std::move(data),
+                                                            geometry_generation_, view_generation_));
 }
 
 template <class Fn>
@@ -179,6 +199,195 @@ size_t SceneModel::triangle_count() const {
   return n;
 }
 
+// ---- Editing ----
+
+bool SceneModel::find_part(uint64_t id, PartRef* out) const {
+  if (id == 0) return false;
+  for (size_t i = 0; i < items_.size(); ++i) {
+    const SceneItem& it = items_[i];
+    for (size_t k = 0; k < it.surface_meta.size(); ++k)
+      if (it.surface_meta[k].id == id) return *out = {i, true, k}, true;
+    for (size_t k = 0; k < it.curve_meta.size(); ++k)
+      if (it.curve_meta[k].id == id) return *out = {i, false, k}, true;
+  }
+  return false;
+}
+
+const PartMeta* SceneModel::part_meta(uint64_t id) const {
+  PartRef r;
+  if (!find_part(id, &r)) return nullptr;
+  const SceneItem& it = items_[r.item];
+  return r.surface ? &it.surface_meta[r.part] : &it.curve_meta[r.part];
+}
+
+void SceneModel::changed() {
+  geometry_dirty_ = true;
+  if (!open_) publish();
+}
+
+uint64_t SceneModel::add_part(std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c) {
+  SceneItem item;
+  const uint64_t id = new_id();
+  const PartMeta m{id, new_version(), version_counter_};
+  if (s) {
+    core::surface_index_for(s);
+    item.surfaces.push_back(std::move(s));
+    item.surface_meta.push_back(m);
+  } else {
+    core::curve_index_for(c);
+    item.curves.push_back(std::move(c));
+    item.curve_meta.push_back(m);
+  }
+  item.edited = true;
+  item.geometry_version = 1;
+  items_.push_back(std::move(item));
+  changed();
+  return id;
+}
+
+bool SceneModel::replace_part(uint64_t id, std::shared_ptr<const core::Surface> s,
+                              std::shared_ptr<const core::Curve> c, bool same_topology) {
+  PartRef r;
+  if (!find_part(id, &r) || (r.surface ? !s : !c)) return false;
+  SceneItem& it = items_[r.item];
+  PartMeta& m = r.surface ? it.surface_meta[r.part] : it.curve_meta[r.part];
+  if (r.surface) {
+    // Same topology: the old index refitted to the new positions, not a new build.
+    const auto old = core::surface_index_for(it.surfaces[r.part]);
+    if (same_topology && old) {
+      auto idx = std::make_shared<core::SurfaceIndex>();
+      idx->bvh = core::copy_bvh4(old->bvh);
+      idx->neighbors = old->neighbors;
+      if (core::refit_surface_index(*idx, *s)) core::adopt_surface_index(s, std::move(idx));
+    }
+    core::surface_index_for(s);
+    it.surfaces[r.part] = std::move(s);
+  } else {
+    const auto old = core::curve_index_for(it.curves[r.part]);
+    if (same_topology && old) {
+      auto idx = std::make_shared<core::CurveIndex>();
+      idx->bvh = core::copy_bvh4(old->bvh);
+      idx->segment_count = old->segment_count;
+      if (core::refit_curve_index(*idx, *c)) core::adopt_curve_index(c, std::move(idx));
+    }
+    core::curve_index_for(c);
+    it.curves[r.part] = std::move(c);
+  }
+  m.version = new_version();
+  if (!same_topology) m.topology = m.version;
+  it.edited = true;
+  ++it.geometry_version;
+  changed();
+  return true;
+}
+
+bool SceneModel::remove_part(uint64_t id) {
+  PartRef r;
+  if (!find_part(id, &r)) return false;
+  SceneItem& it = items_[r.item];
+  if (r.surface) {
+    it.surfaces.erase(it.surfaces.begin() + long(r.part));
+    it.surface_meta.erase(it.surface_meta.begin() + long(r.part));
+  } else {
+    it.curves.erase(it.curves.begin() + long(r.part));
+    it.curve_meta.erase(it.curve_meta.begin() + long(r.part));
+  }
+  it.edited = true;
+  ++it.geometry_version;
+  changed();
+  return true;
+}
+
+std::vector<SceneModel::ItemState> SceneModel::capture() const {
+  std::vector<ItemState> out;
+  out.reserve(items_.size());
+  for (const SceneItem& it : items_) out.push_back({it.surfaces, it.curves, it.surface_meta, it.curve_meta, it.edited});
+  return out;
+}
+
+void SceneModel::restore(const std::vector<ItemState>& state) {
+  // Items only grow while a history lasts (anything else clears it), and those past the
+  // state's end were added by modes: they have no object to lose.
+  while (items_.size() > state.size() && !items_.back().object) items_.pop_back();
+  while (items_.size() < state.size()) items_.emplace_back();
+  for (size_t i = 0; i < state.size() && i < items_.size(); ++i) {
+    SceneItem& it = items_[i];
+    const ItemState& s = state[i];
+    if (it.surfaces == s.surfaces && it.curves == s.curves && it.edited == s.edited) continue;
+    // A part whose geometry differs from what it shows now gets a new version, so every
+    // consumer keyed by versions sees the change (undo is a change too).
+    auto metas = [&](const auto& now, const auto& now_meta, const auto& then, std::vector<PartMeta> meta) {
+      for (size_t k = 0; k < then.size(); ++k) {
+        bool same = false;
+        for (size_t j = 0; j < now.size(); ++j)
+          if (now_meta[j].id == meta[k].id) same = now[j] == then[k];
+        if (!same) meta[k].version = new_version();
+      }
+      return meta;
+    };
+    it.surface_meta = metas(it.surfaces, it.surface_meta, s.surfaces, s.surface_meta);
+    it.curve_meta = metas(it.curves, it.curve_meta, s.curves, s.curve_meta);
+    it.surfaces = s.surfaces;
+    it.curves = s.curves;
+    it.edited = s.edited;
+    ++it.geometry_version;
+  }
+  geometry_dirty_ = true;
+}
+
+bool SceneModel::begin_edit(const std::string& label) {
+  if (open_) return false;
+  open_ = Step{label, capture(), {}};
+  return true;
+}
+
+bool SceneModel::commit_edit() {
+  if (!open_) return false;
+  Step step = std::move(*open_);
+  open_.reset();
+  step.after = capture();
+  bool same = step.before.size() == step.after.size();
+  for (size_t i = 0; same && i < step.before.size(); ++i)
+    same = step.before[i].surfaces == step.after[i].surfaces && step.before[i].curves == step.after[i].curves &&
+           step.before[i].edited == step.after[i].edited;
+  if (!same) {
+    undo_.push_back(std::move(step));
+    if (undo_.size() > kMaxUndo) undo_.erase(undo_.begin());
+    redo_.clear();
+  }
+  if (geometry_dirty_) publish();
+  return true;
+}
+
+bool SceneModel::cancel_edit() {
+  if (!open_) return false;
+  Step step = std::move(*open_);
+  open_.reset();
+  restore(step.before);
+  publish();
+  return true;
+}
+
+bool SceneModel::undo() {
+  if (open_ || undo_.empty()) return false;
+  Step step = std::move(undo_.back());
+  undo_.pop_back();
+  restore(step.before);
+  redo_.push_back(std::move(step));
+  publish();
+  return true;
+}
+
+bool SceneModel::redo() {
+  if (open_ || redo_.empty()) return false;
+  Step step = std::move(redo_.back());
+  redo_.pop_back();
+  restore(step.after);
+  undo_.push_back(std::move(step));
+  publish();
+  return true;
+}
+
 void SceneService::get_view(double* rotation16) noexcept {
   if (core::refuse_on_haptic("IScene::get_view")) return;
   if (rotation16) to_row_major(scene_.view().rotation, rotation16);
@@ -210,7 +419,7 @@ int32_t SceneService::set_view(const double* rotation16) noexcept {
 
 void SceneService::post_event(const SbEvent* event) noexcept {
   if (core::refuse_on_haptic("IScene::post_event")) return;
-  if (!event || event->struct_size < sizeof(SbEvent)) return;
+  if (!event || event->struct_size < SB_EVENT_SIZE_1_0) return;
   try {
     events_.push_back(*event);
   } catch (...) {

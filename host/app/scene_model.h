@@ -2,7 +2,9 @@
 // owns it; every change publishes a new immutable shadow frame for the haptic thread.
 #pragma once
 
+#include <algorithm>
 #include <functional>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,12 +20,31 @@
 
 namespace sb::app {
 
+// One part's identity (a surface or curve, one SbShadowItem of the frame): a stable id,
+// never reused in a session, and versions from one scene-wide counter.
+struct PartMeta {
+  uint64_t id = 0;
+  uint64_t version = 0;   // bumps on every change of the part's geometry
+  uint64_t topology = 0;  // bumps when its counts or triangles change
+};
+
 struct SceneItem {
-  std::unique_ptr<loader::ObjectInstance> object;
+  std::unique_ptr<loader::ObjectInstance> object;  // null for an item added by a mode (a sketch)
   std::vector<std::shared_ptr<const core::Surface>> surfaces;
   std::vector<std::shared_ptr<const core::Curve>> curves;
+  std::vector<PartMeta> surface_meta, curve_meta;  // parallel to surfaces / curves
   bool visible = true;
-  uint64_t geometry_version = 0;  // bumps on each rebuild, so the renderer re-uploads
+  bool edited = false;  // its geometry changed after the build: scenes save the geometry
+  uint64_t geometry_version = 0;  // bumps on each change of any part, so the renderer re-uploads
+  // The object's id, or "sketch" for an item a mode added.
+  std::string object_id() const { return object ? object->id() : std::string("sketch"); }
+};
+
+// Where a part lives: items()[item].surfaces[part] (surface) or .curves[part].
+struct PartRef {
+  size_t item = 0;
+  bool surface = false;
+  size_t part = 0;
 };
 
 class SceneModel {
@@ -42,7 +63,43 @@ class SceneModel {
                  const std::function<void(size_t, const std::string&)>& on_error,
                  const std::function<bool()>& stop = {});
   // [main] Rebuilds item i after a parameter change. On failure the old geometry stays.
+  // The parts keep their ids; the undo history is cleared (a rebuild is not undoable).
   bool rebuild(size_t i, std::string* error);
+
+  // ---- Editing (the scene-editing service and undo) ----
+  // Every change below checks nothing (SceneEditService does) and publishes one frame,
+  // unless a transaction is open (then commit_edit publishes).
+  // [main] Where part id lives, or false.
+  bool find_part(uint64_t id, PartRef* out) const;
+  const PartMeta* part_meta(uint64_t id) const;
+  // [main] A new part in a new item without an object (a mode's sketch); its id.
+  uint64_t add_part(std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c);
+  // [main] Replaces part id's geometry; same_topology keeps its topology version (and
+  // refits the index instead of building one).
+  bool replace_part(uint64_t id, std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c,
+                    bool same_topology);
+  bool remove_part(uint64_t id);
+  // [main] Transactions: one undo step each. begin when one is open, commit or cancel
+  // when none is: false.
+  bool begin_edit(const std::string& label);
+  bool commit_edit();
+  bool cancel_edit();
+  bool edit_open() const { return open_.has_value(); }
+  // [main] Undo / redo one step (bit for bit); false when there is none.
+  bool undo();
+  bool redo();
+  size_t undo_count() const { return undo_.size(); }
+  size_t redo_count() const { return redo_.size(); }
+  std::string undo_label() const { return undo_.empty() ? std::string() : undo_.back().label; }
+  std::string redo_label() const { return redo_.empty() ? std::string() : redo_.back().label; }
+  void clear_history() { undo_.clear(), redo_.clear(); }
+  // [main] The next id (ids are never reused in a session); a loaded scene's ids raise it.
+  uint64_t new_id() { return next_id_++; }
+  void reserve_ids_above(uint64_t id) { next_id_ = std::max(next_id_, id + 1); }
+  uint64_t new_version() { return ++version_counter_; }
+  // [main] The two generations of SbShadowView (ABI 1.1).
+  uint64_t geometry_generation() const { return geometry_generation_; }
+  uint64_t view_generation() const { return view_generation_; }
 
   std::vector<SceneItem>& items() { return items_; }
   const std::vector<SceneItem>& items() const { return items_; }
@@ -73,7 +130,29 @@ class SceneModel {
   std::vector<SceneItem> items_;
   core::View4 view_;
   bool build_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error);  // no publish
+  void adopt(SceneItem& item, core::Geometry&& g);
+  // The geometry of every item, enough to put the scene back bit for bit (shared parts).
+  struct ItemState {
+    std::vector<std::shared_ptr<const core::Surface>> surfaces;
+    std::vector<std::shared_ptr<const core::Curve>> curves;
+    std::vector<PartMeta> surface_meta, curve_meta;
+    bool edited = false;
+  };
+  struct Step {
+    std::string label;
+    std::vector<ItemState> before, after;
+  };
+  std::vector<ItemState> capture() const;
+  void restore(const std::vector<ItemState>& state);
+  void changed();  // after a change: publish now, or at commit
   uint64_t generation_ = 0;
+  uint64_t geometry_generation_ = 0, view_generation_ = 0;
+  bool geometry_dirty_ = true;
+  uint64_t next_id_ = 1, version_counter_ = 0;
+  std::optional<Step> open_;  // the open transaction
+  bool auto_step_ = false;    // open_ was opened by a change outside a transaction
+  std::vector<Step> undo_, redo_;
+  static constexpr size_t kMaxUndo = 200;
 };
 
 // The IScene service modes use: the view and posting events, applied by the app. Every

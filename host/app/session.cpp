@@ -171,7 +171,7 @@ bool Session::select_mode(const PluginChoice& choice) {
     message_(SB_LOG_ERROR, "mode '" + choice.id + "' did not activate: " + mode->context().last_error());
     return false;
   }
-  if (!servo_->set_mode(mode->get())) {
+  if (!servo_->set_mode(mode->get(), mode->abi_minor())) {
     message_(SB_LOG_ERROR, "the servo loop did not take the new mode '" + choice.id + "' in time");
     // Timed out: the haptic thread may take it any moment, so it stays active and alive
     // until the loop has let go of it again. Refused: the loop never saw it.
@@ -347,7 +347,7 @@ void Session::focus_changed(bool focused) {
   if (!focused) {
     device_->get()->set_output_enabled(0);
   } else {
-    if (mode_ && mode_->get()) servo_->set_mode(mode_->get());  // re-engage: gate, then ramp
+    if (mode_ && mode_->get()) servo_->set_mode(mode_->get(), mode_->abi_minor());  // re-engage: gate, then ramp
     device_->get()->set_output_enabled(1);
   }
 }

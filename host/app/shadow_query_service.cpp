@@ -63,7 +63,7 @@ int32_t ShadowQueryService::closest_point(const SbShadowView* view, const double
   const core::ShadowFrame* f = core::ShadowFrame::from_abi(view);
   if (!f || !p3 || !out || !finite3(p3) || !(max_distance >= 0)) return SB_ERR_INVALID_ARGUMENT;
   // The caller's struct may be older (shorter) than ours: never write past its size.
-  if (out->struct_size < sizeof(SbClosestPoint)) return SB_ERR_SIZE;
+  if (out->struct_size < SB_CLOSEST_POINT_SIZE_1_0) return SB_ERR_SIZE;
   const uint32_t out_size = std::min<uint32_t>(out->struct_size, sizeof(SbClosestPoint));
   const core::QueryView qv = query_view(*view);
   double best = max_distance;

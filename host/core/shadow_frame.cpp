@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstring>
 #include <string>
 #include <type_traits>
 
@@ -58,11 +59,14 @@ ShadowFrame::~ShadowFrame() {
   for (const auto& x : sheet_slots_)
     if (x) x->abandon();
   if (slot_ >= 0) g_live[slot_].store(nullptr, std::memory_order_release);
+  if (slot_1_0_ >= 0) g_live[slot_1_0_].store(nullptr, std::memory_order_release);
 }
 
 
-ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<ShadowItemData> items)
+ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<ShadowItemData> items,
+                         uint64_t geometry_generation, uint64_t view_generation)
     : generation_(generation), view_(view), items_(std::move(items)) {
+  if (geometry_generation == 0 && view_generation == 0) geometry_generation = view_generation = generation;
   abi_items_.reserve(items_.size());
   for (ShadowItemData& it : items_) {
     if (it.surface && !it.surface_index) it.surface_index = surface_index_for(it.surface);
@@ -83,6 +87,9 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
       a.positions = first_of(it.curve->positions);
       a.closed_curve = it.curve->closed ? 1 : 0;
     }
+    a.item_id = it.id;
+    a.geometry_version = it.geometry_version;
+    a.topology_version = it.topology_version;
     abi_items_.push_back(a);
   }
   SbShadowView& v = abi_.view;
@@ -95,9 +102,25 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
   v.eye_distance = view_.eye_distance;
   v.item_count = uint32_t(abi_items_.size());
   v.items = abi_items_.data();
+  v.geometry_generation = geometry_generation;
+  v.view_generation = view_generation;
+  v.item_stride = uint32_t(sizeof(SbShadowItem));
   abi_.magic = kFrameMagic;
   abi_.owner = this;
   slot_ = register_view(&abi_.view);
+  // A 1.0 plugin indexes items by its own (shorter) sizeof: it gets the prefixes packed.
+  abi_items_1_0_.resize(abi_items_.size() * SB_SHADOW_ITEM_SIZE_1_0);
+  for (size_t i = 0; i < abi_items_.size(); ++i) {
+    SbShadowItem a = abi_items_[i];
+    a.struct_size = SB_SHADOW_ITEM_SIZE_1_0;
+    std::memcpy(abi_items_1_0_.data() + i * SB_SHADOW_ITEM_SIZE_1_0, &a, SB_SHADOW_ITEM_SIZE_1_0);
+  }
+  abi_1_0_.view = v;
+  abi_1_0_.view.items = reinterpret_cast<const SbShadowItem*>(abi_items_1_0_.empty() ? nullptr : abi_items_1_0_.data());
+  abi_1_0_.view.item_stride = SB_SHADOW_ITEM_SIZE_1_0;
+  abi_1_0_.magic = kFrameMagic;
+  abi_1_0_.owner = this;
+  slot_1_0_ = register_view(&abi_1_0_.view);
 
   // The exact shadow boxes of every surface's BVH nodes under this view, so the haptic
   // thread's searches near the probe visit a few nodes instead of every node whose 4D box

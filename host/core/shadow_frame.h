@@ -26,6 +26,8 @@ struct ShadowItemData {
   // Left null, the frame fills it from the cache (surface_index_for / curve_index_for).
   std::shared_ptr<const SurfaceIndex> surface_index;
   std::shared_ptr<const CurveIndex> curve_index;
+  // The item's identity as modes see it (SbShadowItem, ABI 1.1); 0 in frames made without.
+  uint64_t id = 0, geometry_version = 0, topology_version = 0;
 };
 
 // A curve crossing under the frame's view, items as in ShadowFrame::items().
@@ -84,7 +86,10 @@ struct ShadowFrameAbi {
 // no vertex), so publishing a rotated view costs O(items), not O(vertices).
 class ShadowFrame {
  public:
-  ShadowFrame(uint64_t generation, const View4& view, std::vector<ShadowItemData> items);
+  // geometry_generation / view_generation: the scene's two counters (SbShadowView, ABI
+  // 1.1); both 0 means "not kept": each is then generation.
+  ShadowFrame(uint64_t generation, const View4& view, std::vector<ShadowItemData> items,
+              uint64_t geometry_generation = 0, uint64_t view_generation = 0);
   ~ShadowFrame();
   ShadowFrame(const ShadowFrame&) = delete;
   ShadowFrame& operator=(const ShadowFrame&) = delete;
@@ -94,6 +99,9 @@ class ShadowFrame {
   const std::vector<ShadowItemData>& items() const { return items_; }
   // The ABI view handed to modes; points into this frame.
   const SbShadowView& abi() const { return abi_.view; }
+  // The ABI view for a plugin built against ABI 1.minor: its items array has that minor's
+  // element size (a 1.0 plugin steps through it by the 1.0 sizeof(SbShadowItem)).
+  const SbShadowView& abi_for_minor(uint32_t minor) const { return minor == 0 ? abi_1_0_.view : abi_.view; }
   // The frame a view handed out by abi() belongs to; null for any other view.
   static const ShadowFrame* from_abi(const SbShadowView* view);
   // The crossings of the curve items under the view (knots::analyse over all curves, taken
@@ -127,11 +135,14 @@ class ShadowFrame {
   std::vector<ShadowItemData> items_;
   std::vector<SbShadowItem> abi_items_;
   ShadowFrameAbi abi_{};
+  std::vector<unsigned char> abi_items_1_0_;  // the same items at SB_SHADOW_ITEM_SIZE_1_0 each
+  ShadowFrameAbi abi_1_0_{};
   std::vector<ViewShadow> view_shadows_;  // per item
   std::vector<std::shared_ptr<SheetCrossingsSlot>> sheet_slots_;  // per item; null: never computed
   std::vector<FrameCrossing> crossings_;
   std::string crossing_error_;
   int slot_ = -1;  // in the live-view table from_abi searches
+  int slot_1_0_ = -1;
 };
 
 // Single writer (main), single reader (haptic). The reader announces the frame it uses

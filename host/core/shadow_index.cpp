@@ -367,6 +367,73 @@ SurfaceIndex build_surface_index(const Surface& s) {
   return idx;
 }
 
+// [SECTION] Refit: new positions, the same topology
+
+namespace {
+// Every node's box again from its primitives' boxes, keeping the tree: children follow
+// their parent in preorder, so a pass from the last node back meets children first.
+template <class BoxFn>
+void refit_bvh4_with(Bvh4& bvh, BoxFn box) {
+  const size_t n = bvh.nodes.size();
+  if (n == 0) return;
+  std::vector<glm::dvec4> lo(n), hi(n);
+  std::vector<uint64_t> no_codes;
+  std::vector<uint32_t> no_order;
+  Builder<BoxFn> b{box, no_codes, no_order, bvh};
+  for (size_t i = n; i-- > 0;) {
+    const BvhNode& node = bvh.nodes[i];
+    glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
+    if (node.count) {
+      for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+        glm::dvec4 pl, ph;
+        box(bvh.order[k], &pl, &ph);
+        l = glm::min(l, pl);
+        h = glm::max(h, ph);
+      }
+    } else {
+      l = glm::min(lo[i + 1], lo[node.first]);
+      h = glm::max(hi[i + 1], hi[node.first]);
+    }
+    lo[i] = l, hi[i] = h;
+    b.set(uint32_t(i), l, h, node.first, node.count);
+  }
+}
+}  // namespace
+
+bool refit_surface_index(SurfaceIndex& idx, const Surface& s) {
+  if (idx.bvh.order.size() != s.triangles.size() || idx.neighbors.size() != s.triangles.size()) return false;
+  const size_t nv = s.positions.size();
+  for (const glm::u32vec3& t : s.triangles)
+    if (t.x >= nv || t.y >= nv || t.z >= nv) return false;
+  refit_bvh4_with(idx.bvh, [&s](uint32_t t, glm::dvec4* lo, glm::dvec4* hi) {
+    const glm::u32vec3& tri = s.triangles[t];
+    const glm::dvec4 &a = s.positions[tri.x], &b = s.positions[tri.y], &c = s.positions[tri.z];
+    *lo = glm::min(a, glm::min(b, c));
+    *hi = glm::max(a, glm::max(b, c));
+  });
+  return true;
+}
+
+bool refit_curve_index(CurveIndex& idx, const Curve& c) {
+  const size_t n = c.positions.size();
+  const size_t segs = n < 2 ? 0 : (c.closed ? n : n - 1);
+  if (segs != idx.segment_count || idx.bvh.order.size() != segs) return false;
+  refit_bvh4_with(idx.bvh, [&c, n](uint32_t i, glm::dvec4* lo, glm::dvec4* hi) {
+    const glm::dvec4 &a = c.positions[i], &b = c.positions[(i + 1) % n];
+    *lo = glm::min(a, b);
+    *hi = glm::max(a, b);
+  });
+  return true;
+}
+
+Bvh4 copy_bvh4(const Bvh4& b) {
+  Bvh4 out = b;
+  const size_t floats = 8 * std::max<size_t>(1, b.nodes.size());
+  out.boxf.reset(new float[floats]);  // the copy must not share (and so rewrite) the original's
+  if (!b.nodes.empty()) std::memcpy(out.boxf.get(), b.boxf.get(), sizeof(float) * 8 * b.nodes.size());
+  return out;
+}
+
 CurveIndex build_curve_index(const Curve& c) {
   CurveIndex idx;
   const size_t n = c.positions.size();
@@ -409,6 +476,12 @@ struct Cache {
     return idx;
   }
 };
+template <class G, class I>
+void put(Cache<G, I>& cache, const std::shared_ptr<const G>& g, std::shared_ptr<const I> idx) {
+  if (!g || !idx) return;
+  std::lock_guard<std::mutex> lock(cache.mutex);
+  cache.entries[g.get()] = typename Cache<G, I>::Entry{g, std::move(idx)};
+}
 Cache<Surface, SurfaceIndex>& surface_cache() {
   static Cache<Surface, SurfaceIndex> c;
   return c;
@@ -424,6 +497,12 @@ std::shared_ptr<const SurfaceIndex> surface_index_for(const std::shared_ptr<cons
 }
 std::shared_ptr<const CurveIndex> curve_index_for(const std::shared_ptr<const Curve>& c) {
   return curve_cache().get(c, [](const Curve& x) { return build_curve_index(x); });
+}
+void adopt_surface_index(const std::shared_ptr<const Surface>& s, std::shared_ptr<const SurfaceIndex> idx) {
+  put(surface_cache(), s, std::move(idx));
+}
+void adopt_curve_index(const std::shared_ptr<const Curve>& c, std::shared_ptr<const CurveIndex> idx) {
+  put(curve_cache(), c, std::move(idx));
 }
 
 // [SECTION] Projection and primitives

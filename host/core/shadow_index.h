@@ -62,10 +62,21 @@ std::vector<glm::u32vec3> triangle_adjacency(const Surface& s);
 SurfaceIndex build_surface_index(const Surface& s);
 CurveIndex build_curve_index(const Curve& c);
 
+// Same topology, new positions: every box again, the tree and the adjacency kept (a
+// refit, several times cheaper than a build; the tree is as good as the positions stay
+// near the ones it was built for). False, idx unchanged, when s's topology is not idx's.
+bool refit_surface_index(SurfaceIndex& idx, const Surface& s);
+bool refit_curve_index(CurveIndex& idx, const Curve& c);
+// A deep copy (the float boxes are shared otherwise), to refit without touching b.
+Bvh4 copy_bvh4(const Bvh4& b);
+
 // [main] The index of s, built on first request and shared while s lives (a cache keyed by
 // the surface; safe from any non-haptic thread).
 std::shared_ptr<const SurfaceIndex> surface_index_for(const std::shared_ptr<const Surface>& s);
 std::shared_ptr<const CurveIndex> curve_index_for(const std::shared_ptr<const Curve>& c);
+// [main] Records idx (a refit of an older index) as s's, so the cache does not build one.
+void adopt_surface_index(const std::shared_ptr<const Surface>& s, std::shared_ptr<const SurfaceIndex> idx);
+void adopt_curve_index(const std::shared_ptr<const Curve>& c, std::shared_ptr<const CurveIndex> idx);
 
 // [SECTION] Queries (no allocation)
 

@@ -173,12 +173,13 @@ int32_t ServoLoop::set_device(IDevice* device) {
   return applied ? SB_OK : SB_ERR_STATE;
 }
 
-bool ServoLoop::set_mode(IMode* mode) {
+bool ServoLoop::set_mode(IMode* mode, uint16_t abi_minor) {
   SB_ASSERT_NOT_HAPTIC();
   if (!begin_request()) return false;  // refused: mode_main_ stays, the loop never sees mode
   pending_ = Pending{};
   pending_.has_mode = true;
   pending_.mode = mode;
+  pending_.mode_minor = abi_minor;
   mode_main_ = mode;
   return commit_request();
 }
@@ -450,6 +451,7 @@ void ServoLoop::apply_requests() {
     if (r.mode != mode_) filter_.reset();
     else filter_.reengage();
     mode_ = r.mode;
+    mode_minor_ = r.mode_minor;
   }
   if (r.has_rearm) filter_.rearm();
   if (r.has_calibration) calibration_ = r.calibration;
@@ -600,7 +602,7 @@ void ServoLoop::tick_once(double t_s) {
       }
       in.probe.buttons = st.buttons;
       in.probe.su_per_m = calibration_.su_per_m;
-      in.view = frame ? &frame->abi() : &empty_view_;
+      in.view = frame ? &frame->abi_for_minor(mode_minor_) : &empty_view_;
       in.tick_index = tick_index_;
 
       double requested[3] = {0, 0, 0};

@@ -115,7 +115,8 @@ class ServoLoop {
   //  - timed out: requested_mode() == mode; the haptic thread may take it at any time
   //    and may still be ticking the old one. The caller must keep both active and alive
   //    until request_pending() is false (then the loop holds requested_mode()).
-  bool set_mode(IMode* mode);
+  // abi_minor: the ABI minor the mode was built against; its ticks get views of that minor.
+  bool set_mode(IMode* mode, uint16_t abi_minor = SB_ABI_MINOR);
   // [main] The mode of the latest accepted set_mode (null at construction).
   IMode* requested_mode() const { return mode_main_; }
   // [main] An accepted request the haptic thread has not applied yet.
@@ -198,6 +199,7 @@ class ServoLoop {
   struct Pending {
     bool has_mode = false, has_device = false, has_calibration = false, has_rearm = false;
     IMode* mode = nullptr;
+    uint16_t mode_minor = SB_ABI_MINOR;
     IDevice* device = nullptr;
     SbDeviceCaps caps{};
     Calibration calibration;
@@ -238,6 +240,7 @@ class ServoLoop {
   IDevice* device_ = nullptr;
   SbDeviceCaps caps_{};
   IMode* mode_ = nullptr;
+  uint16_t mode_minor_ = SB_ABI_MINOR;
   Calibration calibration_;
   SafetyFilter filter_;
   uint64_t tick_index_ = 0;

@@ -75,9 +75,10 @@ bool finite4(const glm::dvec4& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
 }
 
-// Reads a struct a plugin passed: it must be at least as large as ABI 1.0 made it; a
-// newer plugin's larger struct is cut to what this host knows, and a field a future
-// minor version adds would be zero-filled for an older peer (DESIGN: sizes first).
+// Reads a struct a plugin passed: it must be at least as large as ABI 1.0 made it
+// (min_size, a SB_*_SIZE_1_0 constant, never this host's sizeof); a newer plugin's larger
+// struct is cut to what this host knows, and the fields an older plugin's struct lacks
+// are zero.
 template <class T>
 bool read_sized(const T* in, size_t min_size, T* out) {
   if (!in || in->struct_size < min_size) return false;
@@ -95,7 +96,7 @@ class GeometrySink final : public sb::IGeometrySink {
   int32_t add_surface(const SbSurface* in) noexcept override {
     try {
       SbSurface copy;
-      if (!read_sized(in, sizeof(SbSurface), &copy)) return fail("add_surface: null or short SbSurface");
+      if (!read_sized(in, SB_SURFACE_SIZE_1_0, &copy)) return fail("add_surface: null or short SbSurface");
       const SbSurface* s = &copy;
       if (s->dim != 3 && s->dim != 4) return fail("add_surface: dim must be 3 or 4, got " + std::to_string(s->dim));
       if (!s->positions || !s->triangles) return fail("add_surface: null positions or triangles");
@@ -146,7 +147,7 @@ class GeometrySink final : public sb::IGeometrySink {
   int32_t add_curve(const SbCurve* in) noexcept override {
     try {
       SbCurve copy;
-      if (!read_sized(in, sizeof(SbCurve), &copy)) return fail("add_curve: null or short SbCurve");
+      if (!read_sized(in, SB_CURVE_SIZE_1_0, &copy)) return fail("add_curve: null or short SbCurve");
       const SbCurve* c = &copy;
       if (c->dim != 3 && c->dim != 4) return fail("add_curve: dim must be 3 or 4, got " + std::to_string(c->dim));
       if (!c->positions || c->point_count < 2) return fail("add_curve: needs at least 2 points");
@@ -177,6 +178,22 @@ class GeometrySink final : public sb::IGeometrySink {
 };
 
 }  // namespace
+
+bool copy_surface(const SbSurface* in, core::Surface* out, std::string* error) {
+  core::Geometry g;
+  GeometrySink sink(&g);
+  if (sink.add_surface(in) != SB_OK) return *error = sink.error(), false;
+  *out = std::move(g.surfaces.front());
+  return true;
+}
+
+bool copy_curve(const SbCurve* in, core::Curve* out, std::string* error) {
+  core::Geometry g;
+  GeometrySink sink(&g);
+  if (sink.add_curve(in) != SB_OK) return *error = sink.error(), false;
+  *out = std::move(g.curves.front());
+  return true;
+}
 
 bool build_geometry(ObjectInstance& object, core::Geometry* out, std::string* error) {
   SB_ASSERT_NOT_HAPTIC();

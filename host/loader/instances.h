@@ -22,7 +22,7 @@ template <class Interface>
 class PluginInstance {
  public:
   PluginInstance(const PluginRecord& rec, std::unique_ptr<HostContext> ctx, Interface* iface, PluginRegistry& reg)
-      : id_(rec.id), path_(rec.path), ctx_(std::move(ctx)), iface_(iface), registry_(reg) {}
+      : id_(rec.id), path_(rec.path), abi_minor_(rec.abi_minor), ctx_(std::move(ctx)), iface_(iface), registry_(reg) {}
   ~PluginInstance() {
     if (iface_) iface_->destroy();
     ctx_->release_audio();
@@ -32,6 +32,9 @@ class PluginInstance {
 
   const std::string& id() const { return id_; }
   const std::string& path() const { return path_; }
+  // The ABI minor the plugin was built against: arrays of grown structs are handed to it
+  // at that minor's element size (ShadowFrame::abi_for_minor).
+  uint16_t abi_minor() const { return abi_minor_; }
   // The interface, or null once disabled: callers skip a disabled instance.
   Interface* get() const { return disabled_ ? nullptr : iface_; }
   // The interface even when disabled, for the lifetime calls that must still come
@@ -65,6 +68,7 @@ class PluginInstance {
 
  private:
   std::string id_, path_;
+  uint16_t abi_minor_ = SB_ABI_MINOR;
   std::unique_ptr<HostContext> ctx_;
   Interface* iface_;
   PluginRegistry& registry_;
@@ -110,6 +114,10 @@ class PluginHost {
 // [main] Builds an object's geometry; validates what the plugin emitted (dimension,
 // finite coordinates, indices in range). False and *error on failure.
 bool build_geometry(ObjectInstance& object, core::Geometry* out, std::string* error);
+// [any but haptic] Copies and checks one part a plugin hands in, as build's sink does (the
+// same reasons, e.g. "add_surface: vertex 7 is not finite"). False with *error.
+bool copy_surface(const SbSurface* in, core::Surface* out, std::string* error);
+bool copy_curve(const SbCurve* in, core::Curve* out, std::string* error);
 
 // Parameter access by stable id, for the CLI, scenes and profiles.
 struct ParamValue {

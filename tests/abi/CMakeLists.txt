@@ -53,3 +53,26 @@ gtest_discover_tests(test_abi_loading)
 add_test(NAME abi.example_plugin_in_docs
          COMMAND ${CMAKE_COMMAND} -DDOC=${CMAKE_SOURCE_DIR}/docs/ABI.md
                  -DSRC=${CMAKE_SOURCE_DIR}/docs/example_plugin/hello_curve.cpp -P ${CMAKE_CURRENT_SOURCE_DIR}/example_in_docs.cmake)
+
+# Plugins of each kind compiled against the frozen 1.0 headers, and one whose structs are
+# longer than this host's: the ABI 1.1 host must load them and read only what it knows.
+set(SB_COMPAT_DIR ${CMAKE_BINARY_DIR}/fixtures/abi_compat)
+foreach(kind OBJECT MODE SONIFIER DEVICE FUTURE)
+  string(TOLOWER "compat_${kind}" target)
+  add_library(${target} MODULE fixtures/v1_0_plugins.cpp)
+  if(kind STREQUAL "FUTURE")
+    target_include_directories(${target} PRIVATE ${SB_PLUGIN_API_INCLUDE})
+  else()
+    target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/v1_0/include)
+  endif()
+  target_compile_definitions(${target} PRIVATE FIXTURE_${kind})
+  target_compile_options(${target} PRIVATE -fno-gnu-unique)
+  set_target_properties(${target} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
+                        LIBRARY_OUTPUT_DIRECTORY ${SB_COMPAT_DIR})
+  list(APPEND SB_COMPAT_FIXTURES ${target})
+endforeach()
+add_executable(test_abi_compat abi_compat_test.cpp)
+target_link_libraries(test_abi_compat PRIVATE sb_loader sb_core GTest::gtest_main sb_warnings)
+target_compile_definitions(test_abi_compat PRIVATE SB_TEST_COMPAT_DIR="${SB_COMPAT_DIR}")
+add_dependencies(test_abi_compat ${SB_COMPAT_FIXTURES})
+gtest_discover_tests(test_abi_compat)

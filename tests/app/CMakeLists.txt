@@ -48,3 +48,9 @@ target_link_libraries(test_app_shadow_query_frames PRIVATE sb_app GTest::gtest_m
 target_compile_definitions(test_app_shadow_query_frames PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_shadow_query_frames spun_knot knot)
 gtest_discover_tests(test_app_shadow_query_frames TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The scene-editing service (sb.scene_edit.v1): checks, undo, the grab channel, refits.
+add_executable(test_app_scene_edit_service scene_edit_service_test.cpp)
+target_link_libraries(test_app_scene_edit_service PRIVATE sb_app GTest::gtest_main Threads::Threads sb_warnings)
+target_compile_definitions(test_app_scene_edit_service PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_app_scene_edit_service flat_torus torus_knot)
+gtest_discover_tests(test_app_scene_edit_service TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
