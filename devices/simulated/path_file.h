@@ -1,5 +1,7 @@
 // The simulated device's path file (docs/DEVICES.md, limits in docs/FORMATS.md): CSV
-// lines "t_s,x_m,y_m,z_m", '#' comments and blank lines allowed, times increasing.
+// lines "t_s,x_m,y_m,z_m[,buttons]", '#' comments and blank lines allowed, times
+// increasing. buttons (optional, an integer 0..255, bit i = button i down) holds from its
+// line until the next: scripted runs press and release device buttons with it.
 // Header only and plain C++17 so the plugin, the tests and the fuzz target share it.
 #pragma once
 
@@ -21,6 +23,7 @@ constexpr size_t MAX_LINE = 1023;                    // characters, without the 
 
 struct PathPoint {
   double t = 0, p[3] = {0, 0, 0};  // [s], [m] device coordinates
+  uint32_t buttons = 0;            // bit i = button i down, from this point to the next
 };
 
 // Parses the text of a path file; on the first problem false with
@@ -56,6 +59,18 @@ inline bool parse_path_text(std::string_view text, const std::string& name, std:
         if (*s != ',') return fail("expected 4 comma-separated numbers t_s,x_m,y_m,z_m");
         ++s;
       }
+    }
+    if (*s == ',') {  // the optional buttons column
+      ++s;
+      while (*s == ' ' || *s == '\t') ++s;
+      char* stop = nullptr;
+      errno = 0;
+      const long b = std::strtol(s, &stop, 10);
+      if (stop == s || errno == ERANGE || b < 0 || b > 255)
+        return fail("expected the buttons as an integer 0..255 after the 4th number");
+      p.buttons = uint32_t(b);
+      s = stop;
+      while (*s == ' ' || *s == '\t') ++s;
     }
     if (*s != '\r' && *s != '\0' && *s != '#') return fail("unexpected text after the 4th number");
     if (!out->empty() && p.t <= out->back().t) return fail("times must increase from line to line");

@@ -8,6 +8,7 @@
 //   - force output (SB_DEVICE_FORCE_OUTPUT), max 3.3 N / continuous 0.88 N (PHANToM Omni-like)
 //   - figures: circle, lissajous, line, figure8, still; or a CSV path file t_s,x_m,y_m,z_m
 //     (path_file.h: a regular file of at most 64 MiB and 1,000,000 points)
+//   - 8 buttons, pressed only by a path file's optional buttons column
 //   - workspace box +-0.1 m (the hand stops at its walls)
 //   - record of every written force (extension sb.simulated.record.v1, CSV on close)
 //   - optional own servo thread (param own_thread) to exercise SB_DEVICE_OWNS_SERVO_THREAD
@@ -15,7 +16,7 @@
 //   - last_force_file: the latest force rendered, in a memory-mapped file that survives
 //     a crash of the host (SbSimulatedLastForce in simulated_record.h)
 // Limits:
-//   - buttons (declares none), heat (not reported)
+//   - heat (not reported)
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -122,7 +123,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
     c.flags = SB_DEVICE_FORCE_OUTPUT | (params_.value(P_OWN_THREAD) != 0 ? SB_DEVICE_OWNS_SERVO_THREAD : 0u);
     c.dof_in = 3;
     c.dof_out = 3;
-    c.button_count = 0;
+    c.button_count = 8;  // up only, unless a path file presses them
     c.max_force_n = open_ ? max_force_ : params_.value(P_MAX_FORCE);
     c.continuous_force_n = std::min(0.88, c.max_force_n);
     c.max_stiffness_n_per_m = 1000.0;
@@ -190,6 +191,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
     s.struct_size = sizeof s;
     s.flags = SB_STATE_VALID;
     s.t_s = t_s;
+    s.buttons = buttons_at(t_s);
     for (int i = 0; i < 3; ++i) {
       s.position_m[i] = x_[i];
       s.velocity_m_per_s[i] = v_[i];
@@ -290,6 +292,14 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
     else
       std::snprintf(msg, sizeof msg, "%s: %s", file.c_str(), reason);
     host_->log(SB_LOG_ERROR, msg);
+  }
+
+  // [haptic] The path's buttons at time t: those of the latest point at or before t.
+  uint32_t buttons_at(double t) const {
+    if (path_.empty() || t < path_.front().t) return 0;
+    const auto it = std::upper_bound(path_.begin(), path_.end(), t,
+                                     [](double v, const PathPoint& p) { return v < p.t; });
+    return (it - 1)->buttons;
   }
 
   // [haptic] The target position at time t [m].

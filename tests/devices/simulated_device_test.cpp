@@ -173,6 +173,40 @@ TEST(SimulatedDevice, PathFilesMustBeRegularTextFilesWithFiniteNumbers) {
   EXPECT_TRUE(points.empty());
 }
 
+TEST(SimulatedDevice, PathButtonsColumnPressesButtonsFromItsLineToTheNext) {
+  std::vector<sb::path_file::PathPoint> points;
+  std::string error;
+  ASSERT_TRUE(sb::path_file::parse_path_text("0,0,0,0\n1,0,0,0, 3 # grab\n2,0,0,0,0\n", "p.csv", &points, &error)) << error;
+  ASSERT_EQ(points.size(), 3u);
+  EXPECT_EQ(points[0].buttons, 0u);
+  EXPECT_EQ(points[1].buttons, 3u);
+  EXPECT_FALSE(sb::path_file::parse_path_text("0,0,0,0,256\n", "p.csv", &points, &error));
+  EXPECT_EQ(error, "p.csv:1: expected the buttons as an integer 0..255 after the 4th number");
+  EXPECT_FALSE(sb::path_file::parse_path_text("0,0,0,0,x\n", "p.csv", &points, &error));
+  EXPECT_FALSE(sb::path_file::parse_path_text("0,0,0,0,1,2\n", "p.csv", &points, &error));
+  EXPECT_EQ(error, "p.csv:1: unexpected text after the 4th number");
+  // The device reports them between the times of their lines, and none before.
+  const std::string file = ::testing::TempDir() + "sim_buttons.csv";
+  {
+    std::FILE* f = std::fopen(file.c_str(), "w");
+    ASSERT_TRUE(f);
+    std::fputs("0.5,0,0,0,2\n1.0,0,0,0,0\n", f);
+    std::fclose(f);
+  }
+  Device d;
+  set_string_param(d.dev->parameters(), "path", file.c_str());
+  ASSERT_EQ(d.dev->open(), SB_OK);
+  SbDeviceState st{};
+  st.struct_size = sizeof st;
+  const double times[] = {0.25, 0.5, 0.75, 1.0, 1.5};
+  const uint32_t want[] = {0, 2, 2, 0, 0};
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_EQ(d.dev->read_state(times[i], &st), SB_OK);
+    EXPECT_EQ(st.buttons, want[i]) << "t = " << times[i];
+  }
+  std::remove(file.c_str());
+}
+
 TEST(SimulatedDevice, RecordsForcesAndWritesCsvOnClose) {
   const std::string out = ::testing::TempDir() + "sim_record.csv";
   std::remove(out.c_str());

@@ -1,0 +1,110 @@
+// A scripted run of a mode in-process, along the host's own data path: the simulated
+// device plugin following a path file (buttons included), the servo loop in lockstep
+// (calibration, the mode's tick, the safety filter), and every 1/60 s of servo time the
+// grab channel applied and the mode's frame called with the probe, as the host's scripted
+// run does. The scene and its scene-editing service are the host's, so a test reads back
+// what the mode did: the items, their knot types, the undo history.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <haptics/calibration.h>
+#include <haptics/servo_loop.h>
+#include <scene_edit_service.h>
+
+#include "scene_harness.h"
+
+namespace sb::modes_test {
+
+struct ScriptedModeRig : app::SceneHarness {
+  std::vector<std::string> refusals;
+  app::SceneEditService edit{scene, [this](const std::string& l) { refusals.push_back(l); }};
+  std::unique_ptr<loader::DeviceInstance> device;
+  std::unique_ptr<loader::ModeInstance> mode;
+  std::unique_ptr<haptics::ServoLoop> servo;
+  double t_s = 0;
+  static constexpr double kSuPerM = 20.0;  // the path's metres to shadow units: 0.1 m = 2 su
+
+  ScriptedModeRig() { services.set(SB_SERVICE_SCENE_EDIT, static_cast<sb::ISceneEdit*>(&edit)); }
+  ~ScriptedModeRig() {
+    if (servo) servo->stop();
+    if (mode && mode->raw()) mode->raw()->deactivate();
+    if (device && device->get()) device->get()->close();
+  }
+
+  // Adds an object item ("knot", {{"name", "5_2"}}).
+  void add(const std::string& object, std::vector<std::pair<std::string, std::string>> params) {
+    std::string error;
+    ASSERT_TRUE(scene.add_item(host, {object, std::move(params)}, &error)) << error;
+  }
+
+  // Device metres for a shadow point (the calibration's inverse), for writing paths.
+  static double to_m(double su) { return su / kSuPerM; }
+
+  // Starts the simulated device on path_file and mode with its k=v parameters.
+  void start(const std::string& mode_id, const std::vector<std::pair<std::string, std::string>>& mode_params,
+             const std::string& path_file) {
+    std::string error;
+    device = host.create_device("simulated", &error);
+    ASSERT_TRUE(device) << error;
+    ASSERT_TRUE(loader::set_param_text(device->get()->parameters(), "path", path_file, &error)) << error;
+    ASSERT_EQ(device->get()->open(), SB_OK) << "the path file did not open";
+    mode = host.create_mode(mode_id, &error);
+    ASSERT_TRUE(mode) << error;
+    for (const auto& [k, v] : mode_params)
+      ASSERT_TRUE(loader::set_param_text(mode->get()->parameters(), k, v, &error)) << error;
+    ASSERT_EQ(mode->get()->activate(), SB_OK);
+    servo = std::make_unique<haptics::ServoLoop>(frames);
+    haptics::Calibration cal;
+    cal.su_per_m = kSuPerM;
+    ASSERT_TRUE(servo->set_calibration(cal));
+    ASSERT_EQ(servo->set_device(device->get()), SB_OK);
+    ASSERT_TRUE(servo->set_mode(mode->get(), mode->abi_minor()));
+    ASSERT_EQ(servo->start(haptics::RunKind::Lockstep), SB_OK);
+  }
+
+  // Runs seconds of servo time in steps of 1/60 s, each followed by a control step and a
+  // mode frame (as Application::run_scripted).
+  void run(double seconds) {
+    const uint64_t per_frame = 17;  // 1 kHz servo, 60 frames a second (rounded as the host)
+    const uint64_t frames_n = uint64_t(seconds * 1000.0 / per_frame) + 1;
+    for (uint64_t f = 0; f < frames_n; ++f) {
+      ASSERT_EQ(servo->run_ticks(per_frame), SB_OK);
+      t_s += per_frame / 1000.0;
+      edit.apply_grabs();
+      SbFrameInput in{};
+      in.struct_size = sizeof in;
+      in.t_s = t_s;
+      in.view = &frames.latest()->abi_for_minor(mode->abi_minor());
+      SbProbe probe{};
+      const haptics::ProbeSnapshot snap = servo->latest_probe();
+      if (snap.valid) {
+        probe.struct_size = sizeof probe;
+        probe.t_s = snap.t_s;
+        for (int i = 0; i < 3; ++i) probe.position[i] = snap.position[i], probe.velocity[i] = snap.velocity[i];
+        probe.buttons = snap.buttons;
+        probe.su_per_m = kSuPerM;
+        in.probe = &probe;
+      }
+      ASSERT_EQ(mode->get()->frame(&in), SB_OK);
+    }
+  }
+
+  // The curves of the scene (object space, #V by 3), in item order.
+  std::vector<std::vector<double>> curves() const {
+    std::vector<std::vector<double>> out;
+    for (const app::SceneItem& it : scene.items())
+      for (const auto& c : it.curves) {
+        std::vector<double> p;
+        for (const auto& q : c->positions) p.insert(p.end(), {q.x, q.y, q.z});
+        out.push_back(std::move(p));
+      }
+    return out;
+  }
+};
+
+}  // namespace sb::modes_test
