@@ -23,12 +23,12 @@ add_dependencies(test_modes_shadow_edit spun_knot)
 gtest_discover_tests(test_modes_shadow_edit TEST_PREFIX "modes." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
 # The shadow_edit and sketch plugins in scripted runs: the simulated device on a path file,
 # the servo loop in lockstep and the host's scene-editing service (scripted_mode_rig.h).
-add_executable(test_modes_scripted shadow_edit_scripted_test.cpp)
+add_executable(test_modes_scripted shadow_edit_scripted_test.cpp sketch_scripted_test.cpp)
 target_include_directories(test_modes_scripted PRIVATE ${CMAKE_SOURCE_DIR}/tests/core ${CMAKE_SOURCE_DIR}/tests/app
                            ${CMAKE_SOURCE_DIR}/host/app)
 target_link_libraries(test_modes_scripted PRIVATE sb_app GTest::gtest_main sb_warnings)
 target_compile_definitions(test_modes_scripted PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}"
                            SB_KNOTS_TABLE="${CMAKE_SOURCE_DIR}/assets/knots/invariants.json"
                            SB_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
-add_dependencies(test_modes_scripted shadow_edit simulated knot)
+add_dependencies(test_modes_scripted shadow_edit sketch simulated knot)
 gtest_discover_tests(test_modes_scripted TEST_PREFIX "modes." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
