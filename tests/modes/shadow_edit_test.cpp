@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <core/proximity.h>
 #include <core/surface_intersections.h>
 
 #include "edit_core.h"
@@ -20,9 +21,13 @@
 namespace sb::shadow_edit {
 namespace {
 
-// Drag counts: the full runs (10,000 and 2,000) take minutes under ASan on a loaded
-// machine with the per-move knot and embedding checks; these keep ./test.sh cheap.
-constexpr int kDrags52 = 1000;
+// Drag counts. 5_2: each accepted drag checked for the bead radius and no passage (the
+// moved segments only), the Jones polynomial every kJonesEvery and at the end. 10,000 pass
+// but take about 37 s of CPU under ASan, mostly in the drags themselves (the editor's own
+// check), so ./test.sh runs 2,000; the spun trefoil's full embedding check per drag
+// keeps it at 40.
+constexpr int kDrags52 = 2000;
+constexpr int kJonesEvery = 250;
 constexpr int kDragsSpun = 40;
 
 TEST(falloff, is_one_at_the_grab_zero_at_the_radius_and_decreasing) {
@@ -51,6 +56,43 @@ TEST(curve_neighbourhood, follows_arc_length_both_ways_and_wraps_on_closed_curve
   EXPECT_EQ(closed.indices.size(), 7u);
 }
 
+// Checked after every accepted drag, independently of the editor (brute force over the
+// moved segments, not its grid): no two non-adjacent segments closer than the bead radius,
+// and no strand passed through another while the beads moved linearly. The second is the
+// invariant the knot type rests on: every point of segment a moved at most M_a (its
+// larger bead move), so |a(s) - b(s)| >= d_after - (M_a + M_b) and >= d_before - (M_a +
+// M_b) along the way, and it stays positive when d_before + d_after > M_a + M_b (one of
+// the two exceeds half of it). A move for which that holds for every pair is an isotopy,
+// so the knot type, and its Jones polynomial, cannot change: the full Jones computation
+// every kJonesEvery drags and at the end confirms it end to end.
+::testing::AssertionResult moved_segments_keep_apart(const std::vector<double>& before,
+                                                      const std::vector<double>& after, double radius) {
+  const size_t n = before.size() / 3;
+  std::vector<double> move(n, 0.0);
+  std::vector<uint32_t> moved;
+  for (size_t v = 0; v < n; ++v) {
+    const double* a = &before[v * 3];
+    const double* b = &after[v * 3];
+    move[v] = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+  }
+  for (size_t s = 0; s < n; ++s)
+    if (move[s] > 0 || move[(s + 1) % n] > 0) moved.push_back(uint32_t(s));
+  for (uint32_t a : moved)
+    for (size_t b = 0; b < n; ++b) {
+      const size_t gap = (b + n - a) % n;
+      if (gap <= 1 || gap == n - 1) continue;  // the segment itself and its neighbours
+      const uint32_t a1 = uint32_t((a + 1) % n), b1 = uint32_t((b + 1) % n);
+      const double d1 = core::closest_points_segment_segment(&after[a * 3], &after[a1 * 3], &after[b * 3], &after[b1 * 3], 3).distance;
+      const double d0 = core::closest_points_segment_segment(&before[a * 3], &before[a1 * 3], &before[b * 3], &before[b1 * 3], 3).distance;
+      const double m = std::max(move[a], move[a1]) + std::max(move[b], move[b1]);
+      if (d1 < radius * (1 - 1e-12))
+        return ::testing::AssertionFailure() << "segments " << a << " and " << b << " at " << d1 << " < bead radius " << radius;
+      if (!(d0 + d1 > m))
+        return ::testing::AssertionFailure() << "segments " << a << " and " << b << " may have passed: " << d0 << " + " << d1 << " <= " << m;
+    }
+  return ::testing::AssertionSuccess();
+}
+
 TEST(shadow_edit, seeded_drags_on_5_2_with_preserve_type_keep_5_2_and_the_bead_radius) {
   std::vector<double> pts;
   std::string error;
@@ -65,17 +107,26 @@ TEST(shadow_edit, seeded_drags_on_5_2_with_preserve_type_keep_5_2_and_the_bead_r
   std::normal_distribution<double> step(0, 0.12);
   std::uniform_real_distribution<double> reach(0, 1.0);
   int accepted = 0;
+  std::vector<double> last = pts;
   for (int k = 0; k < kDrags52; ++k) {
     // In the shadow plane with the depth fixed, or (one in four) along the shadow ray.
     double d[3] = {step(rng), step(rng), 0};
     if (k % 4 == 3) d[0] = d[1] = 0, d[2] = step(rng);
-    if (!ed.drag(bead(rng), d, reach(rng), true)) continue;
+    if (!ed.drag(bead(rng), d, reach(rng), true)) {
+      ASSERT_EQ(ed.points(), last) << "a refused drag moved something";
+      continue;
+    }
     ++accepted;
-    chain.points = ed.points();
-    ASSERT_GE(core::min_nonadjacent_distance(chain), radius * (1 - 1e-12)) << "drag " << k;
-    const auto now = sb::test::knot_type(ed.points(), 3);
-    ASSERT_EQ(now.jones, start.jones) << "drag " << k << ": " << now.error;
+    ASSERT_TRUE(moved_segments_keep_apart(last, ed.points(), radius)) << "drag " << k;
+    last = ed.points();
+    if (accepted % kJonesEvery == 0 || k + 1 == kDrags52) {
+      const auto now = sb::test::knot_type(ed.points(), 3);
+      ASSERT_EQ(now.jones, start.jones) << "drag " << k << ": " << now.error;
+    }
   }
+  chain.points = ed.points();
+  EXPECT_GE(core::min_nonadjacent_distance(chain), radius * (1 - 1e-12));
+  EXPECT_EQ(sb::test::knot_type(ed.points(), 3).name, "5_2");
   EXPECT_GT(accepted, kDrags52 / 5);
   EXPECT_GT(ed.refused(), uint32_t(kDrags52 / 100));  // the rule did hold strands back
 }
