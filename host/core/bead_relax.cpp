@@ -10,51 +10,18 @@ namespace {
 
 constexpr uint32_t kMaxDim = 16;
 
-// [SECTION] A hash grid over the first three coordinates
-// Projection to (x, y, z) shortens no distance, so cells of a 3D grid bound neighbours in
-// any dimension; dims below 3 are padded with zeros.
+// [SECTION] Helpers
 
-struct Cell { int64_t x, y, z; };
-
-Cell cell_of(const double* p, uint32_t dim, double size) {
-  auto c = [&](uint32_t i) { return i < dim ? int64_t(std::floor(p[i] / size)) : 0; };
-  return {c(0), c(1), c(2)};
-}
-
-uint32_t bucket_of(const Cell& c, uint32_t mask) {
-  uint64_t h = uint64_t(c.x) * 0x9E3779B97F4A7C15ull ^ uint64_t(c.y) * 0xC2B2AE3D27D4EB4Full ^
-               uint64_t(c.z) * 0x165667B19E3779F9ull;
-  h ^= h >> 29;
-  return uint32_t(h) & mask;
-}
-
-// Counting sort of items into buckets: items of bucket k are items[start[k] .. start[k+1]).
-void fill_buckets(const std::vector<uint32_t>& bucket, uint32_t buckets, std::vector<uint32_t>* start,
-                  std::vector<uint32_t>* items) {
-  start->assign(buckets + 1, 0);
-  for (uint32_t b : bucket) ++(*start)[b + 1];
-  for (uint32_t k = 0; k < buckets; ++k) (*start)[k + 1] += (*start)[k];
-  items->resize(bucket.size());
-  std::vector<uint32_t>& fill = *start;  // advance the starts, then shift them back
-  for (uint32_t i = 0; i < bucket.size(); ++i) (*items)[fill[bucket[i]]++] = i;
-  for (uint32_t k = buckets; k > 0; --k) fill[k] = fill[k - 1];
-  fill[0] = 0;
+uint64_t hash_cell(int64_t x, int64_t y, int64_t z) {
+  uint64_t h = uint64_t(x) * 0x9E3779B97F4A7C15ull ^ uint64_t(y) * 0xC2B2AE3D27D4EB4Full ^
+               uint64_t(z) * 0x165667B19E3779F9ull;
+  return h ^ (h >> 29);
 }
 
 uint32_t table_size(uint32_t n) {
   uint32_t t = 16;
   while (t < 2 * n) t *= 2;
   return t;
-}
-
-// The distinct buckets of the 27 cells around c, into out (returns how many).
-uint32_t neighbour_buckets(const Cell& c, uint32_t mask, uint32_t* out) {
-  uint32_t k = 0;
-  for (int dx = -1; dx <= 1; ++dx)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dz = -1; dz <= 1; ++dz) out[k++] = bucket_of({c.x + dx, c.y + dy, c.z + dz}, mask);
-  std::sort(out, out + k);
-  return uint32_t(std::unique(out, out + k) - out);
 }
 
 double dist(const double* a, const double* b, uint32_t dim) {
@@ -94,8 +61,7 @@ BeadParams resolved(const BeadChain& c, BeadParams p) {
 
 // The spring and bending terms (local) and the repulsion through a grid of cutoff cells.
 BeadEnergy energy_and_gradient(uint32_t dim, bool closed, uint32_t n, const double* pts, const BeadParams& p,
-                               double* grad, std::vector<uint32_t>* keys, std::vector<uint32_t>* start,
-                               std::vector<uint32_t>* items) {
+                               double* grad, HashGrid* grid) {
   BeadEnergy e;
   if (grad) std::fill(grad, grad + size_t(n) * dim, 0.0);
   const uint32_t segs = segment_count(n, closed);
@@ -138,35 +104,27 @@ BeadEnergy energy_and_gradient(uint32_t dim, bool closed, uint32_t n, const doub
       grad[size_t((j + 1) % n) * dim + i] += dv;
     }
   }
-  // Repulsion: K_r (L/d - L/c)^2 for non-neighbours closer than c.
+  // Repulsion: K_r (L/d - L/c)^2 for non-neighbours closer than c: the pairs of beads in
+  // the same or adjacent cells of size c, each once.
   if (p.repulsion > 0) {
-    const double c = p.cutoff;
-    const uint32_t tsize = table_size(n), mask = tsize - 1;
-    std::vector<uint32_t>& bucket = *items;
-    keys->resize(n);
-    for (uint32_t i = 0; i < n; ++i) (*keys)[i] = bucket_of(cell_of(P(i), dim, c), mask);
-    fill_buckets(*keys, tsize, start, &bucket);
-    uint32_t near[27];
-    for (uint32_t i = 0; i < n; ++i) {
-      const uint32_t m = neighbour_buckets(cell_of(P(i), dim, c), mask, near);
-      for (uint32_t q = 0; q < m; ++q) {
-        for (uint32_t k = (*start)[near[q]]; k < (*start)[near[q] + 1]; ++k) {
-          const uint32_t j = bucket[k];
-          if (j <= i || beads_adjacent(i, j, n, closed)) continue;
-          const double d = dist(P(i), P(j), dim);
-          if (!(d < c) || !(d > 0)) continue;
-          const double x = 1 / d - 1 / c;
-          e.repulsion += kr * x * x;
-          if (!grad) continue;
-          const double g = kr * 2 * x * (-1 / (d * d)) / d;  // dE/dd / d
-          for (uint32_t t = 0; t < dim; ++t) {
-            const double diff = P(i)[t] - P(j)[t];
-            grad[size_t(i) * dim + t] += g * diff;
-            grad[size_t(j) * dim + t] -= g * diff;
-          }
-        }
+    const double c = p.cutoff, c2 = c * c;
+    grid->build(pts, n, dim, c);
+    grid->pairs([&](uint32_t i, uint32_t j) {
+      const double* pi = P(i);
+      const double* pj = P(j);
+      double d2 = 0;
+      for (uint32_t t = 0; t < dim; ++t) d2 += (pi[t] - pj[t]) * (pi[t] - pj[t]);
+      if (!(d2 < c2) || !(d2 > 0) || beads_adjacent(i, j, n, closed)) return;
+      const double d = std::sqrt(d2), x = 1 / d - 1 / c;
+      e.repulsion += kr * x * x;
+      if (!grad) return;
+      const double g = kr * 2 * x * (-1 / d2) / d;  // dE/dd / d
+      for (uint32_t t = 0; t < dim; ++t) {
+        const double diff = pi[t] - pj[t];
+        grad[size_t(i) * dim + t] += g * diff;
+        grad[size_t(j) * dim + t] -= g * diff;
       }
-    }
+    });
   }
   return e;
 }
@@ -175,17 +133,57 @@ BeadEnergy energy_and_gradient(uint32_t dim, bool closed, uint32_t n, const doub
 
 void HashGrid::build(const double* centres, uint32_t n, uint32_t dim, double cell) {
   dim_ = dim;
-  cell_ = cell > 0 && std::isfinite(cell) ? cell : 1;
+  // A cell not finite and positive, or centres too far out for it: one cell for all.
+  one_cell_ = !(cell > 0 && cell < INFINITY);
+  cell_ = one_cell_ ? INFINITY : cell;
+  // A margin on the cell, so that rounding in p / cell never sets a point within `cell`
+  // of p two cells away: with |p| / cell <= 1e9 it is under 1e-6 of a cell.
+  inv_ = one_cell_ ? 0 : 1 / (cell * (1 + 1e-6));
+  const uint32_t axes = std::min(dim, 3u);
+  for (uint32_t i = 0; i < n && !one_cell_; ++i)
+    for (uint32_t t = 0; t < axes; ++t)
+      if (!(std::abs(centres[size_t(i) * dim + t]) * inv_ <= 1e9)) one_cell_ = true;
   const uint32_t t = table_size(n);
   mask_ = t - 1;
-  keys_.resize(n);
-  for (uint32_t i = 0; i < n; ++i) keys_[i] = bucket_of(cell_of(centres + size_t(i) * dim, dim, cell_), mask_);
-  fill_buckets(keys_, t, &start_, &items_);
+  slots_.assign(t, Slot{});
+  used_.clear();
+  item_slot_.resize(n);
+  items_.resize(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    const Cell c = cell_of(centres + size_t(i) * dim);
+    uint32_t h = uint32_t(hash_cell(c.x, c.y, c.z)) & mask_;
+    while (slots_[h].count && !(slots_[h].x == c.x && slots_[h].y == c.y && slots_[h].z == c.z)) h = (h + 1) & mask_;
+    Slot& sl = slots_[h];
+    if (!sl.count) sl.x = c.x, sl.y = c.y, sl.z = c.z, used_.push_back(h);
+    ++sl.count;
+    item_slot_[i] = h;
+  }
+  // Counting sort: each cell's items consecutive (the counts rebuilt as the cursor).
+  uint32_t run = 0;
+  for (uint32_t h : used_) slots_[h].start = run, run += slots_[h].count, slots_[h].count = 0;
+  for (uint32_t i = 0; i < n; ++i) {
+    Slot& sl = slots_[item_slot_[i]];
+    items_[sl.start + sl.count++] = i;
+  }
 }
 
-uint32_t HashGrid::around(const double* p, uint32_t* buckets) const {
-  if (start_.empty()) return 0;
-  return neighbour_buckets(cell_of(p, dim_, cell_), mask_, buckets);
+HashGrid::Cell HashGrid::cell_of(const double* p) const {
+  if (one_cell_) return {0, 0, 0};
+  auto c = [&](uint32_t i) -> int64_t {
+    if (i >= dim_) return 0;
+    const double v = std::floor(p[i] * inv_);
+    return v < 1e18 && v > -1e18 ? int64_t(v) : (v > 0 ? int64_t(1e18) : int64_t(-1e18));  // NaN: far below
+  };
+  return {c(0), c(1), c(2)};
+}
+
+uint32_t HashGrid::find(const Cell& c) const {
+  uint32_t h = uint32_t(hash_cell(c.x, c.y, c.z)) & mask_;
+  while (slots_[h].count) {
+    if (slots_[h].x == c.x && slots_[h].y == c.y && slots_[h].z == c.z) return h;
+    h = (h + 1) & mask_;
+  }
+  return kNone;
 }
 
 BeadEnergy bead_energy(const BeadChain& chain, const BeadParams& params) {
@@ -193,9 +191,8 @@ BeadEnergy bead_energy(const BeadChain& chain, const BeadParams& params) {
   if (chain.dim < 2 || chain.dim > kMaxDim || n < 3) return {};
   const BeadParams p = resolved(chain, params);
   if (!(p.rest_length > 0) || !std::isfinite(p.rest_length)) return {};
-  std::vector<uint32_t> keys, start, items;
-  return energy_and_gradient(chain.dim, chain.closed, n, chain.points.data(), p, nullptr,
-                             &keys, &start, &items);
+  HashGrid grid;
+  return energy_and_gradient(chain.dim, chain.closed, n, chain.points.data(), p, nullptr, &grid);
 }
 
 double min_nonadjacent_distance(const BeadChain& chain) {
@@ -212,96 +209,200 @@ double min_nonadjacent_distance(const BeadChain& chain) {
 
 // [SECTION] No passage
 
-NoPassage::Report NoPassage::check(uint32_t dim, bool closed, uint32_t n, const double* before, double* after,
-                                   const std::vector<uint32_t>& moved, double bead_radius, bool freeze) {
-  Report r;
+double NoPassage::mark_moved(uint32_t dim, bool closed, uint32_t n, const double* before, const double* after,
+                             const uint32_t* moved, uint32_t count) {
   const uint32_t segs = segment_count(n, closed);
-  if (moved.empty() || segs < 2 || dim == 0 || dim > kMaxDim) return r;
-  auto B = [&](uint32_t i) { return before + size_t(i % n) * dim; };
-  auto A = [&](uint32_t i) { return after + size_t(i % n) * dim; };
-  auto bead_move = [&](uint32_t i) { return dist(B(i), A(i), dim); };
-  // The segments touching a moved bead, and how far each of their points moves at most.
-  seg_mark_.assign(segs, 0);
-  seg_move_.assign(segs, 0.0);
+  if (seg_mark_.size() < segs) seg_mark_.resize(segs, 0), seg_move_.resize(segs, 0.0);
+  if (++stamp_ == 0) std::fill(seg_mark_.begin(), seg_mark_.end(), 0), stamp_ = 1;
   moved_segs_.clear();
-  double max_move = 0;
-  for (uint32_t i : moved) {
+  for (uint32_t k = 0; k < count; ++k) {
+    const uint32_t i = moved[k];
     if (i >= n) continue;
     const uint32_t around[2] = {closed ? (i + n - 1) % n : (i ? i - 1 : UINT32_MAX), i < segs ? i : UINT32_MAX};
     for (uint32_t s : around) {
-      if (s == UINT32_MAX || seg_mark_[s]) continue;
-      seg_mark_[s] = 1;
+      if (s == UINT32_MAX || marked(s)) continue;
+      seg_mark_[s] = stamp_;
       moved_segs_.push_back(s);
     }
   }
+  auto bead_move = [&](uint32_t i) { return dist(before + size_t(i % n) * dim, after + size_t(i % n) * dim, dim); };
+  double max_move = 0;
   for (uint32_t s : moved_segs_) {
     seg_move_[s] = std::max(bead_move(s), bead_move(s + 1));
     max_move = std::max(max_move, seg_move_[s]);
   }
-  // Candidates: pairs with a moved segment whose distance before is under radius + M;
-  // every other pair ends at least radius apart and cannot pass (see the header).
-  double max_len = 0;
-  for (uint32_t s = 0; s < segs; ++s) max_len = std::max(max_len, dist(B(s), B(s + 1), dim));
-  const double reach = bead_radius + 2 * max_move;
-  const double cell = std::max(reach + max_len, 1e-300);
-  const uint32_t tsize = table_size(segs), mask = tsize - 1;
-  std::vector<uint32_t>& bucket = seg_cell_;
-  bucket.resize(segs);
-  auto mid_cell = [&](uint32_t s) {
-    double m[kMaxDim];
-    for (uint32_t i = 0; i < dim; ++i) m[i] = 0.5 * (B(s)[i] + B(s + 1)[i]);
-    return cell_of(m, dim, cell);
-  };
-  for (uint32_t s = 0; s < segs; ++s) bucket[s] = bucket_of(mid_cell(s), mask);
-  fill_buckets(bucket, tsize, &cell_start_, &cell_items_);
-  pairs_.clear();
-  uint32_t near[27];
-  for (uint32_t a : moved_segs_) {
-    const uint32_t m = neighbour_buckets(mid_cell(a), mask, near);
-    for (uint32_t q = 0; q < m; ++q)
-      for (uint32_t k = cell_start_[near[q]]; k < cell_start_[near[q] + 1]; ++k) {
-        const uint32_t b = cell_items_[k];
-        if (b == a || segments_adjacent(a, b, segs, closed) || (seg_mark_[b] && b < a)) continue;
-        const double limit = bead_radius + seg_move_[a] + seg_move_[b];
-        // Bounding spheres first: midpoints apart by more than the half lengths and the limit.
-        double mid = 0;
-        for (uint32_t t = 0; t < dim; ++t) {
-          const double x = 0.5 * (B(a)[t] + B(a + 1)[t] - B(b)[t] - B(b + 1)[t]);
-          mid += x * x;
-        }
-        const double bound = limit + 0.5 * (dist(B(a), B(a + 1), dim) + dist(B(b), B(b + 1), dim));
-        if (mid >= bound * bound) continue;
-        const double d0 = closest_points_segment_segment(B(a), B(a + 1), B(b), B(b + 1), dim).distance;
-        ++r.pairs_checked;
-        if (d0 < limit) pairs_.push_back({a, b, d0});
-      }
-  }
-  // Check; when freezing, reset the beads of each offending pair and check again (the
-  // moves only shrink, so no pair outside the candidates can start to fail).
+  return max_move;
+}
+
+void NoPassage::consider(uint32_t a, uint32_t b, uint32_t dim, bool closed, uint32_t n, const double* before,
+                         double bead_radius, Report* r) {
+  const uint32_t segs = segment_count(n, closed);
+  if (a == b || segments_adjacent(a, b, segs, closed)) return;
+  const double limit = bead_radius + (marked(a) ? seg_move_[a] : 0.0) + (marked(b) ? seg_move_[b] : 0.0);
+  // Bounding spheres first: midpoints apart by more than the half lengths and the limit
+  // (with a margin for rounding) cannot be closer than the limit.
+  const double bound = (limit + half_[a] + half_[b]) * (1 + 1e-12);
+  const double* ma = &mids_[size_t(a) * dim];
+  const double* mb = &mids_[size_t(b) * dim];
+  double m2 = 0;
+  for (uint32_t t = 0; t < dim; ++t) m2 += (ma[t] - mb[t]) * (ma[t] - mb[t]);
+  if (m2 >= bound * bound) return;
+  auto B = [&](uint32_t i) { return before + size_t(i % n) * dim; };
+  const double d0 = closest_points_segment_segment(B(a), B(a + 1), B(b), B(b + 1), dim).distance;
+  ++r->pairs_checked;
+  if (!(d0 >= limit)) pairs_.push_back({a, b, d0});
+}
+
+void NoPassage::settle(uint32_t dim, uint32_t n, const double* before, double* after, double bead_radius,
+                       bool freeze, Report* r) {
+  auto B = [&](uint32_t i) { return before + size_t(i % n) * dim; };
+  auto A = [&](uint32_t i) { return after + size_t(i % n) * dim; };
+  auto bead_move = [&](uint32_t i) { return dist(B(i), A(i), dim); };
+  // When freezing, reset the beads of each offending pair and check again (the moves only
+  // shrink, so no pair outside the candidates can start to fail).
   for (;;) {
     bool failed = false;
     for (const Pair& pr : pairs_) {
       const double m = std::max(bead_move(pr.a), bead_move(pr.a + 1)) + std::max(bead_move(pr.b), bead_move(pr.b + 1));
       const double d1 = closest_points_segment_segment(A(pr.a), A(pr.a + 1), A(pr.b), A(pr.b + 1), dim).distance;
-      ++r.pairs_checked;
+      ++r->pairs_checked;
       const bool passes_nothing = pr.d0 + d1 > m || m == 0;
       const bool keeps_radius = d1 >= bead_radius || d1 >= pr.d0;
       if (passes_nothing && keeps_radius) continue;
-      if (!failed && r.allowed) r.segment_a = pr.a, r.segment_b = pr.b, r.distance_after = d1;
+      if (!failed && r->allowed) r->segment_a = pr.a, r->segment_b = pr.b, r->distance_after = d1;
       failed = true;
       if (!freeze) {
-        r.allowed = false;
-        return r;
+        r->allowed = false;
+        return;
       }
       const uint32_t beads[4] = {pr.a % n, (pr.a + 1) % n, pr.b % n, (pr.b + 1) % n};
       for (uint32_t i : beads) {
         if (bead_move(i) == 0) continue;
         for (uint32_t t = 0; t < dim; ++t) after[size_t(i) * dim + t] = before[size_t(i) * dim + t];
-        ++r.frozen;
+        ++r->frozen;
       }
     }
-    if (!failed) return r;
+    if (!failed) return;
   }
+}
+
+// The midpoint and half length of segment s of pts.
+static double segment_mid(const double* pts, uint32_t n, uint32_t dim, uint32_t s, double* mid) {
+  const double* a = pts + size_t(s % n) * dim;
+  const double* b = pts + size_t((s + 1) % n) * dim;
+  for (uint32_t t = 0; t < dim; ++t) mid[t] = 0.5 * (a[t] + b[t]);
+  return 0.5 * dist(a, b, dim);
+}
+
+NoPassage::Report NoPassage::check(uint32_t dim, bool closed, uint32_t n, const double* before, double* after,
+                                   const std::vector<uint32_t>& moved, double bead_radius, bool freeze) {
+  Report r;
+  const uint32_t segs = segment_count(n, closed);
+  if (moved.empty() || segs < 2 || dim == 0 || dim > kMaxDim) return r;
+  const double max_move = mark_moved(dim, closed, n, before, after, moved.data(), uint32_t(moved.size()));
+  mids_.resize(size_t(segs) * dim);
+  half_.resize(segs);
+  double max_half = 0;
+  for (uint32_t s = 0; s < segs; ++s) max_half = std::max(max_half, half_[s] = segment_mid(before, n, dim, s, &mids_[size_t(s) * dim]));
+  // Candidates: pairs with a moved segment whose distance before is under radius + M;
+  // every other pair ends at least radius apart and cannot pass (see the header). Their
+  // midpoints are within this reach of each other.
+  const double reach = bead_radius + 2 * max_move + 2 * max_half;
+  grid_.build(mids_.data(), segs, dim, reach);
+  pairs_.clear();
+  if (moved_segs_.size() * 8 > segs) {  // most of the chain moves (a relaxation step)
+    grid_.pairs([&](uint32_t a, uint32_t b) {
+      if (marked(a) || marked(b)) consider(a, b, dim, closed, n, before, bead_radius, &r);
+    });
+  } else {
+    for (uint32_t a : moved_segs_)
+      grid_.near(&mids_[size_t(a) * dim], [&](uint32_t b) {
+        if (!(marked(b) && b < a)) consider(a, b, dim, closed, n, before, bead_radius, &r);
+      });
+  }
+  settle(dim, n, before, after, bead_radius, freeze, &r);
+  return r;
+}
+
+// [SECTION] An edited chain
+
+void EditableChain::reset(uint32_t dim, bool closed, std::vector<double> points, double bead_radius) {
+  dim_ = dim;
+  closed_ = closed;
+  points_ = std::move(points);
+  after_ = points_;
+  bead_radius_ = bead_radius;
+  usable_ = dim >= 1 && dim <= kMaxDim && points_.size() % dim == 0 && std::isfinite(bead_radius);
+  for (size_t k = 0; usable_ && k < points_.size(); ++k) usable_ = std::isfinite(points_[k]);
+  grid_valid_ = false;
+  drift_ = max_half_ = 0;
+  if (!usable_) return;
+  const uint32_t n = size(), segs = segment_count(n, closed);
+  np_.mids_.resize(size_t(segs) * dim);
+  np_.half_.resize(segs);
+  for (uint32_t s = 0; s < segs; ++s)
+    max_half_ = std::max(max_half_, np_.half_[s] = segment_mid(points_.data(), n, dim, s, &np_.mids_[size_t(s) * dim]));
+}
+
+NoPassage::Report EditableChain::move(const uint32_t* beads, uint32_t count, const double* positions, bool check) {
+  NoPassage::Report r;
+  const uint32_t n = size(), d = dim_;
+  bool ok = usable_ || (!check && d >= 1 && d <= kMaxDim);
+  for (uint32_t k = 0; ok && k < count; ++k) {
+    ok = beads[k] < n;
+    for (uint32_t t = 0; ok && t < d; ++t) ok = std::isfinite(positions[size_t(k) * d + t]);
+  }
+  if (!ok) {
+    r.allowed = false;
+    return r;
+  }
+  for (uint32_t k = 0; k < count; ++k) std::copy_n(positions + size_t(k) * d, d, &after_[size_t(beads[k]) * d]);
+  const uint32_t segs = segment_count(n, closed_);
+  const double max_move = np_.mark_moved(d, closed_, n, points_.data(), after_.data(), beads, count);
+  if (check && segs >= 2) {
+    double need = bead_radius_ + 2 * max_move + 2 * max_half_;  // candidates' midpoint distance
+    if (!(need < INFINITY)) {
+      r.allowed = false;  // a move out of range of doubles
+    } else {
+      // Rebuilt when the move needs more than the cells leave, or (now and then) when they
+      // are far coarser than it needs, after a large move.
+      ++moves_since_build_;
+      if (!grid_valid_ || !(need + drift_ <= grid_cell_) || (grid_cell_ > 8 * need && moves_since_build_ >= 16)) {
+        // Rebuild with room to spare: later moves of this size drift as far again first.
+        max_half_ = 0;
+        for (uint32_t s = 0; s < segs; ++s) max_half_ = std::max(max_half_, np_.half_[s]);
+        need = bead_radius_ + 2 * max_move + 2 * max_half_;
+        grid_cell_ = 2 * need;
+        np_.grid_.build(np_.mids_.data(), segs, d, grid_cell_);
+        built_mids_ = np_.mids_;
+        drift_ = 0;
+        grid_valid_ = true;
+        moves_since_build_ = 0;
+        ++grid_builds_;
+      }
+      // A candidate b of a has |mid_a - mid_b| < need, and b sits in the grid at most
+      // drift_ from its midpoint now: within the cell of mid_a, so near() reports it.
+      np_.pairs_.clear();
+      for (uint32_t a : np_.moved_segs_)
+        np_.grid_.near(&np_.mids_[size_t(a) * d], [&](uint32_t b) {
+          if (!(np_.marked(b) && b < a)) np_.consider(a, b, d, closed_, n, points_.data(), bead_radius_, &r);
+        });
+      np_.settle(d, n, points_.data(), after_.data(), bead_radius_, false, &r);
+    }
+  }
+  if (!r.allowed) {
+    for (uint32_t k = 0; k < count; ++k)
+      std::copy_n(&points_[size_t(beads[k]) * d], d, &after_[size_t(beads[k]) * d]);
+    return r;
+  }
+  for (uint32_t k = 0; k < count; ++k) std::copy_n(&after_[size_t(beads[k]) * d], d, &points_[size_t(beads[k]) * d]);
+  // The moved window's midpoints, and how far they now are from where the grid has them.
+  for (uint32_t s : np_.moved_segs_) {
+    double* mid = &np_.mids_[size_t(s) * d];
+    max_half_ = std::max(max_half_, np_.half_[s] = segment_mid(points_.data(), n, d, s, mid));
+    if (grid_valid_) drift_ = std::max(drift_, dist(mid, &built_mids_[size_t(s) * d], d));
+  }
+  return r;
 }
 
 // [SECTION] Relaxation
@@ -331,7 +432,7 @@ BeadRelaxer::BeadRelaxer(BeadChain chain, const BeadParams& params) : chain_(std
 
 BeadEnergy BeadRelaxer::evaluate(const std::vector<double>& pts, std::vector<double>* grad) {
   return energy_and_gradient(chain_.dim, chain_.closed, chain_.size(), pts.data(), params_, grad->data(),
-                             &cell_keys_, &cell_start_, &cell_items_);
+                             &rep_grid_);
 }
 
 BeadRelaxer::Step BeadRelaxer::step() {

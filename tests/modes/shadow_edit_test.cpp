@@ -22,13 +22,13 @@ namespace sb::shadow_edit {
 namespace {
 
 // Drag counts. 5_2: each accepted drag checked for the bead radius and no passage (the
-// moved segments only), the Jones polynomial every kJonesEvery and at the end. 10,000 pass
-// but take about 37 s of CPU under ASan, mostly in the drags themselves (the editor's own
-// check), so ./test.sh runs 2,000; the spun trefoil's full embedding check per drag
-// keeps it at 40.
-constexpr int kDrags52 = 2000;
+// moved segments only), the Jones polynomial every kJonesEvery and at the end (about 2 s
+// of CPU under ASan for 10,000); the spun trefoil's full embedding check per drag keeps
+// it at 40.
+constexpr int kDrags52 = 10000;
 constexpr int kJonesEvery = 250;
 constexpr int kDragsSpun = 40;
+constexpr double kPull = 0.1;
 
 TEST(falloff, is_one_at_the_grab_zero_at_the_radius_and_decreasing) {
   EXPECT_EQ(falloff(0, 1), 1.0);
@@ -65,15 +65,27 @@ TEST(curve_neighbourhood, follows_arc_length_both_ways_and_wraps_on_closed_curve
 // the two exceeds half of it). A move for which that holds for every pair is an isotopy,
 // so the knot type, and its Jones polynomial, cannot change: the full Jones computation
 // every kJonesEvery drags and at the end confirms it end to end.
+//
+// Pairs whose bounding spheres (midpoint, half length) are far apart both before and after
+// are skipped: the sphere gap bounds the distance from below, so when it already clears
+// the radius and the passage test, the exact distances would too.
 ::testing::AssertionResult moved_segments_keep_apart(const std::vector<double>& before,
                                                       const std::vector<double>& after, double radius) {
   const size_t n = before.size() / 3;
-  std::vector<double> move(n, 0.0);
+  std::vector<double> move(n, 0.0), mid0(3 * n), mid1(3 * n), half0(n), half1(n);
   std::vector<uint32_t> moved;
+  auto len = [](const double* a, const double* b) {
+    return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+  };
   for (size_t v = 0; v < n; ++v) {
-    const double* a = &before[v * 3];
-    const double* b = &after[v * 3];
-    move[v] = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+    move[v] = len(&before[v * 3], &after[v * 3]);
+    const size_t w = (v + 1) % n;
+    for (int t = 0; t < 3; ++t) {
+      mid0[3 * v + t] = 0.5 * (before[3 * v + t] + before[3 * w + t]);
+      mid1[3 * v + t] = 0.5 * (after[3 * v + t] + after[3 * w + t]);
+    }
+    half0[v] = 0.5 * len(&before[v * 3], &before[w * 3]);
+    half1[v] = 0.5 * len(&after[v * 3], &after[w * 3]);
   }
   for (size_t s = 0; s < n; ++s)
     if (move[s] > 0 || move[(s + 1) % n] > 0) moved.push_back(uint32_t(s));
@@ -82,9 +94,12 @@ TEST(curve_neighbourhood, follows_arc_length_both_ways_and_wraps_on_closed_curve
       const size_t gap = (b + n - a) % n;
       if (gap <= 1 || gap == n - 1) continue;  // the segment itself and its neighbours
       const uint32_t a1 = uint32_t((a + 1) % n), b1 = uint32_t((b + 1) % n);
+      const double m = std::max(move[a], move[a1]) + std::max(move[b], move[b1]);
+      const double low0 = len(&mid0[3 * a], &mid0[3 * b]) - half0[a] - half0[b];
+      const double low1 = len(&mid1[3 * a], &mid1[3 * b]) - half1[a] - half1[b];
+      if (low1 > radius * (1 + 1e-9) && low0 + low1 > m * (1 + 1e-9) + 1e-12) continue;
       const double d1 = core::closest_points_segment_segment(&after[a * 3], &after[a1 * 3], &after[b * 3], &after[b1 * 3], 3).distance;
       const double d0 = core::closest_points_segment_segment(&before[a * 3], &before[a1 * 3], &before[b * 3], &before[b1 * 3], 3).distance;
-      const double m = std::max(move[a], move[a1]) + std::max(move[b], move[b1]);
       if (d1 < radius * (1 - 1e-12))
         return ::testing::AssertionFailure() << "segments " << a << " and " << b << " at " << d1 << " < bead radius " << radius;
       if (!(d0 + d1 > m))
@@ -109,10 +124,17 @@ TEST(shadow_edit, seeded_drags_on_5_2_with_preserve_type_keep_5_2_and_the_bead_r
   int accepted = 0;
   std::vector<double> last = pts;
   for (int k = 0; k < kDrags52; ++k) {
-    // In the shadow plane with the depth fixed, or (one in four) along the shadow ray.
+    // In the shadow plane with the depth fixed, or (one in four) along the shadow ray; each
+    // drag also pulls the bead a tenth of the way back to where it started, so the curve
+    // wanders about 5_2's shape instead of diffusing without bound (an unbounded random
+    // walk of 10,000 drags tangles the 48 beads into a diagram of some 60 crossings, whose
+    // Jones polynomial alone then takes minutes). Pulls across a strand are refused too.
+    const uint32_t i = bead(rng);
     double d[3] = {step(rng), step(rng), 0};
     if (k % 4 == 3) d[0] = d[1] = 0, d[2] = step(rng);
-    if (!ed.drag(bead(rng), d, reach(rng), true)) {
+    for (int t = 0; t < 3; ++t)
+      if (d[t] != 0) d[t] += kPull * (pts[3 * i + t] - ed.points()[3 * i + t]);
+    if (!ed.drag(i, d, reach(rng), true)) {
       ASSERT_EQ(ed.points(), last) << "a refused drag moved something";
       continue;
     }

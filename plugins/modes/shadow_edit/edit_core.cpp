@@ -23,15 +23,19 @@ double falloff(double d, double radius) {
   return (1 - x * x) * (1 - x * x);
 }
 
-Neighbourhood curve_neighbourhood(const std::vector<double>& pts, uint32_t dim, bool closed, uint32_t grabbed,
-                                  double radius) {
-  Neighbourhood nb;
+namespace {
+
+// Into nb, reusing its storage.
+void curve_neighbourhood_into(const std::vector<double>& pts, uint32_t dim, bool closed, uint32_t grabbed,
+                              double radius, Neighbourhood* nb) {
+  nb->indices.clear();
+  nb->weights.clear();
   const uint32_t n = dim ? uint32_t(pts.size() / dim) : 0;
-  if (grabbed >= n) return nb;
-  nb.indices.push_back(grabbed);
-  nb.weights.push_back(1.0);
-  // Walk both ways along the curve, summing arc length, until the radius (or the other
-  // walker, on a closed curve: each point once).
+  if (grabbed >= n) return;
+  nb->indices.push_back(grabbed);
+  nb->weights.push_back(1.0);
+  // Walk both ways along the curve, summing arc length, until the radius (or, on a closed
+  // curve, until every point is taken: the walkers then meet, so each point comes once).
   uint32_t reached = 1;
   for (int dir = -1; dir <= 1; dir += 2) {
     double s = 0;
@@ -48,13 +52,44 @@ Neighbourhood curve_neighbourhood(const std::vector<double>& pts, uint32_t dim, 
       s += dist(&pts[size_t(at) * dim], &pts[size_t(next) * dim], dim);
       const double w = falloff(s, radius);
       if (w <= 0) break;
-      if (std::find(nb.indices.begin(), nb.indices.end(), next) != nb.indices.end()) break;
-      nb.indices.push_back(next);
-      nb.weights.push_back(w);
+      nb->indices.push_back(next);
+      nb->weights.push_back(w);
       ++reached;
       at = next;
     }
   }
+}
+
+// Into nb, reusing its storage; ring_of: one entry per vertex, all UINT32_MAX on entry
+// and on return.
+void surface_neighbourhood_into(const std::vector<std::vector<uint32_t>>& adjacency, uint32_t grabbed,
+                                uint32_t rings, std::vector<uint32_t>* ring_of, Neighbourhood* nb) {
+  nb->indices.clear();
+  nb->weights.clear();
+  if (grabbed >= adjacency.size()) return;
+  std::vector<uint32_t>& ring = *ring_of;
+  ring[grabbed] = 0;
+  nb->indices.push_back(grabbed);
+  nb->weights.push_back(1.0);
+  for (size_t head = 0; head < nb->indices.size(); ++head) {  // breadth first: ring by ring
+    const uint32_t v = nb->indices[head];
+    if (ring[v] >= rings) continue;
+    for (uint32_t u : adjacency[v]) {
+      if (ring[u] != UINT32_MAX) continue;
+      ring[u] = ring[v] + 1;
+      nb->indices.push_back(u);
+      nb->weights.push_back(falloff(ring[u], rings + 1.0));
+    }
+  }
+  for (uint32_t v : nb->indices) ring[v] = UINT32_MAX;
+}
+
+}  // namespace
+
+Neighbourhood curve_neighbourhood(const std::vector<double>& pts, uint32_t dim, bool closed, uint32_t grabbed,
+                                  double radius) {
+  Neighbourhood nb;
+  curve_neighbourhood_into(pts, dim, closed, grabbed, radius, &nb);
   return nb;
 }
 
@@ -77,45 +112,32 @@ std::vector<std::vector<uint32_t>> vertex_neighbours(uint32_t vertex_count, cons
 Neighbourhood surface_neighbourhood(const std::vector<std::vector<uint32_t>>& adjacency, uint32_t grabbed,
                                     uint32_t rings) {
   Neighbourhood nb;
-  if (grabbed >= adjacency.size()) return nb;
   std::vector<uint32_t> ring_of(adjacency.size(), UINT32_MAX);
-  ring_of[grabbed] = 0;
-  nb.indices.push_back(grabbed);
-  nb.weights.push_back(1.0);
-  for (size_t head = 0; head < nb.indices.size(); ++head) {  // breadth first: ring by ring
-    const uint32_t v = nb.indices[head];
-    if (ring_of[v] >= rings) continue;
-    for (uint32_t u : adjacency[v]) {
-      if (ring_of[u] != UINT32_MAX) continue;
-      ring_of[u] = ring_of[v] + 1;
-      nb.indices.push_back(u);
-      nb.weights.push_back(falloff(ring_of[u], rings + 1.0));
-    }
-  }
+  surface_neighbourhood_into(adjacency, grabbed, rings, &ring_of, &nb);
   return nb;
 }
 
 // [SECTION] Curves
 
 CurveEditor::CurveEditor(uint32_t dim, bool closed, std::vector<double> points, double bead_radius)
-    : dim_(dim), closed_(closed), points_(std::move(points)), bead_radius_(bead_radius) {}
+    : dim_(dim), closed_(closed), bead_radius_(bead_radius) {
+  chain_.reset(dim, closed, std::move(points), bead_radius);
+}
 
 bool CurveEditor::drag(uint32_t grabbed, const double* delta, double radius, bool preserve_type) {
-  const Neighbourhood nb = curve_neighbourhood(points_, dim_, closed_, grabbed, radius);
-  if (nb.indices.empty()) return false;
+  curve_neighbourhood_into(chain_.points(), dim_, closed_, grabbed, radius, &nb_);
+  if (nb_.indices.empty()) return false;
   for (uint32_t i = 0; i < dim_; ++i)
     if (!std::isfinite(delta[i])) return false;
-  trial_ = points_;
-  for (size_t k = 0; k < nb.indices.size(); ++k)
-    for (uint32_t i = 0; i < dim_; ++i) trial_[size_t(nb.indices[k]) * dim_ + i] += nb.weights[k] * delta[i];
-  if (preserve_type) {
-    const uint32_t n = uint32_t(points_.size() / dim_);
-    if (!no_passage_.check(dim_, closed_, n, points_.data(), trial_.data(), nb.indices, bead_radius_, false).allowed) {
-      ++refused_;
-      return false;
-    }
+  const std::vector<double>& p = chain_.points();
+  moved_to_.resize(nb_.indices.size() * dim_);
+  for (size_t k = 0; k < nb_.indices.size(); ++k)
+    for (uint32_t i = 0; i < dim_; ++i)
+      moved_to_[k * dim_ + i] = p[size_t(nb_.indices[k]) * dim_ + i] + nb_.weights[k] * delta[i];
+  if (!chain_.move(nb_.indices.data(), uint32_t(nb_.indices.size()), moved_to_.data(), preserve_type).allowed) {
+    ++refused_;
+    return false;
   }
-  points_.swap(trial_);
   return true;
 }
 
@@ -123,56 +145,97 @@ bool CurveEditor::drag(uint32_t grabbed, const double* delta, double radius, boo
 
 SurfaceEditor::SurfaceEditor(std::vector<double> positions4, std::vector<uint32_t> triangles, double gap)
     : pos_(std::move(positions4)), tri_(std::move(triangles)), gap_(gap) {
-  const uint32_t nv = uint32_t(pos_.size() / 4);
+  const uint32_t nv = uint32_t(pos_.size() / 4), nf = uint32_t(tri_.size() / 3);
+  valid_ = pos_.size() % 4 == 0 && tri_.size() % 3 == 0 && std::isfinite(gap);
+  for (double x : pos_) valid_ = valid_ && std::isfinite(x);
+  for (uint32_t v : tri_) valid_ = valid_ && v < nv;
+  trial_ = pos_;
   adj_ = vertex_neighbours(nv, tri_);
   vertex_tris_.resize(nv);
-  for (uint32_t f = 0; f < tri_.size() / 3; ++f)
+  for (uint32_t f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k)
       if (tri_[3 * f + k] < nv) vertex_tris_[tri_[3 * f + k]].push_back(f);
-  mark_.assign(tri_.size() / 3, 0);
+  ring_of_.assign(nv, UINT32_MAX);
+  mark_.assign(nf, 0);
+  tmove_.assign(nf, 0.0);
+  if (!valid_) return;
+  centres_.resize(size_t(nf) * 4);
+  rad_.resize(nf);
+  for (uint32_t f = 0; f < nf; ++f) update_triangle(f);
+}
+
+void SurfaceEditor::update_triangle(uint32_t f) {
+  const double* p[3] = {&pos_[4 * size_t(tri_[3 * f])], &pos_[4 * size_t(tri_[3 * f + 1])],
+                        &pos_[4 * size_t(tri_[3 * f + 2])]};
+  double* c = &centres_[4 * size_t(f)];
+  for (int i = 0; i < 4; ++i) c[i] = (p[0][i] + p[1][i] + p[2][i]) / 3;
+  rad_[f] = std::max(dist(c, p[0], 4), std::max(dist(c, p[1], 4), dist(c, p[2], 4)));
+  max_rad_ = std::max(max_rad_, rad_[f]);
 }
 
 bool SurfaceEditor::drag(uint32_t grabbed, const double* delta4, uint32_t rings, bool preserve_embedding) {
-  const Neighbourhood nb = surface_neighbourhood(adj_, grabbed, rings);
-  if (nb.indices.empty()) return false;
+  if (grabbed >= adj_.size()) return false;
   for (int i = 0; i < 4; ++i)
     if (!std::isfinite(delta4[i])) return false;
-  trial_ = pos_;
-  for (size_t k = 0; k < nb.indices.size(); ++k)
-    for (int i = 0; i < 4; ++i) trial_[size_t(nb.indices[k]) * 4 + i] += nb.weights[k] * delta4[i];
-  if (preserve_embedding && !allowed(trial_, nb)) {
+  surface_neighbourhood_into(adj_, grabbed, rings, &ring_of_, &nb_);
+  for (size_t k = 0; k < nb_.indices.size(); ++k)
+    for (int i = 0; i < 4; ++i) trial_[size_t(nb_.indices[k]) * 4 + i] += nb_.weights[k] * delta4[i];
+  if (preserve_embedding && !allowed()) {
+    for (uint32_t v : nb_.indices) std::copy_n(&pos_[size_t(v) * 4], 4, &trial_[size_t(v) * 4]);
     ++refused_;
     return false;
   }
-  pos_.swap(trial_);
+  for (uint32_t v : nb_.indices) std::copy_n(&trial_[size_t(v) * 4], 4, &pos_[size_t(v) * 4]);
+  if (!valid_) return true;
+  // The moved triangles' centroids, and how far they now are from where the grid has them.
+  if (++stamp_ == 0) std::fill(mark_.begin(), mark_.end(), 0), stamp_ = 1;
+  for (uint32_t v : nb_.indices)
+    for (uint32_t f : vertex_tris_[v]) {
+      if (mark_[f] == stamp_) continue;
+      mark_[f] = stamp_;
+      update_triangle(f);
+      if (grid_valid_) drift_ = std::max(drift_, dist(&centres_[4 * size_t(f)], &built_centres_[4 * size_t(f)], 4));
+    }
   return true;
 }
 
-bool SurfaceEditor::allowed(const std::vector<double>& after, const Neighbourhood& nb) {
+bool SurfaceEditor::allowed() {
+  if (!valid_) return false;
   const uint32_t nf = uint32_t(tri_.size() / 3);
   if (++stamp_ == 0) std::fill(mark_.begin(), mark_.end(), 0), stamp_ = 1;
-  // The moved triangles, and how far each of their points moves at most.
-  std::vector<uint32_t> moved;
-  for (uint32_t v : nb.indices)
-    for (uint32_t f : vertex_tris_[v])
-      if (mark_[f] != stamp_) mark_[f] = stamp_, moved.push_back(f);
   const double* B = pos_.data();
-  const double* A = after.data();
+  const double* A = trial_.data();
   auto vmove = [&](uint32_t v) { return dist(B + 4 * size_t(v), A + 4 * size_t(v), 4); };
-  auto tmove = [&](uint32_t f) {
-    return std::max(vmove(tri_[3 * f]), std::max(vmove(tri_[3 * f + 1]), vmove(tri_[3 * f + 2])));
-  };
-  double max_move = 0, diam = 0;
-  std::vector<double> centres(size_t(nf) * 4);
-  for (uint32_t f = 0; f < nf; ++f) {
-    const double* p[3] = {B + 4 * size_t(tri_[3 * f]), B + 4 * size_t(tri_[3 * f + 1]), B + 4 * size_t(tri_[3 * f + 2])};
-    for (int i = 0; i < 4; ++i) centres[4 * size_t(f) + i] = (p[0][i] + p[1][i] + p[2][i]) / 3;
-    diam = std::max(diam, std::max(dist(p[0], p[1], 4), std::max(dist(p[1], p[2], 4), dist(p[0], p[2], 4))));
+  // The moved triangles, and how far each of their points moves at most.
+  moved_.clear();
+  double max_move = 0;
+  for (uint32_t v : nb_.indices)
+    for (uint32_t f : vertex_tris_[v]) {
+      if (mark_[f] == stamp_) continue;
+      mark_[f] = stamp_;
+      moved_.push_back(f);
+      tmove_[f] = std::max(vmove(tri_[3 * f]), std::max(vmove(tri_[3 * f + 1]), vmove(tri_[3 * f + 2])));
+      max_move = std::max(max_move, tmove_[f]);
+    }
+  // A candidate pair has d0 < gap + M_a + M_b, so its centroids are within `need`.
+  double need = gap_ + 2 * max_move + 2 * max_rad_;
+  if (!(need < INFINITY)) return false;  // a move out of range of doubles
+  // Rebuilt when the drag needs more than the cells leave, or (now and then) when they are
+  // far coarser than it needs, after a large drag.
+  ++drags_since_build_;
+  if (!grid_valid_ || !(need + drift_ <= grid_cell_) || (grid_cell_ > 8 * need && drags_since_build_ >= 16)) {
+    // Rebuild with room to spare: later drags of this size drift as far again first.
+    max_rad_ = 0;
+    for (uint32_t f = 0; f < nf; ++f) max_rad_ = std::max(max_rad_, rad_[f]);
+    need = gap_ + 2 * max_move + 2 * max_rad_;
+    grid_cell_ = 2 * need;
+    grid_.build(centres_.data(), nf, 4, grid_cell_);
+    built_centres_ = centres_;
+    drift_ = 0;
+    grid_valid_ = true;
+    drags_since_build_ = 0;
+    ++grid_builds_;
   }
-  for (uint32_t f : moved) max_move = std::max(max_move, tmove(f));
-  // Centres of triangles within gap + 2 M of each other lie within that plus two diameters.
-  core::HashGrid grid;
-  grid.build(centres.data(), nf, 4, gap_ + 2 * max_move + 2 * diam);
   auto share = [&](uint32_t a, uint32_t b) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
@@ -181,12 +244,18 @@ bool SurfaceEditor::allowed(const std::vector<double>& after, const Neighbourhoo
   };
   auto tri = [&](const double* P, uint32_t f, int k) { return P + 4 * size_t(tri_[3 * f + k]); };
   bool ok = true;
-  for (uint32_t a : moved) {
+  // A candidate b of a is at most drift_ from where the grid has it: within the cell of
+  // a's centroid, so near() reports it.
+  for (uint32_t a : moved_) {
     if (!ok) break;
-    const double ma = tmove(a);
-    grid.near(&centres[4 * size_t(a)], [&](uint32_t b) {
-      if (!ok || b == a || share(a, b) || (mark_[b] == stamp_ && b < a)) return;
-      const double m = ma + (mark_[b] == stamp_ ? tmove(b) : 0.0);
+    const double ma = tmove_[a];
+    const double* ca = &centres_[4 * size_t(a)];
+    grid_.near(ca, [&](uint32_t b) {
+      if (!ok || b == a || (mark_[b] == stamp_ && b < a) || share(a, b)) return;
+      const double m = ma + (mark_[b] == stamp_ ? tmove_[b] : 0.0);
+      // Bounding spheres first (with a margin for rounding).
+      const double bound = (gap_ + m + rad_[a] + rad_[b]) * (1 + 1e-12);
+      if (!(dist(ca, &centres_[4 * size_t(b)], 4) < bound)) return;
       ++pairs_tested_;
       const double d0 = core::triangle_triangle_distance(tri(B, a, 0), tri(B, a, 1), tri(B, a, 2), tri(B, b, 0),
                                                          tri(B, b, 1), tri(B, b, 2), 4);

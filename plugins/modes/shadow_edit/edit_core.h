@@ -38,29 +38,35 @@ Neighbourhood surface_neighbourhood(const std::vector<std::vector<uint32_t>>& ad
 
 // A curve being edited: a drag moves the neighbourhood by weight * delta (object space,
 // dim doubles); with preserve_type a drag that would pass a strand through another or
-// bring non-adjacent segments within bead_radius is refused (nothing moves).
+// bring non-adjacent segments within bead_radius is refused (nothing moves). The check
+// (core::EditableChain) keeps its broad phase between drags, so a drag costs its window,
+// not the curve, and allocates nothing once warm.
 class CurveEditor {
  public:
   CurveEditor(uint32_t dim, bool closed, std::vector<double> points, double bead_radius);
   bool drag(uint32_t grabbed, const double* delta, double radius, bool preserve_type);
-  const std::vector<double>& points() const { return points_; }
-  void set_points(std::vector<double> p) { points_ = std::move(p); }
+  const std::vector<double>& points() const { return chain_.points(); }
+  void set_points(std::vector<double> p) { chain_.reset(dim_, closed_, std::move(p), bead_radius_); }
   uint32_t refused() const { return refused_; }
+  uint32_t grid_builds() const { return chain_.grid_builds(); }
 
  private:
   uint32_t dim_;
   bool closed_;
-  std::vector<double> points_, trial_;
   double bead_radius_;
-  core::NoPassage no_passage_;
+  core::EditableChain chain_;
+  Neighbourhood nb_;
+  std::vector<double> moved_to_;
   uint32_t refused_ = 0;
 };
 
 // A surface in R^4 being edited (positions #V by 4, triangles #F by 3). With
 // preserve_embedding a drag is refused when a moved triangle would pass through, or come
 // within gap of, a triangle sharing no vertex with it. Candidates come from a grid of
-// triangle boxes (shadow-free: the first three coordinates bound 4D distance), so a drag
-// costs the neighbourhood, not the mesh.
+// triangle centroids kept between drags (the first three coordinates bound 4D distance;
+// rebuilt only when the centroids have drifted past its slack, as in core::EditableChain),
+// so a drag costs the neighbourhood, not the mesh, and allocates nothing once warm. A mesh
+// with an index out of range or a non-finite coordinate refuses every checked drag.
 class SurfaceEditor {
  public:
   SurfaceEditor(std::vector<double> positions4, std::vector<uint32_t> triangles, double gap);
@@ -69,17 +75,25 @@ class SurfaceEditor {
   const std::vector<uint32_t>& triangles() const { return tri_; }
   uint32_t refused() const { return refused_; }
   uint64_t pairs_tested() const { return pairs_tested_; }
+  uint32_t grid_builds() const { return grid_builds_; }
 
  private:
-  bool allowed(const std::vector<double>& after, const Neighbourhood& nb);
-  std::vector<double> pos_, trial_;
+  bool allowed();  // trial_ against pos_ for the triangles around nb_
+  void update_triangle(uint32_t f);  // its centroid and radius from pos_
+  std::vector<double> pos_, trial_;  // trial_ equals pos_ between drags
   std::vector<uint32_t> tri_;
   std::vector<std::vector<uint32_t>> adj_, vertex_tris_;
   double gap_;
-  uint32_t refused_ = 0;
+  bool valid_ = true;
+  uint32_t refused_ = 0, grid_builds_ = 0, drags_since_build_ = 0;
   uint64_t pairs_tested_ = 0;
-  std::vector<uint32_t> mark_;
+  Neighbourhood nb_;
+  std::vector<uint32_t> ring_of_, mark_, moved_;
+  std::vector<double> tmove_, centres_, built_centres_, rad_;  // per triangle
   uint32_t stamp_ = 0;
+  core::HashGrid grid_;
+  bool grid_valid_ = false;
+  double grid_cell_ = 0, drift_ = 0, max_rad_ = 0;
 };
 
 }  // namespace sb::shadow_edit
