@@ -12,6 +12,7 @@ add_library(sb_app STATIC
   profile_chooser.cpp
   report.cpp
   scene_info.cpp
+  scene_edit_service.cpp
   scene_model.cpp
   session.cpp
   object_path_service.cpp

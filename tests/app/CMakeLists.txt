@@ -88,3 +88,9 @@ add_test(NAME app.install_package_and_new_plugins
          COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DWORK=${CMAKE_BINARY_DIR}/install_test
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_package_test.cmake)
 set_tests_properties(app.install_package_and_new_plugins PROPERTIES TIMEOUT 300)
+# The scene-editing service (sb.scene_edit.v1): checks, undo, the grab channel, refits.
+add_executable(test_app_scene_edit_service scene_edit_service_test.cpp)
+target_link_libraries(test_app_scene_edit_service PRIVATE sb_app GTest::gtest_main Threads::Threads sb_warnings)
+target_compile_definitions(test_app_scene_edit_service PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_app_scene_edit_service flat_torus torus_knot)
+gtest_discover_tests(test_app_scene_edit_service TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
