@@ -7,6 +7,7 @@ add_library(sb_core STATIC
   so4.cpp
   thread_role.cpp
   surface_intersections.cpp
+  surface_diagram.cpp
   knots/crossings.cpp
   knots/invariants.cpp
 )

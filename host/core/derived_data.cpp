@@ -117,10 +117,12 @@ struct DerivedData::Tables {
   // A few views each: the current one and those just before (the worker may still be on one).
   Table<KnotAnalysis> knots{8};
   Table<KnotInvariants> invariants{8};
-  Table<std::vector<ShadowCurve>> shadow_curves{4};
+  Table<ShadowDoubleCurves> double_curves{4};
   Table<SheetCrossingsSet> sheets{4};
   Table<EmbeddingCheck> embedding{16};  // one per item geometry
+  Table<SurfaceDiagram> diagrams{4};
   std::atomic<size_t> n_knots{0}, n_invariants{0}, n_curves{0}, n_sheets{0}, n_embedding{0};
+  std::atomic<size_t> n_diagrams{0};
 };
 
 DerivedData::DerivedData() : t_(std::make_unique<Tables>()) {}
@@ -157,14 +159,38 @@ std::shared_ptr<const KnotInvariants> DerivedData::knot_invariants(const CurveSe
 std::shared_ptr<const std::vector<ShadowCurve>> DerivedData::shadow_curves(const std::shared_ptr<const Surface>& s,
                                                                            const View4& view, unsigned threads,
                                                                            const std::atomic<bool>* cancel) {
-  return t_->shadow_curves.get(key_of(SurfaceSet{s}, view), [&] {
+  const auto dc = double_curves(s, view, threads, cancel);
+  return std::shared_ptr<const std::vector<ShadowCurve>>(dc, &dc->curves);  // shares dc's ownership
+}
+
+std::shared_ptr<const ShadowDoubleCurves> DerivedData::double_curves(const std::shared_ptr<const Surface>& s,
+                                                                     const View4& view, unsigned threads,
+                                                                     const std::atomic<bool>* cancel) {
+  return t_->double_curves.get(key_of(SurfaceSet{s}, view), [&] {
     t_->n_curves.fetch_add(1, std::memory_order_relaxed);
     ShadowOptions options;
     options.threads = threads;
     options.cancel = cancel;
-    auto c = std::make_shared<const std::vector<ShadowCurve>>(shadow_self_intersections(*s, view, options));
+    auto c = std::make_shared<const ShadowDoubleCurves>(shadow_double_curves(*s, view, options));
     return std::pair{c, !raised(cancel)};
   });
+}
+
+std::shared_ptr<const SurfaceDiagram> DerivedData::surface_diagram(const std::shared_ptr<const Surface>& s,
+                                                                   const View4& view, unsigned threads,
+                                                                   const std::atomic<bool>* cancel) {
+  return t_->diagrams.get(key_of(SurfaceSet{s}, view), [&] {
+    const auto dc = double_curves(s, view, threads, cancel);
+    if (raised(cancel)) return std::pair{std::make_shared<const SurfaceDiagram>(), false};
+    t_->n_diagrams.fetch_add(1, std::memory_order_relaxed);
+    auto d = std::make_shared<const SurfaceDiagram>(core::surface_diagram(*s, view, *dc));
+    return std::pair{d, true};
+  });
+}
+
+std::shared_ptr<const SurfaceDiagram> DerivedData::find_surface_diagram(const std::shared_ptr<const Surface>& s,
+                                                                        const View4& view) {
+  return t_->diagrams.find(key_of(SurfaceSet{s}, view));
 }
 
 std::shared_ptr<const SheetCrossingsSet> DerivedData::sheet_crossings(const SurfaceSet& surfaces, const View4& view,
@@ -213,6 +239,7 @@ DerivedData::Counts DerivedData::counts() const {
   c.shadow_curves = t_->n_curves.load(std::memory_order_relaxed);
   c.sheet_crossings = t_->n_sheets.load(std::memory_order_relaxed);
   c.embedding_checks = t_->n_embedding.load(std::memory_order_relaxed);
+  c.surface_diagrams = t_->n_diagrams.load(std::memory_order_relaxed);
   return c;
 }
 

@@ -25,6 +25,7 @@
 #include "knots/knot_diagram.h"
 #include "shadow_frame.h"
 #include "so4.h"
+#include "surface_diagram.h"
 #include "surface_intersections.h"
 
 namespace sb::core {
@@ -70,12 +71,27 @@ class DerivedData {
   // The same if already computed, else null; never computes nor waits.
   std::shared_ptr<const SheetCrossingsSet> find_sheet_crossings(const SurfaceSet& surfaces, const View4& view);
 
+  // shadow_double_curves(*s, view): the curves of shadow_curves with what says whether the
+  // view is generic (shadow_curves is this one's curves). Cancel as above.
+  std::shared_ptr<const ShadowDoubleCurves> double_curves(const std::shared_ptr<const Surface>& s, const View4& view,
+                                                          unsigned threads = 1,
+                                                          const std::atomic<bool>* cancel = nullptr);
+  // The broken surface diagram of *s under view and its invariants, from double_curves.
+  // The sheet crossings worker computes it after each view change. Cancel as above.
+  std::shared_ptr<const SurfaceDiagram> surface_diagram(const std::shared_ptr<const Surface>& s, const View4& view,
+                                                        unsigned threads = 1,
+                                                        const std::atomic<bool>* cancel = nullptr);
+  // The same if already computed, else null; never computes nor waits.
+  std::shared_ptr<const SurfaceDiagram> find_surface_diagram(const std::shared_ptr<const Surface>& s,
+                                                             const View4& view);
+
   // check_embedded_r4 of the parts (one item's surfaces): it does not depend on the view.
   std::shared_ptr<const EmbeddingCheck> embedding(const SurfaceSet& parts);
 
   // [tests] How many times each fact has been computed (not served from the cache).
   struct Counts {
     size_t knot_analyses = 0, knot_invariants = 0, shadow_curves = 0, sheet_crossings = 0, embedding_checks = 0;
+    size_t surface_diagrams = 0;
   };
   Counts counts() const;
 

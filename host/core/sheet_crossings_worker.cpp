@@ -138,6 +138,8 @@ SheetCrossingsWorker::~SheetCrossingsWorker() {
 bool SheetCrossingsWorker::reuse(SheetCrossingsJob& job) {
   const auto x = derived_data().find_sheet_crossings(job.surfaces, job.view);
   if (!x || x->size() != job.slots.size()) return false;
+  for (const auto& s : job.surfaces)
+    if (!derived_data().find_surface_diagram(s, job.view)) return false;  // the worker still has that to do
   for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill((*x)[i]);
   return true;
 }
@@ -174,6 +176,13 @@ void SheetCrossingsWorker::run() {
     auto x = derived_data().sheet_crossings(job.surfaces, job.view, threads_, &cancel_);
     if (cancel_.load(std::memory_order_relaxed)) return;  // incomplete (not kept); the worker is going
     for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill((*x)[i]);
+    // Then each surface's broken surface diagram and invariants, for --info, the scene
+    // panel and the colouring mode (from the curves just computed, for one surface).
+    for (const auto& s : job.surfaces) {
+      if (cancel_.load(std::memory_order_relaxed) || job.slots[0]->abandoned()) break;
+      derived_data().surface_diagram(s, job.view, threads_, &cancel_);
+    }
+    if (cancel_.load(std::memory_order_relaxed)) return;
     job = SheetCrossingsJob{};  // may free the surfaces: outside the lock, never on the haptic thread
     x.reset();
     lock.lock();

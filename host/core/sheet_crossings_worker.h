@@ -1,5 +1,6 @@
 // The background worker that computes the curves where a published frame's surfaces'
-// shadows pass through themselves and each other, for frames too large to do it at publish
+// shadows pass through themselves and each other (and then each surface's broken surface
+// diagram and its invariants, surface_diagram.h), for frames too large to do it at publish
 // (220 ms at 1M triangles on one core here). The haptic thread never waits for it: until
 // a frame's curves are filled in, the sticky mode searches the shadow instead.
 #pragma once

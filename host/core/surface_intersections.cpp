@@ -5,6 +5,8 @@
 //   [SECTION] Triangle-triangle in R^4
 //   [SECTION] Broad phase: uniform grid of boxes
 //   [SECTION] Embedding check
+//   [SECTION] Shadow curves: events
+//   [SECTION] Shadow curves: exact predicates
 //   [SECTION] Shadow curves: triangle-triangle segments in 3D
 //   [SECTION] Shadow curves: chaining
 #include "surface_intersections.h"
@@ -752,7 +754,7 @@ double ShadowCurve::min_depth_gap() const {
 
 namespace {
 
-// [SECTION] Shadow curves: triangle-triangle segments in 3D
+// [SECTION] Shadow curves: events
 
 // An end of an intersection segment: where mesh edge (lo, hi) crosses triangle `face`.
 // The next segment along the curve has the same end (the other triangle on that edge
@@ -781,8 +783,9 @@ struct Segment {
 };
 
 struct Shadow {
-  std::vector<dvec3> p;
+  std::vector<dvec3> p;  // the projected vertices
   std::vector<double> w;
+  std::vector<dvec3> q;  // the same snapped to the integer grid of the exact predicates
 };
 
 // Barycentric interpolation of w over triangle t at a point x on its plane.
@@ -795,107 +798,162 @@ double depth_at(const Shadow& sh, const glm::u32vec3& t, const dvec3& x) {
   return sh.w[t.x] + s * (sh.w[t.y] - sh.w[t.x]) + u * (sh.w[t.z] - sh.w[t.x]);
 }
 
-struct PlaneOf {
-  dvec3 n, a;  // normal (unnormalised) and a point
-};
+// [SECTION] Shadow curves: exact predicates
+//
+// The pair tests decide with exact signs, so a mesh edge crosses a triangle in every pair
+// test it takes part in or in none, and segments chain through their shared events alone,
+// whatever the view's coincidences (a vertex on a plane, an edge through an edge, two
+// coplanar triangles). The shadow's vertices are snapped to an integer grid of 2^30 steps
+// across its bounding box (1e-9 of its size), and vertex v is moved by eps r(v) for an
+// infinitesimal eps and a fixed pseudo-random integer vector r(v): a symbolic perturbation
+// in the manner of Edelsbrunner and Mucke's simulation of simplicity. Every orientation is
+// then the exact, nonzero sign of one configuration in general position.
 
-// Signed side of vertex v against a plane, with 0 treated as positive (a symbolic
-// perturbation), so an edge straddles a plane the same way in every pair it is in.
-double side(const PlaneOf& pl, const dvec3& v) { return glm::dot(pl.n, v - pl.a); }
-bool positive(double d) { return d >= 0; }
+using I3 = std::array<int64_t, 3>;
+__extension__ typedef __int128 i128;  // GCC and Clang on 64-bit targets
 
-// The crossings of triangle t's edges with the plane: exactly two when it straddles.
-// Computed from the edge in canonical order (lower vertex index first) so that the two
-// triangles sharing an edge produce bit-identical points.
-int crossings(const Shadow& sh, const glm::u32vec3& t, const PlaneOf& pl, uint32_t other_face, EndPoint out[2],
-              double out_w[2]) {
-  double d[3];
-  for (int i = 0; i < 3; ++i) d[i] = side(pl, sh.p[t[i]]);
-  int n = 0;
-  for (int i = 0; i < 3; ++i) {
-    uint32_t va = t[i], vb = t[(i + 1) % 3];
-    double da = d[i], db = d[(i + 1) % 3];
-    if (positive(da) == positive(db)) continue;
-    if (va > vb) {
-      std::swap(va, vb);
-      std::swap(da, db);
+I3 perturbation(uint32_t v) {
+  uint64_t h = (uint64_t(v) + 1) * 0x9E3779B97F4A7C15ull;
+  I3 r;
+  for (int k = 0; k < 3; ++k) {  // splitmix64 steps: 21 bits each, in [-2^20, 2^20)
+    h += 0x9E3779B97F4A7C15ull;
+    uint64_t z = h;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    r[k] = int64_t(z >> 43) - (int64_t(1) << 20);
+  }
+  return r;
+}
+
+I3 sub(const I3& a, const I3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+I3 to_int(const dvec3& p) { return {int64_t(p.x), int64_t(p.y), int64_t(p.z)}; }
+
+// det[a; b; c] exactly: entries below 2^31, so every product fits in 2^94.
+i128 det3(const I3& a, const I3& b, const I3& c) {
+  return i128(a[0]) * (i128(b[1]) * c[2] - i128(b[2]) * c[1]) - i128(a[1]) * (i128(b[0]) * c[2] - i128(b[2]) * c[0]) +
+         i128(a[2]) * (i128(b[0]) * c[1] - i128(b[1]) * c[0]);
+}
+
+int sign_of(i128 v) { return v > 0 ? 1 : -1; }
+
+// The sign of det[b - a, c - a, d - a] for the perturbed points: the first nonzero
+// coefficient of the determinant as a polynomial in eps.
+[[gnu::noinline]] int orient_exact(const std::vector<dvec3>& q, uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
+  const I3 qa = to_int(q[a]);
+  const I3 B = sub(to_int(q[b]), qa), C = sub(to_int(q[c]), qa), D = sub(to_int(q[d]), qa);
+  i128 v = det3(B, C, D);
+  if (v != 0) return sign_of(v);
+  const I3 ra = perturbation(a);
+  const I3 Bp = sub(perturbation(b), ra), Cp = sub(perturbation(c), ra), Dp = sub(perturbation(d), ra);
+  v = det3(Bp, C, D) + det3(B, Cp, D) + det3(B, C, Dp);
+  if (v != 0) return sign_of(v);
+  v = det3(Bp, Cp, D) + det3(Bp, C, Dp) + det3(B, Cp, Dp);
+  if (v != 0) return sign_of(v);
+  v = det3(Bp, Cp, Dp);
+  return v != 0 ? sign_of(v) : 1;  // four perturbations coplanar: odds below 2^-40 a call
+}
+
+// orient_exact, decided in doubles where they are certain (the grid's coordinates are
+// integers, so the differences are exact and only the products round). *det: the double
+// determinant (for the coplanarity test).
+int orient(const std::vector<dvec3>& q, uint32_t a, uint32_t b, uint32_t c, uint32_t d, double* det = nullptr) {
+  const dvec3 pa = q[a], B = q[b] - pa, C = q[c] - pa, D = q[d] - pa;
+  const double m1 = C.y * D.z, m2 = C.z * D.y, m3 = C.x * D.z, m4 = C.z * D.x, m5 = C.x * D.y, m6 = C.y * D.x;
+  const double v = B.x * (m1 - m2) - B.y * (m3 - m4) + B.z * (m5 - m6);
+  if (det) *det = v;
+  const double perm = std::abs(B.x) * (std::abs(m1) + std::abs(m2)) + std::abs(B.y) * (std::abs(m3) + std::abs(m4)) +
+                      std::abs(B.z) * (std::abs(m5) + std::abs(m6));
+  const double bound = 1e-15 * perm;  // above Shewchuk's orient3d bound, 7.8e-16 perm
+  if (v > bound) return 1;
+  if (v < -bound) return -1;
+  return orient_exact(q, a, b, c, d);
+}
+
+// [SECTION] Shadow curves: triangle-triangle segments in 3D
+
+// Where mesh edge (va, vb) crosses the plane of triangle t: computed from the edge in
+// canonical order (lower vertex index first) and the original coordinates, so the two
+// pair tests sharing the event give bit-identical points.
+EndPoint event_point(const Shadow& sh, uint32_t va, uint32_t vb, const glm::u32vec3& t, uint32_t face, bool edge_is_a) {
+  if (va > vb) std::swap(va, vb);
+  const dvec3 a = sh.p[t.x], n = glm::cross(sh.p[t.y] - a, sh.p[t.z] - a);
+  const double da = glm::dot(n, sh.p[va] - a), db = glm::dot(n, sh.p[vb] - a);
+  double s = da / (da - db);
+  if (!(s >= 0)) s = s < 0 ? 0.0 : 0.5;  // NaN: an edge in the plane (decided by the perturbation)
+  if (s > 1) s = 1;
+  EndPoint e;
+  e.p = sh.p[va] + s * (sh.p[vb] - sh.p[va]);
+  const double w_edge = sh.w[va] + s * (sh.w[vb] - sh.w[va]), w_face = depth_at(sh, t, e.p);
+  e.w_a = edge_is_a ? w_edge : w_face;
+  e.w_b = edge_is_a ? w_face : w_edge;
+  e.key = {va, vb, face};
+  return e;
+}
+
+// Two triangles lie on one plane of the shadow (within tol of it, in grid units) and
+// overlap there with positive area (more than tol deep on every separating axis): the
+// shadow covers that region twice, which no generic view does.
+bool coincident(const Shadow& sh, const glm::u32vec3& ta, const glm::u32vec3& tb, const double (&da)[3],
+                const double (&db)[3], double tol) {
+  const dvec3 na = glm::cross(sh.q[ta.y] - sh.q[ta.x], sh.q[ta.z] - sh.q[ta.x]);
+  const dvec3 nb = glm::cross(sh.q[tb.y] - sh.q[tb.x], sh.q[tb.z] - sh.q[tb.x]);
+  const double la = glm::length(na), lb = glm::length(nb);
+  if (!(la > 0 && lb > 0)) return false;
+  for (int i = 0; i < 3; ++i)
+    if (!(std::abs(da[i]) <= tol * lb && std::abs(db[i]) <= tol * la)) return false;
+  // Separating axes in the plane: the edge normals of both triangles.
+  const dvec3* A[3] = {&sh.q[ta.x], &sh.q[ta.y], &sh.q[ta.z]};
+  const dvec3* B[3] = {&sh.q[tb.x], &sh.q[tb.y], &sh.q[tb.z]};
+  for (int side = 0; side < 2; ++side)
+    for (int i = 0; i < 3; ++i) {
+      const dvec3* const* T = side == 0 ? A : B;
+      const dvec3 e = *T[(i + 1) % 3] - *T[i];
+      dvec3 axis = glm::cross(na, e);
+      const double len = glm::length(axis);
+      if (!(len > 0)) continue;
+      axis /= len;
+      double lo_a = HUGE_VAL, hi_a = -HUGE_VAL, lo_b = HUGE_VAL, hi_b = -HUGE_VAL;
+      for (int k = 0; k < 3; ++k) {
+        const double x = glm::dot(axis, *A[k]), y = glm::dot(axis, *B[k]);
+        lo_a = std::min(lo_a, x), hi_a = std::max(hi_a, x), lo_b = std::min(lo_b, y), hi_b = std::max(hi_b, y);
+      }
+      if (std::min(hi_a, hi_b) - std::max(lo_a, lo_b) <= tol) return false;
     }
-    const double s = da / (da - db);
-    if (n == 2) return 3;  // cannot happen with a consistent sign rule
-    out[n].p = sh.p[va] + s * (sh.p[vb] - sh.p[va]);
-    out_w[n] = sh.w[va] + s * (sh.w[vb] - sh.w[va]);
-    out[n].key = {va, vb, other_face};
-    ++n;
-  }
-  return n;
+  return true;
 }
 
-// The normal of shadow triangle t (unnormalised); zero for a degenerate (zero-area in
-// the shadow) one. Computed where a pair test needs it, from the vertices it loads
-// anyway: cheaper than writing and then randomly reading an array of 24 B a triangle.
-dvec3 normal_of(const Shadow& sh, const glm::u32vec3& t) {
-  const dvec3 a = sh.p[t.x];
-  const dvec3 n = glm::cross(sh.p[t.y] - a, sh.p[t.z] - a);
-  // Squared lengths: |n| > 1e-12 |e1| |e2| without three square roots per triangle.
-  const double e1 = glm::dot(sh.p[t.y] - a, sh.p[t.y] - a), e2 = glm::dot(sh.p[t.z] - a, sh.p[t.z] - a);
-  return glm::dot(n, n) > 1e-24 * e1 * e2 ? n : dvec3(0);
-}
-
-// The intersection segment of two shadow triangles, if any (transverse case only).
+// The intersection segment of two shadow triangles, if any: its two ends are the events
+// (an edge of one crossing the other) that the exact signs find, so never 1 or 3.
+// *coplanar: set when the pair is coincident() (the segment, if any, is the perturbation's).
 bool triangle_segment(const Shadow& sh, const std::vector<glm::u32vec3>& tris, uint32_t fa, uint32_t fb,
-                      Segment* seg) {
+                      Segment* seg, double coplanar_tol, bool* coplanar) {
   const glm::u32vec3 &ta = tris[fa], &tb = tris[fb];
-  const PlaneOf pa{normal_of(sh, ta), sh.p[ta.x]}, pb{normal_of(sh, tb), sh.p[tb.x]};
-  if (pa.n == dvec3(0) || pb.n == dvec3(0)) return false;
-  // Quick rejection: all of one triangle on one side of the other's plane (the same sign
-  // rule as crossings(), which finds two crossings exactly when the signs differ).
-  auto one_side = [&](const glm::u32vec3& t, const PlaneOf& pl) {
-    const bool s0 = positive(side(pl, sh.p[t.x]));
-    return positive(side(pl, sh.p[t.y])) == s0 && positive(side(pl, sh.p[t.z])) == s0;
+  int sa[3], sb[3];
+  double da[3], db[3];
+  for (int i = 0; i < 3; ++i) sa[i] = orient(sh.q, tb.x, tb.y, tb.z, ta[i], &da[i]);
+  for (int i = 0; i < 3; ++i) sb[i] = orient(sh.q, ta.x, ta.y, ta.z, tb[i], &db[i]);
+  *coplanar = coincident(sh, ta, tb, da, db, coplanar_tol);
+  if ((sa[0] == sa[1] && sa[1] == sa[2]) || (sb[0] == sb[1] && sb[1] == sb[2])) return false;
+  EndPoint ends[3];
+  int n = 0;
+  auto edges_through = [&](const glm::u32vec3& t, const int (&s)[3], const glm::u32vec3& o, uint32_t o_face,
+                           bool t_is_a) {
+    for (int i = 0; i < 3 && n < 3; ++i) {
+      const uint32_t u = t[i], v = t[(i + 1) % 3];
+      if (s[i] == s[(i + 1) % 3]) continue;
+      const int o0 = orient(sh.q, u, v, o.x, o.y);
+      if (orient(sh.q, u, v, o.y, o.z) != o0 || orient(sh.q, u, v, o.z, o.x) != o0) continue;
+      ends[n++] = event_point(sh, u, v, o, o_face, t_is_a);
+    }
   };
-  if (one_side(tb, pa) || one_side(ta, pb)) return false;
-  EndPoint ea[2], eb[2];
-  double wa[2], wb[2];
-  if (crossings(sh, ta, pb, fb, ea, wa) != 2) return false;
-  if (crossings(sh, tb, pa, fa, eb, wb) != 2) return false;
-  const dvec3 dir = glm::cross(pa.n, pb.n);
-  if (!(glm::dot(dir, dir) > 1e-24 * glm::dot(pa.n, pa.n) * glm::dot(pb.n, pb.n))) return false;  // coplanar
-  double ta_[2] = {glm::dot(ea[0].p, dir), glm::dot(ea[1].p, dir)};
-  double tb_[2] = {glm::dot(eb[0].p, dir), glm::dot(eb[1].p, dir)};
-  if (ta_[0] > ta_[1]) {
-    std::swap(ta_[0], ta_[1]);
-    std::swap(ea[0], ea[1]);
-    std::swap(wa[0], wa[1]);
-  }
-  if (tb_[0] > tb_[1]) {
-    std::swap(tb_[0], tb_[1]);
-    std::swap(eb[0], eb[1]);
-    std::swap(wb[0], wb[1]);
-  }
-  const double lo = std::max(ta_[0], tb_[0]), hi = std::min(ta_[1], tb_[1]);
-  if (!(lo < hi)) return false;
+  edges_through(ta, sa, tb, fb, true);
+  edges_through(tb, sb, ta, fa, false);
+  if (n != 2) return false;  // exact signs give 0 or 2
   seg->face_a = fa;
   seg->face_b = fb;
-  // Each end comes from the triangle whose interval ends first; its w on that triangle is
-  // the edge interpolation, on the other the barycentric one.
-  if (ta_[0] >= tb_[0]) {
-    seg->end[0] = ea[0];
-    seg->end[0].w_a = wa[0];
-    seg->end[0].w_b = depth_at(sh, tb, ea[0].p);
-  } else {
-    seg->end[0] = eb[0];
-    seg->end[0].w_b = wb[0];
-    seg->end[0].w_a = depth_at(sh, ta, eb[0].p);
-  }
-  if (ta_[1] <= tb_[1]) {
-    seg->end[1] = ea[1];
-    seg->end[1].w_a = wa[1];
-    seg->end[1].w_b = depth_at(sh, tb, ea[1].p);
-  } else {
-    seg->end[1] = eb[1];
-    seg->end[1].w_b = wb[1];
-    seg->end[1].w_a = depth_at(sh, ta, eb[1].p);
-  }
+  seg->end[0] = ends[0];
+  seg->end[1] = ends[1];
   return true;
 }
 
@@ -905,6 +963,7 @@ void append_point(ShadowCurve& c, const EndPoint& e) {
   c.points.push_back(e.p);
   c.near_w.push_back(std::max(e.w_a, e.w_b));
   c.far_w.push_back(std::min(e.w_a, e.w_b));
+  c.point_events.push_back({e.key.lo, e.key.hi, e.key.face});
 }
 
 void append_segment_faces(ShadowCurve& c, const Segment& s) {
@@ -914,9 +973,10 @@ void append_segment_faces(ShadowCurve& c, const Segment& s) {
   c.far_face.push_back(wa >= wb ? s.face_b : s.face_a);
 }
 
-std::vector<ShadowCurve> chain(const std::vector<Segment>& segs, double weld) {
-  // Each end's partner: the other segment end with the same key, else (a vertex hit
-  // exactly, numerical ties) the nearest unpaired end within the weld distance.
+std::vector<ShadowCurve> chain(const std::vector<Segment>& segs) {
+  // Each end's partner: the other segment end with the same event (the other triangle on
+  // that edge against the same face). An end without one is a loose end of the curve: at
+  // the surface's boundary, or where the partner pair shares a vertex (a branch point).
   const size_t ne = segs.size() * 2;
   std::vector<int64_t> partner(ne, -1);
   std::unordered_map<EndKey, uint32_t, EndKeyHash> first;
@@ -927,42 +987,6 @@ std::vector<ShadowCurve> chain(const std::vector<Segment>& segs, double weld) {
     if (!fresh && partner[it->second] < 0) {
       partner[it->second] = e;
       partner[e] = it->second;
-    }
-  }
-  {
-    // Weld the loose ends by position: a hash grid with cell = weld distance.
-    std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
-    const double cell = weld > 0 ? weld : 1e-300;
-    auto key_of = [&](const dvec3& p, int dx, int dy, int dz) {
-      const int64_t x = int64_t(std::floor(p.x / cell)) + dx, y = int64_t(std::floor(p.y / cell)) + dy,
-                    z = int64_t(std::floor(p.z / cell)) + dz;
-      return uint64_t(x * 73856093) ^ uint64_t(y * 19349663) ^ uint64_t(z * 83492791);
-    };
-    for (uint32_t e = 0; e < ne; ++e)
-      if (partner[e] < 0) grid[key_of(segs[e / 2].end[e % 2].p, 0, 0, 0)].push_back(e);
-    for (uint32_t e = 0; e < ne; ++e) {
-      if (partner[e] >= 0) continue;
-      const dvec3 p = segs[e / 2].end[e % 2].p;
-      int64_t best = -1;
-      double best_d = weld;
-      for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz) {
-            auto it = grid.find(key_of(p, dx, dy, dz));
-            if (it == grid.end()) continue;
-            for (uint32_t o : it->second) {
-              if (o == e || o / 2 == e / 2 || partner[o] >= 0) continue;
-              const double d = glm::length(segs[o / 2].end[o % 2].p - p);
-              if (d <= best_d) {
-                best_d = d;
-                best = o;
-              }
-            }
-          }
-      if (best >= 0) {
-        partner[e] = best;
-        partner[best] = e;
-      }
     }
   }
   std::vector<char> used(segs.size(), 0);
@@ -1016,7 +1040,7 @@ struct ShadowScratch {
 
 }  // namespace
 
-std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4& view, const ShadowOptions& options) {
+ShadowDoubleCurves shadow_double_curves(const Surface& s, const View4& view, const ShadowOptions& options) {
   static thread_local ShadowScratch tls;
   ShadowScratch& sc = tls;  // the workers must see this thread's copy, not their own
   Shadow& sh = sc.sh;
@@ -1026,6 +1050,7 @@ std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4
   const size_t nv = s.positions.size();
   sh.p.resize(nv);
   sh.w.resize(nv);
+  sh.q.resize(nv);
   // Projection, shadow bounds and the triangles' index check, each thread its slice.
   std::vector<std::array<dvec3, 2>> part_bounds(threads, {dvec3(HUGE_VAL), dvec3(-HUGE_VAL)});
   parallel_ranges(nv, threads, [&](size_t b, size_t e, unsigned t) {
@@ -1034,49 +1059,79 @@ std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4
       const ShadowPoint sp = project(view, s.positions[i]);
       sh.p[i] = sp.position;
       sh.w[i] = sp.w;
-      if (std::isfinite(sp.position.x) && std::isfinite(sp.position.y) && std::isfinite(sp.position.z))
-        lo = glm::min(lo, sp.position), hi = glm::max(hi, sp.position);  // for the weld tolerance
+      if (std::isfinite(sp.position.x) && std::isfinite(sp.position.y) && std::isfinite(sp.position.z) &&
+          std::isfinite(sp.w))
+        lo = glm::min(lo, sp.position), hi = glm::max(hi, sp.position);
     }
     part_bounds[t] = {lo, hi};
   });
   dvec3 lo(HUGE_VAL), hi(-HUGE_VAL);
   for (const auto& b : part_bounds) lo = glm::min(lo, b[0]), hi = glm::max(hi, b[1]);
-  // A triangle naming a missing vertex (a broken file) gets an empty box: it meets
-  // nothing, is never read, and the others keep their face numbers.
+  // The exact predicates' grid: 2^30 steps across the largest extent (integers below 2^29
+  // in size, so differences stay below 2^31).
+  const dvec3 centre = lo.x <= hi.x ? 0.5 * (lo + hi) : dvec3(0);
+  const double extent = lo.x <= hi.x ? std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}) : 0;
+  const double to_grid = extent > 0 ? std::ldexp(1.0, 30) / extent : 0, step = extent > 0 ? 1 / to_grid : 0;
+  std::vector<char> finite(nv);
+  parallel_ranges(nv, threads, [&](size_t b, size_t e, unsigned) {
+    for (size_t i = b; i < e; ++i) {
+      const dvec3 p = sh.p[i];
+      finite[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(sh.w[i]);
+      const dvec3 g = finite[i] ? glm::round((p - centre) * to_grid) : dvec3(0);
+      sh.q[i] = glm::clamp(g, dvec3(-std::ldexp(1.0, 29)), dvec3(std::ldexp(1.0, 29)));
+    }
+  });
+  // A triangle naming a missing or non-finite vertex (a broken file) gets an empty box:
+  // it meets nothing, is never read, and the others keep their face numbers. A box holds
+  // the triangle's original and snapped corners (two grid steps of margin).
   const std::vector<glm::u32vec3>& tris = s.triangles;
   sc.boxes.resize(tris.size());
   parallel_ranges(tris.size(), threads, [&](size_t b, size_t e, unsigned) {
     for (size_t i = b; i < e; ++i) {
       const glm::u32vec3& t = tris[i];
-      if (!(t.x < nv && t.y < nv && t.z < nv)) {
+      if (!(t.x < nv && t.y < nv && t.z < nv) || !(finite[t.x] && finite[t.y] && finite[t.z])) {
         sc.boxes[i] = float_box<3>({1, 1, 1}, {0, 0, 0});
         continue;
       }
       const dvec3 &p0 = sh.p[t.x], &p1 = sh.p[t.y], &p2 = sh.p[t.z];
-      const dvec3 mn = glm::min(p0, glm::min(p1, p2)), mx = glm::max(p0, glm::max(p1, p2));
+      const dvec3 mn = glm::min(p0, glm::min(p1, p2)) - 2 * step, mx = glm::max(p0, glm::max(p1, p2)) + 2 * step;
       sc.boxes[i] = float_box<3>({mn.x, mn.y, mn.z}, {mx.x, mx.y, mx.z});
     }
   });
-  sc.chunk_segs.resize(std::max<size_t>(sc.chunk_segs.size(), threads == 1 ? 1 : threads * CHUNKS_PER_THREAD));
+  const size_t nchunks = threads == 1 ? 1 : threads * CHUNKS_PER_THREAD;
+  sc.chunk_segs.resize(std::max<size_t>(sc.chunk_segs.size(), nchunks));
   for (auto& c : sc.chunk_segs) c.clear();
+  std::vector<size_t> chunk_coplanar(sc.chunk_segs.size(), 0), chunk_pairs(sc.chunk_segs.size(), 0);
+  const double coplanar_tol = 1e-8 * std::ldexp(1.0, 30);  // 1e-8 of the extent, in grid steps
   const std::atomic<bool>* cancel = options.cancel;
   auto pair_test = [&](size_t chunk, uint32_t i, uint32_t j) {
     if (cancel && cancel->load(std::memory_order_relaxed)) return;
     Segment seg;
-    if (triangle_segment(sh, tris, i, j, &seg)) sc.chunk_segs[chunk].push_back(seg);
+    bool coplanar = false;
+    ++chunk_pairs[chunk];
+    if (triangle_segment(sh, tris, i, j, &seg, coplanar_tol, &coplanar)) sc.chunk_segs[chunk].push_back(seg);
+    chunk_coplanar[chunk] += coplanar;
   };
   const size_t chunks = overlapping_boxes<3>(sc.boxes, tris, threads, options.wide_lanes, pair_test, cancel);
   if (cancel && cancel->load(std::memory_order_relaxed)) return {};
+  ShadowDoubleCurves out;
   std::vector<Segment> segs;
-  for (size_t c = 0; c < chunks; ++c) segs.insert(segs.end(), sc.chunk_segs[c].begin(), sc.chunk_segs[c].end());
+  for (size_t c = 0; c < chunks; ++c) {
+    segs.insert(segs.end(), sc.chunk_segs[c].begin(), sc.chunk_segs[c].end());
+    out.coincident_pairs += chunk_coplanar[c];
+    out.candidate_pairs += chunk_pairs[c];
+  }
   // A canonical order (a pair of faces gives at most one segment), so the curves, their
   // order and their starting points depend neither on the grid nor on the threads.
   std::sort(segs.begin(), segs.end(), [](const Segment& a, const Segment& b) {
     return a.face_a < b.face_a || (a.face_a == b.face_a && a.face_b < b.face_b);
   });
-  const double diag = lo.x <= hi.x ? glm::length(hi - lo) : 0;
-  const double weld = options.weld_tolerance >= 0 ? options.weld_tolerance : 1e-9 * diag;
-  return chain(segs, weld);
+  out.curves = chain(segs);
+  return out;
+}
+
+std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4& view, const ShadowOptions& options) {
+  return shadow_double_curves(s, view, options).curves;
 }
 
 }  // namespace sb::core

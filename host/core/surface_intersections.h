@@ -84,6 +84,9 @@ struct ShadowCurve {
   std::vector<double> near_w;      // #points: w of the nearer sheet (the larger w) [su]
   std::vector<double> far_w;       // #points: w of the farther sheet
   std::vector<uint32_t> near_face, far_face;  // per segment: triangle of each sheet
+  // #points: the event there, mesh edge (x, y), x < y, crossing triangle z. One event
+  // joins the two segments it ends (the two triangles on that edge against z).
+  std::vector<glm::u32vec3> point_events;
   bool closed = false;
   // The smallest near_w - far_w over the points: > 0 means the sheets are apart in w all
   // along the curve (an illusory intersection); ~0 means they really meet in R^4.
@@ -91,8 +94,8 @@ struct ShadowCurve {
 };
 
 struct ShadowOptions {
-  // Endpoints that the mesh connectivity does not join are welded when closer than this
-  // [su]; < 0: 1e-9 times the diagonal of the shadow's bounding box.
+  // Read only by the first implementation (kept in the tests as a reference), which welded
+  // loose ends closer than this [su]. Segments now join through shared events alone.
   double weld_tolerance = -1;
   // Threads for the projection, the grid and the pair tests; 0: the hardware's (at most
   // 8). Meshes under 2000 triangles always use one. The result does not depend on it.
@@ -105,13 +108,29 @@ struct ShadowOptions {
   const std::atomic<bool>* cancel = nullptr;
 };
 
-// The curves of the shadow of s under view. Coplanar and degenerate (zero-area in the
-// shadow) triangle pairs contribute nothing: measure zero for a generic view. The curves
+// The curves of the shadow of s under view, and what says whether the view is generic.
+// The pair tests use exact predicates on the shadow snapped to a grid of 2^-30 of its
+// size, with a symbolic perturbation that breaks every tie (a vertex on a plane, coplanar
+// triangles) the same way in every test: a mesh edge crosses a triangle in both pair
+// tests that share that event or in neither, so segments chain through shared events
+// into closed curves and into arcs whose ends are real (the surface's boundary, or a
+// branch point, where the partner pair shares a vertex and is not tested). The curves
 // come in a canonical order (segments sorted by their pair of faces before chaining), the
 // same for any thread count. Safe to call from several threads at once: each calling
 // thread keeps its own scratch arrays between calls (about 150 bytes per triangle of the
 // largest surface it has seen, freed when that thread ends), so a view change allocates
 // almost nothing.
+struct ShadowDoubleCurves {
+  std::vector<ShadowCurve> curves;
+  // Pairs of non-adjacent triangles on one plane of the shadow (within 1e-8 of its size)
+  // that overlap there: the shadow covers a region twice, so the view is not generic and
+  // the curves found there are the perturbation's, not the surface's.
+  size_t coincident_pairs = 0;
+  size_t candidate_pairs = 0;  // pairs whose boxes overlapped and were tested exactly
+};
+ShadowDoubleCurves shadow_double_curves(const Surface& s, const View4& view, const ShadowOptions& options = {});
+
+// shadow_double_curves(s, view, options).curves.
 std::vector<ShadowCurve> shadow_self_intersections(const Surface& s, const View4& view,
                                                    const ShadowOptions& options = {});
 

@@ -21,3 +21,11 @@ target_link_libraries(test_core_shadow_index PRIVATE sb_loader sb_core GTest::gt
 target_compile_definitions(test_core_shadow_index PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_core_shadow_index ${SB_CORE_TEST_PLUGINS})
 gtest_discover_tests(test_core_shadow_index TEST_PREFIX "core." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+
+# The broken surface diagram and its invariants on real plugin meshes (spun and twist-spun
+# knots, the flat torus, the sphere).
+add_executable(test_core_surface_diagram surface_diagram_test.cpp)
+target_link_libraries(test_core_surface_diagram PRIVATE sb_loader sb_core GTest::gtest_main sb_warnings)
+target_compile_definitions(test_core_surface_diagram PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_core_surface_diagram flat_torus spun_knot sphere)
+gtest_discover_tests(test_core_surface_diagram TEST_PREFIX "core." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
