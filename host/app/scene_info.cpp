@@ -68,6 +68,20 @@ json item_info(const SceneItem& it, size_t index, const core::View4& view, const
     const std::shared_ptr<const core::EmbeddingCheck> e = derived.embedding(it.surfaces);  // not the view's
     j["embedded"] = e->embedded;
     if (!e->embedded && !e->problem.empty()) j["note"] = e->problem;
+    // Per surface: its broken surface diagram in this view and the invariants read from it.
+    json diagrams = json::array();
+    for (const auto& s : it.surfaces) {
+      const std::shared_ptr<const core::SurfaceDiagram> d = derived.surface_diagram(s, view);
+      json o{{"closed_curves", d->closed_curves}, {"arcs", d->arcs},           {"triple_points", d->triple_points},
+             {"branch_points", d->branch_points}, {"generic", d->generic},     {"sheets", d->sheets},
+             {"curves", d->curves_summary()},     {"invariants", d->invariants_summary()}};
+      if (!d->problem.empty()) o["problem"] = d->problem;
+      for (const core::FoxColourings& f : d->colourings) o["colourings"][std::to_string(f.n)] = f.count;
+      if (d->has_invariants() && d->alexander)
+        o["alexander"] = json{{"min_power", d->alexander->min_power}, {"coeffs", d->alexander->coeffs}};
+      diagrams.push_back(std::move(o));
+    }
+    j["surface_diagrams"] = std::move(diagrams);
   }
   return j;
 }
@@ -103,6 +117,10 @@ std::string scene_info(const SceneModel& scene, bool as_json, const std::string&
     if (!it["self_intersection_curves"].is_null())
       out += "  shadow self-intersection curves " + text_of(it["self_intersection_curves"]) + "\n";
     if (!it["embedded"].is_null()) out += std::string("  embedded ") + (it["embedded"].get<bool>() ? "yes" : "no") + "\n";
+    if (it.contains("surface_diagrams"))
+      for (const json& d : it["surface_diagrams"])
+        out += "  double curves: " + d["curves"].get<std::string>() + "\n  broken surface diagram: " +
+               d["invariants"].get<std::string>() + "\n";
     if (it.contains("note")) out += "  note: " + it["note"].get<std::string>() + "\n";
   }
   return out;
@@ -126,6 +144,9 @@ std::string item_summary(const SceneItem& item, size_t index, const core::View4&
   if (it.contains("note")) out += " (" + it["note"].get<std::string>() + ")";
   if (!it["jones"].is_null()) out += "\nJones " + poly_text(it["jones"], "x") + " (x = t^1/2)";
   if (!it["alexander"].is_null()) out += "\nAlexander " + poly_text(it["alexander"], "t");
+  if (it.contains("surface_diagrams"))
+    for (const json& d : it["surface_diagrams"])
+      out += "\n" + d["curves"].get<std::string>() + "\n" + d["invariants"].get<std::string>();
   return out;
 }
 

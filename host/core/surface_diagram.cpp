@@ -849,4 +849,17 @@ glm::vec3 fox_colour(int c, int n) {
   return {0.15f + 0.8f * ch(0.f), 0.15f + 0.8f * ch(2.f / 3.f), 0.15f + 0.8f * ch(1.f / 3.f)};
 }
 
+std::vector<glm::vec3> colouring_triangle_colours(const SurfaceDiagram& d, int* n_used) {
+  if (!d.has_invariants()) return {};
+  for (const FoxColourings& f : d.colourings) {
+    if (f.example.size() != d.sheets || f.example.empty()) continue;
+    std::vector<glm::vec3> out;
+    out.reserve(d.sheet_of_triangle.size());
+    for (uint32_t sheet : d.sheet_of_triangle) out.push_back(fox_colour(sheet < f.example.size() ? f.example[sheet] : 0, f.n));
+    if (n_used) *n_used = f.n;
+    return out;
+  }
+  return {};
+}
+
 }  // namespace sb::core

@@ -83,4 +83,9 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Surfac
 // The colour (RGB in [0,1]) that the colouring mode paints colour c of n with.
 glm::vec3 fox_colour(int c, int n);
 
+// Per triangle, the colour of its sheet in d's first non-trivial colouring (the smallest n
+// that has one); empty when there is none (only the constant colourings, or no invariants).
+// *n_used: that n.
+std::vector<glm::vec3> colouring_triangle_colours(const SurfaceDiagram& d, int* n_used = nullptr);
+
 }  // namespace sb::core

@@ -1,6 +1,9 @@
 // --info and the UI's item summaries take every derived fact from core::derived_data():
 // asked about one scene and view by the frame, scene_info and item_summary alike, each
 // fact is computed once, and says what the direct computation says. Counted, not timed.
+#include <array>
+#include <random>
+
 #include <gtest/gtest.h>
 
 #include <core/derived_data.h>
@@ -69,6 +72,26 @@ TEST(scene_info, a_surface_is_checked_once_however_many_views_rest_and_its_curve
   }
   EXPECT_EQ(d.counts().embedding_checks - before.embedding_checks, 1u);
   EXPECT_EQ(d.counts().shadow_curves - before.shadow_curves, size_t(views));  // the frame's, one per view
+}
+
+// --info and the panel give the spun trefoil's broken surface diagram and its invariants:
+// the trefoil's 3^2 3-colourings and Alexander polynomial, in a generic view.
+TEST(scene_info, a_spun_trefoil_is_shown_knotted_by_its_colourings) {
+  Harness h({"spun_knot", {{"resolution_u", "20"}, {"resolution_v", "70"}}});
+  ASSERT_EQ(h.scene.items().size(), 1u);
+  std::mt19937 rng(7);  // the first of the seeded views the surface diagram tests draw
+  std::uniform_real_distribution<double> a(-3.14159, 3.14159);
+  std::array<double, 6> angles;
+  for (double& x : angles) x = a(rng);
+  h.scene.set_rotation(core::so4_from_angles(angles));
+  const std::string info = scene_info(h.scene, false, SB_KNOTS_TABLE);
+  EXPECT_NE(info.find("double curves: 3 closed double curves"), std::string::npos) << info;
+  EXPECT_NE(info.find("3-colourings 9 (3^2)"), std::string::npos) << info;
+  EXPECT_NE(info.find("Alexander t^2 - t + 1"), std::string::npos) << info;
+  const std::string summary = item_summary(h.scene.items()[0], 0, h.scene.view(), SB_KNOTS_TABLE, true);
+  EXPECT_NE(summary.find("3-colourings 9 (3^2)"), std::string::npos) << summary;
+  const std::string js = scene_info(h.scene, true, SB_KNOTS_TABLE);
+  EXPECT_NE(js.find("\"surface_diagrams\""), std::string::npos);
 }
 
 }  // namespace
