@@ -26,6 +26,19 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# Regina's engine (Debian regina-normal-dev, GPL-2.0-or-later): knot codes, HOMFLY-PT,
+# volumes, Reidemeister simplification, and the knot census it ships. It has no CMake or
+# pkg-config file; regina-engine-config names these flags.
+find_path(REGINA_INCLUDE_DIR regina-normal/link/link.h REQUIRED)
+find_library(REGINA_LIBRARY regina-engine REQUIRED)
+pkg_check_modules(LIBXML2 REQUIRED IMPORTED_TARGET libxml-2.0)
+find_library(GMP_LIBRARY gmp REQUIRED)
+find_library(GMPXX_LIBRARY gmpxx REQUIRED)
+add_library(regina_engine INTERFACE)
+target_include_directories(regina_engine SYSTEM INTERFACE ${REGINA_INCLUDE_DIR}/regina-normal)
+target_link_libraries(regina_engine INTERFACE ${REGINA_LIBRARY} PkgConfig::LIBXML2 ${GMPXX_LIBRARY} ${GMP_LIBRARY})
+set(SB_KNOT_CENSUS_RGA /usr/share/regina-normal/examples/knot-census.rga CACHE FILEPATH
+    "Regina's knot census (Debian regina-normal), the source of the generated knot table")
 
 # Warnings for host code: a target, not global flags.
 add_library(sb_warnings INTERFACE)
@@ -37,6 +50,7 @@ add_subdirectory(plugin_api)
 add_subdirectory(host)
 add_subdirectory(plugins)
 add_subdirectory(devices)
+add_subdirectory(tools)
 add_subdirectory(docs)
 if(SB_BUILD_TESTS)
   enable_testing()

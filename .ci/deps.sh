@@ -5,7 +5,7 @@ SB_PACKAGES=(
   libglfw3-dev libimgui-dev libglm-dev libhidapi-dev libopenal-dev libopenmesh-dev
   nlohmann-json3-dev libstb-dev libgtest-dev libgmock-dev libbenchmark-dev
   libgl1-mesa-dri xvfb xauth sox espeak-ng
-  libclang-rt-14-dev geomview regina-normal
+  libclang-rt-14-dev geomview regina-normal regina-normal-dev
 )
 
 sb_missing_packages() {

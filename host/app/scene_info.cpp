@@ -11,6 +11,7 @@
 #include <core/surface_intersections.h>
 
 #include "json_text.h"
+#include "knot_census.h"
 
 namespace sb::app {
 using nlohmann::json;
@@ -18,6 +19,20 @@ using nlohmann::json;
 namespace {
 
 json polynomial_json(const core::knots::Polynomial& p) { return json{{"min_power", p.min_power}, {"coeffs", p.coeffs}}; }
+
+// The census table beside the knot table's folder (assets/knots/), or the build's copy.
+std::string census_for(const std::string& knot_table) {
+  const size_t knots = knot_table.rfind("/knots/");
+  return sb::knots::census_path(knots == std::string::npos ? std::string(".") : knot_table.substr(0, knots));
+}
+
+// A curve with points off w = const lives in R^4: its knot type there is always trivial.
+bool in_r4(const SceneItem& it) {
+  for (const auto& c : it.curves)
+    for (const auto& p : c->positions)
+      if (p.w != c->positions.front().w) return true;
+  return false;
+}
 
 // Everything --info says about one item; null where a quantity does not apply.
 json item_info(const SceneItem& it, size_t index, const core::View4& view, const std::string& knot_table,
@@ -46,13 +61,25 @@ json item_info(const SceneItem& it, size_t index, const core::View4& view, const
       j["pd"] = d->pd;
       const std::shared_ptr<const core::KnotInvariants> inv = derived.knot_invariants(it.curves, view);
       j["jones"] = polynomial_json(inv->jones);
-      if (inv->alexander) {
-        j["alexander"] = polynomial_json(*inv->alexander);
-        bool mirror = false;
-        if (auto name = core::knots::identify(inv->jones, *inv->alexander, knot_table, &mirror)) {
-          j["name"] = *name;
-          j["mirror"] = mirror;  // the mirror image of the tabulated chirality
+      if (inv->alexander) j["alexander"] = polynomial_json(*inv->alexander);
+      if (const auto id = derived.knot_identity(it.curves, view, census_for(knot_table))) {
+        if (!id->name.empty()) {
+          j["name"] = id->name;
+          j["mirror"] = id->mirror;  // the mirror image of the census diagram's chirality
+          j["chirality_known"] = id->chirality_known;
+          if (!id->census_name.empty()) j["census_name"] = id->census_name;
         }
+        j["verdict"] = id->verdict;
+        if (!id->candidates.empty()) j["candidates"] = id->candidates;
+        j["homfly"] = id->homfly.empty() ? json(nullptr) : json(id->homfly);
+        if (id->determinant) j["determinant"] = *id->determinant;
+        if (id->volume) j["volume"] = *id->volume;
+        j["simplified_crossings"] = id->simplified_crossings;
+        j["simplified_pd"] = id->simplified_pd;
+        if (!id->linking.empty()) j["linking_numbers"] = id->linking;
+        if (!id->error.empty()) j["regina_error"] = id->error;
+        // The name is of the 3D shadow in this view: every closed curve in R^4 is unknotted.
+        if (in_r4(it)) j["in_r4"] = true;
       }
       j["embedded"] = true;  // analyse refuses curves whose strands meet
       if (d->perturbed) j["note"] = d->note;
@@ -97,8 +124,24 @@ std::string scene_info(const SceneModel& scene, bool as_json, const std::string&
       out += "  crossings " + text_of(it["crossings"]) + ", writhe " + text_of(it["writhe"]) + "\n";
       out += "  gauss " + text_of(it["gauss"]) + "\n  pd " + text_of(it["pd"]) + "\n";
       out += "  jones " + poly_text(it["jones"], "x") + "\n  alexander " + poly_text(it["alexander"], "t") + "\n";
-      if (!it["name"].is_null())
-        out += "  this is " + it["name"].get<std::string>() + (it.value("mirror", false) ? " (mirror image)" : "") + "\n";
+      if (!it["homfly"].is_null()) out += "  homfly-pt " + it["homfly"].get<std::string>() + " (a, z)\n";
+      if (it.contains("determinant")) {
+        out += "  determinant " + text_of(it["determinant"]);
+        if (it.contains("volume")) out += ", hyperbolic volume " + text_of(it["volume"]);
+        out += "\n";
+      }
+      if (it.contains("linking_numbers")) out += "  linking numbers " + text_of(it["linking_numbers"]) + "\n";
+      if (it.contains("simplified_crossings"))
+        out += "  simplified (Reidemeister moves): this " + text_of(it["crossings"]) + "-crossing view has " +
+               text_of(it["simplified_crossings"]) + " crossings" +
+               (it["simplified_pd"].get<std::string>().empty() ? "" : ": " + it["simplified_pd"].get<std::string>()) + "\n";
+      if (it.contains("verdict")) {
+        if (it.value("in_r4", false))
+          out += "  the 3D shadow in this view is " + it["verdict"].get<std::string>() +
+                 "; the curve itself is unknotted in R^4 (every closed curve in R^4 is)\n";
+        else
+          out += "  this is " + it["verdict"].get<std::string>() + "\n";
+      }
     }
     if (!it["self_intersection_curves"].is_null())
       out += "  shadow self-intersection curves " + text_of(it["self_intersection_curves"]) + "\n";
@@ -114,10 +157,14 @@ std::string item_summary(const SceneItem& item, size_t index, const core::View4&
   std::string out;
   if (!it["crossings"].is_null()) {
     out += text_of(it["crossings"]) + " crossings, writhe " + text_of(it["writhe"]);
-    if (!it["name"].is_null())
-      out += ": this is " + it["name"].get<std::string>() + (it.value("mirror", false) ? " (mirror image)" : "");
-    else if (it["components"].get<int>() == 1)
-      out += ": not in the catalogue";
+    if (it.contains("verdict")) {
+      const bool r4 = it.value("in_r4", false);
+      out += std::string(r4 ? ": its 3D shadow is " : ": this is ") + it["verdict"].get<std::string>();
+      if (it.contains("simplified_crossings") && it["simplified_crossings"] != it["crossings"])
+        out += " (this " + text_of(it["crossings"]) + "-crossing view simplifies to " + text_of(it["simplified_crossings"]) +
+               ")";
+      if (r4) out += "; unknotted in R^4, as every closed curve there";
+    }
   }
   if (!it["self_intersection_curves"].is_null()) {
     out += (out.empty() ? "" : "; ") + text_of(it["self_intersection_curves"]) + " shadow self-intersection curves";
@@ -126,6 +173,10 @@ std::string item_summary(const SceneItem& item, size_t index, const core::View4&
   if (it.contains("note")) out += " (" + it["note"].get<std::string>() + ")";
   if (!it["jones"].is_null()) out += "\nJones " + poly_text(it["jones"], "x") + " (x = t^1/2)";
   if (!it["alexander"].is_null()) out += "\nAlexander " + poly_text(it["alexander"], "t");
+  if (it.contains("homfly") && !it["homfly"].is_null()) out += "\nHOMFLY-PT " + it["homfly"].get<std::string>();
+  if (it.contains("determinant")) out += "\ndeterminant " + text_of(it["determinant"]);
+  if (it.contains("volume")) out += ", volume " + text_of(it["volume"]);
+  if (it.contains("linking_numbers")) out += "\nlinking numbers " + text_of(it["linking_numbers"]);
   return out;
 }
 

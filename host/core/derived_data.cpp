@@ -117,10 +117,12 @@ struct DerivedData::Tables {
   // A few views each: the current one and those just before (the worker may still be on one).
   Table<KnotAnalysis> knots{8};
   Table<KnotInvariants> invariants{8};
+  Table<knots::KnotIdentity> identities{8};
   Table<std::vector<ShadowCurve>> shadow_curves{4};
   Table<SheetCrossingsSet> sheets{4};
   Table<EmbeddingCheck> embedding{16};  // one per item geometry
   std::atomic<size_t> n_knots{0}, n_invariants{0}, n_curves{0}, n_sheets{0}, n_embedding{0};
+  std::atomic<size_t> n_identities{0};
 };
 
 DerivedData::DerivedData() : t_(std::make_unique<Tables>()) {}
@@ -151,6 +153,19 @@ std::shared_ptr<const KnotInvariants> DerivedData::knot_invariants(const CurveSe
     v->jones = knots::jones(*a->diagram);
     if (a->diagram->components == 1) v->alexander = knots::alexander(*a->diagram);
     return std::pair{std::shared_ptr<const KnotInvariants>(std::move(v)), true};
+  });
+}
+
+std::shared_ptr<const knots::KnotIdentity> DerivedData::knot_identity(const CurveSet& curves, const View4& view,
+                                                                     const std::string& census_path) {
+  const std::shared_ptr<const KnotAnalysis> a = knot_analysis(curves, view);
+  const std::shared_ptr<const KnotInvariants> inv = knot_invariants(curves, view);
+  if (!a->diagram || !inv) return nullptr;
+  return t_->identities.get(key_of(curves, view), [&] {
+    t_->n_identities.fetch_add(1, std::memory_order_relaxed);
+    return std::pair{std::make_shared<const knots::KnotIdentity>(
+                         knots::identify_diagram(*a->diagram, inv->jones, inv->alexander, census_path)),
+                     true};
   });
 }
 
@@ -213,6 +228,7 @@ DerivedData::Counts DerivedData::counts() const {
   c.shadow_curves = t_->n_curves.load(std::memory_order_relaxed);
   c.sheet_crossings = t_->n_sheets.load(std::memory_order_relaxed);
   c.embedding_checks = t_->n_embedding.load(std::memory_order_relaxed);
+  c.knot_identities = t_->n_identities.load(std::memory_order_relaxed);
   return c;
 }
 

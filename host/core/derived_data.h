@@ -23,6 +23,7 @@
 
 #include "geometry.h"
 #include "knots/knot_diagram.h"
+#include "knots/naming.h"
 #include "shadow_frame.h"
 #include "so4.h"
 #include "surface_intersections.h"
@@ -57,6 +58,11 @@ class DerivedData {
   std::shared_ptr<const KnotAnalysis> knot_analysis(const CurveSet& curves, const View4& view);
   // Jones and Alexander of knot_analysis(curves, view); null when that has no diagram.
   std::shared_ptr<const KnotInvariants> knot_invariants(const CurveSet& curves, const View4& view);
+  // knots::identify_diagram of that diagram and its invariants against the census table at
+  // census_path (one table per process): the name, HOMFLY-PT, simplification, volume.
+  // Null when there is no diagram.
+  std::shared_ptr<const knots::KnotIdentity> knot_identity(const CurveSet& curves, const View4& view,
+                                                           const std::string& census_path);
 
   // shadow_self_intersections(*s, view) (the result does not depend on threads). With
   // cancel raised during the computation the result is incomplete and not kept.
@@ -76,6 +82,7 @@ class DerivedData {
   // [tests] How many times each fact has been computed (not served from the cache).
   struct Counts {
     size_t knot_analyses = 0, knot_invariants = 0, shadow_curves = 0, sheet_crossings = 0, embedding_checks = 0;
+    size_t knot_identities = 0;
   };
   Counts counts() const;
 
