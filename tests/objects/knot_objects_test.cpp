@@ -258,16 +258,59 @@ TEST(knot_objects, bad_parameters_non_coprime_pq_and_unknown_names_are_refused_w
     const std::string log = h.drained() + error;
     EXPECT_NE(log.find("not coprime"), std::string::npos) << log;
   }
-  for (const char* id : {"knot", "link"}) {
-    auto obj = h.host.create_object(id, &error);
+  {
+    auto obj = h.host.create_object("link", &error);
     ASSERT_TRUE(obj) << error;
     ASSERT_TRUE(set_param_text(obj->get()->parameters(), "name", "10_161", &error));
     core::Geometry g;
     EXPECT_FALSE(build_geometry(*obj, &g, &error));
     const std::string log = h.drained() + error;
-    EXPECT_NE(log.find("unknown"), std::string::npos) << id << ": " << log;
-    EXPECT_NE(log.find("10_161"), std::string::npos) << id << ": " << log;
+    EXPECT_NE(log.find("unknown"), std::string::npos) << log;
+    EXPECT_NE(log.find("10_161"), std::string::npos) << log;
   }
+  // The knot table ends at 10_165 (KnotInfo's numbering) and says so.
+  {
+    auto obj = h.host.create_object("knot", &error);
+    ASSERT_TRUE(obj) << error;
+    ASSERT_TRUE(set_param_text(obj->get()->parameters(), "name", "10_166", &error));
+    core::Geometry g;
+    EXPECT_FALSE(build_geometry(*obj, &g, &error));
+    const std::string log = h.drained() + error;
+    EXPECT_NE(log.find("10_166"), std::string::npos) << log;
+    EXPECT_NE(log.find("10_165"), std::string::npos) << log;
+  }
+  // A code that is not realisable names the code and the reason.
+  {
+    auto obj = h.host.create_object("knot", &error);
+    ASSERT_TRUE(obj) << error;
+    ASSERT_TRUE(set_param_text(obj->get()->parameters(), "code", "8 10 2 4 6", &error));
+    core::Geometry g;
+    EXPECT_FALSE(build_geometry(*obj, &g, &error));
+    const std::string log = h.drained() + error;
+    EXPECT_NE(log.find("8 10 2 4 6"), std::string::npos) << log;
+    EXPECT_NE(log.find("realisable"), std::string::npos) << log;
+  }
+}
+
+TEST(knot_objects, a_census_knot_by_rolfsen_name_is_built_as_that_knot) {
+  Harness h;
+  std::string error;
+  auto obj = h.host.create_object("knot", &error);
+  ASSERT_TRUE(obj) << error;
+  ASSERT_TRUE(set_param_text(obj->get()->parameters(), "name", "10_161", &error));
+  core::Geometry g;
+  ASSERT_TRUE(build_geometry(*obj, &g, &error)) << error << h.drained();
+  ASSERT_EQ(g.curves.size(), 1u);
+  std::string err;
+  const auto d = core::knots::analyse({&g.curves[0]}, core::View4{}, &err);
+  ASSERT_TRUE(d) << err;
+  EXPECT_GE(d->crossings.size(), 10u);
+  // 10_161 (the Perko knot): Alexander t^-3 - 2t^-1 + 3 - 2t + t^3 (determinant 5), up to sign.
+  const Polynomial a = core::knots::alexander(*d);
+  const std::vector<long long> want{1, 0, -2, 3, -2, 0, 1};
+  std::vector<long long> neg;
+  for (long long c : want) neg.push_back(-c);
+  EXPECT_TRUE(a.coeffs == want || a.coeffs == neg) << core::knots::to_string(a, "t");
 }
 
 TEST(knot_objects, links_have_their_components_linking_numbers_jones_and_no_intersections) {
