@@ -10,9 +10,11 @@ add_library(sb_core STATIC
   surface_diagram.cpp
   knots/crossings.cpp
   knots/invariants.cpp
+  knots/naming.cpp
 )
 target_include_directories(sb_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads sb_bead_relax PRIVATE sb_math sb_warnings)
+target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads sb_bead_relax PRIVATE sb_math sb_warnings
+  sb_knot_census regina_engine)
 
 # Exact proximity in any dimension and the bead relaxation model: the standard library
 # only, position-independent and hidden, so mode plugins link them statically as the host
