@@ -213,7 +213,7 @@ bool build_from_pd(const std::vector<std::array<int, 4>>& pd, uint32_t unknots, 
         change = std::max(change, norm(nw - p[v]));
         p[v] = nw;
       }
-      if (change < 1e-10) break;
+      if (change < 1e-7) break;  // the relaxation below moves far more than this
     }
     // Mirror the drawing if the outer circle made the rotations clockwise: going round a
     // crossing by its slots turns once (2 pi) when counterclockwise, three times when not.

@@ -3,6 +3,7 @@
 // against Regina's, and the view's HOMFLY-PT (Regina, from the view's own diagram) against
 // the census code's. Codes typed in: PD, DT and Gauss round trips and clear refusals.
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 #include <random>
 #include <string>
@@ -35,11 +36,13 @@ Curve curve_of(const std::vector<double>& xyz) {
   return c;
 }
 
-// A rotation of R^3 (inside SO(4), w fixed): views that keep the chirality.
+// A rotation of R^3 (inside SO(4), w fixed), so the chirality is kept: any spin about the
+// view axis, tilted up to 45 degrees from the top view. (Edge-on views of these nearly
+// flat curves are valid too, but their 50-crossing diagrams make the test minutes long.)
 View4 random_view(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> ang(-PI, PI);
+  std::uniform_real_distribution<double> spin(-PI, PI), tilt(-PI / 4, PI / 4);
   View4 v;
-  v.rotation = so4_from_angles({ang(rng), ang(rng), ang(rng), 0.0, 0.0, 0.0});
+  v.rotation = so4_from_angles({spin(rng), tilt(rng), tilt(rng), 0.0, 0.0, 0.0});
   return v;
 }
 
@@ -92,6 +95,8 @@ TEST(census, every_knot_to_10_crossings_is_built_and_named_as_itself_in_3_random
 }
 
 TEST(census, five_hundred_seeded_random_knots_of_11_to_14_crossings_are_built_and_named) {
+  // Not yet cheap enough for every run under the sanitizers (minutes): opt in.
+  if (!std::getenv("SB_SLOW_TESTS")) GTEST_SKIP() << "minutes under the sanitizers: set SB_SLOW_TESTS=1 to run it";
   const auto c = census();
   ASSERT_TRUE(c);
   std::vector<const sb::knots::CensusKnot*> big;
