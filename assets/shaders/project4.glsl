@@ -20,6 +20,13 @@ vec3 shadow_of(vec4 p, out float w) {
   return q.xyz * (u_eye_d / eye_gap(q.w));  // shadow = q.xyz * d / (d - q.w)
 }
 
+// The shadow of p under another rotation r (the crossing marks' view): as shadow_of.
+vec3 shadow_under(mat4 r, vec4 p) {
+  vec4 q = r * p;
+  if (u_perspective == 0) return q.xyz;
+  return q.xyz * (u_eye_d / eye_gap(q.w));
+}
+
 // The projection's Jacobian at p applied to tangent t: exact shadow tangents.
 // d/ds [q.xyz * d/(d - q.w)] = k (dq.xyz + q.xyz dq.w / (d - q.w)), k = d/(d - q.w).
 vec3 shadow_tangent(vec4 p, vec4 t) {

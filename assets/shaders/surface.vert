@@ -13,12 +13,14 @@ uniform usamplerBuffer u_indices; // 3 texels per triangle
 uniform int u_floor;              // 1: flatten onto the plane y = u_floor_y (cast shadow)
 uniform float u_floor_y;
 uniform float u_point_px;         // gl_PointSize for vertex dots
-uniform float u_depth_bias;       // clip-space z pulled towards the eye (dots over faces)
+uniform float u_depth_bias;
+uniform mat4 u_cm_rot4;           // the view the crossing marks were computed for       // clip-space z pulled towards the eye (dots over faces)
 
 out vec3 v_pos_eye;     // 3D camera space
 out vec3 v_normal_eye;  // unnormalised; zero where the tangents are degenerate
 out float v_w;          // 4D eye depth
 out vec3 v_bary;
+out vec3 v_marks_pos;   // shadow under the marks' view: bands stay put while they catch up
 
 void main() {
   vec4 p = a_pos, tu = a_tu, tv = a_tv;
@@ -33,6 +35,7 @@ void main() {
   }
   float w;
   vec3 s = shadow_of(p, w);
+  v_marks_pos = shadow_under(u_cm_rot4, p);
   // The shadow's normal is the cross of the mapped tangents: exact under any rotation.
   vec3 n = cross(shadow_tangent(p, tu), shadow_tangent(p, tv));
   if (u_floor != 0) {

@@ -22,6 +22,7 @@ void CrossingPasses::update(const SceneModel& scene, const render::RenderOptions
   }
   if (!draws_surfaces(options)) {
     marks_.clear();
+    for (render::ItemHandle h : surface_items_) renderer_->set_surface_marks(h, {});
     return;
   }
   // One marks pass per surface; a new geometry replaces its pass.
@@ -29,8 +30,9 @@ void CrossingPasses::update(const SceneModel& scene, const render::RenderOptions
   for (size_t i = 0; i < surfaces.size() && !rebuilt; ++i) rebuilt = marks_[i].surface != surfaces[i];
   if (rebuilt) {
     marks_.clear();
-    for (const auto& s : surfaces) {
-      Marks m{s, std::make_unique<render::CrossingMarksPass>()};
+    for (size_t i = 0; i < surfaces.size(); ++i) {
+      const auto& s = surfaces[i];
+      Marks m{s, std::make_unique<render::CrossingMarksPass>(), i};
       std::string error;
       if (!m.pass->init(&error)) continue;  // the surface is then simply not drawn with marks
       // The adjacency the scene's shadow index already has (built when the geometry came).
@@ -50,19 +52,15 @@ void CrossingPasses::update(const SceneModel& scene, const render::RenderOptions
     }
   }
   for (Marks& m : marks_) m.pass->poll();
+  for (render::ItemHandle h : surface_items_) renderer_->set_surface_marks(h, {});
+  for (Marks& m : marks_)
+    if (m.index < surface_items_.size())
+      renderer_->set_surface_marks(surface_items_[m.index],
+                                   m.pass->surface_marks(options.crossing_marks.on, options.cutaway.on));
 }
 
 void CrossingPasses::draw(const render::PassContext& ctx) {
   if (!ctx.options || !ctx.view || !ctx.camera) return;
-  if (draws_surfaces(options_)) {
-    render::CrossingMarksStyle style;
-    style.marks = options_.crossing_marks.on;
-    style.cutaway = options_.cutaway.on;
-    style.depth_colour = ctx.options->depth_colour.on;
-    style.map = ctx.options->depth_colour.map;
-    style.w_range = ctx.w_range;
-    for (Marks& m : marks_) m.pass->draw(*ctx.camera, ctx.width, ctx.height, style, ctx.view);
-  }
   if (options_.knot_diagram.on && !curves_.empty()) {
     render::KnotDiagramStyle style;
     style.background = renderer_->settings().background;

@@ -24,7 +24,17 @@ class CrossingPasses {
   // and recomputes the marks when the view or the geometry changed.
   void update(const SceneModel& scene, const render::RenderOptions& options, uint64_t frame_generation,
               bool synchronous);
-  // Surfaces are drawn by the marks pass (so the cutaway can remove the far sheet).
+  // [main] The renderer's items for the scene's visible surfaces, in scene order (after
+  // each upload): the marks are drawn on them by the renderer's surface shader, so they
+  // compose with every other mode.
+  void set_surface_items(std::vector<render::ItemHandle> handles) { surface_items_ = std::move(handles); }
+  // Whether a marks update is running in the background.
+  bool busy() const {
+    for (const Marks& m : marks_)
+      if (m.pass->busy()) return true;
+    return false;
+  }
+  // Whether the marks are computed at all.
   static bool draws_surfaces(const render::RenderOptions& o) { return o.crossing_marks.on || o.cutaway.on; }
 
  private:
@@ -33,7 +43,9 @@ class CrossingPasses {
   struct Marks {
     std::shared_ptr<const core::Surface> surface;
     std::unique_ptr<render::CrossingMarksPass> pass;
+    size_t index = 0;  // into surface_items_
   };
+  std::vector<render::ItemHandle> surface_items_;
   std::vector<Marks> marks_;
   std::vector<const core::Curve*> curves_;
   render::RenderOptions options_;

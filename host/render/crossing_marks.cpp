@@ -458,6 +458,16 @@ bool CrossingMarksPass::poll() {
   return fits;
 }
 
+SurfaceMarks CrossingMarksPass::surface_marks(bool marks, bool cutaway) const {
+  SurfaceMarks m;
+  if (!prog_ || face_count_ == 0 || data_.marks.size() != face_count_) return m;  // none uploaded yet
+  m.marks_tex = marks_tex_, m.segments_tex = seg_tex_;
+  m.rotation = view_.rotation;
+  m.width = float(params_.width), m.cut_width = float(params_.cut_width);
+  m.marks = marks, m.cutaway = cutaway;
+  return m;
+}
+
 void CrossingMarksPass::upload_data() {
   if (!prog_) return;
   const auto t0 = Clock::now();

@@ -15,9 +15,9 @@
 //   - a triangle far for one curve and near for another at the same place keeps both
 //     ranges and the far test wins (only at triple points of the shadow)
 //
-// The pass draws the whole surface itself (lit like the scene's surface.frag): with the
-// mode on, the app hides the renderer's item for that surface and calls draw() after
-// Renderer::render (the depth buffer is shared, so other items still occlude correctly).
+// The app draws the marks through the scene renderer (surface_marks() for
+// Renderer::set_surface_marks), so they compose with every other mode; draw() draws the
+// surface alone with the marks (and the ID image) for tests, picking and the bench.
 //
 // Threads: [main], GL context current.
 #pragma once
@@ -36,6 +36,7 @@
 #include "core/surface_intersections.h"
 #include "render/camera.h"
 #include "render/gl.h"
+#include "render/renderer.h"
 
 namespace sb::render {
 
@@ -112,6 +113,10 @@ class CrossingMarksPass {
   // request, if any.
   bool poll();
   bool busy() const { return job_.valid(); }
+
+  // What the scene renderer needs to draw these marks on its own surface item (with every
+  // other mode): this pass's buffer textures and the marks' view. Valid while this lives.
+  SurfaceMarks surface_marks(bool marks, bool cutaway) const;
 
   // Each frame: draws the surface with marks/cutaway into the bound framebuffer (depth
   // tested, depth written) under the given camera and 4D view (null: the view of the

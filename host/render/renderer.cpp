@@ -30,7 +30,8 @@ glm::vec4 at_or_zero(const std::vector<glm::dvec4>& v, size_t i) {
 
 // Texture units: 0 curve points, 1 surface vertices, 2 surface indices, 3 previous peel
 // depth, 4 compositing source.
-constexpr GLint kUnitVerts = 1, kUnitIndices = 2, kUnitPrevDepth = 3, kUnitComposite = 4;
+constexpr GLint kUnitVerts = 1, kUnitIndices = 2, kUnitPrevDepth = 3, kUnitComposite = 4,
+                kUnitCmMarks = 5, kUnitCmSegments = 6;
 
 }  // namespace
 
@@ -63,6 +64,9 @@ Renderer::Uniforms Renderer::locate(GLuint p) {
   u.sd_t = at("u_sd_t"), u.wire = at("u_wire"), u.wire_px = at("u_wire_px");
   u.tunnel = at("u_tunnel"), u.probe_eye = at("u_probe_eye"), u.tunnel_rs = at("u_tunnel_rs");
   u.tunnel_blend = at("u_tunnel_blend");
+  u.cm_mode = at("u_cm_mode"), u.cm_marks = at("u_cm_marks"), u.cm_segments = at("u_cm_segments");
+  u.cm_width = at("u_cm_width"), u.cm_cut_width = at("u_cm_cut_width"), u.cm_near = at("u_cm_near_colour");
+  u.cm_far = at("u_cm_far_colour"), u.cm_rot4 = at("u_cm_rot4");
   return u;
 }
 
@@ -195,6 +199,7 @@ ItemHandle Renderer::add_curve(const core::Curve& c, const ItemStyle& style) {
 bool Renderer::replace_surface(ItemHandle h, const core::Surface& s) {
   auto found = items_.find(h);
   if (found == items_.end() || found->second.is_curve) return false;
+  found->second.marks = {};  // they index the old triangles
   upload_surface(found->second, s);
   return true;
 }
@@ -203,6 +208,13 @@ bool Renderer::replace_curve(ItemHandle h, const core::Curve& c) {
   auto found = items_.find(h);
   if (found == items_.end() || !found->second.is_curve) return false;
   upload_curve(found->second, c);
+  return true;
+}
+
+bool Renderer::set_surface_marks(ItemHandle h, const SurfaceMarks& m) {
+  auto found = items_.find(h);
+  if (found == items_.end() || found->second.is_curve) return false;
+  found->second.marks = m;
   return true;
 }
 
@@ -339,6 +351,9 @@ void Renderer::set_mode_uniforms(const Uniforms& u, const Frame& f, DrawKind kin
   glUniform3f(u.probe_eye, pe.x, pe.y, pe.z);
   glUniform2f(u.tunnel_rs, options_.tunnel.radius, options_.tunnel.softness);
   glUniform1i(u.tunnel_blend, peel ? 1 : 0);
+  glUniform1i(u.cm_mode, 0);  // per item (draw_geometry)
+  glUniform1i(u.cm_marks, kUnitCmMarks);
+  glUniform1i(u.cm_segments, kUnitCmSegments);
 }
 
 // Draws every visible item once with the variant `kind` (programs, uniforms, draws).
@@ -348,6 +363,25 @@ void Renderer::draw_geometry(const Frame& f, DrawKind kind) {
   const glm::vec4 floor_colour(glm::vec3(bg) * (1.0f - options_.floor_shadow.darkness), 1.0f);
   auto draw_surface = [&](const Item& it, bool tube_space) {
     glUniform4fv(surface_u_.colour, 1, glm::value_ptr(kind == DrawKind::Floor ? floor_colour : it.style.colour));
+    // Marks on the faces only: the floor shadow keeps the whole outline.
+    const SurfaceMarks& m = it.marks;
+    const int cm_mode = m.marks_tex && m.segments_tex && kind != DrawKind::Floor && !tube_space
+                            ? (m.marks ? 1 : 0) | (m.cutaway ? 2 : 0)
+                            : 0;
+    glUniform1i(surface_u_.cm_mode, cm_mode);
+    if (cm_mode) {
+      const glm::mat4 r(m.rotation);
+      glUniformMatrix4fv(surface_u_.cm_rot4, 1, GL_FALSE, glm::value_ptr(r));
+      glUniform1f(surface_u_.cm_width, m.width);
+      glUniform1f(surface_u_.cm_cut_width, m.cut_width);
+      glUniform3fv(surface_u_.cm_near, 1, glm::value_ptr(m.near_colour));
+      glUniform3fv(surface_u_.cm_far, 1, glm::value_ptr(m.far_colour));
+      glActiveTexture(GL_TEXTURE0 + kUnitCmMarks);
+      glBindTexture(GL_TEXTURE_BUFFER, m.marks_tex);
+      glActiveTexture(GL_TEXTURE0 + kUnitCmSegments);
+      glBindTexture(GL_TEXTURE_BUFFER, m.segments_tex);
+      glActiveTexture(GL_TEXTURE0);
+    }
     if (expanded) {
       glUniform1i(surface_u_.expanded, 1);
       glActiveTexture(GL_TEXTURE0 + kUnitVerts);
@@ -367,6 +401,7 @@ void Renderer::draw_geometry(const Frame& f, DrawKind kind) {
       glUniform1i(surface_u_.expanded, 0);
       glUniform1i(surface_u_.unlit, 1);
       glUniform1i(surface_u_.screen_door, 0);
+      glUniform1i(surface_u_.cm_mode, 0);  // gl_PrimitiveID counts points here
       glUniform1f(surface_u_.depth_bias, 1e-4f);
       const glm::vec4 dot(0.95f, 0.95f, 0.95f, 1.0f);
       glUniform4fv(surface_u_.colour, 1, glm::value_ptr(dot));

@@ -66,6 +66,19 @@ struct PassContext {
 };
 using PassFn = std::function<void(const PassContext&)>;
 
+// Crossing marks / cutaway on one surface item, drawn by the surface shader itself so they
+// compose with every other mode (screen door, wireframe, transparency, tunnel, depth
+// colour). The buffer textures belong to a CrossingMarksPass (crossing_marks.h), which
+// keeps them alive while they are set here.
+struct SurfaceMarks {
+  GLuint marks_tex = 0;     // GL_RGBA32I per triangle: near_lo, near_hi, far_lo, far_hi
+  GLuint segments_tex = 0;  // GL_RGBA32F, 2 per segment (shadow space)
+  glm::dmat4 rotation{1.0};  // the 4D view the marks were computed for
+  float width = 0.08f, cut_width = 0.08f;  // [su]
+  bool marks = false, cutaway = false;
+  glm::vec3 near_colour{0.15f, 0.35f, 0.95f}, far_colour{0.90f, 0.20f, 0.15f};
+};
+
 // What the picture is drawn on; the visual modes (depth colour among them) are RenderOptions.
 struct RenderSettings {
   glm::vec4 background{0.11f, 0.12f, 0.14f, 1.0f};
@@ -90,6 +103,8 @@ class Renderer {
   bool replace_surface(ItemHandle h, const core::Surface& s);
   bool replace_curve(ItemHandle h, const core::Curve& c);
   bool set_style(ItemHandle h, const ItemStyle& style);
+  // Marks for a surface item (marks_tex 0 or neither flag: none). false if not a surface.
+  bool set_surface_marks(ItemHandle h, const SurfaceMarks& m);
   void remove(ItemHandle h);
   void clear();
   size_t item_count() const { return items_.size(); }
@@ -159,6 +174,7 @@ class Renderer {
     bool closed = false;
     std::unique_ptr<Item> tube;                 // curves: the tube surface, when built
     TubeKey tube_key;
+    SurfaceMarks marks;                         // surfaces: crossing marks / cutaway
   };
   void upload_surface(Item& it, const core::Surface& s);
   void upload_curve(Item& it, const core::Curve& c);
@@ -171,6 +187,8 @@ class Renderer {
     GLint expanded = -1, verts = -1, indices = -1, floor = -1, floor_y = -1, point_px = -1;
     GLint depth_bias = -1, unlit = -1, screen_door = -1, sd_t = -1, wire = -1, wire_px = -1;
     GLint tunnel = -1, probe_eye = -1, tunnel_rs = -1, tunnel_blend = -1;
+    GLint cm_mode = -1, cm_marks = -1, cm_segments = -1, cm_width = -1, cm_cut_width = -1;
+    GLint cm_near = -1, cm_far = -1, cm_rot4 = -1;
   };
   static Uniforms locate(GLuint prog);
   // What one scene draw needs; kind selects the variant.

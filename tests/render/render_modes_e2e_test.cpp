@@ -359,57 +359,101 @@ double green_fraction(const Pixels& px, const std::function<bool(size_t)>& is_bg
   return object ? double(green) / double(object) : 0.0;
 }
 
-TEST_F(ModesE2E, depth_colour_survives_when_combined_with_each_other_mode) {
-  // The surface the way the app draws it: by the renderer, or by the crossing-marks pass
-  // when crossing_marks or cutaway is on (that pass then takes over the surface).
+// Object pixels near magenta: the test's crossing-mark colour, which neither the plain
+// orange nor any depth-colour map (ramp, viridis) produces.
+double magenta_fraction(const Pixels& px, const std::function<bool(size_t)>& is_bg) {
+  size_t object = 0, magenta = 0;
+  for (size_t i = 0; i < px.size() / 4; ++i) {
+    if (is_bg(i)) continue;
+    ++object;
+    const int r = px[4 * i], g = px[4 * i + 1], b = px[4 * i + 2];
+    magenta += std::min(r, b) > 40 && std::min(r, b) - g > 0.35 * std::max(r, b);
+  }
+  return object ? double(magenta) / double(object) : 0.0;
+}
+
+bool differs(const Pixels& a, const Pixels& b, size_t i) {
+  return std::abs(int(a[4 * i]) - int(b[4 * i])) + std::abs(int(a[4 * i + 1]) - int(b[4 * i + 1])) +
+             std::abs(int(a[4 * i + 2]) - int(b[4 * i + 2])) >
+         24;
+}
+
+TEST_F(ModesE2E, every_pair_of_modes_shows_both_signatures) {
+  // Each mode's signature, measured on the picture with a partner mode against the
+  // partner alone: depth colour its green middle, crossing marks their (here magenta)
+  // bands, every other mode its footprint (the pixels it changes on the plain picture
+  // still change). The marks and the cutaway are drawn by the renderer's surface shader,
+  // as in the app, so a pair fails if either mode's effect is lost.
+  // Left out: anaglyph (the stereo pair keeps one colour channel per eye, by design, so no
+  // colour signature can survive it); tube and knot_diagram act on curves only, and the
+  // knot diagram is the app's pass, not the renderer's.
   // Coarse enough that wireframe edges and vertex dots leave most of each facet's colour.
   const core::Surface torus = test::clifford_torus(12, 12);
-  CrossingMarksPass marks;
+  const ItemHandle item = renderer_.add_surface(torus);
+  CrossingMarksPass pass;
   std::string error;
-  ASSERT_TRUE(marks.init(&error)) << error;
-  marks.update(torus, view_a());
-  RenderOptions current;
-  renderer_.add_pass([&](const PassContext& c) {
-    if (!c.options->crossing_marks.on && !c.options->cutaway.on) return;
-    CrossingMarksStyle st;
-    st.marks = c.options->crossing_marks.on;
-    st.cutaway = c.options->cutaway.on;
-    st.depth_colour = c.options->depth_colour.on;
-    st.map = c.options->depth_colour.map;
-    st.w_range = c.w_range;
-    marks.draw(*c.camera, c.width, c.height, st, c.view);
-  });
-  ItemHandle item = 0;
+  ASSERT_TRUE(pass.init(&error)) << error;
+  // The cut narrower than the bands: with both on, the far sheet's band rims the cut
+  // (here the far sheet faces the camera and the near one is seen edge on).
+  pass.set_params({0.14, 0.06});
+  pass.update(torus, view_a());
+  ASSERT_GT(pass.data().segments.size(), 0u) << "the torus under view_a has shadow crossings";
+  renderer_.set_probe(glm::dvec3(renderer_.camera().target), true);
+  for (int k = 0; k < 60; ++k) {
+    const double a = 2 * std::numbers::pi * k / 59;
+    renderer_.add_probe_sample({0.9 * std::cos(a), 0.9 * std::sin(a), 1.5}, std::sin(a));
+  }
+  const char* modes[] = {"depth_color", "screen_door:t=0.6", "transparent", "floor_shadow:darkness=0.9",
+                         "tunnel:radius=0.5", "probe_trail:width=4", "wireframe", "vertices:size=3",
+                         "gizmo:size=40", "crossing_marks", "cutaway"};
+  constexpr size_t N = std::size(modes);
+  auto options_of = [&](std::initializer_list<size_t> on) {
+    RenderOptions o;
+    // The w range comes from the items: fixed, so every picture maps w alike.
+    o.depth_colour.legend = false, o.depth_colour.auto_range = false;
+    o.depth_colour.w_min = -1.0f, o.depth_colour.w_max = 1.0f;
+    for (size_t k : on) EXPECT_TRUE(parse_render_options(modes[k], &o, &error)) << error;
+    return o;
+  };
   auto render = [&](const RenderOptions& o) {
-    const bool by_pass = o.crossing_marks.on || o.cutaway.on;
-    if (by_pass && item) renderer_.remove(item), item = 0;
-    if (!by_pass && !item) item = renderer_.add_surface(torus);
+    SurfaceMarks m = pass.surface_marks(o.crossing_marks.on, o.cutaway.on);
+    m.near_colour = m.far_colour = glm::vec3(1.0f, 0.0f, 1.0f);
+    EXPECT_TRUE(renderer_.set_surface_marks(item, m));
     return frame(o);
   };
-  // The renderer's w range comes from its items: fix it so both draws map w alike.
-  RenderOptions dc;
-  dc.depth_colour.on = true, dc.depth_colour.legend = false;
-  dc.depth_colour.auto_range = false, dc.depth_colour.w_min = -1.0f, dc.depth_colour.w_max = 1.0f;
   auto bg = [&](const Pixels& px) { return [&, p = &px](size_t i) { return is_bg(*p, i); }; };
-  const Pixels alone = render(dc);
-  const double g_alone = green_fraction(alone, bg(alone));
-  ASSERT_GT(g_alone, 0.10) << "depth colour alone shows the ramp's green middle";
-  RenderOptions names;
-  for (const ModeRef& m : describe_modes(names)) {
-    const std::string name = m.name;
-    // anaglyph: the stereo pair keeps one colour channel per eye, by design.
-    if (name == "depth_color" || name == "anaglyph") continue;
-    RenderOptions plain;
-    ASSERT_TRUE(parse_render_options(name, &plain, &error)) << error;
-    RenderOptions both = dc;
-    ASSERT_TRUE(parse_render_options(name, &both, &error)) << error;
-    const Pixels p0 = render(plain), p1 = render(both);
-    const double g0 = green_fraction(p0, bg(p0)), g1 = green_fraction(p1, bg(p1));
-    std::printf("  %-15s green: alone %.3f, with depth_color %.3f (depth_color alone %.3f)\n", name.c_str(), g0, g1,
-                g_alone);
-    EXPECT_LT(g0, 0.02) << name << " alone draws no depth colour";
-    EXPECT_GT(g1, 0.4 * g_alone) << name << " + depth_color lost the depth colour";
+  const Pixels plain = render(options_of({}));
+  std::vector<Pixels> alone(N);
+  std::vector<std::vector<size_t>> footprint(N);  // pixels the mode changes on the plain picture
+  for (size_t a = 0; a < N; ++a) {
+    alone[a] = render(options_of({a}));
+    for (size_t i = 0; i < plain.size() / 4; ++i)
+      if (differs(plain, alone[a], i)) footprint[a].push_back(i);
+    ASSERT_GT(footprint[a].size(), 20u) << modes[a] << " alone changes the plain picture";
   }
+  const size_t depth = 0, marks = N - 2;
+  const double g_alone = green_fraction(alone[depth], bg(alone[depth]));
+  const double m_alone = magenta_fraction(alone[marks], bg(alone[marks]));
+  ASSERT_GT(g_alone, 0.10) << "depth colour alone shows the ramp's green middle";
+  ASSERT_GT(m_alone, 0.03) << "crossing marks alone show their bands";
+  EXPECT_LT(green_fraction(plain, bg(plain)), 0.02);
+  EXPECT_LT(magenta_fraction(plain, bg(plain)), 0.005);
+  // Mode a's signature in the picture `both` of a with partner b.
+  auto signature = [&](size_t a, size_t b, const Pixels& both) {
+    if (a == depth) return green_fraction(both, bg(both)) / g_alone;
+    if (a == marks) return magenta_fraction(both, bg(both)) / m_alone;
+    size_t kept = 0;
+    for (size_t i : footprint[a]) kept += differs(both, alone[b], i);
+    return double(kept) / double(footprint[a].size());
+  };
+  for (size_t a = 0; a < N; ++a)
+    for (size_t b = a + 1; b < N; ++b) {
+      const Pixels both = render(options_of({a, b}));
+      const double sa = signature(a, b, both), sb = signature(b, a, both);
+      std::printf("  %-26s + %-26s signatures %.2f %.2f\n", modes[a], modes[b], sa, sb);
+      EXPECT_GT(sa, 0.3) << modes[a] << " lost with " << modes[b];
+      EXPECT_GT(sb, 0.3) << modes[b] << " lost with " << modes[a];
+    }
 }
 
 }  // namespace
