@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <ctime>
 
 #include <render/best_view.h>
@@ -180,6 +181,7 @@ void FrameLoop::draw_panels(double t_s) {
   refresh_item_summaries(t_s);
   ui_->sample_live();
   free_area_ = render::draw_panels(*ui_);
+  draw_progress(t_s);
 }
 
 void FrameLoop::render_scene(const haptics::ProbeSnapshot& probe, int* fw, int* fh) {
@@ -272,10 +274,7 @@ void FrameLoop::sync_renderer() {
     render_handles_.clear();
     uploaded_versions_.assign(items.size(), 0);
   }
-  // With crossing marks or the cutaway on, the marks pass draws the surfaces instead.
-  const bool renderer_draws_surfaces = !CrossingPasses::draws_surfaces(render_options_);
-  bool changed = renderer_draws_surfaces != surfaces_uploaded_;
-  surfaces_uploaded_ = renderer_draws_surfaces;
+  bool changed = false;
   for (size_t i = 0; i < items.size(); ++i) changed |= uploaded_versions_[i] != items[i].geometry_version;
   if (!changed) return;
   // Geometry changed (a rebuild or visibility): re-upload everything; rare, never per rotation.
@@ -284,50 +283,110 @@ void FrameLoop::sync_renderer() {
   static const glm::vec4 palette[] = {{0.85f, 0.62f, 0.30f, 1}, {0.35f, 0.65f, 0.90f, 1}, {0.55f, 0.80f, 0.45f, 1},
                                       {0.85f, 0.45f, 0.60f, 1}};
   size_t k = 0;
+  std::vector<render::ItemHandle> surface_items;  // the crossing marks are drawn on these
   for (size_t i = 0; i < items.size(); ++i) {
     uploaded_versions_[i] = items[i].geometry_version;
     if (!items[i].visible) continue;
     render::ItemStyle style;
     style.colour = palette[k++ % 4];
-    if (renderer_draws_surfaces)
-      for (const auto& s : items[i].surfaces) render_handles_.push_back(renderer_->add_surface(*s, style));
+    for (const auto& s : items[i].surfaces) {
+      render_handles_.push_back(renderer_->add_surface(*s, style));
+      surface_items.push_back(render_handles_.back());
+    }
     for (const auto& c : items[i].curves) render_handles_.push_back(renderer_->add_curve(*c, style));
   }
+  if (crossing_passes_) crossing_passes_->set_surface_items(std::move(surface_items));
 }
 
-bool FrameLoop::best_view_target(glm::dmat4* rotation) {
-  std::vector<const core::Curve*> curves;
+std::function<std::optional<glm::dmat4>(std::atomic<float>*)> FrameLoop::best_view_search() {
+  std::vector<std::shared_ptr<const core::Curve>> curves;
   for (const SceneItem& it : scene_.items())
-    if (it.visible)
-      for (const auto& c : it.curves) curves.push_back(c.get());
+    if (it.visible) curves.insert(curves.end(), it.curves.begin(), it.curves.end());
+  const core::View4 view = scene_.view();
   if (!curves.empty()) {
-    *rotation = render::best_knot_view(curves, scene_.view()).rotation;
-    return true;
+    return [curves, view](std::atomic<float>* fraction) -> std::optional<glm::dmat4> {
+      std::vector<const core::Curve*> ptrs;
+      for (const auto& c : curves) ptrs.push_back(c.get());
+      render::BestViewOptions o;
+      o.progress = fraction;
+      return render::best_knot_view(ptrs, view, o).rotation;
+    };
   }
   // Surfaces: the neighbourhood under the probe (or the scene centre), a fifth of its size.
   const haptics::ProbeSnapshot probe = session_.latest_probe();
   const glm::dvec3 at = probe.valid ? glm::dvec3(probe.position[0], probe.position[1], probe.position[2]) : glm::dvec3(0.0);
   glm::dvec4 centre;
   const core::Surface* surface = nullptr;
-  if (!scene_.nearest_surface_vertex(at, &centre, &surface)) return false;
-  const auto faces = render::faces_near(*surface, centre, 0.2 * scene_radius4_);
-  if (faces.empty()) return false;
-  *rotation = render::best_area_view(*surface, faces, scene_.view()).rotation;
-  return true;
+  if (!scene_.nearest_surface_vertex(at, &centre, &surface)) return nullptr;
+  std::shared_ptr<const core::Surface> held;  // the job keeps the surface alive
+  for (const SceneItem& it : scene_.items())
+    for (const auto& s : it.surfaces)
+      if (s.get() == surface) held = s;
+  if (!held) return nullptr;
+  const double radius = 0.2 * scene_radius4_;
+  return [held, centre, radius, view](std::atomic<float>* fraction) -> std::optional<glm::dmat4> {
+    const auto faces = render::faces_near(*held, centre, radius);
+    if (faces.empty()) return std::nullopt;
+    render::BestViewOptions o;
+    o.progress = fraction;
+    return render::best_area_view(*held, faces, view, o).rotation;
+  };
+}
+
+bool FrameLoop::best_view_target(glm::dmat4* rotation) {
+  const auto search = best_view_search();
+  const std::optional<glm::dmat4> r = search ? search(nullptr) : std::nullopt;
+  if (r) *rotation = *r;
+  return r.has_value();
 }
 
 void FrameLoop::start_best_view(double t_s) {
-  glm::dmat4 target;
-  if (!best_view_target(&target)) {
+  if (best_view_job_.valid()) return;  // one search at a time
+  const auto search = best_view_search();
+  if (!search) {
     message_(SB_LOG_WARN, "best view: the scene has nothing to look at");
     return;
   }
+  if (options_.scripted() || !window_) {  // a scripted run's pictures wait for the result
+    const std::optional<glm::dmat4> target = search(nullptr);
+    if (!target) return message_(SB_LOG_WARN, "best view: the scene has nothing to look at");
+    view_animation_ = std::make_unique<render::ViewAnimation>();
+    view_animation_->start(scene_.view().rotation, *target, 1.0);
+    view_animation_t0_ = t_s;
+    return;
+  }
+  best_view_fraction_ = std::make_shared<std::atomic<float>>(0.0f);
+  best_view_job_ = std::async(std::launch::async, [search, f = best_view_fraction_] { return search(f.get()); });
+  best_view_progress_.begin("best view", t_s);
+}
+
+void FrameLoop::poll_best_view(double t_s) {
+  if (!best_view_job_.valid()) return;
+  best_view_progress_.report(best_view_fraction_->load(std::memory_order_relaxed));
+  if (best_view_job_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+  best_view_progress_.end();
+  const std::optional<glm::dmat4> target = best_view_job_.get();
+  if (!target) return message_(SB_LOG_WARN, "best view: the scene has nothing to look at");
+  // From the view as it is now: the user may have turned it while the search ran.
   view_animation_ = std::make_unique<render::ViewAnimation>();
-  view_animation_->start(scene_.view().rotation, target, 1.0);
+  view_animation_->start(scene_.view().rotation, *target, 1.0);
   view_animation_t0_ = t_s;
 }
 
+void FrameLoop::draw_progress(double t_s) {
+  // Background analyses: the sheet crossings of a large surface (the exchange's worker) and
+  // the crossing marks' worker; neither reports a fraction, so the bar shows the time.
+  bool analysing = crossing_passes_ && crossing_passes_->busy();
+  if (const core::ShadowFrame* f = frames_.latest())
+    for (size_t i = 0; i < f->items().size() && !analysing; ++i)
+      analysing = f->sheet_crossings_slot(i) && !f->sheet_crossings(i);  // set, not filled yet
+  if (analysing && !analyses_progress_.active()) analyses_progress_.begin("sheet crossings", t_s);
+  if (!analysing) analyses_progress_.end();
+  render::draw_progress_bars({&best_view_progress_, &analyses_progress_}, t_s);
+}
+
 void FrameLoop::step_view_animation(double t_s) {
+  poll_best_view(t_s);
   if (!view_animation_) return;
   const double t = t_s - view_animation_t0_;
   scene_.set_rotation(view_animation_->at(t));

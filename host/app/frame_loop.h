@@ -5,9 +5,12 @@
 // Thread: main (the window's GL context is current here only).
 #pragma once
 
+#include <atomic>
 #include <functional>
+#include <future>
 #include <memory>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -17,6 +20,7 @@
 #include <loader/instances.h>
 #include <loader/plugin_registry.h>
 #include <render/camera.h>
+#include <render/progress.h>
 #include <render/render_options.h>
 #include <shadowbench/mode.h>
 
@@ -109,6 +113,11 @@ class FrameLoop {
   void frame_camera(int fw, int fh, const render::FreeArea& area);
 
   void sync_renderer();  // uploads geometry that changed
+  // The best view search as a job holding what it reads (no scene access), so it can run
+  // off the main thread; fraction (may be null) is raised as it goes.
+  std::function<std::optional<glm::dmat4>(std::atomic<float>* fraction)> best_view_search();
+  void poll_best_view(double t_s);
+  void draw_progress(double t_s);  // the bars of work running longer than 0.3 s
   void refresh_item_summaries(double t_s);
 
   const Options& options_;
@@ -125,7 +134,6 @@ class FrameLoop {
   std::unique_ptr<render::Overlay> overlay_;
   std::unique_ptr<PointerService> pointer_;
   std::unique_ptr<CrossingPasses> crossing_passes_;  // knot diagram, crossing marks, cutaway
-  bool surfaces_uploaded_ = true;                    // the renderer draws the surfaces itself
   std::unique_ptr<AppUi> ui_;
   std::vector<uint32_t> render_handles_;     // per scene part, in scene order
   std::vector<uint64_t> uploaded_versions_;  // per item
@@ -145,6 +153,10 @@ class FrameLoop {
   render::FreeArea free_area_;
   double camera_zoom_ = 1.0;      // the user's distance / the framed distance
   double framed_distance_ = 0.0;  // the distance frame_camera set last (0: none yet)
+  // The best view search in interactive runs: on a worker, with a progress bar.
+  std::future<std::optional<glm::dmat4>> best_view_job_;
+  std::shared_ptr<std::atomic<float>> best_view_fraction_;
+  render::Progress best_view_progress_, analyses_progress_;
 };
 
 // [main] Samples the cursor for the mouse device (see PointerService in frame_loop.cpp).

@@ -38,6 +38,7 @@ add_library(sb_render STATIC
   knot_diagram.cpp
   crossing_marks.cpp
   best_view.cpp
+  progress.cpp
   ${SB_SHADERS_CPP}
 )
 target_include_directories(sb_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)

@@ -8,6 +8,10 @@ namespace sb::render {
 
 namespace {
 
+void report(const BestViewOptions& o, double fraction) {
+  if (o.progress) o.progress->store(float(fraction), std::memory_order_relaxed);
+}
+
 struct Seg2 {
   glm::dvec2 a, b;
   uint32_t curve, index, count;  // count: segments of that curve (adjacency test)
@@ -278,6 +282,7 @@ BestView best_knot_view(const std::vector<const core::Curve*>& curves, const cor
     const glm::dvec3 d(r * std::cos(golden * i), r * std::sin(golden * i), z);
     const glm::dmat3 rot = rotation_to_z(d);
     cands.push_back({score(rot), rot});
+    report(o, 0.5 * (i + 1) / o.samples);
   }
   const size_t starts = std::min(cands.size(), size_t(std::max(1, o.starts)));
   std::partial_sort(cands.begin(), cands.begin() + long(starts), cands.end(),
@@ -308,6 +313,7 @@ BestView best_knot_view(const std::vector<const core::Curve*>& curves, const cor
   for (size_t s = 0; s < starts; ++s) {
     const auto c = climb(score, cands[s].first, cands[s].second, o.initial_step_rad, coarse);
     if (c.first > top.first) top = c;
+    report(o, 0.5 + 0.4 * double(s + 1) / double(starts));
   }
   top = climb(score_full, score_full(top.second), top.second, 2.0 * coarse, o.min_step_rad);
   glm::dmat3 r_best = top.second;
@@ -322,6 +328,7 @@ BestView best_knot_view(const std::vector<const core::Curve*>& curves, const cor
   best.start_quality = q_start.value;
   best.quality = q_best.value;
   best.rotation = core::reorthonormalize(embed(r_best) * current.rotation);
+  report(o, 1.0);
   return best;
 }
 
@@ -370,6 +377,7 @@ BestView best_area_view(const core::Surface& s, const std::vector<uint32_t>& fac
     const double q = shadow_area(s, faces, v);
     ++best.evaluations;
     if (q > best.quality) best.quality = q, best.rotation = v.rotation;
+    report(o, 0.5 * (i + 1) / samples);
   }
   double step = o.initial_step_rad;
   for (int it = 0; it < o.refine_iterations && step >= o.min_step_rad; ++it) {
@@ -382,9 +390,11 @@ BestView best_area_view(const core::Surface& s, const std::vector<uint32_t>& fac
         if (q > best.quality) best.quality = q, best.rotation = v.rotation, improved = true;
       }
     if (!improved) step *= 0.5;
+    report(o, 0.5 + 0.5 * (it + 1) / std::max(1, o.refine_iterations));
   }
   best.rotation = core::reorthonormalize(best.rotation);
   best.score = best.quality, best.start_score = best.start_quality;
+  report(o, 1.0);
   return best;
 }
 

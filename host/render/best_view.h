@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -56,6 +57,7 @@ struct BestViewOptions {
   double min_step_rad = 1e-3;
   double separation_weight = 1.0; // score = I / segments + weight * strand_separation
   int max_search_segments = 160;  // the search scores curves resampled to at most this many
+  std::atomic<float>* progress = nullptr;  // when given: raised towards 1 as the search goes
 };
 
 struct BestView {

@@ -7,6 +7,8 @@
 
 #include <imgui.h>
 
+#include "render/progress.h"
+
 namespace sb::render {
 
 namespace {
@@ -254,6 +256,30 @@ void initial_panel_rect(double display_w, double display_h, double* x, double* y
   *y = 8.0;
   *w = std::clamp(0.4 * display_w, 220.0, 400.0);  // a narrow window keeps room for the object
   *h = std::max(200.0, display_h - 60.0);
+}
+
+void draw_progress_bars(const std::vector<const Progress*>& bars, double t_s) {
+  std::vector<const Progress*> shown;
+  for (const Progress* p : bars)
+    if (p && p->visible(t_s)) shown.push_back(p);
+  if (shown.empty()) return;
+  const ImVec2 display = ImGui::GetIO().DisplaySize;
+  ImGui::SetNextWindowPos(ImVec2(display.x * 0.5f, display.y - 12.0f), ImGuiCond_Always, ImVec2(0.5f, 1.0f));
+  ImGui::SetNextWindowBgAlpha(0.8f);
+  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
+                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
+                                 ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs;
+  if (ImGui::Begin("##progress", nullptr, flags)) {
+    for (const Progress* p : shown) {
+      char text[64];
+      // Unknown fraction: the elapsed time, so the user still sees the work is alive.
+      if (p->known()) std::snprintf(text, sizeof text, "%.0f %%", 100.0 * p->fraction());
+      else std::snprintf(text, sizeof text, "%.1f s", p->elapsed_s(t_s));
+      ImGui::TextUnformatted(p->label().c_str());
+      ImGui::ProgressBar(p->known() ? p->fraction() : 0.0f, ImVec2(260.0f, 0.0f), text);
+    }
+  }
+  ImGui::End();
 }
 
 FreeArea draw_panels(UiModel& model) {

@@ -16,6 +16,8 @@
 
 namespace sb::render {
 
+class Progress;
+
 struct PluginRow {
   std::string id, kind, file, version;  // kind: "object", "mode", "device", "sonifier"
   bool loaded = false;
@@ -109,6 +111,9 @@ class UiModel {
 // Draws the side panel and the status bar for the current display size. Returns the part
 // of the display they leave free (the camera frames the object there).
 FreeArea draw_panels(UiModel& model);
+// Bars for the work that has run longer than Progress::show_after_s, stacked at the bottom
+// centre of the display (nothing drawn when none is).
+void draw_progress_bars(const std::vector<const Progress*>& bars, double t_s);
 
 // The free area beside a side panel occupying [panel_x0, panel_x1] (any height) over a
 // status bar status_h tall, on a display_w x display_h display (pixels): the larger side.
