@@ -5,10 +5,13 @@
 // Thread: main (the window's GL context is current here only).
 #pragma once
 
+#include <atomic>
 #include <functional>
+#include <future>
 #include <memory>
 #include <cstdint>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -18,6 +21,7 @@
 #include <loader/instances.h>
 #include <loader/plugin_registry.h>
 #include <render/camera.h>
+#include <render/progress.h>
 #include <render/render_options.h>
 #include <shadowbench/mode.h>
 
@@ -127,6 +131,11 @@ class FrameLoop {
   void frame_camera(int fw, int fh, const render::FreeArea& area);
 
   void sync_renderer();  // uploads geometry that changed
+  // The best view search as a job holding what it reads (no scene access), so it can run
+  // off the main thread; fraction (may be null) is raised as it goes.
+  std::function<std::optional<glm::dmat4>(std::atomic<float>* fraction)> best_view_search();
+  void poll_best_view(double t_s);
+  void draw_progress(double t_s);  // the bars of work running longer than 0.3 s
   void refresh_item_summaries(double t_s);
 
   const Options& options_;
@@ -143,7 +152,6 @@ class FrameLoop {
   std::unique_ptr<render::Overlay> overlay_;
   std::unique_ptr<PointerService> pointer_;
   std::unique_ptr<CrossingPasses> crossing_passes_;  // knot diagram, crossing marks, cutaway
-  bool surfaces_uploaded_ = true;                    // the renderer draws the surfaces itself
   std::unique_ptr<AppUi> ui_;
   std::vector<uint32_t> render_handles_;     // per scene part, in scene order
   std::vector<uint64_t> uploaded_versions_;  // per item
@@ -167,6 +175,10 @@ class FrameLoop {
   std::unique_ptr<render::OffscreenTarget> offscreen_;  // render_offscreen's target, kept between calls
   std::unique_ptr<Presenter> presenter_;                // closed before the main window
   void present();                                       // render_frame's last step
+  // The best view search in interactive runs: on a worker, with a progress bar.
+  std::future<std::optional<glm::dmat4>> best_view_job_;
+  std::shared_ptr<std::atomic<float>> best_view_fraction_;
+  render::Progress best_view_progress_, analyses_progress_;
 };
 
 // [main] Samples the cursor for the mouse device (see PointerService in frame_loop.cpp).

@@ -7,6 +7,8 @@
 
 #include <imgui.h>
 
+#include "render/progress.h"
+
 namespace sb::render {
 
 namespace {
@@ -289,6 +291,30 @@ static void draw_workshop(UiModel& model) {
     if (ImGui::Checkbox("presenter window", &on)) model.on_presenter(on);
   }
   ImGui::Separator();
+}
+
+void draw_progress_bars(const std::vector<const Progress*>& bars, double t_s) {
+  std::vector<const Progress*> shown;
+  for (const Progress* p : bars)
+    if (p && p->visible(t_s)) shown.push_back(p);
+  if (shown.empty()) return;
+  const ImVec2 display = ImGui::GetIO().DisplaySize;
+  ImGui::SetNextWindowPos(ImVec2(display.x * 0.5f, display.y - 12.0f), ImGuiCond_Always, ImVec2(0.5f, 1.0f));
+  ImGui::SetNextWindowBgAlpha(0.8f);
+  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
+                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
+                                 ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs;
+  if (ImGui::Begin("##progress", nullptr, flags)) {
+    for (const Progress* p : shown) {
+      char text[64];
+      // Unknown fraction: the elapsed time, so the user still sees the work is alive.
+      if (p->known()) std::snprintf(text, sizeof text, "%.0f %%", 100.0 * p->fraction());
+      else std::snprintf(text, sizeof text, "%.1f s", p->elapsed_s(t_s));
+      ImGui::TextUnformatted(p->label().c_str());
+      ImGui::ProgressBar(p->known() ? p->fraction() : 0.0f, ImVec2(260.0f, 0.0f), text);
+    }
+  }
+  ImGui::End();
 }
 
 FreeArea draw_panels(UiModel& model) {
