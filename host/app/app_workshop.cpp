@@ -63,7 +63,8 @@ int Application::list_profiles_command() {
 bool Application::choose_profile() {
   // Only an interactive start without a profile, with a display, offers the chooser.
   if (!options_.profile.empty() || options_.headless || options_.scripted() || options_.info ||
-      !options_.export_format.empty() || options_.list_plugins || !options_.follow.empty())
+      !options_.export_format.empty() || options_.list_plugins || !options_.describe.empty() ||
+      !options_.follow.empty())
     return true;
   std::vector<ProfileEntry> entries = list_profiles(assets_dir() + "/profiles");
   size_t usable = 0;
