@@ -1,5 +1,6 @@
 // Tangents, arc length, bounding boxes and topology checks on host geometry.
 #include "geometry_ops.h"
+#include "union_find.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -116,16 +117,6 @@ void edge_frame_tangents(const Surface& s, const std::vector<bool>& done,
 }
 
 // [SECTION] Mesh checks
-
-struct UnionFind {
-  std::vector<uint32_t> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  uint32_t find(uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(uint32_t a, uint32_t b) { parent[find(a)] = find(b); }
-};
 
 void add_problem(std::string& out, const std::string& sentence) {
   if (!out.empty()) out += ' ';

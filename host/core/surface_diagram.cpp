@@ -8,6 +8,7 @@
 //   [SECTION] Triple points
 //   [SECTION] Entry points
 #include "surface_diagram.h"
+#include "union_find.h"
 
 #include <algorithm>
 #include <climits>
@@ -22,19 +23,6 @@ namespace sb::core {
 namespace {
 
 using glm::dvec3;
-
-struct UnionFind {
-  std::vector<uint32_t> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  uint32_t find(uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(uint32_t a, uint32_t b) {
-    a = find(a), b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
 
 // [SECTION] Mesh tables: edges, orientation, folds
 
