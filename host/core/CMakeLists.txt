@@ -27,3 +27,8 @@ foreach(t sb_proximity sb_bead_relax)
                         VISIBILITY_INLINES_HIDDEN ON)
 endforeach()
 add_subdirectory(export)
+
+# The exact distance kernels run millions of times in the sanitised tests' random drags
+# and relaxations: optimised in debug builds too (still instrumented), so those tests stay
+# seconds, not minutes.
+set_source_files_properties(proximity.cpp bead_relax.cpp surface_intersections.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")

@@ -165,16 +165,65 @@ double segment_triangle_distance(const double* p0, const double* p1, const doubl
   return best;
 }
 
+namespace {
+
+// The interior candidates of the face pairs, each the unconstrained minimum over the
+// affine hulls when it lies strictly inside both faces, else INFINITY.
+
+double interior_point_triangle(const double* p, const double* a, const double* b, const double* c, uint32_t dim) {
+  double x0[kMaxDim], e1[kMaxDim], e2[kMaxDim];
+  for (uint32_t i = 0; i < dim; ++i) x0[i] = a[i] - p[i], e1[i] = b[i] - a[i], e2[i] = c[i] - a[i];
+  auto g = [&](int k) -> const double* { return k == 0 ? e1 : e2; };
+  double lam[2];
+  if (affine_minimiser(x0, g, 2, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1)
+    return residual(x0, g, lam, 2, dim);
+  return INFINITY;
+}
+
+double interior_segment_segment(const double* p0, const double* p1, const double* q0, const double* q1, uint32_t dim) {
+  double x0[kMaxDim], d1[kMaxDim], d2[kMaxDim];
+  for (uint32_t i = 0; i < dim; ++i) x0[i] = p0[i] - q0[i], d1[i] = p1[i] - p0[i], d2[i] = q0[i] - q1[i];
+  auto g = [&](int k) -> const double* { return k == 0 ? d1 : d2; };
+  double lam[2];
+  if (affine_minimiser(x0, g, 2, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[1] < 1)
+    return residual(x0, g, lam, 2, dim);
+  return INFINITY;
+}
+
+double interior_segment_triangle(const double* p0, const double* p1, const double* a, const double* b,
+                                 const double* c, uint32_t dim) {
+  double x0[kMaxDim], d[kMaxDim], e1[kMaxDim], e2[kMaxDim];
+  for (uint32_t i = 0; i < dim; ++i) x0[i] = p0[i] - a[i], d[i] = p1[i] - p0[i], e1[i] = a[i] - b[i], e2[i] = a[i] - c[i];
+  auto g = [&](int k) -> const double* { return k == 0 ? d : k == 1 ? e1 : e2; };
+  double lam[3];
+  if (affine_minimiser(x0, g, 3, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[2] > 0 &&
+      lam[1] + lam[2] < 1)
+    return residual(x0, g, lam, 3, dim);
+  return INFINITY;
+}
+
+}  // namespace
+
 double triangle_triangle_distance(const double* a0, const double* a1, const double* a2, const double* b0,
                                   const double* b1, const double* b2, uint32_t dim) {
   if (bad_dim(dim)) return NAN;
-  // Every face pair but interior-interior has an edge (or vertex) on one side.
+  // Each face pair once: vertex-edge (with vertex-vertex), vertex-interior, edge-edge,
+  // edge-interior and (dim >= 4) interior-interior. A pair's minimum lies in the interior
+  // of some pair of faces; singular (degenerate) solves are covered by the lower faces.
   double best = INFINITY;
   const double* A[3] = {a0, a1, a2};
   const double* B[3] = {b0, b1, b2};
-  for (int k = 0; k < 3; ++k) {
-    best = std::min(best, segment_triangle_distance(A[k], A[(k + 1) % 3], b0, b1, b2, dim));
-    best = std::min(best, segment_triangle_distance(B[k], B[(k + 1) % 3], a0, a1, a2, dim));
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) {
+      best = std::min(best, closest_point_segment(A[i], B[k], B[(k + 1) % 3], dim).distance);
+      best = std::min(best, closest_point_segment(B[i], A[k], A[(k + 1) % 3], dim).distance);
+      best = std::min(best, interior_segment_segment(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim));
+    }
+  for (int i = 0; i < 3; ++i) {
+    best = std::min(best, interior_point_triangle(A[i], b0, b1, b2, dim));
+    best = std::min(best, interior_point_triangle(B[i], a0, a1, a2, dim));
+    best = std::min(best, interior_segment_triangle(A[i], A[(i + 1) % 3], b0, b1, b2, dim));
+    best = std::min(best, interior_segment_triangle(B[i], B[(i + 1) % 3], a0, a1, a2, dim));
   }
   // Interior against interior: an isolated point for generic triangles in R^4.
   if (dim >= 4) {

@@ -22,12 +22,13 @@ namespace sb::shadow_edit {
 namespace {
 
 // Drag counts. 5_2: each accepted drag checked for the bead radius and no passage (the
-// moved segments only), the Jones polynomial every kJonesEvery and at the end (about 2 s
-// of CPU under ASan for 10,000); the spun trefoil's full embedding check per drag keeps
-// it at 40.
+// moved segments only), the Jones polynomial every kJonesEvery and at the end. The spun
+// trefoil: each accepted drag checked for the moved triangles, the full embedding check
+// every kFullCheckEvery and at the end. A few seconds of CPU each under ASan.
 constexpr int kDrags52 = 10000;
 constexpr int kJonesEvery = 250;
-constexpr int kDragsSpun = 40;
+constexpr int kDragsSpun = 2000;
+constexpr int kFullCheckEvery = 500;
 constexpr double kPull = 0.1;
 
 TEST(falloff, is_one_at_the_grab_zero_at_the_radius_and_decreasing) {
@@ -173,6 +174,68 @@ TEST(shadow_edit, without_preserve_type_random_drags_do_change_the_knot) {
   EXPECT_TRUE(changed);
 }
 
+// Checked after every accepted drag, independently of the editor (the host's own 4D
+// triangle test, a grid of the centroids after the drag built afresh): every triangle
+// with a moved vertex is more than kApart from every triangle sharing no vertex with it.
+// That suffices for the embedding after every drag, by induction: a pair with no moved
+// triangle has the distance it had, which the check before (or the full check at the
+// start) found above kApart; so after each drag all non-adjacent pairs are more than
+// kApart apart, which is more than the full check's tolerance (1e-9 of the bounding
+// box's diagonal, asserted below 1e-6 too). The full check every kFullCheckEvery drags
+// and at the end confirms it end to end, through its own broad phase.
+constexpr double kApart = 1e-6;
+
+::testing::AssertionResult moved_triangles_keep_apart(const std::vector<double>& before, const std::vector<double>& after,
+                                                       const std::vector<uint32_t>& tris,
+                                                       const std::vector<std::vector<uint32_t>>& vertex_tris) {
+  const size_t nv = after.size() / 4, nf = tris.size() / 3;
+  auto P = [&](uint32_t v) { return glm::dvec4(after[4 * v], after[4 * v + 1], after[4 * v + 2], after[4 * v + 3]); };
+  std::vector<uint8_t> moved(nf, 0);
+  for (size_t v = 0; v < nv; ++v)
+    if (!std::equal(&before[4 * v], &before[4 * v] + 4, &after[4 * v]))
+      for (uint32_t f : vertex_tris[v]) moved[f] = 1;
+  std::vector<double> centres(4 * nf), rads(nf, 0.0);
+  double rad = 0;
+  for (size_t f = 0; f < nf; ++f) {
+    const glm::dvec4 c = (P(tris[3 * f]) + P(tris[3 * f + 1]) + P(tris[3 * f + 2])) / 3.0;
+    for (int i = 0; i < 4; ++i) centres[4 * f + i] = c[i];
+    for (int k = 0; k < 3; ++k) rads[f] = std::max(rads[f], glm::length(P(tris[3 * f + k]) - c));
+    rad = std::max(rad, rads[f]);
+  }
+  // Triangles within kApart have centroids within 2 rad + kApart: in the 27 cells around.
+  core::HashGrid grid;
+  grid.build(centres.data(), uint32_t(nf), 4, 2 * rad + kApart);
+  for (uint32_t a = 0; a < nf; ++a) {
+    if (!moved[a]) continue;
+    std::string fail;
+    grid.near(&centres[4 * a], [&](uint32_t b) {
+      if (!fail.empty() || b == a || (moved[b] && b < a)) return;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          if (tris[3 * a + i] == tris[3 * b + j]) return;
+      // Bounding spheres apart, or apart along the line of their centroids (projection
+      // shortens no distance): apart.
+      double u[4], len = 0;
+      for (int i = 0; i < 4; ++i) u[i] = centres[4 * b + i] - centres[4 * a + i], len += u[i] * u[i];
+      len = std::sqrt(len);
+      if (len > rads[a] + rads[b] + 2 * kApart) return;
+      double hi_a = -INFINITY, lo_b = INFINITY;
+      for (int k = 0; k < 3; ++k) {
+        const double* x = &after[4 * tris[3 * a + k]];
+        const double* y = &after[4 * tris[3 * b + k]];
+        hi_a = std::max(hi_a, u[0] * x[0] + u[1] * x[1] + u[2] * x[2] + u[3] * x[3]);
+        lo_b = std::min(lo_b, u[0] * y[0] + u[1] * y[1] + u[2] * y[2] + u[3] * y[3]);
+      }
+      if (len > 0 && (lo_b - hi_a) / len > 2 * kApart) return;
+      if (core::triangles_intersect_r4(P(tris[3 * a]), P(tris[3 * a + 1]), P(tris[3 * a + 2]), P(tris[3 * b]),
+                                       P(tris[3 * b + 1]), P(tris[3 * b + 2]), kApart))
+        fail = "triangles " + std::to_string(a) + " and " + std::to_string(b) + " within " + std::to_string(kApart);
+    });
+    if (!fail.empty()) return ::testing::AssertionFailure() << fail;
+  }
+  return ::testing::AssertionSuccess();
+}
+
 core::Surface with_positions(core::Surface s, const std::vector<double>& p4) {
   for (size_t v = 0; v < s.positions.size(); ++v) s.positions[v] = glm::dvec4(p4[4 * v], p4[4 * v + 1], p4[4 * v + 2], p4[4 * v + 3]);
   return s;
@@ -180,26 +243,112 @@ core::Surface with_positions(core::Surface s, const std::vector<double>& p4) {
 
 TEST(shadow_edit, seeded_drags_on_the_spun_trefoil_with_preserve_embedding_stay_embedded) {
   const auto surface = sb::test::spun_trefoil(5, 24);
-  ASSERT_TRUE(core::check_embedded_r4(*surface).embedded);
+  const auto first = core::check_embedded_r4(*surface);
+  ASSERT_TRUE(first.embedded);
+  ASSERT_LT(first.tolerance, kApart);
   std::vector<double> p4;
   for (const auto& p : surface->positions) p4.insert(p4.end(), {p.x, p.y, p.z, p.w});
   std::vector<uint32_t> tris;
   for (const auto& t : surface->triangles) tris.insert(tris.end(), {t.x, t.y, t.z});
+  std::vector<std::vector<uint32_t>> vertex_tris(surface->positions.size());
+  for (uint32_t f = 0; f < tris.size() / 3; ++f)
+    for (int k = 0; k < 3; ++k) vertex_tris[tris[3 * f + k]].push_back(f);
   SurfaceEditor ed(p4, tris, 1e-3);
   std::mt19937 rng(31);
   std::uniform_int_distribution<uint32_t> vertex(0, uint32_t(surface->positions.size() - 1));
   std::uniform_int_distribution<uint32_t> rings(0, 3);
   std::normal_distribution<double> step(0, 0.08);
   int accepted = 0;
+  std::vector<double> last = p4;
   for (int k = 0; k < kDragsSpun; ++k) {
-    const double d[4] = {step(rng), step(rng), step(rng), step(rng)};
-    if (!ed.drag(vertex(rng), d, rings(rng), true)) continue;
+    // A pull back towards the start, as for 5_2, keeps the surface near its shape.
+    const uint32_t v = vertex(rng);
+    double d[4] = {step(rng), step(rng), step(rng), step(rng)};
+    for (int i = 0; i < 4; ++i) d[i] += kPull * (p4[4 * v + i] - ed.positions()[4 * v + i]);
+    if (!ed.drag(v, d, rings(rng), true)) {
+      ASSERT_EQ(ed.positions(), last) << "a refused drag moved something";
+      continue;
+    }
     ++accepted;
-    const auto check = core::check_embedded_r4(with_positions(*surface, ed.positions()));
-    ASSERT_TRUE(check.embedded) << "drag " << k << ": " << check.problem;
+    ASSERT_TRUE(moved_triangles_keep_apart(last, ed.positions(), tris, vertex_tris)) << "drag " << k;
+    last = ed.positions();
+    if (accepted % kFullCheckEvery == 0 || k + 1 == kDragsSpun) {
+      const auto check = core::check_embedded_r4(with_positions(*surface, ed.positions()));
+      ASSERT_TRUE(check.embedded) << "drag " << k << ": " << check.problem;
+      ASSERT_LT(check.tolerance, kApart);
+    }
   }
   EXPECT_GT(accepted, kDragsSpun / 4);
   EXPECT_GT(ed.refused(), 0u);
+  EXPECT_LT(ed.grid_builds(), uint32_t(kDragsSpun / 4)) << "the editor's broad phase is rebuilt nearly every drag";
+}
+
+TEST(surface_editor, its_kept_broad_phase_decides_every_drag_as_a_fresh_editor_does) {
+  // A fresh editor grids the mesh as it is now; the long-lived one has followed its drags.
+  const auto surface = sb::test::spun_trefoil(12, 48);
+  std::vector<double> p4;
+  for (const auto& p : surface->positions) p4.insert(p4.end(), {p.x, p.y, p.z, p.w});
+  std::vector<uint32_t> tris;
+  for (const auto& t : surface->triangles) tris.insert(tris.end(), {t.x, t.y, t.z});
+  SurfaceEditor ed(p4, tris, 1e-3);
+  std::mt19937 rng(41);
+  std::uniform_int_distribution<uint32_t> vertex(0, uint32_t(surface->positions.size() - 1));
+  std::uniform_int_distribution<uint32_t> rings(0, 3);
+  std::normal_distribution<double> step(0, 0.08);
+  int accepted = 0, refused = 0;
+  for (int k = 0; k < 200; ++k) {
+    const uint32_t v = vertex(rng), r = rings(rng);
+    double d[4] = {step(rng), step(rng), step(rng), step(rng)};
+    if (k % 30 == 29)
+      for (double& x : d) x *= 10;  // now and then a long drag: a coarser grid, later finer
+    SurfaceEditor fresh(ed.positions(), tris, 1e-3);
+    const bool want = fresh.drag(v, d, r, true);
+    ASSERT_EQ(ed.drag(v, d, r, true), want) << "drag " << k;
+    ASSERT_EQ(ed.positions(), fresh.positions()) << "drag " << k;
+    (want ? accepted : refused) += 1;
+  }
+  EXPECT_GT(accepted, 20);
+  EXPECT_GT(refused, 20);
+  EXPECT_GT(ed.grid_builds(), 1u);  // the long drags made it rebuild
+  EXPECT_LT(ed.grid_builds(), 100u);
+}
+
+TEST(surface_editor, a_bump_raised_in_small_drags_still_stops_a_sheet_pushed_onto_it) {
+  // Two parallel 31 by 31 sheets in R^4, z = 0 and z = 1: a wide bump of the first is
+  // raised in small drags to z = 0.9, then one of the second lowered in small drags
+  // towards and past it. The bump's triangles barely stretch, so only its drift can tell
+  // the kept broad phase (a grid over x, y, z) that they moved: it must follow it, or the
+  // sheets would pass.
+  std::vector<double> p4;
+  std::vector<uint32_t> tris;
+  for (int sheet = 0; sheet < 2; ++sheet) {
+    const uint32_t base = uint32_t(p4.size() / 4);
+    for (int j = 0; j < 31; ++j)
+      for (int i = 0; i < 31; ++i) p4.insert(p4.end(), {0.1 * i, 0.1 * j, double(sheet), 0.0});
+    for (uint32_t j = 0; j < 30; ++j)
+      for (uint32_t i = 0; i < 30; ++i) {
+        const uint32_t v = base + 31 * j + i;
+        tris.insert(tris.end(), {v, v + 1, v + 32, v, v + 32, v + 31});
+      }
+  }
+  SurfaceEditor ed(p4, tris, 1e-3);
+  const uint32_t centre_a = 31 * 15 + 15, centre_b = 961 + centre_a;
+  const double up[4] = {0, 0, 0.02, 0}, down[4] = {0, 0, -0.02, 0};
+  for (int k = 0; k < 45; ++k) ASSERT_TRUE(ed.drag(centre_a, up, 15, true)) << "raising, drag " << k;
+  int lowered = 0;
+  for (int k = 0; k < 40; ++k) {
+    SurfaceEditor fresh(ed.positions(), tris, 1e-3);
+    const bool want = fresh.drag(centre_b, down, 15, true);
+    ASSERT_EQ(ed.drag(centre_b, down, 15, true), want) << "lowering, drag " << k;
+    lowered += want;
+  }
+  EXPECT_LT(lowered, 40) << "the sheets passed";
+  EXPECT_GT(ed.positions()[4 * centre_b + 2], ed.positions()[4 * centre_a + 2]);
+  core::Surface s;
+  for (size_t v = 0; v < p4.size() / 4; ++v)
+    s.positions.emplace_back(ed.positions()[4 * v], ed.positions()[4 * v + 1], ed.positions()[4 * v + 2], ed.positions()[4 * v + 3]);
+  for (size_t f = 0; f < tris.size(); f += 3) s.triangles.emplace_back(tris[f], tris[f + 1], tris[f + 2]);
+  EXPECT_TRUE(core::check_embedded_r4(s).embedded);
 }
 
 }  // namespace

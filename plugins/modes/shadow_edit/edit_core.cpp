@@ -243,6 +243,35 @@ bool SurfaceEditor::allowed() {
     return false;
   };
   auto tri = [&](const double* P, uint32_t f, int k) { return P + 4 * size_t(tri_[3 * f + k]); };
+  // A lower bound on the distance of triangles a and b of P: their projections on the
+  // line from centroid ca to cb lie apart by this much, less a margin for rounding.
+  auto separation = [&](const double* P, uint32_t a, uint32_t b, const double* ca, const double* cb) {
+    double u[4], len = 0;
+    for (int i = 0; i < 4; ++i) u[i] = cb[i] - ca[i], len += u[i] * u[i];
+    len = std::sqrt(len);
+    if (!(len > 0)) return 0.0;
+    double hi_a = -INFINITY, lo_b = INFINITY, scale = 0;
+    double box_lo_a[4], box_hi_a[4], box_lo_b[4], box_hi_b[4];
+    for (int k = 0; k < 3; ++k) {
+      const double* x = tri(P, a, k);
+      const double* y = tri(P, b, k);
+      double px = 0, py = 0;
+      for (int i = 0; i < 4; ++i) {
+        px += u[i] * x[i], py += u[i] * y[i], scale += std::abs(u[i] * x[i]) + std::abs(u[i] * y[i]);
+        box_lo_a[i] = k ? std::min(box_lo_a[i], x[i]) : x[i], box_hi_a[i] = k ? std::max(box_hi_a[i], x[i]) : x[i];
+        box_lo_b[i] = k ? std::min(box_lo_b[i], y[i]) : y[i], box_hi_b[i] = k ? std::max(box_hi_b[i], y[i]) : y[i];
+      }
+      hi_a = std::max(hi_a, px), lo_b = std::min(lo_b, py);
+    }
+    // ... or the distance of their 4D boxes, whichever is larger.
+    double box2 = 0, box_scale = 0;
+    for (int i = 0; i < 4; ++i) {
+      const double g = std::max(box_lo_b[i] - box_hi_a[i], box_lo_a[i] - box_hi_b[i]);
+      if (g > 0) box2 += g * g;
+      box_scale = std::max({box_scale, std::abs(box_lo_a[i]), std::abs(box_hi_a[i]), std::abs(box_lo_b[i]), std::abs(box_hi_b[i])});
+    }
+    return std::max((lo_b - hi_a - 1e-12 * scale) / len, std::sqrt(box2) - 1e-12 * box_scale);
+  };
   bool ok = true;
   // A candidate b of a is at most drift_ from where the grid has it: within the cell of
   // a's centroid, so near() reports it.
@@ -255,7 +284,11 @@ bool SurfaceEditor::allowed() {
       const double m = ma + (mark_[b] == stamp_ ? tmove_[b] : 0.0);
       // Bounding spheres first (with a margin for rounding).
       const double bound = (gap_ + m + rad_[a] + rad_[b]) * (1 + 1e-12);
-      if (!(dist(ca, &centres_[4 * size_t(b)], 4) < bound)) return;
+      const double* cb = &centres_[4 * size_t(b)];
+      if (!(dist(ca, cb, 4) < bound)) return;
+      // Then the gap between their shadows on the line of the centroids (projection to a
+      // line shortens no distance), the same limit.
+      if (separation(B, a, b, ca, cb) >= (gap_ + m) * (1 + 1e-12)) return;
       ++pairs_tested_;
       const double d0 = core::triangle_triangle_distance(tri(B, a, 0), tri(B, a, 1), tri(B, a, 2), tri(B, b, 0),
                                                          tri(B, b, 1), tri(B, b, 2), 4);
