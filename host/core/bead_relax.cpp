@@ -397,6 +397,7 @@ NoPassage::Report EditableChain::move(const uint32_t* beads, uint32_t count, con
   }
   for (uint32_t k = 0; k < count; ++k) std::copy_n(&after_[size_t(beads[k]) * d], d, &points_[size_t(beads[k]) * d]);
   // The moved window's midpoints, and how far they now are from where the grid has them.
+  if (!usable_) return r;  // (unchecked moves only: no broad phase to keep)
   for (uint32_t s : np_.moved_segs_) {
     double* mid = &np_.mids_[size_t(s) * d];
     max_half_ = std::max(max_half_, np_.half_[s] = segment_mid(points_.data(), n, d, s, mid));

@@ -1,7 +1,8 @@
 // The bead model: the no-passage rule refuses a strand through another and lets the rest
 // move; relaxing catalogue knots (5_2, 8_18) keeps their names while the energy falls;
 // random moves checked by the rule never bring non-adjacent segments within the radius;
-// bad chains and parameters are refused with a reason.
+// the grid finds what brute force finds; an edited chain's kept broad phase decides as the
+// full check does, drift included; bad chains and parameters are refused with a reason.
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -162,6 +163,13 @@ TEST(editable_chain, decides_every_move_as_the_full_check_does_and_rarely_rebuil
   EXPECT_FALSE(ed.move(&one, 1, nan3, true).allowed);
   EXPECT_FALSE(ed.move(&one, 1, nan3, false).allowed);
   EXPECT_EQ(ed.points(), before);
+  // A chain with a non-finite coordinate refuses every checked move; unchecked ones apply.
+  std::vector<double> bad = before;
+  bad[7] = NAN;
+  ed.reset(3, true, bad, radius);
+  EXPECT_FALSE(ed.move(&one, 1, p3, true).allowed);
+  EXPECT_TRUE(ed.move(&one, 1, p3, false).allowed);
+  EXPECT_EQ(ed.points()[9], 0.0);
 }
 
 TEST(editable_chain, a_window_dragged_far_in_small_steps_still_stops_a_strand_moved_onto_it) {

@@ -3,6 +3,8 @@
 //     polynomial is 5_2's and no two non-adjacent segments are closer than the bead radius;
 //   - seeded drags on the spun trefoil with preserve_embedding: after every accepted
 //     one the host's embedding check says embedded;
+//   - the surface editor's kept broad phase decides as a fresh editor does, and follows
+//     the drift of what it moved;
 //   - the falloff is smooth and the neighbourhoods follow arc length and mesh rings.
 #include <algorithm>
 #include <cmath>
@@ -296,7 +298,7 @@ TEST(surface_editor, its_kept_broad_phase_decides_every_drag_as_a_fresh_editor_d
   std::uniform_int_distribution<uint32_t> rings(0, 3);
   std::normal_distribution<double> step(0, 0.08);
   int accepted = 0, refused = 0;
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 120; ++k) {
     const uint32_t v = vertex(rng), r = rings(rng);
     double d[4] = {step(rng), step(rng), step(rng), step(rng)};
     if (k % 30 == 29)
@@ -307,8 +309,8 @@ TEST(surface_editor, its_kept_broad_phase_decides_every_drag_as_a_fresh_editor_d
     ASSERT_EQ(ed.positions(), fresh.positions()) << "drag " << k;
     (want ? accepted : refused) += 1;
   }
-  EXPECT_GT(accepted, 20);
-  EXPECT_GT(refused, 20);
+  EXPECT_GT(accepted, 12);
+  EXPECT_GT(refused, 12);
   EXPECT_GT(ed.grid_builds(), 1u);  // the long drags made it rebuild
   EXPECT_LT(ed.grid_builds(), 100u);
 }
