@@ -15,6 +15,7 @@
 
 #include "json_text.h"
 #include "scene_info.h"
+#include "scene_parts.h"
 #include "stop_signals.h"
 
 #include <GLFW/glfw3.h>
@@ -68,6 +69,7 @@ Application::Application(Options options) : options_(std::move(options)) {
   auto say = [this](int level, const std::string& text) { message(level, text); };
   session_ = std::make_unique<Session>(options_, profile_, *plugins_, services_, frames_, scene_, scene_service_,
                                        shadow_query_, view_centre_, report_, say);
+  session_->set_on_mode_gone([this] { scene_edit_.reset(); });  // a going mode's edit is cancelled
   commands_ = std::make_unique<Commands>(*session_, scene_, view_centre_, say);
   frame_loop_ = std::make_unique<FrameLoop>(options_, services_, frames_, scene_, *session_, view_centre_, report_, say);
   commands_->on_best_view = [this] { frame_loop_->start_best_view(frame_loop_->last_frame_t_s()); };
@@ -362,6 +364,7 @@ int Application::run_scripted() {
     ticks_done += n;
     const double t_s = double(ticks_done) / rate;
     control_step(t_s);
+    run_script_steps(ticks_done);
     frame.step_view_animation(t_s);
     bool rendered = false;
     if (frames_done < frames_total) {
@@ -465,8 +468,7 @@ int Application::run_interactive() {
         if (e.key == keys.reset_view) commands_->reset_view();
         // Ctrl+Z undoes the last edit, Ctrl+Shift+Z redoes it.
         if (e.key == GLFW_KEY_Z && (e.modifiers & 2u)) {
-          if (!((e.modifiers & 1u) ? scene_.redo() : scene_.undo()))
-            message(SB_LOG_INFO, (e.modifiers & 1u) ? "nothing to redo" : "nothing to undo");
+          (e.modifiers & 1u) ? commands_->redo() : commands_->undo();
           continue;
         }
       }
@@ -506,6 +508,21 @@ void Application::control_step(double t_s) {
   check_failed_plugins();
   session_->check_failed_device();
   session_->sonify(t_s);
+}
+
+void Application::run_script_steps(uint64_t ticks_done) {
+  while (next_step_ < options_.steps.size() && options_.steps[next_step_].tick <= ticks_done) {
+    const Options::Step& st = options_.steps[next_step_++];
+    const bool undo = st.action == "undo";
+    const std::string label = undo ? scene_.undo_label() : scene_.redo_label();
+    // As Ctrl+Z: refused while a mode's transaction is open (its edit is not a step yet).
+    const bool open = scene_.edit_open();
+    const bool done = undo ? scene_.undo() : scene_.redo();
+    report_.steps.push_back({st.tick, ticks_done, st.action, done, done ? label : std::string()});
+    if (!done)
+      message(SB_LOG_WARN, "--step " + std::to_string(st.tick) + ":" + st.action + ": " +
+                               (open ? "a mode's edit is open" : "nothing to " + st.action));
+  }
 }
 
 void Application::check_failed_plugins() {
@@ -556,11 +573,15 @@ PluginChoice choice_of(const std::string& id, sb::IParameters* params) {
 bool Application::save_workshop() {
   std::string error;
   bool ok = true;
+  // The run is ending and its mode with it: an edit it left open is cancelled (as when a
+  // mode is deactivated), so the scene is saved as of its last step.
+  scene_edit_.reset();
   if (!options_.save_scene.empty()) {
     SceneSpec s;
-    for (const SceneItem& it : scene_.items()) {
-      sb::IParameters* p = it.object && it.object->get() ? it.object->get()->parameters() : nullptr;
-      s.items.push_back({it.object_id(), choice_of(it.object_id(), p).params});
+    // Edited and added items save their geometry (surfaces as 4OFF files beside the scene).
+    if (!scene_items_spec(scene_, options_.save_scene, &s.items, &error)) {
+      message(SB_LOG_ERROR, error + " (the scene is not saved)");
+      ok = false;
     }
     std::array<double, 16> r{};
     to_row_major(scene_.view().rotation, r.data());
@@ -570,7 +591,7 @@ bool Application::save_workshop() {
     if (view_centre_.centre() != glm::dvec3(0.0))
       s.centre = std::array<double, 3>{view_centre_.centre().x, view_centre_.centre().y, view_centre_.centre().z};
     s.render = frame_loop_->render_options();
-    if (!save_atomically(options_.save_scene, scene_to_json(s), &error)) {
+    if (ok && !save_atomically(options_.save_scene, scene_to_json(s), &error)) {
       message(SB_LOG_ERROR, error);
       ok = false;
     }

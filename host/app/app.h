@@ -47,7 +47,8 @@ class Application {
   // [SECTION] running
   int run_scripted();
   int run_interactive();
-  void control_step(double t_s);   // events -> sonifiers and report; continuous values
+  void control_step(double t_s);
+  void run_script_steps(uint64_t ticks_done);  // the --step actions due by this tick   // events -> sonifiers and report; continuous values
   // The session's per-step checks (failed and disabled plugins), then the log's lines.
   void check_failed_plugins();
   void shutdown();
@@ -65,6 +66,7 @@ class Application {
   SceneModel scene_{frames_};
   SceneService scene_service_{scene_};
   // sb.scene_edit.v1: modes' checked edits, undo, and the grab channel applied each step.
+  size_t next_step_ = 0;  // the next --step to run
   SceneEditService scene_edit_{scene_};
   ShadowQueryService shadow_query_;
   // The screen centre in shadow space: the camera's target and the probe mapping's offset

@@ -21,7 +21,7 @@ std::vector<render::SceneItemRow> AppUi::items() {
   for (size_t i = 0; i < items.size(); ++i) {
     SceneItem& it = items[i];
     rows.push_back({it.object_id(), it.object && it.object->get() ? it.object->get()->parameters() : nullptr, it.visible,
-                    i < src_.item_summaries.size() ? src_.item_summaries[i] : ""});
+                    i < src_.item_summaries.size() ? src_.item_summaries[i] : "", it.edited, commands_.rebuild_pending(i)});
   }
   return rows;
 }

@@ -51,6 +51,10 @@ class AppUi final : public render::UiModel {
   bool calibration(Calibration* out) override;
   void on_calibration_changed(const Calibration& in) override;
   void on_calibration_auto() override { commands_.calibrate_for_workspace(); }
+  render::EditHistory history() override { return {src_.scene.undo_labels(), src_.scene.redo_labels()}; }
+  void on_undo() override { commands_.undo(); }
+  void on_redo() override { commands_.redo(); }
+  void on_rebuild_answer(size_t item, bool rebuild) override { commands_.answer_rebuild(item, rebuild); }
   render::StatusInfo status() override;
 
   void set_fps(double fps) { fps_ = fps; }

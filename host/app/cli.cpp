@@ -1,6 +1,9 @@
 #include "cli.h"
 
+#include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 
@@ -75,7 +78,10 @@ Scripted runs (lockstep time: the same inputs give the same report)
   --report F.json           write ticks, frames, tick times, forces, safety and events
   --record F                record the device's stream (states and the forces sent) as a trace
                             that --device replay:file=F plays back (docs/DEVICES.md)
-  --save-scene F            on exit, save the scene (items, parameters, 4D view), atomically
+  --step TICK:ACTION        (repeatable) undo or redo the last edit at servo tick TICK,
+                            e.g. --step 500:undo --step 800:redo
+  --save-scene F            on exit, save the scene (items, parameters, 4D view, edited
+                            geometry: curves inline, surfaces as F's stem.ID.4off), atomically
   --save-profile F          on exit, save the workshop profile (plugins, device, mode, sonifiers)
   --tick-budget-us N        servo tick budget; a longer mode call zeroes the force (default 1000)
   --servo-rate HZ           servo rate (default 1000)
@@ -201,6 +207,24 @@ std::optional<Options> parse_command_line(int argc, const char* const* argv, std
         return std::nullopt;
       }
       (arg == "--ticks" ? o.ticks : o.frames) = n;
+    }
+    else if (arg == "--step") {
+      if (!value(&v)) return std::nullopt;
+      const std::string text = v;
+      const size_t colon = text.find(':');
+      const std::string tick = text.substr(0, colon);
+      const std::string action = colon == std::string::npos ? "" : text.substr(colon + 1);
+      char* end = nullptr;
+      errno = 0;
+      const unsigned long long n = std::strtoull(tick.c_str(), &end, 10);
+      if (tick.empty() || *end != '\0' || errno == ERANGE || tick[0] == '-' || (action != "undo" && action != "redo")) {
+        *error = "--step '" + text + "': expected TICK:undo or TICK:redo (TICK a whole number of servo ticks)";
+        return std::nullopt;
+      }
+      Options::Step st{uint64_t(n), action};
+      o.steps.insert(std::upper_bound(o.steps.begin(), o.steps.end(), st,
+                                      [](const Options::Step& a, const Options::Step& b) { return a.tick < b.tick; }),
+                     st);
     }
     else if (arg == "--tick-budget-us" || arg == "--servo-rate") {
       double d = 0;

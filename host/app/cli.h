@@ -56,6 +56,13 @@ struct Options {
   bool best_view = false;               // --best-view: start by turning to the best view
   std::string export_format;            // --export FORMAT
   std::string export_out;               // --out FILE
+  // --step TICK:ACTION (repeatable): an edit step of a scripted run, at the first control
+  // step at or after servo tick TICK; ACTION is "undo" or "redo". In tick order.
+  struct Step {
+    uint64_t tick = 0;
+    std::string action;
+  };
+  std::vector<Step> steps;
   bool version = false;                 // --version
   bool help = false;                    // --help
   // A scripted run: lockstep time, no interaction, fixed outputs.

@@ -58,9 +58,40 @@ void Commands::param_changed(size_t item, uint32_t param_index) {
   info.struct_size = sizeof info;
   sb::IParameters* p = items[item].object->get()->parameters();
   if (!p || p->info(param_index, &info) != SB_OK || !(info.flags & SB_PARAM_REBUILD)) return;
+  if (items[item].edited) {
+    // A rebuild would discard the edits: the UI asks first (answer_rebuild).
+    rebuild_pending_.insert(items[item].object.get());
+    return;
+  }
   std::string error;
   if (!scene_.rebuild(item, &error)) message_(SB_LOG_ERROR, error);
   else view_centre_.reset();  // the object changed: the old centre means nothing now
+}
+
+bool Commands::rebuild_pending(size_t item) const {
+  const auto& items = scene_.items();
+  return item < items.size() && items[item].object && rebuild_pending_.count(items[item].object.get());
+}
+
+void Commands::answer_rebuild(size_t item, bool rebuild) {
+  if (!rebuild_pending(item)) return;
+  rebuild_pending_.erase(scene_.items()[item].object.get());
+  if (!rebuild) return;  // the new parameter values stay, for a later rebuild; the geometry stays edited
+  std::string error;
+  if (!scene_.rebuild(item, &error)) message_(SB_LOG_ERROR, error);
+  else view_centre_.reset();
+}
+
+bool Commands::undo() {
+  if (scene_.undo()) return true;
+  message_(SB_LOG_INFO, scene_.edit_open() ? "a mode's edit is open: nothing undone" : "nothing to undo");
+  return false;
+}
+
+bool Commands::redo() {
+  if (scene_.redo()) return true;
+  message_(SB_LOG_INFO, scene_.edit_open() ? "a mode's edit is open: nothing redone" : "nothing to redo");
+  return false;
 }
 
 void Commands::set_item_visible(size_t item, bool visible) {

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <set>
 #include <string>
 
 #include <haptics/calibration.h>
@@ -35,6 +36,11 @@ class AppCommands {
   // it): a parameter flagged SB_PARAM_REBUILD rebuilds the item.
   virtual bool set_param(size_t item, const std::string& key, const std::string& value, std::string* error) = 0;
   virtual void param_changed(size_t item, uint32_t param_index) = 0;
+  // An edited item's rebuild waits for the user's answer (the edits would be lost).
+  virtual bool rebuild_pending(size_t item) const = 0;
+  virtual void answer_rebuild(size_t item, bool rebuild) = 0;
+  virtual bool undo() = 0;  // false (and a message) when there is nothing to undo
+  virtual bool redo() = 0;
   virtual void set_item_visible(size_t item, bool visible) = 0;
   virtual void set_projection(bool perspective, double eye_distance) = 0;
 
@@ -59,6 +65,10 @@ class Commands final : public AppCommands {
   void calibrate_for_workspace() override;
   bool set_param(size_t item, const std::string& key, const std::string& value, std::string* error) override;
   void param_changed(size_t item, uint32_t param_index) override;
+  bool rebuild_pending(size_t item) const override;
+  void answer_rebuild(size_t item, bool rebuild) override;
+  bool undo() override;
+  bool redo() override;
   void set_item_visible(size_t item, bool visible) override;
   void set_projection(bool perspective, double eye_distance) override;
   void best_view() override;
@@ -69,6 +79,7 @@ class Commands final : public AppCommands {
   SceneModel& scene_;
   ViewCentreService& view_centre_;
   Session::MessageFn message_;
+  std::set<const loader::ObjectInstance*> rebuild_pending_;  // edited items whose parameters changed
 };
 
 }  // namespace sb::app

@@ -273,20 +273,71 @@ void FrameLoop::mode_frame(double t_s, const std::vector<SbUiEvent>& ui_events) 
   if (!mode->check("frame", mode->get()->frame(&in))) session_.retire_disabled_plugins();  // out of the loop before the next tick
 }
 
+std::vector<UploadedPart> upload_order(const std::vector<SceneItem>& items, bool surfaces,
+                                       std::vector<std::pair<const core::Surface*, const core::Curve*>>* geometry) {
+  std::vector<UploadedPart> now;
+  for (const SceneItem& it : items) {
+    if (!it.visible) continue;
+    if (surfaces)
+      for (size_t k = 0; k < it.surfaces.size(); ++k) {
+        const PartMeta& m = it.surface_meta[k];
+        now.push_back({m.id, m.version, m.topology, true});
+        if (geometry) geometry->emplace_back(it.surfaces[k].get(), nullptr);
+      }
+    for (size_t k = 0; k < it.curves.size(); ++k) {
+      const PartMeta& m = it.curve_meta[k];
+      now.push_back({m.id, m.version, m.topology, false});
+      if (geometry) geometry->emplace_back(nullptr, it.curves[k].get());
+    }
+  }
+  return now;
+}
+
+std::optional<std::vector<size_t>> positions_only_uploads(const std::vector<UploadedPart>& uploaded,
+                                                          const std::vector<UploadedPart>& now) {
+  if (uploaded.size() != now.size()) return std::nullopt;
+  std::vector<size_t> moved;
+  for (size_t j = 0; j < now.size(); ++j) {
+    const UploadedPart &a = uploaded[j], &b = now[j];
+    if (a.id != b.id || a.surface != b.surface || a.topology != b.topology) return std::nullopt;
+    if (a.version != b.version) moved.push_back(j);
+  }
+  return moved;
+}
+
 void FrameLoop::sync_renderer() {
   auto& items = scene_.items();
   if (uploaded_versions_.size() != items.size()) {
     renderer_->clear();
     render_handles_.clear();
+    uploaded_parts_.clear();
     uploaded_versions_.assign(items.size(), 0);
   }
   // With crossing marks or the cutaway on, the marks pass draws the surfaces instead.
   const bool renderer_draws_surfaces = !CrossingPasses::draws_surfaces(render_options_);
-  bool changed = renderer_draws_surfaces != surfaces_uploaded_;
+  const bool draw_changed = renderer_draws_surfaces != surfaces_uploaded_;
+  bool changed = draw_changed;
   surfaces_uploaded_ = renderer_draws_surfaces;
   for (size_t i = 0; i < items.size(); ++i) changed |= uploaded_versions_[i] != items[i].geometry_version;
   if (!changed) return;
+  std::vector<std::pair<const core::Surface*, const core::Curve*>> geometry;
+  const std::vector<UploadedPart> now = upload_order(items, renderer_draws_surfaces, &geometry);
+  // An edit that kept the topology (a drag, undo of one): only the moved parts' positions.
+  if (const auto moved = positions_only_uploads(uploaded_parts_, now); moved && !draw_changed) {
+    bool ok = true;
+    for (size_t j : *moved) {
+      const auto& [s, c] = geometry[j];
+      ok = ok && (s ? renderer_->update_surface_positions(render_handles_[j], *s)
+                    : renderer_->update_curve_positions(render_handles_[j], *c));
+      if (ok) uploaded_parts_[j] = now[j];
+    }
+    if (ok) {
+      for (size_t i = 0; i < items.size(); ++i) uploaded_versions_[i] = items[i].geometry_version;
+      return;
+    }
+  }
   // Geometry changed (a rebuild or visibility): re-upload everything; rare, never per rotation.
+  uploaded_parts_ = now;
   renderer_->clear();
   render_handles_.clear();
   static const glm::vec4 palette[] = {{0.85f, 0.62f, 0.30f, 1}, {0.35f, 0.65f, 0.90f, 1}, {0.55f, 0.80f, 0.45f, 1},

@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,22 @@ class AppCommands;
 class AppUi;
 class CrossingPasses;
 class PointerService;
+
+// One part as the renderer holds it, in upload order.
+struct UploadedPart {
+  uint64_t id = 0, version = 0, topology = 0;  // PartMeta
+  bool surface = false;
+  bool operator==(const UploadedPart&) const = default;
+};
+// The visible parts of items in the order the renderer holds them (each item's surfaces
+// when surfaces, then its curves); geometry (may be null) gets each part's geometry.
+std::vector<UploadedPart> upload_order(const std::vector<SceneItem>& items, bool surfaces,
+                                       std::vector<std::pair<const core::Surface*, const core::Curve*>>* geometry = nullptr);
+// The parts whose positions alone need uploading (indices into now), when the renderer
+// holds the same parts with the same topology as now; nullopt when everything must be
+// uploaded again (a part added, removed, hidden, reordered or of a new topology).
+std::optional<std::vector<size_t>> positions_only_uploads(const std::vector<UploadedPart>& uploaded,
+                                                          const std::vector<UploadedPart>& now);
 
 class FrameLoop {
  public:
@@ -118,6 +135,7 @@ class FrameLoop {
   std::unique_ptr<AppUi> ui_;
   std::vector<uint32_t> render_handles_;     // per scene part, in scene order
   std::vector<uint64_t> uploaded_versions_;  // per item
+  std::vector<UploadedPart> uploaded_parts_;  // parallel to render_handles_
   std::vector<double> frame_host_ms_;
   // The UI's one-line summary per item, recomputed when the view or geometry changes
   // (curves at once; surfaces once the view has rested, as their checks take milliseconds).

@@ -17,8 +17,9 @@ const char* event_type_name(uint32_t type) {
   }
 }
 
-void Report::add_event(const SbEvent& e, const std::string& source) {
+void Report::add_event(const SbEvent& e, const std::string& source, uint64_t item_id) {
   ReportEvent r{};
+  r.item_id = item_id;
   r.t_s = e.t_s;
   r.type = (e.type == SB_EVENT_CUSTOM && e.name) ? e.name : event_type_name(e.type);
   r.source = source;
@@ -50,6 +51,7 @@ std::string Report::to_json() const {
     json x{{"t", e.t_s}, {"type", e.type}, {"a", e.a}, {"b", e.b},
            {"value", {e.value[0], e.value[1], e.value[2], e.value[3]}}};
     if (!e.source.empty()) x["source"] = e.source;
+    if (e.item_id) x["item"] = e.item_id;
     if (e.type == "crossing") {
       x["crossing_index"] = e.a;
       x["over"] = e.b != 0;
@@ -58,6 +60,12 @@ std::string Report::to_json() const {
   }
   j["events"] = ev;
   j["events_dropped"] = events_dropped;
+  if (!steps.empty()) {
+    json st = json::array();
+    for (const ReportStep& s : steps)
+      st.push_back({{"tick", s.tick}, {"at_tick", s.at_tick}, {"action", s.action}, {"done", s.done}, {"label", s.label}});
+    j["steps"] = st;
+  }
   j["items"] = object_summary.empty() ? json::array() : json::parse(object_summary);
   j["mode"] = mode;
   j["device"] = device;

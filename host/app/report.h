@@ -16,6 +16,15 @@ struct ReportEvent {
   std::string source; // plugin id that raised it ("" for the host)
   int32_t a, b;
   double value[4];
+  uint64_t item_id = 0;  // the item it is about (SbShadowItem::item_id), 0 when none
+};
+
+// A --step of a scripted run and what it did.
+struct ReportStep {
+  uint64_t tick = 0, at_tick = 0;  // asked for, and the control step's tick it ran at
+  std::string action;               // "undo" or "redo"
+  bool done = false;                // false: nothing to undo / redo
+  std::string label;                // the step undone or redone
 };
 
 struct Report {
@@ -33,6 +42,7 @@ struct Report {
   uint64_t log_lines_dropped = 0;      // haptic-thread log lines the full ring lost
   std::string servo_scheduling;        // what the servo thread got: "SCHED_FIFO 80, memory locked, core 3"
   std::vector<ReportEvent> events;
+  std::vector<ReportStep> steps;       // --step actions, in order
   std::string object_summary;          // JSON array text of the items
   std::string mode, device;
   double su_per_m = 0;                 // the device calibration used
@@ -45,7 +55,7 @@ struct Report {
   uint64_t contact_ticks = 0, sheet_jumps = 0;
   uint32_t local_model_faces_median = 0, local_model_faces_max = 0;
 
-  void add_event(const SbEvent& e, const std::string& source);
+  void add_event(const SbEvent& e, const std::string& source, uint64_t item_id = 0);
   std::string to_json() const;
 };
 

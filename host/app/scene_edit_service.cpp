@@ -248,7 +248,9 @@ int32_t SceneEditService::apply_moves(const std::string& method, uint64_t id, co
       auto s = std::make_shared<core::Surface>(*it.surfaces[r.part]);
       put(s->positions);
       if (!s->uv.empty() || !s->tangent_u.empty()) core::estimate_tangents(*s);  // the edit bent them
-      scene_.replace_part(id, std::move(s), nullptr, true);
+      std::vector<uint32_t> moved;
+      if (!all) moved.assign(indices, indices + count);
+      scene_.replace_part(id, std::move(s), nullptr, true, all ? nullptr : &moved);
     } else {
       auto c = std::make_shared<core::Curve>(*it.curves[r.part]);
       put(c->positions);

@@ -8,6 +8,8 @@
 #include <core/shadow_index.h>
 #include <core/thread_role.h>
 
+#include "scene_parts.h"
+
 namespace sb::app {
 
 glm::dmat4 from_row_major(const double* m) {
@@ -61,6 +63,11 @@ bool SceneModel::add_item(loader::PluginHost& host, const SceneItemSpec& spec, s
 bool SceneModel::add_items(loader::PluginHost& host, const std::vector<SceneItemSpec>& specs,
                            const std::function<void(size_t, const std::string&)>& on_error,
                            const std::function<bool()>& stop) {
+  // Saved ids first, so no new id handed out during the load takes one of them.
+  for (const SceneItemSpec& spec : specs) {
+    for (uint64_t id : spec.ids) reserve_ids_above(id);
+    for (const SavedPart& p : spec.parts) reserve_ids_above(p.id);
+  }
   for (size_t i = 0; i < specs.size(); ++i) {
     if (stop && stop()) return false;  // the app is quitting: no frame for a half-built scene
     std::string error;
@@ -77,21 +84,69 @@ bool SceneModel::build_item(loader::PluginHost& host, const SceneItemSpec& spec,
     const std::string& s = param < spec.param_sources.size() ? spec.param_sources[param] : spec.source;
     return s.empty() ? s : s + ": ";
   };
+  if (!spec.error.empty()) return *error = spec.error_source + ": " + spec.error, false;
   SceneItem item;
-  item.object = host.create_object(spec.object, error);
-  if (!item.object) return *error = at(SIZE_MAX) + *error, false;
-  for (size_t i = 0; i < spec.params.size(); ++i) {
-    std::string why;
-    if (!loader::set_param_text(item.object->get()->parameters(), spec.params[i].first, spec.params[i].second, &why)) {
-      *error = at(i) + "object '" + spec.object + "' " + why;
-      return false;
+  if (!spec.object.empty()) {
+    item.object = host.create_object(spec.object, error);
+    if (!item.object) return *error = at(SIZE_MAX) + *error, false;
+    for (size_t i = 0; i < spec.params.size(); ++i) {
+      std::string why;
+      if (!loader::set_param_text(item.object->get()->parameters(), spec.params[i].first, spec.params[i].second, &why)) {
+        *error = at(i) + "object '" + spec.object + "' " + why;
+        return false;
+      }
     }
+  } else if (!spec.has_parts) {
+    return *error = at(SIZE_MAX) + "an item needs an \"object\" or saved \"parts\"", false;
   }
-  core::Geometry g;
-  if (!loader::build_geometry(*item.object, &g, error)) return *error = at(SIZE_MAX) + *error, false;
-  adopt(item, std::move(g));
+  // A saved id once per scene: not another item's, nor another part's of this item.
+  std::vector<uint64_t> taken;
+  auto claim = [&](uint64_t wanted, uint64_t fallback) {
+    const bool twice = std::find(taken.begin(), taken.end(), wanted) != taken.end();
+    const uint64_t id = twice ? (fallback ? fallback : new_id()) : claim_id(wanted, fallback);
+    taken.push_back(id);
+    return id;
+  };
+  if (spec.has_parts) {
+    // Saved geometry, as it was (the object, if any, keeps its parameters for a rebuild).
+    for (const SavedPart& part : spec.parts) {
+      std::shared_ptr<const core::Surface> s;
+      std::shared_ptr<const core::Curve> c;
+      if (!load_saved_part(part, &s, &c, error)) return false;
+      const PartMeta m{claim(part.id, 0), new_version(), version_counter_};
+      if (s) {
+        core::surface_index_for(s);
+        item.surfaces.push_back(std::move(s));
+        item.surface_meta.push_back(m);
+      } else {
+        core::curve_index_for(c);
+        item.curves.push_back(std::move(c));
+        item.curve_meta.push_back(m);
+      }
+    }
+    item.edited = spec.edited || !item.object;
+    ++item.geometry_version;
+    geometry_dirty_ = true;
+  } else {
+    core::Geometry g;
+    if (!loader::build_geometry(*item.object, &g, error)) return *error = at(SIZE_MAX) + *error, false;
+    adopt(item, std::move(g));
+    // The ids the scene saved for its parts, surfaces first, while they are free.
+    size_t k = 0;
+    for (PartMeta& m : item.surface_meta)
+      if (k < spec.ids.size()) m.id = claim(spec.ids[k++], m.id);
+    for (PartMeta& m : item.curve_meta)
+      if (k < spec.ids.size()) m.id = claim(spec.ids[k++], m.id);
+  }
   items_.push_back(std::move(item));
   return true;
+}
+
+uint64_t SceneModel::claim_id(uint64_t wanted, uint64_t fallback) {
+  PartRef r;
+  if (wanted == 0 || find_part(wanted, &r)) return fallback ? fallback : new_id();
+  reserve_ids_above(wanted);
+  return wanted;
 }
 
 bool SceneModel::rebuild(size_t i, std::string* error) {
@@ -246,7 +301,8 @@ uint64_t SceneModel::add_part(std::shared_ptr<const core::Surface> s, std::share
 }
 
 bool SceneModel::replace_part(uint64_t id, std::shared_ptr<const core::Surface> s,
-                              std::shared_ptr<const core::Curve> c, bool same_topology) {
+                              std::shared_ptr<const core::Curve> c, bool same_topology,
+                              const std::vector<uint32_t>* moved) {
   PartRef r;
   if (!find_part(id, &r) || (r.surface ? !s : !c)) return false;
   SceneItem& it = items_[r.item];
@@ -258,7 +314,16 @@ bool SceneModel::replace_part(uint64_t id, std::shared_ptr<const core::Surface> 
       auto idx = std::make_shared<core::SurfaceIndex>();
       idx->bvh = core::copy_bvh4(old->bvh);
       idx->neighbors = old->neighbors;
-      if (core::refit_surface_index(*idx, *s)) core::adopt_surface_index(s, std::move(idx));
+      bool refitted = false;
+      if (moved && moved->size() * 8 < s->positions.size()) {
+        // A few vertices: their leaves and the paths above them only.
+        idx->links = old->links ? old->links : core::bvh_links(old->bvh);
+        idx->vertex_triangles = old->vertex_triangles ? old->vertex_triangles : core::vertex_triangle_lists(*s);
+        refitted = core::refit_surface_index_partial(*idx, *s, *idx->links, *idx->vertex_triangles, moved->data(),
+                                                     moved->size());
+      }
+      if (!refitted) refitted = core::refit_surface_index(*idx, *s);
+      if (refitted) core::adopt_surface_index(s, std::move(idx));
     }
     core::surface_index_for(s);
     it.surfaces[r.part] = std::move(s);

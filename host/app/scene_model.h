@@ -76,8 +76,10 @@ class SceneModel {
   uint64_t add_part(std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c);
   // [main] Replaces part id's geometry; same_topology keeps its topology version (and
   // refits the index instead of building one).
+  // moved (may be null): the vertices that moved, when only some did (a drag): a surface's
+  // index is then refitted along their leaves' paths only.
   bool replace_part(uint64_t id, std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c,
-                    bool same_topology);
+                    bool same_topology, const std::vector<uint32_t>* moved = nullptr);
   bool remove_part(uint64_t id);
   // [main] Transactions: one undo step each. begin when one is open, commit or cancel
   // when none is: false.
@@ -93,9 +95,24 @@ class SceneModel {
   std::string undo_label() const { return undo_.empty() ? std::string() : undo_.back().label; }
   std::string redo_label() const { return redo_.empty() ? std::string() : redo_.back().label; }
   void clear_history() { undo_.clear(), redo_.clear(); }
+  // [main] The labels of the undo steps, oldest first, and of the redo steps (the next to
+  // redo last).
+  std::vector<std::string> undo_labels() const {
+    std::vector<std::string> l;
+    for (const Step& s : undo_) l.push_back(s.label);
+    return l;
+  }
+  std::vector<std::string> redo_labels() const {
+    std::vector<std::string> l;
+    for (const Step& s : redo_) l.push_back(s.label);
+    return l;
+  }
   // [main] The next id (ids are never reused in a session); a loaded scene's ids raise it.
   uint64_t new_id() { return next_id_++; }
   void reserve_ids_above(uint64_t id) { next_id_ = std::max(next_id_, id + 1); }
+  // [main] wanted when no part has it (and ids above it are reserved), else fallback or a
+  // new id.
+  uint64_t claim_id(uint64_t wanted, uint64_t fallback = 0);
   uint64_t new_version() { return ++version_counter_; }
   // [main] The two generations of SbShadowView (ABI 1.1).
   uint64_t geometry_generation() const { return geometry_generation_; }

@@ -259,6 +259,7 @@ void Session::settle_parked_modes() {
     if ((held || !servo_->running()) && !servo_->set_mode(nullptr)) return;
     if (servo_->request_pending()) return;  // the haptic thread may still use any of them
   }
+  if (on_mode_gone_) on_mode_gone_();  // its open edit and grabs end before it does
   for (auto& m : parked_modes_)
     if (m->raw()) m->raw()->deactivate();
   parked_modes_.clear();  // destroyed only now, when nothing can call them
@@ -354,13 +355,22 @@ void Session::focus_changed(bool focused) {
 
 void Session::sonify(double t_s) {
   const std::string mode_id = mode_ ? mode_->id() : "";
-  std::vector<SbEvent> events;
-  servo_->drain_events([&](const SbEvent& e) { events.push_back(e); });
-  for (const SbEvent& e : scene_service_.take_events()) events.push_back(e);
-  for (const SbEvent& e : events) {
-    report_.add_event(e, mode_id);
-    for (auto& s : sonifiers_)
-      if (s->get()) s->check("on_event", s->get()->on_event(&e));
+  std::vector<std::pair<SbEvent, uint64_t>> events;  // each with the id of its item, or 0
+  servo_->drain_item_events([&](const SbEvent& e, uint64_t item) { events.emplace_back(e, item); });
+  for (const SbEvent& e : scene_service_.take_events()) events.emplace_back(e, 0);
+  std::vector<sb::ISonifierItemEvents*> with_items;  // ABI 1.1 sonifiers that take the id
+  for (auto& s : sonifiers_)
+    with_items.push_back(s->get() && s->abi_minor() >= 1
+                             ? static_cast<sb::ISonifierItemEvents*>(s->get()->query_interface(SB_SONIFIER_ITEM_EVENTS))
+                             : nullptr);
+  for (const auto& [e, item] : events) {
+    report_.add_event(e, mode_id, item);
+    for (size_t k = 0; k < sonifiers_.size(); ++k) {
+      auto& s = sonifiers_[k];
+      if (!s->get()) continue;
+      if (with_items[k]) s->check("on_item_event", with_items[k]->on_item_event(&e, item));
+      else s->check("on_event", s->get()->on_event(&e));
+    }
   }
   if (sonifiers_.empty()) return;
   const haptics::ProbeSnapshot probe = servo_->latest_probe();
@@ -437,6 +447,7 @@ bool Session::shutdown(uint64_t log_lines_dropped, const std::function<void(doub
       }
     }
   }
+  if (mode_ && on_mode_gone_) on_mode_gone_();
   if (mode_ && mode_->raw()) mode_->raw()->deactivate();  // disabled or not: deactivate before destroy
   haptics::unguard_device(served_);
   served_ = nullptr;

@@ -44,6 +44,9 @@ class Session {
   const haptics::ServoLoop* servo() const { return servo_.get(); }
 
   // [main] Each returns false with a message already given; the previous choice stays.
+  // [main] Called when a mode goes, before its deactivate (when no tick can call it any
+  // more): the app cancels the mode's open edit transaction and grabs there.
+  void set_on_mode_gone(std::function<void()> fn) { on_mode_gone_ = std::move(fn); }
   bool select_device(const PluginChoice& choice);
   bool select_mode(const PluginChoice& choice);
   bool add_sonifier(const PluginChoice& choice);
@@ -119,6 +122,7 @@ class Session {
   sb::IDevice* served_ = nullptr;  // what the loop and the crash guard hold: recorder_ or device_
   bool heat_reported_ = false;     // the current device's nonsense heat was reported
   std::vector<std::unique_ptr<loader::SonifierInstance>> sonifiers_;
+  std::function<void()> on_mode_gone_;
   haptics::Calibration calibration_;  // in use for the current device
   double scene_radius4_ = 1.0;
 };

@@ -1,5 +1,6 @@
 #include "workshop_files.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -394,8 +395,92 @@ std::vector<std::string*> source_fields(SceneSpec& s) {
   for (SceneItemSpec& it : s.items) {
     fields.push_back(&it.source);
     for (std::string& p : it.param_sources) fields.push_back(&p);
+    for (SavedPart& p : it.parts) fields.push_back(&p.source);
+    if (!it.error.empty()) fields.push_back(&it.error_source);
   }
   return fields;
+}
+
+uint64_t read_id(const json& v, const std::string& ptr) {
+  // Ids stay far from the counter's end, so a file cannot make a new id wrap to 0.
+  if (!v.is_number_unsigned() || v.get<uint64_t>() == 0 || v.get<uint64_t>() > (uint64_t(1) << 62))
+    throw FileError{ptr, "an item id must be a whole number from 1 to 2^62"};
+  return v.get<uint64_t>();
+}
+
+// An item's saved geometry ("parts"); a malformed part throws, and the caller leaves the
+// item out with the reason while the rest of the scene loads.
+void read_parts(const json& it, const std::string& ptr, const fs::path& folder, SceneItemSpec* item) {
+  const json& parts = it["parts"];
+  if (!parts.is_array()) throw FileError{ptr + "/parts", "\"parts\" must be an array of parts"};
+  require_at_most(parts, SCENE_MAX_PARTS, ptr + "/parts", "parts");
+  for (size_t k = 0; k < parts.size(); ++k) {
+    const std::string pp = ptr + "/parts/" + std::to_string(k);
+    const json& j = parts[k];
+    require_object(j, pp, "a part");
+    SavedPart part;
+    part.source = pp;
+    const std::string kind = read_string(j, "kind", pp, true);
+    if (kind != "curve" && kind != "surface") throw FileError{pp + "/kind", "kind must be \"curve\" or \"surface\""};
+    part.surface = kind == "surface";
+    if (j.contains("id")) part.id = read_id(j["id"], pp + "/id");
+    part.name = read_string(j, "name", pp, false);
+    if (j.contains("dim")) {
+      if (!j["dim"].is_number_unsigned() || (j["dim"].get<uint64_t>() != 3 && j["dim"].get<uint64_t>() != 4))
+        throw FileError{pp + "/dim", "dim must be 3 or 4"};
+      part.dim = uint32_t(j["dim"].get<uint64_t>());
+    }
+    auto flag = [&](const char* key, bool* out) {
+      if (!j.contains(key)) return;
+      if (!j[key].is_boolean()) throw FileError{pp + "/" + key, std::string("\"") + key + "\" must be true or false"};
+      *out = j[key].get<bool>();
+    };
+    flag("closed", &part.closed);
+    if (!part.surface) {
+      if (!j.contains("points") || !j["points"].is_array())
+        throw FileError{pp + (j.contains("points") ? "/points" : ""), "a curve needs \"points\": an array of points"};
+      const json& pts = j["points"];
+      require_at_most(pts, SCENE_MAX_CURVE_POINTS, pp + "/points", "curve points");
+      if (pts.size() < 2) throw FileError{pp + "/points", "a curve needs at least 2 points"};
+      part.points.reserve(pts.size() * 4);
+      for (size_t i = 0; i < pts.size(); ++i) {
+        const std::string ip = pp + "/points/" + std::to_string(i);
+        if (!pts[i].is_array() || (pts[i].size() != 3 && pts[i].size() != 4))
+          throw FileError{ip, "point " + std::to_string(i) + " must be 3 or 4 numbers (x, y, z[, w])"};
+        for (size_t c = 0; c < 4; ++c) {
+          if (c == pts[i].size()) {
+            part.points.push_back(0.0);  // w of a 3-number point
+            break;
+          }
+          const json& v = pts[i][c];
+          if (!v.is_number() || !std::isfinite(v.get<double>()))
+            throw FileError{ip + "/" + std::to_string(c), "point " + std::to_string(i) + ": not a finite number"};
+          part.points.push_back(v.get<double>());
+        }
+      }
+    } else {
+      part.file = read_string(j, "file", pp, true);
+      if (part.file.empty()) throw FileError{pp + "/file", "a surface needs its 4OFF \"file\""};
+      fs::path f(part.file);
+      part.path = (f.is_relative() ? folder / f : f).lexically_normal().string();
+      flag("orientable", &part.orientable);
+      flag("embedded", &part.embedded);
+      flag("wrap_u", &part.wrap_u);
+      flag("wrap_v", &part.wrap_v);
+      if (j.contains("euler_characteristic")) {
+        if (!j["euler_characteristic"].is_number_integer())
+          throw FileError{pp + "/euler_characteristic", "euler_characteristic must be a whole number"};
+        part.euler_characteristic = int32_t(std::clamp<int64_t>(j["euler_characteristic"].get<int64_t>(), INT32_MIN, INT32_MAX));
+      }
+      for (const char* key : {"grid_u", "grid_v"})
+        if (j.contains(key)) {
+          if (!j[key].is_number_unsigned() || j[key].get<uint64_t>() > UINT32_MAX)
+            throw FileError{pp + "/" + key, std::string(key) + " must be a whole number"};
+          (key[5] == 'u' ? part.grid_u : part.grid_v) = uint32_t(j[key].get<uint64_t>());
+        }
+    }
+    item->parts.push_back(std::move(part));
+  }
 }
 
 std::vector<std::string*> source_fields(ProfileSpec& p) {
@@ -429,8 +514,9 @@ std::optional<Spec> parse_with(const std::string& text, const std::string& name,
 }  // namespace
 
 std::optional<SceneSpec> parse_scene_text(const std::string& text, const std::string& name, std::string* error) {
-  return parse_with<SceneSpec>(text, name, error, [](const json& j) {
+  return parse_with<SceneSpec>(text, name, error, [&name](const json& j) {
     require_object(j, "", "a scene");
+    const fs::path folder = fs::path(name).parent_path();  // saved surfaces lie beside the scene
     check_version(j, "shadowbench_scene", 1);
     SceneSpec s;
     if (j.contains("items")) {
@@ -442,12 +528,31 @@ std::optional<SceneSpec> parse_scene_text(const std::string& text, const std::st
         const json& it = j["items"][i];
         require_object(it, ptr, "an item");
         SceneItemSpec& item = s.items.emplace_back();
-        item.object = read_string(it, "object", ptr, true);
+        item.has_parts = it.contains("parts");
+        item.object = read_string(it, "object", ptr, !item.has_parts);
         if (it.contains("params")) {
           item.params = read_params(it["params"], ptr + "/params");
           item.param_sources = param_pointers(ptr + "/params", item.params);
         }
         item.source = ptr;
+        if (it.contains("edited")) {
+          if (!it["edited"].is_boolean()) throw FileError{ptr + "/edited", "\"edited\" must be true or false"};
+          item.edited = it["edited"].get<bool>();
+        }
+        if (it.contains("ids")) {
+          if (!it["ids"].is_array()) throw FileError{ptr + "/ids", "\"ids\" must be an array of item ids"};
+          require_at_most(it["ids"], SCENE_MAX_PARTS, ptr + "/ids", "ids");
+          for (size_t k = 0; k < it["ids"].size(); ++k) item.ids.push_back(read_id(it["ids"][k], ptr + "/ids/" + std::to_string(k)));
+        }
+        if (item.has_parts) {
+          try {
+            read_parts(it, ptr, folder, &item);
+          } catch (const FileError& fe) {
+            item.parts.clear();
+            item.error = fe.reason + " (at " + fe.pointer + ")";
+            item.error_source = fe.pointer;
+          }
+        }
       }
     }
     if (j.contains("view")) {
@@ -588,7 +693,39 @@ json choice_json(const PluginChoice& c) {
 std::string scene_to_json(const SceneSpec& s) {
   json j{{"shadowbench_scene", 1}};
   json items = json::array();
-  for (const SceneItemSpec& it : s.items) items.push_back({{"object", it.object}, {"params", params_json(it.params)}});
+  for (const SceneItemSpec& it : s.items) {
+    json item = json::object();
+    if (!it.object.empty()) item["object"] = it.object, item["params"] = params_json(it.params);
+    if (!it.ids.empty()) item["ids"] = it.ids;
+    if (it.edited) item["edited"] = true;
+    if (it.has_parts) {
+      json parts = json::array();
+      for (const SavedPart& p : it.parts) {
+        json jp{{"kind", p.surface ? "surface" : "curve"}, {"id", p.id}, {"name", p.name}, {"dim", p.dim}, {"closed", p.closed}};
+        if (p.surface) {
+          jp["file"] = p.file;
+          jp["orientable"] = p.orientable, jp["embedded"] = p.embedded;
+          if (p.euler_characteristic != INT32_MIN) jp["euler_characteristic"] = p.euler_characteristic;
+          if (p.grid_u && p.grid_v) jp["grid_u"] = p.grid_u, jp["grid_v"] = p.grid_v;
+          if (p.wrap_u) jp["wrap_u"] = true;
+          if (p.wrap_v) jp["wrap_v"] = true;
+        } else {
+          // Doubles in nlohmann's shortest round-trip form: read back bit for bit.
+          // A point is 3 numbers when every w is +0 (a 3D curve), else 4.
+          bool flat = true;
+          for (size_t i = 3; i < p.points.size(); i += 4) flat = flat && p.points[i] == 0.0 && !std::signbit(p.points[i]);
+          const size_t n = flat ? 3 : 4;
+          json pts = json::array();
+          for (size_t i = 0; i + 4 <= p.points.size(); i += 4)
+            pts.push_back(std::vector<double>(p.points.begin() + long(i), p.points.begin() + long(i + n)));
+          jp["points"] = std::move(pts);
+        }
+        parts.push_back(std::move(jp));
+      }
+      item["parts"] = std::move(parts);
+    }
+    items.push_back(std::move(item));
+  }
   j["items"] = items;
   json view{{"projection", s.projection}, {"eye_distance", s.eye_distance}};
   if (s.rotation) view["rotation"] = *s.rotation;

@@ -20,17 +20,46 @@ namespace sb::app {
 constexpr uint64_t SCENE_MAX_BYTES = uint64_t(16) << 20;  // 16 MiB
 constexpr uint64_t PROFILE_MAX_BYTES = uint64_t(1) << 20;  // 1 MiB
 constexpr size_t SCENE_MAX_ITEMS = 256;
+constexpr size_t SCENE_MAX_PARTS = 256;             // parts of one item with saved geometry
+constexpr size_t SCENE_MAX_CURVE_POINTS = 1000000;  // points of one saved curve
 constexpr size_t PROFILE_MAX_SONIFIERS = 64;
 constexpr size_t PROFILE_MAX_PLUGIN_DIRS = 64;
 constexpr int JSON_MAX_DEPTH = 64;  // arrays and objects inside each other
 
+// One part (curve or surface) of an item's saved geometry (docs/FORMATS.md, "Saved
+// geometry"): a curve's points inline, a surface in a 4OFF file beside the scene.
+struct SavedPart {
+  bool surface = false;
+  uint64_t id = 0;  // the part's item id (SbShadowItem::item_id); 0: a new one on load
+  std::string name;
+  uint32_t dim = 3;             // 3 or 4, as its maker declared it
+  bool closed = false;          // a closed curve, or a closed surface
+  std::vector<double> points;   // a curve's points, #P by 4 (x, y, z, w), finite
+  std::string file;             // a surface's 4OFF file as the scene names it (relative to its folder)
+  std::string path;             // the same, resolved
+  bool orientable = false, embedded = false;  // a surface's declared properties
+  int32_t euler_characteristic = INT32_MIN;
+  uint32_t grid_u = 0, grid_v = 0;
+  bool wrap_u = false, wrap_v = false;
+  std::string source = {};      // "FILE:LINE" of the part when read from a file
+};
+
 struct SceneItemSpec {
-  std::string object;                                  // plugin id
+  std::string object;                                  // plugin id; empty for an added item (a sketch)
   std::vector<std::pair<std::string, std::string>> params;  // stable id -> value text
   // "FILE:LINE" of the item and of each parameter value (parallel to params) when read
   // from a file, for messages about them; empty for --object items.
   std::string source = {};
   std::vector<std::string> param_sources = {};
+  // Saved geometry: with has_parts the item's geometry is parts (not built from the
+  // object's parameters, which are still set, for a rebuild the user asks for).
+  bool has_parts = false;
+  bool edited = false;                 // "edited": changed after the build
+  std::vector<SavedPart> parts = {};   // surfaces first, then curves, as the item holds them
+  std::vector<uint64_t> ids = {};      // "ids": the part ids of an item built from parameters
+  // A malformed part (a bad point list): the item is left out with this reason, which
+  // error_source ("FILE:LINE") places.
+  std::string error = {}, error_source = {};
 };
 
 struct SceneSpec {

@@ -426,6 +426,97 @@ bool refit_curve_index(CurveIndex& idx, const Curve& c) {
   return true;
 }
 
+std::shared_ptr<const BvhLinks> bvh_links(const Bvh4& b) {
+  auto l = std::make_shared<BvhLinks>();
+  l->parent.assign(b.nodes.size(), 0);
+  l->leaf_of.assign(b.order.size(), 0);
+  for (size_t i = 0; i < b.nodes.size(); ++i) {
+    const BvhNode& n = b.nodes[i];
+    if (n.count) {
+      for (uint32_t k = n.first; k < n.first + n.count && k < b.order.size(); ++k)
+        if (b.order[k] < l->leaf_of.size()) l->leaf_of[b.order[k]] = uint32_t(i);
+    } else if (n.first < b.nodes.size() && i + 1 < b.nodes.size()) {
+      l->parent[i + 1] = uint32_t(i);  // left child follows its parent
+      l->parent[n.first] = uint32_t(i);
+    }
+  }
+  return l;
+}
+
+std::shared_ptr<const VertexTriangles> vertex_triangle_lists(const Surface& s) {
+  auto v = std::make_shared<VertexTriangles>();
+  const size_t nv = s.positions.size();
+  v->offsets.assign(nv + 1, 0);
+  for (const glm::u32vec3& t : s.triangles)
+    for (int k = 0; k < 3; ++k)
+      if (t[k] < nv) ++v->offsets[t[k] + 1];
+  for (size_t i = 0; i < nv; ++i) v->offsets[i + 1] += v->offsets[i];
+  v->tris.resize(v->offsets[nv]);
+  std::vector<uint32_t> at(v->offsets.begin(), v->offsets.end() - 1);
+  for (uint32_t f = 0; f < s.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (s.triangles[f][k] < nv) v->tris[at[s.triangles[f][k]]++] = f;
+  return v;
+}
+
+bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhLinks& links,
+                                 const VertexTriangles& vt, const uint32_t* moved, size_t moved_count) {
+  Bvh4& bvh = idx.bvh;
+  const size_t nv = s.positions.size();
+  if (bvh.order.size() != s.triangles.size() || links.leaf_of.size() != s.triangles.size() ||
+      links.parent.size() != bvh.nodes.size() || vt.offsets.size() != nv + 1 || bvh.nodes.empty())
+    return false;
+  for (size_t i = 0; i < moved_count; ++i)
+    if (moved[i] >= nv) return false;
+  auto box = [&s, nv](uint32_t t, glm::dvec4* lo, glm::dvec4* hi) {
+    const glm::u32vec3& tri = s.triangles[t];
+    if (tri.x >= nv || tri.y >= nv || tri.z >= nv) {
+      *lo = *hi = glm::dvec4(0);
+      return;
+    }
+    const glm::dvec4 &a = s.positions[tri.x], &b = s.positions[tri.y], &c = s.positions[tri.z];
+    *lo = glm::min(a, glm::min(b, c));
+    *hi = glm::max(a, glm::max(b, c));
+  };
+  std::vector<uint64_t> no_codes;
+  std::vector<uint32_t> no_order;
+  Builder<decltype(box)> b{box, no_codes, no_order, bvh};
+  // The leaves to box again and all their ancestors, each once, children before parents
+  // (in preorder a parent's index is below its children's: a descending sweep).
+  std::vector<uint32_t> dirty;
+  for (size_t i = 0; i < moved_count; ++i)
+    for (uint32_t k = vt.offsets[moved[i]]; k < vt.offsets[moved[i] + 1]; ++k)
+      for (uint32_t n = links.leaf_of[vt.tris[k]];; n = links.parent[n]) {
+        dirty.push_back(n);
+        if (n == 0) break;
+      }
+  std::sort(dirty.begin(), dirty.end());
+  dirty.erase(std::unique(dirty.begin(), dirty.end()), dirty.end());
+  auto box_of = [&bvh](uint32_t i, glm::dvec4* lo, glm::dvec4* hi) {  // a node's stored box (with its slack)
+    const BvhNode& n = bvh.nodes[i];
+    for (int k = 0; k < 4; ++k) (*lo)[k] = n.centre[k] - n.half[k], (*hi)[k] = n.centre[k] + n.half[k];
+  };
+  for (size_t j = dirty.size(); j-- > 0;) {
+    const uint32_t i = dirty[j];
+    const BvhNode& node = bvh.nodes[i];
+    glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
+    if (node.count) {
+      for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+        glm::dvec4 pl, ph;
+        box(bvh.order[k], &pl, &ph);
+        l = glm::min(l, pl), h = glm::max(h, ph);
+      }
+    } else {
+      glm::dvec4 ll, lh, rl, rh;
+      box_of(i + 1, &ll, &lh);
+      box_of(node.first, &rl, &rh);
+      l = glm::min(ll, rl), h = glm::max(lh, rh);
+    }
+    b.set(i, l, h, node.first, node.count);
+  }
+  return true;
+}
+
 Bvh4 copy_bvh4(const Bvh4& b) {
   Bvh4 out = b;
   const size_t floats = 8 * std::max<size_t>(1, b.nodes.size());

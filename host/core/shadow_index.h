@@ -43,12 +43,28 @@ struct Bvh4 {
 // curve (radix sort) and splitting at the highest differing code bit; leaves of <= 4.
 Bvh4 build_bvh4(const std::vector<glm::dvec4>& lo, const std::vector<glm::dvec4>& hi);
 
+// The tree's shape, for partial refits: each node's parent (the root's is itself) and the
+// leaf each primitive lies in. Depends on the tree only, so copies of one tree share it.
+struct BvhLinks {
+  std::vector<uint32_t> parent;   // per node
+  std::vector<uint32_t> leaf_of;  // per primitive
+};
+// Per vertex v, the triangles tris[offsets[v], offsets[v+1]) that use it.
+struct VertexTriangles {
+  std::vector<uint32_t> offsets;  // #V + 1
+  std::vector<uint32_t> tris;     // 3 #F
+};
+
 struct SurfaceIndex {
   Bvh4 bvh;
   std::vector<glm::u32vec3> neighbors;  // #F: across edges (v0,v1), (v1,v2), (v2,v0); kNoNeighbor at a boundary
   // Measured, for the bench and logs. Meshes of >= 200k triangles build the adjacency on a
   // second thread, so total < bvh + adjacency there.
   double build_ms_bvh = 0, build_ms_adjacency = 0, build_ms_total = 0;
+  // For partial refits (refit_surface_index_partial), made on the first and shared by the
+  // refits of one topology; null until then.
+  std::shared_ptr<const BvhLinks> links;
+  std::shared_ptr<const VertexTriangles> vertex_triangles;
 };
 
 struct CurveIndex {
@@ -69,6 +85,17 @@ bool refit_surface_index(SurfaceIndex& idx, const Surface& s);
 bool refit_curve_index(CurveIndex& idx, const Curve& c);
 // A deep copy (the float boxes are shared otherwise), to refit without touching b.
 Bvh4 copy_bvh4(const Bvh4& b);
+std::shared_ptr<const BvhLinks> bvh_links(const Bvh4& b);
+// A partial refit after moving some vertices of s (same topology as idx): only the leaves
+// holding a triangle of a moved vertex are boxed again, then their ancestors from their
+// children's boxes, up to the root: O(moved x depth) nodes, not every node. The result
+// bounds every triangle as a full refit's does (each level keeps its slack, which does
+// not grow with repeated refits). links: bvh_links(idx.bvh); vertex_triangles:
+// vertex_triangle_lists(s). False, idx unchanged, when s's topology is not idx's or an
+// index is out of range.
+std::shared_ptr<const VertexTriangles> vertex_triangle_lists(const Surface& s);
+bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhLinks& links,
+                                 const VertexTriangles& vertex_triangles, const uint32_t* moved, size_t moved_count);
 
 // [main] The index of s, built on first request and shared while s lives (a cache keyed by
 // the surface; safe from any non-haptic thread).

@@ -340,10 +340,16 @@ std::string ServoLoop::servo_scheduling() const {
 }
 
 size_t ServoLoop::drain_events(const std::function<void(const SbEvent&)>& fn) {
-  size_t n = 0;
-  SbEvent e;
-  while (events_.pop(e)) {
+  return drain_item_events([&](const SbEvent& e, uint64_t) {
     if (fn) fn(e);
+  });
+}
+
+size_t ServoLoop::drain_item_events(const std::function<void(const SbEvent&, uint64_t)>& fn) {
+  size_t n = 0;
+  QueuedEvent q;
+  while (events_.pop(q)) {
+    if (fn) fn(q.event, q.item_id);
     ++n;
   }
   return n;
@@ -483,7 +489,7 @@ void ServoLoop::push_event(uint32_t type, double t_s, int32_t a, int32_t b, cons
   e.a = a;
   e.b = b;
   e.name = name;
-  events_.push(e);
+  events_.push(QueuedEvent{e, 0});
 }
 
 void ServoLoop::publish_probe(const ProbeSnapshot& p) {
@@ -627,7 +633,12 @@ void ServoLoop::tick_once(double t_s) {
           for (uint32_t i = 0; i < n; ++i) {
             SbEvent e = out.events[i];
             e.struct_size = sizeof e;
-            events_.push(e);
+            // A 1.0 mode leaves the id 0; contacts name their item by index in this view.
+            uint64_t item = out.event_item_id[i];
+            if (item == 0 && frame && e.a >= 0 && size_t(e.a) < frame->items().size() &&
+                (e.type == SB_EVENT_CONTACT || e.type == SB_EVENT_RELEASE || e.type == SB_EVENT_COLLISION))
+              item = frame->items()[size_t(e.a)].id;
+            events_.push(QueuedEvent{e, item});
           }
         }
       }

@@ -169,6 +169,9 @@ class ServoLoop {
   uint64_t device_stalls() const { return c_device_stalls_.load(std::memory_order_relaxed); }
   // [main] Calls fn for each queued event in order; returns how many.
   size_t drain_events(const std::function<void(const SbEvent&)>& fn);
+  // The same with the id of the item each event is about (SbTickOutput::event_item_id,
+  // filled from the view for contacts, releases and collisions), 0 when none.
+  size_t drain_item_events(const std::function<void(const SbEvent&, uint64_t item_id)>& fn);
   // [any] Events lost because the queue was full.
   uint64_t dropped_events() const { return events_.dropped(); }
   // [any] Lock-free copy of the latest tick's probe.
@@ -283,7 +286,11 @@ class ServoLoop {
   std::atomic<uint64_t> c_clamped_{0}, c_faults_{0}, c_overruns_{0}, c_stalls_{0};
   std::atomic<uint64_t> c_heat_invalid_{0}, c_rearms_{0};
   std::atomic<bool> c_faulted_{false};
-  SpscQueue<SbEvent> events_;
+  struct QueuedEvent {
+    SbEvent event;
+    uint64_t item_id;
+  };
+  SpscQueue<QueuedEvent> events_;
 
   // Seqlock for latest_probe(): odd while the haptic thread writes.
   std::atomic<uint32_t> probe_seq_{0};

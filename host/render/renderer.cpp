@@ -100,6 +100,7 @@ bool Renderer::init(std::string* error) {
 // [SECTION] Geometry upload: the only place vertices cross to the GPU.
 
 void Renderer::upload_surface(Item& it, const core::Surface& s) {
+  ++upload_counts_.full;
   const auto t0 = Clock::now();
   std::vector<GpuVertex> verts(s.positions.size());
   double r = 0.0;
@@ -144,6 +145,7 @@ void Renderer::upload_surface(Item& it, const core::Surface& s) {
 }
 
 void Renderer::upload_curve(Item& it, const core::Curve& c) {
+  ++upload_counts_.full;
   const auto t0 = Clock::now();
   std::vector<glm::vec4> pts(c.positions.begin(), c.positions.end());
   it.points = c.positions;
@@ -203,6 +205,63 @@ bool Renderer::replace_curve(ItemHandle h, const core::Curve& c) {
   auto found = items_.find(h);
   if (found == items_.end() || !found->second.is_curve) return false;
   upload_curve(found->second, c);
+  return true;
+}
+
+bool Renderer::update_surface_positions(ItemHandle h, const core::Surface& s) {
+  auto found = items_.find(h);
+  if (found == items_.end() || found->second.is_curve || !found->second.vbo ||
+      GLsizei(s.positions.size()) != found->second.vertex_count)
+    return false;
+  Item& it = found->second;
+  const auto t0 = Clock::now();
+  std::vector<GpuVertex> verts(s.positions.size());
+  double r = 0.0;
+  for (size_t i = 0; i < verts.size(); ++i) {
+    verts[i] = {glm::vec4(s.positions[i]), at_or_zero(s.tangent_u, i), at_or_zero(s.tangent_v, i)};
+    r = std::max(r, glm::length(s.positions[i]));
+  }
+  it.radius4 = r;
+  const auto vbytes = static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex));
+  {
+    GlScope gl(acct_);
+    glBindBuffer(GL_ARRAY_BUFFER, it.vbo);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, vbytes, verts.data());  // same size: the buffer textures stay valid
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+  }
+  acct_.add_bytes(static_cast<uint64_t>(vbytes));
+  ++upload_counts_.positions;
+  if (!in_frame_) acct_.add_host(Clock::now() - t0);
+  return true;
+}
+
+bool Renderer::update_curve_positions(ItemHandle h, const core::Curve& c) {
+  auto found = items_.find(h);
+  if (found == items_.end() || !found->second.is_curve || !found->second.vbo ||
+      GLint(c.positions.size()) != found->second.point_count)
+    return false;
+  Item& it = found->second;
+  const auto t0 = Clock::now();
+  std::vector<glm::vec4> pts(c.positions.begin(), c.positions.end());
+  it.points = c.positions;
+  it.in_r3 = true;
+  it.radius4 = 0.0;
+  for (const auto& p : c.positions) {
+    it.in_r3 = it.in_r3 && p.w == 0.0;
+    it.radius4 = std::max(it.radius4, glm::length(p));
+  }
+  if (it.tube) free_item(*it.tube);
+  it.tube.reset();  // rebuilt from the new points on demand
+  const auto bytes = static_cast<GLsizeiptr>(pts.size() * sizeof(glm::vec4));
+  {
+    GlScope gl(acct_);
+    glBindBuffer(GL_TEXTURE_BUFFER, it.vbo);
+    glBufferSubData(GL_TEXTURE_BUFFER, 0, bytes, pts.data());
+    glBindBuffer(GL_TEXTURE_BUFFER, 0);
+  }
+  acct_.add_bytes(static_cast<uint64_t>(bytes));
+  ++upload_counts_.positions;
+  acct_.add_host(Clock::now() - t0);
   return true;
 }
 

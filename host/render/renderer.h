@@ -90,6 +90,17 @@ class Renderer {
   // New geometry for an existing item (same handle). false if the handle is unknown.
   bool replace_surface(ItemHandle h, const core::Surface& s);
   bool replace_curve(ItemHandle h, const core::Curve& c);
+  // New positions for an existing item of the same vertex count (an edit that keeps the
+  // topology): only its vertex buffer is rewritten, in place; the triangles are not sent
+  // again and no other item is touched. false if the handle is unknown, of the other kind,
+  // or the count differs (then nothing is uploaded).
+  bool update_surface_positions(ItemHandle h, const core::Surface& s);
+  bool update_curve_positions(ItemHandle h, const core::Curve& c);
+  // Uploads since init, by kind: whole items (add_*, replace_*) and positions only.
+  struct UploadCounts {
+    uint64_t full = 0, positions = 0;
+  };
+  const UploadCounts& upload_counts() const { return upload_counts_; }
   bool set_style(ItemHandle h, const ItemStyle& style);
   void remove(ItemHandle h);
   void clear();
@@ -221,6 +232,7 @@ class Renderer {
   RenderSettings settings_;
   GlAccounting acct_;
   FrameStats last_stats_;
+  UploadCounts upload_counts_;
 };
 
 }  // namespace sb::render

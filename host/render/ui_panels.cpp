@@ -254,9 +254,33 @@ void draw_panels(UiModel& model) {
           else
             ImGui::TextDisabled("no parameters");
           if (!it.info.empty()) ImGui::TextWrapped("%s", it.info.c_str());
+          if (it.edited) ImGui::TextDisabled("edited (saved with its geometry)");
+          if (it.rebuild_pending) {
+            // A parameter changed on an edited item: rebuilding discards the edits.
+            ImGui::TextWrapped("Rebuild from the parameters? The edits and the undo history are lost.");
+            if (ImGui::Button("rebuild")) model.on_rebuild_answer(k, true);
+            ImGui::SameLine();
+            if (ImGui::Button("keep the edits")) model.on_rebuild_answer(k, false);
+          }
           ImGui::TreePop();
         }
         ImGui::PopID();
+      }
+      const EditHistory h = model.history();
+      ImGui::BeginDisabled(h.undo.empty());
+      if (ImGui::Button("undo")) model.on_undo();
+      ImGui::EndDisabled();
+      ImGui::SameLine();
+      ImGui::BeginDisabled(h.redo.empty());
+      if (ImGui::Button("redo")) model.on_redo();
+      ImGui::EndDisabled();
+      if (!h.undo.empty() || !h.redo.empty()) {
+        ImGui::SameLine();
+        if (ImGui::TreeNode("history", "history (%zu)", h.undo.size())) {
+          for (const std::string& l : h.undo) ImGui::BulletText("%s", l.c_str());
+          for (size_t i = h.redo.size(); i-- > 0;) ImGui::TextDisabled("  %s (undone)", h.redo[i].c_str());
+          ImGui::TreePop();
+        }
       }
     }
     if (ImGui::CollapsingHeader("Interaction", ImGuiTreeNodeFlags_DefaultOpen)) {

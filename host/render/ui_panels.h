@@ -26,6 +26,13 @@ struct SceneItemRow {
   sb::IParameters* params = nullptr;  // null: no parameters; owned by the app
   bool visible = true;
   std::string info;  // what the item is in this view (crossings, knot name, embedding), or ""
+  bool edited = false;           // its geometry was changed after the build
+  bool rebuild_pending = false;  // a parameter changed on an edited item: rebuild (losing the edits)?
+};
+
+// The edit history (undo list), oldest first.
+struct EditHistory {
+  std::vector<std::string> undo, redo;  // labels; redo's last is the next to redo
 };
 
 struct Picker {
@@ -101,6 +108,12 @@ class UiModel {
   virtual bool calibration(Calibration*) { return false; }  // false: no device
   virtual void on_calibration_changed(const Calibration&) {}
   virtual void on_calibration_auto() {}
+  // The Undo / Redo buttons and the undo list (Ctrl+Z / Ctrl+Shift+Z do the same).
+  virtual EditHistory history() { return {}; }
+  virtual void on_undo() {}
+  virtual void on_redo() {}
+  // The answer to "rebuild this edited item from its parameters?" (rebuild_pending).
+  virtual void on_rebuild_answer(size_t /*item*/, bool /*rebuild*/) {}
 };
 
 // Draws the side panel and the status bar for the current display size.

@@ -54,3 +54,22 @@ target_link_libraries(test_app_scene_edit_service PRIVATE sb_app GTest::gtest_ma
 target_compile_definitions(test_app_scene_edit_service PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_scene_edit_service flat_torus torus_knot)
 gtest_discover_tests(test_app_scene_edit_service TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# Saved geometry (scene_parts): edited and sketched items reload bit for bit; malformed
+# inline curves and 4OFF files are named with their line.
+add_executable(test_app_scene_parts scene_parts_test.cpp)
+target_link_libraries(test_app_scene_parts PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_scene_parts PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_app_scene_parts flat_torus torus_knot)
+gtest_discover_tests(test_app_scene_parts TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The frame loop's upload plan after edits (positions of the moved part only).
+add_executable(test_app_render_sync render_sync_test.cpp)
+target_link_libraries(test_app_render_sync PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_render_sync PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_app_render_sync flat_torus torus_knot)
+gtest_discover_tests(test_app_render_sync TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# Derived facts (core::derived_data) follow edits and undo, computed once per geometry and view.
+add_executable(test_app_derived_edits derived_edits_test.cpp)
+target_link_libraries(test_app_derived_edits PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_derived_edits PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_app_derived_edits torus_knot)
+gtest_discover_tests(test_app_derived_edits TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)

@@ -43,3 +43,13 @@ target_compile_definitions(test_e2e_stop_signals PRIVATE
   SB_BIN="$<TARGET_FILE:shadowbench>"
   SB_FIXTURE_DIR="${CMAKE_BINARY_DIR}/fixtures/abi")
 gtest_discover_tests(test_e2e_stop_signals TEST_PREFIX "e2e." PROPERTIES LABELS e2e)
+
+# Edits in scripted runs: --step undo/redo, saved edited geometry, event item ids (the
+# test_editor fixture mode edits on a fixed schedule).
+add_executable(test_e2e_edit_steps edit_steps_test.cpp)
+target_link_libraries(test_e2e_edit_steps PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json sb_warnings)
+add_dependencies(test_e2e_edit_steps shadowbench simulated flat_torus test_editor)
+target_compile_definitions(test_e2e_edit_steps PRIVATE
+  SB_BIN="$<TARGET_FILE:shadowbench>"
+  SB_FIXTURE_MODES_DIR="${CMAKE_BINARY_DIR}/fixtures/modes")
+gtest_discover_tests(test_e2e_edit_steps TEST_PREFIX "e2e." PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 60)

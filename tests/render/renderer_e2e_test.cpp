@@ -1,5 +1,6 @@
 // End-to-end: a Clifford torus through Window, Renderer, Overlay and save_png, checked
 // on the pixels. Runs under xvfb-run (Mesa llvmpipe); skips without a display.
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -130,6 +131,37 @@ TEST_F(RenderE2E, geometry_uploads_once_and_rotation_uploads_nothing) {
   }
   EXPECT_GE(renderer_.last_stats().host_ms, 0.0);
   EXPECT_GT(renderer_.last_stats().gl_ms, 0.0);
+}
+
+TEST_F(RenderE2E, a_positions_edit_uploads_that_item_s_vertices_only) {
+  core::Surface a = test::clifford_torus(40, 30), b = test::clifford_torus(12, 12);
+  for (auto& p : b.positions) p *= 0.3;
+  core::Curve c;
+  for (int i = 0; i < 50; ++i) c.positions.push_back({0.9 * std::cos(i * 0.125), 0.9 * std::sin(i * 0.125), 0.2, 0});
+  c.closed = true;
+  const ItemHandle ha = renderer_.add_surface(a), hb = renderer_.add_surface(b), hc = renderer_.add_curve(c);
+  renderer_.set_view(view_a());
+  const auto before = frame();
+  EXPECT_EQ(renderer_.upload_counts().full, 3u);
+  EXPECT_EQ(renderer_.upload_counts().positions, 0u);
+  // Move a: its vertex buffer is rewritten (3 vec4 float32 per vertex), nothing else.
+  for (auto& p : a.positions) p = glm::dvec4(p.x * 0.5, p.y * 0.5, p.z, p.w);
+  ASSERT_TRUE(renderer_.update_surface_positions(ha, a));
+  const FrameStats st = renderer_.render(W, H);
+  EXPECT_EQ(st.bytes_uploaded, a.positions.size() * 48) << "the triangles or another item went up again";
+  EXPECT_EQ(renderer_.upload_counts().full, 3u);
+  EXPECT_EQ(renderer_.upload_counts().positions, 1u);
+  EXPECT_GT(difference(before, read_pixels_rgba(W, H)), 0.01) << "the moved surface looks the same";
+  // A curve's points the same way; a count that is not the item's is refused, uploading nothing.
+  c.positions[3].z = -0.5;
+  EXPECT_TRUE(renderer_.update_curve_positions(hc, c));
+  EXPECT_EQ(renderer_.render(W, H).bytes_uploaded, c.positions.size() * 16);
+  b.positions.pop_back();
+  EXPECT_FALSE(renderer_.update_surface_positions(hb, b));
+  EXPECT_FALSE(renderer_.update_curve_positions(hb, c));  // a surface's handle
+  EXPECT_EQ(renderer_.render(W, H).bytes_uploaded, 0u);
+  EXPECT_EQ(renderer_.upload_counts().positions, 2u);
+  EXPECT_EQ(renderer_.upload_counts().full, 3u);
 }
 
 TEST_F(RenderE2E, depth_colouring_changes_the_picture) {

@@ -49,6 +49,20 @@ class IAudio {
   ~IAudio() = default;
 };
 
+// ABI 1.1, optional: a sonifier that wants to know which item an event is about returns
+// this from query_interface(SB_SONIFIER_ITEM_EVENTS); the host then calls on_item_event
+// instead of on_event for every event. A 1.0 host never asks.
+#define SB_SONIFIER_ITEM_EVENTS "sb.sonifier_item_events.v1"
+class ISonifierItemEvents {
+ public:
+  // [main & active] As ISonifier::on_event, with the id of the item the event is about
+  // (SbShadowItem::item_id, the mode's SbTickOutput::event_item_id), or 0 when none.
+  virtual int32_t on_item_event(const SbEvent* event, uint64_t item_id) noexcept = 0;
+
+ protected:
+  ~ISonifierItemEvents() = default;
+};
+
 // Lifetime: create -> (activate -> (on_event | update)* -> deactivate)* -> destroy.
 class ISonifier {
  public:

@@ -1,0 +1,53 @@
+// Which parts the frame loop uploads after an edit: a drag of one item (or its undo)
+// uploads that item's positions only; anything that changes the parts or their topology
+// uploads them all again.
+#include <gtest/gtest.h>
+
+#include <frame_loop.h>
+#include <scene_edit_service.h>
+
+#include "scene_harness.h"
+
+namespace sb::app {
+namespace {
+
+TEST(render_sync, a_drag_uploads_the_moved_part_only_and_a_new_part_uploads_everything) {
+  SceneHarness h;
+  SceneEditService edit{h.scene};
+  std::string error;
+  ASSERT_TRUE(h.scene.add_item(h.host, {"torus_knot", {}}, &error)) << error;
+  ASSERT_TRUE(h.scene.add_item(h.host, {"flat_torus", {{"resolution_u", "12"}, {"resolution_v", "8"}}}, &error)) << error;
+  const auto uploaded = upload_order(h.scene.items(), true);
+  ASSERT_EQ(uploaded.size(), 2u);
+  EXPECT_EQ(positions_only_uploads(uploaded, upload_order(h.scene.items(), true)), std::vector<size_t>{});
+  // Move three vertices of the torus (the second part in upload order).
+  const uint64_t torus = uploaded[1].id;
+  const uint32_t idx[] = {0, 5, 9};
+  const double p[] = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2};
+  ASSERT_EQ(SB_OK, edit.move_vertices(torus, idx, p, 3, 4));
+  EXPECT_EQ(positions_only_uploads(uploaded, upload_order(h.scene.items(), true)), std::vector<size_t>{1});
+  ASSERT_TRUE(h.scene.undo());
+  EXPECT_EQ(positions_only_uploads(uploaded, upload_order(h.scene.items(), true)), std::vector<size_t>{1})
+      << "an undo of a drag is a positions change too";
+  // A curve with another point count is a new topology; an added part changes the list.
+  const auto before_replace = upload_order(h.scene.items(), true);
+  const double pts[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+  SbCurve c{};
+  c.struct_size = sizeof c;
+  c.dim = 3;
+  c.point_count = 4;
+  c.positions = pts;
+  c.closed = 1;
+  ASSERT_EQ(SB_OK, edit.replace_curve(uploaded[0].id, &c));
+  EXPECT_EQ(positions_only_uploads(before_replace, upload_order(h.scene.items(), true)), std::nullopt);
+  const auto before_add = upload_order(h.scene.items(), true);
+  ASSERT_EQ(SB_OK, edit.add_curve(&c, nullptr));
+  EXPECT_EQ(positions_only_uploads(before_add, upload_order(h.scene.items(), true)), std::nullopt);
+  // Hidden items are not uploaded: hiding one uploads everything again.
+  const auto before_hide = upload_order(h.scene.items(), true);
+  h.scene.items()[0].visible = false;
+  EXPECT_EQ(positions_only_uploads(before_hide, upload_order(h.scene.items(), true)), std::nullopt);
+}
+
+}  // namespace
+}  // namespace sb::app

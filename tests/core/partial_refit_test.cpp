@@ -1,0 +1,91 @@
+// refit_surface_index_partial against brute force: after random drags of a few vertices
+// (repeated, as a drag does frame after frame) every node's box holds every triangle under
+// it, and the nearest-triangle query answers as a fresh build does, at random points and
+// views.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+
+#include <core/shadow_index.h>
+#include <core/so4.h>
+
+#include "clifford_torus.h"
+
+namespace sb::core {
+namespace {
+
+// Every triangle of every node's subtree lies in the node's box.
+void expect_bounds_hold(const SurfaceIndex& idx, const Surface& s) {
+  const Bvh4& b = idx.bvh;
+  for (size_t i = 0; i < b.nodes.size(); ++i) {
+    // The leaves under node i: a preorder subtree is contiguous; walk it by recursion.
+    std::vector<uint32_t> stack{uint32_t(i)};
+    while (!stack.empty()) {
+      const BvhNode& n = b.nodes[stack.back()];
+      stack.pop_back();
+      if (!n.count) {
+        stack.push_back(uint32_t(&n - b.nodes.data()) + 1);
+        stack.push_back(n.first);
+        continue;
+      }
+      for (uint32_t k = n.first; k < n.first + n.count; ++k)
+        for (int c = 0; c < 3; ++c) {
+          const glm::dvec4& p = s.positions[s.triangles[b.order[k]][c]];
+          for (int a = 0; a < 4; ++a)
+            ASSERT_LE(std::abs(p[a] - b.nodes[i].centre[a]), b.nodes[i].half[a]) << "node " << i << " misses a vertex";
+        }
+    }
+    if (i > 64) i += b.nodes.size() / 97;  // a spread of nodes, the root's levels all
+  }
+}
+
+TEST(partial_refit, repeated_drags_keep_every_box_conservative_and_queries_as_a_fresh_build) {
+  auto torus = clifford_torus(40);
+  Surface s = *torus;
+  SurfaceIndex idx = build_surface_index(s);
+  const auto links = bvh_links(idx.bvh);
+  const auto vt = vertex_triangle_lists(s);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int drag = 0; drag < 30; ++drag) {
+    std::vector<uint32_t> moved;
+    const uint32_t centre = uint32_t(rng() % s.positions.size());
+    for (uint32_t k = 0; k < 12; ++k) moved.push_back((centre + k * 41) % uint32_t(s.positions.size()));
+    for (uint32_t v : moved) s.positions[v] += glm::dvec4(u(rng), u(rng), u(rng), u(rng)) * 0.2;
+    ASSERT_TRUE(refit_surface_index_partial(idx, s, *links, *vt, moved.data(), moved.size()));
+  }
+  expect_bounds_hold(idx, s);
+  const SurfaceIndex fresh = build_surface_index(s);
+  for (int q = 0; q < 300; ++q) {
+    View4 view;
+    view.rotation = so4_from_angles({u(rng) * 3, u(rng) * 3, u(rng) * 3, u(rng) * 3, u(rng) * 3, u(rng) * 3});
+    const QueryView qv = make_query_view(view);
+    const double p[3] = {u(rng) * 1.5, u(rng) * 1.5, u(rng) * 1.5};
+    IndexHit a, b;
+    const bool ha = surface_closest(s, idx, qv, p, 10.0, &a), hb = surface_closest(s, fresh, qv, p, 10.0, &b);
+    ASSERT_EQ(ha, hb);
+    if (ha) {
+      EXPECT_NEAR(a.distance, b.distance, 1e-12) << "query " << q;
+    }
+  }
+}
+
+TEST(partial_refit, refuses_another_topology_and_out_of_range_vertices_leaving_the_index) {
+  auto torus = clifford_torus(10);
+  SurfaceIndex idx = build_surface_index(*torus);
+  const auto links = bvh_links(idx.bvh);
+  const auto vt = vertex_triangle_lists(*torus);
+  const std::vector<BvhNode> before = idx.bvh.nodes;
+  const uint32_t bad = uint32_t(torus->positions.size());
+  EXPECT_FALSE(refit_surface_index_partial(idx, *torus, *links, *vt, &bad, 1));
+  Surface fewer = *torus;
+  fewer.triangles.pop_back();
+  const uint32_t one = 0;
+  EXPECT_FALSE(refit_surface_index_partial(idx, fewer, *links, *vt, &one, 1));
+  ASSERT_EQ(idx.bvh.nodes.size(), before.size());
+  for (size_t i = 0; i < before.size(); ++i) EXPECT_EQ(0, std::memcmp(&before[i], &idx.bvh.nodes[i], sizeof(BvhNode)));
+}
+
+}  // namespace
+}  // namespace sb::core
