@@ -20,6 +20,7 @@
 #include "plugin_template.h"
 #include "plugin_validator.h"
 #include "scene_info.h"
+#include "scene_parts.h"
 #include "stop_signals.h"
 
 #include <GLFW/glfw3.h>
@@ -74,6 +75,7 @@ Application::Application(Options options) : options_(std::move(options)) {
   auto say = [this](int level, const std::string& text) { message(level, text); };
   session_ = std::make_unique<Session>(options_, profile_, *plugins_, services_, frames_, scene_, scene_service_,
                                        shadow_query_, view_centre_, report_, say);
+  session_->set_on_mode_gone([this] { scene_edit_.reset(); });  // a going mode's edit is cancelled
   commands_ = std::make_unique<Commands>(*session_, scene_, view_centre_, say);
   frame_loop_ = std::make_unique<FrameLoop>(options_, services_, frames_, scene_, *session_, view_centre_, report_, say);
   commands_->on_best_view = [this] { frame_loop_->start_best_view(frame_loop_->last_frame_t_s()); };
@@ -408,6 +410,7 @@ int Application::run_scripted() {
     ticks_done += n;
     const double t_s = double(ticks_done) / rate;
     control_step(t_s);
+    run_script_steps(ticks_done);
     before_frame(frames_done, ticks_done, t_s);
     frame.step_view_animation(t_s);
     bool rendered = false;
@@ -521,8 +524,7 @@ int Application::run_interactive() {
         if (e.key == keys.reset_view) commands_->reset_view();
         // Ctrl+Z undoes the last edit, Ctrl+Shift+Z redoes it.
         if (e.key == GLFW_KEY_Z && (e.modifiers & 2u)) {
-          if (!((e.modifiers & 1u) ? scene_.redo() : scene_.undo()))
-            message(SB_LOG_INFO, (e.modifiers & 1u) ? "nothing to redo" : "nothing to undo");
+          (e.modifiers & 1u) ? commands_->redo() : commands_->undo();
           continue;
         }
         const size_t st = workshop_.station;
@@ -571,6 +573,21 @@ void Application::control_step(double t_s) {
   session_->sonify(t_s);
 }
 
+void Application::run_script_steps(uint64_t ticks_done) {
+  while (next_step_ < options_.steps.size() && options_.steps[next_step_].tick <= ticks_done) {
+    const Options::Step& st = options_.steps[next_step_++];
+    const bool undo = st.action == "undo";
+    const std::string label = undo ? scene_.undo_label() : scene_.redo_label();
+    // As Ctrl+Z: refused while a mode's transaction is open (its edit is not a step yet).
+    const bool open = scene_.edit_open();
+    const bool done = undo ? scene_.undo() : scene_.redo();
+    report_.steps.push_back({st.tick, ticks_done, st.action, done, done ? label : std::string()});
+    if (!done)
+      message(SB_LOG_WARN, "--step " + std::to_string(st.tick) + ":" + st.action + ": " +
+                               (open ? "a mode's edit is open" : "nothing to " + st.action));
+  }
+}
+
 void Application::check_failed_plugins() {
   session_->check_failed_plugins();
   log_.drain([&](const loader::LogLine& l) {
@@ -616,11 +633,15 @@ PluginChoice choice_of(const std::string& id, sb::IParameters* params) {
 
 }  // namespace
 
-SceneSpec Application::current_scene_spec() {
+SceneSpec Application::current_scene_spec(const std::string& scene_path, std::string* error) {
   SceneSpec s;
-  for (const SceneItem& it : scene_.items()) {
-    sb::IParameters* p = it.object && it.object->get() ? it.object->get()->parameters() : nullptr;
-    s.items.push_back({it.object_id(), choice_of(it.object_id(), p).params});
+  std::string unused;
+  if (scene_path.empty() || !scene_items_spec(scene_, scene_path, &s.items, error ? error : &unused)) {
+    s.items.clear();
+    for (const SceneItem& it : scene_.items()) {
+      sb::IParameters* p = it.object && it.object->get() ? it.object->get()->parameters() : nullptr;
+      s.items.push_back({it.object_id(), choice_of(it.object_id(), p).params});
+    }
   }
   std::array<double, 16> r{};
   to_row_major(scene_.view().rotation, r.data());
@@ -636,8 +657,15 @@ SceneSpec Application::current_scene_spec() {
 bool Application::save_workshop() {
   std::string error;
   bool ok = true;
+  // The run is ending and its mode with it: an edit it left open is cancelled (as when a
+  // mode is deactivated), so the scene is saved as of its last step.
+  scene_edit_.reset();
   if (!options_.save_scene.empty()) {
-    if (!save_atomically(options_.save_scene, scene_to_json(current_scene_spec()), &error)) {
+    const SceneSpec spec = current_scene_spec(options_.save_scene, &error);
+    if (!error.empty()) {
+      message(SB_LOG_ERROR, error + " (the scene is not saved)");
+      ok = false;
+    } else if (!save_atomically(options_.save_scene, scene_to_json(spec), &error)) {
       message(SB_LOG_ERROR, error);
       ok = false;
     }

@@ -53,7 +53,8 @@ class Application {
   // [SECTION] running
   int run_scripted();
   int run_interactive();
-  void control_step(double t_s);   // events -> sonifiers and report; continuous values
+  void control_step(double t_s);
+  void run_script_steps(uint64_t ticks_done);  // the --step actions due by this tick   // events -> sonifiers and report; continuous values
   // The session's per-step checks (failed and disabled plugins), then the log's lines.
   void check_failed_plugins();
   void shutdown();
@@ -71,7 +72,11 @@ class Application {
   bool install_scene(const SceneSpec& scene, const std::string& source, bool inspecting);
   bool replace_scene(const SceneSpec& scene, const std::string& source);  // at run time
   bool go_to_station(size_t i);
-  SceneSpec current_scene_spec();  // what --save-scene and the autosave write
+  // What --save-scene and the autosave write. With scene_path, edited and added items keep
+  // their geometry (surfaces in 4OFF files beside it; a file that cannot be written sets
+  // *error and the items fall back to their parameters); without (the MQTT leader, a
+  // session record's header), every item is its object's parameters.
+  SceneSpec current_scene_spec(const std::string& scene_path = {}, std::string* error = nullptr);
   // Before each frame: replay, the leader's messages, the recording, the leader's
   // publishing, the autosave; `ticks` the servo ticks done so far.
   void before_frame(uint64_t frame, uint64_t ticks, double t_s);  // t_s: reserved for timed replays
@@ -91,6 +96,7 @@ class Application {
   SceneModel scene_{frames_};
   SceneService scene_service_{scene_};
   // sb.scene_edit.v1: modes' checked edits, undo, and the grab channel applied each step.
+  size_t next_step_ = 0;  // the next --step to run
   SceneEditService scene_edit_{scene_};
   ShadowQueryService shadow_query_;
   // The screen centre in shadow space: the camera's target and the probe mapping's offset

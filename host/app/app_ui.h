@@ -63,6 +63,10 @@ class AppUi final : public render::UiModel {
   bool calibration(Calibration* out) override;
   void on_calibration_changed(const Calibration& in) override;
   void on_calibration_auto() override { commands_.calibrate_for_workspace(); }
+  render::EditHistory history() override { return {src_.scene.undo_labels(), src_.scene.redo_labels()}; }
+  void on_undo() override { commands_.undo(); }
+  void on_redo() override { commands_.redo(); }
+  void on_rebuild_answer(size_t item, bool rebuild) override { commands_.answer_rebuild(item, rebuild); }
   render::StatusInfo status() override;
   render::WorkshopInfo workshop() override;
   void on_station(size_t i) override { commands_.go_to_station(i); }

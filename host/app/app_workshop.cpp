@@ -182,7 +182,7 @@ bool Application::prepare_workshop() {
           auto scene = read_scene(crashed_->autosave, &error);
           if (!scene) message(SB_LOG_ERROR, error);
           else if (replace_scene(*scene, crashed_->autosave)) message(SB_LOG_INFO, "the autosaved scene is back");
-          autosave_->save(0, scene_to_json(current_scene_spec()), &error);  // ours now, before the old one goes
+          autosave_->save(0, scene_to_json(current_scene_spec(autosave_->path(), &error)), &error);  // ours now, before the old one goes
         }
         Autosave::forget_crashed(*crashed_);
         crashed_.reset();
@@ -256,7 +256,7 @@ bool Application::start_workshop_services() {
     autosave_period_s_ = 0;
   }
   if (crashed_ && options_.restore) {  // restored: saved again as ours, then the old files go
-    if (autosave_period_s_ > 0) autosave_->save(0, scene_to_json(current_scene_spec()), &error);
+    if (autosave_period_s_ > 0) autosave_->save(0, scene_to_json(current_scene_spec(autosave_->path(), &error)), &error);
     Autosave::forget_crashed(*crashed_);
     crashed_.reset();
   }
@@ -417,7 +417,9 @@ void Application::before_frame(uint64_t frame, uint64_t ticks, double) {
     const double now = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
     if (autosave_->due(now, autosave_period_s_)) {
       std::string error;
-      if (!autosave_->save(now, scene_to_json(current_scene_spec()), &error)) message(SB_LOG_WARN, "autosave: " + error);
+      const std::string scene = scene_to_json(current_scene_spec(autosave_->path(), &error));
+      if (!error.empty()) message(SB_LOG_WARN, "autosave: " + error);
+      if (!autosave_->save(now, scene, &error)) message(SB_LOG_WARN, "autosave: " + error);
     }
   }
 }

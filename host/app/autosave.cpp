@@ -66,16 +66,32 @@ std::optional<CrashedSession> Autosave::find_crashed() {
   return best;
 }
 
+namespace {
+
+// An autosave, the temporary file a save the kill interrupted left (.NAME.tmpXXXXXX: its
+// session is gone, so nobody else will clean it), and the 4OFF files of its edited
+// surfaces (NAME-stem.ID.4off).
+void remove_with_parts(const std::string& autosave) {
+  std::error_code ec;
+  const fs::path a(autosave);
+  const std::string temp = "." + a.filename().string() + ".tmp";
+  const std::string parts = a.stem().string() + ".";
+  for (const fs::directory_entry& e : fs::directory_iterator(a.parent_path(), ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(temp, 0) == 0 || (name.rfind(parts, 0) == 0 && e.path().extension() == ".4off"))
+      fs::remove(e.path(), ec);
+  }
+  fs::remove(autosave, ec);
+}
+
+}  // namespace
+
 void Autosave::forget_crashed(CrashedSession& c) {
   std::error_code ec;
   if (!c.autosave.empty()) {
     // A save the kill interrupted leaves its temporary file (.NAME.tmpXXXXXX): its
     // session is gone, so nobody else will clean it.
-    const fs::path a(c.autosave);
-    const std::string temp = "." + a.filename().string() + ".tmp";
-    for (const fs::directory_entry& e : fs::directory_iterator(a.parent_path(), ec))
-      if (e.path().filename().string().rfind(temp, 0) == 0) fs::remove(e.path(), ec);
-    fs::remove(c.autosave, ec);
+    remove_with_parts(c.autosave);
   }
   fs::remove(c.lock, ec);
   if (c.lock_fd >= 0) ::close(c.lock_fd);
@@ -115,7 +131,7 @@ bool Autosave::save(double now_s, const std::string& scene_json, std::string* er
 void Autosave::finish() {
   if (lock_fd_ < 0) return;
   std::error_code ec;
-  fs::remove(autosave_, ec);
+  remove_with_parts(autosave_);
   fs::remove(lock_, ec);
   ::close(lock_fd_);
   lock_fd_ = -1;

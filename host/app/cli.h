@@ -70,6 +70,13 @@ struct Options {
   std::string lead;                     // --lead HOST[:PORT]: publish this station's workshop over MQTT
   std::string follow;                   // --follow HOST[:PORT]: apply a leader's workshop
   std::string room = "default";         // --room NAME: the MQTT topic prefix's room
+  // --step TICK:ACTION (repeatable): an edit step of a scripted run, at the first control
+  // step at or after servo tick TICK; ACTION is "undo" or "redo". In tick order.
+  struct Step {
+    uint64_t tick = 0;
+    std::string action;
+  };
+  std::vector<Step> steps;
   bool version = false;                 // --version
   bool help = false;                    // --help
   // Plugin authors' tools (docs/PLUGINS.md)

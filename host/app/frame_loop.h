@@ -8,10 +8,10 @@
 #include <atomic>
 #include <functional>
 #include <future>
-#include <memory>
 #include <cstdint>
-#include <string>
+#include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -48,6 +48,22 @@ class Presenter;
 struct WorkshopState;
 class CrossingPasses;
 class PointerService;
+
+// One part as the renderer holds it, in upload order.
+struct UploadedPart {
+  uint64_t id = 0, version = 0, topology = 0;  // PartMeta
+  bool surface = false;
+  bool operator==(const UploadedPart&) const = default;
+};
+// The visible parts of items in the order the renderer holds them (each item's surfaces,
+// then its curves); geometry (may be null) gets each part's geometry.
+std::vector<UploadedPart> upload_order(const std::vector<SceneItem>& items,
+                                       std::vector<std::pair<const core::Surface*, const core::Curve*>>* geometry = nullptr);
+// The parts whose positions alone need uploading (indices into now), when the renderer
+// holds the same parts with the same topology as now; nullopt when everything must be
+// uploaded again (a part added, removed, hidden, reordered or of a new topology).
+std::optional<std::vector<size_t>> positions_only_uploads(const std::vector<UploadedPart>& uploaded,
+                                                          const std::vector<UploadedPart>& now);
 
 class FrameLoop {
  public:
@@ -155,6 +171,7 @@ class FrameLoop {
   std::unique_ptr<AppUi> ui_;
   std::vector<uint32_t> render_handles_;     // per scene part, in scene order
   std::vector<uint64_t> uploaded_versions_;  // per item
+  std::vector<UploadedPart> uploaded_parts_;  // parallel to render_handles_
   std::vector<double> frame_host_ms_;
   // The UI's one-line summary per item, recomputed when the view or geometry changes
   // (curves at once; surfaces once the view has rested, as their checks take milliseconds).

@@ -29,6 +29,13 @@ struct SceneItemRow {
   sb::IParameters* params = nullptr;  // null: no parameters; owned by the app
   bool visible = true;
   std::string info;  // what the item is in this view (crossings, knot name, embedding), or ""
+  bool edited = false;           // its geometry was changed after the build
+  bool rebuild_pending = false;  // a parameter changed on an edited item: rebuild (losing the edits)?
+};
+
+// The edit history (undo list), oldest first.
+struct EditHistory {
+  std::vector<std::string> undo, redo;  // labels; redo's last is the next to redo
 };
 
 struct Picker {
@@ -124,6 +131,12 @@ class UiModel {
   virtual void on_presenter(bool) {}
   virtual void on_restore(bool) {}  // true: restore the autosaved scene; false: discard it
   virtual bool panel_hidden(const char*) { return false; }  // "scene", "interaction", "calibration", "view", "plugins"
+  // The Undo / Redo buttons and the undo list (Ctrl+Z / Ctrl+Shift+Z do the same).
+  virtual EditHistory history() { return {}; }
+  virtual void on_undo() {}
+  virtual void on_redo() {}
+  // The answer to "rebuild this edited item from its parameters?" (rebuild_pending).
+  virtual void on_rebuild_answer(size_t /*item*/, bool /*rebuild*/) {}
 };
 
 // Draws the side panel and the status bar for the current display size. Returns the part
