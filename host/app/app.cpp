@@ -640,7 +640,10 @@ SceneSpec Application::current_scene_spec(const std::string& scene_path, std::st
     s.items.clear();
     for (const SceneItem& it : scene_.items()) {
       sb::IParameters* p = it.object && it.object->get() ? it.object->get()->parameters() : nullptr;
-      s.items.push_back({it.object_id(), choice_of(it.object_id(), p).params});
+      SceneItemSpec spec{it.object_id(), choice_of(it.object_id(), p).params};
+      for (const PartMeta& m : it.surface_meta) spec.ids.push_back(m.id);
+      for (const PartMeta& m : it.curve_meta) spec.ids.push_back(m.id);
+      s.items.push_back(std::move(spec));
     }
   }
   std::array<double, 16> r{};

@@ -75,7 +75,7 @@ class Application {
   // What --save-scene and the autosave write. With scene_path, edited and added items keep
   // their geometry (surfaces in 4OFF files beside it; a file that cannot be written sets
   // *error and the items fall back to their parameters); without (the MQTT leader, a
-  // session record's header), every item is its object's parameters.
+  // session record's header), every item is its object's parameters and part ids.
   SceneSpec current_scene_spec(const std::string& scene_path = {}, std::string* error = nullptr);
   // Before each frame: replay, the leader's messages, the recording, the leader's
   // publishing, the autosave; `ticks` the servo ticks done so far.

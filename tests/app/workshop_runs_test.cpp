@@ -171,6 +171,55 @@ TEST_F(WorkshopRuns, a_run_killed_with_sigkill_is_restored_from_its_autosave) {
   EXPECT_TRUE(fs::is_empty(state)) << log();
 }
 
+TEST_F(WorkshopRuns, an_autosave_keeps_added_geometry_and_its_files_go_with_it) {
+  // An added surface (as a sketch would leave) lives only in its 4OFF file: the autosave
+  // must write it too, or a crash loses it; a clean end removes it with the autosave.
+  std::ofstream(dir_ / "tet.4off") << "4OFF\n4 4 0\n0 0 0 0.5\n1 0 0 0\n0 1 0 0\n0 0 1 -0.25\n"
+                                      "3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2\n";
+  std::ofstream(dir_ / "scene.json")
+      << R"({"shadowbench_scene": 1, "items": [{"parts": [{"kind": "surface", "id": 7, "name": "tet", "dim": 4,
+             "closed": true, "file": "tet.4off"}]}]})";
+  const fs::path state = dir_ / "state";
+  const pid_t pid = spawn({SB_BIN, "--headless", "--scene", (dir_ / "scene.json").string(), "--device", "simulated",
+                           "--no-sonifier", "--ticks", "4000000000", "--frames", "4000000000", "--autosave", "0.05",
+                           "--state-dir", state.string()},
+                          dir_ / "log.txt");
+  ASSERT_GT(pid, 0);
+  const fs::path autosave = state / ("autosave-" + std::to_string(pid) + ".json");
+  const fs::path part = state / ("autosave-" + std::to_string(pid) + ".7.4off");
+  for (int i = 0; i < 1200 && !(fs::exists(autosave) && fs::exists(part)); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(fs::exists(autosave)) << log();
+  ASSERT_TRUE(fs::exists(part)) << log();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  const json saved = read_json(autosave);
+  ASSERT_EQ(saved["items"].size(), 1u) << saved.dump();
+  ASSERT_EQ(saved["items"][0]["parts"].size(), 1u) << saved.dump();
+  EXPECT_EQ(saved["items"][0]["parts"][0]["file"], part.filename().string());
+
+  const fs::path restored = dir_ / "restored.json";
+  ASSERT_EQ(run("--headless --restore --state-dir " + state.string() +
+                " --device simulated --no-sonifier --ticks 1 --save-scene " + restored.string()),
+            0)
+      << log();
+  const json back = read_json(restored);
+  ASSERT_EQ(back["items"].size(), 1u) << back.dump();
+  ASSERT_EQ(back["items"][0]["parts"].size(), 1u) << back.dump();
+  const auto data_lines = [](const fs::path& f) {  // the writer adds a comment line
+    std::vector<std::string> out;
+    std::ifstream in(f);
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind('#', 0) != 0) out.push_back(line);
+    return out;
+  };
+  EXPECT_EQ(data_lines(dir_ / "restored.7.4off"), data_lines(dir_ / "tet.4off"))
+      << "the restored surface is the added one, vertex for vertex";
+  EXPECT_TRUE(fs::is_empty(state)) << "the autosave's surface file is left behind; " << log();
+}
+
 TEST_F(WorkshopRuns, a_recorded_session_replays_to_the_same_frames_pixel_for_pixel) {
   // The session to record: commands and a view at given frames, as a recording holds them.
   std::ofstream(dir_ / "script.jsonl")

@@ -97,9 +97,11 @@ LastForce read_last_force(const std::string& file) {
 
 TEST_F(FailSafe, a_mode_disabled_in_frame_stops_pushing_within_one_tick) {
   // 3000 ticks, a frame every 17 (1000 Hz / 60): frame 150 comes after tick 2550, when the
-  // force has ramped in to 1.5 N; it throws, and the very next tick must be at zero.
+  // force has ramped in to 1.5 N; it throws, and the very next tick must be at zero. The
+  // budget is wide: on a loaded machine a preempted tick overruns and is zeroed too, which
+  // is right but not what this test is about.
   const RunResult r = run_shadowbench(
-      "--headless --object flat_torus --ticks 3000 --no-sonifier --report " + path("r.json") +
+      "--headless --object flat_torus --ticks 3000 --tick-budget-us 1000000 --no-sonifier --report " + path("r.json") +
       " --device simulated:figure=still,record=" + path("forces.csv") + " --mode test_misbehave:frame_throws_at=150");
   ASSERT_TRUE(r.exited_ok()) << r.output;
   EXPECT_NE(r.output.find("frame failed on purpose"), std::string::npos) << r.output;
