@@ -27,6 +27,11 @@ add_library(sb_app STATIC
   plugin_template.cpp
   plugin_validator.cpp
   plugin_checks.cpp
+  plugin_checks_lifecycle.cpp
+  plugin_checks_params.cpp
+  plugin_checks_servo.cpp
+  plugin_checks_structs.cpp
+  plugin_checks_support.cpp
   plugin_reload.cpp
 )
 # The replay device's trace format (header only) is also what --record writes.

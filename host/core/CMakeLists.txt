@@ -1,4 +1,5 @@
 add_library(sb_core STATIC
+  clifford_torus.cpp
   derived_data.cpp
   geometry_ops.cpp
   shadow_frame.cpp
