@@ -11,6 +11,7 @@
 #include "union_find.h"
 
 #include <algorithm>
+#include <array>
 #include <climits>
 #include <cmath>
 #include <map>
@@ -209,14 +210,20 @@ uint32_t seg_end_point(const ShadowCurve& c, size_t k) { return uint32_t((k + 1)
 
 // [SECTION] Sheets: regions of each triangle between its chords
 
+// A triangle cut by its separating chords, as a planar arrangement: the chords split at
+// their crossings (triple points of the diagram) into pieces, the boundary into arcs
+// between consecutive cuts; the faces of this graph are the triangle's regions. Faces,
+// not sides of each chord: two chords that cross twice (coarse meshes near triple points)
+// leave two regions on the same sides of both.
 struct TriangleRegions {
-  std::vector<uint32_t> chords;           // separating chords in this triangle
-  std::vector<uint32_t> cut_pos;          // per chord: positions of its ends in the cyclic order
-  std::vector<std::vector<char>> arc_side;  // per arc: side of each separating chord
-  std::vector<uint32_t> arc_node;         // per arc: one edge-interval node on it
-  uint32_t v0_arc = 0;                    // the arc holding the triangle's first vertex
-  std::map<std::vector<char>, uint32_t> group_node;  // side vector -> a node of that region
-  std::map<std::vector<char>, uint32_t> inner_sheet;  // side vector -> sheet, for inner regions
+  int axis = 2;                            // the dropped coordinate (drop_axis)
+  bool mirrored = false;                   // x negated so that the vertex order runs counterclockwise
+  std::vector<uint32_t> chords;            // separating chords in this triangle
+  std::vector<std::vector<double>> splits;  // per chord: where its pieces end (segment index + t), sorted
+  std::vector<std::vector<uint32_t>> left, right;  // per chord, per piece: the faces on each side
+  std::vector<uint32_t> arc_face;          // per boundary arc: its face
+  std::array<uint32_t, 3> vertex_arc{};    // per corner (in the triangle's order): the arc holding it
+  std::vector<uint32_t> face_sheet;        // per face
 };
 
 struct Builder {
@@ -393,6 +400,8 @@ struct Builder {
     UnionFind uf(sheet_of_node.size());
     std::vector<std::pair<uint32_t, int64_t>> bd;
     std::vector<uint32_t> sep;
+    std::vector<std::vector<uint32_t>> inner;  // per region triangle: its faces that touch no edge
+    std::vector<uint32_t> inner_tris;
     for (uint32_t t = 0; t < m.s->triangles.size(); ++t) {
       if (!m.valid) break;
       if (tri_chords[t].empty()) {  // uncut: its nine or so intervals are one region
@@ -408,9 +417,7 @@ struct Builder {
         for (const auto& [node, cut] : bd) uf.unite(bd[0].first, node);
         continue;
       }
-      TriangleRegions& R = regions[t];
-      R.chords = sep;
-      // Cyclic positions of the cuts; arcs: arc p starts at the cut at position p.
+      // Cyclic positions of the cuts; arc p runs from the cut at position p to the next.
       std::unordered_map<uint32_t, uint32_t> pos;
       for (const auto& [node, cut] : bd)
         if (cut >= 0) pos.emplace(uint32_t(cut), uint32_t(pos.size()));
@@ -421,19 +428,31 @@ struct Builder {
         arc_of_interval[i] = arc;
         if (bd[i].second >= 0) arc = pos.at(uint32_t(bd[i].second));
       }
-      R.v0_arc = arc_of_interval[0];
-      R.arc_node.assign(M, UINT32_MAX);
-      for (size_t i = 0; i < bd.size(); ++i)
-        if (R.arc_node[arc_of_interval[i]] == UINT32_MAX) R.arc_node[arc_of_interval[i]] = bd[i].first;
-      R.arc_side.assign(M, std::vector<char>(sep.size(), 0));
-      for (size_t j = 0; j < sep.size(); ++j) {
-        const uint32_t p = pos.at(uint32_t(chords[sep[j]].from)), q = pos.at(uint32_t(chords[sep[j]].to));
-        for (uint32_t a = p; a != q; a = (a + 1) % M) R.arc_side[a][j] = 1;  // right of the chord
+      TriangleRegions& R = regions[t];
+      R.chords = sep;
+      // bd lists each edge's intervals from the corner it starts at (boundary()).
+      for (size_t i = 0, corner = 0; corner < 3; i += edge_cuts[m.tri_edges[t][corner]].size() + 1, ++corner)
+        R.vertex_arc[corner] = arc_of_interval[i];
+      R.axis = drop_axis(t);
+      {
+        const glm::u32vec3& tr = m.s->triangles[t];
+        R.mirrored = cross2(flat(m.p[tr.x], R.axis), flat(m.p[tr.y], R.axis), flat(m.p[tr.z], R.axis)) < 0;
       }
+      const uint32_t nfaces = arrange(R, M, pos);
+      if (nfaces == 0) continue;  // fail() said why
+      // Intervals of one arc lie in one face; the arcs of one face are one region.
+      std::vector<int64_t> face_node(nfaces, -1);
       for (size_t i = 0; i < bd.size(); ++i) {
-        const auto& side = R.arc_side[arc_of_interval[i]];
-        auto [it, fresh] = R.group_node.try_emplace(side, bd[i].first);
-        if (!fresh) uf.unite(it->second, bd[i].first);
+        int64_t& n = face_node[R.arc_face[arc_of_interval[i]]];
+        if (n < 0) n = bd[i].first;
+        else uf.unite(uint32_t(n), bd[i].first);
+      }
+      R.face_sheet.assign(nfaces, UINT32_MAX);
+      inner.emplace_back();
+      inner_tris.push_back(t);
+      for (uint32_t f = 0; f < nfaces; ++f) {
+        if (face_node[f] >= 0) R.face_sheet[f] = uint32_t(face_node[f]);  // a node for now
+        else inner.back().push_back(f);
       }
     }
     std::vector<uint32_t> id(sheet_of_node.size(), UINT32_MAX);
@@ -443,7 +462,132 @@ struct Builder {
       if (r == UINT32_MAX) r = count++;
       sheet_of_node[n] = r;
     }
+    for (auto& [t, R] : regions)
+      for (uint32_t& f : R.face_sheet)
+        if (f != UINT32_MAX) f = sheet_of_node[f];
+    // A face that touches none of the triangle's edges (two chords crossing twice make a
+    // lens): a sheet of its own, numbered in triangle order.
+    for (size_t i = 0; i < inner_tris.size(); ++i)
+      for (uint32_t f : inner[i]) regions[inner_tris[i]].face_sheet[f] = count++;
     d.sheets = count;
+  }
+
+  // The faces of R's arrangement (M cuts on the boundary); R.left/right/arc_face filled.
+  // Returns the number of faces, 0 (with fail) when the walk does not close.
+  uint32_t arrange(TriangleRegions& R, uint32_t M, const std::unordered_map<uint32_t, uint32_t>& pos) {
+    const size_t nc = R.chords.size();
+    auto pt = [&](const dvec3& p) {
+      glm::dvec2 q = flat(p, R.axis);
+      if (R.mirrored) q.x = -q.x;
+      return q;
+    };
+    std::vector<std::vector<glm::dvec2>> P(nc);
+    for (size_t j = 0; j < nc; ++j)
+      for (const dvec3& p : chords[R.chords[j]].points) P[j].push_back(pt(p));
+    // Crossings between chord segments: vertices of the arrangement after the M cuts.
+    struct Hit {
+      double at;      // segment index + t along the chord
+      uint32_t vertex;
+      glm::dvec2 dir;  // the chord's direction there
+    };
+    std::vector<std::vector<Hit>> hits(nc);
+    uint32_t nv = M;
+    for (size_t i = 0; i < nc; ++i)
+      for (size_t j = i; j < nc; ++j)
+        for (size_t a = 0; a + 1 < P[i].size(); ++a)
+          for (size_t b = i == j ? a + 2 : 0; b + 1 < P[j].size(); ++b) {
+            const glm::dvec2 &p0 = P[i][a], &p1 = P[i][a + 1], &q0 = P[j][b], &q1 = P[j][b + 1];
+            if (!crosses(p0, p1, q0, q1)) continue;
+            const double den = cross2({0, 0}, p1 - p0, q1 - q0);
+            const double ta = std::clamp(cross2({0, 0}, q0 - p0, q1 - q0) / den, 0.0, 1.0);
+            const double tb = std::clamp(cross2({0, 0}, q0 - p0, p1 - p0) / den, 0.0, 1.0);
+            hits[i].push_back({double(a) + ta, nv, p1 - p0});
+            hits[j].push_back({double(b) + tb, nv, q1 - q0});
+            ++nv;
+          }
+    // Half-edges: boundary arc a is half-edge a (counterclockwise, the inside on its left);
+    // chord pieces follow, forward (2 h) and backward (2 h + 1) after M.
+    struct He {
+      uint32_t dest;
+      glm::dvec2 dir;  // leaving its origin
+    };
+    std::vector<He> he(M);
+    for (uint32_t a = 0; a < M; ++a) he[a] = {(a + 1) % M, {0, 0}};
+    std::vector<uint32_t> chord_out(M, UINT32_MAX);          // per cut: the chord half-edge leaving it
+    std::vector<std::vector<uint32_t>> around(nv);           // per crossing vertex: leaving half-edges
+    std::vector<std::vector<uint32_t>> first_he(nc);         // per chord, per piece: its forward half-edge
+    R.splits.assign(nc, {});
+    for (size_t j = 0; j < nc; ++j) {
+      std::sort(hits[j].begin(), hits[j].end(), [](const Hit& x, const Hit& y) { return x.at < y.at; });
+      const Chord& c = chords[R.chords[j]];
+      const uint32_t start = pos.at(uint32_t(c.from)), end = pos.at(uint32_t(c.to));
+      std::vector<uint32_t> vs{start};
+      for (const Hit& h : hits[j]) vs.push_back(h.vertex), R.splits[j].push_back(h.at);
+      vs.push_back(end);
+      for (size_t k = 0; k + 1 < vs.size(); ++k) {
+        const uint32_t f = uint32_t(he.size());
+        const glm::dvec2 d_out = k == 0 ? P[j][1] - P[j][0] : hits[j][k - 1].dir;
+        const glm::dvec2 d_in = k + 2 == vs.size() ? P[j].back() - P[j][P[j].size() - 2] : hits[j][k].dir;
+        he.push_back({vs[k + 1], d_out});
+        he.push_back({vs[k], -d_in});
+        first_he[j].push_back(f);
+        if (k == 0) chord_out[start] = f;
+        else around[vs[k]].push_back(f);
+        if (k + 2 == vs.size()) chord_out[end] = f + 1;
+        else around[vs[k + 1]].push_back(f + 1);
+      }
+    }
+    for (uint32_t v = M; v < nv; ++v) {
+      if (around[v].size() != 4) {
+        fail("a triple point of the double curves the diagram cannot resolve");
+        return 0;
+      }
+      std::sort(around[v].begin(), around[v].end(), [&](uint32_t x, uint32_t y) {
+        return std::atan2(he[x].dir.y, he[x].dir.x) < std::atan2(he[y].dir.y, he[y].dir.x);
+      });
+    }
+    auto twin = [&](uint32_t h) { return h ^ 1u; };  // chord half-edges only (M offset is even below)
+    const uint32_t base = M;
+    auto twin_of = [&](uint32_t h) { return base + twin(h - base); };
+    // The next half-edge round the face on h's left: at a cut, from the chord onto the
+    // boundary and from the boundary onto the chord (or on along the boundary at the end
+    // of a slit, which separates nothing); at a crossing, the one just clockwise of h's twin.
+    auto next = [&](uint32_t h) -> uint32_t {
+      const uint32_t v = he[h].dest;
+      if (v < M) return h < M && chord_out[v] != UINT32_MAX ? chord_out[v] : v;
+      const uint32_t tw = twin_of(h);
+      const auto& r = around[v];
+      const size_t i = size_t(std::find(r.begin(), r.end(), tw) - r.begin());
+      return r[(i + r.size() - 1) % r.size()];
+    };
+    std::vector<uint32_t> face(he.size(), UINT32_MAX);
+    uint32_t nfaces = 0;
+    for (uint32_t h0 = 0; h0 < he.size(); ++h0) {
+      if (face[h0] != UINT32_MAX) continue;
+      uint32_t h = h0;
+      for (size_t steps = 0; face[h] == UINT32_MAX; ++steps) {
+        if (steps > he.size()) {
+          fail("a triangle's regions do not close (the double curves cross in a way the diagram cannot resolve)");
+          return 0;
+        }
+        face[h] = nfaces;
+        h = next(h);
+      }
+      if (h != h0) {
+        fail("a triangle's regions do not close (the double curves cross in a way the diagram cannot resolve)");
+        return 0;
+      }
+      ++nfaces;
+    }
+    R.arc_face.assign(face.begin(), face.begin() + M);
+    R.left.assign(nc, {});
+    R.right.assign(nc, {});
+    for (size_t j = 0; j < nc; ++j)
+      for (uint32_t f : first_he[j]) {
+        R.left[j].push_back(face[f]);
+        R.right[j].push_back(face[f + 1]);
+      }
+    return nfaces;
   }
 
   // 2D coordinates in triangle t's plane (its dominant normal axis dropped).
@@ -463,47 +607,92 @@ struct Builder {
     return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
   }
 
-  // The sheet of the region of triangle t holding x; for chord `own` (an index into the
-  // triangle's separating chords, or -1) the side is given rather than tested.
-  uint32_t sheet_at(uint32_t t, const dvec3& x, int own = -1, char own_side = 0, bool may_add = true) {
+  // The sheet of the region of triangle t holding x (not on a chord): the face beside
+  // the first chord piece met on the way from x to a corner of the triangle, or the face
+  // of that corner's boundary arc when none is met. Of the three corners, the one whose way
+  // passes farthest from every chord vertex (a way through a polyline's joint would test
+  // both segments there inexactly).
+  uint32_t sheet_at(uint32_t t, const dvec3& x) const {
     const auto it = regions.find(t);
-    if (it == regions.end()) {
-      const uint32_t e = m.tri_edges[t][0];
-      return sheet_of_node[edge_base[e]];
+    if (it == regions.end()) return sheet_of_node[edge_base[m.tri_edges[t][0]]];
+    const TriangleRegions& R = it->second;
+    auto pt = [&](const dvec3& p) {
+      glm::dvec2 q = flat(p, R.axis);
+      if (R.mirrored) q.x = -q.x;
+      return q;
+    };
+    const glm::dvec2 X = pt(x);
+    const glm::u32vec3& tr = m.s->triangles[t];
+    int corner = 0;
+    double clearance = -1;
+    for (int c = 0; c < 3; ++c) {
+      const glm::dvec2 V = pt(m.p[tr[c]]), d = V - X;
+      const double len = glm::length(d);
+      double worst = HUGE_VAL;
+      for (uint32_t ch : R.chords)
+        for (const dvec3& p : chords[ch].points) {
+          const glm::dvec2 q = pt(p) - X;
+          const double along = glm::dot(q, d);
+          if (along < 0 || along > len * len || !(len > 0)) continue;
+          worst = std::min(worst, std::abs(q.x * d.y - q.y * d.x) / len);
+        }
+      if (worst > clearance) clearance = worst, corner = c;
     }
-    TriangleRegions& R = it->second;
-    const int axis = drop_axis(t);
-    const glm::dvec2 X = flat(x, axis), V = flat(m.p[m.s->triangles[t].x], axis);
-    std::vector<char> side(R.chords.size());
+    const glm::dvec2 V = pt(m.p[tr[corner]]);
+    double best = HUGE_VAL;
+    uint32_t face = R.arc_face[R.vertex_arc[corner]];
     for (size_t j = 0; j < R.chords.size(); ++j) {
-      if (int(j) == own) {
-        side[j] = own_side;
-        continue;
-      }
-      // Parity of crossings of the way from x to the first vertex, whose side is known.
       const auto& pts = chords[R.chords[j]].points;
-      bool odd = false;
-      for (size_t i = 0; i + 1 < pts.size(); ++i) odd ^= crosses(X, V, flat(pts[i], axis), flat(pts[i + 1], axis));
-      side[j] = char(R.arc_side[R.v0_arc][j] ^ odd);
+      for (size_t a = 0; a + 1 < pts.size(); ++a) {
+        const glm::dvec2 p0 = pt(pts[a]), p1 = pt(pts[a + 1]);
+        if (!crosses(X, V, p0, p1)) continue;
+        const double den = cross2({0, 0}, V - X, p1 - p0);
+        const double s = cross2({0, 0}, p0 - X, p1 - p0) / den;  // along x -> vertex
+        if (s >= best) continue;
+        best = s;
+        const double u = std::clamp(cross2({0, 0}, p0 - X, V - X) / den, 0.0, 1.0);
+        const uint32_t piece = piece_at(R, j, double(a) + u);
+        face = cross2(p0, p1, X) > 0 ? R.left[j][piece] : R.right[j][piece];
+      }
     }
-    const auto g = R.group_node.find(side);
-    if (g != R.group_node.end()) return sheet_of_node[g->second];
-    // A region that touches none of the triangle's edges (two cuts crossing twice make a
-    // lens): a sheet of its own, named on first sight.
-    const auto e = R.inner_sheet.find(side);
-    if (e != R.inner_sheet.end()) return e->second;
-    if (!may_add) return sheet_of_node[R.arc_node[0]];
-    const uint32_t id = uint32_t(d.sheets++);
-    R.inner_sheet.emplace(side, id);
-    return id;
+    return R.face_sheet[face];
   }
 
-  int own_index(uint32_t t, uint32_t chord) const {
+  static uint32_t piece_at(const TriangleRegions& R, size_t j, double at) {
+    const auto& s = R.splits[j];
+    return uint32_t(std::upper_bound(s.begin(), s.end(), at) - s.begin());
+  }
+
+  // The sheets on the left and right of chord `chord` of triangle t at `at` (segment index
+  // within the chord + t); false when the chord does not separate t.
+  bool sides_at(uint32_t t, uint32_t chord, double at, uint32_t* left, uint32_t* right) const {
     const auto it = regions.find(t);
-    if (it == regions.end()) return -1;
-    const auto& v = it->second.chords;
-    const auto f = std::find(v.begin(), v.end(), chord);
-    return f == v.end() ? -1 : int(f - v.begin());
+    if (it == regions.end()) return false;
+    const TriangleRegions& R = it->second;
+    const auto f = std::find(R.chords.begin(), R.chords.end(), chord);
+    if (f == R.chords.end()) return false;
+    const size_t j = size_t(f - R.chords.begin());
+    const uint32_t piece = piece_at(R, j, at);
+    *left = R.face_sheet[R.left[j][piece]];
+    *right = R.face_sheet[R.right[j][piece]];
+    return true;
+  }
+
+  // Where segment p0 p1 (in triangle t's plane) crosses t's separating chords: t in (0, 1).
+  void crossings_along(uint32_t t, const dvec3& p0, const dvec3& p1, std::vector<double>* out) const {
+    const auto it = regions.find(t);
+    if (it == regions.end()) return;
+    const TriangleRegions& R = it->second;
+    const glm::dvec2 a = flat(p0, R.axis), b = flat(p1, R.axis);
+    for (uint32_t ch : R.chords) {
+      const auto& pts = chords[ch].points;
+      for (size_t k = 0; k + 1 < pts.size(); ++k) {
+        const glm::dvec2 q0 = flat(pts[k], R.axis), q1 = flat(pts[k + 1], R.axis);
+        if (!crosses(a, b, q0, q1)) continue;
+        const double den = cross2({0, 0}, b - a, q1 - q0);
+        out->push_back(std::clamp(cross2({0, 0}, q0 - a, q1 - q0) / den, 0.0, 1.0));
+      }
+    }
   }
 };
 
@@ -514,8 +703,51 @@ struct Relation {
   bool operator<(const Relation& o) const { return std::tie(over, back, front) < std::tie(o.over, o.back, o.front); }
 };
 
+// Relations that identify two generators outright, x_o x_o x_o^-1 = x_f (over = back)
+// and x_o x_b x_o^-1 = x_o (over = front), and for colourings mod an odd n also
+// 2 c(o) = 2 c(b) (back = front): merged before the elimination, which then works on far
+// fewer unknowns (a coarse mesh cuts a diagram into many small sheets near its triple
+// points, tied to their neighbours by such relations). *rels becomes the remaining
+// relations over the merged generators; returns the generator of each sheet and, in
+// *count, how many generators there are.
+std::vector<uint32_t> merge_trivial(std::vector<Relation>* rels, size_t sheets, bool odd_modulus, size_t* count) {
+  UnionFind uf(sheets);
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (const Relation& r : *rels) {
+      const uint32_t o = uf.find(r.over), b = uf.find(r.back), f = uf.find(r.front);
+      if (o == b && o != f) uf.unite(o, f), changed = true;
+      else if (o == f && o != b) uf.unite(o, b), changed = true;
+      else if (odd_modulus && b == f && o != b) uf.unite(o, b), changed = true;
+    }
+  }
+  std::vector<uint32_t> id(sheets, UINT32_MAX), of(sheets);
+  uint32_t n = 0;
+  for (size_t i = 0; i < sheets; ++i) {
+    uint32_t& r = id[uf.find(uint32_t(i))];
+    if (r == UINT32_MAX) r = n++;
+    of[i] = r;
+  }
+  std::vector<Relation> out;
+  for (const Relation& r : *rels) {
+    const Relation q{of[r.over], of[r.back], of[r.front]};
+    if (q.over == q.back && q.back == q.front) continue;  // says nothing
+    out.push_back(q);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end(), [](const Relation& x, const Relation& y) {
+              return x.over == y.over && x.back == y.back && x.front == y.front;
+            }), out.end());
+  *rels = std::move(out);
+  *count = n;
+  return of;
+}
+
 // The colourings mod prime n: the null space of 2 over - back - front over Z_n.
-FoxColourings fox_colourings(const std::vector<Relation>& rels, size_t sheets, int n) {
+FoxColourings fox_colourings(const std::vector<Relation>& all, size_t all_sheets, int n) {
+  std::vector<Relation> rels = all;
+  size_t sheets = 0;
+  const std::vector<uint32_t> generator = merge_trivial(&rels, all_sheets, n % 2 == 1, &sheets);
   FoxColourings f;
   f.n = n;
   std::vector<std::vector<int>> rows;
@@ -560,7 +792,10 @@ FoxColourings fox_colourings(const std::vector<Relation>& rels, size_t sheets, i
     std::vector<int> x(sheets, 0);
     x[free] = 1;
     for (size_t i = 0; i < pivot_col.size(); ++i) x[pivot_col[i]] = (n - rows[i][free]) % n;
-    if (std::any_of(x.begin(), x.end(), [&](int v) { return v != x[0]; })) f.example = x;
+    if (std::any_of(x.begin(), x.end(), [&](int v) { return v != x[0]; })) {
+      f.example.resize(all_sheets);
+      for (size_t i = 0; i < all_sheets; ++i) f.example[i] = x[generator[i]];
+    }
   }
   return f;
 }
@@ -630,8 +865,11 @@ Poly maximal_minor_gcd(std::vector<std::vector<Poly>> rows, size_t cols) {
 // Delta from the relations: Fox derivatives of x_over x_back x_over^-1 x_front^-1 with
 // every generator sent to t: (1 - t) at over, t at back, -1 at front. One column deleted
 // (the columns sum to zero, so any one will do).
-std::optional<knots::Polynomial> alexander(const std::vector<Relation>& rels, size_t sheets, std::string* problem) {
-  if (sheets == 0) return std::nullopt;
+std::optional<knots::Polynomial> alexander(const std::vector<Relation>& all, size_t all_sheets, std::string* problem) {
+  if (all_sheets == 0) return std::nullopt;
+  std::vector<Relation> rels = all;
+  size_t sheets = 0;
+  merge_trivial(&rels, all_sheets, false, &sheets);
   const size_t cols = sheets - 1;
   std::vector<std::vector<Poly>> rows;
   for (const Relation& r : rels) {
@@ -711,6 +949,9 @@ std::string plural(size_t n, const std::string& one, const std::string& many) {
 
 // [SECTION] Entry points
 
+// Pieces of a segment shorter than this fraction of it are floating-point slivers.
+constexpr double SPLIT_EPS = 1e-7;
+
 SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const ShadowDoubleCurves& dc) {
   SurfaceDiagram d;
   const Mesh m = mesh_tables(s, view);
@@ -751,27 +992,38 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Shadow
   b.find_chords();
   b.build_sheets();
   std::vector<Relation> rels;
+  std::vector<double> splits;
   for (size_t ci = 0; ci < curves.size() && b.problem.empty(); ++ci) {
     const ShadowCurve& c = curves[ci];
     for (size_t k = 0; k < segment_count(c); ++k) {
       const uint32_t A = b.labels[ci].over[k], B = b.labels[ci].under[k];
-      const dvec3 p0 = c.points[k], p1 = c.points[seg_end_point(c, k)], x = 0.5 * (p0 + p1);
-      const uint32_t over = b.sheet_at(A, x);
-      const uint32_t chord = b.labels[ci].chord_of[k];
-      const int own = b.chords[chord].separating() ? b.own_index(B, chord) : -1;
-      uint32_t left = 0, right = 0;
-      if (own < 0) {
-        left = right = b.sheet_at(B, x);
-      } else {
-        left = b.sheet_at(B, x, own, 0);
-        right = b.sheet_at(B, x, own, 1);
-      }
+      const dvec3 p0 = c.points[k], p1 = c.points[seg_end_point(c, k)];
       // Front: the under side that the over sheet's (oriented) normal points to.
       const glm::u32vec3 &ta = s.triangles[A], &tb = s.triangles[B];
       const dvec3 na = double(m.orientation[A]) * glm::cross(m.p[ta.y] - m.p[ta.x], m.p[ta.z] - m.p[ta.x]);
       const dvec3 nb = glm::cross(m.p[tb.y] - m.p[tb.x], m.p[tb.z] - m.p[tb.x]);
       const bool front_left = glm::dot(na, glm::cross(nb, p1 - p0)) > 0;
-      rels.push_back({over, front_left ? right : left, front_left ? left : right});
+      // One relation per piece of the segment between the triple points on it: where it
+      // passes under a break of the over sheet or crosses another cut of the under one
+      // (a coarse mesh puts several on one segment; the midpoint alone would miss pieces).
+      splits.assign({0.0, 1.0});
+      b.crossings_along(A, p0, p1, &splits);
+      b.crossings_along(B, p0, p1, &splits);
+      std::sort(splits.begin(), splits.end());
+      const uint32_t chord = b.labels[ci].chord_of[k];
+      const auto& segs = b.chords[chord].segs;
+      const double seg_in_chord = double(std::find(segs.begin(), segs.end(), uint32_t(k)) - segs.begin());
+      for (size_t i = 0; i + 1 < splits.size(); ++i) {
+        // At a triple point the over sheet's break and the under sheet's other cut are one
+        // point, found twice in floating point: the sliver between is no piece.
+        if (!(splits[i + 1] - splits[i] > SPLIT_EPS)) continue;
+        const double f = 0.5 * (splits[i] + splits[i + 1]);
+        const dvec3 x = p0 + f * (p1 - p0);
+        const uint32_t over = b.sheet_at(A, x);
+        uint32_t left = 0, right = 0;
+        if (!b.sides_at(B, chord, seg_in_chord + f, &left, &right)) left = right = b.sheet_at(B, x);
+        rels.push_back({over, front_left ? right : left, front_left ? left : right});
+      }
     }
   }
   if (!b.problem.empty()) {
@@ -787,7 +1039,7 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Shadow
   d.sheet_of_triangle.resize(s.triangles.size());
   for (uint32_t t = 0; t < s.triangles.size(); ++t) {
     const glm::u32vec3& tr = s.triangles[t];
-    d.sheet_of_triangle[t] = b.sheet_at(t, (m.p[tr.x] + m.p[tr.y] + m.p[tr.z]) / 3.0, -1, 0, false);
+    d.sheet_of_triangle[t] = b.sheet_at(t, (m.p[tr.x] + m.p[tr.y] + m.p[tr.z]) / 3.0);
   }
   for (int n : {3, 5, 7}) d.colourings.push_back(fox_colourings(rels, d.sheets, n));
   if (m.orientable) {
