@@ -413,6 +413,12 @@ struct Builder {
       sep.clear();
       for (uint32_t ch : tri_chords[t])
         if (chords[ch].separating()) sep.push_back(ch);
+      // A slit (one end at a branch point) crossed by a chord that separates does cut the
+      // triangle between the crossing and its edge: it joins the arrangement as a
+      // dangling edge.
+      if (!sep.empty())
+        for (uint32_t ch : tri_chords[t])
+          if (!chords[ch].separating() && (chords[ch].from >= 0 || chords[ch].to >= 0)) sep.push_back(ch);
       if (sep.empty()) {
         for (const auto& [node, cut] : bd) uf.unite(bd[0].first, node);
         continue;
@@ -514,13 +520,20 @@ struct Builder {
     std::vector<He> he(M);
     for (uint32_t a = 0; a < M; ++a) he[a] = {(a + 1) % M, {0, 0}};
     std::vector<uint32_t> chord_out(M, UINT32_MAX);          // per cut: the chord half-edge leaving it
-    std::vector<std::vector<uint32_t>> around(nv);           // per crossing vertex: leaving half-edges
+    // A slit's loose end is a vertex of its own, where the walk turns back.
+    std::vector<uint32_t> tip_from(nc, UINT32_MAX), tip_to(nc, UINT32_MAX);
+    for (size_t j = 0; j < nc; ++j) {
+      if (chords[R.chords[j]].from < 0) tip_from[j] = nv++;
+      if (chords[R.chords[j]].to < 0) tip_to[j] = nv++;
+    }
+    std::vector<std::vector<uint32_t>> around(nv);           // per inner vertex: leaving half-edges
     std::vector<std::vector<uint32_t>> first_he(nc);         // per chord, per piece: its forward half-edge
     R.splits.assign(nc, {});
     for (size_t j = 0; j < nc; ++j) {
       std::sort(hits[j].begin(), hits[j].end(), [](const Hit& x, const Hit& y) { return x.at < y.at; });
       const Chord& c = chords[R.chords[j]];
-      const uint32_t start = pos.at(uint32_t(c.from)), end = pos.at(uint32_t(c.to));
+      const uint32_t start = c.from >= 0 ? pos.at(uint32_t(c.from)) : tip_from[j];
+      const uint32_t end = c.to >= 0 ? pos.at(uint32_t(c.to)) : tip_to[j];
       std::vector<uint32_t> vs{start};
       for (const Hit& h : hits[j]) vs.push_back(h.vertex), R.splits[j].push_back(h.at);
       vs.push_back(end);
@@ -531,14 +544,14 @@ struct Builder {
         he.push_back({vs[k + 1], d_out});
         he.push_back({vs[k], -d_in});
         first_he[j].push_back(f);
-        if (k == 0) chord_out[start] = f;
+        if (k == 0 && start < M) chord_out[start] = f;
         else around[vs[k]].push_back(f);
-        if (k + 2 == vs.size()) chord_out[end] = f + 1;
+        if (k + 2 == vs.size() && end < M) chord_out[end] = f + 1;
         else around[vs[k + 1]].push_back(f + 1);
       }
     }
     for (uint32_t v = M; v < nv; ++v) {
-      if (around[v].size() != 4) {
+      if (around[v].size() != 4 && around[v].size() != 1) {
         fail("a triple point of the double curves the diagram cannot resolve");
         return 0;
       }

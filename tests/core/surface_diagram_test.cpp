@@ -110,9 +110,8 @@ TEST(surface_diagram, two_twist_spun_trefoil_keeps_its_3_colourings) {
   expect_known({"spun_knot", res(20, 70, {{"twist", "2"}}), res(28, 100, {{"twist", "2"}}), 9, 5, 7, {}}, 13);
 }
 
-// Disabled: at 20 x 70 one of the five views (view 1) still loses a 5-colouring (5, not
-// 25) in a view said to be generic; at 28 x 100 all five are right. Slow under ASan.
-TEST(surface_diagram, DISABLED_two_twist_spun_figure_eight_keeps_its_5_colourings_and_one_twist_loses_them) {
+// For even k the figure-eight's 5-colourings survive twist spinning; Zeeman: k = 1 unknots.
+TEST(surface_diagram, two_twist_spun_figure_eight_keeps_its_5_colourings_and_one_twist_loses_them) {
   expect_known({"spun_knot", res(20, 70, {{"twist", "2"}, {"knot", "4_1"}}),
                 res(28, 100, {{"twist", "2"}, {"knot", "4_1"}}), 3, 25, 7, {}},
                14);
