@@ -28,7 +28,7 @@ void* PluginHost::create_raw(std::string_view id, uint32_t kind, std::unique_ptr
     iface = rec->descriptor->create(ctx->get());
   } catch (...) {
     // A C entry point should not throw; if one does, the plugin is not trusted again.
-    registry_.disable(rec->id, rec->path + ": create threw; plugin disabled");
+    registry_.disable_library(rec->path, rec->path + ": create threw; plugin disabled");
     *error = rec->path + ": create threw";
     return nullptr;
   }

@@ -63,7 +63,7 @@ class PluginInstance {
     disabled_ = true;
     reason_ = path_ + ": " + why + "; plugin disabled";
     ctx_->log(SB_LOG_ERROR, reason_.c_str());
-    registry_.disable(id_, reason_);
+    registry_.disable_library(path_, reason_);
   }
 
  private:

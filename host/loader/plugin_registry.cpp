@@ -275,9 +275,9 @@ const PluginRecord* PluginRegistry::reload(const std::string& source, std::strin
   return &fresh;
 }
 
-void PluginRegistry::disable(std::string_view id, std::string reason) {
+void PluginRegistry::disable_library(std::string_view path, std::string reason) {
   for (PluginRecord& r : records_) {
-    if (r.loaded && r.id == id) {
+    if (r.loaded && r.path == path) {  // at most one: a second load of a path is a duplicate id
       r.loaded = false;
       r.reason = std::move(reason);
     }

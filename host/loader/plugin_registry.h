@@ -44,8 +44,11 @@ class PluginRegistry {
   // the instances that still run its code. On failure (refused, another id) the old plugin
   // stays loaded, the refusal is recorded, and *error says why. The new record, or null.
   const PluginRecord* reload(const std::string& source, std::string* error);
-  // [main] Marks a loaded plugin disabled (e.g. a method threw) with the reason.
-  void disable(std::string_view id, std::string reason);
+  // [main] Marks the plugin loaded from library file path (PluginRecord::path, a reload
+  // copy's own name) disabled, with the reason (e.g. a method threw). By the library, not
+  // the id: after a --watch reload the replaced library and its fresh copy share an id,
+  // and an old instance that throws must not disable the new version.
+  void disable_library(std::string_view path, std::string reason);
 
   const std::vector<PluginRecord>& records() const { return records_; }
   // The loaded plugin with this id, or null.

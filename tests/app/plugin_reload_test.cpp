@@ -127,5 +127,36 @@ TEST(plugin_reload, a_broken_replacement_leaves_the_loaded_version_in_use) {
   EXPECT_TRUE(said);
 }
 
+// An instance of the replaced library that throws later disables that library only: the
+// fresh copy under the same id stays loaded, and a failure of the fresh copy's own
+// instance disables it.
+TEST(plugin_reload, an_old_instance_that_throws_disables_its_own_library_not_the_reload) {
+  Harness h;
+  std::string error;
+  auto old_instance = h.host.create_object("watch_object", &error);
+  ASSERT_TRUE(old_instance) << error;
+  replace_file(fs::path(SB_WATCH_V2) / "watch_object.so", h.dir / "watch_object.so");
+  const loader::PluginRecord* fresh = h.registry.reload((h.dir / "watch_object.so").string(), &error);
+  ASSERT_NE(fresh, nullptr) << error;
+  const std::string fresh_path = fresh->path;
+  ASSERT_NE(fresh_path, old_instance->path());
+
+  EXPECT_FALSE(old_instance->check("build", SB_ERR_EXCEPTION));
+  EXPECT_TRUE(old_instance->disabled());
+  const loader::PluginRecord* found = h.registry.find("watch_object");
+  ASSERT_NE(found, nullptr) << "the reloaded version was disabled by the old one's failure";
+  EXPECT_EQ(found->path, fresh_path);
+  EXPECT_EQ(found->description, "Watch fixture, version 2.");
+  auto fresh_instance = h.host.create_object("watch_object", &error);
+  ASSERT_TRUE(fresh_instance) << error;
+
+  EXPECT_FALSE(fresh_instance->check("build", SB_ERR_EXCEPTION));
+  EXPECT_EQ(h.registry.find("watch_object"), nullptr);
+  for (const loader::PluginRecord& r : h.registry.records()) {
+    if (r.path != fresh_path) continue;
+    EXPECT_NE(r.reason.find("build threw"), std::string::npos) << r.reason;
+  }
+}
+
 }  // namespace
 }  // namespace sb::app
