@@ -55,6 +55,62 @@ void RelaxRun::finish(sb::ISceneEdit& ed) {
   relaxer_.reset();
 }
 
+EditServices query_edit_services(sb::IHost* host, const char* mode_id) {
+  EditServices s;
+  s.edit = static_cast<sb::ISceneEdit*>(host->query_service(SB_SERVICE_SCENE_EDIT));
+  s.overlay = static_cast<sb::IOverlay*>(host->query_service(SB_SERVICE_OVERLAY));
+  if (!s.edit) {
+    const std::string line = std::string("this host has no scene-editing service (") + SB_SERVICE_SCENE_EDIT +
+                             "): " + mode_id + " does nothing";
+    host->log(SB_LOG_WARN, line.c_str());
+  }
+  return s;
+}
+
+// [SECTION] RelaxControl
+
+namespace {
+enum RelaxParam : uint32_t { R_RELAX, R_STEPS, R_PER_FRAME, R_ENERGY, R_PROGRESS };
+}  // namespace
+
+std::vector<sb::ParamDecl> RelaxControl::params(const char* relax_label) {
+  return {
+      sb::param_bool("relax", relax_label, false),
+      sb::param_int("relax_steps", "Relax: steps per run", 1, 100000, 500),
+      sb::param_int("relax_per_frame", "Relax: steps per frame", 1, 1000, 10),
+      sb::param_double("energy", "Relax: energy", 0, 1e12, 0, "", SB_PARAM_READONLY),
+      sb::param_double("relax_progress", "Relax: progress", 0, 100, 0, "%", SB_PARAM_READONLY),
+  };
+}
+
+bool RelaxControl::on() const { return params_.value(first_ + R_RELAX) != 0; }
+uint32_t RelaxControl::steps() const { return uint32_t(params_.value(first_ + R_STEPS)); }
+uint32_t RelaxControl::per_frame() const { return uint32_t(params_.value(first_ + R_PER_FRAME)); }
+
+void RelaxControl::toggle() { params_.set(first_ + R_RELAX, on() ? 0.0 : 1.0); }
+
+void RelaxControl::refuse(sb::IHost* host, const std::string& why) {
+  host->log(SB_LOG_WARN, ("cannot relax: " + why).c_str());
+  params_.set(first_ + R_RELAX, 0);
+}
+
+void RelaxControl::show() {
+  params_.set(first_ + R_ENERGY, run_.energy());
+  params_.set(first_ + R_PROGRESS, 100.0 * run_.progress());
+}
+
+void RelaxControl::stop(sb::ISceneEdit& ed) {
+  show();
+  run_.finish(ed);
+  params_.set(first_ + R_RELAX, 0);
+}
+
+void RelaxControl::draw(sb::IOverlay* overlay, const SbCamera* camera) const {
+  if (overlay && camera && run_.energies().size() > 1) draw_energy_plot(*overlay, *camera, run_.energies(), run_.progress());
+}
+
+// [SECTION] the energy plot
+
 void draw_energy_plot(sb::IOverlay& overlay, const SbCamera& camera, const std::vector<double>& values,
                       double progress) {
   if (values.size() < 2 || camera.width_px < 64 || camera.height_px < 64) return;

@@ -9,11 +9,12 @@
 //   follows the probe's z instead.
 // - The neighbourhood follows with a smooth falloff (edit_core.h): `radius` of arc length
 //   on curves, `rings` mesh rings on surfaces.
-// - preserve_type (curves) and preserve_embedding (surfaces), on by default, refuse a move
-//   that would pass a strand through another or make the surface meet itself in R^4; the
-//   vertex then stays (a refused move is retried at half, a quarter and an eighth of its
-//   length, so the vertex comes as close as allowed) and the probe feels a spring towards
-//   it ("stuck", as a bead in KnotPlot's relaxation).
+// - preserve_type (curves) and preserve_embedding (surfaces, and curves in R^4), on by
+//   default, refuse a move that would pass a strand through another in the item's own
+//   dimension or make the surface meet itself in R^4; the vertex then stays (a refused
+//   move is retried at half, a quarter and an eighth of its length, so the vertex comes
+//   as close as allowed) and the probe feels a spring towards it ("stuck", as a bead in
+//   KnotPlot's relaxation).
 // - One grab, press to release, is one undo step. The 4D view can be turned meanwhile:
 //   the target is recomputed under the current view every frame.
 // - Relax (parameter `relax`, or the R key) runs the bead model on the last edited curve
@@ -44,7 +45,7 @@
 namespace {
 
 using sb::shadow_edit::CurveEditor;
-using sb::shadow_edit::RelaxRun;
+using sb::shadow_edit::RelaxControl;
 using sb::shadow_edit::SurfaceEditor;
 
 enum Param : uint32_t {
@@ -59,12 +60,8 @@ enum Param : uint32_t {
   P_DEPTH_BUTTON,
   P_STUCK_STIFFNESS,
   P_MAX_FORCE,
-  P_RELAX,
-  P_RELAX_STEPS,
-  P_RELAX_PER_FRAME,
-  P_ENERGY,
-  P_PROGRESS,
-  P_REFUSED,
+  P_RELAX,  // the RelaxControl block: relax, relax_steps, relax_per_frame, energy, relax_progress
+  P_REFUSED = P_RELAX + RelaxControl::PARAM_COUNT,
 };
 
 constexpr int kKeyR = 82, kKeyLeftShift = 340, kKeyRightShift = 344;  // GLFW key codes
@@ -73,35 +70,36 @@ class ShadowEdit final : public sb::IMode {
  public:
   explicit ShadowEdit(sb::IHost* host)
       : host_(host),
-        params_({
-            sb::param_double("radius", "Falloff radius along the curve", 0, 100, 0.5, "su"),
-            sb::param_int("rings", "Falloff on surfaces: mesh rings", 0, 50, 2),
-            sb::param_bool("preserve_type", "Curves: refuse moves that change the knot type", true),
-            sb::param_bool("preserve_embedding", "Surfaces: refuse moves that make it meet itself in R^4", true),
-            sb::param_double("bead_radius", "Curves: closest non-adjacent segments (0: automatic)", 0, 10, 0, "su"),
-            sb::param_double("gap", "Surfaces: closest triangles sharing no vertex", 0, 1, 1e-3, "su"),
-            sb::param_double("capture", "Grab a vertex within", 0.001, 100, 0.5, "su"),
-            sb::param_int("grab_button", "Device button that grabs", 0, 31, 0),
-            sb::param_int("depth_button", "Device button that drags along the shadow ray", 0, 31, 1),
-            sb::param_double("stuck_stiffness", "Spring towards a stuck vertex", 0, 100, 5, "N/su"),
-            sb::param_double("max_force", "Force limit", 0, 10, 1, "N"),
-            sb::param_bool("relax", "Relax (R)", false),
-            sb::param_int("relax_steps", "Relax: steps per run", 1, 100000, 500),
-            sb::param_int("relax_per_frame", "Relax: steps per frame", 1, 1000, 10),
-            sb::param_double("energy", "Relax: energy", 0, 1e12, 0, "", SB_PARAM_READONLY),
-            sb::param_double("relax_progress", "Relax: progress", 0, 100, 0, "%", SB_PARAM_READONLY),
-            sb::param_int("refused_moves", "Moves refused", 0, 2000000000, 0, SB_PARAM_READONLY),
-        }) {}
+        params_(decls()),
+        relax_(params_, P_RELAX) {}
 
   void destroy() noexcept override { delete this; }
   void* query_interface(const char*) noexcept override { return nullptr; }
   sb::IParameters* parameters() noexcept override { return &params_; }
 
+  // The table in the order of Param.
+  static std::vector<sb::ParamDecl> decls() {
+    std::vector<sb::ParamDecl> d{
+        sb::param_double("radius", "Falloff radius along the curve", 0, 100, 0.5, "su"),
+        sb::param_int("rings", "Falloff on surfaces: mesh rings", 0, 50, 2),
+        sb::param_bool("preserve_type", "Curves: refuse moves that change the knot type", true),
+        sb::param_bool("preserve_embedding", "Surfaces and curves in R^4: refuse moves that make it meet itself in R^4", true),
+        sb::param_double("bead_radius", "Curves: closest non-adjacent segments (0: automatic)", 0, 10, 0, "su"),
+        sb::param_double("gap", "Surfaces: closest triangles sharing no vertex", 0, 1, 1e-3, "su"),
+        sb::param_double("capture", "Grab a vertex within", 0.001, 100, 0.5, "su"),
+        sb::param_int("grab_button", "Device button that grabs", 0, 31, 0),
+        sb::param_int("depth_button", "Device button that drags along the shadow ray", 0, 31, 1),
+        sb::param_double("stuck_stiffness", "Spring towards a stuck vertex", 0, 100, 5, "N/su"),
+        sb::param_double("max_force", "Force limit", 0, 10, 1, "N")};
+    for (const sb::ParamDecl& r : RelaxControl::params("Relax (R)")) d.push_back(r);
+    d.push_back(sb::param_int("refused_moves", "Moves refused", 0, 2000000000, 0, SB_PARAM_READONLY));
+    return d;
+  }
+
   int32_t activate() noexcept override {
-    edit_ = static_cast<sb::ISceneEdit*>(host_->query_service(SB_SERVICE_SCENE_EDIT));
-    overlay_ = static_cast<sb::IOverlay*>(host_->query_service(SB_SERVICE_OVERLAY));
-    if (!edit_)
-      host_->log(SB_LOG_WARN, "this host has no scene-editing service (sb.scene_edit.v1): shadow_edit does nothing");
+    const sb::shadow_edit::EditServices services = sb::shadow_edit::query_edit_services(host_, "shadow_edit");
+    edit_ = services.edit;
+    overlay_ = services.overlay;
     stuck_.store(0);
     return SB_OK;
   }
@@ -141,7 +139,7 @@ class ShadowEdit final : public sb::IMode {
       const bool grab_down = (buttons >> uint32_t(params_.value(P_GRAB_BUTTON))) & 1u;
       const bool depth = shift_ || ((buttons >> uint32_t(params_.value(P_DEPTH_BUTTON))) & 1u);
       if (grab_down && !grab_ && !grab_refused_) {
-        if (relax_.active()) stop_relax();
+        if (relax_.active()) relax_.stop(*edit_);
         grab_refused_ = !start_grab(*in->view, probe->position);
       } else if (grab_down && grab_) {
         drag(*in->view, probe->position, depth);
@@ -149,10 +147,12 @@ class ShadowEdit final : public sb::IMode {
         if (grab_) end_grab();
         grab_refused_ = false;
       }
-      run_relax();
-      if (overlay_ && camera && relax_.energies().size() > 1) {
-        sb::shadow_edit::draw_energy_plot(*overlay_, *camera, relax_.energies(), relax_.progress());
-      }
+      relax_.frame(*edit_, host_, !grab_, [&](std::string* why) {
+        const uint64_t id = curve_to_relax();
+        if (id == SB_NO_ITEM) *why = "no curve in the scene";
+        return id;
+      });
+      relax_.draw(overlay_, camera);
       if (overlay_ && grab_) {
         const float rgba[4] = {1.0f, 0.3f, 0.2f, 1.0f};
         overlay_->point(grab_->shadow, rgba, 10.0f);
@@ -181,7 +181,7 @@ class ShadowEdit final : public sb::IMode {
       const SbUiEvent& e = in.ui_events[i];
       if (e.type != SB_UI_KEY) continue;
       if (e.key == kKeyLeftShift || e.key == kKeyRightShift) shift_ = e.action != 0;
-      if (e.key == kKeyR && e.action == 1) params_.set(P_RELAX, params_.value(P_RELAX) != 0 ? 0.0 : 1.0);
+      if (e.key == kKeyR && e.action == 1) relax_.toggle();
     }
   }
 
@@ -286,11 +286,15 @@ class ShadowEdit final : public sb::IMode {
     for (uint32_t i = 0; i < 4; ++i) delta[i] = p4[i] - g.p4[size_t(g.index) * 4 + i];
     if (std::sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2] + delta[3] * delta[3]) < 1e-12) return;
     // Refused: try shorter moves in the same direction, so the vertex stops at the obstacle.
+    // A closed curve in R^4 has one type, the unknot's, kept exactly as long as the curve
+    // stays embedded: for it either switch asks for the 4D no-passage check (its shadow's
+    // knot type may change where strands pass at different w, thesis 6.2.3.1).
+    const bool embedding = params_.value(P_PRESERVE_EMBEDDING) != 0;
+    const bool check_curve = params_.value(P_PRESERVE_TYPE) != 0 || (g.dim == 4 && embedding);
     bool moved = false;
     for (int halving = 0; halving < 4 && !moved; ++halving) {
-      moved = g.surface ? g.mesh->drag(g.index, delta, uint32_t(params_.value(P_RINGS)),
-                                       params_.value(P_PRESERVE_EMBEDDING) != 0)
-                        : g.curve->drag(g.index, delta, params_.value(P_RADIUS), params_.value(P_PRESERVE_TYPE) != 0);
+      moved = g.surface ? g.mesh->drag(g.index, delta, uint32_t(params_.value(P_RINGS)), embedding)
+                        : g.curve->drag(g.index, delta, params_.value(P_RADIUS), check_curve);
       if (!moved)
         for (double& d : delta) d *= 0.5;
     }
@@ -331,30 +335,6 @@ class ShadowEdit final : public sb::IMode {
     return SB_NO_ITEM;
   }
 
-  void run_relax() {
-    const bool wanted = params_.value(P_RELAX) != 0 && !grab_;
-    if (wanted && !relax_.active()) {
-      std::string why;
-      const uint64_t id = curve_to_relax();
-      if (!id || !relax_.start(*edit_, id, uint32_t(params_.value(P_RELAX_STEPS)), &why)) {
-        host_->log(SB_LOG_WARN, ("cannot relax: " + (id ? why : std::string("no curve in the scene"))).c_str());
-        params_.set(P_RELAX, 0);
-        return;
-      }
-    }
-    if (!relax_.active()) return;
-    if (!wanted || !relax_.advance(*edit_, uint32_t(params_.value(P_RELAX_PER_FRAME)))) stop_relax();
-    params_.set(P_ENERGY, relax_.energy());
-    params_.set(P_PROGRESS, 100.0 * relax_.progress());
-  }
-
-  void stop_relax() {
-    params_.set(P_ENERGY, relax_.energy());
-    params_.set(P_PROGRESS, 100.0 * relax_.progress());
-    relax_.finish(*edit_);
-    params_.set(P_RELAX, 0);
-  }
-
   sb::IHost* host_;
   sb::ParamTable params_;
   sb::ISceneEdit* edit_ = nullptr;
@@ -364,7 +344,7 @@ class ShadowEdit final : public sb::IMode {
   bool shift_ = false;
   uint64_t last_curve_ = 0;
   sb::core::BeadChain core_chain_;
-  RelaxRun relax_;
+  RelaxControl relax_;
   std::atomic<uint32_t> stuck_{0};
   std::atomic<double> stuck_at_[3] = {};
 };

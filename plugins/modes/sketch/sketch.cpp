@@ -53,12 +53,8 @@ enum Param : uint32_t {
   P_UNDER_BUTTON,
   P_CHOICES,
   P_GRID,
-  P_RELAX,
-  P_RELAX_STEPS,
-  P_RELAX_PER_FRAME,
-  P_ENERGY,
-  P_PROGRESS,
-  P_CROSSINGS,
+  P_RELAX,  // the RelaxControl block: relax, relax_steps, relax_per_frame, energy, relax_progress
+  P_CROSSINGS = P_RELAX + sb::shadow_edit::RelaxControl::PARAM_COUNT,
 };
 
 constexpr int kKeyR = 82;
@@ -68,38 +64,40 @@ class Sketch final : public sb::IMode {
  public:
   explicit Sketch(sb::IHost* host)
       : host_(host),
-        params_({
-            sb::param_choice("space", "Sketch in", "R3|R4", 0),
-            sb::param_double("plane_z", "Sketch plane (shadow z)", -100, 100, 0, "su"),
-            sb::param_double("contact", "Pen down within", 0, 1, 0.05, "su"),
-            sb::param_double("stiffness", "Plane stiffness", 0, 2000, 400, "N/m"),
-            sb::param_double("max_force", "Force limit", 0, 10, 2, "N"),
-            sb::param_double("smoothing", "Pen lag (Dynadraw time constant)", 0.001, 1, 0.02, "s"),
-            sb::param_double("spacing", "Segment length", 0.005, 10, 0.08, "su"),
-            sb::param_double("close_radius", "Close when back within", 0.01, 10, 0.15, "su"),
-            sb::param_double("margin", "Over/under margin", 0.001, 10, 0.12, "su"),
-            sb::param_double("repulsion", "Repulsion near the curve", 0, 5, 0.4, "N"),
-            sb::param_double("repulsion_radius", "Repulsion within", 0, 10, 0.12, "su"),
-            sb::param_int("draw_button", "Device button that draws (mouse)", 0, 31, 0),
-            sb::param_int("under_button", "Device button: under at a crossing", 0, 31, 1),
-            sb::param_string("choices", "Crossings in turn: o over, u under (scripts)", ""),
-            sb::param_double("grid", "Grid-constrained drawing (0: off)", 0, 10, 0, "su"),
-            sb::param_bool("relax", "Relax the last stroke (R)", false),
-            sb::param_int("relax_steps", "Relax: steps per run", 1, 100000, 500),
-            sb::param_int("relax_per_frame", "Relax: steps per frame", 1, 1000, 10),
-            sb::param_double("energy", "Relax: energy", 0, 1e12, 0, "", SB_PARAM_READONLY),
-            sb::param_double("relax_progress", "Relax: progress", 0, 100, 0, "%", SB_PARAM_READONLY),
-            sb::param_int("crossings", "Crossings in this stroke", 0, 1000000, 0, SB_PARAM_READONLY),
-        }) {}
+        params_(decls()),
+        relax_(params_, P_RELAX) {}
+
+  // The table in the order of Param.
+  static std::vector<sb::ParamDecl> decls() {
+    std::vector<sb::ParamDecl> d{
+        sb::param_choice("space", "Sketch in", "R3|R4", 0),
+        sb::param_double("plane_z", "Sketch plane (shadow z)", -100, 100, 0, "su"),
+        sb::param_double("contact", "Pen down within", 0, 1, 0.05, "su"),
+        sb::param_double("stiffness", "Plane stiffness", 0, 2000, 400, "N/m"),
+        sb::param_double("max_force", "Force limit", 0, 10, 2, "N"),
+        sb::param_double("smoothing", "Pen lag (Dynadraw time constant)", 0.001, 1, 0.02, "s"),
+        sb::param_double("spacing", "Segment length", 0.005, 10, 0.08, "su"),
+        sb::param_double("close_radius", "Close when back within", 0.01, 10, 0.15, "su"),
+        sb::param_double("margin", "Over/under margin", 0.001, 10, 0.12, "su"),
+        sb::param_double("repulsion", "Repulsion near the curve", 0, 5, 0.4, "N"),
+        sb::param_double("repulsion_radius", "Repulsion within", 0, 10, 0.12, "su"),
+        sb::param_int("draw_button", "Device button that draws (mouse)", 0, 31, 0),
+        sb::param_int("under_button", "Device button: under at a crossing", 0, 31, 1),
+        sb::param_string("choices", "Crossings in turn: o over, u under (scripts)", ""),
+        sb::param_double("grid", "Grid-constrained drawing (0: off)", 0, 10, 0, "su")};
+    for (const sb::ParamDecl& r : sb::shadow_edit::RelaxControl::params("Relax the last stroke (R)")) d.push_back(r);
+    d.push_back(sb::param_int("crossings", "Crossings in this stroke", 0, 1000000, 0, SB_PARAM_READONLY));
+    return d;
+  }
 
   void destroy() noexcept override { delete this; }
   void* query_interface(const char*) noexcept override { return nullptr; }
   sb::IParameters* parameters() noexcept override { return &params_; }
 
   int32_t activate() noexcept override {
-    edit_ = static_cast<sb::ISceneEdit*>(host_->query_service(SB_SERVICE_SCENE_EDIT));
-    overlay_ = static_cast<sb::IOverlay*>(host_->query_service(SB_SERVICE_OVERLAY));
-    if (!edit_) host_->log(SB_LOG_WARN, "this host has no scene-editing service (sb.scene_edit.v1): sketch does nothing");
+    const sb::shadow_edit::EditServices services = sb::shadow_edit::query_edit_services(host_, "sketch");
+    edit_ = services.edit;
+    overlay_ = services.overlay;
     pen_valid_.store(0);
     shared_n_.store(0);
     return SB_OK;
@@ -168,7 +166,7 @@ class Sketch final : public sb::IMode {
       if (!in || !in->view) return SB_ERR_INVALID_ARGUMENT;
       for (uint32_t i = 0; i < in->ui_event_count && in->ui_events; ++i)
         if (in->ui_events[i].type == SB_UI_KEY && in->ui_events[i].key == kKeyR && in->ui_events[i].action == 1)
-          params_.set(P_RELAX, params_.value(P_RELAX) != 0 ? 0.0 : 1.0);
+          relax_.toggle();
       if (!edit_) return SB_OK;
       const SbProbe* probe = in->struct_size >= SB_FRAME_INPUT_SIZE_1_1 ? in->probe : nullptr;
       if (pen_valid_.load(std::memory_order_acquire)) {
@@ -181,10 +179,12 @@ class Sketch final : public sb::IMode {
           closed_wait_ = false;  // the pen lifted after a closed stroke: the next may start
         }
       }
-      run_relax();
+      relax_.frame(*edit_, host_, !drawing_, [&](std::string* why) {
+        if (last_stroke_ == SB_NO_ITEM) *why = "no stroke yet";
+        return last_stroke_;
+      });
       const SbCamera* camera = in->struct_size >= SB_FRAME_INPUT_SIZE_1_1 ? in->camera : nullptr;
-      if (overlay_ && camera && relax_.energies().size() > 1)
-        sb::shadow_edit::draw_energy_plot(*overlay_, *camera, relax_.energies(), relax_.progress());
+      relax_.draw(overlay_, camera);
       return SB_OK;
     });
   }
@@ -208,7 +208,7 @@ class Sketch final : public sb::IMode {
     }
     last_view_ = &view;  // valid during this frame: close_stroke uses it
     if (!drawing_) {
-      if (relax_.active()) relax_.finish(*edit_), params_.set(P_RELAX, 0);  // a stroke ends a relax run
+      if (relax_.active()) relax_.stop(*edit_);  // a stroke ends a relax run
       if (edit_->begin_edit("stroke") != SB_OK) return;
       drawing_ = true;
       shared_written_ = 0;
@@ -357,25 +357,6 @@ class Sketch final : public sb::IMode {
     shared_n_.store(n, std::memory_order_release);
   }
 
-  void run_relax() {
-    const bool wanted = params_.value(P_RELAX) != 0 && !drawing_;
-    if (wanted && !relax_.active()) {
-      std::string why = "no stroke yet";
-      if (!last_stroke_ || !relax_.start(*edit_, last_stroke_, uint32_t(params_.value(P_RELAX_STEPS)), &why)) {
-        host_->log(SB_LOG_WARN, ("cannot relax: " + why).c_str());
-        params_.set(P_RELAX, 0);
-        return;
-      }
-    }
-    if (!relax_.active()) return;
-    if (!wanted || !relax_.advance(*edit_, uint32_t(params_.value(P_RELAX_PER_FRAME)))) {
-      relax_.finish(*edit_);
-      params_.set(P_RELAX, 0);
-    }
-    params_.set(P_ENERGY, relax_.energy());
-    params_.set(P_PROGRESS, 100.0 * relax_.progress());
-  }
-
   sb::IHost* host_;
   sb::ParamTable params_;
   sb::ISceneEdit* edit_ = nullptr;
@@ -388,7 +369,7 @@ class Sketch final : public sb::IMode {
   size_t choice_at_ = 0;
   const SbShadowView* last_view_ = nullptr;
   uint32_t shared_written_ = 0;
-  sb::shadow_edit::RelaxRun relax_;
+  sb::shadow_edit::RelaxControl relax_;
   // Haptic thread.
   double pen_[3] = {0, 0, 0}, pen_v_[3] = {0, 0, 0};
   // Shared.
