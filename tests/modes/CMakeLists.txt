@@ -32,3 +32,15 @@ target_compile_definitions(test_modes_scripted PRIVATE SB_TEST_PLUGIN_DIR="${SB_
                            SB_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
 add_dependencies(test_modes_scripted shadow_edit sketch simulated knot)
 gtest_discover_tests(test_modes_scripted TEST_PREFIX "modes." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The demonstrations of shadow editing in R^4 (thesis 6.2.3.1-6.2.3.3), each a scene of
+# assets/scenes: scripted drags untie string4d's trefoil shadow, leave the spun trefoil
+# knotted, and take the flat torus's shadow self-intersections away.
+add_executable(test_modes_demonstrations demonstrations_test.cpp)
+target_include_directories(test_modes_demonstrations PRIVATE ${CMAKE_SOURCE_DIR}/tests/core ${CMAKE_SOURCE_DIR}/tests/app
+                           ${CMAKE_SOURCE_DIR}/host/app)
+target_link_libraries(test_modes_demonstrations PRIVATE shadow_edit_core sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_modes_demonstrations PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}"
+                           SB_KNOTS_TABLE="${CMAKE_SOURCE_DIR}/assets/knots/invariants.json"
+                           SB_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data" SB_SCENES_DIR="${CMAKE_SOURCE_DIR}/assets/scenes")
+add_dependencies(test_modes_demonstrations shadow_edit simulated string4d spun_knot flat_torus knot)
+gtest_discover_tests(test_modes_demonstrations TEST_PREFIX "modes." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)

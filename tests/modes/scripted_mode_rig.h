@@ -12,9 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include <core/so4.h>
 #include <haptics/calibration.h>
 #include <haptics/servo_loop.h>
 #include <scene_edit_service.h>
+#include <workshop_files.h>
 
 #include "scene_harness.h"
 
@@ -28,6 +30,11 @@ struct ScriptedModeRig : app::SceneHarness {
   std::unique_ptr<haptics::ServoLoop> servo;
   double t_s = 0;
   static constexpr double kSuPerM = 20.0;  // the path's metres to shadow units: 0.1 m = 2 su
+  // Set before start: calibrate as the host does without a profile (the device's
+  // workspace onto 1.1 x the scene's shadow radius), so that a path written for the
+  // program's scripted runs drives the test the same way.
+  bool host_calibration = false;
+  double su_per_m = kSuPerM;  // the calibration in use
 
   ScriptedModeRig() { services.set(SB_SERVICE_SCENE_EDIT, static_cast<sb::ISceneEdit*>(&edit)); }
   ~ScriptedModeRig() {
@@ -40,6 +47,27 @@ struct ScriptedModeRig : app::SceneHarness {
   void add(const std::string& object, std::vector<std::pair<std::string, std::string>> params) {
     std::string error;
     ASSERT_TRUE(scene.add_item(host, {object, std::move(params)}, &error)) << error;
+  }
+
+  // Loads a scene file as the program does: its view (plane angles on its rotation) and
+  // its items, every one of which must load.
+  void load_scene(const std::string& file) {
+    std::string error;
+    const std::optional<app::SceneSpec> spec = app::read_scene(file, &error);
+    ASSERT_TRUE(spec) << error;
+    core::View4 view;
+    view.projection = spec->projection == "perspective" ? core::Projection::Perspective : core::Projection::Orthographic;
+    view.eye_distance = spec->eye_distance;
+    if (spec->rotation) view.rotation = app::from_row_major(spec->rotation->data());
+    if (!spec->view.empty()) {
+      const auto r = core::parse_view(spec->view, &error);
+      ASSERT_TRUE(r) << file << ": view: " << error;
+      view.rotation = *r * view.rotation;
+    }
+    scene.set_view(view);
+    std::vector<std::string> failures;
+    scene.add_items(host, spec->items, [&](size_t i, const std::string& m) { failures.push_back(std::to_string(i) + ": " + m); });
+    ASSERT_TRUE(failures.empty()) << failures.front();
   }
 
   // Device metres for a shadow point (the calibration's inverse), for writing paths.
@@ -61,6 +89,13 @@ struct ScriptedModeRig : app::SceneHarness {
     servo = std::make_unique<haptics::ServoLoop>(frames);
     haptics::Calibration cal;
     cal.su_per_m = kSuPerM;
+    if (host_calibration) {
+      SbDeviceCaps caps{};
+      caps.struct_size = sizeof caps;
+      ASSERT_EQ(device->get()->capabilities(&caps), SB_OK);
+      cal = haptics::calibration_for_workspace(caps, 1.1 * scene.shadow_radius());
+    }
+    su_per_m = cal.su_per_m;
     ASSERT_TRUE(servo->set_calibration(cal));
     ASSERT_EQ(servo->set_device(device->get()), SB_OK);
     ASSERT_TRUE(servo->set_mode(mode->get(), mode->abi_minor()));
@@ -87,7 +122,7 @@ struct ScriptedModeRig : app::SceneHarness {
         probe.t_s = snap.t_s;
         for (int i = 0; i < 3; ++i) probe.position[i] = snap.position[i], probe.velocity[i] = snap.velocity[i];
         probe.buttons = snap.buttons;
-        probe.su_per_m = kSuPerM;
+        probe.su_per_m = su_per_m;
         in.probe = &probe;
       }
       ASSERT_EQ(mode->get()->frame(&in), SB_OK);
