@@ -122,6 +122,17 @@ class Application {
   size_t replay_next_ = 0;
   std::unique_ptr<StationLink> link_;
   std::string lead_last_view_, lead_last_scene_, lead_last_station_, follow_last_scene_;
+  // What the leader's scene message depends on, so that a quiet frame compares numbers
+  // instead of serialising the scene: the items' geometry and parameters, and the render
+  // options; the station, the rotation and the camera likewise for theirs.
+  struct LeadKey {
+    uint64_t geometry = 0, params = 0;
+    render::RenderOptions render;
+    size_t station = 0;
+    std::array<double, 16> rotation{};
+    std::array<double, 7> camera{};
+  };
+  std::optional<LeadKey> lead_key_;
   bool workshop_ok_ = true;
   bool scene_installed_ = false;
   bool chooser_scanned_ = false;  // the chooser scanned the plugins (every listed profile's folders)  // the first scene is in: --view no longer applies  // false when the session recording failed

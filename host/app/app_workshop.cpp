@@ -425,33 +425,46 @@ void Application::before_frame(uint64_t frame, uint64_t ticks, double) {
 }
 
 void Application::publish_lead_state() {
-  // What changed since the last frame, as retained messages.
+  // What changed since the last frame, as retained messages. Each message is built only
+  // when what it depends on changed (LeadKey), and sent only when its text did.
   if (!link_ || options_.lead.empty()) return;
-  std::array<double, 16> rotation{};
-  to_row_major(scene_.view().rotation, rotation.data());
   render::Renderer* renderer = frame_loop_->renderer();
-  {
+  LeadKey key;
+  key.geometry = scene_.geometry_generation();
+  key.params = scene_.params_generation();
+  key.render = frame_loop_->render_options();
+  key.station = workshop_.station;
+  to_row_major(scene_.view().rotation, key.rotation.data());
+  if (renderer) key.camera = camera_numbers(renderer->camera());
+  const bool first = !lead_key_;
+  if (first || key.geometry != lead_key_->geometry || key.params != lead_key_->params ||
+      !(key.render == lead_key_->render)) {
     const std::string scene = scene_to_json(current_scene_spec());
     // The scene's view part changes with every turn; the view message carries that.
     json items = json::parse(scene)["items"];
-    const std::string scene_key = json_text(items) + json_text(render::render_options_to_json(frame_loop_->render_options()));
+    const std::string scene_key = json_text(items) + json_text(render::render_options_to_json(key.render));
     if (scene_key != lead_last_scene_) {
       lead_last_scene_ = scene_key;
       link_->publish("scene", scene);
     }
+  }
+  if (first || key.station != lead_key_->station) {
     const std::string station = json_text(json{{"index", workshop_.station}});
     if (station != lead_last_station_) {
       lead_last_station_ = station;
       link_->publish("station", station);
     }
-    json v{{"rotation", rotation}};
-    if (renderer) v["camera"] = camera_numbers(renderer->camera());
+  }
+  if (first || key.rotation != lead_key_->rotation || key.camera != lead_key_->camera) {
+    json v{{"rotation", key.rotation}};
+    if (renderer) v["camera"] = key.camera;
     const std::string view = json_text(v);
     if (view != lead_last_view_) {
       lead_last_view_ = view;
       link_->publish("view", view);
     }
   }
+  lead_key_ = std::move(key);
 }
 
 // [SECTION] the end

@@ -84,6 +84,7 @@ bool Commands::set_param(size_t item, const std::string& key, const std::string&
 void Commands::param_changed(size_t item, uint32_t param_index) {
   auto& items = scene_.items();
   if (item >= items.size() || !items[item].object || !items[item].object->get()) return;
+  scene_.note_params_changed();
   SbParamInfo info{};
   info.struct_size = sizeof info;
   sb::IParameters* p = items[item].object->get()->parameters();

@@ -177,6 +177,7 @@ void SceneModel::set_rotation(const glm::dmat4& rotation) {
 
 void SceneModel::remove_all_items() {
   items_.clear();  // the frames own the geometry they show: the haptic thread's stays valid
+  geometry_dirty_ = true;
   publish();
 }
 

@@ -119,6 +119,11 @@ class SceneModel {
   // [main] The two generations of SbShadowView (ABI 1.1).
   uint64_t geometry_generation() const { return geometry_generation_; }
   uint64_t view_generation() const { return view_generation_; }
+  // [main] A parameter of an item's object was set (Commands::param_changed, the one way
+  // values change): with geometry_generation it keys what depends on the items' parameters
+  // (the MQTT leader's scene message), since a value that needs no rebuild moves no geometry.
+  void note_params_changed() { ++params_generation_; }
+  uint64_t params_generation() const { return params_generation_; }
 
   std::vector<SceneItem>& items() { return items_; }
   const std::vector<SceneItem>& items() const { return items_; }
@@ -165,7 +170,7 @@ class SceneModel {
   void restore(const std::vector<ItemState>& state);
   void changed();  // after a change: publish now, or at commit
   uint64_t generation_ = 0;
-  uint64_t geometry_generation_ = 0, view_generation_ = 0;
+  uint64_t geometry_generation_ = 0, view_generation_ = 0, params_generation_ = 0;
   bool geometry_dirty_ = true;
   uint64_t next_id_ = 1, version_counter_ = 0;
   std::optional<Step> open_;  // the open transaction

@@ -178,5 +178,31 @@ TEST(app_commands, a_hostile_command_is_refused_with_a_sentence_and_changes_noth
   EXPECT_EQ(h.scene.view().eye_distance, before.eye_distance);
 }
 
+// The MQTT leader builds its scene message only when geometry_generation or
+// params_generation moved: every change that message shows must move one of them, and a
+// view turn (every frame while the view animates) neither.
+TEST(app_commands, item_and_parameter_changes_move_the_scene_generations_and_a_view_turn_does_not) {
+  Harness h;
+  auto generations = [&] { return std::make_pair(h.scene.geometry_generation(), h.scene.params_generation()); };
+  auto g = generations();
+  h.scene.set_rotation(core::plane_rotation(core::Plane::XW, 0.4));
+  h.scene.set_rotation(core::plane_rotation(core::Plane::YZ, 0.2));
+  EXPECT_EQ(generations(), g) << "a view turn moved a scene generation";
+  std::string error;
+  ASSERT_TRUE(h.commands.set_param(0, "radius_u", "0.75", &error)) << error;  // a rebuild
+  EXPECT_GT(h.scene.geometry_generation(), g.first);
+  EXPECT_GT(h.scene.params_generation(), g.second);
+  // An edited item's rebuild waits for the user: only the value changed.
+  g = generations();
+  h.scene.items()[0].edited = true;
+  ASSERT_TRUE(h.commands.set_param(0, "radius_u", "0.5", &error)) << error;
+  ASSERT_TRUE(h.commands.rebuild_pending(0));
+  EXPECT_EQ(h.scene.geometry_generation(), g.first);
+  EXPECT_GT(h.scene.params_generation(), g.second);
+  g = generations();
+  h.scene.remove_all_items();
+  EXPECT_GT(h.scene.geometry_generation(), g.first) << "the items went and the generation stayed";
+}
+
 }  // namespace
 }  // namespace sb::app
