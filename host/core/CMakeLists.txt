@@ -11,10 +11,12 @@ add_library(sb_core STATIC
   knots/crossings.cpp
   knots/invariants.cpp
   knots/naming.cpp
+  knots/signature.cpp
+  knots/diagram_drawing.cpp
 )
 target_include_directories(sb_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads sb_bead_relax PRIVATE sb_math sb_warnings
-  sb_knot_census regina_engine)
+  sb_knot_census sb_knot_builder regina_engine)
 
 # Exact proximity in any dimension and the bead relaxation model: the standard library
 # only, position-independent and hidden, so mode plugins link them statically as the host
@@ -35,3 +37,5 @@ add_subdirectory(export)
 # and relaxations: optimised in debug builds too (still instrumented), so those tests stay
 # seconds, not minutes.
 set_source_files_properties(proximity.cpp bead_relax.cpp surface_intersections.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+# Likewise the knot analysis and invariants: the census tests name thousands of views.
+set_source_files_properties(knots/crossings.cpp knots/invariants.cpp knots/signature.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")

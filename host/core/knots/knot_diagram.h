@@ -81,6 +81,16 @@ Polynomial jones(const KnotDiagram& d);
 // polynomial (empty coeffs) for split diagrams.
 Polynomial alexander(const KnotDiagram& d);
 
+// Signature of the diagram's knot or link, sign(V + V^T) for a Seifert matrix V (the
+// convention in which positive knots have negative signature: the right trefoil, writhe
+// +3, has -2), by the Gordon-Litherland formula from a checkerboard surface's Goeritz
+// matrix, exactly. Components without crossings add 0. nullopt for a split diagram (its
+// faces are not one plane's) or tuples that are not a diagram.
+std::optional<int> signature(const KnotDiagram& d);
+// The signature (positive minus negative eigenvalues) of a symmetric integer matrix,
+// exactly (symmetric elimination over the rationals).
+int symmetric_signature(const std::vector<std::vector<long long>>& m);
+
 // Mirror image of a Jones polynomial (x -> 1/x).
 Polynomial mirror(const Polynomial& p);
 // "x^-4 - x^-2 + 1" style text; var is the variable name.

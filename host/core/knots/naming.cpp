@@ -1,5 +1,6 @@
 #include "naming.h"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <map>
@@ -23,6 +24,7 @@ struct CensusCache {
   std::mutex mutex;
   std::map<std::pair<std::string, bool>, std::string> homfly;
   std::map<std::string, double> volume;
+  std::map<std::string, std::optional<int>> signature;  // of the census chirality
 };
 CensusCache& cache() {
   static CensusCache c;
@@ -54,6 +56,18 @@ std::optional<double> census_volume(const sb::knots::CensusKnot& k) {
   return cache().volume[k.name] = v;
 }
 
+// Our signature of the census diagram (the mirror image's is its negative).
+std::optional<int> census_signature(const sb::knots::CensusKnot& k) {
+  {
+    std::lock_guard lock(cache().mutex);
+    if (auto it = cache().signature.find(k.name); it != cache().signature.end()) return it->second;
+  }
+  const auto d = diagram_from_pd(regina::Link::fromDT(k.dt).pd(), nullptr);
+  const std::optional<int> s = d ? signature(*d) : std::nullopt;
+  std::lock_guard lock(cache().mutex);
+  return cache().signature[k.name] = s;
+}
+
 long long eval_at_minus_one(const Polynomial& p) {
   long long s = 0;
   for (size_t i = 0; i < p.coeffs.size(); ++i) s += ((p.min_power + static_cast<int>(i)) % 2 == 0 ? 1 : -1) * p.coeffs[i];
@@ -67,6 +81,60 @@ std::string joined(const std::vector<std::string>& v) {
 }
 
 }  // namespace
+
+std::optional<std::pair<std::string, std::string>> connected_sum_cut(const KnotDiagram& d) {
+  const size_t n = d.pd_tuples.size();
+  if (d.components != 1 || n < 2 || d.crossings.size() != n) return std::nullopt;
+  // The walk along the knot: per passage, its crossing and the label of the edge entering it.
+  int max_label = 0;
+  for (const auto& t : d.pd_tuples)
+    for (int e : t) max_label = std::max(max_label, e);
+  std::vector<int> in_cross(static_cast<size_t>(max_label) + 1, -1), out_label(static_cast<size_t>(max_label) + 1, -1);
+  for (size_t x = 0; x < n; ++x) {
+    const auto& t = d.pd_tuples[x];
+    const bool pos = d.crossings[x].sign > 0;
+    const int over_in = pos ? t[3] : t[1], over_out = pos ? t[1] : t[3];
+    if (in_cross[static_cast<size_t>(t[0])] >= 0 || in_cross[static_cast<size_t>(over_in)] >= 0) return std::nullopt;
+    in_cross[static_cast<size_t>(t[0])] = static_cast<int>(x), out_label[static_cast<size_t>(t[0])] = t[2];
+    in_cross[static_cast<size_t>(over_in)] = static_cast<int>(x), out_label[static_cast<size_t>(over_in)] = over_out;
+  }
+  std::vector<int> cross, edge;  // per passage along the knot
+  for (int e = d.pd_tuples[0][0]; cross.size() < 2 * n; e = out_label[static_cast<size_t>(e)]) {
+    if (e < 1 || e > max_label || in_cross[static_cast<size_t>(e)] < 0) return std::nullopt;
+    cross.push_back(in_cross[static_cast<size_t>(e)]);
+    edge.push_back(e);
+  }
+  const size_t m = 2 * n;
+  // The PD of the passages [from, from + len) closed up: edges relabelled 1, 2, ... along it.
+  auto factor = [&](size_t from, size_t len) {
+    std::map<int, int> label;
+    for (size_t k = 0; k < len; ++k) label[edge[(from + k) % m]] = static_cast<int>(k + 1);
+    label[edge[(from + len) % m]] = 1;
+    std::vector<bool> in(n, false);
+    for (size_t k = 0; k < len; ++k) in[static_cast<size_t>(cross[(from + k) % m])] = true;
+    std::string pd = "[";
+    for (size_t x = 0; x < n; ++x) {
+      if (!in[x]) continue;
+      pd += std::string(pd.size() > 1 ? "," : "") + "[";
+      for (int i = 0; i < 4; ++i) pd += (i ? "," : "") + std::to_string(label.at(d.pd_tuples[x][static_cast<size_t>(i)]));
+      pd += "]";
+    }
+    return pd + "]";
+  };
+  // A circle meeting the diagram in two points cuts the walk into two words, each using
+  // both passages of each of its crossings (a Gauss sub-word closed under labels).
+  for (size_t from = 0; from < m; ++from) {
+    std::vector<char> seen(n, 0);
+    int open = 0;
+    for (size_t len = 1; len + 2 <= m; ++len) {
+      const size_t x = static_cast<size_t>(cross[(from + len - 1) % m]);
+      open += seen[x] ? -1 : 1;
+      seen[x] = 1;
+      if (open == 0) return std::pair{factor(from, len), factor((from + len) % m, m - len)};
+    }
+  }
+  return std::nullopt;
+}
 
 std::string regina_homfly(const std::string& pd) { return homfly_of(regina::Link::fromPD(pd)); }
 
@@ -104,6 +172,7 @@ KnotIdentity identify(const KnotDiagram& d, const Polynomial& jones, const std::
                       const std::string& census_path, bool with_volume, bool with_regina) {
   KnotIdentity id;
   id.components = d.components;
+  id.signature = signature(d);
   if (alexander) {
     id.determinant = std::llabs(eval_at_minus_one(*alexander));
   } else {
@@ -156,6 +225,36 @@ KnotIdentity identify(const KnotDiagram& d, const Polynomial& jones, const std::
     id.verdict = "not simplified to the unknot here, though its Jones and Alexander polynomials are the unknot's";
     return id;
   }
+  // A simplified diagram that splits along a circle meeting it twice is a connected sum;
+  // with two knotted factors the knot is composite (genus adds), whatever its polynomials.
+  if (simple && id.error.empty() && simple->size() >= 6) {
+    const auto dd = diagram_from_pd(simple->pd(), nullptr);
+    const auto cut = dd ? connected_sum_cut(*dd) : std::nullopt;
+    if (cut) {
+      std::vector<std::string> knotted;
+      for (const std::string& pd : {cut->first, cut->second}) {
+        const auto f = diagram_from_pd(pd, nullptr);
+        if (!f) continue;
+        const KnotIdentity fi = identify(*f, knots::jones(*f), knots::alexander(*f), census_path, false, true);
+        if (fi.name == "0_1") continue;
+        if (!fi.factors.empty())
+          knotted.insert(knotted.end(), fi.factors.begin(), fi.factors.end());
+        else
+          knotted.push_back(!fi.name.empty() ? fi.name + (!fi.chirality_known ? "" : fi.mirror ? " (mirror image)" : "")
+                            : !fi.candidates.empty() ? "one of " + joined(fi.candidates)
+                                                     : "an unnamed knot of " + std::to_string(fi.simplified_crossings) +
+                                                           " crossings");
+      }
+      if (knotted.size() >= 2) {
+        id.factors = knotted;
+        std::string sum;
+        for (size_t i = 0; i < knotted.size(); ++i) sum += (i ? " # " : "") + knotted[i];
+        id.verdict = "not a prime knot of up to 14 crossings: the connected sum " + sum +
+                     " (its simplified diagram splits into these factors)";
+        return id;
+      }
+    }
+  }
   std::string err;
   const auto census = sb::knots::KnotCensus::load(census_path, &err);
   if (!census) {
@@ -179,6 +278,17 @@ KnotIdentity identify(const KnotDiagram& d, const Polynomial& jones, const std::
       if (census_homfly(*c.knot, c.mirror) == id.homfly) keep.push_back(c);
     cs = keep;
     shared = "Jones, Alexander and HOMFLY-PT";
+  }
+  // The signature changes sign under mirror image: it tells chiralities (and some knots) apart.
+  if (id.signature && !cs.empty()) {
+    std::vector<Candidate> keep;
+    for (const Candidate& c : cs) {
+      const auto s = census_signature(*c.knot);
+      if (!s || (c.mirror ? -*s : *s) == *id.signature) keep.push_back(c);
+    }
+    cs = keep;
+    shared = shared == "Jones and Alexander" ? "Jones, Alexander and signature"
+                                             : "Jones, Alexander, HOMFLY-PT and signature";
   }
   // Distinct knots left (a knot may remain in both chiralities).
   std::vector<const sb::knots::CensusKnot*> knots;
@@ -206,7 +316,7 @@ KnotIdentity identify(const KnotDiagram& d, const Polynomial& jones, const std::
   }
   if (knots.empty()) {
     id.verdict = "not a prime knot of up to 14 crossings (no census knot has these invariants; perhaps a composite "
-                 "knot or one of more crossings)";
+                 "knot whose factors this diagram does not show, or one of more crossings)";
     return id;
   }
   if (knots.size() > 1) {

@@ -19,6 +19,7 @@ namespace sb::core::knots {
 struct KnotIdentity {
   uint32_t components = 0;
   std::optional<long long> determinant;  // |Delta(-1)| for knots, |V(-1)| for links
+  std::optional<int> signature;          // knots::signature of the view's diagram (right trefoil -2)
   std::string homfly;                    // Regina's HOMFLY-PT in (a, z), e.g. "-a^-4 + a^-2 z^2 + 2 a^-2"
   uint32_t simplified_crossings = 0;     // after Regina's Reidemeister simplification
   std::string simplified_pd;             // that diagram's PD code ("" for no crossings)
@@ -29,6 +30,9 @@ struct KnotIdentity {
   bool chirality_known = true;           // false when the invariants equal the mirror image's
   std::vector<std::string> candidates;   // when more than one census knot fits
   std::optional<double> volume;          // hyperbolic volume of the named knot's complement
+  // A composite knot: its factors as named ("3_1", "3_1 (mirror image)", "one of ..."),
+  // when the simplified diagram splits along a circle meeting it twice.
+  std::vector<std::string> factors;
   std::string verdict;                   // the sentence: "5_2", "5_2 (mirror image)", "one of ...", ...
   // Links: linking numbers of component pairs (i < j), in the order (0,1), (0,2), ..., (1,2), ...
   std::vector<int> linking;
@@ -42,6 +46,12 @@ struct KnotIdentity {
 // candidates). Never throws.
 KnotIdentity identify_diagram(const KnotDiagram& d, const Polynomial& jones, const std::optional<Polynomial>& alexander,
                               const std::string& census_path, bool with_volume = true, bool with_regina = true);
+
+// A connected-sum decomposition of a knot diagram: a circle meeting it in two edges, both
+// sides holding crossings, seen as a word of the walk along the knot that holds both
+// passages of each of its crossings. The two factors' PD codes (each side closed up, edges
+// relabelled along it), or nullopt when the diagram shows none.
+std::optional<std::pair<std::string, std::string>> connected_sum_cut(const KnotDiagram& d);
 
 // Regina's Jones and HOMFLY-PT (a, z) of PD text: the cross-check for our own code.
 std::string regina_homfly(const std::string& pd);

@@ -16,8 +16,13 @@ set_tests_properties(core.knots.regina_round_trip PROPERTIES SKIP_RETURN_CODE 77
 
 # The census built, analysed in random views and named; codes typed in (Regina reads them).
 add_executable(test_core_knot_census census_test.cpp)
-target_link_libraries(test_core_knot_census PRIVATE sb_core sb_knot_census sb_knot_builder sb_knot_codes
+target_link_libraries(test_core_knot_census PRIVATE sb_core sb_knot_census sb_knot_builder sb_knot_codes sb_knot_curves
                       GTest::gtest_main Threads::Threads sb_warnings)
 target_compile_definitions(test_core_knot_census PRIVATE SB_KNOT_CENSUS="${SB_KNOT_CENSUS_TSV}")
 add_dependencies(test_core_knot_census knot_census_table)
 gtest_discover_tests(test_core_knot_census TEST_PREFIX "core." DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
+
+# Signature: exact matrix signature against eigenvalues; known values in random views.
+add_executable(test_core_knot_signature signature_test.cpp)
+target_link_libraries(test_core_knot_signature PRIVATE sb_core GTest::gtest_main Threads::Threads sb_warnings)
+gtest_discover_tests(test_core_knot_signature TEST_PREFIX "core." DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)

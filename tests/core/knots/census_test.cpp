@@ -4,16 +4,21 @@
 // the census code's. Codes typed in: PD, DT and Gauss round trips and clear refusals.
 #include <cmath>
 #include <cstdlib>
+#include <numeric>
 #include <numbers>
 #include <random>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "core/knots/diagram_drawing.h"
 #include "core/knots/knot_diagram.h"
 #include "core/knots/naming.h"
 #include "core/so4.h"
+#include <link/link.h>
+
 #include "knot_builder.h"
+#include "knot_curves.h"
 #include "knot_census.h"
 #include "knot_codes.h"
 
@@ -54,6 +59,36 @@ std::string pd_text(const std::vector<std::array<int, 4>>& pd) {
   return s + "]";
 }
 
+// Traczyk's formula for a reduced alternating diagram (P. Traczyk, "A combinatorial formula
+// for the signature of alternating diagrams", Fund. Math. 184, 2004): sigma = s_A - n_+ - 1,
+// s_A the circles of the all-A smoothing (which joins the corners the over-strand sweeps
+// counterclockwise: slots 0-1 and 2-3 paired), n_+ the positive crossings. Independent of
+// the Goeritz matrix the workbench uses.
+int traczyk_signature(const KnotDiagram& d) {
+  std::vector<int> parent(2 * d.pd_tuples.size() + 1);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[static_cast<size_t>(x)] != x) x = parent[static_cast<size_t>(x)] = parent[static_cast<size_t>(parent[static_cast<size_t>(x)])];
+    return x;
+  };
+  int positive = 0;
+  for (size_t x = 0; x < d.pd_tuples.size(); ++x) {
+    const auto& t = d.pd_tuples[x];
+    parent[static_cast<size_t>(find(t[0]))] = find(t[1]);
+    parent[static_cast<size_t>(find(t[2]))] = find(t[3]);
+    positive += d.crossings[x].sign > 0;
+  }
+  int circles = 0;
+  for (int e = 1; e < static_cast<int>(parent.size()); ++e) circles += find(e) == e;
+  return circles - positive - 1;
+}
+
+KnotDiagram mirror_diagram(KnotDiagram d) {
+  for (auto& t : d.pd_tuples) std::swap(t[1], t[3]);  // the plane reflected: counterclockwise order reversed
+  for (auto& c : d.crossings) c.sign = -c.sign;
+  return d;
+}
+
 // Builds k, analyses it in 3 views and checks the name and the invariants.
 void check_knot(const sb::knots::CensusKnot& k, std::mt19937_64& rng) {
   sb::knots::LinkCode code;
@@ -66,6 +101,16 @@ void check_knot(const sb::knots::CensusKnot& k, std::mt19937_64& rng) {
   const std::string census_pd = pd_text(code.pd);
   const Polynomial regina_j = regina_jones(census_pd);
   const std::string regina_h = regina_homfly(census_pd);
+  // The signature of the census diagram: negated by the mirror, Traczyk's where alternating,
+  // and 0 mod 4 exactly when the determinant is 1 mod 4 (both read from the Goeritz form).
+  const auto census_d = diagram_from_pd(census_pd, &err);
+  ASSERT_TRUE(census_d) << k.name << ": " << err;
+  const std::optional<int> sigma = signature(*census_d);
+  ASSERT_TRUE(sigma) << k.name;
+  EXPECT_EQ(signature(mirror_diagram(*census_d)), -*sigma) << k.name;
+  if (k.kind[0] == 'a') {
+    EXPECT_EQ(*sigma, traczyk_signature(*census_d)) << k.name << " " << census_pd;
+  }
   for (int view = 0; view < 3; ++view) {
     const View4 v = random_view(rng);
     const auto d = analyse({&c}, v, &err);
@@ -78,6 +123,9 @@ void check_knot(const sb::knots::CensusKnot& k, std::mt19937_64& rng) {
     if (view == 0) {
       EXPECT_EQ(id.homfly, regina_h) << k.name << " view " << view;
     }
+    EXPECT_EQ(id.signature, sigma) << k.name << " view " << view << ": " << d->pd;
+    ASSERT_TRUE(id.determinant) << k.name;
+    EXPECT_EQ(*id.determinant % 4 == 1, *sigma % 4 == 0) << k.name << " det " << *id.determinant << " signature " << *sigma;
     const bool named = id.name == k.display_name() && !id.mirror;
     const bool among = std::find(id.candidates.begin(), id.candidates.end(), k.display_name()) != id.candidates.end();
     EXPECT_TRUE(named || among) << k.name << " view " << view << " (" << d->crossings.size() << " crossings): " << id.verdict;
@@ -120,6 +168,167 @@ TEST(census, every_rolfsen_name_is_a_census_knot_and_names_outside_the_table_are
   EXPECT_NE(err.find("Perko"), std::string::npos) << err;
   EXPECT_FALSE(c->find("15a_1", &err));
   EXPECT_NE(err.find("15a_1"), std::string::npos) << err;
+}
+
+// Builds a knot from a code as `knot:code=` does and names it in a random view (Regina's part on).
+KnotIdentity name_of_code(const std::string& code, std::mt19937_64& rng, size_t* view_crossings = nullptr,
+                          bool with_volume = false) {
+  sb::knots::LinkCode diagram;
+  std::string err;
+  EXPECT_TRUE(sb::knots::read_link_code(code, true, &diagram, &err)) << err;
+  sb::knots::BuiltLink built;
+  EXPECT_TRUE(sb::knots::build_from_pd(diagram.pd, 0, 600, &built, &err)) << err;
+  if (built.components.empty()) return {};
+  const Curve c = curve_of(built.components[0]);
+  const auto d = analyse({&c}, random_view(rng), &err);
+  EXPECT_TRUE(d) << err;
+  if (!d) return {};
+  if (view_crossings) *view_crossings = d->crossings.size();
+  return identify_diagram(*d, jones(*d), alexander(*d), SB_KNOT_CENSUS, with_volume, true);
+}
+
+std::string sum_code(const char* a, bool mirror_a, const char* b, bool mirror_b) {
+  const auto c = census();
+  regina::Link l = regina::Link::fromDT(c->find(a, nullptr)->dt), r = regina::Link::fromDT(c->find(b, nullptr)->dt);
+  if (mirror_a) l.reflect();
+  if (mirror_b) r.reflect();
+  l.composeWith(r);
+  return l.pd();
+}
+
+TEST(naming, composite_knots_are_named_by_their_factors) {
+  std::mt19937_64 rng(31);
+  struct Case {
+    const char *a, *b;
+    bool mirror_b;
+    std::vector<std::string> factors;  // in any order
+  };
+  for (const Case& k : {Case{"3_1", "4_1", false, {"3_1", "4_1"}},  // 4_1 is amphichiral: its chirality is not told
+                        Case{"3_1", "3_1", false, {"3_1", "3_1"}},  // the granny knot
+                        Case{"3_1", "3_1", true, {"3_1", "3_1 (mirror image)"}},  // the square knot
+                        Case{"5_2", "6_1", true, {"5_2", "6_1 (mirror image)"}}}) {
+    for (int view = 0; view < 3; ++view) {
+      size_t crossings = 0;
+      const KnotIdentity id = name_of_code(sum_code(k.a, false, k.b, k.mirror_b), rng, &crossings);
+      std::vector<std::string> got = id.factors, want = k.factors;
+      std::sort(got.begin(), got.end());
+      std::sort(want.begin(), want.end());
+      EXPECT_EQ(got, want) << k.a << " # " << k.b << " view " << view << " (" << crossings << " crossings): " << id.verdict;
+      EXPECT_NE(id.verdict.find("not a prime knot"), std::string::npos) << id.verdict;
+      EXPECT_TRUE(id.name.empty()) << id.verdict;
+    }
+  }
+  // A prime knot is not split: a nugatory-free census diagram of 8_19 has no such circle.
+  const KnotIdentity prime = name_of_code(census()->find("8_19", nullptr)->dt, rng);
+  EXPECT_TRUE(prime.factors.empty()) << prime.verdict;
+  EXPECT_EQ(prime.name, "8_19") << prime.verdict;
+}
+
+TEST(naming, connected_sum_cut_splits_a_sum_into_its_factors_codes) {
+  const auto d = diagram_from_pd(sum_code("3_1", false, "4_1", false), nullptr);
+  ASSERT_TRUE(d);
+  const auto cut = connected_sum_cut(*d);
+  ASSERT_TRUE(cut);
+  std::vector<size_t> sizes;
+  for (const std::string& pd : {cut->first, cut->second}) {
+    const auto f = diagram_from_pd(pd, nullptr);
+    ASSERT_TRUE(f) << pd;
+    sizes.push_back(f->pd_tuples.size());
+  }
+  std::sort(sizes.begin(), sizes.end());
+  EXPECT_EQ(sizes, (std::vector<size_t>{3, 4}));
+  // The census diagrams of prime knots show no cut.
+  const auto c = census();
+  for (const char* name : {"3_1", "4_1", "8_19", "10_161", "12n_0842"}) {
+    const auto p = diagram_from_pd(regina::Link::fromDT(c->find(name, nullptr)->dt).pd(), nullptr);
+    ASSERT_TRUE(p) << name;
+    EXPECT_FALSE(connected_sum_cut(*p)) << name;
+  }
+}
+
+// Amphichiral to 10 crossings, among those tested (KnotInfo's symmetry type): 4_1, 6_3, 8_3,
+// 8_18, 10_17. Every other knot here is chiral.
+TEST(naming, a_mirrored_knot_is_named_as_the_mirror_image_when_chiral_and_never_when_amphichiral) {
+  std::mt19937_64 rng(44);
+  const std::vector<std::string> amphichiral{"4_1", "6_3", "8_3", "8_18", "10_17"};
+  std::vector<std::string> names = sb::knots::knot_names();  // the catalogue's hand-made curves
+  names.erase(std::remove(names.begin(), names.end(), "0_1"), names.end());
+  const std::vector<std::string> census_names{"6_3", "8_3", "9_42", "10_17", "10_124", "12n_0242"};
+  for (const std::string& name : names)
+    for (bool mirror : {false, true}) {
+      std::vector<double> xyz;
+      std::string err;
+      ASSERT_TRUE(sb::knots::knot_curve(name, mirror, 400, &xyz, &err)) << err;
+      const Curve c = curve_of(xyz);
+      const auto d = analyse({&c}, random_view(rng), &err);
+      ASSERT_TRUE(d) << err;
+      const KnotIdentity id = identify_diagram(*d, jones(*d), alexander(*d), SB_KNOT_CENSUS, true, true);
+      EXPECT_EQ(id.name, name) << id.verdict;
+      const bool amphi = std::find(amphichiral.begin(), amphichiral.end(), name) != amphichiral.end();
+      if (amphi) {
+        EXPECT_FALSE(id.chirality_known) << name << (mirror ? " mirror: " : ": ") << id.verdict;
+      } else {
+        EXPECT_TRUE(id.chirality_known) << name << ": " << id.verdict;
+        EXPECT_EQ(id.mirror, mirror) << name << (mirror ? " mirror: " : ": ") << id.verdict;
+      }
+    }
+  for (const std::string& name : census_names)
+    for (bool mirror : {false, true}) {
+      const std::string dt = census()->find(name, nullptr)->dt;
+      regina::Link l = regina::Link::fromDT(dt);
+      if (mirror) l.reflect();
+      const KnotIdentity id = name_of_code(l.pd(), rng, nullptr, true);
+      const bool amphi = std::find(amphichiral.begin(), amphichiral.end(), name) != amphichiral.end();
+      EXPECT_EQ(id.name, census()->find(name, nullptr)->display_name()) << id.verdict;
+      if (amphi) {
+        EXPECT_FALSE(id.chirality_known) << name << ": " << id.verdict;
+      } else {
+        EXPECT_TRUE(id.chirality_known) << name << ": " << id.verdict;
+        EXPECT_EQ(id.mirror, mirror) << name << (mirror ? " mirror: " : ": ") << id.verdict;
+      }
+    }
+}
+
+// A messy view's diagram, simplified by Reidemeister moves, drawn in the plane: the drawing
+// has the simplified diagram's crossings and its own analysis names the same knot.
+TEST(naming, the_simplified_diagram_of_a_messy_view_is_drawn_with_its_own_crossings_and_names_the_knot) {
+  const auto c = census();
+  ASSERT_TRUE(c);
+  std::mt19937_64 rng(52);
+  for (const char* name : {"5_2", "8_19", "10_161", "12n_0242"}) {
+    const sb::knots::CensusKnot* k = c->find(name, nullptr);
+    ASSERT_TRUE(k);
+    sb::knots::LinkCode code;
+    std::string err;
+    ASSERT_TRUE(sb::knots::census_diagram(k->dt, false, &code, &err)) << err;
+    sb::knots::BuiltLink built;
+    ASSERT_TRUE(sb::knots::build_from_pd(code.pd, 0, 40 * k->crossings, &built, &err)) << err;
+    const Curve curve = curve_of(built.components[0]);
+    // Steep views of the nearly flat built curve: many more crossings than the knot's.
+    std::optional<KnotDiagram> d;
+    std::uniform_real_distribution<double> spin(-PI, PI), steep(1.2, 1.5);
+    for (int tries = 0; tries < 100 && (!d || d->crossings.size() < static_cast<size_t>(k->crossings) + 6); ++tries) {
+      View4 v;
+      v.rotation = so4_from_angles({spin(rng), steep(rng), 0.2, 0.0, 0.0, 0.0});
+      d = analyse({&curve}, v, &err);
+    }
+    ASSERT_TRUE(d) << err;
+    ASSERT_GE(d->crossings.size(), static_cast<size_t>(k->crossings) + 6) << name;
+    const KnotIdentity id = identify_diagram(*d, jones(*d), alexander(*d), SB_KNOT_CENSUS, false, true);
+    EXPECT_EQ(id.simplified_crossings, static_cast<uint32_t>(k->crossings)) << name << " from " << d->crossings.size();
+    const auto drawing = draw_diagram(id.simplified_pd, &err);
+    ASSERT_TRUE(drawing) << err;
+    EXPECT_EQ(drawing->crossings, id.simplified_crossings) << name;
+    EXPECT_GE(drawing->strands.size(), drawing->crossings) << name;  // one break per under-passage
+    for (const auto& s : drawing->strands)
+      for (const glm::dvec2& p : s) EXPECT_LE(std::max(std::abs(p.x), std::abs(p.y)), 1.0 + 1e-9);
+    ASSERT_EQ(drawing->curves.size(), 1u);
+    const auto top = analyse({&drawing->curves[0]}, View4{}, &err);
+    ASSERT_TRUE(top) << err;
+    const KnotIdentity again = identify_diagram(*top, jones(*top), alexander(*top), SB_KNOT_CENSUS, false, true);
+    EXPECT_EQ(again.name, k->display_name()) << again.verdict;
+    EXPECT_EQ(again.mirror, id.mirror) << again.verdict;
+  }
 }
 
 TEST(codes, pd_dt_and_gauss_codes_round_trip_to_the_same_knot) {
