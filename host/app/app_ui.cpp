@@ -6,6 +6,8 @@
 
 #include <shadowbench/sonifier_text.h>
 
+#include <core/knots/diagram_drawing.h>
+
 namespace sb::app {
 
 std::vector<render::PluginRow> AppUi::plugins() {
@@ -22,7 +24,16 @@ std::vector<render::SceneItemRow> AppUi::items() {
   for (size_t i = 0; i < items.size(); ++i) {
     SceneItem& it = items[i];
     rows.push_back({it.object_id(), it.object && it.object->get() ? it.object->get()->parameters() : nullptr, it.visible,
-                    i < src_.item_summaries.size() ? src_.item_summaries[i] : "", it.edited, commands_.rebuild_pending(i)});
+                    i < src_.item_summaries.size() ? src_.item_summaries[i] : "", it.edited, commands_.rebuild_pending(i), {},
+                    ""});
+    if (src_.item_drawings && i < src_.item_drawings->size())
+      if (const auto& d = (*src_.item_drawings)[i]) {
+        for (const auto& strand : d->strands) {
+          auto& line = rows.back().diagram.emplace_back();
+          for (const glm::dvec2& p : strand) line.push_back({static_cast<float>(p.x), static_cast<float>(p.y)});
+        }
+        rows.back().diagram_caption = "simplified diagram: " + std::to_string(d->crossings) + " crossings";
+      }
   }
   return rows;
 }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,10 @@
 #include "commands.h"
 #include "scene_model.h"
 #include "session.h"
+
+namespace sb::core::knots {
+struct DiagramDrawing;
+}
 #include "workshop_files.h"
 
 namespace sb::app {
@@ -40,6 +45,8 @@ struct UiSources {
   const std::vector<std::string>& messages;        // the last lines given to the user
   const loader::HostLog& log;
   WorkshopState* workshop = nullptr;  // null: no stations, presenter or restore offer
+  // Per item, its simplified knot diagram drawn in the plane (null entries: none).
+  const std::vector<std::shared_ptr<const core::knots::DiagramDrawing>>* item_drawings = nullptr;
 };
 
 class AppUi final : public render::UiModel {

@@ -133,7 +133,8 @@ bool FrameLoop::open_window(const UiFeeds& feeds) {
   services_.set(SB_SERVICE_POINTER, static_cast<sb::IPointer*>(pointer_.get()));
   services_.set(SB_SERVICE_OVERLAY, static_cast<sb::IOverlay*>(overlay_.get()));
   ui_ = std::make_unique<AppUi>(feeds.commands, UiSources{feeds.registry, feeds.profile, session_, scene_,
-                                                          item_summaries_, feeds.messages, feeds.log, feeds.workshop});
+                                                          item_summaries_, feeds.messages, feeds.log, feeds.workshop,
+                                                          &item_drawings_});
   ui_->view_.eye_distance = scene_.view().eye_distance;
   ui_->view_.perspective = scene_.view().projection == core::Projection::Perspective;
   ui_->view_.render = render_options_;  // the View section edits these from now on
@@ -571,9 +572,13 @@ void FrameLoop::refresh_item_summaries(double t_s) {
     view_changed_at_s_ = t_s;
     summary_has_surfaces_ = false;
     item_summaries_.clear();
-    for (size_t i = 0; i < scene_.items().size(); ++i)
+    item_drawings_.clear();
+    for (size_t i = 0; i < scene_.items().size(); ++i) {
       item_summaries_.push_back(item_summary(scene_.items()[i], i, scene_.view(), assets_dir() + "/knots/invariants.json",
                                              false));
+      item_drawings_.push_back(
+          item_simplified_drawing(scene_.items()[i], scene_.view(), assets_dir() + "/knots/invariants.json"));
+    }
   } else if (!summary_has_surfaces_ && t_s - view_changed_at_s_ > 0.4) {
     summary_has_surfaces_ = true;
     for (size_t i = 0; i < scene_.items().size() && i < item_summaries_.size(); ++i)

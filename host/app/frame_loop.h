@@ -17,6 +17,10 @@
 #include <glm/glm.hpp>
 
 #include <core/shadow_frame.h>
+
+namespace sb::core::knots {
+struct DiagramDrawing;
+}
 #include <loader/host_log.h>
 #include <loader/instances.h>
 #include <loader/plugin_registry.h>
@@ -176,6 +180,7 @@ class FrameLoop {
   // The UI's one-line summary per item, recomputed when the view or geometry changes
   // (curves at once; surfaces once the view has rested, as their checks take milliseconds).
   std::vector<std::string> item_summaries_;
+  std::vector<std::shared_ptr<const core::knots::DiagramDrawing>> item_drawings_;  // per item, the panel's inset
   uint64_t summary_key_ = 0;  // view/geometry state the summaries describe
   bool summary_has_surfaces_ = false;
   double view_changed_at_s_ = 0;

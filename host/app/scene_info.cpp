@@ -73,6 +73,8 @@ json item_info(const SceneItem& it, size_t index, const core::View4& view, const
         if (!id->candidates.empty()) j["candidates"] = id->candidates;
         j["homfly"] = id->homfly.empty() ? json(nullptr) : json(id->homfly);
         if (id->determinant) j["determinant"] = *id->determinant;
+        if (id->signature) j["signature"] = *id->signature;  // the right trefoil's is -2
+        if (!id->factors.empty()) j["factors"] = id->factors;
         if (id->volume) j["volume"] = *id->volume;
         j["simplified_crossings"] = id->simplified_crossings;
         j["simplified_pd"] = id->simplified_pd;
@@ -141,6 +143,7 @@ std::string scene_info(const SceneModel& scene, bool as_json, const std::string&
       if (!it["homfly"].is_null()) out += "  homfly-pt " + it["homfly"].get<std::string>() + " (a, z)\n";
       if (it.contains("determinant")) {
         out += "  determinant " + text_of(it["determinant"]);
+        if (it.contains("signature")) out += ", signature " + text_of(it["signature"]);
         if (it.contains("volume")) out += ", hyperbolic volume " + text_of(it["volume"]);
         out += "\n";
       }
@@ -193,12 +196,23 @@ std::string item_summary(const SceneItem& item, size_t index, const core::View4&
   if (!it["alexander"].is_null()) out += "\nAlexander " + poly_text(it["alexander"], "t");
   if (it.contains("homfly") && !it["homfly"].is_null()) out += "\nHOMFLY-PT " + it["homfly"].get<std::string>();
   if (it.contains("determinant")) out += "\ndeterminant " + text_of(it["determinant"]);
+  if (it.contains("signature")) out += ", signature " + text_of(it["signature"]);
   if (it.contains("volume")) out += ", volume " + text_of(it["volume"]);
   if (it.contains("linking_numbers")) out += "\nlinking numbers " + text_of(it["linking_numbers"]);
   if (it.contains("surface_diagrams"))
     for (const json& d : it["surface_diagrams"])
       out += "\n" + d["curves"].get<std::string>() + "\n" + d["invariants"].get<std::string>();
   return out;
+}
+
+std::shared_ptr<const core::knots::DiagramDrawing> item_simplified_drawing(const SceneItem& item, const core::View4& view,
+                                                                           const std::string& knot_table) {
+  if (item.curves.empty()) return nullptr;
+  core::DerivedData& derived = core::derived_data();
+  if (!derived.knot_analysis(item.curves, view)->diagram) return nullptr;
+  const auto id = derived.knot_identity(item.curves, view, census_for(knot_table));
+  if (!id || id->simplified_pd.empty()) return nullptr;
+  return core::knots::draw_diagram(id->simplified_pd, nullptr);
 }
 
 const char* export_formats() { return "4off, 4mesh, obj, stl, knot, crossings"; }

@@ -79,6 +79,25 @@ bool draw_one(sb::IParameters& p, uint32_t i, const SbParamInfo& info) {
   return changed && !readonly;
 }
 
+// The item's simplified knot diagram in a small square below its info, in the panel's text
+// colour, y up as in the view.
+void draw_diagram_inset(const SceneItemRow& it) {
+  ImGui::TextDisabled("%s", it.diagram_caption.c_str());
+  const float side = std::min(ImGui::GetContentRegionAvail().x, 140.0f);
+  if (side < 16.0f) return;
+  const ImVec2 o = ImGui::GetCursorScreenPos();
+  ImGui::Dummy(ImVec2(side, side));
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  const float half = 0.5f * side, r = half - 4.0f;
+  const ImU32 colour = ImGui::GetColorU32(ImGuiCol_Text);
+  std::vector<ImVec2> pts;
+  for (const auto& strand : it.diagram) {
+    pts.clear();
+    for (const auto& p : strand) pts.emplace_back(o.x + half + r * p[0], o.y + half - r * p[1]);
+    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), colour, ImDrawFlags_None, 1.5f);
+  }
+}
+
 void draw_picker(const char* label, const Picker& picker, UiModel& model,
                  void (UiModel::*on_select)(const std::string&)) {
   const char* preview = picker.current.empty() ? "(none)" : picker.current.c_str();
@@ -347,6 +366,7 @@ FreeArea draw_panels(UiModel& model) {
           else
             ImGui::TextDisabled("no parameters");
           if (!it.info.empty()) ImGui::TextWrapped("%s", it.info.c_str());
+          if (!it.diagram.empty()) draw_diagram_inset(it);
           if (it.edited) ImGui::TextDisabled("edited (saved with its geometry)");
           if (it.rebuild_pending) {
             // A parameter changed on an edited item: rebuilding discards the edits.

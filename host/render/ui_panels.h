@@ -5,6 +5,7 @@
 // Threads: [main], inside an ImGui frame (Window::begin_ui_frame .. render_ui).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -31,6 +32,10 @@ struct SceneItemRow {
   std::string info;  // what the item is in this view (crossings, knot name, embedding), or ""
   bool edited = false;           // its geometry was changed after the build
   bool rebuild_pending = false;  // a parameter changed on an edited item: rebuild (losing the edits)?
+  // A knot's simplified diagram, drawn small beside its info: polylines in [-1, 1]^2 (y up),
+  // broken at under-passages; empty for none.
+  std::vector<std::vector<std::array<float, 2>>> diagram{};
+  std::string diagram_caption{};
 };
 
 // The edit history (undo list), oldest first.

@@ -251,6 +251,8 @@ bool build_from_pd(const std::vector<std::array<int, 4>>& pd, uint32_t unknots, 
     const int iterations = 80;
     std::vector<V2> f(m);
     std::vector<double> cap(m);
+    std::vector<size_t> cell_start, cell_fill;
+    std::vector<int> cell_edges;
     for (int it = 0; it < iterations; ++it) {
       const double temp = 0.25 * (1.0 - static_cast<double>(it) / iterations) + 0.02;
       std::fill(f.begin(), f.end(), V2{});
@@ -269,6 +271,42 @@ bool build_from_pd(const std::vector<std::array<int, 4>>& pd, uint32_t unknots, 
           f[a] = f[a] + (1.0 / l2) * d;
           f[b] = f[b] - (1.0 / l2) * d;
         }
+      // The unit grid over the drawing: each edge listed in every cell its box, grown by 1,
+      // meets (counting sort, edges in index order within each cell).
+      double grid_x0 = 1e300, grid_y0 = 1e300, gx1 = -1e300, gy1 = -1e300;
+      for (int v = 0; v < m; ++v)
+        grid_x0 = std::min(grid_x0, p[v].x), grid_y0 = std::min(grid_y0, p[v].y), gx1 = std::max(gx1, p[v].x),
+        gy1 = std::max(gy1, p[v].y);
+      // Cells of side at least 1 and at most 1024 a side, however large the drawing.
+      const double grid_cell = std::max(1.0, std::max(gx1 - grid_x0, gy1 - grid_y0) / 1024.0);
+      const long grid_w = static_cast<long>(std::floor((gx1 - grid_x0) / grid_cell)) + 1;
+      const long grid_h = static_cast<long>(std::floor((gy1 - grid_y0) / grid_cell)) + 1;
+      const auto cell_range = [&](double lo, double hi, double origin, long size, long* c0, long* c1) {
+        *c0 = std::clamp(static_cast<long>(std::floor((lo - 1.0 - origin) / grid_cell)), 0L, size - 1);
+        *c1 = std::clamp(static_cast<long>(std::floor((hi + 1.0 - origin) / grid_cell)), 0L, size - 1);
+      };
+      cell_start.assign(static_cast<size_t>(grid_w * grid_h) + 1, 0);
+      for (int pass = 0; pass < 2; ++pass) {
+        if (pass == 1) {
+          for (size_t c = 1; c < cell_start.size(); ++c) cell_start[c] += cell_start[c - 1];
+          cell_edges.assign(cell_start.back(), 0);
+          cell_fill.assign(cell_start.begin(), cell_start.end() - 1);
+        }
+        for (size_t k = 0; k < e.size(); ++k) {
+          const V2 a = p[e[k].first], b = p[e[k].second];
+          long x0, x1, y0, y1;
+          cell_range(std::min(a.x, b.x), std::max(a.x, b.x), grid_x0, grid_w, &x0, &x1);
+          cell_range(std::min(a.y, b.y), std::max(a.y, b.y), grid_y0, grid_h, &y0, &y1);
+          for (long y = y0; y <= y1; ++y)
+            for (long x = x0; x <= x1; ++x) {
+              const size_t c = static_cast<size_t>(y * grid_w + x);
+              if (pass == 0)
+                ++cell_start[c + 1];
+              else
+                cell_edges[cell_fill[c]++] = static_cast<int>(k);
+            }
+        }
+      }
       for (int v = 0; v < m; ++v) {
         if (nbr[v].size() == 2) {  // bending: edge points towards their neighbours' midpoint
           const V2 mid = 0.5 * (p[nbr[v][0]] + p[nbr[v][1]]);
@@ -282,7 +320,14 @@ bool build_from_pd(const std::vector<std::array<int, 4>>& pd, uint32_t unknots, 
             f[b] = f[b] + 1.0 * ((2.0 * p[v] - p[a]) - p[b]);
           }
         }
-        for (const auto& [a, b] : e) {
+        // Only edges within distance 1 act (force and cap alike: farther, the cap
+        // (d - 0.02) / 3 exceeds every step's temperature), so a grid of unit cells
+        // gives the same sums, in the same order, as the loop over every edge.
+        const long gx = std::clamp(static_cast<long>(std::floor((p[v].x - grid_x0) / grid_cell)), 0L, grid_w - 1);
+        const long gy = std::clamp(static_cast<long>(std::floor((p[v].y - grid_y0) / grid_cell)), 0L, grid_h - 1);
+        const size_t cell = static_cast<size_t>(gy * grid_w + gx);
+        for (size_t k = cell_start[cell]; k < cell_start[cell + 1]; ++k) {
+          const auto& [a, b] = e[static_cast<size_t>(cell_edges[k])];
           if (a == v || b == v) continue;
           V2 c;
           const double d = std::max(point_segment(p[v], p[a], p[b], &c), 1e-12);

@@ -39,7 +39,7 @@ add_executable(test_app_scene_info scene_info_test.cpp)
 target_link_libraries(test_app_scene_info PRIVATE sb_app GTest::gtest_main sb_warnings)
 target_compile_definitions(test_app_scene_info PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}"
   SB_KNOTS_TABLE="${CMAKE_SOURCE_DIR}/assets/knots/invariants.json")
-add_dependencies(test_app_scene_info flat_torus torus_knot spun_knot)
+add_dependencies(test_app_scene_info flat_torus torus_knot spun_knot knot)
 gtest_discover_tests(test_app_scene_info TEST_PREFIX "app." PROPERTIES LABELS unit)
 # The shadow query service on frames of real plugin geometry (plugin_geometry.h).
 add_executable(test_app_shadow_query_frames shadow_query_frames_test.cpp)

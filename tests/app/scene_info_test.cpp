@@ -13,6 +13,7 @@
 #include <core/so4.h>
 
 #include "scene_harness.h"
+#include "workshop_files.h"
 
 namespace sb::app {
 namespace {
@@ -92,6 +93,39 @@ TEST(scene_info, a_spun_trefoil_is_shown_knotted_by_its_colourings) {
   EXPECT_NE(summary.find("3-colourings 9 (3^2)"), std::string::npos) << summary;
   const std::string js = scene_info(h.scene, true, SB_KNOTS_TABLE);
   EXPECT_NE(js.find("\"surface_diagrams\""), std::string::npos);
+}
+
+// A scene whose knot codes are malformed or not a planar diagram: each such item is refused
+// with its file, line, the code and the reason, and the rest of the scene loads.
+TEST(scene_info, a_scene_with_bad_knot_codes_names_each_code_and_reason_and_loads_the_rest) {
+  const std::string text = R"({"shadowbench_scene": 1, "items": [
+  {"object": "knot", "params": {"code": "PD[X[1, 2, 3]]"}},
+  {"object": "knot", "params": {"name": "5_2"}},
+  {"object": "knot", "params": {"code": "8 10 2 4 6"}},
+  {"object": "knot", "params": {"code": "1 -2 3 -1 2 4"}},
+  {"object": "knot", "params": {"code": "PD[X[1, 3, 2, 4], X[3, 1, 4, 2]]"}},
+  {"object": "torus_knot"}
+]})";
+  std::string error;
+  const auto spec = parse_scene_text(text, "codes.json", &error);
+  ASSERT_TRUE(spec) << error;
+  SceneHarness h;
+  std::vector<std::pair<size_t, std::string>> errors;
+  ASSERT_TRUE(h.scene.add_items(h.host, spec->items, [&](size_t i, const std::string& e) { errors.emplace_back(i, e); }));
+  ASSERT_EQ(errors.size(), 4u);
+  const std::vector<std::pair<size_t, std::string>> want{
+      {0, "PD[X[1, 2, 3]]"}, {2, "8 10 2 4 6"}, {3, "1 -2 3 -1 2 4"}, {4, "PD[X[1, 3, 2, 4], X[3, 1, 4, 2]]"}};
+  for (size_t k = 0; k < want.size(); ++k) {
+    EXPECT_EQ(errors[k].first, want[k].first);
+    const std::string& e = errors[k].second;
+    EXPECT_NE(e.find("codes.json:"), std::string::npos) << e;   // the file and line
+    EXPECT_NE(e.find(want[k].second), std::string::npos) << e;  // the code
+    EXPECT_GT(e.size(), want[k].second.size() + 30) << e;       // and a reason beside it
+  }
+  EXPECT_NE(errors[3].second.find("link of 2 components"), std::string::npos) << errors[3].second;
+  ASSERT_EQ(h.scene.items().size(), 2u);  // 5_2 and the torus knot
+  const std::string summary = item_summary(h.scene.items()[0], 0, h.scene.view(), SB_KNOTS_TABLE, false);
+  EXPECT_NE(summary.find("5_2"), std::string::npos) << summary;
 }
 
 }  // namespace

@@ -142,18 +142,35 @@ TEST(census, every_knot_to_10_crossings_is_built_and_named_as_itself_in_3_random
   EXPECT_EQ(n, 249u);  // Rolfsen's table (KnotInfo's numbering) without the unknot
 }
 
-TEST(census, five_hundred_seeded_random_knots_of_11_to_14_crossings_are_built_and_named) {
-  // Not yet cheap enough for every run under the sanitizers (minutes): opt in.
-  if (!std::getenv("SB_SLOW_TESTS")) GTEST_SKIP() << "minutes under the sanitizers: set SB_SLOW_TESTS=1 to run it";
+// The 500 seeded random knots of 11-14 crossings, in four quarters so that ctest -j runs
+// them side by side (each draws the same 500 and takes its quarter).
+void check_random_quarter(int quarter) {
   const auto c = census();
   ASSERT_TRUE(c);
   std::vector<const sb::knots::CensusKnot*> big;
   for (const auto& k : c->knots())
     if (k.crossings >= 11) big.push_back(&k);
   ASSERT_GT(big.size(), 59000u);
-  std::mt19937_64 rng(1114);
+  std::mt19937_64 pick_rng(1114);
   std::uniform_int_distribution<size_t> pick(0, big.size() - 1);
-  for (int i = 0; i < 500; ++i) check_knot(*big[pick(rng)], rng);
+  std::vector<const sb::knots::CensusKnot*> chosen;
+  for (int i = 0; i < 500; ++i) chosen.push_back(big[pick(pick_rng)]);
+  std::mt19937_64 rng(1114 + static_cast<uint64_t>(quarter));
+  for (size_t i = static_cast<size_t>(quarter) * 125; i < static_cast<size_t>(quarter + 1) * 125; ++i)
+    check_knot(*chosen[i], rng);
+}
+
+TEST(census, five_hundred_seeded_random_knots_of_11_to_14_crossings_are_built_and_named_first_quarter) {
+  check_random_quarter(0);
+}
+TEST(census, five_hundred_seeded_random_knots_of_11_to_14_crossings_are_built_and_named_second_quarter) {
+  check_random_quarter(1);
+}
+TEST(census, five_hundred_seeded_random_knots_of_11_to_14_crossings_are_built_and_named_third_quarter) {
+  check_random_quarter(2);
+}
+TEST(census, five_hundred_seeded_random_knots_of_11_to_14_crossings_are_built_and_named_fourth_quarter) {
+  check_random_quarter(3);
 }
 
 TEST(census, every_rolfsen_name_is_a_census_knot_and_names_outside_the_table_are_refused_with_a_reason) {
