@@ -83,8 +83,7 @@ bool draw_one(sb::IParameters& p, uint32_t i, const SbParamInfo& info) {
 // colour, y up as in the view.
 void draw_diagram_inset(const SceneItemRow& it) {
   ImGui::TextDisabled("%s", it.diagram_caption.c_str());
-  const float side = std::min(ImGui::GetContentRegionAvail().x, 140.0f);
-  if (side < 16.0f) return;
+  const float side = std::clamp(ImGui::GetContentRegionAvail().x, 96.0f, 140.0f);
   const ImVec2 o = ImGui::GetCursorScreenPos();
   ImGui::Dummy(ImVec2(side, side));
   ImDrawList* dl = ImGui::GetWindowDrawList();

@@ -119,7 +119,10 @@ std::string census_path(const std::string& assets_dir) {
 
 std::string key_text(int min_power, const std::vector<long long>& coeffs) {
   std::string s = std::to_string(coeffs.empty() ? 0 : min_power) + ":";
-  for (size_t i = 0; i < coeffs.size(); ++i) s += (i ? "," : "") + std::to_string(coeffs[i]);
+  for (size_t i = 0; i < coeffs.size(); ++i) {
+    if (i) s += ',';  // appended apart: "," + std::string&& trips GCC 12's -Wrestrict at -O2
+    s += std::to_string(coeffs[i]);
+  }
   return s;
 }
 

@@ -1,6 +1,8 @@
 // The panels run headless (an ImGui context without a backend): they draw every model
 // row and every parameter type (each visible parameter's value is read), call back only
 // on changes, and skip hidden parameters (a hidden one's value is never read).
+#include <cmath>
+
 #include <gtest/gtest.h>
 #include <imgui.h>
 
@@ -53,7 +55,22 @@ class FakeModel final : public UiModel {
     return {{"clifford_torus", "object", "clifford_torus.so", "1.0", true, ""},
             {"", "?", "broken.so", "", false, "ABI major 2, host speaks 1"}};
   }
-  std::vector<SceneItemRow> items() override { return {{"torus", &params, true, "3 crossings"}, {"knot", nullptr, false, ""}}; }
+  std::vector<SceneItemRow> items() override {
+    std::vector<SceneItemRow> rows{{"torus", &params, true, "3 crossings"}, {"knot", nullptr, false, ""}};
+    if (diagram_points > 1) {
+      // A circle in three arcs (three gaps), as a simplified diagram's drawing.
+      for (int k = 0; k < 3; ++k) {
+        auto& arc = rows[1].diagram.emplace_back();
+        for (int i = 0; i < diagram_points; ++i) {
+          const float a = 2.0944f * (static_cast<float>(k) + 0.9f * static_cast<float>(i) / static_cast<float>(diagram_points - 1));
+          arc.push_back({std::cos(a), std::sin(a)});
+        }
+      }
+      rows[1].diagram_caption = "simplified diagram: 3 crossings";
+    }
+    return rows;
+  }
+  int diagram_points = 0;  // per arc; 0: no diagram
   void on_param_changed(size_t, uint32_t) override { ++callbacks; }
   void on_item_visible(size_t, bool) override { ++callbacks; }
   Picker modes() override { return {{"touch", "sketch"}, "touch"}; }
@@ -95,6 +112,35 @@ TEST(UiPanels, draw_every_row_and_call_back_only_on_change) {
   // Parameter 2 is hidden; 0..4 are double, int, (hidden), choice and string.
   for (int i : {0, 1, 3, 4}) EXPECT_GT(model.params.get_calls[i], 0) << "parameter " << i << " not drawn";
   EXPECT_EQ(model.params.get_calls[2], 0) << "the hidden parameter was drawn";
+  ImGui::DestroyContext();
+}
+
+// An item's simplified knot diagram is drawn below its info: its polylines' points add
+// vertices (the panel's text and widgets stay the same).
+TEST(UiPanels, an_items_simplified_diagram_is_drawn_as_an_inset) {
+  ImGui::CreateContext();
+  ImGuiIO& io = ImGui::GetIO();
+  io.IniFilename = nullptr;
+  io.DisplaySize = ImVec2(1024, 768);
+  unsigned char* pixels = nullptr;
+  int w = 0, h = 0;
+  io.Fonts->GetTexDataAsRGBA32(&pixels, &w, &h);
+  FakeModel model;
+  const int points[3] = {0, 21, 201};
+  int vertices[3] = {0, 0, 0};
+  for (int with = 0; with < 3; ++with) {
+    model.diagram_points = points[with];
+    for (int frame = 0; frame < 3; ++frame) {
+      io.DeltaTime = 1.0f / 60.0f;
+      ImGui::NewFrame();
+      draw_panels(model);
+      ImGui::Render();
+      vertices[with] = ImGui::GetDrawData()->TotalVtxCount;
+    }
+  }
+  // The caption and the polylines; each polyline point costs at least 2 vertices.
+  EXPECT_GT(vertices[1], vertices[0]);
+  EXPECT_GE(vertices[2] - vertices[1], 2 * 3 * (201 - 21)) << vertices[1] << " vs " << vertices[2];
   ImGui::DestroyContext();
 }
 

@@ -115,8 +115,11 @@ std::optional<std::pair<std::string, std::string>> connected_sum_cut(const KnotD
     std::string pd = "[";
     for (size_t x = 0; x < n; ++x) {
       if (!in[x]) continue;
-      pd += std::string(pd.size() > 1 ? "," : "") + "[";
-      for (int i = 0; i < 4; ++i) pd += (i ? "," : "") + std::to_string(label.at(d.pd_tuples[x][static_cast<size_t>(i)]));
+      pd += pd.size() > 1 ? ",[" : "[";
+      for (int i = 0; i < 4; ++i) {
+        if (i) pd += ',';
+        pd += std::to_string(label.at(d.pd_tuples[x][static_cast<size_t>(i)]));
+      }
       pd += "]";
     }
     return pd + "]";
