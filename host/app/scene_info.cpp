@@ -211,7 +211,9 @@ std::shared_ptr<const core::knots::DiagramDrawing> item_simplified_drawing(const
   core::DerivedData& derived = core::derived_data();
   if (!derived.knot_analysis(item.curves, view)->diagram) return nullptr;
   const auto id = derived.knot_identity(item.curves, view, census_for(knot_table));
-  if (!id || id->simplified_pd.empty()) return nullptr;
+  // A few milliseconds for a prime knot's diagram; a view that simplifies to a huge one
+  // (a knot beyond the census) is not drawn at interactive rates.
+  if (!id || id->simplified_pd.empty() || id->simplified_crossings > 40) return nullptr;
   return core::knots::draw_diagram(id->simplified_pd, nullptr);
 }
 

@@ -23,7 +23,7 @@ std::string item_summary(const SceneItem& item, size_t index, const core::View4&
 
 // [main] The simplified diagram of item's curves in this view (Reidemeister moves, the same
 // knot_identity --info and item_summary read), drawn in the plane for the panel's inset;
-// null for items without curves or crossings.
+// null for items without curves or crossings, and above 40 simplified crossings.
 std::shared_ptr<const core::knots::DiagramDrawing> item_simplified_drawing(const SceneItem& item, const core::View4& view,
                                                                            const std::string& knot_table);
 
