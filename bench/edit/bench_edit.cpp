@@ -2,11 +2,13 @@
 //   refit     BVH refit after moving every vertex of a 100k-triangle surface, beside its
 //             full build
 //   drag      a 100-vertex grab on a 1M-triangle surface: from the mode's grab_move to the
-//             frame the haptic thread reads showing it (apply_grabs: copy, refit, publish)
+//             frame the haptic thread reads showing it (apply_grabs: the new version in a
+//             recycled buffer, its tangents and refit near the moved vertices, the publish)
 //   tick      the servo tick (simulated device -> sticky -> filter -> device) on the 1M
-//             surface while a second thread turns the view every 16 ms and drags 100
-//             vertices every 16 ms; the bare tick (a trivial mode) in the same run; the 1M
-//             index build in the same run
+//             surface, run in real time at the servo rate for some seconds, while a second
+//             thread, paced to the clock, turns the view every 16 ms and moves a grab of 100
+//             vertices every 16 ms (as a mode's drag and the frame loop do); the bare tick (a
+//             trivial mode) in real time in the same run; the 1M index build in the same run
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -39,8 +41,10 @@ double median(std::vector<double> v) {
 
 void refit_100k() {
   auto s = build("flat_torus", {{"resolution_u", "250"}, {"resolution_v", "200"}});
-  std::vector<double> build_ms, refit_ms, copy_ms;
+  std::vector<double> build_ms, refit_ms, partial_ms;
   core::Surface moved = *s;
+  core::RefitScratch scratch;
+  uint32_t some[100];
   for (int rep = 0; rep < 11; ++rep) {
     const auto t0 = Clock::now();
     core::SurfaceIndex idx = core::build_surface_index(*s);
@@ -48,19 +52,24 @@ void refit_100k() {
     build_ms.push_back(ms(t0, t1));
     for (size_t i = 0; i < moved.positions.size(); ++i)
       moved.positions[i] = s->positions[i] + glm::dvec4(1e-3 * std::sin(double(i + rep)), 1e-3, -1e-3, 2e-3);
+    // In place, as an edit's recycled buffer is refitted (no copy: the frames in flight
+    // keep their own versions).
     const auto t2 = Clock::now();
-    core::SurfaceIndex copy;
-    copy.bvh = core::copy_bvh4(idx.bvh);
-    copy.neighbors = idx.neighbors;
+    if (!core::refit_surface_index(idx, moved)) std::printf("refit refused\n");
     const auto t3 = Clock::now();
-    if (!core::refit_surface_index(copy, moved)) std::printf("refit refused\n");
+    refit_ms.push_back(ms(t2, t3));
+    // A drag's refit: 100 vertices, their leaves and the paths above them.
+    const auto links = core::bvh_links(idx.bvh);
+    const auto vt = core::vertex_triangle_lists(moved);
+    for (uint32_t i = 0; i < 100; ++i) some[i] = 5000 + 7 * i, moved.positions[some[i]].w += 1e-3;
     const auto t4 = Clock::now();
-    copy_ms.push_back(ms(t2, t3));
-    refit_ms.push_back(ms(t3, t4));
+    core::refit_surface_index_partial(idx, moved, *links, *vt, some, 100, scratch);
+    const auto t5 = Clock::now();
+    partial_ms.push_back(ms(t4, t5));
   }
-  std::printf("refit, %zu triangles, every vertex moved: refit %.2f ms (median of 11), full build %.2f ms; "
-              "copying the index first (an edit keeps the old one for the frames in flight) %.2f ms\n",
-              s->triangles.size(), median(refit_ms), median(build_ms), median(copy_ms));
+  std::printf("refit, %zu triangles, every vertex moved: refit %.2f ms (median of 11, in place), full build %.2f ms; "
+              "100 vertices moved: partial refit %.3f ms\n",
+              s->triangles.size(), median(refit_ms), median(build_ms), median(partial_ms));
 }
 
 // The scene, its frames and the editing service, as the app has them (no window).
@@ -104,9 +113,13 @@ void drag_1m(const std::shared_ptr<const core::Surface>& s) {
   }
   rig.edit->grab_end(handle, 0);
   rig.edit->apply_grabs();
-  std::printf("drag, %zu triangles, 100 vertices: grab_move to the haptic frame showing it %.2f ms (median of 15; "
-              "apply_grabs %.2f ms: copy of the surface, tangents, index copy and refit, frame publish)\n",
-              s->triangles.size(), median(latency), median(apply));
+  const core::SurfaceVersions::Counts c = rig.scene.surface_version_counts(rig.id);
+  std::printf("drag, %zu triangles, 100 vertices: grab_move to the haptic frame showing it %.3f ms (median of 15, "
+              "max %.2f ms; apply_grabs %.3f ms: the version in a recycled buffer, tangents and refit near the moved "
+              "vertices, the publish); %zu versions, %zu in recycled buffers, %zu copied whole (new buffers), "
+              "%zu buffers\n",
+              s->triangles.size(), median(latency), *std::max_element(latency.begin(), latency.end()), median(apply),
+              c.versions, c.recycled, c.full_copies, c.buffers);
 }
 
 // A mode that asks for nothing: the bare servo path (device -> mode -> filter -> device).
@@ -124,28 +137,39 @@ class Bare final : public sb::IMode {
   int32_t frame(const SbFrameInput*) noexcept override { return SB_OK; }
 };
 
-haptics::TickStats run_ticks(core::ShadowFrameExchange& frames, sb::IMode* mode, sb::IDevice* dev, uint64_t ticks,
-                             const std::function<void()>& during = {}) {
+// The servo loop in real time (its own thread at the servo rate) for `seconds`, while
+// during() runs on a second thread every 16 ms by the clock (sleep_until a deadline, so a
+// slow call does not stretch the cadence; a late one runs at once). The stats cover every
+// tick, the first second's (before during() starts) too; *calls says how often during() ran.
+haptics::TickStats run_real_time(core::ShadowFrameExchange& frames, sb::IMode* mode, sb::IDevice* dev, double seconds,
+                                 const std::function<void()>& during, uint64_t* calls, std::string* scheduling) {
   haptics::ServoConfig cfg;
   cfg.tick_budget_us = 1e9;
   haptics::ServoLoop loop(frames, cfg);
   loop.set_device(dev);
   loop.set_mode(mode);
-  loop.start(haptics::RunKind::Lockstep);
-  loop.run_ticks(1000);
+  loop.start(haptics::RunKind::RealTime);
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   std::atomic<bool> stop{false};
+  uint64_t n = 0;
   std::thread side;
   if (during) side = std::thread([&] {
+      auto next = Clock::now();
       while (!stop.load()) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(16));
+        next += std::chrono::milliseconds(16);
+        std::this_thread::sleep_until(next);
+        if (Clock::now() > next + std::chrono::milliseconds(16)) next = Clock::now();  // fell behind: no burst
         during();
+        ++n;
       }
     });
-  loop.run_ticks(ticks);
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
   stop = true;
   if (side.joinable()) side.join();
   haptics::TickStats ts = loop.stats();
+  if (scheduling) *scheduling = loop.servo_scheduling();
   loop.stop();
+  if (calls) *calls = n;
   return ts;
 }
 
@@ -169,43 +193,47 @@ void tick_1m(const std::shared_ptr<const core::Surface>& s) {
     rig->scene.set_view(view);
   }).join();
   rig->frames.wait_for_background(60);
-  const uint64_t ticks = 40000;
-  uint64_t g = 0, views = 0, drags = 0;
-  uint32_t idx[100];
+  const double seconds = 10;
+  uint64_t g = 0, drags = 0, calls = 0;
+  uint32_t idx[100], handle = 0;
   std::vector<double> p(400);
+  // 100 vertices far from the probe's walk (the drag of another region), grabbed once and
+  // moved every 16 ms through the grab channel, applied as the frame loop applies it.
+  for (uint32_t i = 0; i < 100; ++i) idx[i] = uint32_t(s->positions.size() - 1 - i);
   const auto turn_and_drag = [&] {
     ++g;
     core::View4 turned = view;
     turned.rotation = core::plane_rotation(core::Plane::XW, 1e-7 * double(g)) * view.rotation;
     rig->scene.set_view(turned);
-    ++views;
-    // 100 vertices far from the probe's walk moved a little (the drag of another region).
-    for (uint32_t i = 0; i < 100; ++i) {
-      idx[i] = uint32_t(s->positions.size() - 1 - i);
+    if (!handle && rig->edit->grab_begin(rig->id, idx, 100, &handle) != SB_OK) return;
+    for (uint32_t i = 0; i < 100; ++i)
       for (int k = 0; k < 4; ++k) p[4 * i + k] = s->positions[idx[i]][k] + 1e-4 * double(g % 7);
-    }
-    drags += rig->edit->move_vertices(rig->id, idx, p.data(), 100, 4) == SB_OK;
+    rig->edit->grab_move(handle, p.data(), 100);
+    drags += rig->edit->apply_grabs();
   };
   Bare bare_mode;
-  const haptics::TickStats bare = run_ticks(rig->frames, &bare_mode, dev, ticks);
+  std::string scheduling;
+  const haptics::TickStats bare = run_real_time(rig->frames, &bare_mode, dev, seconds, {}, nullptr, nullptr);
   // The service's main thread is the one that makes it: the side thread that turns and drags.
   rig->edit.reset();
-  const haptics::TickStats busy = run_ticks(rig->frames, &mode, dev, ticks, [&] {
+  const haptics::TickStats busy = run_real_time(rig->frames, &mode, dev, seconds, [&] {
     if (!rig->edit) {
       core::this_thread_role() = core::ThreadRole::Main;
       rig->edit = std::make_unique<app::SceneEditService>(rig->scene);
     }
     turn_and_drag();
-  });
+  }, &calls, &scheduling);
   const SbModeStats st = stats_of(sticky->get());
   sticky->get()->deactivate();
   dev->close();
-  std::printf("tick, %zu triangles, %llu ticks while the view turned %llu times and 100 vertices were dragged %llu "
-              "times (every 16 ms): sticky median %.3f us, p99.9 %.3f us, max %.1f us; bare tick (same run) median "
-              "%.3f us, p99.9 %.3f us; p99.9 ratio %.2f; contact %llu ticks\n",
-              s->triangles.size(), (unsigned long long)busy.ticks, (unsigned long long)views,
-              (unsigned long long)drags, busy.median_us, busy.p999_us, busy.max_us, bare.median_us, bare.p999_us,
-              bare.p999_us > 0 ? busy.p999_us / bare.p999_us : 0.0, (unsigned long long)st.contact_ticks);
+  std::printf("tick, %zu triangles, real time (%.0f s, %s): %llu ticks while the view turned %llu times and 100 "
+              "grabbed vertices moved %llu times (every 16 ms by the clock): sticky median %.3f us, p99.9 %.3f us, "
+              "max %.1f us; bare tick (same run, real time) median %.3f us, p99.9 %.3f us; p99.9 ratio %.2f; contact "
+              "%llu ticks\n",
+              s->triangles.size(), seconds, scheduling.c_str(), (unsigned long long)busy.ticks,
+              (unsigned long long)calls, (unsigned long long)drags, busy.median_us, busy.p999_us, busy.max_us,
+              bare.median_us, bare.p999_us, bare.p999_us > 0 ? busy.p999_us / bare.p999_us : 0.0,
+              (unsigned long long)st.contact_ticks);
   // Destroyed on a thread whose role lets it (the frames' worker joins here).
   std::thread([&] { rig.reset(); }).join();
 }

@@ -224,6 +224,7 @@ bool Application::install_scene(const SceneSpec& scene, const std::string& scene
                              std::to_string(scene.items.size()) + " items");
     return false;
   }
+  for (const std::string& note : scene_.take_notes()) message(SB_LOG_WARN, note);
   if (inspecting && !all_items) return false;
   if (scene_.items().empty()) message(SB_LOG_WARN, "the scene is empty: add objects with --object ID or a --scene file");
   scene_radius4_ = 0;

@@ -101,7 +101,8 @@ int32_t SceneEditService::item_info(uint64_t id, SbItemInfo* out) noexcept {
       info.closed_curve = c.closed ? 1 : 0;
       name_ = c.name;
     }
-    info.flags = (it.object ? SB_ITEM_FROM_OBJECT : SB_ITEM_ADDED) | (it.edited ? uint32_t(SB_ITEM_EDITED) : 0u);
+    const bool from_object = it.object || !it.missing_object.empty();
+    info.flags = (from_object ? SB_ITEM_FROM_OBJECT : SB_ITEM_ADDED) | (it.edited ? uint32_t(SB_ITEM_EDITED) : 0u);
     info.index = UINT32_MAX;
     for (uint32_t i = 0; i < 1u << 30; ++i) {
       const uint64_t x = item_id_at(i);
@@ -245,12 +246,13 @@ int32_t SceneEditService::apply_moves(const std::string& method, uint64_t id, co
   };
   return in_step("move", [&] {
     if (r.surface) {
-      auto s = std::make_shared<core::Surface>(*it.surfaces[r.part]);
-      put(s->positions);
-      if (!s->uv.empty() || !s->tangent_u.empty()) core::estimate_tangents(*s);  // the edit bent them
-      std::vector<uint32_t> moved;
-      if (!all) moved.assign(indices, indices + count);
-      scene_.replace_part(id, std::move(s), nullptr, true, all ? nullptr : &moved);
+      // The positions-only path: only what moved is written (SceneModel::move_surface_vertices).
+      std::vector<glm::dvec4> q(count);
+      for (uint32_t i = 0; i < count; ++i) {
+        const double* x = p + size_t(i) * dim;
+        q[i] = glm::dvec4(x[0], x[1], x[2], dim == 4 ? x[3] : 0.0);
+      }
+      if (!scene_.move_surface_vertices(id, all ? nullptr : indices, q.data(), count)) return SB_ERR_INVALID_ARGUMENT;
     } else {
       auto c = std::make_shared<core::Curve>(*it.curves[r.part]);
       put(c->positions);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include <core/geometry_ops.h>
@@ -88,8 +89,21 @@ bool SceneModel::build_item(loader::PluginHost& host, const SceneItemSpec& spec,
   SceneItem item;
   if (!spec.object.empty()) {
     item.object = host.create_object(spec.object, error);
-    if (!item.object) return *error = at(SIZE_MAX) + *error, false;
-    for (size_t i = 0; i < spec.params.size(); ++i) {
+    if (!item.object && spec.has_parts) {
+      // The saved geometry is the item: it loads without its object, which is kept by name
+      // with its parameters for the next save.
+      const bool missing = !host.registry().find(spec.object);
+      notes_.push_back(at(SIZE_MAX) + "object plugin '" + spec.object + "' is " +
+                       (missing ? "missing" : "unavailable (" + *error + ")") +
+                       ": the item is loaded from its saved geometry; rebuilding it from its parameters is "
+                       "unavailable until the plugin is back");
+      error->clear();
+      item.missing_object = spec.object;
+      item.missing_params = spec.params;
+    } else if (!item.object) {
+      return *error = at(SIZE_MAX) + *error, false;
+    }
+    for (size_t i = 0; item.object && i < spec.params.size(); ++i) {
       std::string why;
       if (!loader::set_param_text(item.object->get()->parameters(), spec.params[i].first, spec.params[i].second, &why)) {
         *error = at(i) + "object '" + spec.object + "' " + why;
@@ -124,7 +138,7 @@ bool SceneModel::build_item(loader::PluginHost& host, const SceneItemSpec& spec,
         item.curve_meta.push_back(m);
       }
     }
-    item.edited = spec.edited || !item.object;
+    item.edited = spec.edited || !item.object;  // an item without its object always saves its geometry
     ++item.geometry_version;
     geometry_dirty_ = true;
   } else {
@@ -154,8 +168,16 @@ bool SceneModel::rebuild(size_t i, std::string* error) {
     *error = "no item " + std::to_string(i);
     return false;
   }
+  if (!items_[i].object) {
+    *error = items_[i].missing_object.empty()
+                 ? "item " + std::to_string(i) + " has no object to rebuild it from (it was added by a mode)"
+                 : "item " + std::to_string(i) + "'s object plugin '" + items_[i].missing_object +
+                       "' is missing: it cannot be rebuilt from its parameters";
+    return false;
+  }
   core::Geometry g;
   if (!loader::build_geometry(*items_[i].object, &g, error)) return false;
+  for (const PartMeta& m : items_[i].surface_meta) versions_.erase(m.id);
   adopt(items_[i], std::move(g));
   clear_history();  // the steps before name geometry the rebuild replaced
   publish();
@@ -176,7 +198,8 @@ void SceneModel::set_rotation(const glm::dmat4& rotation) {
 }
 
 void SceneModel::remove_all_items() {
-  items_.clear();  // the frames own the geometry they show: the haptic thread's stays valid
+  items_.clear();
+  versions_.clear();  // the frames own the geometry they show: the haptic thread's stays valid
   publish();
 }
 
@@ -356,6 +379,7 @@ bool SceneModel::remove_part(uint64_t id) {
   if (!find_part(id, &r)) return false;
   SceneItem& it = items_[r.item];
   if (r.surface) {
+    versions_.erase(id);
     it.surfaces.erase(it.surfaces.begin() + long(r.part));
     it.surface_meta.erase(it.surface_meta.begin() + long(r.part));
   } else {
@@ -366,6 +390,27 @@ bool SceneModel::remove_part(uint64_t id) {
   ++it.geometry_version;
   changed();
   return true;
+}
+
+bool SceneModel::move_surface_vertices(uint64_t id, const uint32_t* indices, const glm::dvec4* p, size_t count) {
+  PartRef r;
+  if (!find_part(id, &r) || !r.surface) return false;
+  SceneItem& it = items_[r.item];
+  auto& versions = versions_[id];
+  if (!versions) versions = std::make_unique<core::SurfaceVersions>();
+  std::shared_ptr<const core::Surface> s = versions->next(it.surfaces[r.part], indices, p, count);
+  if (!s) return false;
+  it.surfaces[r.part] = std::move(s);
+  it.surface_meta[r.part].version = new_version();
+  it.edited = true;
+  ++it.geometry_version;
+  changed();
+  return true;
+}
+
+core::SurfaceVersions::Counts SceneModel::surface_version_counts(uint64_t id) const {
+  const auto it = versions_.find(id);
+  return it == versions_.end() ? core::SurfaceVersions::Counts{} : it->second->counts();
 }
 
 std::vector<SceneModel::ItemState> SceneModel::capture() const {
@@ -491,13 +536,27 @@ void SceneService::post_event(const SbEvent* event) noexcept {
   if (core::refuse_on_haptic("IScene::post_event")) return;
   if (!event || event->struct_size < SB_EVENT_SIZE_1_0) return;
   try {
-    events_.push_back(*event);
+    uint64_t item = 0;
+    const core::ShadowFrame* f = scene_.frames().pinned() ? scene_.frames().pinned() : scene_.frames().latest();
+    if (f && event->a >= 0 && size_t(event->a) < f->items().size() &&
+        (event->type == SB_EVENT_CONTACT || event->type == SB_EVENT_RELEASE || event->type == SB_EVENT_COLLISION))
+      item = f->items()[size_t(event->a)].id;
+    SbEvent e{};
+    std::memcpy(static_cast<void*>(&e), event, std::min<size_t>(event->struct_size, sizeof e));
+    e.struct_size = sizeof e;
+    events_.emplace_back(e, item);
   } catch (...) {
   }
 }
 
 std::vector<SbEvent> SceneService::take_events() {
   std::vector<SbEvent> out;
+  for (const auto& [e, item] : take_item_events()) out.push_back(e);
+  return out;
+}
+
+std::vector<std::pair<SbEvent, uint64_t>> SceneService::take_item_events() {
+  std::vector<std::pair<SbEvent, uint64_t>> out;
   out.swap(events_);
   return out;
 }

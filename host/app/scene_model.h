@@ -7,6 +7,7 @@
 #include <optional>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <shadowbench/mode.h>
@@ -14,6 +15,7 @@
 #include <core/geometry.h>
 #include <core/shadow_frame.h>
 #include <core/so4.h>
+#include <core/surface_versions.h>
 #include <loader/instances.h>
 
 #include "workshop_files.h"
@@ -35,9 +37,16 @@ struct SceneItem {
   std::vector<PartMeta> surface_meta, curve_meta;  // parallel to surfaces / curves
   bool visible = true;
   bool edited = false;  // its geometry changed after the build: scenes save the geometry
+  // The object plugin a saved item was built by, when that plugin was missing as the scene
+  // loaded (object is then null, the geometry the saved one): kept with its parameters so
+  // that saving the scene writes them back; a rebuild from parameters is unavailable.
+  std::string missing_object;
+  std::vector<std::pair<std::string, std::string>> missing_params;
   uint64_t geometry_version = 0;  // bumps on each change of any part, so the renderer re-uploads
   // The object's id, or "sketch" for an item a mode added.
-  std::string object_id() const { return object ? object->id() : std::string("sketch"); }
+  std::string object_id() const {
+    return object ? object->id() : !missing_object.empty() ? missing_object : std::string("sketch");
+  }
 };
 
 // Where a part lives: items()[item].surfaces[part] (surface) or .curves[part].
@@ -83,6 +92,16 @@ class SceneModel {
   bool replace_part(uint64_t id, std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c,
                     bool same_topology, const std::vector<uint32_t>* moved = nullptr);
   bool remove_part(uint64_t id);
+  // [main] The positions-only path of a surface part (a drag, a physics step): vertices
+  // indices[i] of part id at p[i] (count of each), or every vertex when indices is null
+  // (p then holds #V). The new version costs what moved, not the surface: it is made in a
+  // recycled buffer (core::SurfaceVersions) from the vertices moved since that buffer's
+  // version, its tangents re-estimated next to the moved vertices and its index refitted
+  // along their leaves only; frames in flight keep the versions they show. False, nothing
+  // changed, for a curve, an unknown id or an index past the end (the caller checks).
+  bool move_surface_vertices(uint64_t id, const uint32_t* indices, const glm::dvec4* p, size_t count);
+  // [main, tests and the bench] What part id's versions cost so far (zero before a move).
+  core::SurfaceVersions::Counts surface_version_counts(uint64_t id) const;
   // [main] Transactions: one undo step each. begin when one is open, commit or cancel
   // when none is: false.
   bool begin_edit(const std::string& label);
@@ -97,6 +116,13 @@ class SceneModel {
   std::string undo_label() const { return undo_.empty() ? std::string() : undo_.back().label; }
   std::string redo_label() const { return redo_.empty() ? std::string() : redo_.back().label; }
   void clear_history() { undo_.clear(), redo_.clear(); }
+  // [main] Sentences about the last add_items that are not failures (an item loaded from its
+  // saved geometry because its object plugin is missing), oldest first; clears them.
+  std::vector<std::string> take_notes() {
+    std::vector<std::string> n;
+    n.swap(notes_);
+    return n;
+  }
   // [main] The labels of the undo steps, oldest first, and of the redo steps (the next to
   // redo last).
   std::vector<std::string> undo_labels() const {
@@ -132,6 +158,8 @@ class SceneModel {
   void publish();
   // [main] Frames published so far (each one analyses the whole scene once).
   uint64_t publish_count() const { return generation_; }
+  // [main] The frames this scene publishes into.
+  const core::ShadowFrameExchange& frames() const { return frames_; }
 
   // [main] The range of w over every vertex in the current view, for colour and sound.
   void depth_range(double* w_min, double* w_max) const;
@@ -172,6 +200,9 @@ class SceneModel {
   bool auto_step_ = false;    // open_ was opened by a change outside a transaction
   std::vector<Step> undo_, redo_;
   static constexpr size_t kMaxUndo = 200;
+  // Per surface part id that has been moved: its recycled versions.
+  std::unordered_map<uint64_t, std::unique_ptr<core::SurfaceVersions>> versions_;
+  std::vector<std::string> notes_;
 };
 
 // The IScene service modes use: the view and posting events, applied by the app. Every
@@ -191,6 +222,11 @@ class SceneService final : public sb::IScene {
   void post_event(const SbEvent* event) noexcept override;
   // [main] Events posted since the last call.
   std::vector<SbEvent> take_events();
+  // The same, each with the id of the item it is about, as the servo loop gives a tick's:
+  // a CONTACT, RELEASE or COLLISION names its item by index (SbEvent::a) in the view the
+  // mode's frame() is reading (the frame the loop pins for the call, else the latest); 0
+  // for any other event or an index past the view's items.
+  std::vector<std::pair<SbEvent, uint64_t>> take_item_events();
   // [main] set_view calls refused for their matrix.
   uint64_t refused_views() const { return refused_views_; }
 
@@ -200,7 +236,7 @@ class SceneService final : public sb::IScene {
   std::function<void(const std::string&)> log_;
   std::string last_refusal_;  // logged once until another reason (or an accepted view) comes
   uint64_t refused_views_ = 0;
-  std::vector<SbEvent> events_;
+  std::vector<std::pair<SbEvent, uint64_t>> events_;
 };
 
 // Row-major 16 doubles <-> glm (column-major).

@@ -116,10 +116,13 @@ bool scene_items_spec(const SceneModel& scene, const std::string& scene_path, st
       sb::IParameters* params = it.object->get() ? it.object->get()->parameters() : nullptr;
       for (const loader::ParamValue& v : loader::read_params(params))
         spec.params.emplace_back(v.id, loader::format_param(v, params));
+    } else if (!it.missing_object.empty()) {
+      spec.object = it.missing_object;  // written back as it was read, for when the plugin returns
+      spec.params = it.missing_params;
     }
     if (it.edited || !it.object) {
       spec.has_parts = true;
-      spec.edited = it.edited && it.object;
+      spec.edited = it.edited && !spec.object.empty();
       for (size_t k = 0; k < it.surfaces.size(); ++k) {
         SavedPart part;
         if (!save_surface_part(*it.surfaces[k], it.surface_meta[k].id, scene_path, &part, error)) return false;

@@ -364,7 +364,7 @@ void Session::sonify(double t_s) {
   const std::string mode_id = mode_ ? mode_->id() : "";
   std::vector<std::pair<SbEvent, uint64_t>> events;  // each with the id of its item, or 0
   servo_->drain_item_events([&](const SbEvent& e, uint64_t item) { events.emplace_back(e, item); });
-  for (const SbEvent& e : scene_service_.take_events()) events.emplace_back(e, 0);
+  for (const auto& ev : scene_service_.take_item_events()) events.push_back(ev);
   std::vector<sb::ISonifierItemEvents*> with_items;  // ABI 1.1 sonifiers that take the id
   for (auto& s : sonifiers_)
     with_items.push_back(s->get() && s->abi_minor() >= 1

@@ -5,6 +5,7 @@ add_library(sb_core STATIC
   shadow_index.cpp
   sheet_crossings_worker.cpp
   so4.cpp
+  surface_versions.cpp
   thread_role.cpp
   surface_intersections.cpp
   surface_diagram.cpp

@@ -15,7 +15,9 @@ namespace {
 bool has_uv(const Surface& s) { return !s.uv.empty() && s.uv.size() == s.positions.size(); }
 
 // Central differences on a (u,v) grid; see estimate_tangents() for the conventions.
-void grid_tangents(const Surface& s, std::vector<glm::dvec4>& tu, std::vector<glm::dvec4>& tv) {
+// only: the vertices to estimate (the rest of tu, tv untouched), or null for all.
+void grid_tangents(const Surface& s, std::vector<glm::dvec4>& tu, std::vector<glm::dvec4>& tv,
+                   const std::vector<uint32_t>* only = nullptr) {
   const size_t nu = s.grid_u, nv = s.grid_v;
   const auto& p = s.positions;
   auto at = [&](size_t i, size_t j) { return p[i + nu * j]; };
@@ -37,11 +39,16 @@ void grid_tangents(const Surface& s, std::vector<glm::dvec4>& tu, std::vector<gl
   };
   tu.resize(p.size());
   tv.resize(p.size());
+  auto one = [&](size_t i, size_t j) {
+    tu[i + nu * j] = diff(i, nu, s.wrap_u, hu, [&](size_t k) { return at(k, j); });
+    tv[i + nu * j] = diff(j, nv, s.wrap_v, hv, [&](size_t k) { return at(i, k); });
+  };
+  if (only) {
+    for (uint32_t v : *only) one(v % nu, v / nu);
+    return;
+  }
   for (size_t j = 0; j < nv; ++j)
-    for (size_t i = 0; i < nu; ++i) {
-      tu[i + nu * j] = diff(i, nu, s.wrap_u, hu, [&](size_t k) { return at(k, j); });
-      tv[i + nu * j] = diff(j, nv, s.wrap_v, hv, [&](size_t k) { return at(i, k); });
-    }
+    for (size_t i = 0; i < nu; ++i) one(i, j);
 }
 
 bool valid_triangle(const glm::u32vec3& t, size_t vertex_count) {
@@ -116,6 +123,59 @@ void edge_frame_tangents(const Surface& s, const std::vector<bool>& done,
   }
 }
 
+// The uv fit and edge frame of vertex i alone, over its incident triangles tris[b, e) in
+// ascending order: the same sums in the same order as the whole-mesh passes above.
+void vertex_tangents(const Surface& s, uint32_t i, const uint32_t* tris, size_t count, glm::dvec4* tu,
+                     glm::dvec4* tv) {
+  const size_t n = s.positions.size();
+  *tu = *tv = glm::dvec4(0.0);
+  if (has_uv(s)) {
+    double suu = 0, suv = 0, svv = 0;
+    glm::dvec4 bu(0.0), bv(0.0);
+    for (size_t f = 0; f < count; ++f) {
+      const glm::u32vec3& t = s.triangles[tris[f]];
+      if (!valid_triangle(t, n)) continue;
+      for (int k = 0; k < 3; ++k) {
+        if (t[k] != i) continue;
+        for (int o = 1; o < 3; ++o) {
+          const uint32_t j = t[(k + o) % 3];
+          const glm::dvec4 dp = s.positions[j] - s.positions[i];
+          const glm::dvec2 d = s.uv[j] - s.uv[i];
+          suu += d.x * d.x;
+          suv += d.x * d.y;
+          svv += d.y * d.y;
+          bu += dp * d.x;
+          bv += dp * d.y;
+        }
+      }
+    }
+    const double det = suu * svv - suv * suv;
+    const double scale = suu + svv;
+    if (det > 1e-12 * scale * scale) {
+      *tu = (bu * svv - bv * suv) / det;
+      *tv = (bv * suu - bu * suv) / det;
+      return;
+    }
+  }
+  double best = 0.0;
+  for (size_t f = 0; f < count; ++f) {
+    const glm::u32vec3& t = s.triangles[tris[f]];
+    if (!valid_triangle(t, n)) continue;
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] != i) continue;
+      const glm::dvec4 e1 = s.positions[t[(k + 1) % 3]] - s.positions[i];
+      const glm::dvec4 e2 = s.positions[t[(k + 2) % 3]] - s.positions[i];
+      const double area2 = glm::dot(e1, e1) * glm::dot(e2, e2) - glm::dot(e1, e2) * glm::dot(e1, e2);
+      if (!(area2 > best)) continue;
+      best = area2;
+      const glm::dvec4 a = glm::normalize(e1);
+      const glm::dvec4 b = e2 - glm::dot(e2, a) * a;
+      *tu = a;
+      *tv = glm::normalize(b);
+    }
+  }
+}
+
 // [SECTION] Mesh checks
 
 void add_problem(std::string& out, const std::string& sentence) {
@@ -145,6 +205,44 @@ void estimate_tangents(Surface& s) {
   }
   if (s.tangent_u.empty()) s.tangent_u = std::move(tu);
   if (s.tangent_v.empty()) s.tangent_v = std::move(tv);
+}
+
+void estimate_tangents_near(Surface& s, const std::vector<uint32_t>& offsets, const std::vector<uint32_t>& tris,
+                            const uint32_t* moved, size_t count, std::vector<uint32_t>* changed,
+                            std::vector<uint8_t>* mark) {
+  changed->clear();
+  const size_t n = s.positions.size();
+  if (s.tangent_u.size() != n || s.tangent_v.size() != n || offsets.size() != n + 1) return;
+  if (mark->size() != n) mark->assign(n, 0);
+  auto add = [&](uint32_t v) {
+    if (v < n && !(*mark)[v]) (*mark)[v] = 1, changed->push_back(v);
+  };
+  const bool grid = s.grid_u >= 2 && s.grid_v >= 2 && size_t(s.grid_u) * s.grid_v == n;
+  for (size_t m = 0; m < count; ++m) {
+    const uint32_t v = moved[m];
+    if (v >= n) continue;
+    if (grid) {
+      // Central differences read the grid neighbours (one-sided ones at an open edge read
+      // the next one in, which is a neighbour too).
+      const uint32_t nu = s.grid_u, nv = s.grid_v, i = v % nu, j = v / nu;
+      add(v);
+      if (i > 0 || s.wrap_u) add((i + nu - 1) % nu + nu * j);
+      if (i + 1 < nu || s.wrap_u) add((i + 1) % nu + nu * j);
+      if (j > 0 || s.wrap_v) add(i + nu * ((j + nv - 1) % nv));
+      if (j + 1 < nv || s.wrap_v) add(i + nu * ((j + 1) % nv));
+    } else {
+      add(v);
+      for (uint32_t k = offsets[v]; k < offsets[v + 1]; ++k)
+        for (int c = 0; c < 3; ++c) add(s.triangles[tris[k]][c]);
+    }
+  }
+  for (uint32_t v : *changed) (*mark)[v] = 0;
+  if (grid) {
+    grid_tangents(s, s.tangent_u, s.tangent_v, changed);
+    return;
+  }
+  for (uint32_t v : *changed)
+    vertex_tangents(s, v, tris.data() + offsets[v], offsets[v + 1] - offsets[v], &s.tangent_u[v], &s.tangent_v[v]);
 }
 
 void compute_arc_length(Curve& c) {

@@ -49,6 +49,20 @@ struct Box4 {
 // at a seam gets poor fitted tangents next to the seam.
 void estimate_tangents(Surface& s);
 
+// After vertices moved[0..count) of s moved (same topology): the tangents of every vertex
+// whose estimate (as estimate_tangents makes it) depends on a moved position, estimated
+// again by that same rule, so they equal a fresh estimate of the whole surface bit for bit;
+// the other vertices keep theirs (an object's exact tangents stay where nothing moved).
+// On a grid the moved vertices and their grid neighbours, else every vertex of a triangle
+// incident to a moved vertex. vertex_offsets / vertex_tris: per vertex v, its triangles
+// vertex_tris[vertex_offsets[v], vertex_offsets[v+1]) in ascending order
+// (vertex_triangle_lists). changed (cleared first) receives the vertices whose tangents
+// were estimated, each once; mark is scratch of #V entries, all 0 on entry and on return.
+// Nothing when s has no tangents of #V each.
+void estimate_tangents_near(Surface& s, const std::vector<uint32_t>& vertex_offsets,
+                            const std::vector<uint32_t>& vertex_tris, const uint32_t* moved, size_t count,
+                            std::vector<uint32_t>* changed, std::vector<uint8_t>* mark);
+
 // Fills c.arc_length (#P, cumulative from point 0, [su]). For a closed curve the closing
 // segment is not included; curve_length() includes it.
 void compute_arc_length(Curve& c);

@@ -172,6 +172,8 @@ class ShadowFrameExchange {
     pinned_ = nullptr;
     reclaim();
   }
+  // [main] The frame pin() keeps (the one a mode's frame() is reading), or null.
+  const ShadowFrame* pinned() const { return pinned_; }
   // [main, tests] Waits until the background worker has nothing left to do; false on timeout.
   bool wait_for_background(double timeout_s);
 

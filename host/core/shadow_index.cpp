@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -370,34 +371,56 @@ SurfaceIndex build_surface_index(const Surface& s) {
 // [SECTION] Refit: new positions, the same topology
 
 namespace {
-// Every node's box again from its primitives' boxes, keeping the tree: children follow
-// their parent in preorder, so a pass from the last node back meets children first.
+// One node's box again: a leaf from its primitives' boxes, an internal node from its two
+// children's stored boxes (slack included). The full and the partial refit both box every
+// node this way, so a partial refit gives the same boxes, bit for bit, as a full one.
+template <class BoxFn>
+inline void rebox_node(Builder<BoxFn>& b, BoxFn& box, uint32_t i) {
+  const Bvh4& bvh = b.out;
+  const BvhNode& node = bvh.nodes[i];
+  glm::dvec4 l, h;
+  if (node.count) {
+    l = glm::dvec4(std::numeric_limits<double>::infinity()), h = -l;
+    for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+      glm::dvec4 pl, ph;
+      box(bvh.order[k], &pl, &ph);
+      l = glm::min(l, pl), h = glm::max(h, ph);
+    }
+  } else {
+    const BvhNode &a = bvh.nodes[i + 1], &c = bvh.nodes[node.first];
+    for (int k = 0; k < 4; ++k) {
+      l[k] = std::min(a.centre[k] - a.half[k], c.centre[k] - c.half[k]);
+      h[k] = std::max(a.centre[k] + a.half[k], c.centre[k] + c.half[k]);
+    }
+  }
+  b.set(i, l, h, node.first, node.count);
+}
+
+// Every node's box again, keeping the tree: children follow their parent in preorder, so
+// one flat pass from the last node back meets children first. Allocates nothing.
 template <class BoxFn>
 void refit_bvh4_with(Bvh4& bvh, BoxFn box) {
-  const size_t n = bvh.nodes.size();
-  if (n == 0) return;
-  std::vector<glm::dvec4> lo(n), hi(n);
-  std::vector<uint64_t> no_codes;
-  std::vector<uint32_t> no_order;
+  const std::vector<uint64_t> no_codes;
+  const std::vector<uint32_t> no_order;
   Builder<BoxFn> b{box, no_codes, no_order, bvh};
-  for (size_t i = n; i-- > 0;) {
-    const BvhNode& node = bvh.nodes[i];
-    glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
-    if (node.count) {
-      for (uint32_t k = node.first; k < node.first + node.count; ++k) {
-        glm::dvec4 pl, ph;
-        box(bvh.order[k], &pl, &ph);
-        l = glm::min(l, pl);
-        h = glm::max(h, ph);
-      }
-    } else {
-      l = glm::min(lo[i + 1], lo[node.first]);
-      h = glm::max(hi[i + 1], hi[node.first]);
-    }
-    lo[i] = l, hi[i] = h;
-    b.set(uint32_t(i), l, h, node.first, node.count);
-  }
+  for (size_t i = bvh.nodes.size(); i-- > 0;) rebox_node(b, box, uint32_t(i));
 }
+
+// A triangle's 4D box, a zero box for an index out of range (never read past the end).
+struct TriangleBox {
+  const Surface* s;
+  void operator()(uint32_t t, glm::dvec4* lo, glm::dvec4* hi) const {
+    const size_t nv = s->positions.size();
+    const glm::u32vec3& tri = s->triangles[t];
+    if (tri.x >= nv || tri.y >= nv || tri.z >= nv) {
+      *lo = *hi = glm::dvec4(0);
+      return;
+    }
+    const glm::dvec4 &a = s->positions[tri.x], &b = s->positions[tri.y], &c = s->positions[tri.z];
+    *lo = glm::min(a, glm::min(b, c));
+    *hi = glm::max(a, glm::max(b, c));
+  }
+};
 }  // namespace
 
 bool refit_surface_index(SurfaceIndex& idx, const Surface& s) {
@@ -405,12 +428,7 @@ bool refit_surface_index(SurfaceIndex& idx, const Surface& s) {
   const size_t nv = s.positions.size();
   for (const glm::u32vec3& t : s.triangles)
     if (t.x >= nv || t.y >= nv || t.z >= nv) return false;
-  refit_bvh4_with(idx.bvh, [&s](uint32_t t, glm::dvec4* lo, glm::dvec4* hi) {
-    const glm::u32vec3& tri = s.triangles[t];
-    const glm::dvec4 &a = s.positions[tri.x], &b = s.positions[tri.y], &c = s.positions[tri.z];
-    *lo = glm::min(a, glm::min(b, c));
-    *hi = glm::max(a, glm::max(b, c));
-  });
+  refit_bvh4_with(idx.bvh, TriangleBox{&s});
   return true;
 }
 
@@ -461,6 +479,13 @@ std::shared_ptr<const VertexTriangles> vertex_triangle_lists(const Surface& s) {
 
 bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhLinks& links,
                                  const VertexTriangles& vt, const uint32_t* moved, size_t moved_count) {
+  RefitScratch scratch;
+  return refit_surface_index_partial(idx, s, links, vt, moved, moved_count, scratch);
+}
+
+bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhLinks& links,
+                                 const VertexTriangles& vt, const uint32_t* moved, size_t moved_count,
+                                 RefitScratch& scratch) {
   Bvh4& bvh = idx.bvh;
   const size_t nv = s.positions.size();
   if (bvh.order.size() != s.triangles.size() || links.leaf_of.size() != s.triangles.size() ||
@@ -468,52 +493,26 @@ bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhL
     return false;
   for (size_t i = 0; i < moved_count; ++i)
     if (moved[i] >= nv) return false;
-  auto box = [&s, nv](uint32_t t, glm::dvec4* lo, glm::dvec4* hi) {
-    const glm::u32vec3& tri = s.triangles[t];
-    if (tri.x >= nv || tri.y >= nv || tri.z >= nv) {
-      *lo = *hi = glm::dvec4(0);
-      return;
-    }
-    const glm::dvec4 &a = s.positions[tri.x], &b = s.positions[tri.y], &c = s.positions[tri.z];
-    *lo = glm::min(a, glm::min(b, c));
-    *hi = glm::max(a, glm::max(b, c));
-  };
-  std::vector<uint64_t> no_codes;
-  std::vector<uint32_t> no_order;
-  Builder<decltype(box)> b{box, no_codes, no_order, bvh};
-  // The leaves to box again and all their ancestors, each once, children before parents
-  // (in preorder a parent's index is below its children's: a descending sweep).
-  std::vector<uint32_t> dirty;
+  TriangleBox box{&s};
+  const std::vector<uint64_t> no_codes;
+  const std::vector<uint32_t> no_order;
+  Builder<TriangleBox> b{box, no_codes, no_order, bvh};
+  // The leaves to box again and all their ancestors, each once (a walk up stops at a node
+  // already marked this round), then children before parents: in preorder a parent's
+  // index is below its children's, so a descending sort.
+  if (scratch.mark.size() != bvh.nodes.size()) scratch.mark.assign(bvh.nodes.size(), 0), scratch.round = 0;
+  if (++scratch.round == 0) std::fill(scratch.mark.begin(), scratch.mark.end(), 0), scratch.round = 1;
+  const uint32_t round = scratch.round;
+  scratch.dirty.clear();
   for (size_t i = 0; i < moved_count; ++i)
     for (uint32_t k = vt.offsets[moved[i]]; k < vt.offsets[moved[i] + 1]; ++k)
-      for (uint32_t n = links.leaf_of[vt.tris[k]];; n = links.parent[n]) {
-        dirty.push_back(n);
+      for (uint32_t n = links.leaf_of[vt.tris[k]]; scratch.mark[n] != round; n = links.parent[n]) {
+        scratch.mark[n] = round;
+        scratch.dirty.push_back(n);
         if (n == 0) break;
       }
-  std::sort(dirty.begin(), dirty.end());
-  dirty.erase(std::unique(dirty.begin(), dirty.end()), dirty.end());
-  auto box_of = [&bvh](uint32_t i, glm::dvec4* lo, glm::dvec4* hi) {  // a node's stored box (with its slack)
-    const BvhNode& n = bvh.nodes[i];
-    for (int k = 0; k < 4; ++k) (*lo)[k] = n.centre[k] - n.half[k], (*hi)[k] = n.centre[k] + n.half[k];
-  };
-  for (size_t j = dirty.size(); j-- > 0;) {
-    const uint32_t i = dirty[j];
-    const BvhNode& node = bvh.nodes[i];
-    glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
-    if (node.count) {
-      for (uint32_t k = node.first; k < node.first + node.count; ++k) {
-        glm::dvec4 pl, ph;
-        box(bvh.order[k], &pl, &ph);
-        l = glm::min(l, pl), h = glm::max(h, ph);
-      }
-    } else {
-      glm::dvec4 ll, lh, rl, rh;
-      box_of(i + 1, &ll, &lh);
-      box_of(node.first, &rl, &rh);
-      l = glm::min(ll, rl), h = glm::max(lh, rh);
-    }
-    b.set(i, l, h, node.first, node.count);
-  }
+  std::sort(scratch.dirty.begin(), scratch.dirty.end(), std::greater<uint32_t>());
+  for (uint32_t i : scratch.dirty) rebox_node(b, box, i);
   return true;
 }
 
@@ -571,6 +570,12 @@ template <class G, class I>
 void put(Cache<G, I>& cache, const std::shared_ptr<const G>& g, std::shared_ptr<const I> idx) {
   if (!g || !idx) return;
   std::lock_guard<std::mutex> lock(cache.mutex);
+  // Gone geometry's indexes go now (an edit's index is often a recycled buffer that waits
+  // for its last holder).
+  for (auto it = cache.entries.begin(); it != cache.entries.end();) {
+    if (it->second.geometry.expired()) it = cache.entries.erase(it);
+    else ++it;
+  }
   cache.entries[g.get()] = typename Cache<G, I>::Entry{g, std::move(idx)};
 }
 Cache<Surface, SurfaceIndex>& surface_cache() {

@@ -80,7 +80,9 @@ CurveIndex build_curve_index(const Curve& c);
 
 // Same topology, new positions: every box again, the tree and the adjacency kept (a
 // refit, several times cheaper than a build; the tree is as good as the positions stay
-// near the ones it was built for). False, idx unchanged, when s's topology is not idx's.
+// near the ones it was built for): one flat pass over the nodes from the last back, a
+// leaf from its triangles, an internal node from its children's stored boxes; allocates
+// nothing. False, idx unchanged, when s's topology is not idx's.
 bool refit_surface_index(SurfaceIndex& idx, const Surface& s);
 bool refit_curve_index(CurveIndex& idx, const Curve& c);
 // A deep copy (the float boxes are shared otherwise), to refit without touching b.
@@ -96,6 +98,18 @@ std::shared_ptr<const BvhLinks> bvh_links(const Bvh4& b);
 std::shared_ptr<const VertexTriangles> vertex_triangle_lists(const Surface& s);
 bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhLinks& links,
                                  const VertexTriangles& vertex_triangles, const uint32_t* moved, size_t moved_count);
+// What a partial refit works in, kept between refits of one tree so that they allocate
+// nothing once it has grown: a per-node mark (a node is visited once per refit) and the
+// nodes to box again. The boxes equal a full refit's bit for bit, when the index's other
+// boxes were themselves made by a refit (a fresh build's internal boxes are a hair tighter).
+struct RefitScratch {
+  std::vector<uint32_t> mark;  // per node: the last refit that visited it
+  std::vector<uint32_t> dirty;
+  uint32_t round = 0;
+};
+bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhLinks& links,
+                                 const VertexTriangles& vertex_triangles, const uint32_t* moved, size_t moved_count,
+                                 RefitScratch& scratch);
 
 // [main] The index of s, built on first request and shared while s lives (a cache keyed by
 // the surface; safe from any non-haptic thread).

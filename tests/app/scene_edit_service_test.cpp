@@ -3,6 +3,7 @@
 // haptic thread, and refits that answer queries as a fresh build does.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -293,6 +294,64 @@ TEST(scene_edit, a_refitted_index_answers_as_a_fresh_build) {
     }
   }
   EXPECT_EQ(refit->neighbors, fresh.neighbors);
+}
+
+TEST(scene_edit, a_frame_the_haptic_thread_holds_keeps_its_positions_while_drags_publish_into_reused_buffers) {
+  Rig rig;
+  const uint64_t id = rig.id_of(true);
+  uint32_t n = 0;
+  rig.abi().read_positions(id, nullptr, 0, &n);
+  ASSERT_GT(n, 0u);
+  // The haptic thread reads whatever frame is current, twice over with a pause between,
+  // through the pointers the ABI hands a mode: a frame it holds must not change under it.
+  std::atomic<bool> stop{false}, torn{false};
+  std::atomic<uint64_t> reads{0}, versions_seen{0};
+  std::thread haptic([&] {
+    core::this_thread_role() = core::ThreadRole::Haptic;
+    uint64_t last = 0;
+    std::vector<double> first;
+    while (!stop.load()) {
+      const SbShadowView& v = rig.frames.acquire()->abi();
+      for (uint32_t i = 0; i < v.item_count; ++i) {
+        const SbShadowItem& it = v.items[i];
+        if (it.item_id != id) continue;
+        first.assign(it.positions, it.positions + 4 * size_t(it.vertex_count));
+        for (int spin = 0; spin < 2000; ++spin) std::atomic_signal_fence(std::memory_order_seq_cst);
+        if (std::memcmp(first.data(), it.positions, first.size() * sizeof(double)) != 0) torn = true;
+        if (it.geometry_version != last) last = it.geometry_version, versions_seen.fetch_add(1);
+      }
+      reads.fetch_add(1);
+    }
+    rig.frames.release();
+  });
+  // One drag of 300 moves, each published at once (as apply_grabs publishes a grab's).
+  ASSERT_EQ(rig.abi().begin_edit("drag"), SB_OK);
+  std::vector<double> p(size_t(n) * 4);
+  rig.abi().read_positions(id, p.data(), n, &n);
+  for (uint32_t k = 0; k < 300; ++k) {
+    const uint32_t v = (k * 7) % n;
+    double q[4] = {p[4 * v] + 1e-3 * k, p[4 * v + 1], p[4 * v + 2], p[4 * v + 3] - 1e-3};
+    ASSERT_EQ(rig.abi().move_vertices(id, &v, q, 1, 4), SB_OK);
+    rig.scene.publish();
+    while (reads.load() < k / 4) std::this_thread::yield();  // the reader keeps up, a little
+  }
+  ASSERT_EQ(rig.abi().commit_edit(), SB_OK);
+  stop = true;
+  haptic.join();
+  EXPECT_FALSE(torn) << "a frame's positions changed while the haptic thread held it";
+  EXPECT_GT(versions_seen.load(), 1u);
+  const core::SurfaceVersions::Counts c = rig.scene.surface_version_counts(id);
+  EXPECT_EQ(c.versions, 300u);
+  EXPECT_GT(c.recycled, 250u) << "the versions' buffers were not reused";
+  EXPECT_LE(c.buffers, core::SurfaceVersions::kMaxBuffers);
+  // The last version is every move, bit for bit, and undo gives back the first.
+  std::vector<double> now(size_t(n) * 4);
+  rig.abi().read_positions(id, now.data(), n, &n);
+  EXPECT_NE(0, std::memcmp(now.data(), p.data(), p.size() * sizeof(double)));
+  ASSERT_TRUE(rig.scene.undo());
+  std::vector<double> back(size_t(n) * 4);
+  rig.abi().read_positions(id, back.data(), n, &n);
+  EXPECT_EQ(0, std::memcmp(back.data(), p.data(), p.size() * sizeof(double)));
 }
 
 }  // namespace

@@ -257,5 +257,48 @@ TEST(scene_parts, a_malformed_4off_file_leaves_its_item_out_naming_the_4off_file
   EXPECT_EQ(third.scene.items().size(), 3u);
 }
 
+TEST(scene_parts, an_edited_item_whose_object_plugin_is_missing_loads_from_its_saved_geometry) {
+  Saved saved;
+  std::string error;
+  auto spec = read_scene(saved.file, &error);
+  ASSERT_TRUE(spec) << error;
+  ASSERT_TRUE(spec->items[1].has_parts);
+  spec->items[1].object = "no_such_object";  // the flat torus's plugin is not installed here
+  SceneHarness other;
+  std::vector<std::string> errors;
+  ASSERT_TRUE(other.scene.add_items(other.host, spec->items, [&](size_t, const std::string& e) { errors.push_back(e); }));
+  EXPECT_TRUE(errors.empty()) << errors[0];
+  const std::vector<std::string> notes = other.scene.take_notes();
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("'no_such_object' is missing"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("saved geometry"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("rebuilding"), std::string::npos) << notes[0];
+  // Its geometry and ids as saved, bit for bit; it says it was edited and names its object.
+  std::vector<ItemView> expected = saved.before;
+  expected[1].object = "";  // no instance
+  expect_same(expected, snapshot(other.scene));
+  EXPECT_EQ(other.scene.items()[1].object_id(), "no_such_object");
+  // A rebuild from its parameters is refused naming the plugin; the geometry stays.
+  EXPECT_FALSE(other.scene.rebuild(1, &error));
+  EXPECT_NE(error.find("no_such_object"), std::string::npos) << error;
+  expect_same(expected, snapshot(other.scene));
+  // Saved again, it keeps its object and parameters for when the plugin is back.
+  std::vector<SceneItemSpec> again;
+  ASSERT_TRUE(scene_items_spec(other.scene, (saved.dir.path / "again.json").string(), &again, &error)) << error;
+  ASSERT_EQ(again.size(), 4u);
+  EXPECT_EQ(again[1].object, "no_such_object");
+  EXPECT_EQ(again[1].params, spec->items[1].params);
+  EXPECT_TRUE(again[1].edited && again[1].has_parts);
+  // Without saved geometry there is nothing to load: the item is left out, naming the plugin.
+  SceneItemSpec bare;
+  bare.object = "no_such_object";
+  SceneHarness third;
+  errors.clear();
+  EXPECT_TRUE(third.scene.add_items(third.host, {bare}, [&](size_t, const std::string& e) { errors.push_back(e); }));
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_NE(errors[0].find("no_such_object"), std::string::npos) << errors[0];
+  EXPECT_TRUE(third.scene.items().empty());
+}
+
 }  // namespace
 }  // namespace sb::app

@@ -110,5 +110,41 @@ TEST(scene_service, main_only_methods_refuse_the_haptic_thread) {
   EXPECT_EQ(rig.service.take_events().size(), 1u);
 }
 
+TEST(scene_service, a_contact_posted_from_frame_names_its_item_by_id_in_the_frame_the_mode_reads) {
+  Rig rig;
+  core::this_thread_role() = core::ThreadRole::Main;
+  auto quad = std::make_shared<core::Surface>();
+  quad->positions = {{0, 0, 0, 0}, {1, 0, 0, 0}, {1, 1, 0, 0}, {0, 1, 0, 0}};
+  quad->triangles = {{0, 1, 2}, {0, 2, 3}};
+  const uint64_t a = rig.scene.add_part(quad, nullptr), b = rig.scene.add_part(quad, nullptr);
+  ASSERT_NE(a, b);
+  // The frame loop pins the frame a mode's frame() reads; the mode's own edit publishes a
+  // newer one (here without item a) before it posts.
+  rig.frames.pin(rig.frames.latest());
+  ASSERT_TRUE(rig.scene.remove_part(a));
+  SbEvent e{};
+  e.struct_size = sizeof e;
+  e.type = SB_EVENT_CONTACT;
+  e.a = 1;  // item b in the view the mode was given
+  rig.abi().post_event(&e);
+  e.type = SB_EVENT_CUSTOM;  // not about an item
+  e.a = 0;
+  rig.abi().post_event(&e);
+  e.type = SB_EVENT_RELEASE;
+  e.a = 7;  // past the view's items
+  rig.abi().post_event(&e);
+  rig.frames.unpin();
+  e.type = SB_EVENT_COLLISION;  // unpinned: the latest frame, where b is item 0
+  e.a = 0;
+  rig.abi().post_event(&e);
+  const auto events = rig.service.take_item_events();
+  ASSERT_EQ(events.size(), 4u);
+  EXPECT_EQ(events[0].second, b);
+  EXPECT_EQ(events[1].second, 0u);
+  EXPECT_EQ(events[2].second, 0u);
+  EXPECT_EQ(events[3].second, b);
+  EXPECT_TRUE(rig.service.take_item_events().empty());
+}
+
 }  // namespace
 }  // namespace sb::app

@@ -13,6 +13,7 @@ sb_add_core_test(derived_data)
 add_subdirectory(knots)
 sb_add_core_test(surface_intersections)
 sb_add_core_test(partial_refit)  # shadow_index.cpp's partial refit against brute force
+sb_add_core_test(surface_versions)  # recycled same-topology versions against brute force
 
 # The shadow index on real plugin meshes (spun knot, flat torus, catalogue knot), built
 # through the loader as the host builds them (plugin_geometry.h).

@@ -87,5 +87,32 @@ TEST(partial_refit, refuses_another_topology_and_out_of_range_vertices_leaving_t
   for (size_t i = 0; i < before.size(); ++i) EXPECT_EQ(0, std::memcmp(&before[i], &idx.bvh.nodes[i], sizeof(BvhNode)));
 }
 
+TEST(partial_refit, equals_a_full_refit_bit_for_bit_drag_after_drag) {
+  auto torus = clifford_torus(36);
+  Surface s = *torus;
+  SurfaceIndex partial = build_surface_index(s);
+  ASSERT_TRUE(refit_surface_index(partial, s));  // every box a refit's (a build's are a hair tighter)
+  SurfaceIndex full = partial;
+  full.bvh = copy_bvh4(partial.bvh);
+  const auto links = bvh_links(partial.bvh);
+  const auto vt = vertex_triangle_lists(s);
+  RefitScratch scratch;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int drag = 0; drag < 40; ++drag) {
+    std::vector<uint32_t> moved;
+    const uint32_t centre = uint32_t(rng() % s.positions.size());
+    for (uint32_t k = 0; k < 1 + rng() % 20; ++k) moved.push_back((centre + k * 37) % uint32_t(s.positions.size()));
+    for (uint32_t v : moved) s.positions[v] += glm::dvec4(u(rng), u(rng), u(rng), u(rng)) * 0.1;
+    ASSERT_TRUE(refit_surface_index_partial(partial, s, *links, *vt, moved.data(), moved.size(), scratch));
+    ASSERT_TRUE(refit_surface_index(full, s));
+    ASSERT_EQ(partial.bvh.nodes.size(), full.bvh.nodes.size());
+    ASSERT_EQ(0, std::memcmp(partial.bvh.nodes.data(), full.bvh.nodes.data(), sizeof(BvhNode) * full.bvh.nodes.size()))
+        << "drag " << drag;
+    ASSERT_EQ(0, std::memcmp(partial.bvh.boxf.get(), full.bvh.boxf.get(), sizeof(float) * 8 * full.bvh.nodes.size()));
+  }
+  expect_bounds_hold(partial, s);
+}
+
 }  // namespace
 }  // namespace sb::core
