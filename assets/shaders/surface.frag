@@ -26,6 +26,11 @@ uniform samplerBuffer u_cm_segments; // 2 per segment: a.xyz, b.xyz [su]
 uniform float u_cm_width, u_cm_cut_width;  // [su]
 uniform vec3 u_cm_near_colour, u_cm_far_colour;
 
+// The colouring mode: each triangle's sheet colour in a non-trivial Fox colouring (by
+// gl_PrimitiveID). With depth colour on, the two alternate in diagonal stripes so both read.
+uniform int u_sheet_colours_on;
+uniform samplerBuffer u_sheet_colours;
+
 out vec4 frag_colour;
 
 const int CM_MAX_SEGMENTS = 4096;  // per range: a wrapped closed-curve range stays bounded
@@ -82,6 +87,11 @@ void main() {
   if (dot(n, to_eye) < 0.0) n = -n;  // two-sided: light the side we see
 
   vec3 base = base_colour(u_colour.rgb, v_w);
+  if (u_sheet_colours_on != 0) {
+    vec3 sheet = texelFetch(u_sheet_colours, gl_PrimitiveID).rgb;
+    bool stripe = u_depth_colour != 0 && mod(floor((gl_FragCoord.x + gl_FragCoord.y) / 3.0), 2.0) > 0.5;
+    if (!stripe) base = sheet;
+  }
   if (cm_band == 1) base = u_cm_near_colour;
   else if (cm_band == 2) base = u_cm_far_colour;
   vec3 key = normalize(vec3(0.4, 0.7, 0.6));

@@ -1,5 +1,8 @@
 #include "crossing_passes.h"
 
+#include <core/derived_data.h>
+#include <core/surface_diagram.h>
+
 namespace sb::app {
 
 bool CrossingPasses::init(render::Renderer& renderer, std::string* error) {
@@ -20,9 +23,19 @@ void CrossingPasses::update(const SceneModel& scene, const render::RenderOptions
     for (const auto& c : it.curves) curves_.push_back(c.get());
     for (const auto& s : it.surfaces) surfaces.push_back(s);
   }
+  // What the renderer's surface shader draws on each item: marks, cutaway, sheet colours.
+  std::vector<render::SurfaceMarks> per_item(surface_items_.size());
+  update_marks(scene, options, frame_generation, synchronous, surfaces, &per_item);
+  update_colouring(scene, options, synchronous, surfaces, &per_item);
+  for (size_t i = 0; i < surface_items_.size(); ++i) renderer_->set_surface_marks(surface_items_[i], per_item[i]);
+}
+
+void CrossingPasses::update_marks(const SceneModel& scene, const render::RenderOptions& options,
+                                  uint64_t frame_generation, bool synchronous,
+                                  const std::vector<std::shared_ptr<const core::Surface>>& surfaces,
+                                  std::vector<render::SurfaceMarks>* per_item) {
   if (!draws_surfaces(options)) {
     marks_.clear();
-    for (render::ItemHandle h : surface_items_) renderer_->set_surface_marks(h, {});
     return;
   }
   // One marks pass per surface; a new geometry replaces its pass.
@@ -52,11 +65,53 @@ void CrossingPasses::update(const SceneModel& scene, const render::RenderOptions
     }
   }
   for (Marks& m : marks_) m.pass->poll();
-  for (render::ItemHandle h : surface_items_) renderer_->set_surface_marks(h, {});
   for (Marks& m : marks_)
-    if (m.index < surface_items_.size())
-      renderer_->set_surface_marks(surface_items_[m.index],
-                                   m.pass->surface_marks(options.crossing_marks.on, options.cutaway.on));
+    if (m.index < per_item->size())
+      (*per_item)[m.index] = m.pass->surface_marks(options.crossing_marks.on, options.cutaway.on);
+}
+
+void CrossingPasses::update_colouring(const SceneModel& scene, const render::RenderOptions& options,
+                                      bool synchronous,
+                                      const std::vector<std::shared_ptr<const core::Surface>>& surfaces,
+                                      std::vector<render::SurfaceMarks>* per_item) {
+  if (!options.colouring.on) {
+    colourings_.clear();
+    colouring_status_.clear();
+    return;
+  }
+  colourings_.resize(surfaces.size());
+  std::string status;
+  for (size_t i = 0; i < surfaces.size(); ++i) {
+    Colouring& c = colourings_[i];
+    if (c.surface != surfaces[i] || !c.colours) {
+      c = Colouring{};
+      c.surface = surfaces[i];
+      c.colours = std::make_unique<render::SheetColours>();
+    }
+    // The diagram of this view (the sheet crossings worker computes it after a view change;
+    // a scripted frame waits for it). Until it comes the surface is drawn plain: the last
+    // view's sheets are not this view's.
+    const std::shared_ptr<const core::SurfaceDiagram> d =
+        synchronous ? core::derived_data().surface_diagram(c.surface, scene.view())
+                    : core::derived_data().find_surface_diagram(c.surface, scene.view());
+    if (d != c.diagram) {
+      c.diagram = d;
+      std::vector<glm::vec3> colours;
+      c.n = 0;
+      if (d) colours = core::colouring_triangle_colours(*d, &c.n);
+      if (colours.size() != c.surface->triangles.size()) colours.clear();
+      c.colours->upload(colours);
+    }
+    if (i < per_item->size()) (*per_item)[i].colours_tex = c.colours->tex();
+    if (!d || c.colours->tex()) continue;
+    if (!d->generic)
+      status = "colouring: this view is not generic (no broken surface diagram): drawn plain";
+    else if (!d->problem.empty())
+      status = "colouring: " + d->problem + ": drawn plain";
+    else
+      status = "colouring: no non-trivial 3-, 5- or 7-colouring in this view: drawn plain";
+  }
+  colouring_status_ = status;
 }
 
 void CrossingPasses::draw(const render::PassContext& ctx) {

@@ -14,6 +14,10 @@
 
 #include "scene_model.h"
 
+namespace sb::core {
+struct SurfaceDiagram;
+}
+
 namespace sb::app {
 
 class CrossingPasses {
@@ -36,9 +40,18 @@ class CrossingPasses {
   }
   // Whether the marks are computed at all.
   static bool draws_surfaces(const render::RenderOptions& o) { return o.crossing_marks.on || o.cutaway.on; }
+  // The colouring mode's word on a surface it draws plain (empty when every visible
+  // surface is coloured, or the mode is off).
+  const std::string& colouring_status() const { return colouring_status_; }
 
  private:
   void draw(const render::PassContext& ctx);
+  void update_marks(const SceneModel& scene, const render::RenderOptions& options, uint64_t frame_generation,
+                    bool synchronous, const std::vector<std::shared_ptr<const core::Surface>>& surfaces,
+                    std::vector<render::SurfaceMarks>* per_item);
+  void update_colouring(const SceneModel& scene, const render::RenderOptions& options, bool synchronous,
+                        const std::vector<std::shared_ptr<const core::Surface>>& surfaces,
+                        std::vector<render::SurfaceMarks>* per_item);
   std::unique_ptr<render::KnotDiagramPass> knot_;
   struct Marks {
     std::shared_ptr<const core::Surface> surface;
@@ -47,6 +60,14 @@ class CrossingPasses {
   };
   std::vector<render::ItemHandle> surface_items_;
   std::vector<Marks> marks_;
+  struct Colouring {  // per visible surface, in scene order
+    std::shared_ptr<const core::Surface> surface;
+    std::shared_ptr<const core::SurfaceDiagram> diagram;  // the view's, whose colours are uploaded
+    std::unique_ptr<render::SheetColours> colours;
+    int n = 0;  // the colouring's modulus, 0 = none
+  };
+  std::vector<Colouring> colourings_;
+  std::string colouring_status_;
   std::vector<const core::Curve*> curves_;
   render::RenderOptions options_;
   uint64_t marked_generation_ = 0;

@@ -233,6 +233,7 @@ std::vector<uint8_t> FrameLoop::render_offscreen(int w, int h, bool thumbnail) {
   sync_renderer();
   crossing_passes_->update(scene_, render_options_, frames_.latest() ? frames_.latest()->generation() : 0,
                            thumbnail || options_.scripted());
+  note_colouring_status();
   renderer_->set_view(scene_.view());
   renderer_->set_options(render_options_);
   if (thumbnail) renderer_->set_probe(glm::dvec3(0.0), false);
@@ -248,6 +249,15 @@ void FrameLoop::prepare_scene() {
   sync_renderer();
   crossing_passes_->update(scene_, render_options_, frames_.latest() ? frames_.latest()->generation() : 0,
                            options_.scripted());
+  note_colouring_status();
+}
+
+// The colouring mode says once why a surface is drawn plain (until the reason changes).
+void FrameLoop::note_colouring_status() {
+  const std::string& s = crossing_passes_->colouring_status();
+  if (s == colouring_status_shown_) return;
+  colouring_status_shown_ = s;
+  if (!s.empty()) message_(SB_LOG_INFO, s);
 }
 
 void FrameLoop::follow_view_centre() {

@@ -168,6 +168,8 @@ class FrameLoop {
   std::unique_ptr<render::Overlay> overlay_;
   std::unique_ptr<PointerService> pointer_;
   std::unique_ptr<CrossingPasses> crossing_passes_;  // knot diagram, crossing marks, cutaway
+  std::string colouring_status_shown_;  // the colouring mode's last word, said once
+  void note_colouring_status();
   std::unique_ptr<AppUi> ui_;
   std::vector<uint32_t> render_handles_;     // per scene part, in scene order
   std::vector<uint64_t> uploaded_versions_;  // per item

@@ -532,4 +532,24 @@ void CrossingMarksPass::draw(const Camera3& camera, int width, int height, const
   glDepthFunc(GL_LESS);
 }
 
+SheetColours::~SheetColours() {
+  if (tex_) glDeleteTextures(1, &tex_);
+  if (buf_) glDeleteBuffers(1, &buf_);
+}
+
+void SheetColours::upload(const std::vector<glm::vec3>& colours) {
+  count_ = colours.size();
+  if (colours.empty()) return;
+  if (!buf_) glGenBuffers(1, &buf_);
+  if (!tex_) glGenTextures(1, &tex_);
+  std::vector<glm::vec4> texels(colours.size());
+  for (size_t i = 0; i < colours.size(); ++i) texels[i] = glm::vec4(colours[i], 1.0f);
+  glBindBuffer(GL_TEXTURE_BUFFER, buf_);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(texels.size() * sizeof(glm::vec4)), texels.data(), GL_STATIC_DRAW);
+  glBindTexture(GL_TEXTURE_BUFFER, tex_);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, buf_);
+  glBindTexture(GL_TEXTURE_BUFFER, 0);
+  glBindBuffer(GL_TEXTURE_BUFFER, 0);
+}
+
 }  // namespace sb::render

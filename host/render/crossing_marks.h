@@ -151,4 +151,21 @@ class CrossingMarksPass {
   } u_;
 };
 
+// The colouring mode's per-triangle colours (one RGBA32F texel each) in a buffer texture,
+// for SurfaceMarks::colours_tex. [main], GL context current.
+class SheetColours {
+ public:
+  SheetColours() = default;
+  ~SheetColours();
+  SheetColours(const SheetColours&) = delete;
+  SheetColours& operator=(const SheetColours&) = delete;
+  // colours: one per triangle of the item it is set on; empty: none (tex() is then 0).
+  void upload(const std::vector<glm::vec3>& colours);
+  GLuint tex() const { return count_ ? tex_ : 0; }
+
+ private:
+  GLuint buf_ = 0, tex_ = 0;
+  size_t count_ = 0;
+};
+
 }  // namespace sb::render

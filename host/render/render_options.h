@@ -99,6 +99,10 @@ struct RenderOptions {
     float width = 0.08f;    // [su]
     bool operator==(const Cutaway&) const = default;
   } cutaway;
+  struct Colouring {      // the sheets of a surface in a non-trivial Fox colouring's colours
+    bool on = false;
+    bool operator==(const Colouring&) const = default;
+  } colouring;
   bool operator==(const RenderOptions&) const = default;
 };
 

@@ -31,7 +31,7 @@ glm::vec4 at_or_zero(const std::vector<glm::dvec4>& v, size_t i) {
 // Texture units: 0 curve points, 1 surface vertices, 2 surface indices, 3 previous peel
 // depth, 4 compositing source.
 constexpr GLint kUnitVerts = 1, kUnitIndices = 2, kUnitPrevDepth = 3, kUnitComposite = 4,
-                kUnitCmMarks = 5, kUnitCmSegments = 6;
+                kUnitCmMarks = 5, kUnitCmSegments = 6, kUnitSheetColours = 7;
 
 }  // namespace
 
@@ -67,6 +67,7 @@ Renderer::Uniforms Renderer::locate(GLuint p) {
   u.cm_mode = at("u_cm_mode"), u.cm_marks = at("u_cm_marks"), u.cm_segments = at("u_cm_segments");
   u.cm_width = at("u_cm_width"), u.cm_cut_width = at("u_cm_cut_width"), u.cm_near = at("u_cm_near_colour");
   u.cm_far = at("u_cm_far_colour"), u.cm_rot4 = at("u_cm_rot4");
+  u.sheet_colours = at("u_sheet_colours"), u.sheet_colours_on = at("u_sheet_colours_on");
   return u;
 }
 
@@ -413,6 +414,8 @@ void Renderer::set_mode_uniforms(const Uniforms& u, const Frame& f, DrawKind kin
   glUniform1i(u.cm_mode, 0);  // per item (draw_geometry)
   glUniform1i(u.cm_marks, kUnitCmMarks);
   glUniform1i(u.cm_segments, kUnitCmSegments);
+  glUniform1i(u.sheet_colours, kUnitSheetColours);
+  glUniform1i(u.sheet_colours_on, 0);  // per item (draw_geometry)
 }
 
 // Draws every visible item once with the variant `kind` (programs, uniforms, draws).
@@ -441,6 +444,13 @@ void Renderer::draw_geometry(const Frame& f, DrawKind kind) {
       glBindTexture(GL_TEXTURE_BUFFER, m.segments_tex);
       glActiveTexture(GL_TEXTURE0);
     }
+    const bool sheet_colours = m.colours_tex && kind != DrawKind::Floor && !tube_space;
+    glUniform1i(surface_u_.sheet_colours_on, sheet_colours ? 1 : 0);
+    if (sheet_colours) {
+      glActiveTexture(GL_TEXTURE0 + kUnitSheetColours);
+      glBindTexture(GL_TEXTURE_BUFFER, m.colours_tex);
+      glActiveTexture(GL_TEXTURE0);
+    }
     if (expanded) {
       glUniform1i(surface_u_.expanded, 1);
       glActiveTexture(GL_TEXTURE0 + kUnitVerts);
@@ -461,6 +471,7 @@ void Renderer::draw_geometry(const Frame& f, DrawKind kind) {
       glUniform1i(surface_u_.unlit, 1);
       glUniform1i(surface_u_.screen_door, 0);
       glUniform1i(surface_u_.cm_mode, 0);  // gl_PrimitiveID counts points here
+      glUniform1i(surface_u_.sheet_colours_on, 0);
       glUniform1f(surface_u_.depth_bias, 1e-4f);
       const glm::vec4 dot(0.95f, 0.95f, 0.95f, 1.0f);
       glUniform4fv(surface_u_.colour, 1, glm::value_ptr(dot));

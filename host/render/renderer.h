@@ -77,6 +77,9 @@ struct SurfaceMarks {
   float width = 0.08f, cut_width = 0.08f;  // [su]
   bool marks = false, cutaway = false;
   glm::vec3 near_colour{0.15f, 0.35f, 0.95f}, far_colour{0.90f, 0.20f, 0.15f};
+  // The colouring mode: GL_RGBA32F per triangle, its sheet's colour (a SheetColours'),
+  // 0 = drawn plain. The marks' bands are drawn over it.
+  GLuint colours_tex = 0;
 };
 
 // What the picture is drawn on; the visual modes (depth colour among them) are RenderOptions.
@@ -200,6 +203,7 @@ class Renderer {
     GLint tunnel = -1, probe_eye = -1, tunnel_rs = -1, tunnel_blend = -1;
     GLint cm_mode = -1, cm_marks = -1, cm_segments = -1, cm_width = -1, cm_cut_width = -1;
     GLint cm_near = -1, cm_far = -1, cm_rot4 = -1;
+    GLint sheet_colours = -1, sheet_colours_on = -1;
   };
   static Uniforms locate(GLuint prog);
   // What one scene draw needs; kind selects the variant.

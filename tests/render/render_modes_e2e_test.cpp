@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/surface_diagram.h"
 #include "render/crossing_marks.h"
 #include "render/renderer.h"
 #include "render/screenshot.h"
@@ -384,6 +385,8 @@ TEST_F(ModesE2E, every_pair_of_modes_shows_both_signatures) {
   // bands, every other mode its footprint (the pixels it changes on the plain picture
   // still change). The marks and the cutaway are drawn by the renderer's surface shader,
   // as in the app, so a pair fails if either mode's effect is lost.
+  // The colouring's sheet colours are a stand-in here (the torus has only the trivial
+  // colourings): triangle t in fox_colour(t % 3, 3), as the app would upload them.
   // Left out: anaglyph (the stereo pair keeps one colour channel per eye, by design, so no
   // colour signature can survive it); tube and knot_diagram act on curves only, and the
   // knot diagram is the app's pass, not the renderer's.
@@ -398,6 +401,13 @@ TEST_F(ModesE2E, every_pair_of_modes_shows_both_signatures) {
   pass.set_params({0.14, 0.06});
   pass.update(torus, view_a());
   ASSERT_GT(pass.data().segments.size(), 0u) << "the torus under view_a has shadow crossings";
+  SheetColours sheets;
+  {
+    std::vector<glm::vec3> colours(torus.triangles.size());
+    for (size_t t = 0; t < colours.size(); ++t) colours[t] = core::fox_colour(int(t % 3), 3);
+    sheets.upload(colours);
+  }
+  ASSERT_NE(sheets.tex(), 0u);
   renderer_.set_probe(glm::dvec3(renderer_.camera().target), true);
   for (int k = 0; k < 60; ++k) {
     const double a = 2 * std::numbers::pi * k / 59;
@@ -405,7 +415,7 @@ TEST_F(ModesE2E, every_pair_of_modes_shows_both_signatures) {
   }
   const char* modes[] = {"depth_color", "screen_door:t=0.6", "transparent", "floor_shadow:darkness=0.9",
                          "tunnel:radius=0.5", "probe_trail:width=4", "wireframe", "vertices:size=3",
-                         "gizmo:size=40", "crossing_marks", "cutaway"};
+                         "gizmo:size=40", "crossing_marks", "cutaway", "colouring"};
   constexpr size_t N = std::size(modes);
   auto options_of = [&](std::initializer_list<size_t> on) {
     RenderOptions o;
@@ -418,6 +428,7 @@ TEST_F(ModesE2E, every_pair_of_modes_shows_both_signatures) {
   auto render = [&](const RenderOptions& o) {
     SurfaceMarks m = pass.surface_marks(o.crossing_marks.on, o.cutaway.on);
     m.near_colour = m.far_colour = glm::vec3(1.0f, 0.0f, 1.0f);
+    if (o.colouring.on) m.colours_tex = sheets.tex();
     EXPECT_TRUE(renderer_.set_surface_marks(item, m));
     return frame(o);
   };
@@ -431,7 +442,7 @@ TEST_F(ModesE2E, every_pair_of_modes_shows_both_signatures) {
       if (differs(plain, alone[a], i)) footprint[a].push_back(i);
     ASSERT_GT(footprint[a].size(), 20u) << modes[a] << " alone changes the plain picture";
   }
-  const size_t depth = 0, marks = N - 2;
+  const size_t depth = 0, marks = N - 3;
   const double g_alone = green_fraction(alone[depth], bg(alone[depth]));
   const double m_alone = magenta_fraction(alone[marks], bg(alone[marks]));
   ASSERT_GT(g_alone, 0.10) << "depth colour alone shows the ramp's green middle";
