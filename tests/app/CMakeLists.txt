@@ -113,3 +113,9 @@ target_link_libraries(test_app_derived_edits PRIVATE sb_app GTest::gtest_main sb
 target_compile_definitions(test_app_derived_edits PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_derived_edits torus_knot)
 gtest_discover_tests(test_app_derived_edits TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The colouring visual mode through the binary: its word on a surface it draws plain.
+add_executable(test_app_colouring_run colouring_run_test.cpp)
+target_link_libraries(test_app_colouring_run PRIVATE GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_colouring_run PRIVATE SB_BIN="$<TARGET_FILE:shadowbench>")
+add_dependencies(test_app_colouring_run shadowbench sphere spun_knot)
+gtest_discover_tests(test_app_colouring_run TEST_PREFIX "app." PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 30)
