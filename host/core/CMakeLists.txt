@@ -35,3 +35,4 @@ add_subdirectory(export)
 # and relaxations: optimised in debug builds too (still instrumented), so those tests stay
 # seconds, not minutes.
 set_source_files_properties(proximity.cpp bead_relax.cpp surface_intersections.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+add_subdirectory(physics)

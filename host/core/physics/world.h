@@ -1,0 +1,107 @@
+// A 4D physical world (thesis 5.3, 6.2, appendix 7): rigid bodies in R^4 x SO(4), mass-
+// spring cloth, collision avoidance with thickness delta and a final continuous safety
+// pass, and the hand as a spring. Units: su (scene units, treated as metres), s, kg, N.
+//
+// [owner thread] A World is self-contained (no globals, no threads): the thread that
+// steps it owns it; another thread reads it only through copies the owner publishes.
+// step() allocates nothing after the first step (warm-up).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/geometry.h"
+
+namespace sb::core::physics {
+
+// Scene-file names: fixed rigid cloth immersion.
+enum class Material { Fixed, Rigid, Cloth, Immersion };
+std::optional<Material> material_from_name(std::string_view name);
+const char* material_name(Material m);
+
+enum class Integrator { ExplicitEuler, SemiImplicitEuler };
+std::optional<Integrator> integrator_from_name(std::string_view name);  // explicit_euler semi_implicit_euler
+const char* integrator_name(Integrator i);
+
+struct WorldParams {                   // units: su (scene units, treated as metres), s, kg, N
+  glm::dvec4 gravity{0, -9.81, 0, 0};  // [su/s^2] along the shadow's -y (the host rotates it into object space)
+  double dt = 1e-3;                    // [s] one step
+  double thickness = 0.01;             // [su] delta: collision avoidance distance (6.2.1.2)
+  Integrator integrator = Integrator::SemiImplicitEuler;
+};
+
+struct BodyParams {
+  Material material = Material::Fixed;
+  double density = 1.0;                                   // [kg/su^2] areal (surfaces), [kg/su] (curves)
+  double stiffness = 2000.0;                              // [N/su] structural springs (cloth)
+  double shear_stiffness = 500.0, bend_stiffness = 50.0;  // [N/su]
+  double damping = 0.0;                                   // [1/s] viscous damping (7.3)
+  double friction = 0.3;                                  // Coulomb coefficient
+  double tau_c = 0.1;                                     // Provot: max relative deformation per step
+};
+
+// [7.5] The largest stable explicit-Euler step of a mass-spring system whose lightest
+// particle has mass `mass` [kg] and whose stiffest particle sees springs summing to
+// `stiffness` [N/su]: T0 = pi sqrt(m / k) / ... see world.cpp for the derivation used.
+double stable_step_t0(double mass, double stiffness);
+
+class World {
+ public:
+  explicit World(const WorldParams& p = {});
+  ~World();
+  World(World&&) noexcept;
+  World& operator=(World&&) noexcept;
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  // A body from a part's geometry (positions in the scene's object space, R^4). Returns
+  // its index. Fixed bodies never move but others collide with them. Non-finite positions
+  // or out-of-range triangle indices throw std::invalid_argument (nothing is added).
+  size_t add_surface(const Surface& s, const BodyParams& p);
+  size_t add_curve(const Curve& c, const BodyParams& p);
+  size_t body_count() const;
+  Material material(size_t body) const;
+  const BodyParams& body_params(size_t body) const;
+
+  void step();                    // one dt; deterministic (same inputs, same bits)
+  void step_for(double seconds);  // floor(seconds/dt) steps, remainder carried
+  const std::vector<glm::dvec4>& positions(size_t body) const;  // current vertex positions
+  // Rigid bodies: the centre of mass [su] (the mean of the vertices for other bodies).
+  glm::dvec4 center(size_t body) const;
+
+  // The hand: a spring (stiffness [N/su], damping) from target to body vertex `vertex`.
+  void grab(size_t body, uint32_t vertex, const glm::dvec4& target, double stiffness);
+  void move_grab(const glm::dvec4& target);
+  void release();
+  bool grabbing() const;
+  glm::dvec4 grab_force() const;  // [N] on the hand: minus the spring's pull on the body
+
+  struct Energy {
+    double kinetic = 0, gravity = 0, elastic = 0;
+    double total() const { return kinetic + gravity + elastic; }
+  };
+  Energy energy() const;
+  struct Stats {
+    uint64_t steps = 0;
+    uint32_t contacts = 0;  // pairs closer than delta pushed apart in the last step
+    uint32_t clamped = 0;   // vertices whose motion the safety pass cut back in the last step
+    double last_step_s = 0;
+  };
+  Stats stats() const;
+  const WorldParams& params() const;
+  // [7.5] T0 of each deformable body (its lightest particle and stiffest spring sum), and
+  // the least over all deformable bodies (+infinity when none): shown against dt.
+  double stable_step(size_t body) const;
+  double stable_step() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sb::core::physics
