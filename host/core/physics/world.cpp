@@ -1,11 +1,36 @@
-// The 4D world: first cut, bodies are stored and returned; stepping comes next.
+// The 4D world (thesis 5.3, 6.2, appendix 7).
+//
+// Index
+//   [SECTION] Names and step bounds
+//   [SECTION] Building bodies: masses, springs, elements, rigid frames
+//   [SECTION] Integration: cloth [7.1-7.4], rigid bodies in R^4 x SO(4), the hand
+//   [SECTION] Provot's dynamic inverse and the per-step motion clamp
+//   [SECTION] Broad phase: swept 4D boxes in a hash grid over the 3D shadow
+//   [SECTION] Collision avoidance at thickness delta, with Coulomb friction (6.2.1.2)
+//   [SECTION] The safety pass: no passage, by construction
+//   [SECTION] Queries
+//
+// One step: integrate to proposed positions x1 from the valid state x0; clamp; find pairs
+// whose swept boxes come within delta; push apart pairs closer than delta (a few Gauss-
+// Seidel sweeps); then certify every close pair over the whole step (see the safety pass)
+// and undo the motion of any vertex or rigid body that cannot be certified. Everything is
+// sequential in a fixed order, so the same inputs give the same bits.
 #include "core/physics/world.h"
 
+#include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <unordered_map>
+
+#include "core/proximity.h"
 
 namespace sb::core::physics {
+
+// [SECTION] Names and step bounds
 
 std::optional<Material> material_from_name(std::string_view n) {
   if (n == "fixed") return Material::Fixed;
@@ -33,57 +58,1124 @@ const char* integrator_name(Integrator i) {
 }
 
 double stable_step_t0(double mass, double stiffness) {
-  if (!(stiffness > 0)) return std::numeric_limits<double>::infinity();
-  return 2.0 * std::sqrt(mass / stiffness);
+  if (!(stiffness > 0) || !(mass > 0)) return std::numeric_limits<double>::infinity();
+  return M_PI * std::sqrt(mass / stiffness);  // [7.5]
 }
+
+double semi_implicit_step_bound(double mass, double stiffness_sum) {
+  // Linear springs: the stiffness matrix K and M = diag(m). Gershgorin bounds the largest
+  // eigenvalue of M^-1 K by 2 K_i / m_i at the worst particle i; semi-implicit Euler on
+  // x'' = -w^2 x is stable iff w dt < 2, so dt < 2 / sqrt(2 K_i / m_i) is always stable.
+  if (!(stiffness_sum > 0) || !(mass > 0)) return std::numeric_limits<double>::infinity();
+  return std::sqrt(2.0 * mass / stiffness_sum);
+}
+
+namespace {
+
+using glm::dmat4;
+using glm::dvec4;
+
+constexpr uint32_t NONE = UINT32_MAX;
+
+double dist4(const dvec4& a, const dvec4& b) { return glm::length(a - b); }
+bool finite4(const dvec4& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
+}
+
+// Cyclic Jacobi on a symmetric 4x4: eigenvalues `d`, eigenvectors as the columns of `V`.
+void jacobi4(dmat4 A, dvec4& d, dmat4& V) {
+  V = dmat4(1.0);
+  for (int sweep = 0; sweep < 64; ++sweep) {
+    double off = 0;
+    for (int p = 0; p < 4; ++p)
+      for (int q = p + 1; q < 4; ++q) off += A[q][p] * A[q][p];
+    if (off < 1e-300) break;
+    for (int p = 0; p < 4; ++p)
+      for (int q = p + 1; q < 4; ++q) {
+        const double apq = A[q][p];
+        if (std::fabs(apq) < 1e-300) continue;
+        const double theta = (A[q][q] - A[p][p]) / (2 * apq);
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::fabs(theta) + std::sqrt(theta * theta + 1));
+        const double c = 1 / std::sqrt(t * t + 1), s = t * c;
+        for (int k = 0; k < 4; ++k) {  // A <- A G (columns p, q)
+          const double akp = A[p][k], akq = A[q][k];
+          A[p][k] = c * akp - s * akq;
+          A[q][k] = s * akp + c * akq;
+        }
+        for (int k = 0; k < 4; ++k) {  // A <- G^T A (rows p, q)
+          const double apk = A[k][p], aqk = A[k][q];
+          A[k][p] = c * apk - s * aqk;
+          A[k][q] = s * apk + c * aqk;
+        }
+        for (int k = 0; k < 4; ++k) {
+          const double vkp = V[p][k], vkq = V[q][k];
+          V[p][k] = c * vkp - s * vkq;
+          V[q][k] = s * vkp + c * vkq;
+        }
+      }
+  }
+  d = dvec4(A[0][0], A[1][1], A[2][2], A[3][3]);
+}
+
+// Gram-Schmidt on the columns: drift of R away from SO(4) stays at rounding level.
+void orthonormalise(dmat4& R) {
+  for (int c = 0; c < 4; ++c) {
+    dvec4 v = R[c];
+    for (int k = 0; k < c; ++k) v -= glm::dot(v, R[k]) * R[k];
+    R[c] = v / glm::length(v);
+  }
+}
+
+// The rotation (I - A/2)^-1 (I + A/2) for antisymmetric A: in SO(4) exactly (Cayley).
+dmat4 cayley(const dmat4& A) {
+  const dmat4 I(1.0);
+  return glm::inverse(I - 0.5 * A) * (I + 0.5 * A);
+}
+
+double frobenius(const dmat4& A) {
+  double s = 0;
+  for (int c = 0; c < 4; ++c) s += glm::dot(A[c], A[c]);
+  return std::sqrt(s);
+}
+
+struct Box {
+  dvec4 lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
+  void add(const dvec4& p) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+};
+// A lower bound of the distance between anything in a and anything in b.
+double box_distance(const Box& a, const Box& b) {
+  const dvec4 gap = glm::max(glm::max(a.lo - b.hi, b.lo - a.hi), dvec4(0));
+  return glm::length(gap);
+}
+bool box_overlap(const Box& a, const Box& b) {
+  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y && a.lo.z <= b.hi.z &&
+         b.lo.z <= a.hi.z && a.lo.w <= b.hi.w && b.lo.w <= a.hi.w;
+}
+bool box_contains(const Box& outer, const Box& inner) {
+  return glm::all(glm::lessThanEqual(outer.lo, inner.lo)) && glm::all(glm::lessThanEqual(inner.hi, outer.hi));
+}
+
+}  // namespace
+
+// [SECTION] Building bodies: masses, springs, elements, rigid frames
 
 struct World::Impl {
   WorldParams params;
+
+  struct Spring {
+    uint32_t a, b;
+    double rest, k;
+    uint8_t kind;  // 0 structural, 1 shear, 2 bending
+  };
+  // A triangle (n = 3) or a curve segment (n = 2), global vertex indices.
+  struct Element {
+    uint32_t v[3];
+    uint32_t edge[3];  // global edge ids (n of them for triangles, 1 for a segment)
+    uint8_t n;
+    uint32_t body;
+  };
+  struct Edge {
+    uint32_t a, b, owner;  // owner: the element that generates this edge's pairs
+  };
   struct Body {
     BodyParams p;
-    std::vector<glm::dvec4> x;
+    uint32_t v0 = 0, vn = 0, e0 = 0, en = 0, s0 = 0, sn = 0;
+    double self_delta = 0;  // avoidance distance between parts of this body
+    double min_mass = 0, max_stiffness_sum = 0;
+    double bound_mass = 0, bound_stiffness = 0;  // the particle with the largest K_i / m_i
+    std::vector<dvec4> out;  // positions() view
+    // Rigid: vertices x = c + R r, r in the principal frame of J.
+    double mass = 0, r_max = 0;
+    dvec4 J{0};  // principal second moments sum m r r^T
+    dvec4 c{0}, c0{0}, P{0};
+    dmat4 R{1.0}, R0{1.0}, L{0.0};  // L: world angular momentum bivector
+    // This step's contact changes: dv, dW (momentum) and sv, sW (pose only) of the current
+    // sweep, pv, pW the pose-only changes of the sweeps before.
+    dvec4 dv{0}, pv{0}, sv{0};
+    dmat4 dW{0.0}, pW{0.0}, sW{0.0};
+    dvec4 v_c{0};
+    dmat4 W{0.0};  // world angular velocity used for this step's pose
+    std::vector<dvec4> r;
+    bool reverted = false;
   };
+
   std::vector<Body> bodies;
+  // Flat per-vertex arrays over all bodies.
+  std::vector<dvec4> x, x0, v, f;
+  std::vector<double> m, inv_m;
+  std::vector<uint32_t> body_of, owner_of;
+  std::vector<uint8_t> touched, reverted;
+  std::vector<Spring> springs;
+  std::vector<Element> elems;
+  std::vector<Edge> edges;
+
+  // Broad phase and per-step scratch (capacity kept: no allocation after warm-up).
+  std::vector<Box> box0, box1, sweep;
+  std::vector<uint64_t> entry_cell;
+  std::vector<uint32_t> entry_elem, bucket_start, bucket_fill, oversized;
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  double cell = 1;
+  dvec4 grid_origin{0};
+
+  struct Grab {
+    bool on = false;
+    uint32_t body = 0, vertex = 0;
+    dvec4 target{0};
+    double k = 0;
+    dvec4 force_on_body{0};
+  } grab;
+
   Stats stats;
+
+  bool movable(uint32_t b) const {
+    const Material mt = bodies[b].p.material;
+    return mt != Material::Fixed;
+  }
+  bool rigid(uint32_t b) const { return bodies[b].p.material == Material::Rigid; }
+  bool deformable(uint32_t b) const {
+    const Material mt = bodies[b].p.material;
+    return mt == Material::Cloth || mt == Material::Immersion;
+  }
+  bool self_colliding(uint32_t b) const { return bodies[b].p.material == Material::Cloth; }
+  double max_motion() const { return 0.5 * params.thickness; }
+
+  void check_params(const BodyParams& p) const {
+    if (!(p.density > 0) || !std::isfinite(p.density)) throw std::invalid_argument("density must be positive");
+    for (double k : {p.stiffness, p.shear_stiffness, p.bend_stiffness, p.damping, p.friction})
+      if (!(k >= 0) || !std::isfinite(k)) throw std::invalid_argument("stiffness, damping, friction must be >= 0");
+  }
+
+  size_t add(const std::vector<dvec4>& pos, const std::vector<glm::u32vec3>& tris, bool curve, bool closed,
+             const Surface* grid, const BodyParams& p) {
+    check_params(p);
+    const uint32_t nv = uint32_t(pos.size());
+    for (const auto& q : pos)
+      if (!finite4(q)) throw std::invalid_argument("non-finite vertex position");
+    for (const auto& t : tris)
+      if (t.x >= nv || t.y >= nv || t.z >= nv) throw std::invalid_argument("triangle index out of range");
+    Body b;
+    b.p = p;
+    b.v0 = uint32_t(x.size());
+    b.vn = nv;
+    b.e0 = uint32_t(elems.size());
+    b.s0 = uint32_t(springs.size());
+    const uint32_t id = uint32_t(bodies.size());
+    const uint32_t o = b.v0;
+
+    // Lumped masses: a third of each triangle's area, half of each segment's length.
+    std::vector<double> mass(nv, 0.0);
+    std::vector<Element> new_elems;
+    std::vector<Edge> new_edges;
+    std::unordered_map<uint64_t, uint32_t> edge_id;
+    std::vector<std::array<uint32_t, 2>> edge_tris;  // adjacent triangle elements, NONE if absent
+    auto edge_of = [&](uint32_t a, uint32_t c, uint32_t elem) {
+      const uint64_t key = (uint64_t(std::min(a, c)) << 32) | std::max(a, c);
+      auto [it, fresh] = edge_id.emplace(key, uint32_t(new_edges.size()));
+      if (fresh) {
+        new_edges.push_back({o + std::min(a, c), o + std::max(a, c), elem});
+        edge_tris.push_back({elem, NONE});
+      } else if (edge_tris[it->second][1] == NONE) {
+        edge_tris[it->second][1] = elem;
+      }
+      return it->second;
+    };
+    const uint32_t ge0 = uint32_t(edges.size());
+    if (curve) {
+      const uint32_t ns = nv < 2 ? 0 : (closed && nv > 2 ? nv : nv - 1);
+      for (uint32_t i = 0; i < ns; ++i) {
+        const uint32_t a = i, c = (i + 1) % nv;
+        const double len = dist4(pos[a], pos[c]);
+        mass[a] += 0.5 * p.density * len;
+        mass[c] += 0.5 * p.density * len;
+        Element e{{o + a, o + c, NONE}, {NONE, NONE, NONE}, 2, id};
+        const uint32_t elem = b.e0 + uint32_t(new_elems.size());
+        e.edge[0] = ge0 + edge_of(a, c, elem);
+        new_elems.push_back(e);
+      }
+    } else {
+      for (const auto& t : tris) {
+        if (t.x == t.y || t.y == t.z || t.x == t.z) continue;  // degenerate by index: no area, no element
+        const dvec4 e1 = pos[t.y] - pos[t.x], e2 = pos[t.z] - pos[t.x];
+        const double g = glm::dot(e1, e1) * glm::dot(e2, e2) - glm::dot(e1, e2) * glm::dot(e1, e2);
+        const double area = 0.5 * std::sqrt(std::max(g, 0.0));
+        for (uint32_t k : {t.x, t.y, t.z}) mass[k] += p.density * area / 3;
+        Element e{{o + t.x, o + t.y, o + t.z}, {NONE, NONE, NONE}, 3, id};
+        const uint32_t elem = b.e0 + uint32_t(new_elems.size());
+        e.edge[0] = ge0 + edge_of(t.x, t.y, elem);
+        e.edge[1] = ge0 + edge_of(t.y, t.z, elem);
+        e.edge[2] = ge0 + edge_of(t.z, t.x, elem);
+        new_elems.push_back(e);
+      }
+    }
+    double total = 0;
+    for (double q : mass) total += q;
+    const double fallback = nv ? std::max(total / nv, 1e-12) : 1.0;
+    for (double& q : mass)
+      if (!(q > 0)) q = fallback;  // isolated vertices: collide, carry the mean mass
+
+    // Springs [7.2]: a grid gets the thesis' structural, shear and bending springs; any
+    // other mesh its edges (structural) and the opposite vertices of each pair of
+    // triangles sharing an edge (bending); a curve its segments and every second point.
+    std::vector<Spring> new_springs;
+    auto spring = [&](uint32_t a, uint32_t c, double k, uint8_t kind) {
+      if (a == c || !(k > 0)) return;
+      new_springs.push_back({o + a, o + c, dist4(pos[a], pos[c]), k, kind});
+    };
+    if (p.material == Material::Cloth || p.material == Material::Immersion) {
+      if (curve) {
+        for (const auto& e : new_edges) spring(e.a - o, e.b - o, p.stiffness, 0);
+        const uint32_t nb = nv < 3 ? 0 : (closed ? nv : nv - 2);
+        for (uint32_t i = 0; i < nb; ++i) spring(i, (i + 2) % nv, p.bend_stiffness, 2);
+      } else if (grid && grid->grid_u >= 2 && grid->grid_v >= 2 && uint64_t(grid->grid_u) * grid->grid_v == nv) {
+        const int U = int(grid->grid_u), V = int(grid->grid_v);
+        auto at = [&](int i, int j, uint32_t& out) {
+          if (grid->wrap_u) i = ((i % U) + U) % U;
+          if (grid->wrap_v) j = ((j % V) + V) % V;
+          if (i < 0 || i >= U || j < 0 || j >= V) return false;
+          out = uint32_t(j * U + i);
+          return true;
+        };
+        for (int j = 0; j < V; ++j)
+          for (int i = 0; i < U; ++i) {
+            uint32_t a, c, d, e;
+            at(i, j, a);
+            if (at(i + 1, j, c)) spring(a, c, p.stiffness, 0);
+            if (at(i, j + 1, c)) spring(a, c, p.stiffness, 0);
+            if (at(i + 1, j + 1, c)) spring(a, c, p.shear_stiffness, 1);
+            if (at(i + 1, j, d) && at(i, j + 1, e)) spring(d, e, p.shear_stiffness, 1);
+            if (at(i + 2, j, c)) spring(a, c, p.bend_stiffness, 2);
+            if (at(i, j + 2, c)) spring(a, c, p.bend_stiffness, 2);
+          }
+      } else {
+        for (const auto& e : new_edges) spring(e.a - o, e.b - o, p.stiffness, 0);
+        for (size_t k = 0; k < new_edges.size(); ++k) {
+          if (edge_tris[k][1] == NONE) continue;
+          uint32_t opp[2];
+          for (int s = 0; s < 2; ++s) {
+            const Element& t = new_elems[edge_tris[k][s] - b.e0];
+            opp[s] = t.v[0];
+            for (uint32_t q : t.v)
+              if (q != new_edges[k].a && q != new_edges[k].b) opp[s] = q;
+          }
+          spring(opp[0] - o, opp[1] - o, p.bend_stiffness, 2);
+        }
+      }
+    }
+
+    // Avoidance distance inside one cloth: at most delta, and well below its shortest
+    // edge, so that near neighbours at rest are not pushed apart.
+    double min_edge = std::numeric_limits<double>::infinity();
+    for (const auto& e : new_edges) {
+      const double len = dist4(pos[e.a - o], pos[e.b - o]);
+      if (len > 0) min_edge = std::min(min_edge, len);
+    }
+    b.self_delta = std::min(params.thickness, 0.3 * min_edge);
+
+    // Stable step data [7.5]: lightest particle, stiffest particle (sum of its springs).
+    std::vector<double> ksum(nv, 0.0);
+    for (const auto& s : new_springs) {
+      ksum[s.a - o] += s.k;
+      ksum[s.b - o] += s.k;
+    }
+    b.min_mass = nv ? *std::min_element(mass.begin(), mass.end()) : 0;
+    for (uint32_t i = 0; i < nv; ++i) b.max_stiffness_sum = std::max(b.max_stiffness_sum, ksum[i]);
+    // The particle that bounds the step is the one with the largest K_i / m_i.
+    double worst = 0, worst_m = b.min_mass, worst_k = 0;
+    for (uint32_t i = 0; i < nv; ++i)
+      if (ksum[i] / mass[i] > worst) {
+        worst = ksum[i] / mass[i];
+        worst_m = mass[i];
+        worst_k = ksum[i];
+      }
+    b.bound_mass = worst_m;
+    b.bound_stiffness = worst_k;
+
+    // Rigid frame: centre of mass, J = sum m r r^T diagonalised.
+    if (p.material == Material::Rigid) {
+      dvec4 com(0);
+      for (uint32_t i = 0; i < nv; ++i) com += mass[i] * pos[i];
+      com /= total > 0 ? total : 1.0;
+      dmat4 J(0.0);
+      for (uint32_t i = 0; i < nv; ++i) J += mass[i] * glm::outerProduct(pos[i] - com, pos[i] - com);
+      dvec4 d;
+      dmat4 Vm;
+      jacobi4(J, d, Vm);
+      if (glm::determinant(Vm) < 0) Vm[3] = -Vm[3];
+      b.mass = total > 0 ? total : 1.0;
+      b.J = glm::max(d, dvec4(0));
+      b.c = b.c0 = com;
+      b.R = b.R0 = Vm;
+      b.r.resize(nv);
+      for (uint32_t i = 0; i < nv; ++i) {
+        b.r[i] = glm::transpose(Vm) * (pos[i] - com);
+        b.r_max = std::max(b.r_max, glm::length(b.r[i]));
+      }
+    }
+
+    // Commit (nothing above touched the world's arrays).
+    for (uint32_t i = 0; i < nv; ++i) {
+      x.push_back(pos[i]);
+      x0.push_back(pos[i]);
+      v.push_back(dvec4(0));
+      f.push_back(dvec4(0));
+      m.push_back(mass[i]);
+      inv_m.push_back(1.0 / mass[i]);
+      body_of.push_back(id);
+      owner_of.push_back(NONE);
+      touched.push_back(0);
+      reverted.push_back(0);
+    }
+    for (const auto& e : new_elems) {
+      for (uint8_t k = 0; k < e.n; ++k)
+        if (owner_of[e.v[k]] == NONE) owner_of[e.v[k]] = b.e0 + uint32_t(&e - new_elems.data());
+      elems.push_back(e);
+    }
+    for (const auto& e : new_edges) edges.push_back(e);
+    for (const auto& s : new_springs) springs.push_back(s);
+    b.en = uint32_t(new_elems.size());
+    b.sn = uint32_t(new_springs.size());
+    b.out = pos;
+    bodies.push_back(std::move(b));
+    return id;
+  }
+
+  // [SECTION] Integration: cloth [7.1-7.4], rigid bodies in R^4 x SO(4), the hand
+
+  // World angular velocity from world angular momentum: in the principal frame,
+  // L = W J + J W reads L_ij = W_ij (J_i + J_j). A pair of zero moments (a flat body has
+  // no extent across its plane) carries no rotation in that plane.
+  dmat4 omega_world(const Body& b, const dmat4& Lw, const dmat4& R) const {
+    const dmat4 Lb = glm::transpose(R) * Lw * R;
+    dmat4 Ob(0.0);
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) {
+        const double s = b.J[r] + b.J[c];
+        if (r != c && s > 1e-300) Ob[c][r] = Lb[c][r] / s;
+      }
+    return R * Ob * glm::transpose(R);
+  }
+  static dmat4 wedge(const dvec4& force, const dvec4& r) {  // the bivector f r^T - r f^T
+    return glm::outerProduct(force, r) - glm::outerProduct(r, force);
+  }
+  void pose(Body& b) {
+    for (uint32_t i = 0; i < b.vn; ++i) x[b.v0 + i] = b.c + b.R * b.r[i];
+  }
+  double rigid_kinetic(const Body& b) const {
+    const dmat4 Lb = glm::transpose(b.R) * b.L * b.R;
+    double e = 0.5 * glm::dot(b.P, b.P) / b.mass;
+    for (int c = 0; c < 4; ++c)
+      for (int r = c + 1; r < 4; ++r) {
+        const double s = b.J[r] + b.J[c];
+        if (s > 1e-300) e += 0.5 * Lb[c][r] * Lb[c][r] / s;
+      }
+    return e;
+  }
+  // Inverse effective mass of rigid body b at offset r along unit n.
+  double rigid_inv_mass(const Body& b, const dvec4& r, const dvec4& n) const {
+    const dmat4 dW = omega_world(b, wedge(n, r), b.R);
+    return 1.0 / b.mass + glm::dot(n, dW * r);
+  }
+
+  void integrate() {
+    const double dt = params.dt;
+    const dvec4 g = params.gravity;
+    grab.force_on_body = dvec4(0);
+    for (uint32_t bi = 0; bi < bodies.size(); ++bi) {
+      Body& b = bodies[bi];
+      if (b.p.material == Material::Fixed) continue;
+      if (b.p.material == Material::Rigid) {
+        dvec4 F = b.mass * g;
+        dmat4 T(0.0);
+        b.W = omega_world(b, b.L, b.R);
+        b.v_c = b.P / b.mass;
+        if (grab.on && grab.body == bi) {
+          const dvec4 xr = x[b.v0 + grab.vertex], r = xr - b.c;
+          const double inv = rigid_inv_mass(b, r, glm::length(grab.target - xr) > 0
+                                                      ? glm::normalize(grab.target - xr)
+                                                      : dvec4(0, 1, 0, 0));
+          const double m_eff = 1.0 / std::max(inv, 1e-300);
+          // Explicit spring: stiffness capped where it would be unstable at this dt.
+          const double k = std::min(grab.k, 0.25 * m_eff / (dt * dt));
+          const double cd = std::sqrt(k * m_eff);
+          const dvec4 Fg = k * (grab.target - xr) - cd * (b.v_c + b.W * r);
+          grab.force_on_body = Fg;
+          F += Fg;
+          T += wedge(Fg, r);
+        }
+        b.P += dt * F;
+        b.L += dt * T;
+        if (b.p.damping > 0) {
+          const double s = 1.0 / (1.0 + b.p.damping * dt);
+          b.P *= s;
+          b.L *= s;
+        }
+        b.v_c = b.P / b.mass;
+        b.W = omega_world(b, b.L, b.R);
+        const double reach = (glm::length(b.v_c) + frobenius(b.W) * b.r_max) * dt;
+        if (reach > max_motion()) {  // a speed limit: the motion per step stays under delta / 2
+          const double s = max_motion() / reach;
+          b.P *= s;
+          b.L *= s;
+          b.v_c *= s;
+          b.W *= s;
+        }
+        b.c0 = b.c;
+        b.R0 = b.R;
+        b.dv = b.pv = b.sv = dvec4(0);
+        b.dW = b.pW = b.sW = dmat4(0.0);
+        repose(b);
+        continue;
+      }
+      // Cloth and immersion: F = springs [7.2] + damping [7.3] + gravity.
+      const uint32_t e = b.v0 + b.vn;
+      const double C = b.p.damping;
+      for (uint32_t i = b.v0; i < e; ++i) f[i] = m[i] * (g - C * v[i]);
+      for (uint32_t s = b.s0; s < b.s0 + b.sn; ++s) {
+        const Spring& sp = springs[s];
+        const dvec4 d = x[sp.b] - x[sp.a];
+        const double l = glm::length(d);
+        if (!(l > 0)) continue;
+        const dvec4 fa = (sp.k * (l - sp.rest) / l) * d;
+        f[sp.a] += fa;
+        f[sp.b] -= fa;
+      }
+      const uint32_t gi = (grab.on && grab.body == bi) ? b.v0 + grab.vertex : NONE;
+      for (uint32_t i = b.v0; i < e; ++i) {
+        if (i == gi) {
+          // The hand's spring, implicit in the vertex (stable for any stiffness):
+          // v' (1 + dt^2 k/m + dt c/m) = v + dt/m (F + k (target - x)).
+          const double k = grab.k, cd = 2 * std::sqrt(k * m[i]);
+          const dvec4 vn = (v[i] + dt * inv_m[i] * (f[i] + k * (grab.target - x[i]))) /
+                           (1 + dt * dt * k * inv_m[i] + dt * cd * inv_m[i]);
+          grab.force_on_body = k * (grab.target - x[i] - dt * vn) - cd * vn;
+          v[i] = vn;
+          x[i] += dt * vn;
+          continue;
+        }
+        if (params.integrator == Integrator::SemiImplicitEuler) {  // [7.4] as printed: v first
+          v[i] += dt * inv_m[i] * f[i];
+          x[i] += dt * v[i];
+        } else {  // forward Euler: the position moves with the old velocity
+          x[i] += dt * v[i];
+          v[i] += dt * inv_m[i] * f[i];
+        }
+      }
+    }
+  }
+
+  // Rigid pose from c0, R0 and this step's velocities (momentum, plus pose-only changes).
+  void repose(Body& b) {
+    const double dt = params.dt;
+    b.c = b.c0 + dt * (b.v_c + b.pv);
+    b.R = cayley(dt * (b.W + b.pW)) * b.R0;
+    orthonormalise(b.R);
+    pose(b);
+  }
+
+  // [SECTION] Provot's dynamic inverse and the per-step motion clamp
+
+  void provot_and_clamp() {
+    const double dt = params.dt, smax = max_motion();
+    for (const Body& b : bodies) {
+      if (!deformable(uint32_t(&b - bodies.data()))) continue;
+      const double tau = b.p.tau_c;
+      if (tau > 0 && std::isfinite(tau)) {
+        // Bending springs shorten legitimately when cloth folds: only an immersion (where
+        // creases are the failure the rule prevents, 7.2.3.2) clamps them too.
+        const bool bend_too = b.p.material == Material::Immersion;
+        for (uint32_t s = b.s0; s < b.s0 + b.sn; ++s) {
+          const Spring& sp = springs[s];
+          if (sp.kind == 2 && !bend_too) continue;
+          const dvec4 d = x[sp.b] - x[sp.a];
+          const double l = glm::length(d);
+          if (!(l > 0) || !(sp.rest > 0)) continue;
+          const double lo = sp.rest * (1 - tau), hi = sp.rest * (1 + tau);
+          if (l >= lo && l <= hi) continue;
+          const double target = l > hi ? hi : lo;
+          // Both ends loose: each moves half way; the grabbed end is held (7.2.3.2).
+          const bool ga = grab.on && sp.a == bodies[grab.body].v0 + grab.vertex;
+          const bool gb = grab.on && sp.b == bodies[grab.body].v0 + grab.vertex;
+          if (ga && gb) continue;
+          const dvec4 corr = (l - target) / l * d;
+          if (ga) {
+            x[sp.b] -= corr;
+          } else if (gb) {
+            x[sp.a] += corr;
+          } else {
+            x[sp.a] += 0.5 * corr;
+            x[sp.b] -= 0.5 * corr;
+          }
+          touched[sp.a] = touched[sp.b] = 1;
+        }
+      }
+      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+        const dvec4 d = x[i] - x0[i];
+        const double l = glm::length(d);
+        if (l > smax) {  // per-step motion clamped (6.2.1.2)
+          x[i] = x0[i] + (smax / l) * d;
+          touched[i] = 1;
+        }
+        if (touched[i]) v[i] = (x[i] - x0[i]) / dt;
+      }
+    }
+  }
+
+  // [SECTION] Broad phase: swept 4D boxes in a hash grid over the 3D shadow
+
+  double pair_delta(uint32_t ea, uint32_t eb) const {
+    const uint32_t ba = elems[ea].body, bb = elems[eb].body;
+    return ba == bb ? bodies[ba].self_delta : params.thickness;
+  }
+  bool pair_allowed(uint32_t ea, uint32_t eb) const {
+    const uint32_t ba = elems[ea].body, bb = elems[eb].body;
+    if (ba == bb) return self_colliding(ba);
+    return movable(ba) || movable(bb);
+  }
+  Box elem_box(const std::vector<dvec4>& pos, uint32_t e) const {
+    Box b;
+    for (uint8_t k = 0; k < elems[e].n; ++k) b.add(pos[elems[e].v[k]]);
+    return b;
+  }
+
+  // Candidate pairs: elements whose boxes swept over the step, grown by `margin`, overlap
+  // in R^4. A 4D contact is also a contact of the 3D shadows, so the grid hashes the
+  // shadow (x, y, z) and w is the last, cheap test. Adjacent elements of one cloth are
+  // kept: their non-shared vertices and edges still make pairs.
+  void build_pairs(double margin) {
+    const uint32_t ne = uint32_t(elems.size());
+    sweep.resize(ne);
+    pairs.clear();
+    if (ne == 0) return;
+    Box all;
+    double extent = 0;
+    for (uint32_t e = 0; e < ne; ++e) {
+      Box b = elem_box(x0, e);
+      for (uint8_t k = 0; k < elems[e].n; ++k) b.add(x[elems[e].v[k]]);
+      b.lo -= dvec4(margin);
+      b.hi += dvec4(margin);
+      sweep[e] = b;
+      all.add(b.lo);
+      all.add(b.hi);
+      extent += std::max({b.hi.x - b.lo.x, b.hi.y - b.lo.y, b.hi.z - b.lo.z});
+    }
+    const double span = std::max({all.hi.x - all.lo.x, all.hi.y - all.lo.y, all.hi.z - all.lo.z});
+    cell = std::max({extent / ne, span * 1e-6, 1e-12});
+    grid_origin = all.lo;
+    auto cell_of = [&](double q, double o) { return int64_t(std::floor((q - o) / cell)); };
+    entry_cell.clear();
+    entry_elem.clear();
+    oversized.clear();
+    for (uint32_t e = 0; e < ne; ++e) {
+      const Box& b = sweep[e];
+      const int64_t x0c = cell_of(b.lo.x, grid_origin.x), x1c = cell_of(b.hi.x, grid_origin.x);
+      const int64_t y0c = cell_of(b.lo.y, grid_origin.y), y1c = cell_of(b.hi.y, grid_origin.y);
+      const int64_t z0c = cell_of(b.lo.z, grid_origin.z), z1c = cell_of(b.hi.z, grid_origin.z);
+      if ((x1c - x0c + 1) * (y1c - y0c + 1) * (z1c - z0c + 1) > 64) {
+        oversized.push_back(e);
+        continue;
+      }
+      for (int64_t i = x0c; i <= x1c; ++i)
+        for (int64_t j = y0c; j <= y1c; ++j)
+          for (int64_t k = z0c; k <= z1c; ++k) {
+            entry_cell.push_back((uint64_t(i) << 42) | (uint64_t(j) << 21) | uint64_t(k));
+            entry_elem.push_back(e);
+          }
+    }
+    // Counting sort of the entries by bucket (stable: element order within a bucket).
+    const size_t n = entry_cell.size();
+    int bits = 10;
+    while ((size_t(1) << bits) < 2 * n) ++bits;
+    const size_t T = size_t(1) << bits;
+    auto bucket = [&](uint64_t key) { return size_t((key * 0x9E3779B97F4A7C15ull) >> (64 - bits)); };
+    bucket_start.assign(T + 1, 0);
+    for (size_t q = 0; q < n; ++q) ++bucket_start[bucket(entry_cell[q]) + 1];
+    for (size_t t = 0; t < T; ++t) bucket_start[t + 1] += bucket_start[t];
+    bucket_fill.assign(bucket_start.begin(), bucket_start.end() - 1);
+    sorted_.resize(n);
+    for (size_t q = 0; q < n; ++q) sorted_[bucket_fill[bucket(entry_cell[q])]++] = uint32_t(q);
+    for (size_t t = 0; t < T; ++t) {
+      for (uint32_t p = bucket_start[t]; p < bucket_start[t + 1]; ++p) {
+        const uint64_t ci = entry_cell[sorted_[p]];
+        const uint32_t a = entry_elem[sorted_[p]];
+        for (uint32_t q = p + 1; q < bucket_start[t + 1]; ++q) {
+          if (entry_cell[sorted_[q]] != ci) continue;
+          const uint32_t bq = entry_elem[sorted_[q]];
+          if (a == bq || !pair_allowed(a, bq) || !box_overlap(sweep[a], sweep[bq])) continue;
+          // Report once: in the cell holding the low corner of the boxes' intersection.
+          const Box& A = sweep[a];
+          const Box& B = sweep[bq];
+          const uint64_t low = (uint64_t(cell_of(std::max(A.lo.x, B.lo.x), grid_origin.x)) << 42) |
+                               (uint64_t(cell_of(std::max(A.lo.y, B.lo.y), grid_origin.y)) << 21) |
+                               uint64_t(cell_of(std::max(A.lo.z, B.lo.z), grid_origin.z));
+          if (low != ci) continue;
+          pairs.push_back({std::min(a, bq), std::max(a, bq)});
+        }
+      }
+    }
+    for (uint32_t a : oversized)
+      for (uint32_t e = 0; e < ne; ++e) {
+        if (e == a || !pair_allowed(a, e) || !box_overlap(sweep[a], sweep[e])) continue;
+        const bool other_oversized = std::binary_search(oversized.begin(), oversized.end(), e);
+        if (other_oversized && e < a) continue;
+        pairs.push_back({std::min(a, e), std::max(a, e)});
+      }
+  }
+  std::vector<uint32_t> sorted_;
+
+  // [SECTION] Collision avoidance at thickness delta, with Coulomb friction (6.2.1.2)
+
+  // One side of a contact: up to three vertices of one body with weights.
+  struct Side {
+    uint32_t body;
+    uint8_t n;
+    uint32_t v[3];
+    double w[3];
+  };
+  dvec4 cur(uint32_t i) const {  // the vertex where this sweep's changes put it
+    const uint32_t bi = body_of[i];
+    const Body& b = bodies[bi];
+    if (b.p.material != Material::Rigid) return x[i];
+    return x[i] + params.dt * ((b.dv + b.sv) + (b.dW + b.sW) * (x[i] - b.c));
+  }
+  dvec4 point(const Side& s) const {
+    dvec4 p(0);
+    for (uint8_t k = 0; k < s.n; ++k) p += s.w[k] * cur(s.v[k]);
+    return p;
+  }
+  dvec4 point0(const Side& s) const {
+    dvec4 p(0);
+    for (uint8_t k = 0; k < s.n; ++k) p += s.w[k] * x0[s.v[k]];
+    return p;
+  }
+  dvec4 velocity(const Side& s, const dvec4& p) const {
+    const Body& b = bodies[s.body];
+    if (b.p.material == Material::Fixed) return dvec4(0);
+    if (b.p.material == Material::Rigid) return b.v_c + b.dv + (b.W + b.dW) * (p - b.c);
+    dvec4 u(0);
+    for (uint8_t k = 0; k < s.n; ++k) u += s.w[k] * v[s.v[k]];
+    return u;
+  }
+  double inv_mass(const Side& s, const dvec4& p, const dvec4& n) const {
+    const Body& b = bodies[s.body];
+    if (b.p.material == Material::Fixed) return 0;
+    if (b.p.material == Material::Rigid) return rigid_inv_mass(b, p - b.c, n);
+    double k = 0;
+    for (uint8_t q = 0; q < s.n; ++q) k += s.w[q] * s.w[q] * inv_m[s.v[q]];
+    return k;
+  }
+  // Applies impulse j (a vector [N s]) at p: changes velocity and, through it, position.
+  // `pose_only` moves the side by the displacement the impulse would give in one step
+  // without changing its velocity (the position part of the push).
+  void apply(const Side& s, const dvec4& p, const dvec4& j, bool pose_only) {
+    Body& b = bodies[s.body];
+    const double dt = params.dt;
+    if (b.p.material == Material::Fixed) return;
+    if (b.p.material == Material::Rigid) {
+      const dmat4 dL = wedge(j, p - b.c);
+      const dmat4 dW = omega_world(b, dL, b.R);
+      if (pose_only) {
+        b.sv += j / b.mass;
+        b.sW += dW;
+      } else {
+        b.P += j;
+        b.L += dL;
+        b.dv += j / b.mass;
+        b.dW += dW;
+      }
+      return;
+    }
+    for (uint8_t q = 0; q < s.n; ++q) {
+      const dvec4 du = (s.w[q] * inv_m[s.v[q]]) * j;
+      x[s.v[q]] += dt * du;
+      if (!pose_only) v[s.v[q]] += du;
+    }
+  }
+
+  uint32_t contacts_ = 0;
+  void resolve(const Side& A, const Side& B, double delta, double mu) {
+    const dvec4 pa = point(A), pb = point(B);
+    dvec4 nrm = pa - pb;
+    const double d = glm::length(nrm);
+    if (d >= delta) return;
+    if (d > 1e-9 * delta) {
+      nrm /= d;
+    } else {  // touching now: separate along the line through the closest points at the start
+      nrm = point0(A) - point0(B);
+      const double l = glm::length(nrm);
+      if (!(l > 0)) return;  // the safety pass decides
+      nrm /= l;
+    }
+    const double K = inv_mass(A, pa, nrm) + inv_mass(B, pb, nrm);
+    if (!(K > 0)) return;
+    ++contacts_;
+    const double dt = params.dt;
+    // Position: just enough to bring the pair to delta, split by inverse mass.
+    const double push = (delta - d) / (K * dt);  // as an impulse spread over one step
+    apply(A, pa, push * nrm, true);
+    apply(B, pb, -push * nrm, true);
+    // Velocity: the approaching part removed (inelastic), then Coulomb friction.
+    const dvec4 rel = velocity(A, pa) - velocity(B, pb);
+    const double vn = glm::dot(rel, nrm);
+    double jn = push;
+    if (vn < 0) {
+      const double j = -vn / K;
+      apply(A, pa, j * nrm, false);
+      apply(B, pb, -j * nrm, false);
+      jn += j;
+    }
+    dvec4 vt = rel - vn * nrm;
+    const double lt = glm::length(vt);
+    if (mu > 0 && lt > 1e-12) {
+      vt /= lt;
+      const double Kt = inv_mass(A, pa, vt) + inv_mass(B, pb, vt);
+      if (Kt > 0) {
+        const double jt = std::min(lt / Kt, mu * jn);
+        apply(A, pa, -jt * vt, false);
+        apply(B, pb, jt * vt, false);
+      }
+    }
+  }
+
+  static bool shares(const Element& e, uint32_t q) {
+    for (uint8_t k = 0; k < e.n; ++k)
+      if (e.v[k] == q) return true;
+    return false;
+  }
+  static double point_box(const dvec4& p, const Box& b) {
+    return glm::length(glm::max(glm::max(b.lo - p, p - b.hi), dvec4(0)));
+  }
+
+  void vertex_element(uint32_t p, uint32_t e, double delta, double mu) {
+    const Element& el = elems[e];
+    Side A{body_of[p], 1, {p, 0, 0}, {1, 0, 0}};
+    Side B{el.body, el.n, {el.v[0], el.v[1], el.v[2]}, {0, 0, 0}};
+    const dvec4 q = cur(p), a = cur(el.v[0]), b = cur(el.v[1]);
+    if (el.n == 3) {
+      const dvec4 c = cur(el.v[2]);
+      const auto r = closest_point_triangle(&q.x, &a.x, &b.x, &c.x, 4);
+      if (r.distance >= delta) return;
+      for (int k = 0; k < 3; ++k) B.w[k] = r.bary[k];
+    } else {
+      const auto r = closest_point_segment(&q.x, &a.x, &b.x, 4);
+      if (r.distance >= delta) return;
+      B.w[0] = 1 - r.t;
+      B.w[1] = r.t;
+    }
+    resolve(A, B, delta, mu);
+  }
+  void edge_edge(uint32_t e1, uint32_t e2, double delta, double mu) {
+    const Edge& E = edges[e1];
+    const Edge& F = edges[e2];
+    const dvec4 p0 = cur(E.a), p1 = cur(E.b), q0 = cur(F.a), q1 = cur(F.b);
+    const auto r = closest_points_segment_segment(&p0.x, &p1.x, &q0.x, &q1.x, 4);
+    if (r.distance >= delta) return;
+    Side A{body_of[E.a], 2, {E.a, E.b, 0}, {1 - r.s, r.s, 0}};
+    Side B{body_of[F.a], 2, {F.a, F.b, 0}, {1 - r.t, r.t, 0}};
+    resolve(A, B, delta, mu);
+  }
+
+  void contact_sweep() {
+    const double slack = max_motion();
+    for (const auto& [ea, eb] : pairs) {
+      const Element& A = elems[ea];
+      const Element& B = elems[eb];
+      const double delta = pair_delta(ea, eb);
+      const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
+      const Box ba = elem_box(x, ea), bb = elem_box(x, eb);
+      if (box_distance(ba, bb) > delta + slack) continue;
+      for (uint8_t k = 0; k < A.n; ++k)
+        if (owner_of[A.v[k]] == ea && !shares(B, A.v[k]) && point_box(x[A.v[k]], bb) < delta + slack)
+          vertex_element(A.v[k], eb, delta, mu);
+      for (uint8_t k = 0; k < B.n; ++k)
+        if (owner_of[B.v[k]] == eb && !shares(A, B.v[k]) && point_box(x[B.v[k]], ba) < delta + slack)
+          vertex_element(B.v[k], ea, delta, mu);
+      const uint8_t na = A.n == 3 ? 3 : 1, nb = B.n == 3 ? 3 : 1;
+      for (uint8_t i = 0; i < na; ++i) {
+        const uint32_t e1 = A.edge[i];
+        if (edges[e1].owner != ea) continue;
+        for (uint8_t j = 0; j < nb; ++j) {
+          const uint32_t e2 = B.edge[j];
+          if (edges[e2].owner != eb) continue;
+          const Edge& E = edges[e1];
+          const Edge& F = edges[e2];
+          if (E.a == F.a || E.a == F.b || E.b == F.a || E.b == F.b) continue;
+          Box be, bf;
+          be.add(x[E.a]);
+          be.add(x[E.b]);
+          bf.add(x[F.a]);
+          bf.add(x[F.b]);
+          if (box_distance(be, bf) < delta + slack) edge_edge(e1, e2, delta, mu);
+        }
+      }
+    }
+    for (Body& b : bodies) {
+      if (b.p.material != Material::Rigid) continue;
+      if (b.dv == dvec4(0) && b.sv == dvec4(0) && b.dW == dmat4(0.0) && b.sW == dmat4(0.0)) continue;
+      b.v_c += b.dv;
+      b.W += b.dW;
+      b.pv += b.sv;
+      b.pW += b.sW;
+      b.dv = b.sv = dvec4(0);
+      b.dW = b.sW = dmat4(0.0);
+      repose(b);
+    }
+  }
+
+  // [SECTION] The safety pass: no passage, by construction
+  //
+  // Between steps every vertex moves on the segment x0 -> x1, so every point of an
+  // element moves no faster than its fastest vertex, and the distance d(t) between two
+  // elements is Lipschitz with constant m = (largest motion in a) + (largest in b). From
+  // d(t) >= d0 - m t and d(t) >= d1 - m (1 - t): d(t) >= (d0 + d1 - m) / 2 on the whole
+  // step. A pair is certified when that bound is positive and it ends no closer than
+  // min(floor, d0), floor = delta / 4; box distances are lower bounds of d0 and d1 and
+  // certify most pairs without the exact distance. A pair that fails has the motion of
+  // all its movable vertices undone (a rigid body: the whole body), which only shrinks
+  // motions, so the candidate pairs stay valid; repeat until nothing fails. Undoing
+  // everything gives back the previous, valid state, so the loop ends.
+
+  std::vector<double> motion_;
+  double elem_motion(uint32_t e) const {
+    double q = 0;
+    for (uint8_t k = 0; k < elems[e].n; ++k) q = std::max(q, motion_[elems[e].v[k]]);
+    return q;
+  }
+  double elem_distance(const std::vector<dvec4>& pos, uint32_t ea, uint32_t eb) const {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    const double *a0 = &pos[A.v[0]].x, *a1 = &pos[A.v[1]].x, *b0 = &pos[B.v[0]].x, *b1 = &pos[B.v[1]].x;
+    if (A.n == 3 && B.n == 3) return triangle_triangle_distance(a0, a1, &pos[A.v[2]].x, b0, b1, &pos[B.v[2]].x, 4);
+    if (A.n == 2 && B.n == 3) return segment_triangle_distance(a0, a1, b0, b1, &pos[B.v[2]].x, 4);
+    if (A.n == 3 && B.n == 2) return segment_triangle_distance(b0, b1, a0, a1, &pos[A.v[2]].x, 4);
+    return closest_points_segment_segment(a0, a1, b0, b1, 4).distance;
+  }
+  bool adjacent(uint32_t ea, uint32_t eb) const {
+    const Element& A = elems[ea];
+    for (uint8_t k = 0; k < A.n; ++k)
+      if (shares(elems[eb], A.v[k])) return true;
+    return false;
+  }
+  // Undoes this step's motion of element e's movable vertices; false if nothing moved.
+  bool revert(uint32_t e) {
+    bool any = false;
+    for (uint8_t k = 0; k < elems[e].n; ++k) {
+      const uint32_t i = elems[e].v[k];
+      const uint32_t bi = body_of[i];
+      Body& b = bodies[bi];
+      if (b.p.material == Material::Fixed) continue;
+      if (b.p.material == Material::Rigid) {
+        if (b.reverted) continue;
+        b.reverted = true;
+        b.c = b.c0;
+        b.R = b.R0;
+        b.P = dvec4(0);
+        b.L = dmat4(0.0);
+        for (uint32_t q = b.v0; q < b.v0 + b.vn; ++q) {
+          x[q] = x0[q];
+          motion_[q] = 0;
+        }
+        stats.clamped += b.vn;
+        any = true;
+        continue;
+      }
+      if (reverted[i]) continue;
+      reverted[i] = 1;
+      x[i] = x0[i];
+      v[i] = dvec4(0);
+      motion_[i] = 0;
+      ++stats.clamped;
+      any = true;
+    }
+    return any;
+  }
+  void safety_pass() {
+    motion_.resize(x.size());
+    for (size_t i = 0; i < x.size(); ++i) motion_[i] = glm::length(x[i] - x0[i]);
+    for (bool again = true; again;) {
+      again = false;
+      for (const auto& [ea, eb] : pairs) {
+        if (elems[ea].body == elems[eb].body && adjacent(ea, eb)) continue;
+        const double floor = 0.25 * pair_delta(ea, eb);
+        const double mo = elem_motion(ea) + elem_motion(eb);
+        const double lb1 = box_distance(elem_box(x, ea), elem_box(x, eb));
+        const double lb0 = box_distance(elem_box(x0, ea), elem_box(x0, eb));
+        if (lb1 >= floor && lb0 + lb1 - mo > 0) continue;
+        const double d1 = elem_distance(x, ea, eb);
+        const double d0 = elem_distance(x0, ea, eb);
+        if (d1 >= std::min(floor, d0) && d0 + d1 - mo > 0) continue;
+        const bool ra = revert(ea), rb = revert(eb);
+        again = again || ra || rb;
+      }
+    }
+  }
+
+  void step() {
+    const auto t0 = std::chrono::steady_clock::now();
+    stats.contacts = 0;
+    stats.clamped = 0;
+    contacts_ = 0;
+    x0 = x;
+    std::fill(touched.begin(), touched.end(), uint8_t(0));
+    std::fill(reverted.begin(), reverted.end(), uint8_t(0));
+    for (Body& b : bodies) b.reverted = false;
+    integrate();
+    provot_and_clamp();
+    const double margin = 0.5 * params.thickness + max_motion();
+    build_pairs(margin);
+    for (int sweep_i = 0; sweep_i < 3; ++sweep_i) {
+      const uint32_t before = contacts_;
+      contact_sweep();
+      if (contacts_ == before) break;
+      if (sweep_i == 0) stats.contacts = contacts_;
+    }
+    if (stats.contacts == 0) stats.contacts = contacts_;
+    // The candidates must cover the final motion, grown by the floor: if a push carried an
+    // element outside its grown box, find the pairs again.
+    bool covered = true;
+    for (uint32_t e = 0; e < elems.size() && covered; ++e) {
+      Box b = elem_box(x0, e);
+      for (uint8_t k = 0; k < elems[e].n; ++k) b.add(x[elems[e].v[k]]);
+      const double grow = 0.125 * params.thickness;
+      b.lo -= dvec4(grow);
+      b.hi += dvec4(grow);
+      covered = box_contains(sweep[e], b);
+    }
+    if (!covered) build_pairs(0.125 * params.thickness);
+    safety_pass();
+    for (uint32_t i = 0; i < x.size(); ++i)
+      if (reverted[i]) v[i] = dvec4(0);
+    for (Body& b : bodies) std::copy(x.begin() + b.v0, x.begin() + b.v0 + b.vn, b.out.begin());
+    ++stats.steps;
+    stats.last_step_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  Energy energy() const {
+    Energy e;
+    for (uint32_t bi = 0; bi < bodies.size(); ++bi) {
+      const Body& b = bodies[bi];
+      if (b.p.material == Material::Fixed) continue;
+      if (b.p.material == Material::Rigid) {
+        e.kinetic += rigid_kinetic(b);
+        e.gravity -= b.mass * glm::dot(params.gravity, b.c);
+        continue;
+      }
+      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+        e.kinetic += 0.5 * m[i] * glm::dot(v[i], v[i]);
+        e.gravity -= m[i] * glm::dot(params.gravity, x[i]);
+      }
+      for (uint32_t s = b.s0; s < b.s0 + b.sn; ++s) {
+        const double l = dist4(x[springs[s].a], x[springs[s].b]) - springs[s].rest;
+        e.elastic += 0.5 * springs[s].k * l * l;
+      }
+    }
+    if (grab.on) {
+      const dvec4 d = grab.target - x[bodies[grab.body].v0 + grab.vertex];
+      e.elastic += 0.5 * grab.k * glm::dot(d, d);
+    }
+    return e;
+  }
+  double carry = 0;
 };
 
-World::World(const WorldParams& p) : impl_(std::make_unique<Impl>()) { impl_->params = p; }
+// [SECTION] Queries
+
+World::World(const WorldParams& p) : impl_(std::make_unique<Impl>()) {
+  if (!(p.dt > 0) || !std::isfinite(p.dt)) throw std::invalid_argument("dt must be positive");
+  if (!(p.thickness > 0) || !std::isfinite(p.thickness)) throw std::invalid_argument("thickness must be positive");
+  if (!finite4(p.gravity)) throw std::invalid_argument("gravity must be finite");
+  impl_->params = p;
+}
 World::~World() = default;
 World::World(World&&) noexcept = default;
 World& World::operator=(World&&) noexcept = default;
 
 size_t World::add_surface(const Surface& s, const BodyParams& p) {
-  impl_->bodies.push_back({p, s.positions});
-  return impl_->bodies.size() - 1;
+  return impl_->add(s.positions, s.triangles, false, false, &s, p);
 }
 size_t World::add_curve(const Curve& c, const BodyParams& p) {
-  impl_->bodies.push_back({p, c.positions});
-  return impl_->bodies.size() - 1;
+  return impl_->add(c.positions, {}, true, c.closed, nullptr, p);
 }
 size_t World::body_count() const { return impl_->bodies.size(); }
 Material World::material(size_t b) const { return impl_->bodies.at(b).p.material; }
 const BodyParams& World::body_params(size_t b) const { return impl_->bodies.at(b).p; }
-void World::step() { ++impl_->stats.steps; }
+void World::set_velocities(size_t b, const std::vector<glm::dvec4>& vel) {
+  auto& body = impl_->bodies.at(b);
+  if (!impl_->deformable(uint32_t(b))) throw std::invalid_argument("set_velocities: not a cloth or immersion");
+  if (vel.size() != body.vn) throw std::invalid_argument("set_velocities: one velocity per vertex");
+  for (const auto& q : vel)
+    if (!finite4(q)) throw std::invalid_argument("set_velocities: non-finite velocity");
+  std::copy(vel.begin(), vel.end(), impl_->v.begin() + body.v0);
+}
+void World::set_rigid_velocity(size_t b, const glm::dvec4& linear, const glm::dmat4& angular) {
+  auto& body = impl_->bodies.at(b);
+  if (body.p.material != Material::Rigid) throw std::invalid_argument("set_rigid_velocity: not a rigid body");
+  if (!finite4(linear) || !finite4(angular[0]) || !finite4(angular[1]) || !finite4(angular[2]) || !finite4(angular[3]))
+    throw std::invalid_argument("set_rigid_velocity: non-finite velocity");
+  const glm::dmat4 W = 0.5 * (angular - glm::transpose(angular));
+  // L = W J + J W with J in the world frame: R diag(J) R^T.
+  glm::dmat4 D(0.0);
+  for (int k = 0; k < 4; ++k) D[k][k] = body.J[k];
+  const glm::dmat4 Jw = body.R * D * glm::transpose(body.R);
+  body.P = body.mass * linear;
+  body.L = W * Jw + Jw * W;
+}
+void World::step() { impl_->step(); }
 void World::step_for(double seconds) {
-  const auto n = uint64_t(std::floor(seconds / impl_->params.dt));
-  for (uint64_t i = 0; i < n; ++i) step();
+  if (!(seconds > 0)) return;
+  impl_->carry += seconds;
+  const double dt = impl_->params.dt;
+  const auto n = uint64_t(std::floor(impl_->carry / dt));
+  impl_->carry -= double(n) * dt;
+  for (uint64_t i = 0; i < n; ++i) impl_->step();
 }
-const std::vector<glm::dvec4>& World::positions(size_t b) const { return impl_->bodies.at(b).x; }
+const std::vector<glm::dvec4>& World::positions(size_t b) const { return impl_->bodies.at(b).out; }
 glm::dvec4 World::center(size_t b) const {
+  const auto& body = impl_->bodies.at(b);
+  if (body.p.material == Material::Rigid) return body.c;
   glm::dvec4 c(0);
-  const auto& x = impl_->bodies.at(b).x;
-  for (const auto& v : x) c += v;
-  return x.empty() ? c : c / double(x.size());
+  for (const auto& q : body.out) c += q;
+  return body.out.empty() ? c : c / double(body.out.size());
 }
-void World::grab(size_t, uint32_t, const glm::dvec4&, double) {}
-void World::move_grab(const glm::dvec4&) {}
-void World::release() {}
-bool World::grabbing() const { return false; }
-glm::dvec4 World::grab_force() const { return glm::dvec4(0); }
-World::Energy World::energy() const { return {}; }
+void World::grab(size_t body, uint32_t vertex, const glm::dvec4& target, double stiffness) {
+  auto& g = impl_->grab;
+  if (body >= impl_->bodies.size() || vertex >= impl_->bodies[body].vn)
+    throw std::out_of_range("grab: no such body or vertex");
+  if (!finite4(target) || !(stiffness >= 0) || !std::isfinite(stiffness))
+    throw std::invalid_argument("grab: target and stiffness must be finite");
+  g.on = impl_->bodies[body].p.material != Material::Fixed;
+  g.body = uint32_t(body);
+  g.vertex = vertex;
+  g.target = target;
+  g.k = stiffness;
+  g.force_on_body = glm::dvec4(0);
+}
+void World::move_grab(const glm::dvec4& target) {
+  if (finite4(target)) impl_->grab.target = target;
+}
+void World::release() {
+  impl_->grab.on = false;
+  impl_->grab.force_on_body = glm::dvec4(0);
+}
+bool World::grabbing() const { return impl_->grab.on; }
+glm::dvec4 World::grab_force() const { return impl_->grab.on ? -impl_->grab.force_on_body : glm::dvec4(0); }
+World::Energy World::energy() const { return impl_->energy(); }
 World::Stats World::stats() const { return impl_->stats; }
 const WorldParams& World::params() const { return impl_->params; }
-double World::stable_step(size_t) const { return std::numeric_limits<double>::infinity(); }
-double World::stable_step() const { return std::numeric_limits<double>::infinity(); }
+double World::stable_step(size_t b) const {
+  const auto& body = impl_->bodies.at(b);
+  return stable_step_t0(body.bound_mass, body.bound_stiffness);
+}
+double World::stable_step() const {
+  double t = std::numeric_limits<double>::infinity();
+  for (size_t b = 0; b < impl_->bodies.size(); ++b) t = std::min(t, stable_step(b));
+  return t;
+}
+double World::step_bound(size_t b) const {
+  const auto& body = impl_->bodies.at(b);
+  return semi_implicit_step_bound(body.bound_mass, body.bound_stiffness);
+}
 
 }  // namespace sb::core::physics

@@ -45,10 +45,14 @@ struct BodyParams {
   double tau_c = 0.1;                                     // Provot: max relative deformation per step
 };
 
-// [7.5] The largest stable explicit-Euler step of a mass-spring system whose lightest
-// particle has mass `mass` [kg] and whose stiffest particle sees springs summing to
-// `stiffness` [N/su]: T0 = pi sqrt(m / k) / ... see world.cpp for the derivation used.
+// [7.5] The thesis' stability limit of a mass-spring system, T0 ~ pi sqrt(mu / K) [s] for
+// particle mass `mass` [kg] and stiffness `stiffness` [N/su]: the natural half period, an
+// estimate (the thesis says so) of the step above which the integration diverges.
 double stable_step_t0(double mass, double stiffness);
+// A step [s] below which semi-implicit Euler on linear springs is provably stable, for the
+// particle with the largest (sum of its springs' stiffness) / mass: sqrt(2 m / K_sum).
+// Forward (explicit) Euler has no such step without damping: its energy grows each step.
+double semi_implicit_step_bound(double mass, double stiffness_sum);
 
 class World {
  public:
@@ -67,6 +71,12 @@ class World {
   size_t body_count() const;
   Material material(size_t body) const;
   const BodyParams& body_params(size_t body) const;
+
+  // Initial velocities [su/s]: per vertex for cloth and immersion (#V), and for a rigid
+  // body the velocity of its centre and its angular velocity (antisymmetric, world frame).
+  // Wrong sizes, non-finite values or the wrong material throw std::invalid_argument.
+  void set_velocities(size_t body, const std::vector<glm::dvec4>& v);
+  void set_rigid_velocity(size_t body, const glm::dvec4& linear, const glm::dmat4& angular);
 
   void step();                    // one dt; deterministic (same inputs, same bits)
   void step_for(double seconds);  // floor(seconds/dt) steps, remainder carried
@@ -94,10 +104,12 @@ class World {
   };
   Stats stats() const;
   const WorldParams& params() const;
-  // [7.5] T0 of each deformable body (its lightest particle and stiffest spring sum), and
-  // the least over all deformable bodies (+infinity when none): shown against dt.
+  // [7.5] T0 of each deformable body at its particle with the largest K_sum / m (K_sum: the
+  // sum of that particle's springs), and the least over all bodies (+infinity for rigid
+  // and fixed bodies): shown against dt. step_bound: semi_implicit_step_bound there.
   double stable_step(size_t body) const;
   double stable_step() const;
+  double step_bound(size_t body) const;
 
  private:
   struct Impl;
