@@ -28,11 +28,12 @@ add_library(sb_app STATIC
   plugin_validator.cpp
   plugin_checks.cpp
   plugin_reload.cpp
+  physics_runner.cpp
 )
 # The replay device's trace format (header only) is also what --record writes.
 target_include_directories(sb_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_SOURCE_DIR}
                            ${CMAKE_SOURCE_DIR}/devices/replay)
-target_link_libraries(sb_app PUBLIC sb_loader sb_core sb_export sb_haptics sb_audio sb_render sb_read_file sb_oogl_reader sb_knot_census nlohmann_json::nlohmann_json glfw
+target_link_libraries(sb_app PUBLIC sb_loader sb_core sb_export sb_haptics sb_audio sb_render sb_read_file sb_oogl_reader sb_knot_census nlohmann_json::nlohmann_json glfw sb_physics
                       PRIVATE sb_warnings PkgConfig::MOSQUITTO PkgConfig::IMGUI)
 
 add_executable(shadowbench main.cpp)

@@ -71,6 +71,8 @@ Application::Application(Options options) : options_(std::move(options)) {
   services_.set(SB_SERVICE_SHADOW_QUERY_V2, static_cast<sb::IShadowQuery2*>(&shadow_query_));
   // Modes move the screen centre for the camera and the hand together.
   services_.set(SB_SERVICE_VIEW_CENTRE, static_cast<sb::IViewCentre*>(&view_centre_));
+  services_.set(SB_SERVICE_PHYSICS, static_cast<sb::IPhysics*>(&physics_));
+  physics_.set_log([this](const std::string& why) { message(SB_LOG_WARN, why); });
   scene_service_.set_log([this](const std::string& why) { message(SB_LOG_ERROR, "mode: " + why); });
   auto say = [this](int level, const std::string& text) { message(level, text); };
   session_ = std::make_unique<Session>(options_, profile_, *plugins_, services_, frames_, scene_, scene_service_,
@@ -80,6 +82,7 @@ Application::Application(Options options) : options_(std::move(options)) {
   frame_loop_ = std::make_unique<FrameLoop>(options_, services_, frames_, scene_, *session_, view_centre_, report_, say);
   commands_->on_best_view = [this] { frame_loop_->start_best_view(frame_loop_->last_frame_t_s()); };
   commands_->on_station = [this](size_t i) { return go_to_station(i); };
+  commands_->physics = &physics_;
 }
 
 Application::~Application() { shutdown(); }
@@ -225,6 +228,11 @@ bool Application::install_scene(const SceneSpec& scene, const std::string& scene
     return false;
   }
   if (inspecting && !all_items) return false;
+  // A bad material or world parameter is named and left at its default; the item loads.
+  for (const SceneItemSpec& it : scene.items)
+    if (!it.material_error.empty()) message(SB_LOG_ERROR, it.material_source + ": " + it.material_error);
+  if (!scene.physics_error.empty()) message(SB_LOG_ERROR, scene.physics_source + ": " + scene.physics_error);
+  physics_.set_spec(scene.physics);
   if (scene_.items().empty()) message(SB_LOG_WARN, "the scene is empty: add objects with --object ID or a --scene file");
   scene_radius4_ = 0;
   for (const SceneItem& it : scene_.items()) {
@@ -320,6 +328,7 @@ int Application::run() {
     }
     if (!options_.screenshot.empty() || !options_.frames_out.empty()) return 1;  // the pictures cannot be made
   }
+  if (frame_loop_->ui()) frame_loop_->ui()->set_physics(&physics_);
   open_audio();
   setup.reset();  // from here on a device may be open: only the ordered shutdown may end the run
   if (stop_requested()) return stopped_status();
@@ -392,6 +401,7 @@ int Application::run_scripted() {
   }
   // With a WAV file the wave writer renders in real time, so pace servo time to the clock.
   const bool paced = !options_.audio_out.empty() && audio_ && !audio_->silent();
+  physics_.start(PhysicsRunner::Clock::Lockstep);
   wait_for_leader();
   const auto wall_start = std::chrono::steady_clock::now();
   uint64_t ticks_done = 0, frames_done = 0;
@@ -490,6 +500,7 @@ int Application::run_interactive() {
     message(SB_LOG_ERROR, "the servo loop did not start");
     return 1;
   }
+  physics_.start(PhysicsRunner::Clock::RealTime);
   render::ViewController view_control;
   const KeyBindings keys = key_bindings(profile_.keys, [this](const std::string& m) { message(SB_LOG_WARN, m); });
   const glm::dmat4 initial_rotation = scene_.view().rotation;
@@ -568,6 +579,7 @@ int Application::run_interactive() {
 void Application::control_step(double t_s) {
   if (reloader_) reloader_->step();  // --watch
   scene_edit_.apply_grabs();  // a tick's grabbed vertices, in the frame the next tick reads
+  physics_.control_step(t_s);  // lockstep: the world to t_s; then its positions to the scene
   check_failed_plugins();
   session_->check_failed_device();
   session_->sonify(t_s);
@@ -602,6 +614,7 @@ void Application::check_failed_plugins() {
 void Application::shutdown() {
   if (shut_down_) return;
   shut_down_ = true;
+  physics_.stop();
   // Zero force, disable output, stop the loop, close the device; the last events are
   // handled once the loop stopped.
   recording_written_ = session_->shutdown(log_.dropped(), [this](double t_s) { control_step(t_s); });
@@ -614,6 +627,7 @@ void Application::shutdown() {
     items.push_back({{"object", it.object_id()}, {"vertices", v}, {"faces", f}, {"curves", curves}});
   }
   report_.object_summary = json_text(items);
+  report_.physics = physics_.report_json();
   if (!frame_loop_->frame_host_ms().empty()) {
     std::vector<double> sorted = frame_loop_->frame_host_ms();
     std::sort(sorted.begin(), sorted.end());
@@ -641,6 +655,7 @@ SceneSpec Application::current_scene_spec(const std::string& scene_path, std::st
     for (const SceneItem& it : scene_.items()) {
       sb::IParameters* p = it.object && it.object->get() ? it.object->get()->parameters() : nullptr;
       s.items.push_back({it.object_id(), choice_of(it.object_id(), p).params});
+      s.items.back().material = it.material;
     }
   }
   std::array<double, 16> r{};
@@ -651,6 +666,7 @@ SceneSpec Application::current_scene_spec(const std::string& scene_path, std::st
   if (view_centre_.centre() != glm::dvec3(0.0))
     s.centre = std::array<double, 3>{view_centre_.centre().x, view_centre_.centre().y, view_centre_.centre().z};
   s.render = frame_loop_->render_options();
+  s.physics = physics_.spec();
   return s;
 }
 

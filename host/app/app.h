@@ -16,6 +16,7 @@
 #include "autosave.h"
 #include "cli.h"
 #include "session_recording.h"
+#include "physics_runner.h"
 #include "report.h"
 #include "scene_edit_service.h"
 #include "scene_model.h"
@@ -98,6 +99,8 @@ class Application {
   // sb.scene_edit.v1: modes' checked edits, undo, and the grab channel applied each step.
   size_t next_step_ = 0;  // the next --step to run
   SceneEditService scene_edit_{scene_};
+  // The 4D simulation of the items whose material is not fixed (sb.physics.v1).
+  PhysicsRunner physics_{scene_};
   ShadowQueryService shadow_query_;
   // The screen centre in shadow space: the camera's target and the probe mapping's offset
   // (sb.view_centre.v1); reset on reset view, mode change and object change.

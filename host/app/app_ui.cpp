@@ -6,6 +6,8 @@
 
 #include <shadowbench/sonifier_text.h>
 
+#include "physics_runner.h"
+
 namespace sb::app {
 
 std::vector<render::PluginRow> AppUi::plugins() {
@@ -23,8 +25,39 @@ std::vector<render::SceneItemRow> AppUi::items() {
     SceneItem& it = items[i];
     rows.push_back({it.object_id(), it.object && it.object->get() ? it.object->get()->parameters() : nullptr, it.visible,
                     i < src_.item_summaries.size() ? src_.item_summaries[i] : "", it.edited, commands_.rebuild_pending(i)});
+    if (physics_) rows.back().material = int(body_params(it.material, it.object_id()).material);
   }
   return rows;
+}
+
+void AppUi::on_item_material(size_t item, int material) {
+  if (material >= 0 && material < int(std::size(render::MATERIAL_NAMES)))
+    commands_.set_item_material(item, render::MATERIAL_NAMES[material]);
+}
+
+bool AppUi::physics(render::PhysicsUiState* out) {
+  if (!physics_) return false;
+  const PhysicsSpec& s = physics_->spec();
+  const core::physics::WorldParams defaults;
+  out->gravity = s.gravity.value_or(9.81);
+  out->dt = physics_->dt();
+  out->thickness = s.thickness.value_or(defaults.thickness);
+  const auto integrator = core::physics::integrator_from_name(s.integrator).value_or(defaults.integrator);
+  out->integrator = integrator == core::physics::Integrator::ExplicitEuler ? 0 : 1;
+  out->stable_step = std::isfinite(physics_->stable_step()) ? physics_->stable_step() : 0.0;
+  out->simulating = physics_->simulating();
+  out->steps = physics_->steps();
+  return true;
+}
+
+void AppUi::on_physics_changed(const render::PhysicsUiState& in) {
+  PhysicsSpec s = physics_ ? physics_->spec() : PhysicsSpec{};
+  // Values the world cannot use keep the old ones (the file reader's rules).
+  if (std::isfinite(in.gravity) && in.gravity >= 0) s.gravity = in.gravity;
+  if (std::isfinite(in.dt) && in.dt > 0 && in.dt <= 0.1) s.dt = in.dt;
+  if (std::isfinite(in.thickness) && in.thickness > 0) s.thickness = in.thickness;
+  s.integrator = in.integrator == 0 ? "explicit_euler" : "semi_implicit_euler";
+  commands_.set_physics(s);
 }
 
 render::Picker AppUi::modes() {

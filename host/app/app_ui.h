@@ -42,6 +42,8 @@ struct UiSources {
   WorkshopState* workshop = nullptr;  // null: no stations, presenter or restore offer
 };
 
+class PhysicsRunner;
+
 class AppUi final : public render::UiModel {
  public:
   AppUi(AppCommands& commands, UiSources sources) : commands_(commands), src_(sources) {}
@@ -73,6 +75,11 @@ class AppUi final : public render::UiModel {
   void on_presenter(bool on) override { commands_.set_presenter(on); }
   void on_restore(bool restore) override;
   bool panel_hidden(const char* name) override;
+  void on_item_material(size_t item, int material) override;
+  bool physics(render::PhysicsUiState* out) override;
+  void on_physics_changed(const render::PhysicsUiState& s) override;
+  // The simulation the Physics part reads (null: none shown); it outlives the AppUi.
+  void set_physics(const PhysicsRunner* physics) { physics_ = physics; }
 
   void set_fps(double fps) { fps_ = fps; }
   void sample_live();    // [main] once per frame: the Live plots' next samples
@@ -85,6 +92,7 @@ class AppUi final : public render::UiModel {
   std::vector<std::string> offered(uint32_t kind) const;
   static constexpr int kOrders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
 
+  const PhysicsRunner* physics_ = nullptr;
   AppCommands& commands_;
   UiSources src_;
   double fps_ = 0;

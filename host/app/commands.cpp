@@ -1,5 +1,7 @@
 #include "commands.h"
 
+#include "physics_runner.h"
+
 #include <cmath>
 #include <string_view>
 
@@ -137,6 +139,17 @@ void Commands::set_item_visible(size_t item, bool visible) {
   ++items[item].geometry_version;
   scene_.publish();
   view_centre_.reset();
+}
+
+void Commands::set_item_material(size_t item, const std::string& material) {
+  auto& items = scene_.items();
+  if (item >= items.size() || !physics) return;
+  items[item].material.name = material;
+  physics->rebuild();
+}
+
+void Commands::set_physics(const PhysicsSpec& spec) {
+  if (physics) physics->set_spec(spec);
 }
 
 void Commands::set_projection(bool perspective, double eye_distance) {

@@ -20,6 +20,8 @@
 
 namespace sb::app {
 
+class PhysicsRunner;
+
 class AppCommands {
  public:
   virtual ~AppCommands() = default;
@@ -43,6 +45,10 @@ class AppCommands {
   virtual bool undo() = 0;  // false (and a message) when there is nothing to undo
   virtual bool redo() = 0;
   virtual void set_item_visible(size_t item, bool visible) = 0;
+  // Physics: an item's material by name (fixed, rigid, cloth, immersion) and the world's
+  // parameters; each rebuilds the simulation from the scene as it is.
+  virtual void set_item_material(size_t /*item*/, const std::string& /*material*/) {}
+  virtual void set_physics(const PhysicsSpec& /*spec*/) {}
   virtual void set_projection(bool perspective, double eye_distance) = 0;
 
   // View.
@@ -88,6 +94,9 @@ class Commands final : public AppCommands {
   bool undo() override;
   bool redo() override;
   void set_item_visible(size_t item, bool visible) override;
+  void set_item_material(size_t item, const std::string& material) override;
+  void set_physics(const PhysicsSpec& spec) override;
+  PhysicsRunner* physics = nullptr;  // the application's simulation (null: the commands do nothing)
   void set_projection(bool perspective, double eye_distance) override;
   void best_view() override;
   void reset_view() override;

@@ -73,6 +73,7 @@ std::string Report::to_json() const {
   j["sonifiers"] = sonifiers;
   j["messages"] = messages;
   j["outputs"] = {{"screenshot", screenshot}, {"audio", audio}};
+  if (!physics.empty()) j["physics"] = json::parse(physics);
   if (has_mode_stats) {
     j["local_model_faces"] = {{"median", local_model_faces_median}, {"max", local_model_faces_max}};
     j["contact_ticks"] = contact_ticks;

@@ -55,6 +55,9 @@ struct Report {
   uint64_t contact_ticks = 0, sheet_jumps = 0;
   uint32_t local_model_faces_median = 0, local_model_faces_max = 0;
 
+  // The simulation (physics_runner.h), JSON object text; empty when nothing was simulated.
+  std::string physics;
+
   void add_event(const SbEvent& e, const std::string& source, uint64_t item_id = 0);
   std::string to_json() const;
 };

@@ -86,6 +86,7 @@ bool SceneModel::build_item(loader::PluginHost& host, const SceneItemSpec& spec,
   };
   if (!spec.error.empty()) return *error = spec.error_source + ": " + spec.error, false;
   SceneItem item;
+  item.material = spec.material;
   if (!spec.object.empty()) {
     item.object = host.create_object(spec.object, error);
     if (!item.object) return *error = at(SIZE_MAX) + *error, false;
@@ -282,7 +283,16 @@ const PartMeta* SceneModel::part_meta(uint64_t id) const {
 
 void SceneModel::changed() {
   geometry_dirty_ = true;
-  if (!open_) publish();
+  if (!open_ && !hold_publish_) publish();
+}
+
+bool SceneModel::move_parts(const std::vector<PartPositions>& parts) {
+  hold_publish_ = true;
+  bool any = false;
+  for (const PartPositions& p : parts) any = replace_part(p.id, p.surface, p.curve, true) || any;
+  hold_publish_ = false;
+  if (any && !open_) publish();
+  return any;
 }
 
 uint64_t SceneModel::add_part(std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c) {

@@ -36,6 +36,7 @@ struct SceneItem {
   bool visible = true;
   bool edited = false;  // its geometry changed after the build: scenes save the geometry
   uint64_t geometry_version = 0;  // bumps on each change of any part, so the renderer re-uploads
+  MaterialSpec material;  // its physics ("" name: the object's default, physics_runner.h)
   // The object's id, or "sketch" for an item a mode added.
   std::string object_id() const { return object ? object->id() : std::string("sketch"); }
 };
@@ -83,6 +84,15 @@ class SceneModel {
   bool replace_part(uint64_t id, std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c,
                     bool same_topology, const std::vector<uint32_t>* moved = nullptr);
   bool remove_part(uint64_t id);
+  // [main] New positions for several parts (same topology each) as one change and one
+  // publish, outside the undo history: a simulation's steps are not edits to undo. Parts
+  // that are gone are skipped; false when none was found.
+  struct PartPositions {
+    uint64_t id = 0;
+    std::shared_ptr<const core::Surface> surface;  // or
+    std::shared_ptr<const core::Curve> curve;
+  };
+  bool move_parts(const std::vector<PartPositions>& parts);
   // [main] Transactions: one undo step each. begin when one is open, commit or cancel
   // when none is: false.
   bool begin_edit(const std::string& label);
@@ -164,6 +174,7 @@ class SceneModel {
   std::vector<ItemState> capture() const;
   void restore(const std::vector<ItemState>& state);
   void changed();  // after a change: publish now, or at commit
+  bool hold_publish_ = false;  // move_parts publishes once for all its parts
   uint64_t generation_ = 0;
   uint64_t geometry_generation_ = 0, view_generation_ = 0;
   bool geometry_dirty_ = true;

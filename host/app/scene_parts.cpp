@@ -111,6 +111,7 @@ bool scene_items_spec(const SceneModel& scene, const std::string& scene_path, st
   out->clear();
   for (const SceneItem& it : scene.items()) {
     SceneItemSpec spec;
+    spec.material = it.material;
     if (it.object) {
       spec.object = it.object->id();
       sb::IParameters* params = it.object->get() ? it.object->get()->parameters() : nullptr;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <core/export/atomic_file.h>
+#include <core/physics/world.h>  // material and integrator names
 #include <read_file.h>
 
 #include "json_text.h"
@@ -397,7 +398,9 @@ std::vector<std::string*> source_fields(SceneSpec& s) {
     for (std::string& p : it.param_sources) fields.push_back(&p);
     for (SavedPart& p : it.parts) fields.push_back(&p.source);
     if (!it.error.empty()) fields.push_back(&it.error_source);
+    if (!it.material_error.empty()) fields.push_back(&it.material_source);
   }
+  if (!s.physics_error.empty()) fields.push_back(&s.physics_source);
   return fields;
 }
 
@@ -406,6 +409,63 @@ uint64_t read_id(const json& v, const std::string& ptr) {
   if (!v.is_number_unsigned() || v.get<uint64_t>() == 0 || v.get<uint64_t>() > (uint64_t(1) << 62))
     throw FileError{ptr, "an item id must be a whole number from 1 to 2^62"};
   return v.get<uint64_t>();
+}
+
+// A number that must be finite and at least min (or above it when strict).
+double read_number(const json& j, const std::string& ptr, const char* what, double min, bool strict, const char* unit) {
+  if (!j.is_number() || !std::isfinite(j.get<double>()))
+    throw FileError{ptr, std::string(what) + " must be a number [" + unit + "]"};
+  const double v = j.get<double>();
+  if (strict ? !(v > min) : !(v >= min))
+    throw FileError{ptr, std::string(what) + " must be " + (strict ? "above " : "at least ") + json(min).dump() +
+                             " [" + unit + "], not " + j.dump()};
+  return v;
+}
+
+// An item's "material": a name, or {"name", "density", "stiffness", "damping", "friction"}.
+MaterialSpec read_material(const json& j, const std::string& ptr) {
+  MaterialSpec m;
+  const json* name = &j;
+  if (j.is_object()) {
+    if (!j.contains("name")) throw FileError{ptr, "a material object needs \"name\""};
+    name = &j["name"];
+    for (const auto& [k, v] : j.items()) {
+      const std::string kp = ptr + "/" + pointer_token(k);
+      if (k == "name") continue;
+      else if (k == "density") m.density = read_number(v, kp, "density", 0, true, "kg/su^2");
+      else if (k == "stiffness") m.stiffness = read_number(v, kp, "stiffness", 0, false, "N/su");
+      else if (k == "damping") m.damping = read_number(v, kp, "damping", 0, false, "1/s");
+      else if (k == "friction") m.friction = read_number(v, kp, "friction", 0, false, "Coulomb coefficient");
+      else throw FileError{kp, "unknown material parameter \"" + k + "\" (density, stiffness, damping, friction)"};
+    }
+  }
+  const std::string np = j.is_object() ? ptr + "/name" : ptr;
+  if (!name->is_string()) throw FileError{np, "a material is a name (fixed, rigid, cloth, immersion) or an object"};
+  m.name = name->get<std::string>();
+  if (!core::physics::material_from_name(m.name))
+    throw FileError{np, "unknown material \"" + m.name + "\" (fixed, rigid, cloth, immersion)"};
+  return m;
+}
+
+// The scene's "physics": {"gravity", "dt", "thickness", "integrator"}.
+PhysicsSpec read_physics(const json& j) {
+  require_object(j, "/physics", "\"physics\"");
+  PhysicsSpec p;
+  for (const auto& [k, v] : j.items()) {
+    const std::string kp = "/physics/" + pointer_token(k);
+    if (k == "gravity") p.gravity = read_number(v, kp, "gravity", 0, false, "su/s^2");
+    else if (k == "dt") p.dt = read_number(v, kp, "dt", 0, true, "s");
+    else if (k == "thickness") p.thickness = read_number(v, kp, "thickness", 0, true, "su");
+    else if (k == "integrator") {
+      if (!v.is_string() || !core::physics::integrator_from_name(v.get<std::string>()))
+        throw FileError{kp, "integrator must be \"semi_implicit_euler\" or \"explicit_euler\""};
+      p.integrator = v.get<std::string>();
+    } else {
+      throw FileError{kp, "unknown physics parameter \"" + k + "\" (gravity, dt, thickness, integrator)"};
+    }
+  }
+  if (p.dt && *p.dt > 0.1) throw FileError{"/physics/dt", "dt must be at most 0.1 [s]"};
+  return p;
 }
 
 // An item's saved geometry ("parts"); a malformed part throws, and the caller leaves the
@@ -546,6 +606,15 @@ std::optional<SceneSpec> parse_scene_text(const std::string& text, const std::st
           require_at_most(it["ids"], SCENE_MAX_PARTS, ptr + "/ids", "ids");
           for (size_t k = 0; k < it["ids"].size(); ++k) item.ids.push_back(read_id(it["ids"][k], ptr + "/ids/" + std::to_string(k)));
         }
+        if (it.contains("material")) {
+          try {
+            item.material = read_material(it["material"], ptr + "/material");
+          } catch (const FileError& fe) {
+            item.material = MaterialSpec{"fixed"};
+            item.material_error = fe.reason + " (at " + fe.pointer + "); the item stays fixed";
+            item.material_source = fe.pointer;
+          }
+        }
         if (item.has_parts) {
           try {
             read_parts(it, ptr, folder, &item);
@@ -594,6 +663,14 @@ std::optional<SceneSpec> parse_scene_text(const std::string& text, const std::st
       }
     }
     s.render = read_render(j);
+    if (j.contains("physics")) {
+      try {
+        s.physics = read_physics(j["physics"]);
+      } catch (const FileError& fe) {
+        s.physics_error = fe.reason + " (at " + fe.pointer + "); the physics keeps its defaults";
+        s.physics_source = fe.pointer;
+      }
+    }
     return s;
   });
 }
@@ -735,6 +812,19 @@ std::string scene_to_json(const SceneSpec& s) {
     if (!it.object.empty()) item["object"] = it.object, item["params"] = params_json(it.params);
     if (!it.ids.empty()) item["ids"] = it.ids;
     if (it.edited) item["edited"] = true;
+    if (!it.material.name.empty()) {
+      const MaterialSpec& m = it.material;
+      if (!m.density && !m.stiffness && !m.damping && !m.friction) {
+        item["material"] = m.name;
+      } else {
+        json jm{{"name", m.name}};
+        if (m.density) jm["density"] = *m.density;
+        if (m.stiffness) jm["stiffness"] = *m.stiffness;
+        if (m.damping) jm["damping"] = *m.damping;
+        if (m.friction) jm["friction"] = *m.friction;
+        item["material"] = std::move(jm);
+      }
+    }
     if (it.has_parts) {
       json parts = json::array();
       for (const SavedPart& p : it.parts) {
@@ -770,6 +860,15 @@ std::string scene_to_json(const SceneSpec& s) {
   if (s.centre) view["centre"] = *s.centre;
   j["view"] = view;
   if (s.render) j["render"] = render::render_options_to_json(*s.render);
+  const PhysicsSpec& ph = s.physics;
+  if (ph.gravity || ph.dt || ph.thickness || !ph.integrator.empty()) {
+    json jp = json::object();
+    if (ph.gravity) jp["gravity"] = *ph.gravity;
+    if (ph.dt) jp["dt"] = *ph.dt;
+    if (ph.thickness) jp["thickness"] = *ph.thickness;
+    if (!ph.integrator.empty()) jp["integrator"] = ph.integrator;
+    j["physics"] = std::move(jp);
+  }
   return json_text(j, 2) + "\n";
 }
 

@@ -45,6 +45,23 @@ struct SavedPart {
   std::string source = {};      // "FILE:LINE" of the part when read from a file
 };
 
+// An item's "material" and its physical parameters (docs/FORMATS.md, "Physics"). A value
+// left out takes the material's default; an empty name, the object's default material.
+struct MaterialSpec {
+  std::string name;  // "fixed", "rigid", "cloth" or "immersion"; "" the object's default
+  std::optional<double> density = {}, stiffness = {}, damping = {}, friction = {};  // [kg/su^2], [N/su], [1/s], []
+  bool operator==(const MaterialSpec&) const = default;
+};
+
+// The scene's "physics" object: the world's parameters, each optional (defaults in
+// docs/FORMATS.md). Gravity is along the shadow's -y, rotated into object space.
+struct PhysicsSpec {
+  std::optional<double> gravity = {};    // [su/s^2], >= 0
+  std::optional<double> dt = {};         // [s] one step, > 0
+  std::optional<double> thickness = {};  // [su] collision avoidance distance, > 0
+  std::string integrator = {};           // "semi_implicit_euler" or "explicit_euler"; "" the default
+};
+
 struct SceneItemSpec {
   std::string object;                                  // plugin id; empty for an added item (a sketch)
   std::vector<std::pair<std::string, std::string>> params;  // stable id -> value text
@@ -61,6 +78,10 @@ struct SceneItemSpec {
   // A malformed part (a bad point list): the item is left out with this reason, which
   // error_source ("FILE:LINE") places.
   std::string error = {}, error_source = {};
+  // "material": a bad name or value leaves the item fixed (it still loads) with this
+  // reason, which material_source ("FILE:LINE") places.
+  MaterialSpec material = {};
+  std::string material_error = {}, material_source = {};
 };
 
 struct SceneSpec {
@@ -71,6 +92,10 @@ struct SceneSpec {
   double eye_distance = 5.0;
   std::optional<std::array<double, 3>> centre;     // view centre, the screen centre's shadow point [su]
   std::optional<render::RenderOptions> render;     // "render": the visual modes (docs/VISUAL_MODES.md)
+  // "physics": the world's parameters; a bad value is left at its default with this
+  // reason, placed by physics_source ("FILE:LINE"), and the scene still loads.
+  PhysicsSpec physics = {};
+  std::string physics_error = {}, physics_source = {};
 };
 
 // One station of a workshop: a scene, the short text the panel shows beside it, and

@@ -4,6 +4,7 @@
 #include <cfloat>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 
 #include <imgui.h>
 
@@ -317,6 +318,29 @@ void draw_progress_bars(const std::vector<const Progress*>& bars, double t_s) {
   ImGui::End();
 }
 
+// The world's parameters under the items, with the stable step T0 beside dt.
+static void draw_physics(UiModel& model) {
+  PhysicsUiState p;
+  if (!model.physics(&p) || !ImGui::TreeNode("physics")) return;
+  bool changed = false;
+  changed |= ImGui::InputDouble("gravity [su/s^2]", &p.gravity, 0, 0, "%.3g", ImGuiInputTextFlags_EnterReturnsTrue);
+  changed |= ImGui::InputDouble("dt [s]", &p.dt, 0, 0, "%.3g", ImGuiInputTextFlags_EnterReturnsTrue);
+  ImGui::SameLine();
+  if (p.stable_step > 0) {
+    const bool stable = p.dt < p.stable_step;
+    ImGui::TextColored(stable ? ImVec4(0.6f, 0.9f, 0.6f, 1) : ImVec4(1, 0.5f, 0.4f, 1), "T0 %.3g s", p.stable_step);
+  } else {
+    ImGui::TextDisabled("T0: nothing deforms");
+  }
+  changed |= ImGui::InputDouble("thickness [su]", &p.thickness, 0, 0, "%.3g", ImGuiInputTextFlags_EnterReturnsTrue);
+  static const char* const integrators[] = {"explicit Euler", "semi-implicit Euler"};
+  changed |= ImGui::Combo("integrator", &p.integrator, integrators, 2);
+  ImGui::TextDisabled(p.simulating ? "simulating: %llu steps" : "off: every item is fixed (%llu steps)",
+                      static_cast<unsigned long long>(p.steps));
+  if (changed) model.on_physics_changed(p);
+  ImGui::TreePop();
+}
+
 FreeArea draw_panels(UiModel& model) {
   const ImVec2 display = ImGui::GetIO().DisplaySize;
   double px, py, pw, ph;
@@ -348,6 +372,10 @@ FreeArea draw_panels(UiModel& model) {
             ImGui::TextDisabled("no parameters");
           if (!it.info.empty()) ImGui::TextWrapped("%s", it.info.c_str());
           if (it.edited) ImGui::TextDisabled("edited (saved with its geometry)");
+          if (it.material >= 0) {
+            int m = it.material;
+            if (ImGui::Combo("material", &m, MATERIAL_NAMES, int(std::size(MATERIAL_NAMES)))) model.on_item_material(k, m);
+          }
           if (it.rebuild_pending) {
             // A parameter changed on an edited item: rebuilding discards the edits.
             ImGui::TextWrapped("Rebuild from the parameters? The edits and the undo history are lost.");
@@ -359,6 +387,7 @@ FreeArea draw_panels(UiModel& model) {
         }
         ImGui::PopID();
       }
+      draw_physics(model);
       const EditHistory h = model.history();
       ImGui::BeginDisabled(h.undo.empty());
       if (ImGui::Button("undo")) model.on_undo();

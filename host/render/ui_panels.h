@@ -31,6 +31,21 @@ struct SceneItemRow {
   std::string info;  // what the item is in this view (crossings, knot name, embedding), or ""
   bool edited = false;           // its geometry was changed after the build
   bool rebuild_pending = false;  // a parameter changed on an edited item: rebuild (losing the edits)?
+  int material = -1;             // index in MATERIAL_NAMES (its combo), -1: no combo
+};
+
+// The materials an item may have, in the combo's order.
+inline constexpr const char* MATERIAL_NAMES[] = {"fixed", "rigid", "cloth", "immersion"};
+
+// The simulation's world, shown and set in the Scene section.
+struct PhysicsUiState {
+  double gravity = 9.81;     // [su/s^2] along the shadow's -y
+  double dt = 1e-3;          // [s] one step
+  double thickness = 0.01;   // [su] collision avoidance distance
+  int integrator = 1;        // 0 explicit Euler, 1 semi-implicit Euler
+  double stable_step = 0;    // [s] T0 of the stiffest deformable body (0: none deforms)
+  bool simulating = false;   // some item is not fixed
+  uint64_t steps = 0;
 };
 
 // The edit history (undo list), oldest first.
@@ -137,6 +152,10 @@ class UiModel {
   virtual void on_redo() {}
   // The answer to "rebuild this edited item from its parameters?" (rebuild_pending).
   virtual void on_rebuild_answer(size_t /*item*/, bool /*rebuild*/) {}
+  // Physics: an item's material (an index in MATERIAL_NAMES) and the world's parameters.
+  virtual void on_item_material(size_t /*item*/, int /*material*/) {}
+  virtual bool physics(PhysicsUiState*) { return false; }  // false: no simulation to show
+  virtual void on_physics_changed(const PhysicsUiState&) {}
 };
 
 // Draws the side panel and the status bar for the current display size. Returns the part
