@@ -113,3 +113,12 @@ target_link_libraries(test_app_derived_edits PRIVATE sb_app GTest::gtest_main sb
 target_compile_definitions(test_app_derived_edits PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_derived_edits torus_knot)
 gtest_discover_tests(test_app_derived_edits TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The host's simulation (physics_runner.*): scene-file materials, lockstep, the hand's
+# service; and the demonstration scenes lifted by the lift mode in scripted runs.
+add_executable(test_app_physics physics_runner_test.cpp physics_scenes_test.cpp)
+target_include_directories(test_app_physics PRIVATE ${CMAKE_SOURCE_DIR}/tests/modes ${CMAKE_SOURCE_DIR}/tests/app)
+target_link_libraries(test_app_physics PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_physics PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}"
+                           SB_ASSETS="${CMAKE_SOURCE_DIR}/assets")
+add_dependencies(test_app_physics lift simulated chain ribbon cloth sphere)
+gtest_discover_tests(test_app_physics TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)

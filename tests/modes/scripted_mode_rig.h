@@ -6,6 +6,7 @@
 // what the mode did: the items, their knot types, the undo history.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -27,6 +28,9 @@ struct ScriptedModeRig : app::SceneHarness {
   std::unique_ptr<loader::ModeInstance> mode;
   std::unique_ptr<haptics::ServoLoop> servo;
   double t_s = 0;
+  // Called each control step after the grab channel (a host part that steps with the
+  // run, e.g. the simulation), with the servo time so far.
+  std::function<void(double)> on_control_step;
   static constexpr double kSuPerM = 20.0;  // the path's metres to shadow units: 0.1 m = 2 su
 
   ScriptedModeRig() { services.set(SB_SERVICE_SCENE_EDIT, static_cast<sb::ISceneEdit*>(&edit)); }
@@ -76,6 +80,7 @@ struct ScriptedModeRig : app::SceneHarness {
       ASSERT_EQ(servo->run_ticks(per_frame), SB_OK);
       t_s += per_frame / 1000.0;
       edit.apply_grabs();
+      if (on_control_step) on_control_step(t_s);
       SbFrameInput in{};
       in.struct_size = sizeof in;
       in.t_s = t_s;

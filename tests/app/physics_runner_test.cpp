@@ -1,0 +1,246 @@
+// The host's simulation plumbing (physics_runner.h) and the scene file's materials: the
+// names and values a file may give (errors with file, line and reason, the item still
+// loading fixed), the object defaults, physics off changing nothing, lockstep steps
+// counted from servo time, the same inputs giving the same bits, the hand's service
+// refusing what it cannot do.
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include <physics_runner.h>
+#include <workshop_files.h>
+
+#include "scene_harness.h"
+
+namespace sb::app {
+namespace {
+
+std::string scene_text(const std::string& item_material, const std::string& physics = "") {
+  return std::string("{\n  \"shadowbench_scene\": 1,\n  \"items\": [\n") +
+         "    {\"object\": \"sphere\"},\n" +
+         "    {\"object\": \"cloth\"" + (item_material.empty() ? "" : ",\n     \"material\": " + item_material) + "}\n  ]" +
+         (physics.empty() ? "" : ",\n  \"physics\": " + physics) + "\n}\n";
+}
+
+TEST(PhysicsFiles, MaterialNamesAndParametersAreRead) {
+  std::string error;
+  auto s = parse_scene_text(scene_text("\"rigid\""), "s.json", &error);
+  ASSERT_TRUE(s) << error;
+  EXPECT_EQ(s->items[1].material.name, "rigid");
+  EXPECT_TRUE(s->items[0].material.name.empty());  // the object's default
+  s = parse_scene_text(scene_text(R"({"name": "cloth", "density": 0.5, "stiffness": 800, "damping": 2, "friction": 0.1})"),
+                       "s.json", &error);
+  ASSERT_TRUE(s) << error;
+  const MaterialSpec& m = s->items[1].material;
+  EXPECT_EQ(m.name, "cloth");
+  EXPECT_DOUBLE_EQ(*m.density, 0.5);
+  EXPECT_DOUBLE_EQ(*m.stiffness, 800);
+  EXPECT_DOUBLE_EQ(*m.damping, 2);
+  EXPECT_DOUBLE_EQ(*m.friction, 0.1);
+  EXPECT_TRUE(s->items[1].material_error.empty());
+}
+
+TEST(PhysicsFiles, BadMaterialNamesTheFileLineAndReasonAndTheItemStaysFixed) {
+  std::string error;
+  auto s = parse_scene_text(scene_text("\"jelly\""), "dir/s.json", &error);
+  ASSERT_TRUE(s) << error;  // the rest loads
+  ASSERT_EQ(s->items.size(), 2u);
+  EXPECT_EQ(s->items[1].material.name, "fixed");
+  EXPECT_EQ(s->items[1].material_source, "dir/s.json:6");  // the line of "material"
+  EXPECT_NE(s->items[1].material_error.find("unknown material \"jelly\""), std::string::npos) << s->items[1].material_error;
+  EXPECT_TRUE(s->items[0].material_error.empty());
+
+  s = parse_scene_text(scene_text(R"({"name": "cloth", "density": -1})"), "s.json", &error);
+  ASSERT_TRUE(s) << error;
+  EXPECT_EQ(s->items[1].material.name, "fixed");
+  EXPECT_EQ(s->items[1].material_source, "s.json:6");
+  EXPECT_NE(s->items[1].material_error.find("density must be above 0"), std::string::npos) << s->items[1].material_error;
+  EXPECT_NE(s->items[1].material_error.find("kg/su^2"), std::string::npos);
+
+  for (const char* bad : {R"({"name": "cloth", "stiffness": "hard"})", R"({"density": 1})", "3",
+                          R"({"name": "cloth", "springiness": 1})"}) {
+    s = parse_scene_text(scene_text(bad), "s.json", &error);
+    ASSERT_TRUE(s) << error;
+    EXPECT_FALSE(s->items[1].material_error.empty()) << bad;
+    EXPECT_EQ(s->items[1].material.name, "fixed") << bad;
+  }
+}
+
+TEST(PhysicsFiles, WorldParametersAreReadAndBadOnesKeepTheDefaults) {
+  std::string error;
+  auto s = parse_scene_text(scene_text("", R"({"gravity": 3, "dt": 0.002, "thickness": 0.02, "integrator": "explicit_euler"})"),
+                            "s.json", &error);
+  ASSERT_TRUE(s) << error;
+  EXPECT_DOUBLE_EQ(*s->physics.gravity, 3);
+  EXPECT_DOUBLE_EQ(*s->physics.dt, 0.002);
+  EXPECT_DOUBLE_EQ(*s->physics.thickness, 0.02);
+  EXPECT_EQ(s->physics.integrator, "explicit_euler");
+  for (const char* bad : {R"({"dt": 0})", R"({"dt": -1})", R"({"gravity": -9.81})", R"({"integrator": "rk4"})",
+                          R"({"thickness": 0})", R"({"tide": 1})", "[]"}) {
+    s = parse_scene_text(scene_text("", bad), "s.json", &error);
+    ASSERT_TRUE(s) << error << " for " << bad;
+    EXPECT_FALSE(s->physics_error.empty()) << bad;
+    EXPECT_EQ(s->physics_source.rfind("s.json:", 0), 0u) << s->physics_source;
+    EXPECT_FALSE(s->physics.dt && *s->physics.dt <= 0) << bad;
+  }
+}
+
+TEST(PhysicsFiles, MaterialsAndWorldRoundTrip) {
+  std::string error;
+  auto s = parse_scene_text(
+      scene_text(R"({"name": "immersion", "density": 0.25, "friction": 0})", R"({"gravity": 1.5, "integrator": "explicit_euler"})"),
+      "s.json", &error);
+  ASSERT_TRUE(s) << error;
+  auto back = parse_scene_text(scene_to_json(*s), "t.json", &error);
+  ASSERT_TRUE(back) << error;
+  EXPECT_EQ(back->items[1].material, s->items[1].material);
+  EXPECT_TRUE(back->items[0].material.name.empty());
+  EXPECT_EQ(back->physics.gravity, s->physics.gravity);
+  EXPECT_EQ(back->physics.integrator, "explicit_euler");
+}
+
+TEST(PhysicsDefaults, ClothIsClothEverythingElseFixed) {
+  using core::physics::Material;
+  EXPECT_EQ(default_material("cloth"), Material::Cloth);
+  for (const char* id : {"sphere", "ribbon", "chain", "knot", "sketch", ""}) EXPECT_EQ(default_material(id), Material::Fixed) << id;
+  EXPECT_EQ(body_params(MaterialSpec{}, "cloth").material, Material::Cloth);
+  EXPECT_EQ(body_params(MaterialSpec{"rigid"}, "cloth").material, Material::Rigid);
+  MaterialSpec m{"cloth"};
+  m.density = 3;
+  EXPECT_DOUBLE_EQ(body_params(m, "sphere").density, 3);
+  EXPECT_DOUBLE_EQ(body_params(m, "sphere").friction, core::physics::BodyParams{}.friction);
+}
+
+TEST(PhysicsDefaults, GravityIsTheShadowsDownInObjectSpace) {
+  std::string error;
+  const auto r = core::parse_view("yw=0.5", &error);
+  ASSERT_TRUE(r) << error;
+  const core::physics::WorldParams p = world_params(PhysicsSpec{}, *r);
+  // Turned back by the view, gravity points along the shadow's -y with its magnitude.
+  const glm::dvec4 in_view = *r * p.gravity;
+  EXPECT_NEAR(in_view.y, -9.81, 1e-12);
+  EXPECT_NEAR(glm::length(glm::dvec3(in_view.x, in_view.z, in_view.w)), 0, 1e-12);
+  EXPECT_GT(std::abs(p.gravity.w), 1.0);  // the view's tilt gives it a w part in object space
+}
+
+struct Runner : SceneHarness {
+  void add(const std::string& object, const std::string& material,
+           std::vector<std::pair<std::string, std::string>> params = {}) {
+    SceneItemSpec spec{object, std::move(params)};
+    spec.material.name = material;
+    std::string error;
+    ASSERT_TRUE(scene.add_item(host, spec, &error)) << error;
+  }
+};
+
+TEST(PhysicsRunner, OffBuildsNothingAndChangesNothing) {
+  Runner r;
+  r.add("sphere", "");
+  r.add("ribbon", "fixed");
+  PhysicsRunner physics(r.scene);
+  physics.rebuild();
+  EXPECT_FALSE(physics.simulating());
+  EXPECT_EQ(physics.active(), 0u);
+  const uint64_t published = r.scene.publish_count(), generation = r.scene.geometry_generation();
+  for (int k = 1; k <= 20; ++k) physics.control_step(k / 60.0);
+  EXPECT_EQ(r.scene.publish_count(), published);
+  EXPECT_EQ(r.scene.geometry_generation(), generation);
+  EXPECT_EQ(physics.steps(), 0u);
+  EXPECT_EQ(physics.report_json(), "");
+  const double target[4] = {0, 0, 0, 0};
+  EXPECT_EQ(physics.grab(r.scene.items()[0].surface_meta[0].id, 0, target, 10), SB_ERR_INVALID_ARGUMENT);
+}
+
+TEST(PhysicsRunner, LockstepStepsFollowServoTime) {
+  Runner r;
+  r.add("sphere", "");
+  r.add("cloth", "", {{"resolution_u", "4"}, {"resolution_v", "4"}});
+  PhysicsRunner physics(r.scene);
+  physics.set_spec(PhysicsSpec{std::nullopt, 0.002, std::nullopt, ""});
+  ASSERT_TRUE(physics.simulating());
+  EXPECT_EQ(physics.body_count(), 2u);  // the fixed sphere is an obstacle
+  physics.control_step(17 / 1000.0);
+  EXPECT_EQ(physics.steps(), 8u);  // floor(0.017 / 0.002)
+  physics.control_step(34 / 1000.0);
+  EXPECT_EQ(physics.steps(), 17u);
+  EXPECT_NE(physics.report_json().find("\"material\":\"cloth\""), std::string::npos) << physics.report_json();
+}
+
+TEST(PhysicsRunner, TheHandServiceRefusesWhatItCannotHold) {
+  Runner r;
+  r.add("sphere", "");
+  r.add("cloth", "", {{"resolution_u", "4"}, {"resolution_v", "4"}});
+  PhysicsRunner physics(r.scene);
+  physics.rebuild();
+  sb::IPhysics& service = physics;
+  const uint64_t sphere = r.scene.items()[0].surface_meta[0].id, cloth = r.scene.items()[1].surface_meta[0].id;
+  EXPECT_EQ(service.simulated(sphere), 0u);
+  EXPECT_EQ(service.simulated(cloth), 1u);
+  const double ok[4] = {0, 0, 0, 0}, bad[4] = {0, NAN, 0, 0};
+  EXPECT_EQ(service.grab(sphere, 0, ok, 10), SB_ERR_INVALID_ARGUMENT);   // fixed
+  EXPECT_EQ(service.grab(cloth, 25, ok, 10), SB_ERR_INVALID_ARGUMENT);   // 5 x 5 vertices
+  EXPECT_EQ(service.grab(cloth, 0, bad, 10), SB_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(service.grab(cloth, 0, ok, -1), SB_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(service.move_grab(ok), SB_ERR_STATE);
+  SbPhysicsHand h{};
+  h.struct_size = 8;
+  EXPECT_EQ(service.read_hand(&h), SB_ERR_SIZE);
+  EXPECT_EQ(service.read_hand(nullptr), SB_ERR_INVALID_ARGUMENT);
+  ASSERT_EQ(service.grab(cloth, 24, ok, 10), SB_OK);
+  h.struct_size = sizeof h;
+  ASSERT_EQ(service.read_hand(&h), SB_OK);
+  EXPECT_EQ(h.grabbing, 1u);
+  EXPECT_EQ(h.item_id, cloth);
+  EXPECT_EQ(h.vertex, 24u);
+  EXPECT_EQ(service.move_grab(bad), SB_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(service.move_grab(ok), SB_OK);
+  service.release();
+  ASSERT_EQ(service.read_hand(&h), SB_OK);
+  EXPECT_EQ(h.grabbing, 0u);
+}
+
+TEST(PhysicsRunner, TheSameInputsGiveTheSameBits) {
+  auto run = [](std::vector<glm::dvec4>* out) {
+    Runner r;
+    r.add("cloth", "", {{"resolution_u", "6"}, {"resolution_v", "6"}});
+    PhysicsRunner physics(r.scene);
+    physics.rebuild();
+    const uint64_t cloth = r.scene.items()[0].surface_meta[0].id;
+    const double target[4] = {1, 1, 0.5, 0};
+    physics.grab(cloth, 48, target, 50);
+    for (int k = 1; k <= 10; ++k) {
+      const double t[4] = {1, 1 + 0.01 * k, 0.5, 0};
+      physics.move_grab(t);
+      physics.control_step(k * 17 / 1000.0);
+    }
+    *out = r.scene.items()[0].surfaces[0]->positions;
+    return physics.report_json();
+  };
+  std::vector<glm::dvec4> a, b;
+  const std::string ra = run(&a), rb = run(&b);
+  EXPECT_EQ(ra, rb);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(glm::dvec4)));
+}
+
+TEST(PhysicsRunner, AnotherEditRebuildsTheWorldFromTheScene) {
+  Runner r;
+  r.add("cloth", "", {{"resolution_u", "3"}, {"resolution_v", "3"}});
+  PhysicsRunner physics(r.scene);
+  physics.rebuild();
+  physics.control_step(0.1);
+  ASSERT_EQ(physics.steps(), 100u);
+  // Someone else (a mode's edit) moves the cloth: the world starts again from it.
+  auto moved = std::make_shared<core::Surface>(*r.scene.items()[0].surfaces[0]);
+  for (glm::dvec4& p : moved->positions) p.z += 1;
+  ASSERT_TRUE(r.scene.replace_part(r.scene.items()[0].surface_meta[0].id, moved, nullptr, true));
+  physics.control_step(0.2);
+  EXPECT_EQ(physics.steps(), 200u);  // the step count runs on servo time
+  EXPECT_GT(r.scene.items()[0].surfaces[0]->positions[0].z, 0.5);  // built from the moved cloth
+}
+
+}  // namespace
+}  // namespace sb::app
