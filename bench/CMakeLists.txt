@@ -1,4 +1,4 @@
-foreach(dir servo render crossings sticky relax surfaces edit)
+foreach(dir servo render crossings sticky relax surfaces edit physics)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -3,3 +3,6 @@
 add_library(sb_physics STATIC world.cpp)
 target_include_directories(sb_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 target_link_libraries(sb_physics PUBLIC sb_core glm::glm PRIVATE sb_proximity sb_warnings)
+# The step runs tens of thousands of times in the sanitised tests: optimised in debug
+# builds too (still instrumented), as proximity.cpp is.
+set_source_files_properties(world.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")

@@ -570,7 +570,11 @@ struct World::Impl {
   void repose(Body& b) {
     const double dt = params.dt;
     b.c = b.c0 + dt * (b.v_c + b.pv);
-    b.R = cayley(dt * (b.W + b.pW)) * b.R0;
+    // Second order in the orientation: the angular velocity the momentum gives at the
+    // half-step orientation (W at R0 alone drifts the kinetic energy by ~2% over 10 s).
+    const dmat4 Rh = cayley(0.5 * dt * (b.W + b.pW)) * b.R0;
+    const dmat4 Wh = omega_world(b, b.L, Rh) + (b.W - omega_world(b, b.L, b.R0));
+    b.R = cayley(dt * (Wh + b.pW)) * b.R0;
     orthonormalise(b.R);
     pose(b);
   }
@@ -703,7 +707,7 @@ struct World::Impl {
         for (uint32_t q = p + 1; q < bucket_start[t + 1]; ++q) {
           if (entry_cell[sorted_[q]] != ci) continue;
           const uint32_t bq = entry_elem[sorted_[q]];
-          if (a == bq || !pair_allowed(a, bq) || !box_overlap(sweep[a], sweep[bq])) continue;
+          if (a == bq || !box_overlap(sweep[a], sweep[bq]) || !pair_allowed(a, bq) || !box_overlap(sweep[a], sweep[bq])) continue;
           // Report once: in the cell holding the low corner of the boxes' intersection.
           const Box& A = sweep[a];
           const Box& B = sweep[bq];
@@ -991,6 +995,21 @@ struct World::Impl {
     }
     return any;
   }
+  // A lower bound of the elements' distance: the larger of the boxes' gap and the gap of
+  // the balls about their centroids (the boxes of neighbours in a flat cloth touch).
+  double lower_bound(const std::vector<dvec4>& pos, uint32_t ea, uint32_t eb) const {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    dvec4 ca(0), cb(0);
+    for (uint8_t k = 0; k < A.n; ++k) ca += pos[A.v[k]];
+    for (uint8_t k = 0; k < B.n; ++k) cb += pos[B.v[k]];
+    ca /= double(A.n);
+    cb /= double(B.n);
+    double ra = 0, rb = 0;
+    for (uint8_t k = 0; k < A.n; ++k) ra = std::max(ra, dist4(pos[A.v[k]], ca));
+    for (uint8_t k = 0; k < B.n; ++k) rb = std::max(rb, dist4(pos[B.v[k]], cb));
+    return std::max(box_distance(elem_box(pos, ea), elem_box(pos, eb)), dist4(ca, cb) - ra - rb);
+  }
   void safety_pass() {
     motion_.resize(x.size());
     for (size_t i = 0; i < x.size(); ++i) motion_[i] = glm::length(x[i] - x0[i]);
@@ -1000,8 +1019,8 @@ struct World::Impl {
         if (elems[ea].body == elems[eb].body && adjacent(ea, eb)) continue;
         const double floor = 0.25 * pair_delta(ea, eb);
         const double mo = elem_motion(ea) + elem_motion(eb);
-        const double lb1 = box_distance(elem_box(x, ea), elem_box(x, eb));
-        const double lb0 = box_distance(elem_box(x0, ea), elem_box(x0, eb));
+        const double lb1 = lower_bound(x, ea, eb);
+        const double lb0 = lower_bound(x0, ea, eb);
         if (lb1 >= floor && lb0 + lb1 - mo > 0) continue;
         const double d1 = elem_distance(x, ea, eb);
         const double d0 = elem_distance(x0, ea, eb);

@@ -1,0 +1,80 @@
+// World::step on one core: a 64x64 cloth (7938 triangles, self-collision avoidance on)
+// falling onto a rigid sphere, and a chain of 8 alternating links (spheres of 2k
+// triangles, ribbons of 1k) held at the top by the hand. Counters: steps per second,
+// contacts and safety-pass undos per step at the end.
+#include <benchmark/benchmark.h>
+
+#include "core/physics/world.h"
+#include "meshes.h"
+
+namespace {
+
+using namespace sb::core::physics;
+using glm::dvec4;
+
+void cloth_64_on_sphere(benchmark::State& state) {
+  WorldParams wp;
+  World w(wp);
+  BodyParams cloth;
+  cloth.material = Material::Cloth;
+  cloth.stiffness = 50;  // a 1 kg, 1 su cloth: T0 and the step bound stay above dt = 1 ms
+  cloth.shear_stiffness = 10;
+  cloth.bend_stiffness = 2;
+  cloth.damping = 0.2;
+  w.add_surface(test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), cloth);
+  BodyParams rigid;
+  rigid.material = Material::Rigid;
+  rigid.density = 20;
+  w.add_surface(test::sphere(31, 32, 0.3, dvec4(0)), rigid);  // ~2k triangles
+  for (int k = 0; k < 100; ++k) w.step();                    // warm-up: the cloth reaches the sphere
+  uint64_t steps = 0;
+  for (auto _ : state) {
+    w.step();
+    ++steps;
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(double(steps), benchmark::Counter::kIsRate);
+  state.counters["contacts"] = w.stats().contacts;
+  state.counters["undone"] = w.stats().clamped;
+}
+
+void chain_of_8(benchmark::State& state) {
+  WorldParams wp;
+  World w(wp);
+  BodyParams rigid;
+  rigid.material = Material::Rigid;
+  rigid.damping = 0.5;
+  // Links alternate down y: ribbon (in the (y, w) plane, through the sphere below it),
+  // sphere, ribbon, ... each ribbon linking the sphere under it in R^4.
+  // Spacing 0.35: each ribbon's lower crossing of w = 0 lies 0.1 inside the sphere below,
+  // the next ribbon's upper crossing 0.1 inside that sphere's bottom.
+  size_t top = 0;
+  for (int k = 0; k < 8; ++k) {
+    const double y = -0.35 * k;
+    if (k % 2 == 0) {
+      const size_t b = w.add_surface(test::ribbon(250, 2, 0.15, 0.1, dvec4(0, y, 0, 0), dvec4(0, 1, 0, 0),
+                                                  dvec4(0, 0, 0, 1), dvec4(1, 0, 0, 0)),
+                                     rigid);  // 1000 triangles
+      if (k == 0) top = b;
+    } else {
+      w.add_surface(test::sphere(31, 32, 0.3, dvec4(0, y, 0, 0)), rigid);  // 1984 triangles
+    }
+  }
+  const dvec4 hold = w.positions(top)[0];
+  w.grab(top, 0, hold, 5000);
+  for (int k = 0; k < 100; ++k) w.step();
+  uint64_t steps = 0;
+  for (auto _ : state) {
+    w.step();
+    ++steps;
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(double(steps), benchmark::Counter::kIsRate);
+  state.counters["contacts"] = w.stats().contacts;
+  state.counters["undone"] = w.stats().clamped;
+}
+
+}  // namespace
+
+BENCHMARK(cloth_64_on_sphere)->Unit(benchmark::kMillisecond)->Iterations(300);
+BENCHMARK(chain_of_8)->Unit(benchmark::kMillisecond)->Iterations(300);
+
+BENCHMARK_MAIN();
