@@ -56,11 +56,32 @@ struct SceneRun {
     if (!path.empty()) fs::remove(path);
   }
 
-  // Loads assets/scenes/<name>.json into the rig's scene, its view and its world.
-  void load(const std::string& name) {
+  // An object parameter the test sets over the scene file's: coarser meshes keep the
+  // sanitized build's steps short without changing what the scene demonstrates.
+  struct Override {
+    size_t item;
+    std::string id, value;
+  };
+  // Loads assets/scenes/<name>.json into the rig's scene, its view and its world; dt and
+  // density, when given, replace the file's step and every item's density.
+  void load(const std::string& name, const std::vector<Override>& overrides = {}, double dt = 0, double density = 0) {
     std::string error;
     auto spec = read_scene(std::string(SB_ASSETS) + "/scenes/" + name + ".json", &error);
     ASSERT_TRUE(spec) << error;
+    for (const Override& o : overrides) {
+      ASSERT_LT(o.item, spec->items.size());
+      SceneItemSpec& item = spec->items[o.item];
+      auto it = std::find_if(item.params.begin(), item.params.end(), [&](const auto& kv) { return kv.first == o.id; });
+      if (it != item.params.end()) {
+        it->second = o.value;
+      } else {
+        item.params.emplace_back(o.id, o.value);
+        if (!item.param_sources.empty()) item.param_sources.emplace_back();
+      }
+    }
+    if (dt > 0) spec->physics.dt = dt;
+    if (density > 0)
+      for (SceneItemSpec& item : spec->items) item.material.density = density;
     if (!spec->view.empty()) {
       const auto r = core::parse_view(spec->view, &error);
       ASSERT_TRUE(r) << error;
@@ -74,9 +95,9 @@ struct SceneRun {
     rig.on_control_step = [this](double t) { physics.control_step(t); };
     rig.services.set(SB_SERVICE_PHYSICS, static_cast<sb::IPhysics*>(&physics));
   }
-  void start(const std::string& path_file) {
+  void start(const std::string& path_file, const std::string& max_force = "3") {
     path = path_file;
-    rig.start("lift", {{"stiffness", "100"}, {"capture", "0.6"}}, path_file);
+    rig.start("lift", {{"stiffness", "100"}, {"capture", "0.6"}, {"max_force", max_force}}, path_file);
   }
   // The part's vertices' shadow (under the scene's view): centre and lowest, highest y.
   struct Shadow {
@@ -115,21 +136,27 @@ bool simulation_moves_bodies() {
   return w.positions(b)[0].y < -1e-3;
 }
 
-// The three outcome tests below are disabled: under ASan the current World takes minutes
-// for their seconds of simulated time (38 ms a step for the 5-link chain). Run them with
-// --gtest_also_run_disabled_tests (a release build is faster) until they fit.
+// Coarse links (a sphere of 8 steps, a ribbon of 16) keep a sanitized run to seconds; the
+// contacts that decide the outcomes are the same as with the scene files' meshes.
+const std::vector<SceneRun::Override> kCoarseChain = {{0, "resolution_sphere", "8"}, {0, "resolution_ribbon", "16"}};
+// [kg/su^2] light enough that the band (100 N/su) lifts the whole scene: with the files'
+// densities (some 15 kg) it sags by more than the lift, which is what it should do.
+constexpr double kLight = 0.05;
+constexpr double kClothEnd = 2.0;  // [s] the lift ends at 0.6 s; the rest is sliding off
+// The three outcome tests below run in seconds now but do not pass yet: the lifted item
+// sags far below the hand's target (see each test's messages); disabled until found.
 #define REQUIRE_SIMULATION()                                                                        \
   if (!simulation_moves_bodies()) GTEST_SKIP() << "sb_physics does not step bodies in this build yet"
 
 TEST(PhysicsScenes, DISABLED_ClothOverRibbonSlidesOffWhenLifted) {
   REQUIRE_SIMULATION();
   SceneRun run;
-  ASSERT_NO_FATAL_FAILURE(run.load("cloth_over_ribbon"));
+  ASSERT_NO_FATAL_FAILURE(run.load("cloth_over_ribbon", {{0, "resolution_u", "24"}}, 0, kLight));
   // The ribbon's top vertex: the ribbon object's loop, radius 1, through (0, 1, 0, 0).
   const glm::dvec3 top = core::project(run.rig.scene.view(), {0, 1, 0, 0}).position;
-  ASSERT_NO_FATAL_FAILURE(run.start(write_path("cloth_over_ribbon", top, 1.0, 1.0, 4.0)));
+  ASSERT_NO_FATAL_FAILURE(run.start(write_path("cloth_over_ribbon", top, 1.0, 0.5, kClothEnd)));
   const double ribbon_top0 = run.shadow(0, true, 0).y_max;
-  ASSERT_NO_FATAL_FAILURE(run.rig.run(4.0));
+  ASSERT_NO_FATAL_FAILURE(run.rig.run(kClothEnd));
   const auto ribbon = run.shadow(0, true, 0), cloth = run.shadow(1, true, 0);
   EXPECT_GT(ribbon.y_max, ribbon_top0 + 0.5) << "the ribbon was lifted";
   EXPECT_LT(cloth.y_max, ribbon.y_min) << "the cloth slid off in w and fell below the ribbon";
@@ -139,11 +166,11 @@ TEST(PhysicsScenes, DISABLED_ClothOverRibbonSlidesOffWhenLifted) {
 TEST(PhysicsScenes, DISABLED_SphereOnARibbonIsLiftedAndCannotSlideOff) {
   REQUIRE_SIMULATION();
   SceneRun run;
-  ASSERT_NO_FATAL_FAILURE(run.load("ribbon_through_sphere"));
+  ASSERT_NO_FATAL_FAILURE(run.load("ribbon_through_sphere", kCoarseChain, 0, kLight));
   // chain: sphere 1 (part 0) round the origin, ribbon 1 (part 1) through (0.25, 0, 0, 0).
-  ASSERT_NO_FATAL_FAILURE(run.start(write_path("ribbon_through_sphere", {0.25, 0, 0}, 1.5, 1.5, 4.0)));
+  ASSERT_NO_FATAL_FAILURE(run.start(write_path("ribbon_through_sphere", {0.25, 0, 0}, 1.0, 0.6, 1.2)));
   const double sphere0 = run.shadow(0, true, 0).centre.y, ribbon0 = run.shadow(0, true, 1).centre.y;
-  ASSERT_NO_FATAL_FAILURE(run.rig.run(4.0));
+  ASSERT_NO_FATAL_FAILURE(run.rig.run(1.2));
   const double sphere1 = run.shadow(0, true, 0).centre.y, ribbon1 = run.shadow(0, true, 1).centre.y;
   EXPECT_GT(ribbon1, ribbon0 + 0.5) << "the ribbon was lifted";
   EXPECT_GT(sphere1, sphere0 + 0.5) << "the sphere rose with the ribbon";
@@ -153,15 +180,34 @@ TEST(PhysicsScenes, DISABLED_SphereOnARibbonIsLiftedAndCannotSlideOff) {
 TEST(PhysicsScenes, DISABLED_LiftedChainLinksHang) {
   REQUIRE_SIMULATION();
   SceneRun run;
-  ASSERT_NO_FATAL_FAILURE(run.load("chain_lift"));
+  std::vector<SceneRun::Override> three = kCoarseChain;
+  three.push_back({0, "links", "3"});
+  ASSERT_NO_FATAL_FAILURE(run.load("chain_lift", three, 0, kLight));
   // The first sphere's leftmost point, (-1, 0, 0, 0): lift the chain by its end.
-  ASSERT_NO_FATAL_FAILURE(run.start(write_path("chain_lift", {-1, 0, 0}, 1.8, 1.5, 5.0)));
-  ASSERT_NO_FATAL_FAILURE(run.rig.run(5.0));
+  ASSERT_NO_FATAL_FAILURE(run.start(write_path("chain_lift", {-1, 0, 0}, 1.5, 0.6, 1.5)));
+  const double first0 = run.shadow(0, true, 0).centre.y;
+  ASSERT_NO_FATAL_FAILURE(run.rig.run(1.5));
   const SceneItem& chain = run.rig.scene.items()[0];
-  ASSERT_EQ(chain.surfaces.size(), 5u);
+  EXPECT_GT(run.shadow(0, true, 0).centre.y, first0 + 0.5) << "the first link was lifted";
+  ASSERT_EQ(chain.surfaces.size(), 3u);
   for (size_t k = 0; k + 1 < chain.surfaces.size(); ++k)
     EXPECT_LT(run.shadow(0, true, k + 1).centre.y, run.shadow(0, true, k).centre.y) << "link " << k + 1 << " hangs below link " << k;
   EXPECT_LE(run.rig.servo->force_max_n(), run.device_max_force() + 1e-9);
+}
+
+// A lift of something far heavier than the device can hold: the rubber band asks for more
+// than the maximum (the filter clamps), and what reaches the device never exceeds it.
+TEST(PhysicsScenes, LiftingSomethingHeavyNeverExceedsTheDeviceMaximum) {
+  REQUIRE_SIMULATION();
+  SceneRun run;
+  ASSERT_NO_FATAL_FAILURE(run.load("ribbon_through_sphere", kCoarseChain, 0, 1000.0));
+  // The mode's own limit above the device's, so that only the host's filter stands between.
+  ASSERT_NO_FATAL_FAILURE(run.start(write_path("heavy_lift", {0.25, 0, 0}, 1.5, 0.3, 0.6), "10"));
+  ASSERT_NO_FATAL_FAILURE(run.rig.run(0.6));
+  const double limit = run.device_max_force();
+  ASSERT_GT(limit, 0.0);
+  EXPECT_GT(run.rig.servo->safety_counters().clamped_ticks, 0u) << "the lift asked for more than the device gives";
+  EXPECT_LE(run.rig.servo->force_max_n(), limit + 1e-9);
 }
 
 // Runs without REQUIRE_SIMULATION: the plumbing is deterministic whatever the world does.
