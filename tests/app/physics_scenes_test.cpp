@@ -143,11 +143,19 @@ const std::vector<SceneRun::Override> kCoarseChain = {{0, "resolution_sphere", "
 // densities (some 15 kg) it sags by more than the lift, which is what it should do.
 constexpr double kLight = 0.05;
 constexpr double kClothEnd = 2.0;  // [s] the lift ends at 0.6 s; the rest is sliding off
-// The three outcome tests below run in seconds now but do not pass yet: the lifted item
-// sags far below the hand's target (see each test's messages); disabled until found.
+// The rigid outcome tests below run in seconds but are disabled: in sb_physics two rigid
+// links that touch stop moving altogether. Ribbon through sphere: the sphere falls onto the
+// ribbon, and from the first contact (about 0.5 s) both bodies keep exactly the same
+// positions to the end while the band's target rises by 0.8 su (the pull grows, nothing
+// moves). The three-link chain does the same once it has two contacts (about 1 s): the
+// first link ends 0.03 su above its start with the hand 1.5 su up. Enable them when a lift
+// through a contact moves the bodies.
 #define REQUIRE_SIMULATION()                                                                        \
   if (!simulation_moves_bodies()) GTEST_SKIP() << "sb_physics does not step bodies in this build yet"
 
+// Disabled for the same cause: the grabbed rigid ribbon keeps exactly the same positions
+// from the first look (0.2 s) on while the band's target rises 0.85 su, with the cloth
+// lying in the bottom of its loop and no contact reported.
 TEST(PhysicsScenes, DISABLED_ClothOverRibbonSlidesOffWhenLifted) {
   REQUIRE_SIMULATION();
   SceneRun run;
