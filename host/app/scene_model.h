@@ -43,6 +43,7 @@ struct SceneItem {
   std::string missing_object;
   std::vector<std::pair<std::string, std::string>> missing_params;
   uint64_t geometry_version = 0;  // bumps on each change of any part, so the renderer re-uploads
+  MaterialSpec material;  // its physics ("" name: the object's default, physics_runner.h)
   // The object's id, or "sketch" for an item a mode added.
   std::string object_id() const {
     return object ? object->id() : !missing_object.empty() ? missing_object : std::string("sketch");
@@ -102,6 +103,15 @@ class SceneModel {
   bool move_surface_vertices(uint64_t id, const uint32_t* indices, const glm::dvec4* p, size_t count);
   // [main, tests and the bench] What part id's versions cost so far (zero before a move).
   core::SurfaceVersions::Counts surface_version_counts(uint64_t id) const;
+  // [main] New positions for several parts (same topology each) as one change and one
+  // publish, outside the undo history: a simulation's steps are not edits to undo. Parts
+  // that are gone are skipped; false when none was found.
+  struct PartPositions {
+    uint64_t id = 0;
+    std::shared_ptr<const core::Surface> surface;  // or
+    std::shared_ptr<const core::Curve> curve;
+  };
+  bool move_parts(const std::vector<PartPositions>& parts);
   // [main] Transactions: one undo step each. begin when one is open, commit or cancel
   // when none is: false.
   bool begin_edit(const std::string& label);
@@ -197,6 +207,7 @@ class SceneModel {
   std::vector<ItemState> capture() const;
   void restore(const std::vector<ItemState>& state);
   void changed();  // after a change: publish now, or at commit
+  bool hold_publish_ = false;  // move_parts publishes once for all its parts
   uint64_t generation_ = 0;
   uint64_t geometry_generation_ = 0, view_generation_ = 0, params_generation_ = 0;
   bool geometry_dirty_ = true;
