@@ -1,0 +1,18 @@
+# Unit tests of host/core/physics; ctest names start "core.physics.".
+function(sb_add_physics_test name)
+  add_executable(test_core_physics_${name} ${name}_test.cpp)
+  target_link_libraries(test_core_physics_${name} PRIVATE sb_physics GTest::gtest_main sb_warnings)
+  gtest_discover_tests(test_core_physics_${name} TEST_PREFIX "core.physics." DISCOVERY_TIMEOUT 30)
+endfunction()
+
+sb_add_physics_test(world)          # energy, stable step, determinism, API checks
+sb_add_physics_test(contact)        # lifting through a hooked sphere, cloth sliding off a ribbon
+# Random drags against an independent brute-force 4D check: 30 simulated seconds, about
+# 30 s of CPU in release and 4 min under the sanitisers (labelled so it can be left out).
+add_executable(test_core_physics_no_penetration no_penetration_test.cpp)
+target_link_libraries(test_core_physics_no_penetration PRIVATE sb_physics GTest::gtest_main sb_warnings)
+gtest_discover_tests(test_core_physics_no_penetration TEST_PREFIX "core.physics." PROPERTIES LABELS slow TIMEOUT 1200
+                     DISCOVERY_TIMEOUT 30)
+# 30 simulated seconds with a brute-force pass after every step: optimised in debug builds
+# too (still sanitised), so the test stays seconds, not minutes.
+set_source_files_properties(no_penetration_test.cpp contact_test.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")

@@ -1,0 +1,236 @@
+// The World's integrators and bookkeeping: energy with and without damping [7.3], the
+// stable step [7.5] against an experiment, determinism, and refusals of bad input.
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/physics/world.h"
+#include "meshes.h"
+
+namespace sb::core::physics {
+namespace {
+
+using glm::dmat4;
+using glm::dvec4;
+
+// An asymmetric rigid body spanning all four axes: distinct principal moments.
+Surface lumpy_body() {
+  Surface s = test::sphere(4, 8, 0.2, dvec4(0));
+  for (auto& p : s.positions) p = dvec4(1.0 * p.x, 0.7 * p.y, 0.5 * p.z, 0.6 * p.x + 0.3 * p.z);
+  return s;
+}
+
+dmat4 bivector(double xy, double xz, double xw, double yz, double yw, double zw) {
+  dmat4 W(0.0);
+  auto set = [&](int a, int b, double v) {
+    W[b][a] = -v;  // row a, column b: W e_b has component -v on e_a
+    W[a][b] = v;
+  };
+  set(0, 1, xy);
+  set(0, 2, xz);
+  set(0, 3, xw);
+  set(1, 2, yz);
+  set(1, 3, yw);
+  set(2, 3, zw);
+  return W;
+}
+
+TEST(PhysicsWorld, SpinningRigidBodyKeepsItsKineticEnergyWithoutDamping) {
+  WorldParams wp;
+  wp.gravity = dvec4(0);
+  wp.thickness = 0.05;
+  World w(wp);
+  BodyParams bp;
+  bp.material = Material::Rigid;
+  const size_t b = w.add_surface(lumpy_body(), bp);
+  w.set_rigid_velocity(b, dvec4(0.1, 0, 0, 0), bivector(1.0, 0.3, 2.0, -0.5, 1.2, 0.7));
+  const double e0 = w.energy().kinetic;
+  ASSERT_GT(e0, 0);
+  double worst = 0;
+  for (int s = 0; s < 10000; ++s) {  // 10 s at dt = 1 ms
+    w.step();
+    worst = std::max(worst, std::fabs(w.energy().kinetic / e0 - 1));
+  }
+  EXPECT_LT(worst, 0.01);
+  // It really turned: the posed vertices are not where they started.
+  EXPECT_GT(glm::length(w.positions(b)[5] - lumpy_body().positions[5] - dvec4(1.0, 0, 0, 0)), 0.05);
+}
+
+TEST(PhysicsWorld, RigidBodyEnergyDecreasesWithDamping) {
+  WorldParams wp;
+  wp.gravity = dvec4(0);
+  World w(wp);
+  BodyParams bp;
+  bp.material = Material::Rigid;
+  bp.damping = 0.5;
+  const size_t b = w.add_surface(lumpy_body(), bp);
+  w.set_rigid_velocity(b, dvec4(0.1, 0, 0, 0), bivector(1.0, 0.3, 2.0, -0.5, 1.2, 0.7));
+  const double e_start = w.energy().kinetic;
+  double prev = e_start;
+  for (int s = 0; s < 2000; ++s) {
+    w.step();
+    const double e = w.energy().kinetic;
+    ASSERT_LE(e, prev * (1 + 1e-9)) << "step " << s;
+    prev = e;
+  }
+  EXPECT_LT(prev, 0.2 * e_start);  // momentum e^-1 after 2 s at 0.5/s: energy e^-2
+}
+
+// A free cloth (no gravity, no contact) set spinning in its plane and rippling across it.
+World spinning_cloth(double damping, size_t* body) {
+  WorldParams wp;
+  wp.gravity = dvec4(0);
+  wp.dt = 1e-3;
+  World w(wp);
+  BodyParams bp;
+  bp.material = Material::Cloth;
+  bp.stiffness = 50;
+  bp.shear_stiffness = 10;
+  bp.bend_stiffness = 2;
+  bp.damping = damping;
+  const Surface s = test::cloth_grid(6, 0.5, dvec4(-0.25, 0, -0.25, 0));
+  *body = w.add_surface(s, bp);
+  std::vector<dvec4> v(s.positions.size());
+  for (size_t i = 0; i < v.size(); ++i) {
+    const dvec4 p = s.positions[i];
+    v[i] = dvec4(-p.z, 0, p.x, 0) * 1.5 + dvec4(0, 0.3 * std::sin(6 * p.x), 0, 0.2 * std::cos(5 * p.z));
+  }
+  w.set_velocities(*body, v);
+  return w;
+}
+
+TEST(PhysicsWorld, FreeClothKeepsItsTotalEnergyWithoutDamping) {
+  size_t b;
+  World w = spinning_cloth(0.0, &b);
+  const double e0 = w.energy().total();
+  ASSERT_GT(e0, 0);
+  double worst = 0, max_elastic = 0;
+  for (int s = 0; s < 10000; ++s) {
+    w.step();
+    worst = std::max(worst, std::fabs(w.energy().total() / e0 - 1));
+    max_elastic = std::max(max_elastic, w.energy().elastic);
+  }
+  EXPECT_LT(worst, 0.01);
+  EXPECT_GT(max_elastic, 1e-3 * e0);  // the springs took part
+  EXPECT_EQ(w.stats().clamped, 0u);
+}
+
+TEST(PhysicsWorld, FreeClothLosesEnergyWithDamping) {
+  size_t b;
+  World w = spinning_cloth(1.0, &b);
+  const double e0 = w.energy().total();
+  w.step_for(2.0);
+  EXPECT_LT(w.energy().total(), 0.3 * e0);  // e^-2 for the kinetic part, springs follow
+}
+
+// A chain of 6 masses on linear springs, no bending: a random longitudinal kick.
+World chain(double dt, Integrator integ, std::vector<dvec4>* rest) {
+  WorldParams wp;
+  wp.gravity = dvec4(0);
+  wp.dt = dt;
+  wp.thickness = 100;  // no motion clamp: the experiment is about the integrator alone
+  wp.integrator = integ;
+  World w(wp);
+  Curve c;
+  for (int i = 0; i < 6; ++i) c.positions.push_back(dvec4(0.1 * i, 0, 0, 0));
+  *rest = c.positions;
+  BodyParams bp;
+  bp.material = Material::Immersion;
+  bp.stiffness = 50;
+  bp.bend_stiffness = 0;
+  bp.tau_c = 0;  // Provot off
+  const size_t b = w.add_curve(c, bp);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.05, 0.05);
+  std::vector<dvec4> v(6);
+  for (auto& q : v) q = dvec4(u(rng), 0, 0, 0);
+  w.set_velocities(b, v);
+  return w;
+}
+
+TEST(PhysicsWorld, StableStepAgreesWithExperimentOnAChain) {
+  std::vector<dvec4> rest;
+  const World probe = chain(1e-3, Integrator::SemiImplicitEuler, &rest);
+  const double t0 = probe.stable_step(0), bound = probe.step_bound(0);
+  // Interior particles: m = 1 kg/su * 0.1 su, K = 2 * 50 N/su.
+  EXPECT_NEAR(t0, M_PI * std::sqrt(0.1 / 100), 1e-12);
+  EXPECT_NEAR(bound, std::sqrt(2 * 0.1 / 100), 1e-12);
+  EXPECT_LT(bound, t0);
+  // The largest energy over the first and the second half of 3000 steps, over the first.
+  auto run = [&](double dt, Integrator integ, double* late) {
+    World w = chain(dt, integ, &rest);
+    const double e0 = w.energy().total();
+    double early = e0, later = 0;
+    for (int s = 0; s < 3000 && early < 1e6 * e0; ++s) {
+      w.step();
+      (s < 1500 ? early : later) = std::max(s < 1500 ? early : later, w.energy().total());
+    }
+    if (late) *late = later / e0;
+    return std::max(early, later) / e0;
+  };
+  auto grows = [&](double dt, Integrator integ) { return run(dt, integ, nullptr); };
+  // Bounded below the bound: the energy oscillates (strongly this close to the limit) but
+  // the second half reaches no higher than the first.
+  double late = 0;
+  const double first = run(0.95 * bound, Integrator::SemiImplicitEuler, &late);
+  EXPECT_LT(first, 100.0);
+  EXPECT_LT(late, 1.5 * first);
+  EXPECT_GT(grows(t0, Integrator::SemiImplicitEuler), 1e6);           // diverges at the thesis' T0
+  // Forward Euler has no stable step without damping: it diverges even far below.
+  EXPECT_GT(grows(0.3 * bound, Integrator::ExplicitEuler), 1e3);
+}
+
+TEST(PhysicsWorld, SameInputsGiveTheSameBits) {
+  auto run = [] {
+    WorldParams wp;
+    World w(wp);
+    BodyParams cloth;
+    cloth.material = Material::Cloth;
+    cloth.stiffness = 50;
+    cloth.shear_stiffness = 10;
+    cloth.bend_stiffness = 2;
+    BodyParams rigid;
+    rigid.material = Material::Rigid;
+    const size_t c = w.add_surface(test::cloth_grid(6, 0.4, dvec4(-0.2, 0.25, -0.2, 0)), cloth);
+    const size_t s = w.add_surface(test::sphere(4, 8, 0.15, dvec4(0)), rigid);
+    BodyParams fixed;
+    w.add_surface(test::cloth_grid(2, 2.0, dvec4(-1, -0.2, -1, 0)), fixed);
+    w.grab(c, 3, w.positions(c)[3] + dvec4(0, 0.05, 0, 0), 100);
+    std::vector<dvec4> out;
+    for (int k = 0; k < 300; ++k) {
+      w.move_grab(w.positions(c)[3] + dvec4(0.001 * std::sin(k * 0.01), 0.001, 0, 0));
+      w.step();
+    }
+    out = w.positions(c);
+    out.insert(out.end(), w.positions(s).begin(), w.positions(s).end());
+    return out;
+  };
+  const auto a = run(), b = run();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i)
+    for (int k = 0; k < 4; ++k) ASSERT_EQ(std::memcmp(&a[i][k], &b[i][k], sizeof(double)), 0) << i;
+}
+
+TEST(PhysicsWorld, RefusesBadInputAndNamesMaterials) {
+  World w;
+  Surface s = test::cloth_grid(3, 1.0, dvec4(0));
+  s.triangles.push_back({0, 1, 99});
+  EXPECT_THROW(w.add_surface(s, {}), std::invalid_argument);
+  s = test::cloth_grid(3, 1.0, dvec4(0));
+  s.positions[2].y = std::nan("");
+  EXPECT_THROW(w.add_surface(s, {}), std::invalid_argument);
+  EXPECT_EQ(w.body_count(), 0u);
+  BodyParams bad;
+  bad.density = -1;
+  EXPECT_THROW(w.add_surface(test::cloth_grid(3, 1.0, dvec4(0)), bad), std::invalid_argument);
+  EXPECT_THROW(w.grab(0, 0, dvec4(0), 1), std::out_of_range);
+  for (Material m : {Material::Fixed, Material::Rigid, Material::Cloth, Material::Immersion})
+    EXPECT_EQ(material_from_name(material_name(m)), m);
+  EXPECT_FALSE(material_from_name("jelly"));
+  EXPECT_EQ(integrator_from_name("explicit_euler"), Integrator::ExplicitEuler);
+}
+
+}  // namespace
+}  // namespace sb::core::physics
