@@ -881,6 +881,72 @@ struct World::Impl {
     resolve(A, B, delta, mu);
   }
 
+  // In R^4 a segment and a triangle, or two triangles, generically come closest at points
+  // interior to both (a line and a plane are skew, two planes meet in a point): no
+  // vertex-element or edge-edge feature sees those. Minimise over both parameterisations
+  // (normal equations, at most 4x4) and push when the minimum lies inside both.
+  void interior_pair(Side SA, Side SB, double delta, double mu) {
+    dvec4 d[4];
+    int k = 0;
+    const dvec4 a0 = cur(SA.v[0]), b0 = cur(SB.v[0]);
+    for (uint8_t i = 1; i < SA.n; ++i) d[k++] = cur(SA.v[i]) - a0;
+    for (uint8_t j = 1; j < SB.n; ++j) d[k++] = b0 - cur(SB.v[j]);
+    const dvec4 r0 = a0 - b0;
+    double M[4][5];
+    double scale = 0;
+    for (int i = 0; i < k; ++i) {
+      for (int j = 0; j < k; ++j) M[i][j] = glm::dot(d[i], d[j]);
+      M[i][k] = -glm::dot(d[i], r0);
+      scale = std::max(scale, M[i][i]);
+    }
+    if (!(scale > 0)) return;
+    for (int c = 0; c < k; ++c) {  // Gauss-Jordan, partial pivoting
+      int piv = c;
+      for (int r = c + 1; r < k; ++r)
+        if (std::abs(M[r][c]) > std::abs(M[piv][c])) piv = r;
+      if (!(std::abs(M[piv][c]) > 1e-12 * scale)) return;  // parallel: a boundary feature is as close
+      if (piv != c)
+        for (int j = 0; j <= k; ++j) std::swap(M[c][j], M[piv][j]);
+      for (int r = 0; r < k; ++r) {
+        if (r == c) continue;
+        const double f = M[r][c] / M[c][c];
+        for (int j = c; j <= k; ++j) M[r][j] -= f * M[c][j];
+      }
+    }
+    const int na = SA.n - 1;
+    SA.w[0] = 1;
+    SB.w[0] = 1;
+    for (int i = 0; i < k; ++i) {
+      const double z = M[i][k] / M[i][i];
+      Side& S = i < na ? SA : SB;
+      const int q = i < na ? i + 1 : i - na + 1;
+      S.w[q] = z;
+      S.w[0] -= z;
+    }
+    for (uint8_t q = 0; q < SA.n; ++q)
+      if (!(SA.w[q] > 0)) return;  // not interior: another feature has it
+    for (uint8_t q = 0; q < SB.n; ++q)
+      if (!(SB.w[q] > 0)) return;
+    if (glm::length(point(SA) - point(SB)) >= delta) return;
+    resolve(SA, SB, delta, mu);
+  }
+  void interior_features(uint32_t ea, uint32_t eb, double delta, double mu) {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    if (A.n < 2 || B.n < 2 || (A.n == 2 && B.n == 2)) return;  // segment pairs: edge_edge
+    const Side TA{A.body, A.n, {A.v[0], A.v[1], A.n == 3 ? A.v[2] : 0}, {0, 0, 0}};
+    const Side TB{B.body, B.n, {B.v[0], B.v[1], B.n == 3 ? B.v[2] : 0}, {0, 0, 0}};
+    if (A.n == 3 && B.n == 3) interior_pair(TA, TB, delta, mu);
+    // Each edge of one against the other's interior (the edges' owners are not needed:
+    // a pushed pair is no longer closer than delta, so a repeat does nothing).
+    if (B.n == 3)
+      for (uint8_t i = 0; i < (A.n == 3 ? 3 : 1); ++i)
+        interior_pair(Side{A.body, 2, {A.v[i], A.v[(i + 1) % A.n], 0}, {0, 0, 0}}, TB, delta, mu);
+    if (A.n == 3)
+      for (uint8_t j = 0; j < (B.n == 3 ? 3 : 1); ++j)
+        interior_pair(Side{B.body, 2, {B.v[j], B.v[(j + 1) % B.n], 0}, {0, 0, 0}}, TA, delta, mu);
+  }
+
   void contact_sweep() {
     const double slack = max_motion();
     for (const auto& [ea, eb] : pairs) {
@@ -896,6 +962,7 @@ struct World::Impl {
       for (uint8_t k = 0; k < B.n; ++k)
         if (owner_of[B.v[k]] == eb && !shares(A, B.v[k]) && point_box(x[B.v[k]], ba) < delta + slack)
           vertex_element(B.v[k], ea, delta, mu);
+      if (!adjacent(ea, eb)) interior_features(ea, eb, delta, mu);
       const uint8_t na = A.n == 3 ? 3 : 1, nb = B.n == 3 ? 3 : 1;
       for (uint8_t i = 0; i < na; ++i) {
         const uint32_t e1 = A.edge[i];

@@ -20,14 +20,14 @@ struct Hook {
   size_t sphere = 0, ribbon = 0;
   uint32_t top = 0;  // the ribbon vertex the hand holds
 };
-Hook hook(double w_offset) {
+Hook hook(double w_offset, int rings = 10, int seg = 20, int ribbon_seg = 24) {
   WorldParams wp;
   Hook h{World(wp)};
   BodyParams rigid;
   rigid.material = Material::Rigid;
   rigid.damping = 0.5;
-  h.sphere = h.world.add_surface(test::sphere(10, 20, 0.3, dvec4(0)), rigid);
-  const Surface r = test::ribbon(24, 1, 0.15, 0.1, dvec4(0, 0.3, 0, w_offset), dvec4(0, 1, 0, 0),
+  h.sphere = h.world.add_surface(test::sphere(rings, seg, 0.3, dvec4(0)), rigid);
+  const Surface r = test::ribbon(ribbon_seg, 1, 0.15, 0.1, dvec4(0, 0.3, 0, w_offset), dvec4(0, 1, 0, 0),
                                  dvec4(0, 0, 0, 1), dvec4(1, 0, 0, 0));
   h.ribbon = h.world.add_surface(r, rigid);
   h.top = 0;  // t = 0: the top of the circle
@@ -56,6 +56,16 @@ TEST(PhysicsContact, RibbonLinkedInR4LiftsTheSphere) {
   EXPECT_GT(h.world.stats().contacts, 0u);
   // The hand feels the weight of both: about (m_sphere + m_ribbon) g upward pull.
   EXPECT_LT(h.world.grab_force().y, -5.0);
+}
+
+// Coarse meshes: the sphere comes to rest on the ribbon's lower crossing and stays in
+// contact while the hand lifts; resting contact must not freeze either body.
+TEST(PhysicsContact, CoarseRibbonLiftsACoarseSphereResting) {
+  Hook h = hook(0.0, 6, 12, 16);
+  const double y0 = h.world.center(h.sphere).y;
+  lift(h);
+  EXPECT_GT(h.world.center(h.sphere).y - y0, 0.15);
+  EXPECT_GT(h.world.center(h.ribbon).y, 0.45);  // the ribbon followed the hand (it started at 0.3)
 }
 
 TEST(PhysicsContact, RibbonLinkedOnlyInTheShadowSlidesFree) {
