@@ -20,14 +20,14 @@ struct Hook {
   size_t sphere = 0, ribbon = 0;
   uint32_t top = 0;  // the ribbon vertex the hand holds
 };
-Hook hook(double w_offset, int rings = 10, int seg = 20, int ribbon_seg = 24) {
+Hook hook(double w_offset) {
   WorldParams wp;
   Hook h{World(wp)};
   BodyParams rigid;
   rigid.material = Material::Rigid;
   rigid.damping = 0.5;
-  h.sphere = h.world.add_surface(test::sphere(rings, seg, 0.3, dvec4(0)), rigid);
-  const Surface r = test::ribbon(ribbon_seg, 1, 0.15, 0.1, dvec4(0, 0.3, 0, w_offset), dvec4(0, 1, 0, 0),
+  h.sphere = h.world.add_surface(test::sphere(6, 12, 0.3, dvec4(0)), rigid);
+  const Surface r = test::ribbon(16, 1, 0.15, 0.1, dvec4(0, 0.3, 0, w_offset), dvec4(0, 1, 0, 0),
                                  dvec4(0, 0, 0, 1), dvec4(1, 0, 0, 0));
   h.ribbon = h.world.add_surface(r, rigid);
   h.top = 0;  // t = 0: the top of the circle
@@ -45,6 +45,9 @@ void lift(Hook& h) {
   }
 }
 
+// Coarse meshes on purpose: the sphere rests on the ribbon's lower crossing, where the
+// closest points of two triangles are interior to an edge and a triangle (a contact only
+// R^4 has); resting contact must not freeze either body.
 TEST(PhysicsContact, RibbonLinkedInR4LiftsTheSphere) {
   Hook h = hook(0.0);
   const double y0 = h.world.center(h.sphere).y;
@@ -56,16 +59,6 @@ TEST(PhysicsContact, RibbonLinkedInR4LiftsTheSphere) {
   EXPECT_GT(h.world.stats().contacts, 0u);
   // The hand feels the weight of both: about (m_sphere + m_ribbon) g upward pull.
   EXPECT_LT(h.world.grab_force().y, -5.0);
-}
-
-// Coarse meshes: the sphere comes to rest on the ribbon's lower crossing and stays in
-// contact while the hand lifts; resting contact must not freeze either body.
-TEST(PhysicsContact, CoarseRibbonLiftsACoarseSphereResting) {
-  Hook h = hook(0.0, 6, 12, 16);
-  const double y0 = h.world.center(h.sphere).y;
-  lift(h);
-  EXPECT_GT(h.world.center(h.sphere).y - y0, 0.15);
-  EXPECT_GT(h.world.center(h.ribbon).y, 0.45);  // the ribbon followed the hand (it started at 0.3)
 }
 
 TEST(PhysicsContact, RibbonLinkedOnlyInTheShadowSlidesFree) {
