@@ -8,7 +8,7 @@ endfunction()
 sb_add_physics_test(world)          # energy, stable step, determinism, API checks
 sb_add_physics_test(contact)        # lifting through a hooked sphere, cloth sliding off a ribbon
 # Random drags against an independent brute-force 4D check: 30 simulated seconds, about
-# 30 s of CPU in release and 4 min under the sanitisers (labelled so it can be left out).
+# 2.5 min of CPU under the sanitisers with the step and the checker at -O2 (labelled slow).
 add_executable(test_core_physics_no_penetration no_penetration_test.cpp)
 target_link_libraries(test_core_physics_no_penetration PRIVATE sb_physics GTest::gtest_main sb_warnings)
 gtest_discover_tests(test_core_physics_no_penetration TEST_PREFIX "core.physics." PROPERTIES LABELS slow TIMEOUT 1200
