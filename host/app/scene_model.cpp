@@ -25,6 +25,24 @@ void to_row_major(const glm::dmat4& r, double* m) {
     for (int col = 0; col < 4; ++col) m[row * 4 + col] = r[col][row];
 }
 
+namespace {
+
+// A saved or added part joins its item, its index built now (before any frame shows it).
+void append_part(SceneItem& item, std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c,
+                 const PartMeta& m) {
+  if (s) {
+    core::surface_index_for(s);
+    item.surfaces.push_back(std::move(s));
+    item.surface_meta.push_back(m);
+  } else {
+    core::curve_index_for(c);
+    item.curves.push_back(std::move(c));
+    item.curve_meta.push_back(m);
+  }
+}
+
+}  // namespace
+
 // Copies built geometry into shared immutable parts, filling what the object left out. A
 // rebuild keeps the parts' ids in order (the i-th surface stays the i-th); extra parts get
 // new ones.
@@ -128,16 +146,7 @@ bool SceneModel::build_item(loader::PluginHost& host, const SceneItemSpec& spec,
       std::shared_ptr<const core::Surface> s;
       std::shared_ptr<const core::Curve> c;
       if (!load_saved_part(part, &s, &c, error)) return false;
-      const PartMeta m{claim(part.id, 0), new_version(), version_counter_};
-      if (s) {
-        core::surface_index_for(s);
-        item.surfaces.push_back(std::move(s));
-        item.surface_meta.push_back(m);
-      } else {
-        core::curve_index_for(c);
-        item.curves.push_back(std::move(c));
-        item.curve_meta.push_back(m);
-      }
+      append_part(item, std::move(s), std::move(c), {claim(part.id, 0), new_version(), version_counter_});
     }
     item.edited = spec.edited || !item.object;  // an item without its object always saves its geometry
     ++item.geometry_version;
@@ -322,16 +331,7 @@ bool SceneModel::move_parts(const std::vector<PartPositions>& parts) {
 uint64_t SceneModel::add_part(std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c) {
   SceneItem item;
   const uint64_t id = new_id();
-  const PartMeta m{id, new_version(), version_counter_};
-  if (s) {
-    core::surface_index_for(s);
-    item.surfaces.push_back(std::move(s));
-    item.surface_meta.push_back(m);
-  } else {
-    core::curve_index_for(c);
-    item.curves.push_back(std::move(c));
-    item.curve_meta.push_back(m);
-  }
+  append_part(item, std::move(s), std::move(c), {id, new_version(), version_counter_});
   item.edited = true;
   item.geometry_version = 1;
   items_.push_back(std::move(item));

@@ -65,6 +65,9 @@ void expect_bounds_hold(const SurfaceIndex& idx, const Surface& s) {
 // bare mesh (edge frames): estimate_tangents_near must agree with each rule.
 std::shared_ptr<const Surface> torus(int n, int kind) {
   auto s = std::make_shared<Surface>(*clifford_torus(n));
+  // The torus comes with analytic tangents, uv and its grid: each kind starts bare.
+  s->tangent_u.clear(), s->tangent_v.clear(), s->uv.clear();
+  s->grid_u = s->grid_v = 0, s->wrap_u = s->wrap_v = false;
   if (kind == 0) s->grid_u = s->grid_v = uint32_t(n), s->wrap_u = s->wrap_v = true;
   if (kind == 1)
     for (int j = 0; j < n; ++j)
