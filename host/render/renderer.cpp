@@ -28,6 +28,19 @@ glm::vec4 at_or_zero(const std::vector<glm::dvec4>& v, size_t i) {
   return i < v.size() ? glm::vec4(v[i]) : glm::vec4(0.0f);
 }
 
+// A surface's vertices as the full upload and the positions-only update both send them;
+// *radius4 gets the largest |p| (the camera frames the scene by it).
+std::vector<GpuVertex> gpu_vertices(const core::Surface& s, double* radius4) {
+  std::vector<GpuVertex> verts(s.positions.size());
+  double r = 0.0;
+  for (size_t i = 0; i < verts.size(); ++i) {
+    verts[i] = {glm::vec4(s.positions[i]), at_or_zero(s.tangent_u, i), at_or_zero(s.tangent_v, i)};
+    r = std::max(r, glm::length(s.positions[i]));
+  }
+  *radius4 = r;
+  return verts;
+}
+
 // Texture units: 0 curve points, 1 surface vertices, 2 surface indices, 3 previous peel
 // depth, 4 compositing source.
 constexpr GLint kUnitVerts = 1, kUnitIndices = 2, kUnitPrevDepth = 3, kUnitComposite = 4,
@@ -107,13 +120,7 @@ bool Renderer::init(std::string* error) {
 void Renderer::upload_surface(Item& it, const core::Surface& s) {
   ++upload_counts_.full;
   const auto t0 = Clock::now();
-  std::vector<GpuVertex> verts(s.positions.size());
-  double r = 0.0;
-  for (size_t i = 0; i < verts.size(); ++i) {
-    verts[i] = {glm::vec4(s.positions[i]), at_or_zero(s.tangent_u, i), at_or_zero(s.tangent_v, i)};
-    r = std::max(r, glm::length(s.positions[i]));
-  }
-  it.radius4 = r;
+  const std::vector<GpuVertex> verts = gpu_vertices(s, &it.radius4);
   static_assert(sizeof(glm::u32vec3) == 3 * sizeof(uint32_t));
   const auto vbytes = static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex));
   const auto ibytes = static_cast<GLsizeiptr>(s.triangles.size() * sizeof(glm::u32vec3));
@@ -228,13 +235,7 @@ bool Renderer::update_surface_positions(ItemHandle h, const core::Surface& s) {
     return false;
   Item& it = found->second;
   const auto t0 = Clock::now();
-  std::vector<GpuVertex> verts(s.positions.size());
-  double r = 0.0;
-  for (size_t i = 0; i < verts.size(); ++i) {
-    verts[i] = {glm::vec4(s.positions[i]), at_or_zero(s.tangent_u, i), at_or_zero(s.tangent_v, i)};
-    r = std::max(r, glm::length(s.positions[i]));
-  }
-  it.radius4 = r;
+  const std::vector<GpuVertex> verts = gpu_vertices(s, &it.radius4);
   const auto vbytes = static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex));
   {
     GlScope gl(acct_);
