@@ -68,18 +68,18 @@ std::optional<CrashedSession> Autosave::find_crashed() {
 
 namespace {
 
-// An autosave, the temporary file a save the kill interrupted left (.NAME.tmpXXXXXX: its
-// session is gone, so nobody else will clean it), and the 4OFF files of its edited
-// surfaces (NAME-stem.ID.4off).
+// An autosave, the 4OFF files of its edited surfaces (STEM.ID.4off), and the temporary
+// file of any of them that a kill interrupted mid-save (.STEM.json.tmpXXXXXX,
+// .STEM.ID.4off.tmpXXXXXX): its session is gone, so nobody else will clean them.
 void remove_with_parts(const std::string& autosave) {
   std::error_code ec;
   const fs::path a(autosave);
-  const std::string temp = "." + a.filename().string() + ".tmp";
   const std::string parts = a.stem().string() + ".";
+  const std::string temps = "." + parts;
   for (const fs::directory_entry& e : fs::directory_iterator(a.parent_path(), ec)) {
     const std::string name = e.path().filename().string();
-    if (name.rfind(temp, 0) == 0 || (name.rfind(parts, 0) == 0 && e.path().extension() == ".4off"))
-      fs::remove(e.path(), ec);
+    const bool temp = name.rfind(temps, 0) == 0 && name.find(".tmp", temps.size()) != std::string::npos;
+    if (temp || (name.rfind(parts, 0) == 0 && e.path().extension() == ".4off")) fs::remove(e.path(), ec);
   }
   fs::remove(autosave, ec);
 }
@@ -88,11 +88,7 @@ void remove_with_parts(const std::string& autosave) {
 
 void Autosave::forget_crashed(CrashedSession& c) {
   std::error_code ec;
-  if (!c.autosave.empty()) {
-    // A save the kill interrupted leaves its temporary file (.NAME.tmpXXXXXX): its
-    // session is gone, so nobody else will clean it.
-    remove_with_parts(c.autosave);
-  }
+  if (!c.autosave.empty()) remove_with_parts(c.autosave);
   fs::remove(c.lock, ec);
   if (c.lock_fd >= 0) ::close(c.lock_fd);
   c.lock_fd = -1;
