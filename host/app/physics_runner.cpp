@@ -26,7 +26,15 @@ physics::BodyParams body_params(const MaterialSpec& m, const std::string& object
   const auto named = physics::material_from_name(m.name);
   p.material = named ? *named : default_material(object_id);
   if (m.density) p.density = *m.density;
-  if (m.stiffness) p.stiffness = *m.stiffness;
+  if (m.stiffness) {
+    // The shear and bending springs scale with it (the defaults' ratios): a softer cloth
+    // is softer throughout, so its stable step grows with it (a stiffness alone would
+    // leave the default shear springs bounding the step).
+    const physics::BodyParams d;
+    p.shear_stiffness = d.shear_stiffness * (*m.stiffness / d.stiffness);
+    p.bend_stiffness = d.bend_stiffness * (*m.stiffness / d.stiffness);
+    p.stiffness = *m.stiffness;
+  }
   if (m.damping) p.damping = *m.damping;
   if (m.friction) p.friction = *m.friction;
   return p;

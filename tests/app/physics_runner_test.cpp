@@ -114,6 +114,19 @@ TEST(PhysicsDefaults, ClothIsClothEverythingElseFixed) {
   EXPECT_DOUBLE_EQ(body_params(m, "sphere").friction, core::physics::BodyParams{}.friction);
 }
 
+// A scene's stiffness scales the shear and bending springs with the structural ones, so a
+// softer cloth is softer throughout (and its stable step longer).
+TEST(PhysicsDefaults, StiffnessScalesShearAndBendingSprings) {
+  const core::physics::BodyParams d;
+  MaterialSpec m{"cloth"};
+  EXPECT_DOUBLE_EQ(body_params(m, "cloth").shear_stiffness, d.shear_stiffness);
+  m.stiffness = d.stiffness / 10;
+  const core::physics::BodyParams p = body_params(m, "cloth");
+  EXPECT_DOUBLE_EQ(p.stiffness, d.stiffness / 10);
+  EXPECT_DOUBLE_EQ(p.shear_stiffness, d.shear_stiffness / 10);
+  EXPECT_DOUBLE_EQ(p.bend_stiffness, d.bend_stiffness / 10);
+}
+
 TEST(PhysicsDefaults, GravityIsTheShadowsDownInObjectSpace) {
   std::string error;
   const auto r = core::parse_view("yw=0.5", &error);

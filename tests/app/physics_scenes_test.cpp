@@ -63,7 +63,7 @@ struct SceneRun {
     std::string id, value;
   };
   // Loads assets/scenes/<name>.json into the rig's scene, its view and its world; dt and
-  // density, when given, replace the file's step and every item's density.
+  // density, when given, replace the file's step and every rigid item's density.
   void load(const std::string& name, const std::vector<Override>& overrides = {}, double dt = 0, double density = 0) {
     std::string error;
     auto spec = read_scene(std::string(SB_ASSETS) + "/scenes/" + name + ".json", &error);
@@ -81,7 +81,8 @@ struct SceneRun {
     }
     if (dt > 0) spec->physics.dt = dt;
     if (density > 0)
-      for (SceneItemSpec& item : spec->items) item.material.density = density;
+      for (SceneItemSpec& item : spec->items)
+        if (item.material.name == "rigid") item.material.density = density;
     if (!spec->view.empty()) {
       const auto r = core::parse_view(spec->view, &error);
       ASSERT_TRUE(r) << error;
@@ -139,68 +140,161 @@ bool simulation_moves_bodies() {
 // Coarse links (a sphere of 8 steps, a ribbon of 16) keep a sanitized run to seconds; the
 // contacts that decide the outcomes are the same as with the scene files' meshes.
 const std::vector<SceneRun::Override> kCoarseChain = {{0, "resolution_sphere", "8"}, {0, "resolution_ribbon", "16"}};
-// [kg/su^2] light enough that the band (100 N/su) lifts the whole scene: with the files'
+// [kg/su^2] rigid links light enough that the band (100 N/su) lifts them: with the files'
 // densities (some 15 kg) it sags by more than the lift, which is what it should do.
 constexpr double kLight = 0.05;
-constexpr double kClothEnd = 2.0;  // [s] the lift ends at 0.6 s; the rest is sliding off
-// The rigid outcome tests below run in seconds but are disabled: in sb_physics two rigid
-// links that touch stop moving altogether. Ribbon through sphere: the sphere falls onto the
-// ribbon, and from the first contact (about 0.5 s) both bodies keep exactly the same
-// positions to the end while the band's target rises by 0.8 su (the pull grows, nothing
-// moves). The three-link chain does the same once it has two contacts (about 1 s): the
-// first link ends 0.03 su above its start with the hand 1.5 su up. Enable them when a lift
-// through a contact moves the bodies.
 #define REQUIRE_SIMULATION()                                                                        \
   if (!simulation_moves_bodies()) GTEST_SKIP() << "sb_physics does not step bodies in this build yet"
 
-// Disabled for the same cause: the grabbed rigid ribbon keeps exactly the same positions
-// from the first look (0.2 s) on while the band's target rises 0.85 su, with the cloth
-// lying in the bottom of its loop and no contact reported.
-TEST(PhysicsScenes, DISABLED_ClothOverRibbonSlidesOffWhenLifted) {
+// One frame at a time (as the rig's run), keeping each chain part's lowest shadow centre
+// and the frame at which it was there, and the grabbed point (object space) per frame.
+struct Track {
+  std::vector<double> low;
+  std::vector<size_t> low_frame;
+  std::vector<glm::dvec4> grabbed;
+};
+Track run_tracking(SceneRun& run, double seconds) {
+  const size_t parts = run.rig.scene.items()[0].surfaces.size();
+  Track t{std::vector<double>(parts, 1e300), std::vector<size_t>(parts, 0), {}};
+  const size_t frames = size_t(seconds * 1000.0 / 17) + 1;
+  for (size_t f = 0; f < frames; ++f) {
+    run.rig.run(1.0 / 60);  // one frame
+    SbPhysicsHand h{};
+    h.struct_size = sizeof h;
+    EXPECT_EQ(run.physics.read_hand(&h), SB_OK);
+    t.grabbed.push_back(h.grabbing ? glm::dvec4(h.point[0], h.point[1], h.point[2], h.point[3]) : glm::dvec4(NAN));
+    for (size_t k = 0; k < parts; ++k) {
+      const double y = run.shadow(0, true, k).centre.y;
+      if (y < t.low[k]) t.low[k] = y, t.low_frame[k] = f;
+    }
+  }
+  return t;
+}
+double shadow_y(const SceneRun& run, const glm::dvec4& p) { return core::project(run.rig.scene.view(), p).position.y; }
+
+// The cloth lies in the bottom of the ribbon's loop; the hand lifts the ribbon by its top.
+// In the shadow the cloth is threaded through the loop, but the view's yw turn gives
+// gravity a w part: the cloth is carried up, slides off the ribbon's 0.4 su of width in w
+// and falls, ending all below the ribbon.
+TEST(PhysicsScenes, ClothOverRibbonSlidesOffWhenLifted) {
   REQUIRE_SIMULATION();
   SceneRun run;
-  ASSERT_NO_FATAL_FAILURE(run.load("cloth_over_ribbon", {{0, "resolution_u", "24"}}, 0, kLight));
+  ASSERT_NO_FATAL_FAILURE(run.load("cloth_over_ribbon", {{0, "resolution_u", "16"}}, 0, kLight));
   // The ribbon's top vertex: the ribbon object's loop, radius 1, through (0, 1, 0, 0).
   const glm::dvec3 top = core::project(run.rig.scene.view(), {0, 1, 0, 0}).position;
-  ASSERT_NO_FATAL_FAILURE(run.start(write_path("cloth_over_ribbon", top, 1.0, 0.5, kClothEnd)));
+  constexpr double kEnd = 1.2;  // [s] the lift ends at 0.6 s; the rest is sliding off
+  ASSERT_NO_FATAL_FAILURE(run.start(write_path("cloth_over_ribbon", top, 1.0, 0.5, kEnd)));
   const double ribbon_top0 = run.shadow(0, true, 0).y_max;
-  ASSERT_NO_FATAL_FAILURE(run.rig.run(kClothEnd));
+  auto cloth_w = [&] {
+    double w = 0;
+    const auto& x = run.rig.scene.items()[1].surfaces[0]->positions;
+    for (const glm::dvec4& p : x) w += p.w / double(x.size());
+    return w;
+  };
+  const double cloth_y0 = run.shadow(1, true, 0).centre.y, cloth_w0 = cloth_w();
+  double cloth_high = -1e300;  // the cloth's centre at its highest
+  uint32_t touched = 0;        // frames whose last step pushed a pair apart
+  const size_t frames = size_t(kEnd * 1000.0 / 17) + 1;
+  for (size_t f = 0; f < frames; ++f) {
+    ASSERT_NO_FATAL_FAILURE(run.rig.run(1.0 / 60));
+    cloth_high = std::max(cloth_high, run.shadow(1, true, 0).centre.y);
+    SbPhysicsHand h{};
+    h.struct_size = sizeof h;
+    ASSERT_EQ(run.physics.read_hand(&h), SB_OK);
+    touched += h.contacts > 0 ? 1u : 0u;
+  }
   const auto ribbon = run.shadow(0, true, 0), cloth = run.shadow(1, true, 0);
   EXPECT_GT(ribbon.y_max, ribbon_top0 + 0.5) << "the ribbon was lifted";
-  EXPECT_LT(cloth.y_max, ribbon.y_min) << "the cloth slid off in w and fell below the ribbon";
+  EXPECT_GT(touched, 0u) << "the lifted ribbon met the cloth";
+  EXPECT_GT(cloth_high, cloth_y0) << "the ribbon carried the cloth up before it slid off";
+  EXPECT_GT(std::abs(cloth_w() - cloth_w0), 0.2) << "the cloth moved in w by more than the ribbon's half width";
+  EXPECT_LT(cloth.y_min, ribbon.y_min) << "the cloth's lowest point is below the ribbon";
+  EXPECT_LT(cloth.y_max, ribbon.y_min) << "all of the cloth fell below the ribbon";
+  EXPECT_LT(cloth.centre.y, cloth_high - 0.3) << "the cloth fell after sliding off";
   EXPECT_LE(run.rig.servo->force_max_n(), run.device_max_force() + 1e-9);
 }
 
-TEST(PhysicsScenes, DISABLED_SphereOnARibbonIsLiftedAndCannotSlideOff) {
+// The sphere and the ribbon of a 2-link chain, linked in R^4 (the ribbon's crossing of
+// w = 0 lies inside the sphere's ball). The hand takes the ribbon at that crossing (the
+// ribbon swings to hang from it) and lifts it by 1 su: the sphere drops onto the ribbon,
+// then rises with the grabbed point and is still threaded on it at the end.
+TEST(PhysicsScenes, SphereOnARibbonIsLiftedAndCannotSlideOff) {
   REQUIRE_SIMULATION();
   SceneRun run;
   ASSERT_NO_FATAL_FAILURE(run.load("ribbon_through_sphere", kCoarseChain, 0, kLight));
   // chain: sphere 1 (part 0) round the origin, ribbon 1 (part 1) through (0.25, 0, 0, 0).
-  ASSERT_NO_FATAL_FAILURE(run.start(write_path("ribbon_through_sphere", {0.25, 0, 0}, 1.0, 0.6, 1.2)));
-  const double sphere0 = run.shadow(0, true, 0).centre.y, ribbon0 = run.shadow(0, true, 1).centre.y;
-  ASSERT_NO_FATAL_FAILURE(run.rig.run(1.2));
-  const double sphere1 = run.shadow(0, true, 0).centre.y, ribbon1 = run.shadow(0, true, 1).centre.y;
-  EXPECT_GT(ribbon1, ribbon0 + 0.5) << "the ribbon was lifted";
-  EXPECT_GT(sphere1, sphere0 + 0.5) << "the sphere rose with the ribbon";
+  ASSERT_NO_FATAL_FAILURE(run.start(write_path("ribbon_through_sphere", {0.25, 0, 0}, 1.0, 0.6, 1.0)));
+  const Track t = run_tracking(run, 1.0);
+  const glm::dvec4 grabbed = t.grabbed.back();
+  ASSERT_TRUE(std::isfinite(grabbed.y)) << "the ribbon is held to the end";
+  const size_t low = t.low_frame[0];
+  const double hand_rise = shadow_y(run, grabbed) - shadow_y(run, t.grabbed[low]);
+  const double sphere_rise = run.shadow(0, true, 0).centre.y - t.low[0];
+  EXPECT_GT(shadow_y(run, grabbed), 0.5) << "the ribbon was lifted where it passes through the sphere";
+  EXPECT_GT(hand_rise, 0.4) << "the grabbed point rose after the sphere came to rest on the ribbon";
+  EXPECT_GT(sphere_rise, 0.8 * hand_rise) << "the sphere's centre rose with the ribbon";
+  // Still threaded: the grabbed point of the ribbon is inside the sphere's ball in R^4.
+  glm::dvec4 c(0.0);
+  const auto& x = run.rig.scene.items()[0].surfaces[0]->positions;
+  for (const glm::dvec4& p : x) c += p / double(x.size());
+  EXPECT_LT(glm::length(grabbed - c), 1.0) << "the sphere cannot slide off the ribbon";
   EXPECT_LE(run.rig.servo->force_max_n(), run.device_max_force() + 1e-9);
 }
 
-TEST(PhysicsScenes, DISABLED_LiftedChainLinksHang) {
+// Three links, sphere - ribbon - sphere, the view turned so that the chain runs down the
+// shadow (gravity along the chain). The hand takes the first sphere by its top and lifts
+// it: the ribbon drops onto the inside of the first sphere, the second sphere onto the
+// ribbon, and then all three rise with the hand, each hanging below the one above, no
+// further from it than the links allow (nothing passed through anything).
+TEST(PhysicsScenes, LiftedChainLinksHang) {
   REQUIRE_SIMULATION();
   SceneRun run;
   std::vector<SceneRun::Override> three = kCoarseChain;
   three.push_back({0, "links", "3"});
   ASSERT_NO_FATAL_FAILURE(run.load("chain_lift", three, 0, kLight));
-  // The first sphere's leftmost point, (-1, 0, 0, 0): lift the chain by its end.
-  ASSERT_NO_FATAL_FAILURE(run.start(write_path("chain_lift", {-1, 0, 0}, 1.5, 0.6, 1.5)));
+  // The first sphere's end, (-1, 0, 0, 0): the top of the chain in the shadow.
+  const glm::dvec3 end = core::project(run.rig.scene.view(), {-1, 0, 0, 0}).position;
+  ASSERT_GT(end.y, 0.9) << "the scene's view hangs the chain down the shadow";
+  constexpr double kEnd = 1.2;
+  ASSERT_NO_FATAL_FAILURE(run.start(write_path("chain_lift", end, 1.5, 0.6, kEnd)));
   const double first0 = run.shadow(0, true, 0).centre.y;
-  ASSERT_NO_FATAL_FAILURE(run.rig.run(1.5));
+  const Track t = run_tracking(run, kEnd);
   const SceneItem& chain = run.rig.scene.items()[0];
-  EXPECT_GT(run.shadow(0, true, 0).centre.y, first0 + 0.5) << "the first link was lifted";
   ASSERT_EQ(chain.surfaces.size(), 3u);
-  for (size_t k = 0; k + 1 < chain.surfaces.size(); ++k)
-    EXPECT_LT(run.shadow(0, true, k + 1).centre.y, run.shadow(0, true, k).centre.y) << "link " << k + 1 << " hangs below link " << k;
+  const glm::dvec4 grabbed = t.grabbed.back();
+  ASSERT_TRUE(std::isfinite(grabbed.y)) << "the first sphere is held to the end";
+  EXPECT_GT(run.shadow(0, true, 0).centre.y, first0 + 0.5) << "the first link was lifted";
+  for (size_t k = 0; k < chain.surfaces.size(); ++k) {
+    // From the frame the link was lowest (it had dropped onto the link above) to the end.
+    const double hand_rise = shadow_y(run, grabbed) - shadow_y(run, t.grabbed[t.low_frame[k]]);
+    const double rise = run.shadow(0, true, k).centre.y - t.low[k];
+    EXPECT_GT(hand_rise, 0.3) << "link " << k;
+    EXPECT_GT(rise, 0.6 * hand_rise) << "link " << k << " rose with the hand";
+  }
+  // A sphere's centre and a ribbon's centre linked through it are at most 1 + 1.25 apart.
+  for (size_t k = 0; k + 1 < chain.surfaces.size(); ++k) {
+    const double above = run.shadow(0, true, k).centre.y, below = run.shadow(0, true, k + 1).centre.y;
+    EXPECT_LT(below, above) << "link " << k + 1 << " hangs below link " << k;
+    EXPECT_LT(above - below, 2.25 + 0.05) << "link " << k + 1 << " is still linked with link " << k;
+  }
   EXPECT_LE(run.rig.servo->force_max_n(), run.device_max_force() + 1e-9);
+}
+
+// The cloth scene's cloth, with the file's own density and springs, is stable at the file's
+// dt: below the proven bound of semi-implicit Euler (an unstable cloth jitters at the
+// motion clamp and stops falling, which would hide the outcome above).
+TEST(PhysicsScenes, TheClothScenesClothIsStableAtItsStep) {
+  std::string error;
+  const auto spec = read_scene(std::string(SB_ASSETS) + "/scenes/cloth_over_ribbon.json", &error);
+  ASSERT_TRUE(spec) << error;
+  SceneRun run;
+  ASSERT_NO_FATAL_FAILURE(run.load("cloth_over_ribbon"));
+  const SceneItem& cloth = run.rig.scene.items()[1];
+  ASSERT_EQ(cloth.object_id(), "cloth");
+  core::physics::World w;
+  const size_t b = w.add_surface(*cloth.surfaces[0], body_params(cloth.material, cloth.object_id()));
+  ASSERT_TRUE(spec->physics.dt);
+  EXPECT_GT(w.step_bound(b), *spec->physics.dt);
 }
 
 // A lift of something far heavier than the device can hold: the rubber band asks for more
