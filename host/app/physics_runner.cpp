@@ -91,6 +91,7 @@ void PhysicsRunner::rebuild() {
   std::lock_guard<std::mutex> lock(m_);
   grab_body_.reset();
   scene_items_ = scene_.items().size();
+  gravity_view_ = scene_.view().rotation;
   // The step count runs on: in lockstep it is the servo's clock (t_s / dt), kept across
   // rebuilds so a rebuilt world does not replay the time already simulated.
   if (!any_moves || bodies.empty()) {
@@ -245,6 +246,14 @@ void PhysicsRunner::control_step(double t_s) {
   if (scene_.edit_open()) return;  // a mode's transaction holds the scene: its commit comes first
   if (scene_changed()) rebuild();
   if (!world_) return;
+  if (scene_.view().rotation != gravity_view_) {
+    // The view turned: gravity follows the shadow's -y from the next step on, without a
+    // restart (a restart would drop every velocity and the hand's grab).
+    const glm::dmat4 r = scene_.view().rotation;
+    std::lock_guard<std::mutex> lock(m_);
+    world_->set_gravity(world_params(spec_, r).gravity);
+    gravity_view_ = r;
+  }
   if (clock_ == Clock::Lockstep) {
     const double dt = world_->params().dt;
     steps_target_ = uint64_t(std::floor(t_s / dt + 1e-9));

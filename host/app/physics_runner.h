@@ -61,7 +61,8 @@ class PhysicsRunner final : public sb::IPhysics {
   // [main] Once per control step: in lockstep, steps the world to simulated time t_s
   // (floor(t_s / dt) steps in all, so the same ticks give the same steps); then hands the
   // latest positions to the scene. A change to the scene made by anyone else (an edit,
-  // undo, a rebuild, an added or removed item) rebuilds the world from it first.
+  // undo, a rebuild, an added or removed item) rebuilds the world from it first; a turn
+  // of the view only turns gravity (the shadow's -y stays down), the motion carrying on.
   void control_step(double t_s);
   bool simulating() const { return world_ != nullptr; }
 
@@ -109,6 +110,7 @@ class PhysicsRunner final : public sb::IPhysics {
   std::unique_ptr<core::physics::World> world_;
   std::vector<Body> bodies_;
   size_t scene_items_ = 0;  // the item count the world was built from
+  glm::dmat4 gravity_view_{1.0};  // the view rotation the world's gravity was turned by
   double stable_step_ = 0;
   uint64_t steps_target_ = 0;  // lockstep
   std::atomic<uint64_t> steps_done_{0};

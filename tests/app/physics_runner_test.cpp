@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <core/so4.h>
 #include <physics_runner.h>
 #include <workshop_files.h>
 
@@ -253,6 +254,47 @@ TEST(PhysicsRunner, AnotherEditRebuildsTheWorldFromTheScene) {
   physics.control_step(0.2);
   EXPECT_EQ(physics.steps(), 200u);  // the step count runs on servo time
   EXPECT_GT(r.scene.items()[0].surfaces[0]->positions[0].z, 0.5);  // built from the moved cloth
+}
+
+// Turning the 4D view turns gravity with it (the shadow's -y stays down) without starting
+// the simulation again: a falling rigid sphere keeps its velocity, and from the next step
+// its centre accelerates along the new view's -y.
+TEST(PhysicsRunner, TurningTheViewTurnsGravityAndKeepsTheMotion) {
+  Runner r;
+  r.add("sphere", "rigid", {{"resolution_u", "6"}, {"resolution_v", "3"}, {"radius", "0.3"}});
+  PhysicsRunner physics(r.scene);
+  physics.rebuild();
+  ASSERT_TRUE(physics.simulating());
+  const double dt = physics.dt();
+  auto centre = [&] {
+    glm::dvec4 c(0.0);
+    const auto& x = r.scene.items()[0].surfaces[0]->positions;
+    for (const glm::dvec4& p : x) c += p / double(x.size());
+    return c;
+  };
+  physics.control_step(0.099);
+  const glm::dvec4 c0 = centre();
+  physics.control_step(0.100);
+  const glm::dvec4 c1 = centre();
+  std::string error;
+  const auto turned = core::parse_view("yw=0.6,xy=0.4", &error);
+  ASSERT_TRUE(turned) << error;
+  r.scene.set_rotation(*turned);
+  physics.control_step(0.101);
+  const glm::dvec4 c2 = centre();
+  physics.control_step(0.102);
+  const glm::dvec4 c3 = centre();
+  EXPECT_EQ(physics.steps(), 102u);
+  // The acceleration after the turn, seen through the new view: the shadow's down.
+  const glm::dvec4 a = r.scene.view().rotation * ((c3 - 2.0 * c2 + c1) / (dt * dt));
+  EXPECT_NEAR(a.x, 0, 1e-5);
+  EXPECT_NEAR(a.y, -9.81, 1e-5);
+  EXPECT_NEAR(a.z, 0, 1e-5);
+  EXPECT_NEAR(a.w, 0, 1e-5);
+  // The motion carried on (a restart from the scene would start from rest).
+  const glm::dvec4 v_before = (c1 - c0) / dt, v_after = (c2 - c1) / dt;
+  EXPECT_GT(glm::length(v_before), 0.9);
+  EXPECT_LT(glm::length(v_after - v_before), 0.02);
 }
 
 }  // namespace

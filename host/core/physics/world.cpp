@@ -1250,6 +1250,10 @@ glm::dvec4 World::grab_force() const { return impl_->grab.on ? -impl_->grab.forc
 World::Energy World::energy() const { return impl_->energy(); }
 World::Stats World::stats() const { return impl_->stats; }
 const WorldParams& World::params() const { return impl_->params; }
+void World::set_gravity(const glm::dvec4& g) {
+  if (!finite4(g)) throw std::invalid_argument("gravity must be finite");
+  impl_->params.gravity = g;
+}
 double World::stable_step(size_t b) const {
   const auto& body = impl_->bodies.at(b);
   return stable_step_t0(body.bound_mass, body.bound_stiffness);

@@ -104,6 +104,9 @@ class World {
   };
   Stats stats() const;
   const WorldParams& params() const;
+  // Gravity [su/s^2] from the next step on, the state carrying on: the host turns the
+  // shadow's -y into object space again when the view turns. Non-finite: invalid_argument.
+  void set_gravity(const glm::dvec4& g);
   // [7.5] T0 of each deformable body at its particle with the largest K_sum / m (K_sum: the
   // sum of that particle's springs), and the least over all bodies (+infinity for rigid
   // and fixed bodies): shown against dt. step_bound: semi_implicit_step_bound there.

@@ -232,5 +232,33 @@ TEST(PhysicsWorld, RefusesBadInputAndNamesMaterials) {
   EXPECT_EQ(integrator_from_name("explicit_euler"), Integrator::ExplicitEuler);
 }
 
+// set_gravity turns the fall from the next step on and keeps the motion: a rigid body's
+// centre's second difference is dt^2 g exactly before and after, and its velocity runs on.
+TEST(PhysicsWorld, SetGravityTurnsTheFallAndKeepsTheMotion) {
+  World w;
+  BodyParams rigid;
+  rigid.material = Material::Rigid;
+  const size_t b = w.add_surface(test::sphere(3, 6, 0.2, dvec4(0)), rigid);
+  for (int k = 0; k < 100; ++k) w.step();
+  const double dt = w.params().dt;
+  const dvec4 c0 = w.center(b);
+  w.step();
+  const dvec4 c1 = w.center(b);
+  const dvec4 g(0, 0, 0, -9.81);  // now along -w
+  w.set_gravity(g);
+  EXPECT_EQ(w.params().gravity, g);
+  w.step();
+  const dvec4 c2 = w.center(b);
+  w.step();
+  const dvec4 c3 = w.center(b);
+  const dvec4 a = (c3 - 2.0 * c2 + c1) / (dt * dt);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(a[i], g[i], 1e-6) << i;
+  // The velocity before the turn (about 1 su/s down y) carries on: no restart from rest.
+  EXPECT_NEAR((c2 - c1).y / dt, (c1 - c0).y / dt, 1e-6);
+  EXPECT_LT((c1 - c0).y / dt, -0.9);
+  EXPECT_THROW(w.set_gravity(dvec4(0, NAN, 0, 0)), std::invalid_argument);
+  EXPECT_EQ(w.params().gravity, g);
+}
+
 }  // namespace
 }  // namespace sb::core::physics
