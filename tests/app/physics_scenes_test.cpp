@@ -313,27 +313,34 @@ TEST(PhysicsScenes, LiftingSomethingHeavyNeverExceedsTheDeviceMaximum) {
 }
 
 // Runs without REQUIRE_SIMULATION: the plumbing is deterministic whatever the world does.
+// The servo's one wall-clock rule (a mode call or device read longer than the tick budget
+// zeroes the force, so that a mode too slow for real use shows it) is set aside here with
+// an unbounded budget: what is left of a lockstep run (servo ticks, the lift mode, the
+// simulation stepped to servo time, the published positions) depends on the inputs only,
+// so the test runs on any machine, however loaded, and fails if anything else leaks in.
 TEST(PhysicsScenes, TwoLockstepRunsGiveTheSameBits) {
-  uint64_t late_ticks = 0;  // overruns and stalls: the host's wall-clock rules, not the inputs
   auto once = [&](std::vector<glm::dvec4>* x, double* force_max) {
     SceneRun run;
     run.load("ribbon_through_sphere");
     run.start(write_path("determinism", {0.25, 0, 0}, 0.2, 0.1, 0.25));
+    run.rig.servo->set_tick_budget_us(0);  // unbounded: no overrun by wall clock
     run.rig.run(0.25);
     const SceneItem& it = run.rig.scene.items()[0];
     for (const auto& s : it.surfaces) x->insert(x->end(), s->positions.begin(), s->positions.end());
     *force_max = run.rig.servo->force_max_n();
     const haptics::SafetyCounters c = run.rig.servo->safety_counters();
-    late_ticks += c.overruns + c.stalls + run.rig.servo->device_stalls();
+    EXPECT_EQ(c.overruns + c.stalls + run.rig.servo->device_stalls(), 0u) << "no tick was judged by the wall clock";
+    SbPhysicsHand h{};
+    h.struct_size = sizeof h;
+    EXPECT_EQ(run.physics.read_hand(&h), SB_OK);
+    EXPECT_EQ(h.grabbing, 1u) << "the run grabbed and lifted the ribbon";
     return run.physics.report_json();
   };
   std::vector<glm::dvec4> a, b;
   double fa = 0, fb = 0;
   const std::string ra = once(&a, &fa), rb = once(&b, &fb);
   ASSERT_FALSE(ra.empty());
-  // A tick that overran its wall-clock budget zeroes the force (the safety filter), so a
-  // loaded machine may change the run; the inputs alone decide it otherwise.
-  if (late_ticks > 0) GTEST_SKIP() << late_ticks << " ticks overran or stalled: the runs differ by wall-clock rules";
+  EXPECT_GT(fa, 0.0) << "the band pulled on the device";
   EXPECT_EQ(ra, rb);
   EXPECT_EQ(fa, fb);
   ASSERT_EQ(a.size(), b.size());
