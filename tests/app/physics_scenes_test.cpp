@@ -140,9 +140,6 @@ bool simulation_moves_bodies() {
 // Coarse links (a sphere of 8 steps, a ribbon of 16) keep a sanitized run to seconds; the
 // contacts that decide the outcomes are the same as with the scene files' meshes.
 const std::vector<SceneRun::Override> kCoarseChain = {{0, "resolution_sphere", "8"}, {0, "resolution_ribbon", "16"}};
-// [kg/su^2] rigid links light enough that the band (100 N/su) lifts them: with the files'
-// densities (some 15 kg) it sags by more than the lift, which is what it should do.
-constexpr double kLight = 0.05;
 #define REQUIRE_SIMULATION()                                                                        \
   if (!simulation_moves_bodies()) GTEST_SKIP() << "sb_physics does not step bodies in this build yet"
 
@@ -179,7 +176,7 @@ double shadow_y(const SceneRun& run, const glm::dvec4& p) { return core::project
 TEST(PhysicsScenes, ClothOverRibbonSlidesOffWhenLifted) {
   REQUIRE_SIMULATION();
   SceneRun run;
-  ASSERT_NO_FATAL_FAILURE(run.load("cloth_over_ribbon", {{0, "resolution_u", "16"}}, 0, kLight));
+  ASSERT_NO_FATAL_FAILURE(run.load("cloth_over_ribbon", {{0, "resolution_u", "16"}}));
   // The ribbon's top vertex: the ribbon object's loop, radius 1, through (0, 1, 0, 0).
   const glm::dvec3 top = core::project(run.rig.scene.view(), {0, 1, 0, 0}).position;
   constexpr double kEnd = 1.2;  // [s] the lift ends at 0.6 s; the rest is sliding off
@@ -221,7 +218,7 @@ TEST(PhysicsScenes, ClothOverRibbonSlidesOffWhenLifted) {
 TEST(PhysicsScenes, SphereOnARibbonIsLiftedAndCannotSlideOff) {
   REQUIRE_SIMULATION();
   SceneRun run;
-  ASSERT_NO_FATAL_FAILURE(run.load("ribbon_through_sphere", kCoarseChain, 0, kLight));
+  ASSERT_NO_FATAL_FAILURE(run.load("ribbon_through_sphere", kCoarseChain));
   // chain: sphere 1 (part 0) round the origin, ribbon 1 (part 1) through (0.25, 0, 0, 0).
   ASSERT_NO_FATAL_FAILURE(run.start(write_path("ribbon_through_sphere", {0.25, 0, 0}, 1.0, 0.6, 1.0)));
   const Track t = run_tracking(run, 1.0);
@@ -251,7 +248,7 @@ TEST(PhysicsScenes, LiftedChainLinksHang) {
   SceneRun run;
   std::vector<SceneRun::Override> three = kCoarseChain;
   three.push_back({0, "links", "3"});
-  ASSERT_NO_FATAL_FAILURE(run.load("chain_lift", three, 0, kLight));
+  ASSERT_NO_FATAL_FAILURE(run.load("chain_lift", three));
   // The first sphere's end, (-1, 0, 0, 0): the top of the chain in the shadow.
   const glm::dvec3 end = core::project(run.rig.scene.view(), {-1, 0, 0, 0}).position;
   ASSERT_GT(end.y, 0.9) << "the scene's view hangs the chain down the shadow";
