@@ -99,6 +99,10 @@ struct SceneRun {
   void start(const std::string& path_file, const std::string& max_force = "3") {
     path = path_file;
     rig.start("lift", {{"stiffness", "100"}, {"capture", "0.6"}, {"max_force", max_force}}, path_file);
+    // The servo's one wall-clock rule (a mode call or device read longer than the tick
+    // budget zeroes the force, so that a mode too slow for real use shows it) set aside
+    // with an unbounded budget: a loaded machine cannot change what these runs do.
+    if (rig.servo) rig.servo->set_tick_budget_us(0);
   }
   // The part's vertices' shadow (under the scene's view): centre and lowest, highest y.
   struct Shadow {
@@ -310,17 +314,15 @@ TEST(PhysicsScenes, LiftingSomethingHeavyNeverExceedsTheDeviceMaximum) {
 }
 
 // Runs without REQUIRE_SIMULATION: the plumbing is deterministic whatever the world does.
-// The servo's one wall-clock rule (a mode call or device read longer than the tick budget
-// zeroes the force, so that a mode too slow for real use shows it) is set aside here with
-// an unbounded budget: what is left of a lockstep run (servo ticks, the lift mode, the
-// simulation stepped to servo time, the published positions) depends on the inputs only,
-// so the test runs on any machine, however loaded, and fails if anything else leaks in.
+// With the servo's wall-clock rule set aside (SceneRun::start), what is left of a lockstep
+// run (servo ticks, the lift mode, the simulation stepped to servo time, the published
+// positions) depends on the inputs only, so the test runs on any machine, however loaded,
+// and fails if anything else leaks in.
 TEST(PhysicsScenes, TwoLockstepRunsGiveTheSameBits) {
   auto once = [&](std::vector<glm::dvec4>* x, double* force_max) {
     SceneRun run;
     run.load("ribbon_through_sphere");
     run.start(write_path("determinism", {0.25, 0, 0}, 0.2, 0.1, 0.25));
-    run.rig.servo->set_tick_budget_us(0);  // unbounded: no overrun by wall clock
     run.rig.run(0.25);
     const SceneItem& it = run.rig.scene.items()[0];
     for (const auto& s : it.surfaces) x->insert(x->end(), s->positions.begin(), s->positions.end());
