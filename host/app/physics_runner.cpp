@@ -246,10 +246,15 @@ void PhysicsRunner::control_step(double t_s) {
 }
 
 void PhysicsRunner::publish_positions() {
-  std::vector<SceneModel::PartPositions> moved;
+  // Surfaces travel as bare positions copied into per-body buffers that keep their storage
+  // (the scene makes each next version in a recycled buffer of its own): in steady state a
+  // publish allocates no geometry. Curves (a few hundred points) are copied whole.
+  publish_parts_.clear();
+  if (publish_x_.size() < bodies_.size()) publish_x_.resize(bodies_.size());
   {
     std::lock_guard<std::mutex> lock(m_);
-    for (const Body& b : bodies_) {
+    for (size_t k = 0; k < bodies_.size(); ++k) {
+      const Body& b = bodies_[k];
       if (!b.moves) continue;
       PartRef r;
       if (!scene_.find_part(b.part, &r)) continue;
@@ -257,12 +262,9 @@ void PhysicsRunner::publish_positions() {
       const std::vector<glm::dvec4>& x = world_->positions(b.index);
       SceneModel::PartPositions p{b.part, nullptr, nullptr};
       if (b.surface) {
-        const core::Surface& old = *it.surfaces[r.part];
-        if (old.positions == x) continue;
-        auto s = std::make_shared<core::Surface>(old);
-        s->positions = x;
-        s->tangent_u.clear(), s->tangent_v.clear();  // estimated again from the moved mesh
-        p.surface = std::move(s);
+        publish_x_[k].assign(x.begin(), x.end());
+        p.positions = publish_x_[k].data();
+        p.count = publish_x_[k].size();
       } else {
         const core::Curve& old = *it.curves[r.part];
         if (old.positions == x) continue;
@@ -276,11 +278,12 @@ void PhysicsRunner::publish_positions() {
         }
         p.curve = std::move(c);
       }
-      moved.push_back(std::move(p));
+      publish_parts_.push_back(std::move(p));
     }
   }
-  if (moved.empty()) return;
-  scene_.move_parts(moved);
+  // A surface whose positions did not change is left as it is (no new version).
+  if (!publish_parts_.empty()) scene_.move_parts(publish_parts_);
+  publish_parts_.clear();  // the curves' copies go now, not at the next publish
   for (Body& b : bodies_)
     if (const PartMeta* m = scene_.part_meta(b.part)) b.version = m->version;
 }

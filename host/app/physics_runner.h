@@ -125,6 +125,9 @@ class PhysicsRunner final : public sb::IPhysics {
   std::atomic<uint64_t> hand_item_{0}, hand_steps_{0};
   std::atomic<double> hand_point_[4] = {}, hand_target_[4] = {}, hand_force_[4] = {};
   std::atomic<double> hand_t_{0};
+  // publish_positions' buffers, kept between publishes (per body: its positions).
+  std::vector<SceneModel::PartPositions> publish_parts_;
+  std::vector<std::vector<glm::dvec4>> publish_x_;
 };
 
 }  // namespace sb::app

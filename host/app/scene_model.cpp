@@ -41,6 +41,20 @@ void append_part(SceneItem& item, std::shared_ptr<const core::Surface> s, std::s
   }
 }
 
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+// b differs from a at most in its positions and tangents (so b is a version of a that
+// SurfaceVersions can make).
+bool positions_only(const core::Surface& a, const core::Surface& b) {
+  return a.positions.size() == b.positions.size() && a.triangles == b.triangles && same_bits(a.uv, b.uv) &&
+         a.name == b.name && a.source_dim == b.source_dim && a.grid_u == b.grid_u && a.grid_v == b.grid_v &&
+         a.wrap_u == b.wrap_u && a.wrap_v == b.wrap_v && a.closed == b.closed && a.orientable == b.orientable &&
+         a.embedded == b.embedded && a.euler_characteristic == b.euler_characteristic;
+}
+
 }  // namespace
 
 // Copies built geometry into shared immutable parts, filling what the object left out. A
@@ -321,11 +335,23 @@ void SceneModel::changed() {
 
 bool SceneModel::move_parts(const std::vector<PartPositions>& parts) {
   hold_publish_ = true;
-  bool any = false;
-  for (const PartPositions& p : parts) any = replace_part(p.id, p.surface, p.curve, true) || any;
+  bool found = false, moved = false;
+  for (const PartPositions& p : parts) {
+    if (p.positions) {
+      PartRef r;
+      if (!find_part(p.id, &r) || !r.surface) continue;
+      bool unchanged = false;
+      std::shared_ptr<const core::Surface> v = positions_version(p.id, r, p.positions, p.count, &unchanged);
+      found = found || v || unchanged;
+      if (v) install_version(r, std::move(v)), moved = true;
+      continue;
+    }
+    const bool replaced = replace_part(p.id, p.surface, p.curve, true);
+    found = found || replaced, moved = moved || replaced;
+  }
   hold_publish_ = false;
-  if (any && !open_) publish();
-  return any;
+  if (moved && !open_) publish();
+  return found;
 }
 
 uint64_t SceneModel::add_part(std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c) {
@@ -346,6 +372,21 @@ bool SceneModel::replace_part(uint64_t id, std::shared_ptr<const core::Surface> 
   if (!find_part(id, &r) || (r.surface ? !s : !c)) return false;
   SceneItem& it = items_[r.item];
   PartMeta& m = r.surface ? it.surface_meta[r.part] : it.curve_meta[r.part];
+  if (r.surface && same_topology && positions_only(*it.surfaces[r.part], *s)) {
+    // Only the positions differ: the recycled versions' path (s itself is not kept).
+    static const uint32_t kNone = 0;
+    bool unchanged = false;
+    std::shared_ptr<const core::Surface> v = positions_version(id, r, s->positions.data(), s->positions.size(), &unchanged);
+    if (unchanged) v = next_version(id, r, &kNone, s->positions.data(), 0);  // a change all the same, as asked
+    // Tangents the caller gave that the moved mesh does not give stay the caller's: s is kept.
+    if (v && (!s->tangent_u.empty() || !s->tangent_v.empty()) &&
+        !(same_bits(v->tangent_u, s->tangent_u) && same_bits(v->tangent_v, s->tangent_v)))
+      v.reset();
+    if (v) {
+      install_version(r, std::move(v));
+      return true;
+    }
+  }
   if (r.surface) {
     // Same topology: the old index refitted to the new positions, not a new build.
     const auto old = core::surface_index_for(it.surfaces[r.part]);
@@ -406,17 +447,47 @@ bool SceneModel::remove_part(uint64_t id) {
 bool SceneModel::move_surface_vertices(uint64_t id, const uint32_t* indices, const glm::dvec4* p, size_t count) {
   PartRef r;
   if (!find_part(id, &r) || !r.surface) return false;
-  SceneItem& it = items_[r.item];
+  std::shared_ptr<const core::Surface> s = next_version(id, r, indices, p, count);
+  if (!s) return false;
+  install_version(r, std::move(s));
+  return true;
+}
+
+std::shared_ptr<const core::Surface> SceneModel::next_version(uint64_t id, const PartRef& r, const uint32_t* moved,
+                                                              const glm::dvec4* p, size_t count) {
   auto& versions = versions_[id];
   if (!versions) versions = std::make_unique<core::SurfaceVersions>();
-  std::shared_ptr<const core::Surface> s = versions->next(it.surfaces[r.part], indices, p, count);
-  if (!s) return false;
+  return versions->next(items_[r.item].surfaces[r.part], moved, p, count);
+}
+
+std::shared_ptr<const core::Surface> SceneModel::positions_version(uint64_t id, const PartRef& r, const glm::dvec4* p,
+                                                                   size_t count, bool* unchanged) {
+  *unchanged = false;
+  const std::vector<glm::dvec4>& now = items_[r.item].surfaces[r.part]->positions;
+  if (!p || count != now.size()) return nullptr;
+  // A refit along the moved leaves pays per moved vertex what the flat refit pays per
+  // node: past an eighth of the vertices the flat one is cheaper (and so is not listing).
+  const size_t few = count / 8;
+  publish_moved_.clear();
+  for (size_t v = 0; v < count && publish_moved_.size() <= few; ++v)
+    if (std::memcmp(&p[v], &now[v], sizeof(glm::dvec4)) != 0) publish_moved_.push_back(uint32_t(v));
+  if (publish_moved_.empty()) {
+    *unchanged = true;
+    return nullptr;
+  }
+  if (publish_moved_.size() > few) return next_version(id, r, nullptr, p, count);
+  publish_at_.clear();
+  for (uint32_t v : publish_moved_) publish_at_.push_back(p[v]);
+  return next_version(id, r, publish_moved_.data(), publish_at_.data(), publish_moved_.size());
+}
+
+void SceneModel::install_version(const PartRef& r, std::shared_ptr<const core::Surface> s) {
+  SceneItem& it = items_[r.item];
   it.surfaces[r.part] = std::move(s);
   it.surface_meta[r.part].version = new_version();
   it.edited = true;
   ++it.geometry_version;
   changed();
-  return true;
 }
 
 core::SurfaceVersions::Counts SceneModel::surface_version_counts(uint64_t id) const {

@@ -90,6 +90,10 @@ class SceneModel {
   // refits the index instead of building one).
   // moved (may be null): the vertices that moved, when only some did (a drag): a surface's
   // index is then refitted along their leaves' paths only.
+  // A surface of the same topology that differs from the part in its positions alone (its
+  // tangents absent, or those the moved positions give) takes the positions-only path of
+  // move_surface_vertices: the vertices whose bits changed (or moved) go into a recycled
+  // version, so s itself is not kept.
   bool replace_part(uint64_t id, std::shared_ptr<const core::Surface> s, std::shared_ptr<const core::Curve> c,
                     bool same_topology, const std::vector<uint32_t>* moved = nullptr);
   bool remove_part(uint64_t id);
@@ -106,10 +110,17 @@ class SceneModel {
   // [main] New positions for several parts (same topology each) as one change and one
   // publish, outside the undo history: a simulation's steps are not edits to undo. Parts
   // that are gone are skipped; false when none was found.
+  // A surface's positions (every vertex, #V of them: a physics step) may come bare: the
+  // vertices whose bits changed make the part's next version in a recycled buffer (no
+  // Surface to build, none allocated once the buffers exist), refitted along their leaves
+  // when they are few (< #V / 8), by the flat full refit otherwise. A part whose positions
+  // are all unchanged is left as it is (no new version).
   struct PartPositions {
     uint64_t id = 0;
     std::shared_ptr<const core::Surface> surface;  // or
-    std::shared_ptr<const core::Curve> curve;
+    std::shared_ptr<const core::Curve> curve;      // or
+    const glm::dvec4* positions = nullptr;         // a surface's #V positions, read during the call
+    size_t count = 0;
   };
   bool move_parts(const std::vector<PartPositions>& parts);
   // [main] Transactions: one undo step each. begin when one is open, commit or cancel
@@ -207,6 +218,19 @@ class SceneModel {
   std::vector<ItemState> capture() const;
   void restore(const std::vector<ItemState>& state);
   void changed();  // after a change: publish now, or at commit
+  // The positions-only path of surface part r (id): its next version from the recycled
+  // buffers (core::SurfaceVersions), moved[i] at p[i] (count of each), every vertex when
+  // moved is null; null when SurfaceVersions refuses (an index past the end, a wrong count).
+  std::shared_ptr<const core::Surface> next_version(uint64_t id, const PartRef& r, const uint32_t* moved,
+                                                    const glm::dvec4* p, size_t count);
+  // The same from #V positions p: the vertices whose bits differ from the part's, as a
+  // list when they are few, else every vertex. Null with *unchanged when none differs.
+  std::shared_ptr<const core::Surface> positions_version(uint64_t id, const PartRef& r, const glm::dvec4* p,
+                                                         size_t count, bool* unchanged);
+  // A surface version becomes part r's: a new part version, one change.
+  void install_version(const PartRef& r, std::shared_ptr<const core::Surface> s);
+  std::vector<uint32_t> publish_moved_;  // positions_version's scratch (kept: no allocation once grown)
+  std::vector<glm::dvec4> publish_at_;
   bool hold_publish_ = false;  // move_parts publishes once for all its parts
   uint64_t generation_ = 0;
   uint64_t geometry_generation_ = 0, view_generation_ = 0, params_generation_ = 0;

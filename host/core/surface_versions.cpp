@@ -51,14 +51,17 @@ std::shared_ptr<SurfaceVersions::Buffer> SurfaceVersions::pick() {
   return buffers_.back();
 }
 
-SurfaceVersions::CatchUpResult SurfaceVersions::catch_up(Buffer& b, const Surface& current) {
+SurfaceVersions::CatchUpResult SurfaceVersions::catch_up(Buffer& b, const Surface& current, bool overwrite_all) {
   dirty_.clear();
   if (b.seq == 0 || b.seq < lineage_) return CatchUpResult::Stale;
-  if (b.seq == seq_) return CatchUpResult::Done;
-  if (log_.empty() || log_.front().seq > b.seq + 1) return CatchUpResult::Stale;  // the log has lost moves it missed
   if (b.surface.positions.size() != current.positions.size() ||
       b.surface.tangent_u.size() != current.tangent_u.size() || b.surface.tangent_v.size() != current.tangent_v.size())
     return CatchUpResult::Stale;
+  // The next version writes every position and tangent: what the buffer missed needs no
+  // copy (within a lineage only positions and tangents ever differ).
+  if (overwrite_all) return CatchUpResult::DoneAll;
+  if (b.seq == seq_) return CatchUpResult::Done;
+  if (log_.empty() || log_.front().seq > b.seq + 1) return CatchUpResult::Stale;  // the log has lost moves it missed
   bool all = false;
   for (const Move& m : log_) {
     if (m.seq <= b.seq) continue;
@@ -116,28 +119,34 @@ std::shared_ptr<const Surface> SurfaceVersions::next(const std::shared_ptr<const
     vertex_triangles_ = index->vertex_triangles ? index->vertex_triangles : vertex_triangle_lists(*current);
   }
   const std::shared_ptr<Buffer> b = pick();
-  const CatchUpResult caught = catch_up(*b, *current);
+  const CatchUpResult caught = catch_up(*b, *current, !moved);
   if (caught == CatchUpResult::Stale) copy_whole(*b, *current, *index);
   else ++counts_.recycled;
   b->index.links = links_;
   b->index.vertex_triangles = vertex_triangles_;
 
+  // The log's oldest entry, when it is about to be dropped, lends its lists' storage to the
+  // new one: a steady stream of drags allocates nothing once the lists have grown.
   Move m;
+  if (log_.size() >= kMaxLog) {
+    m = std::move(log_.front());
+    log_.pop_front();
+  }
   m.seq = seq_ + 1;
   m.all = !moved;
+  m.moved.clear(), m.retangent.clear();
   Surface& s = b->surface;
   if (moved) {
     for (size_t i = 0; i < count; ++i) s.positions[moved[i]] = p[i];
     m.moved.assign(moved, moved + count);
     estimate_tangents_near(s, vertex_triangles_->offsets, vertex_triangles_->tris, moved, count, &changed_, &mark_);
-    m.retangent = changed_;
+    m.retangent.assign(changed_.begin(), changed_.end());
     dirty_.insert(dirty_.end(), moved, moved + count);
   } else {
     std::copy(p, p + nv, s.positions.begin());
-    changed_.resize(nv);
-    std::iota(changed_.begin(), changed_.end(), 0u);
-    std::vector<uint32_t> all_changed;
-    estimate_tangents_near(s, vertex_triangles_->offsets, vertex_triangles_->tris, changed_.data(), nv, &all_changed,
+    every_.resize(nv);
+    if (every_.size() && every_.back() != nv - 1) std::iota(every_.begin(), every_.end(), 0u);
+    estimate_tangents_near(s, vertex_triangles_->offsets, vertex_triangles_->tris, every_.data(), nv, &changed_,
                            &mark_);
   }
   // The index: the moved vertices' leaves and their paths, or every node after a change

@@ -69,7 +69,8 @@ class SurfaceVersions {
   // in dirty_, DoneAll after copying every position and tangent (every vertex moved
   // since), Stale when it must be copied whole.
   enum class CatchUpResult { Done, DoneAll, Stale };
-  CatchUpResult catch_up(Buffer& b, const Surface& current);
+  // overwrite_all: the next version writes every vertex (nothing needs catching up).
+  CatchUpResult catch_up(Buffer& b, const Surface& current, bool overwrite_all);
   void copy_whole(Buffer& b, const Surface& current, const SurfaceIndex& index);
 
   std::vector<std::shared_ptr<Buffer>> buffers_;
@@ -81,6 +82,7 @@ class SurfaceVersions {
   std::shared_ptr<const VertexTriangles> vertex_triangles_;
   // Scratch, kept between versions (no allocation once grown).
   std::vector<uint32_t> dirty_, changed_;
+  std::vector<uint32_t> every_;  // 0 .. #V-1, for a move of every vertex
   std::vector<uint8_t> mark_;
   Counts counts_;
   static constexpr size_t kMaxLog = 64;

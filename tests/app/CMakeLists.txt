@@ -129,3 +129,5 @@ target_compile_definitions(test_app_physics PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLU
                            SB_ASSETS="${CMAKE_SOURCE_DIR}/assets")
 add_dependencies(test_app_physics lift simulated chain ribbon cloth sphere)
 gtest_discover_tests(test_app_physics TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The scene's positions-only publish (move_parts, replace_part) against a fresh build.
+sb_add_app_test(scene_model_positions)

@@ -5,11 +5,15 @@
 // refusing what it cannot do.
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <memory>
+#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include <core/geometry_ops.h>
+#include <core/surface_versions.h>
 #include <physics_runner.h>
 #include <workshop_files.h>
 
@@ -240,6 +244,55 @@ TEST(PhysicsRunner, AnotherEditRebuildsTheWorldFromTheScene) {
   physics.control_step(0.2);
   EXPECT_EQ(physics.steps(), 200u);  // the step count runs on servo time
   EXPECT_GT(r.scene.items()[0].surfaces[0]->positions[0].z, 0.5);  // built from the moved cloth
+}
+
+// A grabbed cloth falling for a few frames: each publish is the part's next
+// version in one of a few recycled buffers (a new surface per frame would show as a new
+// positions array each time), with the tangents a fresh estimate gives; a frame held
+// meanwhile (as the haptic thread holds one) never changes.
+TEST(PhysicsRunner, PublishesRecycleTheSurfaceBuffersAndHeldFramesStayWhole) {
+  Runner r;
+  r.add("cloth", "", {{"resolution_u", "6"}, {"resolution_v", "6"}});
+  PhysicsRunner physics(r.scene);
+  physics.rebuild();
+  const uint64_t cloth = r.scene.items()[0].surface_meta[0].id;
+  const double target[4] = {-1, -1, 0, 0};
+  ASSERT_EQ(physics.grab(cloth, 0, target, 50), SB_OK);
+  std::set<const glm::dvec4*> arrays;
+  struct Held {
+    std::shared_ptr<const core::Surface> s;
+    std::vector<glm::dvec4> positions;
+  };
+  std::deque<Held> held;
+  const uint64_t frames = 24;
+  for (uint64_t k = 1; k <= frames; ++k) {
+    const double t[4] = {-1, -1 + 0.01 * double(k), 0.2, 0};
+    ASSERT_EQ(physics.move_grab(t), SB_OK);
+    const uint64_t published = r.scene.publish_count();
+    physics.control_step(double(k) * 0.004);  // 4 steps a frame
+    ASSERT_EQ(r.scene.publish_count(), published + 1) << "frame " << k;
+    const core::ShadowFrame* f = r.frames.latest();
+    const std::shared_ptr<const core::Surface> s = f->items()[0].surface;
+    ASSERT_EQ(s, r.scene.items()[0].surfaces[0]);
+    EXPECT_EQ(f->items()[0].surface_index, core::surface_index_for(s));
+    arrays.insert(s->positions.data());
+    ASSERT_EQ(s->tangent_u.size(), s->positions.size());
+    ASSERT_EQ(s->tangent_v.size(), s->positions.size());
+    core::Surface fresh = *s;
+    fresh.tangent_u.clear(), fresh.tangent_v.clear();
+    core::estimate_tangents(fresh);
+    ASSERT_EQ(0, std::memcmp(fresh.tangent_u.data(), s->tangent_u.data(), s->tangent_u.size() * sizeof(glm::dvec4)));
+    ASSERT_EQ(0, std::memcmp(fresh.tangent_v.data(), s->tangent_v.data(), s->tangent_v.size() * sizeof(glm::dvec4)));
+    held.push_back({s, s->positions});
+    if (held.size() > 2) held.pop_front();
+    for (const Held& h : held)
+      ASSERT_EQ(0, std::memcmp(h.s->positions.data(), h.positions.data(), h.positions.size() * sizeof(glm::dvec4)))
+          << "a held frame changed at frame " << k;
+  }
+  const core::SurfaceVersions::Counts c = r.scene.surface_version_counts(cloth);
+  EXPECT_EQ(c.versions, frames);
+  EXPECT_GE(c.recycled + core::SurfaceVersions::kMaxBuffers, frames) << "released buffers were not reused";
+  EXPECT_LE(arrays.size(), core::SurfaceVersions::kMaxBuffers) << "publishes made new surfaces";
 }
 
 }  // namespace
