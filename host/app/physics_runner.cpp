@@ -125,7 +125,7 @@ void PhysicsRunner::halt_thread() {
 double PhysicsRunner::dt() const { return world_params(spec_, glm::dmat4(1.0)).dt; }
 
 physics::World::Energy PhysicsRunner::energy() const {
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   return world_ ? world_->energy() : physics::World::Energy{};
 }
 
@@ -174,6 +174,10 @@ void PhysicsRunner::thread_main() {
       std::lock_guard<std::mutex> lock(m_);
       step_locked();
     }
+    // Behind real time this loop steps without sleeping, and a mutex is not fair: main
+    // (a publish, the grab's target) gets its turn between two steps.
+    while (main_waiting_.load(std::memory_order_acquire) > 0 && !stop_.load(std::memory_order_acquire))
+      std::this_thread::yield();
     ++n;
     const auto due = t0 + std::chrono::duration_cast<C::duration>(std::chrono::duration<double>(double(n) * dt));
     const auto now = C::now();
@@ -183,6 +187,13 @@ void PhysicsRunner::thread_main() {
       std::this_thread::sleep_until(due);
     }
   }
+}
+
+std::unique_lock<std::mutex> PhysicsRunner::main_lock() const {
+  main_waiting_.fetch_add(1, std::memory_order_acq_rel);
+  std::unique_lock<std::mutex> lock(m_);
+  main_waiting_.fetch_sub(1, std::memory_order_acq_rel);
+  return lock;
 }
 
 void PhysicsRunner::step_locked() {
@@ -252,7 +263,7 @@ void PhysicsRunner::publish_positions() {
   publish_parts_.clear();
   if (publish_x_.size() < bodies_.size()) publish_x_.resize(bodies_.size());
   {
-    std::lock_guard<std::mutex> lock(m_);
+    const auto lock = main_lock();
     for (size_t k = 0; k < bodies_.size(); ++k) {
       const Body& b = bodies_[k];
       if (!b.moves) continue;
@@ -304,7 +315,7 @@ uint32_t PhysicsRunner::simulated(uint64_t id) noexcept {
 
 int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4, double stiffness) noexcept {
   if (!world_ || !finite4(target4) || !std::isfinite(stiffness) || !(stiffness > 0)) return SB_ERR_INVALID_ARGUMENT;
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   for (size_t k = 0; k < bodies_.size(); ++k) {
     const Body& b = bodies_[k];
     if (b.part != id) continue;
@@ -324,7 +335,7 @@ int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4,
 
 int32_t PhysicsRunner::move_grab(const double* target4) noexcept {
   if (!finite4(target4)) return SB_ERR_INVALID_ARGUMENT;
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   if (!world_ || !grab_body_) return SB_ERR_STATE;
   grab_target_ = glm::dvec4(target4[0], target4[1], target4[2], target4[3]);
   world_->move_grab(grab_target_);
@@ -332,7 +343,7 @@ int32_t PhysicsRunner::move_grab(const double* target4) noexcept {
 }
 
 void PhysicsRunner::release() noexcept {
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   if (world_ && grab_body_) world_->release();
   grab_body_.reset();
   publish_hand_locked();

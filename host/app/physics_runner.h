@@ -106,6 +106,9 @@ class PhysicsRunner final : public sb::IPhysics {
   // The world and what the physics thread touches: m_ guards them while the thread runs
   // (main holds it only to copy positions or change the grab; never the haptic thread).
   mutable std::mutex m_;
+  // [main] m_, taken between two steps of the physics thread (which waits for main there).
+  std::unique_lock<std::mutex> main_lock() const;
+  mutable std::atomic<int> main_waiting_{0};
   std::unique_ptr<core::physics::World> world_;
   std::vector<Body> bodies_;
   size_t scene_items_ = 0;  // the item count the world was built from
