@@ -9,11 +9,21 @@
 //             thread, paced to the clock, turns the view every 16 ms and moves a grab of 100
 //             vertices every 16 ms (as a mode's drag and the frame loop do); the bare tick (a
 //             trivial mode) in real time in the same run; the 1M index build in the same run
+//   publish   one frame's positions of a surface whose every vertex moved (a physics
+//             step), for a 64x64 cloth and the 1M-triangle surface, from the call to the
+//             frame published: as bare positions (the physics runner's path: the next
+//             version in a recycled buffer, every tangent again, the flat full refit) and
+//             as a whole new Surface handed to move_parts, tangents left out (a copy of
+//             the surface per frame on the caller's side; the scene then takes its
+//             positions the same way); wall and CPU time of the publishing thread
+// Usage: bench_edit [refit|drag|tick|build|publish ...] (no argument: all, in that order)
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <ctime>
 #include <thread>
 
 #include <shadowbench/scene_edit.h>
@@ -24,6 +34,7 @@
 #include "haptics/servo_loop.h"
 #include "scene_edit_service.h"
 #include "scene_model.h"
+#include "real_time_servo.h"
 #include "sticky_harness.h"
 
 namespace {
@@ -33,6 +44,14 @@ using namespace sb::bench;
 using Clock = std::chrono::steady_clock;
 
 double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+// This thread's CPU time [ms]: on a loaded machine the wall time also counts the waits for
+// a core (and the frames' background worker shares the two cores with the publisher).
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -122,57 +141,6 @@ void drag_1m(const std::shared_ptr<const core::Surface>& s) {
               c.versions, c.recycled, c.full_copies, c.buffers);
 }
 
-// A mode that asks for nothing: the bare servo path (device -> mode -> filter -> device).
-class Bare final : public sb::IMode {
- public:
-  void destroy() noexcept override {}
-  void* query_interface(const char*) noexcept override { return nullptr; }
-  sb::IParameters* parameters() noexcept override { return nullptr; }
-  int32_t activate() noexcept override { return SB_OK; }
-  void deactivate() noexcept override {}
-  int32_t tick(const SbTickInput* in, SbTickOutput* out) noexcept override {
-    for (int i = 0; i < 3; ++i) out->force_n[i] = -0.1 * in->probe.velocity[i];
-    return SB_OK;
-  }
-  int32_t frame(const SbFrameInput*) noexcept override { return SB_OK; }
-};
-
-// The servo loop in real time (its own thread at the servo rate) for `seconds`, while
-// during() runs on a second thread every 16 ms by the clock (sleep_until a deadline, so a
-// slow call does not stretch the cadence; a late one runs at once). The stats cover every
-// tick, the first second's (before during() starts) too; *calls says how often during() ran.
-haptics::TickStats run_real_time(core::ShadowFrameExchange& frames, sb::IMode* mode, sb::IDevice* dev, double seconds,
-                                 const std::function<void()>& during, uint64_t* calls, std::string* scheduling) {
-  haptics::ServoConfig cfg;
-  cfg.tick_budget_us = 1e9;
-  haptics::ServoLoop loop(frames, cfg);
-  loop.set_device(dev);
-  loop.set_mode(mode);
-  loop.start(haptics::RunKind::RealTime);
-  std::this_thread::sleep_for(std::chrono::seconds(1));
-  std::atomic<bool> stop{false};
-  uint64_t n = 0;
-  std::thread side;
-  if (during) side = std::thread([&] {
-      auto next = Clock::now();
-      while (!stop.load()) {
-        next += std::chrono::milliseconds(16);
-        std::this_thread::sleep_until(next);
-        if (Clock::now() > next + std::chrono::milliseconds(16)) next = Clock::now();  // fell behind: no burst
-        during();
-        ++n;
-      }
-    });
-  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
-  stop = true;
-  if (side.joinable()) side.join();
-  haptics::TickStats ts = loop.stats();
-  if (scheduling) *scheduling = loop.servo_scheduling();
-  loop.stop();
-  if (calls) *calls = n;
-  return ts;
-}
-
 void tick_1m(const std::shared_ptr<const core::Surface>& s) {
   core::View4 view;
   std::mt19937 rng(3);
@@ -211,12 +179,12 @@ void tick_1m(const std::shared_ptr<const core::Surface>& s) {
     rig->edit->grab_move(handle, p.data(), 100);
     drags += rig->edit->apply_grabs();
   };
-  Bare bare_mode;
+  BareMode bare_mode;
   std::string scheduling;
   const haptics::TickStats bare = run_real_time(rig->frames, &bare_mode, dev, seconds, {}, nullptr, nullptr);
   // The service's main thread is the one that makes it: the side thread that turns and drags.
   rig->edit.reset();
-  const haptics::TickStats busy = run_real_time(rig->frames, &mode, dev, seconds, [&] {
+  const haptics::TickStats busy = run_real_time(rig->frames, &mode, dev, seconds, [&](haptics::ServoLoop&) {
     if (!rig->edit) {
       core::this_thread_role() = core::ThreadRole::Main;
       rig->edit = std::make_unique<app::SceneEditService>(rig->scene);
@@ -249,13 +217,62 @@ void build_1m(const std::shared_ptr<const core::Surface>& s) {
               s->triangles.size(), median(total), median(bvh), median(adj));
 }
 
+void publish_every_vertex(const std::shared_ptr<const core::Surface>& s, int reps) {
+  EditRig rig(s);
+  std::vector<glm::dvec4> x(s->positions.size()), copy;
+  auto step = [&](int k) {
+    for (size_t i = 0; i < x.size(); ++i)
+      x[i] = s->positions[i] + 1e-4 * double(k) * glm::dvec4(std::sin(double(i)), 1, std::cos(double(i)), 0.5);
+  };
+  std::vector<double> bare_ms, whole_ms, bare_cpu, whole_cpu;
+  for (int rep = 0; rep < reps; ++rep) {
+    step(2 * rep + 1);
+    const double c0 = thread_cpu_ms();
+    const auto t0 = Clock::now();
+    copy.assign(x.begin(), x.end());  // the runner copies the world's positions under its lock
+    rig.scene.move_parts({{rig.id, nullptr, nullptr, copy.data(), copy.size()}});
+    const auto t1 = Clock::now();
+    bare_cpu.push_back(thread_cpu_ms() - c0);
+    bare_ms.push_back(ms(t0, t1));
+    step(2 * rep + 2);
+    const double c2 = thread_cpu_ms();
+    const auto t2 = Clock::now();
+    auto whole = std::make_shared<core::Surface>(*rig.scene.items()[0].surfaces[0]);
+    whole->positions = x;
+    whole->tangent_u.clear(), whole->tangent_v.clear();
+    rig.scene.move_parts({{rig.id, whole, nullptr}});
+    const auto t3 = Clock::now();
+    whole_cpu.push_back(thread_cpu_ms() - c2);
+    whole_ms.push_back(ms(t2, t3));
+  }
+  const core::SurfaceVersions::Counts c = rig.scene.surface_version_counts(rig.id);
+  std::printf("publish, %zu triangles (%zu vertices), every vertex moved: bare positions %.3f ms (CPU %.3f ms), a "
+              "whole new Surface %.3f ms (CPU %.3f ms) (medians of %d; %zu versions, %zu in recycled buffers, %zu "
+              "copied whole, %zu buffers)\n",
+              s->triangles.size(), s->positions.size(), median(bare_ms), median(bare_cpu), median(whole_ms),
+              median(whole_cpu), reps, c.versions, c.recycled, c.full_copies, c.buffers);
+  rig.frames.wait_for_background(60);
+}
+
 }  // namespace
 
-int main() {
-  refit_100k();
-  const auto million = build("flat_torus", {{"resolution_u", "500"}, {"resolution_v", "1000"}});
-  drag_1m(million);
-  tick_1m(million);
-  build_1m(million);
+int main(int argc, char** argv) {
+  auto wanted = [&](const char* name) {
+    if (argc < 2) return true;
+    for (int i = 1; i < argc; ++i)
+      if (std::strcmp(argv[i], name) == 0) return true;
+    return false;
+  };
+  if (wanted("refit")) refit_100k();
+  std::shared_ptr<const core::Surface> million;
+  if (wanted("drag") || wanted("tick") || wanted("build") || wanted("publish"))
+    million = build("flat_torus", {{"resolution_u", "500"}, {"resolution_v", "1000"}});
+  if (wanted("drag")) drag_1m(million);
+  if (wanted("tick")) tick_1m(million);
+  if (wanted("build")) build_1m(million);
+  if (wanted("publish")) {
+    publish_every_vertex(build("cloth", {{"resolution_u", "64"}, {"resolution_v", "64"}}), 200);
+    publish_every_vertex(million, 15);
+  }
   return 0;
 }
