@@ -134,7 +134,7 @@ void PhysicsRunner::halt_thread() {
 double PhysicsRunner::dt() const { return world_params(spec_, glm::dmat4(1.0)).dt; }
 
 physics::World::Energy PhysicsRunner::energy() const {
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   return world_ ? world_->energy() : physics::World::Energy{};
 }
 
@@ -183,6 +183,10 @@ void PhysicsRunner::thread_main() {
       std::lock_guard<std::mutex> lock(m_);
       step_locked();
     }
+    // Behind real time this loop steps without sleeping, and a mutex is not fair: main
+    // (a publish, the grab's target) gets its turn between two steps.
+    while (main_waiting_.load(std::memory_order_acquire) > 0 && !stop_.load(std::memory_order_acquire))
+      std::this_thread::yield();
     ++n;
     const auto due = t0 + std::chrono::duration_cast<C::duration>(std::chrono::duration<double>(double(n) * dt));
     const auto now = C::now();
@@ -192,6 +196,13 @@ void PhysicsRunner::thread_main() {
       std::this_thread::sleep_until(due);
     }
   }
+}
+
+std::unique_lock<std::mutex> PhysicsRunner::main_lock() const {
+  main_waiting_.fetch_add(1, std::memory_order_acq_rel);
+  std::unique_lock<std::mutex> lock(m_);
+  main_waiting_.fetch_sub(1, std::memory_order_acq_rel);
+  return lock;
 }
 
 void PhysicsRunner::step_locked() {
@@ -263,10 +274,15 @@ void PhysicsRunner::control_step(double t_s) {
 }
 
 void PhysicsRunner::publish_positions() {
-  std::vector<SceneModel::PartPositions> moved;
+  // Surfaces travel as bare positions copied into per-body buffers that keep their storage
+  // (the scene makes each next version in a recycled buffer of its own): in steady state a
+  // publish allocates no geometry. Curves (a few hundred points) are copied whole.
+  publish_parts_.clear();
+  if (publish_x_.size() < bodies_.size()) publish_x_.resize(bodies_.size());
   {
-    std::lock_guard<std::mutex> lock(m_);
-    for (const Body& b : bodies_) {
+    const auto lock = main_lock();
+    for (size_t k = 0; k < bodies_.size(); ++k) {
+      const Body& b = bodies_[k];
       if (!b.moves) continue;
       PartRef r;
       if (!scene_.find_part(b.part, &r)) continue;
@@ -274,12 +290,9 @@ void PhysicsRunner::publish_positions() {
       const std::vector<glm::dvec4>& x = world_->positions(b.index);
       SceneModel::PartPositions p{b.part, nullptr, nullptr};
       if (b.surface) {
-        const core::Surface& old = *it.surfaces[r.part];
-        if (old.positions == x) continue;
-        auto s = std::make_shared<core::Surface>(old);
-        s->positions = x;
-        s->tangent_u.clear(), s->tangent_v.clear();  // estimated again from the moved mesh
-        p.surface = std::move(s);
+        publish_x_[k].assign(x.begin(), x.end());
+        p.positions = publish_x_[k].data();
+        p.count = publish_x_[k].size();
       } else {
         const core::Curve& old = *it.curves[r.part];
         if (old.positions == x) continue;
@@ -293,11 +306,12 @@ void PhysicsRunner::publish_positions() {
         }
         p.curve = std::move(c);
       }
-      moved.push_back(std::move(p));
+      publish_parts_.push_back(std::move(p));
     }
   }
-  if (moved.empty()) return;
-  scene_.move_parts(moved);
+  // A surface whose positions did not change is left as it is (no new version).
+  if (!publish_parts_.empty()) scene_.move_parts(publish_parts_);
+  publish_parts_.clear();  // the curves' copies go now, not at the next publish
   for (Body& b : bodies_)
     if (const PartMeta* m = scene_.part_meta(b.part)) b.version = m->version;
 }
@@ -318,7 +332,7 @@ uint32_t PhysicsRunner::simulated(uint64_t id) noexcept {
 
 int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4, double stiffness) noexcept {
   if (!world_ || !finite4(target4) || !std::isfinite(stiffness) || !(stiffness > 0)) return SB_ERR_INVALID_ARGUMENT;
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   for (size_t k = 0; k < bodies_.size(); ++k) {
     const Body& b = bodies_[k];
     if (b.part != id) continue;
@@ -338,7 +352,7 @@ int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4,
 
 int32_t PhysicsRunner::move_grab(const double* target4) noexcept {
   if (!finite4(target4)) return SB_ERR_INVALID_ARGUMENT;
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   if (!world_ || !grab_body_) return SB_ERR_STATE;
   grab_target_ = glm::dvec4(target4[0], target4[1], target4[2], target4[3]);
   world_->move_grab(grab_target_);
@@ -346,7 +360,7 @@ int32_t PhysicsRunner::move_grab(const double* target4) noexcept {
 }
 
 void PhysicsRunner::release() noexcept {
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   if (world_ && grab_body_) world_->release();
   grab_body_.reset();
   publish_hand_locked();

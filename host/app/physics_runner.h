@@ -107,6 +107,9 @@ class PhysicsRunner final : public sb::IPhysics {
   // The world and what the physics thread touches: m_ guards them while the thread runs
   // (main holds it only to copy positions or change the grab; never the haptic thread).
   mutable std::mutex m_;
+  // [main] m_, taken between two steps of the physics thread (which waits for main there).
+  std::unique_lock<std::mutex> main_lock() const;
+  mutable std::atomic<int> main_waiting_{0};
   std::unique_ptr<core::physics::World> world_;
   std::vector<Body> bodies_;
   size_t scene_items_ = 0;  // the item count the world was built from
@@ -127,6 +130,9 @@ class PhysicsRunner final : public sb::IPhysics {
   std::atomic<uint64_t> hand_item_{0}, hand_steps_{0};
   std::atomic<double> hand_point_[4] = {}, hand_target_[4] = {}, hand_force_[4] = {};
   std::atomic<double> hand_t_{0};
+  // publish_positions' buffers, kept between publishes (per body: its positions).
+  std::vector<SceneModel::PartPositions> publish_parts_;
+  std::vector<std::vector<glm::dvec4>> publish_x_;
 };
 
 }  // namespace sb::app
