@@ -156,4 +156,33 @@ std::shared_ptr<const Surface> SurfaceVersions::next(const std::shared_ptr<const
   return out;
 }
 
+void SurfaceVersions::name_last(uint64_t from, uint64_t to) {
+  if (log_.empty() || log_.back().seq != seq_) return;
+  log_.back().from_name = from;
+  log_.back().name = to;
+}
+
+bool SurfaceVersions::changed_between(uint64_t from, uint64_t to, std::vector<uint32_t>* out) const {
+  out->clear();
+  if (from == to) return true;
+  if (from == 0 || to == 0) return false;
+  size_t k = 0;
+  while (k < log_.size() && log_[k].from_name != from) ++k;
+  // Each move must start where the one before it ended, up to the one named to.
+  for (uint64_t at = from; k < log_.size(); ++k) {
+    const Move& m = log_[k];
+    if (m.from_name != at || m.all) return false;
+    out->insert(out->end(), m.moved.begin(), m.moved.end());
+    out->insert(out->end(), m.retangent.begin(), m.retangent.end());
+    at = m.name;
+    if (at == to) {
+      std::sort(out->begin(), out->end());
+      out->erase(std::unique(out->begin(), out->end()), out->end());
+      return true;
+    }
+  }
+  out->clear();
+  return false;
+}
+
 }  // namespace sb::core

@@ -55,6 +55,17 @@ class SurfaceVersions {
   // drags, a slow worker) a version gets a buffer of its own, freed with it.
   static constexpr size_t kMaxBuffers = 4;
 
+  // [main] Names the version next() made last, and the version it was made from, by the
+  // caller's numbers (the scene's part versions), so that changed_between can answer in
+  // them. A version left unnamed (0) breaks the chain there.
+  void name_last(uint64_t from, uint64_t to);
+  // [main] The vertices whose position or tangents differ between the versions named from
+  // and to (from the older), sorted, each once, in *out: what a renderer holding version
+  // from must send, or an undo step must keep. False when the log cannot tell (a name it
+  // never had or has dropped, a change through another path between, a move of every
+  // vertex): the caller then sends or compares everything. from == to: true, none.
+  bool changed_between(uint64_t from, uint64_t to, std::vector<uint32_t>* out) const;
+
  private:
   struct Buffer;
   struct Move {
@@ -62,6 +73,7 @@ class SurfaceVersions {
     bool all = false;                // every vertex (then the lists are empty)
     std::vector<uint32_t> moved;     // positions changed
     std::vector<uint32_t> retangent; // tangents changed
+    uint64_t from_name = 0, name = 0; // the caller's numbers for the version before and this one
   };
   // A free buffer, the one that needs least catching up, or a new one.
   std::shared_ptr<Buffer> pick();

@@ -6,6 +6,7 @@
 // the buffers of the released ones.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <deque>
@@ -193,6 +194,78 @@ TEST(surface_versions, refuses_an_index_past_the_end_and_starts_a_lineage_from_a
   EXPECT_EQ(c->positions[w], q);
   EXPECT_EQ(b->positions[v], q);  // b, still held, as it was
   EXPECT_EQ(a->positions[v], p);
+}
+
+// changed_between against brute force: between any two named versions still in the log,
+// every vertex whose position or tangents differ is named, and nothing else is, since only
+// moved vertices and their tangent neighbours are reported (a superset only by vertices
+// moved back to where they were). What it cannot know, it says.
+TEST(surface_versions, changed_between_names_every_vertex_that_differs_between_two_versions) {
+  std::shared_ptr<const Surface> current = torus(16, 0);
+  SurfaceVersions versions;
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<std::shared_ptr<const Surface>> kept{current};  // version k has name 100 + k
+  std::vector<std::vector<uint32_t>> touched{{}};            // what next() could have changed
+  for (int k = 1; k <= 30; ++k) {
+    std::vector<uint32_t> moved;
+    std::vector<glm::dvec4> p;
+    for (uint32_t i = 0; i < 1 + rng() % 6; ++i) {
+      moved.push_back(uint32_t(rng() % current->positions.size()));
+      p.push_back(current->positions[moved.back()] + 0.05 * glm::dvec4(u(rng), u(rng), u(rng), u(rng)));
+    }
+    current = versions.next(current, moved.data(), p.data(), p.size());
+    ASSERT_TRUE(current);
+    versions.name_last(100 + k - 1, 100 + k);
+    // A deep copy: the buffers are recycled, the test compares with what each version was.
+    kept.push_back(std::make_shared<const Surface>(*current));
+  }
+  auto differ = [](const Surface& a, const Surface& b, uint32_t v) {
+    return std::memcmp(&a.positions[v], &b.positions[v], sizeof(glm::dvec4)) != 0 ||
+           std::memcmp(&a.tangent_u[v], &b.tangent_u[v], sizeof(glm::dvec4)) != 0 ||
+           std::memcmp(&a.tangent_v[v], &b.tangent_v[v], sizeof(glm::dvec4)) != 0;
+  };
+  std::vector<uint32_t> out;
+  size_t answered = 0;
+  for (int from = 0; from <= 30; ++from)
+    for (int to = from; to <= 30; ++to) {
+      if (!versions.changed_between(100 + from, 100 + to, &out)) continue;
+      ++answered;
+      ASSERT_TRUE(std::is_sorted(out.begin(), out.end()));
+      ASSERT_EQ(std::adjacent_find(out.begin(), out.end()), out.end()) << "a vertex named twice";
+      for (uint32_t v = 0; v < kept[from]->positions.size(); ++v) {
+        if (differ(*kept[from], *kept[to], v)) {
+          ASSERT_TRUE(std::binary_search(out.begin(), out.end(), v)) << from << " -> " << to << ": vertex " << v;
+        }
+      }
+      // Nothing else: each named vertex was moved, or is a tangent neighbour of one.
+      for (uint32_t v : out) {
+        bool near = false;
+        for (int k = from + 1; k <= to && !near; ++k) near = differ(*kept[k - 1], *kept[k], v);
+        EXPECT_TRUE(near) << from << " -> " << to << ": vertex " << v << " changed in no version between";
+      }
+      if (from == to) {
+        EXPECT_TRUE(out.empty());
+      }
+    }
+  // The log keeps its recent moves: the pairs within them are all answered.
+  EXPECT_GE(answered, 31u * 32u / 2u);
+  EXPECT_FALSE(versions.changed_between(7, 100 + 30, &out)) << "a name it never had";
+  EXPECT_FALSE(versions.changed_between(100 + 30, 100 + 10, &out)) << "backwards";
+  // A move of every vertex, or one left unnamed, breaks the chain there.
+  std::vector<glm::dvec4> all = current->positions;
+  for (glm::dvec4& x : all) x.w += 1e-3;
+  current = versions.next(current, nullptr, all.data(), all.size());
+  versions.name_last(130, 131);
+  EXPECT_FALSE(versions.changed_between(130, 131, &out));
+  EXPECT_FALSE(versions.changed_between(120, 131, &out));
+  const uint32_t v = 0;
+  current = versions.next(current, &v, &all[0], 1);
+  EXPECT_FALSE(versions.changed_between(131, 132, &out));  // not named
+  current = versions.next(current, &v, &all[1], 1);
+  versions.name_last(132, 133);
+  EXPECT_TRUE(versions.changed_between(132, 133, &out));
+  EXPECT_FALSE(versions.changed_between(131, 133, &out));
 }
 
 }  // namespace
