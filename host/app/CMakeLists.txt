@@ -14,6 +14,7 @@ add_library(sb_app STATIC
   scene_info.cpp
   scene_edit_service.cpp
   scene_model.cpp
+  part_diff.cpp
   scene_parts.cpp
   session.cpp
   object_path_service.cpp

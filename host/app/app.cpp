@@ -73,6 +73,7 @@ Application::Application(Options options) : options_(std::move(options)) {
   services_.set(SB_SERVICE_VIEW_CENTRE, static_cast<sb::IViewCentre*>(&view_centre_));
   services_.set(SB_SERVICE_PHYSICS, static_cast<sb::IPhysics*>(&physics_));
   physics_.set_log([this](const std::string& why) { message(SB_LOG_WARN, why); });
+  scene_.set_log([this](const std::string& why) { message(SB_LOG_WARN, why); });
   scene_service_.set_log([this](const std::string& why) { message(SB_LOG_ERROR, "mode: " + why); });
   auto say = [this](int level, const std::string& text) { message(level, text); };
   session_ = std::make_unique<Session>(options_, profile_, *plugins_, services_, frames_, scene_, scene_service_,

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <unordered_set>
 
 #include <core/geometry_ops.h>
 #include <core/shadow_index.h>
@@ -209,6 +210,7 @@ void SceneModel::set_rotation(const glm::dmat4& rotation) {
 
 void SceneModel::remove_all_items() {
   items_.clear();
+  clear_history();  // its steps name parts that are gone
   versions_.clear();  // the frames own the geometry they show: the haptic thread's stays valid
   geometry_dirty_ = true;
   publish();
@@ -409,10 +411,28 @@ bool SceneModel::move_surface_vertices(uint64_t id, const uint32_t* indices, con
   SceneItem& it = items_[r.item];
   auto& versions = versions_[id];
   if (!versions) versions = std::make_unique<core::SurfaceVersions>();
-  std::shared_ptr<const core::Surface> s = versions->next(it.surfaces[r.part], indices, p, count);
+  const std::shared_ptr<const core::Surface> input = it.surfaces[r.part];
+  std::shared_ptr<const core::Surface> s = versions->next(input, indices, p, count);
   if (!s) return false;
-  it.surfaces[r.part] = std::move(s);
+  const uint64_t from = it.surface_meta[r.part].version;
   it.surface_meta[r.part].version = new_version();
+  versions->name_last(from, it.surface_meta[r.part].version);
+  if (open_) {
+    // What this move changed, for the step's diff at commit (no compare of the surface).
+    Tracked& t = tracked_[id];
+    if (!t.first_input) t.first_input = input;
+    else if (t.last_output != input) t.broken = true;
+    t.last_output = s;
+    std::vector<uint32_t> changed;
+    if (!t.broken && versions->changed_between(from, it.surface_meta[r.part].version, &changed) &&
+        t.changed.size() + changed.size() <= 4 * s->positions.size()) {
+      t.changed.insert(t.changed.end(), changed.begin(), changed.end());
+    } else {
+      t.broken = true;  // the commit compares the whole surface instead
+      std::vector<uint32_t>().swap(t.changed);
+    }
+  }
+  it.surfaces[r.part] = std::move(s);
   it.edited = true;
   ++it.geometry_version;
   changed();
@@ -424,6 +444,48 @@ core::SurfaceVersions::Counts SceneModel::surface_version_counts(uint64_t id) co
   return it == versions_.end() ? core::SurfaceVersions::Counts{} : it->second->counts();
 }
 
+bool SceneModel::surface_changed_between(uint64_t id, uint64_t from, uint64_t to, std::vector<uint32_t>* out) const {
+  const auto it = versions_.find(id);
+  return it != versions_.end() && it->second->changed_between(from, to, out);
+}
+
+namespace {
+
+// s's shadow index: old's refitted to s's positions (the same triangles), along the moved
+// vertices' leaves when they are few, or a fresh build when old has none to refit.
+void refit_index_from(const std::shared_ptr<const core::Surface>& old, const std::shared_ptr<const core::Surface>& s,
+                      const std::vector<uint32_t>& moved) {
+  const auto from = core::surface_index_for(old);
+  if (from && old->triangles.size() == s->triangles.size()) {
+    auto idx = std::make_shared<core::SurfaceIndex>();
+    idx->bvh = core::copy_bvh4(from->bvh);
+    idx->neighbors = from->neighbors;
+    bool refitted = false;
+    if (moved.size() * 8 < s->positions.size()) {
+      idx->links = from->links ? from->links : core::bvh_links(from->bvh);
+      idx->vertex_triangles = from->vertex_triangles ? from->vertex_triangles : core::vertex_triangle_lists(*s);
+      refitted = core::refit_surface_index_partial(*idx, *s, *idx->links, *idx->vertex_triangles, moved.data(),
+                                                   moved.size());
+    }
+    if (!refitted) refitted = core::refit_surface_index(*idx, *s);
+    if (refitted) core::adopt_surface_index(s, std::move(idx));
+  }
+  core::surface_index_for(s);
+}
+
+void refit_index_from(const std::shared_ptr<const core::Curve>& old, const std::shared_ptr<const core::Curve>& c) {
+  const auto from = core::curve_index_for(old);
+  if (from && old->positions.size() == c->positions.size()) {
+    auto idx = std::make_shared<core::CurveIndex>();
+    idx->bvh = core::copy_bvh4(from->bvh);
+    idx->segment_count = from->segment_count;
+    if (core::refit_curve_index(*idx, *c)) core::adopt_curve_index(c, std::move(idx));
+  }
+  core::curve_index_for(c);
+}
+
+}  // namespace
+
 std::vector<SceneModel::ItemState> SceneModel::capture() const {
   std::vector<ItemState> out;
   out.reserve(items_.size());
@@ -431,39 +493,169 @@ std::vector<SceneModel::ItemState> SceneModel::capture() const {
   return out;
 }
 
-void SceneModel::restore(const std::vector<ItemState>& state) {
+void SceneModel::restore(const std::vector<ItemState>& state, const std::vector<PartDiff>& diffs, bool before) {
+  // What the scene shows now, by part id: a null part in the state stands for it.
+  std::unordered_map<uint64_t, std::shared_ptr<const core::Surface>> now_s;
+  std::unordered_map<uint64_t, std::shared_ptr<const core::Curve>> now_c;
+  std::unordered_map<uint64_t, PartMeta> now_meta;
+  for (const SceneItem& it : items_) {
+    for (size_t k = 0; k < it.surfaces.size(); ++k) now_s[it.surface_meta[k].id] = it.surfaces[k];
+    for (size_t k = 0; k < it.curves.size(); ++k) now_c[it.curve_meta[k].id] = it.curves[k];
+    for (const PartMeta& m : it.surface_meta) now_meta[m.id] = m;
+    for (const PartMeta& m : it.curve_meta) now_meta[m.id] = m;
+  }
+  // The diffed parts, rebuilt from what the scene shows (the step's other side).
+  std::unordered_set<uint64_t> rebuilt;
+  for (const PartDiff& d : diffs) {
+    if (d.surface) {
+      const auto f = now_s.find(d.id);
+      if (f == now_s.end()) continue;
+      std::shared_ptr<const core::Surface> s = apply_diff(*f->second, d, before);
+      if (!s) continue;
+      refit_index_from(f->second, s, diff_vertices(d));
+      f->second = std::move(s);
+    } else {
+      const auto f = now_c.find(d.id);
+      if (f == now_c.end()) continue;
+      std::shared_ptr<const core::Curve> c = apply_diff(*f->second, d, before);
+      if (!c) continue;
+      refit_index_from(f->second, c);
+      f->second = std::move(c);
+    }
+    rebuilt.insert(d.id);
+  }
   // Items only grow while a history lasts (anything else clears it), and those past the
   // state's end were added by modes: they have no object to lose.
   while (items_.size() > state.size() && !items_.back().object) items_.pop_back();
   while (items_.size() < state.size()) items_.emplace_back();
+  // A part's geometry and meta as the state says: a whole part that differs from what the
+  // scene shows gets a new version, so every consumer keyed by versions sees the change
+  // (undo is a change too); a rebuilt part likewise; a part the step left alone keeps its.
+  auto resolve = [&](const auto& parts, const std::vector<PartMeta>& metas, const auto& now, auto* out,
+                     std::vector<PartMeta>* out_meta) {
+    for (size_t k = 0; k < parts.size(); ++k) {
+      PartMeta m = metas[k];
+      auto p = parts[k];
+      const auto f = now.find(m.id);
+      if (!p) {
+        if (f == now.end()) continue;  // not in the scene: nothing to take it from
+        p = f->second;
+        m = now_meta[m.id];
+        if (rebuilt.count(m.id)) m.version = new_version();
+      } else if (f == now.end() || f->second != p) {
+        m.version = new_version();
+      }
+      out->push_back(std::move(p));
+      out_meta->push_back(m);
+    }
+  };
   for (size_t i = 0; i < state.size() && i < items_.size(); ++i) {
     SceneItem& it = items_[i];
-    const ItemState& s = state[i];
-    if (it.surfaces == s.surfaces && it.curves == s.curves && it.edited == s.edited) continue;
-    // A part whose geometry differs from what it shows now gets a new version, so every
-    // consumer keyed by versions sees the change (undo is a change too).
-    auto metas = [&](const auto& now, const auto& now_meta, const auto& then, std::vector<PartMeta> meta) {
-      for (size_t k = 0; k < then.size(); ++k) {
-        bool same = false;
-        for (size_t j = 0; j < now.size(); ++j)
-          if (now_meta[j].id == meta[k].id) same = now[j] == then[k];
-        if (!same) meta[k].version = new_version();
-      }
-      return meta;
-    };
-    it.surface_meta = metas(it.surfaces, it.surface_meta, s.surfaces, s.surface_meta);
-    it.curve_meta = metas(it.curves, it.curve_meta, s.curves, s.curve_meta);
-    it.surfaces = s.surfaces;
-    it.curves = s.curves;
-    it.edited = s.edited;
+    const ItemState& st = state[i];
+    ItemState then;
+    resolve(st.surfaces, st.surface_meta, now_s, &then.surfaces, &then.surface_meta);
+    resolve(st.curves, st.curve_meta, now_c, &then.curves, &then.curve_meta);
+    if (it.surfaces == then.surfaces && it.curves == then.curves && it.edited == st.edited) continue;
+    it.surface_meta = std::move(then.surface_meta);
+    it.curve_meta = std::move(then.curve_meta);
+    it.surfaces = std::move(then.surfaces);
+    it.curves = std::move(then.curves);
+    it.edited = st.edited;
     ++it.geometry_version;
   }
   geometry_dirty_ = true;
 }
 
+void SceneModel::compact(Step& step) {
+  struct Where {
+    size_t item, part;
+  };
+  std::unordered_map<uint64_t, Where> was_s, was_c;
+  for (size_t i = 0; i < step.before.size(); ++i) {
+    for (size_t k = 0; k < step.before[i].surface_meta.size(); ++k) was_s[step.before[i].surface_meta[k].id] = {i, k};
+    for (size_t k = 0; k < step.before[i].curve_meta.size(); ++k) was_c[step.before[i].curve_meta[k].id] = {i, k};
+  }
+  for (size_t i = 0; i < step.after.size(); ++i) {
+    ItemState& after = step.after[i];
+    for (size_t k = 0; k < after.surfaces.size(); ++k) {
+      const PartMeta& am = after.surface_meta[k];
+      const auto w = was_s.find(am.id);
+      if (w == was_s.end() || w->second.item != i) continue;  // added here, or not comparable: whole
+      auto& bp = step.before[i].surfaces[w->second.part];
+      auto& ap = after.surfaces[k];
+      if (bp && bp == ap) {
+        bp.reset(), ap.reset();  // unchanged: the scene has it
+        continue;
+      }
+      if (!bp || !ap || step.before[i].surface_meta[w->second.part].topology != am.topology) continue;
+      // The drags' own record of what they changed, when it covers the whole step.
+      const std::vector<uint32_t>* candidates = nullptr;
+      if (auto t = tracked_.find(am.id);
+          t != tracked_.end() && !t->second.broken && t->second.first_input == bp && t->second.last_output == ap) {
+        std::vector<uint32_t>& c = t->second.changed;
+        std::sort(c.begin(), c.end());
+        c.erase(std::unique(c.begin(), c.end()), c.end());
+        candidates = &c;
+      }
+      std::optional<PartDiff> d = diff_surfaces(*bp, *ap, candidates);
+      if (!d) continue;
+      d->id = am.id;
+      step.diffs.push_back(std::move(*d));
+      bp.reset(), ap.reset();
+    }
+    for (size_t k = 0; k < after.curves.size(); ++k) {
+      const PartMeta& am = after.curve_meta[k];
+      const auto w = was_c.find(am.id);
+      if (w == was_c.end() || w->second.item != i) continue;
+      auto& bp = step.before[i].curves[w->second.part];
+      auto& ap = after.curves[k];
+      if (bp && bp == ap) {
+        bp.reset(), ap.reset();
+        continue;
+      }
+      if (!bp || !ap || step.before[i].curve_meta[w->second.part].topology != am.topology) continue;
+      std::optional<PartDiff> d = diff_curves(*bp, *ap);
+      if (!d) continue;
+      d->id = am.id;
+      step.diffs.push_back(std::move(*d));
+      bp.reset(), ap.reset();
+    }
+  }
+  tracked_.clear();
+  size_t bytes = sizeof(Step) + step.label.size();
+  for (const auto* side : {&step.before, &step.after})
+    for (const ItemState& st : *side) {
+      bytes += sizeof(ItemState) + (st.surface_meta.size() + st.curve_meta.size()) * sizeof(PartMeta) +
+               (st.surfaces.size() + st.curves.size()) * sizeof(std::shared_ptr<const void>);
+      for (const auto& p : st.surfaces)
+        if (p) bytes += geometry_bytes(*p);
+      for (const auto& p : st.curves)
+        if (p) bytes += geometry_bytes(*p);
+    }
+  for (const PartDiff& d : step.diffs) bytes += d.bytes();
+  step.bytes = bytes;
+}
+
+void SceneModel::push_undo(Step&& step) {
+  for (const Step& r : redo_) history_bytes_ -= r.bytes;
+  redo_.clear();
+  history_bytes_ += step.bytes;
+  undo_.push_back(std::move(step));
+  while (history_bytes_ > history_cap_ && undo_.size() > 1) {
+    history_bytes_ -= undo_.front().bytes;
+    undo_.pop_front();
+    if (!cap_said_ && log_) {
+      cap_said_ = true;
+      log_("the undo history reached its cap of " + std::to_string(history_cap_ >> 20) +
+           " MiB: its oldest steps are dropped from now on");
+    }
+  }
+}
+
 bool SceneModel::begin_edit(const std::string& label) {
   if (open_) return false;
-  open_ = Step{label, capture(), {}};
+  open_ = Step{label, capture(), {}, {}, 0};
+  tracked_.clear();
   return true;
 }
 
@@ -477,10 +669,10 @@ bool SceneModel::commit_edit() {
     same = step.before[i].surfaces == step.after[i].surfaces && step.before[i].curves == step.after[i].curves &&
            step.before[i].edited == step.after[i].edited;
   if (!same) {
-    undo_.push_back(std::move(step));
-    if (undo_.size() > kMaxUndo) undo_.erase(undo_.begin());
-    redo_.clear();
+    compact(step);
+    push_undo(std::move(step));
   }
+  tracked_.clear();
   if (geometry_dirty_) publish();
   return true;
 }
@@ -489,7 +681,8 @@ bool SceneModel::cancel_edit() {
   if (!open_) return false;
   Step step = std::move(*open_);
   open_.reset();
-  restore(step.before);
+  tracked_.clear();
+  restore(step.before, {}, true);  // an open step's capture is whole
   publish();
   return true;
 }
@@ -498,7 +691,7 @@ bool SceneModel::undo() {
   if (open_ || undo_.empty()) return false;
   Step step = std::move(undo_.back());
   undo_.pop_back();
-  restore(step.before);
+  restore(step.before, step.diffs, true);
   redo_.push_back(std::move(step));
   publish();
   return true;
@@ -508,7 +701,7 @@ bool SceneModel::redo() {
   if (open_ || redo_.empty()) return false;
   Step step = std::move(redo_.back());
   redo_.pop_back();
-  restore(step.after);
+  restore(step.after, step.diffs, false);
   undo_.push_back(std::move(step));
   publish();
   return true;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <deque>
 #include <functional>
 #include <optional>
 #include <memory>
@@ -18,6 +19,7 @@
 #include <core/surface_versions.h>
 #include <loader/instances.h>
 
+#include "part_diff.h"
 #include "workshop_files.h"
 
 namespace sb::app {
@@ -103,6 +105,10 @@ class SceneModel {
   bool move_surface_vertices(uint64_t id, const uint32_t* indices, const glm::dvec4* p, size_t count);
   // [main, tests and the bench] What part id's versions cost so far (zero before a move).
   core::SurfaceVersions::Counts surface_version_counts(uint64_t id) const;
+  // [main] The vertices of surface part id whose position or tangents differ between its
+  // versions from and to (the renderer's copy and now), sorted, each once; false when
+  // its version history cannot tell (core::SurfaceVersions::changed_between): send all.
+  bool surface_changed_between(uint64_t id, uint64_t from, uint64_t to, std::vector<uint32_t>* out) const;
   // [main] New positions for several parts (same topology each) as one change and one
   // publish, outside the undo history: a simulation's steps are not edits to undo. Parts
   // that are gone are skipped; false when none was found.
@@ -119,13 +125,29 @@ class SceneModel {
   bool cancel_edit();
   bool edit_open() const { return open_.has_value(); }
   // [main] Undo / redo one step (bit for bit); false when there is none.
+  // A step keeps, of a part whose topology it kept, only the vertex ranges that changed
+  // with their values before and after (part_diff.h); whole geometry only for a part it
+  // added, removed or gave a new topology. A part the step did not change is not kept at
+  // all: undo takes it as the scene has it. Undoing a step rebuilds its changed parts
+  // from the scene's current ones; a simulation that moved them since (move_parts, outside
+  // the history) keeps its positions where the step changed nothing.
   bool undo();
   bool redo();
   size_t undo_count() const { return undo_.size(); }
   size_t redo_count() const { return redo_.size(); }
   std::string undo_label() const { return undo_.empty() ? std::string() : undo_.back().label; }
   std::string redo_label() const { return redo_.empty() ? std::string() : redo_.back().label; }
-  void clear_history() { undo_.clear(), redo_.clear(); }
+  void clear_history() { undo_.clear(), redo_.clear(), history_bytes_ = 0; }
+  // [main] What the undo and redo steps hold [bytes]: their diffs, their whole geometry
+  // (counted in full even where the scene shares it) and labels.
+  size_t history_bytes() const { return history_bytes_; }
+  // [main] The history is bounded by bytes: past the cap the oldest undo steps are dropped
+  // (said once in the log), though the newest step is always kept.
+  static constexpr size_t kDefaultHistoryCap = size_t(512) << 20;
+  void set_history_cap(size_t bytes) { history_cap_ = bytes; }
+  size_t history_cap() const { return history_cap_; }
+  // [main] Where the history's one sentence about its cap goes.
+  void set_log(std::function<void(const std::string&)> log) { log_ = std::move(log); }
   // [main] Sentences about the last add_items that are not failures (an item loaded from its
   // saved geometry because its object plugin is missing), oldest first; clears them.
   std::vector<std::string> take_notes() {
@@ -194,6 +216,8 @@ class SceneModel {
   bool build_item(loader::PluginHost& host, const SceneItemSpec& spec, std::string* error);  // no publish
   void adopt(SceneItem& item, core::Geometry&& g);
   // The geometry of every item, enough to put the scene back bit for bit (shared parts).
+  // In a stored step a null part stands for the scene's own part of that id at restore,
+  // rebuilt from the step's diff when it has one.
   struct ItemState {
     std::vector<std::shared_ptr<const core::Surface>> surfaces;
     std::vector<std::shared_ptr<const core::Curve>> curves;
@@ -203,9 +227,23 @@ class SceneModel {
   struct Step {
     std::string label;
     std::vector<ItemState> before, after;
+    std::vector<PartDiff> diffs;  // the parts whose topology the step kept
+    size_t bytes = 0;
   };
   std::vector<ItemState> capture() const;
-  void restore(const std::vector<ItemState>& state);
+  void restore(const std::vector<ItemState>& state, const std::vector<PartDiff>& diffs, bool before);
+  // A committed step's parts as diffs (same topology) or whole (otherwise); its bytes.
+  void compact(Step& step);
+  void push_undo(Step&& step);
+  // What a transaction's drags changed, per surface part, as SurfaceVersions recorded it:
+  // the diff at commit then compares those vertices only. Valid while each move started
+  // from the version the one before made (nothing else changed the part in between).
+  struct Tracked {
+    std::shared_ptr<const core::Surface> first_input, last_output;
+    std::vector<uint32_t> changed;
+    bool broken = false;
+  };
+  std::unordered_map<uint64_t, Tracked> tracked_;
   void changed();  // after a change: publish now, or at commit
   bool hold_publish_ = false;  // move_parts publishes once for all its parts
   uint64_t generation_ = 0;
@@ -214,8 +252,10 @@ class SceneModel {
   uint64_t next_id_ = 1, version_counter_ = 0;
   std::optional<Step> open_;  // the open transaction
   bool auto_step_ = false;    // open_ was opened by a change outside a transaction
-  std::vector<Step> undo_, redo_;
-  static constexpr size_t kMaxUndo = 200;
+  std::deque<Step> undo_, redo_;
+  size_t history_bytes_ = 0, history_cap_ = kDefaultHistoryCap;
+  bool cap_said_ = false;
+  std::function<void(const std::string&)> log_;
   // Per surface part id that has been moved: its recycled versions.
   std::unordered_map<uint64_t, std::unique_ptr<core::SurfaceVersions>> versions_;
   std::vector<std::string> notes_;

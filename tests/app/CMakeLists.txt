@@ -94,6 +94,12 @@ target_link_libraries(test_app_scene_edit_service PRIVATE sb_app GTest::gtest_ma
 target_compile_definitions(test_app_scene_edit_service PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_app_scene_edit_service flat_torus torus_knot)
 gtest_discover_tests(test_app_scene_edit_service TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The undo history: bit for bit over random mixes of edits, and what a step costs.
+add_executable(test_app_undo_history undo_history_test.cpp)
+target_link_libraries(test_app_undo_history PRIVATE sb_app GTest::gtest_main sb_warnings)
+target_compile_definitions(test_app_undo_history PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
+add_dependencies(test_app_undo_history flat_torus torus_knot)
+gtest_discover_tests(test_app_undo_history TEST_PREFIX "app." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
 # Saved geometry (scene_parts): edited and sketched items reload bit for bit; malformed
 # inline curves and 4OFF files are named with their line.
 add_executable(test_app_scene_parts scene_parts_test.cpp)
