@@ -447,10 +447,15 @@ void FrameLoop::sync_renderer() {
   // An edit that kept the topology (a drag, undo of one): only the moved parts' positions.
   if (const auto moved = positions_only_uploads(uploaded_parts_, now); moved) {
     bool ok = true;
+    std::vector<uint32_t> changed;
     for (size_t j : *moved) {
       const auto& [s, c] = geometry[j];
-      ok = ok && (s ? renderer_->update_surface_positions(render_handles_[j], *s)
-                    : renderer_->update_curve_positions(render_handles_[j], *c));
+      // A surface sends only the vertices that changed since the version the GPU holds,
+      // when its version history can tell; else all of its positions.
+      const bool ranged = s && scene_.surface_changed_between(now[j].id, uploaded_parts_[j].version, now[j].version, &changed);
+      ok = ok && (ranged ? renderer_->update_surface_positions(render_handles_[j], *s, changed.data(), changed.size())
+                  : s    ? renderer_->update_surface_positions(render_handles_[j], *s)
+                         : renderer_->update_curve_positions(render_handles_[j], *c));
       if (ok) uploaded_parts_[j] = now[j];
     }
     if (ok) {

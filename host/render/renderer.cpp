@@ -28,16 +28,26 @@ glm::vec4 at_or_zero(const std::vector<glm::dvec4>& v, size_t i) {
   return i < v.size() ? glm::vec4(v[i]) : glm::vec4(0.0f);
 }
 
-// A surface's vertices as the full upload and the positions-only update both send them;
-// *radius4 gets the largest |p| (the camera frames the scene by it).
-std::vector<GpuVertex> gpu_vertices(const core::Surface& s, double* radius4) {
-  std::vector<GpuVertex> verts(s.positions.size());
+GpuVertex gpu_vertex(const core::Surface& s, size_t i) {
+  return {glm::vec4(s.positions[i]), at_or_zero(s.tangent_u, i), at_or_zero(s.tangent_v, i)};
+}
+
+// The largest |p| (the camera frames the scene by it) and a vertex that has it.
+void farthest_vertex(const core::Surface& s, double* radius4, uint32_t* farthest) {
   double r = 0.0;
-  for (size_t i = 0; i < verts.size(); ++i) {
-    verts[i] = {glm::vec4(s.positions[i]), at_or_zero(s.tangent_u, i), at_or_zero(s.tangent_v, i)};
-    r = std::max(r, glm::length(s.positions[i]));
-  }
+  uint32_t at = 0;
+  for (size_t i = 0; i < s.positions.size(); ++i)
+    if (const double l = glm::length(s.positions[i]); l > r) r = l, at = uint32_t(i);
   *radius4 = r;
+  *farthest = at;
+}
+
+// A surface's vertices as the full upload and the positions-only update both send them
+// (a ranged update sends some of the same, gpu_vertex each).
+std::vector<GpuVertex> gpu_vertices(const core::Surface& s, double* radius4, uint32_t* farthest) {
+  std::vector<GpuVertex> verts(s.positions.size());
+  for (size_t i = 0; i < verts.size(); ++i) verts[i] = gpu_vertex(s, i);
+  farthest_vertex(s, radius4, farthest);
   return verts;
 }
 
@@ -120,7 +130,7 @@ bool Renderer::init(std::string* error) {
 void Renderer::upload_surface(Item& it, const core::Surface& s) {
   ++upload_counts_.full;
   const auto t0 = Clock::now();
-  const std::vector<GpuVertex> verts = gpu_vertices(s, &it.radius4);
+  const std::vector<GpuVertex> verts = gpu_vertices(s, &it.radius4, &it.farthest);
   static_assert(sizeof(glm::u32vec3) == 3 * sizeof(uint32_t));
   const auto vbytes = static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex));
   const auto ibytes = static_cast<GLsizeiptr>(s.triangles.size() * sizeof(glm::u32vec3));
@@ -235,7 +245,7 @@ bool Renderer::update_surface_positions(ItemHandle h, const core::Surface& s) {
     return false;
   Item& it = found->second;
   const auto t0 = Clock::now();
-  const std::vector<GpuVertex> verts = gpu_vertices(s, &it.radius4);
+  const std::vector<GpuVertex> verts = gpu_vertices(s, &it.radius4, &it.farthest);
   const auto vbytes = static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex));
   {
     GlScope gl(acct_);
@@ -245,6 +255,63 @@ bool Renderer::update_surface_positions(ItemHandle h, const core::Surface& s) {
   }
   acct_.add_bytes(static_cast<uint64_t>(vbytes));
   ++upload_counts_.positions;
+  upload_counts_.position_bytes += static_cast<uint64_t>(vbytes);
+  if (!in_frame_) acct_.add_host(Clock::now() - t0);
+  return true;
+}
+
+bool Renderer::update_surface_positions(ItemHandle h, const core::Surface& s, const uint32_t* changed, size_t count) {
+  auto found = items_.find(h);
+  if (found == items_.end() || found->second.is_curve || !found->second.vbo ||
+      GLsizei(s.positions.size()) != found->second.vertex_count)
+    return false;
+  Item& it = found->second;
+  const size_t nv = s.positions.size();
+  if (!changed) return update_surface_positions(h, s);
+  for (size_t i = 0; i < count; ++i)
+    if (changed[i] >= nv || (i > 0 && changed[i] <= changed[i - 1])) return update_surface_positions(h, s);
+  // The spans: [begin, end) runs, a gap of up to kSpanGap unchanged vertices merged in
+  // (one call costs more than a few vertices' bytes).
+  std::vector<std::pair<uint32_t, uint32_t>> spans;
+  size_t covered = 0;
+  for (size_t i = 0; i < count;) {
+    uint32_t end = changed[i] + 1;
+    size_t j = i + 1;
+    while (j < count && changed[j] <= end + kSpanGap) end = changed[j++] + 1;
+    spans.emplace_back(changed[i], end);
+    covered += end - changed[i];
+    i = j;
+  }
+  if (covered * 2 > nv) return update_surface_positions(h, s);  // most moved: one call
+  const auto t0 = Clock::now();
+  {
+    GlScope gl(acct_);
+    glBindBuffer(GL_ARRAY_BUFFER, it.vbo);
+    for (const auto& [b, e] : spans) {
+      span_scratch_.resize(size_t(e - b) * 3);
+      for (uint32_t v = b; v < e; ++v) {
+        const GpuVertex g = gpu_vertex(s, v);
+        span_scratch_[3 * (v - b)] = g.pos, span_scratch_[3 * (v - b) + 1] = g.tu, span_scratch_[3 * (v - b) + 2] = g.tv;
+      }
+      glBufferSubData(GL_ARRAY_BUFFER, GLintptr(b) * GLintptr(sizeof(GpuVertex)),
+                      GLsizeiptr(e - b) * GLsizeiptr(sizeof(GpuVertex)), span_scratch_.data());
+    }
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+  }
+  // The radius as a full upload computes it: only when the farthest vertex came in is
+  // every vertex looked at again (nothing is uploaded for that).
+  bool rescan = false;
+  for (size_t i = 0; i < count; ++i) {
+    const double l = glm::length(s.positions[changed[i]]);
+    if (l > it.radius4) it.radius4 = l, it.farthest = changed[i];
+    else if (changed[i] == it.farthest && l < it.radius4) rescan = true;
+  }
+  if (rescan) farthest_vertex(s, &it.radius4, &it.farthest);
+  const uint64_t bytes = covered * sizeof(GpuVertex);
+  acct_.add_bytes(bytes);
+  ++upload_counts_.positions, ++upload_counts_.ranged;
+  upload_counts_.spans += spans.size();
+  upload_counts_.position_bytes += bytes;
   if (!in_frame_) acct_.add_host(Clock::now() - t0);
   return true;
 }
@@ -275,6 +342,7 @@ bool Renderer::update_curve_positions(ItemHandle h, const core::Curve& c) {
   }
   acct_.add_bytes(static_cast<uint64_t>(bytes));
   ++upload_counts_.positions;
+  upload_counts_.position_bytes += static_cast<uint64_t>(bytes);
   acct_.add_host(Clock::now() - t0);
   return true;
 }

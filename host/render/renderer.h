@@ -111,9 +111,18 @@ class Renderer {
   // or the count differs (then nothing is uploaded).
   bool update_surface_positions(ItemHandle h, const core::Surface& s);
   bool update_curve_positions(ItemHandle h, const core::Curve& c);
-  // Uploads since init, by kind: whole items (add_*, replace_*) and positions only.
+  // The same for a few vertices: changed (ascending, each once) names those whose position
+  // or tangents differ from what the GPU holds (the rest of s must equal it). They go up
+  // as spans (runs of changed vertices, gaps of up to kSpanGap unchanged ones merged in),
+  // one glBufferSubData each; as the whole buffer when the spans would cover most of it
+  // (or changed is null, or not ascending).
+  bool update_surface_positions(ItemHandle h, const core::Surface& s, const uint32_t* changed, size_t count);
+  static constexpr size_t kSpanGap = 8;
+  // Uploads since init, by kind: whole items (add_*, replace_*) and positions only (of
+  // those, ranged: sent as spans, and how many spans); the bytes positions-only updates sent.
   struct UploadCounts {
     uint64_t full = 0, positions = 0;
+    uint64_t ranged = 0, spans = 0, position_bytes = 0;
   };
   const UploadCounts& upload_counts() const { return upload_counts_; }
   bool set_style(ItemHandle h, const ItemStyle& style);
@@ -183,6 +192,7 @@ class Renderer {
     GLint point_count = 0;
     GLsizei vertex_count = 0;
     double radius4 = 0.0;                       // max |p|
+    uint32_t farthest = 0;                      // surfaces: a vertex at radius4
     bool in_r3 = false;                         // curve with w = 0: depth colour by z
     std::vector<glm::dvec4> points;             // curves: kept for tubes
     bool closed = false;
@@ -254,6 +264,7 @@ class Renderer {
   GlAccounting acct_;
   FrameStats last_stats_;
   UploadCounts upload_counts_;
+  std::vector<glm::vec4> span_scratch_;  // a span's vertices as uploaded (3 vec4 each)
 };
 
 }  // namespace sb::render

@@ -3,6 +3,9 @@
 // uploads them all again.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstring>
+
 #include <frame_loop.h>
 #include <scene_edit_service.h>
 
@@ -47,6 +50,40 @@ TEST(render_sync, a_drag_uploads_the_moved_part_only_and_a_new_part_uploads_ever
   const auto before_hide = upload_order(h.scene.items());
   h.scene.items()[0].visible = false;
   EXPECT_EQ(positions_only_uploads(before_hide, upload_order(h.scene.items())), std::nullopt);
+}
+
+// The renderer holds a version; after drags the scene names the vertices that differ from
+// it (the moved ones and their tangent neighbours), so only those go up. After an undo the
+// history cannot tell: the whole part's positions go up.
+TEST(render_sync, after_drags_the_scene_names_the_vertices_the_gpu_copy_lacks) {
+  SceneHarness h;
+  SceneEditService edit{h.scene};
+  std::string error;
+  ASSERT_TRUE(h.scene.add_item(h.host, {"flat_torus", {{"resolution_u", "24"}, {"resolution_v", "12"}}}, &error)) << error;
+  const auto gpu = upload_order(h.scene.items());
+  ASSERT_EQ(gpu.size(), 1u);
+  const uint64_t id = gpu[0].id;
+  const std::shared_ptr<const core::Surface> held = h.scene.items()[0].surfaces[0];  // what the GPU has
+  const uint32_t a[] = {3, 40, 41}, b[] = {200, 3};
+  const double pa[] = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2};
+  const double pb[] = {-0.1, 0.2, 0.3, 0.0, 0.5, -0.6, 0.7, 0.1};
+  ASSERT_EQ(SB_OK, edit.move_vertices(id, a, pa, 3, 4));
+  ASSERT_EQ(SB_OK, edit.move_vertices(id, b, pb, 2, 4));
+  const auto now = upload_order(h.scene.items());
+  std::vector<uint32_t> changed;
+  ASSERT_TRUE(h.scene.surface_changed_between(id, gpu[0].version, now[0].version, &changed));
+  for (uint32_t v : {3u, 40u, 41u, 200u}) EXPECT_TRUE(std::binary_search(changed.begin(), changed.end(), v)) << v;
+  EXPECT_LE(changed.size(), 4u * 7u) << "more than the moved vertices and their neighbours";
+  // Outside the named vertices the GPU's copy is the scene's, bit for bit.
+  const core::Surface& s = *h.scene.items()[0].surfaces[0];
+  for (uint32_t v = 0; v < s.positions.size(); ++v) {
+    if (std::binary_search(changed.begin(), changed.end(), v)) continue;
+    ASSERT_EQ(0, std::memcmp(&s.positions[v], &held->positions[v], sizeof(glm::dvec4))) << v;
+    ASSERT_EQ(0, std::memcmp(&s.tangent_u[v], &held->tangent_u[v], sizeof(glm::dvec4))) << v;
+    ASSERT_EQ(0, std::memcmp(&s.tangent_v[v], &held->tangent_v[v], sizeof(glm::dvec4))) << v;
+  }
+  ASSERT_TRUE(h.scene.undo());
+  EXPECT_FALSE(h.scene.surface_changed_between(id, now[0].version, upload_order(h.scene.items())[0].version, &changed));
 }
 
 }  // namespace

@@ -1,9 +1,11 @@
 // End-to-end: a Clifford torus through Window, Renderer, Overlay and save_png, checked
 // on the pixels. Runs under xvfb-run (Mesa llvmpipe); skips without a display.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -162,6 +164,65 @@ TEST_F(RenderE2E, a_positions_edit_uploads_that_item_s_vertices_only) {
   EXPECT_EQ(renderer_.render(W, H).bytes_uploaded, 0u);
   EXPECT_EQ(renderer_.upload_counts().positions, 2u);
   EXPECT_EQ(renderer_.upload_counts().full, 3u);
+}
+
+// A ranged update (only the moved vertices' spans go up) must leave the GPU with what a
+// fresh full upload of the same surface gives: the same picture, pixel for pixel, with
+// depth colour on so that the radius the range is taken from counts too.
+TEST_F(RenderE2E, a_ranged_update_draws_what_a_full_upload_draws_and_sends_the_moved_vertices_only) {
+  core::Surface s = test::clifford_torus(120, 100);
+  const size_t nv = s.positions.size();
+  RenderOptions o = renderer_.options();
+  o.depth_colour.on = true, o.depth_colour.legend = false, o.depth_colour.auto_range = true;
+  renderer_.set_options(o);
+  const ItemHandle h = renderer_.add_surface(s);
+  renderer_.set_view(view_a());
+  const auto before = frame();
+  // 100 vertices: one run of 40, and 60 scattered (each its own span, or merged with a
+  // neighbour within kSpanGap), pushed out of the torus (the radius grows).
+  std::mt19937 rng(4);
+  std::vector<uint32_t> moved;
+  for (uint32_t v = 500; v < 540; ++v) moved.push_back(v);
+  while (moved.size() < 100) {
+    const uint32_t v = 600 + uint32_t(rng() % (nv - 600));
+    if (std::find(moved.begin(), moved.end(), v) == moved.end()) moved.push_back(v);
+  }
+  std::sort(moved.begin(), moved.end());
+  const core::Surface original = s;
+  for (uint32_t v : moved) s.positions[v] *= 1.35, s.tangent_u[v] = -s.tangent_u[v];
+  const uint64_t bytes0 = renderer_.upload_counts().position_bytes, ranged0 = renderer_.upload_counts().ranged;
+  ASSERT_TRUE(renderer_.update_surface_positions(h, s, moved.data(), moved.size()));
+  const uint64_t sent = renderer_.upload_counts().position_bytes - bytes0;
+  const auto ranged = frame("ranged_update");
+  EXPECT_EQ(renderer_.upload_counts().ranged, ranged0 + 1);
+  EXPECT_EQ(renderer_.last_stats().bytes_uploaded, sent);
+  EXPECT_GE(sent, 100u * 48u);
+  EXPECT_LE(sent, 100u * 48u + 60u * Renderer::kSpanGap * 48u) << "more than the moved vertices and their gaps went up";
+  EXPECT_LT(sent, nv * 48 / 20) << "the whole part went up";
+  EXPECT_NE(ranged, before) << "the moved vertices do not show";
+  // A fresh full upload of the same surface draws the same picture.
+  renderer_.clear();
+  renderer_.add_surface(s);
+  EXPECT_EQ(ranged, frame()) << "a ranged update draws another picture than a full upload";
+  // Back in, ranged again (the farthest vertices come in: the radius is found again): the
+  // first picture, which was a full upload of the original.
+  renderer_.clear();
+  const ItemHandle h2 = renderer_.add_surface(s);
+  ASSERT_TRUE(renderer_.update_surface_positions(h2, original, moved.data(), moved.size()));
+  EXPECT_EQ(frame(), before) << "after the farthest vertices moved in";
+  // Most vertices named: one whole upload instead of spans.
+  std::vector<uint32_t> all(nv);
+  for (uint32_t v = 0; v < nv; ++v) all[v] = v;
+  const uint64_t b0 = renderer_.upload_counts().position_bytes, r0 = renderer_.upload_counts().ranged;
+  ASSERT_TRUE(renderer_.update_surface_positions(h2, s, all.data(), all.size()));
+  EXPECT_EQ(renderer_.upload_counts().position_bytes - b0, nv * 48);
+  EXPECT_EQ(renderer_.upload_counts().ranged, r0);
+  EXPECT_EQ(frame(), ranged);
+  // Indices not ascending: the whole part, never a wrong span.
+  const uint32_t unordered[2] = {9, 3};
+  ASSERT_TRUE(renderer_.update_surface_positions(h2, original, unordered, 2));
+  EXPECT_EQ(renderer_.upload_counts().position_bytes - b0, 2 * nv * 48);
+  EXPECT_EQ(frame(), before);
 }
 
 TEST_F(RenderE2E, depth_colouring_changes_the_picture) {
