@@ -4,7 +4,6 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
-#include <unordered_set>
 
 #include <core/geometry_ops.h>
 #include <core/shadow_index.h>
@@ -504,15 +503,33 @@ void SceneModel::restore(const std::vector<ItemState>& state, const std::vector<
     for (const PartMeta& m : it.surface_meta) now_meta[m.id] = m;
     for (const PartMeta& m : it.curve_meta) now_meta[m.id] = m;
   }
-  // The diffed parts, rebuilt from what the scene shows (the step's other side).
-  std::unordered_set<uint64_t> rebuilt;
+  // The diffed parts, rebuilt from what the scene shows (the step's other side), each with
+  // its new version: a surface's few vertices in a recycled version (core::SurfaceVersions,
+  // so the renderer too sends only them), else in a copy with its index refitted.
+  std::unordered_map<uint64_t, uint64_t> rebuilt;
   for (const PartDiff& d : diffs) {
     if (d.surface) {
       const auto f = now_s.find(d.id);
       if (f == now_s.end()) continue;
-      std::shared_ptr<const core::Surface> s = apply_diff(*f->second, d, before);
-      if (!s) continue;
-      refit_index_from(f->second, s, diff_vertices(d));
+      const std::vector<uint32_t> idx = diff_vertices(d);
+      const size_t nv = f->second->positions.size(), n = idx.size();
+      const std::vector<glm::dvec4>& values = before ? d.before : d.after;
+      std::shared_ptr<const core::Surface> s;
+      if (n * 8 < nv && values.size() == n * d.arrays) {
+        auto& versions = versions_[d.id];
+        if (!versions) versions = std::make_unique<core::SurfaceVersions>();
+        const bool tangents = f->second->tangent_u.size() == nv && f->second->tangent_v.size() == nv;
+        if (d.arrays == 3) s = versions->next_exact(f->second, idx.data(), values.data(), values.data() + n,
+                                                     values.data() + 2 * n, n);
+        else if (!tangents) s = versions->next(f->second, idx.data(), values.data(), n);  // no tangents to estimate
+        if (s) versions->name_last(now_meta[d.id].version, rebuilt[d.id] = new_version());
+      }
+      if (!s) {
+        s = apply_diff(*f->second, d, before);
+        if (!s) continue;
+        refit_index_from(f->second, s, idx);
+        rebuilt[d.id] = new_version();
+      }
       f->second = std::move(s);
     } else {
       const auto f = now_c.find(d.id);
@@ -521,8 +538,8 @@ void SceneModel::restore(const std::vector<ItemState>& state, const std::vector<
       if (!c) continue;
       refit_index_from(f->second, c);
       f->second = std::move(c);
+      rebuilt[d.id] = new_version();
     }
-    rebuilt.insert(d.id);
   }
   // Items only grow while a history lasts (anything else clears it), and those past the
   // state's end were added by modes: they have no object to lose.
@@ -541,7 +558,7 @@ void SceneModel::restore(const std::vector<ItemState>& state, const std::vector<
         if (f == now.end()) continue;  // not in the scene: nothing to take it from
         p = f->second;
         m = now_meta[m.id];
-        if (rebuilt.count(m.id)) m.version = new_version();
+        if (const auto r = rebuilt.find(m.id); r != rebuilt.end()) m.version = r->second;
       } else if (f == now.end() || f->second != p) {
         m.version = new_version();
       }
@@ -646,8 +663,9 @@ void SceneModel::push_undo(Step&& step) {
     undo_.pop_front();
     if (!cap_said_ && log_) {
       cap_said_ = true;
-      log_("the undo history reached its cap of " + std::to_string(history_cap_ >> 20) +
-           " MiB: its oldest steps are dropped from now on");
+      const std::string cap = history_cap_ >= (size_t(1) << 20) ? std::to_string(history_cap_ >> 20) + " MiB"
+                                                                 : std::to_string(history_cap_) + " bytes";
+      log_("the undo history reached its cap of " + cap + ": its oldest steps are dropped from now on");
     }
   }
 }

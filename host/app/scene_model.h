@@ -129,8 +129,9 @@ class SceneModel {
   // with their values before and after (part_diff.h); whole geometry only for a part it
   // added, removed or gave a new topology. A part the step did not change is not kept at
   // all: undo takes it as the scene has it. Undoing a step rebuilds its changed parts
-  // from the scene's current ones; a simulation that moved them since (move_parts, outside
-  // the history) keeps its positions where the step changed nothing.
+  // from the scene's current ones (a surface's few vertices as a recycled version, like a
+  // drag: the renderer sends only them); a simulation that moved them since (move_parts,
+  // outside the history) keeps its positions where the step changed nothing.
   bool undo();
   bool redo();
   size_t undo_count() const { return undo_.size(); }

@@ -156,6 +156,29 @@ std::shared_ptr<const Surface> SurfaceVersions::next(const std::shared_ptr<const
   return out;
 }
 
+std::shared_ptr<const Surface> SurfaceVersions::next_exact(const std::shared_ptr<const Surface>& current,
+                                                           const uint32_t* moved, const glm::dvec4* p,
+                                                           const glm::dvec4* tangent_u, const glm::dvec4* tangent_v,
+                                                           size_t count) {
+  if (!current || !moved || !tangent_u || !tangent_v) return nullptr;
+  const size_t nv = current->positions.size();
+  if (current->tangent_u.size() != nv || current->tangent_v.size() != nv) return nullptr;
+  std::shared_ptr<const Surface> out = next(current, moved, p, count);
+  if (!out) return out;
+  // The buffer next() just wrote (no one else has seen it yet): the tangents it estimated
+  // go back to current's, then the given ones go in. Only those changed from current,
+  // so the log names only them (a buffer catching up copies what changed).
+  Buffer* b = nullptr;
+  for (const auto& x : buffers_)
+    if (&x->surface == out.get()) b = x.get();
+  if (!b) return nullptr;  // cannot happen: next() made it in one of them
+  Move& m = log_.back();
+  for (uint32_t v : m.retangent) b->surface.tangent_u[v] = current->tangent_u[v], b->surface.tangent_v[v] = current->tangent_v[v];
+  for (size_t i = 0; i < count; ++i) b->surface.tangent_u[moved[i]] = tangent_u[i], b->surface.tangent_v[moved[i]] = tangent_v[i];
+  m.retangent.assign(moved, moved + count);
+  return out;
+}
+
 void SurfaceVersions::name_last(uint64_t from, uint64_t to) {
   if (log_.empty() || log_.back().seq != seq_) return;
   log_.back().from_name = from;

@@ -55,6 +55,14 @@ class SurfaceVersions {
   // drags, a slow worker) a version gets a buffer of its own, freed with it.
   static constexpr size_t kMaxBuffers = 4;
 
+  // [main] As next(), but the moved vertices' tangents are given (tangent_u[i] and
+  // tangent_v[i] for moved[i]) and no other tangent changes: an undo putting back the
+  // exact bits a step took away. Null, nothing changed, when next() would refuse or the
+  // surface has no tangents of #V each.
+  std::shared_ptr<const Surface> next_exact(const std::shared_ptr<const Surface>& current, const uint32_t* moved,
+                                            const glm::dvec4* p, const glm::dvec4* tangent_u,
+                                            const glm::dvec4* tangent_v, size_t count);
+
   // [main] Names the version next() made last, and the version it was made from, by the
   // caller's numbers (the scene's part versions), so that changed_between can answer in
   // them. A version left unnamed (0) breaks the chain there.

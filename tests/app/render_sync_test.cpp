@@ -53,8 +53,8 @@ TEST(render_sync, a_drag_uploads_the_moved_part_only_and_a_new_part_uploads_ever
 }
 
 // The renderer holds a version; after drags the scene names the vertices that differ from
-// it (the moved ones and their tangent neighbours), so only those go up. After an undo the
-// history cannot tell: the whole part's positions go up.
+// it (the moved ones and their tangent neighbours), so only those go up; an undo of a drag
+// likewise. After a move of every vertex the whole part's positions go up.
 TEST(render_sync, after_drags_the_scene_names_the_vertices_the_gpu_copy_lacks) {
   SceneHarness h;
   SceneEditService edit{h.scene};
@@ -82,8 +82,16 @@ TEST(render_sync, after_drags_the_scene_names_the_vertices_the_gpu_copy_lacks) {
     ASSERT_EQ(0, std::memcmp(&s.tangent_u[v], &held->tangent_u[v], sizeof(glm::dvec4))) << v;
     ASSERT_EQ(0, std::memcmp(&s.tangent_v[v], &held->tangent_v[v], sizeof(glm::dvec4))) << v;
   }
+  // An undo of a drag puts back a few vertices: named the same way.
   ASSERT_TRUE(h.scene.undo());
-  EXPECT_FALSE(h.scene.surface_changed_between(id, now[0].version, upload_order(h.scene.items())[0].version, &changed));
+  const auto undone = upload_order(h.scene.items());
+  ASSERT_TRUE(h.scene.surface_changed_between(id, now[0].version, undone[0].version, &changed));
+  for (uint32_t v : {3u, 200u}) EXPECT_TRUE(std::binary_search(changed.begin(), changed.end(), v)) << v;
+  EXPECT_LE(changed.size(), 2u * 7u);
+  // Every vertex moved: nothing to name, the whole part goes up.
+  std::vector<double> p(held->positions.size() * 4, 0.25);
+  ASSERT_EQ(SB_OK, edit.replace_positions(id, p.data(), uint32_t(held->positions.size()), 4));
+  EXPECT_FALSE(h.scene.surface_changed_between(id, undone[0].version, upload_order(h.scene.items())[0].version, &changed));
 }
 
 }  // namespace

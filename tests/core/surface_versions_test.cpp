@@ -268,5 +268,37 @@ TEST(surface_versions, changed_between_names_every_vertex_that_differs_between_t
   EXPECT_FALSE(versions.changed_between(131, 133, &out));
 }
 
+// next_exact puts back given bits: the moved vertices' positions and tangents as given,
+// every other vertex as current had it (no tangent estimated), and the log names only the
+// moved ones.
+TEST(surface_versions, next_exact_writes_the_given_tangents_and_leaves_every_other_vertex_as_it_was) {
+  std::shared_ptr<const Surface> current = torus(12, 1);
+  SurfaceVersions versions;
+  const uint32_t v = 7;
+  const glm::dvec4 p = current->positions[v] + glm::dvec4(0.1, 0, 0, 0);
+  current = versions.next(current, &v, &p, 1);  // tangents near 7 re-estimated
+  versions.name_last(1, 2);
+  const Surface before = *current;
+  const uint32_t moved[2] = {7, 30};
+  const glm::dvec4 q[2] = {{1, 2, 3, 4}, {-1, 0, 0.5, 0}};
+  const glm::dvec4 tu[2] = {{0, 1, 0, 0}, {0.5, 0.5, 0, 0}}, tv[2] = {{0, 0, 1, 0}, {0, 0, 0, -1}};
+  const auto exact = versions.next_exact(current, moved, q, tu, tv, 2);
+  ASSERT_TRUE(exact);
+  versions.name_last(2, 3);
+  for (uint32_t x = 0; x < before.positions.size(); ++x) {
+    const int k = x == 7 ? 0 : x == 30 ? 1 : -1;
+    EXPECT_EQ(exact->positions[x], k < 0 ? before.positions[x] : q[k]) << x;
+    EXPECT_EQ(exact->tangent_u[x], k < 0 ? before.tangent_u[x] : tu[k]) << x;
+    EXPECT_EQ(exact->tangent_v[x], k < 0 ? before.tangent_v[x] : tv[k]) << x;
+  }
+  std::vector<uint32_t> out;
+  ASSERT_TRUE(versions.changed_between(2, 3, &out));
+  EXPECT_EQ(out, (std::vector<uint32_t>{7, 30}));
+  // A surface without tangents of #V each: refused, nothing made.
+  auto bare = std::make_shared<Surface>(*current);
+  bare->tangent_u.clear(), bare->tangent_v.clear();
+  EXPECT_FALSE(versions.next_exact(bare, moved, q, tu, tv, 2));
+}
+
 }  // namespace
 }  // namespace sb::core
