@@ -165,4 +165,56 @@ std::shared_ptr<const Surface> SurfaceVersions::next(const std::shared_ptr<const
   return out;
 }
 
+std::shared_ptr<const Surface> SurfaceVersions::next_exact(const std::shared_ptr<const Surface>& current,
+                                                           const uint32_t* moved, const glm::dvec4* p,
+                                                           const glm::dvec4* tangent_u, const glm::dvec4* tangent_v,
+                                                           size_t count) {
+  if (!current || !moved || !tangent_u || !tangent_v) return nullptr;
+  const size_t nv = current->positions.size();
+  if (current->tangent_u.size() != nv || current->tangent_v.size() != nv) return nullptr;
+  std::shared_ptr<const Surface> out = next(current, moved, p, count);
+  if (!out) return out;
+  // The buffer next() just wrote (no one else has seen it yet): the tangents it estimated
+  // go back to current's, then the given ones go in. Only those changed from current,
+  // so the log names only them (a buffer catching up copies what changed).
+  Buffer* b = nullptr;
+  for (const auto& x : buffers_)
+    if (&x->surface == out.get()) b = x.get();
+  if (!b) return nullptr;  // cannot happen: next() made it in one of them
+  Move& m = log_.back();
+  for (uint32_t v : m.retangent) b->surface.tangent_u[v] = current->tangent_u[v], b->surface.tangent_v[v] = current->tangent_v[v];
+  for (size_t i = 0; i < count; ++i) b->surface.tangent_u[moved[i]] = tangent_u[i], b->surface.tangent_v[moved[i]] = tangent_v[i];
+  m.retangent.assign(moved, moved + count);
+  return out;
+}
+
+void SurfaceVersions::name_last(uint64_t from, uint64_t to) {
+  if (log_.empty() || log_.back().seq != seq_) return;
+  log_.back().from_name = from;
+  log_.back().name = to;
+}
+
+bool SurfaceVersions::changed_between(uint64_t from, uint64_t to, std::vector<uint32_t>* out) const {
+  out->clear();
+  if (from == to) return true;
+  if (from == 0 || to == 0) return false;
+  size_t k = 0;
+  while (k < log_.size() && log_[k].from_name != from) ++k;
+  // Each move must start where the one before it ended, up to the one named to.
+  for (uint64_t at = from; k < log_.size(); ++k) {
+    const Move& m = log_[k];
+    if (m.from_name != at || m.all) return false;
+    out->insert(out->end(), m.moved.begin(), m.moved.end());
+    out->insert(out->end(), m.retangent.begin(), m.retangent.end());
+    at = m.name;
+    if (at == to) {
+      std::sort(out->begin(), out->end());
+      out->erase(std::unique(out->begin(), out->end()), out->end());
+      return true;
+    }
+  }
+  out->clear();
+  return false;
+}
+
 }  // namespace sb::core
