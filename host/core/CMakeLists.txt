@@ -10,11 +10,13 @@ add_library(sb_core STATIC
   thread_role.cpp
   surface_intersections.cpp
   surface_diagram.cpp
+  fox_colourings.cpp
   knots/crossings.cpp
   knots/invariants.cpp
   knots/naming.cpp
   knots/signature.cpp
   knots/diagram_drawing.cpp
+  knots/colourings.cpp
 )
 target_include_directories(sb_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads sb_bead_relax PRIVATE sb_math sb_warnings

@@ -118,6 +118,7 @@ struct DerivedData::Tables {
   Table<KnotAnalysis> knots{8};
   Table<KnotInvariants> invariants{8};
   Table<knots::KnotIdentity> identities{8};
+  Table<knots::KnotColourings> colourings{8};
   Table<ShadowDoubleCurves> double_curves{4};
   Table<SheetCrossingsSet> sheets{4};
   Table<EmbeddingCheck> embedding{16};  // one per item geometry
@@ -125,6 +126,7 @@ struct DerivedData::Tables {
   std::atomic<size_t> n_knots{0}, n_invariants{0}, n_curves{0}, n_sheets{0}, n_embedding{0};
   std::atomic<size_t> n_diagrams{0};
   std::atomic<size_t> n_identities{0};
+  std::atomic<size_t> n_colourings{0};
 };
 
 DerivedData::DerivedData() : t_(std::make_unique<Tables>()) {}
@@ -155,6 +157,15 @@ std::shared_ptr<const KnotInvariants> DerivedData::knot_invariants(const CurveSe
     v->jones = knots::jones(*a->diagram);
     if (a->diagram->components == 1) v->alexander = knots::alexander(*a->diagram);
     return std::pair{std::shared_ptr<const KnotInvariants>(std::move(v)), true};
+  });
+}
+
+std::shared_ptr<const knots::KnotColourings> DerivedData::knot_colourings(const CurveSet& curves, const View4& view) {
+  const std::shared_ptr<const KnotAnalysis> a = knot_analysis(curves, view);
+  if (!a->diagram) return nullptr;
+  return t_->colourings.get(key_of(curves, view), [&] {
+    t_->n_colourings.fetch_add(1, std::memory_order_relaxed);
+    return std::pair{std::make_shared<const knots::KnotColourings>(knots::knot_colourings(*a->diagram)), true};
   });
 }
 
@@ -256,6 +267,7 @@ DerivedData::Counts DerivedData::counts() const {
   c.embedding_checks = t_->n_embedding.load(std::memory_order_relaxed);
   c.surface_diagrams = t_->n_diagrams.load(std::memory_order_relaxed);
   c.knot_identities = t_->n_identities.load(std::memory_order_relaxed);
+  c.knot_colourings = t_->n_colourings.load(std::memory_order_relaxed);
   return c;
 }
 

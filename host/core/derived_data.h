@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "geometry.h"
+#include "knots/colourings.h"
 #include "knots/knot_diagram.h"
 #include "knots/naming.h"
 #include "shadow_frame.h"
@@ -59,6 +60,9 @@ class DerivedData {
   std::shared_ptr<const KnotAnalysis> knot_analysis(const CurveSet& curves, const View4& view);
   // Jones and Alexander of knot_analysis(curves, view); null when that has no diagram.
   std::shared_ptr<const KnotInvariants> knot_invariants(const CurveSet& curves, const View4& view);
+  // knots::knot_colourings of knot_analysis(curves, view): the arcs of the view's diagram
+  // and its Fox 3-, 5-, 7-colourings. Null when that has no diagram.
+  std::shared_ptr<const knots::KnotColourings> knot_colourings(const CurveSet& curves, const View4& view);
   // knots::identify_diagram of that diagram and its invariants against the census table at
   // census_path (one table per process): the name, HOMFLY-PT, simplification, volume.
   // Null when there is no diagram.
@@ -99,6 +103,7 @@ class DerivedData {
     size_t knot_analyses = 0, knot_invariants = 0, shadow_curves = 0, sheet_crossings = 0, embedding_checks = 0;
     size_t surface_diagrams = 0;
     size_t knot_identities = 0;
+    size_t knot_colourings = 0;
   };
   Counts counts() const;
 

@@ -711,107 +711,9 @@ struct Builder {
 
 // [SECTION] Relations, Fox colourings, Alexander polynomial
 
-struct Relation {
-  uint32_t over, back, front;
-  bool operator<(const Relation& o) const { return std::tie(over, back, front) < std::tie(o.over, o.back, o.front); }
-};
-
-// Relations that identify two generators outright, x_o x_o x_o^-1 = x_f (over = back)
-// and x_o x_b x_o^-1 = x_o (over = front), and for colourings mod an odd n also
-// 2 c(o) = 2 c(b) (back = front): merged before the elimination, which then works on far
-// fewer unknowns (a coarse mesh cuts a diagram into many small sheets near its triple
-// points, tied to their neighbours by such relations). *rels becomes the remaining
-// relations over the merged generators; returns the generator of each sheet and, in
-// *count, how many generators there are.
-std::vector<uint32_t> merge_trivial(std::vector<Relation>* rels, size_t sheets, bool odd_modulus, size_t* count) {
-  UnionFind uf(sheets);
-  for (bool changed = true; changed;) {
-    changed = false;
-    for (const Relation& r : *rels) {
-      const uint32_t o = uf.find(r.over), b = uf.find(r.back), f = uf.find(r.front);
-      if (o == b && o != f) uf.unite(o, f), changed = true;
-      else if (o == f && o != b) uf.unite(o, b), changed = true;
-      else if (odd_modulus && b == f && o != b) uf.unite(o, b), changed = true;
-    }
-  }
-  std::vector<uint32_t> id(sheets, UINT32_MAX), of(sheets);
-  uint32_t n = 0;
-  for (size_t i = 0; i < sheets; ++i) {
-    uint32_t& r = id[uf.find(uint32_t(i))];
-    if (r == UINT32_MAX) r = n++;
-    of[i] = r;
-  }
-  std::vector<Relation> out;
-  for (const Relation& r : *rels) {
-    const Relation q{of[r.over], of[r.back], of[r.front]};
-    if (q.over == q.back && q.back == q.front) continue;  // says nothing
-    out.push_back(q);
-  }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end(), [](const Relation& x, const Relation& y) {
-              return x.over == y.over && x.back == y.back && x.front == y.front;
-            }), out.end());
-  *rels = std::move(out);
-  *count = n;
-  return of;
-}
-
-// The colourings mod prime n: the null space of 2 over - back - front over Z_n.
-FoxColourings fox_colourings(const std::vector<Relation>& all, size_t all_sheets, int n) {
-  std::vector<Relation> rels = all;
-  size_t sheets = 0;
-  const std::vector<uint32_t> generator = merge_trivial(&rels, all_sheets, n % 2 == 1, &sheets);
-  FoxColourings f;
-  f.n = n;
-  std::vector<std::vector<int>> rows;
-  for (const Relation& r : rels) {
-    std::vector<int> row(sheets, 0);
-    row[r.over] = (row[r.over] + 2) % n;
-    row[r.back] = (row[r.back] + n - 1) % n;
-    row[r.front] = (row[r.front] + n - 1) % n;
-    rows.push_back(std::move(row));
-  }
-  auto inv = [n](int a) {
-    for (int x = 1; x < n; ++x)
-      if (a * x % n == 1) return x;
-    return 0;
-  };
-  std::vector<int> pivot_col;
-  size_t r = 0;
-  for (size_t c = 0; c < sheets && r < rows.size(); ++c) {
-    size_t p = r;
-    while (p < rows.size() && rows[p][c] == 0) ++p;
-    if (p == rows.size()) continue;
-    std::swap(rows[p], rows[r]);
-    const int iv = inv(rows[r][c]);
-    for (int& v : rows[r]) v = v * iv % n;
-    for (size_t q = 0; q < rows.size(); ++q) {
-      if (q == r || rows[q][c] == 0) continue;
-      const int f2 = rows[q][c];
-      for (size_t k = 0; k < sheets; ++k) rows[q][k] = ((rows[q][k] - f2 * rows[r][k]) % n + n) % n;
-    }
-    pivot_col.push_back(int(c));
-    ++r;
-  }
-  f.dimension = int(sheets - pivot_col.size());
-  f.count = 1;
-  for (int i = 0; i < f.dimension; ++i)
-    f.count = f.count > ULLONG_MAX / unsigned(n) ? ULLONG_MAX : f.count * unsigned(n);
-  // A basis vector of the null space per free column; the first non-constant one.
-  std::vector<char> is_pivot(sheets, 0);
-  for (int c : pivot_col) is_pivot[c] = 1;
-  for (size_t free = 0; free < sheets && f.example.empty(); ++free) {
-    if (is_pivot[free]) continue;
-    std::vector<int> x(sheets, 0);
-    x[free] = 1;
-    for (size_t i = 0; i < pivot_col.size(); ++i) x[pivot_col[i]] = (n - rows[i][free]) % n;
-    if (std::any_of(x.begin(), x.end(), [&](int v) { return v != x[0]; })) {
-      f.example.resize(all_sheets);
-      for (size_t i = 0; i < all_sheets; ++i) f.example[i] = x[generator[i]];
-    }
-  }
-  return f;
-}
+// The Wirtinger relations of the diagram, one per double-curve piece, as the colourings
+// (fox_colourings.h) and the Alexander matrix read them.
+using Relation = FoxRelation;
 
 // Polynomials over F_p, p = 2^31 - 1, coefficients low to high, no trailing zeros.
 constexpr uint64_t P = 2147483647ull;
@@ -882,7 +784,7 @@ std::optional<knots::Polynomial> alexander(const std::vector<Relation>& all, siz
   if (all_sheets == 0) return std::nullopt;
   std::vector<Relation> rels = all;
   size_t sheets = 0;
-  merge_trivial(&rels, all_sheets, false, &sheets);
+  merge_trivial_relations(&rels, all_sheets, false, &sheets);
   const size_t cols = sheets - 1;
   std::vector<std::vector<Poly>> rows;
   for (const Relation& r : rels) {
@@ -1045,16 +947,14 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Shadow
     return d;
   }
   std::sort(rels.begin(), rels.end());
-  rels.erase(std::unique(rels.begin(), rels.end(), [](const Relation& x, const Relation& y) {
-               return x.over == y.over && x.back == y.back && x.front == y.front;
-             }), rels.end());
+  rels.erase(std::unique(rels.begin(), rels.end()), rels.end());
   d.relations = rels.size();
   d.sheet_of_triangle.resize(s.triangles.size());
   for (uint32_t t = 0; t < s.triangles.size(); ++t) {
     const glm::u32vec3& tr = s.triangles[t];
     d.sheet_of_triangle[t] = b.sheet_at(t, (m.p[tr.x] + m.p[tr.y] + m.p[tr.z]) / 3.0);
   }
-  for (int n : {3, 5, 7}) d.colourings.push_back(fox_colourings(rels, d.sheets, n));
+  d.colourings = fox_colourings_3_5_7(rels, d.sheets);
   if (m.orientable) {
     std::string why;
     d.alexander = alexander(rels, d.sheets, &why);
@@ -1081,35 +981,19 @@ std::string SurfaceDiagram::curves_summary() const {
 
 std::string SurfaceDiagram::invariants_summary() const {
   if (!has_invariants()) return problem.empty() ? "no invariants" : problem;
-  std::string out;
-  for (const FoxColourings& f : colourings) {
-    if (!out.empty()) out += ", ";
-    out += std::to_string(f.n) + "-colourings " + std::to_string(f.count);
-    if (f.dimension > 1) out += " (" + std::to_string(f.n) + "^" + std::to_string(f.dimension) + ")";
-  }
+  std::string out = colourings_summary(colourings);
   if (alexander) out += "; Alexander " + (alexander->coeffs.empty() ? std::string("0") : knots::to_string(*alexander, "t"));
   out += "; " + plural(sheets, "sheet", "sheets");
   return out;
 }
 
-glm::vec3 fox_colour(int c, int n) {
-  // Evenly spaced hues, saturated enough to tell apart under the lighting.
-  const float h = n > 0 ? float(((c % n) + n) % n) / float(n) : 0.f;
-  auto ch = [h](float off) {
-    const float x = std::fmod(h + off, 1.f) * 6.f;
-    return std::clamp(std::abs(x - 3.f) - 1.f, 0.f, 1.f);
-  };
-  return {0.15f + 0.8f * ch(0.f), 0.15f + 0.8f * ch(2.f / 3.f), 0.15f + 0.8f * ch(1.f / 3.f)};
-}
-
 std::vector<glm::vec3> colouring_triangle_colours(const SurfaceDiagram& d, int* n_used) {
   if (!d.has_invariants()) return {};
-  for (const FoxColourings& f : d.colourings) {
-    if (f.example.size() != d.sheets || f.example.empty()) continue;
+  if (const FoxColourings* f = first_nontrivial(d.colourings); f && f->example.size() == d.sheets) {
     std::vector<glm::vec3> out;
     out.reserve(d.sheet_of_triangle.size());
-    for (uint32_t sheet : d.sheet_of_triangle) out.push_back(fox_colour(sheet < f.example.size() ? f.example[sheet] : 0, f.n));
-    if (n_used) *n_used = f.n;
+    for (uint32_t sheet : d.sheet_of_triangle) out.push_back(fox_colour(sheet < f->example.size() ? f->example[sheet] : 0, f->n));
+    if (n_used) *n_used = f->n;
     return out;
   }
   return {};

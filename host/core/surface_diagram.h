@@ -28,19 +28,13 @@
 #include <string>
 #include <vector>
 
+#include "fox_colourings.h"
 #include "geometry.h"
 #include "knots/knot_diagram.h"
 #include "so4.h"
 #include "surface_intersections.h"
 
 namespace sb::core {
-
-struct FoxColourings {
-  int n = 0;               // the modulus (a prime)
-  int dimension = 0;       // the colourings form Z_n^dimension (1: only the n constant ones)
-  unsigned long long count = 0;  // n^dimension (saturated at ULLONG_MAX)
-  std::vector<int> example;      // per sheet: a non-constant colouring; empty if none
-};
 
 struct SurfaceDiagram {
   // The double curves.
@@ -79,9 +73,6 @@ struct SurfaceDiagramOptions {
 // The diagram of s under view from its double curves (shadow_double_curves(s, view)).
 SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const ShadowDoubleCurves& curves);
 SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const SurfaceDiagramOptions& options = {});
-
-// The colour (RGB in [0,1]) that the colouring mode paints colour c of n with.
-glm::vec3 fox_colour(int c, int n);
 
 // Per triangle, the colour of its sheet in d's first non-trivial colouring (the smallest n
 // that has one); empty when there is none (only the constant colourings, or no invariants).

@@ -39,5 +39,9 @@ target_link_libraries(test_core_surface_diagram PRIVATE sb_loader sb_core GTest:
 target_compile_definitions(test_core_surface_diagram PRIVATE SB_TEST_PLUGIN_DIR="${SB_PLUGIN_OUTPUT_DIR}")
 add_dependencies(test_core_surface_diagram flat_torus spun_knot sphere)
 gtest_discover_tests(test_core_surface_diagram TEST_PREFIX "core." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+# The shared Fox colouring solver against brute force.
+add_executable(test_core_fox_colourings fox_colourings_test.cpp)
+target_link_libraries(test_core_fox_colourings PRIVATE sb_core GTest::gtest_main sb_warnings)
+gtest_discover_tests(test_core_fox_colourings TEST_PREFIX "core." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
 # The 4D physical world (host/core/physics).
 add_subdirectory(physics)

@@ -26,3 +26,12 @@ gtest_discover_tests(test_core_knot_census TEST_PREFIX "core." DISCOVERY_TIMEOUT
 add_executable(test_core_knot_signature signature_test.cpp)
 target_link_libraries(test_core_knot_signature PRIVATE sb_core GTest::gtest_main Threads::Threads sb_warnings)
 gtest_discover_tests(test_core_knot_signature TEST_PREFIX "core." DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
+
+# Fox colourings of knot and link diagrams: known counts, the colouring on the curve's
+# segments, census knots in random views against Regina's determinant.
+add_executable(test_core_knot_colourings colourings_test.cpp)
+target_link_libraries(test_core_knot_colourings PRIVATE sb_core sb_knot_census sb_knot_builder sb_knot_codes sb_knot_curves
+                      GTest::gtest_main Threads::Threads sb_warnings)
+target_compile_definitions(test_core_knot_colourings PRIVATE SB_KNOT_CENSUS="${SB_KNOT_CENSUS_TSV}")
+add_dependencies(test_core_knot_colourings knot_census_table)
+gtest_discover_tests(test_core_knot_colourings TEST_PREFIX "core." DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)

@@ -1,0 +1,49 @@
+// The arcs of a knot or link diagram and its Fox n-colourings (n = 3, 5, 7): one colour per
+// arc, 2 c(over) = c(under in) + c(under out) at every crossing (fox_colourings.h). The
+// count of n-colourings is an invariant of the knot or link (n^(1 + nullity), and for a
+// knot n divides the determinant exactly when the count exceeds n); the colouring itself
+// is the current diagram's, and the colouring mode paints it on the curve.
+//
+// An arc runs along the over-strands from one under-passage to the next. Arcs are read
+// from the PD tuples (an arc is a class of PD edges joined through over-passages), so a
+// typed-in code (diagram_from_pd) and an analysed view give the same generators; a
+// component without crossings is one arc of its own.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/fox_colourings.h"
+#include "knot_diagram.h"
+
+namespace sb::core::knots {
+
+struct DiagramArcs {
+  uint32_t count = 0;                  // arcs, one per crossing-free component included
+  std::vector<uint32_t> arc_of_edge;   // per PD edge label (1-based; [0] unused)
+  std::vector<FoxRelation> relations;  // per crossing (KnotDiagram::crossings order): over, under in, under out
+  std::vector<uint32_t> free_arc;      // per component: its arc when it has no crossing, else UINT32_MAX
+};
+
+struct KnotColourings {
+  DiagramArcs arcs;
+  std::vector<FoxColourings> colourings;  // n = 3, 5, 7; each example gives one colour per arc
+  std::string problem;                    // why there are none (empty when there are)
+  bool has_colourings() const { return problem.empty() && !colourings.empty(); }
+};
+
+// The arcs of d and their relations; empty (count 0) when d's PD tuples are not a diagram's.
+DiagramArcs diagram_arcs(const KnotDiagram& d);
+
+// The colourings of d. An open curve's diagram (crossings but no codes) has none.
+KnotColourings knot_colourings(const KnotDiagram& d);
+
+// Per segment of component `component` of an analysed diagram (segment i joins the curve's
+// points i and i + 1, as analyse numbers them; `segments` of them), the arc it lies on: a
+// segment holding an under-passage is given to the arc its larger part belongs to.
+// Empty when the diagram has no passages for that component (a typed-in code).
+std::vector<uint32_t> segment_arcs(const KnotDiagram& d, const DiagramArcs& arcs, uint32_t component,
+                                   size_t segments);
+
+}  // namespace sb::core::knots
