@@ -9,8 +9,11 @@ uniform int u_point_mode;        // 1: one vertex per curve point (vertex dots),
 uniform float u_point_px;
 uniform int u_floor;             // 1: flatten onto y = u_floor_y (cast shadow)
 uniform float u_floor_y;
+uniform int u_seg_colours_on;       // 1: the colouring mode's colour per segment
+uniform samplerBuffer u_seg_colours;  // one RGBA32F texel per segment
 
 out float v_w;
+flat out vec3 v_seg_colour;
 
 vec4 to_clip(vec3 s) {
   if (u_floor != 0) s.y = u_floor_y;
@@ -24,10 +27,12 @@ void main() {
     gl_Position.z -= 1e-4 * gl_Position.w;
     gl_PointSize = u_point_px;
     v_w = w;
+    v_seg_colour = vec3(0.0);
     return;
   }
   int seg = gl_VertexID / 6;
   int corner = gl_VertexID % 6;
+  v_seg_colour = u_seg_colours_on != 0 ? texelFetch(u_seg_colours, seg).rgb : vec3(0.0);
   int ia = seg, ib = (seg + 1) % u_point_count;  // wraps for closed curves
   float wa, wb;
   vec4 ca = to_clip(shadow_of(texelFetch(u_points, ia), wa));

@@ -3,6 +3,8 @@
 #include <core/derived_data.h>
 #include <core/surface_diagram.h>
 
+#include <algorithm>
+
 namespace sb::app {
 
 bool CrossingPasses::init(render::Renderer& renderer, std::string* error) {
@@ -27,6 +29,9 @@ void CrossingPasses::update(const SceneModel& scene, const render::RenderOptions
   std::vector<render::SurfaceMarks> per_item(surface_items_.size());
   update_marks(scene, options, frame_generation, synchronous, surfaces, &per_item);
   update_colouring(scene, options, synchronous, surfaces, &per_item);
+  const std::string curves_status = update_curve_colouring(scene, options);
+  if (!curves_status.empty())
+    colouring_status_ = colouring_status_.empty() ? curves_status : colouring_status_ + "; " + curves_status;
   for (size_t i = 0; i < surface_items_.size(); ++i) renderer_->set_surface_marks(surface_items_[i], per_item[i]);
 }
 
@@ -114,6 +119,63 @@ void CrossingPasses::update_colouring(const SceneModel& scene, const render::Ren
   colouring_status_ = status;
 }
 
+std::string CrossingPasses::update_curve_colouring(const SceneModel& scene, const render::RenderOptions& options) {
+  if (!options.colouring.on) {
+    for (const CurveColouring& c : curve_colourings_)
+      for (render::ItemHandle h : c.handles) renderer_->set_curve_colours(h, {});
+    curve_colourings_.clear();
+    curve_segment_colours_.clear();
+    return {};
+  }
+  std::vector<CurveColouring> now;
+  size_t next_handle = 0;
+  for (const SceneItem& it : scene.items()) {
+    if (!it.visible || it.curves.empty()) continue;
+    CurveColouring c;
+    c.curves = it.curves;
+    for (size_t k = 0; k < it.curves.size(); ++k)
+      c.handles.push_back(next_handle < curve_items_.size() ? curve_items_[next_handle++] : 0);
+    c.view = scene.view();
+    now.push_back(std::move(c));
+  }
+  const bool same = now.size() == curve_colourings_.size() &&
+                    std::equal(now.begin(), now.end(), curve_colourings_.begin(), [](const auto& a, const auto& b) {
+                      return a.curves == b.curves && a.handles == b.handles && core::same_view(a.view, b.view);
+                    });
+  if (!same) {
+    // A new view or new curves: the diagram is another, and so are its arcs. The analysis
+    // is the one --info and the shadow frame's consumers share (derived_data), per item.
+    curve_segment_colours_.clear();
+    for (CurveColouring& c : now) {
+      const auto a = core::derived_data().knot_analysis(c.curves, c.view);
+      const auto k = core::derived_data().knot_colourings(c.curves, c.view);
+      std::vector<std::vector<glm::vec3>> colours;
+      if (!a->diagram) {
+        c.status = "colouring: no knot diagram in this view (" + a->error + "): drawn plain";
+      } else if (a->diagram->perturbed) {
+        c.status = "colouring: this view is not generic (" + a->diagram->note + "): drawn plain";
+      } else if (!k || !k->problem.empty()) {
+        c.status = "colouring: " + (k ? k->problem : std::string("no colourings")) + ": drawn plain";
+      } else {
+        std::vector<const core::Curve*> ptrs;
+        for (const auto& curve : c.curves) ptrs.push_back(curve.get());
+        colours = core::knots::colouring_segment_colours(*a->diagram, *k, ptrs);
+        if (colours.empty()) c.status = "colouring: no non-trivial 3-, 5- or 7-colouring in this view: drawn plain";
+      }
+      if (!c.status.empty()) colours.assign(c.curves.size(), {});
+      for (size_t i = 0; i < c.curves.size(); ++i) {
+        if (c.handles[i]) renderer_->set_curve_colours(c.handles[i], colours[i]);
+        curve_segment_colours_.push_back(std::move(colours[i]));
+      }
+    }
+    curve_colourings_ = std::move(now);
+  }
+  std::string status;
+  for (const CurveColouring& c : curve_colourings_)
+    if (!c.status.empty()) status = c.status;
+  return status;
+}
+
 void CrossingPasses::draw(const render::PassContext& ctx) {
   if (!ctx.options || !ctx.view || !ctx.camera) return;
   if (options_.knot_diagram.on && !curves_.empty()) {
@@ -122,6 +184,8 @@ void CrossingPasses::draw(const render::PassContext& ctx) {
     style.line_width_px = options_.knot_diagram.line_width_px;
     style.gap_px = options_.knot_diagram.gap_px;
     style.clear = options_.knot_diagram.alone;
+    if (options_.colouring.on && curve_segment_colours_.size() == curves_.size())
+      style.segment_colours = &curve_segment_colours_;
     knot_->draw(curves_, *ctx.view, ctx.shadow_to_clip, ctx.width, ctx.height, style);
   }
 }

@@ -32,6 +32,9 @@ class CrossingPasses {
   // each upload): the marks are drawn on them by the renderer's surface shader, so they
   // compose with every other mode.
   void set_surface_items(std::vector<render::ItemHandle> handles) { surface_items_ = std::move(handles); }
+  // [main] The same for the visible curves, in scene order (each item's curves in turn):
+  // the colouring mode paints their arcs through the renderer.
+  void set_curve_items(std::vector<render::ItemHandle> handles) { curve_items_ = std::move(handles); }
   // Whether a marks update is running in the background.
   bool busy() const {
     for (const Marks& m : marks_)
@@ -40,12 +43,17 @@ class CrossingPasses {
   }
   // Whether the marks are computed at all.
   static bool draws_surfaces(const render::RenderOptions& o) { return o.crossing_marks.on || o.cutaway.on; }
-  // The colouring mode's word on a surface it draws plain (empty when every visible
-  // surface is coloured, or the mode is off).
+  // The colouring mode's word on a surface or curve it draws plain (empty when every
+  // visible one is coloured, or the mode is off).
   const std::string& colouring_status() const { return colouring_status_; }
 
  private:
   void draw(const render::PassContext& ctx);
+  // The colouring mode on the curves: each item's knot or link diagram in this view (its
+  // arcs and colourings, derived_data's, computed when the view or the curves change),
+  // painted on the renderer's line or tube and on the knot-diagram pass. Returns the word
+  // on an item drawn plain, if any.
+  std::string update_curve_colouring(const SceneModel& scene, const render::RenderOptions& options);
   void update_marks(const SceneModel& scene, const render::RenderOptions& options, uint64_t frame_generation,
                     bool synchronous, const std::vector<std::shared_ptr<const core::Surface>>& surfaces,
                     std::vector<render::SurfaceMarks>* per_item);
@@ -67,6 +75,15 @@ class CrossingPasses {
     int n = 0;  // the colouring's modulus, 0 = none
   };
   std::vector<Colouring> colourings_;
+  struct CurveColouring {  // per visible item with curves, in scene order
+    std::vector<std::shared_ptr<const core::Curve>> curves;  // the item's, as derived_data keys them
+    std::vector<render::ItemHandle> handles;  // the renderer's, one per curve
+    core::View4 view;                         // the view the colours are of
+    std::string status;                       // why it is drawn plain, or empty
+  };
+  std::vector<CurveColouring> curve_colourings_;
+  std::vector<std::vector<glm::vec3>> curve_segment_colours_;  // parallel to curves_; empty: plain
+  std::vector<render::ItemHandle> curve_items_;
   std::string colouring_status_;
   std::vector<const core::Curve*> curves_;
   render::RenderOptions options_;

@@ -466,6 +466,7 @@ void FrameLoop::sync_renderer() {
                                       {0.85f, 0.45f, 0.60f, 1}};
   size_t k = 0;
   std::vector<render::ItemHandle> surface_items;  // the crossing marks are drawn on these
+  std::vector<render::ItemHandle> curve_items;    // the colouring mode paints these
   for (size_t i = 0; i < items.size(); ++i) {
     uploaded_versions_[i] = items[i].geometry_version;
     if (!items[i].visible) continue;
@@ -475,9 +476,13 @@ void FrameLoop::sync_renderer() {
       render_handles_.push_back(renderer_->add_surface(*s, style));
       surface_items.push_back(render_handles_.back());
     }
-    for (const auto& c : items[i].curves) render_handles_.push_back(renderer_->add_curve(*c, style));
+    for (const auto& c : items[i].curves) {
+      render_handles_.push_back(renderer_->add_curve(*c, style));
+      curve_items.push_back(render_handles_.back());
+    }
   }
   if (crossing_passes_) crossing_passes_->set_surface_items(std::move(surface_items));
+  if (crossing_passes_) crossing_passes_->set_curve_items(std::move(curve_items));
 }
 
 std::function<std::optional<glm::dmat4>(std::atomic<float>*)> FrameLoop::best_view_search() {

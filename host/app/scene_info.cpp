@@ -62,6 +62,11 @@ json item_info(const SceneItem& it, size_t index, const core::View4& view, const
       const std::shared_ptr<const core::KnotInvariants> inv = derived.knot_invariants(it.curves, view);
       j["jones"] = polynomial_json(inv->jones);
       if (inv->alexander) j["alexander"] = polynomial_json(*inv->alexander);
+      // Fox 3-, 5-, 7-colourings of the view's diagram: counts (invariants), as for surfaces.
+      if (const auto k = derived.knot_colourings(it.curves, view); k && k->has_colourings()) {
+        for (const core::FoxColourings& f : k->colourings) j["colourings"][std::to_string(f.n)] = f.count;
+        j["colourings_summary"] = core::colourings_summary(k->colourings);
+      }
       if (const auto id = derived.knot_identity(it.curves, view, census_for(knot_table))) {
         if (!id->name.empty()) {
           j["name"] = id->name;
@@ -148,6 +153,7 @@ std::string scene_info(const SceneModel& scene, bool as_json, const std::string&
         out += "\n";
       }
       if (it.contains("linking_numbers")) out += "  linking numbers " + text_of(it["linking_numbers"]) + "\n";
+      if (it.contains("colourings_summary")) out += "  " + it["colourings_summary"].get<std::string>() + "\n";
       if (it.contains("simplified_crossings"))
         out += "  simplified (Reidemeister moves): this " + text_of(it["crossings"]) + "-crossing view has " +
                text_of(it["simplified_crossings"]) + " crossings" +
@@ -199,6 +205,7 @@ std::string item_summary(const SceneItem& item, size_t index, const core::View4&
   if (it.contains("signature")) out += ", signature " + text_of(it["signature"]);
   if (it.contains("volume")) out += ", volume " + text_of(it["volume"]);
   if (it.contains("linking_numbers")) out += "\nlinking numbers " + text_of(it["linking_numbers"]);
+  if (it.contains("colourings_summary")) out += "\n" + it["colourings_summary"].get<std::string>();
   if (it.contains("surface_diagrams"))
     for (const json& d : it["surface_diagrams"])
       out += "\n" + d["curves"].get<std::string>() + "\n" + d["invariants"].get<std::string>();

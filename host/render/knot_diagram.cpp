@@ -34,6 +34,7 @@ void main() { frag_colour = v_colour; }
 struct Seg {
   glm::dvec4 ca, cb;  // clip positions of the ends
   double z;           // mean nearness to the camera: the painter's key (larger = later)
+  glm::vec4 colour;   // the line's
 };
 
 // Appends the quad of half width half_px around clip segment (ca, cb) as two triangles.
@@ -68,8 +69,11 @@ std::vector<KnotStrokeVertex> knot_diagram_strokes(const std::vector<const core:
                                                    const glm::dmat4& shadow_to_clip, int width,
                                                    int height, const KnotDiagramStyle& style) {
   std::vector<Seg> segs;
-  for (const core::Curve* c : curves) {
+  for (size_t ci = 0; ci < curves.size(); ++ci) {
+    const core::Curve* c = curves[ci];
     if (!c) continue;
+    const std::vector<glm::vec3>* colours =
+        style.segment_colours && ci < style.segment_colours->size() ? &(*style.segment_colours)[ci] : nullptr;
     const size_t n = c->positions.size();
     if (n < 2) continue;
     std::vector<glm::dvec4> clip(n);
@@ -82,10 +86,12 @@ std::vector<KnotStrokeVertex> knot_diagram_strokes(const std::vector<const core:
       z[i] = clip[i].w > 1e-9 ? -clip[i].z / clip[i].w : -1e30;
     }
     const size_t count = c->closed ? n : n - 1;
+    if (colours && colours->size() < count) colours = nullptr;  // not this curve's
     for (size_t i = 0; i < count; ++i) {
       const size_t j = (i + 1) % n;
       if (clip[i].w <= 1e-9 || clip[j].w <= 1e-9) continue;  // behind the camera
-      segs.push_back({clip[i], clip[j], 0.5 * (z[i] + z[j])});
+      const glm::vec4 colour = colours ? glm::vec4((*colours)[i], 1.0f) : style.foreground;
+      segs.push_back({clip[i], clip[j], 0.5 * (z[i] + z[j]), colour});
     }
   }
   // Program 1 per segment, far to near: a nearer segment's background stroke covers the
@@ -99,7 +105,7 @@ std::vector<KnotStrokeVertex> knot_diagram_strokes(const std::vector<const core:
   const double half_bg = half_line + style.gap_px;
   for (size_t k : order) {
     push_quad(out, segs[k], half_bg, 0.0, width, height, style.background);
-    push_quad(out, segs[k], half_line, half_line, width, height, style.foreground);
+    push_quad(out, segs[k], half_line, half_line, width, height, segs[k].colour);
   }
   return out;
 }

@@ -10,6 +10,7 @@
 //     camera orbit with no per-view analysis and no depth buffer
 //   - line width and gap (background clearance each side of the over-strand) in pixels
 //   - orthographic and perspective 4D views, any 3D camera (shadow_to_clip)
+//   - the colouring mode's arc colours per segment (KnotDiagramStyle::segment_colours)
 // Limits:
 //   - round joins: long segments at sharp bends show a small notch (curves are dense)
 //
@@ -34,6 +35,10 @@ struct KnotDiagramStyle {
   float line_width_px = 3.0f;  // delta of Program 1
   float gap_px = 4.0f;         // background stroke = line_width_px + 2 gap_px (delta + epsilon)
   bool clear = false;          // clear to background first (the diagram alone, as a 2D mode)
+  // The colouring mode: per curve (in the order drawn), one colour per segment, for the
+  // lines in place of the foreground; null, or an empty or short entry: the foreground.
+  // Not owned; it must outlive the call.
+  const std::vector<std::vector<glm::vec3>>* segment_colours = nullptr;
 };
 
 // One stroke vertex as the GPU sees it (built on the CPU: clip position and colour).

@@ -131,8 +131,8 @@ std::vector<ModeRef> describe_modes(RenderOptions& o) {
        {{P::Float, "width", &o.cutaway.width, 1e-4, 10, "[su]"}},
        "the farther sheet cut away at shadow self-intersections, like a knot diagram"},
       {"colouring", &o.colouring.on, {},
-       "each sheet of the broken surface diagram in its colour of a non-trivial Fox 3-, 5- or 7-colouring "
-       "(proof of knottedness)"},
+       "each sheet of the broken surface diagram, and each arc of a knot or link diagram, in its colour of "
+       "a non-trivial Fox 3-, 5- or 7-colouring of this view (proof of knottedness)"},
   };
 }
 

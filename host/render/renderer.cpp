@@ -41,8 +41,22 @@ std::vector<GpuVertex> gpu_vertices(const core::Surface& s, double* radius4) {
   return verts;
 }
 
+// Writes colours as RGBA32F texels into the buffer texture (*buf, *tex), made on first use.
+void upload_colour_texels(GLuint* buf, GLuint* tex, const std::vector<glm::vec3>& colours) {
+  if (!*buf) glGenBuffers(1, buf);
+  if (!*tex) glGenTextures(1, tex);
+  std::vector<glm::vec4> texels(colours.size());
+  for (size_t i = 0; i < colours.size(); ++i) texels[i] = glm::vec4(colours[i], 1.0f);
+  glBindBuffer(GL_TEXTURE_BUFFER, *buf);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(texels.size() * sizeof(glm::vec4)), texels.data(), GL_STATIC_DRAW);
+  glBindTexture(GL_TEXTURE_BUFFER, *tex);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, *buf);
+  glBindTexture(GL_TEXTURE_BUFFER, 0);
+  glBindBuffer(GL_TEXTURE_BUFFER, 0);
+}
+
 // Texture units: 0 curve points, 1 surface vertices, 2 surface indices, 3 previous peel
-// depth, 4 compositing source.
+// depth, 4 compositing source, 5-6 crossing marks, 7 sheet (or curve segment) colours.
 constexpr GLint kUnitVerts = 1, kUnitIndices = 2, kUnitPrevDepth = 3, kUnitComposite = 4,
                 kUnitCmMarks = 5, kUnitCmSegments = 6, kUnitSheetColours = 7;
 
@@ -81,6 +95,7 @@ Renderer::Uniforms Renderer::locate(GLuint p) {
   u.cm_width = at("u_cm_width"), u.cm_cut_width = at("u_cm_cut_width"), u.cm_near = at("u_cm_near_colour");
   u.cm_far = at("u_cm_far_colour"), u.cm_rot4 = at("u_cm_rot4");
   u.sheet_colours = at("u_sheet_colours"), u.sheet_colours_on = at("u_sheet_colours_on");
+  u.seg_colours = at("u_seg_colours"), u.seg_colours_on = at("u_seg_colours_on");
   return u;
 }
 
@@ -169,6 +184,7 @@ void Renderer::upload_curve(Item& it, const core::Curve& c) {
     it.radius4 = std::max(it.radius4, glm::length(p));
   }
   it.tube.reset();  // rebuilt on demand
+  it.segment_colours.clear();  // they were of the old geometry's diagram
   const auto bytes = static_cast<GLsizeiptr>(pts.size() * sizeof(glm::vec4));
   {
     GlScope gl(acct_);
@@ -228,6 +244,39 @@ bool Renderer::set_surface_marks(ItemHandle h, const SurfaceMarks& m) {
   return true;
 }
 
+bool Renderer::set_curve_colours(ItemHandle h, const std::vector<glm::vec3>& per_segment) {
+  auto found = items_.find(h);
+  if (found == items_.end() || !found->second.is_curve) return false;
+  Item& it = found->second;
+  const size_t n = it.points.size();
+  const size_t segments = n < 2 ? 0 : (it.closed ? n : n - 1);
+  if (!per_segment.empty() && per_segment.size() != segments) return false;
+  if (per_segment == it.segment_colours) return true;
+  it.segment_colours = per_segment;
+  {
+    GlScope gl(acct_);
+    if (!per_segment.empty()) upload_colour_texels(&it.colour_buf, &it.colour_tex, per_segment);
+    if (it.tube) upload_tube_colours(it);
+  }
+  acct_.add_bytes(uint64_t(per_segment.size() * sizeof(glm::vec4)));
+  return true;
+}
+
+// The tube's triangles come in rings, 2 x sides per curve segment (tube_surface): each
+// gets its segment's colour.
+void Renderer::upload_tube_colours(Item& curve) {
+  Item& tube = *curve.tube;
+  tube.marks.colours_tex = 0;
+  const size_t rings = curve.segment_colours.size();
+  if (rings == 0 || tube.count <= 0) return;
+  const size_t triangles = size_t(tube.count) / 3, per_ring = triangles / rings;
+  if (per_ring == 0 || per_ring * rings != triangles) return;  // not this curve's tube
+  std::vector<glm::vec3> per_triangle(triangles);
+  for (size_t t = 0; t < triangles; ++t) per_triangle[t] = curve.segment_colours[t / per_ring];
+  upload_colour_texels(&tube.colour_buf, &tube.colour_tex, per_triangle);
+  tube.marks.colours_tex = tube.colour_tex;
+}
+
 bool Renderer::update_surface_positions(ItemHandle h, const core::Surface& s) {
   auto found = items_.find(h);
   if (found == items_.end() || found->second.is_curve || !found->second.vbo ||
@@ -266,6 +315,7 @@ bool Renderer::update_curve_positions(ItemHandle h, const core::Curve& c) {
   }
   if (it.tube) free_item(*it.tube);
   it.tube.reset();  // rebuilt from the new points on demand
+  it.segment_colours.clear();  // the moved curve's diagram is another
   const auto bytes = static_cast<GLsizeiptr>(pts.size() * sizeof(glm::vec4));
   {
     GlScope gl(acct_);
@@ -294,6 +344,8 @@ void Renderer::free_item(Item& it) {
   if (it.tex) glDeleteTextures(1, &it.tex);
   if (it.vtex) glDeleteTextures(1, &it.vtex);
   if (it.itex) glDeleteTextures(1, &it.itex);
+  if (it.colour_tex) glDeleteTextures(1, &it.colour_tex);
+  if (it.colour_buf) glDeleteBuffers(1, &it.colour_buf);
   it = Item{};
 }
 
@@ -356,6 +408,7 @@ void Renderer::update_tubes() {
     if (!it.tube) it.tube = std::make_unique<Item>();
     it.tube->style = it.style;
     upload_surface(*it.tube, tube);
+    upload_tube_colours(it);
     it.tube->radius4 = it.radius4;
     it.tube_key = key;
   }
@@ -445,7 +498,8 @@ void Renderer::draw_geometry(const Frame& f, DrawKind kind) {
       glBindTexture(GL_TEXTURE_BUFFER, m.segments_tex);
       glActiveTexture(GL_TEXTURE0);
     }
-    const bool sheet_colours = m.colours_tex && kind != DrawKind::Floor && !tube_space;
+    // A tube's colours are its curve's segment colours (set_curve_colours).
+    const bool sheet_colours = m.colours_tex && kind != DrawKind::Floor;
     glUniform1i(surface_u_.sheet_colours_on, sheet_colours ? 1 : 0);
     if (sheet_colours) {
       glActiveTexture(GL_TEXTURE0 + kUnitSheetColours);
@@ -504,6 +558,7 @@ void Renderer::draw_geometry(const Frame& f, DrawKind kind) {
   glUniform2f(curve_u_.viewport, float(f.width), float(f.height));
   glUniform1i(curve_u_.points, 0);
   glUniform1f(curve_u_.point_px, options_.vertices.size_px);
+  glUniform1i(curve_u_.seg_colours, kUnitSheetColours);
   glActiveTexture(GL_TEXTURE0);
   glBindVertexArray(empty_vao_);
   for (const auto& [h, it] : items_) {
@@ -513,6 +568,13 @@ void Renderer::draw_geometry(const Frame& f, DrawKind kind) {
     glUniform4fv(curve_u_.colour, 1, glm::value_ptr(kind == DrawKind::Floor ? floor_colour : it.style.colour));
     glUniform1i(curve_u_.point_count, it.point_count);
     glUniform1f(curve_u_.width, it.style.line_width_px);
+    const bool seg_colours = !it.segment_colours.empty() && it.colour_tex && kind != DrawKind::Floor;
+    glUniform1i(curve_u_.seg_colours_on, seg_colours ? 1 : 0);
+    if (seg_colours) {
+      glActiveTexture(GL_TEXTURE0 + kUnitSheetColours);
+      glBindTexture(GL_TEXTURE_BUFFER, it.colour_tex);
+      glActiveTexture(GL_TEXTURE0);
+    }
     glBindTexture(GL_TEXTURE_BUFFER, it.tex);
     const bool as_tube = options_.tube.on && it.tube && kind != DrawKind::Floor;
     if (!as_tube) {
@@ -521,6 +583,7 @@ void Renderer::draw_geometry(const Frame& f, DrawKind kind) {
     }
     if (options_.vertices.on && kind == DrawKind::Colour) {
       glUniform1i(curve_u_.point_mode, 1);
+      glUniform1i(curve_u_.seg_colours_on, 0);
       const glm::vec4 dot(0.95f, 0.95f, 0.95f, 1.0f);
       glUniform1i(curve_u_.depth_colour, 0);
       glUniform4fv(curve_u_.colour, 1, glm::value_ptr(dot));

@@ -119,6 +119,11 @@ class Renderer {
   bool set_style(ItemHandle h, const ItemStyle& style);
   // Marks for a surface item (marks_tex 0 or neither flag: none). false if not a surface.
   bool set_surface_marks(ItemHandle h, const SurfaceMarks& m);
+  // The colouring mode on a curve item: one colour per drawn segment (segment i joins
+  // points i and i + 1, wrapping for a closed curve), on its line and its tube; empty: its
+  // own colour again. Uploaded once here (and with each tube rebuild), not per frame; a new
+  // geometry or positions upload drops them. false if not a curve or the count differs.
+  bool set_curve_colours(ItemHandle h, const std::vector<glm::vec3>& per_segment);
   void remove(ItemHandle h);
   void clear();
   size_t item_count() const { return items_.size(); }
@@ -189,7 +194,12 @@ class Renderer {
     std::unique_ptr<Item> tube;                 // curves: the tube surface, when built
     TubeKey tube_key;
     SurfaceMarks marks;                         // surfaces: crossing marks / cutaway
+    // Curves: the colouring mode's per-segment colours; tubes: the same per triangle (in
+    // marks.colours_tex). One RGBA32F texel each, in a buffer texture.
+    std::vector<glm::vec3> segment_colours;
+    GLuint colour_buf = 0, colour_tex = 0;
   };
+  void upload_tube_colours(Item& curve);
   void upload_surface(Item& it, const core::Surface& s);
   void upload_curve(Item& it, const core::Curve& c);
   void free_item(Item& it);
@@ -204,6 +214,7 @@ class Renderer {
     GLint cm_mode = -1, cm_marks = -1, cm_segments = -1, cm_width = -1, cm_cut_width = -1;
     GLint cm_near = -1, cm_far = -1, cm_rot4 = -1;
     GLint sheet_colours = -1, sheet_colours_on = -1;
+    GLint seg_colours = -1, seg_colours_on = -1;  // curves
   };
   static Uniforms locate(GLuint prog);
   // What one scene draw needs; kind selects the variant.

@@ -89,4 +89,22 @@ std::vector<uint32_t> segment_arcs(const KnotDiagram& d, const DiagramArcs& arcs
   return out;
 }
 
+std::vector<std::vector<glm::vec3>> colouring_segment_colours(const KnotDiagram& d, const KnotColourings& k,
+                                                              const std::vector<const Curve*>& curves, int* n_used) {
+  const FoxColourings* f = k.has_colourings() ? first_nontrivial(k.colourings) : nullptr;
+  if (!f || f->example.size() != k.arcs.count || curves.size() != d.components) return {};
+  std::vector<std::vector<glm::vec3>> out(curves.size());
+  for (size_t i = 0; i < curves.size(); ++i) {
+    if (!curves[i]) return {};
+    const size_t n = curves[i]->positions.size();
+    const size_t segments = n < 2 ? 0 : (curves[i]->closed ? n : n - 1);
+    const std::vector<uint32_t> arcs = segment_arcs(d, k.arcs, uint32_t(i), segments);
+    if (arcs.size() != segments) return {};
+    out[i].reserve(segments);
+    for (uint32_t arc : arcs) out[i].push_back(fox_colour(f->example[arc], f->n));
+  }
+  if (n_used) *n_used = f->n;
+  return out;
+}
+
 }  // namespace sb::core::knots

@@ -46,4 +46,12 @@ KnotColourings knot_colourings(const KnotDiagram& d);
 std::vector<uint32_t> segment_arcs(const KnotDiagram& d, const DiagramArcs& arcs, uint32_t component,
                                    size_t segments);
 
+// Per curve (the diagram's components, in order), per drawn segment (a closed curve of n
+// points has n, an open one n - 1), the colour (fox_colour) of its arc in k's first
+// non-trivial colouring, the smallest n that has one; empty when there is none or the
+// arcs cannot be placed on the curves. *n_used: that n. The colouring mode paints these.
+std::vector<std::vector<glm::vec3>> colouring_segment_colours(const KnotDiagram& d, const KnotColourings& k,
+                                                              const std::vector<const Curve*>& curves,
+                                                              int* n_used = nullptr);
+
 }  // namespace sb::core::knots
