@@ -1,6 +1,8 @@
 // The colouring mode through the shadowbench binary (under xvfb-run): a surface with only
 // the trivial colourings is drawn plain and the log says so once; a spun trefoil, knotted,
 // is painted in a generic view and gets no such line (in a non-generic one it is plain, said).
+// The same for curves: the trefoil's arcs are painted without a word, the unknot and 8_1
+// (determinant 13, prime to 3, 5 and 7) are drawn plain and the log says why.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -59,6 +61,22 @@ TEST(colouring_run, a_spun_trefoil_is_painted_without_a_word) {
   // And in the non-generic view the log says why it is drawn plain.
   const std::string plain = colouring_run("spun_knot", "xy=0", &picture);
   EXPECT_NE(plain.find("colouring: this view is not generic"), std::string::npos) << plain;
+}
+
+TEST(colouring_run, a_trefoil_is_painted_and_the_unknot_and_8_1_are_drawn_plain_with_a_word) {
+  if (!have_display()) GTEST_SKIP() << "No DISPLAY: run under xvfb-run -a.";
+  bool picture = false;
+  const std::string log = colouring_run("knot:name=3_1", "xw=0.3,yz=0.4", &picture);
+  EXPECT_TRUE(picture) << log;
+  EXPECT_EQ(log.find("colouring:"), std::string::npos) << log;
+  const std::string line = "colouring: no non-trivial 3-, 5- or 7-colouring in this view: drawn plain";
+  for (const char* plain : {"knot:name=0_1", "knot:name=8_1"}) {
+    const std::string said = colouring_run(plain, "xw=0.3,yz=0.4", &picture);
+    EXPECT_TRUE(picture) << said;
+    const size_t at = said.find(line);
+    EXPECT_NE(at, std::string::npos) << plain << ": " << said;
+    EXPECT_EQ(said.find(line, at + 1), std::string::npos) << "said once: " << said;
+  }
 }
 
 }  // namespace
