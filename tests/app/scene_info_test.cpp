@@ -95,6 +95,24 @@ TEST(scene_info, a_spun_trefoil_is_shown_knotted_by_its_colourings) {
   EXPECT_NE(js.find("\"surface_diagrams\""), std::string::npos);
 }
 
+// --info and the panel list a curve's Fox colourings as they do a surface's: the
+// figure-eight's 5^2 5-colourings (its determinant is 5) and only the trivial 3- and
+// 7-colourings, computed once for the view.
+TEST(scene_info, a_knot_lists_its_colourings_as_surfaces_do) {
+  core::DerivedData& d = core::derived_data();
+  Harness h({"knot", {{"name", "4_1"}}});
+  ASSERT_EQ(h.scene.items().size(), 1u);
+  h.scene.set_rotation(core::so4_from_angles({0.3, 0.4, -0.2, 0.0, 0.0, 0.0}));
+  const auto before = d.counts();
+  const std::string info = scene_info(h.scene, false, SB_KNOTS_TABLE);
+  EXPECT_NE(info.find("  3-colourings 3, 5-colourings 25 (5^2), 7-colourings 7\n"), std::string::npos) << info;
+  const std::string summary = item_summary(h.scene.items()[0], 0, h.scene.view(), SB_KNOTS_TABLE, true);
+  EXPECT_NE(summary.find("\n3-colourings 3, 5-colourings 25 (5^2), 7-colourings 7"), std::string::npos) << summary;
+  const std::string js = scene_info(h.scene, true, SB_KNOTS_TABLE);
+  EXPECT_NE(js.find("\"5\": 25"), std::string::npos) << js;
+  EXPECT_EQ(d.counts().knot_colourings - before.knot_colourings, 1u);
+}
+
 // A scene whose knot codes are malformed or not a planar diagram: each such item is refused
 // with its file, line, the code and the reason, and the rest of the scene loads.
 TEST(scene_info, a_scene_with_bad_knot_codes_names_each_code_and_reason_and_loads_the_rest) {
