@@ -162,7 +162,15 @@ std::string CrossingPasses::update_curve_colouring(const SceneModel& scene, cons
         colours = core::knots::colouring_segment_colours(*a->diagram, *k, ptrs);
         if (colours.empty()) c.status = "colouring: no non-trivial 3-, 5- or 7-colouring in this view: drawn plain";
       }
-      if (!c.status.empty()) colours.assign(c.curves.size(), {});
+      // Painted, but what is coloured is the shadow's diagram: every closed curve in R^4 is
+      // unknotted, so say so rather than let the picture claim the curve knotted.
+      bool in_r4 = false;
+      for (const auto& curve : c.curves)
+        for (const auto& p : curve->positions) in_r4 = in_r4 || p.w != curve->positions.front().w;
+      if (c.status.empty() && in_r4)
+        c.status = "colouring: these are the arcs of the 3D shadow's diagram in this view; the curve itself is "
+                   "unknotted in R^4";
+      if (colours.size() != c.curves.size()) colours.assign(c.curves.size(), {});  // drawn plain
       for (size_t i = 0; i < c.curves.size(); ++i) {
         if (c.handles[i]) renderer_->set_curve_colours(c.handles[i], colours[i]);
         curve_segment_colours_.push_back(std::move(colours[i]));

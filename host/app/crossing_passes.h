@@ -43,8 +43,9 @@ class CrossingPasses {
   }
   // Whether the marks are computed at all.
   static bool draws_surfaces(const render::RenderOptions& o) { return o.crossing_marks.on || o.cutaway.on; }
-  // The colouring mode's word on a surface or curve it draws plain (empty when every
-  // visible one is coloured, or the mode is off).
+  // The colouring mode's word on a surface or curve it draws plain, or on what a painted
+  // curve in R^4 shows (its 3D shadow's diagram); empty when every visible one is coloured
+  // without a caveat, or the mode is off.
   const std::string& colouring_status() const { return colouring_status_; }
 
  private:
@@ -79,7 +80,7 @@ class CrossingPasses {
     std::vector<std::shared_ptr<const core::Curve>> curves;  // the item's, as derived_data keys them
     std::vector<render::ItemHandle> handles;  // the renderer's, one per curve
     core::View4 view;                         // the view the colours are of
-    std::string status;                       // why it is drawn plain, or empty
+    std::string status;                       // why it is drawn plain (or what it shows), or empty
   };
   std::vector<CurveColouring> curve_colourings_;
   std::vector<std::vector<glm::vec3>> curve_segment_colours_;  // parallel to curves_; empty: plain

@@ -65,7 +65,8 @@ json item_info(const SceneItem& it, size_t index, const core::View4& view, const
       // Fox 3-, 5-, 7-colourings of the view's diagram: counts (invariants), as for surfaces.
       if (const auto k = derived.knot_colourings(it.curves, view); k && k->has_colourings()) {
         for (const core::FoxColourings& f : k->colourings) j["colourings"][std::to_string(f.n)] = f.count;
-        j["colourings_summary"] = core::colourings_summary(k->colourings);
+        // A curve in R^4 is unknotted: the colourings are its 3D shadow's, as is the name.
+        j["colourings_summary"] = core::colourings_summary(k->colourings) + (in_r4(it) ? " (of the 3D shadow in this view)" : "");
       }
       if (const auto id = derived.knot_identity(it.curves, view, census_for(knot_table))) {
         if (!id->name.empty()) {

@@ -2,7 +2,8 @@
 // the trivial colourings is drawn plain and the log says so once; a spun trefoil, knotted,
 // is painted in a generic view and gets no such line (in a non-generic one it is plain, said).
 // The same for curves: the trefoil's arcs are painted without a word, the unknot and 8_1
-// (determinant 13, prime to 3, 5 and 7) are drawn plain and the log says why.
+// (determinant 13, prime to 3, 5 and 7) are drawn plain and the log says why; a curve in
+// R^4 is painted with the word that the colours are of its 3D shadow.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -77,6 +78,12 @@ TEST(colouring_run, a_trefoil_is_painted_and_the_unknot_and_8_1_are_drawn_plain_
     EXPECT_NE(at, std::string::npos) << plain << ": " << said;
     EXPECT_EQ(said.find(line, at + 1), std::string::npos) << "said once: " << said;
   }
+  // A closed curve in R^4 is unknotted: its painted arcs are said to be its 3D shadow's.
+  const std::string r4 = colouring_run("string4d", "xw=0.3,yz=0.4", &picture);
+  EXPECT_NE(r4.find("colouring: these are the arcs of the 3D shadow's diagram in this view; the curve itself is "
+                    "unknotted in R^4"),
+            std::string::npos)
+      << r4;
 }
 
 }  // namespace
