@@ -7,9 +7,11 @@
 
 #include <cstdio>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <string>
 
+#include "core/knots/colourings.h"
 #include "core/knots/knot_diagram.h"
 #include "core/knots/naming.h"
 #include "core/so4.h"
@@ -111,6 +113,33 @@ void BM_NameInNewView14(benchmark::State& state) {
   state.counters["named"] = static_cast<double>(named) / static_cast<double>(i);
 }
 BENCHMARK(BM_NameInNewView14)->Unit(benchmark::kMillisecond);
+
+// The colouring mode's work after a view change: the analysed ~30-crossing diagram's arcs,
+// its 3-, 5-, 7-colourings and the colour of each curve segment (the analysis itself is
+// the naming's, shared through DerivedData, so it is left out here).
+void BM_ColouringInNewView14(benchmark::State& state) {
+  const auto& vs = viewed();
+  if (vs.empty()) return state.SkipWithError("no views with ~30 crossings");
+  std::vector<std::optional<knots::KnotDiagram>> diagrams;
+  std::vector<const Curve*> curves;
+  for (const Viewed& w : vs)
+    for (const View4& view : w.views) {
+      std::string err;
+      diagrams.push_back(knots::analyse({&w.curve}, view, &err));
+      if (!diagrams.back()) return state.SkipWithError(err.c_str());
+      curves.push_back(&w.curve);
+    }
+  size_t i = 0, coloured = 0;
+  for (auto _ : state) {
+    const size_t k = i++ % diagrams.size();
+    const knots::KnotColourings c = knots::knot_colourings(*diagrams[k]);
+    const auto colours = knots::colouring_segment_colours(*diagrams[k], c, {curves[k]});
+    coloured += !colours.empty();
+    benchmark::DoNotOptimize(colours.data());
+  }
+  state.counters["coloured"] = static_cast<double>(coloured) / static_cast<double>(i);
+}
+BENCHMARK(BM_ColouringInNewView14)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -42,5 +42,5 @@ add_subdirectory(export)
 # seconds, not minutes.
 set_source_files_properties(proximity.cpp bead_relax.cpp surface_intersections.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
 # Likewise the knot analysis and invariants: the census tests name thousands of views.
-set_source_files_properties(knots/crossings.cpp knots/invariants.cpp knots/signature.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+set_source_files_properties(knots/crossings.cpp knots/invariants.cpp knots/signature.cpp fox_colourings.cpp knots/colourings.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
 add_subdirectory(physics)

@@ -46,6 +46,36 @@ std::vector<uint32_t> merge_trivial_relations(std::vector<FoxRelation>* rels, si
   return of;
 }
 
+namespace {
+
+// A sparse row over Z_n: (column, value != 0), sorted by column. Each relation touches at
+// most three generators, and a knot diagram's or a surface's relations are nearly planar,
+// so the elimination below fills in little: thousands of crossings take milliseconds where
+// a dense elimination would take seconds.
+using SparseRow = std::vector<std::pair<uint32_t, uint8_t>>;
+
+// a + k b (mod n), dropping zeros.
+SparseRow add_scaled(const SparseRow& a, const SparseRow& b, int k, int n) {
+  SparseRow out;
+  out.reserve(a.size() + b.size());
+  size_t i = 0, j = 0;
+  while (i < a.size() || j < b.size()) {
+    if (j == b.size() || (i < a.size() && a[i].first < b[j].first)) {
+      out.push_back(a[i++]);
+    } else if (i == a.size() || b[j].first < a[i].first) {
+      out.emplace_back(b[j].first, uint8_t(k * b[j].second % n));
+      ++j;
+    } else {
+      const int v = (a[i].second + k * b[j].second) % n;
+      if (v) out.emplace_back(a[i].first, uint8_t(v));
+      ++i, ++j;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 FoxColourings fox_colourings(const std::vector<FoxRelation>& relations, size_t generators, int n) {
   assert(n >= 3 && n <= 251 && "fox_colourings: the modulus must be a small prime");
   FoxColourings f;
@@ -58,53 +88,68 @@ FoxColourings fox_colourings(const std::vector<FoxRelation>& relations, size_t g
     }
   size_t unknowns = 0;
   const std::vector<uint32_t> generator = merge_trivial_relations(&rels, generators, n % 2 == 1, &unknowns);
-  // Entries mod n < 256 in bytes: a row is `unknowns` bytes, the elimination's inner loop
-  // runs over them contiguously.
-  std::vector<std::vector<uint8_t>> rows;
-  rows.reserve(rels.size());
-  for (const FoxRelation& r : rels) {
-    std::vector<uint8_t> row(unknowns, 0);
-    row[r.over] = uint8_t((row[r.over] + 2) % n);
-    row[r.back] = uint8_t((row[r.back] + n - 1) % n);
-    row[r.front] = uint8_t((row[r.front] + n - 1) % n);
-    rows.push_back(std::move(row));
-  }
   std::vector<int> inverse(size_t(n), 0);
   for (int a = 1; a < n; ++a)
     for (int x = 1; x < n; ++x)
       if (a * x % n == 1) inverse[size_t(a)] = x;
-  // Reduced row echelon form.
-  std::vector<size_t> pivot_col;
-  size_t r = 0;
-  for (size_t c = 0; c < unknowns && r < rows.size(); ++c) {
-    size_t p = r;
-    while (p < rows.size() && rows[p][c] == 0) ++p;
-    if (p == rows.size()) continue;
-    std::swap(rows[p], rows[r]);
-    const int iv = inverse[rows[r][c]];
-    for (uint8_t& v : rows[r]) v = uint8_t(v * iv % n);
-    for (size_t q = 0; q < rows.size(); ++q) {
-      if (q == r || rows[q][c] == 0) continue;
-      const int k = n - rows[q][c];  // rows[q] += k rows[r] clears column c
-      uint8_t* dst = rows[q].data();
-      const uint8_t* src = rows[r].data();
-      for (size_t j = c; j < unknowns; ++j) dst[j] = uint8_t((dst[j] + k * src[j]) % n);
+  // Row echelon form, column by column: the rows are kept in buckets by their leading
+  // column; at column c the shortest row of its bucket becomes the pivot (little fill-in)
+  // and clears c from the others, whose leading column then moves right.
+  std::vector<SparseRow> rows;
+  rows.reserve(rels.size());
+  for (const FoxRelation& r : rels) {
+    const uint32_t cols[3] = {r.over, r.back, r.front};
+    const int coef[3] = {2, n - 1, n - 1};
+    SparseRow row;
+    for (int t = 0; t < 3; ++t) {
+      bool merged = false;
+      for (auto& e : row)
+        if (e.first == cols[t]) e.second = uint8_t((e.second + coef[t]) % n), merged = true;
+      if (!merged) row.emplace_back(cols[t], uint8_t(coef[t]));
     }
-    pivot_col.push_back(c);
-    ++r;
+    std::sort(row.begin(), row.end());
+    row.erase(std::remove_if(row.begin(), row.end(), [](const auto& e) { return e.second == 0; }), row.end());
+    if (!row.empty()) rows.push_back(std::move(row));
   }
-  f.dimension = int(unknowns - pivot_col.size());
+  std::vector<std::vector<uint32_t>> by_lead(unknowns);
+  for (uint32_t i = 0; i < rows.size(); ++i) by_lead[rows[i].front().first].push_back(i);
+  std::vector<int32_t> pivot_of(unknowns, -1);  // the pivot row of each column, normalised to 1
+  size_t rank = 0;
+  for (size_t c = 0; c < unknowns; ++c) {
+    std::vector<uint32_t>& bucket = by_lead[c];
+    if (bucket.empty()) continue;
+    size_t best = 0;
+    for (size_t i = 1; i < bucket.size(); ++i)
+      if (rows[bucket[i]].size() < rows[bucket[best]].size()) best = i;
+    const uint32_t p = bucket[best];
+    const int iv = inverse[rows[p].front().second];
+    for (auto& e : rows[p]) e.second = uint8_t(e.second * iv % n);
+    for (uint32_t q : bucket) {
+      if (q == p) continue;
+      rows[q] = add_scaled(rows[q], rows[p], n - rows[q].front().second, n);
+      if (!rows[q].empty()) by_lead[rows[q].front().first].push_back(q);
+    }
+    std::vector<uint32_t>().swap(bucket);
+    pivot_of[c] = int32_t(p);
+    ++rank;
+  }
+  f.dimension = int(unknowns - rank);
   f.count = 1;
   for (int i = 0; i < f.dimension; ++i)
     f.count = f.count > ULLONG_MAX / unsigned(n) ? ULLONG_MAX : f.count * unsigned(n);
-  // A basis vector of the null space per free column; the first non-constant one.
-  std::vector<char> is_pivot(unknowns, 0);
-  for (size_t c : pivot_col) is_pivot[c] = 1;
+  // A basis vector of the null space per free column (it 1, the other free ones 0, the
+  // pivots by back substitution); the first non-constant one.
   for (size_t free = 0; free < unknowns && f.example.empty(); ++free) {
-    if (is_pivot[free]) continue;
+    if (pivot_of[free] >= 0) continue;
     std::vector<int> x(unknowns, 0);
     x[free] = 1;
-    for (size_t i = 0; i < pivot_col.size(); ++i) x[pivot_col[i]] = (n - rows[i][free]) % n;
+    for (size_t c = unknowns; c-- > 0;) {
+      if (pivot_of[c] < 0) continue;
+      int sum = 0;
+      const SparseRow& row = rows[size_t(pivot_of[c])];
+      for (size_t k = 1; k < row.size(); ++k) sum = (sum + row[k].second * x[row[k].first]) % n;
+      x[c] = (n - sum) % n;
+    }
     if (std::any_of(x.begin(), x.end(), [&](int v) { return v != x[0]; })) {
       f.example.resize(generators);
       for (size_t i = 0; i < generators; ++i) f.example[i] = x[generator[i]];
