@@ -160,7 +160,12 @@ std::string CrossingPasses::update_curve_colouring(const SceneModel& scene, cons
         std::vector<const core::Curve*> ptrs;
         for (const auto& curve : c.curves) ptrs.push_back(curve.get());
         colours = core::knots::colouring_segment_colours(*a->diagram, *k, ptrs);
-        if (colours.empty()) c.status = "colouring: no non-trivial 3-, 5- or 7-colouring in this view: drawn plain";
+        // A link's colourings prove it non-trivial only by outnumbering the unlink's.
+        if (colours.empty())
+          c.status = c.curves.size() > 1
+                         ? "colouring: no more 3-, 5- or 7-colourings than the " + std::to_string(c.curves.size()) +
+                               "-component unlink has (n^" + std::to_string(c.curves.size()) + "): drawn plain"
+                         : "colouring: no non-trivial 3-, 5- or 7-colouring in this view: drawn plain";
       }
       // Painted, but what is coloured is the shadow's diagram: every closed curve in R^4 is
       // unknotted, so say so rather than let the picture claim the curve knotted.

@@ -76,7 +76,8 @@ SparseRow add_scaled(const SparseRow& a, const SparseRow& b, int k, int n) {
 
 }  // namespace
 
-FoxColourings fox_colourings(const std::vector<FoxRelation>& relations, size_t generators, int n) {
+FoxColourings fox_colourings(const std::vector<FoxRelation>& relations, size_t generators, int n,
+                             const std::vector<uint32_t>& part) {
   assert(n >= 3 && n <= 251 && "fox_colourings: the modulus must be a small prime");
   FoxColourings f;
   f.n = n;
@@ -138,7 +139,19 @@ FoxColourings fox_colourings(const std::vector<FoxRelation>& relations, size_t g
   for (int i = 0; i < f.dimension; ++i)
     f.count = f.count > ULLONG_MAX / unsigned(n) ? ULLONG_MAX : f.count * unsigned(n);
   // A basis vector of the null space per free column (it 1, the other free ones 0, the
-  // pivots by back substitution); the first non-constant one.
+  // pivots by back substitution); the first not constant on some part. If every basis
+  // vector is constant on each part, so is every colouring.
+  const bool one_part = part.size() != generators;
+  auto varies_on_a_part = [&](const std::vector<int>& c) {
+    if (one_part) return std::any_of(c.begin(), c.end(), [&](int v) { return v != c[0]; });
+    std::vector<int> seen(generators, -1);  // by part: the first colour met
+    for (size_t i = 0; i < generators; ++i) {
+      const uint32_t p = part[i] < generators ? part[i] : 0;
+      if (seen[p] < 0) seen[p] = c[i];
+      else if (seen[p] != c[i]) return true;
+    }
+    return false;
+  };
   for (size_t free = 0; free < unknowns && f.example.empty(); ++free) {
     if (pivot_of[free] >= 0) continue;
     std::vector<int> x(unknowns, 0);
@@ -150,17 +163,17 @@ FoxColourings fox_colourings(const std::vector<FoxRelation>& relations, size_t g
       for (size_t k = 1; k < row.size(); ++k) sum = (sum + row[k].second * x[row[k].first]) % n;
       x[c] = (n - sum) % n;
     }
-    if (std::any_of(x.begin(), x.end(), [&](int v) { return v != x[0]; })) {
-      f.example.resize(generators);
-      for (size_t i = 0; i < generators; ++i) f.example[i] = x[generator[i]];
-    }
+    std::vector<int> c(generators);
+    for (size_t i = 0; i < generators; ++i) c[i] = x[generator[i]];
+    if (varies_on_a_part(c)) f.example = std::move(c);
   }
   return f;
 }
 
-std::vector<FoxColourings> fox_colourings_3_5_7(const std::vector<FoxRelation>& relations, size_t generators) {
+std::vector<FoxColourings> fox_colourings_3_5_7(const std::vector<FoxRelation>& relations, size_t generators,
+                                                const std::vector<uint32_t>& part) {
   std::vector<FoxColourings> out;
-  for (int n : {3, 5, 7}) out.push_back(fox_colourings(relations, generators, n));
+  for (int n : {3, 5, 7}) out.push_back(fox_colourings(relations, generators, n, part));
   return out;
 }
 

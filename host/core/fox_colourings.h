@@ -29,7 +29,9 @@ struct FoxColourings {
   int n = 0;               // the modulus (a prime)
   int dimension = 0;       // the colourings form Z_n^dimension (1: only the n constant ones)
   unsigned long long count = 0;  // n^dimension (saturated at ULLONG_MAX)
-  std::vector<int> example;      // per generator: a non-constant colouring; empty if none
+  // Per generator: a colouring that is not constant on some part (see fox_colourings);
+  // empty if every colouring is constant on each part.
+  std::vector<int> example;
 };
 
 // Relations that identify two generators outright, 2 c(o) = c(o) + c(f) (over = back:
@@ -46,13 +48,18 @@ std::vector<uint32_t> merge_trivial_relations(std::vector<FoxRelation>* relation
 // The colourings mod prime n (3 <= n <= 251) of `generators` generators under the
 // relations (indices < generators): the null space of 2 over - back - front over Z_n, by
 // Gaussian elimination after merging the generators that relations identify outright.
-// generators == 0: dimension 0, count 1.
-FoxColourings fox_colourings(const std::vector<FoxRelation>& relations, size_t generators, int n);
+// generators == 0: dimension 0, count 1. part: per generator, the piece it belongs to (a
+// link's component), or empty for one piece. A colouring constant on each piece proves
+// nothing a picture should claim (a k-component unlink has n^k of them), so the example
+// is one that is not.
+FoxColourings fox_colourings(const std::vector<FoxRelation>& relations, size_t generators, int n,
+                             const std::vector<uint32_t>& part = {});
 
 // The colourings for n = 3, 5, 7, in that order: what the workbench reports and paints.
-std::vector<FoxColourings> fox_colourings_3_5_7(const std::vector<FoxRelation>& relations, size_t generators);
+std::vector<FoxColourings> fox_colourings_3_5_7(const std::vector<FoxRelation>& relations, size_t generators,
+                                                const std::vector<uint32_t>& part = {});
 
-// The first of these with a non-constant colouring (the smallest n that has one), or null.
+// The first of these with an example colouring (the smallest n that has one), or null.
 const FoxColourings* first_nontrivial(const std::vector<FoxColourings>& colourings);
 
 // "3-colourings 9 (3^2), 5-colourings 5, 7-colourings 7": the counts as --info says them.

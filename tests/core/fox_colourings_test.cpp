@@ -24,26 +24,45 @@ TEST(fox_colourings, counts_and_examples_agree_with_brute_force_on_random_presen
     const size_t g = 1 + rng() % 5;
     std::vector<FoxRelation> rels(rng() % 6);
     for (FoxRelation& r : rels) r = {uint32_t(rng() % g), uint32_t(rng() % g), uint32_t(rng() % g)};
+    // Half the trials split the generators into parts: the example must vary on one.
+    std::vector<uint32_t> part;
+    if (trial % 2) {
+      part.resize(g);
+      for (uint32_t& p : part) p = uint32_t(rng() % 2);
+    }
+    auto varies = [&](const std::vector<int>& c) {
+      for (size_t i = 0; i < g; ++i)
+        for (size_t j = 0; j < g; ++j)
+          if ((part.empty() || part[i] == part[j]) && c[i] != c[j]) return true;
+      return false;
+    };
     unsigned long long brute = 0;
+    bool any_varies = false;
     std::vector<int> c(g, 0);
     for (;;) {
-      brute += satisfies(rels, c, n);
+      const bool ok = satisfies(rels, c, n);
+      brute += ok;
+      any_varies = any_varies || (ok && varies(c));
       size_t i = 0;
       while (i < g && ++c[i] == n) c[i++] = 0;
       if (i == g) break;
     }
-    const FoxColourings f = fox_colourings(rels, g, n);
+    const FoxColourings f = fox_colourings(rels, g, n, part);
     ASSERT_EQ(f.count, brute) << "trial " << trial;
     unsigned long long p = 1;
     for (int i = 0; i < f.dimension; ++i) p *= unsigned(n);
     EXPECT_EQ(p, f.count);
-    // A non-constant solution exists exactly when there are more than the constant ones.
-    EXPECT_EQ(f.example.empty(), brute == unsigned(n)) << "trial " << trial;
+    // An example exactly when some colouring varies on a part (with one part: when there
+    // are more than the constant ones).
+    EXPECT_EQ(!f.example.empty(), any_varies) << "trial " << trial;
+    if (part.empty()) {
+      EXPECT_EQ(f.example.empty(), brute == unsigned(n)) << "trial " << trial;
+    }
     if (!f.example.empty()) {
       ++nontrivial;
       ASSERT_EQ(f.example.size(), g);
       EXPECT_TRUE(satisfies(rels, f.example, n));
-      EXPECT_GT(std::set<int>(f.example.begin(), f.example.end()).size(), 1u);
+      EXPECT_TRUE(varies(f.example));
     }
   }
   EXPECT_GT(nontrivial, 50u);

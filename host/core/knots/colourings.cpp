@@ -31,6 +31,14 @@ DiagramArcs diagram_arcs(const KnotDiagram& d) {
     a.arc_of_edge[e] = r;
     pd_components += comp.find(uint32_t(e)) == e;
   }
+  std::vector<uint32_t> piece_id(edges + 1, UINT32_MAX);
+  uint32_t pieces = 0;
+  a.piece_of_arc.assign(a.count, 0);
+  for (size_t e = 1; e <= edges; ++e) {
+    uint32_t& p = piece_id[comp.find(uint32_t(e))];
+    if (p == UINT32_MAX) p = pieces++;
+    a.piece_of_arc[a.arc_of_edge[e]] = p;
+  }
   for (const auto& t : d.pd_tuples)
     a.relations.push_back({a.arc_of_edge[size_t(t[1])], a.arc_of_edge[size_t(t[0])], a.arc_of_edge[size_t(t[2])]});
   // Components without crossings: one arc each, in component order where passages say
@@ -42,6 +50,7 @@ DiagramArcs diagram_arcs(const KnotDiagram& d) {
     for (uint32_t c = 0; c < d.components && given < free; ++c)
       if (d.passages[c].empty()) a.free_arc[c] = a.count + uint32_t(given++);
   a.count += uint32_t(free);
+  for (size_t i = 0; i < free; ++i) a.piece_of_arc.push_back(pieces++);
   return a;
 }
 
@@ -56,7 +65,8 @@ KnotColourings knot_colourings(const KnotDiagram& d) {
     k.problem = "the PD tuples are not a diagram's";
     return k;
   }
-  k.colourings = fox_colourings_3_5_7(k.arcs.relations, k.arcs.count);
+  k.components = d.components;
+  k.colourings = fox_colourings_3_5_7(k.arcs.relations, k.arcs.count, k.arcs.piece_of_arc);
   return k;
 }
 
@@ -89,9 +99,16 @@ std::vector<uint32_t> segment_arcs(const KnotDiagram& d, const DiagramArcs& arcs
   return out;
 }
 
+const FoxColourings* KnotColourings::to_paint() const {
+  if (!has_colourings()) return nullptr;
+  for (const FoxColourings& f : colourings)
+    if (f.dimension > int(std::max(components, 1u)) && !f.example.empty()) return &f;
+  return nullptr;
+}
+
 std::vector<std::vector<glm::vec3>> colouring_segment_colours(const KnotDiagram& d, const KnotColourings& k,
                                                               const std::vector<const Curve*>& curves, int* n_used) {
-  const FoxColourings* f = k.has_colourings() ? first_nontrivial(k.colourings) : nullptr;
+  const FoxColourings* f = k.to_paint();
   if (!f || f->example.size() != k.arcs.count || curves.size() != d.components) return {};
   std::vector<std::vector<glm::vec3>> out(curves.size());
   for (size_t i = 0; i < curves.size(); ++i) {

@@ -4,6 +4,7 @@
 // exactly when there are more than the n constant colourings).
 #include <cmath>
 #include <complex>
+#include <algorithm>
 #include <random>
 #include <set>
 #include <string>
@@ -51,6 +52,17 @@ std::vector<Curve> census_knot(const std::string& name) {
   EXPECT_TRUE(sb::knots::build_from_pd(code.pd, 0, 40 * uint32_t(k->crossings), &built, &err)) << name << ": " << err;
   std::vector<Curve> out;
   for (const auto& c : built.components) out.push_back(curve_of(c));
+  return out;
+}
+
+// A split link: the catalogue trefoil and, far to its side, a round circle.
+std::vector<Curve> trefoil_beside_a_circle() {
+  std::vector<Curve> out{catalogue_knot("3_1"), Curve{}};
+  out[1].closed = true;
+  for (int i = 0; i < 200; ++i) {
+    const double t = 2 * 3.14159265358979 * i / 200;
+    out[1].positions.emplace_back(8.0 + std::cos(t), std::sin(t), 0.1 * std::sin(t), 0.0);
+  }
   return out;
 }
 
@@ -128,11 +140,42 @@ TEST(knot_colourings, the_trefoil_has_9_three_colourings_and_the_figure_eight_25
     EXPECT_EQ(mod(k4, 5).count, 25u);
     EXPECT_EQ(mod(k4, 7).count, 7u);
     // The first non-trivial colouring is the one painted: n = 3 for 3_1, 5 for 4_1.
-    ASSERT_TRUE(first_nontrivial(k3.colourings));
-    EXPECT_EQ(first_nontrivial(k3.colourings)->n, 3);
-    ASSERT_TRUE(first_nontrivial(k4.colourings));
-    EXPECT_EQ(first_nontrivial(k4.colourings)->n, 5);
+    ASSERT_TRUE(k3.to_paint());
+    EXPECT_EQ(k3.to_paint()->n, 3);
+    ASSERT_TRUE(k4.to_paint());
+    EXPECT_EQ(k4.to_paint()->n, 5);
   }
+}
+
+// The 2-component unlink has 3^2 3-colourings, one colour per component, and so nothing
+// to paint; a trefoil beside a circle has 3^3, more than the unlink, and is painted.
+TEST(knot_colourings, the_unlink_has_9_three_colourings_but_none_to_paint) {
+  std::vector<std::vector<double>> comps;
+  std::string err;
+  ASSERT_TRUE(sb::knots::link_curves("unlink", 300, &comps, &err)) << err;
+  std::vector<Curve> curves;
+  for (const auto& c : comps) curves.push_back(curve_of(c));
+  ASSERT_EQ(curves.size(), 2u);
+  std::mt19937_64 rng(35);
+  for (int view = 0; view < 3; ++view) {
+    const auto d = analyse(ptrs(curves), random_view(rng), &err);
+    ASSERT_TRUE(d) << err;
+    const KnotColourings k = knot_colourings(*d);
+    ASSERT_TRUE(k.has_colourings()) << k.problem;
+    EXPECT_EQ(mod(k, 3).count, 9u) << "3^2: a colour per component";
+    EXPECT_EQ(k.to_paint(), nullptr) << "no more than the unlink's: nothing to paint";
+  }
+  const std::vector<Curve> split = trefoil_beside_a_circle();
+  const auto d = analyse(ptrs(split), random_view(rng), &err);
+  ASSERT_TRUE(d) << err;
+  const KnotColourings k = knot_colourings(*d);
+  EXPECT_EQ(mod(k, 3).count, 27u);
+  ASSERT_TRUE(k.to_paint());
+  EXPECT_EQ(k.to_paint()->n, 3);
+  const auto colours = colouring_segment_colours(*d, k, ptrs(split));
+  ASSERT_EQ(colours.size(), 2u);
+  EXPECT_EQ(colours[0].size(), split[0].positions.size());
+  EXPECT_EQ(colours[1].size(), split[1].positions.size());
 }
 
 TEST(knot_colourings, the_unknot_and_8_1_have_only_the_trivial_colourings) {
@@ -152,7 +195,7 @@ TEST(knot_colourings, the_unknot_and_8_1_have_only_the_trivial_colourings) {
         EXPECT_EQ(f.count, unsigned(f.n)) << f.n << "-colourings of a " << d->crossings.size() << "-crossing view";
         EXPECT_TRUE(f.example.empty());
       }
-      EXPECT_EQ(first_nontrivial(k.colourings), nullptr);
+      EXPECT_EQ(k.to_paint(), nullptr);
     }
   }
 }
@@ -161,6 +204,7 @@ TEST(knot_colourings, the_colouring_holds_at_every_crossing_of_the_curve_and_is_
   std::mt19937_64 rng(33);
   std::vector<std::vector<Curve>> cases = {{catalogue_knot("3_1")}, {catalogue_knot("4_1")}, census_knot("5_2"),
                                            census_knot("8_19"), census_knot("10_161")};
+  cases.push_back(trefoil_beside_a_circle());
   for (const char* link : {"hopf", "whitehead", "borromean", "unlink"}) {
     std::vector<std::vector<double>> comps;
     std::string err;
@@ -184,12 +228,17 @@ TEST(knot_colourings, the_colouring_holds_at_every_crossing_of_the_curve_and_is_
         EXPECT_EQ(f.count, p);
         EXPECT_GE(f.dimension, 1);
         if (f.example.empty()) {
-          EXPECT_EQ(f.dimension, 1) << "more than the constant colourings, yet none returned";
+          // None beyond one colour per component: at most the unlink's n^components.
+          EXPECT_LE(f.dimension, int(curves.size())) << "more colourings than the unlink's, yet none returned";
           continue;
         }
         ++coloured;
         ASSERT_EQ(f.example.size(), k.arcs.count);
-        EXPECT_GT(std::set<int>(f.example.begin(), f.example.end()).size(), 1u) << "not constant";
+        // Not constant on some component (one colour per component proves nothing).
+        std::vector<std::set<int>> per_piece(k.arcs.count);
+        for (size_t a = 0; a < k.arcs.count; ++a) per_piece[k.arcs.piece_of_arc[a]].insert(f.example[a]);
+        EXPECT_TRUE(std::any_of(per_piece.begin(), per_piece.end(), [](const auto& p) { return p.size() > 1; }))
+            << "constant on each component";
         for (int c : f.example) EXPECT_TRUE(c >= 0 && c < f.n);
         for (const FoxRelation& r : k.arcs.relations)
           EXPECT_EQ(((2 * f.example[r.over] - f.example[r.back] - f.example[r.front]) % f.n + f.n) % f.n, 0);
