@@ -1,6 +1,7 @@
 // The knot-diagram and crossing-marks/cutaway passes (host/render) driven from the scene:
 // which curves and surfaces they draw, and when the marks are recomputed (each 4D view
-// change; in the background while a user rotates, at once in scripted runs).
+// change; in the background while a user rotates, at once in scripted runs), and the
+// colouring mode's colours: a surface's sheets and a curve item's arcs in this view.
 #pragma once
 
 #include <memory>

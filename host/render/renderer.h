@@ -10,6 +10,8 @@
 //     transparency (depth peeling), tubes, floor shadow, tunnel, probe trail, wireframe,
 //     vertices, 4D axes gizmo, anaglyph. Cutaway / crossing marks / knot diagrams plug in
 //     as extra passes (add_pass below).
+//   - the colouring mode: a colour per triangle on surfaces (SurfaceMarks::colours_tex),
+//     per segment on curves and their tubes (set_curve_colours), uploaded on change only
 //
 // Transparency is depth peeling, not weighted-blended OIT: WBOIT only approximates the
 // "over" operator (its weights are a heuristic in depth), so two sheets crossing in the
