@@ -34,6 +34,8 @@ std::vector<render::SceneItemRow> AppUi::items() {
           for (const glm::dvec2& p : strand) line.push_back({static_cast<float>(p.x), static_cast<float>(p.y)});
         }
         rows.back().diagram_caption = "simplified diagram: " + std::to_string(d->crossings) + " crossings";
+        if (view_.render.colouring.on)
+          for (const glm::vec3& c : d->strand_colours) rows.back().diagram_colours.push_back({c.r, c.g, c.b});
       }
     if (physics_) rows.back().material = int(body_params(it.material, it.object_id()).material);
   }

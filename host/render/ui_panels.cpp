@@ -81,7 +81,7 @@ bool draw_one(sb::IParameters& p, uint32_t i, const SbParamInfo& info) {
 }
 
 // The item's simplified knot diagram in a small square below its info, in the panel's text
-// colour, y up as in the view.
+// colour (or, in the colouring mode, each arc in its colour), y up as in the view.
 void draw_diagram_inset(const SceneItemRow& it) {
   ImGui::TextDisabled("%s", it.diagram_caption.c_str());
   const float side = std::clamp(ImGui::GetContentRegionAvail().x, 96.0f, 140.0f);
@@ -91,10 +91,14 @@ void draw_diagram_inset(const SceneItemRow& it) {
   const float half = 0.5f * side, r = half - 4.0f;
   const ImU32 colour = ImGui::GetColorU32(ImGuiCol_Text);
   std::vector<ImVec2> pts;
-  for (const auto& strand : it.diagram) {
+  const bool coloured = it.diagram_colours.size() == it.diagram.size();
+  for (size_t k = 0; k < it.diagram.size(); ++k) {
     pts.clear();
-    for (const auto& p : strand) pts.emplace_back(o.x + half + r * p[0], o.y + half - r * p[1]);
-    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), colour, ImDrawFlags_None, 1.5f);
+    for (const auto& p : it.diagram[k]) pts.emplace_back(o.x + half + r * p[0], o.y + half - r * p[1]);
+    const ImU32 c = coloured ? ImGui::GetColorU32(ImVec4(it.diagram_colours[k][0], it.diagram_colours[k][1],
+                                                         it.diagram_colours[k][2], 1.0f))
+                             : colour;
+    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), c, ImDrawFlags_None, coloured ? 2.0f : 1.5f);
   }
 }
 

@@ -36,6 +36,9 @@ struct SceneItemRow {
   // broken at under-passages; empty for none.
   std::vector<std::vector<std::array<float, 2>>> diagram{};
   std::string diagram_caption{};
+  // The colouring mode: per polyline of diagram, its arc's colour (RGB in [0, 1]); empty:
+  // the panel's text colour.
+  std::vector<std::array<float, 3>> diagram_colours{};
   int material = -1;             // index in MATERIAL_NAMES (its combo), -1: no combo
 };
 

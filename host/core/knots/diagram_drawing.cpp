@@ -1,5 +1,7 @@
 #include "diagram_drawing.h"
 
+#include "colourings.h"
+
 #include <algorithm>
 #include <map>
 #include <memory>
@@ -41,6 +43,11 @@ std::shared_ptr<const DiagramDrawing> make_drawing(const std::string& pd_text, s
   // in points: a few percent of the curve, at least one point.
   std::vector<std::vector<double>> under(out->curves.size());
   for (const Crossing& x : top->crossings) under[x.under_component].push_back(x.under_segment + x.under_t);
+  // Each strand is one arc: its colour is that of the segment at its middle point.
+  const KnotColourings colourings = knot_colourings(*top);
+  const FoxColourings* paint = colourings.to_paint();
+  bool coloured = paint != nullptr;
+  std::vector<size_t> strand_component, strand_middle;
   for (size_t k = 0; k < out->curves.size(); ++k) {
     const auto& p = out->curves[k].positions;
     const double m = static_cast<double>(p.size());
@@ -61,14 +68,27 @@ std::shared_ptr<const DiagramDrawing> make_drawing(const std::string& pd_text, s
     for (size_t j = 0; j <= p.size(); ++j) {
       const size_t i = (start + j) % p.size();
       if (hidden(i) && j < p.size()) {
-        if (run.size() > 1) out->strands.push_back(run);
+        if (run.size() > 1) {
+          out->strands.push_back(run);
+          strand_component.push_back(k), strand_middle.push_back((i + p.size() - run.size() / 2) % p.size());
+        }
         run.clear();
         continue;
       }
       run.push_back((glm::dvec2(p[i]) - mid) / half);
     }
-    if (run.size() > 1) out->strands.push_back(run);
+    if (run.size() > 1) {
+      out->strands.push_back(run);
+      strand_component.push_back(k), strand_middle.push_back((start + p.size() - run.size() / 2) % p.size());
+    }
   }
+  std::vector<std::vector<uint32_t>> arcs(out->curves.size());
+  for (size_t k = 0; k < out->curves.size() && coloured; ++k) {
+    arcs[k] = segment_arcs(*top, colourings.arcs, uint32_t(k), out->curves[k].positions.size());
+    coloured = arcs[k].size() == out->curves[k].positions.size();
+  }
+  for (size_t s = 0; s < out->strands.size() && coloured; ++s)
+    out->strand_colours.push_back(fox_colour(paint->example[arcs[strand_component[s]][strand_middle[s]]], paint->n));
   return out;
 }
 

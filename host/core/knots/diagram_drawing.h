@@ -18,6 +18,10 @@ struct DiagramDrawing {
   std::vector<std::vector<glm::dvec2>> strands;
   uint32_t crossings = 0;     // of the drawing itself (its top view), = the code's
   std::vector<Curve> curves;  // the built curves in R^3 (w = 0) whose top view is the drawing
+  // The colouring mode: per strand (each is one arc), its colour in the drawn diagram's
+  // own colouring (KnotColourings::to_paint, the same n and palette as the view's, though
+  // the arcs are the simplified diagram's); empty when it has none.
+  std::vector<glm::vec3> strand_colours;
 };
 
 // Draws the diagram of pd_text (Regina's PD text, e.g. KnotIdentity::simplified_pd); kept

@@ -3,6 +3,7 @@
 // random views of census knots the counts against Regina's determinant (n divides det
 // exactly when there are more than the n constant colourings).
 #include <cmath>
+#include <array>
 #include <complex>
 #include <algorithm>
 #include <random>
@@ -12,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "core/knots/colourings.h"
+#include "core/knots/diagram_drawing.h"
 #include "core/knots/knot_diagram.h"
 #include "core/knots/naming.h"
 #include "core/so4.h"
@@ -305,6 +307,43 @@ TEST(knot_colourings, in_random_views_of_census_knots_the_counts_match_reginas_d
     }
   }
   EXPECT_EQ(seen_dividing, (std::set<int>{3, 5, 7})) << "the chosen knots exercise each modulus";
+}
+
+// The panel's simplified-diagram inset: each strand (one arc) in its colour of the drawn
+// diagram's own colouring; three colours for the trefoil, four arcs of 4_1 in 5-colours,
+// none for 8_1.
+TEST(knot_colourings, the_simplified_diagram_drawing_colours_each_strand_by_its_arc) {
+  std::string err;
+  const auto trefoil = draw_diagram("[[1,5,2,4],[3,1,4,6],[5,3,6,2]]", &err);
+  ASSERT_TRUE(trefoil) << err;
+  ASSERT_EQ(trefoil->strands.size(), 3u);
+  ASSERT_EQ(trefoil->strand_colours.size(), 3u);
+  std::set<std::array<float, 3>> distinct;
+  for (const glm::vec3& c : trefoil->strand_colours) distinct.insert({c.r, c.g, c.b});
+  EXPECT_EQ(distinct.size(), 3u) << "a non-trivial 3-colouring of 3 arcs uses all three colours";
+  for (const glm::vec3& c : trefoil->strand_colours) {
+    bool in_palette = false;
+    for (int k = 0; k < 3; ++k) in_palette = in_palette || c == fox_colour(k, 3);
+    EXPECT_TRUE(in_palette);
+  }
+  static const auto census = sb::knots::KnotCensus::load(SB_KNOT_CENSUS, &err);
+  ASSERT_TRUE(census) << err;
+  for (const char* name : {"4_1", "8_1"}) {
+    sb::knots::LinkCode code;
+    ASSERT_TRUE(sb::knots::census_diagram(census->find(name, nullptr)->dt, false, &code, &err)) << err;
+    std::string pd = "[";
+    for (size_t i = 0; i < code.pd.size(); ++i)
+      pd += std::string(i ? ",[" : "[") + std::to_string(code.pd[i][0]) + "," + std::to_string(code.pd[i][1]) + "," +
+            std::to_string(code.pd[i][2]) + "," + std::to_string(code.pd[i][3]) + "]";
+    pd += "]";
+    const auto drawing = draw_diagram(pd, &err);
+    ASSERT_TRUE(drawing) << name << ": " << err;
+    if (std::string(name) == "8_1") {
+      EXPECT_TRUE(drawing->strand_colours.empty()) << "8_1 has no colouring to paint";
+    } else {
+      EXPECT_EQ(drawing->strand_colours.size(), drawing->strands.size());
+    }
+  }
 }
 
 }  // namespace
