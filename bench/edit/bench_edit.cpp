@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <thread>
 
 #include <shadowbench/scene_edit.h>
@@ -251,11 +252,19 @@ void build_1m(const std::shared_ptr<const core::Surface>& s) {
 
 }  // namespace
 
-int main() {
-  refit_100k();
+// Arguments name the parts to run (refit, drag, tick, build); none: all of them.
+int main(int argc, char** argv) {
+  const auto wants = [&](const char* part) {
+    if (argc < 2) return true;
+    for (int i = 1; i < argc; ++i)
+      if (std::strcmp(argv[i], part) == 0) return true;
+    return false;
+  };
+  if (wants("refit")) refit_100k();
+  if (!wants("drag") && !wants("tick") && !wants("build")) return 0;
   const auto million = build("flat_torus", {{"resolution_u", "500"}, {"resolution_v", "1000"}});
-  drag_1m(million);
-  tick_1m(million);
-  build_1m(million);
+  if (wants("drag")) drag_1m(million);
+  if (wants("tick")) tick_1m(million);
+  if (wants("build")) build_1m(million);
   return 0;
 }

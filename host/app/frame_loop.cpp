@@ -562,7 +562,8 @@ void FrameLoop::draw_progress(double t_s) {
   if (const core::ShadowFrame* f = frames_.latest())
     for (size_t i = 0; i < f->items().size() && !analysing; ++i)
       analysing = f->sheet_crossings_slot(i) && !f->sheet_crossings(i);  // set, not filled yet
-  if (analysing && !analyses_progress_.active()) analyses_progress_.begin("sheet crossings", t_s);
+  // Until they are in, the last view's curves are not this one's: the bar says "updating".
+  if (analysing && !analyses_progress_.active()) analyses_progress_.begin("sheet crossings: updating", t_s);
   if (!analysing) analyses_progress_.end();
   render::draw_progress_bars({&best_view_progress_, &analyses_progress_}, t_s);
 }

@@ -192,7 +192,8 @@ ShadowFrame::ShadowFrame(uint64_t generation, const View4& view, std::vector<Sha
   }
 }
 
-ShadowFrameExchange::ShadowFrameExchange(bool background_analysis) : background_(background_analysis) {}
+ShadowFrameExchange::ShadowFrameExchange(bool background_analysis, double settle_s)
+    : background_(background_analysis), settle_s_(settle_s) {}
 
 ShadowFrameExchange::~ShadowFrameExchange() {
   // The reader has stopped by now (the servo loop is joined before the exchange dies).
@@ -212,7 +213,7 @@ void ShadowFrameExchange::publish(std::unique_ptr<const ShadowFrame> frame) {
         job->surfaces.push_back(items[i].surface);
       }
     }
-    if (job && !worker_) worker_ = std::make_unique<SheetCrossingsWorker>();
+    if (job && !worker_) worker_ = std::make_unique<SheetCrossingsWorker>(settle_s_);
     if (worker_) worker_->submit(std::move(job));  // also drops an older frame's queued job
   }
   const ShadowFrame* old = current_.exchange(frame.release(), std::memory_order_acq_rel);

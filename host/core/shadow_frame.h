@@ -151,7 +151,10 @@ class ShadowFrame {
 // pending hands them to a worker thread (started on first need).
 class ShadowFrameExchange {
  public:
-  explicit ShadowFrameExchange(bool background_analysis = true);
+  // settle_s: how long the newest frame must stand before its analysis starts (see
+  // SheetCrossingsWorker).
+  explicit ShadowFrameExchange(bool background_analysis = true,
+                               double settle_s = SheetCrossingsWorker::kSettleS);
   ~ShadowFrameExchange();
   ShadowFrameExchange(const ShadowFrameExchange&) = delete;
   ShadowFrameExchange& operator=(const ShadowFrameExchange&) = delete;
@@ -176,6 +179,16 @@ class ShadowFrameExchange {
   const ShadowFrame* pinned() const { return pinned_; }
   // [main, tests] Waits until the background worker has nothing left to do; false on timeout.
   bool wait_for_background(double timeout_s);
+  // [main] What the background analysis of the latest frame is doing (Current when there is
+  // none to do, or its curves are in).
+  SheetCrossingsWorker::State analysis_state() const {
+    const SheetCrossingsWorker* w = worker_.get();
+    return w ? w->state() : SheetCrossingsWorker::State::Current;
+  }
+  // [tests] The worker's counts (zeros before it starts).
+  SheetCrossingsWorker::Counts analysis_counts() const {
+    return worker_ ? worker_->counts() : SheetCrossingsWorker::Counts{};
+  }
 
  private:
   void reclaim();
@@ -184,6 +197,7 @@ class ShadowFrameExchange {
   std::vector<const ShadowFrame*> retired_;         // main thread only
   const ShadowFrame* pinned_ = nullptr;             // main thread only: see pin()
   bool background_;
+  double settle_s_;
   std::unique_ptr<SheetCrossingsWorker> worker_;
 };
 

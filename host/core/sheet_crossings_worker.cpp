@@ -3,14 +3,9 @@
 #include <algorithm>
 #include <chrono>
 
-#if defined(__linux__)
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-#endif
-
 #include "derived_data.h"
 #include "shadow_frame.h"
+#include "thread_role.h"
 
 namespace sb::core {
 
@@ -121,8 +116,10 @@ std::shared_ptr<const SheetCrossings> sheet_crossings_of_one(std::vector<ShadowC
   return indexed(std::move(x));
 }
 
-SheetCrossingsWorker::SheetCrossingsWorker()
-    : threads_(std::max(1u, std::thread::hardware_concurrency() / 2)), thread_([this] { run(); }) {}
+SheetCrossingsWorker::SheetCrossingsWorker(double settle_s)
+    : settle_s_(std::max(0.0, settle_s)),
+      threads_(std::max(1u, std::thread::hardware_concurrency() / 2)),
+      thread_([this] { run(); }) {}
 
 SheetCrossingsWorker::~SheetCrossingsWorker() {
   {
@@ -148,7 +145,20 @@ void SheetCrossingsWorker::submit(std::optional<SheetCrossingsJob> job) {
   {
     std::lock_guard lock(mutex_);
     queued_.reset();
-    if (job && !reuse(*job)) queued_ = std::move(job);
+    if (job && !reuse(*job)) {
+      queued_ = std::move(job);
+      queued_at_ = std::chrono::steady_clock::now();
+    }
+    // The running job is another state's: nobody will read it.
+    if (busy_) {
+      bool same = queued_ && queued_->surfaces.size() == running_surfaces_.size() &&
+                  same_view(queued_->view, running_view_);
+      for (size_t i = 0; same && i < running_surfaces_.size(); ++i)
+        same = queued_->surfaces[i].get() == running_surfaces_[i];
+      if (!same) cancel_.store(true, std::memory_order_relaxed);
+    }
+    state_.store(int(queued_ ? State::Settling : busy_ && !cancel_.load() ? State::Running : State::Current),
+                 std::memory_order_release);
   }
   wake_.notify_all();
 }
@@ -158,35 +168,61 @@ bool SheetCrossingsWorker::wait_idle(double timeout_s) {
   return idle_.wait_for(lock, std::chrono::duration<double>(timeout_s), [this] { return !queued_ && !busy_; });
 }
 
+SheetCrossingsWorker::State SheetCrossingsWorker::state() const {
+  return State(state_.load(std::memory_order_acquire));
+}
+
+SheetCrossingsWorker::Counts SheetCrossingsWorker::counts() const {
+  std::lock_guard lock(mutex_);
+  return counts_;
+}
+
 void SheetCrossingsWorker::run() {
-#if defined(__linux__)
-  // Behind the haptic and render threads for the CPU (a thread's own nice value on Linux).
-  setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), 10);
-#endif
+  // Behind every other thread for the CPU; the threads it starts for a job inherit it.
+  make_this_thread_background();
+  const auto settle = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(settle_s_));
   std::unique_lock lock(mutex_);
   for (;;) {
-    if (!queued_) idle_.notify_all();
+    if (!queued_) {
+      if (!busy_) state_.store(int(State::Current), std::memory_order_release);
+      idle_.notify_all();
+    }
     wake_.wait(lock, [this] { return stop_ || queued_; });
     if (stop_) return;
+    // Frames still coming (each submit restarts the clock): compute nothing yet.
+    while (!stop_ && queued_ && std::chrono::steady_clock::now() < queued_at_ + settle)
+      wake_.wait_until(lock, queued_at_ + settle);
+    if (stop_) return;
+    if (!queued_) continue;
     SheetCrossingsJob job = std::move(*queued_);
     queued_.reset();
     if (job.slots.empty() || job.slots[0]->abandoned()) continue;
     busy_ = true;
+    cancel_.store(false, std::memory_order_relaxed);
+    running_surfaces_.clear();
+    for (const auto& s : job.surfaces) running_surfaces_.push_back(s.get());
+    running_view_ = job.view;
+    state_.store(int(State::Running), std::memory_order_release);
     lock.unlock();
     auto x = derived_data().sheet_crossings(job.surfaces, job.view, threads_, &cancel_);
-    if (cancel_.load(std::memory_order_relaxed)) return;  // incomplete (not kept); the worker is going
-    for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill((*x)[i]);
-    // Then each surface's broken surface diagram and invariants, for --info, the scene
-    // panel and the colouring mode (from the curves just computed, for one surface).
-    for (const auto& s : job.surfaces) {
-      if (cancel_.load(std::memory_order_relaxed) || job.slots[0]->abandoned()) break;
-      derived_data().surface_diagram(s, job.view, threads_, &cancel_);
+    if (!cancel_.load(std::memory_order_relaxed)) {
+      for (size_t i = 0; i < job.slots.size(); ++i) job.slots[i]->fill((*x)[i]);
+      // Then each surface's broken surface diagram and invariants, for --info, the scene
+      // panel and the colouring mode (from the curves just computed, for one surface).
+      for (const auto& s : job.surfaces) {
+        if (cancel_.load(std::memory_order_relaxed) || job.slots[0]->abandoned()) break;
+        derived_data().surface_diagram(s, job.view, threads_, &cancel_);
+      }
     }
-    if (cancel_.load(std::memory_order_relaxed)) return;
+    const bool cancelled = cancel_.load(std::memory_order_relaxed);  // incomplete: not kept
     job = SheetCrossingsJob{};  // may free the surfaces: outside the lock, never on the haptic thread
     x.reset();
     lock.lock();
+    if (stop_) return;  // the worker is going
+    (cancelled ? counts_.abandoned : counts_.completed)++;
     busy_ = false;
+    running_surfaces_.clear();
   }
 }
 

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
@@ -39,33 +40,59 @@ struct SheetCrossingsJob {
   View4 view;
 };
 
-// One thread at low priority (nice 10) computing on half the cores (one of two here: the
-// other stays with the haptic and main threads). Its scratch arrays (~150 bytes per
-// triangle of the largest surface, per computing thread) live as long as the worker.
+// One thread at low priority (nice 10, make_this_thread_background: the haptic and main
+// threads preempt it) computing on half the cores (one of two here). While frames stream (a view turning, a drag, physics) it computes
+// nothing: a job starts once the newest one has stood for settle_s, and a job running when
+// a frame of another state comes is abandoned (its frame is no longer current; an analysis
+// of a 1M-triangle surface takes ~450 ms, ten times the interval of a drag's frames). Its
+// scratch arrays (~150 bytes per triangle of the largest surface, per computing thread)
+// live as long as the worker.
 class SheetCrossingsWorker {
  public:
-  SheetCrossingsWorker();
+  static constexpr double kSettleS = 0.1;
+  explicit SheetCrossingsWorker(double settle_s = kSettleS);
   ~SheetCrossingsWorker();  // abandons the job in progress (nobody will read it) and joins
   SheetCrossingsWorker(const SheetCrossingsWorker&) = delete;
   SheetCrossingsWorker& operator=(const SheetCrossingsWorker&) = delete;
 
   // [main] The job of the newest frame (none: nothing to do for it); an older frame's job
-  // not started yet is dropped (that frame is no longer current). A job whose curves are
-  // already in derived_data() is filled at once from there; the worker puts what it
-  // computes there, so a job is never computed twice.
+  // not started yet is dropped, and one running is abandoned unless it computes the same
+  // surfaces and view (that frame is no longer current). A job whose curves are already in
+  // derived_data() is filled at once from there; the worker puts what it computes there, so
+  // a job is never computed twice.
   void submit(std::optional<SheetCrossingsJob> job);
   // [main, tests] Waits until no job is queued or running; false on timeout.
   bool wait_idle(double timeout_s);
+
+  // What the newest frame's analysis is doing: nothing to do (Current: its curves are in, or
+  // it needs none), waiting for the frames to settle, or running. While it is not Current
+  // the frame's curves are missing and every consumer says "updating" (the last view's
+  // curves are not this view's).
+  enum class State { Current, Settling, Running };
+  // [any]
+  State state() const;
+  // [tests] How many jobs were abandoned for a newer frame, and how many ran to the end.
+  struct Counts {
+    size_t abandoned = 0, completed = 0;
+  };
+  Counts counts() const;
 
  private:
   void run();
   static bool reuse(SheetCrossingsJob& job);
 
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::condition_variable wake_, idle_;
   std::optional<SheetCrossingsJob> queued_;
+  std::chrono::steady_clock::time_point queued_at_;
+  std::vector<const Surface*> running_surfaces_;  // the running job's key (under mutex_)
+  View4 running_view_;
   bool busy_ = false, stop_ = false;
-  std::atomic<bool> cancel_{false};  // raised by the destructor: the running job stops early
+  // Raised by the destructor or by a frame of another state: the running job stops early.
+  std::atomic<bool> cancel_{false};
+  std::atomic<int> state_{int(State::Current)};
+  Counts counts_;
+  const double settle_s_;
   const unsigned threads_;  // for shadow_self_intersections
   std::thread thread_;  // last: starts after the members above exist
 };

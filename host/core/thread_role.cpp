@@ -2,7 +2,16 @@
 
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <cstring>
+
+#if defined(__linux__)
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 
 namespace sb::core {
 namespace {
@@ -62,6 +71,31 @@ void report_new_haptic_refusals(const std::function<void(const char*, uint64_t)>
     if (calls == 0 || s.reported.exchange(true, std::memory_order_acq_rel)) continue;
     fn(m, calls);
   }
+}
+
+const char* make_this_thread_background() noexcept {
+#if defined(__linux__)
+  // A thread's own nice value on Linux (the tid, not the process); never raise a lower one.
+  const id_t tid = id_t(syscall(SYS_gettid));
+  errno = 0;
+  const int now = getpriority(PRIO_PROCESS, tid);
+  if (errno == 0 && now >= 10) return "unchanged";
+  if (setpriority(PRIO_PROCESS, tid, 10) == 0) return "nice 10";
+#endif
+  return "unchanged";
+}
+
+bool this_thread_is_background() noexcept {
+#if defined(__linux__)
+  int policy = 0;
+  sched_param sp{};
+  if (pthread_getschedparam(pthread_self(), &policy, &sp) == 0 && policy == SCHED_IDLE) return true;
+  errno = 0;
+  const int nice = getpriority(PRIO_PROCESS, id_t(syscall(SYS_gettid)));
+  return errno == 0 && nice >= 10;
+#else
+  return false;
+#endif
 }
 
 }  // namespace sb::core

@@ -28,6 +28,17 @@ uint64_t haptic_refusals(const char* method) noexcept;
 // reported yet; later refusals of the same method are counted but not reported again.
 void report_new_haptic_refusals(const std::function<void(const char* method, uint64_t calls)>& fn);
 
+// [any] Puts the calling thread behind the interactive ones for the CPU, for background
+// analyses: nice 10 (its own nice value on Linux; needs no privilege). A servo or main
+// thread at nice 0 that wakes then preempts it at once (CFS weights 1024 to 110), and it
+// still gets a tenth of a busy core. The lowest class (SCHED_IDLE, or nice 19) starved
+// the analysis here: with one busy thread at nice 0 beside a few compilers, a job of a
+// fraction of a second took minutes. Threads it starts afterwards inherit the value.
+// Returns what it got ("nice 10" or "unchanged").
+const char* make_this_thread_background() noexcept;
+// [any] Whether the calling thread runs at nice 10 or above (or in SCHED_IDLE).
+bool this_thread_is_background() noexcept;
+
 }  // namespace sb::core
 
 // [main] / [haptic] checks on host calls into plugins; compiled out in release builds.

@@ -2,12 +2,15 @@
 #include "core/shadow_frame.h"
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
+#include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
 
 #include "clifford_torus.h"
+#include "core/thread_role.h"
 
 namespace sb::core {
 namespace {
@@ -197,6 +200,68 @@ TEST(ShadowFrameExchange, a_large_lone_surface_gets_its_sheet_crossings_from_the
   quiet.publish(frame_of(1, {s}, turned(0.9)));
   EXPECT_TRUE(quiet.wait_for_background(0));
   EXPECT_EQ(quiet.latest()->sheet_crossings(0), nullptr);
+}
+
+// While frames stream (a view turning every frame) the worker computes nothing and the
+// newest frame says its curves are being updated; once the frames stop for the settle
+// time, the last frame gets its curves, equal to a fresh computation for its view, and
+// only it was computed.
+TEST(ShadowFrameExchange, streaming_frames_are_analysed_once_they_settle_and_the_last_one_gets_fresh_curves) {
+  const auto s = clifford_torus(61);  // 7442 triangles: over the at-publish limit
+  ASSERT_GT(s->triangles.size(), ShadowFrame::kSheetCrossingsMaxTriangles);
+  ShadowFrameExchange x(true, /*settle_s=*/1.0);
+  for (int k = 0; k < 12; ++k) {
+    x.publish(frame_of(1 + uint64_t(k), {s}, turned(0.013 * k)));
+    EXPECT_EQ(x.analysis_state(), SheetCrossingsWorker::State::Settling);
+    EXPECT_EQ(x.latest()->sheet_crossings(0), nullptr);
+  }
+  EXPECT_EQ(x.analysis_counts().completed, 0u);  // nothing ran while the frames came
+  ASSERT_TRUE(x.wait_for_background(60));
+  EXPECT_EQ(x.analysis_state(), SheetCrossingsWorker::State::Current);
+  ASSERT_NE(x.latest()->sheet_crossings(0), nullptr);
+  expect_same_curves(*x.latest()->sheet_crossings(0), shadow_self_intersections(*s, turned(0.013 * 11)));
+  EXPECT_EQ(x.analysis_counts().completed, 1u);
+  EXPECT_EQ(x.analysis_counts().abandoned, 0u);
+}
+
+// A frame of another state while a job runs: the running job is abandoned (its frame is
+// no longer current) or, when it finished first, done; either way the newest frame ends with
+// its own fresh curves, and while its analysis runs the state says so.
+TEST(ShadowFrameExchange, a_running_analysis_is_abandoned_for_a_newer_frame_which_gets_its_own_curves) {
+  const auto s = clifford_torus(120);  // 28.8k triangles: long enough to be caught running
+  ShadowFrameExchange x(true, /*settle_s=*/0.0);
+  x.publish(frame_of(1, {s}, turned(0)));
+  bool saw_running = false;
+  for (int i = 0; i < 20000 && !saw_running; ++i) {
+    saw_running = x.analysis_state() == SheetCrossingsWorker::State::Running;
+    if (saw_running) EXPECT_EQ(x.latest()->sheet_crossings(0), nullptr);  // updating: no curves shown
+    else std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  EXPECT_TRUE(saw_running);
+  x.publish(frame_of(2, {s}, turned(0.2)));
+  ASSERT_TRUE(x.wait_for_background(120));
+  const auto c = x.analysis_counts();
+  EXPECT_EQ(c.completed + c.abandoned, 2u);
+  EXPECT_GE(c.completed, 1u);
+  ASSERT_NE(x.latest()->sheet_crossings(0), nullptr);
+  expect_same_curves(*x.latest()->sheet_crossings(0), shadow_self_intersections(*s, turned(0.2)));
+}
+
+TEST(ThreadRole, a_background_thread_is_put_behind_the_interactive_ones) {
+  const bool already = this_thread_is_background();  // a test run started at nice 10 or more
+  bool before = true, after = false;
+  std::string got;
+  std::thread([&] {
+    before = this_thread_is_background();
+    got = make_this_thread_background();
+    after = this_thread_is_background();
+  }).join();
+  EXPECT_EQ(before, already);
+  if (!already) {
+    EXPECT_EQ(got, std::string("nice 10"));
+  }
+  EXPECT_TRUE(after);
+  EXPECT_EQ(this_thread_is_background(), already);  // the caller's own class is untouched
 }
 
 // Distance from shadow point p to the shadow of triangle f of s.
