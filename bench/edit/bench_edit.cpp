@@ -239,15 +239,25 @@ void tick_1m(const std::shared_ptr<const core::Surface>& s) {
   std::thread([&] { rig.reset(); }).join();
 }
 
+// The first build of this run's last surface, then five more: each takes the arrays of the
+// one freed before it (their pages are mapped: a fresh page costs a fault, ~7 us here under
+// load), as a rebuild after a topology change does once the old index has gone.
 void build_1m(const std::shared_ptr<const core::Surface>& s) {
   std::vector<double> total, bvh, adj;
-  for (int rep = 0; rep < 5; ++rep) {
+  double first = 0;
+  const size_t kept_before = core::recycled_index_bytes();
+  for (int rep = 0; rep < 6; ++rep) {
     core::SurfaceIndex idx = core::build_surface_index(*s);
+    if (rep == 0) {
+      first = idx.build_ms_total;
+      continue;
+    }
     total.push_back(idx.build_ms_total), bvh.push_back(idx.build_ms_bvh), adj.push_back(idx.build_ms_adjacency);
   }
-  std::printf("index build, %zu triangles: total %.1f ms (median of 5; BVH %.1f ms, adjacency %.1f ms on a second "
-              "thread)\n",
-              s->triangles.size(), median(total), median(bvh), median(adj));
+  std::printf("index build, %zu triangles: first %.1f ms (%.0f MB of freed indexes kept before it), then %.1f ms "
+              "(median of 5 rebuilds, each in the memory of the one before; BVH %.1f ms, adjacency %.1f ms on a "
+              "second thread)\n",
+              s->triangles.size(), first, double(kept_before) / (1 << 20), median(total), median(bvh), median(adj));
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include <limits>
 #include <mutex>
 #include <thread>
+#include <type_traits>
 #include <unordered_map>
 
 #if defined(__SSE2__)
@@ -25,6 +26,129 @@
 #endif
 
 namespace sb::core {
+
+// [SECTION] Recycled memory
+
+namespace {
+
+// Arrays of indexes that died, kept for the next build (oldest dropped beyond the cap).
+// Only large ones (a small mesh's fresh pages are few). Never destroyed: indexes in static
+// caches may die after it would.
+constexpr size_t kRecycleMinBytes = size_t(1) << 20;
+
+class Recycled {
+ public:
+  template <class T>
+  std::vector<T> take(size_t n) {
+    std::vector<T> v;
+    if (n * sizeof(T) >= kRecycleMinBytes) {
+      std::lock_guard lock(mutex_);
+      auto& list = lists<T>();
+      size_t best = list.size();
+      for (size_t i = 0; i < list.size(); ++i)
+        if (list[i].capacity() >= n && (best == list.size() || list[i].capacity() < list[best].capacity())) best = i;
+      if (best < list.size()) {
+        v = std::move(list[best]);
+        list.erase(list.begin() + ptrdiff_t(best));
+        bytes_ -= v.capacity() * sizeof(T);
+        v.clear();
+      }
+    }
+    v.reserve(n);
+    return v;
+  }
+  template <class T>
+  void give(std::vector<T>&& v) {
+    const size_t b = v.capacity() * sizeof(T);
+    if (b < kRecycleMinBytes || b > kRecycledBytesMax) return;
+    std::lock_guard lock(mutex_);
+    make_room(b);
+    bytes_ += b;
+    lists<T>().push_back(std::move(v));
+  }
+  // A float array as a Bvh4's boxf, going back here when its last holder lets go.
+  std::shared_ptr<float[]> take_floats(size_t n) {
+    float* p = nullptr;
+    size_t got = n;
+    if (n * sizeof(float) >= kRecycleMinBytes) {
+      std::lock_guard lock(mutex_);
+      size_t best = floats_.size();
+      for (size_t i = 0; i < floats_.size(); ++i)
+        if (floats_[i].second >= n && (best == floats_.size() || floats_[i].second < floats_[best].second)) best = i;
+      if (best < floats_.size()) {
+        p = floats_[best].first, got = floats_[best].second;
+        floats_.erase(floats_.begin() + ptrdiff_t(best));
+        bytes_ -= got * sizeof(float);
+      }
+    }
+    if (!p) p = new float[n];
+    if (got * sizeof(float) < kRecycleMinBytes) return std::shared_ptr<float[]>(p, std::default_delete<float[]>());
+    return std::shared_ptr<float[]>(p, [this, got](float* q) { give_floats(q, got); });
+  }
+  size_t bytes() {
+    std::lock_guard lock(mutex_);
+    return bytes_;
+  }
+
+ private:
+  void give_floats(float* p, size_t n) {
+    const size_t b = n * sizeof(float);
+    if (b > kRecycledBytesMax) return delete[] p;
+    std::lock_guard lock(mutex_);
+    make_room(b);
+    bytes_ += b;
+    floats_.emplace_back(p, n);
+  }
+  // Drops the oldest arrays of each kind until b more bytes fit under the cap.
+  void make_room(size_t b) {
+    while (bytes_ + b > kRecycledBytesMax) {
+      if (!floats_.empty()) {
+        bytes_ -= floats_.front().second * sizeof(float);
+        delete[] floats_.front().first;
+        floats_.erase(floats_.begin());
+      } else if (!drop_oldest(nodes_) && !drop_oldest(u32_) && !drop_oldest(u64_) && !drop_oldest(nb_)) {
+        break;
+      }
+    }
+  }
+  template <class T>
+  bool drop_oldest(std::vector<std::vector<T>>& list) {
+    if (list.empty()) return false;
+    bytes_ -= list.front().capacity() * sizeof(T);
+    list.erase(list.begin());
+    return true;
+  }
+  template <class T>
+  std::vector<std::vector<T>>& lists() {
+    if constexpr (std::is_same_v<T, BvhNode>) return nodes_;
+    else if constexpr (std::is_same_v<T, uint32_t>) return u32_;
+    else if constexpr (std::is_same_v<T, uint64_t>) return u64_;
+    else return nb_;
+  }
+  std::mutex mutex_;
+  size_t bytes_ = 0;
+  std::vector<std::vector<BvhNode>> nodes_;
+  std::vector<std::vector<uint32_t>> u32_;
+  std::vector<std::vector<uint64_t>> u64_;
+  std::vector<std::vector<glm::u32vec3>> nb_;
+  std::vector<std::pair<float*, size_t>> floats_;
+};
+
+Recycled& recycled() {
+  static Recycled* r = new Recycled;  // never destroyed (see above)
+  return *r;
+}
+
+}  // namespace
+
+Bvh4::~Bvh4() {
+  recycled().give(std::move(nodes));
+  recycled().give(std::move(order));
+}
+
+SurfaceIndex::~SurfaceIndex() { recycled().give(std::move(neighbors)); }
+
+size_t recycled_index_bytes() { return recycled().bytes(); }
 
 // [SECTION] Sorting by key
 
@@ -182,7 +306,9 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   });
   const glm::dvec4 blo = glm::min(half_bounds[0][0], half_bounds[1][0]);
   const glm::dvec4 bhi = glm::max(half_bounds[0][1], half_bounds[1][1]);
-  std::vector<uint64_t> codes(n);
+  std::vector<uint64_t> codes = recycled().take<uint64_t>(n);
+  codes.resize(n);
+  out.order = recycled().take<uint32_t>(n);
   out.order.resize(n);
   glm::dvec4 scale;
   // One scale for all four axes: the Morton cells are cubes, so the splits at code bits
@@ -212,7 +338,8 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
     // Every mesh the app makes: (code << 24 | primitive) packed in one word, the digit
     // histograms counted as the codes are made, then four 11-bit passes of 8 bytes each.
     constexpr int kDigits = 4;  // the 40-bit code in bits 24..63
-    std::vector<uint64_t> a(n), b(n);
+    std::vector<uint64_t> a = recycled().take<uint64_t>(n), b = recycled().take<uint64_t>(n);
+    a.resize(n), b.resize(n);
     std::array<std::array<std::array<uint32_t, 2048>, kDigits>, 2> hist{};
     two_halves(n, [&](size_t lo, size_t hi) {
       auto& hg = hist[lo == 0 ? 0 : 1];
@@ -237,27 +364,30 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
       a.swap(b);
     }
     for (size_t i = 0; i < n; ++i) codes[i] = a[i] >> 24, out.order[i] = uint32_t(a[i] & 0xFFFFFF);
+    recycled().give(std::move(a));
+    recycled().give(std::move(b));
   } else {
     two_halves(n, [&](size_t lo, size_t hi) {
       for (size_t i = lo; i < hi; ++i) codes[i] = code_of(i), out.order[i] = uint32_t(i);
     });
     sort_by_key(codes, out.order);
   }
-  out.nodes.reserve(n + 1);
-  out.boxf.reset(new float[8 * (2 * n + 1)]);  // a binary tree over n leaves-or-fewer has < 2n nodes
+  out.nodes = recycled().take<BvhNode>(2 * n + 1);  // < 2n nodes: never grown (a copy)
+  out.boxf = recycled().take_floats(8 * (2 * n + 1));  // a binary tree over n leaves-or-fewer has < 2n nodes
   out.nodes.emplace_back();
   Builder<BoxFn> b{box, codes, out.order, out};
   glm::dvec4 l, h;
   if (n < 100000 || n <= kLeafSize) {
     b.build(0, 0, uint32_t(n), 1, &l, &h);
+    recycled().give(std::move(codes));
     return out;
   }
   // A large tree: the root's two subtrees build at once, the right one into its own node
   // array, appended after the left one (preorder: left child = this + 1, right = first).
   const uint32_t split = b.split_of(0, uint32_t(n));
   Bvh4 right_tree;
-  right_tree.nodes.reserve(2 * (n - split) + 1);
-  right_tree.boxf.reset(new float[8 * (2 * (n - split) + 1)]);
+  right_tree.nodes = recycled().take<BvhNode>(2 * (n - split) + 1);
+  right_tree.boxf = recycled().take_floats(8 * (2 * (n - split) + 1));
   right_tree.nodes.emplace_back();
   glm::dvec4 rl, rh;
   std::thread right_builder([&] {
@@ -276,6 +406,7 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   std::memcpy(out.boxf.get() + 8 * size_t(offset), right_tree.boxf.get(), sizeof(float) * 8 * right_tree.nodes.size());
   out.depth = std::max(out.depth, right_tree.depth);
   b.set(0, glm::min(ll, rl), glm::max(lh, rh), offset, 0);
+  recycled().give(std::move(codes));
   return out;
 }
 
@@ -294,13 +425,17 @@ std::vector<glm::u32vec3> triangle_adjacency(const Surface& s) {
   // Vertex -> incident triangles (CSR by counting), then each edge (a, b) looks for the
   // other triangles around a that contain b: O(F x valence), no sort.
   const size_t f = s.triangles.size(), nv = s.positions.size();
-  std::vector<glm::u32vec3> nb(f, glm::u32vec3(kNoNeighbor));
-  std::vector<uint32_t> start(nv + 1, 0);
+  std::vector<glm::u32vec3> nb = recycled().take<glm::u32vec3>(f);
+  nb.assign(f, glm::u32vec3(kNoNeighbor));
+  std::vector<uint32_t> start = recycled().take<uint32_t>(nv + 1);
+  start.assign(nv + 1, 0);
   for (const glm::u32vec3& t : s.triangles)
     for (int k = 0; k < 3; ++k)
       if (t[k] < nv) ++start[t[k] + 1];
   for (size_t i = 0; i < nv; ++i) start[i + 1] += start[i];
-  std::vector<uint32_t> fill(start.begin(), start.end() - 1), around(start[nv]);
+  std::vector<uint32_t> fill = recycled().take<uint32_t>(nv), around = recycled().take<uint32_t>(start[nv]);
+  fill.assign(start.begin(), start.end() - 1);
+  around.resize(start[nv]);
   for (size_t t = 0; t < f; ++t)
     for (int k = 0; k < 3; ++k)
       if (s.triangles[t][k] < nv) around[fill[s.triangles[t][k]]++] = uint32_t(t);
@@ -328,6 +463,9 @@ std::vector<glm::u32vec3> triangle_adjacency(const Surface& s) {
       }
     }
   }
+  recycled().give(std::move(start));
+  recycled().give(std::move(fill));
+  recycled().give(std::move(around));
   return nb;
 }
 

@@ -37,6 +37,15 @@ struct Bvh4 {
   std::shared_ptr<float[]> boxf;
   std::vector<uint32_t> order;  // primitive ids in leaf order
   uint32_t depth = 0;           // the deepest leaf (root = 1)
+
+  // A large tree's arrays go back, when it dies, to the memory the next build takes (see
+  // build_surface_index): their pages are mapped already.
+  Bvh4() = default;
+  Bvh4(const Bvh4&) = default;
+  Bvh4(Bvh4&&) = default;
+  Bvh4& operator=(const Bvh4&) = default;
+  Bvh4& operator=(Bvh4&&) = default;
+  ~Bvh4();
 };
 
 // Builds from per-primitive 4D boxes (lo, hi), sorting the centroids along a 4D Morton
@@ -56,6 +65,12 @@ struct VertexTriangles {
 };
 
 struct SurfaceIndex {
+  SurfaceIndex() = default;
+  SurfaceIndex(const SurfaceIndex&) = default;
+  SurfaceIndex(SurfaceIndex&&) = default;
+  SurfaceIndex& operator=(const SurfaceIndex&) = default;
+  SurfaceIndex& operator=(SurfaceIndex&&) = default;
+  ~SurfaceIndex();  // neighbors goes back as Bvh4's arrays do
   Bvh4 bvh;
   std::vector<glm::u32vec3> neighbors;  // #F: across edges (v0,v1), (v1,v2), (v2,v0); kNoNeighbor at a boundary
   // Measured, for the bench and logs. Meshes of >= 200k triangles build the adjacency on a
@@ -75,7 +90,14 @@ struct CurveIndex {
 // Triangle neighbours across each edge (edges shared by more than two triangles: the first
 // two are paired, the rest count as boundary). Vertex-triangle fans, O(F x valence).
 std::vector<glm::u32vec3> triangle_adjacency(const Surface& s);
+// A large mesh's build (and its adjacency) takes its arrays and scratch from the memory of
+// indexes freed before it (up to kRecycledBytesMax kept; never the haptic thread's to
+// free: frames die on the main thread): a fresh page costs a fault each, 7 us here on a
+// loaded machine (0.7 s for the ~100 MB of a 1M-triangle index), a recycled one nothing.
 SurfaceIndex build_surface_index(const Surface& s);
+constexpr size_t kRecycledBytesMax = size_t(512) << 20;
+// [tests] Bytes kept for the next build now.
+size_t recycled_index_bytes();
 CurveIndex build_curve_index(const Curve& c);
 
 // Same topology, new positions: every box again, the tree and the adjacency kept (a

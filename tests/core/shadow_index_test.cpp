@@ -4,10 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <random>
 
 #include <gtest/gtest.h>
 
+#include <core/clifford_torus.h>
 #include <core/shadow_index.h>
 
 #include "plugin_geometry.h"
@@ -244,6 +246,38 @@ TEST(shadow_index, build_of_a_million_triangles_is_timed) {
   RecordProperty("bvh_ms", std::to_string(idx.build_ms_bvh));
   RecordProperty("adjacency_ms", std::to_string(idx.build_ms_adjacency));
   std::printf("1M triangles: bvh %.1f ms, adjacency %.1f ms (this build type)\n", idx.build_ms_bvh, idx.build_ms_adjacency);
+}
+
+}  // namespace
+}  // namespace sb::test
+
+namespace sb::test {
+namespace {
+
+// A large mesh's rebuild takes the arrays of the index freed before it (mapped pages, no
+// faults): the index it makes is the fresh one, bit for bit (a recycled array that kept
+// old contents, or one too short, would show here), and what it takes is handed back.
+TEST(shadow_index, a_rebuild_in_the_memory_of_a_freed_index_equals_a_fresh_build) {
+  const core::Surface s = core::clifford_torus(300, 300);  // 180k triangles: every array over 1 MB
+  std::vector<core::BvhNode> nodes;
+  std::vector<uint32_t> order;
+  std::vector<glm::u32vec3> neighbors;
+  std::vector<float> boxf;
+  {
+    const core::SurfaceIndex fresh = core::build_surface_index(s);
+    nodes = fresh.bvh.nodes, order = fresh.bvh.order, neighbors = fresh.neighbors;
+    boxf.assign(fresh.bvh.boxf.get(), fresh.bvh.boxf.get() + 8 * fresh.bvh.nodes.size());
+  }
+  const size_t kept = core::recycled_index_bytes();
+  EXPECT_GT(kept, 0u);  // the fresh index's arrays, kept for the next build
+  EXPECT_LE(kept, core::kRecycledBytesMax);
+  const core::SurfaceIndex again = core::build_surface_index(s);
+  EXPECT_LT(core::recycled_index_bytes(), kept);  // it took some of them
+  ASSERT_EQ(again.bvh.nodes.size(), nodes.size());
+  EXPECT_EQ(std::memcmp(again.bvh.nodes.data(), nodes.data(), nodes.size() * sizeof(core::BvhNode)), 0);
+  EXPECT_EQ(again.bvh.order, order);
+  EXPECT_EQ(again.neighbors, neighbors);
+  EXPECT_EQ(std::memcmp(again.bvh.boxf.get(), boxf.data(), boxf.size() * sizeof(float)), 0);
 }
 
 }  // namespace
