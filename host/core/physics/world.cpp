@@ -5,16 +5,17 @@
 //   [SECTION] Building bodies: masses, springs, elements, rigid frames
 //   [SECTION] Integration: cloth [7.1-7.4], rigid bodies in R^4 x SO(4), the hand
 //   [SECTION] Provot's dynamic inverse and the per-step motion clamp
-//   [SECTION] Broad phase: swept 4D boxes in a hash grid over the 3D shadow
+//   [SECTION] Broad phase: pairs kept between steps (pair_cache.h)
 //   [SECTION] Collision avoidance at thickness delta, with Coulomb friction (6.2.1.2)
 //   [SECTION] The safety pass: no passage, by construction
 //   [SECTION] Queries
 //
-// One step: integrate to proposed positions x1 from the valid state x0; clamp; find pairs
-// whose swept boxes come within delta; push apart pairs closer than delta (a few Gauss-
-// Seidel sweeps); then certify every close pair over the whole step (see the safety pass)
-// and undo the motion of any vertex or rigid body that cannot be certified. Everything is
-// sequential in a fixed order, so the same inputs give the same bits.
+// One step: integrate to proposed positions x1 from the valid state x0; clamp; take the
+// pairs that may be within delta from the kept candidates (pair_cache.h); push apart
+// pairs closer than delta (a few Gauss-Seidel sweeps); then certify every close pair over
+// the whole step (see the safety pass) and undo the motion of any vertex or rigid body
+// that cannot be certified. Everything is sequential in a fixed order, so the same inputs
+// give the same bits.
 #include "core/physics/world.h"
 
 #include <algorithm>
@@ -26,6 +27,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "core/physics/pair_cache.h"
 #include "core/proximity.h"
 
 namespace sb::core::physics {
@@ -150,13 +152,6 @@ double box_distance(const Box& a, const Box& b) {
   const dvec4 gap = glm::max(glm::max(a.lo - b.hi, b.lo - a.hi), dvec4(0));
   return glm::length(gap);
 }
-bool box_overlap(const Box& a, const Box& b) {
-  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y && a.lo.z <= b.hi.z &&
-         b.lo.z <= a.hi.z && a.lo.w <= b.hi.w && b.lo.w <= a.hi.w;
-}
-bool box_contains(const Box& outer, const Box& inner) {
-  return glm::all(glm::lessThanEqual(outer.lo, inner.lo)) && glm::all(glm::lessThanEqual(inner.hi, outer.hi));
-}
 
 }  // namespace
 
@@ -212,13 +207,8 @@ struct World::Impl {
   std::vector<Element> elems;
   std::vector<Edge> edges;
 
-  // Broad phase and per-step scratch (capacity kept: no allocation after warm-up).
-  std::vector<Box> box0, box1, sweep;
-  std::vector<uint64_t> entry_cell;
-  std::vector<uint32_t> entry_elem, bucket_start, bucket_fill, oversized;
-  std::vector<std::pair<uint32_t, uint32_t>> pairs;
-  double cell = 1;
-  dvec4 grid_origin{0};
+  // Broad phase: candidate pairs kept between steps with certified distance budgets.
+  PairCache cache_;
 
   struct Grab {
     bool on = false;
@@ -438,6 +428,10 @@ struct World::Impl {
     b.en = uint32_t(new_elems.size());
     b.sn = uint32_t(new_springs.size());
     b.out = pos;
+    std::vector<PairCache::Elem> pe;
+    for (const auto& e : new_elems) pe.push_back({{e.v[0], e.v[1], e.v[2]}, e.n, id});
+    cache_.set_thickness(params.thickness);
+    cache_.add_body(p.material != Material::Fixed, p.material == Material::Cloth, b.self_delta, b.v0, nv, pe, x);
     bodies.push_back(std::move(b));
     return id;
   }
@@ -627,16 +621,11 @@ struct World::Impl {
     }
   }
 
-  // [SECTION] Broad phase: swept 4D boxes in a hash grid over the 3D shadow
+  // [SECTION] Broad phase: pairs kept between steps (pair_cache.h)
 
   double pair_delta(uint32_t ea, uint32_t eb) const {
     const uint32_t ba = elems[ea].body, bb = elems[eb].body;
     return ba == bb ? bodies[ba].self_delta : params.thickness;
-  }
-  bool pair_allowed(uint32_t ea, uint32_t eb) const {
-    const uint32_t ba = elems[ea].body, bb = elems[eb].body;
-    if (ba == bb) return self_colliding(ba);
-    return movable(ba) || movable(bb);
   }
   Box elem_box(const std::vector<dvec4>& pos, uint32_t e) const {
     Box b;
@@ -644,90 +633,6 @@ struct World::Impl {
     return b;
   }
 
-  // Candidate pairs: elements whose boxes swept over the step, grown by `margin`, overlap
-  // in R^4. A 4D contact is also a contact of the 3D shadows, so the grid hashes the
-  // shadow (x, y, z) and w is the last, cheap test. Adjacent elements of one cloth are
-  // kept: their non-shared vertices and edges still make pairs.
-  void build_pairs(double margin) {
-    const uint32_t ne = uint32_t(elems.size());
-    sweep.resize(ne);
-    pairs.clear();
-    if (ne == 0) return;
-    Box all;
-    double extent = 0;
-    for (uint32_t e = 0; e < ne; ++e) {
-      Box b = elem_box(x0, e);
-      for (uint8_t k = 0; k < elems[e].n; ++k) b.add(x[elems[e].v[k]]);
-      b.lo -= dvec4(margin);
-      b.hi += dvec4(margin);
-      sweep[e] = b;
-      all.add(b.lo);
-      all.add(b.hi);
-      extent += std::max({b.hi.x - b.lo.x, b.hi.y - b.lo.y, b.hi.z - b.lo.z});
-    }
-    const double span = std::max({all.hi.x - all.lo.x, all.hi.y - all.lo.y, all.hi.z - all.lo.z});
-    cell = std::max({extent / ne, span * 1e-6, 1e-12});
-    grid_origin = all.lo;
-    auto cell_of = [&](double q, double o) { return int64_t(std::floor((q - o) / cell)); };
-    entry_cell.clear();
-    entry_elem.clear();
-    oversized.clear();
-    for (uint32_t e = 0; e < ne; ++e) {
-      const Box& b = sweep[e];
-      const int64_t x0c = cell_of(b.lo.x, grid_origin.x), x1c = cell_of(b.hi.x, grid_origin.x);
-      const int64_t y0c = cell_of(b.lo.y, grid_origin.y), y1c = cell_of(b.hi.y, grid_origin.y);
-      const int64_t z0c = cell_of(b.lo.z, grid_origin.z), z1c = cell_of(b.hi.z, grid_origin.z);
-      if ((x1c - x0c + 1) * (y1c - y0c + 1) * (z1c - z0c + 1) > 64) {
-        oversized.push_back(e);
-        continue;
-      }
-      for (int64_t i = x0c; i <= x1c; ++i)
-        for (int64_t j = y0c; j <= y1c; ++j)
-          for (int64_t k = z0c; k <= z1c; ++k) {
-            entry_cell.push_back((uint64_t(i) << 42) | (uint64_t(j) << 21) | uint64_t(k));
-            entry_elem.push_back(e);
-          }
-    }
-    // Counting sort of the entries by bucket (stable: element order within a bucket).
-    const size_t n = entry_cell.size();
-    int bits = 10;
-    while ((size_t(1) << bits) < 2 * n) ++bits;
-    const size_t T = size_t(1) << bits;
-    auto bucket = [&](uint64_t key) { return size_t((key * 0x9E3779B97F4A7C15ull) >> (64 - bits)); };
-    bucket_start.assign(T + 1, 0);
-    for (size_t q = 0; q < n; ++q) ++bucket_start[bucket(entry_cell[q]) + 1];
-    for (size_t t = 0; t < T; ++t) bucket_start[t + 1] += bucket_start[t];
-    bucket_fill.assign(bucket_start.begin(), bucket_start.end() - 1);
-    sorted_.resize(n);
-    for (size_t q = 0; q < n; ++q) sorted_[bucket_fill[bucket(entry_cell[q])]++] = uint32_t(q);
-    for (size_t t = 0; t < T; ++t) {
-      for (uint32_t p = bucket_start[t]; p < bucket_start[t + 1]; ++p) {
-        const uint64_t ci = entry_cell[sorted_[p]];
-        const uint32_t a = entry_elem[sorted_[p]];
-        for (uint32_t q = p + 1; q < bucket_start[t + 1]; ++q) {
-          if (entry_cell[sorted_[q]] != ci) continue;
-          const uint32_t bq = entry_elem[sorted_[q]];
-          if (a == bq || !box_overlap(sweep[a], sweep[bq]) || !pair_allowed(a, bq) || !box_overlap(sweep[a], sweep[bq])) continue;
-          // Report once: in the cell holding the low corner of the boxes' intersection.
-          const Box& A = sweep[a];
-          const Box& B = sweep[bq];
-          const uint64_t low = (uint64_t(cell_of(std::max(A.lo.x, B.lo.x), grid_origin.x)) << 42) |
-                               (uint64_t(cell_of(std::max(A.lo.y, B.lo.y), grid_origin.y)) << 21) |
-                               uint64_t(cell_of(std::max(A.lo.z, B.lo.z), grid_origin.z));
-          if (low != ci) continue;
-          pairs.push_back({std::min(a, bq), std::max(a, bq)});
-        }
-      }
-    }
-    for (uint32_t a : oversized)
-      for (uint32_t e = 0; e < ne; ++e) {
-        if (e == a || !pair_allowed(a, e) || !box_overlap(sweep[a], sweep[e])) continue;
-        const bool other_oversized = std::binary_search(oversized.begin(), oversized.end(), e);
-        if (other_oversized && e < a) continue;
-        pairs.push_back({std::min(a, e), std::max(a, e)});
-      }
-  }
-  std::vector<uint32_t> sorted_;
 
   // [SECTION] Collision avoidance at thickness delta, with Coulomb friction (6.2.1.2)
 
@@ -947,12 +852,23 @@ struct World::Impl {
         interior_pair(Side{B.body, 2, {B.v[j], B.v[(j + 1) % B.n], 0}, {0, 0, 0}}, TA, delta, mu);
   }
 
+  // How far element e may have moved since this sweep began: a rigid body's pending
+  // change (cur()), a deformable's pushes so far.
+  double moved_in_sweep(uint32_t e) const {
+    const Body& b = bodies[elems[e].body];
+    if (b.p.material == Material::Fixed) return 0;
+    if (b.p.material == Material::Rigid)
+      return params.dt * (glm::length(b.dv + b.sv) + frobenius(b.dW + b.sW) * b.r_max);
+    return cache_.moved(e, x);
+  }
   void contact_sweep() {
     const double slack = max_motion();
-    for (const auto& [ea, eb] : pairs) {
+    for (const auto& [ea, eb, lb] : cache_.contact_pairs(x0, x)) {
       const Element& A = elems[ea];
       const Element& B = elems[eb];
       const double delta = pair_delta(ea, eb);
+      // Farther than delta when listed, and this sweep has not moved them enough since.
+      if (lb - moved_in_sweep(ea) - moved_in_sweep(eb) >= delta) continue;
       const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
       const Box ba = elem_box(x, ea), bb = elem_box(x, eb);
       if (box_distance(ba, bb) > delta + slack) continue;
@@ -1080,9 +996,11 @@ struct World::Impl {
   void safety_pass() {
     motion_.resize(x.size());
     for (size_t i = 0; i < x.size(); ++i) motion_[i] = glm::length(x[i] - x0[i]);
-    for (bool again = true; again;) {
+    // The cache certifies most pairs from their budgets; the rest are tested here. A revert
+    // can carry a vertex out of the cache's skin: then it rebuilds and the pass runs again.
+    for (bool again = true; again || !cache_.covers();) {
       again = false;
-      for (const auto& [ea, eb] : pairs) {
+      for (const auto& [ea, eb] : cache_.uncertified(x0, x)) {
         if (elems[ea].body == elems[eb].body && adjacent(ea, eb)) continue;
         const double floor = 0.25 * pair_delta(ea, eb);
         const double mo = elem_motion(ea) + elem_motion(eb);
@@ -1109,8 +1027,6 @@ struct World::Impl {
     for (Body& b : bodies) b.reverted = false;
     integrate();
     provot_and_clamp();
-    const double margin = 0.5 * params.thickness + max_motion();
-    build_pairs(margin);
     for (int sweep_i = 0; sweep_i < 3; ++sweep_i) {
       const uint32_t before = contacts_;
       contact_sweep();
@@ -1118,21 +1034,10 @@ struct World::Impl {
       if (sweep_i == 0) stats.contacts = contacts_;
     }
     if (stats.contacts == 0) stats.contacts = contacts_;
-    // The candidates must cover the final motion, grown by the floor: if a push carried an
-    // element outside its grown box, find the pairs again.
-    bool covered = true;
-    for (uint32_t e = 0; e < elems.size() && covered; ++e) {
-      Box b = elem_box(x0, e);
-      for (uint8_t k = 0; k < elems[e].n; ++k) b.add(x[elems[e].v[k]]);
-      const double grow = 0.125 * params.thickness;
-      b.lo -= dvec4(grow);
-      b.hi += dvec4(grow);
-      covered = box_contains(sweep[e], b);
-    }
-    if (!covered) build_pairs(0.125 * params.thickness);
     safety_pass();
     for (uint32_t i = 0; i < x.size(); ++i)
       if (reverted[i]) v[i] = dvec4(0);
+    cache_.commit();
     for (Body& b : bodies) std::copy(x.begin() + b.v0, x.begin() + b.v0 + b.vn, b.out.begin());
     ++stats.steps;
     stats.last_step_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -1,0 +1,623 @@
+// Candidate pairs kept between steps, with certified distance budgets (see pair_cache.h).
+#include "core/physics/pair_cache.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/proximity.h"
+
+namespace sb::core::physics {
+
+namespace {
+
+using glm::dvec4;
+constexpr uint64_t NEVER = UINT64_MAX;
+
+double box_gap(const dvec4& alo, const dvec4& ahi, const dvec4& blo, const dvec4& bhi) {
+  return glm::length(glm::max(glm::max(alo - bhi, blo - ahi), dvec4(0)));
+}
+bool shares(const PairCache::Elem& e, uint32_t q) {
+  for (uint8_t k = 0; k < e.n; ++k)
+    if (e.v[k] == q) return true;
+  return false;
+}
+bool adjacent(const PairCache::Elem& a, const PairCache::Elem& b) {
+  for (uint8_t k = 0; k < a.n; ++k)
+    if (shares(b, a.v[k])) return true;
+  return false;
+}
+// Rounding allowance of a budget comparison (path lengths only grow: relative to K).
+double tol(double K) { return 1e-12 * (std::fabs(K) + 1.0); }
+
+// Exact 4D distance of two elements.
+double elem_distance(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B) {
+  const double *a0 = &p[A.v[0]].x, *a1 = &p[A.v[1]].x, *b0 = &p[B.v[0]].x, *b1 = &p[B.v[1]].x;
+  if (A.n == 3 && B.n == 3) return triangle_triangle_distance(a0, a1, &p[A.v[2]].x, b0, b1, &p[B.v[2]].x, 4);
+  if (A.n == 2 && B.n == 3) return segment_triangle_distance(a0, a1, b0, b1, &p[B.v[2]].x, 4);
+  if (A.n == 3 && B.n == 2) return segment_triangle_distance(b0, b1, a0, a1, &p[A.v[2]].x, 4);
+  return closest_points_segment_segment(a0, a1, b0, b1, 4).distance;
+}
+double vertex_elem(const PairCache::Positions& p, uint32_t q, const PairCache::Elem& E) {
+  if (E.n == 3) return closest_point_triangle(&p[q].x, &p[E.v[0]].x, &p[E.v[1]].x, &p[E.v[2]].x, 4).distance;
+  return closest_point_segment(&p[q].x, &p[E.v[0]].x, &p[E.v[1]].x, 4).distance;
+}
+// Elements sharing a vertex: the least distance among the features the contact sweep
+// tests for them (a vertex of one not in the other against the other, edges with no
+// common end). +infinity when there are none (two triangles sharing an edge and all).
+double feature_distance(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B) {
+  double d = std::numeric_limits<double>::infinity();
+  for (uint8_t k = 0; k < A.n; ++k)
+    if (!shares(B, A.v[k])) d = std::min(d, vertex_elem(p, A.v[k], B));
+  for (uint8_t k = 0; k < B.n; ++k)
+    if (!shares(A, B.v[k])) d = std::min(d, vertex_elem(p, B.v[k], A));
+  const uint8_t na = A.n == 3 ? 3 : 1, nb = B.n == 3 ? 3 : 1;
+  for (uint8_t i = 0; i < na; ++i) {
+    const uint32_t ea = A.v[i], eb = A.v[(i + 1) % A.n];
+    for (uint8_t j = 0; j < nb; ++j) {
+      const uint32_t fa = B.v[j], fb = B.v[(j + 1) % B.n];
+      if (ea == fa || ea == fb || eb == fa || eb == fb) continue;
+      d = std::min(d, closest_points_segment_segment(&p[ea].x, &p[eb].x, &p[fa].x, &p[fb].x, 4).distance);
+    }
+  }
+  return d;
+}
+// A cheap lower bound of two elements' distance: boxes' gap or centroid balls' gap.
+double cheap_bound(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B) {
+  dvec4 ca(0), cb(0), alo(p[A.v[0]]), ahi(alo), blo(p[B.v[0]]), bhi(blo);
+  for (uint8_t k = 0; k < A.n; ++k) {
+    ca += p[A.v[k]];
+    alo = glm::min(alo, p[A.v[k]]);
+    ahi = glm::max(ahi, p[A.v[k]]);
+  }
+  for (uint8_t k = 0; k < B.n; ++k) {
+    cb += p[B.v[k]];
+    blo = glm::min(blo, p[B.v[k]]);
+    bhi = glm::max(bhi, p[B.v[k]]);
+  }
+  ca /= double(A.n);
+  cb /= double(B.n);
+  double ra = 0, rb = 0;
+  for (uint8_t k = 0; k < A.n; ++k) ra = std::max(ra, glm::length(p[A.v[k]] - ca));
+  for (uint8_t k = 0; k < B.n; ++k) rb = std::max(rb, glm::length(p[B.v[k]] - cb));
+  return std::max(box_gap(alo, ahi, blo, bhi), glm::length(ca - cb) - ra - rb);
+}
+
+}  // namespace
+
+void PairCache::add_body(bool movable, bool self_colliding, double self_delta, uint32_t v0, uint32_t vn,
+                         const std::vector<Elem>& elems, const Positions& x) {
+  const uint32_t id = uint32_t(bodies_.size());
+  const size_t nb_old = bodies_.size();
+  Body b;
+  b.movable = movable;
+  b.self = self_colliding;
+  b.self_delta = self_delta;
+  b.v0 = v0;
+  b.vn = vn;
+  bodies_.push_back(b);
+  body_of_.resize(v0 + vn, id);
+  S0_.resize(v0 + vn, 0.0);
+  S1_.resize(v0 + vn, 0.0);
+  xref_.resize(v0 + vn);
+  xref_self_.resize(v0 + vn);
+  const uint32_t e0 = uint32_t(elems_.size());
+  elems_.insert(elems_.end(), elems.begin(), elems.end());
+  Smax1_.resize(elems_.size(), 0.0);
+  // The per-body-pair accumulators grow with the body count (kept while it is small).
+  const size_t nb = bodies_.size();
+  if (nb <= kMatrixBodies) {
+    std::vector<double> D(nb * nb, 0.0);
+    for (size_t i = 0; i < nb_old; ++i)
+      for (size_t j = 0; j < nb_old; ++j) D[i * nb + j] = D0_[i * nb_old + j];
+    D0_ = D;
+    D1_ = D;
+  } else if (nb_old <= kMatrixBodies) {
+    // From now on D is bounded by the bodies' own accumulated translations: a larger
+    // bound, so every budget computed with the matrix stays a valid lower bound.
+    for (Pair& p : pairs_) p.K = -std::numeric_limits<double>::infinity();
+    for (Pair& p : adjacent_) p.K = -std::numeric_limits<double>::infinity();
+  }
+  // Elements of a self-colliding body that share a vertex: the contact sweep's adjacent
+  // pairs, fixed by topology, listed once.
+  if (self_colliding) {
+    std::vector<std::vector<uint32_t>> around(vn);
+    for (uint32_t e = e0; e < elems_.size(); ++e)
+      for (uint8_t k = 0; k < elems_[e].n; ++k) around[elems_[e].v[k] - v0].push_back(e);
+    std::vector<Pair> adj;
+    for (const auto& list : around)
+      for (size_t i = 0; i < list.size(); ++i)
+        for (size_t j = i + 1; j < list.size(); ++j) adj.push_back({std::min(list[i], list[j]), std::max(list[i], list[j]), 0, NEVER});
+    std::sort(adj.begin(), adj.end(), [](const Pair& p, const Pair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
+    adj.erase(std::unique(adj.begin(), adj.end(), [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; }),
+              adj.end());
+    for (Pair& p : adj) {
+      p.K = feature_distance(x, elems_[p.a], elems_[p.b]);  // S0 = 0 for a new body's vertices
+      if (!std::isfinite(p.K)) continue;
+      adjacent_.push_back(p);
+    }
+  }
+  built_ = valid_ = budgets_ = false;
+  seen_step_ = UINT64_MAX;
+}
+
+double PairCache::d_of(uint32_t A, uint32_t B, bool committed) const {
+  if (A == B) return 0;
+  const size_t nb = bodies_.size();
+  if (nb <= kMatrixBodies) return (committed ? D0_ : D1_)[size_t(std::min(A, B)) * nb + std::max(A, B)];
+  const Body &a = bodies_[A], &b = bodies_[B];
+  double d = a.P0 + b.P0;
+  if (!committed) d += glm::length(a.T) + glm::length(b.T);
+  return d;
+}
+
+double PairCache::smin0(const Elem& e) const {
+  double s = S0_[e.v[0]];
+  for (uint8_t k = 1; k < e.n; ++k) s = std::min(s, S0_[e.v[k]]);
+  return s;
+}
+
+double PairCache::bound(const Pair& p) const {
+  const Elem &A = elems_[p.a], &B = elems_[p.b];
+  return p.K - Smax1_[p.a] - Smax1_[p.b] - d_of(A.body, B.body, false);
+}
+
+double PairCache::tighten(Pair& p, const Positions& x0, bool adj) {
+  const Elem &A = elems_[p.a], &B = elems_[p.b];
+  const double d = adj ? feature_distance(x0, A, B) : elem_distance(x0, A, B);
+  p.K = std::max(p.K, d + smin0(A) + smin0(B) + d_of(A.body, B.body, true));
+  p.tight = step_;
+  return bound(p);
+}
+
+// This step's frames (each body's mean displacement T), path lengths and whether the list
+// still covers x. Everything from positions: a revert (x back to x0) is seen as it is.
+void PairCache::motion(const Positions& x0, const Positions& x) {
+  const size_t nb = bodies_.size();
+  inter_valid_ = built_;
+  for (Body& b : bodies_) {
+    dvec4 t(0);
+    if (b.movable && b.vn) {
+      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) t += x[i] - x0[i];
+      t /= double(b.vn);
+    }
+    b.T = t;
+    b.self_valid = built_;
+    const dvec4 shift = b.C0 + t - b.Cref, shift_self = b.C0 + t - b.Cref_self;
+    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+      const dvec4 d = x[i] - x0[i] - t;
+      S1_[i] = S0_[i] + glm::length(d);
+      if (inter_valid_) {
+        const dvec4 e = x[i] - xref_[i] - shift;
+        if (glm::dot(e, e) > h_ * h_) inter_valid_ = false;
+      }
+      if (b.self && b.self_valid) {
+        const dvec4 e = x[i] - xref_self_[i] - shift_self;
+        if (glm::dot(e, e) > b.h_self * b.h_self) b.self_valid = false;
+      }
+    }
+  }
+  for (size_t e = 0; e < elems_.size(); ++e) {
+    const Elem& el = elems_[e];
+    double s = S1_[el.v[0]];
+    for (uint8_t k = 1; k < el.n; ++k) s = std::max(s, S1_[el.v[k]]);
+    Smax1_[e] = s;
+  }
+  if (nb <= kMatrixBodies) {
+    for (size_t a = 0; a < nb; ++a)
+      for (size_t c = a + 1; c < nb; ++c) {
+        const Body &A = bodies_[a], &B = bodies_[c];
+        D1_[a * nb + c] = D0_[a * nb + c] + glm::length(A.T - B.T);
+        if (inter_valid_) {
+          const double drift = glm::length((A.C0 + A.T - A.Cref) - (B.C0 + B.T - B.Cref));
+          if (drift > allow_[a * nb + c]) inter_valid_ = false;
+        }
+      }
+  } else if (inter_valid_) {
+    for (const Body& b : bodies_)
+      if (glm::length(b.C0 + b.T - b.Cref) > 0.5 * W_) inter_valid_ = false;
+  }
+  valid_ = inter_valid_;
+  for (const Body& b : bodies_)
+    if (b.self && !b.self_valid) valid_ = false;
+}
+
+bool PairCache::covers() const { return valid_; }
+
+// Sorts and dedups fresh_, takes the budgets the old list [o, oe) knew (a budget from an
+// exact distance lasts many rebuilds), and appends it to next_.
+void PairCache::settle(const Pair* o, const Pair* oe) {
+  auto less = [](const Pair& p, const Pair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; };
+  std::sort(fresh_.begin(), fresh_.end(), less);
+  fresh_.erase(std::unique(fresh_.begin(), fresh_.end(), [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; }),
+               fresh_.end());
+  for (Pair& p : fresh_) {
+    while (o < oe && less(*o, p)) ++o;
+    if (o < oe && o->a == p.a && o->b == p.b) {
+      p.K = std::max(p.K, o->K);
+      p.tight = o->tight;
+    }
+  }
+  next_.insert(next_.end(), fresh_.begin(), fresh_.end());
+}
+
+// Rebuilds the lists that no longer cover x, at the reference x0: every pair within G, G
+// large enough that the skin h and drift W (at least what x already shows) leave room for
+// every test. A cloth's own pairs and the pairs between bodies are separate lists: bodies
+// drifting apart do not rebuild a cloth's near neighbours.
+void PairCache::rebuild(const Positions& x0, const Positions& x) {
+  ++rebuilds_;
+  const size_t nb = bodies_.size();
+  ebox_.resize(elems_.size());
+  for (size_t e = 0; e < elems_.size(); ++e) {
+    const Elem& el = elems_[e];
+    Box bx{x0[el.v[0]], x0[el.v[0]]};
+    for (uint8_t k = 1; k < el.n; ++k) {
+      bx.lo = glm::min(bx.lo, x0[el.v[k]]);
+      bx.hi = glm::max(bx.hi, x0[el.v[k]]);
+    }
+    ebox_[e] = bx;
+  }
+  std::vector<Box>& bbox = bbox_;
+  std::vector<uint32_t>& e_first = e_first_;
+  bbox.resize(nb);
+  e_first.assign(nb + 1, 0);
+  {
+    uint32_t e = 0;
+    for (size_t b = 0; b < nb; ++b) {
+      e_first[b] = e;
+      bbox[b] = Box{dvec4(std::numeric_limits<double>::infinity()), dvec4(-std::numeric_limits<double>::infinity())};
+      while (e < elems_.size() && elems_[e].body == b) {
+        bbox[b].lo = glm::min(bbox[b].lo, ebox_[e].lo);
+        bbox[b].hi = glm::max(bbox[b].hi, ebox_[e].hi);
+        ++e;
+      }
+    }
+    e_first[nb] = e;
+  }
+  const bool had = built_;
+  next_.clear();
+  std::vector<uint32_t>&la = la_, &lb = lb_;
+  for (size_t b = 0; b < nb; ++b) {
+    Body& B = bodies_[b];
+    if (!B.self) continue;
+    const Pair* o = pairs_.data() + B.off;
+    const Pair* oe = o + (had ? B.len : 0);
+    const uint32_t off = uint32_t(next_.size());
+    if (had && B.self_valid) {
+      next_.insert(next_.end(), o, oe);
+    } else {
+      double h_now = 0;
+      for (uint32_t i = B.v0; i < B.v0 + B.vn; ++i) {
+        xref_self_[i] = x0[i];
+        h_now = std::max(h_now, glm::length(x[i] - x0[i] - B.T));
+      }
+      B.Cref_self = B.C0;
+      B.h_self = std::max(0.5 * delta_, h_now) * (1 + 1e-9) + 1e-300;
+      B.self_valid = true;
+      la.clear();
+      for (uint32_t e = e_first[b]; e < e_first[b + 1]; ++e) la.push_back(e);
+      fresh_.clear();
+      if (!la.empty()) collect(la, {}, true, B.self_delta + 0.5 * delta_ + 2 * B.h_self, x0);
+      settle(o, oe);
+    }
+    B.off = off;
+    B.len = uint32_t(next_.size()) - off;
+  }
+  const Pair* o = pairs_.data() + inter_off_;
+  const Pair* oe = o + (had ? inter_len_ : 0);
+  const uint32_t off = uint32_t(next_.size());
+  if (had && inter_valid_) {
+    next_.insert(next_.end(), o, oe);
+  } else {
+    xref_ = x0;
+    double h_now = 0, w_now = 0;
+    for (Body& b : bodies_) {
+      b.Cref = b.C0;
+      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) h_now = std::max(h_now, glm::length(x[i] - x0[i] - b.T));
+    }
+    for (size_t a = 0; a < nb; ++a)
+      for (size_t c = a + 1; c < nb; ++c) w_now = std::max(w_now, glm::length(bodies_[a].T - bodies_[c].T));
+    if (nb > kMatrixBodies)
+      for (const Body& b : bodies_) w_now = std::max(w_now, 2 * glm::length(b.T));
+    h_ = std::max(0.5 * delta_, h_now) * (1 + 1e-9) + 1e-300;
+    W_ = std::max(delta_, w_now) * (1 + 1e-9) + 1e-300;
+    const double need_inter = 1.5 * delta_;  // the contact sweep looks at pairs within delta + delta / 2
+    const double G_inter = need_inter + 2 * h_ + W_;
+    fresh_.clear();
+    // Pairs of bodies that cannot meet (fixed with fixed, or no elements) may drift freely.
+    allow_.assign(nb <= kMatrixBodies ? nb * nb : 0, std::numeric_limits<double>::infinity());
+    for (size_t a = 0; a < nb; ++a)
+      for (size_t c = a + 1; c < nb; ++c) {
+        if (e_first[a + 1] == e_first[a] || e_first[c + 1] == e_first[c]) continue;
+        if (!bodies_[a].movable && !bodies_[c].movable) continue;
+        const double gap = box_gap(bbox[a].lo, bbox[a].hi, bbox[c].lo, bbox[c].hi);
+        // Bodies farther apart than G may drift by what separates them (minus the rest).
+        if (nb <= kMatrixBodies) allow_[a * nb + c] = std::max(W_, gap - need_inter - 2 * h_);
+        if (gap > G_inter) continue;
+        la.clear();
+        lb.clear();
+        for (uint32_t e = e_first[a]; e < e_first[a + 1]; ++e)
+          if (box_gap(ebox_[e].lo, ebox_[e].hi, bbox[c].lo, bbox[c].hi) <= G_inter) la.push_back(e);
+        for (uint32_t e = e_first[c]; e < e_first[c + 1]; ++e)
+          if (box_gap(ebox_[e].lo, ebox_[e].hi, bbox[a].lo, bbox[a].hi) <= G_inter) lb.push_back(e);
+        if (!la.empty() && !lb.empty()) collect(la, lb, false, G_inter, x0);
+      }
+    inter_valid_ = true;
+    settle(o, oe);
+  }
+  inter_off_ = off;
+  inter_len_ = uint32_t(next_.size()) - off;
+  pairs_.swap(next_);
+  built_ = valid_ = true;
+  budgets_ = false;
+}
+
+// Pairs of la x lb (or of la with itself) whose reference boxes come within G, through a
+// grid over the 3D shadow (a 4D contact is also a shadow contact; w is the last test).
+void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G,
+                        const Positions& x0) {
+  Box all{dvec4(std::numeric_limits<double>::infinity()), dvec4(-std::numeric_limits<double>::infinity())};
+  double extent = 0;
+  for (const auto* L : {&la, &lb})
+    for (uint32_t e : *L) {
+      all.lo = glm::min(all.lo, ebox_[e].lo);
+      all.hi = glm::max(all.hi, ebox_[e].hi);
+      const dvec4 d = ebox_[e].hi - ebox_[e].lo;
+      extent += std::max({d.x, d.y, d.z});
+    }
+  const size_t n = la.size() + lb.size();
+  const double span = std::max({all.hi.x - all.lo.x, all.hi.y - all.lo.y, all.hi.z - all.lo.z});
+  const double cell = std::max({extent / double(n) + G, span * 1e-6, 1e-12});
+  const dvec4 o = all.lo - dvec4(G);
+  auto c = [&](double q, double org) { return int64_t(std::floor((q - org) / cell)); };
+  auto key = [](int64_t i, int64_t j, int64_t k) { return (uint64_t(i) << 42) | (uint64_t(j) << 21) | uint64_t(k); };
+  entries_.clear();
+  std::vector<uint32_t>& big = big_;
+  big.clear();
+  const uint32_t TAG = 0x80000000u;
+  for (int side = 0; side < 2; ++side)
+    for (uint32_t e : side ? lb : la) {
+      const Box& b = ebox_[e];
+      const int64_t x0c = c(b.lo.x - 0.5 * G, o.x), x1c = c(b.hi.x + 0.5 * G, o.x);
+      const int64_t y0c = c(b.lo.y - 0.5 * G, o.y), y1c = c(b.hi.y + 0.5 * G, o.y);
+      const int64_t z0c = c(b.lo.z - 0.5 * G, o.z), z1c = c(b.hi.z + 0.5 * G, o.z);
+      if ((x1c - x0c + 1) * (y1c - y0c + 1) * (z1c - z0c + 1) > 64) {
+        big.push_back(side ? e | TAG : e);
+        continue;
+      }
+      for (int64_t i = x0c; i <= x1c; ++i)
+        for (int64_t j = y0c; j <= y1c; ++j)
+          for (int64_t k = z0c; k <= z1c; ++k) entries_.push_back({key(i, j, k), side ? e | TAG : e});
+    }
+  std::sort(entries_.begin(), entries_.end());
+  auto consider = [&](uint32_t p, uint32_t q) {
+    const uint32_t a = std::min(p, q), b = std::max(p, q);
+    if (a == b) return;
+    const Elem &A = elems_[a], &B = elems_[b];
+    if (self && adjacent(A, B)) return;
+    if (box_gap(ebox_[a].lo, ebox_[a].hi, ebox_[b].lo, ebox_[b].hi) > G) return;
+    const double lbd = cheap_bound(x0, A, B);
+    if (lbd > G) return;  // farther than G at the reference: need not be listed
+    fresh_.push_back({a, b, lbd + smin0(A) + smin0(B) + d_of(A.body, B.body, true), NEVER});
+  };
+  for (size_t s = 0; s < entries_.size();) {
+    size_t t = s;
+    while (t < entries_.size() && entries_[t].first == entries_[s].first) ++t;
+    for (size_t i = s; i < t; ++i)
+      for (size_t j = i + 1; j < t; ++j) {
+        const uint32_t p = entries_[i].second, q = entries_[j].second;
+        if (!self && ((p ^ q) & TAG) == 0) continue;  // both from one side
+        const uint32_t a = p & ~TAG, b = q & ~TAG;
+        // Once: in the cell where both grown boxes' cell ranges start (a cell both cover).
+        const int64_t i0 = std::max(c(ebox_[a].lo.x - 0.5 * G, o.x), c(ebox_[b].lo.x - 0.5 * G, o.x));
+        const int64_t j0 = std::max(c(ebox_[a].lo.y - 0.5 * G, o.y), c(ebox_[b].lo.y - 0.5 * G, o.y));
+        const int64_t k0 = std::max(c(ebox_[a].lo.z - 0.5 * G, o.z), c(ebox_[b].lo.z - 0.5 * G, o.z));
+        if (key(i0, j0, k0) != entries_[s].first) continue;
+        consider(a, b);
+      }
+    s = t;
+  }
+  // Elements too large for the grid: against everything on the other side.
+  for (uint32_t p : big) {
+    const uint32_t a = p & ~TAG;
+    const bool from_b = (p & TAG) != 0;
+    const std::vector<uint32_t>& other = self ? la : (from_b ? la : lb);
+    for (uint32_t e : other) consider(a, e);
+  }
+}
+
+// The contact sweep's threshold for a pair: its avoidance distance plus the slack for the
+// motion pushes add during a sweep (at most delta / 2).
+double PairCache::contact_threshold(const Pair& p) const {
+  return pair_delta(elems_[p.a], elems_[p.b]) + 0.5 * delta_;
+}
+
+// Element and body-pair budgets. Invariant, for every pair p = (a, b) of bodies (A, B):
+//   lam_a + lam_b + lam_AB <= K_p - threshold_p   (lam_AB = 0 when A = B).
+// An element whose Smax is within its lam, paired with one within its lam, across a body
+// pair whose D is within its lam, is certified without looking at the pair. So each call
+// visits only the pairs of "hot" elements and body pairs, and refreshes their budgets.
+void PairCache::init_budgets() {
+  const size_t nb = bodies_.size(), ne = elems_.size(), np = adjacent_.size() + pairs_.size();
+  const double inf = std::numeric_limits<double>::infinity();
+  lam_e_.assign(ne, inf);
+  lam_g_.assign(nb <= kMatrixBodies ? nb * nb : 0, inf);
+  elem_start_.assign(ne + 1, 0);
+  for (uint32_t i = 0; i < np; ++i) {
+    const Pair& p = pair_at(i);
+    ++elem_start_[p.a + 1];
+    ++elem_start_[p.b + 1];
+  }
+  for (size_t e = 0; e < ne; ++e) elem_start_[e + 1] += elem_start_[e];
+  elem_pairs_.resize(elem_start_[ne]);
+  fill_.assign(elem_start_.begin(), elem_start_.end() - 1);
+  group_start_.assign(lam_g_.size() + 1, 0);
+  always_.clear();
+  for (uint32_t i = 0; i < np; ++i) {
+    const Pair& p = pair_at(i);
+    elem_pairs_[fill_[p.a]++] = i;
+    elem_pairs_[fill_[p.b]++] = i;
+    const uint32_t A = elems_[p.a].body, B = elems_[p.b].body;
+    if (A == B) continue;
+    if (nb <= kMatrixBodies) {
+      ++group_start_[size_t(std::min(A, B)) * nb + std::max(A, B) + 1];
+    } else {
+      always_.push_back(i);  // many bodies: D is no per-pair accumulator; look every time
+    }
+  }
+  for (size_t g = 0; g + 1 < group_start_.size(); ++g) group_start_[g + 1] += group_start_[g];
+  group_pairs_.resize(group_start_.back());
+  fill_.assign(group_start_.begin(), group_start_.end() - 1);
+  for (uint32_t i = 0; i < np; ++i) {
+    const Pair& p = pair_at(i);
+    const uint32_t A = elems_[p.a].body, B = elems_[p.b].body;
+    if (A != B && nb <= kMatrixBodies) group_pairs_[fill_[size_t(std::min(A, B)) * nb + std::max(A, B)]++] = i;
+  }
+  // Split each pair's present slack: half to each element (same body), a third to each
+  // element and to the body pair (two bodies).
+  for (uint32_t i = 0; i < np; ++i) {
+    const Pair& p = pair_at(i);
+    const uint32_t A = elems_[p.a].body, B = elems_[p.b].body;
+    const double Dg = d_of(A, B, false);
+    const double slack = p.K - contact_threshold(p) - tol(p.K) - Smax1_[p.a] - Smax1_[p.b] - Dg;
+    const double part = A == B ? 0.5 * slack : slack / 3;
+    lam_e_[p.a] = std::min(lam_e_[p.a], Smax1_[p.a] + part);
+    lam_e_[p.b] = std::min(lam_e_[p.b], Smax1_[p.b] + part);
+    if (A != B && nb <= kMatrixBodies) {
+      double& lg = lam_g_[size_t(std::min(A, B)) * nb + std::max(A, B)];
+      lg = std::min(lg, Dg + part);
+    }
+  }
+  seen_.assign(np, 0);
+}
+
+double PairCache::lam_group(uint32_t A, uint32_t B) const {
+  if (A == B) return 0;
+  const size_t nb = bodies_.size();
+  return nb <= kMatrixBodies ? lam_g_[size_t(std::min(A, B)) * nb + std::max(A, B)] : 0.0;
+}
+
+// One look at the pairs that budgets do not certify: `safety` true for the safety pass's
+// floor (delta_pair / 4, non-adjacent pairs), false for the contact sweep's threshold.
+void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
+  // Nothing moved since the last scan of this step (a sweep without contacts): its
+  // motion stands.
+  const bool same = seen_step_ == step_ && xs_.size() == x.size() &&
+                    std::equal(x.begin(), x.end(), xs_.begin());
+  if (!same) {
+    motion(x0, x);
+    xs_ = x;
+    seen_step_ = step_;
+  }
+  if (!valid_) rebuild(x0, x);
+  if (!budgets_) {
+    init_budgets();
+    budgets_ = true;
+  }
+  if (++stamp_ == 0) {  // wrapped: no pair may look visited
+    std::fill(seen_.begin(), seen_.end(), 0u);
+    stamp_ = 1;
+  }
+  out_.clear();
+  out_c_.clear();
+  const uint32_t nadj = uint32_t(adjacent_.size());
+  auto visit = [&](uint32_t i) {
+    if (seen_[i] == stamp_) return;
+    seen_[i] = stamp_;
+    if (safety && i < nadj) return;  // adjacent pairs are the contact sweep's only
+    Pair& p = pair_at(i);
+    const double thr = safety ? 0.25 * pair_delta(elems_[p.a], elems_[p.b]) : contact_threshold(p);
+    double lb = bound(p) - tol(p.K);
+    if (lb > thr) return;
+    if (p.tight != step_ && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
+    if (safety) {
+      out_.push_back({p.a, p.b});
+    } else {
+      out_c_.push_back({p.a, p.b, lb});
+    }
+  };
+  // A hot element (or body pair) gets a fresh share of each of its pairs' present slack,
+  // its partners' budgets cut to their share (never below their present S: they stay
+  // certified); a pair with little slack left first gets its exact distance (once a step).
+  const size_t nb = bodies_.size();
+  auto share = [&](uint32_t i, int hot_kind, uint32_t e) {
+    Pair& p = pair_at(i);
+    const uint32_t A = elems_[p.a].body, B = elems_[p.b].body;
+    const bool two = A != B && nb <= kMatrixBodies;
+    const size_t g = two ? size_t(std::min(A, B)) * nb + std::max(A, B) : 0;
+    const double thr = contact_threshold(p);
+    const double Dg = d_of(A, B, false);
+    auto slack_of = [&] { return p.K - thr - tol(p.K) - Smax1_[p.a] - Smax1_[p.b] - Dg; };
+    double slack = slack_of();
+    if (slack < (hot_kind == 0 ? 0.25 * thr : 0.0) && p.tight != step_) {
+      tighten(p, x0, i < nadj);
+      slack = slack_of();
+    }
+    const double part = slack / (two ? 3 : 2);
+    if (hot_kind != 0 || p.a != e) lam_e_[p.a] = std::min(lam_e_[p.a], std::max(Smax1_[p.a], Smax1_[p.a] + part));
+    if (hot_kind != 0 || p.b != e) lam_e_[p.b] = std::min(lam_e_[p.b], std::max(Smax1_[p.b], Smax1_[p.b] + part));
+    if (two && hot_kind == 0) lam_g_[g] = std::min(lam_g_[g], std::max(D1_[g], D1_[g] + part));
+    // What the pair leaves to the hot side under the others' budgets.
+    if (hot_kind == 0) {
+      const uint32_t other = p.a == e ? p.b : p.a;
+      return p.K - thr - tol(p.K) - lam_e_[other] - (two ? lam_g_[g] : 0.0);
+    }
+    return p.K - thr - tol(p.K) - lam_e_[p.a] - lam_e_[p.b];
+  };
+  for (uint32_t e = 0; e < elems_.size(); ++e) {
+    if (!(Smax1_[e] > lam_e_[e])) continue;
+    double lam = std::numeric_limits<double>::infinity();
+    for (uint32_t k = elem_start_[e]; k < elem_start_[e + 1]; ++k) {
+      const uint32_t i = elem_pairs_[k];
+      visit(i);
+      lam = std::min(lam, share(i, 0, e));
+    }
+    lam_e_[e] = lam;
+  }
+  if (nb <= kMatrixBodies) {
+    for (size_t A = 0; A < nb; ++A)
+      for (size_t B = A + 1; B < nb; ++B) {
+        const size_t g = A * nb + B;
+        if (!(D1_[g] > lam_g_[g])) continue;
+        double lam = std::numeric_limits<double>::infinity();
+        for (uint32_t k = group_start_[g]; k < group_start_[g + 1]; ++k) {
+          const uint32_t i = group_pairs_[k];
+          visit(i);
+          lam = std::min(lam, share(i, 1, 0));
+        }
+        lam_g_[g] = lam;
+      }
+  } else {
+    for (uint32_t i : always_) visit(i);
+  }
+}
+
+const PairCache::CandidateList& PairCache::contact_pairs(const Positions& x0, const Positions& x) {
+  scan(x0, x, false);
+  return out_c_;
+}
+
+double PairCache::moved(uint32_t e, const Positions& x) const {
+  const Elem& el = elems_[e];
+  double m = 0;
+  for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, glm::length(x[el.v[k]] - xs_[el.v[k]]));
+  return m;
+}
+
+const PairCache::PairList& PairCache::uncertified(const Positions& x0, const Positions& x) {
+  scan(x0, x, true);
+  return out_;
+}
+
+void PairCache::commit() {
+  S0_.swap(S1_);
+  D0_.swap(D1_);
+  for (Body& b : bodies_) {
+    b.C0 += b.T;
+    b.P0 += glm::length(b.T);
+  }
+  ++step_;
+}
+
+}  // namespace sb::core::physics
