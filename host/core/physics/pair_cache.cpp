@@ -167,6 +167,7 @@ double PairCache::tighten(Pair& p, const Positions& x0, bool adj) {
   const double d = adj ? feature_distance(x0, A, B) : elem_distance(x0, A, B);
   p.K = std::max(p.K, d + smin0(A) + smin0(B) + d_of(A.body, B.body, true));
   p.tight = step_;
+  p.near = d < pair_delta(A, B) + 0.5 * delta_;
   return bound(p);
 }
 
@@ -236,6 +237,7 @@ void PairCache::settle(const Pair* o, const Pair* oe) {
     if (o < oe && o->a == p.a && o->b == p.b) {
       p.K = std::max(p.K, o->K);
       p.tight = o->tight;
+      p.near = o->near;
     }
   }
   next_.insert(next_.end(), fresh_.begin(), fresh_.end());
@@ -530,7 +532,10 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     const double thr = safety ? 0.25 * pair_delta(elems_[p.a], elems_[p.b]) : contact_threshold(p);
     double lb = bound(p) - tol(p.K);
     if (lb > thr) return;
-    if (p.tight != step_ && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
+    // The contact sweep skips a listed pair whose bound reaches delta_pair: an exact
+    // distance helps only below that, and hardly for a pair found in contact lately.
+    const bool worth = safety || (lb < pair_delta(elems_[p.a], elems_[p.b]) && (!p.near || step_ - p.tight >= 8));
+    if (p.tight != step_ && worth && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
     if (safety) {
       out_.push_back({p.a, p.b});
     } else {

@@ -83,6 +83,7 @@ class PairCache {
     uint32_t a, b;
     double K;         // the budget (see the header comment)
     uint64_t tight;   // the step whose exact distance K holds (no second try that step)
+    bool near = false;  // that exact distance was within the pair's avoidance distance
   };
 
   double pair_delta(const Elem& a, const Elem& b) const {
