@@ -1,7 +1,7 @@
 // World::step on one core: a 64x64 cloth (7938 triangles, self-collision avoidance on)
-// falling onto a rigid sphere, and a chain of 8 alternating links (spheres of 2k
-// triangles, ribbons of 1k) held at the top by the hand. Counters: steps per second,
-// contacts and safety-pass undos per step at the end.
+// falling onto a rigid sphere, a chain of 8 alternating links (spheres of 2k triangles,
+// ribbons of 1k) held at the top by the hand, and the cloth draped over a fixed sphere.
+// Counters: steps per second, contacts and safety-pass undos per step at the end.
 #include <benchmark/benchmark.h>
 
 #include "core/physics/world.h"
@@ -27,6 +27,29 @@ void cloth_64_on_sphere(benchmark::State& state) {
   rigid.density = 20;
   w.add_surface(test::sphere(31, 32, 0.3, dvec4(0)), rigid);  // ~2k triangles
   for (int k = 0; k < 100; ++k) w.step();                    // warm-up: the cloth reaches the sphere
+  uint64_t steps = 0;
+  for (auto _ : state) {
+    w.step();
+    ++steps;
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(double(steps), benchmark::Counter::kIsRate);
+  state.counters["contacts"] = w.stats().contacts;
+  state.counters["undone"] = w.stats().clamped;
+}
+
+// The same cloth onto a fixed sphere: it drapes, and most of its elements over the cap stay
+// within delta of the sphere (the contact sweep's worst case; fewer iterations).
+void cloth_64_draped_on_fixed_sphere(benchmark::State& state) {
+  World w;
+  BodyParams cloth;
+  cloth.material = Material::Cloth;
+  cloth.stiffness = 50;
+  cloth.shear_stiffness = 10;
+  cloth.bend_stiffness = 2;
+  cloth.damping = 0.2;
+  w.add_surface(test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), cloth);
+  w.add_surface(test::sphere(31, 32, 0.3, dvec4(0)), BodyParams{});  // fixed
+  for (int k = 0; k < 100; ++k) w.step();
   uint64_t steps = 0;
   for (auto _ : state) {
     w.step();
@@ -76,5 +99,6 @@ void chain_of_8(benchmark::State& state) {
 
 BENCHMARK(cloth_64_on_sphere)->Unit(benchmark::kMillisecond)->Iterations(300);
 BENCHMARK(chain_of_8)->Unit(benchmark::kMillisecond)->Iterations(300);
+BENCHMARK(cloth_64_draped_on_fixed_sphere)->Unit(benchmark::kMillisecond)->Iterations(20);
 
 BENCHMARK_MAIN();
