@@ -26,7 +26,15 @@ physics::BodyParams body_params(const MaterialSpec& m, const std::string& object
   const auto named = physics::material_from_name(m.name);
   p.material = named ? *named : default_material(object_id);
   if (m.density) p.density = *m.density;
-  if (m.stiffness) p.stiffness = *m.stiffness;
+  if (m.stiffness) {
+    // The shear and bending springs scale with it (the defaults' ratios): a softer cloth
+    // is softer throughout, so its stable step grows with it (a stiffness alone would
+    // leave the default shear springs bounding the step).
+    const physics::BodyParams d;
+    p.shear_stiffness = d.shear_stiffness * (*m.stiffness / d.stiffness);
+    p.bend_stiffness = d.bend_stiffness * (*m.stiffness / d.stiffness);
+    p.stiffness = *m.stiffness;
+  }
   if (m.damping) p.damping = *m.damping;
   if (m.friction) p.friction = *m.friction;
   return p;
@@ -83,6 +91,7 @@ void PhysicsRunner::rebuild() {
   std::lock_guard<std::mutex> lock(m_);
   grab_body_.reset();
   scene_items_ = scene_.items().size();
+  gravity_view_ = scene_.view().rotation;
   // The step count runs on: in lockstep it is the servo's clock (t_s / dt), kept across
   // rebuilds so a rebuilt world does not replay the time already simulated.
   if (!any_moves || bodies.empty()) {
@@ -125,7 +134,7 @@ void PhysicsRunner::halt_thread() {
 double PhysicsRunner::dt() const { return world_params(spec_, glm::dmat4(1.0)).dt; }
 
 physics::World::Energy PhysicsRunner::energy() const {
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   return world_ ? world_->energy() : physics::World::Energy{};
 }
 
@@ -174,6 +183,10 @@ void PhysicsRunner::thread_main() {
       std::lock_guard<std::mutex> lock(m_);
       step_locked();
     }
+    // Behind real time this loop steps without sleeping, and a mutex is not fair: main
+    // (a publish, the grab's target) gets its turn between two steps.
+    while (main_waiting_.load(std::memory_order_acquire) > 0 && !stop_.load(std::memory_order_acquire))
+      std::this_thread::yield();
     ++n;
     const auto due = t0 + std::chrono::duration_cast<C::duration>(std::chrono::duration<double>(double(n) * dt));
     const auto now = C::now();
@@ -183,6 +196,13 @@ void PhysicsRunner::thread_main() {
       std::this_thread::sleep_until(due);
     }
   }
+}
+
+std::unique_lock<std::mutex> PhysicsRunner::main_lock() const {
+  main_waiting_.fetch_add(1, std::memory_order_acq_rel);
+  std::unique_lock<std::mutex> lock(m_);
+  main_waiting_.fetch_sub(1, std::memory_order_acq_rel);
+  return lock;
 }
 
 void PhysicsRunner::step_locked() {
@@ -237,6 +257,14 @@ void PhysicsRunner::control_step(double t_s) {
   if (scene_.edit_open()) return;  // a mode's transaction holds the scene: its commit comes first
   if (scene_changed()) rebuild();
   if (!world_) return;
+  if (scene_.view().rotation != gravity_view_) {
+    // The view turned: gravity follows the shadow's -y from the next step on, without a
+    // restart (a restart would drop every velocity and the hand's grab).
+    const glm::dmat4 r = scene_.view().rotation;
+    std::lock_guard<std::mutex> lock(m_);
+    world_->set_gravity(world_params(spec_, r).gravity);
+    gravity_view_ = r;
+  }
   if (clock_ == Clock::Lockstep) {
     const double dt = world_->params().dt;
     steps_target_ = uint64_t(std::floor(t_s / dt + 1e-9));
@@ -246,10 +274,15 @@ void PhysicsRunner::control_step(double t_s) {
 }
 
 void PhysicsRunner::publish_positions() {
-  std::vector<SceneModel::PartPositions> moved;
+  // Surfaces travel as bare positions copied into per-body buffers that keep their storage
+  // (the scene makes each next version in a recycled buffer of its own): in steady state a
+  // publish allocates no geometry. Curves (a few hundred points) are copied whole.
+  publish_parts_.clear();
+  if (publish_x_.size() < bodies_.size()) publish_x_.resize(bodies_.size());
   {
-    std::lock_guard<std::mutex> lock(m_);
-    for (const Body& b : bodies_) {
+    const auto lock = main_lock();
+    for (size_t k = 0; k < bodies_.size(); ++k) {
+      const Body& b = bodies_[k];
       if (!b.moves) continue;
       PartRef r;
       if (!scene_.find_part(b.part, &r)) continue;
@@ -257,12 +290,9 @@ void PhysicsRunner::publish_positions() {
       const std::vector<glm::dvec4>& x = world_->positions(b.index);
       SceneModel::PartPositions p{b.part, nullptr, nullptr};
       if (b.surface) {
-        const core::Surface& old = *it.surfaces[r.part];
-        if (old.positions == x) continue;
-        auto s = std::make_shared<core::Surface>(old);
-        s->positions = x;
-        s->tangent_u.clear(), s->tangent_v.clear();  // estimated again from the moved mesh
-        p.surface = std::move(s);
+        publish_x_[k].assign(x.begin(), x.end());
+        p.positions = publish_x_[k].data();
+        p.count = publish_x_[k].size();
       } else {
         const core::Curve& old = *it.curves[r.part];
         if (old.positions == x) continue;
@@ -276,11 +306,12 @@ void PhysicsRunner::publish_positions() {
         }
         p.curve = std::move(c);
       }
-      moved.push_back(std::move(p));
+      publish_parts_.push_back(std::move(p));
     }
   }
-  if (moved.empty()) return;
-  scene_.move_parts(moved);
+  // A surface whose positions did not change is left as it is (no new version).
+  if (!publish_parts_.empty()) scene_.move_parts(publish_parts_);
+  publish_parts_.clear();  // the curves' copies go now, not at the next publish
   for (Body& b : bodies_)
     if (const PartMeta* m = scene_.part_meta(b.part)) b.version = m->version;
 }
@@ -301,7 +332,7 @@ uint32_t PhysicsRunner::simulated(uint64_t id) noexcept {
 
 int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4, double stiffness) noexcept {
   if (!world_ || !finite4(target4) || !std::isfinite(stiffness) || !(stiffness > 0)) return SB_ERR_INVALID_ARGUMENT;
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   for (size_t k = 0; k < bodies_.size(); ++k) {
     const Body& b = bodies_[k];
     if (b.part != id) continue;
@@ -321,7 +352,7 @@ int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4,
 
 int32_t PhysicsRunner::move_grab(const double* target4) noexcept {
   if (!finite4(target4)) return SB_ERR_INVALID_ARGUMENT;
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   if (!world_ || !grab_body_) return SB_ERR_STATE;
   grab_target_ = glm::dvec4(target4[0], target4[1], target4[2], target4[3]);
   world_->move_grab(grab_target_);
@@ -329,7 +360,7 @@ int32_t PhysicsRunner::move_grab(const double* target4) noexcept {
 }
 
 void PhysicsRunner::release() noexcept {
-  std::lock_guard<std::mutex> lock(m_);
+  const auto lock = main_lock();
   if (world_ && grab_body_) world_->release();
   grab_body_.reset();
   publish_hand_locked();

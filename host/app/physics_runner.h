@@ -61,7 +61,8 @@ class PhysicsRunner final : public sb::IPhysics {
   // [main] Once per control step: in lockstep, steps the world to simulated time t_s
   // (floor(t_s / dt) steps in all, so the same ticks give the same steps); then hands the
   // latest positions to the scene. A change to the scene made by anyone else (an edit,
-  // undo, a rebuild, an added or removed item) rebuilds the world from it first.
+  // undo, a rebuild, an added or removed item) rebuilds the world from it first; a turn
+  // of the view only turns gravity (the shadow's -y stays down), the motion carrying on.
   void control_step(double t_s);
   bool simulating() const { return world_ != nullptr; }
 
@@ -106,9 +107,13 @@ class PhysicsRunner final : public sb::IPhysics {
   // The world and what the physics thread touches: m_ guards them while the thread runs
   // (main holds it only to copy positions or change the grab; never the haptic thread).
   mutable std::mutex m_;
+  // [main] m_, taken between two steps of the physics thread (which waits for main there).
+  std::unique_lock<std::mutex> main_lock() const;
+  mutable std::atomic<int> main_waiting_{0};
   std::unique_ptr<core::physics::World> world_;
   std::vector<Body> bodies_;
   size_t scene_items_ = 0;  // the item count the world was built from
+  glm::dmat4 gravity_view_{1.0};  // the view rotation the world's gravity was turned by
   double stable_step_ = 0;
   uint64_t steps_target_ = 0;  // lockstep
   std::atomic<uint64_t> steps_done_{0};
@@ -125,6 +130,9 @@ class PhysicsRunner final : public sb::IPhysics {
   std::atomic<uint64_t> hand_item_{0}, hand_steps_{0};
   std::atomic<double> hand_point_[4] = {}, hand_target_[4] = {}, hand_force_[4] = {};
   std::atomic<double> hand_t_{0};
+  // publish_positions' buffers, kept between publishes (per body: its positions).
+  std::vector<SceneModel::PartPositions> publish_parts_;
+  std::vector<std::vector<glm::dvec4>> publish_x_;
 };
 
 }  // namespace sb::app

@@ -51,14 +51,17 @@ std::shared_ptr<SurfaceVersions::Buffer> SurfaceVersions::pick() {
   return buffers_.back();
 }
 
-SurfaceVersions::CatchUpResult SurfaceVersions::catch_up(Buffer& b, const Surface& current) {
+SurfaceVersions::CatchUpResult SurfaceVersions::catch_up(Buffer& b, const Surface& current, bool overwrite_all) {
   dirty_.clear();
   if (b.seq == 0 || b.seq < lineage_) return CatchUpResult::Stale;
-  if (b.seq == seq_) return CatchUpResult::Done;
-  if (log_.empty() || log_.front().seq > b.seq + 1) return CatchUpResult::Stale;  // the log has lost moves it missed
   if (b.surface.positions.size() != current.positions.size() ||
       b.surface.tangent_u.size() != current.tangent_u.size() || b.surface.tangent_v.size() != current.tangent_v.size())
     return CatchUpResult::Stale;
+  // The next version writes every position and tangent: what the buffer missed needs no
+  // copy (within a lineage only positions and tangents ever differ).
+  if (overwrite_all) return CatchUpResult::DoneAll;
+  if (b.seq == seq_) return CatchUpResult::Done;
+  if (log_.empty() || log_.front().seq > b.seq + 1) return CatchUpResult::Stale;  // the log has lost moves it missed
   bool all = false;
   for (const Move& m : log_) {
     if (m.seq <= b.seq) continue;
@@ -116,28 +119,34 @@ std::shared_ptr<const Surface> SurfaceVersions::next(const std::shared_ptr<const
     vertex_triangles_ = index->vertex_triangles ? index->vertex_triangles : vertex_triangle_lists(*current);
   }
   const std::shared_ptr<Buffer> b = pick();
-  const CatchUpResult caught = catch_up(*b, *current);
+  const CatchUpResult caught = catch_up(*b, *current, !moved);
   if (caught == CatchUpResult::Stale) copy_whole(*b, *current, *index);
   else ++counts_.recycled;
   b->index.links = links_;
   b->index.vertex_triangles = vertex_triangles_;
 
+  // The log's oldest entry, when it is about to be dropped, lends its lists' storage to the
+  // new one: a steady stream of drags allocates nothing once the lists have grown.
   Move m;
+  if (log_.size() >= kMaxLog) {
+    m = std::move(log_.front());
+    log_.pop_front();
+  }
   m.seq = seq_ + 1;
   m.all = !moved;
+  m.moved.clear(), m.retangent.clear();
   Surface& s = b->surface;
   if (moved) {
     for (size_t i = 0; i < count; ++i) s.positions[moved[i]] = p[i];
     m.moved.assign(moved, moved + count);
     estimate_tangents_near(s, vertex_triangles_->offsets, vertex_triangles_->tris, moved, count, &changed_, &mark_);
-    m.retangent = changed_;
+    m.retangent.assign(changed_.begin(), changed_.end());
     dirty_.insert(dirty_.end(), moved, moved + count);
   } else {
     std::copy(p, p + nv, s.positions.begin());
-    changed_.resize(nv);
-    std::iota(changed_.begin(), changed_.end(), 0u);
-    std::vector<uint32_t> all_changed;
-    estimate_tangents_near(s, vertex_triangles_->offsets, vertex_triangles_->tris, changed_.data(), nv, &all_changed,
+    every_.resize(nv);
+    if (every_.size() && every_.back() != nv - 1) std::iota(every_.begin(), every_.end(), 0u);
+    estimate_tangents_near(s, vertex_triangles_->offsets, vertex_triangles_->tris, every_.data(), nv, &changed_,
                            &mark_);
   }
   // The index: the moved vertices' leaves and their paths, or every node after a change
@@ -154,6 +163,58 @@ std::shared_ptr<const Surface> SurfaceVersions::next(const std::shared_ptr<const
   adopt_surface_index(out, hand_out(b, &b->index));
   latest_ = out;
   return out;
+}
+
+std::shared_ptr<const Surface> SurfaceVersions::next_exact(const std::shared_ptr<const Surface>& current,
+                                                           const uint32_t* moved, const glm::dvec4* p,
+                                                           const glm::dvec4* tangent_u, const glm::dvec4* tangent_v,
+                                                           size_t count) {
+  if (!current || !moved || !tangent_u || !tangent_v) return nullptr;
+  const size_t nv = current->positions.size();
+  if (current->tangent_u.size() != nv || current->tangent_v.size() != nv) return nullptr;
+  std::shared_ptr<const Surface> out = next(current, moved, p, count);
+  if (!out) return out;
+  // The buffer next() just wrote (no one else has seen it yet): the tangents it estimated
+  // go back to current's, then the given ones go in. Only those changed from current,
+  // so the log names only them (a buffer catching up copies what changed).
+  Buffer* b = nullptr;
+  for (const auto& x : buffers_)
+    if (&x->surface == out.get()) b = x.get();
+  if (!b) return nullptr;  // cannot happen: next() made it in one of them
+  Move& m = log_.back();
+  for (uint32_t v : m.retangent) b->surface.tangent_u[v] = current->tangent_u[v], b->surface.tangent_v[v] = current->tangent_v[v];
+  for (size_t i = 0; i < count; ++i) b->surface.tangent_u[moved[i]] = tangent_u[i], b->surface.tangent_v[moved[i]] = tangent_v[i];
+  m.retangent.assign(moved, moved + count);
+  return out;
+}
+
+void SurfaceVersions::name_last(uint64_t from, uint64_t to) {
+  if (log_.empty() || log_.back().seq != seq_) return;
+  log_.back().from_name = from;
+  log_.back().name = to;
+}
+
+bool SurfaceVersions::changed_between(uint64_t from, uint64_t to, std::vector<uint32_t>* out) const {
+  out->clear();
+  if (from == to) return true;
+  if (from == 0 || to == 0) return false;
+  size_t k = 0;
+  while (k < log_.size() && log_[k].from_name != from) ++k;
+  // Each move must start where the one before it ended, up to the one named to.
+  for (uint64_t at = from; k < log_.size(); ++k) {
+    const Move& m = log_[k];
+    if (m.from_name != at || m.all) return false;
+    out->insert(out->end(), m.moved.begin(), m.moved.end());
+    out->insert(out->end(), m.retangent.begin(), m.retangent.end());
+    at = m.name;
+    if (at == to) {
+      std::sort(out->begin(), out->end());
+      out->erase(std::unique(out->begin(), out->end()), out->end());
+      return true;
+    }
+  }
+  out->clear();
+  return false;
 }
 
 }  // namespace sb::core

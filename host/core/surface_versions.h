@@ -55,6 +55,25 @@ class SurfaceVersions {
   // drags, a slow worker) a version gets a buffer of its own, freed with it.
   static constexpr size_t kMaxBuffers = 4;
 
+  // [main] As next(), but the moved vertices' tangents are given (tangent_u[i] and
+  // tangent_v[i] for moved[i]) and no other tangent changes: an undo putting back the
+  // exact bits a step took away. Null, nothing changed, when next() would refuse or the
+  // surface has no tangents of #V each.
+  std::shared_ptr<const Surface> next_exact(const std::shared_ptr<const Surface>& current, const uint32_t* moved,
+                                            const glm::dvec4* p, const glm::dvec4* tangent_u,
+                                            const glm::dvec4* tangent_v, size_t count);
+
+  // [main] Names the version next() made last, and the version it was made from, by the
+  // caller's numbers (the scene's part versions), so that changed_between can answer in
+  // them. A version left unnamed (0) breaks the chain there.
+  void name_last(uint64_t from, uint64_t to);
+  // [main] The vertices whose position or tangents differ between the versions named from
+  // and to (from the older), sorted, each once, in *out: what a renderer holding version
+  // from must send, or an undo step must keep. False when the log cannot tell (a name it
+  // never had or has dropped, a change through another path between, a move of every
+  // vertex): the caller then sends or compares everything. from == to: true, none.
+  bool changed_between(uint64_t from, uint64_t to, std::vector<uint32_t>* out) const;
+
  private:
   struct Buffer;
   struct Move {
@@ -62,6 +81,7 @@ class SurfaceVersions {
     bool all = false;                // every vertex (then the lists are empty)
     std::vector<uint32_t> moved;     // positions changed
     std::vector<uint32_t> retangent; // tangents changed
+    uint64_t from_name = 0, name = 0; // the caller's numbers for the version before and this one
   };
   // A free buffer, the one that needs least catching up, or a new one.
   std::shared_ptr<Buffer> pick();
@@ -69,7 +89,8 @@ class SurfaceVersions {
   // in dirty_, DoneAll after copying every position and tangent (every vertex moved
   // since), Stale when it must be copied whole.
   enum class CatchUpResult { Done, DoneAll, Stale };
-  CatchUpResult catch_up(Buffer& b, const Surface& current);
+  // overwrite_all: the next version writes every vertex (nothing needs catching up).
+  CatchUpResult catch_up(Buffer& b, const Surface& current, bool overwrite_all);
   void copy_whole(Buffer& b, const Surface& current, const SurfaceIndex& index);
 
   std::vector<std::shared_ptr<Buffer>> buffers_;
@@ -81,6 +102,7 @@ class SurfaceVersions {
   std::shared_ptr<const VertexTriangles> vertex_triangles_;
   // Scratch, kept between versions (no allocation once grown).
   std::vector<uint32_t> dirty_, changed_;
+  std::vector<uint32_t> every_;  // 0 .. #V-1, for a move of every vertex
   std::vector<uint8_t> mark_;
   Counts counts_;
   static constexpr size_t kMaxLog = 64;

@@ -5,11 +5,16 @@
 // refusing what it cannot do.
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <memory>
+#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include <core/so4.h>
+#include <core/geometry_ops.h>
+#include <core/surface_versions.h>
 #include <physics_runner.h>
 #include <workshop_files.h>
 
@@ -112,6 +117,19 @@ TEST(PhysicsDefaults, ClothIsClothEverythingElseFixed) {
   m.density = 3;
   EXPECT_DOUBLE_EQ(body_params(m, "sphere").density, 3);
   EXPECT_DOUBLE_EQ(body_params(m, "sphere").friction, core::physics::BodyParams{}.friction);
+}
+
+// A scene's stiffness scales the shear and bending springs with the structural ones, so a
+// softer cloth is softer throughout (and its stable step longer).
+TEST(PhysicsDefaults, StiffnessScalesShearAndBendingSprings) {
+  const core::physics::BodyParams d;
+  MaterialSpec m{"cloth"};
+  EXPECT_DOUBLE_EQ(body_params(m, "cloth").shear_stiffness, d.shear_stiffness);
+  m.stiffness = d.stiffness / 10;
+  const core::physics::BodyParams p = body_params(m, "cloth");
+  EXPECT_DOUBLE_EQ(p.stiffness, d.stiffness / 10);
+  EXPECT_DOUBLE_EQ(p.shear_stiffness, d.shear_stiffness / 10);
+  EXPECT_DOUBLE_EQ(p.bend_stiffness, d.bend_stiffness / 10);
 }
 
 TEST(PhysicsDefaults, GravityIsTheShadowsDownInObjectSpace) {
@@ -240,6 +258,96 @@ TEST(PhysicsRunner, AnotherEditRebuildsTheWorldFromTheScene) {
   physics.control_step(0.2);
   EXPECT_EQ(physics.steps(), 200u);  // the step count runs on servo time
   EXPECT_GT(r.scene.items()[0].surfaces[0]->positions[0].z, 0.5);  // built from the moved cloth
+}
+
+// Turning the 4D view turns gravity with it (the shadow's -y stays down) without starting
+// the simulation again: a falling rigid sphere keeps its velocity, and from the next step
+// its centre accelerates along the new view's -y.
+TEST(PhysicsRunner, TurningTheViewTurnsGravityAndKeepsTheMotion) {
+  Runner r;
+  r.add("sphere", "rigid", {{"resolution_u", "6"}, {"resolution_v", "3"}, {"radius", "0.3"}});
+  PhysicsRunner physics(r.scene);
+  physics.rebuild();
+  ASSERT_TRUE(physics.simulating());
+  const double dt = physics.dt();
+  auto centre = [&] {
+    glm::dvec4 c(0.0);
+    const auto& x = r.scene.items()[0].surfaces[0]->positions;
+    for (const glm::dvec4& p : x) c += p / double(x.size());
+    return c;
+  };
+  physics.control_step(0.099);
+  const glm::dvec4 c0 = centre();
+  physics.control_step(0.100);
+  const glm::dvec4 c1 = centre();
+  std::string error;
+  const auto turned = core::parse_view("yw=0.6,xy=0.4", &error);
+  ASSERT_TRUE(turned) << error;
+  r.scene.set_rotation(*turned);
+  physics.control_step(0.101);
+  const glm::dvec4 c2 = centre();
+  physics.control_step(0.102);
+  const glm::dvec4 c3 = centre();
+  EXPECT_EQ(physics.steps(), 102u);
+  // The acceleration after the turn, seen through the new view: the shadow's down.
+  const glm::dvec4 a = r.scene.view().rotation * ((c3 - 2.0 * c2 + c1) / (dt * dt));
+  EXPECT_NEAR(a.x, 0, 1e-5);
+  EXPECT_NEAR(a.y, -9.81, 1e-5);
+  EXPECT_NEAR(a.z, 0, 1e-5);
+  EXPECT_NEAR(a.w, 0, 1e-5);
+  // The motion carried on (a restart from the scene would start from rest).
+  const glm::dvec4 v_before = (c1 - c0) / dt, v_after = (c2 - c1) / dt;
+  EXPECT_GT(glm::length(v_before), 0.9);
+  EXPECT_LT(glm::length(v_after - v_before), 0.02);
+}
+
+// A grabbed cloth falling for a few frames: each publish is the part's next
+// version in one of a few recycled buffers (a new surface per frame would show as a new
+// positions array each time), with the tangents a fresh estimate gives; a frame held
+// meanwhile (as the haptic thread holds one) never changes.
+TEST(PhysicsRunner, PublishesRecycleTheSurfaceBuffersAndHeldFramesStayWhole) {
+  Runner r;
+  r.add("cloth", "", {{"resolution_u", "6"}, {"resolution_v", "6"}});
+  PhysicsRunner physics(r.scene);
+  physics.rebuild();
+  const uint64_t cloth = r.scene.items()[0].surface_meta[0].id;
+  const double target[4] = {-1, -1, 0, 0};
+  ASSERT_EQ(physics.grab(cloth, 0, target, 50), SB_OK);
+  std::set<const glm::dvec4*> arrays;
+  struct Held {
+    std::shared_ptr<const core::Surface> s;
+    std::vector<glm::dvec4> positions;
+  };
+  std::deque<Held> held;
+  const uint64_t frames = 24;
+  for (uint64_t k = 1; k <= frames; ++k) {
+    const double t[4] = {-1, -1 + 0.01 * double(k), 0.2, 0};
+    ASSERT_EQ(physics.move_grab(t), SB_OK);
+    const uint64_t published = r.scene.publish_count();
+    physics.control_step(double(k) * 0.004);  // 4 steps a frame
+    ASSERT_EQ(r.scene.publish_count(), published + 1) << "frame " << k;
+    const core::ShadowFrame* f = r.frames.latest();
+    const std::shared_ptr<const core::Surface> s = f->items()[0].surface;
+    ASSERT_EQ(s, r.scene.items()[0].surfaces[0]);
+    EXPECT_EQ(f->items()[0].surface_index, core::surface_index_for(s));
+    arrays.insert(s->positions.data());
+    ASSERT_EQ(s->tangent_u.size(), s->positions.size());
+    ASSERT_EQ(s->tangent_v.size(), s->positions.size());
+    core::Surface fresh = *s;
+    fresh.tangent_u.clear(), fresh.tangent_v.clear();
+    core::estimate_tangents(fresh);
+    ASSERT_EQ(0, std::memcmp(fresh.tangent_u.data(), s->tangent_u.data(), s->tangent_u.size() * sizeof(glm::dvec4)));
+    ASSERT_EQ(0, std::memcmp(fresh.tangent_v.data(), s->tangent_v.data(), s->tangent_v.size() * sizeof(glm::dvec4)));
+    held.push_back({s, s->positions});
+    if (held.size() > 2) held.pop_front();
+    for (const Held& h : held)
+      ASSERT_EQ(0, std::memcmp(h.s->positions.data(), h.positions.data(), h.positions.size() * sizeof(glm::dvec4)))
+          << "a held frame changed at frame " << k;
+  }
+  const core::SurfaceVersions::Counts c = r.scene.surface_version_counts(cloth);
+  EXPECT_EQ(c.versions, frames);
+  EXPECT_GE(c.recycled + core::SurfaceVersions::kMaxBuffers, frames) << "released buffers were not reused";
+  EXPECT_LE(arrays.size(), core::SurfaceVersions::kMaxBuffers) << "publishes made new surfaces";
 }
 
 }  // namespace
