@@ -703,6 +703,9 @@ void SceneModel::compact(Step& step) {
         continue;
       }
       if (!bp || !ap || step.before[i].curve_meta[w->second.part].topology != am.topology) continue;
+      // A knot's few thousand points stay whole: the very curve comes back on undo, and
+      // with it every fact derived from it (analyses are keyed by the geometry itself).
+      if (geometry_bytes(*bp) + geometry_bytes(*ap) <= kWholeCurveBytes) continue;
       std::optional<PartDiff> d = diff_curves(*bp, *ap);
       if (!d) continue;
       d->id = am.id;

@@ -156,6 +156,9 @@ class SceneModel {
   // [main] The history is bounded by bytes: past the cap the oldest undo steps are dropped
   // (said once in the log), though the newest step is always kept.
   static constexpr size_t kDefaultHistoryCap = size_t(512) << 20;
+  // A curve step keeps the curves whole up to this size (before and after together), a
+  // diff of their points beyond it.
+  static constexpr size_t kWholeCurveBytes = size_t(1) << 20;
   void set_history_cap(size_t bytes) { history_cap_ = bytes; }
   size_t history_cap() const { return history_cap_; }
   // [main] Where the history's one sentence about its cap goes.

@@ -338,6 +338,42 @@ TEST(undo_history, a_thousand_100_vertex_drags_on_a_big_surface_keep_about_what_
   EXPECT_TRUE(same_state(snapshot(rig.scene), last));
 }
 
+// A knot stays whole in its steps, so undo gives back the very curve (and its analyses);
+// a curve past kWholeCurveBytes keeps only its moved points and their arc lengths.
+TEST(undo_history, a_small_curve_comes_back_itself_and_a_huge_one_keeps_only_what_moved) {
+  Rig rig("6", "4");
+  const uint64_t knot = rig.first(false);
+  const std::shared_ptr<const core::Curve> trefoil = rig.scene.items()[0].curves[0];
+  std::mt19937 rng(7);
+  ASSERT_EQ(move_some(rig, knot, rng, 3), SB_OK);
+  ASSERT_NE(rig.scene.items()[0].curves[0], trefoil);
+  ASSERT_TRUE(rig.scene.undo());
+  EXPECT_EQ(rig.scene.items()[0].curves[0], trefoil) << "undo made a copy of the knot";
+
+  constexpr uint32_t kPoints = 40000;  // 40000 * (32 + 8) bytes, twice: past the whole-curve limit
+  static_assert(2 * kPoints * (sizeof(glm::dvec4) + sizeof(double)) > SceneModel::kWholeCurveBytes);
+  std::vector<double> pts(size_t(kPoints) * 3);
+  for (uint32_t i = 0; i < kPoints; ++i) {
+    const double t = 2 * M_PI * i / kPoints;
+    pts[3 * i] = std::cos(t), pts[3 * i + 1] = std::sin(t), pts[3 * i + 2] = 0.1 * std::sin(3 * t);
+  }
+  SbCurve c{};
+  c.struct_size = sizeof c, c.dim = 3, c.point_count = kPoints, c.positions = pts.data(), c.closed = 1;
+  uint64_t big = 0;
+  ASSERT_EQ(rig.abi().add_curve(&c, &big), SB_OK);
+  const State before = snapshot(rig.scene);
+  const size_t bytes0 = rig.scene.history_bytes();
+  ASSERT_EQ(move_some(rig, big, rng, 10), SB_OK);
+  const State after = snapshot(rig.scene);
+  // Ten points and the arc lengths from the first of them on: less than one copy of the
+  // curve, where whole copies would be two.
+  EXPECT_LT(rig.scene.history_bytes() - bytes0, size_t(kPoints) * (sizeof(glm::dvec4) + sizeof(double)));
+  ASSERT_TRUE(rig.scene.undo());
+  EXPECT_TRUE(same_state(snapshot(rig.scene), before));
+  ASSERT_TRUE(rig.scene.redo());
+  EXPECT_TRUE(same_state(snapshot(rig.scene), after));
+}
+
 TEST(undo_history, past_its_byte_cap_the_oldest_steps_go_first_and_the_log_says_so_once) {
   Rig rig("16", "10", false);
   std::vector<std::string> log;
