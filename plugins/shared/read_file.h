@@ -33,9 +33,14 @@ inline const char* file_kind(mode_t mode) {
   return "not a plain file";
 }
 
+// Built by appending: GCC 12's -O3 warns (-Wrestrict, a false positive) on string::insert.
 inline std::string byte_count(uint64_t n) {
-  std::string s = std::to_string(n);
-  for (int i = int(s.size()) - 3; i > 0; i -= 3) s.insert(size_t(i), ",");
+  const std::string digits = std::to_string(n);
+  std::string s;
+  for (size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) s += ',';
+    s += digits[i];
+  }
   return s;
 }
 
