@@ -12,21 +12,10 @@ namespace {
 using namespace sb::core::physics;
 using glm::dvec4;
 
-void cloth_64_on_sphere(benchmark::State& state) {
-  WorldParams wp;
-  World w(wp);
-  BodyParams cloth;
-  cloth.material = Material::Cloth;
-  cloth.stiffness = 50;  // a 1 kg, 1 su cloth: T0 and the step bound stay above dt = 1 ms
-  cloth.shear_stiffness = 10;
-  cloth.bend_stiffness = 2;
-  cloth.damping = 0.2;
-  w.add_surface(test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), cloth);
-  BodyParams rigid;
-  rigid.material = Material::Rigid;
-  rigid.density = 20;
-  w.add_surface(test::sphere(31, 32, 0.3, dvec4(0)), rigid);  // ~2k triangles
-  for (int k = 0; k < 100; ++k) w.step();                    // warm-up: the cloth reaches the sphere
+// 100 steps of warm-up (the cloth reaches the sphere, the chain settles), then one step per
+// iteration; the counters as the header says.
+void measure(World& w, benchmark::State& state) {
+  for (int k = 0; k < 100; ++k) w.step();
   uint64_t steps = 0;
   for (auto _ : state) {
     w.step();
@@ -37,27 +26,37 @@ void cloth_64_on_sphere(benchmark::State& state) {
   state.counters["undone"] = w.stats().clamped;
 }
 
-// The same cloth onto a fixed sphere: it drapes, and most of its elements over the cap stay
-// within delta of the sphere (the contact sweep's worst case; fewer iterations).
-void cloth_64_draped_on_fixed_sphere(benchmark::State& state) {
-  World w;
+// A 1 kg, 1 su cloth: T0 and the step bound stay above dt = 1 ms.
+BodyParams light_cloth() {
   BodyParams cloth;
   cloth.material = Material::Cloth;
   cloth.stiffness = 50;
   cloth.shear_stiffness = 10;
   cloth.bend_stiffness = 2;
   cloth.damping = 0.2;
+  return cloth;
+}
+
+void cloth_64_on_sphere(benchmark::State& state) {
+  WorldParams wp;
+  World w(wp);
+  const BodyParams cloth = light_cloth();
+  w.add_surface(test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), cloth);
+  BodyParams rigid;
+  rigid.material = Material::Rigid;
+  rigid.density = 20;
+  w.add_surface(test::sphere(31, 32, 0.3, dvec4(0)), rigid);  // ~2k triangles
+  measure(w, state);
+}
+
+// The same cloth onto a fixed sphere: it drapes, and most of its elements over the cap stay
+// within delta of the sphere (the contact sweep's worst case; fewer iterations).
+void cloth_64_draped_on_fixed_sphere(benchmark::State& state) {
+  World w;
+  const BodyParams cloth = light_cloth();
   w.add_surface(test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), cloth);
   w.add_surface(test::sphere(31, 32, 0.3, dvec4(0)), BodyParams{});  // fixed
-  for (int k = 0; k < 100; ++k) w.step();
-  uint64_t steps = 0;
-  for (auto _ : state) {
-    w.step();
-    ++steps;
-  }
-  state.counters["steps_per_s"] = benchmark::Counter(double(steps), benchmark::Counter::kIsRate);
-  state.counters["contacts"] = w.stats().contacts;
-  state.counters["undone"] = w.stats().clamped;
+  measure(w, state);
 }
 
 void chain_of_8(benchmark::State& state) {
@@ -84,15 +83,7 @@ void chain_of_8(benchmark::State& state) {
   }
   const dvec4 hold = w.positions(top)[0];
   w.grab(top, 0, hold, 5000);
-  for (int k = 0; k < 100; ++k) w.step();
-  uint64_t steps = 0;
-  for (auto _ : state) {
-    w.step();
-    ++steps;
-  }
-  state.counters["steps_per_s"] = benchmark::Counter(double(steps), benchmark::Counter::kIsRate);
-  state.counters["contacts"] = w.stats().contacts;
-  state.counters["undone"] = w.stats().clamped;
+  measure(w, state);
 }
 
 }  // namespace
