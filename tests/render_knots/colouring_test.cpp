@@ -40,19 +40,8 @@ core::Surface sphere(std::string* error) {
   return g.surfaces[0];
 }
 
-core::View4 generic_view() {
-  core::View4 v;
-  v.rotation = core::so4_from_angles({0.3, 0.2, 0.1, 0.5, 0.4, 0.3});
-  return v;
-}
-
-// A generic view in which the double curves lie on the visible outside of the shadow (in
-// most views they are inside it, and the outer sheet, one colour, hides the others).
-core::View4 open_view() {
-  core::View4 v;
-  v.rotation = core::so4_from_angles({0.6, 1.4, 0.2, 1.3, -0.2, 2.1});
-  return v;
-}
+using test::generic_view;
+using test::open_view;
 
 // Hue in degrees, or -1 for a pixel too grey to have one (background, highlights).
 double hue_of(const uint8_t* p) {

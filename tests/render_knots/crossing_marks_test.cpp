@@ -28,19 +28,8 @@ test::PluginHarness& harness() {
   return h;
 }
 
-core::View4 generic_view() {
-  core::View4 v;
-  v.rotation = core::so4_from_angles({0.3, 0.2, 0.1, 0.5, 0.4, 0.3});
-  return v;
-}
-
-// A view in which the self-intersection curves lie on the visible outside of the shadow
-// (in most views they are inside it, hidden by the outer sheets; found by a scan of 24).
-core::View4 open_view() {
-  core::View4 v;
-  v.rotation = core::so4_from_angles({0.6, 1.4, 0.2, 1.3, -0.2, 2.1});
-  return v;
-}
+using test::generic_view;
+using test::open_view;
 
 double point_segment_distance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b) {
   const glm::dvec3 ab = b - a;

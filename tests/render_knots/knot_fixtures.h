@@ -7,6 +7,7 @@
 #include <string>
 
 #include <core/geometry.h>
+#include <core/so4.h>
 #include <loader/instances.h>
 #include <loader/plugin_registry.h>
 
@@ -48,6 +49,22 @@ inline core::Surface spun_trefoil(PluginHarness& h, int res_u, int res_v, std::s
   core::Geometry g;
   if (!loader::build_geometry(*obj, &g, error) || g.surfaces.empty()) return {};
   return g.surfaces[0];
+}
+
+// A generic 4D view of the spun trefoil and the sphere.
+inline core::View4 generic_view() {
+  core::View4 v;
+  v.rotation = core::so4_from_angles({0.3, 0.2, 0.1, 0.5, 0.4, 0.3});
+  return v;
+}
+
+// A generic view in which the spun trefoil's double curves lie on the visible outside of
+// its shadow (in most views they are inside it, hidden by the outer sheets; found by a
+// scan of 24).
+inline core::View4 open_view() {
+  core::View4 v;
+  v.rotation = core::so4_from_angles({0.6, 1.4, 0.2, 1.3, -0.2, 2.1});
+  return v;
 }
 
 }  // namespace sb::test
