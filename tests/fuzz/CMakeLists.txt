@@ -64,7 +64,7 @@ sb_add_fuzzer(path_file HARNESS path_fuzz.cpp CORPUS path
 set(workshop_sources ${CMAKE_SOURCE_DIR}/host/app/workshop_files.cpp ${CMAKE_SOURCE_DIR}/host/render/render_options.cpp
     ${CMAKE_SOURCE_DIR}/host/core/export/atomic_file.cpp
     # materials and integrators are named by the physics world
-    ${CMAKE_SOURCE_DIR}/host/core/physics/world.cpp ${CMAKE_SOURCE_DIR}/host/core/proximity.cpp)
+    ${CMAKE_SOURCE_DIR}/host/core/physics/world.cpp ${CMAKE_SOURCE_DIR}/host/core/physics/pair_cache.cpp ${CMAKE_SOURCE_DIR}/host/core/proximity.cpp)
 set(workshop_includes ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/host/core ${shared_dir}
     ${SB_PLUGIN_API_INCLUDE})
 sb_add_fuzzer(scene HARNESS scene_fuzz.cpp CORPUS scene STD c++20 SOURCES ${workshop_sources} INCLUDES ${workshop_includes})
