@@ -59,6 +59,7 @@ bool AppUi::physics(render::PhysicsUiState* out) {
   out->stable_step = std::isfinite(physics_->stable_step()) ? physics_->stable_step() : 0.0;
   out->simulating = physics_->simulating();
   out->steps = physics_->steps();
+  out->speed = physics_->speed();
   return true;
 }
 

@@ -63,7 +63,6 @@ void PhysicsRunner::set_spec(const PhysicsSpec& spec) {
 }
 
 void PhysicsRunner::rebuild() {
-  halt_thread();
   auto world = std::make_unique<physics::World>(world_params(spec_, scene_.view().rotation));
   std::vector<Body> bodies;
   bool any_moves = false;
@@ -77,69 +76,125 @@ void PhysicsRunner::rebuild() {
       const physics::BodyParams p = body_params(it.material, it.object_id());
       const bool moves = p.material != physics::Material::Fixed;
       try {
-        for (size_t k = 0; k < it.surfaces.size(); ++k)
-          bodies.push_back({it.surface_meta[k].id, true, world->add_surface(*it.surfaces[k], p), moves,
+        for (size_t k = 0; k < it.surfaces.size(); ++k) {
+          const core::Surface& s = *it.surfaces[k];
+          bodies.push_back({it.surface_meta[k].id, true, world->add_surface(s, p), moves, uint32_t(s.positions.size()),
                             it.surface_meta[k].version});
-        for (size_t k = 0; k < it.curves.size(); ++k)
-          bodies.push_back({it.curve_meta[k].id, false, world->add_curve(*it.curves[k], p), moves,
+        }
+        for (size_t k = 0; k < it.curves.size(); ++k) {
+          const core::Curve& c = *it.curves[k];
+          bodies.push_back({it.curve_meta[k].id, false, world->add_curve(c, p), moves, uint32_t(c.positions.size()),
                             it.curve_meta[k].version});
+        }
       } catch (const std::exception& e) {
         if (log_) log_("physics: item '" + it.object_id() + "' left out of the simulation: " + e.what());
       }
     }
   }
-  std::lock_guard<std::mutex> lock(m_);
-  grab_body_.reset();
+  // The old world's thread may be in a step of any length: it is told to stop after it
+  // and left to finish unseen (its publishes go nowhere), so the frame side never waits.
+  if (sim_) {
+    steps_kept_ = sim_->steps.load(std::memory_order_acquire);
+    if (sim_->thread.joinable()) {
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - thread_t0_).count();
+      run_wall_s_ += wall, run_steps_ += steps_kept_ - thread_steps0_;
+      sim_->stop.store(true, std::memory_order_release);
+      retired_.push_back(std::move(sim_));
+    }
+    sim_.reset();
+  }
+  reap_retired();
   scene_items_ = scene_.items().size();
   gravity_view_ = scene_.view().rotation;
+  mail_ = Mail{};
   // The step count runs on: in lockstep it is the servo's clock (t_s / dt), kept across
   // rebuilds so a rebuilt world does not replay the time already simulated.
   if (!any_moves || bodies.empty()) {
-    world_.reset();
     bodies_.clear();
     stable_step_ = 0;
   } else {
-    world_ = std::move(world);
+    auto sim = std::make_unique<Sim>();
+    sim->world = std::move(world);
+    sim->bodies = bodies;
+    sim->generation = ++generations_;
+    sim->steps.store(steps_kept_, std::memory_order_relaxed);
+    for (Snapshot& snap : sim->slots) snap.x.resize(bodies.size());
+    mail_.gravity = sim->world->params().gravity;
+    sim->mail = sim->applied = mail_;
+    dt_ = sim->world->params().dt;
+    stable_step_ = sim->world->stable_step();
     bodies_ = std::move(bodies);
-    stable_step_ = world_->stable_step();
+    sim_ = std::move(sim);
   }
-  publish_hand_locked();
-  if (started_ && world_ && clock_ == Clock::RealTime) {
-    stop_.store(false);
-    thread_ = std::thread([this] { thread_main(); });
+  {
+    std::lock_guard<std::mutex> lock(hand_write_m_);
+    hand_generation_ = sim_ ? sim_->generation : 0;
   }
+  publish_hand(sim_.get());
+  if (started_ && sim_ && clock_ == Clock::RealTime) start_thread();
 }
 
 void PhysicsRunner::start(Clock clock) {
-  halt_thread();
+  halt_threads();
   clock_ = clock;
   started_ = true;
-  if (clock_ == Clock::RealTime && world_) {
-    stop_.store(false);
-    thread_ = std::thread([this] { thread_main(); });
-  }
+  if (clock_ == Clock::RealTime && sim_) start_thread();
 }
 
 void PhysicsRunner::stop() {
   started_ = false;
-  halt_thread();
+  halt_threads();
 }
 
-void PhysicsRunner::halt_thread() {
-  if (!thread_.joinable()) return;
-  stop_.store(true);
-  thread_.join();
+void PhysicsRunner::start_thread() {
+  sim_->stop.store(false);
+  sim_->done.store(false);
+  sim_->before_step = before_step_;
+  // A state published before a stop is older than the world main read since: not fresh.
+  sim_->latest.store(sim_->latest.load() & 3u);
+  thread_t0_ = speed_t0_ = std::chrono::steady_clock::now();
+  thread_steps0_ = speed_steps0_ = sim_->steps.load(std::memory_order_acquire);
+  speed_ = 1.0;
+  Sim* s = sim_.get();
+  sim_->thread = std::thread([this, s] { thread_main(s); });
 }
+
+void PhysicsRunner::halt_threads() {
+  if (sim_ && sim_->thread.joinable()) {
+    sim_->stop.store(true, std::memory_order_release);
+    sim_->thread.join();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - thread_t0_).count();
+    run_wall_s_ += wall, run_steps_ += sim_->steps.load(std::memory_order_acquire) - thread_steps0_;
+    // The thread's last state is the world's now: the steps it made after main's last
+    // look at it show at the next publish, as in lockstep.
+  }
+  for (auto& r : retired_) r->thread.join();
+  retired_.clear();
+}
+
+void PhysicsRunner::reap_retired() {
+  for (size_t k = 0; k < retired_.size();) {
+    if (retired_[k]->done.load(std::memory_order_acquire)) {
+      retired_[k]->thread.join();
+      retired_.erase(retired_.begin() + std::ptrdiff_t(k));
+    } else {
+      ++k;
+    }
+  }
+}
+
+bool PhysicsRunner::real_time() const { return sim_ && sim_->thread.joinable(); }
 
 double PhysicsRunner::dt() const { return world_params(spec_, glm::dmat4(1.0)).dt; }
 
-physics::World::Energy PhysicsRunner::energy() const {
-  const auto lock = main_lock();
-  return world_ ? world_->energy() : physics::World::Energy{};
+uint64_t PhysicsRunner::steps() const {
+  return sim_ ? sim_->steps.load(std::memory_order_acquire) : steps_kept_;
 }
 
+size_t PhysicsRunner::body_count() const { return bodies_.size(); }
+
 std::string PhysicsRunner::report_json() const {
-  if (!world_) return "";
+  if (!sim_) return "";
   using nlohmann::json;
   json items = json::array();
   const glm::dmat4& r = scene_.view().rotation;
@@ -162,31 +217,27 @@ std::string PhysicsRunner::report_json() const {
                      {"centre", {c.x, c.y, c.z, c.w}},
                      {"shadow_y", {n ? y0 : 0.0, n ? y1 : 0.0}}});
   }
-  const physics::World::Stats st = world_->stats();
-  json j{{"steps", steps_done_.load()},
-         {"dt_s", world_->params().dt},
+  // While the thread runs the world is its own: the stats of the state main last took.
+  const physics::World::Stats st = real_time() ? sim_->slots[sim_->front].stats : sim_->world->stats();
+  json j{{"steps", steps()},
+         {"dt_s", dt_},
          {"stable_step_s", std::isfinite(stable_step_) ? json(stable_step_) : json(nullptr)},
          {"bodies", bodies_.size()},
          {"contacts", st.contacts},
          {"clamped", st.clamped},
          {"items", items}};
+  // Only a run in real time has it (a scripted run's report depends on its inputs only).
+  if (run_wall_s_ > 0) j["real_time_speed"] = double(run_steps_) * dt_ / run_wall_s_;
   return json_text(j);
 }
 
-void PhysicsRunner::thread_main() {
+void PhysicsRunner::thread_main(Sim* s) {
   using C = std::chrono::steady_clock;
-  const double dt = world_->params().dt;
+  const double dt = s->world->params().dt;
   auto t0 = C::now();
   uint64_t n = 0;
-  while (!stop_.load(std::memory_order_acquire)) {
-    {
-      std::lock_guard<std::mutex> lock(m_);
-      step_locked();
-    }
-    // Behind real time this loop steps without sleeping, and a mutex is not fair: main
-    // (a publish, the grab's target) gets its turn between two steps.
-    while (main_waiting_.load(std::memory_order_acquire) > 0 && !stop_.load(std::memory_order_acquire))
-      std::this_thread::yield();
+  while (!s->stop.load(std::memory_order_acquire)) {
+    step_sim(*s, true);
     ++n;
     const auto due = t0 + std::chrono::duration_cast<C::duration>(std::chrono::duration<double>(double(n) * dt));
     const auto now = C::now();
@@ -196,45 +247,103 @@ void PhysicsRunner::thread_main() {
       std::this_thread::sleep_until(due);
     }
   }
+  s->done.store(true, std::memory_order_release);
 }
 
-std::unique_lock<std::mutex> PhysicsRunner::main_lock() const {
-  main_waiting_.fetch_add(1, std::memory_order_acq_rel);
-  std::unique_lock<std::mutex> lock(m_);
-  main_waiting_.fetch_sub(1, std::memory_order_acq_rel);
-  return lock;
-}
-
-void PhysicsRunner::step_locked() {
-  world_->step();
-  steps_done_.fetch_add(1, std::memory_order_acq_rel);
-  publish_hand_locked();
-}
-
-void PhysicsRunner::publish_hand_locked() {
-  glm::dvec4 point(0.0), force(0.0);
-  uint32_t contacts = 0;
-  const bool grabbing = world_ && grab_body_;
-  if (grabbing) {
-    const auto& x = world_->positions(bodies_[*grab_body_].index);
-    if (grab_vertex_ < x.size()) point = x[grab_vertex_];
-    force = world_->grab_force();
+void PhysicsRunner::post(const Mail& m) {
+  if (!sim_) return;
+  {
+    std::lock_guard<std::mutex> lock(sim_->mail_m);
+    sim_->mail = m;
   }
-  if (world_) contacts = world_->stats().contacts;
-  const uint64_t steps = steps_done_.load(std::memory_order_relaxed);
+  // No thread: main is the stepping side, and the request holds at once (as it did in
+  // every lockstep run: the same calls give the same world).
+  if (!sim_->thread.joinable()) {
+    apply_mail(*sim_);
+    publish_hand(sim_.get());
+  }
+}
+
+void PhysicsRunner::apply_mail(Sim& s) {
+  Mail m;
+  {
+    std::lock_guard<std::mutex> lock(s.mail_m);
+    m = s.mail;
+  }
+  physics::World& w = *s.world;
+  if (m.grab_serial != s.applied.grab_serial) {
+    if (m.grabbing) {
+      try {
+        w.grab(s.bodies[m.body].index, m.vertex, m.target, m.stiffness);  // checked by grab()
+      } catch (const std::exception&) {
+        m.grabbing = false;
+        w.release();
+      }
+    } else {
+      w.release();
+    }
+  } else if (m.grabbing && m.target != s.applied.target) {
+    w.move_grab(m.target);
+  }
+  if (m.gravity_serial != s.applied.gravity_serial) w.set_gravity(m.gravity);  // finite: world_params
+  s.applied = m;
+}
+
+void PhysicsRunner::step_sim(Sim& s, bool publish_snapshot) {
+  apply_mail(s);
+  const uint64_t step = s.steps.load(std::memory_order_relaxed) + 1;
+  if (s.before_step) s.before_step(step);
+  s.world->step();
+  s.steps.store(step, std::memory_order_release);
+  if (publish_snapshot) {
+    Snapshot& snap = s.slots[s.back];
+    for (size_t k = 0; k < s.bodies.size(); ++k)
+      if (s.bodies[k].moves) {
+        const std::vector<glm::dvec4>& x = s.world->positions(s.bodies[k].index);
+        snap.x[k].assign(x.begin(), x.end());  // the slot's storage is kept: no allocation after the first
+      }
+    snap.steps = step;
+    snap.stats = s.world->stats();
+    s.back = s.latest.exchange(s.back | kFresh, std::memory_order_acq_rel) & 3u;
+  }
+  publish_hand(&s);
+}
+
+void PhysicsRunner::publish_hand(const Sim* sim) {
+  glm::dvec4 point(0.0), force(0.0), target(0.0);
+  uint32_t contacts = 0, vertex = 0;
+  uint64_t item = 0, steps = sim ? 0 : steps_kept_;  // steps_kept_ is main's: read only by main (sim null)
+  double t = 0;
+  const bool grabbing = sim && sim->applied.grabbing;
+  if (sim) {
+    const physics::World& w = *sim->world;
+    if (grabbing) {
+      const auto& x = w.positions(sim->bodies[sim->applied.body].index);
+      vertex = sim->applied.vertex;
+      if (vertex < x.size()) point = x[vertex];
+      force = w.grab_force();
+      item = sim->applied.item;
+      target = sim->applied.target;
+    }
+    contacts = w.stats().contacts;
+    steps = sim->steps.load(std::memory_order_relaxed);
+    t = double(steps) * w.params().dt;
+  }
+  std::lock_guard<std::mutex> lock(hand_write_m_);
+  if ((sim ? sim->generation : 0) != hand_generation_) return;  // a retired world's
   const uint32_t s = hand_seq_.load(std::memory_order_relaxed);
   hand_seq_.store(s + 1, std::memory_order_relaxed);
   std::atomic_thread_fence(std::memory_order_release);
   hand_grabbing_.store(grabbing ? 1u : 0u, std::memory_order_relaxed);
-  hand_item_.store(grabbing ? grab_item_ : 0, std::memory_order_relaxed);
-  hand_vertex_.store(grab_vertex_, std::memory_order_relaxed);
+  hand_item_.store(item, std::memory_order_relaxed);
+  hand_vertex_.store(vertex, std::memory_order_relaxed);
   hand_contacts_.store(contacts, std::memory_order_relaxed);
   for (int i = 0; i < 4; ++i) {
     hand_point_[i].store(point[i], std::memory_order_relaxed);
-    hand_target_[i].store(grab_target_[i], std::memory_order_relaxed);
+    hand_target_[i].store(target[i], std::memory_order_relaxed);
     hand_force_[i].store(force[i], std::memory_order_relaxed);
   }
-  hand_t_.store(world_ ? double(steps) * world_->params().dt : 0.0, std::memory_order_relaxed);
+  hand_t_.store(t, std::memory_order_relaxed);
   hand_steps_.store(steps, std::memory_order_relaxed);
   hand_seq_.store(s + 2, std::memory_order_release);
 }
@@ -249,65 +358,79 @@ bool PhysicsRunner::scene_changed() const {
 }
 
 void PhysicsRunner::control_step(double t_s) {
-  if (!world_) {
+  reap_retired();
+  if (!sim_) {
     // Off costs a size comparison: only a new item may bring a moving material.
     if (scene_.items().size() != scene_items_) rebuild();
-    if (!world_) return;
+    if (!sim_) return;
   }
   if (scene_.edit_open()) return;  // a mode's transaction holds the scene: its commit comes first
   if (scene_changed()) rebuild();
-  if (!world_) return;
+  if (!sim_) return;
   if (scene_.view().rotation != gravity_view_) {
     // The view turned: gravity follows the shadow's -y from the next step on, without a
     // restart (a restart would drop every velocity and the hand's grab).
-    const glm::dmat4 r = scene_.view().rotation;
-    std::lock_guard<std::mutex> lock(m_);
-    world_->set_gravity(world_params(spec_, r).gravity);
-    gravity_view_ = r;
+    gravity_view_ = scene_.view().rotation;
+    mail_.gravity = world_params(spec_, gravity_view_).gravity;
+    ++mail_.gravity_serial;
+    post(mail_);
   }
-  if (clock_ == Clock::Lockstep) {
-    const double dt = world_->params().dt;
-    steps_target_ = uint64_t(std::floor(t_s / dt + 1e-9));
-    while (steps_done_.load(std::memory_order_relaxed) < steps_target_) step_locked();
+  if (real_time()) {
+    measure_speed();
+  } else if (clock_ == Clock::Lockstep) {
+    const uint64_t target = uint64_t(std::floor(t_s / dt_ + 1e-9));
+    while (sim_->steps.load(std::memory_order_relaxed) < target) step_sim(*sim_, false);
   }
   publish_positions();
 }
 
+void PhysicsRunner::measure_speed() {
+  const auto now = std::chrono::steady_clock::now();
+  const double wall = std::chrono::duration<double>(now - speed_t0_).count();
+  if (wall < 0.5) return;
+  const uint64_t n = sim_->steps.load(std::memory_order_acquire);
+  speed_ = double(n - speed_steps0_) * dt_ / wall;
+  speed_t0_ = now, speed_steps0_ = n;
+}
+
 void PhysicsRunner::publish_positions() {
-  // Surfaces travel as bare positions copied into per-body buffers that keep their storage
-  // (the scene makes each next version in a recycled buffer of its own): in steady state a
-  // publish allocates no geometry. Curves (a few hundred points) are copied whole.
+  // In real time: the state the thread published last, if main has not taken it yet
+  // (then nothing is new). Otherwise main steps the world and reads it.
+  const Snapshot* snap = nullptr;
+  if (real_time()) {
+    if (!(sim_->latest.load(std::memory_order_acquire) & kFresh)) return;
+    sim_->front = sim_->latest.exchange(sim_->front, std::memory_order_acq_rel) & 3u;
+    snap = &sim_->slots[sim_->front];
+  }
+  // Surfaces travel as bare positions, read during move_parts into the scene's recycled
+  // buffers: in steady state a publish allocates no geometry. Curves (a few hundred
+  // points) are copied whole.
   publish_parts_.clear();
-  if (publish_x_.size() < bodies_.size()) publish_x_.resize(bodies_.size());
-  {
-    const auto lock = main_lock();
-    for (size_t k = 0; k < bodies_.size(); ++k) {
-      const Body& b = bodies_[k];
-      if (!b.moves) continue;
-      PartRef r;
-      if (!scene_.find_part(b.part, &r)) continue;
-      const SceneItem& it = scene_.items()[r.item];
-      const std::vector<glm::dvec4>& x = world_->positions(b.index);
-      SceneModel::PartPositions p{b.part, nullptr, nullptr};
-      if (b.surface) {
-        publish_x_[k].assign(x.begin(), x.end());
-        p.positions = publish_x_[k].data();
-        p.count = publish_x_[k].size();
-      } else {
-        const core::Curve& old = *it.curves[r.part];
-        if (old.positions == x) continue;
-        auto c = std::make_shared<core::Curve>(old);
-        c->positions = x;
-        c->arc_length.clear();
-        double a = 0;
-        for (size_t i = 0; i < x.size(); ++i) {
-          if (i > 0) a += glm::length(x[i] - x[i - 1]);
-          c->arc_length.push_back(a);
-        }
-        p.curve = std::move(c);
+  for (size_t k = 0; k < bodies_.size(); ++k) {
+    const Body& b = bodies_[k];
+    if (!b.moves) continue;
+    PartRef r;
+    if (!scene_.find_part(b.part, &r)) continue;
+    const SceneItem& it = scene_.items()[r.item];
+    const std::vector<glm::dvec4>& x = snap ? snap->x[k] : sim_->world->positions(b.index);
+    SceneModel::PartPositions p{b.part, nullptr, nullptr};
+    if (b.surface) {
+      p.positions = x.data();
+      p.count = x.size();
+    } else {
+      const core::Curve& old = *it.curves[r.part];
+      if (old.positions == x) continue;
+      auto c = std::make_shared<core::Curve>(old);
+      c->positions = x;
+      c->arc_length.clear();
+      double a = 0;
+      for (size_t i = 0; i < x.size(); ++i) {
+        if (i > 0) a += glm::length(x[i] - x[i - 1]);
+        c->arc_length.push_back(a);
       }
-      publish_parts_.push_back(std::move(p));
+      p.curve = std::move(c);
     }
+    publish_parts_.push_back(std::move(p));
   }
   // A surface whose positions did not change is left as it is (no new version).
   if (!publish_parts_.empty()) scene_.move_parts(publish_parts_);
@@ -330,21 +453,19 @@ uint32_t PhysicsRunner::simulated(uint64_t id) noexcept {
   return 0;
 }
 
+// The hand's calls only post a request (the world takes it at its next step): they never
+// wait for a step in progress.
 int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4, double stiffness) noexcept {
-  if (!world_ || !finite4(target4) || !std::isfinite(stiffness) || !(stiffness > 0)) return SB_ERR_INVALID_ARGUMENT;
-  const auto lock = main_lock();
+  if (!sim_ || !finite4(target4) || !std::isfinite(stiffness) || !(stiffness > 0)) return SB_ERR_INVALID_ARGUMENT;
   for (size_t k = 0; k < bodies_.size(); ++k) {
     const Body& b = bodies_[k];
     if (b.part != id) continue;
-    if (!b.moves || vertex >= world_->positions(b.index).size()) return SB_ERR_INVALID_ARGUMENT;
-    grab_target_ = glm::dvec4(target4[0], target4[1], target4[2], target4[3]);
-    try {
-      world_->grab(b.index, vertex, grab_target_, stiffness);
-    } catch (const std::exception&) {
-      return SB_ERR_INVALID_ARGUMENT;
-    }
-    grab_body_ = k, grab_item_ = id, grab_vertex_ = vertex;
-    publish_hand_locked();
+    if (!b.moves || vertex >= b.vertices) return SB_ERR_INVALID_ARGUMENT;
+    ++mail_.grab_serial;
+    mail_.grabbing = true;
+    mail_.body = k, mail_.item = id, mail_.vertex = vertex, mail_.stiffness = stiffness;
+    mail_.target = glm::dvec4(target4[0], target4[1], target4[2], target4[3]);
+    post(mail_);
     return SB_OK;
   }
   return SB_ERR_INVALID_ARGUMENT;
@@ -352,18 +473,17 @@ int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4,
 
 int32_t PhysicsRunner::move_grab(const double* target4) noexcept {
   if (!finite4(target4)) return SB_ERR_INVALID_ARGUMENT;
-  const auto lock = main_lock();
-  if (!world_ || !grab_body_) return SB_ERR_STATE;
-  grab_target_ = glm::dvec4(target4[0], target4[1], target4[2], target4[3]);
-  world_->move_grab(grab_target_);
+  if (!sim_ || !mail_.grabbing) return SB_ERR_STATE;
+  mail_.target = glm::dvec4(target4[0], target4[1], target4[2], target4[3]);
+  post(mail_);
   return SB_OK;
 }
 
 void PhysicsRunner::release() noexcept {
-  const auto lock = main_lock();
-  if (world_ && grab_body_) world_->release();
-  grab_body_.reset();
-  publish_hand_locked();
+  if (!sim_) return;
+  if (mail_.grabbing) ++mail_.grab_serial;
+  mail_.grabbing = false;
+  post(mail_);
 }
 
 int32_t PhysicsRunner::read_hand(SbPhysicsHand* out) noexcept {

@@ -359,6 +359,13 @@ static void draw_physics(UiModel& model) {
   changed |= ImGui::Combo("integrator", &p.integrator, integrators, 2);
   ImGui::TextDisabled(p.simulating ? "simulating: %llu steps" : "off: every item is fixed (%llu steps)",
                       static_cast<unsigned long long>(p.steps));
+  if (p.speed > 0) {
+    ImGui::SameLine();
+    if (p.speed < 0.95)
+      ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "%.2gx real time: each step takes longer than dt", p.speed);
+    else
+      ImGui::TextDisabled("%.2gx real time", p.speed);
+  }
   if (changed) model.on_physics_changed(p);
   ImGui::TreePop();
 }

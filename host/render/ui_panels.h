@@ -54,6 +54,7 @@ struct PhysicsUiState {
   double stable_step = 0;    // [s] T0 of the stiffest deformable body (0: none deforms)
   bool simulating = false;   // some item is not fixed
   uint64_t steps = 0;
+  double speed = 0;          // simulated s per wall s in real time (below 1: it runs slow); 0 in lockstep
 };
 
 // The edit history (undo list), oldest first.

@@ -2,13 +2,17 @@
 // names and values a file may give (errors with file, line and reason, the item still
 // loading fixed), the object defaults, physics off changing nothing, lockstep steps
 // counted from servo time, the same inputs giving the same bits, the hand's service
-// refusing what it cannot do.
+// refusing what it cannot do, and the frame side never waiting for a step in real time.
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <deque>
 #include <memory>
+#include <mutex>
 #include <set>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -348,6 +352,143 @@ TEST(PhysicsRunner, PublishesRecycleTheSurfaceBuffersAndHeldFramesStayWhole) {
   EXPECT_EQ(c.versions, frames);
   EXPECT_GE(c.recycled + core::SurfaceVersions::kMaxBuffers, frames) << "released buffers were not reused";
   EXPECT_LE(arrays.size(), core::SurfaceVersions::kMaxBuffers) << "publishes made new surfaces";
+}
+
+
+// A latch the world's thread meets before chosen steps (PhysicsRunner::set_before_step):
+// hold(n) makes the thread wait inside step n's start until let_go(n). Progress, not
+// time: the test's waits end when the other side arrives. The bound on each wait only
+// turns a frame side that would wait for the step (a deadlock) into a failure.
+struct StepLatch {
+  std::mutex m;
+  std::condition_variable cv;
+  std::set<uint64_t> holds;  // steps to hold
+  std::vector<std::thread::id> arrived;  // the threads held, in order
+  std::set<std::thread::id> freed;       // let go whatever their step
+  uint64_t let_go_to = 0;
+  static constexpr std::chrono::seconds kBound{60};
+  void before_step(uint64_t step) {
+    std::unique_lock<std::mutex> lock(m);
+    if (!holds.count(step)) return;
+    holds.erase(step);
+    const std::thread::id self = std::this_thread::get_id();
+    arrived.push_back(self);
+    cv.notify_all();
+    cv.wait_for(lock, kBound, [&] { return let_go_to >= step || freed.count(self) > 0; });
+  }
+  bool wait_arrived(size_t count) {
+    std::unique_lock<std::mutex> lock(m);
+    return cv.wait_for(lock, kBound, [&] { return arrived.size() >= count; });
+  }
+  void let_go(uint64_t step) {
+    std::lock_guard<std::mutex> lock(m);
+    let_go_to = step;
+    cv.notify_all();
+  }
+  void free(size_t arrival) {
+    std::lock_guard<std::mutex> lock(m);
+    freed.insert(arrived.at(arrival));
+    cv.notify_all();
+  }
+};
+
+// The frame side never waits for a step in progress: while the world's thread is held
+// inside step 3, twenty frames (the hand's target, control_step, read_hand) complete and
+// the step count stays at 2; the first of them publishes the state of step 2 and the
+// others nothing (nothing newer was finished). The target posted meanwhile is not the one
+// step 3 took (it took its requests before) but the one step 4 uses.
+TEST(PhysicsRunner, TheFrameSideNeverWaitsForAStepInProgress) {
+  Runner r;
+  r.add("cloth", "", {{"resolution_u", "6"}, {"resolution_v", "6"}});
+  StepLatch latch;
+  latch.holds = {3, 4, 5};
+  PhysicsRunner physics(r.scene);
+  physics.rebuild();
+  physics.set_before_step([&](uint64_t step) { latch.before_step(step); });
+  const uint64_t cloth = r.scene.items()[0].surface_meta[0].id;
+  const glm::dvec4 first(1, 1, 0.5, 0), last(1, 2, 0.5, 0);
+  ASSERT_EQ(physics.grab(cloth, 48, &first[0], 50), SB_OK);
+  physics.start(PhysicsRunner::Clock::RealTime);
+  ASSERT_TRUE(physics.real_time());
+  ASSERT_TRUE(latch.wait_arrived(1)) << "the world's thread never reached step 3";
+  EXPECT_EQ(physics.steps(), 2u);
+  const std::vector<glm::dvec4> before = r.scene.items()[0].surfaces[0]->positions;
+  const uint64_t published = r.scene.publish_count();
+  SbPhysicsHand h{};
+  h.struct_size = sizeof h;
+  for (int k = 1; k <= 20; ++k) {
+    const glm::dvec4 t(1, 1 + 0.01 * k, 0.5, 0);
+    ASSERT_EQ(physics.move_grab(&t[0]), SB_OK);
+    physics.control_step(k / 60.0);
+    ASSERT_EQ(physics.read_hand(&h), SB_OK);
+    EXPECT_EQ(h.steps, 2u);
+    EXPECT_EQ(r.scene.publish_count(), published + 1) << "frame " << k;
+  }
+  EXPECT_EQ(physics.steps(), 2u) << "the frames waited for step 3";
+  EXPECT_NE(r.scene.items()[0].surfaces[0]->positions, before);  // step 2's state, published
+  ASSERT_EQ(physics.move_grab(&last[0]), SB_OK);
+  latch.let_go(3);
+  ASSERT_TRUE(latch.wait_arrived(2));  // held at step 4: step 3 done, published
+  ASSERT_EQ(physics.read_hand(&h), SB_OK);
+  EXPECT_EQ(h.steps, 3u);
+  EXPECT_EQ(glm::dvec4(h.target[0], h.target[1], h.target[2], h.target[3]), first);
+  latch.let_go(4);
+  ASSERT_TRUE(latch.wait_arrived(3));  // held at step 5: step 4 done, published
+  ASSERT_EQ(physics.read_hand(&h), SB_OK);
+  EXPECT_EQ(h.steps, 4u);
+  EXPECT_EQ(h.grabbing, 1u);
+  EXPECT_EQ(glm::dvec4(h.target[0], h.target[1], h.target[2], h.target[3]), last);
+  physics.control_step(1.0);
+  EXPECT_EQ(r.scene.publish_count(), published + 2);  // step 4's state
+  latch.let_go(UINT64_MAX);
+  physics.stop();
+  EXPECT_FALSE(physics.real_time());
+}
+
+// Another edit while the world's thread is inside a step rebuilds the world at once: the
+// old thread is left to finish that step unseen (the hand it would publish, still
+// grabbing at step 3, never shows), and the new world starts from the edited scene.
+TEST(PhysicsRunner, ARebuildDoesNotWaitForTheOldWorldsStep) {
+  Runner r;
+  r.add("cloth", "", {{"resolution_u", "4"}, {"resolution_v", "4"}});
+  StepLatch latch;
+  latch.holds = {3};
+  PhysicsRunner physics(r.scene);
+  physics.rebuild();
+  physics.set_before_step([&](uint64_t step) { latch.before_step(step); });
+  const uint64_t cloth = r.scene.items()[0].surface_meta[0].id;
+  const double target[4] = {0, 0, 0, 0};
+  ASSERT_EQ(physics.grab(cloth, 0, target, 50), SB_OK);
+  physics.start(PhysicsRunner::Clock::RealTime);
+  ASSERT_TRUE(latch.wait_arrived(1));
+  {
+    std::lock_guard<std::mutex> lock(latch.m);
+    latch.holds = {3};  // the new world's first step is 3 too (the count runs on): held
+  }
+  auto moved = std::make_shared<core::Surface>(*r.scene.items()[0].surfaces[0]);
+  for (glm::dvec4& p : moved->positions) p.z += 1;
+  ASSERT_TRUE(r.scene.replace_part(cloth, moved, nullptr, true));
+  physics.control_step(0.5);  // rebuilds: returns with the old thread still held
+  EXPECT_EQ(physics.retired_threads(), 1u);
+  EXPECT_TRUE(physics.real_time());
+  SbPhysicsHand h{};
+  h.struct_size = sizeof h;
+  ASSERT_EQ(physics.read_hand(&h), SB_OK);
+  EXPECT_EQ(h.grabbing, 0u);  // a rebuild lets go
+  ASSERT_TRUE(latch.wait_arrived(2)) << "the new world's thread never reached its first step";
+  latch.free(0);  // the old thread finishes its step 3 and stops; the new one stays held
+  for (int k = 0; k < 6000 && physics.retired_threads() > 0; ++k) {
+    physics.control_step(0.5);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(physics.retired_threads(), 0u) << "the old world's thread did not stop after its step";
+  ASSERT_EQ(physics.read_hand(&h), SB_OK);
+  EXPECT_EQ(h.grabbing, 0u);  // not the old world's hand after its step 3
+  EXPECT_EQ(h.steps, 2u);
+  latch.let_go(UINT64_MAX);
+  physics.stop();
+  physics.control_step(0.5);
+  EXPECT_GT(r.scene.items()[0].surfaces[0]->positions[0].z, 0.5);  // built from the moved cloth
 }
 
 }  // namespace
