@@ -9,8 +9,12 @@
 //   circle: the cloth is dragged) and publishes the cloth's positions
 //   (PhysicsRunner::control_step). Printed: the tick's median, p99, p99.9 and max, and
 //   the bare servo tick's (a trivial mode, the same loop and device, no simulation) in
-//   the same run; the load average before and after.
+//   the same run; the frame side's frames per second (62.5 when nothing makes it wait)
+//   and the median and max of one frame's call (the mode's frame and the publish); the
+//   simulation's steps per second and its speed against real time; the load average
+//   before and after.
 // Usage: bench_physics_tick [seconds per run, default 10]
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -18,6 +22,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <shadowbench/physics.h>
 
@@ -105,10 +110,13 @@ int main(int argc, char** argv) {
   const uint64_t published0 = rig->scene.publish_count();
   uint64_t calls = 0;
   std::string scheduling;
+  std::vector<double> frame_ms;  // one frame's call, the frame side's own work
+  frame_ms.reserve(size_t(seconds * 100) + 16);
   const haptics::TickStats busy = run_real_time(
       rig->frames, lift->get(), dev, seconds,
       [&](haptics::ServoLoop& loop) {
         if (!main_role) core::this_thread_role() = core::ThreadRole::Main, main_role = true;
+        const auto f0 = std::chrono::steady_clock::now();
         const double t_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const haptics::ProbeSnapshot snap = loop.latest_probe();
         SbProbe probe{};
@@ -125,6 +133,7 @@ int main(int argc, char** argv) {
         lift->get()->frame(&in);
         rig->frames.unpin();
         rig->physics.control_step(t_s);  // the latest positions to the scene: one publish
+        frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f0).count());
       },
       &calls, &scheduling);
   SbPhysicsHand hand{};
@@ -132,20 +141,25 @@ int main(int argc, char** argv) {
   rig->physics.read_hand(&hand);
   const uint64_t steps = rig->physics.steps(), published = rig->scene.publish_count() - published0;
   const double sim_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double speed = double(steps) * rig->physics.dt() / sim_s;  // simulated s per wall s
   rig->physics.stop();
+  std::sort(frame_ms.begin(), frame_ms.end());
+  const double frame_median = frame_ms.empty() ? 0.0 : frame_ms[frame_ms.size() / 2];
+  const double frame_max = frame_ms.empty() ? 0.0 : frame_ms.back();
   lift->get()->deactivate();
   dev->close();
   const uint64_t cloth_id = rig->scene.items()[0].surface_meta[0].id;
   const core::SurfaceVersions::Counts vc = rig->scene.surface_version_counts(cloth_id);
   std::printf("lift tick, %zu-triangle cloth simulated in real time (%.0f s, %s): %llu ticks, median %.3f us, p99 %.3f "
               "us, p99.9 %.3f us, max %.1f us; bare tick (same run, no simulation) median %.3f us, p99 %.3f us, p99.9 "
-              "%.3f us; %llu frames (%llu publishes: %zu versions, %zu in recycled buffers, %zu copied whole, %zu "
-              "buffers), %llu physics steps (%.0f steps/s), hand %s, %u contacts; load average %s before, %s after, "
-              "%u cores\n",
+              "%.3f us; frame side %llu frames (%.1f frames/s; one frame's call median %.2f ms, max %.1f ms; %llu "
+              "publishes: %zu versions, %zu in recycled buffers, %zu copied whole, %zu buffers), %llu physics steps "
+              "(%.0f steps/s, %.3gx real time), hand %s, %u contacts; load average %s before, %s after, %u cores\n",
               triangles, seconds, scheduling.c_str(), (unsigned long long)busy.ticks, busy.median_us, busy.p99_us,
               busy.p999_us, busy.max_us, bare.median_us, bare.p99_us, bare.p999_us, (unsigned long long)calls,
-              (unsigned long long)published, vc.versions, vc.recycled, vc.full_copies, vc.buffers,
-              (unsigned long long)steps, double(steps) / sim_s, hand.grabbing ? "grabbing" : "not grabbing",
+              double(calls) / seconds, frame_median, frame_max, (unsigned long long)published, vc.versions,
+              vc.recycled, vc.full_copies, vc.buffers, (unsigned long long)steps, double(steps) / sim_s, speed,
+              hand.grabbing ? "grabbing" : "not grabbing",
               hand.contacts, load_before.c_str(), load_average().c_str(), std::thread::hardware_concurrency());
   // Destroyed on a thread whose role lets it (the frames' worker joins here).
   harness().services.set(SB_SERVICE_PHYSICS, nullptr);

@@ -387,7 +387,7 @@ void PhysicsRunner::control_step(double t_s) {
 void PhysicsRunner::measure_speed() {
   const auto now = std::chrono::steady_clock::now();
   const double wall = std::chrono::duration<double>(now - speed_t0_).count();
-  if (wall < 0.5) return;
+  if (wall < 1.0) return;
   const uint64_t n = sim_->steps.load(std::memory_order_acquire);
   speed_ = double(n - speed_steps0_) * dt_ / wall;
   speed_t0_ = now, speed_steps0_ = n;

@@ -84,7 +84,7 @@ class PhysicsRunner final : public sb::IPhysics {
   uint64_t steps() const;
   size_t body_count() const;
   // [main] While the world steps on its own thread: simulated seconds per wall second over
-  // the last half second or so. Below 1 the steps take longer than dt and the simulation
+  // the last second or so. Below 1 the steps take longer than dt and the simulation
   // runs slow (it never catches up in a burst). 0 in lockstep or stopped.
   double speed() const { return real_time() ? speed_ : 0.0; }
   // [main] For the report: steps, dt, T0, and per item its material, its centre (object
