@@ -2,6 +2,13 @@
 // falling onto a rigid sphere, a chain of 8 alternating links (spheres of 2k triangles,
 // ribbons of 1k) held at the top by the hand, and the cloth draped over a fixed sphere.
 // Counters: steps per second, contacts and safety-pass undos per step at the end.
+// cloth_64_hanging_from_corner has no other body: the cloth, held at one corner by the hand,
+// falls and swings, folding as it goes; only its own pairs cost. Per step over the measured
+// steps: pairs the kept list's budgets sent to a look (visited), exact distances
+// (tightened), candidates of the contact sweep, pairs the safety pass tested (uncertified,
+// exact: its exact tests), rebuilds of the list.
+#include <algorithm>
+
 #include <benchmark/benchmark.h>
 
 #include "core/physics/world.h"
@@ -12,18 +19,27 @@ namespace {
 using namespace sb::core::physics;
 using glm::dvec4;
 
-// 100 steps of warm-up (the cloth reaches the sphere, the chain settles), then one step per
-// iteration; the counters as the header says.
-void measure(World& w, benchmark::State& state) {
-  for (int k = 0; k < 100; ++k) w.step();
+// `warm` steps of warm-up (100: the cloth reaches the sphere, the chain settles), then one
+// step per iteration; the counters as the header says.
+void measure(World& w, benchmark::State& state, int warm = 100) {
+  for (int k = 0; k < warm; ++k) w.step();
+  const World::Stats s0 = w.stats();
   uint64_t steps = 0;
   for (auto _ : state) {
     w.step();
     ++steps;
   }
+  const World::Stats s1 = w.stats();
+  const double n = double(std::max<uint64_t>(steps, 1));
   state.counters["steps_per_s"] = benchmark::Counter(double(steps), benchmark::Counter::kIsRate);
-  state.counters["contacts"] = w.stats().contacts;
-  state.counters["undone"] = w.stats().clamped;
+  state.counters["contacts"] = s1.contacts;
+  state.counters["undone"] = s1.clamped;
+  state.counters["visited"] = double(s1.pairs_visited - s0.pairs_visited) / n;
+  state.counters["tightened"] = double(s1.pairs_tightened - s0.pairs_tightened) / n;
+  state.counters["candidates"] = double(s1.pairs_candidates - s0.pairs_candidates) / n;
+  state.counters["uncertified"] = double(s1.pairs_uncertified - s0.pairs_uncertified) / n;
+  state.counters["exact"] = double(s1.safety_exact - s0.safety_exact) / n;
+  state.counters["rebuilds"] = double(s1.list_rebuilds - s0.list_rebuilds) / n;
 }
 
 // A 1 kg, 1 su cloth: T0 and the step bound stay above dt = 1 ms.
@@ -59,6 +75,17 @@ void cloth_64_draped_on_fixed_sphere(benchmark::State& state) {
   measure(w, state);
 }
 
+// Self-collision alone: the cloth held by the hand at one corner (a spring to a fixed
+// target, no body), falling and swinging from it; after 300 steps (0.3 s) it hangs about
+// 0.4 su down, deforming everywhere.
+void cloth_64_hanging_from_corner(benchmark::State& state) {
+  World w;
+  const sb::core::Surface s = test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0));
+  w.add_surface(s, light_cloth());
+  w.grab(0, 0, s.positions[0], 2000);
+  measure(w, state, 300);
+}
+
 void chain_of_8(benchmark::State& state) {
   WorldParams wp;
   World w(wp);
@@ -91,5 +118,6 @@ void chain_of_8(benchmark::State& state) {
 BENCHMARK(cloth_64_on_sphere)->Unit(benchmark::kMillisecond)->Iterations(300);
 BENCHMARK(chain_of_8)->Unit(benchmark::kMillisecond)->Iterations(300);
 BENCHMARK(cloth_64_draped_on_fixed_sphere)->Unit(benchmark::kMillisecond)->Iterations(20);
+BENCHMARK(cloth_64_hanging_from_corner)->Unit(benchmark::kMillisecond)->Iterations(20);
 
 BENCHMARK_MAIN();

@@ -88,32 +88,46 @@ double cheap_bound(const PairCache::Positions& p, const PairCache::Elem& A, cons
 void PairCache::add_body(bool movable, bool self_colliding, double self_delta, uint32_t v0, uint32_t vn,
                          const std::vector<Elem>& elems, const Positions& x) {
   const uint32_t id = uint32_t(bodies_.size());
-  const size_t nb_old = bodies_.size();
+  const size_t nf_old = frames_.size();
   Body b;
   b.movable = movable;
   b.self = self_colliding;
   b.self_delta = self_delta;
   b.v0 = v0;
   b.vn = vn;
+  b.f0 = uint32_t(nf_old);
   bodies_.push_back(b);
-  body_of_.resize(v0 + vn, id);
-  S0_.resize(v0 + vn, 0.0);
-  S1_.resize(v0 + vn, 0.0);
+  // A self-colliding body's patches (about kPatchVertices vertices each) while the frames
+  // stay within half the matrix; every other body is one frame.
+  uint32_t want = 1;
+  if (movable && self_colliding) {
+    want = std::max<uint32_t>(1, std::min<uint32_t>(64, vn / kPatchVertices));
+    const size_t room = kMatrixFrames / 2 > nf_old ? kMatrixFrames / 2 - nf_old : 1;
+    want = uint32_t(std::max<size_t>(1, std::min<size_t>(want, room)));
+  }
+  vframe_.resize(v0 + vn, b.f0);
+  bodies_.back().fn = patch(v0, vn, x, want);
+  for (uint32_t f = b.f0; f < frames_.size(); ++f) frames_[f].body = id;
+  S0_.resize(elems_.size() + elems.size(), 0.0);
+  S1_.resize(elems_.size() + elems.size(), 0.0);
   xref_.resize(v0 + vn);
   xref_self_.resize(v0 + vn);
   const uint32_t e0 = uint32_t(elems_.size());
   elems_.insert(elems_.end(), elems.begin(), elems.end());
-  Smax1_.resize(elems_.size(), 0.0);
-  // The per-body-pair accumulators grow with the body count (kept while it is small).
-  const size_t nb = bodies_.size();
-  if (nb <= kMatrixBodies) {
-    std::vector<double> D(nb * nb, 0.0);
-    for (size_t i = 0; i < nb_old; ++i)
-      for (size_t j = 0; j < nb_old; ++j) D[i * nb + j] = D0_[i * nb_old + j];
+  for (const Elem& e : elems) eframe_.push_back(vframe_[e.v[0]]);
+  // The per-frame-pair accumulators grow with the frame count (kept while it is small).
+  const size_t nf = frames_.size();
+  off_.resize(v0 + vn, 0.0);
+  active_.assign(nf <= kMatrixFrames ? nf * nf : 0, 0);
+  if (nf <= kMatrixFrames) {
+    std::vector<double> D(nf * nf, 0.0), A(nf * nf, std::numeric_limits<double>::infinity());
+    for (size_t i = 0; i < nf_old; ++i)
+      for (size_t j = 0; j < nf_old; ++j) D[i * nf + j] = D0_[i * nf_old + j];
     D0_ = D;
     D1_ = D;
-  } else if (nb_old <= kMatrixBodies) {
-    // From now on D is bounded by the bodies' own accumulated translations: a larger
+    allow_ = A;  // rebuilt before use (built_ is cleared below)
+  } else if (nf_old <= kMatrixFrames) {
+    // From now on D is bounded by the frames' own accumulated translations: a larger
     // bound, so every budget computed with the matrix stays a valid lower bound.
     for (Pair& p : pairs_) p.K = -std::numeric_limits<double>::infinity();
     for (Pair& p : adjacent_) p.K = -std::numeric_limits<double>::infinity();
@@ -132,7 +146,7 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
     adj.erase(std::unique(adj.begin(), adj.end(), [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; }),
               adj.end());
     for (Pair& p : adj) {
-      p.K = feature_distance(x, elems_[p.a], elems_[p.b]);  // S0 = 0 for a new body's vertices
+      p.K = feature_distance(x, elems_[p.a], elems_[p.b]);  // S0 = 0 for a new body's elements
       if (!std::isfinite(p.K)) continue;
       adjacent_.push_back(p);
     }
@@ -141,82 +155,152 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
   seen_step_ = UINT64_MAX;
 }
 
-double PairCache::d_of(uint32_t A, uint32_t B, bool committed) const {
-  if (A == B) return 0;
-  const size_t nb = bodies_.size();
-  if (nb <= kMatrixBodies) return (committed ? D0_ : D1_)[size_t(std::min(A, B)) * nb + std::max(A, B)];
-  const Body &a = bodies_[A], &b = bodies_[B];
+// Cuts vertices [v0, v0 + vn) into `want` frames of nearly equal size by recursive median
+// splits along the longest axis of their box (ties by index: deterministic); returns how many.
+uint32_t PairCache::patch(uint32_t v0, uint32_t vn, const Positions& x, uint32_t want) {
+  order_.resize(vn);
+  for (uint32_t i = 0; i < vn; ++i) order_[i] = v0 + i;
+  uint32_t made = 0;
+  auto split = [&](auto& self, uint32_t lo, uint32_t hi, uint32_t k) -> void {
+    if (k <= 1 || hi - lo < 2) {
+      Frame f;
+      f.count = hi - lo;
+      for (uint32_t i = lo; i < hi; ++i) vframe_[order_[i]] = uint32_t(frames_.size());
+      frames_.push_back(f);
+      ++made;
+      return;
+    }
+    dvec4 blo(std::numeric_limits<double>::infinity()), bhi(-std::numeric_limits<double>::infinity());
+    for (uint32_t i = lo; i < hi; ++i) {
+      blo = glm::min(blo, x[order_[i]]);
+      bhi = glm::max(bhi, x[order_[i]]);
+    }
+    int axis = 0;
+    for (int c = 1; c < 4; ++c)
+      if (bhi[c] - blo[c] > bhi[axis] - blo[axis]) axis = c;
+    const uint32_t mid = lo + uint32_t(uint64_t(hi - lo) * (k / 2) / k);
+    std::nth_element(order_.begin() + lo, order_.begin() + mid, order_.begin() + hi, [&](uint32_t p, uint32_t q) {
+      return x[p][axis] != x[q][axis] ? x[p][axis] < x[q][axis] : p < q;
+    });
+    self(self, lo, mid, k / 2);
+    self(self, mid, hi, k - k / 2);
+  };
+  split(split, 0, vn, std::max<uint32_t>(want, 1));
+  return made;
+}
+
+double PairCache::d_of(uint32_t F, uint32_t G, bool committed) const {
+  if (F == G) return 0;
+  const size_t nf = frames_.size();
+  if (nf <= kMatrixFrames) return (committed ? D0_ : D1_)[size_t(std::min(F, G)) * nf + std::max(F, G)];
+  const Frame &a = frames_[F], &b = frames_[G];
   double d = a.P0 + b.P0;
   if (!committed) d += glm::length(a.T) + glm::length(b.T);
   return d;
 }
 
-double PairCache::smin0(const Elem& e) const {
-  double s = S0_[e.v[0]];
-  for (uint8_t k = 1; k < e.n; ++k) s = std::min(s, S0_[e.v[k]]);
-  return s;
-}
-
 double PairCache::bound(const Pair& p) const {
-  const Elem &A = elems_[p.a], &B = elems_[p.b];
-  return p.K - Smax1_[p.a] - Smax1_[p.b] - d_of(A.body, B.body, false);
+  return p.K - S1_[p.a] - S1_[p.b] - d_of(eframe_[p.a], eframe_[p.b], false);
 }
 
 double PairCache::tighten(Pair& p, const Positions& x0, bool adj) {
   const Elem &A = elems_[p.a], &B = elems_[p.b];
+  const double base = S0_[p.a] + S0_[p.b] + d_of(eframe_[p.a], eframe_[p.b], true);
+  // The cheap bounds first (boxes, centroid balls, at x0): when they leave the pair a
+  // quarter of its threshold to spare, its exact distance can wait.
+  if (!adj) {
+    const double K = cheap_bound(x0, A, B) + base;
+    if (K > p.K && K - S1_[p.a] - S1_[p.b] - d_of(eframe_[p.a], eframe_[p.b], false) - tol(K) > 1.25 * contact_threshold(p)) {
+      p.K = K;
+      return bound(p);
+    }
+  }
   const double d = adj ? feature_distance(x0, A, B) : elem_distance(x0, A, B);
-  p.K = std::max(p.K, d + smin0(A) + smin0(B) + d_of(A.body, B.body, true));
+  ++counters_.tightened;
+  p.K = std::max(p.K, d + base);
   p.tight = step_;
-  p.near = d < pair_delta(A, B) + 0.5 * delta_;
+  p.near = d < contact_threshold(p);
   return bound(p);
 }
 
-// This step's frames (each body's mean displacement T), path lengths and whether the list
-// still covers x. Everything from positions: a revert (x back to x0) is seen as it is.
+// This step's frames (each frame's mean displacement T), path lengths and whether the lists
+// still cover x. Everything from positions: a revert (x back to x0) is seen as it is.
 void PairCache::motion(const Positions& x0, const Positions& x) {
-  const size_t nb = bodies_.size();
+  const size_t nf = frames_.size();
   inter_valid_ = built_;
+  for (Frame& f : frames_) f.T = dvec4(0);
+  for (const Body& b : bodies_)
+    if (b.movable)
+      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) frames_[vframe_[i]].T += x[i] - x0[i];
+  for (Frame& f : frames_)
+    if (f.count) f.T /= double(f.count);
   for (Body& b : bodies_) {
-    dvec4 t(0);
-    if (b.movable && b.vn) {
-      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) t += x[i] - x0[i];
-      t /= double(b.vn);
-    }
-    b.T = t;
     b.self_valid = built_;
-    const dvec4 shift = b.C0 + t - b.Cref, shift_self = b.C0 + t - b.Cref_self;
     for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
-      const dvec4 d = x[i] - x0[i] - t;
-      S1_[i] = S0_[i] + glm::length(d);
+      const Frame& f = frames_[vframe_[i]];
+      off_[i] = glm::length(x[i] - x0[i] - f.T);
       if (inter_valid_) {
-        const dvec4 e = x[i] - xref_[i] - shift;
+        const dvec4 e = x[i] - xref_[i] - (f.C0 + f.T - f.Cref);
         if (glm::dot(e, e) > h_ * h_) inter_valid_ = false;
       }
       if (b.self && b.self_valid) {
-        const dvec4 e = x[i] - xref_self_[i] - shift_self;
+        const dvec4 e = x[i] - xref_self_[i] - (f.C0 + f.T - f.Cref_self);
         if (glm::dot(e, e) > b.h_self * b.h_self) b.self_valid = false;
       }
     }
   }
+  // Each element: its vertices' largest displacement off its frame's translation (the
+  // vertices' own when they share its frame).
   for (size_t e = 0; e < elems_.size(); ++e) {
     const Elem& el = elems_[e];
-    double s = S1_[el.v[0]];
-    for (uint8_t k = 1; k < el.n; ++k) s = std::max(s, S1_[el.v[k]]);
-    Smax1_[e] = s;
+    const uint32_t F = eframe_[e];
+    double m = 0;
+    bool own = true;
+    for (uint8_t k = 0; k < el.n; ++k) {
+      own = own && vframe_[el.v[k]] == F;
+      m = std::max(m, off_[el.v[k]]);
+    }
+    if (!own) {
+      m = 0;
+      for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, glm::length(x[el.v[k]] - x0[el.v[k]] - frames_[F].T));
+    }
+    S1_[e] = S0_[e] + m;
   }
-  if (nb <= kMatrixBodies) {
-    for (size_t a = 0; a < nb; ++a)
-      for (size_t c = a + 1; c < nb; ++c) {
-        const Body &A = bodies_[a], &B = bodies_[c];
-        D1_[a * nb + c] = D0_[a * nb + c] + glm::length(A.T - B.T);
-        if (inter_valid_) {
-          const double drift = glm::length((A.C0 + A.T - A.Cref) - (B.C0 + B.T - B.Cref));
-          if (drift > allow_[a * nb + c]) inter_valid_ = false;
+  if (nf <= kMatrixFrames) {
+    // Each frame's drift since each list's reference; D only where pairs are listed (a
+    // rebuild brings every other one up to date).
+    drift_.resize(2 * nf);
+    for (size_t a = 0; a < nf; ++a) {
+      const Frame& A = frames_[a];
+      drift_[2 * a] = A.C0 + A.T - A.Cref_self;
+      drift_[2 * a + 1] = A.C0 + A.T - A.Cref;
+    }
+    for (size_t a = 0; a < nf; ++a) {
+      const Frame& A = frames_[a];
+      for (size_t c = a + 1; c < nf; ++c) {
+        const size_t g = a * nf + c;
+        if (active_[g]) D1_[g] = D0_[g] + glm::length(A.T - frames_[c].T);
+        const double al = allow_[g];
+        if (!(al < std::numeric_limits<double>::infinity())) continue;
+        if (A.body == frames_[c].body) {
+          Body& body = bodies_[A.body];
+          if (body.self && body.self_valid) {
+            const dvec4 dr = drift_[2 * a] - drift_[2 * c];
+            if (glm::dot(dr, dr) > al * al) body.self_valid = false;
+          }
+        } else if (inter_valid_) {
+          const dvec4 dr = drift_[2 * a + 1] - drift_[2 * c + 1];
+          if (glm::dot(dr, dr) > al * al) inter_valid_ = false;
         }
       }
-  } else if (inter_valid_) {
-    for (const Body& b : bodies_)
-      if (glm::length(b.C0 + b.T - b.Cref) > 0.5 * W_) inter_valid_ = false;
+    }
+  } else {
+    for (const Frame& f : frames_) {
+      if (inter_valid_ && glm::length(f.C0 + f.T - f.Cref) > 0.5 * W_) inter_valid_ = false;
+      Body& body = bodies_[f.body];
+      if (body.self && body.fn > 1 && body.self_valid && glm::length(f.C0 + f.T - f.Cref_self) > 0.5 * body.W_self)
+        body.self_valid = false;
+    }
   }
   valid_ = inter_valid_;
   for (const Body& b : bodies_)
@@ -229,7 +313,19 @@ bool PairCache::covers() const { return valid_; }
 // exact distance lasts many rebuilds), and appends it to next_.
 void PairCache::settle(const Pair* o, const Pair* oe) {
   auto less = [](const Pair& p, const Pair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; };
-  std::sort(fresh_.begin(), fresh_.end(), less);
+  // Sorted by a with one counting pass (a < elements), then by b inside each a (a few each).
+  bucket_.assign(elems_.size() + 1, 0);
+  for (const Pair& p : fresh_) ++bucket_[p.a + 1];
+  for (size_t e = 0; e + 1 < bucket_.size(); ++e) bucket_[e + 1] += bucket_[e];
+  sorted_.resize(fresh_.size());
+  for (const Pair& p : fresh_) sorted_[bucket_[p.a]++] = p;
+  for (size_t e = 0, lo = 0; e + 1 < bucket_.size(); ++e) {  // bucket_[e] is now bucket e's end
+    const size_t hi = bucket_[e];
+    for (size_t i = lo + 1; i < hi; ++i)
+      for (size_t j = i; j > lo && sorted_[j].b < sorted_[j - 1].b; --j) std::swap(sorted_[j], sorted_[j - 1]);
+    lo = hi;
+  }
+  fresh_.swap(sorted_);
   fresh_.erase(std::unique(fresh_.begin(), fresh_.end(), [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; }),
                fresh_.end());
   for (Pair& p : fresh_) {
@@ -249,8 +345,17 @@ void PairCache::settle(const Pair* o, const Pair* oe) {
 // drifting apart do not rebuild a cloth's near neighbours.
 void PairCache::rebuild(const Positions& x0, const Positions& x) {
   ++rebuilds_;
-  const size_t nb = bodies_.size();
+  const size_t nb = bodies_.size(), nf = frames_.size();
+  const double inf = std::numeric_limits<double>::infinity();
+  // This step's D for every frame pair (motion() kept only those with listed pairs).
+  if (nf <= kMatrixFrames)
+    for (size_t a = 0; a < nf; ++a)
+      for (size_t c = a + 1; c < nf; ++c) D1_[a * nf + c] = D0_[a * nf + c] + glm::length(frames_[a].T - frames_[c].T);
   ebox_.resize(elems_.size());
+  eball_.resize(elems_.size());
+  eradius_.resize(elems_.size());
+  cell0_.resize(elems_.size());
+  fbox_.assign(nf, Box{dvec4(inf), dvec4(-inf)});
   for (size_t e = 0; e < elems_.size(); ++e) {
     const Elem& el = elems_[e];
     Box bx{x0[el.v[0]], x0[el.v[0]]};
@@ -259,6 +364,29 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
       bx.hi = glm::max(bx.hi, x0[el.v[k]]);
     }
     ebox_[e] = bx;
+    dvec4 c(0);
+    for (uint8_t k = 0; k < el.n; ++k) c += x0[el.v[k]];
+    c /= double(el.n);
+    double r = 0;
+    for (uint8_t k = 0; k < el.n; ++k) r = std::max(r, glm::length(x0[el.v[k]] - c));
+    eball_[e] = c;
+    eradius_[e] = r;
+  }
+  // A frame's box and ball hold every element with a vertex in it (what the drift
+  // allowance needs): the box of a cloth hanging askew is loose, its ball is not.
+  fball_.assign(nf, dvec4(0));
+  fradius_.assign(nf, 0.0);
+  for (size_t i = 0; i < x0.size(); ++i) fball_[vframe_[i]] += x0[i];
+  for (size_t f = 0; f < nf; ++f)
+    if (frames_[f].count) fball_[f] /= double(frames_[f].count);
+  for (size_t e = 0; e < elems_.size(); ++e) {
+    const Elem& el = elems_[e];
+    for (uint8_t k = 0; k < el.n; ++k) {
+      const uint32_t f = vframe_[el.v[k]];
+      fbox_[f].lo = glm::min(fbox_[f].lo, ebox_[e].lo);
+      fbox_[f].hi = glm::max(fbox_[f].hi, ebox_[e].hi);
+      for (uint8_t j = 0; j < el.n; ++j) fradius_[f] = std::max(fradius_[f], glm::length(x0[el.v[j]] - fball_[f]));
+    }
   }
   std::vector<Box>& bbox = bbox_;
   std::vector<uint32_t>& e_first = e_first_;
@@ -268,7 +396,7 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
     uint32_t e = 0;
     for (size_t b = 0; b < nb; ++b) {
       e_first[b] = e;
-      bbox[b] = Box{dvec4(std::numeric_limits<double>::infinity()), dvec4(-std::numeric_limits<double>::infinity())};
+      bbox[b] = Box{dvec4(inf), dvec4(-inf)};
       while (e < elems_.size() && elems_[e].body == b) {
         bbox[b].lo = glm::min(bbox[b].lo, ebox_[e].lo);
         bbox[b].hi = glm::max(bbox[b].hi, ebox_[e].hi);
@@ -289,18 +417,30 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
     if (had && B.self_valid) {
       next_.insert(next_.end(), o, oe);
     } else {
-      double h_now = 0;
+      double h_now = 0, w_now = 0;
       for (uint32_t i = B.v0; i < B.v0 + B.vn; ++i) {
         xref_self_[i] = x0[i];
-        h_now = std::max(h_now, glm::length(x[i] - x0[i] - B.T));
+        h_now = std::max(h_now, glm::length(x[i] - x0[i] - frames_[vframe_[i]].T));
       }
-      B.Cref_self = B.C0;
+      for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f) {
+        frames_[f].Cref_self = frames_[f].C0;
+        for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g) w_now = std::max(w_now, glm::length(frames_[f].T - frames_[g].T));
+        if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(frames_[f].T));
+      }
       B.h_self = std::max(0.5 * delta_, h_now) * (1 + 1e-9) + 1e-300;
+      B.W_self = std::max(0.5 * delta_, w_now) * (1 + 1e-9) + 1e-300;
+      const double need = 1.5 * B.self_delta;  // the contact sweep's threshold
+      const double G_in = need + 2 * B.h_self;          // pairs inside one frame
+      // Frames of this body farther apart than G may drift by what separates them.
+      if (nf <= kMatrixFrames)
+        for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f)
+          for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g)
+            allow_[size_t(f) * nf + g] = std::max(B.W_self, frame_gap(f, g) - need - 2 * B.h_self);
       B.self_valid = true;
       la.clear();
       for (uint32_t e = e_first[b]; e < e_first[b + 1]; ++e) la.push_back(e);
       fresh_.clear();
-      if (!la.empty()) collect(la, {}, true, B.self_delta + 0.5 * delta_ + 2 * B.h_self, x0);
+      if (!la.empty()) collect(la, {}, true, G_in + (B.fn > 1 ? B.W_self : 0.0), G_in);
       settle(o, oe);
     }
     B.off = off;
@@ -314,36 +454,38 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
   } else {
     xref_ = x0;
     double h_now = 0, w_now = 0;
-    for (Body& b : bodies_) {
-      b.Cref = b.C0;
-      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) h_now = std::max(h_now, glm::length(x[i] - x0[i] - b.T));
+    for (Frame& f : frames_) f.Cref = f.C0;
+    for (size_t i = 0; i < x.size(); ++i) h_now = std::max(h_now, glm::length(x[i] - x0[i] - frames_[vframe_[i]].T));
+    for (size_t a = 0; a < nf; ++a) {
+      for (size_t c = a + 1; c < nf; ++c)
+        if (frames_[a].body != frames_[c].body) w_now = std::max(w_now, glm::length(frames_[a].T - frames_[c].T));
+      if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(frames_[a].T));
     }
-    for (size_t a = 0; a < nb; ++a)
-      for (size_t c = a + 1; c < nb; ++c) w_now = std::max(w_now, glm::length(bodies_[a].T - bodies_[c].T));
-    if (nb > kMatrixBodies)
-      for (const Body& b : bodies_) w_now = std::max(w_now, 2 * glm::length(b.T));
     h_ = std::max(0.5 * delta_, h_now) * (1 + 1e-9) + 1e-300;
     W_ = std::max(delta_, w_now) * (1 + 1e-9) + 1e-300;
     const double need_inter = 1.5 * delta_;  // the contact sweep looks at pairs within delta + delta / 2
     const double G_inter = need_inter + 2 * h_ + W_;
     fresh_.clear();
-    // Pairs of bodies that cannot meet (fixed with fixed, or no elements) may drift freely.
-    allow_.assign(nb <= kMatrixBodies ? nb * nb : 0, std::numeric_limits<double>::infinity());
     for (size_t a = 0; a < nb; ++a)
       for (size_t c = a + 1; c < nb; ++c) {
-        if (e_first[a + 1] == e_first[a] || e_first[c + 1] == e_first[c]) continue;
-        if (!bodies_[a].movable && !bodies_[c].movable) continue;
+        // Pairs of bodies that cannot meet (fixed with fixed, or no elements) may drift freely.
+        const bool can_meet = e_first[a + 1] != e_first[a] && e_first[c + 1] != e_first[c] &&
+                              (bodies_[a].movable || bodies_[c].movable);
         const double gap = box_gap(bbox[a].lo, bbox[a].hi, bbox[c].lo, bbox[c].hi);
         // Bodies farther apart than G may drift by what separates them (minus the rest).
-        if (nb <= kMatrixBodies) allow_[a * nb + c] = std::max(W_, gap - need_inter - 2 * h_);
-        if (gap > G_inter) continue;
+        if (nf <= kMatrixFrames) {
+          const double al = can_meet ? std::max(W_, gap - need_inter - 2 * h_) : inf;
+          for (uint32_t f = bodies_[a].f0; f < bodies_[a].f0 + bodies_[a].fn; ++f)
+            for (uint32_t g = bodies_[c].f0; g < bodies_[c].f0 + bodies_[c].fn; ++g) allow_[size_t(f) * nf + g] = al;
+        }
+        if (!can_meet || gap > G_inter) continue;
         la.clear();
         lb.clear();
         for (uint32_t e = e_first[a]; e < e_first[a + 1]; ++e)
           if (box_gap(ebox_[e].lo, ebox_[e].hi, bbox[c].lo, bbox[c].hi) <= G_inter) la.push_back(e);
         for (uint32_t e = e_first[c]; e < e_first[c + 1]; ++e)
           if (box_gap(ebox_[e].lo, ebox_[e].hi, bbox[a].lo, bbox[a].hi) <= G_inter) lb.push_back(e);
-        if (!la.empty() && !lb.empty()) collect(la, lb, false, G_inter, x0);
+        if (!la.empty() && !lb.empty()) collect(la, lb, false, G_inter, G_inter);
       }
     inter_valid_ = true;
     settle(o, oe);
@@ -355,10 +497,28 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
   budgets_ = false;
 }
 
-// Pairs of la x lb (or of la with itself) whose reference boxes come within G, through a
-// grid over the 3D shadow (a 4D contact is also a shadow contact; w is the last test).
+// A lower bound of the distance between an element with a vertex in frame f and one with
+// a vertex in frame g, at the last rebuild's reference.
+double PairCache::frame_gap(uint32_t f, uint32_t g) const {
+  return std::max(box_gap(fbox_[f].lo, fbox_[f].hi, fbox_[g].lo, fbox_[g].hi),
+                  glm::length(fball_[f] - fball_[g]) - fradius_[f] - fradius_[g]);
+}
+
+// Whether every vertex of a and b lies in one frame (no drift between frames to allow for).
+bool PairCache::one_frame(const Elem& a, const Elem& b) const {
+  const uint32_t f = vframe_[a.v[0]];
+  for (uint8_t k = 0; k < a.n; ++k)
+    if (vframe_[a.v[k]] != f) return false;
+  for (uint8_t k = 0; k < b.n; ++k)
+    if (vframe_[b.v[k]] != f) return false;
+  return true;
+}
+
+// Pairs of la x lb (or of la with itself) whose reference boxes come within G (G_in when
+// both lie in one frame), through a grid over the 3D shadow (a 4D contact is also a
+// shadow contact; w is the last test).
 void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G,
-                        const Positions& x0) {
+                        double G_in) {
   Box all{dvec4(std::numeric_limits<double>::infinity()), dvec4(-std::numeric_limits<double>::infinity())};
   double extent = 0;
   for (const auto* L : {&la, &lb})
@@ -384,6 +544,7 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       const int64_t x0c = c(b.lo.x - 0.5 * G, o.x), x1c = c(b.hi.x + 0.5 * G, o.x);
       const int64_t y0c = c(b.lo.y - 0.5 * G, o.y), y1c = c(b.hi.y + 0.5 * G, o.y);
       const int64_t z0c = c(b.lo.z - 0.5 * G, o.z), z1c = c(b.hi.z + 0.5 * G, o.z);
+      cell0_[e] = {x0c, y0c, z0c};
       if ((x1c - x0c + 1) * (y1c - y0c + 1) * (z1c - z0c + 1) > 64) {
         big.push_back(side ? e | TAG : e);
         continue;
@@ -397,11 +558,15 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
     const uint32_t a = std::min(p, q), b = std::max(p, q);
     if (a == b) return;
     const Elem &A = elems_[a], &B = elems_[b];
+    const dvec4 gap = glm::max(glm::max(ebox_[a].lo - ebox_[b].hi, ebox_[b].lo - ebox_[a].hi), dvec4(0));
+    const double g2 = glm::dot(gap, gap);
+    if (g2 > G * G) return;
     if (self && adjacent(A, B)) return;
-    if (box_gap(ebox_[a].lo, ebox_[a].hi, ebox_[b].lo, ebox_[b].hi) > G) return;
-    const double lbd = cheap_bound(x0, A, B);
-    if (lbd > G) return;  // farther than G at the reference: need not be listed
-    fresh_.push_back({a, b, lbd + smin0(A) + smin0(B) + d_of(A.body, B.body, true), NEVER});
+    // The cheap bound at the reference (what cheap_bound gives at x0).
+    const double lbd = std::max(std::sqrt(g2), glm::length(eball_[a] - eball_[b]) - eradius_[a] - eradius_[b]);
+    // Farther than G at the reference: need not be listed (G_in: both inside one frame).
+    if (lbd > (G_in < G && one_frame(A, B) ? G_in : G)) return;
+    fresh_.push_back({a, b, lbd + S0_[a] + S0_[b] + d_of(eframe_[a], eframe_[b], true), NEVER});
   };
   for (size_t s = 0; s < entries_.size();) {
     size_t t = s;
@@ -412,10 +577,8 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
         if (!self && ((p ^ q) & TAG) == 0) continue;  // both from one side
         const uint32_t a = p & ~TAG, b = q & ~TAG;
         // Once: in the cell where both grown boxes' cell ranges start (a cell both cover).
-        const int64_t i0 = std::max(c(ebox_[a].lo.x - 0.5 * G, o.x), c(ebox_[b].lo.x - 0.5 * G, o.x));
-        const int64_t j0 = std::max(c(ebox_[a].lo.y - 0.5 * G, o.y), c(ebox_[b].lo.y - 0.5 * G, o.y));
-        const int64_t k0 = std::max(c(ebox_[a].lo.z - 0.5 * G, o.z), c(ebox_[b].lo.z - 0.5 * G, o.z));
-        if (key(i0, j0, k0) != entries_[s].first) continue;
+        const auto &ca = cell0_[a], &cb = cell0_[b];
+        if (key(std::max(ca[0], cb[0]), std::max(ca[1], cb[1]), std::max(ca[2], cb[2])) != entries_[s].first) continue;
         consider(a, b);
       }
     s = t;
@@ -429,22 +592,25 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
   }
 }
 
-// The contact sweep's threshold for a pair: its avoidance distance plus the slack for the
-// motion pushes add during a sweep (at most delta / 2).
+// The contact sweep's threshold for a pair: its avoidance distance plus half of it, the
+// slack for the motion pushes add during a sweep (pushes between bodies are at most
+// delta / 2; those inside a cloth, at most its own avoidance distance / 2). A pair that
+// pushes from elsewhere bring closer still is seen at the next sweep's look; the safety
+// pass does not depend on it.
 double PairCache::contact_threshold(const Pair& p) const {
-  return pair_delta(elems_[p.a], elems_[p.b]) + 0.5 * delta_;
+  return 1.5 * pair_delta(elems_[p.a], elems_[p.b]);
 }
 
-// Element and body-pair budgets. Invariant, for every pair p = (a, b) of bodies (A, B):
+// Element and frame-pair budgets. Invariant, for every pair p = (a, b) of frames (A, B):
 //   lam_a + lam_b + lam_AB <= K_p - threshold_p   (lam_AB = 0 when A = B).
-// An element whose Smax is within its lam, paired with one within its lam, across a body
+// An element whose S is within its lam, paired with one within its lam, across a frame
 // pair whose D is within its lam, is certified without looking at the pair. So each call
-// visits only the pairs of "hot" elements and body pairs, and refreshes their budgets.
+// visits only the pairs of "hot" elements and frame pairs, and refreshes their budgets.
 void PairCache::init_budgets() {
-  const size_t nb = bodies_.size(), ne = elems_.size(), np = adjacent_.size() + pairs_.size();
+  const size_t nf = frames_.size(), ne = elems_.size(), np = adjacent_.size() + pairs_.size();
   const double inf = std::numeric_limits<double>::infinity();
   lam_e_.assign(ne, inf);
-  lam_g_.assign(nb <= kMatrixBodies ? nb * nb : 0, inf);
+  lam_g_.assign(nf <= kMatrixFrames ? nf * nf : 0, inf);
   elem_start_.assign(ne + 1, 0);
   for (uint32_t i = 0; i < np; ++i) {
     const Pair& p = pair_at(i);
@@ -460,34 +626,36 @@ void PairCache::init_budgets() {
     const Pair& p = pair_at(i);
     elem_pairs_[fill_[p.a]++] = i;
     elem_pairs_[fill_[p.b]++] = i;
-    const uint32_t A = elems_[p.a].body, B = elems_[p.b].body;
+    const uint32_t A = eframe_[p.a], B = eframe_[p.b];
     if (A == B) continue;
-    if (nb <= kMatrixBodies) {
-      ++group_start_[size_t(std::min(A, B)) * nb + std::max(A, B) + 1];
+    if (nf <= kMatrixFrames) {
+      ++group_start_[size_t(std::min(A, B)) * nf + std::max(A, B) + 1];
     } else {
-      always_.push_back(i);  // many bodies: D is no per-pair accumulator; look every time
+      always_.push_back(i);  // many frames: D is no per-pair accumulator; look every time
     }
   }
+  active_.assign(lam_g_.size(), 0);
+  for (size_t g = 0; g + 1 < group_start_.size(); ++g) active_[g] = group_start_[g + 1] > 0;
   for (size_t g = 0; g + 1 < group_start_.size(); ++g) group_start_[g + 1] += group_start_[g];
   group_pairs_.resize(group_start_.back());
   fill_.assign(group_start_.begin(), group_start_.end() - 1);
   for (uint32_t i = 0; i < np; ++i) {
     const Pair& p = pair_at(i);
-    const uint32_t A = elems_[p.a].body, B = elems_[p.b].body;
-    if (A != B && nb <= kMatrixBodies) group_pairs_[fill_[size_t(std::min(A, B)) * nb + std::max(A, B)]++] = i;
+    const uint32_t A = eframe_[p.a], B = eframe_[p.b];
+    if (A != B && nf <= kMatrixFrames) group_pairs_[fill_[size_t(std::min(A, B)) * nf + std::max(A, B)]++] = i;
   }
-  // Split each pair's present slack: half to each element (same body), a third to each
-  // element and to the body pair (two bodies).
+  // Split each pair's present slack: half to each element (one frame), a third to each
+  // element and to the frame pair (two frames).
   for (uint32_t i = 0; i < np; ++i) {
     const Pair& p = pair_at(i);
-    const uint32_t A = elems_[p.a].body, B = elems_[p.b].body;
+    const uint32_t A = eframe_[p.a], B = eframe_[p.b];
     const double Dg = d_of(A, B, false);
-    const double slack = p.K - contact_threshold(p) - tol(p.K) - Smax1_[p.a] - Smax1_[p.b] - Dg;
+    const double slack = p.K - contact_threshold(p) - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
     const double part = A == B ? 0.5 * slack : slack / 3;
-    lam_e_[p.a] = std::min(lam_e_[p.a], Smax1_[p.a] + part);
-    lam_e_[p.b] = std::min(lam_e_[p.b], Smax1_[p.b] + part);
-    if (A != B && nb <= kMatrixBodies) {
-      double& lg = lam_g_[size_t(std::min(A, B)) * nb + std::max(A, B)];
+    lam_e_[p.a] = std::min(lam_e_[p.a], S1_[p.a] + part);
+    lam_e_[p.b] = std::min(lam_e_[p.b], S1_[p.b] + part);
+    if (A != B && nf <= kMatrixFrames) {
+      double& lg = lam_g_[size_t(std::min(A, B)) * nf + std::max(A, B)];
       lg = std::min(lg, Dg + part);
     }
   }
@@ -496,8 +664,8 @@ void PairCache::init_budgets() {
 
 double PairCache::lam_group(uint32_t A, uint32_t B) const {
   if (A == B) return 0;
-  const size_t nb = bodies_.size();
-  return nb <= kMatrixBodies ? lam_g_[size_t(std::min(A, B)) * nb + std::max(A, B)] : 0.0;
+  const size_t nf = frames_.size();
+  return nf <= kMatrixFrames ? lam_g_[size_t(std::min(A, B)) * nf + std::max(A, B)] : 0.0;
 }
 
 // One look at the pairs that budgets do not certify: `safety` true for the safety pass's
@@ -528,6 +696,7 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     if (seen_[i] == stamp_) return;
     seen_[i] = stamp_;
     if (safety && i < nadj) return;  // adjacent pairs are the contact sweep's only
+    ++counters_.visited;
     Pair& p = pair_at(i);
     const double thr = safety ? 0.25 * pair_delta(elems_[p.a], elems_[p.b]) : contact_threshold(p);
     double lb = bound(p) - tol(p.K);
@@ -542,26 +711,26 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
       out_c_.push_back({p.a, p.b, lb});
     }
   };
-  // A hot element (or body pair) gets a fresh share of each of its pairs' present slack,
+  // A hot element (or frame pair) gets a fresh share of each of its pairs' present slack,
   // its partners' budgets cut to their share (never below their present S: they stay
   // certified); a pair with little slack left first gets its exact distance (once a step).
-  const size_t nb = bodies_.size();
+  const size_t nf = frames_.size();
   auto share = [&](uint32_t i, int hot_kind, uint32_t e) {
     Pair& p = pair_at(i);
-    const uint32_t A = elems_[p.a].body, B = elems_[p.b].body;
-    const bool two = A != B && nb <= kMatrixBodies;
-    const size_t g = two ? size_t(std::min(A, B)) * nb + std::max(A, B) : 0;
+    const uint32_t A = eframe_[p.a], B = eframe_[p.b];
+    const bool two = A != B && nf <= kMatrixFrames;
+    const size_t g = two ? size_t(std::min(A, B)) * nf + std::max(A, B) : 0;
     const double thr = contact_threshold(p);
     const double Dg = d_of(A, B, false);
-    auto slack_of = [&] { return p.K - thr - tol(p.K) - Smax1_[p.a] - Smax1_[p.b] - Dg; };
+    auto slack_of = [&] { return p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg; };
     double slack = slack_of();
     if (slack < (hot_kind == 0 ? 0.25 * thr : 0.0) && p.tight != step_) {
       tighten(p, x0, i < nadj);
       slack = slack_of();
     }
     const double part = slack / (two ? 3 : 2);
-    if (hot_kind != 0 || p.a != e) lam_e_[p.a] = std::min(lam_e_[p.a], std::max(Smax1_[p.a], Smax1_[p.a] + part));
-    if (hot_kind != 0 || p.b != e) lam_e_[p.b] = std::min(lam_e_[p.b], std::max(Smax1_[p.b], Smax1_[p.b] + part));
+    if (hot_kind != 0 || p.a != e) lam_e_[p.a] = std::min(lam_e_[p.a], std::max(S1_[p.a], S1_[p.a] + part));
+    if (hot_kind != 0 || p.b != e) lam_e_[p.b] = std::min(lam_e_[p.b], std::max(S1_[p.b], S1_[p.b] + part));
     if (two && hot_kind == 0) lam_g_[g] = std::min(lam_g_[g], std::max(D1_[g], D1_[g] + part));
     // What the pair leaves to the hot side under the others' budgets.
     if (hot_kind == 0) {
@@ -571,7 +740,7 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     return p.K - thr - tol(p.K) - lam_e_[p.a] - lam_e_[p.b];
   };
   for (uint32_t e = 0; e < elems_.size(); ++e) {
-    if (!(Smax1_[e] > lam_e_[e])) continue;
+    if (!(S1_[e] > lam_e_[e])) continue;
     double lam = std::numeric_limits<double>::infinity();
     for (uint32_t k = elem_start_[e]; k < elem_start_[e + 1]; ++k) {
       const uint32_t i = elem_pairs_[k];
@@ -580,10 +749,10 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     }
     lam_e_[e] = lam;
   }
-  if (nb <= kMatrixBodies) {
-    for (size_t A = 0; A < nb; ++A)
-      for (size_t B = A + 1; B < nb; ++B) {
-        const size_t g = A * nb + B;
+  if (nf <= kMatrixFrames) {
+    for (size_t A = 0; A < nf; ++A)
+      for (size_t B = A + 1; B < nf; ++B) {
+        const size_t g = A * nf + B;
         if (!(D1_[g] > lam_g_[g])) continue;
         double lam = std::numeric_limits<double>::infinity();
         for (uint32_t k = group_start_[g]; k < group_start_[g + 1]; ++k) {
@@ -600,6 +769,7 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
 
 const PairCache::CandidateList& PairCache::contact_pairs(const Positions& x0, const Positions& x) {
   scan(x0, x, false);
+  counters_.candidates += out_c_.size();
   return out_c_;
 }
 
@@ -612,15 +782,16 @@ double PairCache::moved(uint32_t e, const Positions& x) const {
 
 const PairCache::PairList& PairCache::uncertified(const Positions& x0, const Positions& x) {
   scan(x0, x, true);
+  counters_.uncertified += out_.size();
   return out_;
 }
 
 void PairCache::commit() {
   S0_.swap(S1_);
   D0_.swap(D1_);
-  for (Body& b : bodies_) {
-    b.C0 += b.T;
-    b.P0 += glm::length(b.T);
+  for (Frame& f : frames_) {
+    f.C0 += f.T;
+    f.P0 += glm::length(f.T);
   }
   ++step_;
 }

@@ -2,20 +2,23 @@
 // broad phase and the fast path of its safety pass; docs/PHYSICS.md explains why it is sound).
 //
 // Two facts carry everything. (1) A pair's distance changes no faster than the motion of
-// its vertices relative to each other, and that relative motion is bounded by each
-// vertex's accumulated path length measured against its body's mean translation (S, per
-// vertex) plus the accumulated relative translation of the two bodies (D, per body pair).
-// So one distance d at a reference time buys the budget K = d + Smin_a + Smin_b + D_ab:
-// at any later time the distance is at least K - Smax_a - Smax_b - D_ab, certified without
-// recomputing it. (2) The list holds every pair that was within G at the reference
-// positions; while no vertex has strayed more than h from its reference (after removing
-// its body's translation) and no two bodies drifted more than W apart, a pair not in the
-// list is farther than G - 2h - W, more than any test needs.
+// its vertices relative to each other. Split every body into frames (a rigid or fixed body
+// is one frame; a self-colliding cloth is cut into patches of about 64 vertices, so that a
+// region moving as one costs nothing even while the cloth as a whole deforms): each step a
+// frame's translation T is the mean displacement of its vertices, each element accumulates
+// S += (its vertices' largest displacement - T of its frame), each pair of frames D +=
+// |T_f - T_g|. So one distance d at a reference time buys the budget K = d + S_a + S_b +
+// D_fg: at any later time the distance is at least K - S_a - S_b - D_fg (S, D then), certified
+// without recomputing it. (2) The list holds every pair that was within G at the reference
+// positions; while no vertex has strayed more than h from its reference (after removing its
+// frame's translation) and no two frames drifted more than W apart (far frames: what
+// separated them), a pair not in the list is farther than G - 2h - W, more than any test needs.
 //
 // [owner thread] Owned by World::Impl; no globals. Allocates only when a rebuild needs
 // more room than any before.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -65,19 +68,28 @@ class PairCache {
 
   size_t pair_count() const { return pairs_.size() + adjacent_.size(); }
   uint64_t rebuilds() const { return rebuilds_; }
+  // Work since construction (for benchmarks): pairs looked at (past a budget), exact
+  // distances taken (tightenings), pairs handed to the contact sweep and to the safety pass.
+  struct Counters {
+    uint64_t visited = 0, tightened = 0, candidates = 0, uncertified = 0;
+  };
+  const Counters& counters() const { return counters_; }
 
  private:
   struct Body {
     bool movable, self;
     double self_delta;
     uint32_t v0, vn;
-    glm::dvec4 C0{0}, Cref{0}, T{0};  // accumulated translation, at the reference, this step's
-    double P0 = 0;                     // accumulated |T| (D's bound when there are many bodies)
+    uint32_t f0 = 0, fn = 1;  // its frames [f0, f0 + fn)
     // This body's own pairs (self-colliding): where they lie in pairs_, their reference.
     uint32_t off = 0, len = 0;
-    glm::dvec4 Cref_self{0};
-    double h_self = 0;
+    double h_self = 0, W_self = 0;
     bool self_valid = false;
+  };
+  struct Frame {  // a set of one body's vertices whose mean translation measures their motion
+    uint32_t body = 0, count = 0;
+    glm::dvec4 C0{0}, Cref{0}, Cref_self{0}, T{0};  // accumulated translation, at the references, this step's
+    double P0 = 0;  // accumulated |T| (D's bound when there are many frames)
   };
   struct Pair {
     uint32_t a, b;
@@ -89,12 +101,12 @@ class PairCache {
   double pair_delta(const Elem& a, const Elem& b) const {
     return a.body == b.body ? bodies_[a.body].self_delta : delta_;
   }
-  double d_of(uint32_t A, uint32_t B, bool committed) const;
-  void motion(const Positions& x0, const Positions& x);  // S1_, Smax1_, D1_, each body's T, valid_
+  double d_of(uint32_t F, uint32_t G, bool committed) const;  // D of two frames
+  uint32_t patch(uint32_t v0, uint32_t vn, const Positions& x, uint32_t want);
+  void motion(const Positions& x0, const Positions& x);  // S1_, D1_, each frame's T, valid_
   void rebuild(const Positions& x0, const Positions& x);
   void settle(const Pair* old_begin, const Pair* old_end);
   double tighten(Pair& p, const Positions& x0, bool adjacent);
-  double smin0(const Elem& e) const;
   double bound(const Pair& p) const;
   double contact_threshold(const Pair& p) const;
   void init_budgets();
@@ -102,27 +114,33 @@ class PairCache {
   void scan(const Positions& x0, const Positions& x, bool safety);
   Pair& pair_at(uint32_t i) { return i < adjacent_.size() ? adjacent_[i] : pairs_[i - adjacent_.size()]; }
   const Pair& pair_at(uint32_t i) const { return i < adjacent_.size() ? adjacent_[i] : pairs_[i - adjacent_.size()]; }
-  void collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G,
-               const Positions& x0);
+  void collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G, double G_in);
+  bool one_frame(const Elem& a, const Elem& b) const;
+  double frame_gap(uint32_t f, uint32_t g) const;
 
   double delta_;
   std::vector<Elem> elems_;
   std::vector<Body> bodies_;
-  std::vector<uint32_t> body_of_;
-  std::vector<double> S0_, S1_, Smax1_;  // per vertex committed / current, per element current max
-  std::vector<double> D0_, D1_;          // per body pair (nb <= kMatrixBodies), accumulated |T_a - T_b|
-  std::vector<double> allow_;            // per body pair: the drift the list tolerates
+  std::vector<Frame> frames_;
+  std::vector<uint32_t> vframe_, eframe_;  // frame of each vertex, of each element (its first vertex's)
+  std::vector<double> S0_, S1_;          // per element, committed / current
+  std::vector<double> D0_, D1_;          // per frame pair (nf <= kMatrixFrames), accumulated |T_f - T_g|
+  std::vector<double> allow_;            // per frame pair: the drift the lists tolerate
+  std::vector<uint8_t> active_;          // per frame pair: pairs are listed across it (D kept)
+  std::vector<double> off_;              // per vertex: this step's displacement off its frame's
+  Positions drift_;                      // per frame: drift since the self and the inter reference
   Positions xref_, xref_self_;  // references of the list between bodies, of each body's own
   double h_ = 0, W_ = 0;
   bool built_ = false, valid_ = false, inter_valid_ = false;
   uint32_t inter_off_ = 0, inter_len_ = 0;
   uint64_t step_ = 0, rebuilds_ = 0;
+  Counters counters_;
   std::vector<Pair> pairs_, adjacent_, fresh_, next_;  // pairs_: each body's own, then between bodies
   PairList out_;
   CandidateList out_c_;
   Positions xs_;  // x at the last scan (the step seen_step_)
   uint64_t seen_step_ = UINT64_MAX;
-  // Budgets (see scan): per element, per body pair; pair indices per element and per body
+  // Budgets (see scan): per element, per frame pair; pair indices per element and per frame
   // pair (adjacent pairs first, then the others); a visit stamp per pair.
   bool budgets_ = false;
   std::vector<double> lam_e_, lam_g_;
@@ -132,10 +150,17 @@ class PairCache {
   struct Box {
     glm::dvec4 lo, hi;
   };
-  std::vector<Box> ebox_, bbox_;
+  std::vector<Box> ebox_, bbox_, fbox_;
+  Positions fball_, eball_;  // frame and element balls' centres and radii
+  std::vector<double> fradius_, eradius_;
+  std::vector<std::array<int64_t, 3>> cell0_;  // each element's first grid cell in collect
+  std::vector<uint32_t> bucket_;
+  std::vector<Pair> sorted_;
   std::vector<uint32_t> e_first_, la_, lb_, big_;
   std::vector<std::pair<uint64_t, uint32_t>> entries_;
-  static constexpr size_t kMatrixBodies = 128;
+  std::vector<uint32_t> order_;
+  static constexpr size_t kMatrixFrames = 128;
+  static constexpr uint32_t kPatchVertices = 64;
 };
 
 }  // namespace sb::core::physics

@@ -1007,6 +1007,7 @@ struct World::Impl {
         const double lb1 = lower_bound(x, ea, eb);
         const double lb0 = lower_bound(x0, ea, eb);
         if (lb1 >= floor && lb0 + lb1 - mo > 0) continue;
+        ++stats.safety_exact;
         const double d1 = elem_distance(x, ea, eb);
         const double d0 = elem_distance(x0, ea, eb);
         if (d1 >= std::min(floor, d0) && d0 + d1 - mo > 0) continue;
@@ -1040,6 +1041,12 @@ struct World::Impl {
     cache_.commit();
     for (Body& b : bodies) std::copy(x.begin() + b.v0, x.begin() + b.v0 + b.vn, b.out.begin());
     ++stats.steps;
+    const PairCache::Counters& pc = cache_.counters();
+    stats.pairs_visited = pc.visited;
+    stats.pairs_tightened = pc.tightened;
+    stats.pairs_candidates = pc.candidates;
+    stats.pairs_uncertified = pc.uncertified;
+    stats.list_rebuilds = cache_.rebuilds();
     stats.last_step_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 

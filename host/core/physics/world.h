@@ -101,6 +101,11 @@ class World {
     uint32_t contacts = 0;  // pairs closer than delta pushed apart in the last step
     uint32_t clamped = 0;   // vertices whose motion the safety pass cut back in the last step
     double last_step_s = 0;
+    // Pair work since the start (benchmarks): pairs the kept list's budgets did not certify
+    // and that were looked at, exact distances those looks took, pairs handed to the contact
+    // sweep, to the safety pass, the safety pass's exact tests, and rebuilds of the list.
+    uint64_t pairs_visited = 0, pairs_tightened = 0, pairs_candidates = 0, pairs_uncertified = 0;
+    uint64_t safety_exact = 0, list_rebuilds = 0;
   };
   Stats stats() const;
   const WorldParams& params() const;

@@ -56,6 +56,53 @@ double tri_distance(const Positions& p, const PairCache::Elem& a, const PairCach
                                     &p[b.v[2]].x, 4);
 }
 
+// After a step x0 -> x: every pair that comes within its floor at some instant is among
+// the safety pass's uncertified pairs, every pair closer than its avoidance distance at the
+// end among the contact sweep's candidates. Counts the close pairs seen.
+void check_step(Scene& sc, const Positions& x0, const Positions& x, int step, size_t& close_seen) {
+  const auto contacts = sc.cache.contact_pairs(x0, x);
+  std::set<std::pair<uint32_t, uint32_t>> cand;
+  for (const auto& c : contacts) cand.insert({c.a, c.b});
+  const auto& unc = sc.cache.uncertified(x0, x);
+  const std::set<std::pair<uint32_t, uint32_t>> open(unc.begin(), unc.end());
+  ASSERT_TRUE(sc.cache.covers());
+  const size_t ne = sc.elems.size();
+  // Brute force over every pair the safety pass must certify.
+  for (uint32_t a = 0; a < ne; ++a)
+    for (uint32_t b = a + 1; b < ne; ++b) {
+      const auto &A = sc.elems[a], &B = sc.elems[b];
+      const bool same = A.body == B.body;
+      if (same && (!sc.self[A.body] || adjacent(A, B))) continue;
+      if (!sc.movable[A.body] && !sc.movable[B.body]) continue;
+      const double pd = same ? sc.self_delta[A.body] : sc.delta;
+      // Swept boxes farther than the threshold: nothing closer at any instant.
+      dvec4 alo(1e300), ahi(-1e300), blo(1e300), bhi(-1e300);
+      for (const Positions* p : {&x0, &x})
+        for (int k = 0; k < 3; ++k) {
+          alo = glm::min(alo, (*p)[A.v[k]]);
+          ahi = glm::max(ahi, (*p)[A.v[k]]);
+          blo = glm::min(blo, (*p)[B.v[k]]);
+          bhi = glm::max(bhi, (*p)[B.v[k]]);
+        }
+      if (glm::length(glm::max(glm::max(alo - bhi, blo - ahi), dvec4(0))) > pd) continue;
+      double least = 1e300;
+      Positions xt = x0;
+      for (double t : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+        for (int k = 0; k < 3; ++k)
+          for (uint32_t v : {A.v[k], B.v[k]}) xt[v] = (1 - t) * x0[v] + t * x[v];
+        least = std::min(least, tri_distance(xt, A, B));
+      }
+      if (least <= 0.25 * pd) {
+        ++close_seen;
+        ASSERT_TRUE(open.count({a, b})) << "step " << step << ": pair " << a << "," << b << " at " << least
+                                        << " was certified";
+      }
+      if (tri_distance(x, A, B) < pd) {
+        ASSERT_TRUE(cand.count({a, b})) << "step " << step << ": pair " << a << "," << b << " within delta, not a candidate";
+      }
+    }
+}
+
 TEST(PhysicsPairCache, EveryPairThatComesCloseIsReported) {
   const double delta = 0.02;
   Scene sc(delta);
@@ -66,8 +113,7 @@ TEST(PhysicsPairCache, EveryPairThatComesCloseIsReported) {
          false, false, delta);
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1, 1);
-  const size_t ne = sc.elems.size();
-  size_t close_seen = 0, reported = 0;
+  size_t close_seen = 0;
   dvec4 drift[2] = {dvec4(0), dvec4(0)};
   for (int step = 0; step < 200; ++step) {
     const Positions x0 = sc.x;
@@ -81,53 +127,55 @@ TEST(PhysicsPairCache, EveryPairThatComesCloseIsReported) {
         x[i] += drift[b] + sweep + 0.0005 * dvec4(u(rng), u(rng), u(rng), u(rng));
     }
     sc.x = x;
-    const auto contacts = sc.cache.contact_pairs(x0, x);
-    std::set<std::pair<uint32_t, uint32_t>> cand;
-    for (const auto& c : contacts) cand.insert({c.a, c.b});
-    const auto& unc = sc.cache.uncertified(x0, x);
-    const std::set<std::pair<uint32_t, uint32_t>> open(unc.begin(), unc.end());
-    ASSERT_TRUE(sc.cache.covers());
-    // Brute force over every pair the safety pass must certify.
-    for (uint32_t a = 0; a < ne; ++a)
-      for (uint32_t b = a + 1; b < ne; ++b) {
-        const auto &A = sc.elems[a], &B = sc.elems[b];
-        const bool same = A.body == B.body;
-        if (same && (!sc.self[A.body] || adjacent(A, B))) continue;
-        if (!sc.movable[A.body] && !sc.movable[B.body]) continue;
-        const double pd = same ? sc.self_delta[A.body] : delta;
-        // Swept boxes farther than the threshold: nothing closer at any instant.
-        dvec4 alo(1e300), ahi(-1e300), blo(1e300), bhi(-1e300);
-        for (const Positions* p : {&x0, static_cast<const Positions*>(&x)})
-          for (int k = 0; k < 3; ++k) {
-            alo = glm::min(alo, (*p)[A.v[k]]);
-            ahi = glm::max(ahi, (*p)[A.v[k]]);
-            blo = glm::min(blo, (*p)[B.v[k]]);
-            bhi = glm::max(bhi, (*p)[B.v[k]]);
-          }
-        if (glm::length(glm::max(glm::max(alo - bhi, blo - ahi), dvec4(0))) > pd) continue;
-        double least = 1e300;
-        Positions xt = x0;
-        for (double t : {0.0, 0.25, 0.5, 0.75, 1.0}) {
-          for (int k = 0; k < 3; ++k)
-            for (uint32_t v : {A.v[k], B.v[k]}) xt[v] = (1 - t) * x0[v] + t * x[v];
-          least = std::min(least, tri_distance(xt, A, B));
-        }
-        if (least <= 0.25 * pd) {
-          ++close_seen;
-          ASSERT_TRUE(open.count({a, b})) << "step " << step << ": pair " << a << "," << b << " at " << least
-                                          << " was certified";
-          ++reported;
-        }
-        if (tri_distance(x, A, B) < pd) {
-          ASSERT_TRUE(cand.count({a, b})) << "step " << step << ": pair " << a << "," << b << " within delta, not a candidate";
-        }
-      }
+    check_step(sc, x0, x, step, close_seen);
+    if (HasFatalFailure()) return;
     sc.cache.commit();
   }
   // The scene really exercised the cache: close pairs happened and lists were rebuilt.
   EXPECT_GT(close_seen, 10u);
-  EXPECT_EQ(close_seen, reported);
   EXPECT_GT(sc.cache.rebuilds(), 2u);
+}
+
+// A cloth large enough to be cut into several frames (patches) folds onto itself and
+// back while it turns in R^4 and drifts, with a seeded jitter per vertex: its patches move
+// relative to each other (the frames' drift and each element's motion off its frame are
+// what the budgets count), and its halves come within the floor of each other.
+TEST(PhysicsPairCache, AFoldingClothCutIntoFramesReportsEveryClosePair) {
+  for (uint64_t seed : {11u, 12u}) {
+    const double delta = 0.03;
+    Scene sc(delta);
+    const int n = 12;  // 144 vertices: two frames
+    const double size = 0.3;
+    const Surface cloth = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+    sc.add(cloth, true, true, 0.3 * size / (n - 1));
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1);
+    const double fold_rate = 0.09 + 0.005 * u(rng), turn_rate = 0.008 + 0.004 * u(rng);
+    size_t close_seen = 0;
+    double theta = 0;
+    for (int step = 0; step < 45; ++step) {
+      const Positions x0 = sc.x;
+      // Fold the half x > 0 about the line x = 0 (in the (x, y) plane) over the other
+      // half, to 0.05 rad short of flat, and back; turn everything in the (y, w) plane. A
+      // vertex moves at most about delta / 2 a step.
+      theta = step < 35 ? std::min(M_PI - 0.05, theta + fold_rate) : theta - fold_rate;
+      const double phi = turn_rate * step;
+      Positions x = x0;
+      for (size_t i = 0; i < x.size(); ++i) {
+        dvec4 p = cloth.positions[i];
+        if (p.x > 0) p = dvec4(p.x * std::cos(theta), p.y + p.x * std::sin(theta), p.z, p.w);
+        p = dvec4(p.x, p.y * std::cos(phi) - p.w * std::sin(phi), p.z, p.y * std::sin(phi) + p.w * std::cos(phi));
+        x[i] = p + dvec4(0.001 * step, 0, 0, 0) + 0.0003 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      }
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+    }
+    EXPECT_GT(close_seen, 20u) << "seed " << seed;
+    RecordProperty("close_" + std::to_string(seed), std::to_string(close_seen) + " rebuilds " + std::to_string(sc.cache.rebuilds()));
+    EXPECT_GT(sc.cache.rebuilds(), 2u) << "seed " << seed;
+  }
 }
 
 }  // namespace
