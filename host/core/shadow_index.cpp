@@ -191,6 +191,48 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 
 // [SECTION] BVH build
 
+// Node n's box from its bounds l, h: centre and half extent, and the float copy f. The
+// SSE2 path computes the same values, two lanes per op.
+#if defined(__SSE2__)
+inline void store_box2(BvhNode& n, float* f, __m128d l01, __m128d l23, __m128d h01, __m128d h23) {
+  const __m128d half = _mm_set1_pd(0.5), grow = _mm_set1_pd(1 + 1e-12), slack = _mm_set1_pd(1e-12);
+  const __m128d sign = _mm_set1_pd(-0.0), grow_f = _mm_set1_pd(1 + 1e-6), tiny = _mm_set1_pd(1e-30);
+  const __m128d c01 = _mm_mul_pd(half, _mm_add_pd(l01, h01)), c23 = _mm_mul_pd(half, _mm_add_pd(l23, h23));
+  // A hair of slack so rounding in the rotation never makes the bound optimistic.
+  const __m128d s01 = _mm_mul_pd(slack, _mm_add_pd(_mm_andnot_pd(sign, l01), _mm_andnot_pd(sign, h01)));
+  const __m128d s23 = _mm_mul_pd(slack, _mm_add_pd(_mm_andnot_pd(sign, l23), _mm_andnot_pd(sign, h23)));
+  const __m128d e01 = _mm_add_pd(_mm_mul_pd(_mm_mul_pd(half, _mm_sub_pd(h01, l01)), grow), s01);
+  const __m128d e23 = _mm_add_pd(_mm_mul_pd(_mm_mul_pd(half, _mm_sub_pd(h23, l23)), grow), s23);
+  _mm_storeu_pd(n.centre, c01), _mm_storeu_pd(n.centre + 2, c23);
+  _mm_storeu_pd(n.half, e01), _mm_storeu_pd(n.half + 2, e23);
+  // The float copy, conservative: the float centre's rounding error goes into the half
+  // extent, which rounds up (float(x) >= x (1 - 2^-24): the 1e-6, and 1e-30 for tiny
+  // extents, make it >= the double one).
+  const __m128 cf = _mm_movelh_ps(_mm_cvtpd_ps(c01), _mm_cvtpd_ps(c23));
+  const __m128d d01 = _mm_add_pd(e01, _mm_andnot_pd(sign, _mm_sub_pd(c01, _mm_cvtps_pd(cf))));
+  const __m128d d23 = _mm_add_pd(e23, _mm_andnot_pd(sign, _mm_sub_pd(c23, _mm_cvtps_pd(_mm_movehl_ps(cf, cf)))));
+  const __m128 hf = _mm_movelh_ps(_mm_cvtpd_ps(_mm_add_pd(_mm_mul_pd(d01, grow_f), tiny)),
+                                  _mm_cvtpd_ps(_mm_add_pd(_mm_mul_pd(d23, grow_f), tiny)));
+  _mm_storeu_ps(f, cf), _mm_storeu_ps(f + 4, hf);
+}
+#endif
+
+inline void store_box(BvhNode& n, float* f, const double* l, const double* h) {
+#if defined(__SSE2__)
+  store_box2(n, f, _mm_loadu_pd(l), _mm_loadu_pd(l + 2), _mm_loadu_pd(h), _mm_loadu_pd(h + 2));
+#else
+  for (int k = 0; k < 4; ++k) {
+    n.centre[k] = 0.5 * (l[k] + h[k]);
+    n.half[k] = 0.5 * (h[k] - l[k]) * (1 + 1e-12) + 1e-12 * (std::abs(l[k]) + std::abs(h[k]));
+  }
+  for (int k = 0; k < 4; ++k) {
+    const float c = float(n.centre[k]);
+    const double hd = n.half[k] + std::abs(n.centre[k] - double(c));
+    f[k] = c, f[4 + k] = float(hd * (1 + 1e-6) + 1e-30);
+  }
+#endif
+}
+
 constexpr uint32_t kLeafSize = 4;  // 8 builds 5% faster but ticks 20% slower
 
 template <class BoxFn>
@@ -249,22 +291,9 @@ struct Builder {
 
   void set(uint32_t at, const glm::dvec4& l, const glm::dvec4& h, uint32_t first, uint32_t count) {
     BvhNode& n = out.nodes[at];
-    for (int k = 0; k < 4; ++k) {
-      n.centre[k] = 0.5 * (l[k] + h[k]);
-      // A hair of slack so rounding in the rotation never makes the bound optimistic.
-      n.half[k] = 0.5 * (h[k] - l[k]) * (1 + 1e-12) + 1e-12 * (std::abs(l[k]) + std::abs(h[k]));
-    }
     n.first = first;
     n.count = count;
-    // The float copy, conservative: the float centre's rounding error goes into the half
-    // extent, which rounds up.
-    float* f = out.boxf.get() + 8 * size_t(at);
-    for (int k = 0; k < 4; ++k) {
-      const float c = float(n.centre[k]);
-      const double hd = n.half[k] + std::abs(n.centre[k] - double(c));
-      // float(x) >= x (1 - 2^-24): the 1e-6 (and 1e-30 for tiny extents) make it >= hd.
-      f[k] = c, f[4 + k] = float(hd * (1 + 1e-6) + 1e-30);
-    }
+    store_box(n, out.boxf.get() + 8 * size_t(at), &l.x, &h.x);
   }
 };
 
@@ -544,6 +573,7 @@ void refit_bvh4_with(Bvh4& bvh, BoxFn box) {
   for (size_t i = bvh.nodes.size(); i-- > 0;) rebox_node(b, box, uint32_t(i));
 }
 
+#if !defined(__SSE2__)
 // A triangle's 4D box, a zero box for an index out of range (never read past the end).
 struct TriangleBox {
   const Surface* s;
@@ -559,14 +589,85 @@ struct TriangleBox {
     *hi = glm::max(a, glm::max(b, c));
   }
 };
+#else
+// rebox_node for a surface, two lanes per op: the same values, bit for bit (min/max take
+// their operands in glm::min's and std::min's order, so even ties of -0 and 0 agree).
+// A triangle with an index out of range has a zero box (never read past the end).
+struct SurfaceRebox {
+  Bvh4& bvh;
+  const glm::u32vec3* tri;
+  const double* pos;  // 4 per vertex
+  size_t nv;
+
+  void operator()(uint32_t i) const {
+    BvhNode& node = bvh.nodes[i];
+    __m128d l01, l23, h01, h23;
+    if (node.count) {
+      l01 = l23 = _mm_set1_pd(std::numeric_limits<double>::infinity());
+      h01 = h23 = _mm_set1_pd(-std::numeric_limits<double>::infinity());
+      const uint32_t* o = bvh.order.data();
+      for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+        const glm::u32vec3 t = tri[o[k]];
+        __m128d pl01, pl23, ph01, ph23;
+        if (t.x >= nv || t.y >= nv || t.z >= nv) {
+          pl01 = pl23 = ph01 = ph23 = _mm_setzero_pd();
+        } else {
+          const double *a = pos + 4 * size_t(t.x), *b = pos + 4 * size_t(t.y), *c = pos + 4 * size_t(t.z);
+          const __m128d a01 = _mm_loadu_pd(a), a23 = _mm_loadu_pd(a + 2), b01 = _mm_loadu_pd(b),
+                        b23 = _mm_loadu_pd(b + 2), c01 = _mm_loadu_pd(c), c23 = _mm_loadu_pd(c + 2);
+          // glm::min(x, y) is (y < x ? y : x), _mm_min_pd(y, x); max likewise.
+          pl01 = _mm_min_pd(_mm_min_pd(c01, b01), a01), pl23 = _mm_min_pd(_mm_min_pd(c23, b23), a23);
+          ph01 = _mm_max_pd(_mm_max_pd(c01, b01), a01), ph23 = _mm_max_pd(_mm_max_pd(c23, b23), a23);
+        }
+        l01 = _mm_min_pd(pl01, l01), l23 = _mm_min_pd(pl23, l23);
+        h01 = _mm_max_pd(ph01, h01), h23 = _mm_max_pd(ph23, h23);
+      }
+    } else {
+      // std::min(x, y) is (y < x ? y : x), _mm_min_pd(y, x); max likewise.
+      const BvhNode &a = bvh.nodes[i + 1], &c = bvh.nodes[node.first];
+      const __m128d ac01 = _mm_loadu_pd(a.centre), ac23 = _mm_loadu_pd(a.centre + 2);
+      const __m128d ah01 = _mm_loadu_pd(a.half), ah23 = _mm_loadu_pd(a.half + 2);
+      const __m128d cc01 = _mm_loadu_pd(c.centre), cc23 = _mm_loadu_pd(c.centre + 2);
+      const __m128d ch01 = _mm_loadu_pd(c.half), ch23 = _mm_loadu_pd(c.half + 2);
+      l01 = _mm_min_pd(_mm_sub_pd(cc01, ch01), _mm_sub_pd(ac01, ah01));
+      l23 = _mm_min_pd(_mm_sub_pd(cc23, ch23), _mm_sub_pd(ac23, ah23));
+      h01 = _mm_max_pd(_mm_add_pd(cc01, ch01), _mm_add_pd(ac01, ah01));
+      h23 = _mm_max_pd(_mm_add_pd(cc23, ch23), _mm_add_pd(ac23, ah23));
+    }
+    store_box2(node, bvh.boxf.get() + 8 * size_t(i), l01, l23, h01, h23);
+  }
+};
+#endif
+
+// each(rebox) calls rebox(i) for the nodes of a surface's tree to box again, children
+// before their parents (rebox_node for the surface's triangles).
+template <class Nodes>
+void rebox_surface_nodes(Bvh4& bvh, const Surface& s, Nodes&& each) {
+#if defined(__SSE2__)
+  static_assert(sizeof(glm::dvec4) == 4 * sizeof(double) && sizeof(glm::u32vec3) == 3 * sizeof(uint32_t));
+  const SurfaceRebox r{bvh, s.triangles.data(), &s.positions.data()->x, s.positions.size()};
+  each([&r](uint32_t i) { r(i); });
+#else
+  TriangleBox box{&s};
+  const std::vector<uint64_t> no_codes;
+  const std::vector<uint32_t> no_order;
+  Builder<TriangleBox> b{box, no_codes, no_order, bvh};
+  each([&](uint32_t i) { rebox_node(b, box, i); });
+#endif
+}
 }  // namespace
 
 bool refit_surface_index(SurfaceIndex& idx, const Surface& s) {
   if (idx.bvh.order.size() != s.triangles.size() || idx.neighbors.size() != s.triangles.size()) return false;
-  const size_t nv = s.positions.size();
-  for (const glm::u32vec3& t : s.triangles)
-    if (t.x >= nv || t.y >= nv || t.z >= nv) return false;
-  refit_bvh4_with(idx.bvh, TriangleBox{&s});
+  // The largest vertex index, branch-free over the flat index array (it vectorises).
+  static_assert(sizeof(glm::u32vec3) == 3 * sizeof(uint32_t));
+  const uint32_t* v = s.triangles.empty() ? nullptr : &s.triangles[0].x;
+  uint32_t top = 0;
+  for (size_t i = 0, e = 3 * s.triangles.size(); i < e; ++i) top = std::max(top, v[i]);
+  if (!s.triangles.empty() && size_t(top) >= s.positions.size()) return false;
+  rebox_surface_nodes(idx.bvh, s, [&idx](auto&& rebox) {
+    for (size_t i = idx.bvh.nodes.size(); i-- > 0;) rebox(uint32_t(i));
+  });
   return true;
 }
 
@@ -631,10 +732,6 @@ bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhL
     return false;
   for (size_t i = 0; i < moved_count; ++i)
     if (moved[i] >= nv) return false;
-  TriangleBox box{&s};
-  const std::vector<uint64_t> no_codes;
-  const std::vector<uint32_t> no_order;
-  Builder<TriangleBox> b{box, no_codes, no_order, bvh};
   // The leaves to box again and all their ancestors, each once (a walk up stops at a node
   // already marked this round), then children before parents: in preorder a parent's
   // index is below its children's, so a descending sort.
@@ -650,7 +747,9 @@ bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhL
         if (n == 0) break;
       }
   std::sort(scratch.dirty.begin(), scratch.dirty.end(), std::greater<uint32_t>());
-  for (uint32_t i : scratch.dirty) rebox_node(b, box, i);
+  rebox_surface_nodes(bvh, s, [&scratch](auto&& rebox) {
+    for (uint32_t i : scratch.dirty) rebox(i);
+  });
   return true;
 }
 

@@ -114,5 +114,42 @@ TEST(partial_refit, equals_a_full_refit_bit_for_bit_drag_after_drag) {
   expect_bounds_hold(partial, s);
 }
 
+// A refit boxes a leaf as the build does (the same bits, float copy included) and an
+// internal node from its children's slack-widened boxes (so it holds the build's box);
+// every float copy holds its double box.
+TEST(partial_refit, a_refit_of_unmoved_vertices_keeps_the_leaf_boxes_and_holds_the_internal_ones) {
+  Surface s = *clifford_torus(40);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (glm::dvec4& p : s.positions) p += glm::dvec4(u(rng), u(rng), u(rng), u(rng)) * 0.01;
+  s.positions[0] = glm::dvec4(-0.0, 0.0, 1e-300, -1e-300);  // signed zeros and tiny extents
+  const SurfaceIndex built = build_surface_index(s);
+  SurfaceIndex refit = built;
+  refit.bvh = copy_bvh4(built.bvh);
+  ASSERT_TRUE(refit_surface_index(refit, s));
+  const Bvh4 &a = built.bvh, &b = refit.bvh;
+  ASSERT_EQ(a.nodes.size(), b.nodes.size());
+  size_t leaves = 0;
+  for (size_t i = 0; i < a.nodes.size(); ++i) {
+    const BvhNode &x = a.nodes[i], &y = b.nodes[i];
+    ASSERT_EQ(x.first, y.first);
+    ASSERT_EQ(x.count, y.count);
+    if (x.count) {
+      ++leaves;
+      ASSERT_EQ(0, std::memcmp(&x, &y, sizeof(BvhNode))) << "leaf " << i;
+      ASSERT_EQ(0, std::memcmp(a.boxf.get() + 8 * i, b.boxf.get() + 8 * i, 8 * sizeof(float))) << "leaf " << i;
+    }
+    for (int k = 0; k < 4; ++k) {
+      ASSERT_LE(y.centre[k] - y.half[k], x.centre[k] - x.half[k]) << "node " << i;
+      ASSERT_GE(y.centre[k] + y.half[k], x.centre[k] + x.half[k]) << "node " << i;
+      const float* f = b.boxf.get() + 8 * i;
+      ASSERT_LE(double(f[k]) - double(f[4 + k]), y.centre[k] - y.half[k]) << "node " << i;
+      ASSERT_GE(double(f[k]) + double(f[4 + k]), y.centre[k] + y.half[k]) << "node " << i;
+    }
+  }
+  EXPECT_GT(leaves, 0u);
+  expect_bounds_hold(refit, s);
+}
+
 }  // namespace
 }  // namespace sb::core
