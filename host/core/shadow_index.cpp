@@ -238,9 +238,10 @@ constexpr uint32_t kLeafSize = 4;  // 8 builds 5% faster but ticks 20% slower
 template <class BoxFn>
 struct Builder {
   BoxFn& box;  // box(i, &lo, &hi): primitive i's 4D bounds
-  const std::vector<uint64_t>& codes;
+  const std::vector<uint64_t>& codes;  // sorted; the Morton code of order[i] is codes[i] >> code_shift
   const std::vector<uint32_t>& order;  // primitives in code order (leaves index into it)
   Bvh4& out;                           // its nodes, boxf and depth (order may be elsewhere)
+  int code_shift = 0;
 
   // Builds the node for order[b, e) at out.nodes[at]; returns its box through blo/bhi.
   void build(uint32_t at, uint32_t b, uint32_t e, uint32_t depth, glm::dvec4* blo, glm::dvec4* bhi) {
@@ -274,9 +275,9 @@ struct Builder {
   // (the middle when all codes are equal).
   uint32_t split_of(uint32_t b, uint32_t e) const {
     uint32_t split = b + (e - b) / 2;
-    const uint64_t first = codes[b], last = codes[e - 1];
+    const uint64_t first = codes[b] >> code_shift, last = codes[e - 1] >> code_shift;
     if (first != last) {
-      const int bit = 63 - __builtin_clzll(first ^ last);
+      const int bit = 63 - __builtin_clzll(first ^ last) + code_shift;
       // First index whose code has that bit set (codes are sorted and share the prefix).
       uint32_t l = b, h = e - 1;
       while (l < h) {
@@ -335,8 +336,8 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   });
   const glm::dvec4 blo = glm::min(half_bounds[0][0], half_bounds[1][0]);
   const glm::dvec4 bhi = glm::max(half_bounds[0][1], half_bounds[1][1]);
-  std::vector<uint64_t> codes = recycled().take<uint64_t>(n);
-  codes.resize(n);
+  std::vector<uint64_t> codes;  // sorted, code << code_shift (and the primitive below it)
+  int code_shift = 0;
   out.order = recycled().take<uint32_t>(n);
   out.order.resize(n);
   glm::dvec4 scale;
@@ -362,10 +363,12 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
     std::vector<uint64_t> a(n);
     for (size_t i = 0; i < n; ++i) a[i] = code_of(i) << 24 | i;
     std::sort(a.begin(), a.end());
-    for (size_t i = 0; i < n; ++i) codes[i] = a[i] >> 24, out.order[i] = uint32_t(a[i] & 0xFFFFFF);
+    for (size_t i = 0; i < n; ++i) out.order[i] = uint32_t(a[i] & 0xFFFFFF);
+    codes.swap(a), code_shift = 24;
   } else if (n <= (size_t(1) << 24)) {
     // Every mesh the app makes: (code << 24 | primitive) packed in one word, the digit
-    // histograms counted as the codes are made, then four 11-bit passes of 8 bytes each.
+    // histograms counted as the codes are made, then four 11-bit passes of 8 bytes each
+    // (the last also writing order); the words stay as the sorted codes.
     constexpr int kDigits = 4;  // the 40-bit code in bits 24..63
     std::vector<uint64_t> a = recycled().take<uint64_t>(n), b = recycled().take<uint64_t>(n);
     a.resize(n), b.resize(n);
@@ -378,24 +381,37 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
         for (int d = 0; d < kDigits; ++d) ++hg[d][(x >> (24 + 11 * d)) & 0x7FF];
       }
     });
+    // A digit equal in every code needs no pass.
+    std::array<bool, kDigits> varies{};
+    int last = -1;
     for (int d = 0; d < kDigits; ++d) {
-      uint32_t sum = 0, nonzero = 0;
+      uint32_t nonzero = 0;
+      for (size_t v = 0; v < 2048; ++v) nonzero += hist[0][d][v] + hist[1][d][v] > 0;
+      if ((varies[d] = nonzero > 1)) last = d;
+    }
+    for (int d = 0; d < kDigits; ++d) {
+      if (!varies[d]) continue;
+      uint32_t sum = 0;
       std::array<uint32_t, 2048> start;
-      for (size_t v = 0; v < 2048; ++v) {
-        const uint32_t c = hist[0][d][v] + hist[1][d][v];
-        nonzero += c > 0;
-        start[v] = sum;
-        sum += c;
-      }
-      if (nonzero <= 1) continue;  // a digit equal in every code
+      for (size_t v = 0; v < 2048; ++v) start[v] = sum, sum += hist[0][d][v] + hist[1][d][v];
       const int shift = 24 + 11 * d;
-      for (uint64_t x : a) b[start[(x >> shift) & 0x7FF]++] = x;
+      if (d == last) {
+        for (uint64_t x : a) {
+          const uint32_t at = start[(x >> shift) & 0x7FF]++;
+          b[at] = x, out.order[at] = uint32_t(x & 0xFFFFFF);
+        }
+      } else {
+        for (uint64_t x : a) b[start[(x >> shift) & 0x7FF]++] = x;
+      }
       a.swap(b);
     }
-    for (size_t i = 0; i < n; ++i) codes[i] = a[i] >> 24, out.order[i] = uint32_t(a[i] & 0xFFFFFF);
-    recycled().give(std::move(a));
+    if (last < 0)
+      for (size_t i = 0; i < n; ++i) out.order[i] = uint32_t(a[i] & 0xFFFFFF);
+    codes.swap(a), code_shift = 24;
     recycled().give(std::move(b));
   } else {
+    codes = recycled().take<uint64_t>(n);
+    codes.resize(n);
     two_halves(n, [&](size_t lo, size_t hi) {
       for (size_t i = lo; i < hi; ++i) codes[i] = code_of(i), out.order[i] = uint32_t(i);
     });
@@ -404,7 +420,7 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   out.nodes = recycled().take<BvhNode>(2 * n + 1);  // < 2n nodes: never grown (a copy)
   out.boxf = recycled().take_floats(8 * (2 * n + 1));  // a binary tree over n leaves-or-fewer has < 2n nodes
   out.nodes.emplace_back();
-  Builder<BoxFn> b{box, codes, out.order, out};
+  Builder<BoxFn> b{box, codes, out.order, out, code_shift};
   glm::dvec4 l, h;
   if (n < 100000 || n <= kLeafSize) {
     b.build(0, 0, uint32_t(n), 1, &l, &h);
@@ -420,7 +436,7 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   right_tree.nodes.emplace_back();
   glm::dvec4 rl, rh;
   std::thread right_builder([&] {
-    Builder<BoxFn> rb{box, codes, out.order, right_tree};
+    Builder<BoxFn> rb{box, codes, out.order, right_tree, code_shift};
     rb.build(0, split, uint32_t(n), 2, &rl, &rh);
   });
   out.nodes.emplace_back();
@@ -462,7 +478,8 @@ std::vector<glm::u32vec3> triangle_adjacency(const Surface& s) {
     for (int k = 0; k < 3; ++k)
       if (t[k] < nv) ++start[t[k] + 1];
   for (size_t i = 0; i < nv; ++i) start[i + 1] += start[i];
-  std::vector<uint32_t> fill = recycled().take<uint32_t>(nv), around = recycled().take<uint32_t>(start[nv]);
+  std::vector<uint32_t> fill = recycled().take<uint32_t>(nv);
+  std::vector<uint32_t> around = recycled().take<uint32_t>(start[nv]);
   fill.assign(start.begin(), start.end() - 1);
   around.resize(start[nv]);
   for (size_t t = 0; t < f; ++t)
@@ -478,8 +495,8 @@ std::vector<glm::u32vec3> triangle_adjacency(const Surface& s) {
       // two of a non-manifold fan pair up, the rest stay boundary.
       for (uint32_t i = start[a]; i < start[a + 1]; ++i) {
         const uint32_t g = around[i];
-        if (g == t) continue;
         const glm::u32vec3& o = s.triangles[g];
+        if ((o.x != b && o.y != b && o.z != b) || g == t) continue;  // most triangles around a
         int slot = -1;
         for (int k = 0; k < 3; ++k) {
           const uint32_t x = o[k], y = o[(k + 1) % 3];
@@ -519,8 +536,18 @@ SurfaceIndex build_surface_index(const Surface& s) {
       return;
     }
     const glm::dvec4 &a = s.positions[tri.x], &b = s.positions[tri.y], &c = s.positions[tri.z];
+#if defined(__SSE2__)
+    // glm::min(x, y) is (y < x ? y : x), _mm_min_pd(y, x): the same bits, two lanes an op.
+    const __m128d a01 = _mm_loadu_pd(&a.x), a23 = _mm_loadu_pd(&a.z), b01 = _mm_loadu_pd(&b.x),
+                  b23 = _mm_loadu_pd(&b.z), c01 = _mm_loadu_pd(&c.x), c23 = _mm_loadu_pd(&c.z);
+    _mm_storeu_pd(&lo->x, _mm_min_pd(_mm_min_pd(c01, b01), a01));
+    _mm_storeu_pd(&lo->z, _mm_min_pd(_mm_min_pd(c23, b23), a23));
+    _mm_storeu_pd(&hi->x, _mm_max_pd(_mm_max_pd(c01, b01), a01));
+    _mm_storeu_pd(&hi->z, _mm_max_pd(_mm_max_pd(c23, b23), a23));
+#else
     *lo = glm::min(a, glm::min(b, c));
     *hi = glm::max(a, glm::max(b, c));
+#endif
   };
   idx.bvh = build_bvh4_with(f, box);
   idx.build_ms_bvh = ms_since(t_start);

@@ -168,6 +168,48 @@ TEST(shadow_index, adjacency_is_symmetric_and_complete_on_a_closed_torus) {
     }
 }
 
+// The adjacency rule by brute force: triangles in order, each edge (a, b) not yet paired
+// takes the first other triangle (in order) with that edge whose slot for it (the last of
+// its edges that is {a, b}) is free; degenerate edges and indices out of range stay boundary.
+std::vector<glm::u32vec3> adjacency_by_brute_force(const core::Surface& s) {
+  const size_t f = s.triangles.size(), nv = s.positions.size();
+  std::vector<glm::u32vec3> nb(f, glm::u32vec3(core::kNoNeighbor));
+  for (size_t t = 0; t < f; ++t)
+    for (int e = 0; e < 3; ++e) {
+      const uint32_t a = s.triangles[t][e], b = s.triangles[t][(e + 1) % 3];
+      if (nb[t][e] != core::kNoNeighbor || a >= nv || b >= nv || a == b) continue;
+      for (size_t g = 0; g < f; ++g) {
+        int slot = -1;
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t x = s.triangles[g][k], y = s.triangles[g][(k + 1) % 3];
+          if ((x == a && y == b) || (x == b && y == a)) slot = k;
+        }
+        if (g == t || slot < 0 || nb[g][slot] != core::kNoNeighbor) continue;
+        nb[t][e] = uint32_t(g), nb[g][slot] = uint32_t(t);
+        break;
+      }
+    }
+  return nb;
+}
+
+// Random triangles over few vertices: fans of three and more triangles on an edge, both
+// orientations, repeated vertices and indices past the end.
+TEST(shadow_index, adjacency_of_non_manifold_and_degenerate_meshes_follows_its_rule) {
+  std::mt19937 rng(17);
+  for (int mesh = 0; mesh < 40; ++mesh) {
+    core::Surface s;
+    const uint32_t nv = 4 + uint32_t(rng() % 12);
+    s.positions.assign(nv, glm::dvec4(0));
+    const size_t f = 1 + rng() % 60;
+    for (size_t t = 0; t < f; ++t) {
+      glm::u32vec3 tri(uint32_t(rng() % nv), uint32_t(rng() % nv), uint32_t(rng() % nv));
+      if (rng() % 20 == 0) tri[rng() % 3] = nv + uint32_t(rng() % 3);
+      s.triangles.push_back(tri);
+    }
+    ASSERT_EQ(core::triangle_adjacency(s), adjacency_by_brute_force(s)) << "mesh " << mesh;
+  }
+}
+
 TEST(shadow_index, curve_closest_equals_brute_force) {
   core::Geometry g = build("knot", {{"name", "3_1"}});
   const core::Curve& c = g.curves.at(0);
