@@ -233,6 +233,25 @@ inline void store_box(BvhNode& n, float* f, const double* l, const double* h) {
 #endif
 }
 
+// A large mesh's triangles, reached in leaf order, and their vertices miss every cache:
+// asked for some entries ahead, in two steps (the triangle, then its vertices), they have
+// arrived when boxed (a refit of 1M triangles ~40% faster). Not for meshes that sit in
+// the caches (100k triangles: ~8% slower).
+constexpr size_t kPrefetchFrom = size_t(1) << 18;  // triangles
+constexpr size_t kPrefetchAhead = 32;                // entries of order
+struct TrianglePrefetch {
+  const glm::u32vec3* tri;
+  const double* pos;  // 4 per vertex
+  size_t nv;
+  const uint32_t* order;
+  void triangle(size_t k) const { __builtin_prefetch(tri + order[k]); }
+  void vertices(size_t k) const {
+    const glm::u32vec3 t = tri[order[k]];
+    if (t.x >= nv || t.y >= nv || t.z >= nv) return;
+    for (uint32_t v : {t.x, t.y, t.z}) __builtin_prefetch(pos + 4 * size_t(v)), __builtin_prefetch(pos + 4 * size_t(v) + 3);
+  }
+};
+
 constexpr uint32_t kLeafSize = 4;  // 8 builds 5% faster but ticks 20% slower
 
 template <class BoxFn>
@@ -242,6 +261,7 @@ struct Builder {
   const std::vector<uint32_t>& order;  // primitives in code order (leaves index into it)
   Bvh4& out;                           // its nodes, boxf and depth (order may be elsewhere)
   int code_shift = 0;
+  const TrianglePrefetch* prefetch = nullptr;  // for a large mesh's leaves
 
   // Builds the node for order[b, e) at out.nodes[at]; returns its box through blo/bhi.
   void build(uint32_t at, uint32_t b, uint32_t e, uint32_t depth, glm::dvec4* blo, glm::dvec4* bhi) {
@@ -249,6 +269,10 @@ struct Builder {
     if (e - b <= kLeafSize) {
       glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
       for (uint32_t i = b; i < e; ++i) {
+        if (prefetch) {
+          if (i + 2 * kPrefetchAhead < order.size()) prefetch->triangle(i + 2 * kPrefetchAhead);
+          if (i + kPrefetchAhead < order.size()) prefetch->vertices(i + kPrefetchAhead);
+        }
         glm::dvec4 pl, ph;
         box(order[i], &pl, &ph);
         l = glm::min(l, pl);
@@ -316,7 +340,7 @@ void two_halves(size_t n, Fn&& fn) {
 }
 
 template <class BoxFn>
-Bvh4 build_bvh4_with(size_t n, BoxFn box) {
+Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* prefetch_from = nullptr) {
   Bvh4 out;
   if (n == 0) return out;
   // Two passes over the boxes (bounds of the centroids, then codes), each on two threads
@@ -420,7 +444,11 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   out.nodes = recycled().take<BvhNode>(2 * n + 1);  // < 2n nodes: never grown (a copy)
   out.boxf = recycled().take_floats(8 * (2 * n + 1));  // a binary tree over n leaves-or-fewer has < 2n nodes
   out.nodes.emplace_back();
-  Builder<BoxFn> b{box, codes, out.order, out, code_shift};
+  TrianglePrefetch prefetch{};
+  if (prefetch_from && n >= kPrefetchFrom)
+    prefetch = {prefetch_from->triangles.data(), &prefetch_from->positions.data()->x, prefetch_from->positions.size(),
+                out.order.data()};
+  Builder<BoxFn> b{box, codes, out.order, out, code_shift, prefetch.tri ? &prefetch : nullptr};
   glm::dvec4 l, h;
   if (n < 100000 || n <= kLeafSize) {
     b.build(0, 0, uint32_t(n), 1, &l, &h);
@@ -436,7 +464,7 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   right_tree.nodes.emplace_back();
   glm::dvec4 rl, rh;
   std::thread right_builder([&] {
-    Builder<BoxFn> rb{box, codes, out.order, right_tree, code_shift};
+    Builder<BoxFn> rb{box, codes, out.order, right_tree, code_shift, b.prefetch};
     rb.build(0, split, uint32_t(n), 2, &rl, &rh);
   });
   out.nodes.emplace_back();
@@ -549,7 +577,7 @@ SurfaceIndex build_surface_index(const Surface& s) {
     *hi = glm::max(a, glm::max(b, c));
 #endif
   };
-  idx.bvh = build_bvh4_with(f, box);
+  idx.bvh = build_bvh4_with(f, box, &s);
   idx.build_ms_bvh = ms_since(t_start);
   if (adjacency.joinable()) {
     adjacency.join();
@@ -625,6 +653,7 @@ struct SurfaceRebox {
   const glm::u32vec3* tri;
   const double* pos;  // 4 per vertex
   size_t nv;
+  const TrianglePrefetch* prefetch = nullptr;  // for a large mesh, leaves met in descending order
 
   void operator()(uint32_t i) const {
     BvhNode& node = bvh.nodes[i];
@@ -634,6 +663,10 @@ struct SurfaceRebox {
       h01 = h23 = _mm_set1_pd(-std::numeric_limits<double>::infinity());
       const uint32_t* o = bvh.order.data();
       for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+        if (prefetch) {
+          if (k >= 2 * kPrefetchAhead) prefetch->triangle(k - 2 * kPrefetchAhead);
+          if (k >= kPrefetchAhead) prefetch->vertices(k - kPrefetchAhead);
+        }
         const glm::u32vec3 t = tri[o[k]];
         __m128d pl01, pl23, ph01, ph23;
         if (t.x >= nv || t.y >= nv || t.z >= nv) {
@@ -667,14 +700,18 @@ struct SurfaceRebox {
 #endif
 
 // each(rebox) calls rebox(i) for the nodes of a surface's tree to box again, children
-// before their parents (rebox_node for the surface's triangles).
+// before their parents (rebox_node for the surface's triangles); every_node: all of them,
+// from the last back.
 template <class Nodes>
-void rebox_surface_nodes(Bvh4& bvh, const Surface& s, Nodes&& each) {
+void rebox_surface_nodes(Bvh4& bvh, const Surface& s, bool every_node, Nodes&& each) {
 #if defined(__SSE2__)
   static_assert(sizeof(glm::dvec4) == 4 * sizeof(double) && sizeof(glm::u32vec3) == 3 * sizeof(uint32_t));
-  const SurfaceRebox r{bvh, s.triangles.data(), &s.positions.data()->x, s.positions.size()};
+  const TrianglePrefetch prefetch{s.triangles.data(), &s.positions.data()->x, s.positions.size(), bvh.order.data()};
+  const bool ahead = every_node && s.triangles.size() >= kPrefetchFrom;
+  const SurfaceRebox r{bvh, s.triangles.data(), &s.positions.data()->x, s.positions.size(), ahead ? &prefetch : nullptr};
   each([&r](uint32_t i) { r(i); });
 #else
+  (void)every_node;
   TriangleBox box{&s};
   const std::vector<uint64_t> no_codes;
   const std::vector<uint32_t> no_order;
@@ -692,7 +729,7 @@ bool refit_surface_index(SurfaceIndex& idx, const Surface& s) {
   uint32_t top = 0;
   for (size_t i = 0, e = 3 * s.triangles.size(); i < e; ++i) top = std::max(top, v[i]);
   if (!s.triangles.empty() && size_t(top) >= s.positions.size()) return false;
-  rebox_surface_nodes(idx.bvh, s, [&idx](auto&& rebox) {
+  rebox_surface_nodes(idx.bvh, s, true, [&idx](auto&& rebox) {
     for (size_t i = idx.bvh.nodes.size(); i-- > 0;) rebox(uint32_t(i));
   });
   return true;
@@ -774,7 +811,7 @@ bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhL
         if (n == 0) break;
       }
   std::sort(scratch.dirty.begin(), scratch.dirty.end(), std::greater<uint32_t>());
-  rebox_surface_nodes(bvh, s, [&scratch](auto&& rebox) {
+  rebox_surface_nodes(bvh, s, false, [&scratch](auto&& rebox) {
     for (uint32_t i : scratch.dirty) rebox(i);
   });
   return true;

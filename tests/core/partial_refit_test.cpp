@@ -4,6 +4,7 @@
 // views.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <random>
 
@@ -149,6 +150,25 @@ TEST(partial_refit, a_refit_of_unmoved_vertices_keeps_the_leaf_boxes_and_holds_t
   }
   EXPECT_GT(leaves, 0u);
   expect_bounds_hold(refit, s);
+}
+
+// A large mesh's full refit reads ahead of the leaf it boxes (prefetching): the boxes are
+// still a partial refit's of every vertex, bit for bit.
+TEST(partial_refit, a_large_full_refit_equals_a_partial_refit_of_every_vertex) {
+  Surface s = clifford_torus(256, 520);  // 266k triangles: past where the full refit reads ahead
+  SurfaceIndex full = build_surface_index(s);
+  ASSERT_TRUE(refit_surface_index(full, s));
+  SurfaceIndex partial = full;
+  partial.bvh = copy_bvh4(full.bvh);
+  for (size_t i = 0; i < s.positions.size(); ++i) s.positions[i] *= 1 + 1e-3 * std::sin(double(i));
+  std::vector<uint32_t> every(s.positions.size());
+  for (uint32_t i = 0; i < every.size(); ++i) every[i] = i;
+  ASSERT_TRUE(refit_surface_index(full, s));
+  ASSERT_TRUE(refit_surface_index_partial(partial, s, *bvh_links(partial.bvh), *vertex_triangle_lists(s), every.data(),
+                                          every.size()));
+  ASSERT_EQ(0, std::memcmp(partial.bvh.nodes.data(), full.bvh.nodes.data(), sizeof(BvhNode) * full.bvh.nodes.size()));
+  ASSERT_EQ(0, std::memcmp(partial.bvh.boxf.get(), full.bvh.boxf.get(), sizeof(float) * 8 * full.bvh.nodes.size()));
+  expect_bounds_hold(full, s);
 }
 
 }  // namespace
