@@ -175,6 +175,7 @@ void sort_by_key(std::vector<uint64_t>& keys, std::vector<uint32_t>& values) {
   for (size_t i = 0; i < n; ++i) keys[i] = a[i].first, values[i] = a[i].second;
 }
 
+#if !defined(__SSE2__)
 // Spreads the low 16 bits of x so that bit i lands at bit 4i (10 used: 40-bit codes).
 uint64_t spread4(uint64_t x) {
   x &= 0xFFFF;
@@ -184,6 +185,7 @@ uint64_t spread4(uint64_t x) {
   x = (x | (x << 3)) & 0x1111111111111111ull;
   return x;
 }
+#endif
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -370,6 +372,33 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* prefetch_from = nullptr
   double span = 0;
   for (int k = 0; k < 4; ++k) span = std::max(span, bhi[k] - blo[k]);
   for (int k = 0; k < 4; ++k) scale[k] = span > 0 ? 1023.0 / span : 0.0;
+#if defined(__SSE2__)
+  // The same codes, two axes per op: clamp as min(max(t, 0), 1023) (a NaN goes to 0, as
+  // the scalar conversion's 2^63 masked by spread4 did), spread4 in 64-bit lanes.
+  const __m128d blo01 = _mm_loadu_pd(&blo.x), blo23 = _mm_loadu_pd(&blo.z);
+  const __m128d scale01 = _mm_loadu_pd(&scale.x), scale23 = _mm_loadu_pd(&scale.z);
+  auto code_of = [&](size_t i) {
+    glm::dvec4 l, h;
+    box(uint32_t(i), &l, &h);
+    const __m128d half = _mm_set1_pd(0.5), zero = _mm_setzero_pd(), top = _mm_set1_pd(1023.0);
+    const __m128d c01 = _mm_mul_pd(half, _mm_add_pd(_mm_loadu_pd(&l.x), _mm_loadu_pd(&h.x)));
+    const __m128d c23 = _mm_mul_pd(half, _mm_add_pd(_mm_loadu_pd(&l.z), _mm_loadu_pd(&h.z)));
+    const __m128d q01 = _mm_min_pd(_mm_max_pd(_mm_mul_pd(_mm_sub_pd(c01, blo01), scale01), zero), top);
+    const __m128d q23 = _mm_min_pd(_mm_max_pd(_mm_mul_pd(_mm_sub_pd(c23, blo23), scale23), zero), top);
+    const __m128i q = _mm_unpacklo_epi64(_mm_cvttpd_epi32(q01), _mm_cvttpd_epi32(q23));  // 4 x int32
+    auto spread = [](__m128i x) {
+      x = _mm_and_si128(_mm_or_si128(x, _mm_slli_epi64(x, 24)), _mm_set1_epi64x(0x000000FF000000FFll));
+      x = _mm_and_si128(_mm_or_si128(x, _mm_slli_epi64(x, 12)), _mm_set1_epi64x(0x000F000F000F000Fll));
+      x = _mm_and_si128(_mm_or_si128(x, _mm_slli_epi64(x, 6)), _mm_set1_epi64x(0x0303030303030303ll));
+      return _mm_and_si128(_mm_or_si128(x, _mm_slli_epi64(x, 3)), _mm_set1_epi64x(0x1111111111111111ll));
+    };
+    const __m128i s01 = spread(_mm_unpacklo_epi32(q, _mm_setzero_si128()));  // axes 0, 1
+    const __m128i s23 = spread(_mm_unpackhi_epi32(q, _mm_setzero_si128()));  // axes 2, 3
+    // Axis k at shift 3 - k: (s0 << 2 | s2) << 1 | (s1 << 2 | s3).
+    const __m128i t = _mm_or_si128(_mm_slli_epi64(s01, 2), s23);
+    return uint64_t(_mm_cvtsi128_si64(t)) << 1 | uint64_t(_mm_cvtsi128_si64(_mm_unpackhi_epi64(t, t)));
+  };
+#else
   auto code_of = [&](size_t i) {
     glm::dvec4 l, h;
     box(uint32_t(i), &l, &h);
@@ -381,6 +410,7 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* prefetch_from = nullptr
     }
     return code;
   };
+#endif
   if (n < 4096) {
     // Small: the packed words (code << 24 | primitive, all distinct) by std::sort, the same
     // order the radix sort gives, without its 64 KB of histograms.
