@@ -261,13 +261,26 @@ struct Builder {
   BoxFn& box;  // box(i, &lo, &hi): primitive i's 4D bounds
   const std::vector<uint64_t>& codes;  // sorted; the Morton code of order[i] is codes[i] >> code_shift
   const std::vector<uint32_t>& order;  // primitives in code order (leaves index into it)
-  Bvh4& out;                           // its nodes, boxf and depth (order may be elsewhere)
+  BvhNode* nodes;                      // the tree's, sized by count()
+  float* boxf;
   int code_shift = 0;
   const TrianglePrefetch* prefetch = nullptr;  // for a large mesh's leaves
+  uint32_t next = 0;                           // the next free node
+  uint32_t depth = 0;                          // the deepest leaf built
 
-  // Builds the node for order[b, e) at out.nodes[at]; returns its box through blo/bhi.
-  void build(uint32_t at, uint32_t b, uint32_t e, uint32_t depth, glm::dvec4* blo, glm::dvec4* bhi) {
-    out.depth = std::max(out.depth, depth);
+  // How many nodes build(., b, e, ...) makes: the arrays are sized once, exactly (a copy
+  // of an index of the same mesh can lend its memory), and a subtree can be built in its
+  // final place.
+  uint32_t count(uint32_t b, uint32_t e) const {
+    if (e - b <= kLeafSize) return 1;
+    const uint32_t split = split_of(b, e);
+    return 1 + count(b, split) + count(split, e);
+  }
+
+  // Builds the node for order[b, e) at nodes[at], its subtree at next on; returns its box
+  // through blo/bhi.
+  void build(uint32_t at, uint32_t b, uint32_t e, uint32_t level, glm::dvec4* blo, glm::dvec4* bhi) {
+    depth = std::max(depth, level);
     if (e - b <= kLeafSize) {
       glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
       for (uint32_t i = b; i < e; ++i) {
@@ -285,13 +298,11 @@ struct Builder {
       return;
     }
     const uint32_t split = split_of(b, e);
-    const uint32_t left = uint32_t(out.nodes.size());
-    out.nodes.emplace_back();
+    const uint32_t left = next++;
     glm::dvec4 ll, lh, rl, rh;
-    build(left, b, split, depth + 1, &ll, &lh);
-    const uint32_t right = uint32_t(out.nodes.size());
-    out.nodes.emplace_back();
-    build(right, split, e, depth + 1, &rl, &rh);
+    build(left, b, split, level + 1, &ll, &lh);
+    const uint32_t right = next++;
+    build(right, split, e, level + 1, &rl, &rh);
     const glm::dvec4 l = glm::min(ll, rl), h = glm::max(lh, rh);
     set(at, l, h, right, 0);
     *blo = l, *bhi = h;
@@ -317,10 +328,10 @@ struct Builder {
   }
 
   void set(uint32_t at, const glm::dvec4& l, const glm::dvec4& h, uint32_t first, uint32_t count) {
-    BvhNode& n = out.nodes[at];
+    BvhNode& n = nodes[at];
     n.first = first;
     n.count = count;
-    store_box(n, out.boxf.get() + 8 * size_t(at), &l.x, &h.x);
+    store_box(n, boxf + 8 * size_t(at), &l.x, &h.x);
   }
 };
 
@@ -471,44 +482,46 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* prefetch_from = nullptr
     });
     sort_by_key(codes, out.order);
   }
-  out.nodes = recycled().take<BvhNode>(2 * n + 1);  // < 2n nodes: never grown (a copy)
-  out.boxf = recycled().take_floats(8 * (2 * n + 1));  // a binary tree over n leaves-or-fewer has < 2n nodes
-  out.nodes.emplace_back();
   TrianglePrefetch prefetch{};
   if (prefetch_from && n >= kPrefetchFrom)
     prefetch = {prefetch_from->triangles.data(), &prefetch_from->positions.data()->x, prefetch_from->positions.size(),
                 out.order.data()};
-  Builder<BoxFn> b{box, codes, out.order, out, code_shift, prefetch.tri ? &prefetch : nullptr};
+  Builder<BoxFn> b{box, codes, out.order, nullptr, nullptr, code_shift, prefetch.tri ? &prefetch : nullptr};
+  const bool two = n >= 100000 && n > kLeafSize;
+  // A large tree: the root's two subtrees are counted and then built at once, in place
+  // (preorder: left child = this + 1, right = first).
+  const uint32_t split = two ? b.split_of(0, uint32_t(n)) : 0;
+  uint32_t left_count = 0, right_count = 0, total = 0;
+  if (two) {
+    std::thread right_counter([&] { right_count = b.count(split, uint32_t(n)); });
+    left_count = b.count(0, split);
+    right_counter.join();
+    total = 1 + left_count + right_count;
+  } else {
+    total = b.count(0, uint32_t(n));
+  }
+  out.nodes = recycled().take<BvhNode>(total);
+  out.nodes.resize(total);
+  out.boxf = recycled().take_floats(8 * size_t(total));
+  b.nodes = out.nodes.data(), b.boxf = out.boxf.get();
   glm::dvec4 l, h;
-  if (n < 100000 || n <= kLeafSize) {
+  if (!two) {
+    b.next = 1;
     b.build(0, 0, uint32_t(n), 1, &l, &h);
+    out.depth = b.depth;
     recycled().give(std::move(codes));
     return out;
   }
-  // A large tree: the root's two subtrees build at once, the right one into its own node
-  // array, appended after the left one (preorder: left child = this + 1, right = first).
-  const uint32_t split = b.split_of(0, uint32_t(n));
-  Bvh4 right_tree;
-  right_tree.nodes = recycled().take<BvhNode>(2 * (n - split) + 1);
-  right_tree.boxf = recycled().take_floats(8 * (2 * (n - split) + 1));
-  right_tree.nodes.emplace_back();
+  Builder<BoxFn> rb = b;
+  rb.next = 2 + left_count;
   glm::dvec4 rl, rh;
-  std::thread right_builder([&] {
-    Builder<BoxFn> rb{box, codes, out.order, right_tree, code_shift, b.prefetch};
-    rb.build(0, split, uint32_t(n), 2, &rl, &rh);
-  });
-  out.nodes.emplace_back();
+  std::thread right_builder([&] { rb.build(1 + left_count, split, uint32_t(n), 2, &rl, &rh); });
+  b.next = 2;
   glm::dvec4 ll, lh;
   b.build(1, 0, split, 2, &ll, &lh);
   right_builder.join();
-  const uint32_t offset = uint32_t(out.nodes.size());
-  for (BvhNode node : right_tree.nodes) {
-    if (!node.count) node.first += offset;  // an internal node's right child; leaves index order
-    out.nodes.push_back(node);
-  }
-  std::memcpy(out.boxf.get() + 8 * size_t(offset), right_tree.boxf.get(), sizeof(float) * 8 * right_tree.nodes.size());
-  out.depth = std::max(out.depth, right_tree.depth);
-  b.set(0, glm::min(ll, rl), glm::max(lh, rh), offset, 0);
+  out.depth = std::max(b.depth, rb.depth);
+  b.set(0, glm::min(ll, rl), glm::max(lh, rh), 1 + left_count, 0);
   recycled().give(std::move(codes));
   return out;
 }
@@ -627,9 +640,8 @@ namespace {
 // children's stored boxes (slack included). The full and the partial refit both box every
 // node this way, so a partial refit gives the same boxes, bit for bit, as a full one.
 template <class BoxFn>
-inline void rebox_node(Builder<BoxFn>& b, BoxFn& box, uint32_t i) {
-  const Bvh4& bvh = b.out;
-  const BvhNode& node = bvh.nodes[i];
+inline void rebox_node(Bvh4& bvh, BoxFn& box, uint32_t i) {
+  BvhNode& node = bvh.nodes[i];
   glm::dvec4 l, h;
   if (node.count) {
     l = glm::dvec4(std::numeric_limits<double>::infinity()), h = -l;
@@ -645,17 +657,14 @@ inline void rebox_node(Builder<BoxFn>& b, BoxFn& box, uint32_t i) {
       h[k] = std::max(a.centre[k] + a.half[k], c.centre[k] + c.half[k]);
     }
   }
-  b.set(i, l, h, node.first, node.count);
+  store_box(node, bvh.boxf.get() + 8 * size_t(i), &l.x, &h.x);
 }
 
 // Every node's box again, keeping the tree: children follow their parent in preorder, so
 // one flat pass from the last node back meets children first. Allocates nothing.
 template <class BoxFn>
 void refit_bvh4_with(Bvh4& bvh, BoxFn box) {
-  const std::vector<uint64_t> no_codes;
-  const std::vector<uint32_t> no_order;
-  Builder<BoxFn> b{box, no_codes, no_order, bvh};
-  for (size_t i = bvh.nodes.size(); i-- > 0;) rebox_node(b, box, uint32_t(i));
+  for (size_t i = bvh.nodes.size(); i-- > 0;) rebox_node(bvh, box, uint32_t(i));
 }
 
 #if !defined(__SSE2__)
@@ -743,10 +752,7 @@ void rebox_surface_nodes(Bvh4& bvh, const Surface& s, bool every_node, Nodes&& e
 #else
   (void)every_node;
   TriangleBox box{&s};
-  const std::vector<uint64_t> no_codes;
-  const std::vector<uint32_t> no_order;
-  Builder<TriangleBox> b{box, no_codes, no_order, bvh};
-  each([&](uint32_t i) { rebox_node(b, box, i); });
+  each([&](uint32_t i) { rebox_node(bvh, box, i); });
 #endif
 }
 }  // namespace

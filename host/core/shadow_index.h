@@ -32,8 +32,7 @@ struct Bvh4 {
   std::vector<BvhNode> nodes;   // nodes[0] is the root (empty when no primitive)
   // Per node, the box in float (centre[4], half[4]), rounded outwards: half the bytes and
   // four lanes per SSE op for the orthographic points_within traversal.
-  // Written as each node is made (no pass of its own); sized 2 x primitives + 1 nodes, of
-  // which only the nodes.size() used are ever touched.
+  // Written as each node is made (no pass of its own); holds at least nodes.size() nodes.
   std::shared_ptr<float[]> boxf;
   std::vector<uint32_t> order;  // primitive ids in leaf order
   uint32_t depth = 0;           // the deepest leaf (root = 1)
