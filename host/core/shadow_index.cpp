@@ -175,6 +175,7 @@ void sort_by_key(std::vector<uint64_t>& keys, std::vector<uint32_t>& values) {
   for (size_t i = 0; i < n; ++i) keys[i] = a[i].first, values[i] = a[i].second;
 }
 
+#if !defined(__SSE2__)
 // Spreads the low 16 bits of x so that bit i lands at bit 4i (10 used: 40-bit codes).
 uint64_t spread4(uint64_t x) {
   x &= 0xFFFF;
@@ -184,6 +185,7 @@ uint64_t spread4(uint64_t x) {
   x = (x | (x << 3)) & 0x1111111111111111ull;
   return x;
 }
+#endif
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -191,21 +193,101 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 
 // [SECTION] BVH build
 
+// Node n's box from its bounds l, h: centre and half extent, and the float copy f. The
+// SSE2 path computes the same values, two lanes per op.
+#if defined(__SSE2__)
+inline void store_box2(BvhNode& n, float* f, __m128d l01, __m128d l23, __m128d h01, __m128d h23) {
+  const __m128d half = _mm_set1_pd(0.5), grow = _mm_set1_pd(1 + 1e-12), slack = _mm_set1_pd(1e-12);
+  const __m128d sign = _mm_set1_pd(-0.0), grow_f = _mm_set1_pd(1 + 1e-6), tiny = _mm_set1_pd(1e-30);
+  const __m128d c01 = _mm_mul_pd(half, _mm_add_pd(l01, h01)), c23 = _mm_mul_pd(half, _mm_add_pd(l23, h23));
+  // A hair of slack so rounding in the rotation never makes the bound optimistic.
+  const __m128d s01 = _mm_mul_pd(slack, _mm_add_pd(_mm_andnot_pd(sign, l01), _mm_andnot_pd(sign, h01)));
+  const __m128d s23 = _mm_mul_pd(slack, _mm_add_pd(_mm_andnot_pd(sign, l23), _mm_andnot_pd(sign, h23)));
+  const __m128d e01 = _mm_add_pd(_mm_mul_pd(_mm_mul_pd(half, _mm_sub_pd(h01, l01)), grow), s01);
+  const __m128d e23 = _mm_add_pd(_mm_mul_pd(_mm_mul_pd(half, _mm_sub_pd(h23, l23)), grow), s23);
+  _mm_storeu_pd(n.centre, c01), _mm_storeu_pd(n.centre + 2, c23);
+  _mm_storeu_pd(n.half, e01), _mm_storeu_pd(n.half + 2, e23);
+  // The float copy, conservative: the float centre's rounding error goes into the half
+  // extent, which rounds up (float(x) >= x (1 - 2^-24): the 1e-6, and 1e-30 for tiny
+  // extents, make it >= the double one).
+  const __m128 cf = _mm_movelh_ps(_mm_cvtpd_ps(c01), _mm_cvtpd_ps(c23));
+  const __m128d d01 = _mm_add_pd(e01, _mm_andnot_pd(sign, _mm_sub_pd(c01, _mm_cvtps_pd(cf))));
+  const __m128d d23 = _mm_add_pd(e23, _mm_andnot_pd(sign, _mm_sub_pd(c23, _mm_cvtps_pd(_mm_movehl_ps(cf, cf)))));
+  const __m128 hf = _mm_movelh_ps(_mm_cvtpd_ps(_mm_add_pd(_mm_mul_pd(d01, grow_f), tiny)),
+                                  _mm_cvtpd_ps(_mm_add_pd(_mm_mul_pd(d23, grow_f), tiny)));
+  _mm_storeu_ps(f, cf), _mm_storeu_ps(f + 4, hf);
+}
+#endif
+
+inline void store_box(BvhNode& n, float* f, const double* l, const double* h) {
+#if defined(__SSE2__)
+  store_box2(n, f, _mm_loadu_pd(l), _mm_loadu_pd(l + 2), _mm_loadu_pd(h), _mm_loadu_pd(h + 2));
+#else
+  for (int k = 0; k < 4; ++k) {
+    n.centre[k] = 0.5 * (l[k] + h[k]);
+    n.half[k] = 0.5 * (h[k] - l[k]) * (1 + 1e-12) + 1e-12 * (std::abs(l[k]) + std::abs(h[k]));
+  }
+  for (int k = 0; k < 4; ++k) {
+    const float c = float(n.centre[k]);
+    const double hd = n.half[k] + std::abs(n.centre[k] - double(c));
+    f[k] = c, f[4 + k] = float(hd * (1 + 1e-6) + 1e-30);
+  }
+#endif
+}
+
+// A large mesh's triangles, reached in leaf order, and their vertices miss every cache:
+// asked for some entries ahead, in two steps (the triangle, then its vertices), they have
+// arrived when boxed (a refit of 1M triangles ~40% faster). Not for meshes that sit in
+// the caches (100k triangles: ~8% slower).
+constexpr size_t kPrefetchFrom = size_t(1) << 18;  // triangles
+constexpr size_t kPrefetchAhead = 32;                // entries of order
+struct TrianglePrefetch {
+  const glm::u32vec3* tri;
+  const double* pos;  // 4 per vertex
+  size_t nv;
+  const uint32_t* order;
+  void triangle(size_t k) const { __builtin_prefetch(tri + order[k]); }
+  void vertices(size_t k) const {
+    const glm::u32vec3 t = tri[order[k]];
+    if (t.x >= nv || t.y >= nv || t.z >= nv) return;
+    for (uint32_t v : {t.x, t.y, t.z}) __builtin_prefetch(pos + 4 * size_t(v)), __builtin_prefetch(pos + 4 * size_t(v) + 3);
+  }
+};
+
 constexpr uint32_t kLeafSize = 4;  // 8 builds 5% faster but ticks 20% slower
 
 template <class BoxFn>
 struct Builder {
   BoxFn& box;  // box(i, &lo, &hi): primitive i's 4D bounds
-  const std::vector<uint64_t>& codes;
+  const std::vector<uint64_t>& codes;  // sorted; the Morton code of order[i] is codes[i] >> code_shift
   const std::vector<uint32_t>& order;  // primitives in code order (leaves index into it)
-  Bvh4& out;                           // its nodes, boxf and depth (order may be elsewhere)
+  BvhNode* nodes;                      // the tree's, sized by count()
+  float* boxf;
+  int code_shift = 0;
+  const TrianglePrefetch* prefetch = nullptr;  // for a large mesh's leaves
+  uint32_t next = 0;                           // the next free node
+  uint32_t depth = 0;                          // the deepest leaf built
 
-  // Builds the node for order[b, e) at out.nodes[at]; returns its box through blo/bhi.
-  void build(uint32_t at, uint32_t b, uint32_t e, uint32_t depth, glm::dvec4* blo, glm::dvec4* bhi) {
-    out.depth = std::max(out.depth, depth);
+  // How many nodes build(., b, e, ...) makes: the arrays are sized once, exactly (a copy
+  // of an index of the same mesh can lend its memory), and a subtree can be built in its
+  // final place.
+  uint32_t count(uint32_t b, uint32_t e) const {
+    if (e - b <= kLeafSize) return 1;
+    const uint32_t split = split_of(b, e);
+    return 1 + count(b, split) + count(split, e);
+  }
+
+  // Builds the node for order[b, e) at nodes[at], its subtree at next on; returns its box
+  // through blo/bhi.
+  void build(uint32_t at, uint32_t b, uint32_t e, uint32_t level, glm::dvec4* blo, glm::dvec4* bhi) {
+    depth = std::max(depth, level);
     if (e - b <= kLeafSize) {
       glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
       for (uint32_t i = b; i < e; ++i) {
+        if (prefetch) {
+          if (i + 2 * kPrefetchAhead < order.size()) prefetch->triangle(i + 2 * kPrefetchAhead);
+          if (i + kPrefetchAhead < order.size()) prefetch->vertices(i + kPrefetchAhead);
+        }
         glm::dvec4 pl, ph;
         box(order[i], &pl, &ph);
         l = glm::min(l, pl);
@@ -216,13 +298,11 @@ struct Builder {
       return;
     }
     const uint32_t split = split_of(b, e);
-    const uint32_t left = uint32_t(out.nodes.size());
-    out.nodes.emplace_back();
+    const uint32_t left = next++;
     glm::dvec4 ll, lh, rl, rh;
-    build(left, b, split, depth + 1, &ll, &lh);
-    const uint32_t right = uint32_t(out.nodes.size());
-    out.nodes.emplace_back();
-    build(right, split, e, depth + 1, &rl, &rh);
+    build(left, b, split, level + 1, &ll, &lh);
+    const uint32_t right = next++;
+    build(right, split, e, level + 1, &rl, &rh);
     const glm::dvec4 l = glm::min(ll, rl), h = glm::max(lh, rh);
     set(at, l, h, right, 0);
     *blo = l, *bhi = h;
@@ -232,9 +312,9 @@ struct Builder {
   // (the middle when all codes are equal).
   uint32_t split_of(uint32_t b, uint32_t e) const {
     uint32_t split = b + (e - b) / 2;
-    const uint64_t first = codes[b], last = codes[e - 1];
+    const uint64_t first = codes[b] >> code_shift, last = codes[e - 1] >> code_shift;
     if (first != last) {
-      const int bit = 63 - __builtin_clzll(first ^ last);
+      const int bit = 63 - __builtin_clzll(first ^ last) + code_shift;
       // First index whose code has that bit set (codes are sorted and share the prefix).
       uint32_t l = b, h = e - 1;
       while (l < h) {
@@ -248,23 +328,10 @@ struct Builder {
   }
 
   void set(uint32_t at, const glm::dvec4& l, const glm::dvec4& h, uint32_t first, uint32_t count) {
-    BvhNode& n = out.nodes[at];
-    for (int k = 0; k < 4; ++k) {
-      n.centre[k] = 0.5 * (l[k] + h[k]);
-      // A hair of slack so rounding in the rotation never makes the bound optimistic.
-      n.half[k] = 0.5 * (h[k] - l[k]) * (1 + 1e-12) + 1e-12 * (std::abs(l[k]) + std::abs(h[k]));
-    }
+    BvhNode& n = nodes[at];
     n.first = first;
     n.count = count;
-    // The float copy, conservative: the float centre's rounding error goes into the half
-    // extent, which rounds up.
-    float* f = out.boxf.get() + 8 * size_t(at);
-    for (int k = 0; k < 4; ++k) {
-      const float c = float(n.centre[k]);
-      const double hd = n.half[k] + std::abs(n.centre[k] - double(c));
-      // float(x) >= x (1 - 2^-24): the 1e-6 (and 1e-30 for tiny extents) make it >= hd.
-      f[k] = c, f[4 + k] = float(hd * (1 + 1e-6) + 1e-30);
-    }
+    store_box(n, boxf + 8 * size_t(at), &l.x, &h.x);
   }
 };
 
@@ -286,7 +353,7 @@ void two_halves(size_t n, Fn&& fn) {
 }
 
 template <class BoxFn>
-Bvh4 build_bvh4_with(size_t n, BoxFn box) {
+Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* prefetch_from = nullptr) {
   Bvh4 out;
   if (n == 0) return out;
   // Two passes over the boxes (bounds of the centroids, then codes), each on two threads
@@ -306,8 +373,8 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   });
   const glm::dvec4 blo = glm::min(half_bounds[0][0], half_bounds[1][0]);
   const glm::dvec4 bhi = glm::max(half_bounds[0][1], half_bounds[1][1]);
-  std::vector<uint64_t> codes = recycled().take<uint64_t>(n);
-  codes.resize(n);
+  std::vector<uint64_t> codes;  // sorted, code << code_shift (and the primitive below it)
+  int code_shift = 0;
   out.order = recycled().take<uint32_t>(n);
   out.order.resize(n);
   glm::dvec4 scale;
@@ -316,6 +383,33 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
   double span = 0;
   for (int k = 0; k < 4; ++k) span = std::max(span, bhi[k] - blo[k]);
   for (int k = 0; k < 4; ++k) scale[k] = span > 0 ? 1023.0 / span : 0.0;
+#if defined(__SSE2__)
+  // The same codes, two axes per op: clamp as min(max(t, 0), 1023) (a NaN goes to 0, as
+  // the scalar conversion's 2^63 masked by spread4 did), spread4 in 64-bit lanes.
+  const __m128d blo01 = _mm_loadu_pd(&blo.x), blo23 = _mm_loadu_pd(&blo.z);
+  const __m128d scale01 = _mm_loadu_pd(&scale.x), scale23 = _mm_loadu_pd(&scale.z);
+  auto code_of = [&](size_t i) {
+    glm::dvec4 l, h;
+    box(uint32_t(i), &l, &h);
+    const __m128d half = _mm_set1_pd(0.5), zero = _mm_setzero_pd(), top = _mm_set1_pd(1023.0);
+    const __m128d c01 = _mm_mul_pd(half, _mm_add_pd(_mm_loadu_pd(&l.x), _mm_loadu_pd(&h.x)));
+    const __m128d c23 = _mm_mul_pd(half, _mm_add_pd(_mm_loadu_pd(&l.z), _mm_loadu_pd(&h.z)));
+    const __m128d q01 = _mm_min_pd(_mm_max_pd(_mm_mul_pd(_mm_sub_pd(c01, blo01), scale01), zero), top);
+    const __m128d q23 = _mm_min_pd(_mm_max_pd(_mm_mul_pd(_mm_sub_pd(c23, blo23), scale23), zero), top);
+    const __m128i q = _mm_unpacklo_epi64(_mm_cvttpd_epi32(q01), _mm_cvttpd_epi32(q23));  // 4 x int32
+    auto spread = [](__m128i x) {
+      x = _mm_and_si128(_mm_or_si128(x, _mm_slli_epi64(x, 24)), _mm_set1_epi64x(0x000000FF000000FFll));
+      x = _mm_and_si128(_mm_or_si128(x, _mm_slli_epi64(x, 12)), _mm_set1_epi64x(0x000F000F000F000Fll));
+      x = _mm_and_si128(_mm_or_si128(x, _mm_slli_epi64(x, 6)), _mm_set1_epi64x(0x0303030303030303ll));
+      return _mm_and_si128(_mm_or_si128(x, _mm_slli_epi64(x, 3)), _mm_set1_epi64x(0x1111111111111111ll));
+    };
+    const __m128i s01 = spread(_mm_unpacklo_epi32(q, _mm_setzero_si128()));  // axes 0, 1
+    const __m128i s23 = spread(_mm_unpackhi_epi32(q, _mm_setzero_si128()));  // axes 2, 3
+    // Axis k at shift 3 - k: (s0 << 2 | s2) << 1 | (s1 << 2 | s3).
+    const __m128i t = _mm_or_si128(_mm_slli_epi64(s01, 2), s23);
+    return uint64_t(_mm_cvtsi128_si64(t)) << 1 | uint64_t(_mm_cvtsi128_si64(_mm_unpackhi_epi64(t, t)));
+  };
+#else
   auto code_of = [&](size_t i) {
     glm::dvec4 l, h;
     box(uint32_t(i), &l, &h);
@@ -327,16 +421,19 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
     }
     return code;
   };
+#endif
   if (n < 4096) {
     // Small: the packed words (code << 24 | primitive, all distinct) by std::sort, the same
     // order the radix sort gives, without its 64 KB of histograms.
     std::vector<uint64_t> a(n);
     for (size_t i = 0; i < n; ++i) a[i] = code_of(i) << 24 | i;
     std::sort(a.begin(), a.end());
-    for (size_t i = 0; i < n; ++i) codes[i] = a[i] >> 24, out.order[i] = uint32_t(a[i] & 0xFFFFFF);
+    for (size_t i = 0; i < n; ++i) out.order[i] = uint32_t(a[i] & 0xFFFFFF);
+    codes.swap(a), code_shift = 24;
   } else if (n <= (size_t(1) << 24)) {
     // Every mesh the app makes: (code << 24 | primitive) packed in one word, the digit
-    // histograms counted as the codes are made, then four 11-bit passes of 8 bytes each.
+    // histograms counted as the codes are made, then four 11-bit passes of 8 bytes each
+    // (the last also writing order); the words stay as the sorted codes.
     constexpr int kDigits = 4;  // the 40-bit code in bits 24..63
     std::vector<uint64_t> a = recycled().take<uint64_t>(n), b = recycled().take<uint64_t>(n);
     a.resize(n), b.resize(n);
@@ -349,63 +446,82 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box) {
         for (int d = 0; d < kDigits; ++d) ++hg[d][(x >> (24 + 11 * d)) & 0x7FF];
       }
     });
+    // A digit equal in every code needs no pass.
+    std::array<bool, kDigits> varies{};
+    int last = -1;
     for (int d = 0; d < kDigits; ++d) {
-      uint32_t sum = 0, nonzero = 0;
+      uint32_t nonzero = 0;
+      for (size_t v = 0; v < 2048; ++v) nonzero += hist[0][d][v] + hist[1][d][v] > 0;
+      if ((varies[d] = nonzero > 1)) last = d;
+    }
+    for (int d = 0; d < kDigits; ++d) {
+      if (!varies[d]) continue;
+      uint32_t sum = 0;
       std::array<uint32_t, 2048> start;
-      for (size_t v = 0; v < 2048; ++v) {
-        const uint32_t c = hist[0][d][v] + hist[1][d][v];
-        nonzero += c > 0;
-        start[v] = sum;
-        sum += c;
-      }
-      if (nonzero <= 1) continue;  // a digit equal in every code
+      for (size_t v = 0; v < 2048; ++v) start[v] = sum, sum += hist[0][d][v] + hist[1][d][v];
       const int shift = 24 + 11 * d;
-      for (uint64_t x : a) b[start[(x >> shift) & 0x7FF]++] = x;
+      if (d == last) {
+        for (uint64_t x : a) {
+          const uint32_t at = start[(x >> shift) & 0x7FF]++;
+          b[at] = x, out.order[at] = uint32_t(x & 0xFFFFFF);
+        }
+      } else {
+        for (uint64_t x : a) b[start[(x >> shift) & 0x7FF]++] = x;
+      }
       a.swap(b);
     }
-    for (size_t i = 0; i < n; ++i) codes[i] = a[i] >> 24, out.order[i] = uint32_t(a[i] & 0xFFFFFF);
-    recycled().give(std::move(a));
+    if (last < 0)
+      for (size_t i = 0; i < n; ++i) out.order[i] = uint32_t(a[i] & 0xFFFFFF);
+    codes.swap(a), code_shift = 24;
     recycled().give(std::move(b));
   } else {
+    codes = recycled().take<uint64_t>(n);
+    codes.resize(n);
     two_halves(n, [&](size_t lo, size_t hi) {
       for (size_t i = lo; i < hi; ++i) codes[i] = code_of(i), out.order[i] = uint32_t(i);
     });
     sort_by_key(codes, out.order);
   }
-  out.nodes = recycled().take<BvhNode>(2 * n + 1);  // < 2n nodes: never grown (a copy)
-  out.boxf = recycled().take_floats(8 * (2 * n + 1));  // a binary tree over n leaves-or-fewer has < 2n nodes
-  out.nodes.emplace_back();
-  Builder<BoxFn> b{box, codes, out.order, out};
+  TrianglePrefetch prefetch{};
+  if (prefetch_from && n >= kPrefetchFrom)
+    prefetch = {prefetch_from->triangles.data(), &prefetch_from->positions.data()->x, prefetch_from->positions.size(),
+                out.order.data()};
+  Builder<BoxFn> b{box, codes, out.order, nullptr, nullptr, code_shift, prefetch.tri ? &prefetch : nullptr};
+  const bool two = n >= 100000 && n > kLeafSize;
+  // A large tree: the root's two subtrees are counted and then built at once, in place
+  // (preorder: left child = this + 1, right = first).
+  const uint32_t split = two ? b.split_of(0, uint32_t(n)) : 0;
+  uint32_t left_count = 0, right_count = 0, total = 0;
+  if (two) {
+    std::thread right_counter([&] { right_count = b.count(split, uint32_t(n)); });
+    left_count = b.count(0, split);
+    right_counter.join();
+    total = 1 + left_count + right_count;
+  } else {
+    total = b.count(0, uint32_t(n));
+  }
+  out.nodes = recycled().take<BvhNode>(total);
+  out.nodes.resize(total);
+  out.boxf = recycled().take_floats(8 * size_t(total));
+  b.nodes = out.nodes.data(), b.boxf = out.boxf.get();
   glm::dvec4 l, h;
-  if (n < 100000 || n <= kLeafSize) {
+  if (!two) {
+    b.next = 1;
     b.build(0, 0, uint32_t(n), 1, &l, &h);
+    out.depth = b.depth;
     recycled().give(std::move(codes));
     return out;
   }
-  // A large tree: the root's two subtrees build at once, the right one into its own node
-  // array, appended after the left one (preorder: left child = this + 1, right = first).
-  const uint32_t split = b.split_of(0, uint32_t(n));
-  Bvh4 right_tree;
-  right_tree.nodes = recycled().take<BvhNode>(2 * (n - split) + 1);
-  right_tree.boxf = recycled().take_floats(8 * (2 * (n - split) + 1));
-  right_tree.nodes.emplace_back();
+  Builder<BoxFn> rb = b;
+  rb.next = 2 + left_count;
   glm::dvec4 rl, rh;
-  std::thread right_builder([&] {
-    Builder<BoxFn> rb{box, codes, out.order, right_tree};
-    rb.build(0, split, uint32_t(n), 2, &rl, &rh);
-  });
-  out.nodes.emplace_back();
+  std::thread right_builder([&] { rb.build(1 + left_count, split, uint32_t(n), 2, &rl, &rh); });
+  b.next = 2;
   glm::dvec4 ll, lh;
   b.build(1, 0, split, 2, &ll, &lh);
   right_builder.join();
-  const uint32_t offset = uint32_t(out.nodes.size());
-  for (BvhNode node : right_tree.nodes) {
-    if (!node.count) node.first += offset;  // an internal node's right child; leaves index order
-    out.nodes.push_back(node);
-  }
-  std::memcpy(out.boxf.get() + 8 * size_t(offset), right_tree.boxf.get(), sizeof(float) * 8 * right_tree.nodes.size());
-  out.depth = std::max(out.depth, right_tree.depth);
-  b.set(0, glm::min(ll, rl), glm::max(lh, rh), offset, 0);
+  out.depth = std::max(b.depth, rb.depth);
+  b.set(0, glm::min(ll, rl), glm::max(lh, rh), 1 + left_count, 0);
   recycled().give(std::move(codes));
   return out;
 }
@@ -433,7 +549,8 @@ std::vector<glm::u32vec3> triangle_adjacency(const Surface& s) {
     for (int k = 0; k < 3; ++k)
       if (t[k] < nv) ++start[t[k] + 1];
   for (size_t i = 0; i < nv; ++i) start[i + 1] += start[i];
-  std::vector<uint32_t> fill = recycled().take<uint32_t>(nv), around = recycled().take<uint32_t>(start[nv]);
+  std::vector<uint32_t> fill = recycled().take<uint32_t>(nv);
+  std::vector<uint32_t> around = recycled().take<uint32_t>(start[nv]);
   fill.assign(start.begin(), start.end() - 1);
   around.resize(start[nv]);
   for (size_t t = 0; t < f; ++t)
@@ -449,8 +566,8 @@ std::vector<glm::u32vec3> triangle_adjacency(const Surface& s) {
       // two of a non-manifold fan pair up, the rest stay boundary.
       for (uint32_t i = start[a]; i < start[a + 1]; ++i) {
         const uint32_t g = around[i];
-        if (g == t) continue;
         const glm::u32vec3& o = s.triangles[g];
+        if ((o.x != b && o.y != b && o.z != b) || g == t) continue;  // most triangles around a
         int slot = -1;
         for (int k = 0; k < 3; ++k) {
           const uint32_t x = o[k], y = o[(k + 1) % 3];
@@ -490,10 +607,20 @@ SurfaceIndex build_surface_index(const Surface& s) {
       return;
     }
     const glm::dvec4 &a = s.positions[tri.x], &b = s.positions[tri.y], &c = s.positions[tri.z];
+#if defined(__SSE2__)
+    // glm::min(x, y) is (y < x ? y : x), _mm_min_pd(y, x): the same bits, two lanes an op.
+    const __m128d a01 = _mm_loadu_pd(&a.x), a23 = _mm_loadu_pd(&a.z), b01 = _mm_loadu_pd(&b.x),
+                  b23 = _mm_loadu_pd(&b.z), c01 = _mm_loadu_pd(&c.x), c23 = _mm_loadu_pd(&c.z);
+    _mm_storeu_pd(&lo->x, _mm_min_pd(_mm_min_pd(c01, b01), a01));
+    _mm_storeu_pd(&lo->z, _mm_min_pd(_mm_min_pd(c23, b23), a23));
+    _mm_storeu_pd(&hi->x, _mm_max_pd(_mm_max_pd(c01, b01), a01));
+    _mm_storeu_pd(&hi->z, _mm_max_pd(_mm_max_pd(c23, b23), a23));
+#else
     *lo = glm::min(a, glm::min(b, c));
     *hi = glm::max(a, glm::max(b, c));
+#endif
   };
-  idx.bvh = build_bvh4_with(f, box);
+  idx.bvh = build_bvh4_with(f, box, &s);
   idx.build_ms_bvh = ms_since(t_start);
   if (adjacency.joinable()) {
     adjacency.join();
@@ -513,9 +640,8 @@ namespace {
 // children's stored boxes (slack included). The full and the partial refit both box every
 // node this way, so a partial refit gives the same boxes, bit for bit, as a full one.
 template <class BoxFn>
-inline void rebox_node(Builder<BoxFn>& b, BoxFn& box, uint32_t i) {
-  const Bvh4& bvh = b.out;
-  const BvhNode& node = bvh.nodes[i];
+inline void rebox_node(Bvh4& bvh, BoxFn& box, uint32_t i) {
+  BvhNode& node = bvh.nodes[i];
   glm::dvec4 l, h;
   if (node.count) {
     l = glm::dvec4(std::numeric_limits<double>::infinity()), h = -l;
@@ -531,19 +657,17 @@ inline void rebox_node(Builder<BoxFn>& b, BoxFn& box, uint32_t i) {
       h[k] = std::max(a.centre[k] + a.half[k], c.centre[k] + c.half[k]);
     }
   }
-  b.set(i, l, h, node.first, node.count);
+  store_box(node, bvh.boxf.get() + 8 * size_t(i), &l.x, &h.x);
 }
 
 // Every node's box again, keeping the tree: children follow their parent in preorder, so
 // one flat pass from the last node back meets children first. Allocates nothing.
 template <class BoxFn>
 void refit_bvh4_with(Bvh4& bvh, BoxFn box) {
-  const std::vector<uint64_t> no_codes;
-  const std::vector<uint32_t> no_order;
-  Builder<BoxFn> b{box, no_codes, no_order, bvh};
-  for (size_t i = bvh.nodes.size(); i-- > 0;) rebox_node(b, box, uint32_t(i));
+  for (size_t i = bvh.nodes.size(); i-- > 0;) rebox_node(bvh, box, uint32_t(i));
 }
 
+#if !defined(__SSE2__)
 // A triangle's 4D box, a zero box for an index out of range (never read past the end).
 struct TriangleBox {
   const Surface* s;
@@ -559,14 +683,91 @@ struct TriangleBox {
     *hi = glm::max(a, glm::max(b, c));
   }
 };
+#else
+// rebox_node for a surface, two lanes per op: the same values, bit for bit (min/max take
+// their operands in glm::min's and std::min's order, so even ties of -0 and 0 agree).
+// A triangle with an index out of range has a zero box (never read past the end).
+struct SurfaceRebox {
+  Bvh4& bvh;
+  const glm::u32vec3* tri;
+  const double* pos;  // 4 per vertex
+  size_t nv;
+  const TrianglePrefetch* prefetch = nullptr;  // for a large mesh, leaves met in descending order
+
+  void operator()(uint32_t i) const {
+    BvhNode& node = bvh.nodes[i];
+    __m128d l01, l23, h01, h23;
+    if (node.count) {
+      l01 = l23 = _mm_set1_pd(std::numeric_limits<double>::infinity());
+      h01 = h23 = _mm_set1_pd(-std::numeric_limits<double>::infinity());
+      const uint32_t* o = bvh.order.data();
+      for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+        if (prefetch) {
+          if (k >= 2 * kPrefetchAhead) prefetch->triangle(k - 2 * kPrefetchAhead);
+          if (k >= kPrefetchAhead) prefetch->vertices(k - kPrefetchAhead);
+        }
+        const glm::u32vec3 t = tri[o[k]];
+        __m128d pl01, pl23, ph01, ph23;
+        if (t.x >= nv || t.y >= nv || t.z >= nv) {
+          pl01 = pl23 = ph01 = ph23 = _mm_setzero_pd();
+        } else {
+          const double *a = pos + 4 * size_t(t.x), *b = pos + 4 * size_t(t.y), *c = pos + 4 * size_t(t.z);
+          const __m128d a01 = _mm_loadu_pd(a), a23 = _mm_loadu_pd(a + 2), b01 = _mm_loadu_pd(b),
+                        b23 = _mm_loadu_pd(b + 2), c01 = _mm_loadu_pd(c), c23 = _mm_loadu_pd(c + 2);
+          // glm::min(x, y) is (y < x ? y : x), _mm_min_pd(y, x); max likewise.
+          pl01 = _mm_min_pd(_mm_min_pd(c01, b01), a01), pl23 = _mm_min_pd(_mm_min_pd(c23, b23), a23);
+          ph01 = _mm_max_pd(_mm_max_pd(c01, b01), a01), ph23 = _mm_max_pd(_mm_max_pd(c23, b23), a23);
+        }
+        l01 = _mm_min_pd(pl01, l01), l23 = _mm_min_pd(pl23, l23);
+        h01 = _mm_max_pd(ph01, h01), h23 = _mm_max_pd(ph23, h23);
+      }
+    } else {
+      // std::min(x, y) is (y < x ? y : x), _mm_min_pd(y, x); max likewise.
+      const BvhNode &a = bvh.nodes[i + 1], &c = bvh.nodes[node.first];
+      const __m128d ac01 = _mm_loadu_pd(a.centre), ac23 = _mm_loadu_pd(a.centre + 2);
+      const __m128d ah01 = _mm_loadu_pd(a.half), ah23 = _mm_loadu_pd(a.half + 2);
+      const __m128d cc01 = _mm_loadu_pd(c.centre), cc23 = _mm_loadu_pd(c.centre + 2);
+      const __m128d ch01 = _mm_loadu_pd(c.half), ch23 = _mm_loadu_pd(c.half + 2);
+      l01 = _mm_min_pd(_mm_sub_pd(cc01, ch01), _mm_sub_pd(ac01, ah01));
+      l23 = _mm_min_pd(_mm_sub_pd(cc23, ch23), _mm_sub_pd(ac23, ah23));
+      h01 = _mm_max_pd(_mm_add_pd(cc01, ch01), _mm_add_pd(ac01, ah01));
+      h23 = _mm_max_pd(_mm_add_pd(cc23, ch23), _mm_add_pd(ac23, ah23));
+    }
+    store_box2(node, bvh.boxf.get() + 8 * size_t(i), l01, l23, h01, h23);
+  }
+};
+#endif
+
+// each(rebox) calls rebox(i) for the nodes of a surface's tree to box again, children
+// before their parents (rebox_node for the surface's triangles); every_node: all of them,
+// from the last back.
+template <class Nodes>
+void rebox_surface_nodes(Bvh4& bvh, const Surface& s, bool every_node, Nodes&& each) {
+#if defined(__SSE2__)
+  static_assert(sizeof(glm::dvec4) == 4 * sizeof(double) && sizeof(glm::u32vec3) == 3 * sizeof(uint32_t));
+  const TrianglePrefetch prefetch{s.triangles.data(), &s.positions.data()->x, s.positions.size(), bvh.order.data()};
+  const bool ahead = every_node && s.triangles.size() >= kPrefetchFrom;
+  const SurfaceRebox r{bvh, s.triangles.data(), &s.positions.data()->x, s.positions.size(), ahead ? &prefetch : nullptr};
+  each([&r](uint32_t i) { r(i); });
+#else
+  (void)every_node;
+  TriangleBox box{&s};
+  each([&](uint32_t i) { rebox_node(bvh, box, i); });
+#endif
+}
 }  // namespace
 
 bool refit_surface_index(SurfaceIndex& idx, const Surface& s) {
   if (idx.bvh.order.size() != s.triangles.size() || idx.neighbors.size() != s.triangles.size()) return false;
-  const size_t nv = s.positions.size();
-  for (const glm::u32vec3& t : s.triangles)
-    if (t.x >= nv || t.y >= nv || t.z >= nv) return false;
-  refit_bvh4_with(idx.bvh, TriangleBox{&s});
+  // The largest vertex index, branch-free over the flat index array (it vectorises).
+  static_assert(sizeof(glm::u32vec3) == 3 * sizeof(uint32_t));
+  const uint32_t* v = s.triangles.empty() ? nullptr : &s.triangles[0].x;
+  uint32_t top = 0;
+  for (size_t i = 0, e = 3 * s.triangles.size(); i < e; ++i) top = std::max(top, v[i]);
+  if (!s.triangles.empty() && size_t(top) >= s.positions.size()) return false;
+  rebox_surface_nodes(idx.bvh, s, true, [&idx](auto&& rebox) {
+    for (size_t i = idx.bvh.nodes.size(); i-- > 0;) rebox(uint32_t(i));
+  });
   return true;
 }
 
@@ -631,10 +832,6 @@ bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhL
     return false;
   for (size_t i = 0; i < moved_count; ++i)
     if (moved[i] >= nv) return false;
-  TriangleBox box{&s};
-  const std::vector<uint64_t> no_codes;
-  const std::vector<uint32_t> no_order;
-  Builder<TriangleBox> b{box, no_codes, no_order, bvh};
   // The leaves to box again and all their ancestors, each once (a walk up stops at a node
   // already marked this round), then children before parents: in preorder a parent's
   // index is below its children's, so a descending sort.
@@ -650,7 +847,9 @@ bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhL
         if (n == 0) break;
       }
   std::sort(scratch.dirty.begin(), scratch.dirty.end(), std::greater<uint32_t>());
-  for (uint32_t i : scratch.dirty) rebox_node(b, box, i);
+  rebox_surface_nodes(bvh, s, false, [&scratch](auto&& rebox) {
+    for (uint32_t i : scratch.dirty) rebox(i);
+  });
   return true;
 }
 

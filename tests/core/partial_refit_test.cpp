@@ -4,6 +4,7 @@
 // views.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <random>
 
@@ -112,6 +113,62 @@ TEST(partial_refit, equals_a_full_refit_bit_for_bit_drag_after_drag) {
     ASSERT_EQ(0, std::memcmp(partial.bvh.boxf.get(), full.bvh.boxf.get(), sizeof(float) * 8 * full.bvh.nodes.size()));
   }
   expect_bounds_hold(partial, s);
+}
+
+// A refit boxes a leaf as the build does (the same bits, float copy included) and an
+// internal node from its children's slack-widened boxes (so it holds the build's box);
+// every float copy holds its double box.
+TEST(partial_refit, a_refit_of_unmoved_vertices_keeps_the_leaf_boxes_and_holds_the_internal_ones) {
+  Surface s = *clifford_torus(40);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (glm::dvec4& p : s.positions) p += glm::dvec4(u(rng), u(rng), u(rng), u(rng)) * 0.01;
+  s.positions[0] = glm::dvec4(-0.0, 0.0, 1e-300, -1e-300);  // signed zeros and tiny extents
+  const SurfaceIndex built = build_surface_index(s);
+  SurfaceIndex refit = built;
+  refit.bvh = copy_bvh4(built.bvh);
+  ASSERT_TRUE(refit_surface_index(refit, s));
+  const Bvh4 &a = built.bvh, &b = refit.bvh;
+  ASSERT_EQ(a.nodes.size(), b.nodes.size());
+  size_t leaves = 0;
+  for (size_t i = 0; i < a.nodes.size(); ++i) {
+    const BvhNode &x = a.nodes[i], &y = b.nodes[i];
+    ASSERT_EQ(x.first, y.first);
+    ASSERT_EQ(x.count, y.count);
+    if (x.count) {
+      ++leaves;
+      ASSERT_EQ(0, std::memcmp(&x, &y, sizeof(BvhNode))) << "leaf " << i;
+      ASSERT_EQ(0, std::memcmp(a.boxf.get() + 8 * i, b.boxf.get() + 8 * i, 8 * sizeof(float))) << "leaf " << i;
+    }
+    for (int k = 0; k < 4; ++k) {
+      ASSERT_LE(y.centre[k] - y.half[k], x.centre[k] - x.half[k]) << "node " << i;
+      ASSERT_GE(y.centre[k] + y.half[k], x.centre[k] + x.half[k]) << "node " << i;
+      const float* f = b.boxf.get() + 8 * i;
+      ASSERT_LE(double(f[k]) - double(f[4 + k]), y.centre[k] - y.half[k]) << "node " << i;
+      ASSERT_GE(double(f[k]) + double(f[4 + k]), y.centre[k] + y.half[k]) << "node " << i;
+    }
+  }
+  EXPECT_GT(leaves, 0u);
+  expect_bounds_hold(refit, s);
+}
+
+// A large mesh's full refit reads ahead of the leaf it boxes (prefetching): the boxes are
+// still a partial refit's of every vertex, bit for bit.
+TEST(partial_refit, a_large_full_refit_equals_a_partial_refit_of_every_vertex) {
+  Surface s = clifford_torus(256, 520);  // 266k triangles: past where the full refit reads ahead
+  SurfaceIndex full = build_surface_index(s);
+  ASSERT_TRUE(refit_surface_index(full, s));
+  SurfaceIndex partial = full;
+  partial.bvh = copy_bvh4(full.bvh);
+  for (size_t i = 0; i < s.positions.size(); ++i) s.positions[i] *= 1 + 1e-3 * std::sin(double(i));
+  std::vector<uint32_t> every(s.positions.size());
+  for (uint32_t i = 0; i < every.size(); ++i) every[i] = i;
+  ASSERT_TRUE(refit_surface_index(full, s));
+  ASSERT_TRUE(refit_surface_index_partial(partial, s, *bvh_links(partial.bvh), *vertex_triangle_lists(s), every.data(),
+                                          every.size()));
+  ASSERT_EQ(0, std::memcmp(partial.bvh.nodes.data(), full.bvh.nodes.data(), sizeof(BvhNode) * full.bvh.nodes.size()));
+  ASSERT_EQ(0, std::memcmp(partial.bvh.boxf.get(), full.bvh.boxf.get(), sizeof(float) * 8 * full.bvh.nodes.size()));
+  expect_bounds_hold(full, s);
 }
 
 }  // namespace
