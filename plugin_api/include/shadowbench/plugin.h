@@ -165,7 +165,10 @@ class ParamTable final : public IParameters {
   int32_t set_string(uint32_t i, const char* v) noexcept override {
     if (i >= decls_.size() || !v || decls_[i].type != SB_PARAM_STRING) return SB_ERR_INVALID_ARGUMENT;
     try {
-      strings_[i] = v;
+      // A fresh string swapped in (not operator=): GCC 12 at -O3 warns -Wrestrict, a false
+      // positive, where a host inlines the assignment through a known ParamTable.
+      std::string fresh(v);
+      strings_[i].swap(fresh);
     } catch (...) {
       return SB_ERR_EXCEPTION;
     }
