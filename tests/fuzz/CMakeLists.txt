@@ -65,6 +65,7 @@ set(workshop_sources ${CMAKE_SOURCE_DIR}/host/app/workshop_files.cpp ${CMAKE_SOU
     ${CMAKE_SOURCE_DIR}/host/core/export/atomic_file.cpp
     # materials and integrators are named by the physics world
     ${CMAKE_SOURCE_DIR}/host/core/physics/world.cpp ${CMAKE_SOURCE_DIR}/host/core/physics/pair_cache.cpp ${CMAKE_SOURCE_DIR}/host/core/proximity.cpp)
+list(APPEND workshop_sources ${CMAKE_SOURCE_DIR}/host/core/physics/body_bvh.cpp)  # the world's trees
 set(workshop_includes ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/host/core ${shared_dir}
     ${SB_PLUGIN_API_INCLUDE})
 sb_add_fuzzer(scene HARNESS scene_fuzz.cpp CORPUS scene STD c++20 SOURCES ${workshop_sources} INCLUDES ${workshop_includes})

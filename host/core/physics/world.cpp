@@ -6,12 +6,14 @@
 //   [SECTION] Integration: cloth [7.1-7.4], rigid bodies in R^4 x SO(4), the hand
 //   [SECTION] Provot's dynamic inverse and the per-step motion clamp
 //   [SECTION] Broad phase: pairs kept between steps (pair_cache.h)
+//   [SECTION] Broad phase: pairs with rigid and fixed bodies, through the bodies' trees
 //   [SECTION] Collision avoidance at thickness delta, with Coulomb friction (6.2.1.2)
 //   [SECTION] The safety pass: no passage, by construction
 //   [SECTION] Queries
 //
 // One step: integrate to proposed positions x1 from the valid state x0; clamp; take the
-// pairs that may be within delta from the kept candidates (pair_cache.h); push apart
+// pairs that may be within delta from the kept candidates (pair_cache.h) and, with a
+// rigid or fixed body, from the bodies' trees (body_bvh.h); push apart
 // pairs closer than delta (a few Gauss-Seidel sweeps); then certify every close pair over
 // the whole step (see the safety pass) and undo the motion of any vertex or rigid body
 // that cannot be certified. Everything is sequential in a fixed order, so the same inputs
@@ -27,6 +29,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "core/physics/body_bvh.h"
 #include "core/physics/pair_cache.h"
 #include "core/proximity.h"
 
@@ -195,6 +198,8 @@ struct World::Impl {
     dmat4 W{0.0};  // world angular velocity used for this step's pose
     std::vector<dvec4> r;
     bool reverted = false;
+    uint32_t ce0 = 0;  // deformable: its first element in the pair cache's numbering
+    uint64_t ver = 1;  // rigid: changes whenever x or this sweep's changes do (cur()'s memo)
   };
 
   std::vector<Body> bodies;
@@ -207,8 +212,13 @@ struct World::Impl {
   std::vector<Element> elems;
   std::vector<Edge> edges;
 
-  // Broad phase: candidate pairs kept between steps with certified distance budgets.
+  // Broad phase: the pairs of deformable bodies (a cloth's own, cloth with cloth) kept
+  // between steps with certified distance budgets; every pair with a rigid or fixed body
+  // found each step through the bodies' trees (see near_pairs).
   PairCache cache_;
+  std::vector<uint32_t> cache_elem_;  // the cache's element -> the world's
+  uint32_t cache_bodies_ = 0;
+  std::vector<BodyBvh> trees_;        // per body, in its frame (rigid: r; else the world)
 
   struct Grab {
     bool on = false;
@@ -417,6 +427,8 @@ struct World::Impl {
       owner_of.push_back(NONE);
       touched.push_back(0);
       reverted.push_back(0);
+      cur_ver_.push_back(0);
+      cur_x_.push_back(pos[i]);
     }
     for (const auto& e : new_elems) {
       for (uint8_t k = 0; k < e.n; ++k)
@@ -428,11 +440,31 @@ struct World::Impl {
     b.en = uint32_t(new_elems.size());
     b.sn = uint32_t(new_springs.size());
     b.out = pos;
-    std::vector<PairCache::Elem> pe;
-    for (const auto& e : new_elems) pe.push_back({{e.v[0], e.v[1], e.v[2]}, e.n, id});
-    cache_.set_thickness(params.thickness);
-    cache_.add_body(p.material != Material::Fixed, p.material == Material::Cloth, b.self_delta, b.v0, nv, pe, x);
+    // A tree over the elements in the body's frame: a rigid body's r (built once, never
+    // refitted), the world for the others (a deformable one's refitted before each use).
+    std::vector<BodyBvh::Box> boxes(new_elems.size());
+    for (size_t k = 0; k < new_elems.size(); ++k) {
+      Box bx;
+      for (uint8_t q = 0; q < new_elems[k].n; ++q) {
+        const uint32_t lv = new_elems[k].v[q] - o;
+        bx.add(p.material == Material::Rigid ? b.r[lv] : pos[lv]);
+      }
+      boxes[k] = {bx.lo, bx.hi};
+    }
+    trees_.emplace_back();
+    trees_.back().build(boxes);
+    if (p.material == Material::Cloth || p.material == Material::Immersion) {
+      b.ce0 = uint32_t(cache_elem_.size());
+      std::vector<PairCache::Elem> pe;
+      for (const auto& e : new_elems) pe.push_back({{e.v[0], e.v[1], e.v[2]}, e.n, cache_bodies_});
+      for (uint32_t k = 0; k < new_elems.size(); ++k) cache_elem_.push_back(b.e0 + k);
+      cache_.set_thickness(params.thickness);
+      cache_.add_body(true, p.material == Material::Cloth, b.self_delta, b.v0, nv, pe, x);
+      ++cache_bodies_;
+    }
     bodies.push_back(std::move(b));
+    body_box_.resize(bodies.size());
+    refitted_.resize(bodies.size(), 0);
     return id;
   }
 
@@ -456,6 +488,7 @@ struct World::Impl {
   }
   void pose(Body& b) {
     for (uint32_t i = 0; i < b.vn; ++i) x[b.v0 + i] = b.c + b.R * b.r[i];
+    b.ver = ++ver_;
   }
   double rigid_kinetic(const Body& b) const {
     const dmat4 Lb = glm::transpose(b.R) * b.L * b.R;
@@ -573,6 +606,32 @@ struct World::Impl {
     pose(b);
   }
 
+  // The sweeps' pushes on a rigid body add up over its many contact pairs (thousands
+  // along a link resting on a link): the speed limit of integrate() applied again to the
+  // step's whole motion, velocity first, then the pose-only part, so that no vertex
+  // moves further than delta / 2 in the step (what the safety pass then certifies).
+  void limit_rigid_reach() {
+    const double dt = params.dt, lim = max_motion();
+    for (Body& b : bodies) {
+      if (b.p.material != Material::Rigid) continue;
+      double rv = dt * (glm::length(b.v_c) + frobenius(b.W) * b.r_max);
+      const double rp = dt * (glm::length(b.pv) + frobenius(b.pW) * b.r_max);
+      if (!(rv + rp > lim)) continue;
+      if (rv > lim) {
+        const double s = lim / rv;
+        b.P *= s;
+        b.L *= s;
+        b.v_c *= s;
+        b.W *= s;
+        rv = lim;
+      }
+      const double s = rp > 0 ? std::max(0.0, lim - rv) / rp : 0.0;
+      b.pv *= s;
+      b.pW *= s;
+      repose(b);
+    }
+  }
+
   // [SECTION] Provot's dynamic inverse and the per-step motion clamp
 
   void provot_and_clamp() {
@@ -633,6 +692,114 @@ struct World::Impl {
     return b;
   }
 
+  // [SECTION] Broad phase: pairs with rigid and fixed bodies, through the bodies' trees
+  //
+  // A rigid body's elements never change in its frame (r), so its tree is built once; a
+  // fixed body's once in the world; a deformable body's is refitted in the world before a
+  // query. For two bodies, one tree's boxes are carried into the other's frame by the
+  // rigid motion between them (a rigid one into the frame of a non-rigid partner); the
+  // pairs of leaves that come within the threshold are then tested in the world with the
+  // element lower bounds. A pair never reported is farther than the threshold: the
+  // carried boxes contain the carried elements, and the threshold is widened for the
+  // rounding of the frames (near_margin).
+
+  std::vector<Box> body_box_;      // each body's world box at this query
+  std::vector<uint8_t> refitted_;  // deformable: its tree holds this query's boxes
+  std::vector<BodyBvh::Box> boxes_;
+  BodyBvh::Stack stack_;
+  PairCache::CandidateList near_c_;                   // the contact sweep's (world elements)
+  std::vector<std::pair<uint32_t, uint32_t>> near_s_;  // the safety pass's
+  std::vector<double> body_motion_;                   // largest vertex motion this step
+
+  void refit_tree(uint32_t bi) {
+    const Body& b = bodies[bi];
+    boxes_.resize(b.en);
+    for (uint32_t k = 0; k < b.en; ++k) {
+      const Box bx = elem_box(x, b.e0 + k);
+      boxes_[k] = {bx.lo, bx.hi};
+    }
+    trees_[bi].refit(boxes_);
+    refitted_[bi] = 1;
+  }
+  // The motion from body b's tree frame to the world: p -> R p + c (rigid), identity else.
+  BodyBvh::Carry frame(uint32_t bi) const {
+    BodyBvh::Carry c;
+    if (!rigid(bi)) return c;
+    c.M = bodies[bi].R;
+    c.t = bodies[bi].c;
+    c.identity = false;
+    return c;
+  }
+  // Rounding of poses and frames, far below any threshold: world positions are c + R r
+  // to a few ulps of their magnitude, and so are the carried boxes.
+  static double near_margin(const Box& a, const Box& b) {
+    double s = 1;
+    for (int k = 0; k < 4; ++k) s = std::max({s, std::abs(a.lo[k]), std::abs(a.hi[k]), std::abs(b.lo[k]), std::abs(b.hi[k])});
+    return 1e-9 * s;
+  }
+  // For every pair of bodies with a rigid or fixed one (not two fixed), the element pairs
+  // that may need a look: `safety` false, the contact sweep's (a lower bound below
+  // delta + delta / 2, into near_c_); true, the safety pass's (not certified by
+  // d1 >= delta / 4 and d1 > the pair's motion, into near_s_).
+  void near_pairs(bool safety) {
+    near_c_.clear();
+    near_s_.clear();
+    const uint32_t nb = uint32_t(bodies.size());
+    const double delta = params.thickness, floor = 0.25 * delta;
+    if (safety) {
+      body_motion_.assign(nb, 0.0);
+      for (uint32_t bi = 0; bi < nb; ++bi)
+        for (uint32_t i = bodies[bi].v0; i < bodies[bi].v0 + bodies[bi].vn; ++i)
+          body_motion_[bi] = std::max(body_motion_[bi], motion_[i]);
+    }
+    for (uint32_t bi = 0; bi < nb; ++bi) {
+      const Body& b = bodies[bi];
+      refitted_[bi] = 0;
+      Box bx;
+      if (rigid(bi)) {
+        bx.lo = b.c - dvec4(b.r_max);
+        bx.hi = b.c + dvec4(b.r_max);
+      } else if (!trees_[bi].empty() && !deformable(bi)) {
+        bx.lo = trees_[bi].root().lo;
+        bx.hi = trees_[bi].root().hi;
+      } else {
+        for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) bx.add(x[i]);
+      }
+      body_box_[bi] = bx;
+    }
+    for (uint32_t A = 0; A < nb; ++A)
+      for (uint32_t B = A + 1; B < nb; ++B) {
+        if (deformable(A) && deformable(B)) continue;  // the pair cache's
+        if (!movable(A) && !movable(B)) continue;
+        if (trees_[A].empty() || trees_[B].empty()) continue;
+        const double margin = near_margin(body_box_[A], body_box_[B]);
+        const double d = (safety ? std::max(floor, body_motion_[A] + body_motion_[B]) : delta + max_motion()) + margin;
+        if (box_distance(body_box_[A], body_box_[B]) > d) continue;
+        // The host frame: a non-rigid body's (the world) if there is one, else A's.
+        const bool swap = rigid(A) && !rigid(B);
+        const uint32_t H = swap ? B : A, G = swap ? A : B;
+        for (uint32_t q : {H, G})
+          if (deformable(q) && !refitted_[q]) refit_tree(q);
+        BodyBvh::Carry c = frame(G);
+        if (rigid(H)) {  // into H's frame: R_H^T (R_G p + c_G - c_H)
+          const dmat4 Rt = glm::transpose(bodies[H].R);
+          c.M = Rt * c.M;
+          c.t = Rt * (c.t - bodies[H].c);
+          c.identity = false;
+        }
+        const uint32_t eh = bodies[H].e0, eg = bodies[G].e0;
+        BodyBvh::near_pairs(trees_[H], trees_[G], c, d, stack_, [&](uint32_t i, uint32_t j) {
+          const uint32_t ea = swap ? eg + j : eh + i, eb = swap ? eh + i : eg + j;
+          const double lb = lower_bound(x, ea, eb);
+          if (safety) {
+            if (lb >= floor && lb > elem_motion(ea) + elem_motion(eb)) return;
+            near_s_.push_back({ea, eb});
+          } else if (lb <= delta + max_motion()) {
+            near_c_.push_back({ea, eb, lb});
+          }
+        });
+      }
+  }
 
   // [SECTION] Collision avoidance at thickness delta, with Coulomb friction (6.2.1.2)
 
@@ -643,11 +810,17 @@ struct World::Impl {
     uint32_t v[3];
     double w[3];
   };
+  // A rigid vertex's cur() is kept until its body's x or changes do (the same bits).
+  uint64_t ver_ = 1;
+  mutable std::vector<uint64_t> cur_ver_;
+  mutable std::vector<dvec4> cur_x_;
   dvec4 cur(uint32_t i) const {  // the vertex where this sweep's changes put it
     const uint32_t bi = body_of[i];
     const Body& b = bodies[bi];
     if (b.p.material != Material::Rigid) return x[i];
-    return x[i] + params.dt * ((b.dv + b.sv) + (b.dW + b.sW) * (x[i] - b.c));
+    if (cur_ver_[i] == b.ver) return cur_x_[i];
+    cur_ver_[i] = b.ver;
+    return cur_x_[i] = x[i] + params.dt * ((b.dv + b.sv) + (b.dW + b.sW) * (x[i] - b.c));
   }
   dvec4 point(const Side& s) const {
     dvec4 p(0);
@@ -683,6 +856,7 @@ struct World::Impl {
     const double dt = params.dt;
     if (b.p.material == Material::Fixed) return;
     if (b.p.material == Material::Rigid) {
+      b.ver = ++ver_;
       const dmat4 dL = wedge(j, p - b.c);
       const dmat4 dW = omega_world(b, dL, b.R);
       if (pose_only) {
@@ -857,21 +1031,43 @@ struct World::Impl {
   double moved_in_sweep(uint32_t e) const {
     const Body& b = bodies[elems[e].body];
     if (b.p.material == Material::Fixed) return 0;
-    if (b.p.material == Material::Rigid)
-      return params.dt * (glm::length(b.dv + b.sv) + frobenius(b.dW + b.sW) * b.r_max);
-    return cache_.moved(e, x);
+    if (b.p.material == Material::Rigid) {  // its vertices' (every point of it moves less)
+      double q = 0;
+      for (uint8_t k = 0; k < elems[e].n; ++k) q = std::max(q, dist4(cur(elems[e].v[k]), x[elems[e].v[k]]));
+      return q;
+    }
+    return cache_.moved(b.ce0 + (e - b.e0), x);  // x since this sweep's query (the cache's scan)
   }
   void contact_sweep() {
     const double slack = max_motion();
-    for (const auto& [ea, eb, lb] : cache_.contact_pairs(x0, x)) {
+    for (const auto& [ca, cb, lb] : cache_.contact_pairs(x0, x)) contact_pair(cache_elem_[ca], cache_elem_[cb], lb, slack);
+    near_pairs(false);
+    std::sort(near_c_.begin(), near_c_.end(), [](const auto& p, const auto& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
+    for (const auto& [ea, eb, lb] : near_c_) contact_pair(ea, eb, lb, slack);
+    for (Body& b : bodies) {
+      if (b.p.material != Material::Rigid) continue;
+      if (b.dv == dvec4(0) && b.sv == dvec4(0) && b.dW == dmat4(0.0) && b.sW == dmat4(0.0)) continue;
+      b.v_c += b.dv;
+      b.W += b.dW;
+      b.pv += b.sv;
+      b.pW += b.sW;
+      b.dv = b.sv = dvec4(0);
+      b.dW = b.sW = dmat4(0.0);
+      repose(b);
+    }
+  }
+  // One candidate pair of the sweep (lb: a lower bound of its distance at the query).
+  void contact_pair(uint32_t ea, uint32_t eb, double lb, double slack) {
+    {
       const Element& A = elems[ea];
       const Element& B = elems[eb];
       const double delta = pair_delta(ea, eb);
       // Farther than delta when listed, and this sweep has not moved them enough since.
-      if (lb - moved_in_sweep(ea) - moved_in_sweep(eb) >= delta) continue;
+      if (lb - moved_in_sweep(ea) - moved_in_sweep(eb) >= delta) return;
+      if (lower_bound_cur(ea, eb) >= delta) return;  // where this sweep has put them
       const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
       const Box ba = elem_box(x, ea), bb = elem_box(x, eb);
-      if (box_distance(ba, bb) > delta + slack) continue;
+      if (box_distance(ba, bb) > delta + slack) return;
       for (uint8_t k = 0; k < A.n; ++k)
         if (owner_of[A.v[k]] == ea && !shares(B, A.v[k]) && point_box(x[A.v[k]], bb) < delta + slack)
           vertex_element(A.v[k], eb, delta, mu);
@@ -897,17 +1093,6 @@ struct World::Impl {
           if (box_distance(be, bf) < delta + slack) edge_edge(e1, e2, delta, mu);
         }
       }
-    }
-    for (Body& b : bodies) {
-      if (b.p.material != Material::Rigid) continue;
-      if (b.dv == dvec4(0) && b.sv == dvec4(0) && b.dW == dmat4(0.0) && b.sW == dmat4(0.0)) continue;
-      b.v_c += b.dv;
-      b.W += b.dW;
-      b.pv += b.sv;
-      b.pW += b.sW;
-      b.dv = b.sv = dvec4(0);
-      b.dW = b.sW = dmat4(0.0);
-      repose(b);
     }
   }
 
@@ -956,6 +1141,7 @@ struct World::Impl {
       if (b.p.material == Material::Rigid) {
         if (b.reverted) continue;
         b.reverted = true;
+        b.ver = ++ver_;
         b.c = b.c0;
         b.R = b.R0;
         b.P = dvec4(0);
@@ -983,15 +1169,42 @@ struct World::Impl {
   double lower_bound(const std::vector<dvec4>& pos, uint32_t ea, uint32_t eb) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
+    const dvec4 pa[3] = {pos[A.v[0]], pos[A.v[1]], pos[A.v[A.n - 1]]};
+    const dvec4 pb[3] = {pos[B.v[0]], pos[B.v[1]], pos[B.v[B.n - 1]]};
+    return lower_bound_pts(pa, A.n, pb, B.n);
+  }
+  double lower_bound_cur(uint32_t ea, uint32_t eb) const {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
+    const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
+    return lower_bound_pts(pa, A.n, pb, B.n);
+  }
+  static double lower_bound_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb) {
     dvec4 ca(0), cb(0);
-    for (uint8_t k = 0; k < A.n; ++k) ca += pos[A.v[k]];
-    for (uint8_t k = 0; k < B.n; ++k) cb += pos[B.v[k]];
-    ca /= double(A.n);
-    cb /= double(B.n);
-    double ra = 0, rb = 0;
-    for (uint8_t k = 0; k < A.n; ++k) ra = std::max(ra, dist4(pos[A.v[k]], ca));
-    for (uint8_t k = 0; k < B.n; ++k) rb = std::max(rb, dist4(pos[B.v[k]], cb));
-    return std::max(box_distance(elem_box(pos, ea), elem_box(pos, eb)), dist4(ca, cb) - ra - rb);
+    Box ba, bb;
+    for (uint8_t k = 0; k < na; ++k) {
+      ca += pa[k];
+      ba.add(pa[k]);
+    }
+    for (uint8_t k = 0; k < nb; ++k) {
+      cb += pb[k];
+      bb.add(pb[k]);
+    }
+    ca /= double(na);
+    cb /= double(nb);
+    // The gap of the projections on the line through the centroids (at least the gap of
+    // the balls about them, and far tighter for tilted neighbours).
+    const double l = dist4(ca, cb);
+    double gap = 0;
+    if (l > 0) {
+      const dvec4 n = (cb - ca) / l;
+      double hi_a = -std::numeric_limits<double>::infinity(), lo_b = std::numeric_limits<double>::infinity();
+      for (uint8_t k = 0; k < na; ++k) hi_a = std::max(hi_a, glm::dot(n, pa[k] - ca));
+      for (uint8_t k = 0; k < nb; ++k) lo_b = std::min(lo_b, glm::dot(n, pb[k] - ca));
+      gap = lo_b - hi_a;
+    }
+    return std::max(box_distance(ba, bb), gap);
   }
   void safety_pass() {
     motion_.resize(x.size());
@@ -1000,19 +1213,22 @@ struct World::Impl {
     // can carry a vertex out of the cache's skin: then it rebuilds and the pass runs again.
     for (bool again = true; again || !cache_.covers();) {
       again = false;
-      for (const auto& [ea, eb] : cache_.uncertified(x0, x)) {
-        if (elems[ea].body == elems[eb].body && adjacent(ea, eb)) continue;
+      auto check = [&](uint32_t ea, uint32_t eb) {
+        if (elems[ea].body == elems[eb].body && adjacent(ea, eb)) return;
         const double floor = 0.25 * pair_delta(ea, eb);
         const double mo = elem_motion(ea) + elem_motion(eb);
         const double lb1 = lower_bound(x, ea, eb);
         const double lb0 = lower_bound(x0, ea, eb);
-        if (lb1 >= floor && lb0 + lb1 - mo > 0) continue;
+        if (lb1 >= floor && lb0 + lb1 - mo > 0) return;
         const double d1 = elem_distance(x, ea, eb);
         const double d0 = elem_distance(x0, ea, eb);
-        if (d1 >= std::min(floor, d0) && d0 + d1 - mo > 0) continue;
+        if (d1 >= std::min(floor, d0) && d0 + d1 - mo > 0) return;
         const bool ra = revert(ea), rb = revert(eb);
         again = again || ra || rb;
-      }
+      };
+      for (const auto& [ca, cb] : cache_.uncertified(x0, x)) check(cache_elem_[ca], cache_elem_[cb]);
+      near_pairs(true);  // every pair with a rigid or fixed body not certified at this x
+      for (const auto& [ea, eb] : near_s_) check(ea, eb);
     }
   }
 
@@ -1034,6 +1250,7 @@ struct World::Impl {
       if (sweep_i == 0) stats.contacts = contacts_;
     }
     if (stats.contacts == 0) stats.contacts = contacts_;
+    limit_rigid_reach();
     safety_pass();
     for (uint32_t i = 0; i < x.size(); ++i)
       if (reverted[i]) v[i] = dvec4(0);
