@@ -790,9 +790,10 @@ struct World::Impl {
         const uint32_t eh = bodies[H].e0, eg = bodies[G].e0;
         BodyBvh::near_pairs(trees_[H], trees_[G], c, d, stack_, [&](uint32_t i, uint32_t j) {
           const uint32_t ea = swap ? eg + j : eh + i, eb = swap ? eh + i : eg + j;
-          const double lb = lower_bound(x, ea, eb);
+          const double mo = safety ? elem_motion(ea) + elem_motion(eb) : 0.0;
+          const double lb = lower_bound(x, ea, eb, safety ? std::max(floor, mo) : delta + max_motion());
           if (safety) {
-            if (lb >= floor && lb > elem_motion(ea) + elem_motion(eb)) return;
+            if (lb >= floor && lb > mo) return;
             near_s_.push_back({ea, eb});
           } else if (lb <= delta + max_motion()) {
             near_c_.push_back({ea, eb, lb});
@@ -1064,7 +1065,7 @@ struct World::Impl {
       const double delta = pair_delta(ea, eb);
       // Farther than delta when listed, and this sweep has not moved them enough since.
       if (lb - moved_in_sweep(ea) - moved_in_sweep(eb) >= delta) return;
-      if (lower_bound_cur(ea, eb) >= delta) return;  // where this sweep has put them
+      if (lower_bound_cur(ea, eb, delta) >= delta) return;  // where this sweep has put them
       const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
       const Box ba = elem_box(x, ea), bb = elem_box(x, eb);
       if (box_distance(ba, bb) > delta + slack) return;
@@ -1166,21 +1167,71 @@ struct World::Impl {
   }
   // A lower bound of the elements' distance: the larger of the boxes' gap and the gap of
   // the balls about their centroids (the boxes of neighbours in a flat cloth touch).
-  double lower_bound(const std::vector<dvec4>& pos, uint32_t ea, uint32_t eb) const {
+  // need: the caller's threshold (the costlier bound only below it).
+  double lower_bound(const std::vector<dvec4>& pos, uint32_t ea, uint32_t eb,
+                     double need = std::numeric_limits<double>::infinity()) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
     const dvec4 pa[3] = {pos[A.v[0]], pos[A.v[1]], pos[A.v[A.n - 1]]};
     const dvec4 pb[3] = {pos[B.v[0]], pos[B.v[1]], pos[B.v[B.n - 1]]};
-    return lower_bound_pts(pa, A.n, pb, B.n);
+    return lower_bound_pts(pa, A.n, pb, B.n, need);
   }
-  double lower_bound_cur(uint32_t ea, uint32_t eb) const {
+  double lower_bound_cur(uint32_t ea, uint32_t eb, double need) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
     const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
     const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
-    return lower_bound_pts(pa, A.n, pb, B.n);
+    return lower_bound_pts(pa, A.n, pb, B.n, need);
   }
-  static double lower_bound_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb) {
+  // The distance from the hull of q[0..nq) to the affine plane of triangle t, a lower bound
+  // of their distance: in the plane's normal space, the projected hull against the origin
+  // (0 for a sliver, whose normal space rounding would blur).
+  static double plane_gap(const dvec4* t, const dvec4* q, uint8_t nq) {
+    dvec4 u1 = t[1] - t[0], u2 = t[2] - t[0];
+    const double l1 = glm::length(u1);
+    if (!(l1 > 0)) return 0;
+    u1 /= l1;
+    u2 -= glm::dot(u2, u1) * u1;
+    const double l2 = glm::length(u2);
+    if (!(l2 > 1e-3 * l1)) return 0;
+    u2 /= l2;
+    dvec4 r[3];
+    for (uint8_t k = 0; k < nq; ++k) {
+      const dvec4 d = q[k] - t[0];
+      r[k] = d - glm::dot(d, u1) * u1 - glm::dot(d, u2) * u2;
+    }
+    return nq == 3 ? origin_triangle(r[0], r[1], r[2]) : origin_segment(r[0], r[1]);
+  }
+  // Distances from the origin to a segment and to a triangle (the Voronoi regions of the
+  // triangle's features, dot products only: any dimension).
+  static double origin_segment(const dvec4& a, const dvec4& b) {
+    const dvec4 ab = b - a;
+    const double l = glm::dot(ab, ab);
+    const double t = l > 0 ? std::clamp(-glm::dot(a, ab) / l, 0.0, 1.0) : 0.0;
+    return glm::length(a + t * ab);
+  }
+  static double origin_triangle(const dvec4& a, const dvec4& b, const dvec4& c) {
+    const dvec4 ab = b - a, ac = c - a, ap = -a;
+    const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) return glm::length(a);
+    const dvec4 bp = -b;
+    const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return glm::length(b);
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return glm::length(a + (d1 / (d1 - d3)) * ab);
+    const dvec4 cp = -c;
+    const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return glm::length(c);
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return glm::length(a + (d2 / (d2 - d6)) * ac);
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+      return glm::length(b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b));
+    const double den = va + vb + vc;
+    if (!(std::abs(den) > 0)) return std::min({origin_segment(a, b), origin_segment(b, c), origin_segment(a, c)});
+    return glm::length(a + (vb / den) * ab + (vc / den) * ac);
+  }
+  static double lower_bound_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb, double need) {
     dvec4 ca(0), cb(0);
     Box ba, bb;
     for (uint8_t k = 0; k < na; ++k) {
@@ -1204,7 +1255,12 @@ struct World::Impl {
       for (uint8_t k = 0; k < nb; ++k) lo_b = std::min(lo_b, glm::dot(n, pb[k] - ca));
       gap = lo_b - hi_a;
     }
-    return std::max(box_distance(ba, bb), gap);
+    double lb = std::max(box_distance(ba, bb), gap);
+    // Elements lying along each other (cloth on a body, a link on a link): each one's
+    // distance to the other's plane is close to their distance.
+    if (lb < need && na == 3) lb = std::max(lb, plane_gap(pa, pb, nb));
+    if (lb < need && nb == 3) lb = std::max(lb, plane_gap(pb, pa, na));
+    return lb;
   }
   void safety_pass() {
     motion_.resize(x.size());
