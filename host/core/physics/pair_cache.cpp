@@ -376,7 +376,10 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
   // allowance needs): the box of a cloth hanging askew is loose, its ball is not.
   fball_.assign(nf, dvec4(0));
   fradius_.assign(nf, 0.0);
-  for (size_t i = 0; i < x0.size(); ++i) fball_[vframe_[i]] += x0[i];
+  // Only the cache's bodies' vertices: the world's other bodies (rigid, fixed) sit in the
+  // gaps and past the end of these ranges.
+  for (const Body& b : bodies_)
+    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) fball_[vframe_[i]] += x0[i];
   for (size_t f = 0; f < nf; ++f)
     if (frames_[f].count) fball_[f] /= double(frames_[f].count);
   for (size_t e = 0; e < elems_.size(); ++e) {
@@ -455,7 +458,9 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
     xref_ = x0;
     double h_now = 0, w_now = 0;
     for (Frame& f : frames_) f.Cref = f.C0;
-    for (size_t i = 0; i < x.size(); ++i) h_now = std::max(h_now, glm::length(x[i] - x0[i] - frames_[vframe_[i]].T));
+    for (const Body& b : bodies_)
+      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i)
+        h_now = std::max(h_now, glm::length(x[i] - x0[i] - frames_[vframe_[i]].T));
     for (size_t a = 0; a < nf; ++a) {
       for (size_t c = a + 1; c < nf; ++c)
         if (frames_[a].body != frames_[c].body) w_now = std::max(w_now, glm::length(frames_[a].T - frames_[c].T));
