@@ -221,12 +221,19 @@ std::string describe_text(const nlohmann::json& d) {
   for (const nlohmann::json& p : ps) {
     std::string range;
     if (p.contains("choices")) {
-      for (const auto& c : p["choices"]) range += (range.empty() ? "" : "|") + c.get<std::string>();
+      for (const auto& c : p["choices"]) {
+        if (!range.empty()) range += '|';
+        range += c.get<std::string>();
+      }
     } else if (p.contains("min")) {
       range = "[" + text_of(p["min"]) + ", " + text_of(p["max"]) + "]";
     }
     std::string flags;
-    for (const auto& f : p["flags"]) flags += (flags.empty() ? "" : ",") + f.get<std::string>();
+    // Appended piece by piece: "literal" + string&& here gave GCC 12 -O3 a -Wrestrict false positive.
+    for (const auto& f : p["flags"]) {
+      if (!flags.empty()) flags += ',';
+      flags += f.get<std::string>();
+    }
     if (!flags.empty()) flags = "[" + flags + "] ";
     std::snprintf(buf, sizeof buf, "    %-20s %-7s %-24s %-12s %-6s %s%s", p["id"].get<std::string>().c_str(),
                   p["type"].get<std::string>().c_str(), range.c_str(), text_of(p["default"]).c_str(),
