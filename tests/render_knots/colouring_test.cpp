@@ -53,24 +53,13 @@ double hue_of(const uint8_t* p) {
   return h < 0 ? h + 360 : h;
 }
 
-// The hues (to 30 degrees) that at least 1% of the surface's coloured pixels show.
-std::set<int> sheet_hues(const core::Surface& s, const core::View4& view, int* painted_n) {
-  Renderer renderer;
+// The hues (to 30 degrees) that more than 1 / share_divisor of the coloured pixels of the
+// render show.
+std::set<int> picture_hues(Renderer& renderer, const RenderOptions& o, size_t* coloured_out,
+                           size_t share_divisor = 50) {
   OffscreenTarget target;
   std::string error;
-  EXPECT_TRUE(renderer.init(&error)) << error;
   EXPECT_TRUE(target.create(W, H, &error)) << error;
-  renderer.set_view(view);
-  const ItemHandle item = renderer.add_surface(s);
-  const core::SurfaceDiagram d = core::surface_diagram(s, view);
-  EXPECT_TRUE(d.has_invariants()) << d.problem;
-  SheetColours colours;
-  colours.upload(core::colouring_triangle_colours(d, painted_n));
-  SurfaceMarks m;
-  m.colours_tex = colours.tex();
-  EXPECT_TRUE(renderer.set_surface_marks(item, m));
-  RenderOptions o;
-  o.colouring.on = true;
   renderer.set_options(o);
   target.bind();
   renderer.render(W, H);
@@ -85,7 +74,29 @@ std::set<int> sheet_hues(const core::Surface& s, const core::View4& view, int* p
   }
   std::set<int> hues;
   for (const auto& [bin, n] : bins)
-    if (n > coloured / 100) hues.insert(bin * 30);
+    if (n > coloured / share_divisor) hues.insert(bin * 30);
+  *coloured_out = coloured;
+  return hues;
+}
+
+// The hues (to 30 degrees) that at least 1% of the surface's coloured pixels show.
+std::set<int> sheet_hues(const core::Surface& s, const core::View4& view, int* painted_n) {
+  Renderer renderer;
+  std::string error;
+  EXPECT_TRUE(renderer.init(&error)) << error;
+  renderer.set_view(view);
+  const ItemHandle item = renderer.add_surface(s);
+  const core::SurfaceDiagram d = core::surface_diagram(s, view);
+  EXPECT_TRUE(d.has_invariants()) << d.problem;
+  SheetColours colours;
+  colours.upload(core::colouring_triangle_colours(d, painted_n));
+  SurfaceMarks m;
+  m.colours_tex = colours.tex();
+  EXPECT_TRUE(renderer.set_surface_marks(item, m));
+  RenderOptions o;
+  o.colouring.on = true;
+  size_t coloured = 0;
+  const std::set<int> hues = picture_hues(renderer, o, &coloured, 100);
   std::printf("  %zu coloured pixels, %zu hue bins over 1%%\n", coloured, hues.size());
   EXPECT_GT(coloured, size_t(W * H / 20)) << "the surface fills part of the picture";
   return hues;
@@ -113,29 +124,6 @@ TEST(colouring_mode, the_round_sphere_has_one_hue) {
   EXPECT_EQ(hues.size(), 1u) << "only the trivial colourings: drawn in the plain colour";
 }
 
-// The hues (to 30 degrees) that at least 2% of the coloured pixels of the render show.
-std::set<int> picture_hues(Renderer& renderer, const RenderOptions& o, size_t* coloured_out) {
-  OffscreenTarget target;
-  std::string error;
-  EXPECT_TRUE(target.create(W, H, &error)) << error;
-  renderer.set_options(o);
-  target.bind();
-  renderer.render(W, H);
-  const std::vector<uint8_t> px = read_pixels_rgba(W, H);
-  OffscreenTarget::unbind();
-  std::map<int, size_t> bins;
-  size_t coloured = 0;
-  for (size_t i = 0; i < px.size() / 4; ++i) {
-    const double h = hue_of(&px[4 * i]);
-    if (h < 0) continue;
-    ++coloured, ++bins[int(std::lround(h / 30.0)) % 12];
-  }
-  std::set<int> hues;
-  for (const auto& [bin, n] : bins)
-    if (n > coloured / 50) hues.insert(bin * 30);
-  *coloured_out = coloured;
-  return hues;
-}
 
 // A curve's colours as the colouring mode computes them: its diagram in view, the first
 // non-trivial colouring's colour per segment (empty: none).
