@@ -745,6 +745,10 @@ struct World::Impl {
     near_c_.clear();
     near_s_.clear();
     const uint32_t nb = uint32_t(bodies.size());
+    // The trees hold only pairs with a rigid or fixed body: a world of cloths has none.
+    bool any_solid = false;
+    for (uint32_t bi = 0; bi < nb; ++bi) any_solid = any_solid || !deformable(bi);
+    if (!any_solid) return;
     const double delta = params.thickness, floor = 0.25 * delta;
     if (safety) {
       body_motion_.assign(nb, 0.0);
