@@ -40,6 +40,9 @@ void measure(World& w, benchmark::State& state, int warm = 100) {
   state.counters["uncertified"] = double(s1.pairs_uncertified - s0.pairs_uncertified) / n;
   state.counters["exact"] = double(s1.safety_exact - s0.safety_exact) / n;
   state.counters["rebuilds"] = double(s1.list_rebuilds - s0.list_rebuilds) / n;
+  state.counters["solid_rebuilds"] = double(s1.solid_rebuilds - s0.solid_rebuilds) / n;
+  state.counters["solid_exact"] = double(s1.solid_exact - s0.solid_exact) / n;
+  state.counters["solid_looked"] = double(s1.solid_looked - s0.solid_looked) / n;
 }
 
 // A 1 kg, 1 su cloth: T0 and the step bound stay above dt = 1 ms.

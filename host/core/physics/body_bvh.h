@@ -121,4 +121,107 @@ void BodyBvh::near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, dou
   }
 }
 
+// The element pairs of two bodies kept between queries (docs/PHYSICS.md, "Kept pairs"):
+// every pair whose distance at a reference state was at most reach(), each with a key k
+// such that its distance at any later state is at least k - m, m a bound of how far its
+// points moved relative to each other since the reference (the caller's: the rigid motion
+// between the frames, or a deformable side's vertex displacements in the other's frame).
+// A pair not listed is farther than reach() - m. Keys only grow (tighten): a distance d
+// measured at a state whose motion bound was m' gives k = d - m' (through the reference,
+// by the triangle inequality). Entries are in a fixed order, so iteration is deterministic.
+//
+// [owner thread] rebuild() allocates (its vector grows to the largest list seen).
+class KeptPairs {
+ public:
+  struct Entry {
+    uint32_t i, j;    // i of the tree a, j of the tree b of the last rebuild()
+    double k;         // distance now >= k - (motion since the reference)
+    double ke;        // distance now >= ke - (motion since the caller's state `epoch`)
+    uint32_t epoch;   // the caller's: a recent state it remembers (k alone after that)
+  };
+  // Lists every pair (i, j) that the traversal of a and b (b carried by c) reports within
+  // far + margin (far >= reach) and whose lower bound lb(i, j) (at the reference state,
+  // the caller's) is at most reach, with k = ke = lb - margin at `epoch` (the reference);
+  // in order of (i, j), or (j, i) when by_j. near(): the elements j of b with a reported
+  // pair whose bound is at most far, in increasing order: every other element of b was
+  // farther than far from all of a at the reference.
+  // lb must never exceed the pair's distance at the reference (within margin's rounding).
+  template <class LB>
+  void rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry& c, double reach, double far,
+               double margin, bool by_j, uint32_t epoch, BodyBvh::Stack& stack, LB&& lb);
+  const std::vector<uint32_t>& near() const { return near_; }
+  double far() const { return far_; }
+  void invalidate() { valid_ = false; }
+  bool valid() const { return valid_; }
+  double reach() const { return reach_; }
+  // Whether every pair within `need` now is listed, given the largest motion bound m of any
+  // pair (every point's) since the reference: reach - m >= need.
+  bool covers(double m, double need) const { return valid_ && reach_ - m >= need; }
+  std::vector<Entry>& entries() { return entries_; }
+  const std::vector<Entry>& entries() const { return entries_; }
+
+  // How far any point within `radius` of the origin of b's frame can have moved, in a's
+  // frame, between carry `ref` and carry `now`: |(M - M_ref) p + (t - t_ref)| <=
+  // ||M - M_ref||_F radius + |t - t_ref| (the Frobenius norm bounds the spectral one).
+  static double carry_motion(const BodyBvh::Carry& now, const BodyBvh::Carry& ref, double radius) {
+    double f = 0;
+    for (int i = 0; i < 4; ++i) {
+      const glm::dvec4 d = now.M[i] - ref.M[i];
+      f += glm::dot(d, d);
+    }
+    return std::sqrt(f) * radius + glm::length(now.t - ref.t);
+  }
+  // An upper bound of |D|_2, the largest singular value: with A = D^T D (eigenvalues s_i^2),
+  // |A^2|_F^2 = trace(A^4) = sum s_i^8 >= s_max^8, so |A^2|_F^(1/4) >= s_max, within a
+  // factor 4^(1/8) < 1.19 of it and never above the Frobenius norm (D is scaled by its
+  // largest entry first, so nothing underflows; 1 + 1e-12 covers the rounding).
+  static double norm2_bound(const glm::dmat4& D) {
+    double s = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) s = std::max(s, std::abs(D[i][j]));
+    if (!(s > 0)) return 0;
+    const glm::dmat4 E = D * (1.0 / s);
+    const glm::dmat4 A = glm::transpose(E) * E;
+    const glm::dmat4 B = A * A;
+    double f = 0;
+    for (int i = 0; i < 4; ++i) f += glm::dot(B[i], B[i]);
+    return s * std::sqrt(std::sqrt(std::sqrt(f))) * (1 + 1e-12);
+  }
+  // How far any point o + u (|u| <= rho) can have moved under the change p -> p + dM p + dt,
+  // with dm >= |dM|_2: |dM o + dt| + dm rho.
+  static double element_motion(const glm::dmat4& dM, const glm::dvec4& dt, double dm, const glm::dvec4& o,
+                               double rho) {
+    return glm::length(dM * o + dt) + dm * rho;
+  }
+
+ private:
+  std::vector<Entry> entries_;
+  std::vector<uint32_t> near_;
+  std::vector<uint8_t> seen_;  // scratch: per element of b, whether it is near
+  double reach_ = 0, far_ = 0;
+  bool valid_ = false;
+};
+
+template <class LB>
+void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry& c, double reach, double far,
+                        double margin, bool by_j, uint32_t epoch, BodyBvh::Stack& stack, LB&& lb) {
+  entries_.clear();
+  near_.clear();
+  seen_.assign(b.size(), 0);
+  reach_ = reach;
+  far_ = std::max(far, reach);
+  valid_ = true;
+  BodyBvh::near_pairs(a, b, c, far_ + margin, stack, [&](uint32_t i, uint32_t j) {
+    const double l = lb(i, j);
+    if (l <= reach) entries_.push_back({i, j, l - margin, l - margin, epoch});
+    if (l <= far_) seen_[j] = 1;
+  });
+  for (uint32_t j = 0; j < seen_.size(); ++j)
+    if (seen_[j]) near_.push_back(j);
+  if (by_j)
+    std::sort(entries_.begin(), entries_.end(), [](const Entry& p, const Entry& q) { return p.j != q.j ? p.j < q.j : p.i < q.i; });
+  else
+    std::sort(entries_.begin(), entries_.end(), [](const Entry& p, const Entry& q) { return p.i != q.i ? p.i < q.i : p.j < q.j; });
+}
+
 }  // namespace sb::core::physics

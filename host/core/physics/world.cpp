@@ -453,6 +453,19 @@ struct World::Impl {
     }
     trees_.emplace_back();
     trees_.back().build(boxes);
+    // A rigid element's centroid and radius about it in the body's frame: the kept pairs
+    // bound its motion by the carried centroid's (kept pairs, entry_motion()).
+    for (size_t k = 0; k < new_elems.size(); ++k) {
+      dvec4 c(0);
+      double rho = 0;
+      if (p.material == Material::Rigid) {
+        for (uint8_t q = 0; q < new_elems[k].n; ++q) c += b.r[new_elems[k].v[q] - o];
+        c /= double(new_elems[k].n);
+        for (uint8_t q = 0; q < new_elems[k].n; ++q) rho = std::max(rho, dist4(b.r[new_elems[k].v[q] - o], c));
+      }
+      elem_c_.push_back(c);
+      elem_rho_.push_back(rho);
+    }
     if (p.material == Material::Cloth || p.material == Material::Immersion) {
       b.ce0 = uint32_t(cache_elem_.size());
       std::vector<PairCache::Elem> pe;
@@ -465,6 +478,7 @@ struct World::Impl {
     bodies.push_back(std::move(b));
     body_box_.resize(bodies.size());
     refitted_.resize(bodies.size(), 0);
+    pending_.resize(bodies.size());
     return id;
   }
 
@@ -707,9 +721,63 @@ struct World::Impl {
   std::vector<uint8_t> refitted_;  // deformable: its tree holds this query's boxes
   std::vector<BodyBvh::Box> boxes_;
   BodyBvh::Stack stack_;
-  PairCache::CandidateList near_c_;                   // the contact sweep's (world elements)
+  // A pair the contact sweep looks at: world elements, a lower bound of their distance at
+  // the sweep's start, and where its kept key is (to tighten it), with its motion bound.
+  struct Near {
+    uint32_t a, b;
+    double lb;
+    uint32_t sp, entry;
+  };
+  std::vector<Near> near_c_;                           // the contact sweep's
   std::vector<std::pair<uint32_t, uint32_t>> near_s_;  // the safety pass's
-  std::vector<double> body_motion_;                   // largest vertex motion this step
+  std::vector<double> body_motion_;                    // largest vertex motion this step
+
+  // The element pairs of each pair of bodies with a rigid or fixed one, kept between
+  // queries (KeptPairs). H hosts the traversal (a non-rigid body if there is one), G is
+  // carried into H's frame. Motion since the reference: a rigid G against a rigid or fixed
+  // H, the change of the carry (M, t) of G into H's frame, times G's radius; a deformable
+  // D against a solid S, each of D's vertices' displacement in S's frame (S's r for a
+  // rigid S, the world for a fixed one).
+  static constexpr uint32_t kEpochs = 8;  // recent states a rigid pair remembers
+  struct SolidPair {
+    uint32_t A, B, H, G;
+    bool swap;              // H = B: the trees' (i, j) are (B's, A's)
+    uint32_t D = NONE, S = NONE;  // the deformable and the solid body, if one is deformable
+    KeptPairs list;
+    BodyBvh::Carry ref;        // rigid G: its carry into H's frame at the reference
+    std::vector<dvec4> y_ref;  // deformable D: its vertices in S's frame at the reference
+    double margin = 0;         // rounding margin at this query
+    // Rigid G: this query's change of the carry since the reference (dM = M - M_ref,
+    // dt = t - t_ref, dm >= |dM|_2), and since each of the last kEpochs queries (epoch
+    // e in slot e % kEpochs: the carry then, the change since, |change|_F).
+    uint32_t epoch = 0;
+    dmat4 dM{0.0};
+    dvec4 dt{0};
+    double dm = 0;
+    std::array<dmat4, kEpochs> ring_M{}, ring_dM{};
+    std::array<dvec4, kEpochs> ring_t{}, ring_dt{};
+    std::array<double, kEpochs> ring_f{};
+    // Rigid G: the entries that may come within `part_need` while the carry stays within
+    // `part_tau` of its value at the partition (part_M, part_t); the others are not
+    // looked at until then (their bound at the partition exceeded part_need + part_tau).
+    // Rigid G: this query's motion bounds since the reference of any point of G and of
+    // any point of a near element (list.near()).
+    double body_mot = 0, near_mot = 0;
+    bool part_valid = false;
+    double part_need = 0, part_tau = 0;
+    dmat4 part_M{1.0};
+    dvec4 part_t{0};
+    std::vector<uint32_t> active;
+  };
+  std::vector<SolidPair> solid_;
+  std::vector<dvec4> elem_c_;     // rigid: each element's centroid in the body's frame
+  std::vector<double> elem_rho_;  // and its radius about it
+  uint32_t solid_bodies_ = 0;     // bodies when solid_ was laid out
+  std::vector<double> emot_;      // deformable D: each element's motion bound at this query
+  uint64_t solid_rebuilds_ = 0, solid_looked_ = 0, solid_exact_ = 0;
+  // Skin of the kept lists: pairs within the query's need + skin at the reference are
+  // kept, and the list serves until the motion since then passes the skin.
+  double skin() const { return params.thickness; }
 
   void refit_tree(uint32_t bi) {
     const Body& b = bodies[bi];
@@ -730,6 +798,22 @@ struct World::Impl {
     c.identity = false;
     return c;
   }
+  // G's tree frame into H's: R_H^T (R_G p + c_G - c_H) for a rigid H.
+  BodyBvh::Carry carry_of(const SolidPair& sp) const {
+    BodyBvh::Carry c = frame(sp.G);
+    if (rigid(sp.H)) {
+      const dmat4 Rt = glm::transpose(bodies[sp.H].R);
+      c.M = Rt * c.M;
+      c.t = Rt * (c.t - bodies[sp.H].c);
+      c.identity = false;
+    }
+    return c;
+  }
+  // Vertex i of the deformable body in solid S's frame.
+  dvec4 in_solid(uint32_t S, const dvec4& p) const {
+    if (!rigid(S)) return p;
+    return glm::transpose(bodies[S].R) * (p - bodies[S].c);
+  }
   // Rounding of poses and frames, far below any threshold: world positions are c + R r
   // to a few ulps of their magnitude, and so are the carried boxes.
   static double near_margin(const Box& a, const Box& b) {
@@ -737,10 +821,157 @@ struct World::Impl {
     for (int k = 0; k < 4; ++k) s = std::max({s, std::abs(a.lo[k]), std::abs(a.hi[k]), std::abs(b.lo[k]), std::abs(b.hi[k])});
     return 1e-9 * s;
   }
-  // For every pair of bodies with a rigid or fixed one (not two fixed), the element pairs
+  void layout_solid() {
+    solid_.clear();
+    const uint32_t nb = uint32_t(bodies.size());
+    for (uint32_t A = 0; A < nb; ++A)
+      for (uint32_t B = A + 1; B < nb; ++B) {
+        if (deformable(A) && deformable(B)) continue;  // the pair cache's
+        if (!movable(A) && !movable(B)) continue;
+        if (trees_[A].empty() || trees_[B].empty()) continue;
+        SolidPair sp;
+        sp.A = A;
+        sp.B = B;
+        sp.swap = rigid(A) && !rigid(B);
+        sp.H = sp.swap ? B : A;
+        sp.G = sp.swap ? A : B;
+        if (deformable(A) || deformable(B)) {
+          sp.D = deformable(A) ? A : B;
+          sp.S = deformable(A) ? B : A;
+        }
+        solid_.push_back(std::move(sp));
+      }
+    solid_bodies_ = nb;
+  }
+  // The largest motion bound of any pair of sp's list since its reference (margin
+  // included); a rigid G's changes since the reference, a deformable D's per element
+  // into emot_.
+  double solid_motion(SolidPair& sp, double margin) {
+    if (!sp.list.valid()) return std::numeric_limits<double>::infinity();
+    if (sp.D == NONE) {
+      const BodyBvh::Carry c = carry_of(sp);
+      sp.dM = c.M - sp.ref.M;
+      sp.dt = c.t - sp.ref.t;
+      sp.dm = KeptPairs::norm2_bound(sp.dM);
+      sp.near_mot = near_motion(sp, sp.dM, sp.dt, sp.dm) + margin;
+      return sp.body_mot = sp.dm * bodies[sp.G].r_max + glm::length(sp.dt) + margin;
+    }
+    const Body& d = bodies[sp.D];
+    emot_.resize(d.en);
+    double worst = 0;
+    for (uint32_t k = 0; k < d.en; ++k) {
+      const Element& e = elems[d.e0 + k];
+      double q = 0;
+      for (uint8_t j = 0; j < e.n; ++j)
+        q = std::max(q, dist4(in_solid(sp.S, x[e.v[j]]), sp.y_ref[e.v[j] - d.v0]));
+      emot_[k] = q + margin;
+      worst = std::max(worst, q);
+    }
+    return worst + margin;
+  }
+  // The largest motion of a point of a near element of G under the change (dM, dt).
+  double near_motion(const SolidPair& sp, const dmat4& dM, const dvec4& dt, double dm) const {
+    const uint32_t eg = bodies[sp.G].e0;
+    double m = 0;
+    for (uint32_t j : sp.list.near()) m = std::max(m, KeptPairs::element_motion(dM, dt, dm, elem_c_[eg + j], elem_rho_[eg + j]));
+    return m;
+  }
+  // Whether sp's list holds every pair within need now (after solid_motion()). A rigid
+  // G: an element of G that was near (list.near()) moved at most near_mot since the
+  // reference, and its unlisted pairs were farther than reach then; any other element was
+  // farther than far from all of H then and moved at most body_mot. A deformable D: each
+  // unlisted pair was farther than reach and moved at most the largest vertex motion.
+  bool solid_covers(const SolidPair& sp, double worst, double need) const {
+    if (!sp.list.valid()) return false;
+    if (sp.D != NONE) return sp.list.reach() - worst >= need;
+    return sp.list.far() - sp.body_mot >= need && sp.list.reach() - sp.near_mot >= need;
+  }
+  // A rigid pair's new epoch (this query): the carry now, and its change since each
+  // remembered epoch.
+  void solid_epoch(SolidPair& sp) {
+    const BodyBvh::Carry c = carry_of(sp);
+    const uint32_t e = ++sp.epoch, s = e % kEpochs;
+    sp.ring_M[s] = c.M;
+    sp.ring_t[s] = c.t;
+    for (uint32_t k = 0; k < kEpochs; ++k) {
+      sp.ring_dM[k] = c.M - sp.ring_M[k];
+      sp.ring_dt[k] = c.t - sp.ring_t[k];
+      sp.ring_f[k] = frobenius(sp.ring_dM[k]);
+    }
+  }
+  void solid_rebuild(SolidPair& sp, double reach, double margin) {
+    ++solid_rebuilds_;
+    sp.part_valid = false;
+    for (uint32_t q : {sp.H, sp.G})
+      if (deformable(q) && !refitted_[q]) refit_tree(q);
+    if (sp.D == NONE) {
+      sp.ref = carry_of(sp);
+    } else {
+      const Body& d = bodies[sp.D];
+      sp.y_ref.resize(d.vn);
+      for (uint32_t i = 0; i < d.vn; ++i) sp.y_ref[i] = in_solid(sp.S, x[d.v0 + i]);
+    }
+    const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0;
+    // The epoch the entries are measured at: this query's (solid_epoch() comes next). A
+    // rigid G's near elements reach 2 delta further: the rest of G may then turn about
+    // the contact (a link swinging on a link) by that much before the list is rebuilt.
+    const double far = sp.D == NONE ? reach + 2 * params.thickness : reach;
+    sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
+                    [&](uint32_t i, uint32_t j) { return lower_bound(x, eh + i, eg + j, reach); });
+  }
+  // World elements (of A, of B) of entry q of sp's list, and its motion bound now.
+  std::pair<uint32_t, uint32_t> solid_elems(const SolidPair& sp, const KeptPairs::Entry& q) const {
+    const uint32_t eh = bodies[sp.H].e0 + q.i, eg = bodies[sp.G].e0 + q.j;
+    return sp.swap ? std::pair{eg, eh} : std::pair{eh, eg};
+  }
+  // A lower bound of entry q's distance now (this query's positions). A rigid G's
+  // element: its points p = o + u (o its centroid in G's frame, |u| <= rho) moved by
+  // |dM p + dt| <= |dM o + dt| + |dM|_2 rho since the reference, and likewise since
+  // the entry's epoch if the pair still remembers it; mo: the first of those bounds.
+  bool recent(const SolidPair& sp, const KeptPairs::Entry& q) const { return sp.epoch - q.epoch < kEpochs; }
+  double since_epoch(const SolidPair& sp, const KeptPairs::Entry& q) const {
+    const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs;
+    return KeptPairs::element_motion(sp.ring_dM[s], sp.ring_dt[s], sp.ring_f[s], elem_c_[e], elem_rho_[e]) + sp.margin;
+  }
+  double entry_motion(const SolidPair& sp, const KeptPairs::Entry& q) const {
+    if (sp.D == NONE) {
+      const uint32_t e = bodies[sp.G].e0 + q.j;
+      return KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[e], elem_rho_[e]) + sp.margin;
+    }
+    return emot_[sp.D == sp.H ? q.i : q.j];
+  }
+  // need: the caller's threshold; the bound since the reference (and mo) only when the
+  // bound since the entry's epoch is below it (mo is then NaN).
+  double entry_bound(const SolidPair& sp, const KeptPairs::Entry& q, double need, double& mo) const {
+    double l = -std::numeric_limits<double>::infinity();
+    if (sp.D == NONE && recent(sp, q)) {
+      l = q.ke - since_epoch(sp, q);
+      if (l > need) {
+        mo = NAN;
+        return l;
+      }
+    }
+    mo = entry_motion(sp, q);
+    return std::max(l, q.k - mo);
+  }
+  // Entry q measured at this query's positions: a lower bound l of its distance there
+  // (mo: its motion bound since the reference) tightens both keys.
+  void measured(SolidPair& sp, KeptPairs::Entry& q, double l, double mo) {
+    if (std::isnan(mo)) mo = entry_motion(sp, q);  // entry_bound() did not need it
+    q.k = std::max(q.k, l - mo);
+    if (sp.D != NONE) return;
+    const double fresh = l - sp.margin;
+    if (!recent(sp, q) || fresh > q.ke - since_epoch(sp, q)) {
+      q.ke = fresh;
+      q.epoch = sp.epoch;
+    }
+  }
+  // For every pair of bodies with a rigid or fixed body (not two fixed), the element pairs
   // that may need a look: `safety` false, the contact sweep's (a lower bound below
   // delta + delta / 2, into near_c_); true, the safety pass's (not certified by
-  // d1 >= delta / 4 and d1 > the pair's motion, into near_s_).
+  // d1 >= delta / 4 and d1 > the pair's motion, into near_s_). Both from the kept lists,
+  // rebuilt at the present positions when their motion since the reference leaves less
+  // than the query needs.
   void near_pairs(bool safety) {
     near_c_.clear();
     near_s_.clear();
@@ -749,6 +980,7 @@ struct World::Impl {
     bool any_solid = false;
     for (uint32_t bi = 0; bi < nb; ++bi) any_solid = any_solid || !deformable(bi);
     if (!any_solid) return;
+    if (solid_bodies_ != nb) layout_solid();
     const double delta = params.thickness, floor = 0.25 * delta;
     if (safety) {
       body_motion_.assign(nb, 0.0);
@@ -771,39 +1003,97 @@ struct World::Impl {
       }
       body_box_[bi] = bx;
     }
-    for (uint32_t A = 0; A < nb; ++A)
-      for (uint32_t B = A + 1; B < nb; ++B) {
-        if (deformable(A) && deformable(B)) continue;  // the pair cache's
-        if (!movable(A) && !movable(B)) continue;
-        if (trees_[A].empty() || trees_[B].empty()) continue;
-        const double margin = near_margin(body_box_[A], body_box_[B]);
-        const double d = (safety ? std::max(floor, body_motion_[A] + body_motion_[B]) : delta + max_motion()) + margin;
-        if (box_distance(body_box_[A], body_box_[B]) > d) continue;
-        // The host frame: a non-rigid body's (the world) if there is one, else A's.
-        const bool swap = rigid(A) && !rigid(B);
-        const uint32_t H = swap ? B : A, G = swap ? A : B;
-        for (uint32_t q : {H, G})
-          if (deformable(q) && !refitted_[q]) refit_tree(q);
-        BodyBvh::Carry c = frame(G);
-        if (rigid(H)) {  // into H's frame: R_H^T (R_G p + c_G - c_H)
-          const dmat4 Rt = glm::transpose(bodies[H].R);
-          c.M = Rt * c.M;
-          c.t = Rt * (c.t - bodies[H].c);
-          c.identity = false;
-        }
-        const uint32_t eh = bodies[H].e0, eg = bodies[G].e0;
-        BodyBvh::near_pairs(trees_[H], trees_[G], c, d, stack_, [&](uint32_t i, uint32_t j) {
-          const uint32_t ea = swap ? eg + j : eh + i, eb = swap ? eh + i : eg + j;
-          const double mo = safety ? elem_motion(ea) + elem_motion(eb) : 0.0;
-          const double lb = lower_bound(x, ea, eb, safety ? std::max(floor, mo) : delta + max_motion());
-          if (safety) {
-            if (lb >= floor && lb > mo) return;
-            near_s_.push_back({ea, eb});
-          } else if (lb <= delta + max_motion()) {
-            near_c_.push_back({ea, eb, lb});
-          }
-        });
+    for (uint32_t si = 0; si < solid_.size(); ++si) {
+      SolidPair& sp = solid_[si];
+      const double margin = sp.margin = near_margin(body_box_[sp.A], body_box_[sp.B]);
+      const double need = safety ? std::max(floor, body_motion_[sp.A] + body_motion_[sp.B]) : delta + max_motion();
+      // Bodies apart: no pair within need now (the list, if any, keeps its reference).
+      if (box_distance(body_box_[sp.A], body_box_[sp.B]) > need + margin) continue;
+      if (!solid_covers(sp, solid_motion(sp, margin), need)) {
+        solid_rebuild(sp, std::max(need, delta + max_motion()) + skin(), margin);
+        solid_motion(sp, margin);
       }
+      const double need_c = delta + max_motion();
+      auto& list = sp.list.entries();
+      if (sp.D == NONE) {
+        solid_epoch(sp);
+        // The entries that may matter until the carry moves part_tau from here.
+        const BodyBvh::Carry c = carry_of(sp);
+        // Every entry's element of G is near: it moved at most this since the partition.
+        const dmat4 dMp = c.M - sp.part_M;
+        const double since = near_motion(sp, dMp, c.t - sp.part_t, KeptPairs::norm2_bound(dMp)) + margin;
+        if (!sp.part_valid || since > sp.part_tau || need > sp.part_need) {
+          sp.part_valid = true;
+          sp.part_need = std::max(need, need_c);
+          sp.part_tau = 0.25 * delta;
+          sp.part_M = c.M;
+          sp.part_t = c.t;
+          sp.active.clear();
+          for (uint32_t qi = 0; qi < list.size(); ++qi) {
+            double mo;
+            if (entry_bound(sp, list[qi], sp.part_need + sp.part_tau + margin, mo) <= sp.part_need + sp.part_tau + margin)
+              sp.active.push_back(qi);
+          }
+        }
+      } else {  // a deformable D: every entry
+        sp.active.resize(list.size());
+        for (uint32_t qi = 0; qi < list.size(); ++qi) sp.active[qi] = qi;
+      }
+      for (const uint32_t qi : sp.active) {
+        KeptPairs::Entry& q = list[qi];
+        double mo;
+        const auto [ea, eb] = solid_elems(sp, q);
+        const double pm = safety ? elem_motion(ea) + elem_motion(eb) : 0.0;
+        // A lower bound of the pair's distance now.
+        const double lk = entry_bound(sp, q, safety ? std::max(floor, pm) : need_c, mo);
+        if (!safety) {
+          if (lk > need_c) continue;
+          if (lk >= delta) {  // the sweep looks at it only if its pushes move it closer
+            near_c_.push_back({ea, eb, lk, si, qi});
+            continue;
+          }
+          // The bound at the present positions, remembered for the next queries.
+          ++solid_looked_;
+          const double lb = lower_bound(x, ea, eb, need_c);
+          measured(sp, q, lb, mo);
+          if (lb > need_c) continue;
+          near_c_.push_back({ea, eb, lb, si, qi});
+          continue;
+        }
+        if (lk >= floor && lk > pm) continue;
+        ++solid_looked_;
+        const double lb = lower_bound(x, ea, eb, std::max(floor, pm));
+        measured(sp, q, lb, mo);
+        if (lb >= floor && lb > pm) continue;
+        near_s_.push_back({ea, eb});
+      }
+    }
+    // Element order (Gauss-Seidel order matters for stacked links): each list is sorted,
+    // and the lists come in body order, so this sorts only when a body has two partners.
+    auto before = [](const Near& p, const Near& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; };
+    if (!std::is_sorted(near_c_.begin(), near_c_.end(), before)) std::sort(near_c_.begin(), near_c_.end(), before);
+  }
+  // Tightens the keys of the kept pair behind near_c_[n] from a lower bound l of the
+  // elements' distance where this sweep has put them (cur()), ma and mb their
+  // moved_in_sweep(): at the query's positions the rigid sides were at most that far
+  // from there; a deformable side's motion bound is taken again at its present positions
+  // (pushes of this sweep move its x).
+  void tighten(const Near& n, double l, double ma, double mb) {
+    SolidPair& sp = solid_[n.sp];
+    KeptPairs::Entry& q = sp.list.entries()[n.entry];
+    if (sp.D == NONE) {
+      measured(sp, q, l - ma - mb, entry_motion(sp, q));
+      return;
+    }
+    const bool a_is_d = elems[n.a].body == sp.D;
+    const uint32_t ed = a_is_d ? n.a : n.b;
+    const Body& d = bodies[sp.D];
+    double m = 0;
+    for (uint8_t j = 0; j < elems[ed].n; ++j) {
+      const uint32_t v = elems[ed].v[j];
+      m = std::max(m, dist4(in_solid(sp.S, x[v]), sp.y_ref[v - d.v0]));
+    }
+    q.k = std::max(q.k, l - (a_is_d ? mb : ma) - m - sp.margin);
   }
 
   // [SECTION] Collision avoidance at thickness delta, with Coulomb friction (6.2.1.2)
@@ -1033,13 +1323,31 @@ struct World::Impl {
 
   // How far element e may have moved since this sweep began: a rigid body's pending
   // change (cur()), a deformable's pushes so far.
+  struct Pending {
+    uint64_t ver = 0;
+    dvec4 v{0};
+    dmat4 WR{0.0};
+    double f = 0;
+    bool still = true;
+  };
+  mutable std::vector<Pending> pending_;  // per body (rigid): for moved_in_sweep()
   double moved_in_sweep(uint32_t e) const {
     const Body& b = bodies[elems[e].body];
     if (b.p.material == Material::Fixed) return 0;
-    if (b.p.material == Material::Rigid) {  // its vertices' (every point of it moves less)
-      double q = 0;
-      for (uint8_t k = 0; k < elems[e].n; ++k) q = std::max(q, dist4(cur(elems[e].v[k]), x[elems[e].v[k]]));
-      return q;
+    if (b.p.material == Material::Rigid) {
+      // cur() moves a point x = c + R (o + u) of the element (o its centroid in the body's
+      // frame, |u| <= rho) by dt (v + W R o + W R u): at most dt (|v + W R o| + |W|_F rho),
+      // v and W the sweep's pending changes (kept per body until they change).
+      Pending& pd = pending_[elems[e].body];
+      if (pd.ver != b.ver) {
+        pd.ver = b.ver;
+        pd.v = params.dt * (b.dv + b.sv);
+        pd.WR = params.dt * (b.dW + b.sW) * b.R;
+        pd.f = frobenius(pd.WR);
+        pd.still = pd.v == dvec4(0) && pd.f == 0;
+      }
+      if (pd.still) return 0;
+      return glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
     }
     return cache_.moved(b.ce0 + (e - b.e0), x);  // x since this sweep's query (the cache's scan)
   }
@@ -1047,8 +1355,7 @@ struct World::Impl {
     const double slack = max_motion();
     for (const auto& [ca, cb, lb] : cache_.contact_pairs(x0, x)) contact_pair(cache_elem_[ca], cache_elem_[cb], lb, slack);
     near_pairs(false);
-    std::sort(near_c_.begin(), near_c_.end(), [](const auto& p, const auto& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
-    for (const auto& [ea, eb, lb] : near_c_) contact_pair(ea, eb, lb, slack);
+    for (const Near& n : near_c_) contact_pair(n.a, n.b, n.lb, slack, &n);
     for (Body& b : bodies) {
       if (b.p.material != Material::Rigid) continue;
       if (b.dv == dvec4(0) && b.sv == dvec4(0) && b.dW == dmat4(0.0) && b.sW == dmat4(0.0)) continue;
@@ -1062,14 +1369,29 @@ struct World::Impl {
     }
   }
   // One candidate pair of the sweep (lb: a lower bound of its distance at the query).
-  void contact_pair(uint32_t ea, uint32_t eb, double lb, double slack) {
+  // kept: the kept pair behind it (pairs with a rigid or fixed body), whose key the
+  // bounds computed here tighten; its exact distance then skips the feature tests of a
+  // pair that is not within delta (a pair kept at its resting distance is looked at
+  // every sweep).
+  void contact_pair(uint32_t ea, uint32_t eb, double lb, double slack, const Near* kept = nullptr) {
     {
       const Element& A = elems[ea];
       const Element& B = elems[eb];
       const double delta = pair_delta(ea, eb);
       // Farther than delta when listed, and this sweep has not moved them enough since.
-      if (lb - moved_in_sweep(ea) - moved_in_sweep(eb) >= delta) return;
-      if (lower_bound_cur(ea, eb, delta) >= delta) return;  // where this sweep has put them
+      const double ma = moved_in_sweep(ea), mb = moved_in_sweep(eb);
+      if (lb - ma - mb >= delta) return;
+      // Where this sweep has put them (lb was taken there if nothing moved since).
+      const bool still = kept && ma == 0 && mb == 0 && lb < delta;
+      const double lc = still ? lb : lower_bound_cur(ea, eb, delta);
+      if (kept && !still) tighten(*kept, lc, ma, mb);
+      if (lc >= delta) return;
+      if (kept) {
+        ++solid_exact_;
+        const double dc = distance_cur(ea, eb);
+        tighten(*kept, dc, ma, mb);
+        if (dc >= delta) return;
+      }
       const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
       const Box ba = elem_box(x, ea), bb = elem_box(x, eb);
       if (box_distance(ba, bb) > delta + slack) return;
@@ -1179,6 +1501,19 @@ struct World::Impl {
     const dvec4 pa[3] = {pos[A.v[0]], pos[A.v[1]], pos[A.v[A.n - 1]]};
     const dvec4 pb[3] = {pos[B.v[0]], pos[B.v[1]], pos[B.v[B.n - 1]]};
     return lower_bound_pts(pa, A.n, pb, B.n, need);
+  }
+  double distance_cur(uint32_t ea, uint32_t eb) const {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
+    const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
+    return distance_pts(pa, A.n, pb, B.n);
+  }
+  static double distance_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb) {
+    if (na == 3 && nb == 3) return triangle_triangle_distance(&pa[0].x, &pa[1].x, &pa[2].x, &pb[0].x, &pb[1].x, &pb[2].x, 4);
+    if (na == 2 && nb == 3) return segment_triangle_distance(&pa[0].x, &pa[1].x, &pb[0].x, &pb[1].x, &pb[2].x, 4);
+    if (na == 3 && nb == 2) return segment_triangle_distance(&pb[0].x, &pb[1].x, &pa[0].x, &pa[1].x, &pa[2].x, 4);
+    return closest_points_segment_segment(&pa[0].x, &pa[1].x, &pb[0].x, &pb[1].x, 4).distance;
   }
   double lower_bound_cur(uint32_t ea, uint32_t eb, double need) const {
     const Element& A = elems[ea];
@@ -1324,6 +1659,9 @@ struct World::Impl {
     stats.pairs_candidates = pc.candidates;
     stats.pairs_uncertified = pc.uncertified;
     stats.list_rebuilds = cache_.rebuilds();
+    stats.solid_rebuilds = solid_rebuilds_;
+    stats.solid_exact = solid_exact_;
+    stats.solid_looked = solid_looked_;
     stats.last_step_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 

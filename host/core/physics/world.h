@@ -106,6 +106,9 @@ class World {
     // sweep, to the safety pass, the safety pass's exact tests, and rebuilds of the list.
     uint64_t pairs_visited = 0, pairs_tightened = 0, pairs_candidates = 0, pairs_uncertified = 0;
     uint64_t safety_exact = 0, list_rebuilds = 0;
+    // Pairs with a rigid or fixed body (kept lists per pair of bodies): rebuilds of a list,
+    // the contact sweep's exact distances of kept pairs, the safety pass's bounds computed.
+    uint64_t solid_rebuilds = 0, solid_exact = 0, solid_looked = 0;
   };
   Stats stats() const;
   const WorldParams& params() const;

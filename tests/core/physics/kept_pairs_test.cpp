@@ -1,0 +1,258 @@
+// The kept pairs of two bodies (KeptPairs, body_bvh.h) against brute force: a list built at
+// a reference pose, then the bodies moved (seeded random rotations and translations, or a
+// deformed cloth's vertices) by a motion its bound covers; every pair of elements whose
+// exact 4D distance is within d at the new pose must be listed, and its key minus its
+// motion bound must not exceed its distance (so the pair is reported to a caller that
+// needs d). Keys tightened from distances measured at an intermediate pose must stay sound
+// at the next one. Also the motion bounds themselves against the points' displacements.
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "core/physics/body_bvh.h"
+#include "core/proximity.h"
+#include "meshes.h"
+
+namespace sb::core::physics {
+namespace {
+
+using glm::dmat4;
+using glm::dvec4;
+
+struct Mesh {
+  std::vector<dvec4> p;  // in the mesh's own frame
+  std::vector<glm::u32vec3> t;
+};
+Mesh of(const Surface& s) { return {s.positions, s.triangles}; }
+
+std::vector<BodyBvh::Box> boxes_of(const std::vector<dvec4>& p, const std::vector<glm::u32vec3>& t) {
+  std::vector<BodyBvh::Box> b(t.size());
+  for (size_t k = 0; k < t.size(); ++k) {
+    b[k] = {p[t[k].x], p[t[k].x]};
+    for (uint32_t v : {t[k].y, t[k].z}) {
+      b[k].lo = glm::min(b[k].lo, p[v]);
+      b[k].hi = glm::max(b[k].hi, p[v]);
+    }
+  }
+  return b;
+}
+
+dmat4 random_rotation(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0, 1);
+  dmat4 R;
+  for (int c = 0; c < 4; ++c) {
+    dvec4 v(n(rng), n(rng), n(rng), n(rng));
+    for (int k = 0; k < c; ++k) v -= glm::dot(v, R[k]) * R[k];
+    R[c] = glm::normalize(v);
+  }
+  if (glm::determinant(R) < 0) R[3] = -R[3];
+  return R;
+}
+// A rotation by about `angle` about a random pair of planes: the Cayley transform of a
+// random antisymmetric matrix of that size.
+dmat4 small_rotation(std::mt19937_64& rng, double angle) {
+  std::normal_distribution<double> n(0, 1);
+  dmat4 A(0.0);
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      const double a = n(rng);
+      A[j][i] = a;
+      A[i][j] = -a;
+    }
+  double f = 0;
+  for (int c = 0; c < 4; ++c) f += glm::dot(A[c], A[c]);
+  A *= angle / std::sqrt(f);
+  const dmat4 I(1.0);
+  return glm::inverse(I - 0.5 * A) * (I + 0.5 * A);
+}
+
+std::vector<dvec4> carried(const Mesh& m, const BodyBvh::Carry& c) {
+  std::vector<dvec4> w(m.p.size());
+  for (size_t i = 0; i < w.size(); ++i) w[i] = c.M * m.p[i] + c.t;
+  return w;
+}
+double tri_distance(const std::vector<dvec4>& a, const glm::u32vec3& ta, const std::vector<dvec4>& b,
+                    const glm::u32vec3& tb) {
+  return triangle_triangle_distance(&a[ta.x].x, &a[ta.y].x, &a[ta.z].x, &b[tb.x].x, &b[tb.y].x, &b[tb.z].x, 4);
+}
+// A lower bound of the elements' distance, as the world's: the gap of their boxes.
+double box_bound(const std::vector<dvec4>& a, const glm::u32vec3& ta, const std::vector<dvec4>& b,
+                 const glm::u32vec3& tb) {
+  return box_gap(boxes_of(a, {ta})[0], boxes_of(b, {tb})[0]);
+}
+
+// Each element's centroid and radius about it, in its mesh's frame.
+void centroids(const Mesh& m, std::vector<dvec4>& o, std::vector<double>& rho) {
+  o.resize(m.t.size());
+  rho.resize(m.t.size());
+  for (size_t k = 0; k < m.t.size(); ++k) {
+    const dvec4 a = m.p[m.t[k].x], b = m.p[m.t[k].y], c = m.p[m.t[k].z];
+    o[k] = (a + b + c) / 3.0;
+    rho[k] = std::max({glm::length(a - o[k]), glm::length(b - o[k]), glm::length(c - o[k])});
+  }
+}
+
+TEST(PhysicsKeptPairs, MotionBoundsCoverEveryPoint) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 200; ++trial) {
+    const dmat4 R0 = random_rotation(rng);
+    const dmat4 R1 = small_rotation(rng, 0.3 * std::abs(u(rng))) * R0;
+    const dmat4 dM = R1 - R0;
+    const double dm = KeptPairs::norm2_bound(dM);
+    // The spectral norm is at least the stretch of any vector, and the bound is never
+    // above the Frobenius norm.
+    double fro = 0;
+    for (int c = 0; c < 4; ++c) fro += glm::dot(dM[c], dM[c]);
+    EXPECT_LE(dm, std::sqrt(fro) * (1 + 1e-9));
+    const dvec4 dt = 0.01 * dvec4(u(rng), u(rng), u(rng), u(rng));
+    const dvec4 o(u(rng), u(rng), u(rng), u(rng));
+    const double rho = 0.05 * std::abs(u(rng));
+    const double m = KeptPairs::element_motion(dM, dt, dm, o, rho);
+    for (int k = 0; k < 50; ++k) {
+      const dvec4 v(u(rng), u(rng), u(rng), u(rng));
+      EXPECT_LE(glm::length(dM * v), dm * glm::length(v) * (1 + 1e-9));
+      const dvec4 p = o + rho * glm::normalize(v);
+      EXPECT_LE(glm::length((R1 * p + dt) - R0 * p), m * (1 + 1e-9) + 1e-15);
+    }
+  }
+}
+
+// A sphere (the host, fixed in its frame) and a ribbon carried into its frame: the list
+// built at a reference carry, then three poses each within the skin of the reference, the
+// keys tightened at each from the exact distances (as the world does at a look).
+TEST(PhysicsKeptPairs, EveryPairWithinTheDistanceIsListedAfterARigidMotion) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Mesh sphere = of(test::sphere(8, 12, 0.3, dvec4(0)));
+  const Mesh ribbon = of(test::ribbon(40, 2, 0.15, 0.1, dvec4(0), dvec4(0, 1, 0, 0), dvec4(0, 0, 0, 1), dvec4(1, 0, 0, 0)));
+  BodyBvh ts, tr;
+  ts.build(boxes_of(sphere.p, sphere.t));
+  tr.build(boxes_of(ribbon.p, ribbon.t));
+  std::vector<dvec4> o;
+  std::vector<double> rho;
+  centroids(ribbon, o, rho);
+  double r_max = 0;
+  for (const dvec4& p : ribbon.p) r_max = std::max(r_max, glm::length(p));
+  const double d = 0.015, skin = 0.01, margin = 1e-9;
+  size_t close = 0, listed = 0;
+  BodyBvh::Stack stack;
+  for (int trial = 0; trial < 16; ++trial) {
+    BodyBvh::Carry ref;
+    ref.M = random_rotation(rng);
+    ref.t = (0.2 + 0.1 * u(rng)) * glm::normalize(dvec4(u(rng), u(rng), u(rng), u(rng)));
+    ref.identity = false;
+    const std::vector<dvec4> w_ref = carried(ribbon, ref);
+    KeptPairs kept;
+    // Half the trials with the exact distance as the bound: the tightest keys, so that a
+    // motion bound that is too small shows.
+    const bool exact = trial % 2 == 0;
+    kept.rebuild(ts, tr, ref, d + skin, d + skin, margin, false, 0, stack, [&](uint32_t i, uint32_t j) {
+      return exact ? tri_distance(sphere.p, sphere.t[i], w_ref, ribbon.t[j])
+                   : box_bound(sphere.p, sphere.t[i], w_ref, ribbon.t[j]);
+    });
+    ASSERT_TRUE(kept.valid());
+    listed += kept.entries().size();
+    // The entries are in (i, j) order, each at most once.
+    for (size_t k = 1; k < kept.entries().size(); ++k) {
+      const auto& p = kept.entries()[k - 1];
+      const auto& q = kept.entries()[k];
+      EXPECT_TRUE(p.i < q.i || (p.i == q.i && p.j < q.j));
+    }
+    BodyBvh::Carry now = ref;
+    for (int step = 0; step < 3; ++step) {
+      // A random rigid motion of the ribbon's frame, within what the skin allows: a turn
+      // about its centre and a shift.
+      const dmat4 Q = small_rotation(rng, 0.012 * (0.5 + 0.5 * std::abs(u(rng))));
+      now.M = Q * now.M;
+      now.t += 0.002 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      const dmat4 dM = now.M - ref.M;
+      const dvec4 dt = now.t - ref.t;
+      const double dm = KeptPairs::norm2_bound(dM);
+      const double body = dm * r_max + glm::length(dt) + margin;
+      if (!kept.covers(body, d)) break;  // the world would rebuild here
+      EXPECT_LE(body, KeptPairs::carry_motion(now, ref, r_max) + margin);
+      const std::vector<dvec4> w = carried(ribbon, now);
+      std::set<std::pair<uint32_t, uint32_t>> reported;
+      for (auto& e : kept.entries()) {
+        const double mo = KeptPairs::element_motion(dM, dt, dm, o[e.j], rho[e.j]) + margin;
+        const double dist = tri_distance(sphere.p, sphere.t[e.i], w, ribbon.t[e.j]);
+        EXPECT_LE(e.k - mo, dist + 1e-12) << "key above the distance";
+        if (e.k - mo <= d) reported.insert({e.i, e.j});
+        e.k = std::max(e.k, dist - mo);  // measured here: tighter for the next pose
+      }
+      // Brute force at the new pose.
+      for (uint32_t i = 0; i < sphere.t.size(); ++i)
+        for (uint32_t j = 0; j < ribbon.t.size(); ++j) {
+          if (box_bound(sphere.p, sphere.t[i], w, ribbon.t[j]) > d) continue;
+          const double dist = tri_distance(sphere.p, sphere.t[i], w, ribbon.t[j]);
+          if (dist > d) continue;
+          ++close;
+          EXPECT_TRUE(reported.count({i, j})) << "trial " << trial << " step " << step << ": pair " << i << "," << j
+                                              << " at " << dist << " not reported";
+        }
+    }
+  }
+  EXPECT_GT(close, 100u);
+  // The list is a small part of all pairs.
+  EXPECT_LT(listed, 16 * sphere.t.size() * ribbon.t.size() / 10);
+}
+
+// A cloth against a fixed sphere, both in the world: the list built at a crumpled
+// reference, then the cloth's vertices moved at random by at most s each; the element's
+// motion bound is the largest displacement of its vertices.
+TEST(PhysicsKeptPairs, EveryPairWithinTheDistanceIsListedAfterADeformation) {
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Surface cl = test::cloth_grid(12, 0.6, dvec4(-0.3, 0.0, -0.3, 0));
+  const Mesh sphere = of(test::sphere(8, 12, 0.25, dvec4(0)));
+  BodyBvh ts, tc;
+  ts.build(boxes_of(sphere.p, sphere.t));
+  tc.build(boxes_of(cl.positions, cl.triangles));
+  const double d = 0.015, skin = 0.01, margin = 1e-9;
+  size_t close = 0;
+  BodyBvh::Stack stack;
+  for (int trial = 0; trial < 6; ++trial) {
+    std::vector<dvec4> ref = cl.positions;
+    for (auto& p : ref) {
+      const double r2 = p.x * p.x + p.z * p.z;
+      p.y = 0.262 - 0.8 * r2 + 0.01 * u(rng);
+      p.w = 0.02 * u(rng);
+    }
+    tc.refit(boxes_of(ref, cl.triangles));
+    KeptPairs kept;
+    kept.rebuild(tc, ts, BodyBvh::Carry{}, d + skin, d + skin, margin, false, 0, stack, [&](uint32_t i, uint32_t j) {
+      return box_bound(ref, cl.triangles[i], sphere.p, sphere.t[j]);
+    });
+    std::vector<dvec4> w = ref;
+    for (int step = 0; step < 3; ++step) {
+      for (auto& p : w) p += 0.002 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      double worst = 0;
+      std::vector<double> vm(w.size());
+      for (size_t i = 0; i < w.size(); ++i) worst = std::max(worst, vm[i] = glm::length(w[i] - ref[i]));
+      if (!kept.covers(worst + margin, d)) break;
+      std::set<std::pair<uint32_t, uint32_t>> reported;
+      for (auto& e : kept.entries()) {
+        const auto& t = cl.triangles[e.i];
+        const double mo = std::max({vm[t.x], vm[t.y], vm[t.z]}) + margin;
+        const double dist = tri_distance(w, t, sphere.p, sphere.t[e.j]);
+        EXPECT_LE(e.k - mo, dist + 1e-12);
+        if (e.k - mo <= d) reported.insert({e.i, e.j});
+        e.k = std::max(e.k, dist - mo);
+      }
+      for (uint32_t i = 0; i < cl.triangles.size(); ++i)
+        for (uint32_t j = 0; j < sphere.t.size(); ++j) {
+          if (box_bound(w, cl.triangles[i], sphere.p, sphere.t[j]) > d) continue;
+          const double dist = tri_distance(w, cl.triangles[i], sphere.p, sphere.t[j]);
+          if (dist > d) continue;
+          ++close;
+          EXPECT_TRUE(reported.count({i, j})) << "trial " << trial << " step " << step << ": pair " << i << "," << j;
+        }
+    }
+  }
+  EXPECT_GT(close, 20u);
+}
+
+}  // namespace
+}  // namespace sb::core::physics
