@@ -1,5 +1,6 @@
 // World::step on one core: a 64x64 cloth (7938 triangles, self-collision avoidance on)
-// falling onto a rigid sphere, a chain of 8 alternating links (spheres of 2k triangles,
+// lying on a rigid sphere held by the hand (and, for comparison, falling beside a free
+// one), a chain of 8 alternating links (spheres of 2k triangles,
 // ribbons of 1k) held at the top by the hand, and the cloth draped over a fixed sphere.
 // Counters: steps per second, contacts and safety-pass undos per step at the end.
 // cloth_64_hanging_from_corner has no other body: the cloth, held at one corner by the hand,
@@ -56,6 +57,10 @@ BodyParams light_cloth() {
   return cloth;
 }
 
+// The cloth on a rigid sphere that the hand holds by its top vertex (a spring to a fixed
+// point; the sphere hangs from it, about 1 mm below, free to swing and turn): the cloth
+// lands on the sphere's cap within the warm-up and lies on it, draping, during the measured
+// steps (contacts > 0 at the end): cloth-on-rigid contact with self-collision avoidance.
 void cloth_64_on_sphere(benchmark::State& state) {
   WorldParams wp;
   World w(wp);
@@ -64,7 +69,27 @@ void cloth_64_on_sphere(benchmark::State& state) {
   BodyParams rigid;
   rigid.material = Material::Rigid;
   rigid.density = 20;
-  w.add_surface(test::sphere(31, 32, 0.3, dvec4(0)), rigid);  // ~2k triangles
+  const sb::core::Surface ball = test::sphere(31, 32, 0.3, dvec4(0));  // ~2k triangles
+  const size_t sphere = w.add_surface(ball, rigid);
+  uint32_t top = 0;
+  for (uint32_t i = 0; i < ball.positions.size(); ++i)
+    if (ball.positions[i].y > ball.positions[top].y) top = i;
+  w.grab(sphere, top, ball.positions[top], 2e5);
+  measure(w, state);
+}
+
+// What cloth_64_on_sphere measured before: the same cloth and a free rigid sphere, both
+// falling, so after the warm-up the cloth falls beside the sphere touching nothing
+// (contacts = 0): the cost of a cloth that keeps its shape.
+void cloth_64_falling_with_sphere(benchmark::State& state) {
+  WorldParams wp;
+  World w(wp);
+  const BodyParams cloth = light_cloth();
+  w.add_surface(test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), cloth);
+  BodyParams rigid;
+  rigid.material = Material::Rigid;
+  rigid.density = 20;
+  w.add_surface(test::sphere(31, 32, 0.3, dvec4(0)), rigid);
   measure(w, state);
 }
 
@@ -118,7 +143,8 @@ void chain_of_8(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(cloth_64_on_sphere)->Unit(benchmark::kMillisecond)->Iterations(300);
+BENCHMARK(cloth_64_on_sphere)->Unit(benchmark::kMillisecond)->Iterations(100);
+BENCHMARK(cloth_64_falling_with_sphere)->Unit(benchmark::kMillisecond)->Iterations(300);
 BENCHMARK(chain_of_8)->Unit(benchmark::kMillisecond)->Iterations(300);
 BENCHMARK(cloth_64_draped_on_fixed_sphere)->Unit(benchmark::kMillisecond)->Iterations(20);
 BENCHMARK(cloth_64_hanging_from_corner)->Unit(benchmark::kMillisecond)->Iterations(20);
