@@ -1327,10 +1327,32 @@ struct World::Impl {
     uint64_t ver = 0;
     dvec4 v{0};
     dmat4 WR{0.0};
-    double f = 0;
+    double f = 0, reach = 0;
     bool still = true;
   };
   mutable std::vector<Pending> pending_;  // per body (rigid): for moved_in_sweep()
+  const Pending& pending(uint32_t bi) const {
+    const Body& b = bodies[bi];
+    Pending& pd = pending_[bi];
+    if (pd.ver != b.ver) {
+      pd.ver = b.ver;
+      pd.v = params.dt * (b.dv + b.sv);
+      pd.WR = params.dt * (b.dW + b.sW) * b.R;
+      pd.f = frobenius(pd.WR);
+      pd.still = pd.v == dvec4(0) && pd.f == 0;
+      pd.reach = glm::length(pd.v) + pd.f * b.r_max;
+    }
+    return pd;
+  }
+  // How far any point of body b may have moved since this sweep began, when that is
+  // cheap: a rigid body's pending change (every point within r_max of its centre), 0 for
+  // a fixed one; +infinity for a deformable one (ask moved_in_sweep per element).
+  double moved_in_sweep_body(uint32_t bi) const {
+    const Material mt = bodies[bi].p.material;
+    if (mt == Material::Fixed) return 0;
+    if (mt == Material::Rigid) return pending(bi).reach;
+    return std::numeric_limits<double>::infinity();
+  }
   double moved_in_sweep(uint32_t e) const {
     const Body& b = bodies[elems[e].body];
     if (b.p.material == Material::Fixed) return 0;
@@ -1338,14 +1360,7 @@ struct World::Impl {
       // cur() moves a point x = c + R (o + u) of the element (o its centroid in the body's
       // frame, |u| <= rho) by dt (v + W R o + W R u): at most dt (|v + W R o| + |W|_F rho),
       // v and W the sweep's pending changes (kept per body until they change).
-      Pending& pd = pending_[elems[e].body];
-      if (pd.ver != b.ver) {
-        pd.ver = b.ver;
-        pd.v = params.dt * (b.dv + b.sv);
-        pd.WR = params.dt * (b.dW + b.sW) * b.R;
-        pd.f = frobenius(pd.WR);
-        pd.still = pd.v == dvec4(0) && pd.f == 0;
-      }
+      const Pending& pd = pending(elems[e].body);
       if (pd.still) return 0;
       return glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
     }
@@ -1379,6 +1394,8 @@ struct World::Impl {
       const Element& B = elems[eb];
       const double delta = pair_delta(ea, eb);
       // Farther than delta when listed, and this sweep has not moved them enough since.
+      // A kept pair of two solid bodies: first what the bodies' pending changes allow.
+      if (kept && lb - moved_in_sweep_body(A.body) - moved_in_sweep_body(B.body) >= delta) return;
       const double ma = moved_in_sweep(ea), mb = moved_in_sweep(eb);
       if (lb - ma - mb >= delta) return;
       // Where this sweep has put them (lb was taken there if nothing moved since).
