@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -44,7 +45,7 @@ class BodyBvh {
   const Box& root() const { return nodes_.front().box; }
 
   // Every pair (i of a, j of b) whose element boxes, b's carried into a's frame by c, are
-  // within d calls f(i, j); pairs not called are farther apart than d in a's frame (the
+  // within d calls f(i, j), or f(i, j, gap) if f takes the boxes' gap too; pairs not called are farther apart than d in a's frame (the
   // carried boxes are widened for rounding). The order is fixed by the trees: deterministic.
   template <class F>
   static void near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, double d, Stack& stack, F&& f);
@@ -105,7 +106,12 @@ void BodyBvh::near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, dou
     if (na.count && nb.count) {
       for (uint32_t p = na.first; p < na.first + na.count; ++p)
         for (uint32_t q = nb.first; q < nb.first + nb.count; ++q)
-          if (box_gap(a.leaf_boxes_[p], carried(b.leaf_boxes_[q], c, absM, eps)) <= d) f(a.order_[p], b.order_[q]);
+          if (const double g = box_gap(a.leaf_boxes_[p], carried(b.leaf_boxes_[q], c, absM, eps)); g <= d) {
+            if constexpr (std::is_invocable_v<F, uint32_t, uint32_t, double>)
+              f(a.order_[p], b.order_[q], g);
+            else
+              f(a.order_[p], b.order_[q]);
+          }
       continue;
     }
     // Descend the larger inner node (a leaf is never split).
@@ -211,8 +217,9 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
   reach_ = reach;
   far_ = std::max(far, reach);
   valid_ = true;
-  BodyBvh::near_pairs(a, b, c, far_ + margin, stack, [&](uint32_t i, uint32_t j) {
-    const double l = lb(i, j);
+  BodyBvh::near_pairs(a, b, c, far_ + margin, stack, [&](uint32_t i, uint32_t j, double gap) {
+    // The carried boxes' gap (widened for rounding) is a bound too: lb only within reach.
+    const double l = gap - margin > reach ? gap - margin : lb(i, j);
     if (l <= reach) entries_.push_back({i, j, l - margin, l - margin, epoch});
     if (l <= far_) seen_[j] = 1;
   });
