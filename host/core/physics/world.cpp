@@ -1403,7 +1403,10 @@ struct World::Impl {
       const double lc = still ? lb : lower_bound_cur(ea, eb, delta);
       if (kept && !still) tighten(*kept, lc, ma, mb);
       if (lc >= delta) return;
-      if (kept) {
+      // Two solid bodies: most such pairs rest near delta without being within it (links
+      // on links), so their exact distance spares the feature tests. A deformable body's
+      // pairs within this are mostly in contact: the features straight away.
+      if (kept && solid_[kept->sp].D == NONE) {
         ++solid_exact_;
         const double dc = distance_cur(ea, eb);
         tighten(*kept, dc, ma, mb);
