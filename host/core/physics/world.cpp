@@ -1047,17 +1047,9 @@ struct World::Impl {
         // A lower bound of the pair's distance now.
         const double lk = entry_bound(sp, q, safety ? std::max(floor, pm) : need_c, mo);
         if (!safety) {
-          if (lk > need_c) continue;
-          if (lk >= delta) {  // the sweep looks at it only if its pushes move it closer
-            near_c_.push_back({ea, eb, lk, si, qi});
-            continue;
-          }
-          // The bound at the present positions, remembered for the next queries.
-          ++solid_looked_;
-          const double lb = lower_bound(x, ea, eb, need_c);
-          measured(sp, q, lb, mo);
-          if (lb > need_c) continue;
-          near_c_.push_back({ea, eb, lb, si, qi});
+          // The sweep computes the pair's bounds where its pushes have put the elements
+          // when it comes to it, and tightens the keys from them.
+          if (lk <= need_c) near_c_.push_back({ea, eb, lk, si, qi});
           continue;
         }
         if (lk >= floor && lk > pm) continue;
@@ -1398,10 +1390,8 @@ struct World::Impl {
       if (kept && lb - moved_in_sweep_body(A.body) - moved_in_sweep_body(B.body) >= delta) return;
       const double ma = moved_in_sweep(ea), mb = moved_in_sweep(eb);
       if (lb - ma - mb >= delta) return;
-      // Where this sweep has put them (lb was taken there if nothing moved since).
-      const bool still = kept && ma == 0 && mb == 0 && lb < delta;
-      const double lc = still ? lb : lower_bound_cur(ea, eb, delta);
-      if (kept && !still) tighten(*kept, lc, ma, mb);
+      const double lc = lower_bound_cur(ea, eb, delta);  // where this sweep has put them
+      if (kept) tighten(*kept, lc, ma, mb);
       if (lc >= delta) return;
       // Two solid bodies: most such pairs rest near delta without being within it (links
       // on links), so their exact distance spares the feature tests. A deformable body's
