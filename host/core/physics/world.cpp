@@ -746,10 +746,15 @@ struct World::Impl {
     KeptPairs list;
     BodyBvh::Carry ref;        // rigid G: its carry into H's frame at the reference
     std::vector<dvec4> y_ref;  // deformable D: its vertices in S's frame at the reference
+    // Deformable D: its vertices in S's frame at this query, and at each of the last
+    // kEpochs queries (epoch e in slot e % kEpochs).
+    std::vector<dvec4> y_now;
+    std::array<std::vector<dvec4>, kEpochs> y_ring;
     double margin = 0;         // rounding margin at this query
-    // Rigid G: this query's change of the carry since the reference (dM = M - M_ref,
-    // dt = t - t_ref, dm >= |dM|_2), and since each of the last kEpochs queries (epoch
-    // e in slot e % kEpochs: the carry then, the change since, |change|_F).
+    // This query's number (epoch). Rigid G: this query's change of the carry since the
+    // reference (dM = M - M_ref, dt = t - t_ref, dm >= |dM|_2), and since each of the
+    // last kEpochs queries (epoch e in slot e % kEpochs: the carry then, the change
+    // since, |change|_F).
     uint32_t epoch = 0;
     dmat4 dM{0.0};
     dvec4 dt{0};
@@ -774,6 +779,7 @@ struct World::Impl {
   std::vector<double> elem_rho_;  // and its radius about it
   uint32_t solid_bodies_ = 0;     // bodies when solid_ was laid out
   std::vector<double> emot_;      // deformable D: each element's motion bound at this query
+  std::vector<double> vmot_;      // and each vertex's
   uint64_t solid_rebuilds_ = 0, solid_looked_ = 0, solid_exact_ = 0;
   // Skin of the kept lists: pairs within the query's need + skin at the reference are
   // kept, and the list serves until the motion since then passes the skin.
@@ -857,15 +863,19 @@ struct World::Impl {
       return sp.body_mot = sp.dm * bodies[sp.G].r_max + glm::length(sp.dt) + margin;
     }
     const Body& d = bodies[sp.D];
-    emot_.resize(d.en);
+    sp.y_now.resize(d.vn);
+    vmot_.resize(d.vn);
     double worst = 0;
+    for (uint32_t i = 0; i < d.vn; ++i) {
+      sp.y_now[i] = in_solid(sp.S, x[d.v0 + i]);
+      worst = std::max(worst, vmot_[i] = dist4(sp.y_now[i], sp.y_ref[i]));
+    }
+    emot_.resize(d.en);
     for (uint32_t k = 0; k < d.en; ++k) {
       const Element& e = elems[d.e0 + k];
       double q = 0;
-      for (uint8_t j = 0; j < e.n; ++j)
-        q = std::max(q, dist4(in_solid(sp.S, x[e.v[j]]), sp.y_ref[e.v[j] - d.v0]));
+      for (uint8_t j = 0; j < e.n; ++j) q = std::max(q, vmot_[e.v[j] - d.v0]);
       emot_[k] = q + margin;
-      worst = std::max(worst, q);
     }
     return worst + margin;
   }
@@ -889,6 +899,10 @@ struct World::Impl {
   // A rigid pair's new epoch (this query): the carry now, and its change since each
   // remembered epoch.
   void solid_epoch(SolidPair& sp) {
+    if (sp.D != NONE) {  // after solid_motion(): D's vertices now
+      sp.y_ring[++sp.epoch % kEpochs] = sp.y_now;
+      return;
+    }
     const BodyBvh::Carry c = carry_of(sp);
     const uint32_t e = ++sp.epoch, s = e % kEpochs;
     sp.ring_M[s] = c.M;
@@ -930,6 +944,14 @@ struct World::Impl {
   // the entry's epoch if the pair still remembers it; mo: the first of those bounds.
   bool recent(const SolidPair& sp, const KeptPairs::Entry& q) const { return sp.epoch - q.epoch < kEpochs; }
   double since_epoch(const SolidPair& sp, const KeptPairs::Entry& q) const {
+    if (sp.D != NONE) {  // the largest displacement of the D element's vertices since then
+      const Body& d = bodies[sp.D];
+      const Element& el = elems[d.e0 + (sp.D == sp.H ? q.i : q.j)];
+      const std::vector<dvec4>& y = sp.y_ring[q.epoch % kEpochs];
+      double m = 0;
+      for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, dist4(sp.y_now[el.v[k] - d.v0], y[el.v[k] - d.v0]));
+      return m + sp.margin;
+    }
     const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs;
     return KeptPairs::element_motion(sp.ring_dM[s], sp.ring_dt[s], sp.ring_f[s], elem_c_[e], elem_rho_[e]) + sp.margin;
   }
@@ -944,7 +966,7 @@ struct World::Impl {
   // bound since the entry's epoch is below it (mo is then NaN).
   double entry_bound(const SolidPair& sp, const KeptPairs::Entry& q, double need, double& mo) const {
     double l = -std::numeric_limits<double>::infinity();
-    if (sp.D == NONE && recent(sp, q)) {
+    if (recent(sp, q)) {
       l = q.ke - since_epoch(sp, q);
       if (l > need) {
         mo = NAN;
@@ -959,7 +981,6 @@ struct World::Impl {
   void measured(SolidPair& sp, KeptPairs::Entry& q, double l, double mo) {
     if (std::isnan(mo)) mo = entry_motion(sp, q);  // entry_bound() did not need it
     q.k = std::max(q.k, l - mo);
-    if (sp.D != NONE) return;
     const double fresh = l - sp.margin;
     if (!recent(sp, q) || fresh > q.ke - since_epoch(sp, q)) {
       q.ke = fresh;
@@ -1015,8 +1036,8 @@ struct World::Impl {
       }
       const double need_c = delta + max_motion();
       auto& list = sp.list.entries();
+      solid_epoch(sp);
       if (sp.D == NONE) {
-        solid_epoch(sp);
         // The entries that may matter until the carry moves part_tau from here.
         const BodyBvh::Carry c = carry_of(sp);
         // Every entry's element of G is near: it moved at most this since the partition.
@@ -1080,12 +1101,22 @@ struct World::Impl {
     const bool a_is_d = elems[n.a].body == sp.D;
     const uint32_t ed = a_is_d ? n.a : n.b;
     const Body& d = bodies[sp.D];
-    double m = 0;
+    // m: the D element's motion since the reference, p: since this query (the sweep's
+    // pushes); at the query's positions the distance was at least l - ms - p.
+    double m = 0, p = 0;
     for (uint8_t j = 0; j < elems[ed].n; ++j) {
       const uint32_t v = elems[ed].v[j];
-      m = std::max(m, dist4(in_solid(sp.S, x[v]), sp.y_ref[v - d.v0]));
+      const dvec4 y = in_solid(sp.S, x[v]);
+      m = std::max(m, dist4(y, sp.y_ref[v - d.v0]));
+      p = std::max(p, dist4(y, sp.y_now[v - d.v0]));
     }
-    q.k = std::max(q.k, l - (a_is_d ? mb : ma) - m - sp.margin);
+    const double ms = a_is_d ? mb : ma;
+    q.k = std::max(q.k, l - ms - m - sp.margin);
+    const double fresh = l - ms - p - sp.margin;
+    if (!recent(sp, q) || fresh > q.ke - since_epoch(sp, q)) {
+      q.ke = fresh;
+      q.epoch = sp.epoch;
+    }
   }
 
   // [SECTION] Collision avoidance at thickness delta, with Coulomb friction (6.2.1.2)
