@@ -197,7 +197,12 @@ class KeptPairs {
   // with dm >= |dM|_2: |dM o + dt| + dm rho.
   static double element_motion(const glm::dmat4& dM, const glm::dvec4& dt, double dm, const glm::dvec4& o,
                                double rho) {
-    return glm::length(dM * o + dt) + dm * rho;
+    // Written out: called for every kept pair at every query.
+    const double x = dM[0].x * o.x + dM[1].x * o.y + dM[2].x * o.z + dM[3].x * o.w + dt.x;
+    const double y = dM[0].y * o.x + dM[1].y * o.y + dM[2].y * o.z + dM[3].y * o.w + dt.y;
+    const double z = dM[0].z * o.x + dM[1].z * o.y + dM[2].z * o.z + dM[3].z * o.w + dt.z;
+    const double w = dM[0].w * o.x + dM[1].w * o.y + dM[2].w * o.z + dM[3].w * o.w + dt.w;
+    return std::sqrt(x * x + y * y + z * z + w * w) + dm * rho;
   }
 
  private:
