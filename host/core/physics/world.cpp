@@ -6,14 +6,15 @@
 //   [SECTION] Integration: cloth [7.1-7.4], rigid bodies in R^4 x SO(4), the hand
 //   [SECTION] Provot's dynamic inverse and the per-step motion clamp
 //   [SECTION] Broad phase: pairs kept between steps (pair_cache.h)
-//   [SECTION] Broad phase: pairs with rigid and fixed bodies, through the bodies' trees
+//   [SECTION] Broad phase: pairs with rigid and fixed bodies, kept from the bodies' trees
 //   [SECTION] Collision avoidance at thickness delta, with Coulomb friction (6.2.1.2)
 //   [SECTION] The safety pass: no passage, by construction
 //   [SECTION] Queries
 //
 // One step: integrate to proposed positions x1 from the valid state x0; clamp; take the
 // pairs that may be within delta from the kept candidates (pair_cache.h) and, with a
-// rigid or fixed body, from the bodies' trees (body_bvh.h); push apart
+// rigid or fixed body, from lists kept per pair of bodies and rebuilt from the bodies'
+// trees (body_bvh.h); push apart
 // pairs closer than delta (a few Gauss-Seidel sweeps); then certify every close pair over
 // the whole step (see the safety pass) and undo the motion of any vertex or rigid body
 // that cannot be certified. Everything is sequential in a fixed order, so the same inputs
@@ -706,7 +707,7 @@ struct World::Impl {
     return b;
   }
 
-  // [SECTION] Broad phase: pairs with rigid and fixed bodies, through the bodies' trees
+  // [SECTION] Broad phase: pairs with rigid and fixed bodies, kept from the bodies' trees
   //
   // A rigid body's elements never change in its frame (r), so its tree is built once; a
   // fixed body's once in the world; a deformable body's is refitted in the world before a
@@ -715,7 +716,10 @@ struct World::Impl {
   // pairs of leaves that come within the threshold are then tested in the world with the
   // element lower bounds. A pair never reported is farther than the threshold: the
   // carried boxes contain the carried elements, and the threshold is widened for the
-  // rounding of the frames (near_margin).
+  // rounding of the frames (near_margin). The pairs found are kept per pair of bodies
+  // (KeptPairs) with distance keys and served to every query until the bodies' relative
+  // motion since then leaves the list's skin (docs/PHYSICS.md, "Pairs with a rigid or
+  // fixed body").
 
   std::vector<Box> body_box_;      // each body's world box at this query
   std::vector<uint8_t> refitted_;  // deformable: its tree holds this query's boxes
