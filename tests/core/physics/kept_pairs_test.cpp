@@ -4,7 +4,9 @@
 // exact 4D distance is within d at the new pose must be listed, and its key minus its
 // motion bound must not exceed its distance (so the pair is reported to a caller that
 // needs d). Keys tightened from distances measured at an intermediate pose must stay sound
-// at the next one. Also the motion bounds themselves against the points' displacements.
+// at the next one. The near elements keep the list complete while the far side of a body
+// turning about its contact moves past the skin. Also the motion bounds themselves against
+// the points' displacements.
 #include <random>
 #include <set>
 
@@ -197,6 +199,94 @@ TEST(PhysicsKeptPairs, EveryPairWithinTheDistanceIsListedAfterARigidMotion) {
   EXPECT_GT(close, 100u);
   // The list is a small part of all pairs.
   EXPECT_LT(listed, 16 * sphere.t.size() * ribbon.t.size() / 10);
+}
+
+// The near elements (KeptPairs::near()): the ribbon turned about a point of its contact
+// with the sphere by more than the skin allows at its far side. The list still holds every
+// pair within d while its near elements moved at most reach - d and the whole ribbon at
+// most far - d (the world's test before it rebuilds), and an element that is not near has
+// no pair within far at the reference.
+TEST(PhysicsKeptPairs, NearElementsCoverATurnAboutTheContact) {
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Mesh sphere = of(test::sphere(8, 12, 0.3, dvec4(0)));
+  const Mesh ribbon = of(test::ribbon(40, 2, 0.15, 0.1, dvec4(0), dvec4(0, 1, 0, 0), dvec4(0, 0, 0, 1), dvec4(1, 0, 0, 0)));
+  BodyBvh ts, tr;
+  ts.build(boxes_of(sphere.p, sphere.t));
+  tr.build(boxes_of(ribbon.p, ribbon.t));
+  std::vector<dvec4> o;
+  std::vector<double> rho;
+  centroids(ribbon, o, rho);
+  double r_max = 0;
+  for (const dvec4& p : ribbon.p) r_max = std::max(r_max, glm::length(p));
+  const double d = 0.015, reach = 0.025, far = 0.045, margin = 1e-9;
+  size_t close = 0, turned = 0;
+  BodyBvh::Stack stack;
+  for (int trial = 0; trial < 16; ++trial) {
+    BodyBvh::Carry ref;
+    ref.M = random_rotation(rng);
+    // Just touching: moved out along a random direction until its nearest vertex is at
+    // 0.29 from the sphere's centre (its facets lie up to 0.023 inside its radius 0.3), so
+    // that it is close over a small part of it.
+    const dvec4 n = glm::normalize(dvec4(u(rng), u(rng), u(rng), u(rng)));
+    ref.identity = false;
+    double lo = 0, hi = 1;
+    for (int it = 0; it < 40; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      double nearest = 1e9;
+      for (const dvec4& p : ribbon.p) nearest = std::min(nearest, glm::length(ref.M * p + mid * n));
+      (nearest < 0.29 ? lo : hi) = mid;
+    }
+    ref.t = hi * n;
+    const std::vector<dvec4> w_ref = carried(ribbon, ref);
+    KeptPairs kept;
+    kept.rebuild(ts, tr, ref, reach, far, margin, false, 0, stack, [&](uint32_t i, uint32_t j) {
+      return tri_distance(sphere.p, sphere.t[i], w_ref, ribbon.t[j]);
+    });
+    if (kept.near().empty()) continue;
+    // Elements not near: no pair within far at the reference.
+    std::vector<uint8_t> is_near(ribbon.t.size(), 0);
+    for (uint32_t j : kept.near()) is_near[j] = 1;
+    for (uint32_t j = 0; j < ribbon.t.size(); ++j) {
+      if (is_near[j]) continue;
+      for (uint32_t i = 0; i < sphere.t.size(); ++i)
+        EXPECT_GT(tri_distance(sphere.p, sphere.t[i], w_ref, ribbon.t[j]), far) << "element " << j << " not near";
+    }
+    // The pivot: the centroid (in the sphere's frame) of a near element of the ribbon.
+    const dvec4 z = ref.M * o[kept.near()[kept.near().size() / 2]] + ref.t;
+    for (int step = 0; step < 4; ++step) {
+      const dmat4 Q = small_rotation(rng, 0.02 + 0.05 * std::abs(u(rng)));
+      BodyBvh::Carry now = ref;
+      now.M = Q * ref.M;
+      now.t = Q * (ref.t - z) + z;
+      const dmat4 dM = now.M - ref.M;
+      const dvec4 dt = now.t - ref.t;
+      const double dm = KeptPairs::norm2_bound(dM);
+      const double body = dm * r_max + glm::length(dt) + margin;
+      double near_mot = 0;
+      for (uint32_t j : kept.near()) near_mot = std::max(near_mot, KeptPairs::element_motion(dM, dt, dm, o[j], rho[j]));
+      near_mot += margin;
+      if (!(far - body >= d && reach - near_mot >= d)) continue;  // the world would rebuild
+      if (body > reach - d) ++turned;  // beyond what the body's bound alone allows
+      const std::vector<dvec4> w = carried(ribbon, now);
+      std::set<std::pair<uint32_t, uint32_t>> reported;
+      for (const auto& e : kept.entries()) {
+        const double mo = KeptPairs::element_motion(dM, dt, dm, o[e.j], rho[e.j]) + margin;
+        if (e.k - mo <= d) reported.insert({e.i, e.j});
+      }
+      for (uint32_t i = 0; i < sphere.t.size(); ++i)
+        for (uint32_t j = 0; j < ribbon.t.size(); ++j) {
+          if (box_bound(sphere.p, sphere.t[i], w, ribbon.t[j]) > d) continue;
+          const double dist = tri_distance(sphere.p, sphere.t[i], w, ribbon.t[j]);
+          if (dist > d) continue;
+          ++close;
+          EXPECT_TRUE(reported.count({i, j})) << "trial " << trial << " step " << step << ": pair " << i << "," << j
+                                              << " at " << dist << " not reported";
+        }
+    }
+  }
+  EXPECT_GT(close, 50u);
+  EXPECT_GT(turned, 3u);  // the near elements' bound was what kept the list
 }
 
 // A cloth against a fixed sphere, both in the world: the list built at a crumpled
