@@ -256,6 +256,98 @@ struct TrianglePrefetch {
 
 constexpr uint32_t kLeafSize = 4;  // 8 builds 5% faster but ticks 20% slower
 
+// A tree's leaf vertices, their ids going back to the recycled memory with the last copy
+// of the tree.
+std::shared_ptr<LeafVertices> new_leaf_vertices(size_t primitives) {
+  LeafVertices* v = new LeafVertices;
+  v->ids = recycled().take<uint32_t>(3 * primitives);
+  v->ids.resize(3 * primitives);
+  return std::shared_ptr<LeafVertices>(v, [](LeafVertices* p) {
+    recycled().give(std::move(p->ids));
+    delete p;
+  });
+}
+
+// The distinct vertices of triangles tri[order[b, e)] (e - b <= kLeafSize) into
+// out[0, 3 (e - b)) in the order they first appear, kNoVertex after the last; ids past
+// nv are left out (*bad set: the leaf's box then holds the origin, as such a triangle's
+// box is the origin's) and raise *top like the others. Branch-free: which of 12 ids
+// repeat an earlier one is data, and a branch on it missed about every other time (the
+// build was 20% slower with the plain search).
+static_assert(kLeafSize <= 4);
+inline void gather_leaf_vertices(const glm::u32vec3* tri, const uint32_t* order, uint32_t b, uint32_t e, size_t nv,
+                                 uint32_t* out, uint32_t* top, bool* bad) {
+  alignas(16) uint32_t a[12];
+  uint32_t high = *top, past = 0;
+  const uint32_t m = 3 * (e - b);
+  for (uint32_t i = b; i < e; ++i) {
+    const glm::u32vec3 t = tri[order[i]];
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t v = t[c];
+      high = std::max(high, v);
+      past |= v >= nv;
+      a[3 * (i - b) + uint32_t(c)] = v < nv ? v : kNoVertex;
+    }
+  }
+  for (uint32_t k = m; k < 12; ++k) a[k] = kNoVertex;
+  uint32_t n = 0;
+#if defined(__SSE2__)
+  const __m128i a0 = _mm_load_si128(reinterpret_cast<const __m128i*>(a)),
+                a1 = _mm_load_si128(reinterpret_cast<const __m128i*>(a + 4)),
+                a2 = _mm_load_si128(reinterpret_cast<const __m128i*>(a + 8));
+  for (uint32_t j = 0; j < m; ++j) {
+    const __m128i x = _mm_set1_epi32(int(a[j]));
+    const uint32_t same = uint32_t(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(a0, x)))) |
+                          uint32_t(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(a1, x)))) << 4 |
+                          uint32_t(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(a2, x)))) << 8;
+    out[n] = a[j];
+    n += (same & ((1u << j) - 1)) == 0 && a[j] != kNoVertex;
+  }
+#else
+  for (uint32_t j = 0; j < m; ++j) {
+    bool earlier = false;
+    for (uint32_t k = 0; k < j; ++k) earlier |= a[k] == a[j];
+    out[n] = a[j];
+    n += !earlier && a[j] != kNoVertex;
+  }
+#endif
+  for (uint32_t k = n; k < m; ++k) out[k] = kNoVertex;
+  *top = high;
+  if (past) *bad = true;
+}
+
+// The box of a leaf's vertices ids[0, n) (up to the first kNoVertex; each < the surface's
+// vertex count): min and max take (vertex, box so far), so that a build and every refit
+// box the same positions to the same bits. SSE2: two lanes per op, the same values.
+#if defined(__SSE2__)
+__attribute__((always_inline)) inline void box_vertices(const double* pos, const uint32_t* ids, uint32_t n,
+                                                        __m128d& l01, __m128d& l23, __m128d& h01, __m128d& h23) {
+  l01 = l23 = _mm_set1_pd(std::numeric_limits<double>::infinity());
+  h01 = h23 = _mm_set1_pd(-std::numeric_limits<double>::infinity());
+  for (uint32_t k = 0; k < n && ids[k] != kNoVertex; ++k) {
+    const double* a = pos + 4 * size_t(ids[k]);
+    const __m128d a01 = _mm_loadu_pd(a), a23 = _mm_loadu_pd(a + 2);
+    l01 = _mm_min_pd(a01, l01), l23 = _mm_min_pd(a23, l23);
+    h01 = _mm_max_pd(a01, h01), h23 = _mm_max_pd(a23, h23);
+  }
+}
+#endif
+inline void box_vertices(const double* pos, const uint32_t* ids, uint32_t n, glm::dvec4* lo, glm::dvec4* hi) {
+#if defined(__SSE2__)
+  __m128d l01, l23, h01, h23;
+  box_vertices(pos, ids, n, l01, l23, h01, h23);
+  _mm_storeu_pd(&lo->x, l01), _mm_storeu_pd(&lo->z, l23), _mm_storeu_pd(&hi->x, h01), _mm_storeu_pd(&hi->z, h23);
+#else
+  glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
+  for (uint32_t k = 0; k < n && ids[k] != kNoVertex; ++k) {
+    const glm::dvec4 a(pos[4 * size_t(ids[k])], pos[4 * size_t(ids[k]) + 1], pos[4 * size_t(ids[k]) + 2],
+                       pos[4 * size_t(ids[k]) + 3]);
+    for (int c = 0; c < 4; ++c) l[c] = a[c] < l[c] ? a[c] : l[c], h[c] = a[c] > h[c] ? a[c] : h[c];
+  }
+  *lo = l, *hi = h;
+#endif
+}
+
 template <class BoxFn>
 struct Builder {
   BoxFn& box;  // box(i, &lo, &hi): primitive i's 4D bounds
@@ -265,6 +357,9 @@ struct Builder {
   float* boxf;
   int code_shift = 0;
   const TrianglePrefetch* prefetch = nullptr;  // for a large mesh's leaves
+  const Surface* surface = nullptr;            // a surface's tree: its leaves by their vertices
+  uint32_t* leaf_ids = nullptr;                // LeafVertices::ids, for a surface
+  uint32_t top = 0;                            // the largest vertex id seen
   uint32_t next = 0;                           // the next free node
   uint32_t depth = 0;                          // the deepest leaf built
 
@@ -281,13 +376,26 @@ struct Builder {
   // through blo/bhi.
   void build(uint32_t at, uint32_t b, uint32_t e, uint32_t level, glm::dvec4* blo, glm::dvec4* bhi) {
     depth = std::max(depth, level);
-    if (e - b <= kLeafSize) {
-      glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
-      for (uint32_t i = b; i < e; ++i) {
-        if (prefetch) {
+    if (e - b <= kLeafSize && surface) {
+      // Boxed from its vertices, as a refit boxes it.
+      if (prefetch)
+        for (uint32_t i = b; i < e; ++i) {
           if (i + 2 * kPrefetchAhead < order.size()) prefetch->triangle(i + 2 * kPrefetchAhead);
           if (i + kPrefetchAhead < order.size()) prefetch->vertices(i + kPrefetchAhead);
         }
+      uint32_t* ids = leaf_ids + 3 * size_t(b);
+      bool bad = false;
+      gather_leaf_vertices(surface->triangles.data(), order.data(), b, e, surface->positions.size(), ids, &top, &bad);
+      glm::dvec4 l, h;
+      box_vertices(&surface->positions.data()->x, ids, 3 * (e - b), &l, &h);
+      if (bad) l = glm::min(l, glm::dvec4(0)), h = glm::max(h, glm::dvec4(0));
+      set(at, l, h, b, e - b);
+      *blo = l, *bhi = h;
+      return;
+    }
+    if (e - b <= kLeafSize) {
+      glm::dvec4 l(std::numeric_limits<double>::infinity()), h(-std::numeric_limits<double>::infinity());
+      for (uint32_t i = b; i < e; ++i) {
         glm::dvec4 pl, ph;
         box(order[i], &pl, &ph);
         l = glm::min(l, pl);
@@ -352,8 +460,10 @@ void two_halves(size_t n, Fn&& fn) {
   second.join();
 }
 
+// surface: the surface whose triangles the primitives are, or null: its tree's leaves are
+// listed and boxed by their vertices (LeafVertices), a large one's read ahead.
 template <class BoxFn>
-Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* prefetch_from = nullptr) {
+Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* surface = nullptr) {
   Bvh4 out;
   if (n == 0) return out;
   // Two passes over the boxes (bounds of the centroids, then codes), each on two threads
@@ -483,10 +593,15 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* prefetch_from = nullptr
     sort_by_key(codes, out.order);
   }
   TrianglePrefetch prefetch{};
-  if (prefetch_from && n >= kPrefetchFrom)
-    prefetch = {prefetch_from->triangles.data(), &prefetch_from->positions.data()->x, prefetch_from->positions.size(),
+  if (surface && n >= kPrefetchFrom)
+    prefetch = {surface->triangles.data(), &surface->positions.data()->x, surface->positions.size(),
                 out.order.data()};
   Builder<BoxFn> b{box, codes, out.order, nullptr, nullptr, code_shift, prefetch.tri ? &prefetch : nullptr};
+  std::shared_ptr<LeafVertices> leaf_vertices;
+  if (surface) {
+    leaf_vertices = new_leaf_vertices(n);
+    b.surface = surface, b.leaf_ids = leaf_vertices->ids.data();
+  }
   const bool two = n >= 100000 && n > kLeafSize;
   // A large tree: the root's two subtrees are counted and then built at once, in place
   // (preorder: left child = this + 1, right = first).
@@ -509,6 +624,7 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* prefetch_from = nullptr
     b.next = 1;
     b.build(0, 0, uint32_t(n), 1, &l, &h);
     out.depth = b.depth;
+    if (leaf_vertices) leaf_vertices->top = b.top, out.leaf_vertices = std::move(leaf_vertices);
     recycled().give(std::move(codes));
     return out;
   }
@@ -521,6 +637,7 @@ Bvh4 build_bvh4_with(size_t n, BoxFn box, const Surface* prefetch_from = nullptr
   b.build(1, 0, split, 2, &ll, &lh);
   right_builder.join();
   out.depth = std::max(b.depth, rb.depth);
+  if (leaf_vertices) leaf_vertices->top = std::max(b.top, rb.top), out.leaf_vertices = std::move(leaf_vertices);
   b.set(0, glm::min(ll, rl), glm::max(lh, rh), 1 + left_count, 0);
   recycled().give(std::move(codes));
   return out;
@@ -667,63 +784,41 @@ void refit_bvh4_with(Bvh4& bvh, BoxFn box) {
   for (size_t i = bvh.nodes.size(); i-- > 0;) rebox_node(bvh, box, uint32_t(i));
 }
 
-#if !defined(__SSE2__)
-// A triangle's 4D box, a zero box for an index out of range (never read past the end).
-struct TriangleBox {
-  const Surface* s;
-  void operator()(uint32_t t, glm::dvec4* lo, glm::dvec4* hi) const {
-    const size_t nv = s->positions.size();
-    const glm::u32vec3& tri = s->triangles[t];
-    if (tri.x >= nv || tri.y >= nv || tri.z >= nv) {
-      *lo = *hi = glm::dvec4(0);
-      return;
-    }
-    const glm::dvec4 &a = s->positions[tri.x], &b = s->positions[tri.y], &c = s->positions[tri.z];
-    *lo = glm::min(a, glm::min(b, c));
-    *hi = glm::max(a, glm::max(b, c));
-  }
-};
-#else
-// rebox_node for a surface, two lanes per op: the same values, bit for bit (min/max take
-// their operands in glm::min's and std::min's order, so even ties of -0 and 0 agree).
-// A triangle with an index out of range has a zero box (never read past the end).
+// A surface tree's nodes boxed again, children before parents: a leaf from its vertices
+// (LeafVertices, each checked < the vertex count before), an internal node from its
+// children's stored boxes as rebox_node does, two lanes per op (min/max take their
+// operands in std::min's order, so even ties of -0 and 0 come out as the scalar form's).
+// The full and the partial refit both run this, so they agree bit for bit. Inlined into
+// the caller's loop. Boxing a leaf from its triangles read each triangle through order
+// (a cache miss in leaf order) and 12 vertices for about 6 distinct ones, and the range
+// check was a pass of its own over every index (SSE2 has no unsigned max): together
+// about a third of a 100k refit.
 struct SurfaceRebox {
-  Bvh4& bvh;
-  const glm::u32vec3* tri;
-  const double* pos;  // 4 per vertex
-  size_t nv;
-  const TrianglePrefetch* prefetch = nullptr;  // for a large mesh, leaves met in descending order
+  BvhNode* nodes;
+  float* boxf;
+  const uint32_t* ids;  // LeafVertices::ids
+  const double* pos;    // 4 per vertex
 
-  void operator()(uint32_t i) const {
-    BvhNode& node = bvh.nodes[i];
+  template <bool kPrefetch>
+  __attribute__((always_inline)) inline void operator()(uint32_t i) const {
+    BvhNode& node = nodes[i];
+#if defined(__SSE2__)
     __m128d l01, l23, h01, h23;
     if (node.count) {
-      l01 = l23 = _mm_set1_pd(std::numeric_limits<double>::infinity());
-      h01 = h23 = _mm_set1_pd(-std::numeric_limits<double>::infinity());
-      const uint32_t* o = bvh.order.data();
-      for (uint32_t k = node.first; k < node.first + node.count; ++k) {
-        if (prefetch) {
-          if (k >= 2 * kPrefetchAhead) prefetch->triangle(k - 2 * kPrefetchAhead);
-          if (k >= kPrefetchAhead) prefetch->vertices(k - kPrefetchAhead);
-        }
-        const glm::u32vec3 t = tri[o[k]];
-        __m128d pl01, pl23, ph01, ph23;
-        if (t.x >= nv || t.y >= nv || t.z >= nv) {
-          pl01 = pl23 = ph01 = ph23 = _mm_setzero_pd();
-        } else {
-          const double *a = pos + 4 * size_t(t.x), *b = pos + 4 * size_t(t.y), *c = pos + 4 * size_t(t.z);
-          const __m128d a01 = _mm_loadu_pd(a), a23 = _mm_loadu_pd(a + 2), b01 = _mm_loadu_pd(b),
-                        b23 = _mm_loadu_pd(b + 2), c01 = _mm_loadu_pd(c), c23 = _mm_loadu_pd(c + 2);
-          // glm::min(x, y) is (y < x ? y : x), _mm_min_pd(y, x); max likewise.
-          pl01 = _mm_min_pd(_mm_min_pd(c01, b01), a01), pl23 = _mm_min_pd(_mm_min_pd(c23, b23), a23);
-          ph01 = _mm_max_pd(_mm_max_pd(c01, b01), a01), ph23 = _mm_max_pd(_mm_max_pd(c23, b23), a23);
-        }
-        l01 = _mm_min_pd(pl01, l01), l23 = _mm_min_pd(pl23, l23);
-        h01 = _mm_max_pd(ph01, h01), h23 = _mm_max_pd(ph23, h23);
+      const uint32_t* v = ids + 3 * size_t(node.first);
+      if (kPrefetch) {
+        // A large mesh's vertices, reached in leaf order, miss every cache: ask for those
+        // of the leaves a few ahead (the full refit goes down the slots).
+        const size_t ahead = 3 * kPrefetchAhead;
+        if (3 * size_t(node.first) >= ahead)
+          for (uint32_t k = 0; k < 3 * node.count; ++k)
+            if (v[k - ahead] != kNoVertex)
+              __builtin_prefetch(pos + 4 * size_t(v[k - ahead])), __builtin_prefetch(pos + 4 * size_t(v[k - ahead]) + 3);
       }
+      box_vertices(pos, v, 3 * node.count, l01, l23, h01, h23);
     } else {
       // std::min(x, y) is (y < x ? y : x), _mm_min_pd(y, x); max likewise.
-      const BvhNode &a = bvh.nodes[i + 1], &c = bvh.nodes[node.first];
+      const BvhNode &a = nodes[i + 1], &c = nodes[node.first];
       const __m128d ac01 = _mm_loadu_pd(a.centre), ac23 = _mm_loadu_pd(a.centre + 2);
       const __m128d ah01 = _mm_loadu_pd(a.half), ah23 = _mm_loadu_pd(a.half + 2);
       const __m128d cc01 = _mm_loadu_pd(c.centre), cc23 = _mm_loadu_pd(c.centre + 2);
@@ -733,41 +828,56 @@ struct SurfaceRebox {
       h01 = _mm_max_pd(_mm_add_pd(cc01, ch01), _mm_add_pd(ac01, ah01));
       h23 = _mm_max_pd(_mm_add_pd(cc23, ch23), _mm_add_pd(ac23, ah23));
     }
-    store_box2(node, bvh.boxf.get() + 8 * size_t(i), l01, l23, h01, h23);
+    store_box2(node, boxf + 8 * size_t(i), l01, l23, h01, h23);
+#else
+    glm::dvec4 l, h;
+    if (node.count) {
+      box_vertices(pos, ids + 3 * size_t(node.first), 3 * node.count, &l, &h);
+    } else {
+      const BvhNode &a = nodes[i + 1], &c = nodes[node.first];
+      for (int k = 0; k < 4; ++k) {
+        l[k] = std::min(a.centre[k] - a.half[k], c.centre[k] - c.half[k]);
+        h[k] = std::max(a.centre[k] + a.half[k], c.centre[k] + c.half[k]);
+      }
+    }
+    store_box(node, boxf + 8 * size_t(i), &l.x, &h.x);
+#endif
   }
 };
-#endif
 
-// each(rebox) calls rebox(i) for the nodes of a surface's tree to box again, children
-// before their parents (rebox_node for the surface's triangles); every_node: all of them,
-// from the last back.
-template <class Nodes>
-void rebox_surface_nodes(Bvh4& bvh, const Surface& s, bool every_node, Nodes&& each) {
-#if defined(__SSE2__)
-  static_assert(sizeof(glm::dvec4) == 4 * sizeof(double) && sizeof(glm::u32vec3) == 3 * sizeof(uint32_t));
-  const TrianglePrefetch prefetch{s.triangles.data(), &s.positions.data()->x, s.positions.size(), bvh.order.data()};
-  const bool ahead = every_node && s.triangles.size() >= kPrefetchFrom;
-  const SurfaceRebox r{bvh, s.triangles.data(), &s.positions.data()->x, s.positions.size(), ahead ? &prefetch : nullptr};
-  each([&r](uint32_t i) { r(i); });
-#else
-  (void)every_node;
-  TriangleBox box{&s};
-  each([&](uint32_t i) { rebox_node(bvh, box, i); });
-#endif
+// s's leaf vertices for idx's tree (the build makes them; a tree that lacks them gets
+// them here, once), or null when its vertices are out of s's range: the refits' check.
+const LeafVertices* leaf_vertices_for(Bvh4& bvh, const Surface& s) {
+  if (!bvh.leaf_vertices || bvh.leaf_vertices->ids.size() != 3 * bvh.order.size()) {
+    for (uint32_t o : bvh.order)  // an order entry past the triangles never comes from a build
+      if (o >= s.triangles.size()) return nullptr;
+    auto v = new_leaf_vertices(bvh.order.size());
+    uint32_t top = 0;
+    bool bad = false;
+    for (const BvhNode& n : bvh.nodes)
+      if (n.count && n.first + size_t(n.count) <= bvh.order.size())
+        gather_leaf_vertices(s.triangles.data(), bvh.order.data(), n.first, n.first + n.count, s.positions.size(),
+                             v->ids.data() + 3 * size_t(n.first), &top, &bad);
+    v->top = top;
+    bvh.leaf_vertices = std::move(v);
+  }
+  if (!s.triangles.empty() && size_t(bvh.leaf_vertices->top) >= s.positions.size()) return nullptr;
+  return bvh.leaf_vertices.get();
 }
 }  // namespace
 
 bool refit_surface_index(SurfaceIndex& idx, const Surface& s) {
   if (idx.bvh.order.size() != s.triangles.size() || idx.neighbors.size() != s.triangles.size()) return false;
-  // The largest vertex index, branch-free over the flat index array (it vectorises).
-  static_assert(sizeof(glm::u32vec3) == 3 * sizeof(uint32_t));
-  const uint32_t* v = s.triangles.empty() ? nullptr : &s.triangles[0].x;
-  uint32_t top = 0;
-  for (size_t i = 0, e = 3 * s.triangles.size(); i < e; ++i) top = std::max(top, v[i]);
-  if (!s.triangles.empty() && size_t(top) >= s.positions.size()) return false;
-  rebox_surface_nodes(idx.bvh, s, true, [&idx](auto&& rebox) {
-    for (size_t i = idx.bvh.nodes.size(); i-- > 0;) rebox(uint32_t(i));
-  });
+  if (s.triangles.empty()) return true;
+  const LeafVertices* lv = leaf_vertices_for(idx.bvh, s);
+  if (!lv) return false;
+  static_assert(sizeof(glm::dvec4) == 4 * sizeof(double));
+  const SurfaceRebox r{idx.bvh.nodes.data(), idx.bvh.boxf.get(), lv->ids.data(), &s.positions.data()->x};
+  // One pass from the last node back: in preorder children follow their parent.
+  if (s.triangles.size() >= kPrefetchFrom)
+    for (size_t i = idx.bvh.nodes.size(); i-- > 0;) r.operator()<true>(uint32_t(i));
+  else
+    for (size_t i = idx.bvh.nodes.size(); i-- > 0;) r.operator()<false>(uint32_t(i));
   return true;
 }
 
@@ -832,6 +942,8 @@ bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhL
     return false;
   for (size_t i = 0; i < moved_count; ++i)
     if (moved[i] >= nv) return false;
+  const LeafVertices* lv = leaf_vertices_for(bvh, s);
+  if (!lv) return false;
   // The leaves to box again and all their ancestors, each once (a walk up stops at a node
   // already marked this round), then children before parents: in preorder a parent's
   // index is below its children's, so a descending sort.
@@ -847,9 +959,8 @@ bool refit_surface_index_partial(SurfaceIndex& idx, const Surface& s, const BvhL
         if (n == 0) break;
       }
   std::sort(scratch.dirty.begin(), scratch.dirty.end(), std::greater<uint32_t>());
-  rebox_surface_nodes(bvh, s, false, [&scratch](auto&& rebox) {
-    for (uint32_t i : scratch.dirty) rebox(i);
-  });
+  const SurfaceRebox r{bvh.nodes.data(), bvh.boxf.get(), lv->ids.data(), &s.positions.data()->x};
+  for (uint32_t i : scratch.dirty) r.operator()<false>(i);
   return true;
 }
 

@@ -28,6 +28,17 @@ struct BvhNode {
   uint32_t count = 0;
 };
 
+// A surface tree's leaves by their vertices: the leaf over order[first, first + count) has
+// the distinct vertices of its triangles in ids[3 first, 3 (first + count)), kNoVertex
+// after the last when fewer. A refit boxes a leaf from these (about half the vertex loads
+// of its triangles', and no triangle read): the build's triangles, so a refit is for the
+// same triangles (as the adjacency it keeps is).
+constexpr uint32_t kNoVertex = 0xFFFFFFFFu;
+struct LeafVertices {
+  std::vector<uint32_t> ids;  // 3 per primitive
+  uint32_t top = 0;           // the largest id: a refit's range check without a pass
+};
+
 struct Bvh4 {
   std::vector<BvhNode> nodes;   // nodes[0] is the root (empty when no primitive)
   // Per node, the box in float (centre[4], half[4]), rounded outwards: half the bytes and
@@ -36,6 +47,8 @@ struct Bvh4 {
   std::shared_ptr<float[]> boxf;
   std::vector<uint32_t> order;  // primitive ids in leaf order
   uint32_t depth = 0;           // the deepest leaf (root = 1)
+  // A surface's tree only (null otherwise); never changes, so copies share it.
+  std::shared_ptr<const LeafVertices> leaf_vertices;
 
   // A large tree's arrays go back, when it dies, to the memory the next build takes (see
   // build_surface_index): their pages are mapped already.
@@ -102,8 +115,10 @@ CurveIndex build_curve_index(const Curve& c);
 // Same topology, new positions: every box again, the tree and the adjacency kept (a
 // refit, several times cheaper than a build; the tree is as good as the positions stay
 // near the ones it was built for): one flat pass over the nodes from the last back, a
-// leaf from its triangles, an internal node from its children's stored boxes; allocates
-// nothing. False, idx unchanged, when s's topology is not idx's.
+// leaf from its vertices (idx.bvh.leaf_vertices: s's triangles must be the ones idx was
+// built for), an internal node from its children's stored boxes; allocates nothing.
+// False, idx unchanged, when s's topology is not idx's (triangle count, or a vertex index
+// past s's vertices).
 bool refit_surface_index(SurfaceIndex& idx, const Surface& s);
 bool refit_curve_index(CurveIndex& idx, const Curve& c);
 // A deep copy (the float boxes are shared otherwise), to refit without touching b.

@@ -88,6 +88,7 @@ void SurfaceVersions::copy_whole(Buffer& b, const Surface& current, const Surfac
   to.nodes = from.nodes;
   to.order = from.order;
   to.depth = from.depth;
+  to.leaf_vertices = from.leaf_vertices;  // never a previous lineage's: its triangles may differ
   const size_t floats = 8 * std::max<size_t>(1, from.nodes.size());
   if (b.boxf_floats < floats || !to.boxf) to.boxf.reset(new float[floats]), b.boxf_floats = floats;
   if (!from.nodes.empty()) std::memcpy(to.boxf.get(), from.boxf.get(), sizeof(float) * 8 * from.nodes.size());

@@ -4,9 +4,11 @@
 // views.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <vector>
 
 #include <core/shadow_index.h>
 #include <core/so4.h>
@@ -169,6 +171,82 @@ TEST(partial_refit, a_large_full_refit_equals_a_partial_refit_of_every_vertex) {
   ASSERT_EQ(0, std::memcmp(partial.bvh.nodes.data(), full.bvh.nodes.data(), sizeof(BvhNode) * full.bvh.nodes.size()));
   ASSERT_EQ(0, std::memcmp(partial.bvh.boxf.get(), full.bvh.boxf.get(), sizeof(float) * 8 * full.bvh.nodes.size()));
   expect_bounds_hold(full, s);
+}
+
+}  // namespace
+}  // namespace sb::core
+
+namespace sb::core {
+namespace {
+
+// A refit boxes a leaf from the build's list of its vertices: each leaf lists every vertex
+// of its triangles exactly once (kNoVertex after the last), so the refit's boxes are its
+// triangles' boxes, no vertex left out and none of another leaf let in.
+TEST(partial_refit, each_leaf_lists_every_vertex_of_its_triangles_once) {
+  Surface s = *clifford_torus(23);
+  // Degenerate triangles repeat a vertex within one triangle.
+  s.triangles[7] = glm::u32vec3(s.triangles[7].x, s.triangles[7].x, s.triangles[7].y);
+  s.triangles[40] = glm::u32vec3(s.triangles[40].z, s.triangles[40].z, s.triangles[40].z);
+  const SurfaceIndex idx = build_surface_index(s);
+  ASSERT_TRUE(idx.bvh.leaf_vertices);
+  const LeafVertices& lv = *idx.bvh.leaf_vertices;
+  ASSERT_EQ(lv.ids.size(), 3 * s.triangles.size());
+  uint32_t top = 0, leaves = 0;
+  for (const BvhNode& n : idx.bvh.nodes) {
+    if (!n.count) continue;
+    ++leaves;
+    std::vector<uint32_t> want;
+    for (uint32_t k = n.first; k < n.first + n.count; ++k)
+      for (int c = 0; c < 3; ++c) want.push_back(s.triangles[idx.bvh.order[k]][c]);
+    std::sort(want.begin(), want.end());
+    want.erase(std::unique(want.begin(), want.end()), want.end());
+    std::vector<uint32_t> got;
+    size_t k = 3 * size_t(n.first);
+    for (; k < 3 * size_t(n.first + n.count) && lv.ids[k] != kNoVertex; ++k) got.push_back(lv.ids[k]);
+    for (; k < 3 * size_t(n.first + n.count); ++k) ASSERT_EQ(lv.ids[k], kNoVertex) << "an id after the end mark";
+    std::sort(got.begin(), got.end());
+    ASSERT_EQ(got, want) << "leaf at " << n.first;
+    top = std::max(top, want.back());
+  }
+  EXPECT_GT(leaves, 1u);
+  EXPECT_EQ(lv.top, top);
+  // A copy of the tree shares the lists, and refits from them.
+  SurfaceIndex copy = idx;
+  copy.bvh = copy_bvh4(idx.bvh);
+  EXPECT_EQ(copy.bvh.leaf_vertices, idx.bvh.leaf_vertices);
+  for (glm::dvec4& p : s.positions) p *= 1.5;
+  ASSERT_TRUE(refit_surface_index(copy, s));
+  expect_bounds_hold(copy, s);
+}
+
+// A mesh with a vertex index past its vertices (a build never reads there): the leaf
+// holding it keeps the origin, as that triangle's box is the origin's, every other vertex
+// stays in its leaf's box, and no refit runs on it (false, the index as it was).
+TEST(partial_refit, an_index_past_the_vertices_is_boxed_as_the_origin_and_refused_by_every_refit) {
+  Surface s = *clifford_torus(12);
+  for (glm::dvec4& p : s.positions) p += glm::dvec4(3, 3, 3, 3);  // the origin outside the mesh's box
+  const uint32_t nv = uint32_t(s.positions.size());
+  s.triangles[17].y = nv + 5;
+  SurfaceIndex idx = build_surface_index(s);
+  const auto links = bvh_links(idx.bvh);
+  uint32_t leaf = 0;
+  for (uint32_t i = 0; i < idx.bvh.nodes.size(); ++i) {
+    const BvhNode& n = idx.bvh.nodes[i];
+    for (uint32_t k = n.first; n.count && k < n.first + n.count; ++k)
+      if (idx.bvh.order[k] == 17) leaf = i;
+  }
+  const BvhNode& n = idx.bvh.nodes[leaf];
+  for (int a = 0; a < 4; ++a) EXPECT_LE(std::abs(n.centre[a]), n.half[a]) << "the origin in the leaf's box";
+  Surface good = s;  // expect_bounds_hold reads every triangle's vertices
+  good.triangles[17].y = s.triangles[17].x;
+  expect_bounds_hold(idx, good);
+  const std::vector<BvhNode> before = idx.bvh.nodes;
+  const auto vt = vertex_triangle_lists(s);
+  const uint32_t one = 3;
+  EXPECT_FALSE(refit_surface_index(idx, s));
+  EXPECT_FALSE(refit_surface_index_partial(idx, s, *links, *vt, &one, 1));
+  ASSERT_EQ(idx.bvh.nodes.size(), before.size());
+  EXPECT_EQ(0, std::memcmp(before.data(), idx.bvh.nodes.data(), sizeof(BvhNode) * before.size()));
 }
 
 }  // namespace
