@@ -196,7 +196,7 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 // Node n's box from its bounds l, h: centre and half extent, and the float copy f. The
 // SSE2 path computes the same values, two lanes per op.
 #if defined(__SSE2__)
-inline void store_box2(BvhNode& n, float* f, __m128d l01, __m128d l23, __m128d h01, __m128d h23) {
+__attribute__((always_inline)) inline void store_box2(BvhNode& n, float* f, __m128d l01, __m128d l23, __m128d h01, __m128d h23) {
   const __m128d half = _mm_set1_pd(0.5), grow = _mm_set1_pd(1 + 1e-12), slack = _mm_set1_pd(1e-12);
   const __m128d sign = _mm_set1_pd(-0.0), grow_f = _mm_set1_pd(1 + 1e-6), tiny = _mm_set1_pd(1e-30);
   const __m128d c01 = _mm_mul_pd(half, _mm_add_pd(l01, h01)), c23 = _mm_mul_pd(half, _mm_add_pd(l23, h23));
