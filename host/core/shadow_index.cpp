@@ -272,8 +272,8 @@ std::shared_ptr<LeafVertices> new_leaf_vertices(size_t primitives) {
 // out[0, 3 (e - b)) in the order they first appear, kNoVertex after the last; ids past
 // nv are left out (*bad set: the leaf's box then holds the origin, as such a triangle's
 // box is the origin's) and raise *top like the others. Branch-free: which of 12 ids
-// repeat an earlier one is data, and a branch on it missed about every other time (the
-// build was 20% slower with the plain search).
+// repeat an earlier one is data (a 100k build was 15-20% slower with a search that
+// branched on it).
 static_assert(kLeafSize <= 4);
 inline void gather_leaf_vertices(const glm::u32vec3* tri, const uint32_t* order, uint32_t b, uint32_t e, size_t nv,
                                  uint32_t* out, uint32_t* top, bool* bad) {
@@ -790,9 +790,9 @@ void refit_bvh4_with(Bvh4& bvh, BoxFn box) {
 // operands in std::min's order, so even ties of -0 and 0 come out as the scalar form's).
 // The full and the partial refit both run this, so they agree bit for bit. Inlined into
 // the caller's loop. Boxing a leaf from its triangles read each triangle through order
-// (a cache miss in leaf order) and 12 vertices for about 6 distinct ones, and the range
-// check was a pass of its own over every index (SSE2 has no unsigned max): together
-// about a third of a 100k refit.
+// (a jump in leaf order) and 12 vertices for about 6 distinct ones, and the range check
+// was a pass of its own over every index (SSE2 has no unsigned max): without them a 100k
+// refit takes about 30% less.
 struct SurfaceRebox {
   BvhNode* nodes;
   float* boxf;

@@ -116,7 +116,8 @@ CurveIndex build_curve_index(const Curve& c);
 // refit, several times cheaper than a build; the tree is as good as the positions stay
 // near the ones it was built for): one flat pass over the nodes from the last back, a
 // leaf from its vertices (idx.bvh.leaf_vertices: s's triangles must be the ones idx was
-// built for), an internal node from its children's stored boxes; allocates nothing.
+// built for), an internal node from its children's stored boxes; allocates nothing (but
+// the leaf vertices, once, for a tree that lacks them).
 // False, idx unchanged, when s's topology is not idx's (triangle count, or a vertex index
 // past s's vertices).
 bool refit_surface_index(SurfaceIndex& idx, const Surface& s);
