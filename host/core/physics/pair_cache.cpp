@@ -114,11 +114,19 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
   xref_self_.resize(v0 + vn);
   const uint32_t e0 = uint32_t(elems_.size());
   elems_.insert(elems_.end(), elems.begin(), elems.end());
-  for (const Elem& e : elems) eframe_.push_back(vframe_[e.v[0]]);
+  for (const Elem& e : elems) {
+    eframe_.push_back(vframe_[e.v[0]]);
+    for (uint8_t k = 1; k < e.n; ++k)
+      if (vframe_[e.v[k]] != eframe_.back()) border_.push_back({e.v[k], eframe_.back()});
+  }
+  std::sort(border_.begin(), border_.end());
+  border_.erase(std::unique(border_.begin(), border_.end()), border_.end());
   // The per-frame-pair accumulators grow with the frame count (kept while it is small).
   const size_t nf = frames_.size();
   off_.resize(v0 + vn, 0.0);
   active_.assign(nf <= kMatrixFrames ? nf * nf : 0, 0);
+  sides_.assign(nf <= kMatrixFrames ? nf * nf : 0, 3);
+  sides1_ = sides_;
   if (nf <= kMatrixFrames) {
     std::vector<double> D(nf * nf, 0.0), A(nf * nf, std::numeric_limits<double>::infinity());
     for (size_t i = 0; i < nf_old; ++i)
@@ -151,6 +159,26 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
       adjacent_.push_back(p);
     }
   }
+  // Each frame's elements and the vertices they have (the region its pose carries).
+  const size_t nfr = frames_.size();
+  felem_start_.assign(nfr + 1, 0);
+  for (uint32_t f : eframe_) ++felem_start_[f + 1];
+  for (size_t f = 0; f < nfr; ++f) felem_start_[f + 1] += felem_start_[f];
+  felem_.resize(elems_.size());
+  fill_.assign(felem_start_.begin(), felem_start_.end() - 1);
+  for (uint32_t e = 0; e < elems_.size(); ++e) felem_[fill_[eframe_[e]]++] = e;
+  fvert_start_.assign(nfr + 1, 0);
+  for (const Body& bd : bodies_)
+    for (uint32_t i = bd.v0; i < bd.v0 + bd.vn; ++i) ++fvert_start_[vframe_[i] + 1];
+  for (const auto& bv : border_) ++fvert_start_[bv.second + 1];
+  for (size_t f = 0; f < nfr; ++f) fvert_start_[f + 1] += fvert_start_[f];
+  fvert_.resize(fvert_start_[nfr]);
+  fill_.assign(fvert_start_.begin(), fvert_start_.end() - 1);
+  for (const Body& bd : bodies_)
+    for (uint32_t i = bd.v0; i < bd.v0 + bd.vn; ++i) fvert_[fill_[vframe_[i]]++] = i;
+  for (const auto& bv : border_) fvert_[fill_[bv.second]++] = bv.first;
+  vdrift_.resize(v0 + vn);
+  vproj_.resize(v0 + vn);
   built_ = valid_ = budgets_ = false;
   seen_step_ = UINT64_MAX;
 }
@@ -223,37 +251,272 @@ double PairCache::tighten(Pair& p, const Positions& x0, bool adj) {
   return bound(p);
 }
 
-// This step's frames (each frame's mean displacement T), path lengths and whether the lists
-// still cover x. Everything from positions: a revert (x back to x0) is seen as it is.
-void PairCache::motion(const Positions& x0, const Positions& x) {
+namespace {
+
+// Frobenius norm (bounds the spectral norm).
+double frob(const glm::dmat4& A) {
+  double s = 0;
+  for (int c = 0; c < 4; ++c) s += glm::dot(A[c], A[c]);
+  return std::sqrt(s);
+}
+// ||A^T A - I||_F: how far A is from orthogonal.
+double skew_of_orth(const glm::dmat4& A) { return frob(glm::transpose(A) * A - glm::dmat4(1.0)); }
+// An upper bound of 1 - the least singular value of (1 - t) A0 + t A1 over t in [0, 1]:
+// with E_k = A_k^T A_k - I and N = (A1 - A0)^T (A1 - A0), the Gram matrix of the blend is
+// I + (1 - t) E0 + t E1 - t (1 - t) N, so its least eigenvalue is at least
+// 1 - max |E_k| - |N| / 4 =: 1 - v (|N| <= |N^2|_F^(1/2), N symmetric), and the singular
+// value at least sqrt(1 - v). (For a rotation by angles up to theta, about theta^2 / 8.)
+double blend_loss(double e0, double e1, const glm::dmat4& dA) {
+  const glm::dmat4 N = glm::transpose(dA) * dA;
+  const double v = std::max(e0, e1) + 0.25 * std::sqrt(frob(N * N));
+  if (!(v < 1)) return 1;
+  return v / (1 + std::sqrt(1 - v)) * (1 + 1e-9) + 1e-15;
+}
+
+}  // namespace
+
+// Each frame's best-fit rotation this step: the skew W minimising
+// sum |(x - c1) - (x0 - c0) - W (x0 - c0)|^2 over its vertices (lightly regularised, so the
+// turns a flat patch does not show stay 0), made a rotation by the Cayley transform. Any
+// R is sound (the residuals off it are what S counts); a good one makes them small.
+void PairCache::fit_rotations(const Positions& x0, const Positions& x) {
   const size_t nf = frames_.size();
-  inter_valid_ = built_;
-  for (Frame& f : frames_) f.T = dvec4(0);
+  mom_.assign(nf, {});
   for (const Body& b : bodies_)
     if (b.movable)
-      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) frames_[vframe_[i]].T += x[i] - x0[i];
-  for (Frame& f : frames_)
-    if (f.count) f.T /= double(f.count);
-  for (Body& b : bodies_) {
-    b.self_valid = built_;
-    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
-      const Frame& f = frames_[vframe_[i]];
-      off_[i] = glm::length(x[i] - x0[i] - f.T);
-      if (inter_valid_) {
-        const dvec4 e = x[i] - xref_[i] - (f.C0 + f.T - f.Cref);
-        if (glm::dot(e, e) > h_ * h_) inter_valid_ = false;
+      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+        const uint32_t f = vframe_[i];
+        const dvec4 y = x0[i] - frames_[f].c0, d = x[i] - frames_[f].c1 - y;
+        double* m = mom_[f].data();
+        m[0] += y.x * y.x, m[1] += y.x * y.y, m[2] += y.x * y.z, m[3] += y.x * y.w, m[4] += y.y * y.y;
+        m[5] += y.y * y.z, m[6] += y.y * y.w, m[7] += y.z * y.z, m[8] += y.z * y.w, m[9] += y.w * y.w;
+        for (int j = 0; j < 4; ++j)
+          for (int k = 0; k < 4; ++k) m[10 + 4 * j + k] += d[j] * y[k];  // C_jk = sum d_j y_k
       }
-      if (b.self && b.self_valid) {
-        const dvec4 e = x[i] - xref_self_[i] - (f.C0 + f.T - f.Cref_self);
-        if (glm::dot(e, e) > b.h_self * b.h_self) b.self_valid = false;
+  static constexpr int J[6] = {0, 0, 0, 1, 1, 2}, K[6] = {1, 2, 3, 2, 3, 3};
+  for (size_t f = 0; f < nf; ++f) {
+    Frame& F = frames_[f];
+    F.R = glm::dmat4(1.0);
+    F.u = 0;
+    if (!bodies_[F.body].movable || F.count < 3) continue;
+    const double* mm = mom_[f].data();
+    const double M[4][4] = {{mm[0], mm[1], mm[2], mm[3]}, {mm[1], mm[4], mm[5], mm[6]}, {mm[2], mm[5], mm[7], mm[8]},
+                            {mm[3], mm[6], mm[8], mm[9]}};
+    auto C = [&](int j, int k) { return mm[10 + 4 * j + k]; };
+    // Normal equations in w_jk (j < k), W = sum w_jk (e_j e_k^T - e_k e_j^T):
+    // N_(jk)(lm) = d_jl M_km - d_jm M_kl - d_kl M_jm + d_km M_jl, r_jk = C_jk - C_kj.
+    double A[6][7];
+    const double lam = 1e-4 * (M[0][0] + M[1][1] + M[2][2] + M[3][3]) + 1e-300;
+    for (int p = 0; p < 6; ++p) {
+      const int j = J[p], k = K[p];
+      for (int q = 0; q < 6; ++q) {
+        const int l = J[q], m = K[q];
+        A[p][q] = (j == l ? M[k][m] : 0) - (j == m ? M[k][l] : 0) - (k == l ? M[j][m] : 0) + (k == m ? M[j][l] : 0);
+      }
+      A[p][p] += lam;
+      A[p][6] = C(j, k) - C(k, j);
+    }
+    bool ok = true;
+    for (int c = 0; c < 6 && ok; ++c) {  // Gaussian elimination, partial pivoting
+      int piv = c;
+      for (int r = c + 1; r < 6; ++r)
+        if (std::fabs(A[r][c]) > std::fabs(A[piv][c])) piv = r;
+      if (!(std::fabs(A[piv][c]) > 0)) {
+        ok = false;
+        break;
+      }
+      if (piv != c)
+        for (int q = 0; q < 7; ++q) std::swap(A[c][q], A[piv][q]);
+      for (int r = c + 1; r < 6; ++r) {
+        const double t = A[r][c] / A[c][c];
+        for (int q = c; q < 7; ++q) A[r][q] -= t * A[c][q];
       }
     }
+    if (!ok) continue;
+    double w[6];
+    for (int r = 5; r >= 0; --r) {
+      double t = A[r][6];
+      for (int q = r + 1; q < 6; ++q) t -= A[r][q] * w[q];
+      w[r] = t / A[r][r];
+    }
+    glm::dmat4 W(0.0);
+    for (int p = 0; p < 6; ++p) {
+      W[K[p]][J[p]] = w[p];  // row j, column k
+      W[J[p]][K[p]] = -w[p];
+    }
+    const glm::dmat4 R = glm::inverse(glm::dmat4(1.0) - 0.5 * W) * (glm::dmat4(1.0) + 0.5 * W);
+    const double u = blend_loss(0.0, skew_of_orth(R), R - glm::dmat4(1.0));
+    if (!std::isfinite(u) || u > 0.5 * kUMax) continue;  // a turn too fast for the lists: translation only
+    F.R = R;
+    F.u = u;
   }
-  // Each element: its vertices' largest displacement off its frame's translation (the
-  // vertices' own when they share its frame).
+}
+
+// D's growth this step for frames f, g: for points p of an element of f and q of one of g,
+// p1 - q1 = R_f (p0 - q0) + (phi_f(q0) - phi_g(q0)) + residuals, phi the frames' rigid
+// motions; |phi_f(q0) - phi_g(q0)| <= |phi_f(c0_g) - c1_g| + |R_f - R_g| r0_g, and the blend's
+// shrinking at an instant inside the step costs u_f |p0 - q0| <= u_f (rho_a + |c0_f - c0_g| +
+// rho_b) (the rho parts go to the elements' S). Either frame may play f: the smaller.
+double PairCache::step_drift(const Frame& f, const Frame& g) const {
+  const double dR = frob(f.R - g.R), dc = glm::length(f.c0 - g.c0);
+  const double a = glm::length(f.c1 + f.R * (g.c0 - f.c0) - g.c1) + dR * g.r0 + f.u * dc;
+  const double b = glm::length(g.c1 + g.R * (f.c0 - g.c0) - f.c1) + dR * f.r0 + g.u * dc;
+  return std::min(a, b);
+}
+
+// How far two frames' poses disagree on the region of either (radius ra about a.c, rb
+// about b.c): the smaller of the two bounds, as in step_drift.
+double PairCache::pose_drift(const Pose& a, const Pose& b, double ra, double rb) {
+  const double dQ = frob(a.Q - b.Q);
+  return std::min(glm::length(a(b.c) - b(b.c)) + dQ * rb, glm::length(b(a.c) - a(a.c)) + dQ * ra);
+}
+
+// The largest distance of a vertex at x from where its frame's pose at x (self1 or inter1)
+// puts its reference, and of an element's vertex from where the element's frame puts it
+// (border_); over body b_only's vertices, or every body's when b_only is UINT32_MAX.
+double PairCache::skin(const Positions& x, const Positions& ref, bool self, uint32_t b_only) const {
+  double m = 0;
+  for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
+    if (b_only != UINT32_MAX && bi != b_only) continue;
+    const Body& b = bodies_[bi];
+    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+      const Frame& f = frames_[vframe_[i]];
+      const dvec4 e = x[i] - (self ? f.self1 : f.inter1)(ref[i]);
+      m = std::max(m, glm::dot(e, e));
+    }
+  }
+  for (const auto& [i, g] : border_) {
+    if (b_only != UINT32_MAX && frames_[g].body != b_only) continue;
+    const dvec4 e = x[i] - (self ? frames_[g].self1 : frames_[g].inter1)(ref[i]);
+    m = std::max(m, glm::dot(e, e));
+  }
+  return std::sqrt(m);
+}
+
+// The finer test of two frames' drift in one body's own list, when the cheap one fails: an unlisted pair of elements a (frame f) and b (frame g) lay at least
+// L >= G apart at the reference, and now (at any instant of the step) lies at least
+// (1 - kUMax) L - |delta(p)| - 2h apart, delta = Phi_f - Phi_g (affine) at a's point p
+// (factoring the pair through g's pose). The frames' regions lie on either side of the
+// line between their reference centres: with n along it, L >= s_g - n.p, s_g the least
+// n.y over g's region. So it suffices that each element a of f's region has
+// max |delta| over its vertices <= max(allow, (1 - kUMax)(s_g - max n.v) - 2h - need):
+// a pair far from the other frame may drift by what separates them (a hinge between two
+// patches moves the far sides most, and those are far from each other). Either side.
+// Which sides' tests hold for frames a < c (among `prev`: a side must hold at both ends of
+// a step, its bound then holds at every instant between, by convexity): the cheap one (the
+// poses' disagreement at the side's centre plus |Q_a - Q_c| its radius), else, inside one
+// body's own list, the finer one above.
+uint8_t PairCache::drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev) {
+  const Frame &A = frames_[a], &C = frames_[c];
+  const Pose &PA = self ? A.self1 : A.inter1, &PC = self ? C.self1 : C.inter1;
+  const double ra = self ? A.r_self : A.r_inter, rc = self ? C.r_self : C.r_inter;
+  // First from per-frame numbers (tau = m - c, q = |Q - I|): over a ball of radius r
+  // about A's centre the poses disagree by at most |tau_A - tau_C| + q_C |c_A - c_C| +
+  // (q_A + q_C) r (and the same with A and C swapped). Most far frames pass here.
+  const double qa = self ? A.q_self1 : A.q_inter1, qc = self ? C.q_self1 : C.q_inter1;
+  const double dt = glm::length((PA.m - PA.c) - (PC.m - PC.c)), dc = glm::length(PA.c - PC.c);
+  uint8_t out = 0;
+  if ((prev & 1) && dt + qc * dc + (qa + qc) * ra <= allow) out |= 1;
+  if ((prev & 2) && dt + qa * dc + (qa + qc) * rc <= allow) out |= 2;
+  if (out) return out;
+  const double dQ = frob(PA.Q - PC.Q);
+  if ((prev & 1) && (glm::length(PA(PA.c) - PC(PA.c)) + dQ * ra <= allow ||
+                     (self && region_drift_side(a, c, allow, bodies_[A.body]))))
+    out |= 1;
+  if ((prev & 2) && (glm::length(PA(PC.c) - PC(PC.c)) + dQ * rc <= allow ||
+                     (self && region_drift_side(c, a, allow, bodies_[A.body]))))
+    out |= 2;
+  return out;
+}
+bool PairCache::region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b) {
+  const Frame &F = frames_[f], &Gf = frames_[g];
+  const dvec4 dc = Gf.self.c - F.self.c;
+  const double l = glm::length(dc);
+  if (!(l > 0)) return false;
+  const dvec4 n = dc / l;
+  double s_g = std::numeric_limits<double>::infinity();
+  for (uint32_t k = fvert_start_[g]; k < fvert_start_[g + 1]; ++k) s_g = std::min(s_g, glm::dot(n, xref_self_[fvert_[k]]));
+  const glm::dmat4 A = F.self1.Q - Gf.self1.Q;
+  const dvec4 t = F.self1.m - F.self1.Q * F.self1.c - Gf.self1.m + Gf.self1.Q * Gf.self1.c;  // delta(y) = t + A y
+  for (uint32_t k = fvert_start_[f]; k < fvert_start_[f + 1]; ++k) {
+    const uint32_t v = fvert_[k];
+    vdrift_[v] = glm::length(t + A * xref_self_[v]);
+    vproj_[v] = glm::dot(n, xref_self_[v]);
+  }
+  const double need = 1.5 * b.self_delta, keep = 2 * b.h_self + need;
+  for (uint32_t k = felem_start_[f]; k < felem_start_[f + 1]; ++k) {
+    const Elem& el = elems_[felem_[k]];
+    double d = 0, p = -std::numeric_limits<double>::infinity();
+    for (uint8_t j = 0; j < el.n; ++j) {
+      d = std::max(d, vdrift_[el.v[j]]);
+      p = std::max(p, vproj_[el.v[j]]);
+    }
+    if (d > std::max(allow, (1 - kUMax) * (s_g - p) - keep)) return false;
+  }
+  return true;
+}
+
+namespace {
+PairCache::Pose appended(const PairCache::Pose& P, const glm::dvec4& c0, const glm::dvec4& c1, const glm::dmat4& R) {
+  PairCache::Pose Q = P;  // y -> c1 + R (P(y) - c0)
+  Q.m = c1 + R * (P.m - c0);
+  Q.Q = R * P.Q;
+  return Q;
+}
+}  // namespace
+
+// This step's frames (each frame's mean displacement T and best-fit rotation R), path
+// lengths and whether the lists still cover x. Everything from positions: a revert (x back
+// to x0) is seen as it is.
+void PairCache::motion(const Positions& x0, const Positions& x) {
+  const size_t nf = frames_.size();
+  const bool rot = nf <= kMatrixFrames;  // many frames: translations only (D from P0)
+  for (Frame& f : frames_) f.c0 = f.c1 = dvec4(0);
+  for (const Body& b : bodies_)
+    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+      Frame& f = frames_[vframe_[i]];
+      f.c0 += x0[i];
+      f.c1 += b.movable ? x[i] : x0[i];
+    }
+  for (Frame& f : frames_) {
+    if (f.count) {
+      f.c0 /= double(f.count);
+      f.c1 /= double(f.count);
+    }
+    f.T = f.c1 - f.c0;
+    f.r0 = 0;
+  }
+  if (rot) {
+    fit_rotations(x0, x);
+  } else {
+    for (Frame& f : frames_) {
+      f.R = glm::dmat4(1.0);
+      f.u = 0;
+    }
+  }
+  eps_ = 0;
+  for (const Frame& f : frames_) eps_ = std::max(eps_, f.u);
+  // Each vertex's residual off its frame's motion; each frame's r0 (its own vertices and
+  // those its elements borrow).
+  for (const Body& b : bodies_)
+    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+      Frame& f = frames_[vframe_[i]];
+      const dvec4 y = x0[i] - f.c0;
+      off_[i] = glm::length(x[i] - f.c1 - f.R * y);
+      f.r0 = std::max(f.r0, glm::dot(y, y));
+    }
+  for (const auto& [i, g] : border_) {
+    const dvec4 y = x0[i] - frames_[g].c0;
+    frames_[g].r0 = std::max(frames_[g].r0, glm::dot(y, y));
+  }
+  for (Frame& f : frames_) f.r0 = std::sqrt(f.r0);
+  // Each element: its vertices' largest residual off its frame's motion (the vertices' own
+  // when they share its frame), plus the blend's shrinking inside the step (eps r0, r0 of
+  // its frame bounding its vertices' distance to the frame's centre).
   for (size_t e = 0; e < elems_.size(); ++e) {
     const Elem& el = elems_[e];
     const uint32_t F = eframe_[e];
+    const Frame& fr = frames_[F];
     double m = 0;
     bool own = true;
     for (uint8_t k = 0; k < el.n; ++k) {
@@ -262,43 +525,59 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
     }
     if (!own) {
       m = 0;
-      for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, glm::length(x[el.v[k]] - x0[el.v[k]] - frames_[F].T));
+      for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, glm::length(x[el.v[k]] - fr.c1 - fr.R * (x0[el.v[k]] - fr.c0)));
     }
-    S1_[e] = S0_[e] + m;
+    S1_[e] = S0_[e] + m + eps_ * fr.r0;
   }
-  if (nf <= kMatrixFrames) {
-    // Each frame's drift since each list's reference; D only where pairs are listed (a
-    // rebuild brings every other one up to date).
-    drift_.resize(2 * nf);
-    for (size_t a = 0; a < nf; ++a) {
-      const Frame& A = frames_[a];
-      drift_[2 * a] = A.C0 + A.T - A.Cref_self;
-      drift_[2 * a + 1] = A.C0 + A.T - A.Cref;
+  // The lists: each frame's pose since each reference with this step appended; a list
+  // covers x while every vertex lies within its skin of where its frames put it, no
+  // frame's blend shrinks more than kUMax, and frames drift apart no more than allowed.
+  inter_valid_ = built_;
+  for (Body& b : bodies_) b.self_valid = built_;
+  for (Frame& f : frames_) {
+    f.self1 = appended(f.self, f.c0, f.c1, f.R);
+    f.inter1 = appended(f.inter, f.c0, f.c1, f.R);
+    f.q_self1 = frob(f.self1.Q - glm::dmat4(1.0));
+    f.q_inter1 = frob(f.inter1.Q - glm::dmat4(1.0));
+    if (rot) {
+      if (inter_valid_ && bodies_.size() > 1 && blend_loss(skew_of_orth(f.inter.Q), skew_of_orth(f.inter1.Q), f.inter1.Q - f.inter.Q) > kUMax)
+        inter_valid_ = false;
+      Body& body = bodies_[f.body];
+      if (body.self && body.self_valid &&
+          blend_loss(skew_of_orth(f.self.Q), skew_of_orth(f.self1.Q), f.self1.Q - f.self.Q) > kUMax)
+        body.self_valid = false;
     }
+  }
+  for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
+    Body& b = bodies_[bi];
+    if (!b.self) continue;
+    if (b.self_valid && skin(x, xref_self_, true, bi) > b.h_self) b.self_valid = false;
+  }
+  if (inter_valid_ && bodies_.size() > 1 && skin(x, xref_, false, UINT32_MAX) > h_) inter_valid_ = false;
+  if (nf <= kMatrixFrames) {
+    // D only where pairs are listed (a rebuild brings every other one up to date).
     for (size_t a = 0; a < nf; ++a) {
       const Frame& A = frames_[a];
       for (size_t c = a + 1; c < nf; ++c) {
         const size_t g = a * nf + c;
-        if (active_[g]) D1_[g] = D0_[g] + glm::length(A.T - frames_[c].T);
+        const Frame& C = frames_[c];
+        if (active_[g]) D1_[g] = D0_[g] + step_drift(A, C);
         const double al = allow_[g];
         if (!(al < std::numeric_limits<double>::infinity())) continue;
-        if (A.body == frames_[c].body) {
+        if (A.body == C.body) {
           Body& body = bodies_[A.body];
-          if (body.self && body.self_valid) {
-            const dvec4 dr = drift_[2 * a] - drift_[2 * c];
-            if (glm::dot(dr, dr) > al * al) body.self_valid = false;
-          }
-        } else if (inter_valid_) {
-          const dvec4 dr = drift_[2 * a + 1] - drift_[2 * c + 1];
-          if (glm::dot(dr, dr) > al * al) inter_valid_ = false;
+          if (body.self && body.self_valid && !(sides1_[g] = drift_sides(uint32_t(a), uint32_t(c), al, true, sides_[g])))
+            body.self_valid = false;
+        } else if (inter_valid_ && !(sides1_[g] = drift_sides(uint32_t(a), uint32_t(c), al, false, sides_[g]))) {
+          inter_valid_ = false;
         }
       }
     }
   } else {
     for (const Frame& f : frames_) {
-      if (inter_valid_ && glm::length(f.C0 + f.T - f.Cref) > 0.5 * W_) inter_valid_ = false;
+      if (inter_valid_ && glm::length(f.inter1.m - f.inter1.c) > 0.5 * W_) inter_valid_ = false;
       Body& body = bodies_[f.body];
-      if (body.self && body.fn > 1 && body.self_valid && glm::length(f.C0 + f.T - f.Cref_self) > 0.5 * body.W_self)
+      if (body.self && body.fn > 1 && body.self_valid && glm::length(f.self1.m - f.self1.c) > 0.5 * body.W_self)
         body.self_valid = false;
     }
   }
@@ -350,7 +629,7 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
   // This step's D for every frame pair (motion() kept only those with listed pairs).
   if (nf <= kMatrixFrames)
     for (size_t a = 0; a < nf; ++a)
-      for (size_t c = a + 1; c < nf; ++c) D1_[a * nf + c] = D0_[a * nf + c] + glm::length(frames_[a].T - frames_[c].T);
+      for (size_t c = a + 1; c < nf; ++c) D1_[a * nf + c] = D0_[a * nf + c] + step_drift(frames_[a], frames_[c]);
   ebox_.resize(elems_.size());
   eball_.resize(elems_.size());
   eradius_.resize(elems_.size());
@@ -420,30 +699,47 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
     if (had && B.self_valid) {
       next_.insert(next_.end(), o, oe);
     } else {
-      double h_now = 0, w_now = 0;
-      for (uint32_t i = B.v0; i < B.v0 + B.vn; ++i) {
-        xref_self_[i] = x0[i];
-        h_now = std::max(h_now, glm::length(x[i] - x0[i] - frames_[vframe_[i]].T));
-      }
+      // The reference: x0, each frame's pose the identity about its centre there (so its
+      // pose at x is this step's motion).
+      for (uint32_t i = B.v0; i < B.v0 + B.vn; ++i) xref_self_[i] = x0[i];
       for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f) {
-        frames_[f].Cref_self = frames_[f].C0;
-        for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g) w_now = std::max(w_now, glm::length(frames_[f].T - frames_[g].T));
-        if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(frames_[f].T));
+        Frame& F = frames_[f];
+        F.self = Pose{fball_[f], fball_[f], glm::dmat4(1.0)};
+        F.self1 = appended(F.self, F.c0, F.c1, F.R);
+        F.q_self1 = frob(F.self1.Q - glm::dmat4(1.0));
+        F.r_self = fradius_[f];
+      }
+      double w_now = 0;
+      const double h_now = skin(x, xref_self_, true, uint32_t(b));
+      for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f) {
+        const Frame& F = frames_[f];
+        for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g)
+          w_now = std::max(w_now, pose_drift(F.self1, frames_[g].self1, F.r_self, frames_[g].r_self));
+        if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(F.self1.m - F.self1.c));
       }
       B.h_self = std::max(0.5 * delta_, h_now) * (1 + 1e-9) + 1e-300;
       B.W_self = std::max(0.5 * delta_, w_now) * (1 + 1e-9) + 1e-300;
       const double need = 1.5 * B.self_delta;  // the contact sweep's threshold
-      const double G_in = need + 2 * B.h_self;          // pairs inside one frame
+      // Pairs of elements of one frame: no drift. G is grown by the frames' blend (kUMax).
+      const double G_in = (need + 2 * B.h_self) / (1 - kUMax);
       // Frames of this body farther apart than G may drift by what separates them.
       if (nf <= kMatrixFrames)
         for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f)
           for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g)
-            allow_[size_t(f) * nf + g] = std::max(B.W_self, frame_gap(f, g) - need - 2 * B.h_self);
+            allow_[size_t(f) * nf + g] = std::max(B.W_self, (1 - kUMax) * frame_gap(f, g) - need - 2 * B.h_self);
+      // At the reference the poses agree (every side holds there); at x the sides that hold
+      // (one at least: W_self covers what x shows).
+      if (nf <= kMatrixFrames)
+        for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f)
+          for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g) {
+            sides_[size_t(f) * nf + g] = 3;
+            sides1_[size_t(f) * nf + g] = drift_sides(f, g, allow_[size_t(f) * nf + g], true, 3);
+          }
       B.self_valid = true;
       la.clear();
       for (uint32_t e = e_first[b]; e < e_first[b + 1]; ++e) la.push_back(e);
       fresh_.clear();
-      if (!la.empty()) collect(la, {}, true, G_in + (B.fn > 1 ? B.W_self : 0.0), G_in);
+      if (!la.empty()) collect(la, {}, true, B.fn > 1 ? (need + 2 * B.h_self + B.W_self) / (1 - kUMax) : G_in, G_in);
       settle(o, oe);
     }
     B.off = off;
@@ -456,20 +752,25 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
     next_.insert(next_.end(), o, oe);
   } else {
     xref_ = x0;
-    double h_now = 0, w_now = 0;
-    for (Frame& f : frames_) f.Cref = f.C0;
-    for (const Body& b : bodies_)
-      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i)
-        h_now = std::max(h_now, glm::length(x[i] - x0[i] - frames_[vframe_[i]].T));
+    for (size_t f = 0; f < nf; ++f) {
+      Frame& F = frames_[f];
+      F.inter = Pose{fball_[f], fball_[f], glm::dmat4(1.0)};
+      F.inter1 = appended(F.inter, F.c0, F.c1, F.R);
+      F.q_inter1 = frob(F.inter1.Q - glm::dmat4(1.0));
+      F.r_inter = fradius_[f];
+    }
+    double w_now = 0;
+    const double h_now = skin(x, xref_, false, UINT32_MAX);
     for (size_t a = 0; a < nf; ++a) {
+      const Frame& A = frames_[a];
       for (size_t c = a + 1; c < nf; ++c)
-        if (frames_[a].body != frames_[c].body) w_now = std::max(w_now, glm::length(frames_[a].T - frames_[c].T));
-      if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(frames_[a].T));
+        if (A.body != frames_[c].body) w_now = std::max(w_now, pose_drift(A.inter1, frames_[c].inter1, A.r_inter, frames_[c].r_inter));
+      if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(A.inter1.m - A.inter1.c));
     }
     h_ = std::max(0.5 * delta_, h_now) * (1 + 1e-9) + 1e-300;
     W_ = std::max(delta_, w_now) * (1 + 1e-9) + 1e-300;
     const double need_inter = 1.5 * delta_;  // the contact sweep looks at pairs within delta + delta / 2
-    const double G_inter = need_inter + 2 * h_ + W_;
+    const double G_inter = (need_inter + 2 * h_ + W_) / (1 - kUMax);
     fresh_.clear();
     for (size_t a = 0; a < nb; ++a)
       for (size_t c = a + 1; c < nb; ++c) {
@@ -479,9 +780,14 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
         const double gap = box_gap(bbox[a].lo, bbox[a].hi, bbox[c].lo, bbox[c].hi);
         // Bodies farther apart than G may drift by what separates them (minus the rest).
         if (nf <= kMatrixFrames) {
-          const double al = can_meet ? std::max(W_, gap - need_inter - 2 * h_) : inf;
+          const double al = can_meet ? std::max(W_, (1 - kUMax) * gap - need_inter - 2 * h_) : inf;
           for (uint32_t f = bodies_[a].f0; f < bodies_[a].f0 + bodies_[a].fn; ++f)
-            for (uint32_t g = bodies_[c].f0; g < bodies_[c].f0 + bodies_[c].fn; ++g) allow_[size_t(f) * nf + g] = al;
+            for (uint32_t g = bodies_[c].f0; g < bodies_[c].f0 + bodies_[c].fn; ++g) {
+              const size_t k = size_t(f) * nf + g;
+              allow_[k] = al;
+              sides_[k] = 3;
+              sides1_[k] = can_meet ? drift_sides(f, g, al, false, 3) : 3;
+            }
         }
         if (!can_meet || gap > G_inter) continue;
         la.clear();
@@ -507,16 +813,6 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
 double PairCache::frame_gap(uint32_t f, uint32_t g) const {
   return std::max(box_gap(fbox_[f].lo, fbox_[f].hi, fbox_[g].lo, fbox_[g].hi),
                   glm::length(fball_[f] - fball_[g]) - fradius_[f] - fradius_[g]);
-}
-
-// Whether every vertex of a and b lies in one frame (no drift between frames to allow for).
-bool PairCache::one_frame(const Elem& a, const Elem& b) const {
-  const uint32_t f = vframe_[a.v[0]];
-  for (uint8_t k = 0; k < a.n; ++k)
-    if (vframe_[a.v[k]] != f) return false;
-  for (uint8_t k = 0; k < b.n; ++k)
-    if (vframe_[b.v[k]] != f) return false;
-  return true;
 }
 
 // Pairs of la x lb (or of la with itself) whose reference boxes come within G (G_in when
@@ -570,7 +866,7 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
     // The cheap bound at the reference (what cheap_bound gives at x0).
     const double lbd = std::max(std::sqrt(g2), glm::length(eball_[a] - eball_[b]) - eradius_[a] - eradius_[b]);
     // Farther than G at the reference: need not be listed (G_in: both inside one frame).
-    if (lbd > (G_in < G && one_frame(A, B) ? G_in : G)) return;
+    if (lbd > (G_in < G && eframe_[a] == eframe_[b] ? G_in : G)) return;
     fresh_.push_back({a, b, lbd + S0_[a] + S0_[b] + d_of(eframe_[a], eframe_[b], true), NEVER});
   };
   for (size_t s = 0; s < entries_.size();) {
@@ -794,8 +1090,10 @@ const PairCache::PairList& PairCache::uncertified(const Positions& x0, const Pos
 void PairCache::commit() {
   S0_.swap(S1_);
   D0_.swap(D1_);
+  sides_ = sides1_;
   for (Frame& f : frames_) {
-    f.C0 += f.T;
+    f.self = f.self1;
+    f.inter = f.inter1;
     f.P0 += glm::length(f.T);
   }
   ++step_;

@@ -41,6 +41,13 @@ class PairCache {
     double lb;  // a lower bound of their distance (adjacent: of the features tested) at x
   };
   using CandidateList = std::vector<Candidate>;
+  // y -> m + Q (y - c): a frame's rigid motion since a reference (Q orthogonal up to
+  // rounding, which the checks measure).
+  struct Pose {
+    glm::dvec4 m{0}, c{0};
+    glm::dmat4 Q{1.0};
+    glm::dvec4 operator()(const glm::dvec4& y) const { return m + Q * (y - c); }
+  };
 
   explicit PairCache(double thickness = 0.01) : delta_(thickness) {}
   void set_thickness(double delta) { delta_ = delta; }
@@ -86,9 +93,18 @@ class PairCache {
     double h_self = 0, W_self = 0;
     bool self_valid = false;
   };
-  struct Frame {  // a set of one body's vertices whose mean translation measures their motion
+  struct Frame {  // a set of one body's vertices whose best-fit rigid motion measures their motion
     uint32_t body = 0, count = 0;
-    glm::dvec4 C0{0}, Cref{0}, Cref_self{0}, T{0};  // accumulated translation, at the references, this step's
+    // This step: its vertices' means at x0 and x (T = c1 - c0), its best-fit rotation R
+    // (x0 - c0 -> x - c1), u bounding 1 - the least singular value of (1 - t) I + t R on
+    // [0, 1], r0 the largest distance to c0 of its elements' vertices at x0.
+    glm::dvec4 c0{0}, c1{0}, T{0};
+    glm::dmat4 R{1.0};
+    double u = 0, r0 = 0;
+    Pose self, inter;    // committed motion since the body's own list's reference, the one between bodies
+    Pose self1, inter1;  // the same with this step's motion appended
+    double q_self1 = 0, q_inter1 = 0;  // |Q - I|_F of those
+    double r_self = 0, r_inter = 0;  // its elements' radius about the reference centre (pose.c)
     double P0 = 0;  // accumulated |T| (D's bound when there are many frames)
   };
   struct Pair {
@@ -103,6 +119,12 @@ class PairCache {
   }
   double d_of(uint32_t F, uint32_t G, bool committed) const;  // D of two frames
   uint32_t patch(uint32_t v0, uint32_t vn, const Positions& x, uint32_t want);
+  void fit_rotations(const Positions& x0, const Positions& x);  // each frame's R and u this step
+  double step_drift(const Frame& f, const Frame& g) const;       // D's growth this step
+  static double pose_drift(const Pose& a, const Pose& b, double ra, double rb);
+  double skin(const Positions& x, const Positions& ref, bool self, uint32_t b_only) const;
+  uint8_t drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev);
+  bool region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b);
   void motion(const Positions& x0, const Positions& x);  // S1_, D1_, each frame's T, valid_
   void rebuild(const Positions& x0, const Positions& x);
   void settle(const Pair* old_begin, const Pair* old_end);
@@ -115,7 +137,6 @@ class PairCache {
   Pair& pair_at(uint32_t i) { return i < adjacent_.size() ? adjacent_[i] : pairs_[i - adjacent_.size()]; }
   const Pair& pair_at(uint32_t i) const { return i < adjacent_.size() ? adjacent_[i] : pairs_[i - adjacent_.size()]; }
   void collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G, double G_in);
-  bool one_frame(const Elem& a, const Elem& b) const;
   double frame_gap(uint32_t f, uint32_t g) const;
 
   double delta_;
@@ -127,8 +148,18 @@ class PairCache {
   std::vector<double> D0_, D1_;          // per frame pair (nf <= kMatrixFrames), accumulated |T_f - T_g|
   std::vector<double> allow_;            // per frame pair: the drift the lists tolerate
   std::vector<uint8_t> active_;          // per frame pair: pairs are listed across it (D kept)
-  std::vector<double> off_;              // per vertex: this step's displacement off its frame's
-  Positions drift_;                      // per frame: drift since the self and the inter reference
+  std::vector<double> off_;              // per vertex: this step's residual off its frame's motion
+  // Vertices of an element whose frame is not theirs, with that frame: the lists' skin
+  // checks them against it too (an element's points follow its own frame).
+  std::vector<std::pair<uint32_t, uint32_t>> border_;
+  // Per frame: its elements (those whose first vertex is its) and their vertices (CSR).
+  std::vector<uint32_t> felem_start_, felem_, fvert_start_, fvert_;
+  std::vector<double> vdrift_, vproj_;  // region_drift scratch, per vertex
+  // Per frame pair (a < c): the sides whose drift test held at the committed state, at x
+  // (bit 1: the disagreement of the poses bounded over a's region, bit 2: over c's).
+  std::vector<uint8_t> sides_, sides1_;
+  double eps_ = 0;                       // this step: the largest u of any frame
+  std::vector<std::array<double, 26>> mom_;  // fit scratch: per frame sum y y^T (10), sum d y^T (16)
   Positions xref_, xref_self_;  // references of the list between bodies, of each body's own
   double h_ = 0, W_ = 0;
   bool built_ = false, valid_ = false, inter_valid_ = false;
@@ -161,6 +192,10 @@ class PairCache {
   std::vector<uint32_t> order_;
   static constexpr size_t kMatrixFrames = 128;
   static constexpr uint32_t kPatchVertices = 64;
+  // The lists' room for rotation: a list is kept while every frame's interpolated motion
+  // shrinks no distance by more than this fraction (G is grown by it); a step's fitted
+  // rotation is used only while its u stays under half of it.
+  static constexpr double kUMax = 0.01;
 };
 
 }  // namespace sb::core::physics

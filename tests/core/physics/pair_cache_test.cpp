@@ -178,5 +178,78 @@ TEST(PhysicsPairCache, AFoldingClothCutIntoFramesReportsEveryClosePair) {
   }
 }
 
+// Patches that turn: a 16 x 16 cloth (four patches, cut along the fold line and across it)
+// folds its half x > 0 onto the other half and back while everything spins in two planes
+// of R^4 at once and drifts, with a seeded jitter per vertex. Each patch moves nearly
+// rigidly, so the frames' fitted rotations carry most of the motion; the pairs across the
+// fold (different patches) come within the floor of each other, and only the frames'
+// drift bounds (the poses' disagreement, D) stand between them and a wrong certificate.
+TEST(PhysicsPairCache, PatchesThatTurnAndFoldReportEveryClosePair) {
+  for (uint64_t seed : {21u}) {
+    const double delta = 0.03;
+    Scene sc(delta);
+    const int n = 16;
+    const double size = 0.3;
+    const Surface cloth = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+    sc.add(cloth, true, true, 0.3 * size / (n - 1));
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1);
+    const double fold_rate = 0.09 + 0.005 * u(rng), spin_xw = 0.02 + 0.005 * u(rng), spin_yz = 0.012 + 0.004 * u(rng);
+    size_t close_seen = 0;
+    double theta = 0;
+    for (int step = 0; step < 46; ++step) {
+      const Positions x0 = sc.x;
+      theta = step < 40 ? std::min(M_PI - 0.03, theta + fold_rate) : theta - fold_rate;
+      const double a = spin_xw * step, b = spin_yz * step;
+      Positions x = x0;
+      for (size_t i = 0; i < x.size(); ++i) {
+        dvec4 p = cloth.positions[i];
+        if (p.x > 0) p = dvec4(p.x * std::cos(theta), p.y + p.x * std::sin(theta), p.z, p.w);
+        p = dvec4(p.x * std::cos(a) - p.w * std::sin(a), p.y, p.z, p.x * std::sin(a) + p.w * std::cos(a));
+        p = dvec4(p.x, p.y * std::cos(b) - p.z * std::sin(b), p.y * std::sin(b) + p.z * std::cos(b), p.w);
+        x[i] = p + dvec4(0.002 * step, 0, 0.001 * step, 0) + 0.0002 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      }
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+    }
+    EXPECT_GT(close_seen, 20u) << "seed " << seed;
+  }
+}
+
+// A cloth turning as one (in two planes of R^4 at once, and drifting) keeps its list and
+// its budgets: its patches' rotations follow the turn, so no element moves off its patch
+// and no pair needs a look after the first step (frames that only translated would see
+// every patch's rim move by its radius times the angle, and rebuild every few steps).
+TEST(PhysicsPairCache, AClothTurningAsOneKeepsItsListAndVisitsNoPair) {
+  const double delta = 0.01;
+  Scene sc(delta);
+  const int n = 24;  // 576 vertices: nine patches
+  const double size = 0.4;
+  const Surface cloth = test::cloth_grid(n, size, dvec4(-0.2, 0.0, -0.2, 0));
+  sc.add(cloth, true, true, 0.3 * size / (n - 1));
+  uint64_t visited_after_first = 0;
+  for (int step = 0; step < 80; ++step) {
+    const Positions x0 = sc.x;
+    const double a = 0.012 * (step + 1), b = 0.007 * (step + 1);
+    Positions x = x0;
+    for (size_t i = 0; i < x.size(); ++i) {
+      dvec4 p = cloth.positions[i];
+      p = dvec4(p.x * std::cos(a) - p.w * std::sin(a), p.y, p.z, p.x * std::sin(a) + p.w * std::cos(a));
+      p = dvec4(p.x, p.y * std::cos(b) - p.z * std::sin(b), p.y * std::sin(b) + p.z * std::cos(b), p.w);
+      x[i] = p + dvec4(0.001 * (step + 1), 0.002 * (step + 1), 0, 0);
+    }
+    sc.x = x;
+    (void)sc.cache.contact_pairs(x0, x);
+    (void)sc.cache.uncertified(x0, x);
+    ASSERT_TRUE(sc.cache.covers());
+    sc.cache.commit();
+    if (step == 0) visited_after_first = sc.cache.counters().visited;
+  }
+  EXPECT_EQ(sc.cache.rebuilds(), 1u);
+  EXPECT_EQ(sc.cache.counters().visited, visited_after_first);
+}
+
 }  // namespace
 }  // namespace sb::core::physics
