@@ -83,6 +83,93 @@ double cheap_bound(const PairCache::Positions& p, const PairCache::Elem& A, cons
   return std::max(box_gap(alo, ahi, blo, bhi), glm::length(ca - cb) - ra - rb);
 }
 
+// The point of segment [a, b] or triangle (a, b, c) closest to p (Voronoi regions of the
+// features, dot products only: any dimension).
+dvec4 closest_on(const dvec4& p, const dvec4* v, uint8_t n) {
+  const dvec4 &a = v[0], &b = v[1];
+  const dvec4 ab = b - a, ap = p - a;
+  if (n == 2) {
+    const double l = glm::dot(ab, ab);
+    return l > 0 ? a + std::clamp(glm::dot(ap, ab) / l, 0.0, 1.0) * ab : a;
+  }
+  const dvec4& c = v[2];
+  const dvec4 ac = c - a;
+  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const dvec4 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const dvec4 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double den = va + vb + vc;
+  if (!(std::fabs(den) > 0)) return a;
+  return a + (vb / den) * ab + (vc / den) * ac;
+}
+// The gap of the elements' projections on direction n: a lower bound of their distance
+// whatever n is (projecting is 1-Lipschitz).
+double gap_along(const dvec4& n, const dvec4* a, uint8_t na, const dvec4* b, uint8_t nb) {
+  const double l = glm::length(n);
+  if (!(l > 0)) return 0;
+  double hi = -std::numeric_limits<double>::infinity(), lo = std::numeric_limits<double>::infinity();
+  for (uint8_t k = 0; k < na; ++k) hi = std::max(hi, glm::dot(n, a[k]));
+  for (uint8_t k = 0; k < nb; ++k) lo = std::min(lo, glm::dot(n, b[k]));
+  return (lo - hi) / l;
+}
+// A lower bound of two elements' distance, tighter than cheap_bound for neighbours of a
+// bent cloth: the projection gap along the line between the points a few alternating
+// closest-point steps reach (they tend to the closest pair; any direction is sound).
+double separation_bound(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B, double want) {
+  dvec4 a[3], b[3], pa(0), pb(0);
+  for (uint8_t k = 0; k < A.n; ++k) pa += (a[k] = p[A.v[k]]);
+  for (uint8_t k = 0; k < B.n; ++k) pb += (b[k] = p[B.v[k]]);
+  pa /= double(A.n);
+  pb /= double(B.n);
+  double lb = gap_along(pb - pa, a, A.n, b, B.n);
+  for (int it = 0; it < 3 && lb < want; ++it) {
+    pb = closest_on(pa, b, B.n);
+    pa = closest_on(pb, a, A.n);
+    lb = std::max(lb, gap_along(pb - pa, a, A.n, b, B.n));
+  }
+  return lb;
+}
+
+// A lower bound of feature_distance by the same projections: each vertex against the
+// other element along the line to its closest point there, edges as segment pairs.
+double feature_bound(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B, double want) {
+  double d = std::numeric_limits<double>::infinity();
+  dvec4 a[3], b[3];
+  for (uint8_t k = 0; k < A.n; ++k) a[k] = p[A.v[k]];
+  for (uint8_t k = 0; k < B.n; ++k) b[k] = p[B.v[k]];
+  for (int side = 0; side < 2; ++side) {
+    const PairCache::Elem &E = side ? B : A, &F = side ? A : B;
+    const dvec4 *e = side ? b : a, *f = side ? a : b;
+    for (uint8_t k = 0; k < E.n; ++k)
+      if (!shares(F, E.v[k])) {
+        d = std::min(d, gap_along(closest_on(e[k], f, F.n) - e[k], &e[k], 1, f, F.n));
+        if (d < want) return d;
+      }
+  }
+  const uint8_t na = A.n == 3 ? 3 : 1, nb = B.n == 3 ? 3 : 1;
+  for (uint8_t i = 0; i < na; ++i) {
+    const uint32_t ea = A.v[i], eb = A.v[(i + 1) % A.n];
+    for (uint8_t j = 0; j < nb; ++j) {
+      const uint32_t fa = B.v[j], fb = B.v[(j + 1) % B.n];
+      if (ea == fa || ea == fb || eb == fa || eb == fb) continue;
+      const PairCache::Elem E{{ea, eb, 0}, 2, 0}, F{{fa, fb, 0}, 2, 0};
+      d = std::min(d, separation_bound(p, E, F, want));
+      if (d < want) return d;
+    }
+  }
+  return d;
+}
+
 }  // namespace
 
 void PairCache::add_body(bool movable, bool self_colliding, double self_delta, uint32_t v0, uint32_t vn,
@@ -115,6 +202,7 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
   const uint32_t e0 = uint32_t(elems_.size());
   elems_.insert(elems_.end(), elems.begin(), elems.end());
   for (const Elem& e : elems) {
+    edelta_.push_back(self_delta);
     eframe_.push_back(vframe_[e.v[0]]);
     for (uint8_t k = 1; k < e.n; ++k)
       if (vframe_[e.v[k]] != eframe_.back()) border_.push_back({e.v[k], eframe_.back()});
@@ -149,7 +237,7 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
     std::vector<Pair> adj;
     for (const auto& list : around)
       for (size_t i = 0; i < list.size(); ++i)
-        for (size_t j = i + 1; j < list.size(); ++j) adj.push_back({std::min(list[i], list[j]), std::max(list[i], list[j]), 0, NEVER});
+        for (size_t j = i + 1; j < list.size(); ++j) adj.push_back({std::min(list[i], list[j]), std::max(list[i], list[j]), 0, NEVER, false, true});
     std::sort(adj.begin(), adj.end(), [](const Pair& p, const Pair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
     adj.erase(std::unique(adj.begin(), adj.end(), [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; }),
               adj.end());
@@ -234,11 +322,18 @@ double PairCache::bound(const Pair& p) const {
 double PairCache::tighten(Pair& p, const Positions& x0, bool adj) {
   const Elem &A = elems_[p.a], &B = elems_[p.b];
   const double base = S0_[p.a] + S0_[p.b] + d_of(eframe_[p.a], eframe_[p.b], true);
-  // The cheap bounds first (boxes, centroid balls, at x0): when they leave the pair a
-  // quarter of its threshold to spare, its exact distance can wait.
-  if (!adj) {
-    const double K = cheap_bound(x0, A, B) + base;
-    if (K > p.K && K - S1_[p.a] - S1_[p.b] - d_of(eframe_[p.a], eframe_[p.b], false) - tol(K) > 1.25 * contact_threshold(p)) {
+  // The cheap bounds first (boxes, centroid balls, then projection gaps along directions
+  // toward the closest points, at x0): when they leave the pair a quarter of its threshold
+  // to spare, its exact distance can wait.
+  {
+    const double now = S1_[p.a] + S1_[p.b] + d_of(eframe_[p.a], eframe_[p.b], false);
+    const double want = 1.25 * contact_threshold(p);
+    double K = adj ? -std::numeric_limits<double>::infinity() : cheap_bound(x0, A, B) + base;
+    if (!(K - now - tol(K) > want)) {
+      const double need = want + now - base + 2 * tol(std::fabs(want + now) + 1.0);
+      K = std::max(K, (adj ? feature_bound(x0, A, B, need) : separation_bound(x0, A, B, need)) + base);
+    }
+    if (K > p.K && K - now - tol(K) > want) {
       p.K = K;
       return bound(p);
     }
@@ -867,7 +962,7 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
     const double lbd = std::max(std::sqrt(g2), glm::length(eball_[a] - eball_[b]) - eradius_[a] - eradius_[b]);
     // Farther than G at the reference: need not be listed (G_in: both inside one frame).
     if (lbd > (G_in < G && eframe_[a] == eframe_[b] ? G_in : G)) return;
-    fresh_.push_back({a, b, lbd + S0_[a] + S0_[b] + d_of(eframe_[a], eframe_[b], true), NEVER});
+    fresh_.push_back({a, b, lbd + S0_[a] + S0_[b] + d_of(eframe_[a], eframe_[b], true), NEVER, false, self});
   };
   for (size_t s = 0; s < entries_.size();) {
     size_t t = s;
@@ -891,15 +986,6 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
     const std::vector<uint32_t>& other = self ? la : (from_b ? la : lb);
     for (uint32_t e : other) consider(a, e);
   }
-}
-
-// The contact sweep's threshold for a pair: its avoidance distance plus half of it, the
-// slack for the motion pushes add during a sweep (pushes between bodies are at most
-// delta / 2; those inside a cloth, at most its own avoidance distance / 2). A pair that
-// pushes from elsewhere bring closer still is seen at the next sweep's look; the safety
-// pass does not depend on it.
-double PairCache::contact_threshold(const Pair& p) const {
-  return 1.5 * pair_delta(elems_[p.a], elems_[p.b]);
 }
 
 // Element and frame-pair budgets. Invariant, for every pair p = (a, b) of frames (A, B):
@@ -999,12 +1085,12 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     if (safety && i < nadj) return;  // adjacent pairs are the contact sweep's only
     ++counters_.visited;
     Pair& p = pair_at(i);
-    const double thr = safety ? 0.25 * pair_delta(elems_[p.a], elems_[p.b]) : contact_threshold(p);
+    const double thr = safety ? 0.25 * pair_delta(p) : contact_threshold(p);
     double lb = bound(p) - tol(p.K);
     if (lb > thr) return;
     // The contact sweep skips a listed pair whose bound reaches delta_pair: an exact
     // distance helps only below that, and hardly for a pair found in contact lately.
-    const bool worth = safety || (lb < pair_delta(elems_[p.a], elems_[p.b]) && (!p.near || step_ - p.tight >= 8));
+    const bool worth = safety || (lb < pair_delta(p) && (!p.near || step_ - p.tight >= 8));
     if (p.tight != step_ && worth && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
     if (safety) {
       out_.push_back({p.a, p.b});

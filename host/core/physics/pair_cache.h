@@ -112,11 +112,9 @@ class PairCache {
     double K;         // the budget (see the header comment)
     uint64_t tight;   // the step whose exact distance K holds (no second try that step)
     bool near = false;  // that exact distance was within the pair's avoidance distance
+    bool self = false;  // of one body (its avoidance distance: edelta_ of its elements)
   };
 
-  double pair_delta(const Elem& a, const Elem& b) const {
-    return a.body == b.body ? bodies_[a.body].self_delta : delta_;
-  }
   double d_of(uint32_t F, uint32_t G, bool committed) const;  // D of two frames
   uint32_t patch(uint32_t v0, uint32_t vn, const Positions& x, uint32_t want);
   void fit_rotations(const Positions& x0, const Positions& x);  // each frame's R and u this step
@@ -130,7 +128,13 @@ class PairCache {
   void settle(const Pair* old_begin, const Pair* old_end);
   double tighten(Pair& p, const Positions& x0, bool adjacent);
   double bound(const Pair& p) const;
-  double contact_threshold(const Pair& p) const;
+  double pair_delta(const Pair& p) const { return p.self ? edelta_[p.a] : delta_; }
+  // The contact sweep's threshold for a pair: its avoidance distance plus half of it, the
+  // slack for the motion pushes add during a sweep (pushes between bodies are at most
+  // delta / 2; those inside a cloth, at most its own avoidance distance / 2). A pair that
+  // pushes from elsewhere bring closer still is seen at the next sweep's look; the safety
+  // pass does not depend on it.
+  double contact_threshold(const Pair& p) const { return 1.5 * pair_delta(p); }
   void init_budgets();
   double lam_group(uint32_t A, uint32_t B) const;
   void scan(const Positions& x0, const Positions& x, bool safety);
@@ -143,6 +147,7 @@ class PairCache {
   std::vector<Elem> elems_;
   std::vector<Body> bodies_;
   std::vector<Frame> frames_;
+  std::vector<double> edelta_;            // per element: its body's own avoidance distance
   std::vector<uint32_t> vframe_, eframe_;  // frame of each vertex, of each element (its first vertex's)
   std::vector<double> S0_, S1_;          // per element, committed / current
   std::vector<double> D0_, D1_;          // per frame pair (nf <= kMatrixFrames), accumulated |T_f - T_g|
