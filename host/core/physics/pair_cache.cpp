@@ -687,19 +687,22 @@ bool PairCache::covers() const { return valid_; }
 // exact distance lasts many rebuilds), and appends it to next_.
 void PairCache::settle(const Pair* o, const Pair* oe) {
   auto less = [](const Pair& p, const Pair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; };
-  // Sorted by a with one counting pass (a < elements), then by b inside each a (a few each).
-  bucket_.assign(elems_.size() + 1, 0);
-  for (const Pair& p : fresh_) ++bucket_[p.a + 1];
-  for (size_t e = 0; e + 1 < bucket_.size(); ++e) bucket_[e + 1] += bucket_[e];
-  sorted_.resize(fresh_.size());
-  for (const Pair& p : fresh_) sorted_[bucket_[p.a]++] = p;
-  for (size_t e = 0, lo = 0; e + 1 < bucket_.size(); ++e) {  // bucket_[e] is now bucket e's end
-    const size_t hi = bucket_[e];
-    for (size_t i = lo + 1; i < hi; ++i)
-      for (size_t j = i; j > lo && sorted_[j].b < sorted_[j - 1].b; --j) std::swap(sorted_[j], sorted_[j - 1]);
-    lo = hi;
+  // collect gives a body's own pairs sorted; those between several bodies come per pair
+  // of bodies: sorted by a with one counting pass (a < elements), then by b inside each a.
+  if (!std::is_sorted(fresh_.begin(), fresh_.end(), less)) {
+    bucket_.assign(elems_.size() + 1, 0);
+    for (const Pair& p : fresh_) ++bucket_[p.a + 1];
+    for (size_t e = 0; e + 1 < bucket_.size(); ++e) bucket_[e + 1] += bucket_[e];
+    sorted_.resize(fresh_.size());
+    for (const Pair& p : fresh_) sorted_[bucket_[p.a]++] = p;
+    for (size_t e = 0, lo = 0; e + 1 < bucket_.size(); ++e) {  // bucket_[e] is now bucket e's end
+      const size_t hi = bucket_[e];
+      for (size_t i = lo + 1; i < hi; ++i)
+        for (size_t j = i; j > lo && sorted_[j].b < sorted_[j - 1].b; --j) std::swap(sorted_[j], sorted_[j - 1]);
+      lo = hi;
+    }
+    fresh_.swap(sorted_);
   }
-  fresh_.swap(sorted_);
   fresh_.erase(std::unique(fresh_.begin(), fresh_.end(), [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; }),
                fresh_.end());
   for (Pair& p : fresh_) {
@@ -911,12 +914,18 @@ double PairCache::frame_gap(uint32_t f, uint32_t g) const {
 }
 
 // Pairs of la x lb (or of la with itself) whose reference boxes come within G (G_in when
-// both lie in one frame), through a grid over the 3D shadow (a 4D contact is also a
-// shadow contact; w is the last test).
+// both elements have one frame), through a grid over the 3D shadow (a 4D contact is also
+// a shadow contact; w is the last test). Each element sits in the one cell of its box's
+// low corner; cells are G plus the largest extent wide (elements wider than 1.5 times
+// the mean go to a list of their own, tested against everything), so the boxes of two
+// elements within G have their corners in the same or neighbouring cells. Appends the
+// pairs sorted by (a, b) when la and lb are sorted and every la is below every lb.
 void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G,
                         double G_in) {
-  Box all{dvec4(std::numeric_limits<double>::infinity()), dvec4(-std::numeric_limits<double>::infinity())};
+  const double inf = std::numeric_limits<double>::infinity();
+  Box all{dvec4(inf), dvec4(-inf)};
   double extent = 0;
+  const size_t n = la.size() + lb.size();
   for (const auto* L : {&la, &lb})
     for (uint32_t e : *L) {
       all.lo = glm::min(all.lo, ebox_[e].lo);
@@ -924,35 +933,60 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       const dvec4 d = ebox_[e].hi - ebox_[e].lo;
       extent += std::max({d.x, d.y, d.z});
     }
-  const size_t n = la.size() + lb.size();
+  const double big_at = 1.5 * extent / double(std::max<size_t>(n, 1));
   const double span = std::max({all.hi.x - all.lo.x, all.hi.y - all.lo.y, all.hi.z - all.lo.z});
-  const double cell = std::max({extent / double(n) + G, span * 1e-6, 1e-12});
-  const dvec4 o = all.lo - dvec4(G);
-  auto c = [&](double q, double org) { return int64_t(std::floor((q - org) / cell)); };
-  auto key = [](int64_t i, int64_t j, int64_t k) { return (uint64_t(i) << 42) | (uint64_t(j) << 21) | uint64_t(k); };
-  entries_.clear();
+  const double cell = std::max({big_at + G, span * 1e-6, 1e-12}) * (1 + 1e-9);
+  const dvec4 o = all.lo - dvec4(2 * cell);  // every index >= 1: the neighbours below stay >= 0
+  auto c = [&](double q, double org) { return uint64_t(std::floor((q - org) / cell)); };
+  auto key = [](uint64_t i, uint64_t j, uint64_t k) { return (i << 42) | (j << 21) | k; };
   std::vector<uint32_t>& big = big_;
   big.clear();
+  entries_.clear();
   const uint32_t TAG = 0x80000000u;
   for (int side = 0; side < 2; ++side)
     for (uint32_t e : side ? lb : la) {
-      const Box& b = ebox_[e];
-      const int64_t x0c = c(b.lo.x - 0.5 * G, o.x), x1c = c(b.hi.x + 0.5 * G, o.x);
-      const int64_t y0c = c(b.lo.y - 0.5 * G, o.y), y1c = c(b.hi.y + 0.5 * G, o.y);
-      const int64_t z0c = c(b.lo.z - 0.5 * G, o.z), z1c = c(b.hi.z + 0.5 * G, o.z);
-      cell0_[e] = {x0c, y0c, z0c};
-      if ((x1c - x0c + 1) * (y1c - y0c + 1) * (z1c - z0c + 1) > 64) {
+      const Box& bx = ebox_[e];
+      const dvec4 d = bx.hi - bx.lo;
+      if (std::max({d.x, d.y, d.z}) > big_at) {
         big.push_back(side ? e | TAG : e);
         continue;
       }
-      for (int64_t i = x0c; i <= x1c; ++i)
-        for (int64_t j = y0c; j <= y1c; ++j)
-          for (int64_t k = z0c; k <= z1c; ++k) entries_.push_back({key(i, j, k), side ? e | TAG : e});
+      const uint64_t i = c(bx.lo.x, o.x), j = c(bx.lo.y, o.y), k = c(bx.lo.z, o.z);
+      cell0_[e] = {int64_t(i), int64_t(j), int64_t(k)};
+      if (!self && side == 0) continue;  // la's elements look up lb's cells
+      entries_.push_back({key(i, j, k), e});
     }
   std::sort(entries_.begin(), entries_.end());
-  auto consider = [&](uint32_t p, uint32_t q) {
-    const uint32_t a = std::min(p, q), b = std::max(p, q);
-    if (a == b) return;
+  // The entries' shadow boxes beside them (the scan over a cell's run rejects most
+  // partners without touching their elements).
+  ebox3_.resize(entries_.size());
+  for (size_t r = 0; r < entries_.size(); ++r) {
+    const Box& bx = ebox_[entries_[r].second];
+    ebox3_[r] = {bx.lo.x, bx.lo.y, bx.lo.z, bx.hi.x, bx.hi.y, bx.hi.z};
+  }
+  // Cell -> its run in entries_, by open addressing (a power of two, at least twice the cells).
+  size_t cap = 16;
+  while (cap < 2 * entries_.size()) cap *= 2;
+  hkeys_.assign(cap, UINT64_MAX);
+  hrun_.resize(cap);
+  for (size_t s0 = 0; s0 < entries_.size();) {
+    size_t t = s0;
+    while (t < entries_.size() && entries_[t].first == entries_[s0].first) ++t;
+    size_t h = size_t((entries_[s0].first * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+    while (hkeys_[h] != UINT64_MAX) h = (h + 1) & (cap - 1);
+    hkeys_[h] = entries_[s0].first;
+    hrun_[h] = {uint32_t(s0), uint32_t(t)};
+    s0 = t;
+  }
+  auto run_of = [&](uint64_t k) -> std::pair<uint32_t, uint32_t> {
+    size_t h = size_t((k * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+    while (hkeys_[h] != UINT64_MAX) {
+      if (hkeys_[h] == k) return hrun_[h];
+      h = (h + 1) & (cap - 1);
+    }
+    return {0, 0};
+  };
+  auto consider = [&](uint32_t a, uint32_t b) {  // a < b
     const Elem &A = elems_[a], &B = elems_[b];
     const dvec4 gap = glm::max(glm::max(ebox_[a].lo - ebox_[b].hi, ebox_[b].lo - ebox_[a].hi), dvec4(0));
     const double g2 = glm::dot(gap, gap);
@@ -960,31 +994,45 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
     if (self && adjacent(A, B)) return;
     // The cheap bound at the reference (what cheap_bound gives at x0).
     const double lbd = std::max(std::sqrt(g2), glm::length(eball_[a] - eball_[b]) - eradius_[a] - eradius_[b]);
-    // Farther than G at the reference: need not be listed (G_in: both inside one frame).
+    // Farther than G at the reference: need not be listed (G_in: both of one frame).
     if (lbd > (G_in < G && eframe_[a] == eframe_[b] ? G_in : G)) return;
     fresh_.push_back({a, b, lbd + S0_[a] + S0_[b] + d_of(eframe_[a], eframe_[b], true), NEVER, false, self});
   };
-  for (size_t s = 0; s < entries_.size();) {
-    size_t t = s;
-    while (t < entries_.size() && entries_[t].first == entries_[s].first) ++t;
-    for (size_t i = s; i < t; ++i)
-      for (size_t j = i + 1; j < t; ++j) {
-        const uint32_t p = entries_[i].second, q = entries_[j].second;
-        if (!self && ((p ^ q) & TAG) == 0) continue;  // both from one side
-        const uint32_t a = p & ~TAG, b = q & ~TAG;
-        // Once: in the cell where both grown boxes' cell ranges start (a cell both cover).
-        const auto &ca = cell0_[a], &cb = cell0_[b];
-        if (key(std::max(ca[0], cb[0]), std::max(ca[1], cb[1]), std::max(ca[2], cb[2])) != entries_[s].first) continue;
-        consider(a, b);
-      }
-    s = t;
-  }
-  // Elements too large for the grid: against everything on the other side.
-  for (uint32_t p : big) {
-    const uint32_t a = p & ~TAG;
-    const bool from_b = (p & TAG) != 0;
-    const std::vector<uint32_t>& other = self ? la : (from_b ? la : lb);
-    for (uint32_t e : other) consider(a, e);
+  // Big elements of the partner side (self: all of them), in index order.
+  std::vector<uint32_t>& big_b = lb_big_;
+  big_b.clear();
+  for (uint32_t p : big)
+    if (self || (p & TAG)) big_b.push_back(p & ~TAG);
+  std::sort(big_b.begin(), big_b.end());
+  std::vector<uint32_t>& cand = cand_;
+  for (uint32_t a : la) {
+    cand.clear();
+    const Box& bx = ebox_[a];
+    const dvec4 d = bx.hi - bx.lo;
+    if (std::max({d.x, d.y, d.z}) > big_at) {  // a big one: every partner
+      for (uint32_t b : self ? la : lb)
+        if (b > a) cand.push_back(b);
+    } else {
+      const auto& c0 = cell0_[a];
+      const double lx = bx.lo.x - G, ly = bx.lo.y - G, lz = bx.lo.z - G;
+      const double hx = bx.hi.x + G, hy = bx.hi.y + G, hz = bx.hi.z + G;
+      for (int64_t di = -1; di <= 1; ++di)
+        for (int64_t dj = -1; dj <= 1; ++dj)
+          for (int64_t dk = -1; dk <= 1; ++dk) {
+            const auto [r0, r1] = run_of(key(uint64_t(c0[0] + di), uint64_t(c0[1] + dj), uint64_t(c0[2] + dk)));
+            for (uint32_t r = r0; r < r1; ++r) {
+              if (entries_[r].second <= a) continue;
+              const auto& q = ebox3_[r];
+              if (q[0] > hx || q[1] > hy || q[2] > hz || q[3] < lx || q[4] < ly || q[5] < lz) continue;
+              cand.push_back(entries_[r].second);
+            }
+          }
+      for (uint32_t b : big_b)
+        if (b > a) cand.push_back(b);
+    }
+    const size_t first = fresh_.size();
+    for (uint32_t b : cand) consider(a, b);
+    std::sort(fresh_.begin() + first, fresh_.end(), [](const Pair& p, const Pair& q) { return p.b < q.b; });
   }
 }
 

@@ -189,11 +189,15 @@ class PairCache {
   std::vector<Box> ebox_, bbox_, fbox_;
   Positions fball_, eball_;  // frame and element balls' centres and radii
   std::vector<double> fradius_, eradius_;
-  std::vector<std::array<int64_t, 3>> cell0_;  // each element's first grid cell in collect
+  std::vector<std::array<int64_t, 3>> cell0_;  // each element's grid cell in collect
   std::vector<uint32_t> bucket_;
   std::vector<Pair> sorted_;
   std::vector<uint32_t> e_first_, la_, lb_, big_;
   std::vector<std::pair<uint64_t, uint32_t>> entries_;
+  std::vector<uint64_t> hkeys_;
+  std::vector<std::pair<uint32_t, uint32_t>> hrun_;
+  std::vector<uint32_t> lb_big_, cand_;
+  std::vector<std::array<double, 6>> ebox3_;
   std::vector<uint32_t> order_;
   static constexpr size_t kMatrixFrames = 128;
   static constexpr uint32_t kPatchVertices = 64;
