@@ -613,14 +613,9 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
     const uint32_t F = eframe_[e];
     const Frame& fr = frames_[F];
     double m = 0;
-    bool own = true;
     for (uint8_t k = 0; k < el.n; ++k) {
-      own = own && vframe_[el.v[k]] == F;
-      m = std::max(m, off_[el.v[k]]);
-    }
-    if (!own) {
-      m = 0;
-      for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, glm::length(x[el.v[k]] - fr.c1 - fr.R * (x0[el.v[k]] - fr.c0)));
+      const uint32_t v = el.v[k];
+      m = std::max(m, vframe_[v] == F ? off_[v] : glm::length(x[v] - fr.c1 - fr.R * (x0[v] - fr.c0)));
     }
     S1_[e] = S0_[e] + m + eps_ * fr.r0;
   }
