@@ -1075,12 +1075,18 @@ void PairCache::init_budgets() {
     if (A != B && nf <= kMatrixFrames) group_pairs_[fill_[size_t(std::min(A, B)) * nf + std::max(A, B)]++] = i;
   }
   // Split each pair's present slack: half to each element (one frame), a third to each
-  // element and to the frame pair (two frames).
+  // element and to the frame pair (two frames); a pair with little slack is watched.
+  watch_.clear();
   for (uint32_t i = 0; i < np; ++i) {
-    const Pair& p = pair_at(i);
+    Pair& p = pair_at(i);
     const uint32_t A = eframe_[p.a], B = eframe_[p.b];
     const double Dg = d_of(A, B, false);
     const double slack = p.K - contact_threshold(p) - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
+    p.watch = slack < kWatch * contact_threshold(p);
+    if (p.watch) {
+      watch_.push_back(i);
+      continue;
+    }
     const double part = A == B ? 0.5 * slack : slack / 3;
     lam_e_[p.a] = std::min(lam_e_[p.a], S1_[p.a] + part);
     lam_e_[p.b] = std::min(lam_e_[p.b], S1_[p.b] + part);
@@ -1115,6 +1121,16 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     init_budgets();
     budgets_ = true;
   }
+  // The safety pass at the positions the last contact scan of this step saw: that scan
+  // kept the pairs it looked at whose bound was within the floor (every other pair's
+  // bound, looked at or certified by the budgets, exceeds the contact threshold or was
+  // found above the floor), and the budgets were re-split then, so no element is hot.
+  if (safety && same && stash_step_ == step_ && valid_) {
+    out_ = stash_;
+    return;
+  }
+  stash_step_ = safety ? UINT64_MAX : step_;
+  stash_.clear();
   if (++stamp_ == 0) {  // wrapped: no pair may look visited
     std::fill(seen_.begin(), seen_.end(), 0u);
     stamp_ = 1;
@@ -1132,9 +1148,11 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     double lb = bound(p) - tol(p.K);
     if (lb > thr) return;
     // The contact sweep skips a listed pair whose bound reaches delta_pair: an exact
-    // distance helps only below that, and hardly for a pair found in contact lately.
-    const bool worth = safety || (lb < pair_delta(p) && (!p.near || step_ - p.tight >= 8));
+    // distance helps only below that, and hardly for a pair found in contact lately. A
+    // watched pair gets a fresh bound (the cheap ones first) when its slack is gone.
+    const bool worth = safety || ((lb < pair_delta(p) || p.watch) && (!p.near || step_ - p.tight >= 8));
     if (p.tight != step_ && worth && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
+    if (!safety && i >= nadj && lb <= 0.25 * pair_delta(p)) stash_.push_back({p.a, p.b});
     if (safety) {
       out_.push_back({p.a, p.b});
     } else {
@@ -1153,10 +1171,16 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     const double thr = contact_threshold(p);
     const double Dg = d_of(A, B, false);
     auto slack_of = [&] { return p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg; };
+    if (p.watch) return std::numeric_limits<double>::infinity();  // looked at every scan
     double slack = slack_of();
     if (slack < (hot_kind == 0 ? 0.25 * thr : 0.0) && p.tight != step_) {
       tighten(p, x0, i < nadj);
       slack = slack_of();
+    }
+    if (slack < kWatch * thr) {  // from now on looked at every scan (visited this one)
+      p.watch = true;
+      watch_.push_back(i);
+      return std::numeric_limits<double>::infinity();
     }
     const double part = slack / (two ? 3 : 2);
     if (hot_kind != 0 || p.a != e) lam_e_[p.a] = std::min(lam_e_[p.a], std::max(S1_[p.a], S1_[p.a] + part));
@@ -1169,6 +1193,39 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     }
     return p.K - thr - tol(p.K) - lam_e_[p.a] - lam_e_[p.b];
   };
+  // Watched pairs: each looked at; one whose slack has grown (a fresh bound, tried every
+  // 8 steps while it is short) rejoins the budgets with a share of it, its elements' and
+  // frame pair's budgets cut to that share (never below their present S and D).
+  {
+    size_t w = 0;
+    for (size_t k = 0; k < watch_.size(); ++k) {
+      const uint32_t i = watch_[k];
+      visit(i);
+      Pair& p = pair_at(i);
+      const uint32_t A = eframe_[p.a], B = eframe_[p.b];
+      const bool two = A != B && nf <= kMatrixFrames;
+      const double thr = contact_threshold(p), Dg = d_of(A, B, false);
+      double slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
+      if (slack < 2 * kWatch * thr && p.tight != step_ && (p.tried == 0 || uint32_t(step_ + 1) - p.tried >= 8)) {
+        p.tried = uint32_t(step_ + 1);
+        tighten(p, x0, i < nadj);
+        slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
+      }
+      if (!(slack >= 2 * kWatch * thr)) {
+        watch_[w++] = i;
+        continue;
+      }
+      const double part = slack / (two ? 3 : 2);
+      lam_e_[p.a] = std::min(lam_e_[p.a], S1_[p.a] + part);
+      lam_e_[p.b] = std::min(lam_e_[p.b], S1_[p.b] + part);
+      if (two) {
+        double& lg = lam_g_[size_t(std::min(A, B)) * nf + std::max(A, B)];
+        lg = std::min(lg, D1_[size_t(std::min(A, B)) * nf + std::max(A, B)] + part);
+      }
+      p.watch = false;
+    }
+    watch_.resize(w);
+  }
   for (uint32_t e = 0; e < elems_.size(); ++e) {
     if (!(S1_[e] > lam_e_[e])) continue;
     double lam = std::numeric_limits<double>::infinity();

@@ -113,6 +113,8 @@ class PairCache {
     uint64_t tight;   // the step whose exact distance K holds (no second try that step)
     bool near = false;  // that exact distance was within the pair's avoidance distance
     bool self = false;  // of one body (its avoidance distance: edelta_ of its elements)
+    bool watch = false;  // looked at every scan (in watch_), outside the budgets' split
+    uint32_t tried = 0;  // watched: 1 + the step (low bits) of its last fresh bound, 0: none
   };
 
   double d_of(uint32_t F, uint32_t G, bool committed) const;  // D of two frames
@@ -172,7 +174,8 @@ class PairCache {
   uint64_t step_ = 0, rebuilds_ = 0;
   Counters counters_;
   std::vector<Pair> pairs_, adjacent_, fresh_, next_;  // pairs_: each body's own, then between bodies
-  PairList out_;
+  PairList out_, stash_;  // stash_: the safety pass's pairs as the last contact scan saw them
+  uint64_t stash_step_ = UINT64_MAX;
   CandidateList out_c_;
   Positions xs_;  // x at the last scan (the step seen_step_)
   uint64_t seen_step_ = UINT64_MAX;
@@ -181,6 +184,10 @@ class PairCache {
   bool budgets_ = false;
   std::vector<double> lam_e_, lam_g_;
   std::vector<uint32_t> elem_start_, elem_pairs_, group_start_, group_pairs_, fill_, always_, seen_;
+  // Pairs with less slack than kWatch x their threshold: looked at every scan instead of
+  // holding their elements' budgets down (an element beside one stays cold).
+  std::vector<uint32_t> watch_;
+  static constexpr double kWatch = 0.25;
   uint32_t stamp_ = 0;
   // Rebuild scratch.
   struct Box {

@@ -220,8 +220,9 @@ TEST(PhysicsPairCache, PatchesThatTurnAndFoldReportEveryClosePair) {
 
 // A cloth turning as one (in two planes of R^4 at once, and drifting) keeps its list and
 // its budgets: its patches' rotations follow the turn, so no element moves off its patch
-// and no pair needs a look after the first step (frames that only translated would see
-// every patch's rim move by its radius times the angle, and rebuild every few steps).
+// and, once the pairs listed with loose bounds have had their exact distances (the first
+// steps), no pair needs a look (frames that only translated would see every patch's rim
+// move by its radius times the angle, and rebuild every few steps).
 TEST(PhysicsPairCache, AClothTurningAsOneKeepsItsListAndVisitsNoPair) {
   const double delta = 0.01;
   Scene sc(delta);
@@ -229,7 +230,7 @@ TEST(PhysicsPairCache, AClothTurningAsOneKeepsItsListAndVisitsNoPair) {
   const double size = 0.4;
   const Surface cloth = test::cloth_grid(n, size, dvec4(-0.2, 0.0, -0.2, 0));
   sc.add(cloth, true, true, 0.3 * size / (n - 1));
-  uint64_t visited_after_first = 0;
+  uint64_t visited_early = 0;
   for (int step = 0; step < 80; ++step) {
     const Positions x0 = sc.x;
     const double a = 0.012 * (step + 1), b = 0.007 * (step + 1);
@@ -245,10 +246,10 @@ TEST(PhysicsPairCache, AClothTurningAsOneKeepsItsListAndVisitsNoPair) {
     (void)sc.cache.uncertified(x0, x);
     ASSERT_TRUE(sc.cache.covers());
     sc.cache.commit();
-    if (step == 0) visited_after_first = sc.cache.counters().visited;
+    if (step == 20) visited_early = sc.cache.counters().visited;
   }
   EXPECT_EQ(sc.cache.rebuilds(), 1u);
-  EXPECT_EQ(sc.cache.counters().visited, visited_after_first);
+  EXPECT_EQ(sc.cache.counters().visited, visited_early);
 }
 
 }  // namespace
