@@ -5,14 +5,17 @@
 // its vertices relative to each other. Split every body into frames (a rigid or fixed body
 // is one frame; a self-colliding cloth is cut into patches of about 64 vertices, so that a
 // region moving as one costs nothing even while the cloth as a whole deforms): each step a
-// frame's translation T is the mean displacement of its vertices, each element accumulates
-// S += (its vertices' largest displacement - T of its frame), each pair of frames D +=
-// |T_f - T_g|. So one distance d at a reference time buys the budget K = d + S_a + S_b +
-// D_fg: at any later time the distance is at least K - S_a - S_b - D_fg (S, D then), certified
-// without recomputing it. (2) The list holds every pair that was within G at the reference
-// positions; while no vertex has strayed more than h from its reference (after removing its
-// frame's translation) and no two frames drifted more than W apart (far frames: what
-// separated them), a pair not in the list is farther than G - 2h - W, more than any test needs.
+// frame's motion is the rigid map that best fits its vertices' (mean translation and a
+// fitted rotation), each element accumulates S += (its vertices' largest residual off its
+// frame's map, plus the rotation's blend inside the step), each pair of frames D += (how
+// far their maps disagree over their elements). So one distance d at a reference time buys
+// the budget K = d + S_a + S_b + D_fg: at any later time the distance is at least K - S_a -
+// S_b - D_fg (S, D then), certified without recomputing it. (2) The list holds every pair
+// that was within G at the reference positions; while no vertex has strayed more than h
+// from where its frame's pose since the reference puts it and no two frames' poses
+// disagree by more than W (far frames: what separated them), a pair not in the list is
+// farther than (1 - kUMax) G - 2h - W, more than any test needs. docs/PHYSICS.md has the
+// arguments in full.
 //
 // [owner thread] Owned by World::Impl; no globals. Allocates only when a rebuild needs
 // more room than any before.
