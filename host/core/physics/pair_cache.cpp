@@ -509,10 +509,12 @@ uint8_t PairCache::drift_sides(uint32_t a, uint32_t c, double allow, bool self, 
   // about A's centre the poses disagree by at most |tau_A - tau_C| + q_C |c_A - c_C| +
   // (q_A + q_C) r (and the same with A and C swapped). Most far frames pass here.
   const double qa = self ? A.q_self1 : A.q_inter1, qc = self ? C.q_self1 : C.q_inter1;
-  const double dt = glm::length((PA.m - PA.c) - (PC.m - PC.c)), dc = glm::length(PA.c - PC.c);
+  const dvec4 dtv = (PA.m - PA.c) - (PC.m - PC.c);
+  const double dt2 = glm::dot(dtv, dtv), dc = glm::length(PA.c - PC.c);
+  const double room1 = allow - qc * dc - (qa + qc) * ra, room2 = allow - qa * dc - (qa + qc) * rc;
   uint8_t out = 0;
-  if ((prev & 1) && dt + qc * dc + (qa + qc) * ra <= allow) out |= 1;
-  if ((prev & 2) && dt + qa * dc + (qa + qc) * rc <= allow) out |= 2;
+  if ((prev & 1) && room1 >= 0 && dt2 <= room1 * room1) out |= 1;
+  if ((prev & 2) && room2 >= 0 && dt2 <= room2 * room2) out |= 2;
   if (out) return out;
   const double dQ = frob(PA.Q - PC.Q);
   if ((prev & 1) && (glm::length(PA(PA.c) - PC(PA.c)) + dQ * ra <= allow ||
@@ -626,9 +628,11 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
   for (Body& b : bodies_) b.self_valid = built_;
   for (Frame& f : frames_) {
     f.self1 = appended(f.self, f.c0, f.c1, f.R);
-    f.inter1 = appended(f.inter, f.c0, f.c1, f.R);
     f.q_self1 = frob(f.self1.Q - glm::dmat4(1.0));
-    f.q_inter1 = frob(f.inter1.Q - glm::dmat4(1.0));
+    if (bodies_.size() > 1) {  // one body: no pairs between bodies (the list stays empty)
+      f.inter1 = appended(f.inter, f.c0, f.c1, f.R);
+      f.q_inter1 = frob(f.inter1.Q - glm::dmat4(1.0));
+    }
     if (rot) {
       if (inter_valid_ && bodies_.size() > 1 && blend_loss(skew_of_orth(f.inter.Q), skew_of_orth(f.inter1.Q), f.inter1.Q - f.inter.Q) > kUMax)
         inter_valid_ = false;
