@@ -451,7 +451,8 @@ void PairCache::fit_rotations(const Positions& x0, const Positions& x) {
 // p1 - q1 = R_f (p0 - q0) + (phi_f(q0) - phi_g(q0)) + residuals, phi the frames' rigid
 // motions; |phi_f(q0) - phi_g(q0)| <= |phi_f(c0_g) - c1_g| + |R_f - R_g| r0_g, and the blend's
 // shrinking at an instant inside the step costs u_f |p0 - q0| <= u_f (rho_a + |c0_f - c0_g| +
-// rho_b) (the rho parts go to the elements' S). Either frame may play f: the smaller.
+// rho_b) (rho <= r0 of the element's frame: eps r0 goes to the elements' S). Either frame
+// may play f: the smaller.
 double PairCache::step_drift(const Frame& f, const Frame& g) const {
   const double dR = frob(f.R - g.R), dc = glm::length(f.c0 - g.c0);
   const double a = glm::length(f.c1 + f.R * (g.c0 - f.c0) - g.c1) + dR * g.r0 + f.u * dc;
