@@ -83,6 +83,93 @@ double cheap_bound(const PairCache::Positions& p, const PairCache::Elem& A, cons
   return std::max(box_gap(alo, ahi, blo, bhi), glm::length(ca - cb) - ra - rb);
 }
 
+// The point of segment [a, b] or triangle (a, b, c) closest to p (Voronoi regions of the
+// features, dot products only: any dimension).
+dvec4 closest_on(const dvec4& p, const dvec4* v, uint8_t n) {
+  const dvec4 &a = v[0], &b = v[1];
+  const dvec4 ab = b - a, ap = p - a;
+  if (n == 2) {
+    const double l = glm::dot(ab, ab);
+    return l > 0 ? a + std::clamp(glm::dot(ap, ab) / l, 0.0, 1.0) * ab : a;
+  }
+  const dvec4& c = v[2];
+  const dvec4 ac = c - a;
+  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const dvec4 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const dvec4 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double den = va + vb + vc;
+  if (!(std::fabs(den) > 0)) return a;
+  return a + (vb / den) * ab + (vc / den) * ac;
+}
+// The gap of the elements' projections on direction n: a lower bound of their distance
+// whatever n is (projecting is 1-Lipschitz).
+double gap_along(const dvec4& n, const dvec4* a, uint8_t na, const dvec4* b, uint8_t nb) {
+  const double l = glm::length(n);
+  if (!(l > 0)) return 0;
+  double hi = -std::numeric_limits<double>::infinity(), lo = std::numeric_limits<double>::infinity();
+  for (uint8_t k = 0; k < na; ++k) hi = std::max(hi, glm::dot(n, a[k]));
+  for (uint8_t k = 0; k < nb; ++k) lo = std::min(lo, glm::dot(n, b[k]));
+  return (lo - hi) / l;
+}
+// A lower bound of two elements' distance, tighter than cheap_bound for neighbours of a
+// bent cloth: the projection gap along the line between the points a few alternating
+// closest-point steps reach (they tend to the closest pair; any direction is sound).
+double separation_bound(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B, double want) {
+  dvec4 a[3], b[3], pa(0), pb(0);
+  for (uint8_t k = 0; k < A.n; ++k) pa += (a[k] = p[A.v[k]]);
+  for (uint8_t k = 0; k < B.n; ++k) pb += (b[k] = p[B.v[k]]);
+  pa /= double(A.n);
+  pb /= double(B.n);
+  double lb = gap_along(pb - pa, a, A.n, b, B.n);
+  for (int it = 0; it < 3 && lb < want; ++it) {
+    pb = closest_on(pa, b, B.n);
+    pa = closest_on(pb, a, A.n);
+    lb = std::max(lb, gap_along(pb - pa, a, A.n, b, B.n));
+  }
+  return lb;
+}
+
+// A lower bound of feature_distance by the same projections: each vertex against the
+// other element along the line to its closest point there, edges as segment pairs.
+double feature_bound(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B, double want) {
+  double d = std::numeric_limits<double>::infinity();
+  dvec4 a[3], b[3];
+  for (uint8_t k = 0; k < A.n; ++k) a[k] = p[A.v[k]];
+  for (uint8_t k = 0; k < B.n; ++k) b[k] = p[B.v[k]];
+  for (int side = 0; side < 2; ++side) {
+    const PairCache::Elem &E = side ? B : A, &F = side ? A : B;
+    const dvec4 *e = side ? b : a, *f = side ? a : b;
+    for (uint8_t k = 0; k < E.n; ++k)
+      if (!shares(F, E.v[k])) {
+        d = std::min(d, gap_along(closest_on(e[k], f, F.n) - e[k], &e[k], 1, f, F.n));
+        if (d < want) return d;
+      }
+  }
+  const uint8_t na = A.n == 3 ? 3 : 1, nb = B.n == 3 ? 3 : 1;
+  for (uint8_t i = 0; i < na; ++i) {
+    const uint32_t ea = A.v[i], eb = A.v[(i + 1) % A.n];
+    for (uint8_t j = 0; j < nb; ++j) {
+      const uint32_t fa = B.v[j], fb = B.v[(j + 1) % B.n];
+      if (ea == fa || ea == fb || eb == fa || eb == fb) continue;
+      const PairCache::Elem E{{ea, eb, 0}, 2, 0}, F{{fa, fb, 0}, 2, 0};
+      d = std::min(d, separation_bound(p, E, F, want));
+      if (d < want) return d;
+    }
+  }
+  return d;
+}
+
 }  // namespace
 
 void PairCache::add_body(bool movable, bool self_colliding, double self_delta, uint32_t v0, uint32_t vn,
@@ -114,11 +201,20 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
   xref_self_.resize(v0 + vn);
   const uint32_t e0 = uint32_t(elems_.size());
   elems_.insert(elems_.end(), elems.begin(), elems.end());
-  for (const Elem& e : elems) eframe_.push_back(vframe_[e.v[0]]);
+  for (const Elem& e : elems) {
+    edelta_.push_back(self_delta);
+    eframe_.push_back(vframe_[e.v[0]]);
+    for (uint8_t k = 1; k < e.n; ++k)
+      if (vframe_[e.v[k]] != eframe_.back()) border_.push_back({e.v[k], eframe_.back()});
+  }
+  std::sort(border_.begin(), border_.end());
+  border_.erase(std::unique(border_.begin(), border_.end()), border_.end());
   // The per-frame-pair accumulators grow with the frame count (kept while it is small).
   const size_t nf = frames_.size();
   off_.resize(v0 + vn, 0.0);
   active_.assign(nf <= kMatrixFrames ? nf * nf : 0, 0);
+  sides_.assign(nf <= kMatrixFrames ? nf * nf : 0, 3);
+  sides1_ = sides_;
   if (nf <= kMatrixFrames) {
     std::vector<double> D(nf * nf, 0.0), A(nf * nf, std::numeric_limits<double>::infinity());
     for (size_t i = 0; i < nf_old; ++i)
@@ -141,7 +237,7 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
     std::vector<Pair> adj;
     for (const auto& list : around)
       for (size_t i = 0; i < list.size(); ++i)
-        for (size_t j = i + 1; j < list.size(); ++j) adj.push_back({std::min(list[i], list[j]), std::max(list[i], list[j]), 0, NEVER});
+        for (size_t j = i + 1; j < list.size(); ++j) adj.push_back({std::min(list[i], list[j]), std::max(list[i], list[j]), 0, NEVER, false, true});
     std::sort(adj.begin(), adj.end(), [](const Pair& p, const Pair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
     adj.erase(std::unique(adj.begin(), adj.end(), [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; }),
               adj.end());
@@ -151,6 +247,26 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
       adjacent_.push_back(p);
     }
   }
+  // Each frame's elements and the vertices they have (the region its pose carries).
+  const size_t nfr = frames_.size();
+  felem_start_.assign(nfr + 1, 0);
+  for (uint32_t f : eframe_) ++felem_start_[f + 1];
+  for (size_t f = 0; f < nfr; ++f) felem_start_[f + 1] += felem_start_[f];
+  felem_.resize(elems_.size());
+  fill_.assign(felem_start_.begin(), felem_start_.end() - 1);
+  for (uint32_t e = 0; e < elems_.size(); ++e) felem_[fill_[eframe_[e]]++] = e;
+  fvert_start_.assign(nfr + 1, 0);
+  for (const Body& bd : bodies_)
+    for (uint32_t i = bd.v0; i < bd.v0 + bd.vn; ++i) ++fvert_start_[vframe_[i] + 1];
+  for (const auto& bv : border_) ++fvert_start_[bv.second + 1];
+  for (size_t f = 0; f < nfr; ++f) fvert_start_[f + 1] += fvert_start_[f];
+  fvert_.resize(fvert_start_[nfr]);
+  fill_.assign(fvert_start_.begin(), fvert_start_.end() - 1);
+  for (const Body& bd : bodies_)
+    for (uint32_t i = bd.v0; i < bd.v0 + bd.vn; ++i) fvert_[fill_[vframe_[i]]++] = i;
+  for (const auto& bv : border_) fvert_[fill_[bv.second]++] = bv.first;
+  vdrift_.resize(v0 + vn);
+  vproj_.resize(v0 + vn);
   built_ = valid_ = budgets_ = false;
   seen_step_ = UINT64_MAX;
 }
@@ -206,11 +322,18 @@ double PairCache::bound(const Pair& p) const {
 double PairCache::tighten(Pair& p, const Positions& x0, bool adj) {
   const Elem &A = elems_[p.a], &B = elems_[p.b];
   const double base = S0_[p.a] + S0_[p.b] + d_of(eframe_[p.a], eframe_[p.b], true);
-  // The cheap bounds first (boxes, centroid balls, at x0): when they leave the pair a
-  // quarter of its threshold to spare, its exact distance can wait.
-  if (!adj) {
-    const double K = cheap_bound(x0, A, B) + base;
-    if (K > p.K && K - S1_[p.a] - S1_[p.b] - d_of(eframe_[p.a], eframe_[p.b], false) - tol(K) > 1.25 * contact_threshold(p)) {
+  // The cheap bounds first (boxes, centroid balls, then projection gaps along directions
+  // toward the closest points, at x0): when they leave the pair a quarter of its threshold
+  // to spare, its exact distance can wait.
+  {
+    const double now = S1_[p.a] + S1_[p.b] + d_of(eframe_[p.a], eframe_[p.b], false);
+    const double want = 1.25 * contact_threshold(p);
+    double K = adj ? -std::numeric_limits<double>::infinity() : cheap_bound(x0, A, B) + base;
+    if (!(K - now - tol(K) > want)) {
+      const double need = want + now - base + 2 * tol(std::fabs(want + now) + 1.0);
+      K = std::max(K, (adj ? feature_bound(x0, A, B, need) : separation_bound(x0, A, B, need)) + base);
+    }
+    if (K > p.K && K - now - tol(K) > want) {
       p.K = K;
       return bound(p);
     }
@@ -223,82 +346,333 @@ double PairCache::tighten(Pair& p, const Positions& x0, bool adj) {
   return bound(p);
 }
 
-// This step's frames (each frame's mean displacement T), path lengths and whether the lists
-// still cover x. Everything from positions: a revert (x back to x0) is seen as it is.
-void PairCache::motion(const Positions& x0, const Positions& x) {
+namespace {
+
+// Frobenius norm (bounds the spectral norm).
+double frob(const glm::dmat4& A) {
+  double s = 0;
+  for (int c = 0; c < 4; ++c) s += glm::dot(A[c], A[c]);
+  return std::sqrt(s);
+}
+// ||A^T A - I||_F: how far A is from orthogonal.
+double skew_of_orth(const glm::dmat4& A) { return frob(glm::transpose(A) * A - glm::dmat4(1.0)); }
+// An upper bound of 1 - the least singular value of (1 - t) A0 + t A1 over t in [0, 1]:
+// with E_k = A_k^T A_k - I and N = (A1 - A0)^T (A1 - A0), the Gram matrix of the blend is
+// I + (1 - t) E0 + t E1 - t (1 - t) N, so its least eigenvalue is at least
+// 1 - max |E_k| - |N| / 4 =: 1 - v (|N| <= |N^2|_F^(1/2), N symmetric), and the singular
+// value at least sqrt(1 - v). (For a rotation by angles up to theta, about theta^2 / 8.)
+double blend_loss(double e0, double e1, const glm::dmat4& dA) {
+  const glm::dmat4 N = glm::transpose(dA) * dA;
+  const double v = std::max(e0, e1) + 0.25 * std::sqrt(frob(N * N));
+  if (!(v < 1)) return 1;
+  return v / (1 + std::sqrt(1 - v)) * (1 + 1e-9) + 1e-15;
+}
+
+}  // namespace
+
+// Each frame's best-fit rotation this step: the skew W minimising
+// sum |(x - c1) - (x0 - c0) - W (x0 - c0)|^2 over its vertices (lightly regularised, so the
+// turns a flat patch does not show stay 0), made a rotation by the Cayley transform. Any
+// R is sound (the residuals off it are what S counts); a good one makes them small.
+void PairCache::fit_rotations(const Positions& x0, const Positions& x) {
   const size_t nf = frames_.size();
-  inter_valid_ = built_;
-  for (Frame& f : frames_) f.T = dvec4(0);
+  mom_.assign(nf, {});
   for (const Body& b : bodies_)
     if (b.movable)
-      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) frames_[vframe_[i]].T += x[i] - x0[i];
-  for (Frame& f : frames_)
-    if (f.count) f.T /= double(f.count);
-  for (Body& b : bodies_) {
-    b.self_valid = built_;
-    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
-      const Frame& f = frames_[vframe_[i]];
-      off_[i] = glm::length(x[i] - x0[i] - f.T);
-      if (inter_valid_) {
-        const dvec4 e = x[i] - xref_[i] - (f.C0 + f.T - f.Cref);
-        if (glm::dot(e, e) > h_ * h_) inter_valid_ = false;
+      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+        const uint32_t f = vframe_[i];
+        const dvec4 y = x0[i] - frames_[f].c0, d = x[i] - frames_[f].c1 - y;
+        double* m = mom_[f].data();
+        m[0] += y.x * y.x, m[1] += y.x * y.y, m[2] += y.x * y.z, m[3] += y.x * y.w, m[4] += y.y * y.y;
+        m[5] += y.y * y.z, m[6] += y.y * y.w, m[7] += y.z * y.z, m[8] += y.z * y.w, m[9] += y.w * y.w;
+        for (int j = 0; j < 4; ++j)
+          for (int k = 0; k < 4; ++k) m[10 + 4 * j + k] += d[j] * y[k];  // C_jk = sum d_j y_k
       }
-      if (b.self && b.self_valid) {
-        const dvec4 e = x[i] - xref_self_[i] - (f.C0 + f.T - f.Cref_self);
-        if (glm::dot(e, e) > b.h_self * b.h_self) b.self_valid = false;
+  static constexpr int J[6] = {0, 0, 0, 1, 1, 2}, K[6] = {1, 2, 3, 2, 3, 3};
+  for (size_t f = 0; f < nf; ++f) {
+    Frame& F = frames_[f];
+    F.R = glm::dmat4(1.0);
+    F.u = 0;
+    if (!bodies_[F.body].movable || F.count < 3) continue;
+    const double* mm = mom_[f].data();
+    const double M[4][4] = {{mm[0], mm[1], mm[2], mm[3]}, {mm[1], mm[4], mm[5], mm[6]}, {mm[2], mm[5], mm[7], mm[8]},
+                            {mm[3], mm[6], mm[8], mm[9]}};
+    auto C = [&](int j, int k) { return mm[10 + 4 * j + k]; };
+    // Normal equations in w_jk (j < k), W = sum w_jk (e_j e_k^T - e_k e_j^T):
+    // N_(jk)(lm) = d_jl M_km - d_jm M_kl - d_kl M_jm + d_km M_jl, r_jk = C_jk - C_kj.
+    double A[6][7];
+    const double lam = 1e-4 * (M[0][0] + M[1][1] + M[2][2] + M[3][3]) + 1e-300;
+    for (int p = 0; p < 6; ++p) {
+      const int j = J[p], k = K[p];
+      for (int q = 0; q < 6; ++q) {
+        const int l = J[q], m = K[q];
+        A[p][q] = (j == l ? M[k][m] : 0) - (j == m ? M[k][l] : 0) - (k == l ? M[j][m] : 0) + (k == m ? M[j][l] : 0);
+      }
+      A[p][p] += lam;
+      A[p][6] = C(j, k) - C(k, j);
+    }
+    bool ok = true;
+    for (int c = 0; c < 6 && ok; ++c) {  // Gaussian elimination, partial pivoting
+      int piv = c;
+      for (int r = c + 1; r < 6; ++r)
+        if (std::fabs(A[r][c]) > std::fabs(A[piv][c])) piv = r;
+      if (!(std::fabs(A[piv][c]) > 0)) {
+        ok = false;
+        break;
+      }
+      if (piv != c)
+        for (int q = 0; q < 7; ++q) std::swap(A[c][q], A[piv][q]);
+      for (int r = c + 1; r < 6; ++r) {
+        const double t = A[r][c] / A[c][c];
+        for (int q = c; q < 7; ++q) A[r][q] -= t * A[c][q];
       }
     }
+    if (!ok) continue;
+    double w[6];
+    for (int r = 5; r >= 0; --r) {
+      double t = A[r][6];
+      for (int q = r + 1; q < 6; ++q) t -= A[r][q] * w[q];
+      w[r] = t / A[r][r];
+    }
+    glm::dmat4 W(0.0);
+    for (int p = 0; p < 6; ++p) {
+      W[K[p]][J[p]] = w[p];  // row j, column k
+      W[J[p]][K[p]] = -w[p];
+    }
+    const glm::dmat4 R = glm::inverse(glm::dmat4(1.0) - 0.5 * W) * (glm::dmat4(1.0) + 0.5 * W);
+    const double u = blend_loss(0.0, skew_of_orth(R), R - glm::dmat4(1.0));
+    if (!std::isfinite(u) || u > 0.5 * kUMax) continue;  // a turn too fast for the lists: translation only
+    F.R = R;
+    F.u = u;
   }
-  // Each element: its vertices' largest displacement off its frame's translation (the
-  // vertices' own when they share its frame).
+}
+
+// D's growth this step for frames f, g: for points p of an element of f and q of one of g,
+// p1 - q1 = R_f (p0 - q0) + (phi_f(q0) - phi_g(q0)) + residuals, phi the frames' rigid
+// motions; |phi_f(q0) - phi_g(q0)| <= |phi_f(c0_g) - c1_g| + |R_f - R_g| r0_g, and the blend's
+// shrinking at an instant inside the step costs u_f |p0 - q0| <= u_f (rho_a + |c0_f - c0_g| +
+// rho_b) (rho <= r0 of the element's frame: eps r0 goes to the elements' S). Either frame
+// may play f: the smaller.
+double PairCache::step_drift(const Frame& f, const Frame& g) const {
+  const double dR = frob(f.R - g.R), dc = glm::length(f.c0 - g.c0);
+  const double a = glm::length(f.c1 + f.R * (g.c0 - f.c0) - g.c1) + dR * g.r0 + f.u * dc;
+  const double b = glm::length(g.c1 + g.R * (f.c0 - g.c0) - f.c1) + dR * f.r0 + g.u * dc;
+  return std::min(a, b);
+}
+
+// How far two frames' poses disagree on the region of either (radius ra about a.c, rb
+// about b.c): the smaller of the two bounds, as in step_drift.
+double PairCache::pose_drift(const Pose& a, const Pose& b, double ra, double rb) {
+  const double dQ = frob(a.Q - b.Q);
+  return std::min(glm::length(a(b.c) - b(b.c)) + dQ * rb, glm::length(b(a.c) - a(a.c)) + dQ * ra);
+}
+
+// The largest distance of a vertex at x from where its frame's pose at x (self1 or inter1)
+// puts its reference, and of an element's vertex from where the element's frame puts it
+// (border_); over body b_only's vertices, or every body's when b_only is UINT32_MAX.
+double PairCache::skin(const Positions& x, const Positions& ref, bool self, uint32_t b_only) const {
+  double m = 0;
+  for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
+    if (b_only != UINT32_MAX && bi != b_only) continue;
+    const Body& b = bodies_[bi];
+    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+      const Frame& f = frames_[vframe_[i]];
+      const dvec4 e = x[i] - (self ? f.self1 : f.inter1)(ref[i]);
+      m = std::max(m, glm::dot(e, e));
+    }
+  }
+  for (const auto& [i, g] : border_) {
+    if (b_only != UINT32_MAX && frames_[g].body != b_only) continue;
+    const dvec4 e = x[i] - (self ? frames_[g].self1 : frames_[g].inter1)(ref[i]);
+    m = std::max(m, glm::dot(e, e));
+  }
+  return std::sqrt(m);
+}
+
+// The finer test of two frames' drift in one body's own list, when the cheap one fails: an unlisted pair of elements a (frame f) and b (frame g) lay at least
+// L >= G apart at the reference, and now (at any instant of the step) lies at least
+// (1 - kUMax) L - |delta(p)| - 2h apart, delta = Phi_f - Phi_g (affine) at a's point p
+// (factoring the pair through g's pose). The frames' regions lie on either side of the
+// line between their reference centres: with n along it, L >= s_g - n.p, s_g the least
+// n.y over g's region. So it suffices that each element a of f's region has
+// max |delta| over its vertices <= max(allow, (1 - kUMax)(s_g - max n.v) - 2h - need):
+// a pair far from the other frame may drift by what separates them (a hinge between two
+// patches moves the far sides most, and those are far from each other). Either side.
+// Which sides' tests hold for frames a < c (among `prev`: a side must hold at both ends of
+// a step, its bound then holds at every instant between, by convexity): the cheap one (the
+// poses' disagreement at the side's centre plus |Q_a - Q_c| its radius), else, inside one
+// body's own list, the finer one above.
+uint8_t PairCache::drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev) {
+  const Frame &A = frames_[a], &C = frames_[c];
+  const Pose &PA = self ? A.self1 : A.inter1, &PC = self ? C.self1 : C.inter1;
+  const double ra = self ? A.r_self : A.r_inter, rc = self ? C.r_self : C.r_inter;
+  // First from per-frame numbers (tau = m - c, q = |Q - I|): over a ball of radius r
+  // about A's centre the poses disagree by at most |tau_A - tau_C| + q_C |c_A - c_C| +
+  // (q_A + q_C) r (and the same with A and C swapped). Most far frames pass here.
+  const double qa = self ? A.q_self1 : A.q_inter1, qc = self ? C.q_self1 : C.q_inter1;
+  const dvec4 dtv = (PA.m - PA.c) - (PC.m - PC.c);
+  const double dt2 = glm::dot(dtv, dtv), dc = glm::length(PA.c - PC.c);
+  const double room1 = allow - qc * dc - (qa + qc) * ra, room2 = allow - qa * dc - (qa + qc) * rc;
+  uint8_t out = 0;
+  if ((prev & 1) && room1 >= 0 && dt2 <= room1 * room1) out |= 1;
+  if ((prev & 2) && room2 >= 0 && dt2 <= room2 * room2) out |= 2;
+  if (out) return out;
+  const double dQ = frob(PA.Q - PC.Q);
+  if ((prev & 1) && (glm::length(PA(PA.c) - PC(PA.c)) + dQ * ra <= allow ||
+                     (self && region_drift_side(a, c, allow, bodies_[A.body]))))
+    out |= 1;
+  if ((prev & 2) && (glm::length(PA(PC.c) - PC(PC.c)) + dQ * rc <= allow ||
+                     (self && region_drift_side(c, a, allow, bodies_[A.body]))))
+    out |= 2;
+  return out;
+}
+bool PairCache::region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b) {
+  const Frame &F = frames_[f], &Gf = frames_[g];
+  const dvec4 dc = Gf.self.c - F.self.c;
+  const double l = glm::length(dc);
+  if (!(l > 0)) return false;
+  const dvec4 n = dc / l;
+  double s_g = std::numeric_limits<double>::infinity();
+  for (uint32_t k = fvert_start_[g]; k < fvert_start_[g + 1]; ++k) s_g = std::min(s_g, glm::dot(n, xref_self_[fvert_[k]]));
+  const glm::dmat4 A = F.self1.Q - Gf.self1.Q;
+  const dvec4 t = F.self1.m - F.self1.Q * F.self1.c - Gf.self1.m + Gf.self1.Q * Gf.self1.c;  // delta(y) = t + A y
+  for (uint32_t k = fvert_start_[f]; k < fvert_start_[f + 1]; ++k) {
+    const uint32_t v = fvert_[k];
+    vdrift_[v] = glm::length(t + A * xref_self_[v]);
+    vproj_[v] = glm::dot(n, xref_self_[v]);
+  }
+  const double need = 1.5 * b.self_delta, keep = 2 * b.h_self + need;
+  for (uint32_t k = felem_start_[f]; k < felem_start_[f + 1]; ++k) {
+    const Elem& el = elems_[felem_[k]];
+    double d = 0, p = -std::numeric_limits<double>::infinity();
+    for (uint8_t j = 0; j < el.n; ++j) {
+      d = std::max(d, vdrift_[el.v[j]]);
+      p = std::max(p, vproj_[el.v[j]]);
+    }
+    if (d > std::max(allow, (1 - kUMax) * (s_g - p) - keep)) return false;
+  }
+  return true;
+}
+
+namespace {
+PairCache::Pose appended(const PairCache::Pose& P, const glm::dvec4& c0, const glm::dvec4& c1, const glm::dmat4& R) {
+  PairCache::Pose Q = P;  // y -> c1 + R (P(y) - c0)
+  Q.m = c1 + R * (P.m - c0);
+  Q.Q = R * P.Q;
+  return Q;
+}
+}  // namespace
+
+// This step's frames (each frame's mean displacement T and best-fit rotation R), path
+// lengths and whether the lists still cover x. Everything from positions: a revert (x back
+// to x0) is seen as it is.
+void PairCache::motion(const Positions& x0, const Positions& x) {
+  const size_t nf = frames_.size();
+  const bool rot = nf <= kMatrixFrames;  // many frames: translations only (D from P0)
+  for (Frame& f : frames_) f.c0 = f.c1 = dvec4(0);
+  for (const Body& b : bodies_)
+    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+      Frame& f = frames_[vframe_[i]];
+      f.c0 += x0[i];
+      f.c1 += b.movable ? x[i] : x0[i];
+    }
+  for (Frame& f : frames_) {
+    if (f.count) {
+      f.c0 /= double(f.count);
+      f.c1 /= double(f.count);
+    }
+    f.T = f.c1 - f.c0;
+    f.r0 = 0;
+  }
+  if (rot) {
+    fit_rotations(x0, x);
+  } else {
+    for (Frame& f : frames_) {
+      f.R = glm::dmat4(1.0);
+      f.u = 0;
+    }
+  }
+  eps_ = 0;
+  for (const Frame& f : frames_) eps_ = std::max(eps_, f.u);
+  // Each vertex's residual off its frame's motion; each frame's r0 (its own vertices and
+  // those its elements borrow).
+  for (const Body& b : bodies_)
+    for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
+      Frame& f = frames_[vframe_[i]];
+      const dvec4 y = x0[i] - f.c0;
+      off_[i] = glm::length(x[i] - f.c1 - f.R * y);
+      f.r0 = std::max(f.r0, glm::dot(y, y));
+    }
+  for (const auto& [i, g] : border_) {
+    const dvec4 y = x0[i] - frames_[g].c0;
+    frames_[g].r0 = std::max(frames_[g].r0, glm::dot(y, y));
+  }
+  for (Frame& f : frames_) f.r0 = std::sqrt(f.r0);
+  // Each element: its vertices' largest residual off its frame's motion (the vertices' own
+  // when they share its frame), plus the blend's shrinking inside the step (eps r0, r0 of
+  // its frame bounding its vertices' distance to the frame's centre).
   for (size_t e = 0; e < elems_.size(); ++e) {
     const Elem& el = elems_[e];
     const uint32_t F = eframe_[e];
+    const Frame& fr = frames_[F];
     double m = 0;
-    bool own = true;
     for (uint8_t k = 0; k < el.n; ++k) {
-      own = own && vframe_[el.v[k]] == F;
-      m = std::max(m, off_[el.v[k]]);
+      const uint32_t v = el.v[k];
+      m = std::max(m, vframe_[v] == F ? off_[v] : glm::length(x[v] - fr.c1 - fr.R * (x0[v] - fr.c0)));
     }
-    if (!own) {
-      m = 0;
-      for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, glm::length(x[el.v[k]] - x0[el.v[k]] - frames_[F].T));
-    }
-    S1_[e] = S0_[e] + m;
+    S1_[e] = S0_[e] + m + eps_ * fr.r0;
   }
-  if (nf <= kMatrixFrames) {
-    // Each frame's drift since each list's reference; D only where pairs are listed (a
-    // rebuild brings every other one up to date).
-    drift_.resize(2 * nf);
-    for (size_t a = 0; a < nf; ++a) {
-      const Frame& A = frames_[a];
-      drift_[2 * a] = A.C0 + A.T - A.Cref_self;
-      drift_[2 * a + 1] = A.C0 + A.T - A.Cref;
+  // The lists: each frame's pose since each reference with this step appended; a list
+  // covers x while every vertex lies within its skin of where its frames put it, no
+  // frame's blend shrinks more than kUMax, and frames drift apart no more than allowed.
+  inter_valid_ = built_;
+  for (Body& b : bodies_) b.self_valid = built_;
+  for (Frame& f : frames_) {
+    f.self1 = appended(f.self, f.c0, f.c1, f.R);
+    f.q_self1 = frob(f.self1.Q - glm::dmat4(1.0));
+    if (bodies_.size() > 1) {  // one body: no pairs between bodies (the list stays empty)
+      f.inter1 = appended(f.inter, f.c0, f.c1, f.R);
+      f.q_inter1 = frob(f.inter1.Q - glm::dmat4(1.0));
     }
+    if (rot) {
+      if (inter_valid_ && bodies_.size() > 1 && blend_loss(skew_of_orth(f.inter.Q), skew_of_orth(f.inter1.Q), f.inter1.Q - f.inter.Q) > kUMax)
+        inter_valid_ = false;
+      Body& body = bodies_[f.body];
+      if (body.self && body.self_valid &&
+          blend_loss(skew_of_orth(f.self.Q), skew_of_orth(f.self1.Q), f.self1.Q - f.self.Q) > kUMax)
+        body.self_valid = false;
+    }
+  }
+  for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
+    Body& b = bodies_[bi];
+    if (!b.self) continue;
+    if (b.self_valid && skin(x, xref_self_, true, bi) > b.h_self) b.self_valid = false;
+  }
+  if (inter_valid_ && bodies_.size() > 1 && skin(x, xref_, false, UINT32_MAX) > h_) inter_valid_ = false;
+  if (nf <= kMatrixFrames) {
+    // D only where pairs are listed (a rebuild brings every other one up to date).
     for (size_t a = 0; a < nf; ++a) {
       const Frame& A = frames_[a];
       for (size_t c = a + 1; c < nf; ++c) {
         const size_t g = a * nf + c;
-        if (active_[g]) D1_[g] = D0_[g] + glm::length(A.T - frames_[c].T);
+        const Frame& C = frames_[c];
+        if (active_[g]) D1_[g] = D0_[g] + step_drift(A, C);
         const double al = allow_[g];
         if (!(al < std::numeric_limits<double>::infinity())) continue;
-        if (A.body == frames_[c].body) {
+        if (A.body == C.body) {
           Body& body = bodies_[A.body];
-          if (body.self && body.self_valid) {
-            const dvec4 dr = drift_[2 * a] - drift_[2 * c];
-            if (glm::dot(dr, dr) > al * al) body.self_valid = false;
-          }
-        } else if (inter_valid_) {
-          const dvec4 dr = drift_[2 * a + 1] - drift_[2 * c + 1];
-          if (glm::dot(dr, dr) > al * al) inter_valid_ = false;
+          if (body.self && body.self_valid && !(sides1_[g] = drift_sides(uint32_t(a), uint32_t(c), al, true, sides_[g])))
+            body.self_valid = false;
+        } else if (inter_valid_ && !(sides1_[g] = drift_sides(uint32_t(a), uint32_t(c), al, false, sides_[g]))) {
+          inter_valid_ = false;
         }
       }
     }
   } else {
     for (const Frame& f : frames_) {
-      if (inter_valid_ && glm::length(f.C0 + f.T - f.Cref) > 0.5 * W_) inter_valid_ = false;
+      if (inter_valid_ && glm::length(f.inter1.m - f.inter1.c) > 0.5 * W_) inter_valid_ = false;
       Body& body = bodies_[f.body];
-      if (body.self && body.fn > 1 && body.self_valid && glm::length(f.C0 + f.T - f.Cref_self) > 0.5 * body.W_self)
+      if (body.self && body.fn > 1 && body.self_valid && glm::length(f.self1.m - f.self1.c) > 0.5 * body.W_self)
         body.self_valid = false;
     }
   }
@@ -313,19 +687,22 @@ bool PairCache::covers() const { return valid_; }
 // exact distance lasts many rebuilds), and appends it to next_.
 void PairCache::settle(const Pair* o, const Pair* oe) {
   auto less = [](const Pair& p, const Pair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; };
-  // Sorted by a with one counting pass (a < elements), then by b inside each a (a few each).
-  bucket_.assign(elems_.size() + 1, 0);
-  for (const Pair& p : fresh_) ++bucket_[p.a + 1];
-  for (size_t e = 0; e + 1 < bucket_.size(); ++e) bucket_[e + 1] += bucket_[e];
-  sorted_.resize(fresh_.size());
-  for (const Pair& p : fresh_) sorted_[bucket_[p.a]++] = p;
-  for (size_t e = 0, lo = 0; e + 1 < bucket_.size(); ++e) {  // bucket_[e] is now bucket e's end
-    const size_t hi = bucket_[e];
-    for (size_t i = lo + 1; i < hi; ++i)
-      for (size_t j = i; j > lo && sorted_[j].b < sorted_[j - 1].b; --j) std::swap(sorted_[j], sorted_[j - 1]);
-    lo = hi;
+  // collect gives a body's own pairs sorted; those between several bodies come per pair
+  // of bodies: sorted by a with one counting pass (a < elements), then by b inside each a.
+  if (!std::is_sorted(fresh_.begin(), fresh_.end(), less)) {
+    bucket_.assign(elems_.size() + 1, 0);
+    for (const Pair& p : fresh_) ++bucket_[p.a + 1];
+    for (size_t e = 0; e + 1 < bucket_.size(); ++e) bucket_[e + 1] += bucket_[e];
+    sorted_.resize(fresh_.size());
+    for (const Pair& p : fresh_) sorted_[bucket_[p.a]++] = p;
+    for (size_t e = 0, lo = 0; e + 1 < bucket_.size(); ++e) {  // bucket_[e] is now bucket e's end
+      const size_t hi = bucket_[e];
+      for (size_t i = lo + 1; i < hi; ++i)
+        for (size_t j = i; j > lo && sorted_[j].b < sorted_[j - 1].b; --j) std::swap(sorted_[j], sorted_[j - 1]);
+      lo = hi;
+    }
+    fresh_.swap(sorted_);
   }
-  fresh_.swap(sorted_);
   fresh_.erase(std::unique(fresh_.begin(), fresh_.end(), [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; }),
                fresh_.end());
   for (Pair& p : fresh_) {
@@ -350,7 +727,7 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
   // This step's D for every frame pair (motion() kept only those with listed pairs).
   if (nf <= kMatrixFrames)
     for (size_t a = 0; a < nf; ++a)
-      for (size_t c = a + 1; c < nf; ++c) D1_[a * nf + c] = D0_[a * nf + c] + glm::length(frames_[a].T - frames_[c].T);
+      for (size_t c = a + 1; c < nf; ++c) D1_[a * nf + c] = D0_[a * nf + c] + step_drift(frames_[a], frames_[c]);
   ebox_.resize(elems_.size());
   eball_.resize(elems_.size());
   eradius_.resize(elems_.size());
@@ -420,30 +797,47 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
     if (had && B.self_valid) {
       next_.insert(next_.end(), o, oe);
     } else {
-      double h_now = 0, w_now = 0;
-      for (uint32_t i = B.v0; i < B.v0 + B.vn; ++i) {
-        xref_self_[i] = x0[i];
-        h_now = std::max(h_now, glm::length(x[i] - x0[i] - frames_[vframe_[i]].T));
-      }
+      // The reference: x0, each frame's pose the identity about its centre there (so its
+      // pose at x is this step's motion).
+      for (uint32_t i = B.v0; i < B.v0 + B.vn; ++i) xref_self_[i] = x0[i];
       for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f) {
-        frames_[f].Cref_self = frames_[f].C0;
-        for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g) w_now = std::max(w_now, glm::length(frames_[f].T - frames_[g].T));
-        if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(frames_[f].T));
+        Frame& F = frames_[f];
+        F.self = Pose{fball_[f], fball_[f], glm::dmat4(1.0)};
+        F.self1 = appended(F.self, F.c0, F.c1, F.R);
+        F.q_self1 = frob(F.self1.Q - glm::dmat4(1.0));
+        F.r_self = fradius_[f];
+      }
+      double w_now = 0;
+      const double h_now = skin(x, xref_self_, true, uint32_t(b));
+      for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f) {
+        const Frame& F = frames_[f];
+        for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g)
+          w_now = std::max(w_now, pose_drift(F.self1, frames_[g].self1, F.r_self, frames_[g].r_self));
+        if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(F.self1.m - F.self1.c));
       }
       B.h_self = std::max(0.5 * delta_, h_now) * (1 + 1e-9) + 1e-300;
       B.W_self = std::max(0.5 * delta_, w_now) * (1 + 1e-9) + 1e-300;
       const double need = 1.5 * B.self_delta;  // the contact sweep's threshold
-      const double G_in = need + 2 * B.h_self;          // pairs inside one frame
+      // Pairs of elements of one frame: no drift. G is grown by the frames' blend (kUMax).
+      const double G_in = (need + 2 * B.h_self) / (1 - kUMax);
       // Frames of this body farther apart than G may drift by what separates them.
       if (nf <= kMatrixFrames)
         for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f)
           for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g)
-            allow_[size_t(f) * nf + g] = std::max(B.W_self, frame_gap(f, g) - need - 2 * B.h_self);
+            allow_[size_t(f) * nf + g] = std::max(B.W_self, (1 - kUMax) * frame_gap(f, g) - need - 2 * B.h_self);
+      // At the reference the poses agree (every side holds there); at x the sides that hold
+      // (one at least: W_self covers what x shows).
+      if (nf <= kMatrixFrames)
+        for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f)
+          for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g) {
+            sides_[size_t(f) * nf + g] = 3;
+            sides1_[size_t(f) * nf + g] = drift_sides(f, g, allow_[size_t(f) * nf + g], true, 3);
+          }
       B.self_valid = true;
       la.clear();
       for (uint32_t e = e_first[b]; e < e_first[b + 1]; ++e) la.push_back(e);
       fresh_.clear();
-      if (!la.empty()) collect(la, {}, true, G_in + (B.fn > 1 ? B.W_self : 0.0), G_in);
+      if (!la.empty()) collect(la, {}, true, B.fn > 1 ? (need + 2 * B.h_self + B.W_self) / (1 - kUMax) : G_in, G_in);
       settle(o, oe);
     }
     B.off = off;
@@ -456,20 +850,25 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
     next_.insert(next_.end(), o, oe);
   } else {
     xref_ = x0;
-    double h_now = 0, w_now = 0;
-    for (Frame& f : frames_) f.Cref = f.C0;
-    for (const Body& b : bodies_)
-      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i)
-        h_now = std::max(h_now, glm::length(x[i] - x0[i] - frames_[vframe_[i]].T));
+    for (size_t f = 0; f < nf; ++f) {
+      Frame& F = frames_[f];
+      F.inter = Pose{fball_[f], fball_[f], glm::dmat4(1.0)};
+      F.inter1 = appended(F.inter, F.c0, F.c1, F.R);
+      F.q_inter1 = frob(F.inter1.Q - glm::dmat4(1.0));
+      F.r_inter = fradius_[f];
+    }
+    double w_now = 0;
+    const double h_now = skin(x, xref_, false, UINT32_MAX);
     for (size_t a = 0; a < nf; ++a) {
+      const Frame& A = frames_[a];
       for (size_t c = a + 1; c < nf; ++c)
-        if (frames_[a].body != frames_[c].body) w_now = std::max(w_now, glm::length(frames_[a].T - frames_[c].T));
-      if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(frames_[a].T));
+        if (A.body != frames_[c].body) w_now = std::max(w_now, pose_drift(A.inter1, frames_[c].inter1, A.r_inter, frames_[c].r_inter));
+      if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(A.inter1.m - A.inter1.c));
     }
     h_ = std::max(0.5 * delta_, h_now) * (1 + 1e-9) + 1e-300;
     W_ = std::max(delta_, w_now) * (1 + 1e-9) + 1e-300;
     const double need_inter = 1.5 * delta_;  // the contact sweep looks at pairs within delta + delta / 2
-    const double G_inter = need_inter + 2 * h_ + W_;
+    const double G_inter = (need_inter + 2 * h_ + W_) / (1 - kUMax);
     fresh_.clear();
     for (size_t a = 0; a < nb; ++a)
       for (size_t c = a + 1; c < nb; ++c) {
@@ -479,9 +878,14 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
         const double gap = box_gap(bbox[a].lo, bbox[a].hi, bbox[c].lo, bbox[c].hi);
         // Bodies farther apart than G may drift by what separates them (minus the rest).
         if (nf <= kMatrixFrames) {
-          const double al = can_meet ? std::max(W_, gap - need_inter - 2 * h_) : inf;
+          const double al = can_meet ? std::max(W_, (1 - kUMax) * gap - need_inter - 2 * h_) : inf;
           for (uint32_t f = bodies_[a].f0; f < bodies_[a].f0 + bodies_[a].fn; ++f)
-            for (uint32_t g = bodies_[c].f0; g < bodies_[c].f0 + bodies_[c].fn; ++g) allow_[size_t(f) * nf + g] = al;
+            for (uint32_t g = bodies_[c].f0; g < bodies_[c].f0 + bodies_[c].fn; ++g) {
+              const size_t k = size_t(f) * nf + g;
+              allow_[k] = al;
+              sides_[k] = 3;
+              sides1_[k] = can_meet ? drift_sides(f, g, al, false, 3) : 3;
+            }
         }
         if (!can_meet || gap > G_inter) continue;
         la.clear();
@@ -509,23 +913,19 @@ double PairCache::frame_gap(uint32_t f, uint32_t g) const {
                   glm::length(fball_[f] - fball_[g]) - fradius_[f] - fradius_[g]);
 }
 
-// Whether every vertex of a and b lies in one frame (no drift between frames to allow for).
-bool PairCache::one_frame(const Elem& a, const Elem& b) const {
-  const uint32_t f = vframe_[a.v[0]];
-  for (uint8_t k = 0; k < a.n; ++k)
-    if (vframe_[a.v[k]] != f) return false;
-  for (uint8_t k = 0; k < b.n; ++k)
-    if (vframe_[b.v[k]] != f) return false;
-  return true;
-}
-
 // Pairs of la x lb (or of la with itself) whose reference boxes come within G (G_in when
-// both lie in one frame), through a grid over the 3D shadow (a 4D contact is also a
-// shadow contact; w is the last test).
+// both elements have one frame), through a grid over the 3D shadow (a 4D contact is also
+// a shadow contact; w is the last test). Each element sits in the one cell of its box's
+// low corner; cells are G plus the largest extent wide (elements wider than 1.5 times
+// the mean go to a list of their own, tested against everything), so the boxes of two
+// elements within G have their corners in the same or neighbouring cells. Appends the
+// pairs sorted by (a, b) when la and lb are sorted and every la is below every lb.
 void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G,
                         double G_in) {
-  Box all{dvec4(std::numeric_limits<double>::infinity()), dvec4(-std::numeric_limits<double>::infinity())};
+  const double inf = std::numeric_limits<double>::infinity();
+  Box all{dvec4(inf), dvec4(-inf)};
   double extent = 0;
+  const size_t n = la.size() + lb.size();
   for (const auto* L : {&la, &lb})
     for (uint32_t e : *L) {
       all.lo = glm::min(all.lo, ebox_[e].lo);
@@ -533,35 +933,60 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       const dvec4 d = ebox_[e].hi - ebox_[e].lo;
       extent += std::max({d.x, d.y, d.z});
     }
-  const size_t n = la.size() + lb.size();
+  const double big_at = 1.5 * extent / double(std::max<size_t>(n, 1));
   const double span = std::max({all.hi.x - all.lo.x, all.hi.y - all.lo.y, all.hi.z - all.lo.z});
-  const double cell = std::max({extent / double(n) + G, span * 1e-6, 1e-12});
-  const dvec4 o = all.lo - dvec4(G);
-  auto c = [&](double q, double org) { return int64_t(std::floor((q - org) / cell)); };
-  auto key = [](int64_t i, int64_t j, int64_t k) { return (uint64_t(i) << 42) | (uint64_t(j) << 21) | uint64_t(k); };
-  entries_.clear();
+  const double cell = std::max({big_at + G, span * 1e-6, 1e-12}) * (1 + 1e-9);
+  const dvec4 o = all.lo - dvec4(2 * cell);  // every index >= 1: the neighbours below stay >= 0
+  auto c = [&](double q, double org) { return uint64_t(std::floor((q - org) / cell)); };
+  auto key = [](uint64_t i, uint64_t j, uint64_t k) { return (i << 42) | (j << 21) | k; };
   std::vector<uint32_t>& big = big_;
   big.clear();
+  entries_.clear();
   const uint32_t TAG = 0x80000000u;
   for (int side = 0; side < 2; ++side)
     for (uint32_t e : side ? lb : la) {
-      const Box& b = ebox_[e];
-      const int64_t x0c = c(b.lo.x - 0.5 * G, o.x), x1c = c(b.hi.x + 0.5 * G, o.x);
-      const int64_t y0c = c(b.lo.y - 0.5 * G, o.y), y1c = c(b.hi.y + 0.5 * G, o.y);
-      const int64_t z0c = c(b.lo.z - 0.5 * G, o.z), z1c = c(b.hi.z + 0.5 * G, o.z);
-      cell0_[e] = {x0c, y0c, z0c};
-      if ((x1c - x0c + 1) * (y1c - y0c + 1) * (z1c - z0c + 1) > 64) {
+      const Box& bx = ebox_[e];
+      const dvec4 d = bx.hi - bx.lo;
+      if (std::max({d.x, d.y, d.z}) > big_at) {
         big.push_back(side ? e | TAG : e);
         continue;
       }
-      for (int64_t i = x0c; i <= x1c; ++i)
-        for (int64_t j = y0c; j <= y1c; ++j)
-          for (int64_t k = z0c; k <= z1c; ++k) entries_.push_back({key(i, j, k), side ? e | TAG : e});
+      const uint64_t i = c(bx.lo.x, o.x), j = c(bx.lo.y, o.y), k = c(bx.lo.z, o.z);
+      cell0_[e] = {int64_t(i), int64_t(j), int64_t(k)};
+      if (!self && side == 0) continue;  // la's elements look up lb's cells
+      entries_.push_back({key(i, j, k), e});
     }
   std::sort(entries_.begin(), entries_.end());
-  auto consider = [&](uint32_t p, uint32_t q) {
-    const uint32_t a = std::min(p, q), b = std::max(p, q);
-    if (a == b) return;
+  // The entries' shadow boxes beside them (the scan over a cell's run rejects most
+  // partners without touching their elements).
+  ebox3_.resize(entries_.size());
+  for (size_t r = 0; r < entries_.size(); ++r) {
+    const Box& bx = ebox_[entries_[r].second];
+    ebox3_[r] = {bx.lo.x, bx.lo.y, bx.lo.z, bx.hi.x, bx.hi.y, bx.hi.z};
+  }
+  // Cell -> its run in entries_, by open addressing (a power of two, at least twice the cells).
+  size_t cap = 16;
+  while (cap < 2 * entries_.size()) cap *= 2;
+  hkeys_.assign(cap, UINT64_MAX);
+  hrun_.resize(cap);
+  for (size_t s0 = 0; s0 < entries_.size();) {
+    size_t t = s0;
+    while (t < entries_.size() && entries_[t].first == entries_[s0].first) ++t;
+    size_t h = size_t((entries_[s0].first * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+    while (hkeys_[h] != UINT64_MAX) h = (h + 1) & (cap - 1);
+    hkeys_[h] = entries_[s0].first;
+    hrun_[h] = {uint32_t(s0), uint32_t(t)};
+    s0 = t;
+  }
+  auto run_of = [&](uint64_t k) -> std::pair<uint32_t, uint32_t> {
+    size_t h = size_t((k * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+    while (hkeys_[h] != UINT64_MAX) {
+      if (hkeys_[h] == k) return hrun_[h];
+      h = (h + 1) & (cap - 1);
+    }
+    return {0, 0};
+  };
+  auto consider = [&](uint32_t a, uint32_t b) {  // a < b
     const Elem &A = elems_[a], &B = elems_[b];
     const dvec4 gap = glm::max(glm::max(ebox_[a].lo - ebox_[b].hi, ebox_[b].lo - ebox_[a].hi), dvec4(0));
     const double g2 = glm::dot(gap, gap);
@@ -569,41 +994,46 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
     if (self && adjacent(A, B)) return;
     // The cheap bound at the reference (what cheap_bound gives at x0).
     const double lbd = std::max(std::sqrt(g2), glm::length(eball_[a] - eball_[b]) - eradius_[a] - eradius_[b]);
-    // Farther than G at the reference: need not be listed (G_in: both inside one frame).
-    if (lbd > (G_in < G && one_frame(A, B) ? G_in : G)) return;
-    fresh_.push_back({a, b, lbd + S0_[a] + S0_[b] + d_of(eframe_[a], eframe_[b], true), NEVER});
+    // Farther than G at the reference: need not be listed (G_in: both of one frame).
+    if (lbd > (G_in < G && eframe_[a] == eframe_[b] ? G_in : G)) return;
+    fresh_.push_back({a, b, lbd + S0_[a] + S0_[b] + d_of(eframe_[a], eframe_[b], true), NEVER, false, self});
   };
-  for (size_t s = 0; s < entries_.size();) {
-    size_t t = s;
-    while (t < entries_.size() && entries_[t].first == entries_[s].first) ++t;
-    for (size_t i = s; i < t; ++i)
-      for (size_t j = i + 1; j < t; ++j) {
-        const uint32_t p = entries_[i].second, q = entries_[j].second;
-        if (!self && ((p ^ q) & TAG) == 0) continue;  // both from one side
-        const uint32_t a = p & ~TAG, b = q & ~TAG;
-        // Once: in the cell where both grown boxes' cell ranges start (a cell both cover).
-        const auto &ca = cell0_[a], &cb = cell0_[b];
-        if (key(std::max(ca[0], cb[0]), std::max(ca[1], cb[1]), std::max(ca[2], cb[2])) != entries_[s].first) continue;
-        consider(a, b);
-      }
-    s = t;
+  // Big elements of the partner side (self: all of them), in index order.
+  std::vector<uint32_t>& big_b = lb_big_;
+  big_b.clear();
+  for (uint32_t p : big)
+    if (self || (p & TAG)) big_b.push_back(p & ~TAG);
+  std::sort(big_b.begin(), big_b.end());
+  std::vector<uint32_t>& cand = cand_;
+  for (uint32_t a : la) {
+    cand.clear();
+    const Box& bx = ebox_[a];
+    const dvec4 d = bx.hi - bx.lo;
+    if (std::max({d.x, d.y, d.z}) > big_at) {  // a big one: every partner
+      for (uint32_t b : self ? la : lb)
+        if (b > a) cand.push_back(b);
+    } else {
+      const auto& c0 = cell0_[a];
+      const double lx = bx.lo.x - G, ly = bx.lo.y - G, lz = bx.lo.z - G;
+      const double hx = bx.hi.x + G, hy = bx.hi.y + G, hz = bx.hi.z + G;
+      for (int64_t di = -1; di <= 1; ++di)
+        for (int64_t dj = -1; dj <= 1; ++dj)
+          for (int64_t dk = -1; dk <= 1; ++dk) {
+            const auto [r0, r1] = run_of(key(uint64_t(c0[0] + di), uint64_t(c0[1] + dj), uint64_t(c0[2] + dk)));
+            for (uint32_t r = r0; r < r1; ++r) {
+              if (entries_[r].second <= a) continue;
+              const auto& q = ebox3_[r];
+              if (q[0] > hx || q[1] > hy || q[2] > hz || q[3] < lx || q[4] < ly || q[5] < lz) continue;
+              cand.push_back(entries_[r].second);
+            }
+          }
+      for (uint32_t b : big_b)
+        if (b > a) cand.push_back(b);
+    }
+    const size_t first = fresh_.size();
+    for (uint32_t b : cand) consider(a, b);
+    std::sort(fresh_.begin() + first, fresh_.end(), [](const Pair& p, const Pair& q) { return p.b < q.b; });
   }
-  // Elements too large for the grid: against everything on the other side.
-  for (uint32_t p : big) {
-    const uint32_t a = p & ~TAG;
-    const bool from_b = (p & TAG) != 0;
-    const std::vector<uint32_t>& other = self ? la : (from_b ? la : lb);
-    for (uint32_t e : other) consider(a, e);
-  }
-}
-
-// The contact sweep's threshold for a pair: its avoidance distance plus half of it, the
-// slack for the motion pushes add during a sweep (pushes between bodies are at most
-// delta / 2; those inside a cloth, at most its own avoidance distance / 2). A pair that
-// pushes from elsewhere bring closer still is seen at the next sweep's look; the safety
-// pass does not depend on it.
-double PairCache::contact_threshold(const Pair& p) const {
-  return 1.5 * pair_delta(elems_[p.a], elems_[p.b]);
 }
 
 // Element and frame-pair budgets. Invariant, for every pair p = (a, b) of frames (A, B):
@@ -650,12 +1080,18 @@ void PairCache::init_budgets() {
     if (A != B && nf <= kMatrixFrames) group_pairs_[fill_[size_t(std::min(A, B)) * nf + std::max(A, B)]++] = i;
   }
   // Split each pair's present slack: half to each element (one frame), a third to each
-  // element and to the frame pair (two frames).
+  // element and to the frame pair (two frames); a pair with little slack is watched.
+  watch_.clear();
   for (uint32_t i = 0; i < np; ++i) {
-    const Pair& p = pair_at(i);
+    Pair& p = pair_at(i);
     const uint32_t A = eframe_[p.a], B = eframe_[p.b];
     const double Dg = d_of(A, B, false);
     const double slack = p.K - contact_threshold(p) - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
+    p.watch = slack < kWatch * contact_threshold(p);
+    if (p.watch) {
+      watch_.push_back(i);
+      continue;
+    }
     const double part = A == B ? 0.5 * slack : slack / 3;
     lam_e_[p.a] = std::min(lam_e_[p.a], S1_[p.a] + part);
     lam_e_[p.b] = std::min(lam_e_[p.b], S1_[p.b] + part);
@@ -690,6 +1126,16 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     init_budgets();
     budgets_ = true;
   }
+  // The safety pass at the positions the last contact scan of this step saw: that scan
+  // kept the pairs it looked at whose bound was within the floor (every other pair's
+  // bound, looked at or certified by the budgets, exceeds the contact threshold or was
+  // found above the floor), and the budgets were re-split then, so no element is hot.
+  if (safety && same && stash_step_ == step_ && valid_) {
+    out_ = stash_;
+    return;
+  }
+  stash_step_ = safety ? UINT64_MAX : step_;
+  stash_.clear();
   if (++stamp_ == 0) {  // wrapped: no pair may look visited
     std::fill(seen_.begin(), seen_.end(), 0u);
     stamp_ = 1;
@@ -703,13 +1149,15 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     if (safety && i < nadj) return;  // adjacent pairs are the contact sweep's only
     ++counters_.visited;
     Pair& p = pair_at(i);
-    const double thr = safety ? 0.25 * pair_delta(elems_[p.a], elems_[p.b]) : contact_threshold(p);
+    const double thr = safety ? 0.25 * pair_delta(p) : contact_threshold(p);
     double lb = bound(p) - tol(p.K);
     if (lb > thr) return;
     // The contact sweep skips a listed pair whose bound reaches delta_pair: an exact
-    // distance helps only below that, and hardly for a pair found in contact lately.
-    const bool worth = safety || (lb < pair_delta(elems_[p.a], elems_[p.b]) && (!p.near || step_ - p.tight >= 8));
+    // distance helps only below that, and hardly for a pair found in contact lately. A
+    // watched pair gets a fresh bound (the cheap ones first) when its slack is gone.
+    const bool worth = safety || ((lb < pair_delta(p) || p.watch) && (!p.near || step_ - p.tight >= 8));
     if (p.tight != step_ && worth && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
+    if (!safety && i >= nadj && lb <= 0.25 * pair_delta(p)) stash_.push_back({p.a, p.b});
     if (safety) {
       out_.push_back({p.a, p.b});
     } else {
@@ -728,10 +1176,16 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     const double thr = contact_threshold(p);
     const double Dg = d_of(A, B, false);
     auto slack_of = [&] { return p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg; };
+    if (p.watch) return std::numeric_limits<double>::infinity();  // looked at every scan
     double slack = slack_of();
     if (slack < (hot_kind == 0 ? 0.25 * thr : 0.0) && p.tight != step_) {
       tighten(p, x0, i < nadj);
       slack = slack_of();
+    }
+    if (slack < kWatch * thr) {  // from now on looked at every scan (visited this one)
+      p.watch = true;
+      watch_.push_back(i);
+      return std::numeric_limits<double>::infinity();
     }
     const double part = slack / (two ? 3 : 2);
     if (hot_kind != 0 || p.a != e) lam_e_[p.a] = std::min(lam_e_[p.a], std::max(S1_[p.a], S1_[p.a] + part));
@@ -744,6 +1198,39 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     }
     return p.K - thr - tol(p.K) - lam_e_[p.a] - lam_e_[p.b];
   };
+  // Watched pairs: each looked at; one whose slack has grown (a fresh bound, tried every
+  // 8 steps while it is short) rejoins the budgets with a share of it, its elements' and
+  // frame pair's budgets cut to that share (never below their present S and D).
+  {
+    size_t w = 0;
+    for (size_t k = 0; k < watch_.size(); ++k) {
+      const uint32_t i = watch_[k];
+      visit(i);
+      Pair& p = pair_at(i);
+      const uint32_t A = eframe_[p.a], B = eframe_[p.b];
+      const bool two = A != B && nf <= kMatrixFrames;
+      const double thr = contact_threshold(p), Dg = d_of(A, B, false);
+      double slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
+      if (slack < 2 * kWatch * thr && p.tight != step_ && (p.tried == 0 || uint32_t(step_ + 1) - p.tried >= 8)) {
+        p.tried = uint32_t(step_ + 1);
+        tighten(p, x0, i < nadj);
+        slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
+      }
+      if (!(slack >= 2 * kWatch * thr)) {
+        watch_[w++] = i;
+        continue;
+      }
+      const double part = slack / (two ? 3 : 2);
+      lam_e_[p.a] = std::min(lam_e_[p.a], S1_[p.a] + part);
+      lam_e_[p.b] = std::min(lam_e_[p.b], S1_[p.b] + part);
+      if (two) {
+        double& lg = lam_g_[size_t(std::min(A, B)) * nf + std::max(A, B)];
+        lg = std::min(lg, D1_[size_t(std::min(A, B)) * nf + std::max(A, B)] + part);
+      }
+      p.watch = false;
+    }
+    watch_.resize(w);
+  }
   for (uint32_t e = 0; e < elems_.size(); ++e) {
     if (!(S1_[e] > lam_e_[e])) continue;
     double lam = std::numeric_limits<double>::infinity();
@@ -794,8 +1281,10 @@ const PairCache::PairList& PairCache::uncertified(const Positions& x0, const Pos
 void PairCache::commit() {
   S0_.swap(S1_);
   D0_.swap(D1_);
+  sides_ = sides1_;
   for (Frame& f : frames_) {
-    f.C0 += f.T;
+    f.self = f.self1;
+    f.inter = f.inter1;
     f.P0 += glm::length(f.T);
   }
   ++step_;

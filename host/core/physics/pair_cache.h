@@ -5,14 +5,17 @@
 // its vertices relative to each other. Split every body into frames (a rigid or fixed body
 // is one frame; a self-colliding cloth is cut into patches of about 64 vertices, so that a
 // region moving as one costs nothing even while the cloth as a whole deforms): each step a
-// frame's translation T is the mean displacement of its vertices, each element accumulates
-// S += (its vertices' largest displacement - T of its frame), each pair of frames D +=
-// |T_f - T_g|. So one distance d at a reference time buys the budget K = d + S_a + S_b +
-// D_fg: at any later time the distance is at least K - S_a - S_b - D_fg (S, D then), certified
-// without recomputing it. (2) The list holds every pair that was within G at the reference
-// positions; while no vertex has strayed more than h from its reference (after removing its
-// frame's translation) and no two frames drifted more than W apart (far frames: what
-// separated them), a pair not in the list is farther than G - 2h - W, more than any test needs.
+// frame's motion is the rigid map that best fits its vertices' (mean translation and a
+// fitted rotation), each element accumulates S += (its vertices' largest residual off its
+// frame's map, plus the rotation's blend inside the step), each pair of frames D += (how
+// far their maps disagree over their elements). So one distance d at a reference time buys
+// the budget K = d + S_a + S_b + D_fg: at any later time the distance is at least K - S_a -
+// S_b - D_fg (S, D then), certified without recomputing it. (2) The list holds every pair
+// that was within G at the reference positions; while no vertex has strayed more than h
+// from where its frame's pose since the reference puts it and no two frames' poses
+// disagree by more than W (far frames: what separated them), a pair not in the list is
+// farther than (1 - kUMax) G - 2h - W, more than any test needs. docs/PHYSICS.md has the
+// arguments in full.
 //
 // [owner thread] Owned by World::Impl; no globals. Allocates only when a rebuild needs
 // more room than any before.
@@ -41,6 +44,13 @@ class PairCache {
     double lb;  // a lower bound of their distance (adjacent: of the features tested) at x
   };
   using CandidateList = std::vector<Candidate>;
+  // y -> m + Q (y - c): a frame's rigid motion since a reference (Q orthogonal up to
+  // rounding, which the checks measure).
+  struct Pose {
+    glm::dvec4 m{0}, c{0};
+    glm::dmat4 Q{1.0};
+    glm::dvec4 operator()(const glm::dvec4& y) const { return m + Q * (y - c); }
+  };
 
   explicit PairCache(double thickness = 0.01) : delta_(thickness) {}
   void set_thickness(double delta) { delta_ = delta; }
@@ -86,9 +96,18 @@ class PairCache {
     double h_self = 0, W_self = 0;
     bool self_valid = false;
   };
-  struct Frame {  // a set of one body's vertices whose mean translation measures their motion
+  struct Frame {  // a set of one body's vertices whose best-fit rigid motion measures their motion
     uint32_t body = 0, count = 0;
-    glm::dvec4 C0{0}, Cref{0}, Cref_self{0}, T{0};  // accumulated translation, at the references, this step's
+    // This step: its vertices' means at x0 and x (T = c1 - c0), its best-fit rotation R
+    // (x0 - c0 -> x - c1), u bounding 1 - the least singular value of (1 - t) I + t R on
+    // [0, 1], r0 the largest distance to c0 of its elements' vertices at x0.
+    glm::dvec4 c0{0}, c1{0}, T{0};
+    glm::dmat4 R{1.0};
+    double u = 0, r0 = 0;
+    Pose self, inter;    // committed motion since the body's own list's reference, the one between bodies
+    Pose self1, inter1;  // the same with this step's motion appended
+    double q_self1 = 0, q_inter1 = 0;  // |Q - I|_F of those
+    double r_self = 0, r_inter = 0;  // its elements' radius about the reference centre (pose.c)
     double P0 = 0;  // accumulated |T| (D's bound when there are many frames)
   };
   struct Pair {
@@ -96,39 +115,61 @@ class PairCache {
     double K;         // the budget (see the header comment)
     uint64_t tight;   // the step whose exact distance K holds (no second try that step)
     bool near = false;  // that exact distance was within the pair's avoidance distance
+    bool self = false;  // of one body (its avoidance distance: edelta_ of its elements)
+    bool watch = false;  // looked at every scan (in watch_), outside the budgets' split
+    uint32_t tried = 0;  // watched: 1 + the step (low bits) of its last fresh bound, 0: none
   };
 
-  double pair_delta(const Elem& a, const Elem& b) const {
-    return a.body == b.body ? bodies_[a.body].self_delta : delta_;
-  }
   double d_of(uint32_t F, uint32_t G, bool committed) const;  // D of two frames
   uint32_t patch(uint32_t v0, uint32_t vn, const Positions& x, uint32_t want);
+  void fit_rotations(const Positions& x0, const Positions& x);  // each frame's R and u this step
+  double step_drift(const Frame& f, const Frame& g) const;       // D's growth this step
+  static double pose_drift(const Pose& a, const Pose& b, double ra, double rb);
+  double skin(const Positions& x, const Positions& ref, bool self, uint32_t b_only) const;
+  uint8_t drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev);
+  bool region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b);
   void motion(const Positions& x0, const Positions& x);  // S1_, D1_, each frame's T, valid_
   void rebuild(const Positions& x0, const Positions& x);
   void settle(const Pair* old_begin, const Pair* old_end);
   double tighten(Pair& p, const Positions& x0, bool adjacent);
   double bound(const Pair& p) const;
-  double contact_threshold(const Pair& p) const;
+  double pair_delta(const Pair& p) const { return p.self ? edelta_[p.a] : delta_; }
+  // The contact sweep's threshold for a pair: its avoidance distance plus half of it, the
+  // slack for the motion pushes add during a sweep (pushes between bodies are at most
+  // delta / 2; those inside a cloth, at most its own avoidance distance / 2). A pair that
+  // pushes from elsewhere bring closer still is seen at the next sweep's look; the safety
+  // pass does not depend on it.
+  double contact_threshold(const Pair& p) const { return 1.5 * pair_delta(p); }
   void init_budgets();
   double lam_group(uint32_t A, uint32_t B) const;
   void scan(const Positions& x0, const Positions& x, bool safety);
   Pair& pair_at(uint32_t i) { return i < adjacent_.size() ? adjacent_[i] : pairs_[i - adjacent_.size()]; }
   const Pair& pair_at(uint32_t i) const { return i < adjacent_.size() ? adjacent_[i] : pairs_[i - adjacent_.size()]; }
   void collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G, double G_in);
-  bool one_frame(const Elem& a, const Elem& b) const;
   double frame_gap(uint32_t f, uint32_t g) const;
 
   double delta_;
   std::vector<Elem> elems_;
   std::vector<Body> bodies_;
   std::vector<Frame> frames_;
+  std::vector<double> edelta_;            // per element: its body's own avoidance distance
   std::vector<uint32_t> vframe_, eframe_;  // frame of each vertex, of each element (its first vertex's)
   std::vector<double> S0_, S1_;          // per element, committed / current
   std::vector<double> D0_, D1_;          // per frame pair (nf <= kMatrixFrames), accumulated |T_f - T_g|
   std::vector<double> allow_;            // per frame pair: the drift the lists tolerate
   std::vector<uint8_t> active_;          // per frame pair: pairs are listed across it (D kept)
-  std::vector<double> off_;              // per vertex: this step's displacement off its frame's
-  Positions drift_;                      // per frame: drift since the self and the inter reference
+  std::vector<double> off_;              // per vertex: this step's residual off its frame's motion
+  // Vertices of an element whose frame is not theirs, with that frame: the lists' skin
+  // checks them against it too (an element's points follow its own frame).
+  std::vector<std::pair<uint32_t, uint32_t>> border_;
+  // Per frame: its elements (those whose first vertex is its) and their vertices (CSR).
+  std::vector<uint32_t> felem_start_, felem_, fvert_start_, fvert_;
+  std::vector<double> vdrift_, vproj_;  // region_drift scratch, per vertex
+  // Per frame pair (a < c): the sides whose drift test held at the committed state, at x
+  // (bit 1: the disagreement of the poses bounded over a's region, bit 2: over c's).
+  std::vector<uint8_t> sides_, sides1_;
+  double eps_ = 0;                       // this step: the largest u of any frame
+  std::vector<std::array<double, 26>> mom_;  // fit scratch: per frame sum y y^T (10), sum d y^T (16)
   Positions xref_, xref_self_;  // references of the list between bodies, of each body's own
   double h_ = 0, W_ = 0;
   bool built_ = false, valid_ = false, inter_valid_ = false;
@@ -136,7 +177,8 @@ class PairCache {
   uint64_t step_ = 0, rebuilds_ = 0;
   Counters counters_;
   std::vector<Pair> pairs_, adjacent_, fresh_, next_;  // pairs_: each body's own, then between bodies
-  PairList out_;
+  PairList out_, stash_;  // stash_: the safety pass's pairs as the last contact scan saw them
+  uint64_t stash_step_ = UINT64_MAX;
   CandidateList out_c_;
   Positions xs_;  // x at the last scan (the step seen_step_)
   uint64_t seen_step_ = UINT64_MAX;
@@ -145,6 +187,10 @@ class PairCache {
   bool budgets_ = false;
   std::vector<double> lam_e_, lam_g_;
   std::vector<uint32_t> elem_start_, elem_pairs_, group_start_, group_pairs_, fill_, always_, seen_;
+  // Pairs with less slack than kWatch x their threshold: looked at every scan instead of
+  // holding their elements' budgets down (an element beside one stays cold).
+  std::vector<uint32_t> watch_;
+  static constexpr double kWatch = 0.25;
   uint32_t stamp_ = 0;
   // Rebuild scratch.
   struct Box {
@@ -153,14 +199,22 @@ class PairCache {
   std::vector<Box> ebox_, bbox_, fbox_;
   Positions fball_, eball_;  // frame and element balls' centres and radii
   std::vector<double> fradius_, eradius_;
-  std::vector<std::array<int64_t, 3>> cell0_;  // each element's first grid cell in collect
+  std::vector<std::array<int64_t, 3>> cell0_;  // each element's grid cell in collect
   std::vector<uint32_t> bucket_;
   std::vector<Pair> sorted_;
   std::vector<uint32_t> e_first_, la_, lb_, big_;
   std::vector<std::pair<uint64_t, uint32_t>> entries_;
+  std::vector<uint64_t> hkeys_;
+  std::vector<std::pair<uint32_t, uint32_t>> hrun_;
+  std::vector<uint32_t> lb_big_, cand_;
+  std::vector<std::array<double, 6>> ebox3_;
   std::vector<uint32_t> order_;
   static constexpr size_t kMatrixFrames = 128;
   static constexpr uint32_t kPatchVertices = 64;
+  // The lists' room for rotation: a list is kept while every frame's interpolated motion
+  // shrinks no distance by more than this fraction (G is grown by it); a step's fitted
+  // rotation is used only while its u stays under half of it.
+  static constexpr double kUMax = 0.01;
 };
 
 }  // namespace sb::core::physics
