@@ -777,6 +777,13 @@ struct World::Impl {
     dmat4 part_M{1.0};
     dvec4 part_t{0};
     std::vector<uint32_t> active;
+    // Rigid G: each element's motion bound at this query (entry_motion, since_epoch per
+    // epoch slot), computed once per element of G and shared by all its entries (an
+    // element of G has a dozen or more partners in a resting contact): valid while the
+    // stamp equals mgen, which changes with the carry changes and the margin.
+    uint64_t mgen = 0;
+    mutable std::vector<uint64_t> mref_gen, mep_gen;
+    mutable std::vector<double> mref, mep;
   };
   std::vector<SolidPair> solid_;
   std::vector<dvec4> elem_c_;     // rigid: each element's centroid in the body's frame
@@ -785,6 +792,18 @@ struct World::Impl {
   std::vector<double> emot_;      // deformable D: each element's motion bound at this query
   std::vector<double> vmot_;      // and each vertex's
   uint64_t solid_rebuilds_ = 0, solid_looked_ = 0, solid_exact_ = 0;
+  uint64_t mot_gen_ = 0;  // SolidPair::mgen's source (unique over all pairs)
+  // A rigid G's motion caches, sized to G's elements, their stamps out of date.
+  void new_motion(SolidPair& sp) {
+    sp.mgen = ++mot_gen_;
+    const size_t n = bodies[sp.G].en;
+    if (sp.mref_gen.size() != n) {
+      sp.mref_gen.assign(n, 0);
+      sp.mref.assign(n, 0.0);
+      sp.mep_gen.assign(n * kEpochs, 0);
+      sp.mep.assign(n * kEpochs, 0.0);
+    }
+  }
   // Skin of the kept lists: pairs within the query's need + skin at the reference are
   // kept, and the list serves until the motion since then passes the skin.
   double skin() const { return params.thickness; }
@@ -864,6 +883,7 @@ struct World::Impl {
       sp.dt = c.t - sp.ref.t;
       sp.dm = KeptPairs::norm2_bound(sp.dM);
       sp.near_mot = near_motion(sp, sp.dM, sp.dt, sp.dm) + margin;
+      new_motion(sp);
       return sp.body_mot = sp.dm * bodies[sp.G].r_max + glm::length(sp.dt) + margin;
     }
     const Body& d = bodies[sp.D];
@@ -909,6 +929,7 @@ struct World::Impl {
     }
     const BodyBvh::Carry c = carry_of(sp);
     const uint32_t e = ++sp.epoch, s = e % kEpochs;
+    new_motion(sp);
     sp.ring_M[s] = c.M;
     sp.ring_t[s] = c.t;
     for (uint32_t k = 0; k < kEpochs; ++k) {
@@ -956,13 +977,21 @@ struct World::Impl {
       for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, dist4(sp.y_now[el.v[k] - d.v0], y[el.v[k] - d.v0]));
       return m + sp.margin;
     }
-    const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs;
-    return KeptPairs::element_motion(sp.ring_dM[s], sp.ring_dt[s], sp.ring_f[s], elem_c_[e], elem_rho_[e]) + sp.margin;
+    const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs, c = q.j * kEpochs + s;
+    if (sp.mep_gen[c] != sp.mgen) {
+      sp.mep_gen[c] = sp.mgen;
+      sp.mep[c] = KeptPairs::element_motion(sp.ring_dM[s], sp.ring_dt[s], sp.ring_f[s], elem_c_[e], elem_rho_[e]) + sp.margin;
+    }
+    return sp.mep[c];
   }
   double entry_motion(const SolidPair& sp, const KeptPairs::Entry& q) const {
     if (sp.D == NONE) {
-      const uint32_t e = bodies[sp.G].e0 + q.j;
-      return KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[e], elem_rho_[e]) + sp.margin;
+      if (sp.mref_gen[q.j] != sp.mgen) {
+        const uint32_t e = bodies[sp.G].e0 + q.j;
+        sp.mref_gen[q.j] = sp.mgen;
+        sp.mref[q.j] = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[e], elem_rho_[e]) + sp.margin;
+      }
+      return sp.mref[q.j];
     }
     return emot_[sp.D == sp.H ? q.i : q.j];
   }
@@ -1031,6 +1060,7 @@ struct World::Impl {
     for (uint32_t si = 0; si < solid_.size(); ++si) {
       SolidPair& sp = solid_[si];
       const double margin = sp.margin = near_margin(body_box_[sp.A], body_box_[sp.B]);
+      if (sp.D == NONE) new_motion(sp);  // the margin enters every motion bound
       const double need = safety ? std::max(floor, body_motion_[sp.A] + body_motion_[sp.B]) : delta + max_motion();
       // Bodies apart: no pair within need now (the list, if any, keeps its reference).
       if (box_distance(body_box_[sp.A], body_box_[sp.B]) > need + margin) continue;
@@ -1358,6 +1388,8 @@ struct World::Impl {
     bool still = true;
   };
   mutable std::vector<Pending> pending_;  // per body (rigid): for moved_in_sweep()
+  mutable std::vector<uint64_t> mis_ver_;  // per element (rigid): moved_in_sweep()'s memo
+  mutable std::vector<double> mis_;
   const Pending& pending(uint32_t bi) const {
     const Body& b = bodies[bi];
     Pending& pd = pending_[bi];
@@ -1387,14 +1419,22 @@ struct World::Impl {
       // cur() moves a point x = c + R (o + u) of the element (o its centroid in the body's
       // frame, |u| <= rho) by dt (v + W R o + W R u): at most dt (|v + W R o| + |W|_F rho),
       // v and W the sweep's pending changes (kept per body until they change).
+      // Kept per element until the body's changes do (the same bits): a resting contact
+      // asks for an element with each of its many partners.
+      if (mis_ver_[e] == b.ver) return mis_[e];
+      mis_ver_[e] = b.ver;
       const Pending& pd = pending(elems[e].body);
-      if (pd.still) return 0;
-      return glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
+      if (pd.still) return mis_[e] = 0;
+      return mis_[e] = glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
     }
     return cache_.moved(b.ce0 + (e - b.e0), x);  // x since this sweep's query (the cache's scan)
   }
   void contact_sweep() {
     const double slack = max_motion();
+    if (mis_ver_.size() != elems.size()) {
+      mis_ver_.assign(elems.size(), 0);
+      mis_.assign(elems.size(), 0.0);
+    }
     for (const auto& [ca, cb, lb] : cache_.contact_pairs(x0, x)) contact_pair(cache_elem_[ca], cache_elem_[cb], lb, slack);
     near_pairs(false);
     for (const Near& n : near_c_) contact_pair(n.a, n.b, n.lb, slack, &n);
