@@ -784,6 +784,13 @@ struct World::Impl {
     uint64_t mgen = 0;
     mutable std::vector<uint64_t> mref_gen, mep_gen;
     mutable std::vector<double> mref, mep;
+    // Two solid bodies: per entry, a lower bound of its distance where the sweep last
+    // put it (cur()), at the bodies' cur states seq_a, seq_b (cur_state()).
+    struct AtCur {
+      double l;
+      uint32_t sa, sb;
+    };
+    std::vector<AtCur> at_cur;
   };
   std::vector<SolidPair> solid_;
   std::vector<dvec4> elem_c_;     // rigid: each element's centroid in the body's frame
@@ -957,6 +964,7 @@ struct World::Impl {
     const double far = sp.D == NONE ? reach + 2 * params.thickness : reach;
     sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
                     [&](uint32_t i, uint32_t j) { return lower_bound(x, eh + i, eg + j, reach); });
+    if (sp.D == NONE) sp.at_cur.assign(sp.list.entries().size(), {-std::numeric_limits<double>::infinity(), 0, 0});
   }
   // World elements (of A, of B) of entry q of sp's list, and its motion bound now.
   std::pair<uint32_t, uint32_t> solid_elems(const SolidPair& sp, const KeptPairs::Entry& q) const {
@@ -1388,6 +1396,69 @@ struct World::Impl {
     bool still = true;
   };
   mutable std::vector<Pending> pending_;  // per body (rigid): for moved_in_sweep()
+  // The cur() state of a rigid body is an affine map of its frame: cur(c + R r) =
+  // (c + dt v) + (R + dt W R) r = u + N r, v and W its pending changes (to rounding).
+  // The states that a kept pair's bound at cur was measured at, numbered per body (seq)
+  // and remembered in a ring, so that a later sweep charges the pair only the motion of
+  // its elements between that state and the present one (cur_motion()).
+  static constexpr uint32_t kCurStates = 64;
+  struct CurState {
+    uint32_t seq = 0;
+    dmat4 N{1.0};
+    dvec4 u{0};
+  };
+  struct CurRing {
+    uint64_t ver = 0;  // the body's ver when seq was taken
+    uint32_t seq = 0;  // 0: none yet
+    std::array<CurState, kCurStates> ring;
+    // Memo of the last change asked for (from, to): dN, du, |dN|_F, and the rounding margin.
+    uint32_t from = 0, to = 0;
+    dmat4 dN{0.0};
+    dvec4 du{0};
+    double f = 0, margin = 0;
+  };
+  mutable std::vector<CurRing> cur_ring_;
+  // The number of body bi's present cur() state (rigid), taken into its ring.
+  uint32_t cur_state(uint32_t bi) const {
+    const Body& b = bodies[bi];
+    CurRing& cr = cur_ring_[bi];
+    if (cr.seq == 0 || cr.ver != b.ver) {
+      const Pending& pd = pending(bi);
+      cr.ver = b.ver;
+      CurState& st = cr.ring[++cr.seq % kCurStates];
+      st.seq = cr.seq;
+      st.N = b.R + pd.WR;
+      st.u = b.c + pd.v;
+    }
+    return cr.seq;
+  }
+  // How far any point of element e (of a rigid or fixed body) can have moved between its
+  // body's cur() state `from` and the present one: a rigid body's point u + N (o + w),
+  // |w| <= rho, moves by |dN o + du| + |dN|_2 rho <= that with |dN|_F, plus the rounding
+  // of the cur() positions the bounds are computed from (x = c + R r and cur() to a few
+  // ulps of the magnitudes, 1e-9 of them taken twice); +infinity when `from` has left the
+  // ring. A fixed body's points never move.
+  double cur_motion(uint32_t e, uint32_t from) const {
+    const uint32_t bi = elems[e].body;
+    if (bodies[bi].p.material == Material::Fixed) return 0;
+    const uint32_t to = cur_state(bi);
+    if (from == to) return 0;  // the same state: the same cur() bits
+    CurRing& cr = cur_ring_[bi];
+    const CurState& a = cr.ring[from % kCurStates];
+    if (a.seq != from) return std::numeric_limits<double>::infinity();
+    if (cr.from != from || cr.to != to) {
+      const CurState& z = cr.ring[to % kCurStates];
+      cr.from = from;
+      cr.to = to;
+      cr.dN = z.N - a.N;
+      cr.du = z.u - a.u;
+      cr.f = frobenius(cr.dN);
+      double s = 1;
+      for (int k = 0; k < 4; ++k) s = std::max({s, std::abs(a.u[k]), std::abs(z.u[k])});
+      cr.margin = 2e-9 * (s + 2 * bodies[bi].r_max);
+    }
+    return KeptPairs::element_motion(cr.dN, cr.du, cr.f, elem_c_[e], elem_rho_[e]) + cr.margin;
+  }
   mutable std::vector<uint64_t> mis_ver_;  // per element (rigid): moved_in_sweep()'s memo
   mutable std::vector<double> mis_;
   const Pending& pending(uint32_t bi) const {
@@ -1431,6 +1502,7 @@ struct World::Impl {
   }
   void contact_sweep() {
     const double slack = max_motion();
+    if (cur_ring_.size() != bodies.size()) cur_ring_.resize(bodies.size());
     if (mis_ver_.size() != elems.size()) {
       mis_ver_.assign(elems.size(), 0);
       mis_.assign(elems.size(), 0.0);
@@ -1465,16 +1537,25 @@ struct World::Impl {
       if (kept && lb - moved_in_sweep_body(A.body) - moved_in_sweep_body(B.body) >= delta) return;
       const double ma = moved_in_sweep(ea), mb = moved_in_sweep(eb);
       if (lb - ma - mb >= delta) return;
+      // Two solid bodies: the pair's bound where a sweep last put it, less its elements'
+      // motion between those cur() states and the present ones.
+      SolidPair::AtCur* ac = nullptr;
+      if (kept && solid_[kept->sp].D == NONE) {
+        ac = &solid_[kept->sp].at_cur[kept->entry];
+        if (ac->l - delta >= 0 && ac->l - cur_motion(ea, ac->sa) - cur_motion(eb, ac->sb) >= delta) return;
+      }
       const double lc = lower_bound_cur(ea, eb, delta);  // where this sweep has put them
       if (kept) tighten(*kept, lc, ma, mb);
+      if (ac) *ac = {lc, rigid(A.body) ? cur_state(A.body) : 0, rigid(B.body) ? cur_state(B.body) : 0};
       if (lc >= delta) return;
       // Two solid bodies: most such pairs rest near delta without being within it (links
       // on links), so their exact distance spares the feature tests. A deformable body's
       // pairs within this are mostly in contact: the features straight away.
-      if (kept && solid_[kept->sp].D == NONE) {
+      if (ac) {
         ++solid_exact_;
         const double dc = distance_cur(ea, eb);
         tighten(*kept, dc, ma, mb);
+        ac->l = std::max(lc, dc);
         if (dc >= delta) return;
       }
       const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
