@@ -73,6 +73,14 @@ inline double box_gap(const BodyBvh::Box& a, const BodyBvh::Box& b) {
   return glm::length(g);
 }
 
+// The square of box_gap's length before its root: gap_sq(a, b) > d * d * (1 + 1e-12) implies
+// box_gap(a, b) > d (sqrt is correctly rounded), so a traversal rejects most far pairs
+// without the root and still decides every pair exactly as box_gap(a, b) > d does.
+inline double box_gap_sq(const BodyBvh::Box& a, const BodyBvh::Box& b) {
+  const glm::dvec4 g = glm::max(glm::max(a.lo - b.hi, b.lo - a.hi), glm::dvec4(0));
+  return glm::dot(g, g);
+}
+
 inline BodyBvh::Box BodyBvh::carried(const Box& b, const Carry& c, const glm::dmat4& absM, double eps) {
   if (c.identity) return b;
   const glm::dvec4 mid = 0.5 * (b.lo + b.hi), half = 0.5 * (b.hi - b.lo);
@@ -94,6 +102,8 @@ void BodyBvh::near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, dou
   }
   // Rounding of M p + t: a few ulps of the magnitudes involved, widened generously.
   const double eps = c.identity ? 0.0 : 1e-12 * scale;
+  constexpr uint32_t kHoist = 16;  // leaves are smaller (body_bvh.cpp)
+  Box cb[kHoist];
   stack.clear();
   stack.push_back({0, 0});
   while (!stack.empty()) {
@@ -103,6 +113,20 @@ void BodyBvh::near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, dou
     const Node& nb = b.nodes_[ib];
     const Box bb = carried(nb.box, c, absM, eps);
     if (box_gap(na.box, bb) > d) continue;
+    if (na.count && nb.count && nb.count <= kHoist) {
+      // b's leaf boxes carried once for the whole leaf of a (the same values).
+      for (uint32_t q = 0; q < nb.count; ++q) cb[q] = carried(b.leaf_boxes_[nb.first + q], c, absM, eps);
+      for (uint32_t p = na.first; p < na.first + na.count; ++p)
+        for (uint32_t q = 0; q < nb.count; ++q) {
+          if (const double g = box_gap(a.leaf_boxes_[p], cb[q]); g <= d) {
+            if constexpr (std::is_invocable_v<F, uint32_t, uint32_t, double>)
+              f(a.order_[p], b.order_[nb.first + q], g);
+            else
+              f(a.order_[p], b.order_[nb.first + q]);
+          }
+        }
+      continue;
+    }
     if (na.count && nb.count) {
       for (uint32_t p = na.first; p < na.first + na.count; ++p)
         for (uint32_t q = nb.first; q < nb.first + nb.count; ++q)
@@ -150,12 +174,16 @@ class KeptPairs {
   // the caller's) is at most reach, with k = ke = lb - margin at `epoch` (the reference);
   // in order of (i, j), or (j, i) when by_j. near(): the elements j of b with a reported
   // pair whose bound is at most far, in increasing order: every other element of b was
-  // farther than far from all of a at the reference.
+  // farther than far from all of a at the reference. near_reach()[n], for near()[n] = j:
+  // max(reach, min(far, the least bound of j's pairs) - margin), a distance that every
+  // unlisted pair of j exceeded at the reference (a near element whose pairs all lay
+  // beyond reach may move further before its unlisted pairs come within a query's need).
   // lb must never exceed the pair's distance at the reference (within margin's rounding).
   template <class LB>
   void rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry& c, double reach, double far,
                double margin, bool by_j, uint32_t epoch, BodyBvh::Stack& stack, LB&& lb);
   const std::vector<uint32_t>& near() const { return near_; }
+  const std::vector<double>& near_reach() const { return near_reach_; }
   double far() const { return far_; }
   void invalidate() { valid_ = false; }
   bool valid() const { return valid_; }
@@ -208,7 +236,9 @@ class KeptPairs {
  private:
   std::vector<Entry> entries_;
   std::vector<uint32_t> near_;
+  std::vector<double> near_reach_;
   std::vector<uint8_t> seen_;  // scratch: per element of b, whether it is near
+  std::vector<double> least_;  // scratch: per element of b, the least bound of its pairs
   double reach_ = 0, far_ = 0;
   bool valid_ = false;
 };
@@ -218,7 +248,9 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
                         double margin, bool by_j, uint32_t epoch, BodyBvh::Stack& stack, LB&& lb) {
   entries_.clear();
   near_.clear();
+  near_reach_.clear();
   seen_.assign(b.size(), 0);
+  least_.assign(b.size(), std::max(far, reach));
   reach_ = reach;
   far_ = std::max(far, reach);
   valid_ = true;
@@ -226,10 +258,16 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
     // The carried boxes' gap (widened for rounding) is a bound too: lb only within reach.
     const double l = gap - margin > reach ? gap - margin : lb(i, j);
     if (l <= reach) entries_.push_back({i, j, l - margin, l - margin, epoch});
-    if (l <= far_) seen_[j] = 1;
+    if (l <= far_) {
+      seen_[j] = 1;
+      least_[j] = std::min(least_[j], l);
+    }
   });
   for (uint32_t j = 0; j < seen_.size(); ++j)
-    if (seen_[j]) near_.push_back(j);
+    if (seen_[j]) {
+      near_.push_back(j);
+      near_reach_.push_back(std::max(reach_, std::min(far_, least_[j]) - margin));
+    }
   if (by_j)
     std::sort(entries_.begin(), entries_.end(), [](const Entry& p, const Entry& q) { return p.j != q.j ? p.j < q.j : p.i < q.i; });
   else

@@ -770,8 +770,9 @@ struct World::Impl {
     // `part_tau` of its value at the partition (part_M, part_t); the others are not
     // looked at until then (their bound at the partition exceeded part_need + part_tau).
     // Rigid G: this query's motion bounds since the reference of any point of G and of
-    // any point of a near element (list.near()).
-    double body_mot = 0, near_mot = 0;
+    // any point of a near element (list.near()), and the least of each near element's
+    // reach (list.near_reach()) less its motion.
+    double body_mot = 0, near_mot = 0, near_slack = 0;
     bool part_valid = false;
     double part_need = 0, part_tau = 0;
     dmat4 part_M{1.0};
@@ -889,7 +890,7 @@ struct World::Impl {
       sp.dM = c.M - sp.ref.M;
       sp.dt = c.t - sp.ref.t;
       sp.dm = KeptPairs::norm2_bound(sp.dM);
-      sp.near_mot = near_motion(sp, sp.dM, sp.dt, sp.dm) + margin;
+      sp.near_slack = near_slack(sp, margin);
       new_motion(sp);
       return sp.body_mot = sp.dm * bodies[sp.G].r_max + glm::length(sp.dt) + margin;
     }
@@ -910,6 +911,21 @@ struct World::Impl {
     }
     return worst + margin;
   }
+  // The least, over the near elements of G, of its reach less the motion of its points
+  // since the reference (margin added to each motion).
+  double near_slack(SolidPair& sp, double margin) {
+    const uint32_t eg = bodies[sp.G].e0;
+    const std::vector<uint32_t>& nr = sp.list.near();
+    const std::vector<double>& rc = sp.list.near_reach();
+    double s = std::numeric_limits<double>::infinity(), m = 0;
+    for (size_t n = 0; n < nr.size(); ++n) {
+      const double mo = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[eg + nr[n]], elem_rho_[eg + nr[n]]) + margin;
+      m = std::max(m, mo);
+      s = std::min(s, rc[n] - mo);
+    }
+    sp.near_mot = m;
+    return s;
+  }
   // The largest motion of a point of a near element of G under the change (dM, dt).
   double near_motion(const SolidPair& sp, const dmat4& dM, const dvec4& dt, double dm) const {
     const uint32_t eg = bodies[sp.G].e0;
@@ -918,14 +934,15 @@ struct World::Impl {
     return m;
   }
   // Whether sp's list holds every pair within need now (after solid_motion()). A rigid
-  // G: an element of G that was near (list.near()) moved at most near_mot since the
-  // reference, and its unlisted pairs were farther than reach then; any other element was
+  // G: an element of G that was near (list.near()) moved at most its near_reach() less
+  // near_slack since the reference, and its unlisted pairs were farther than its
+  // near_reach() then; any other element was
   // farther than far from all of H then and moved at most body_mot. A deformable D: each
   // unlisted pair was farther than reach and moved at most the largest vertex motion.
   bool solid_covers(const SolidPair& sp, double worst, double need) const {
     if (!sp.list.valid()) return false;
     if (sp.D != NONE) return sp.list.reach() - worst >= need;
-    return sp.list.far() - sp.body_mot >= need && sp.list.reach() - sp.near_mot >= need;
+    return sp.list.far() - sp.body_mot >= need && sp.near_slack >= need;
   }
   // A rigid pair's new epoch (this query): the carry now, and its change since each
   // remembered epoch.
@@ -1418,6 +1435,8 @@ struct World::Impl {
     double f = 0, margin = 0;
   };
   mutable std::vector<CurRing> cur_ring_;
+  mutable std::vector<uint32_t> cm_from_, cm_to_;  // per element: cur_motion()'s last answer
+  mutable std::vector<double> cm_val_;
   // The number of body bi's present cur() state (rigid), taken into its ring.
   uint32_t cur_state(uint32_t bi) const {
     const Body& b = bodies[bi];
@@ -1443,6 +1462,7 @@ struct World::Impl {
     if (bodies[bi].p.material == Material::Fixed) return 0;
     const uint32_t to = cur_state(bi);
     if (from == to) return 0;  // the same state: the same cur() bits
+    if (cm_from_[e] == from && cm_to_[e] == to) return cm_val_[e];  // an element has many partners
     CurRing& cr = cur_ring_[bi];
     const CurState& a = cr.ring[from % kCurStates];
     if (a.seq != from) return std::numeric_limits<double>::infinity();
@@ -1457,7 +1477,9 @@ struct World::Impl {
       for (int k = 0; k < 4; ++k) s = std::max({s, std::abs(a.u[k]), std::abs(z.u[k])});
       cr.margin = 2e-9 * (s + 2 * bodies[bi].r_max);
     }
-    return KeptPairs::element_motion(cr.dN, cr.du, cr.f, elem_c_[e], elem_rho_[e]) + cr.margin;
+    cm_from_[e] = from;
+    cm_to_[e] = to;
+    return cm_val_[e] = KeptPairs::element_motion(cr.dN, cr.du, cr.f, elem_c_[e], elem_rho_[e]) + cr.margin;
   }
   mutable std::vector<uint64_t> mis_ver_;  // per element (rigid): moved_in_sweep()'s memo
   mutable std::vector<double> mis_;
@@ -1503,11 +1525,19 @@ struct World::Impl {
   void contact_sweep() {
     const double slack = max_motion();
     if (cur_ring_.size() != bodies.size()) cur_ring_.resize(bodies.size());
+    if (cm_val_.size() != elems.size()) {
+      cm_from_.assign(elems.size(), 0);
+      cm_to_.assign(elems.size(), 0);
+      cm_val_.assign(elems.size(), 0.0);
+    }
     if (mis_ver_.size() != elems.size()) {
       mis_ver_.assign(elems.size(), 0);
       mis_.assign(elems.size(), 0.0);
     }
-    for (const auto& [ca, cb, lb] : cache_.contact_pairs(x0, x)) contact_pair(cache_elem_[ca], cache_elem_[cb], lb, slack);
+    // The pair cache holds the deformable bodies' elements only: without one it has
+    // nothing to give (and its scan would still copy every position).
+    if (cache_bodies_)
+      for (const auto& [ca, cb, lb] : cache_.contact_pairs(x0, x)) contact_pair(cache_elem_[ca], cache_elem_[cb], lb, slack);
     near_pairs(false);
     for (const Near& n : near_c_) contact_pair(n.a, n.b, n.lb, slack, &n);
     for (Body& b : bodies) {
@@ -1772,7 +1802,7 @@ struct World::Impl {
     for (size_t i = 0; i < x.size(); ++i) motion_[i] = glm::length(x[i] - x0[i]);
     // The cache certifies most pairs from their budgets; the rest are tested here. A revert
     // can carry a vertex out of the cache's skin: then it rebuilds and the pass runs again.
-    for (bool again = true; again || !cache_.covers();) {
+    for (bool again = true; again || (cache_bodies_ && !cache_.covers());) {
       again = false;
       auto check = [&](uint32_t ea, uint32_t eb) {
         if (elems[ea].body == elems[eb].body && adjacent(ea, eb)) return;
@@ -1788,7 +1818,8 @@ struct World::Impl {
         const bool ra = revert(ea), rb = revert(eb);
         again = again || ra || rb;
       };
-      for (const auto& [ca, cb] : cache_.uncertified(x0, x)) check(cache_elem_[ca], cache_elem_[cb]);
+      if (cache_bodies_)
+        for (const auto& [ca, cb] : cache_.uncertified(x0, x)) check(cache_elem_[ca], cache_elem_[cb]);
       near_pairs(true);  // every pair with a rigid or fixed body not certified at this x
       for (const auto& [ea, eb] : near_s_) check(ea, eb);
     }
