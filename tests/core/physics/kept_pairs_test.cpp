@@ -289,6 +289,142 @@ TEST(PhysicsKeptPairs, NearElementsCoverATurnAboutTheContact) {
   EXPECT_GT(turned, 3u);  // the near elements' bound was what kept the list
 }
 
+// Each near element's own reach (KeptPairs::near_reach()): every pair of that element that
+// is not listed was farther than it at the reference (brute force), and the list stays
+// complete through turns about the contact while each near element moved at most its own
+// reach less d, including turns that the list's reach alone would not allow.
+TEST(PhysicsKeptPairs, EachNearElementsReachCoversATurn) {
+  std::mt19937_64 rng(43);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Mesh sphere = of(test::sphere(8, 12, 0.3, dvec4(0)));
+  const Mesh ribbon = of(test::ribbon(40, 2, 0.15, 0.1, dvec4(0), dvec4(0, 1, 0, 0), dvec4(0, 0, 0, 1), dvec4(1, 0, 0, 0)));
+  BodyBvh ts, tr;
+  ts.build(boxes_of(sphere.p, sphere.t));
+  tr.build(boxes_of(ribbon.p, ribbon.t));
+  std::vector<dvec4> o;
+  std::vector<double> rho;
+  centroids(ribbon, o, rho);
+  double r_max = 0;
+  for (const dvec4& p : ribbon.p) r_max = std::max(r_max, glm::length(p));
+  const double d = 0.015, reach = 0.025, far = 0.045, margin = 1e-9;
+  size_t close = 0, beyond = 0, checked = 0;
+  BodyBvh::Stack stack;
+  for (int trial = 0; trial < 16; ++trial) {
+    BodyBvh::Carry ref;
+    ref.M = random_rotation(rng);
+    ref.identity = false;
+    const dvec4 n = glm::normalize(dvec4(u(rng), u(rng), u(rng), u(rng)));
+    double lo = 0, hi = 1;
+    for (int it = 0; it < 40; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      double nearest = 1e9;
+      for (const dvec4& p : ribbon.p) nearest = std::min(nearest, glm::length(ref.M * p + mid * n));
+      (nearest < 0.29 ? lo : hi) = mid;
+    }
+    ref.t = hi * n;
+    const std::vector<dvec4> w_ref = carried(ribbon, ref);
+    KeptPairs kept;
+    kept.rebuild(ts, tr, ref, reach, far, margin, false, 0, stack, [&](uint32_t i, uint32_t j) {
+      return tri_distance(sphere.p, sphere.t[i], w_ref, ribbon.t[j]);
+    });
+    ASSERT_EQ(kept.near().size(), kept.near_reach().size());
+    if (kept.near().empty()) continue;
+    std::set<std::pair<uint32_t, uint32_t>> listed;
+    for (const auto& e : kept.entries()) listed.insert({e.i, e.j});
+    for (size_t q = 0; q < kept.near().size(); ++q) {
+      const uint32_t j = kept.near()[q];
+      EXPECT_GE(kept.near_reach()[q], reach);
+      EXPECT_LE(kept.near_reach()[q], far);
+      for (uint32_t i = 0; i < sphere.t.size(); ++i) {
+        if (listed.count({i, j})) continue;
+        ++checked;
+        EXPECT_GT(tri_distance(sphere.p, sphere.t[i], w_ref, ribbon.t[j]), kept.near_reach()[q])
+            << "element " << j << ": an unlisted pair within its reach";
+      }
+    }
+    // Turns about a near element in the contact: the ones farther out swing most.
+    size_t pick = 0;
+    for (size_t q = 0; q < kept.near().size(); ++q)
+      if (kept.near_reach()[q] < kept.near_reach()[pick]) pick = q;
+    const dvec4 z = ref.M * o[kept.near()[pick]] + ref.t;
+    for (int step = 0; step < 6; ++step) {
+      const dmat4 Q = small_rotation(rng, 0.02 + 0.08 * std::abs(u(rng)));
+      BodyBvh::Carry now = ref;
+      now.M = Q * ref.M;
+      now.t = Q * (ref.t - z) + z;
+      const dmat4 dM = now.M - ref.M;
+      const dvec4 dt = now.t - ref.t;
+      const double dm = KeptPairs::norm2_bound(dM);
+      const double body = dm * r_max + glm::length(dt) + margin;
+      double near_mot = 0, slack = 1e9;
+      for (size_t q = 0; q < kept.near().size(); ++q) {
+        const uint32_t j = kept.near()[q];
+        const double mo = KeptPairs::element_motion(dM, dt, dm, o[j], rho[j]) + margin;
+        near_mot = std::max(near_mot, mo);
+        slack = std::min(slack, kept.near_reach()[q] - mo);
+      }
+      if (!(far - body >= d && slack >= d)) continue;  // the world would rebuild
+      if (reach - near_mot < d) ++beyond;               // the list's reach alone would not do
+      const std::vector<dvec4> w = carried(ribbon, now);
+      std::set<std::pair<uint32_t, uint32_t>> reported;
+      for (const auto& e : kept.entries()) {
+        const double mo = KeptPairs::element_motion(dM, dt, dm, o[e.j], rho[e.j]) + margin;
+        if (e.k - mo <= d) reported.insert({e.i, e.j});
+      }
+      for (uint32_t i = 0; i < sphere.t.size(); ++i)
+        for (uint32_t j = 0; j < ribbon.t.size(); ++j) {
+          if (box_bound(sphere.p, sphere.t[i], w, ribbon.t[j]) > d) continue;
+          const double dist = tri_distance(sphere.p, sphere.t[i], w, ribbon.t[j]);
+          if (dist > d) continue;
+          ++close;
+          EXPECT_TRUE(reported.count({i, j})) << "trial " << trial << " step " << step << ": pair " << i << "," << j
+                                              << " at " << dist << " not reported";
+        }
+    }
+  }
+  EXPECT_GT(checked, 1000u);
+  EXPECT_GT(close, 50u);
+  EXPECT_GT(beyond, 2u);  // the elements' own reach was what kept the list
+}
+
+// The bound a sweep charges a pair between two cur() states of a rigid body, whose maps
+// r -> u + N r (N = R + dt W R) are not rotations: |dN o + du| + |dN|_F rho covers every
+// point o + w, |w| <= rho, of an element.
+TEST(PhysicsKeptPairs, MotionBoundsCoverAffineStates) {
+  std::mt19937_64 rng(47);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto antisym = [&](double s) {
+    dmat4 W(0.0);
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        const double a = s * u(rng);
+        W[j][i] = a;
+        W[i][j] = -a;
+      }
+    return W;
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    const dmat4 R0 = random_rotation(rng);
+    const dmat4 R1 = small_rotation(rng, 0.2 * std::abs(u(rng))) * R0;
+    const dmat4 N0 = R0 + antisym(0.05) * R0, N1 = R1 + antisym(0.05) * R1;
+    const dvec4 u0 = 0.1 * dvec4(u(rng), u(rng), u(rng), u(rng)), u1 = u0 + 0.01 * dvec4(u(rng), u(rng), u(rng), u(rng));
+    const dmat4 dN = N1 - N0;
+    double fro = 0;
+    for (int c = 0; c < 4; ++c) fro += glm::dot(dN[c], dN[c]);
+    const dvec4 o(u(rng), u(rng), u(rng), u(rng));
+    const double rho = 0.05 * std::abs(u(rng));
+    const double m = KeptPairs::element_motion(dN, u1 - u0, std::sqrt(fro), o, rho);
+    double worst = 0;
+    for (int k = 0; k < 50; ++k) {
+      const dvec4 p = o + rho * std::abs(u(rng)) * glm::normalize(dvec4(u(rng), u(rng), u(rng), u(rng)));
+      const double moved = glm::length((N1 * p + u1) - (N0 * p + u0));
+      worst = std::max(worst, moved);
+      EXPECT_LE(moved, m * (1 + 1e-9) + 1e-15);
+    }
+    EXPECT_GT(worst, 0.3 * m);  // not vacuous: the bound is near the motion
+  }
+}
+
 // A cloth against a fixed sphere, both in the world: the list built at a crumpled
 // reference, then the cloth's vertices moved at random by at most s each; the element's
 // motion bound is the largest displacement of its vertices.
