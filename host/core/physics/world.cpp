@@ -783,8 +783,11 @@ struct World::Impl {
     // element of G has a dozen or more partners in a resting contact): valid while the
     // stamp equals mgen, which changes with the carry changes and the margin.
     uint64_t mgen = 0;
-    mutable std::vector<uint64_t> mref_gen, mep_gen;
-    mutable std::vector<double> mref, mep;
+    struct Memo {
+      uint64_t gen;
+      double v;
+    };
+    mutable std::vector<Memo> mref, mep;
     // Two solid bodies: per entry, a lower bound of its distance where the sweep last
     // put it (cur()), at the bodies' cur states seq_a, seq_b (cur_state()).
     struct AtCur {
@@ -805,11 +808,9 @@ struct World::Impl {
   void new_motion(SolidPair& sp) {
     sp.mgen = ++mot_gen_;
     const size_t n = bodies[sp.G].en;
-    if (sp.mref_gen.size() != n) {
-      sp.mref_gen.assign(n, 0);
-      sp.mref.assign(n, 0.0);
-      sp.mep_gen.assign(n * kEpochs, 0);
-      sp.mep.assign(n * kEpochs, 0.0);
+    if (sp.mref.size() != n) {
+      sp.mref.assign(n, {0, 0.0});
+      sp.mep.assign(n * kEpochs, {0, 0.0});
     }
   }
   // Skin of the kept lists: pairs within the query's need + skin at the reference are
@@ -1003,20 +1004,22 @@ struct World::Impl {
       return m + sp.margin;
     }
     const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs, c = q.j * kEpochs + s;
-    if (sp.mep_gen[c] != sp.mgen) {
-      sp.mep_gen[c] = sp.mgen;
-      sp.mep[c] = KeptPairs::element_motion(sp.ring_dM[s], sp.ring_dt[s], sp.ring_f[s], elem_c_[e], elem_rho_[e]) + sp.margin;
+    SolidPair::Memo& mm = sp.mep[c];
+    if (mm.gen != sp.mgen) {
+      mm.gen = sp.mgen;
+      mm.v = KeptPairs::element_motion(sp.ring_dM[s], sp.ring_dt[s], sp.ring_f[s], elem_c_[e], elem_rho_[e]) + sp.margin;
     }
-    return sp.mep[c];
+    return mm.v;
   }
   double entry_motion(const SolidPair& sp, const KeptPairs::Entry& q) const {
     if (sp.D == NONE) {
-      if (sp.mref_gen[q.j] != sp.mgen) {
+      SolidPair::Memo& mm = sp.mref[q.j];
+      if (mm.gen != sp.mgen) {
         const uint32_t e = bodies[sp.G].e0 + q.j;
-        sp.mref_gen[q.j] = sp.mgen;
-        sp.mref[q.j] = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[e], elem_rho_[e]) + sp.margin;
+        mm.gen = sp.mgen;
+        mm.v = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[e], elem_rho_[e]) + sp.margin;
       }
-      return sp.mref[q.j];
+      return mm.v;
     }
     return emot_[sp.D == sp.H ? q.i : q.j];
   }
@@ -1195,7 +1198,11 @@ struct World::Impl {
     const uint32_t bi = body_of[i];
     const Body& b = bodies[bi];
     if (b.p.material != Material::Rigid) return x[i];
-    if (cur_ver_[i] == b.ver) return cur_x_[i];
+    if (cur_ver_[i] == b.ver) [[likely]]
+      return cur_x_[i];
+    return cur_update(i, b);
+  }
+  [[gnu::noinline]] dvec4 cur_update(uint32_t i, const Body& b) const {
     cur_ver_[i] = b.ver;
     return cur_x_[i] = x[i] + params.dt * ((b.dv + b.sv) + (b.dW + b.sW) * (x[i] - b.c));
   }
@@ -1483,10 +1490,17 @@ struct World::Impl {
   }
   mutable std::vector<uint64_t> mis_ver_;  // per element (rigid): moved_in_sweep()'s memo
   mutable std::vector<double> mis_;
+  // The memo's check inline (asked several times per pair of the sweep), its update not.
   const Pending& pending(uint32_t bi) const {
+    const Pending& pd = pending_[bi];
+    if (pd.ver == bodies[bi].ver) [[likely]]
+      return pd;
+    return pending_update(bi);
+  }
+  [[gnu::noinline]] const Pending& pending_update(uint32_t bi) const {
     const Body& b = bodies[bi];
     Pending& pd = pending_[bi];
-    if (pd.ver != b.ver) {
+    {
       pd.ver = b.ver;
       pd.v = params.dt * (b.dv + b.sv);
       pd.WR = params.dt * (b.dW + b.sW) * b.R;
