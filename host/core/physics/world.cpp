@@ -1446,9 +1446,15 @@ struct World::Impl {
   mutable std::vector<double> cm_val_;
   // The number of body bi's present cur() state (rigid), taken into its ring.
   uint32_t cur_state(uint32_t bi) const {
+    const CurRing& cr = cur_ring_[bi];
+    if (cr.seq != 0 && cr.ver == bodies[bi].ver) [[likely]]
+      return cr.seq;
+    return cur_state_new(bi);
+  }
+  [[gnu::noinline]] uint32_t cur_state_new(uint32_t bi) const {
     const Body& b = bodies[bi];
     CurRing& cr = cur_ring_[bi];
-    if (cr.seq == 0 || cr.ver != b.ver) {
+    {
       const Pending& pd = pending(bi);
       cr.ver = b.ver;
       CurState& st = cr.ring[++cr.seq % kCurStates];
@@ -1470,6 +1476,9 @@ struct World::Impl {
     const uint32_t to = cur_state(bi);
     if (from == to) return 0;  // the same state: the same cur() bits
     if (cm_from_[e] == from && cm_to_[e] == to) return cm_val_[e];  // an element has many partners
+    return cur_motion_new(e, bi, from, to);
+  }
+  [[gnu::noinline]] double cur_motion_new(uint32_t e, uint32_t bi, uint32_t from, uint32_t to) const {
     CurRing& cr = cur_ring_[bi];
     const CurState& a = cr.ring[from % kCurStates];
     if (a.seq != from) return std::numeric_limits<double>::infinity();
