@@ -792,7 +792,7 @@ struct World::Impl {
     // put it (cur()), at the bodies' cur states seq_a, seq_b (cur_state()).
     struct AtCur {
       double l;
-      uint32_t sa, sb;
+      uint64_t sa, sb;  // 64 bits: a state number never comes round again
     };
     std::vector<AtCur> at_cur;
   };
@@ -1427,31 +1427,31 @@ struct World::Impl {
   // its elements between that state and the present one (cur_motion()).
   static constexpr uint32_t kCurStates = 64;
   struct CurState {
-    uint32_t seq = 0;
+    uint64_t seq = 0;
     dmat4 N{1.0};
     dvec4 u{0};
   };
   struct CurRing {
     uint64_t ver = 0;  // the body's ver when seq was taken
-    uint32_t seq = 0;  // 0: none yet
+    uint64_t seq = 0;  // 0: none yet
     std::array<CurState, kCurStates> ring;
     // Memo of the last change asked for (from, to): dN, du, |dN|_F, and the rounding margin.
-    uint32_t from = 0, to = 0;
+    uint64_t from = 0, to = 0;
     dmat4 dN{0.0};
     dvec4 du{0};
     double f = 0, margin = 0;
   };
   mutable std::vector<CurRing> cur_ring_;
-  mutable std::vector<uint32_t> cm_from_, cm_to_;  // per element: cur_motion()'s last answer
+  mutable std::vector<uint64_t> cm_from_, cm_to_;  // per element: cur_motion()'s last answer
   mutable std::vector<double> cm_val_;
   // The number of body bi's present cur() state (rigid), taken into its ring.
-  uint32_t cur_state(uint32_t bi) const {
+  uint64_t cur_state(uint32_t bi) const {
     const CurRing& cr = cur_ring_[bi];
     if (cr.seq != 0 && cr.ver == bodies[bi].ver) [[likely]]
       return cr.seq;
     return cur_state_new(bi);
   }
-  [[gnu::noinline]] uint32_t cur_state_new(uint32_t bi) const {
+  [[gnu::noinline]] uint64_t cur_state_new(uint32_t bi) const {
     const Body& b = bodies[bi];
     CurRing& cr = cur_ring_[bi];
     {
@@ -1470,15 +1470,15 @@ struct World::Impl {
   // of the cur() positions the bounds are computed from (x = c + R r and cur() to a few
   // ulps of the magnitudes, 1e-9 of them taken twice); +infinity when `from` has left the
   // ring. A fixed body's points never move.
-  double cur_motion(uint32_t e, uint32_t from) const {
+  double cur_motion(uint32_t e, uint64_t from) const {
     const uint32_t bi = elems[e].body;
     if (bodies[bi].p.material == Material::Fixed) return 0;
-    const uint32_t to = cur_state(bi);
+    const uint64_t to = cur_state(bi);
     if (from == to) return 0;  // the same state: the same cur() bits
     if (cm_from_[e] == from && cm_to_[e] == to) return cm_val_[e];  // an element has many partners
     return cur_motion_new(e, bi, from, to);
   }
-  [[gnu::noinline]] double cur_motion_new(uint32_t e, uint32_t bi, uint32_t from, uint32_t to) const {
+  [[gnu::noinline]] double cur_motion_new(uint32_t e, uint32_t bi, uint64_t from, uint64_t to) const {
     CurRing& cr = cur_ring_[bi];
     const CurState& a = cr.ring[from % kCurStates];
     if (a.seq != from) return std::numeric_limits<double>::infinity();
