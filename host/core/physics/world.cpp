@@ -770,13 +770,31 @@ struct World::Impl {
     // `part_tau` of its value at the partition (part_M, part_t); the others are not
     // looked at until then (their bound at the partition exceeded part_need + part_tau).
     // Rigid G: this query's motion bounds since the reference of any point of G and of
-    // any point of a near element (list.near()).
-    double body_mot = 0, near_mot = 0;
+    // any point of a near element (list.near()), and the least of each near element's
+    // reach (list.near_reach()) less its motion.
+    double body_mot = 0, near_mot = 0, near_slack = 0;
     bool part_valid = false;
     double part_need = 0, part_tau = 0;
     dmat4 part_M{1.0};
     dvec4 part_t{0};
     std::vector<uint32_t> active;
+    // Rigid G: each element's motion bound at this query (entry_motion, since_epoch per
+    // epoch slot), computed once per element of G and shared by all its entries (an
+    // element of G has a dozen or more partners in a resting contact): valid while the
+    // stamp equals mgen, which changes with the carry changes and the margin.
+    uint64_t mgen = 0;
+    struct Memo {
+      uint64_t gen;
+      double v;
+    };
+    mutable std::vector<Memo> mref, mep;
+    // Two solid bodies: per entry, a lower bound of its distance where the sweep last
+    // put it (cur()), at the bodies' cur states seq_a, seq_b (cur_state()).
+    struct AtCur {
+      double l;
+      uint64_t sa, sb;  // 64 bits: a state number never comes round again
+    };
+    std::vector<AtCur> at_cur;
   };
   std::vector<SolidPair> solid_;
   std::vector<dvec4> elem_c_;     // rigid: each element's centroid in the body's frame
@@ -785,6 +803,16 @@ struct World::Impl {
   std::vector<double> emot_;      // deformable D: each element's motion bound at this query
   std::vector<double> vmot_;      // and each vertex's
   uint64_t solid_rebuilds_ = 0, solid_looked_ = 0, solid_exact_ = 0;
+  uint64_t mot_gen_ = 0;  // SolidPair::mgen's source (unique over all pairs)
+  // A rigid G's motion caches, sized to G's elements, their stamps out of date.
+  void new_motion(SolidPair& sp) {
+    sp.mgen = ++mot_gen_;
+    const size_t n = bodies[sp.G].en;
+    if (sp.mref.size() != n) {
+      sp.mref.assign(n, {0, 0.0});
+      sp.mep.assign(n * kEpochs, {0, 0.0});
+    }
+  }
   // Skin of the kept lists: pairs within the query's need + skin at the reference are
   // kept, and the list serves until the motion since then passes the skin.
   double skin() const { return params.thickness; }
@@ -863,7 +891,8 @@ struct World::Impl {
       sp.dM = c.M - sp.ref.M;
       sp.dt = c.t - sp.ref.t;
       sp.dm = KeptPairs::norm2_bound(sp.dM);
-      sp.near_mot = near_motion(sp, sp.dM, sp.dt, sp.dm) + margin;
+      sp.near_slack = near_slack(sp, margin);
+      new_motion(sp);
       return sp.body_mot = sp.dm * bodies[sp.G].r_max + glm::length(sp.dt) + margin;
     }
     const Body& d = bodies[sp.D];
@@ -883,6 +912,21 @@ struct World::Impl {
     }
     return worst + margin;
   }
+  // The least, over the near elements of G, of its reach less the motion of its points
+  // since the reference (margin added to each motion).
+  double near_slack(SolidPair& sp, double margin) {
+    const uint32_t eg = bodies[sp.G].e0;
+    const std::vector<uint32_t>& nr = sp.list.near();
+    const std::vector<double>& rc = sp.list.near_reach();
+    double s = std::numeric_limits<double>::infinity(), m = 0;
+    for (size_t n = 0; n < nr.size(); ++n) {
+      const double mo = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[eg + nr[n]], elem_rho_[eg + nr[n]]) + margin;
+      m = std::max(m, mo);
+      s = std::min(s, rc[n] - mo);
+    }
+    sp.near_mot = m;
+    return s;
+  }
   // The largest motion of a point of a near element of G under the change (dM, dt).
   double near_motion(const SolidPair& sp, const dmat4& dM, const dvec4& dt, double dm) const {
     const uint32_t eg = bodies[sp.G].e0;
@@ -891,14 +935,15 @@ struct World::Impl {
     return m;
   }
   // Whether sp's list holds every pair within need now (after solid_motion()). A rigid
-  // G: an element of G that was near (list.near()) moved at most near_mot since the
-  // reference, and its unlisted pairs were farther than reach then; any other element was
+  // G: an element of G that was near (list.near()) moved at most its near_reach() less
+  // near_slack since the reference, and its unlisted pairs were farther than its
+  // near_reach() then; any other element was
   // farther than far from all of H then and moved at most body_mot. A deformable D: each
   // unlisted pair was farther than reach and moved at most the largest vertex motion.
   bool solid_covers(const SolidPair& sp, double worst, double need) const {
     if (!sp.list.valid()) return false;
     if (sp.D != NONE) return sp.list.reach() - worst >= need;
-    return sp.list.far() - sp.body_mot >= need && sp.list.reach() - sp.near_mot >= need;
+    return sp.list.far() - sp.body_mot >= need && sp.near_slack >= need;
   }
   // A rigid pair's new epoch (this query): the carry now, and its change since each
   // remembered epoch.
@@ -909,6 +954,7 @@ struct World::Impl {
     }
     const BodyBvh::Carry c = carry_of(sp);
     const uint32_t e = ++sp.epoch, s = e % kEpochs;
+    new_motion(sp);
     sp.ring_M[s] = c.M;
     sp.ring_t[s] = c.t;
     for (uint32_t k = 0; k < kEpochs; ++k) {
@@ -936,6 +982,7 @@ struct World::Impl {
     const double far = sp.D == NONE ? reach + 2 * params.thickness : reach;
     sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
                     [&](uint32_t i, uint32_t j) { return lower_bound(x, eh + i, eg + j, reach); });
+    if (sp.D == NONE) sp.at_cur.assign(sp.list.entries().size(), {-std::numeric_limits<double>::infinity(), 0, 0});
   }
   // World elements (of A, of B) of entry q of sp's list, and its motion bound now.
   std::pair<uint32_t, uint32_t> solid_elems(const SolidPair& sp, const KeptPairs::Entry& q) const {
@@ -956,13 +1003,23 @@ struct World::Impl {
       for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, dist4(sp.y_now[el.v[k] - d.v0], y[el.v[k] - d.v0]));
       return m + sp.margin;
     }
-    const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs;
-    return KeptPairs::element_motion(sp.ring_dM[s], sp.ring_dt[s], sp.ring_f[s], elem_c_[e], elem_rho_[e]) + sp.margin;
+    const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs, c = q.j * kEpochs + s;
+    SolidPair::Memo& mm = sp.mep[c];
+    if (mm.gen != sp.mgen) {
+      mm.gen = sp.mgen;
+      mm.v = KeptPairs::element_motion(sp.ring_dM[s], sp.ring_dt[s], sp.ring_f[s], elem_c_[e], elem_rho_[e]) + sp.margin;
+    }
+    return mm.v;
   }
   double entry_motion(const SolidPair& sp, const KeptPairs::Entry& q) const {
     if (sp.D == NONE) {
-      const uint32_t e = bodies[sp.G].e0 + q.j;
-      return KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[e], elem_rho_[e]) + sp.margin;
+      SolidPair::Memo& mm = sp.mref[q.j];
+      if (mm.gen != sp.mgen) {
+        const uint32_t e = bodies[sp.G].e0 + q.j;
+        mm.gen = sp.mgen;
+        mm.v = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[e], elem_rho_[e]) + sp.margin;
+      }
+      return mm.v;
     }
     return emot_[sp.D == sp.H ? q.i : q.j];
   }
@@ -1031,6 +1088,7 @@ struct World::Impl {
     for (uint32_t si = 0; si < solid_.size(); ++si) {
       SolidPair& sp = solid_[si];
       const double margin = sp.margin = near_margin(body_box_[sp.A], body_box_[sp.B]);
+      if (sp.D == NONE) new_motion(sp);  // the margin enters every motion bound
       const double need = safety ? std::max(floor, body_motion_[sp.A] + body_motion_[sp.B]) : delta + max_motion();
       // Bodies apart: no pair within need now (the list, if any, keeps its reference).
       if (box_distance(body_box_[sp.A], body_box_[sp.B]) > need + margin) continue;
@@ -1140,7 +1198,11 @@ struct World::Impl {
     const uint32_t bi = body_of[i];
     const Body& b = bodies[bi];
     if (b.p.material != Material::Rigid) return x[i];
-    if (cur_ver_[i] == b.ver) return cur_x_[i];
+    if (cur_ver_[i] == b.ver) [[likely]]
+      return cur_x_[i];
+    return cur_update(i, b);
+  }
+  [[gnu::noinline]] dvec4 cur_update(uint32_t i, const Body& b) const {
     cur_ver_[i] = b.ver;
     return cur_x_[i] = x[i] + params.dt * ((b.dv + b.sv) + (b.dW + b.sW) * (x[i] - b.c));
   }
@@ -1358,10 +1420,96 @@ struct World::Impl {
     bool still = true;
   };
   mutable std::vector<Pending> pending_;  // per body (rigid): for moved_in_sweep()
+  // The cur() state of a rigid body is an affine map of its frame: cur(c + R r) =
+  // (c + dt v) + (R + dt W R) r = u + N r, v and W its pending changes (to rounding).
+  // The states that a kept pair's bound at cur was measured at, numbered per body (seq)
+  // and remembered in a ring, so that a later sweep charges the pair only the motion of
+  // its elements between that state and the present one (cur_motion()).
+  static constexpr uint32_t kCurStates = 64;
+  struct CurState {
+    uint64_t seq = 0;
+    dmat4 N{1.0};
+    dvec4 u{0};
+  };
+  struct CurRing {
+    uint64_t ver = 0;  // the body's ver when seq was taken
+    uint64_t seq = 0;  // 0: none yet
+    std::array<CurState, kCurStates> ring;
+    // Memo of the last change asked for (from, to): dN, du, |dN|_F, and the rounding margin.
+    uint64_t from = 0, to = 0;
+    dmat4 dN{0.0};
+    dvec4 du{0};
+    double f = 0, margin = 0;
+  };
+  mutable std::vector<CurRing> cur_ring_;
+  mutable std::vector<uint64_t> cm_from_, cm_to_;  // per element: cur_motion()'s last answer
+  mutable std::vector<double> cm_val_;
+  // The number of body bi's present cur() state (rigid), taken into its ring.
+  uint64_t cur_state(uint32_t bi) const {
+    const CurRing& cr = cur_ring_[bi];
+    if (cr.seq != 0 && cr.ver == bodies[bi].ver) [[likely]]
+      return cr.seq;
+    return cur_state_new(bi);
+  }
+  [[gnu::noinline]] uint64_t cur_state_new(uint32_t bi) const {
+    const Body& b = bodies[bi];
+    CurRing& cr = cur_ring_[bi];
+    {
+      const Pending& pd = pending(bi);
+      cr.ver = b.ver;
+      CurState& st = cr.ring[++cr.seq % kCurStates];
+      st.seq = cr.seq;
+      st.N = b.R + pd.WR;
+      st.u = b.c + pd.v;
+    }
+    return cr.seq;
+  }
+  // How far any point of element e (of a rigid or fixed body) can have moved between its
+  // body's cur() state `from` and the present one: a rigid body's point u + N (o + w),
+  // |w| <= rho, moves by |dN o + du| + |dN|_2 rho <= that with |dN|_F, plus the rounding
+  // of the cur() positions the bounds are computed from (x = c + R r and cur() to a few
+  // ulps of the magnitudes, 1e-9 of them taken twice); +infinity when `from` has left the
+  // ring. A fixed body's points never move.
+  double cur_motion(uint32_t e, uint64_t from) const {
+    const uint32_t bi = elems[e].body;
+    if (bodies[bi].p.material == Material::Fixed) return 0;
+    const uint64_t to = cur_state(bi);
+    if (from == to) return 0;  // the same state: the same cur() bits
+    if (cm_from_[e] == from && cm_to_[e] == to) return cm_val_[e];  // an element has many partners
+    return cur_motion_new(e, bi, from, to);
+  }
+  [[gnu::noinline]] double cur_motion_new(uint32_t e, uint32_t bi, uint64_t from, uint64_t to) const {
+    CurRing& cr = cur_ring_[bi];
+    const CurState& a = cr.ring[from % kCurStates];
+    if (a.seq != from) return std::numeric_limits<double>::infinity();
+    if (cr.from != from || cr.to != to) {
+      const CurState& z = cr.ring[to % kCurStates];
+      cr.from = from;
+      cr.to = to;
+      cr.dN = z.N - a.N;
+      cr.du = z.u - a.u;
+      cr.f = frobenius(cr.dN);
+      double s = 1;
+      for (int k = 0; k < 4; ++k) s = std::max({s, std::abs(a.u[k]), std::abs(z.u[k])});
+      cr.margin = 2e-9 * (s + 2 * bodies[bi].r_max);
+    }
+    cm_from_[e] = from;
+    cm_to_[e] = to;
+    return cm_val_[e] = KeptPairs::element_motion(cr.dN, cr.du, cr.f, elem_c_[e], elem_rho_[e]) + cr.margin;
+  }
+  mutable std::vector<uint64_t> mis_ver_;  // per element (rigid): moved_in_sweep()'s memo
+  mutable std::vector<double> mis_;
+  // The memo's check inline (asked several times per pair of the sweep), its update not.
   const Pending& pending(uint32_t bi) const {
+    const Pending& pd = pending_[bi];
+    if (pd.ver == bodies[bi].ver) [[likely]]
+      return pd;
+    return pending_update(bi);
+  }
+  [[gnu::noinline]] const Pending& pending_update(uint32_t bi) const {
     const Body& b = bodies[bi];
     Pending& pd = pending_[bi];
-    if (pd.ver != b.ver) {
+    {
       pd.ver = b.ver;
       pd.v = params.dt * (b.dv + b.sv);
       pd.WR = params.dt * (b.dW + b.sW) * b.R;
@@ -1387,15 +1535,32 @@ struct World::Impl {
       // cur() moves a point x = c + R (o + u) of the element (o its centroid in the body's
       // frame, |u| <= rho) by dt (v + W R o + W R u): at most dt (|v + W R o| + |W|_F rho),
       // v and W the sweep's pending changes (kept per body until they change).
+      // Kept per element until the body's changes do (the same bits): a resting contact
+      // asks for an element with each of its many partners.
+      if (mis_ver_[e] == b.ver) return mis_[e];
+      mis_ver_[e] = b.ver;
       const Pending& pd = pending(elems[e].body);
-      if (pd.still) return 0;
-      return glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
+      if (pd.still) return mis_[e] = 0;
+      return mis_[e] = glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
     }
     return cache_.moved(b.ce0 + (e - b.e0), x);  // x since this sweep's query (the cache's scan)
   }
   void contact_sweep() {
     const double slack = max_motion();
-    for (const auto& [ca, cb, lb] : cache_.contact_pairs(x0, x)) contact_pair(cache_elem_[ca], cache_elem_[cb], lb, slack);
+    if (cur_ring_.size() != bodies.size()) cur_ring_.resize(bodies.size());
+    if (cm_val_.size() != elems.size()) {
+      cm_from_.assign(elems.size(), 0);
+      cm_to_.assign(elems.size(), 0);
+      cm_val_.assign(elems.size(), 0.0);
+    }
+    if (mis_ver_.size() != elems.size()) {
+      mis_ver_.assign(elems.size(), 0);
+      mis_.assign(elems.size(), 0.0);
+    }
+    // The pair cache holds the deformable bodies' elements only: without one it has
+    // nothing to give (and its scan would still copy every position).
+    if (cache_bodies_)
+      for (const auto& [ca, cb, lb] : cache_.contact_pairs(x0, x)) contact_pair(cache_elem_[ca], cache_elem_[cb], lb, slack);
     near_pairs(false);
     for (const Near& n : near_c_) contact_pair(n.a, n.b, n.lb, slack, &n);
     for (Body& b : bodies) {
@@ -1425,16 +1590,25 @@ struct World::Impl {
       if (kept && lb - moved_in_sweep_body(A.body) - moved_in_sweep_body(B.body) >= delta) return;
       const double ma = moved_in_sweep(ea), mb = moved_in_sweep(eb);
       if (lb - ma - mb >= delta) return;
+      // Two solid bodies: the pair's bound where a sweep last put it, less its elements'
+      // motion between those cur() states and the present ones.
+      SolidPair::AtCur* ac = nullptr;
+      if (kept && solid_[kept->sp].D == NONE) {
+        ac = &solid_[kept->sp].at_cur[kept->entry];
+        if (ac->l - delta >= 0 && ac->l - cur_motion(ea, ac->sa) - cur_motion(eb, ac->sb) >= delta) return;
+      }
       const double lc = lower_bound_cur(ea, eb, delta);  // where this sweep has put them
       if (kept) tighten(*kept, lc, ma, mb);
+      if (ac) *ac = {lc, rigid(A.body) ? cur_state(A.body) : 0, rigid(B.body) ? cur_state(B.body) : 0};
       if (lc >= delta) return;
       // Two solid bodies: most such pairs rest near delta without being within it (links
       // on links), so their exact distance spares the feature tests. A deformable body's
       // pairs within this are mostly in contact: the features straight away.
-      if (kept && solid_[kept->sp].D == NONE) {
+      if (ac) {
         ++solid_exact_;
         const double dc = distance_cur(ea, eb);
         tighten(*kept, dc, ma, mb);
+        ac->l = std::max(lc, dc);
         if (dc >= delta) return;
       }
       const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
@@ -1651,7 +1825,7 @@ struct World::Impl {
     for (size_t i = 0; i < x.size(); ++i) motion_[i] = glm::length(x[i] - x0[i]);
     // The cache certifies most pairs from their budgets; the rest are tested here. A revert
     // can carry a vertex out of the cache's skin: then it rebuilds and the pass runs again.
-    for (bool again = true; again || !cache_.covers();) {
+    for (bool again = true; again || (cache_bodies_ && !cache_.covers());) {
       again = false;
       auto check = [&](uint32_t ea, uint32_t eb) {
         if (elems[ea].body == elems[eb].body && adjacent(ea, eb)) return;
@@ -1667,7 +1841,8 @@ struct World::Impl {
         const bool ra = revert(ea), rb = revert(eb);
         again = again || ra || rb;
       };
-      for (const auto& [ca, cb] : cache_.uncertified(x0, x)) check(cache_elem_[ca], cache_elem_[cb]);
+      if (cache_bodies_)
+        for (const auto& [ca, cb] : cache_.uncertified(x0, x)) check(cache_elem_[ca], cache_elem_[cb]);
       near_pairs(true);  // every pair with a rigid or fixed body not certified at this x
       for (const auto& [ea, eb] : near_s_) check(ea, eb);
     }
