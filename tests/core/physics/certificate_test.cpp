@@ -1,0 +1,216 @@
+// Adversarial checks of the pair cache's certificates against brute force (exact 4D
+// distances over every pair): shapes and motions chosen to sit on the edges of its
+// arguments (docs/PHYSICS.md) rather than in their comfortable middle. After every step,
+// every pair that comes within its floor (delta_pair / 4) at a sampled instant must be
+// among the safety pass's uncertified pairs, and every pair closer than its avoidance
+// distance at the step's end among the contact sweep's candidates.
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "core/physics/pair_cache.h"
+#include "core/proximity.h"
+#include "meshes.h"
+
+namespace sb::core::physics {
+namespace {
+
+using glm::dvec4;
+using Positions = PairCache::Positions;
+
+struct Scene {
+  PairCache cache;
+  std::vector<PairCache::Elem> elems;
+  std::vector<uint32_t> body_first, body_count;  // vertices
+  std::vector<bool> movable, self;
+  std::vector<double> self_delta;
+  Positions x;
+  double delta;
+
+  explicit Scene(double d) : cache(d), delta(d) {}
+  void add(const Surface& s, bool mov, bool slf, double sd) {
+    const uint32_t v0 = uint32_t(x.size()), id = uint32_t(movable.size());
+    for (const auto& p : s.positions) x.push_back(p);
+    std::vector<PairCache::Elem> es;
+    for (const auto& t : s.triangles) es.push_back({{v0 + t.x, v0 + t.y, v0 + t.z}, 3, id});
+    elems.insert(elems.end(), es.begin(), es.end());
+    body_first.push_back(v0);
+    body_count.push_back(uint32_t(s.positions.size()));
+    movable.push_back(mov);
+    self.push_back(slf);
+    self_delta.push_back(sd);
+    cache.add_body(mov, slf, sd, v0, uint32_t(s.positions.size()), es, x);
+  }
+};
+
+bool adjacent(const PairCache::Elem& a, const PairCache::Elem& b) {
+  for (uint8_t i = 0; i < a.n; ++i)
+    for (uint8_t j = 0; j < b.n; ++j)
+      if (a.v[i] == b.v[j]) return true;
+  return false;
+}
+
+double tri_distance(const Positions& p, const PairCache::Elem& a, const PairCache::Elem& b) {
+  return triangle_triangle_distance(&p[a.v[0]].x, &p[a.v[1]].x, &p[a.v[2]].x, &p[b.v[0]].x, &p[b.v[1]].x,
+                                    &p[b.v[2]].x, 4);
+}
+
+// One step x0 -> x checked by brute force (see the file comment); counts the pairs found
+// within their floor.
+void check_step(Scene& sc, const Positions& x0, const Positions& x, int step, size_t& close_seen) {
+  const auto contacts = sc.cache.contact_pairs(x0, x);
+  std::set<std::pair<uint32_t, uint32_t>> cand;
+  for (const auto& c : contacts) cand.insert({c.a, c.b});
+  const auto& unc = sc.cache.uncertified(x0, x);
+  const std::set<std::pair<uint32_t, uint32_t>> open(unc.begin(), unc.end());
+  ASSERT_TRUE(sc.cache.covers());
+  const size_t ne = sc.elems.size();
+  Positions xt = x0;
+  for (uint32_t a = 0; a < ne; ++a)
+    for (uint32_t b = a + 1; b < ne; ++b) {
+      const auto &A = sc.elems[a], &B = sc.elems[b];
+      const bool same = A.body == B.body;
+      if (same && (!sc.self[A.body] || adjacent(A, B))) continue;
+      if (!sc.movable[A.body] && !sc.movable[B.body]) continue;
+      const double pd = same ? sc.self_delta[A.body] : sc.delta;
+      dvec4 alo(1e300), ahi(-1e300), blo(1e300), bhi(-1e300);
+      for (const Positions* p : {&x0, &x})
+        for (int k = 0; k < 3; ++k) {
+          alo = glm::min(alo, (*p)[A.v[k]]);
+          ahi = glm::max(ahi, (*p)[A.v[k]]);
+          blo = glm::min(blo, (*p)[B.v[k]]);
+          bhi = glm::max(bhi, (*p)[B.v[k]]);
+        }
+      if (glm::length(glm::max(glm::max(alo - bhi, blo - ahi), dvec4(0))) > pd) continue;
+      double least = 1e300;
+      for (double t : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+        for (int k = 0; k < 3; ++k)
+          for (uint32_t v : {A.v[k], B.v[k]}) xt[v] = (1 - t) * x0[v] + t * x[v];
+        least = std::min(least, tri_distance(xt, A, B));
+      }
+      if (least <= 0.25 * pd) {
+        ++close_seen;
+        ASSERT_TRUE(open.count({a, b})) << "step " << step << ": pair " << a << "," << b << " at " << least
+                                        << " was certified";
+      }
+      if (tri_distance(x, A, B) < pd) {
+        ASSERT_TRUE(cand.count({a, b})) << "step " << step << ": pair " << a << "," << b << " within delta, not a candidate";
+      }
+    }
+}
+
+// A rotation by angle a in the plane of coordinates i, j about centre c.
+dvec4 turn(const dvec4& p, const dvec4& c, int i, int j, double a) {
+  dvec4 q = p - c;
+  const double qi = q[i], qj = q[j];
+  q[i] = qi * std::cos(a) - qj * std::sin(a);
+  q[j] = qi * std::sin(a) + qj * std::cos(a);
+  return c + q;
+}
+
+// One self-colliding body of two layers (a lined garment: two sheets, not joined), each
+// layer one patch, facing each other 0.06 apart across a direction tilted 45 degrees in
+// (x, w), so that their boxes overlap and the frames' gap bound is 0: only the finer drift
+// test (the projections on the line between the patches' centres, less the skin 2h and
+// the contact threshold) keeps the list while one layer slides straight onto the other.
+// The layers' pairs start unlisted (farther than G); the test holds only while the finer
+// test keeps its "2h + threshold" (without it the list is kept until the layers touch).
+TEST(PhysicsCertificate, TwoLayersOfOneClothSlidingTogetherAcrossTiltedPatches) {
+  for (uint64_t seed : {31u, 32u}) {
+    const double delta = 0.01, sd = 0.01, gap = 0.06;
+    Scene sc(delta);
+    // Patched end to end along x (the longest axis: the median split parts the layers),
+    // then laid face to face.
+    Surface two;
+    const Surface a = test::cloth_grid(8, 0.1, dvec4(0)), b = test::cloth_grid(8, 0.1, dvec4(0.5, 0, 0, 0));
+    two.positions = a.positions;
+    two.positions.insert(two.positions.end(), b.positions.begin(), b.positions.end());
+    two.triangles = a.triangles;
+    for (auto t : b.triangles) two.triangles.push_back(t + glm::u32vec3(uint32_t(a.positions.size())));
+    sc.add(two, true, true, sd);
+    const dvec4 e1 = dvec4(1, 0, 0, 1) / std::sqrt(2.0), nu = dvec4(1, 0, 0, -1) / std::sqrt(2.0);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1);
+    const dvec4 origin(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
+    for (size_t i = 0; i < sc.x.size(); ++i) {
+      const dvec4 p = i < a.positions.size() ? a.positions[i] : b.positions[i - a.positions.size()] - dvec4(0.5, 0, 0, 0);
+      sc.x[i] = origin + p.x * e1 + dvec4(0, 0, p.z, 0) + (i < a.positions.size() ? 0.0 : gap) * nu;
+    }
+    const double rate = 0.0028 + 0.0004 * u(rng);
+    size_t close_seen = 0;
+    for (int step = 0; step < 40; ++step) {
+      const Positions x0 = sc.x;
+      Positions x = x0;
+      for (size_t i = 0; i < a.positions.size(); ++i) x[i] += rate * nu + 0.00005 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+      if (glm::dot(x[a.positions.size()] - x[0], nu) < 0.0012) break;  // well inside the floor
+    }
+    EXPECT_GT(close_seen, 10u) << "seed " << seed;
+  }
+}
+
+
+// A rigid body spinning at its contact with a cloth, at large coordinates: a sphere rolls
+// a fraction of delta above a 2-patch cloth (everything 1e4 from the origin, where
+// rounding is 1e-12 of a coordinate), turning about its centre in the (x, y) and (z, w)
+// planes by a seeded angle each step on either side of the rate at which the fitted
+// rotation gives way to translation (blend loss theta^2 / 8 against half of kUMax: about
+// 0.2 rad), while the cloth slides under it and ripples and the gap breathes between
+// 0.1 delta and 2 delta. Its surface sweeps past the cloth at about theta r = delta a
+// step while its centre stays put: the budgets' rotation terms (|R_f - R_g| r, the blend
+// inside the step) are what certify.
+TEST(PhysicsCertificate, ARigidLinkSpinningAboutItsContactAtLargeCoordinates) {
+  for (uint64_t seed : {41u, 42u}) {
+    const double delta = 0.02, r = 0.1;
+    const dvec4 far(1e4, -1e4, 1e4, 1e4);
+    Scene sc(delta);
+    const Surface cloth = test::cloth_grid(12, 0.3, far + dvec4(-0.15, 0, -0.15, 0));
+    sc.add(cloth, true, true, 0.3 * 0.3 / 11);
+    const Surface ball = test::sphere(4, 8, r, far + dvec4(0, r + delta, 0, 0));
+    sc.add(ball, true, false, delta);
+    const uint32_t s0 = sc.body_first[1], sn = sc.body_count[1];
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1);
+    size_t close_seen = 0;
+    double lift = delta;  // the sphere's lowest vertex above the cloth's plane
+    for (int step = 0; step < 36; ++step) {
+      const Positions x0 = sc.x;
+      Positions x = x0;
+      // The sphere rolls: it turns about its centre in the (x, y) plane (its surface passes
+      // the cloth at theta r a step) and in (z, w), then is set so that its lowest vertex
+      // is `lift` above the cloth's plane.
+      dvec4 c(0);
+      for (uint32_t i = s0; i < s0 + sn; ++i) c += x0[i];
+      c /= double(sn);
+      lift = delta * (1.05 + 0.95 * std::cos(0.4 * step + 0.5 * u(rng)));
+      const double a = 0.2 + 0.08 * u(rng), b = 0.1 * u(rng);
+      double low = 1e300;
+      for (uint32_t i = s0; i < s0 + sn; ++i) {
+        x[i] = turn(turn(x0[i], c, 0, 1, a), c, 2, 3, b);
+        low = std::min(low, x[i].y);
+      }
+      for (uint32_t i = s0; i < s0 + sn; ++i) x[i].y += far.y + lift - low;
+      // The cloth slides in x and ripples in y (a vertex moves at most about delta / 4).
+      for (uint32_t i = 0; i < sc.body_count[0]; ++i) {
+        const dvec4 p = cloth.positions[i] - far;
+        x[i] = far + p + dvec4(0.002 * step, -0.003 * std::fabs(std::sin(9 * p.x + 0.3 * step) * std::sin(7 * p.z)), 0, 0) +
+               0.0002 * dvec4(u(rng), u(rng), u(rng), u(rng));
+        x[i].y = std::min(x[i].y, far.y);  // the ripple stays below the cloth's plane
+      }
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+    }
+    EXPECT_GT(close_seen, 5u) << "seed " << seed;
+  }
+}
+
+}  // namespace
+}  // namespace sb::core::physics
