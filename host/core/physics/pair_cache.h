@@ -53,7 +53,15 @@ class PairCache {
   };
 
   explicit PairCache(double thickness = 0.01) : delta_(thickness) {}
-  void set_thickness(double delta) { delta_ = delta; }
+  // A new thickness rebuilds the lists and budgets at the next query (they were sized for
+  // the old one: a larger one would leave pairs within it unlisted or certified).
+  void set_thickness(double delta) {
+    if (delta != delta_) {
+      built_ = valid_ = budgets_ = false;
+      stash_step_ = UINT64_MAX;  // nor may the safety pass reuse a scan made for the old one
+    }
+    delta_ = delta;
+  }
   // A body's vertices [v0, v0 + vn) and elements (appended, global indices). Fixed bodies
   // never move; a self-colliding body's non-adjacent elements make pairs, and its
   // elements sharing a vertex make "adjacent" pairs (contacts of their other features).

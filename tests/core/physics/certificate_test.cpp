@@ -212,5 +212,34 @@ TEST(PhysicsCertificate, ARigidLinkSpinningAboutItsContactAtLargeCoordinates) {
   }
 }
 
+// A thickness raised between steps: the lists and budgets built for the old one must not
+// certify what the new one needs (a sphere hovering 2 to 3 old deltas above a cloth, then
+// the thickness tripled: its pairs are within the new avoidance distance).
+TEST(PhysicsCertificate, ARaisedThicknessIsHonouredAtOnce) {
+  for (uint64_t seed : {51u, 52u}) {
+    const double delta = 0.01, r = 0.08;
+    Scene sc(delta);
+    const Surface cloth = test::cloth_grid(10, 0.3, dvec4(-0.15, 0, -0.15, 0));
+    sc.add(cloth, true, true, 0.3 * 0.3 / 9);
+    sc.add(test::sphere(4, 8, r, dvec4(0, r + 2.5 * delta, 0, 0)), true, false, delta);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1);
+    size_t close_seen = 0;
+    for (int step = 0; step < 16; ++step) {
+      if (step == 8) {  // tripled: the sphere now sits inside the avoidance distance
+        sc.delta = 3 * delta;
+        sc.cache.set_thickness(sc.delta);
+      }
+      const Positions x0 = sc.x;
+      Positions x = x0;
+      for (uint32_t i = 0; i < x.size(); ++i) x[i] += 0.0002 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sb::core::physics
