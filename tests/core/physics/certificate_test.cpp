@@ -241,5 +241,46 @@ TEST(PhysicsCertificate, ARaisedThicknessIsHonouredAtOnce) {
   }
 }
 
+// Degenerate elements: a cloth whose rows 4 and 5 coincide (zero-area triangles between
+// them) and whose column 3 lies 1e-9 from column 2 (slivers) folds onto itself across its
+// two patches while it turns in (y, w), with a seeded jitter; its pairs' cheap bounds
+// (closest points on degenerate triangles, fitted rotations of nearly collinear strips)
+// must stay lower bounds.
+TEST(PhysicsCertificate, AClothOfSliversAndZeroAreaTrianglesFoldsOntoItself) {
+  for (uint64_t seed : {61u, 62u}) {
+    const double delta = 0.03;
+    Scene sc(delta);
+    const int n = 12;
+    const double size = 0.3;
+    Surface cloth = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+    for (int i = 0; i < n; ++i) {
+      cloth.positions[5 * n + i].z = cloth.positions[4 * n + i].z;
+      cloth.positions[i * n + 3].x = cloth.positions[i * n + 2].x + 1e-9;
+    }
+    sc.add(cloth, true, true, 0.3 * size / (n - 1));
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1);
+    const double fold_rate = 0.09 + 0.005 * u(rng), turn_rate = 0.01 + 0.004 * u(rng);
+    size_t close_seen = 0;
+    double theta = 0;
+    for (int step = 0; step < 40; ++step) {
+      const Positions x0 = sc.x;
+      theta = std::min(M_PI - 0.04, theta + fold_rate);
+      const double phi = turn_rate * step;
+      Positions x = x0;
+      for (size_t i = 0; i < x.size(); ++i) {
+        dvec4 p = cloth.positions[i];
+        if (p.x > 0) p = dvec4(p.x * std::cos(theta), p.y + p.x * std::sin(theta), p.z, p.w);
+        x[i] = turn(p, dvec4(0), 1, 3, phi) + dvec4(0.001 * step, 0, 0, 0) + 0.0002 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      }
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+    }
+    EXPECT_GT(close_seen, 20u) << "seed " << seed;
+  }
+}
+
 }  // namespace
 }  // namespace sb::core::physics
