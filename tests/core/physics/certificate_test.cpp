@@ -117,9 +117,13 @@ dvec4 turn(const dvec4& p, const dvec4& c, int i, int j, double a) {
 // test (the projections on the line between the patches' centres, less the skin 2h and
 // the contact threshold) keeps the list while one layer slides straight onto the other.
 // The layers' pairs start unlisted (farther than G); the test holds only while the finer
-// test keeps its "2h + threshold" (without it the list is kept until the layers touch).
+// test keeps its "2h + threshold" (without it the list is kept until the layers touch);
+// laid flat instead (boxes apart), only while the frames' gap allowance keeps it.
 TEST(PhysicsCertificate, TwoLayersOfOneClothSlidingTogetherAcrossTiltedPatches) {
-  for (uint64_t seed : {31u, 32u}) {
+  for (uint64_t seed : {31u, 32u, 33u}) {
+    // The last seed lays the layers flat, facing across w: their boxes apart, the frames'
+    // gap bound (less 2h + threshold) is what keeps the list.
+    const bool tilted = seed != 33u;
     const double delta = 0.01, sd = 0.01, gap = 0.06;
     Scene sc(delta);
     // Patched end to end along x (the longest axis: the median split parts the layers),
@@ -131,7 +135,8 @@ TEST(PhysicsCertificate, TwoLayersOfOneClothSlidingTogetherAcrossTiltedPatches) 
     two.triangles = a.triangles;
     for (auto t : b.triangles) two.triangles.push_back(t + glm::u32vec3(uint32_t(a.positions.size())));
     sc.add(two, true, true, sd);
-    const dvec4 e1 = dvec4(1, 0, 0, 1) / std::sqrt(2.0), nu = dvec4(1, 0, 0, -1) / std::sqrt(2.0);
+    const dvec4 e1 = tilted ? dvec4(1, 0, 0, 1) / std::sqrt(2.0) : dvec4(1, 0, 0, 0);
+    const dvec4 nu = tilted ? dvec4(1, 0, 0, -1) / std::sqrt(2.0) : dvec4(0, 0, 0, 1);
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(-1, 1);
     const dvec4 origin(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
