@@ -287,5 +287,50 @@ TEST(PhysicsCertificate, AClothOfSliversAndZeroAreaTrianglesFoldsOntoItself) {
   }
 }
 
+// Two cloths (separate bodies) 2.6 delta apart, parallel, closing by just under W (the
+// drift the list between bodies allows) while each bulges toward the other by just under
+// h (the skin): their pairs, unlisted at first only if G keeps room for 2h + W above the
+// threshold, come well within delta.
+TEST(PhysicsCertificate, TwoClothsClosingByTheirSkinAndDrift) {
+  for (uint64_t seed : {71u, 72u}) {
+    const double delta = 0.02;
+    Scene sc(delta);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1);
+    const double gap = (2.6 + 0.05 * u(rng)) * delta;
+    const Surface lower = test::cloth_grid(9, 0.2, dvec4(-0.1, 0, -0.1, 0));
+    const Surface upper = test::cloth_grid(9, 0.2, dvec4(-0.1, gap, -0.1, 0));
+    sc.add(lower, true, false, delta);
+    sc.add(upper, true, false, delta);
+    size_t close_seen = 0;
+    const uint32_t nl = uint32_t(lower.positions.size());
+    for (int step = 0; step < 12; ++step) {
+      const Positions x0 = sc.x;
+      Positions x = x0;
+      // s: 0 -> 1 over steps 1..10: the upper cloth comes down 0.9 delta, and both bulge
+      // 0.45 delta toward each other about their centres (a bump of radius 0.06).
+      const double s = std::clamp((step - 1) / 9.0, 0.0, 1.0);
+      for (uint32_t i = 0; i < x.size(); ++i) {
+        const bool up = i >= nl;
+        const dvec4 p = up ? upper.positions[i - nl] : lower.positions[i];
+        const double rr = std::sqrt(p.x * p.x + p.z * p.z), bump = std::max(0.0, 1 - rr / 0.06);
+        const double dy = (up ? -0.9 * delta * s : 0.0) + (up ? -1 : 1) * 0.45 * delta * s * bump;
+        x[i] = p + dvec4(0, dy, 0, 0) + 1e-5 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      }
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+    }
+    // They did come within delta of each other (the contact sweep's concern).
+    double least = 1e300;
+    for (uint32_t a = 0; a < sc.elems.size(); ++a)
+      for (uint32_t b = a + 1; b < sc.elems.size(); ++b)
+        if (sc.elems[a].body != sc.elems[b].body) least = std::min(least, tri_distance(sc.x, sc.elems[a], sc.elems[b]));
+    EXPECT_LT(least, delta) << "seed " << seed;
+    RecordProperty("rebuilds_" + std::to_string(seed), std::to_string(sc.cache.rebuilds()));
+  }
+}
+
 }  // namespace
 }  // namespace sb::core::physics
