@@ -170,7 +170,7 @@ TEST(PhysicsCertificate, TwoLayersOfOneClothSlidingTogetherAcrossTiltedPatches) 
 // 0.1 delta and 2 delta. Its surface sweeps past the cloth at about theta r = delta a
 // step while its centre stays put: the budgets' rotation terms (|R_f - R_g| r, the blend
 // inside the step) are what certify.
-TEST(PhysicsCertificate, ARigidLinkSpinningAboutItsContactAtLargeCoordinates) {
+TEST(PhysicsCertificate, ASphereSpinningAtItsContactWithAClothAtLargeCoordinates) {
   for (uint64_t seed : {41u, 42u}) {
     const double delta = 0.02, r = 0.1;
     const dvec4 far(1e4, -1e4, 1e4, 1e4);
