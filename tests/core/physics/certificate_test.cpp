@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/physics/body_bvh.h"
 #include "core/physics/pair_cache.h"
 #include "core/proximity.h"
 #include "meshes.h"
@@ -329,6 +330,46 @@ TEST(PhysicsCertificate, TwoClothsClosingByTheirSkinAndDrift) {
         if (sc.elems[a].body != sc.elems[b].body) least = std::min(least, tri_distance(sc.x, sc.elems[a], sc.elems[b]));
     EXPECT_LT(least, delta) << "seed " << seed;
     RecordProperty("rebuilds_" + std::to_string(seed), std::to_string(sc.cache.rebuilds()));
+  }
+}
+
+// The kept pairs' motion bounds at the extremes: |dM|_2 <= norm2_bound(dM) for matrices of
+// rank 1 to 4, condition up to 1e12 and entries from 1e-150 to 1e150 (the stretch of the
+// top singular vector, found by power iteration, is a lower bound of |dM|_2), and
+// element_motion covering the points of a ball far from the frame's origin (1e4).
+TEST(PhysicsCertificate, KeptPairsMotionBoundsAtExtremeScales) {
+  std::mt19937_64 rng(81);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> nd(0, 1);
+  for (int trial = 0; trial < 400; ++trial) {
+    const int rank = 1 + trial % 4;
+    const double scale = std::pow(10.0, -150 + 300 * (0.5 + 0.5 * u(rng)));
+    glm::dmat4 D(0.0);
+    for (int r = 0; r < rank; ++r) {
+      const dvec4 a(nd(rng), nd(rng), nd(rng), nd(rng)), b(nd(rng), nd(rng), nd(rng), nd(rng));
+      const double s = r == 0 ? 1.0 : std::pow(10.0, -12 * (0.5 + 0.5 * u(rng)));
+      D += glm::outerProduct(a, b) * s;
+    }
+    D *= scale;
+    const double dm = KeptPairs::norm2_bound(D);
+    dvec4 v(nd(rng), nd(rng), nd(rng), nd(rng));
+    double stretch = 0;
+    for (int it = 0; it < 60; ++it) {
+      v = glm::normalize(glm::transpose(D) * (D * v / scale));
+      if (!std::isfinite(v.x)) break;
+      stretch = std::max(stretch, glm::length(D * v / scale) * scale);
+    }
+    ASSERT_LE(stretch, dm) << "trial " << trial;
+    // A ball about o, far out, moved by D (as a change of carry) and a shift.
+    const glm::dmat4 dM = D / scale * 1e-3;
+    const double dmm = KeptPairs::norm2_bound(dM);
+    const dvec4 o = 1e4 * dvec4(u(rng), u(rng), u(rng), u(rng)), dt = 1e-3 * dvec4(u(rng), u(rng), u(rng), u(rng));
+    const double rho = 0.05 * (0.5 + 0.5 * u(rng));
+    const double m = KeptPairs::element_motion(dM, dt, dmm, o, rho);
+    for (int k = 0; k < 20; ++k) {
+      const dvec4 p = o + rho * glm::normalize(dvec4(nd(rng), nd(rng), nd(rng), nd(rng)));
+      ASSERT_LE(glm::length(dM * p + dt), m * (1 + 1e-12)) << "trial " << trial;
+    }
   }
 }
 
