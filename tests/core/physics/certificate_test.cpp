@@ -373,5 +373,48 @@ TEST(PhysicsCertificate, KeptPairsMotionBoundsAtExtremeScales) {
   }
 }
 
+// The safety pass after the contact sweep moved things (its pushes): it must not reuse the
+// pairs the sweep's last scan saw at other positions. Two cloths approach; each step the
+// sweep scans a proposal, then its "pushes" bring the upper cloth delta lower than
+// that proposal, and every pair within its floor at some instant of x0 -> x must be among
+// the safety pass's uncertified pairs at x.
+TEST(PhysicsCertificate, TheSafetyPassAfterPushesLooksAtTheNewPositions) {
+  const double delta = 0.02;
+  Scene sc(delta);
+  const Surface lower = test::cloth_grid(9, 0.2, dvec4(-0.1, 0, -0.1, 0));
+  const Surface upper = test::cloth_grid(9, 0.2, dvec4(-0.1, 1.2 * delta, -0.1, 0));
+  sc.add(lower, true, false, delta);
+  sc.add(upper, true, false, delta);
+  const uint32_t nl = uint32_t(lower.positions.size());
+  std::mt19937_64 rng(91);
+  std::uniform_real_distribution<double> u(-1, 1);
+  size_t close_seen = 0;
+  for (int step = 0; step < 6; ++step) {
+    const Positions x0 = sc.x;
+    Positions xp = x0, x = x0;
+    for (uint32_t i = nl; i < x.size(); ++i) {
+      xp[i] += dvec4(0, -0.02 * delta, 0, 0) + 1e-5 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      x[i] = xp[i] + dvec4(0, -1.0 * delta * (step == 3), 0, 0);
+    }
+    (void)sc.cache.contact_pairs(x0, xp);
+    const auto& unc = sc.cache.uncertified(x0, x);
+    const std::set<std::pair<uint32_t, uint32_t>> open(unc.begin(), unc.end());
+    for (uint32_t a = 0; a < sc.elems.size(); ++a)
+      for (uint32_t b = a + 1; b < sc.elems.size(); ++b) {
+        if (sc.elems[a].body == sc.elems[b].body) continue;
+        if (std::min(tri_distance(x0, sc.elems[a], sc.elems[b]), tri_distance(x, sc.elems[a], sc.elems[b])) > 0.25 * delta) continue;
+        ++close_seen;
+        ASSERT_TRUE(open.count({a, b})) << "step " << step << ": pair " << a << "," << b << " certified";
+      }
+    if (step == 3) {
+      sc.x = x0;  // the pass undid the step (as the world's would)
+    } else {
+      sc.x = x;
+    }
+    sc.cache.commit();
+  }
+  EXPECT_GT(close_seen, 0u);
+}
+
 }  // namespace
 }  // namespace sb::core::physics
