@@ -9,44 +9,16 @@
 
 #include "core/physics/body_bvh.h"
 #include "core/proximity.h"
+#include "brute_force.h"
 #include "meshes.h"
 
 namespace sb::core::physics {
 namespace {
 
+using namespace test;
+
 using glm::dmat4;
 using glm::dvec4;
-
-struct Mesh {
-  std::vector<dvec4> p;  // in the mesh's own frame
-  std::vector<glm::u32vec3> t;
-};
-Mesh of(const Surface& s) { return {s.positions, s.triangles}; }
-
-std::vector<BodyBvh::Box> boxes_of(const std::vector<dvec4>& p, const std::vector<glm::u32vec3>& t) {
-  std::vector<BodyBvh::Box> b(t.size());
-  for (size_t k = 0; k < t.size(); ++k) {
-    b[k] = {p[t[k].x], p[t[k].x]};
-    for (uint32_t v : {t[k].y, t[k].z}) {
-      b[k].lo = glm::min(b[k].lo, p[v]);
-      b[k].hi = glm::max(b[k].hi, p[v]);
-    }
-  }
-  return b;
-}
-
-// A random rotation of R^4: Gram-Schmidt on a random matrix, sign fixed into SO(4).
-dmat4 random_rotation(std::mt19937_64& rng) {
-  std::normal_distribution<double> n(0, 1);
-  dmat4 R;
-  for (int c = 0; c < 4; ++c) {
-    dvec4 v(n(rng), n(rng), n(rng), n(rng));
-    for (int k = 0; k < c; ++k) v -= glm::dot(v, R[k]) * R[k];
-    R[c] = glm::normalize(v);
-  }
-  if (glm::determinant(R) < 0) R[3] = -R[3];
-  return R;
-}
 
 std::vector<dvec4> posed(const Mesh& m, const dmat4& R, const dvec4& c) {
   std::vector<dvec4> w(m.p.size());

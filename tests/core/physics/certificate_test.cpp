@@ -14,94 +14,17 @@
 #include "core/physics/body_bvh.h"
 #include "core/physics/pair_cache.h"
 #include "core/proximity.h"
+#include "brute_force.h"
 #include "meshes.h"
 
 namespace sb::core::physics {
 namespace {
 
+using namespace test;
+
 using glm::dvec4;
 using Positions = PairCache::Positions;
 
-struct Scene {
-  PairCache cache;
-  std::vector<PairCache::Elem> elems;
-  std::vector<uint32_t> body_first, body_count;  // vertices
-  std::vector<bool> movable, self;
-  std::vector<double> self_delta;
-  Positions x;
-  double delta;
-
-  explicit Scene(double d) : cache(d), delta(d) {}
-  void add(const Surface& s, bool mov, bool slf, double sd) {
-    const uint32_t v0 = uint32_t(x.size()), id = uint32_t(movable.size());
-    for (const auto& p : s.positions) x.push_back(p);
-    std::vector<PairCache::Elem> es;
-    for (const auto& t : s.triangles) es.push_back({{v0 + t.x, v0 + t.y, v0 + t.z}, 3, id});
-    elems.insert(elems.end(), es.begin(), es.end());
-    body_first.push_back(v0);
-    body_count.push_back(uint32_t(s.positions.size()));
-    movable.push_back(mov);
-    self.push_back(slf);
-    self_delta.push_back(sd);
-    cache.add_body(mov, slf, sd, v0, uint32_t(s.positions.size()), es, x);
-  }
-};
-
-bool adjacent(const PairCache::Elem& a, const PairCache::Elem& b) {
-  for (uint8_t i = 0; i < a.n; ++i)
-    for (uint8_t j = 0; j < b.n; ++j)
-      if (a.v[i] == b.v[j]) return true;
-  return false;
-}
-
-double tri_distance(const Positions& p, const PairCache::Elem& a, const PairCache::Elem& b) {
-  return triangle_triangle_distance(&p[a.v[0]].x, &p[a.v[1]].x, &p[a.v[2]].x, &p[b.v[0]].x, &p[b.v[1]].x,
-                                    &p[b.v[2]].x, 4);
-}
-
-// One step x0 -> x checked by brute force (see the file comment); counts the pairs found
-// within their floor.
-void check_step(Scene& sc, const Positions& x0, const Positions& x, int step, size_t& close_seen) {
-  const auto contacts = sc.cache.contact_pairs(x0, x);
-  std::set<std::pair<uint32_t, uint32_t>> cand;
-  for (const auto& c : contacts) cand.insert({c.a, c.b});
-  const auto& unc = sc.cache.uncertified(x0, x);
-  const std::set<std::pair<uint32_t, uint32_t>> open(unc.begin(), unc.end());
-  ASSERT_TRUE(sc.cache.covers());
-  const size_t ne = sc.elems.size();
-  Positions xt = x0;
-  for (uint32_t a = 0; a < ne; ++a)
-    for (uint32_t b = a + 1; b < ne; ++b) {
-      const auto &A = sc.elems[a], &B = sc.elems[b];
-      const bool same = A.body == B.body;
-      if (same && (!sc.self[A.body] || adjacent(A, B))) continue;
-      if (!sc.movable[A.body] && !sc.movable[B.body]) continue;
-      const double pd = same ? sc.self_delta[A.body] : sc.delta;
-      dvec4 alo(1e300), ahi(-1e300), blo(1e300), bhi(-1e300);
-      for (const Positions* p : {&x0, &x})
-        for (int k = 0; k < 3; ++k) {
-          alo = glm::min(alo, (*p)[A.v[k]]);
-          ahi = glm::max(ahi, (*p)[A.v[k]]);
-          blo = glm::min(blo, (*p)[B.v[k]]);
-          bhi = glm::max(bhi, (*p)[B.v[k]]);
-        }
-      if (glm::length(glm::max(glm::max(alo - bhi, blo - ahi), dvec4(0))) > pd) continue;
-      double least = 1e300;
-      for (double t : {0.0, 0.25, 0.5, 0.75, 1.0}) {
-        for (int k = 0; k < 3; ++k)
-          for (uint32_t v : {A.v[k], B.v[k]}) xt[v] = (1 - t) * x0[v] + t * x[v];
-        least = std::min(least, tri_distance(xt, A, B));
-      }
-      if (least <= 0.25 * pd) {
-        ++close_seen;
-        ASSERT_TRUE(open.count({a, b})) << "step " << step << ": pair " << a << "," << b << " at " << least
-                                        << " was certified";
-      }
-      if (tri_distance(x, A, B) < pd) {
-        ASSERT_TRUE(cand.count({a, b})) << "step " << step << ": pair " << a << "," << b << " within delta, not a candidate";
-      }
-    }
-}
 
 // A rotation by angle a in the plane of coordinates i, j about centre c.
 dvec4 turn(const dvec4& p, const dvec4& c, int i, int j, double a) {
