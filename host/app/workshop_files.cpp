@@ -592,6 +592,9 @@ std::optional<SceneSpec> parse_scene_text(const std::string& text, const std::st
         SceneItemSpec& item = s.items.emplace_back();
         item.has_parts = it.contains("parts");
         item.object = read_string(it, "object", ptr, !item.has_parts);
+        // Saved without "object" when empty: an item with neither would not read back.
+        if (item.object.empty() && !item.has_parts)
+          throw FileError{ptr + "/object", "\"object\" must name an object plugin (it is empty)"};
         if (it.contains("params")) {
           item.params = read_params(it["params"], ptr + "/params");
           item.param_sources = param_pointers(ptr + "/params", item.params);

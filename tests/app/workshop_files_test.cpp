@@ -109,6 +109,17 @@ TEST_F(WorkshopFiles, item_count_is_limited) {
   EXPECT_EQ(error, "s.json:2: 257 items, over the limit of 256 (at /items)");
 }
 
+// An item's object is saved only when it names one: an empty name would save an item
+// that does not read back (the fuzzer found it), so it is refused where it is written.
+TEST_F(WorkshopFiles, an_item_with_an_empty_object_name_is_refused_and_every_read_scene_reads_back) {
+  std::string error;
+  EXPECT_FALSE(parse_scene_text("{\"shadowbench_scene\": 1,\n \"items\": [{\"object\": \"\"}]}", "s.json", &error));
+  EXPECT_EQ(error, "s.json:2: \"object\" must name an object plugin (it is empty) (at /items/0/object)");
+  const auto s = parse_scene_text("{\"shadowbench_scene\": 1, \"items\": [{\"object\": \"torus\"}]}", "s.json", &error);
+  ASSERT_TRUE(s) << error;
+  EXPECT_TRUE(parse_scene_text(scene_to_json(*s), "saved.json", &error)) << error;
+}
+
 TEST_F(WorkshopFiles, items_choices_and_parameters_know_their_file_and_line) {
   std::string error;
   const auto s = parse_scene_text(
