@@ -45,8 +45,9 @@ class BodyBvh {
   const Box& root() const { return nodes_.front().box; }
 
   // Every pair (i of a, j of b) whose element boxes, b's carried into a's frame by c, are
-  // within d calls f(i, j), or f(i, j, gap) if f takes the boxes' gap too; pairs not called are farther apart than d in a's frame (the
-  // carried boxes are widened for rounding). The order is fixed by the trees: deterministic.
+  // within d calls f(i, j), or f(i, j, gap) if f takes the boxes' gap too; pairs not
+  // called are farther apart than d in a's frame (the carried boxes are widened for
+  // rounding). The order is fixed by the trees: deterministic.
   template <class F>
   static void near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, double d, Stack& stack, F&& f);
 
@@ -71,14 +72,6 @@ class BodyBvh {
 inline double box_gap(const BodyBvh::Box& a, const BodyBvh::Box& b) {
   const glm::dvec4 g = glm::max(glm::max(a.lo - b.hi, b.lo - a.hi), glm::dvec4(0));
   return glm::length(g);
-}
-
-// The square of box_gap's length before its root: gap_sq(a, b) > d * d * (1 + 1e-12) implies
-// box_gap(a, b) > d (sqrt is correctly rounded), so a traversal rejects most far pairs
-// without the root and still decides every pair exactly as box_gap(a, b) > d does.
-inline double box_gap_sq(const BodyBvh::Box& a, const BodyBvh::Box& b) {
-  const glm::dvec4 g = glm::max(glm::max(a.lo - b.hi, b.lo - a.hi), glm::dvec4(0));
-  return glm::dot(g, g);
 }
 
 inline BodyBvh::Box BodyBvh::carried(const Box& b, const Carry& c, const glm::dmat4& absM, double eps) {
