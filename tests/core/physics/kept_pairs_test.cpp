@@ -9,6 +9,7 @@
 // the points' displacements.
 #include <random>
 #include <set>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -175,35 +176,33 @@ TEST(PhysicsKeptPairs, EveryPairWithinTheDistanceIsListedAfterARigidMotion) {
   EXPECT_LT(listed, 16 * sphere.t.size() * ribbon.t.size() / 10);
 }
 
-// The near elements (KeptPairs::near()): the ribbon turned about a point of its contact
-// with the sphere by more than the skin allows at its far side. The list still holds every
-// pair within d while its near elements moved at most reach - d and the whole ribbon at
-// most far - d (the world's test before it rebuilds), and an element that is not near has
-// no pair within far at the reference.
-TEST(PhysicsKeptPairs, NearElementsCoverATurnAboutTheContact) {
-  std::mt19937_64 rng(41);
-  std::uniform_real_distribution<double> u(-1, 1);
+// A ribbon just touching a sphere, the two tests below turn it about its contact: the
+// meshes and their trees, the ribbon's element centroids and radii, and the distances.
+struct TouchingRibbon {
   const Mesh sphere = of(test::sphere(8, 12, 0.3, dvec4(0)));
   const Mesh ribbon = of(test::ribbon(40, 2, 0.15, 0.1, dvec4(0), dvec4(0, 1, 0, 0), dvec4(0, 0, 0, 1), dvec4(1, 0, 0, 0)));
   BodyBvh ts, tr;
-  ts.build(boxes_of(sphere.p, sphere.t));
-  tr.build(boxes_of(ribbon.p, ribbon.t));
   std::vector<dvec4> o;
   std::vector<double> rho;
-  centroids(ribbon, o, rho);
   double r_max = 0;
-  for (const dvec4& p : ribbon.p) r_max = std::max(r_max, glm::length(p));
   const double d = 0.015, reach = 0.025, far = 0.045, margin = 1e-9;
-  size_t close = 0, turned = 0;
   BodyBvh::Stack stack;
-  for (int trial = 0; trial < 16; ++trial) {
+
+  TouchingRibbon() {
+    ts.build(boxes_of(sphere.p, sphere.t));
+    tr.build(boxes_of(ribbon.p, ribbon.t));
+    centroids(ribbon, o, rho);
+    for (const dvec4& p : ribbon.p) r_max = std::max(r_max, glm::length(p));
+  }
+  // A random orientation, then moved out along a random direction until its nearest vertex
+  // is at 0.29 from the sphere's centre (its facets lie up to 0.023 inside its radius 0.3),
+  // so that it is close over a small part of it; the list at that reference.
+  BodyBvh::Carry touching(std::mt19937_64& rng, KeptPairs& kept) {
+    std::uniform_real_distribution<double> u(-1, 1);
     BodyBvh::Carry ref;
     ref.M = random_rotation(rng);
-    // Just touching: moved out along a random direction until its nearest vertex is at
-    // 0.29 from the sphere's centre (its facets lie up to 0.023 inside its radius 0.3), so
-    // that it is close over a small part of it.
-    const dvec4 n = glm::normalize(dvec4(u(rng), u(rng), u(rng), u(rng)));
     ref.identity = false;
+    const dvec4 n = glm::normalize(dvec4(u(rng), u(rng), u(rng), u(rng)));
     double lo = 0, hi = 1;
     for (int it = 0; it < 40; ++it) {
       const double mid = 0.5 * (lo + hi);
@@ -213,10 +212,53 @@ TEST(PhysicsKeptPairs, NearElementsCoverATurnAboutTheContact) {
     }
     ref.t = hi * n;
     const std::vector<dvec4> w_ref = carried(ribbon, ref);
-    KeptPairs kept;
     kept.rebuild(ts, tr, ref, reach, far, margin, false, 0, stack, [&](uint32_t i, uint32_t j) {
       return tri_distance(sphere.p, sphere.t[i], w_ref, ribbon.t[j]);
     });
+    return ref;
+  }
+  // Every pair within d at carry `now` (dM, dt, dm: its change since the reference, dm >=
+  // |dM|_2), by brute force, must be one the list reports there; returns how many there were.
+  size_t expect_reported(const KeptPairs& kept, const BodyBvh::Carry& now, const dmat4& dM, const dvec4& dt,
+                         double dm, const std::string& where) const {
+    const std::vector<dvec4> w = carried(ribbon, now);
+    std::set<std::pair<uint32_t, uint32_t>> reported;
+    for (const auto& e : kept.entries()) {
+      const double mo = KeptPairs::element_motion(dM, dt, dm, o[e.j], rho[e.j]) + margin;
+      if (e.k - mo <= d) reported.insert({e.i, e.j});
+    }
+    size_t close = 0;
+    for (uint32_t i = 0; i < sphere.t.size(); ++i)
+      for (uint32_t j = 0; j < ribbon.t.size(); ++j) {
+        if (box_bound(sphere.p, sphere.t[i], w, ribbon.t[j]) > d) continue;
+        const double dist = tri_distance(sphere.p, sphere.t[i], w, ribbon.t[j]);
+        if (dist > d) continue;
+        ++close;
+        EXPECT_TRUE(reported.count({i, j})) << where << ": pair " << i << "," << j << " at " << dist << " not reported";
+      }
+    return close;
+  }
+};
+
+// The near elements (KeptPairs::near()): the ribbon turned about a point of its contact
+// with the sphere by more than the skin allows at its far side. The list still holds every
+// pair within d while its near elements moved at most reach - d and the whole ribbon at
+// most far - d (the world's test before it rebuilds), and an element that is not near has
+// no pair within far at the reference.
+TEST(PhysicsKeptPairs, NearElementsCoverATurnAboutTheContact) {
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> u(-1, 1);
+  TouchingRibbon rig;
+  const Mesh& sphere = rig.sphere;
+  const Mesh& ribbon = rig.ribbon;
+  const std::vector<dvec4>& o = rig.o;
+  const std::vector<double>& rho = rig.rho;
+  const double d = rig.d, reach = rig.reach, far = rig.far, margin = rig.margin, r_max = rig.r_max;
+  size_t close = 0, turned = 0;
+  for (int trial = 0; trial < 16; ++trial) {
+    KeptPairs kept;
+    const BodyBvh::Carry ref = rig.touching(rng, kept);
+    const std::vector<dvec4> w_ref = carried(ribbon, ref);
     if (kept.near().empty()) continue;
     // Elements not near: no pair within far at the reference.
     std::vector<uint8_t> is_near(ribbon.t.size(), 0);
@@ -242,21 +284,8 @@ TEST(PhysicsKeptPairs, NearElementsCoverATurnAboutTheContact) {
       near_mot += margin;
       if (!(far - body >= d && reach - near_mot >= d)) continue;  // the world would rebuild
       if (body > reach - d) ++turned;  // beyond what the body's bound alone allows
-      const std::vector<dvec4> w = carried(ribbon, now);
-      std::set<std::pair<uint32_t, uint32_t>> reported;
-      for (const auto& e : kept.entries()) {
-        const double mo = KeptPairs::element_motion(dM, dt, dm, o[e.j], rho[e.j]) + margin;
-        if (e.k - mo <= d) reported.insert({e.i, e.j});
-      }
-      for (uint32_t i = 0; i < sphere.t.size(); ++i)
-        for (uint32_t j = 0; j < ribbon.t.size(); ++j) {
-          if (box_bound(sphere.p, sphere.t[i], w, ribbon.t[j]) > d) continue;
-          const double dist = tri_distance(sphere.p, sphere.t[i], w, ribbon.t[j]);
-          if (dist > d) continue;
-          ++close;
-          EXPECT_TRUE(reported.count({i, j})) << "trial " << trial << " step " << step << ": pair " << i << "," << j
-                                              << " at " << dist << " not reported";
-        }
+      const std::string where = "trial " + std::to_string(trial) + " step " + std::to_string(step);
+      close += rig.expect_reported(kept, now, dM, dt, dm, where);
     }
   }
   EXPECT_GT(close, 50u);
@@ -270,37 +299,17 @@ TEST(PhysicsKeptPairs, NearElementsCoverATurnAboutTheContact) {
 TEST(PhysicsKeptPairs, EachNearElementsReachCoversATurn) {
   std::mt19937_64 rng(43);
   std::uniform_real_distribution<double> u(-1, 1);
-  const Mesh sphere = of(test::sphere(8, 12, 0.3, dvec4(0)));
-  const Mesh ribbon = of(test::ribbon(40, 2, 0.15, 0.1, dvec4(0), dvec4(0, 1, 0, 0), dvec4(0, 0, 0, 1), dvec4(1, 0, 0, 0)));
-  BodyBvh ts, tr;
-  ts.build(boxes_of(sphere.p, sphere.t));
-  tr.build(boxes_of(ribbon.p, ribbon.t));
-  std::vector<dvec4> o;
-  std::vector<double> rho;
-  centroids(ribbon, o, rho);
-  double r_max = 0;
-  for (const dvec4& p : ribbon.p) r_max = std::max(r_max, glm::length(p));
-  const double d = 0.015, reach = 0.025, far = 0.045, margin = 1e-9;
+  TouchingRibbon rig;
+  const Mesh& sphere = rig.sphere;
+  const Mesh& ribbon = rig.ribbon;
+  const std::vector<dvec4>& o = rig.o;
+  const std::vector<double>& rho = rig.rho;
+  const double d = rig.d, reach = rig.reach, far = rig.far, margin = rig.margin, r_max = rig.r_max;
   size_t close = 0, beyond = 0, checked = 0;
-  BodyBvh::Stack stack;
   for (int trial = 0; trial < 16; ++trial) {
-    BodyBvh::Carry ref;
-    ref.M = random_rotation(rng);
-    ref.identity = false;
-    const dvec4 n = glm::normalize(dvec4(u(rng), u(rng), u(rng), u(rng)));
-    double lo = 0, hi = 1;
-    for (int it = 0; it < 40; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      double nearest = 1e9;
-      for (const dvec4& p : ribbon.p) nearest = std::min(nearest, glm::length(ref.M * p + mid * n));
-      (nearest < 0.29 ? lo : hi) = mid;
-    }
-    ref.t = hi * n;
-    const std::vector<dvec4> w_ref = carried(ribbon, ref);
     KeptPairs kept;
-    kept.rebuild(ts, tr, ref, reach, far, margin, false, 0, stack, [&](uint32_t i, uint32_t j) {
-      return tri_distance(sphere.p, sphere.t[i], w_ref, ribbon.t[j]);
-    });
+    const BodyBvh::Carry ref = rig.touching(rng, kept);
+    const std::vector<dvec4> w_ref = carried(ribbon, ref);
     ASSERT_EQ(kept.near().size(), kept.near_reach().size());
     if (kept.near().empty()) continue;
     std::set<std::pair<uint32_t, uint32_t>> listed;
@@ -339,21 +348,8 @@ TEST(PhysicsKeptPairs, EachNearElementsReachCoversATurn) {
       }
       if (!(far - body >= d && slack >= d)) continue;  // the world would rebuild
       if (reach - near_mot < d) ++beyond;               // the list's reach alone would not do
-      const std::vector<dvec4> w = carried(ribbon, now);
-      std::set<std::pair<uint32_t, uint32_t>> reported;
-      for (const auto& e : kept.entries()) {
-        const double mo = KeptPairs::element_motion(dM, dt, dm, o[e.j], rho[e.j]) + margin;
-        if (e.k - mo <= d) reported.insert({e.i, e.j});
-      }
-      for (uint32_t i = 0; i < sphere.t.size(); ++i)
-        for (uint32_t j = 0; j < ribbon.t.size(); ++j) {
-          if (box_bound(sphere.p, sphere.t[i], w, ribbon.t[j]) > d) continue;
-          const double dist = tri_distance(sphere.p, sphere.t[i], w, ribbon.t[j]);
-          if (dist > d) continue;
-          ++close;
-          EXPECT_TRUE(reported.count({i, j})) << "trial " << trial << " step " << step << ": pair " << i << "," << j
-                                              << " at " << dist << " not reported";
-        }
+      const std::string where = "trial " + std::to_string(trial) + " step " + std::to_string(step);
+      close += rig.expect_reported(kept, now, dM, dt, dm, where);
     }
   }
   EXPECT_GT(checked, 1000u);
