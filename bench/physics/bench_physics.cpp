@@ -57,20 +57,23 @@ BodyParams light_cloth() {
   return cloth;
 }
 
+// The 64x64 cloth above a rigid sphere of ~2k triangles; returns the sphere's body.
+size_t add_cloth_over_rigid_sphere(World& w, const sb::core::Surface& ball) {
+  w.add_surface(test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), light_cloth());
+  BodyParams rigid;
+  rigid.material = Material::Rigid;
+  rigid.density = 20;
+  return w.add_surface(ball, rigid);
+}
+
 // The cloth on a rigid sphere that the hand holds by its top vertex (a spring to a fixed
 // point; the sphere hangs from it, about 1 mm below, free to swing and turn): the cloth
 // lands on the sphere's cap within the warm-up and lies on it, draping, during the measured
 // steps (contacts > 0 at the end): cloth-on-rigid contact with self-collision avoidance.
 void cloth_64_on_sphere(benchmark::State& state) {
-  WorldParams wp;
-  World w(wp);
-  const BodyParams cloth = light_cloth();
-  w.add_surface(test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), cloth);
-  BodyParams rigid;
-  rigid.material = Material::Rigid;
-  rigid.density = 20;
-  const sb::core::Surface ball = test::sphere(31, 32, 0.3, dvec4(0));  // ~2k triangles
-  const size_t sphere = w.add_surface(ball, rigid);
+  World w;
+  const sb::core::Surface ball = test::sphere(31, 32, 0.3, dvec4(0));
+  const size_t sphere = add_cloth_over_rigid_sphere(w, ball);
   uint32_t top = 0;
   for (uint32_t i = 0; i < ball.positions.size(); ++i)
     if (ball.positions[i].y > ball.positions[top].y) top = i;
@@ -82,14 +85,8 @@ void cloth_64_on_sphere(benchmark::State& state) {
 // falling, so after the warm-up the cloth falls beside the sphere touching nothing
 // (contacts = 0): the cost of a cloth that keeps its shape.
 void cloth_64_falling_with_sphere(benchmark::State& state) {
-  WorldParams wp;
-  World w(wp);
-  const BodyParams cloth = light_cloth();
-  w.add_surface(test::cloth_grid(64, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), cloth);
-  BodyParams rigid;
-  rigid.material = Material::Rigid;
-  rigid.density = 20;
-  w.add_surface(test::sphere(31, 32, 0.3, dvec4(0)), rigid);
+  World w;
+  add_cloth_over_rigid_sphere(w, test::sphere(31, 32, 0.3, dvec4(0)));
   measure(w, state);
 }
 
