@@ -26,11 +26,6 @@ std::vector<dvec4> posed(const Mesh& m, const dmat4& R, const dvec4& c) {
   return w;
 }
 
-double tri_distance(const std::vector<dvec4>& a, const glm::u32vec3& ta, const std::vector<dvec4>& b,
-                    const glm::u32vec3& tb) {
-  return triangle_triangle_distance(&a[ta.x].x, &a[ta.y].x, &a[ta.z].x, &b[tb.x].x, &b[tb.y].x, &b[tb.z].x, 4);
-}
-
 // Checks one configuration: every pair within each d is reported. Returns the number of
 // close pairs seen (so that the test can insist the poses were close enough to matter).
 size_t check(const Mesh& ma, const Mesh& mb, const dmat4& Ra, const dvec4& ca, const dmat4& Rb, const dvec4& cb,

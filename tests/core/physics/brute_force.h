@@ -43,6 +43,12 @@ inline std::vector<BodyBvh::Box> boxes_of(const std::vector<dvec4>& p, const std
   return b;
 }
 
+// The exact 4D distance of triangle ta of mesh positions a and tb of b.
+inline double tri_distance(const std::vector<dvec4>& a, const glm::u32vec3& ta, const std::vector<dvec4>& b,
+                    const glm::u32vec3& tb) {
+  return triangle_triangle_distance(&a[ta.x].x, &a[ta.y].x, &a[ta.z].x, &b[tb.x].x, &b[tb.y].x, &b[tb.z].x, 4);
+}
+
 // A random rotation of R^4: Gram-Schmidt on a random matrix, sign fixed into SO(4).
 inline dmat4 random_rotation(std::mt19937_64& rng) {
   std::normal_distribution<double> n(0, 1);

@@ -49,10 +49,6 @@ std::vector<dvec4> carried(const Mesh& m, const BodyBvh::Carry& c) {
   for (size_t i = 0; i < w.size(); ++i) w[i] = c.M * m.p[i] + c.t;
   return w;
 }
-double tri_distance(const std::vector<dvec4>& a, const glm::u32vec3& ta, const std::vector<dvec4>& b,
-                    const glm::u32vec3& tb) {
-  return triangle_triangle_distance(&a[ta.x].x, &a[ta.y].x, &a[ta.z].x, &b[tb.x].x, &b[tb.y].x, &b[tb.z].x, 4);
-}
 // A lower bound of the elements' distance, as the world's: the gap of their boxes.
 double box_bound(const std::vector<dvec4>& a, const glm::u32vec3& ta, const std::vector<dvec4>& b,
                  const glm::u32vec3& tb) {
