@@ -788,13 +788,12 @@ struct World::Impl {
       double v;
     };
     mutable std::vector<Memo> mref, mep;
-    // Two solid bodies: per entry, a lower bound of its distance where the sweep last
-    // put it (cur()), at the bodies' cur states seq_a, seq_b (cur_state()).
-    struct AtCur {
-      double l;
-      uint64_t sa, sb;  // 64 bits: a state number never comes round again
-    };
-    std::vector<AtCur> at_cur;
+    // Two solid bodies: per entry, the unit direction (from A's element towards B's)
+    // whose projection gap gave the pair's last bound at cur() (zero: none yet). The gap
+    // along it where the elements are now is a lower bound again (any unit direction
+    // gives one), and after the small motion of a sweep or a step nearly as tight as the
+    // full bound, for a fraction of its cost (dir_gap_cur).
+    std::vector<dvec4> dir;
   };
   std::vector<SolidPair> solid_;
   std::vector<dvec4> elem_c_;     // rigid: each element's centroid in the body's frame
@@ -980,9 +979,30 @@ struct World::Impl {
     // rigid G's near elements reach 2 delta further: the rest of G may then turn about
     // the contact (a link swinging on a link) by that much before the list is rebuilt.
     const double far = sp.D == NONE ? reach + 2 * params.thickness : reach;
+    old_dir_.clear();
+    if (sp.D == NONE && sp.dir.size() == sp.list.entries().size())
+      for (size_t qi = 0; qi < sp.dir.size(); ++qi) old_dir_.push_back({entry_key(sp, sp.list.entries()[qi]), sp.dir[qi]});
     sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
                     [&](uint32_t i, uint32_t j) { return lower_bound(x, eh + i, eg + j, reach); });
-    if (sp.D == NONE) sp.at_cur.assign(sp.list.entries().size(), {-std::numeric_limits<double>::infinity(), 0, 0});
+    if (sp.D == NONE) carry_dir(sp);
+  }
+  // After a rebuild of two solid bodies' list: each new entry takes the direction that
+  // the old list held for the same two elements (a direction of those elements, whichever
+  // list it sits in), else none. Both lists are in the same order (by element of H, then
+  // G, or the reverse), so one merge finds them.
+  std::vector<std::pair<uint64_t, dvec4>> old_dir_;  // scratch: (key, direction) of the old list
+  static uint64_t entry_key(const SolidPair& sp, const KeptPairs::Entry& q) {
+    return sp.swap ? (uint64_t(q.j) << 32 | q.i) : (uint64_t(q.i) << 32 | q.j);
+  }
+  void carry_dir(SolidPair& sp) {
+    const auto& list = sp.list.entries();
+    sp.dir.resize(list.size());
+    size_t o = 0;
+    for (size_t qi = 0; qi < list.size(); ++qi) {
+      const uint64_t key = entry_key(sp, list[qi]);
+      while (o < old_dir_.size() && old_dir_[o].first < key) ++o;
+      sp.dir[qi] = o < old_dir_.size() && old_dir_[o].first == key ? old_dir_[o].second : dvec4(0);
+    }
   }
   // World elements (of A, of B) of entry q of sp's list, and its motion bound now.
   std::pair<uint32_t, uint32_t> solid_elems(const SolidPair& sp, const KeptPairs::Entry& q) const {
@@ -1420,83 +1440,6 @@ struct World::Impl {
     bool still = true;
   };
   mutable std::vector<Pending> pending_;  // per body (rigid): for moved_in_sweep()
-  // The cur() state of a rigid body is an affine map of its frame: cur(c + R r) =
-  // (c + dt v) + (R + dt W R) r = u + N r, v and W its pending changes (to rounding).
-  // The states that a kept pair's bound at cur was measured at, numbered per body (seq)
-  // and remembered in a ring, so that a later sweep charges the pair only the motion of
-  // its elements between that state and the present one (cur_motion()).
-  static constexpr uint32_t kCurStates = 64;
-  struct CurState {
-    uint64_t seq = 0;
-    dmat4 N{1.0};
-    dvec4 u{0};
-  };
-  struct CurRing {
-    uint64_t ver = 0;  // the body's ver when seq was taken
-    uint64_t seq = 0;  // 0: none yet
-    std::array<CurState, kCurStates> ring;
-    // Memo of the last change asked for (from, to): dN, du, |dN|_F, and the rounding margin.
-    uint64_t from = 0, to = 0;
-    dmat4 dN{0.0};
-    dvec4 du{0};
-    double f = 0, margin = 0;
-  };
-  mutable std::vector<CurRing> cur_ring_;
-  mutable std::vector<uint64_t> cm_from_, cm_to_;  // per element: cur_motion()'s last answer
-  mutable std::vector<double> cm_val_;
-  // The number of body bi's present cur() state (rigid), taken into its ring.
-  uint64_t cur_state(uint32_t bi) const {
-    const CurRing& cr = cur_ring_[bi];
-    if (cr.seq != 0 && cr.ver == bodies[bi].ver) [[likely]]
-      return cr.seq;
-    return cur_state_new(bi);
-  }
-  [[gnu::noinline]] uint64_t cur_state_new(uint32_t bi) const {
-    const Body& b = bodies[bi];
-    CurRing& cr = cur_ring_[bi];
-    {
-      const Pending& pd = pending(bi);
-      cr.ver = b.ver;
-      CurState& st = cr.ring[++cr.seq % kCurStates];
-      st.seq = cr.seq;
-      st.N = b.R + pd.WR;
-      st.u = b.c + pd.v;
-    }
-    return cr.seq;
-  }
-  // How far any point of element e (of a rigid or fixed body) can have moved between its
-  // body's cur() state `from` and the present one: a rigid body's point u + N (o + w),
-  // |w| <= rho, moves by |dN o + du| + |dN|_2 rho <= that with |dN|_F, plus the rounding
-  // of the cur() positions the bounds are computed from (x = c + R r and cur() to a few
-  // ulps of the magnitudes, 1e-9 of them taken twice); +infinity when `from` has left the
-  // ring. A fixed body's points never move.
-  double cur_motion(uint32_t e, uint64_t from) const {
-    const uint32_t bi = elems[e].body;
-    if (bodies[bi].p.material == Material::Fixed) return 0;
-    const uint64_t to = cur_state(bi);
-    if (from == to) return 0;  // the same state: the same cur() bits
-    if (cm_from_[e] == from && cm_to_[e] == to) return cm_val_[e];  // an element has many partners
-    return cur_motion_new(e, bi, from, to);
-  }
-  [[gnu::noinline]] double cur_motion_new(uint32_t e, uint32_t bi, uint64_t from, uint64_t to) const {
-    CurRing& cr = cur_ring_[bi];
-    const CurState& a = cr.ring[from % kCurStates];
-    if (a.seq != from) return std::numeric_limits<double>::infinity();
-    if (cr.from != from || cr.to != to) {
-      const CurState& z = cr.ring[to % kCurStates];
-      cr.from = from;
-      cr.to = to;
-      cr.dN = z.N - a.N;
-      cr.du = z.u - a.u;
-      cr.f = frobenius(cr.dN);
-      double s = 1;
-      for (int k = 0; k < 4; ++k) s = std::max({s, std::abs(a.u[k]), std::abs(z.u[k])});
-      cr.margin = 2e-9 * (s + 2 * bodies[bi].r_max);
-    }
-    cm_from_[e] = from;
-    cm_to_[e] = to;
-    return cm_val_[e] = KeptPairs::element_motion(cr.dN, cr.du, cr.f, elem_c_[e], elem_rho_[e]) + cr.margin;
-  }
   mutable std::vector<uint64_t> mis_ver_;  // per element (rigid): moved_in_sweep()'s memo
   mutable std::vector<double> mis_;
   // The memo's check inline (asked several times per pair of the sweep), its update not.
@@ -1547,12 +1490,6 @@ struct World::Impl {
   }
   void contact_sweep() {
     const double slack = max_motion();
-    if (cur_ring_.size() != bodies.size()) cur_ring_.resize(bodies.size());
-    if (cm_val_.size() != elems.size()) {
-      cm_from_.assign(elems.size(), 0);
-      cm_to_.assign(elems.size(), 0);
-      cm_val_.assign(elems.size(), 0.0);
-    }
     if (mis_ver_.size() != elems.size()) {
       mis_ver_.assign(elems.size(), 0);
       mis_.assign(elems.size(), 0.0);
@@ -1562,7 +1499,24 @@ struct World::Impl {
     if (cache_bodies_)
       for (const auto& [ca, cb, lb] : cache_.contact_pairs(x0, x)) contact_pair(cache_elem_[ca], cache_elem_[cb], lb, slack);
     near_pairs(false);
-    for (const Near& n : near_c_) contact_pair(n.a, n.b, n.lb, slack, &n);
+    // Most kept candidates lie beyond delta by more than what their bodies' pushes in this
+    // sweep can have moved them (contact_pair's first test, done here on the pair's two
+    // bodies without touching its elements; the bodies' motion is asked again only when
+    // some body has changed since).
+    const double delta = params.thickness;
+    uint32_t seen_sp = NONE;
+    uint64_t seen_ver = 0;
+    double ma = 0, mb = 0;
+    for (const Near& n : near_c_) {
+      if (n.sp != seen_sp || ver_ != seen_ver) {
+        seen_sp = n.sp;
+        seen_ver = ver_;
+        ma = moved_in_sweep_body(solid_[n.sp].A);
+        mb = moved_in_sweep_body(solid_[n.sp].B);
+      }
+      if (n.lb - ma - mb >= delta) continue;
+      contact_pair(n.a, n.b, n.lb, slack, &n);
+    }
     for (Body& b : bodies) {
       if (b.p.material != Material::Rigid) continue;
       if (b.dv == dvec4(0) && b.sv == dvec4(0) && b.dW == dmat4(0.0) && b.sW == dmat4(0.0)) continue;
@@ -1590,26 +1544,36 @@ struct World::Impl {
       if (kept && lb - moved_in_sweep_body(A.body) - moved_in_sweep_body(B.body) >= delta) return;
       const double ma = moved_in_sweep(ea), mb = moved_in_sweep(eb);
       if (lb - ma - mb >= delta) return;
-      // Two solid bodies: the pair's bound where a sweep last put it, less its elements'
-      // motion between those cur() states and the present ones.
-      SolidPair::AtCur* ac = nullptr;
-      if (kept && solid_[kept->sp].D == NONE) {
-        ac = &solid_[kept->sp].at_cur[kept->entry];
-        if (ac->l - delta >= 0 && ac->l - cur_motion(ea, ac->sa) - cur_motion(eb, ac->sb) >= delta) return;
+      // Where this sweep has put them. Two solid bodies: first the gap along the direction
+      // that bounded the pair last (it moved little since), then the full bound.
+      dvec4* pd = kept && solid_[kept->sp].D == NONE ? &solid_[kept->sp].dir[kept->entry] : nullptr;
+      double lc = -std::numeric_limits<double>::infinity();
+      if (pd && *pd != dvec4(0)) lc = dir_gap_cur(ea, eb, *pd);
+      if (!(lc >= delta)) {
+        dvec4 n(0);
+        const double lf = lower_bound_cur(ea, eb, delta, pd ? &n : nullptr);
+        if (!(lc >= lf)) {
+          lc = lf;
+          if (pd && n != dvec4(0)) *pd = n;
+        }
       }
-      const double lc = lower_bound_cur(ea, eb, delta);  // where this sweep has put them
       if (kept) tighten(*kept, lc, ma, mb);
-      if (ac) *ac = {lc, rigid(A.body) ? cur_state(A.body) : 0, rigid(B.body) ? cur_state(B.body) : 0};
       if (lc >= delta) return;
       // Two solid bodies: most such pairs rest near delta without being within it (links
-      // on links), so their exact distance spares the feature tests. A deformable body's
-      // pairs within this are mostly in contact: the features straight away.
-      if (ac) {
+      // on links), so their exact distance spares the feature tests; when it is beyond
+      // delta, the direction between the closest points that alternating projections
+      // reach is kept for the next look (its gap is then close to the distance). A
+      // deformable body's pairs within this are mostly in contact: the features straight
+      // away.
+      if (pd) {
         ++solid_exact_;
         const double dc = distance_cur(ea, eb);
         tighten(*kept, dc, ma, mb);
-        ac->l = std::max(lc, dc);
-        if (dc >= delta) return;
+        if (dc >= delta) {
+          const dvec4 n = separating_dir_cur(ea, eb);
+          if (n != dvec4(0) && dir_gap_cur(ea, eb, n) > lc) *pd = n;
+          return;
+        }
       }
       const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
       const Box ba = elem_box(x, ea), bb = elem_box(x, eb);
@@ -1734,17 +1698,53 @@ struct World::Impl {
     if (na == 3 && nb == 2) return segment_triangle_distance(&pb[0].x, &pb[1].x, &pa[0].x, &pa[1].x, &pa[2].x, 4);
     return closest_points_segment_segment(&pa[0].x, &pa[1].x, &pb[0].x, &pb[1].x, 4).distance;
   }
-  double lower_bound_cur(uint32_t ea, uint32_t eb, double need) const {
+  double lower_bound_cur(uint32_t ea, uint32_t eb, double need, dvec4* dir = nullptr) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
     const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
     const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
-    return lower_bound_pts(pa, A.n, pb, B.n, need);
+    return lower_bound_pts(pa, A.n, pb, B.n, need, dir);
+  }
+  // The gap of the elements' projections on the unit direction n (from a towards b) at
+  // their cur() positions: a lower bound of their distance for any unit n, since a
+  // projection is 1-Lipschitz and each element projects into its vertices' interval.
+  double dir_gap_cur(uint32_t ea, uint32_t eb, const dvec4& n) const {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    const dvec4 o = cur(A.v[0]);
+    double hi = 0, lo = std::numeric_limits<double>::infinity();
+    for (uint8_t k = 1; k < A.n; ++k) hi = std::max(hi, glm::dot(n, cur(A.v[k]) - o));
+    for (uint8_t k = 0; k < B.n; ++k) lo = std::min(lo, glm::dot(n, cur(B.v[k]) - o));
+    return lo - hi;
+  }
+  // A direction from element a towards b close to the one between their closest points
+  // at cur(): three rounds of alternating closest points (from a's centroid), or zero.
+  dvec4 separating_dir_cur(uint32_t ea, uint32_t eb) const {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
+    const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
+    auto closest = [](const dvec4* t, uint8_t n, const dvec4& p) {
+      if (n == 3) {
+        const auto r = closest_point_triangle(&p.x, &t[0].x, &t[1].x, &t[2].x, 4);
+        return r.bary[0] * t[0] + r.bary[1] * t[1] + r.bary[2] * t[2];
+      }
+      const auto r = closest_point_segment(&p.x, &t[0].x, &t[1].x, 4);
+      return (1 - r.t) * t[0] + r.t * t[1];
+    };
+    dvec4 p = (pa[0] + pa[1] + pa[2]) / 3.0, q = p;
+    if (A.n == 2) p = 0.5 * (pa[0] + pa[1]);
+    for (int k = 0; k < 3; ++k) {
+      q = closest(pb, B.n, p);
+      p = closest(pa, A.n, q);
+    }
+    const double l = dist4(p, q);
+    return l > 0 && std::isfinite(l) ? (q - p) / l : dvec4(0);
   }
   // The distance from the hull of q[0..nq) to the affine plane of triangle t, a lower bound
   // of their distance: in the plane's normal space, the projected hull against the origin
   // (0 for a sliver, whose normal space rounding would blur).
-  static double plane_gap(const dvec4* t, const dvec4* q, uint8_t nq) {
+  static double plane_gap(const dvec4* t, const dvec4* q, uint8_t nq, dvec4* dir = nullptr) {
     dvec4 u1 = t[1] - t[0], u2 = t[2] - t[0];
     const double l1 = glm::length(u1);
     if (!(l1 > 0)) return 0;
@@ -1758,38 +1758,55 @@ struct World::Impl {
       const dvec4 d = q[k] - t[0];
       r[k] = d - glm::dot(d, u1) * u1 - glm::dot(d, u2) * u2;
     }
-    return nq == 3 ? origin_triangle(r[0], r[1], r[2]) : origin_segment(r[0], r[1]);
+    const dvec4 z = nq == 3 ? origin_triangle(r[0], r[1], r[2]) : origin_segment(r[0], r[1]);
+    const double g = glm::length(z);
+    // z is the closest point of the projected hull to the origin: every point of that
+    // (convex) hull has n.r >= |z| for n = z / |z|, and t's own points have n.r = 0 (n
+    // lies in the plane's normal space), so the gap along n is the plane gap.
+    if (dir && g > 0) *dir = z / g;
+    return g;
   }
   // Distances from the origin to a segment and to a triangle (the Voronoi regions of the
   // triangle's features, dot products only: any dimension).
-  static double origin_segment(const dvec4& a, const dvec4& b) {
+  static dvec4 origin_segment(const dvec4& a, const dvec4& b) {
     const dvec4 ab = b - a;
     const double l = glm::dot(ab, ab);
     const double t = l > 0 ? std::clamp(-glm::dot(a, ab) / l, 0.0, 1.0) : 0.0;
-    return glm::length(a + t * ab);
+    return a + t * ab;
   }
-  static double origin_triangle(const dvec4& a, const dvec4& b, const dvec4& c) {
+  static dvec4 origin_triangle(const dvec4& a, const dvec4& b, const dvec4& c) {
     const dvec4 ab = b - a, ac = c - a, ap = -a;
     const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return glm::length(a);
+    if (d1 <= 0 && d2 <= 0) return a;
     const dvec4 bp = -b;
     const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return glm::length(b);
+    if (d3 >= 0 && d4 <= d3) return b;
     const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) return glm::length(a + (d1 / (d1 - d3)) * ab);
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
     const dvec4 cp = -c;
     const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return glm::length(c);
+    if (d6 >= 0 && d5 <= d6) return c;
     const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) return glm::length(a + (d2 / (d2 - d6)) * ac);
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
     const double va = d3 * d6 - d5 * d4;
     if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-      return glm::length(b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b));
+      return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
     const double den = va + vb + vc;
-    if (!(std::abs(den) > 0)) return std::min({origin_segment(a, b), origin_segment(b, c), origin_segment(a, c)});
-    return glm::length(a + (vb / den) * ab + (vc / den) * ac);
+    if (!(std::abs(den) > 0)) {
+      const dvec4 z[3] = {origin_segment(a, b), origin_segment(b, c), origin_segment(a, c)};
+      int k = 0;
+      for (int q = 1; q < 3; ++q)
+        if (glm::length(z[q]) < glm::length(z[k])) k = q;
+      return z[k];
+    }
+    return a + (vb / den) * ab + (vc / den) * ac;
   }
-  static double lower_bound_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb, double need) {
+  // dir: if given, the unit direction (from a towards b) along which the elements'
+  // projections are as far apart as the bound returned, when that is positive (each
+  // part of the bound is such a gap: the box gap along its signed axis gaps, the centroid
+  // line's, each plane gap along the closest point of the other hull's projection).
+  static double lower_bound_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb, double need,
+                                dvec4* dir = nullptr) {
     dvec4 ca(0), cb(0);
     Box ba, bb;
     for (uint8_t k = 0; k < na; ++k) {
@@ -1813,11 +1830,34 @@ struct World::Impl {
       for (uint8_t k = 0; k < nb; ++k) lo_b = std::min(lo_b, glm::dot(n, pb[k] - ca));
       gap = lo_b - hi_a;
     }
-    double lb = std::max(box_distance(ba, bb), gap);
+    const double bd = box_distance(ba, bb);
+    double lb = std::max(bd, gap);
+    if (dir) {
+      if (gap >= bd && gap > 0) {
+        *dir = (cb - ca) / l;
+      } else if (bd > 0) {
+        const dvec4 up = glm::max(bb.lo - ba.hi, dvec4(0)), down = glm::max(ba.lo - bb.hi, dvec4(0));
+        *dir = (up - down) / glm::length(up - down);
+      }
+    }
     // Elements lying along each other (cloth on a body, a link on a link): each one's
     // distance to the other's plane is close to their distance.
-    if (lb < need && na == 3) lb = std::max(lb, plane_gap(pa, pb, nb));
-    if (lb < need && nb == 3) lb = std::max(lb, plane_gap(pb, pa, na));
+    if (lb < need && na == 3) {
+      dvec4 n;
+      const double g = plane_gap(pa, pb, nb, dir ? &n : nullptr);
+      if (g > lb) {
+        lb = g;
+        if (dir) *dir = n;
+      }
+    }
+    if (lb < need && nb == 3) {
+      dvec4 n;
+      const double g = plane_gap(pb, pa, na, dir ? &n : nullptr);
+      if (g > lb) {
+        lb = g;
+        if (dir) *dir = -n;
+      }
+    }
     return lb;
   }
   void safety_pass() {
