@@ -161,6 +161,7 @@ class KeptPairs {
     double k;         // distance now >= k - (motion since the reference)
     double ke;        // distance now >= ke - (motion since the caller's state `epoch`)
     uint32_t epoch;   // the caller's: a recent state it remembers (k alone after that)
+    uint32_t jn;      // j's place in near() (per-element data of the list's few elements)
   };
   // Lists every pair (i, j) that the traversal of a and b (b carried by c) reports within
   // far + margin (far >= reach) and whose lower bound lb(i, j) (at the reference state,
@@ -230,7 +231,7 @@ class KeptPairs {
   std::vector<Entry> entries_;
   std::vector<uint32_t> near_;
   std::vector<double> near_reach_;
-  std::vector<uint8_t> seen_;  // scratch: per element of b, whether it is near
+  std::vector<uint32_t> seen_;  // scratch: per element of b, whether it is near (then its place in near_)
   std::vector<double> least_;  // scratch: per element of b, the least bound of its pairs
   double reach_ = 0, far_ = 0;
   bool valid_ = false;
@@ -250,7 +251,7 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
   BodyBvh::near_pairs(a, b, c, far_ + margin, stack, [&](uint32_t i, uint32_t j, double gap) {
     // The carried boxes' gap (widened for rounding) is a bound too: lb only within reach.
     const double l = gap - margin > reach ? gap - margin : lb(i, j);
-    if (l <= reach) entries_.push_back({i, j, l - margin, l - margin, epoch});
+    if (l <= reach) entries_.push_back({i, j, l - margin, l - margin, epoch, 0});
     if (l <= far_) {
       seen_[j] = 1;
       least_[j] = std::min(least_[j], l);
@@ -258,9 +259,12 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
   });
   for (uint32_t j = 0; j < seen_.size(); ++j)
     if (seen_[j]) {
+      seen_[j] = uint32_t(near_.size());
       near_.push_back(j);
       near_reach_.push_back(std::max(reach_, std::min(far_, least_[j]) - margin));
     }
+  // Every entry's j is near (its bound is at most reach <= far).
+  for (Entry& q : entries_) q.jn = seen_[q.j];
   if (by_j)
     std::sort(entries_.begin(), entries_.end(), [](const Entry& p, const Entry& q) { return p.j != q.j ? p.j < q.j : p.i < q.i; });
   else

@@ -780,8 +780,9 @@ struct World::Impl {
     std::vector<uint32_t> active;
     // Rigid G: each element's motion bound at this query (entry_motion, since_epoch per
     // epoch slot), computed once per element of G and shared by all its entries (an
-    // element of G has a dozen or more partners in a resting contact): valid while the
-    // stamp equals mgen, which changes with the carry changes and the margin.
+    // element of G has a dozen or more partners in a resting contact), kept by its place
+    // in the list's near() (a list's hundred or so elements' memos lie together): valid
+    // while the stamp equals mgen, which changes with the carry changes and the margin.
     uint64_t mgen = 0;
     struct Memo {
       uint64_t gen;
@@ -803,10 +804,11 @@ struct World::Impl {
   std::vector<double> vmot_;      // and each vertex's
   uint64_t solid_rebuilds_ = 0, solid_looked_ = 0, solid_exact_ = 0;
   uint64_t mot_gen_ = 0;  // SolidPair::mgen's source (unique over all pairs)
-  // A rigid G's motion caches, sized to G's elements, their stamps out of date.
+  // A rigid G's motion caches, one per near element of its list (Entry::jn), their stamps
+  // out of date.
   void new_motion(SolidPair& sp) {
     sp.mgen = ++mot_gen_;
-    const size_t n = bodies[sp.G].en;
+    const size_t n = sp.list.near().size();
     if (sp.mref.size() != n) {
       sp.mref.assign(n, {0, 0.0});
       sp.mep.assign(n * kEpochs, {0, 0.0});
@@ -1023,7 +1025,7 @@ struct World::Impl {
       for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, dist4(sp.y_now[el.v[k] - d.v0], y[el.v[k] - d.v0]));
       return m + sp.margin;
     }
-    const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs, c = q.j * kEpochs + s;
+    const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs, c = q.jn * kEpochs + s;
     SolidPair::Memo& mm = sp.mep[c];
     if (mm.gen != sp.mgen) {
       mm.gen = sp.mgen;
@@ -1033,7 +1035,7 @@ struct World::Impl {
   }
   double entry_motion(const SolidPair& sp, const KeptPairs::Entry& q) const {
     if (sp.D == NONE) {
-      SolidPair::Memo& mm = sp.mref[q.j];
+      SolidPair::Memo& mm = sp.mref[q.jn];
       if (mm.gen != sp.mgen) {
         const uint32_t e = bodies[sp.G].e0 + q.j;
         mm.gen = sp.mgen;
