@@ -789,12 +789,18 @@ struct World::Impl {
       double v;
     };
     mutable std::vector<Memo> mref, mep;
-    // Two solid bodies: per entry, the unit direction (from A's element towards B's)
-    // whose projection gap gave the pair's last bound at cur() (zero: none yet). The gap
-    // along it where the elements are now is a lower bound again (any unit direction
-    // gives one), and after the small motion of a sweep or a step nearly as tight as the
-    // full bound, for a fraction of its cost (dir_gap_cur).
-    std::vector<dvec4> dir;
+    // Two solid bodies: per entry, what its last look found. n: the unit direction (from
+    // A's element towards B's) whose projection gap gave the pair's last bound at cur()
+    // (zero: none yet); the gap along it where the elements are now is a lower bound
+    // again (any unit direction gives one), and after the small motion of a sweep or a
+    // step nearly as tight as the full bound, for a fraction of its cost (dir_gap_cur).
+    // pushed: the feature tests pushed the pair apart (it rests in contact: the next look
+    // goes to them straight away).
+    struct Look {
+      dvec4 n{0};
+      bool pushed = false;
+    };
+    std::vector<Look> look;
   };
   std::vector<SolidPair> solid_;
   std::vector<dvec4> elem_c_;     // rigid: each element's centroid in the body's frame
@@ -982,28 +988,30 @@ struct World::Impl {
     // the contact (a link swinging on a link) by that much before the list is rebuilt.
     const double far = sp.D == NONE ? reach + 2 * params.thickness : reach;
     old_dir_.clear();
-    if (sp.D == NONE && sp.dir.size() == sp.list.entries().size())
-      for (size_t qi = 0; qi < sp.dir.size(); ++qi) old_dir_.push_back({entry_key(sp, sp.list.entries()[qi]), sp.dir[qi]});
+    if (sp.D == NONE && sp.look.size() == sp.list.entries().size())
+      for (size_t qi = 0; qi < sp.look.size(); ++qi)
+        if (sp.look[qi].n != dvec4(0) || sp.look[qi].pushed)
+          old_dir_.push_back({entry_key(sp, sp.list.entries()[qi]), sp.look[qi]});
     sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
                     [&](uint32_t i, uint32_t j) { return lower_bound(x, eh + i, eg + j, reach); });
-    if (sp.D == NONE) carry_dir(sp);
+    if (sp.D == NONE) carry_looks(sp);
   }
-  // After a rebuild of two solid bodies' list: each new entry takes the direction that
-  // the old list held for the same two elements (a direction of those elements, whichever
-  // list it sits in), else none. Both lists are in the same order (by element of H, then
-  // G, or the reverse), so one merge finds them.
-  std::vector<std::pair<uint64_t, dvec4>> old_dir_;  // scratch: (key, direction) of the old list
+  // After a rebuild of two solid bodies' list: each new entry takes what the old list
+  // held for the same two elements (a direction of those elements, whichever list it
+  // sits in), else nothing. Both lists are in the same order (by element of H, then G,
+  // or the reverse), so one merge finds them.
+  std::vector<std::pair<uint64_t, SolidPair::Look>> old_dir_;  // scratch: (key, look) of the old list
   static uint64_t entry_key(const SolidPair& sp, const KeptPairs::Entry& q) {
     return sp.swap ? (uint64_t(q.j) << 32 | q.i) : (uint64_t(q.i) << 32 | q.j);
   }
-  void carry_dir(SolidPair& sp) {
+  void carry_looks(SolidPair& sp) {
     const auto& list = sp.list.entries();
-    sp.dir.resize(list.size());
+    sp.look.resize(list.size());
     size_t o = 0;
     for (size_t qi = 0; qi < list.size(); ++qi) {
       const uint64_t key = entry_key(sp, list[qi]);
       while (o < old_dir_.size() && old_dir_[o].first < key) ++o;
-      sp.dir[qi] = o < old_dir_.size() && old_dir_[o].first == key ? old_dir_[o].second : dvec4(0);
+      sp.look[qi] = o < old_dir_.size() && old_dir_[o].first == key ? old_dir_[o].second : SolidPair::Look{};
     }
   }
   // World elements (of A, of B) of entry q of sp's list, and its motion bound now.
@@ -1548,15 +1556,23 @@ struct World::Impl {
       if (lb - ma - mb >= delta) return;
       // Where this sweep has put them. Two solid bodies: first the gap along the direction
       // that bounded the pair last (it moved little since), then the full bound.
-      dvec4* pd = kept && solid_[kept->sp].D == NONE ? &solid_[kept->sp].dir[kept->entry] : nullptr;
+      SolidPair::Look* pl = kept && solid_[kept->sp].D == NONE ? &solid_[kept->sp].look[kept->entry] : nullptr;
+      if (pl && pl->pushed) {
+        // Pushed at its last look, so most likely still within delta: the features straight
+        // away (bounds would only delay them; a pair not within delta gets no push).
+        const uint32_t before = contacts_;
+        features(ea, eb, delta, slack);
+        pl->pushed = contacts_ != before;
+        return;
+      }
       double lc = -std::numeric_limits<double>::infinity();
-      if (pd && *pd != dvec4(0)) lc = dir_gap_cur(ea, eb, *pd);
+      if (pl && pl->n != dvec4(0)) lc = dir_gap_cur(ea, eb, pl->n);
       if (!(lc >= delta)) {
         dvec4 n(0);
-        const double lf = lower_bound_cur(ea, eb, delta, pd ? &n : nullptr);
+        const double lf = lower_bound_cur(ea, eb, delta, pl ? &n : nullptr);
         if (!(lc >= lf)) {
           lc = lf;
-          if (pd && n != dvec4(0)) *pd = n;
+          if (pl && n != dvec4(0)) pl->n = n;
         }
       }
       if (kept) tighten(*kept, lc, ma, mb);
@@ -1567,43 +1583,54 @@ struct World::Impl {
       // reach is kept for the next look (its gap is then close to the distance). A
       // deformable body's pairs within this are mostly in contact: the features straight
       // away.
-      if (pd) {
+      if (pl) {
         ++solid_exact_;
         const double dc = distance_cur(ea, eb);
         tighten(*kept, dc, ma, mb);
         if (dc >= delta) {
           const dvec4 n = separating_dir_cur(ea, eb);
-          if (n != dvec4(0) && dir_gap_cur(ea, eb, n) > lc) *pd = n;
+          if (n != dvec4(0) && dir_gap_cur(ea, eb, n) > lc) pl->n = n;
           return;
         }
+        const uint32_t before = contacts_;
+        features(ea, eb, delta, slack);
+        pl->pushed = contacts_ != before;
+        return;
       }
-      const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
-      const Box ba = elem_box(x, ea), bb = elem_box(x, eb);
-      if (box_distance(ba, bb) > delta + slack) return;
-      for (uint8_t k = 0; k < A.n; ++k)
-        if (owner_of[A.v[k]] == ea && !shares(B, A.v[k]) && point_box(x[A.v[k]], bb) < delta + slack)
-          vertex_element(A.v[k], eb, delta, mu);
-      for (uint8_t k = 0; k < B.n; ++k)
-        if (owner_of[B.v[k]] == eb && !shares(A, B.v[k]) && point_box(x[B.v[k]], ba) < delta + slack)
-          vertex_element(B.v[k], ea, delta, mu);
-      if (!adjacent(ea, eb)) interior_features(ea, eb, delta, mu);
-      const uint8_t na = A.n == 3 ? 3 : 1, nb = B.n == 3 ? 3 : 1;
-      for (uint8_t i = 0; i < na; ++i) {
-        const uint32_t e1 = A.edge[i];
-        if (edges[e1].owner != ea) continue;
-        for (uint8_t j = 0; j < nb; ++j) {
-          const uint32_t e2 = B.edge[j];
-          if (edges[e2].owner != eb) continue;
-          const Edge& E = edges[e1];
-          const Edge& F = edges[e2];
-          if (E.a == F.a || E.a == F.b || E.b == F.a || E.b == F.b) continue;
-          Box be, bf;
-          be.add(x[E.a]);
-          be.add(x[E.b]);
-          bf.add(x[F.a]);
-          bf.add(x[F.b]);
-          if (box_distance(be, bf) < delta + slack) edge_edge(e1, e2, delta, mu);
-        }
+      features(ea, eb, delta, slack);
+    }
+  }
+  // The feature tests of a pair (vertex-element, interior pairs, edge-edge), each pushing
+  // what is closer than delta.
+  void features(uint32_t ea, uint32_t eb, double delta, double slack) {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
+    const Box ba = elem_box(x, ea), bb = elem_box(x, eb);
+    if (box_distance(ba, bb) > delta + slack) return;
+    for (uint8_t k = 0; k < A.n; ++k)
+      if (owner_of[A.v[k]] == ea && !shares(B, A.v[k]) && point_box(x[A.v[k]], bb) < delta + slack)
+        vertex_element(A.v[k], eb, delta, mu);
+    for (uint8_t k = 0; k < B.n; ++k)
+      if (owner_of[B.v[k]] == eb && !shares(A, B.v[k]) && point_box(x[B.v[k]], ba) < delta + slack)
+        vertex_element(B.v[k], ea, delta, mu);
+    if (!adjacent(ea, eb)) interior_features(ea, eb, delta, mu);
+    const uint8_t na = A.n == 3 ? 3 : 1, nb = B.n == 3 ? 3 : 1;
+    for (uint8_t i = 0; i < na; ++i) {
+      const uint32_t e1 = A.edge[i];
+      if (edges[e1].owner != ea) continue;
+      for (uint8_t j = 0; j < nb; ++j) {
+        const uint32_t e2 = B.edge[j];
+        if (edges[e2].owner != eb) continue;
+        const Edge& E = edges[e1];
+        const Edge& F = edges[e2];
+        if (E.a == F.a || E.a == F.b || E.b == F.a || E.b == F.b) continue;
+        Box be, bf;
+        be.add(x[E.a]);
+        be.add(x[E.b]);
+        bf.add(x[F.a]);
+        bf.add(x[F.b]);
+        if (box_distance(be, bf) < delta + slack) edge_edge(e1, e2, delta, mu);
       }
     }
   }
