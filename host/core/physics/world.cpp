@@ -1152,10 +1152,22 @@ struct World::Impl {
         sp.active.resize(list.size());
         for (uint32_t qi = 0; qi < list.size(); ++qi) sp.active[qi] = qi;
       }
+      if (!safety && sp.D == NONE) {
+        contact_candidates(sp, si, need_c);
+        continue;
+      }
+      // The safety pass: every entry's pair moved at most the two bodies' largest motion.
+      const double pm_body = safety ? body_motion_[sp.A] + body_motion_[sp.B] : 0.0;
       for (const uint32_t qi : sp.active) {
         KeptPairs::Entry& q = list[qi];
         double mo;
         const auto [ea, eb] = solid_elems(sp, q);
+        if (safety) {
+          // Certified by the bodies' motion already (then also by the pair's, which is at
+          // most that): the elements' own motions are not needed.
+          const double lk = entry_bound(sp, q, std::max(floor, pm_body), mo);
+          if (lk >= floor && lk > pm_body) continue;
+        }
         const double pm = safety ? elem_motion(ea) + elem_motion(eb) : 0.0;
         // A lower bound of the pair's distance now.
         const double lk = entry_bound(sp, q, safety ? std::max(floor, pm) : need_c, mo);
@@ -1177,6 +1189,40 @@ struct World::Impl {
     // and the lists come in body order, so this sorts only when a body has two partners.
     auto before = [](const Near& p, const Near& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; };
     if (!std::is_sorted(near_c_.begin(), near_c_.end(), before)) std::sort(near_c_.begin(), near_c_.end(), before);
+  }
+  // The contact sweep's candidates of two solid bodies' list: the active entries whose
+  // key bound is at most need (entry_bound, written out for the sweep's thousands of
+  // entries a query: the memos by the entry's near element, the epoch key first).
+  void contact_candidates(SolidPair& sp, uint32_t si, double need) {
+    const std::vector<KeptPairs::Entry>& list = sp.list.entries();
+    const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0;
+    const uint64_t gen = sp.mgen;
+    SolidPair::Memo* const mep = sp.mep.data();
+    SolidPair::Memo* const mref = sp.mref.data();
+    for (const uint32_t qi : sp.active) {
+      const KeptPairs::Entry& q = list[qi];
+      double l = -std::numeric_limits<double>::infinity();
+      if (sp.epoch - q.epoch < kEpochs) {  // recent(): the key since the entry's epoch
+        const uint32_t slot = q.epoch % kEpochs;
+        SolidPair::Memo& mm = mep[q.jn * kEpochs + slot];
+        if (mm.gen != gen) {
+          mm.gen = gen;
+          mm.v = KeptPairs::element_motion(sp.ring_dM[slot], sp.ring_dt[slot], sp.ring_f[slot], elem_c_[eg + q.j],
+                                           elem_rho_[eg + q.j]) +
+                 sp.margin;
+        }
+        l = q.ke - mm.v;
+        if (l > need) continue;
+      }
+      SolidPair::Memo& mr = mref[q.jn];  // entry_motion(): the key since the reference
+      if (mr.gen != gen) {
+        mr.gen = gen;
+        mr.v = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[eg + q.j], elem_rho_[eg + q.j]) + sp.margin;
+      }
+      const double lk = std::max(l, q.k - mr.v);
+      if (lk <= need)
+        near_c_.push_back(sp.swap ? Near{eg + q.j, eh + q.i, lk, si, qi} : Near{eh + q.i, eg + q.j, lk, si, qi});
+    }
   }
   // Tightens the keys of the kept pair behind near_c_[n] from a lower bound l of the
   // elements' distance where this sweep has put them (cur()), ma and mb their
