@@ -993,7 +993,7 @@ struct World::Impl {
         if (sp.look[qi].n != dvec4(0) || sp.look[qi].pushed)
           old_dir_.push_back({entry_key(sp, sp.list.entries()[qi]), sp.look[qi]});
     sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
-                    [&](uint32_t i, uint32_t j) { return lower_bound(x, eh + i, eg + j, reach); });
+                    [&](uint32_t i, uint32_t j) { return lower_bound_x(eh + i, eg + j, reach); });
     if (sp.D == NONE) carry_looks(sp);
   }
   // After a rebuild of two solid bodies' list: each new entry takes what the old list
@@ -1161,13 +1161,14 @@ struct World::Impl {
       for (const uint32_t qi : sp.active) {
         KeptPairs::Entry& q = list[qi];
         double mo;
-        const auto [ea, eb] = solid_elems(sp, q);
         if (safety) {
           // Certified by the bodies' motion already (then also by the pair's, which is at
           // most that): the elements' own motions are not needed.
-          const double lk = entry_bound(sp, q, std::max(floor, pm_body), mo);
+          const double lk = sp.D == NONE ? key_bound(sp, q, std::max(floor, pm_body))
+                                         : entry_bound(sp, q, std::max(floor, pm_body), mo);
           if (lk >= floor && lk > pm_body) continue;
         }
+        const auto [ea, eb] = solid_elems(sp, q);
         const double pm = safety ? elem_motion(ea) + elem_motion(eb) : 0.0;
         // A lower bound of the pair's distance now.
         const double lk = entry_bound(sp, q, safety ? std::max(floor, pm) : need_c, mo);
@@ -1190,36 +1191,39 @@ struct World::Impl {
     auto before = [](const Near& p, const Near& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; };
     if (!std::is_sorted(near_c_.begin(), near_c_.end(), before)) std::sort(near_c_.begin(), near_c_.end(), before);
   }
+  // entry_bound() of a rigid G's entry, written out for the queries' thousands of entries
+  // (the memos by the entry's near element, the epoch key first): the same value.
+  [[gnu::always_inline]] double key_bound(SolidPair& sp, const KeptPairs::Entry& q, double need) const {
+    const uint32_t eg = bodies[sp.G].e0;
+    const uint64_t gen = sp.mgen;
+    double l = -std::numeric_limits<double>::infinity();
+    if (sp.epoch - q.epoch < kEpochs) {  // recent(): the key since the entry's epoch
+      const uint32_t slot = q.epoch % kEpochs;
+      SolidPair::Memo& mm = sp.mep[q.jn * kEpochs + slot];
+      if (mm.gen != gen) {
+        mm.gen = gen;
+        mm.v = KeptPairs::element_motion(sp.ring_dM[slot], sp.ring_dt[slot], sp.ring_f[slot], elem_c_[eg + q.j],
+                                         elem_rho_[eg + q.j]) +
+               sp.margin;
+      }
+      l = q.ke - mm.v;
+      if (l > need) return l;
+    }
+    SolidPair::Memo& mr = sp.mref[q.jn];  // entry_motion(): the key since the reference
+    if (mr.gen != gen) {
+      mr.gen = gen;
+      mr.v = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[eg + q.j], elem_rho_[eg + q.j]) + sp.margin;
+    }
+    return std::max(l, q.k - mr.v);
+  }
   // The contact sweep's candidates of two solid bodies' list: the active entries whose
-  // key bound is at most need (entry_bound, written out for the sweep's thousands of
-  // entries a query: the memos by the entry's near element, the epoch key first).
+  // key bound is at most need.
   void contact_candidates(SolidPair& sp, uint32_t si, double need) {
     const std::vector<KeptPairs::Entry>& list = sp.list.entries();
     const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0;
-    const uint64_t gen = sp.mgen;
-    SolidPair::Memo* const mep = sp.mep.data();
-    SolidPair::Memo* const mref = sp.mref.data();
     for (const uint32_t qi : sp.active) {
       const KeptPairs::Entry& q = list[qi];
-      double l = -std::numeric_limits<double>::infinity();
-      if (sp.epoch - q.epoch < kEpochs) {  // recent(): the key since the entry's epoch
-        const uint32_t slot = q.epoch % kEpochs;
-        SolidPair::Memo& mm = mep[q.jn * kEpochs + slot];
-        if (mm.gen != gen) {
-          mm.gen = gen;
-          mm.v = KeptPairs::element_motion(sp.ring_dM[slot], sp.ring_dt[slot], sp.ring_f[slot], elem_c_[eg + q.j],
-                                           elem_rho_[eg + q.j]) +
-                 sp.margin;
-        }
-        l = q.ke - mm.v;
-        if (l > need) continue;
-      }
-      SolidPair::Memo& mr = mref[q.jn];  // entry_motion(): the key since the reference
-      if (mr.gen != gen) {
-        mr.gen = gen;
-        mr.v = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[eg + q.j], elem_rho_[eg + q.j]) + sp.margin;
-      }
-      const double lk = std::max(l, q.k - mr.v);
+      const double lk = key_bound(sp, q, need);
       if (lk <= need)
         near_c_.push_back(sp.swap ? Near{eg + q.j, eh + q.i, lk, si, qi} : Near{eh + q.i, eg + q.j, lk, si, qi});
     }
@@ -1760,6 +1764,44 @@ struct World::Impl {
     const dvec4 pb[3] = {pos[B.v[0]], pos[B.v[1]], pos[B.v[B.n - 1]]};
     return lower_bound_pts(pa, A.n, pb, B.n, need);
   }
+  // What lower_bound_pts needs of one element: its centroid and box, and (a triangle's,
+  // taken when first needed) an orthonormal basis of its plane's directions.
+  struct Prep {
+    dvec4 c{0};
+    Box box;
+    dvec4 u1{0}, u2{0};
+    int8_t plane = -1;  // -1: not taken yet, 0: a sliver (no plane gap), 1: u1, u2
+  };
+  // lower_bound(x, ...) with each element's Prep kept while its body is where it was (a
+  // rigid body's ver, a fixed body's never changes; a deformable one's is taken afresh):
+  // the same operations on the same values, so the same bits, and a rebuild's element
+  // with its dozen or so partners prepares once.
+  mutable std::vector<Prep> prep_;
+  mutable std::vector<uint64_t> prep_ver_;
+  Prep& prep_at(uint32_t e, const dvec4* p, Prep& scratch) const {
+    const Body& b = bodies[elems[e].body];
+    if (deformable(elems[e].body)) {
+      prep_pts(p, elems[e].n, scratch);
+      return scratch;
+    }
+    if (prep_.size() != elems.size()) {
+      prep_.assign(elems.size(), Prep{});
+      prep_ver_.assign(elems.size(), 0);
+    }
+    if (prep_ver_[e] != b.ver) {
+      prep_ver_[e] = b.ver;
+      prep_pts(p, elems[e].n, prep_[e]);
+    }
+    return prep_[e];
+  }
+  double lower_bound_x(uint32_t ea, uint32_t eb, double need) const {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    const dvec4 pa[3] = {x[A.v[0]], x[A.v[1]], x[A.v[A.n - 1]]};
+    const dvec4 pb[3] = {x[B.v[0]], x[B.v[1]], x[B.v[B.n - 1]]};
+    Prep ta, tb;
+    return lower_bound_prep(pa, A.n, prep_at(ea, pa, ta), pb, B.n, prep_at(eb, pb, tb), need);
+  }
   double distance_cur(uint32_t ea, uint32_t eb) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
@@ -1816,18 +1858,38 @@ struct World::Impl {
     const double l = dist4(p, q);
     return l > 0 && std::isfinite(l) ? (q - p) / l : dvec4(0);
   }
+  static void prep_pts(const dvec4* p, uint8_t n, Prep& s) {
+    s.c = dvec4(0);
+    s.box = Box{};
+    for (uint8_t k = 0; k < n; ++k) {
+      s.c += p[k];
+      s.box.add(p[k]);
+    }
+    s.c /= double(n);
+    s.plane = -1;
+  }
+  static bool prep_plane(const dvec4* t, Prep& s) {
+    if (s.plane < 0) {
+      s.plane = 0;
+      dvec4 u1 = t[1] - t[0], u2 = t[2] - t[0];
+      const double l1 = glm::length(u1);
+      if (!(l1 > 0)) return false;
+      u1 /= l1;
+      u2 -= glm::dot(u2, u1) * u1;
+      const double l2 = glm::length(u2);
+      if (!(l2 > 1e-3 * l1)) return false;
+      s.u1 = u1;
+      s.u2 = u2 / l2;
+      s.plane = 1;
+    }
+    return s.plane == 1;
+  }
   // The distance from the hull of q[0..nq) to the affine plane of triangle t, a lower bound
   // of their distance: in the plane's normal space, the projected hull against the origin
   // (0 for a sliver, whose normal space rounding would blur).
-  static double plane_gap(const dvec4* t, const dvec4* q, uint8_t nq, dvec4* dir = nullptr) {
-    dvec4 u1 = t[1] - t[0], u2 = t[2] - t[0];
-    const double l1 = glm::length(u1);
-    if (!(l1 > 0)) return 0;
-    u1 /= l1;
-    u2 -= glm::dot(u2, u1) * u1;
-    const double l2 = glm::length(u2);
-    if (!(l2 > 1e-3 * l1)) return 0;
-    u2 /= l2;
+  static double plane_gap(const dvec4* t, Prep& ts, const dvec4* q, uint8_t nq, dvec4* dir = nullptr) {
+    if (!prep_plane(t, ts)) return 0;
+    const dvec4 u1 = ts.u1, u2 = ts.u2;
     dvec4 r[3];
     for (uint8_t k = 0; k < nq; ++k) {
       const dvec4 d = q[k] - t[0];
@@ -1841,8 +1903,8 @@ struct World::Impl {
     if (dir && g > 0) *dir = z / g;
     return g;
   }
-  // Distances from the origin to a segment and to a triangle (the Voronoi regions of the
-  // triangle's features, dot products only: any dimension).
+  // The closest points to the origin of a segment and of a triangle (the Voronoi regions
+  // of the triangle's features, dot products only: any dimension).
   static dvec4 origin_segment(const dvec4& a, const dvec4& b) {
     const dvec4 ab = b - a;
     const double l = glm::dot(ab, ab);
@@ -1882,18 +1944,16 @@ struct World::Impl {
   // line's, each plane gap along the closest point of the other hull's projection).
   static double lower_bound_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb, double need,
                                 dvec4* dir = nullptr) {
-    dvec4 ca(0), cb(0);
-    Box ba, bb;
-    for (uint8_t k = 0; k < na; ++k) {
-      ca += pa[k];
-      ba.add(pa[k]);
-    }
-    for (uint8_t k = 0; k < nb; ++k) {
-      cb += pb[k];
-      bb.add(pb[k]);
-    }
-    ca /= double(na);
-    cb /= double(nb);
+    Prep sa, sb;
+    prep_pts(pa, na, sa);
+    prep_pts(pb, nb, sb);
+    return lower_bound_prep(pa, na, sa, pb, nb, sb, need, dir);
+  }
+  // The same from the elements' Preps (kept per element while its body does not move).
+  static double lower_bound_prep(const dvec4* pa, uint8_t na, Prep& sa, const dvec4* pb, uint8_t nb, Prep& sb,
+                                 double need, dvec4* dir = nullptr) {
+    const dvec4 ca = sa.c, cb = sb.c;
+    const Box &ba = sa.box, &bb = sb.box;
     // The gap of the projections on the line through the centroids (at least the gap of
     // the balls about them, and far tighter for tilted neighbours).
     const double l = dist4(ca, cb);
@@ -1919,7 +1979,7 @@ struct World::Impl {
     // distance to the other's plane is close to their distance.
     if (lb < need && na == 3) {
       dvec4 n;
-      const double g = plane_gap(pa, pb, nb, dir ? &n : nullptr);
+      const double g = plane_gap(pa, sa, pb, nb, dir ? &n : nullptr);
       if (g > lb) {
         lb = g;
         if (dir) *dir = n;
@@ -1927,7 +1987,7 @@ struct World::Impl {
     }
     if (lb < need && nb == 3) {
       dvec4 n;
-      const double g = plane_gap(pb, pa, na, dir ? &n : nullptr);
+      const double g = plane_gap(pb, sb, pa, na, dir ? &n : nullptr);
       if (g > lb) {
         lb = g;
         if (dir) *dir = -n;
