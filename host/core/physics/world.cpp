@@ -502,7 +502,13 @@ struct World::Impl {
     return glm::outerProduct(force, r) - glm::outerProduct(r, force);
   }
   void pose(Body& b) {
-    for (uint32_t i = 0; i < b.vn; ++i) x[b.v0 + i] = b.c + b.R * b.r[i];
+    // The pose in locals: stores to x could alias b's members, so the loop would reload
+    // R and c for every vertex (the same operations either way, so the same bits).
+    const dmat4 R = b.R;
+    const dvec4 c = b.c;
+    const dvec4* r = b.r.data();
+    dvec4* out = x.data() + b.v0;
+    for (uint32_t i = 0, n = b.vn; i < n; ++i) out[i] = c + R * r[i];
     b.ver = ++ver_;
   }
   double rigid_kinetic(const Body& b) const {
@@ -1219,13 +1225,47 @@ struct World::Impl {
   // The contact sweep's candidates of two solid bodies' list: the active entries whose
   // key bound is at most need.
   void contact_candidates(SolidPair& sp, uint32_t si, double need) {
-    const std::vector<KeptPairs::Entry>& list = sp.list.entries();
+    const KeptPairs::Entry* list = sp.list.entries().data();
     const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0;
-    for (const uint32_t qi : sp.active) {
+    // key_bound() on locals: near_c_'s stores could alias sp's and the element arrays'
+    // members, so its loads would be repeated for every entry (the same operations on the
+    // same values, so the same bits).
+    const uint64_t gen = sp.mgen;
+    const uint32_t epoch = sp.epoch;
+    const double margin = sp.margin, dm = sp.dm;
+    const dmat4 dM = sp.dM;
+    const dvec4 dt = sp.dt;
+    const bool swap = sp.swap;
+    SolidPair::Memo* const mep = sp.mep.data();
+    SolidPair::Memo* const mref = sp.mref.data();
+    const dvec4* const ec = elem_c_.data() + eg;
+    const double* const er = elem_rho_.data() + eg;
+    const uint32_t* const act = sp.active.data();
+    for (size_t a = 0, na = sp.active.size(); a < na; ++a) {
+      const uint32_t qi = act[a];
       const KeptPairs::Entry& q = list[qi];
-      const double lk = key_bound(sp, q, need);
+      double lk = -std::numeric_limits<double>::infinity();
+      bool done = false;
+      if (epoch - q.epoch < kEpochs) {  // recent(): the key since the entry's epoch
+        const uint32_t slot = q.epoch % kEpochs;
+        SolidPair::Memo& mm = mep[q.jn * kEpochs + slot];
+        if (mm.gen != gen) {
+          mm.gen = gen;
+          mm.v = KeptPairs::element_motion(sp.ring_dM[slot], sp.ring_dt[slot], sp.ring_f[slot], ec[q.j], er[q.j]) +
+                 margin;
+        }
+        lk = q.ke - mm.v;
+        done = lk > need;
+      }
+      if (done) continue;
+      SolidPair::Memo& mr = mref[q.jn];  // entry_motion(): the key since the reference
+      if (mr.gen != gen) {
+        mr.gen = gen;
+        mr.v = KeptPairs::element_motion(dM, dt, dm, ec[q.j], er[q.j]) + margin;
+      }
+      lk = std::max(lk, q.k - mr.v);
       if (lk <= need)
-        near_c_.push_back(sp.swap ? Near{eg + q.j, eh + q.i, lk, si, qi} : Near{eh + q.i, eg + q.j, lk, si, qi});
+        near_c_.push_back(swap ? Near{eg + q.j, eh + q.i, lk, si, qi} : Near{eh + q.i, eg + q.j, lk, si, qi});
     }
   }
   // Tightens the keys of the kept pair behind near_c_[n] from a lower bound l of the
