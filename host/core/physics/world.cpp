@@ -1314,7 +1314,7 @@ struct World::Impl {
   uint64_t ver_ = 1;
   mutable std::vector<uint64_t> cur_ver_;
   mutable std::vector<dvec4> cur_x_;
-  dvec4 cur(uint32_t i) const {  // the vertex where this sweep's changes put it
+  [[gnu::always_inline]] dvec4 cur(uint32_t i) const {  // the vertex where this sweep's changes put it
     const uint32_t bi = body_of[i];
     const Body& b = bodies[bi];
     if (b.p.material != Material::Rigid) return x[i];
@@ -1571,22 +1571,26 @@ struct World::Impl {
     if (mt == Material::Rigid) return pending(bi).reach;
     return std::numeric_limits<double>::infinity();
   }
-  double moved_in_sweep(uint32_t e) const {
+  [[gnu::always_inline]] double moved_in_sweep(uint32_t e) const {
     const Body& b = bodies[elems[e].body];
     if (b.p.material == Material::Fixed) return 0;
     if (b.p.material == Material::Rigid) {
-      // cur() moves a point x = c + R (o + u) of the element (o its centroid in the body's
-      // frame, |u| <= rho) by dt (v + W R o + W R u): at most dt (|v + W R o| + |W|_F rho),
-      // v and W the sweep's pending changes (kept per body until they change).
-      // Kept per element until the body's changes do (the same bits): a resting contact
-      // asks for an element with each of its many partners.
-      if (mis_ver_[e] == b.ver) return mis_[e];
-      mis_ver_[e] = b.ver;
-      const Pending& pd = pending(elems[e].body);
-      if (pd.still) return mis_[e] = 0;
-      return mis_[e] = glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
+      if (mis_ver_[e] == b.ver) [[likely]]
+        return mis_[e];
+      return moved_in_sweep_update(e, b);
     }
     return cache_.moved(b.ce0 + (e - b.e0), x);  // x since this sweep's query (the cache's scan)
+  }
+  // A rigid element's bound when its memo is out of date. cur() moves a point x = c + R (o
+  // + u) of the element (o its centroid in the body's frame, |u| <= rho) by dt (v + W R o +
+  // W R u): at most dt (|v + W R o| + |W|_F rho), v and W the sweep's pending changes (kept
+  // per body until they change). Kept per element until the body's changes do (the same
+  // bits): a resting contact asks for an element with each of its many partners.
+  [[gnu::noinline]] double moved_in_sweep_update(uint32_t e, const Body& b) const {
+    mis_ver_[e] = b.ver;
+    const Pending& pd = pending(elems[e].body);
+    if (pd.still) return mis_[e] = 0;
+    return mis_[e] = glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
   }
   void contact_sweep() {
     const double slack = max_motion();
