@@ -49,7 +49,19 @@ class BodyBvh {
   // called are farther apart than d in a's frame (the carried boxes are widened for
   // rounding). The order is fixed by the trees: deterministic.
   template <class F>
-  static void near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, double d, Stack& stack, F&& f);
+  static void near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, double d, Stack& stack, F&& f) {
+    near_pairs_memo(a, b, c, d, stack, nullptr, f);
+  }
+  // The same pairs in the same order, with each of b's node and leaf boxes carried at most
+  // once (a traversal meets a node of b with many nodes of a): the scratch of `memo`
+  // grows to b's size (then no allocation).
+  struct CarryMemo {
+    std::vector<Box> box;       // b's nodes, then its leaf slots (order_'s order)
+    std::vector<uint8_t> done;  // whether box[k] holds this traversal's carried box
+  };
+  template <class F>
+  static void near_pairs_memo(const BodyBvh& a, const BodyBvh& b, const Carry& c, double d, Stack& stack,
+                              CarryMemo* memo, F&& f);
 
  private:
   struct Node {
@@ -82,7 +94,8 @@ inline BodyBvh::Box BodyBvh::carried(const Box& b, const Carry& c, const glm::dm
 }
 
 template <class F>
-void BodyBvh::near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, double d, Stack& stack, F&& f) {
+void BodyBvh::near_pairs_memo(const BodyBvh& a, const BodyBvh& b, const Carry& c, double d, Stack& stack,
+                              CarryMemo* memo, F&& f) {
   if (a.empty() || b.empty()) return;
   glm::dmat4 absM(0.0);
   double scale = 1;
@@ -97,6 +110,20 @@ void BodyBvh::near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, dou
   const double eps = c.identity ? 0.0 : 1e-12 * scale;
   constexpr uint32_t kHoist = 16;  // leaves are smaller (body_bvh.cpp)
   Box cb[kHoist];
+  const size_t nn = b.nodes_.size();
+  if (memo) {
+    memo->box.resize(nn + b.n_);
+    memo->done.assign(nn + b.n_, 0);
+  }
+  // b's node (k < nn) or leaf slot (k - nn) carried: from the memo when there is one.
+  auto carry = [&](size_t k, const Box& box) -> Box {
+    if (!memo) return carried(box, c, absM, eps);
+    if (!memo->done[k]) {
+      memo->done[k] = 1;
+      memo->box[k] = carried(box, c, absM, eps);
+    }
+    return memo->box[k];
+  };
   stack.clear();
   stack.push_back({0, 0});
   while (!stack.empty()) {
@@ -104,11 +131,11 @@ void BodyBvh::near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, dou
     stack.pop_back();
     const Node& na = a.nodes_[ia];
     const Node& nb = b.nodes_[ib];
-    const Box bb = carried(nb.box, c, absM, eps);
+    const Box bb = carry(ib, nb.box);
     if (box_gap(na.box, bb) > d) continue;
     if (na.count && nb.count && nb.count <= kHoist) {
       // b's leaf boxes carried once for the whole leaf of a (the same values).
-      for (uint32_t q = 0; q < nb.count; ++q) cb[q] = carried(b.leaf_boxes_[nb.first + q], c, absM, eps);
+      for (uint32_t q = 0; q < nb.count; ++q) cb[q] = carry(nn + nb.first + q, b.leaf_boxes_[nb.first + q]);
       for (uint32_t p = na.first; p < na.first + na.count; ++p)
         for (uint32_t q = 0; q < nb.count; ++q) {
           if (const double g = box_gap(a.leaf_boxes_[p], cb[q]); g <= d) {
@@ -123,7 +150,7 @@ void BodyBvh::near_pairs(const BodyBvh& a, const BodyBvh& b, const Carry& c, dou
     if (na.count && nb.count) {
       for (uint32_t p = na.first; p < na.first + na.count; ++p)
         for (uint32_t q = nb.first; q < nb.first + nb.count; ++q)
-          if (const double g = box_gap(a.leaf_boxes_[p], carried(b.leaf_boxes_[q], c, absM, eps)); g <= d) {
+          if (const double g = box_gap(a.leaf_boxes_[p], carry(nn + q, b.leaf_boxes_[q])); g <= d) {
             if constexpr (std::is_invocable_v<F, uint32_t, uint32_t, double>)
               f(a.order_[p], b.order_[q], g);
             else
@@ -233,6 +260,7 @@ class KeptPairs {
   std::vector<double> near_reach_;
   std::vector<uint32_t> seen_;  // scratch: per element of b, whether it is near (then its place in near_)
   std::vector<double> least_;  // scratch: per element of b, the least bound of its pairs
+  BodyBvh::CarryMemo memo_;    // scratch: b's boxes carried in the traversal
   double reach_ = 0, far_ = 0;
   bool valid_ = false;
 };
@@ -248,7 +276,7 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
   reach_ = reach;
   far_ = std::max(far, reach);
   valid_ = true;
-  BodyBvh::near_pairs(a, b, c, far_ + margin, stack, [&](uint32_t i, uint32_t j, double gap) {
+  BodyBvh::near_pairs_memo(a, b, c, far_ + margin, stack, &memo_, [&](uint32_t i, uint32_t j, double gap) {
     // The carried boxes' gap (widened for rounding) is a bound too: lb only within reach.
     const double l = gap - margin > reach ? gap - margin : lb(i, j);
     if (l <= reach) entries_.push_back({i, j, l - margin, l - margin, epoch, 0});
