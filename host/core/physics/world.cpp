@@ -521,10 +521,36 @@ struct World::Impl {
       }
     return e;
   }
-  // Inverse effective mass of rigid body b at offset r along unit n.
+  // The body-frame angular velocity of the rank-2 bivector f r^T - r f^T (world): with fb =
+  // R^T f, rb = R^T r its body components are w_ij = fb_i rb_j - rb_i fb_j, and W_ij =
+  // w_ij / (J_i + J_j) as in omega_world (no two matrix products for the carry into the
+  // body frame).
+  static dmat4 omega_body_wedge(const Body& b, const dvec4& fb, const dvec4& rb) {
+    dmat4 Ob(0.0);
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) {
+        const double s = b.J[r] + b.J[c];
+        if (r != c && s > 1e-300) Ob[c][r] = (fb[r] * rb[c] - rb[r] * fb[c]) / s;
+      }
+    return Ob;
+  }
+  static dvec4 to_body(const Body& b, const dvec4& v) {
+    return dvec4(glm::dot(b.R[0], v), glm::dot(b.R[1], v), glm::dot(b.R[2], v), glm::dot(b.R[3], v));
+  }
+  // Inverse effective mass of rigid body b at offset r along unit n: 1 / m + n . (W r), W
+  // the angular velocity of the bivector n r^T - r n^T, which in the body frame is the sum
+  // over the planes ij of w_ij^2 / (J_i + J_j) (w as in omega_body_wedge).
   double rigid_inv_mass(const Body& b, const dvec4& r, const dvec4& n) const {
-    const dmat4 dW = omega_world(b, wedge(n, r), b.R);
-    return 1.0 / b.mass + glm::dot(n, dW * r);
+    const dvec4 nb = to_body(b, n), rb = to_body(b, r);
+    double k = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        const double s = b.J[i] + b.J[j];
+        if (!(s > 1e-300)) continue;
+        const double w = nb[i] * rb[j] - rb[i] * nb[j];
+        k += w * w / s;
+      }
+    return 1.0 / b.mass + k;
   }
 
   void integrate() {
@@ -1362,7 +1388,7 @@ struct World::Impl {
     if (b.p.material == Material::Rigid) {
       b.ver = ++ver_;
       const dmat4 dL = wedge(j, p - b.c);
-      const dmat4 dW = omega_world(b, dL, b.R);
+      const dmat4 dW = b.R * omega_body_wedge(b, to_body(b, j), to_body(b, p - b.c)) * glm::transpose(b.R);
       if (pose_only) {
         b.sv += j / b.mass;
         b.sW += dW;
