@@ -1666,12 +1666,9 @@ struct World::Impl {
   // every sweep).
   void contact_pair(uint32_t ea, uint32_t eb, double lb, double slack, const Near* kept = nullptr) {
     {
-      const Element& A = elems[ea];
-      const Element& B = elems[eb];
       const double delta = pair_delta(ea, eb);
-      // Farther than delta when listed, and this sweep has not moved them enough since.
-      // A kept pair of two solid bodies: first what the bodies' pending changes allow.
-      if (kept && lb - moved_in_sweep_body(A.body) - moved_in_sweep_body(B.body) >= delta) return;
+      // Farther than delta when listed, and this sweep has not moved them enough since (a
+      // kept pair: contact_sweep() has tested what its bodies' pending changes allow).
       const double ma = moved_in_sweep(ea), mb = moved_in_sweep(eb);
       if (lb - ma - mb >= delta) return;
       // Where this sweep has put them. Two solid bodies: first the gap along the direction
