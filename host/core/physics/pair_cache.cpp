@@ -460,6 +460,46 @@ double PairCache::step_drift(const Frame& f, const Frame& g) const {
   return std::min(a, b);
 }
 
+// D's growth this step for the listed pairs of frames f < g only (group g of the budgets):
+// the derivation of step_drift holds with any centre z and radius rho that hold the points
+// q0 it ranges over, and those are points of the listed pairs' elements of g's side (or of
+// f's, the frames exchanged), so the ball at x0 of those elements' vertices serves: a bent
+// cloth's neighbouring patches disagree most far from their shared border, where their
+// listed pairs are not. The smaller of this and step_drift.
+double PairCache::group_drift(uint32_t a, uint32_t c, size_t g, const Positions& x0) {
+  const Frame &f = frames_[a], &h = frames_[c];
+  const double base = step_drift(f, h);
+  const size_t ng = frames_.size() * frames_.size();  // the groups of the present frames only
+  if (gvert_start_.size() != 2 * ng + 1 || g >= ng) return base;
+  if (!gball_) {  // the balls of every group at x0, once per motion()
+    gball_ = true;
+    gz_.resize(2 * ng);
+    grho_.resize(2 * ng);
+    for (size_t k = 0; k < 2 * ng; ++k) {
+      const uint32_t k0 = gvert_start_[k], k1 = gvert_start_[k + 1];
+      if (k0 == k1) {
+        grho_[k] = std::numeric_limits<double>::infinity();
+        continue;
+      }
+      dvec4 z(0);
+      for (uint32_t q = k0; q < k1; ++q) z += x0[gvert_[q]];
+      z /= double(k1 - k0);
+      double r = 0;
+      for (uint32_t q = k0; q < k1; ++q) r = std::max(r, glm::dot(x0[gvert_[q]] - z, x0[gvert_[q]] - z));
+      gz_[k] = z;
+      grho_[k] = std::sqrt(r) * (1 + 1e-12);
+    }
+  }
+  const double dR = frob(f.R - h.R), dc = glm::length(f.c0 - h.c0);
+  // f's map against h's over h's side (points q0 of the higher frame's elements), and h's
+  // against f's over f's side.
+  auto disagree = [](const Frame& p, const Frame& q, const dvec4& z) { return glm::length(p.c1 + p.R * (z - p.c0) - (q.c1 + q.R * (z - q.c0))); };
+  double d = base;
+  if (std::isfinite(grho_[2 * g + 1])) d = std::min(d, disagree(f, h, gz_[2 * g + 1]) + dR * grho_[2 * g + 1] + f.u * dc);
+  if (std::isfinite(grho_[2 * g])) d = std::min(d, disagree(h, f, gz_[2 * g]) + dR * grho_[2 * g] + h.u * dc);
+  return d;
+}
+
 // How far two frames' poses disagree on the region of either (radius ra about a.c, rb
 // about b.c): the smaller of the two bounds, as in step_drift.
 double PairCache::pose_drift(const Pose& a, const Pose& b, double ra, double rb) {
@@ -569,6 +609,7 @@ PairCache::Pose appended(const PairCache::Pose& P, const glm::dvec4& c0, const g
 void PairCache::motion(const Positions& x0, const Positions& x) {
   const size_t nf = frames_.size();
   const bool rot = nf <= kMatrixFrames;  // many frames: translations only (D from P0)
+  gball_ = false;  // group_drift's balls are taken at this x0
   for (Frame& f : frames_) f.c0 = f.c1 = dvec4(0);
   for (const Body& b : bodies_)
     for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
@@ -656,7 +697,7 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
       for (size_t c = a + 1; c < nf; ++c) {
         const size_t g = a * nf + c;
         const Frame& C = frames_[c];
-        if (active_[g]) D1_[g] = D0_[g] + step_drift(A, C);
+        if (active_[g]) D1_[g] = D0_[g] + group_drift(uint32_t(a), uint32_t(c), g, x0);
         const double al = allow_[g];
         if (!(al < std::numeric_limits<double>::infinity())) continue;
         if (A.body == C.body) {
@@ -1078,6 +1119,31 @@ void PairCache::init_budgets() {
     const Pair& p = pair_at(i);
     const uint32_t A = eframe_[p.a], B = eframe_[p.b];
     if (A != B && nf <= kMatrixFrames) group_pairs_[fill_[size_t(std::min(A, B)) * nf + std::max(A, B)]++] = i;
+  }
+  // Each group's vertices per side (each once), for group_drift.
+  {
+    const size_t ng = group_start_.size() - 1;
+    gvert_start_.assign(2 * ng + 1, 0);
+    gvert_.clear();
+    gmark_.assign(xref_self_.size(), UINT32_MAX);
+    for (size_t g = 0; g < ng; ++g)
+      for (uint32_t side = 0; side < 2; ++side) {
+        const uint32_t tag = uint32_t(2 * g + side);
+        for (uint32_t k = group_start_[g]; k < group_start_[g + 1]; ++k) {
+          const Pair& p = pair_at(group_pairs_[k]);
+          // The side's element: the one whose frame is the group's lower (side 0) or higher.
+          const bool a_lo = eframe_[p.a] < eframe_[p.b];
+          const uint32_t e = (side == 0) == a_lo ? p.a : p.b;
+          for (uint8_t j = 0; j < elems_[e].n; ++j) {
+            const uint32_t v = elems_[e].v[j];
+            if (gmark_[v] == tag) continue;
+            gmark_[v] = tag;
+            gvert_.push_back(v);
+          }
+        }
+        gvert_start_[tag + 1] = uint32_t(gvert_.size());
+      }
+    gball_ = false;
   }
   // Split each pair's present slack: half to each element (one frame), a third to each
   // element and to the frame pair (two frames); a pair with little slack is watched.

@@ -1602,13 +1602,21 @@ struct World::Impl {
       if (ac) *ac = {lc, rigid(A.body) ? cur_state(A.body) : 0, rigid(B.body) ? cur_state(B.body) : 0};
       if (lc >= delta) return;
       // Two solid bodies: most such pairs rest near delta without being within it (links
-      // on links), so their exact distance spares the feature tests. A deformable body's
-      // pairs within this are mostly in contact: the features straight away.
+      // on links), so their exact distance spares the feature tests. So do a cloth's pairs
+      // with a body it lies on: their lower bound is below delta over a facet's neighbours
+      // (their planes pass under the cloth), most are not within it (a few dozen of some
+      // thousand pushed a sweep), and the exact distance tightens the key, so that the next
+      // sweeps and steps skip the pair while its motion leaves it beyond delta.
       if (ac) {
         ++solid_exact_;
         const double dc = distance_cur(ea, eb);
         tighten(*kept, dc, ma, mb);
         ac->l = std::max(lc, dc);
+        if (dc >= delta) return;
+      } else if (kept) {
+        ++solid_exact_;
+        const double dc = distance_cur(ea, eb);
+        tighten(*kept, dc, ma, mb);
         if (dc >= delta) return;
       }
       const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
