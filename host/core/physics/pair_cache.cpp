@@ -1005,22 +1005,26 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
     const Box& bx = ebox_[entries_[r].second];
     ebox3_[r] = {bx.lo.x, bx.lo.y, bx.lo.z, bx.hi.x, bx.hi.y, bx.hi.z};
   }
-  // Cell -> its run in entries_, by open addressing (a power of two, at least twice the cells).
+  // Cell -> its run in entries_, by open addressing (a power of two, at least twice the
+  // cells). The slot is the product's top bits (every bit of the key reaches them; low bits
+  // would ignore i, so the cells of one (j, k) down a row all collided).
   size_t cap = 16;
-  while (cap < 2 * entries_.size()) cap *= 2;
+  int bits = 4;
+  while (cap < 2 * entries_.size()) cap *= 2, ++bits;
+  auto slot = [bits](uint64_t k) { return size_t((k * 0x9E3779B97F4A7C15ull) >> (64 - bits)); };
   hkeys_.assign(cap, UINT64_MAX);
   hrun_.resize(cap);
   for (size_t s0 = 0; s0 < entries_.size();) {
     size_t t = s0;
     while (t < entries_.size() && entries_[t].first == entries_[s0].first) ++t;
-    size_t h = size_t((entries_[s0].first * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+    size_t h = slot(entries_[s0].first);
     while (hkeys_[h] != UINT64_MAX) h = (h + 1) & (cap - 1);
     hkeys_[h] = entries_[s0].first;
     hrun_[h] = {uint32_t(s0), uint32_t(t)};
     s0 = t;
   }
   auto run_of = [&](uint64_t k) -> std::pair<uint32_t, uint32_t> {
-    size_t h = size_t((k * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+    size_t h = slot(k);
     while (hkeys_[h] != UINT64_MAX) {
       if (hkeys_[h] == k) return hrun_[h];
       h = (h + 1) & (cap - 1);
@@ -1061,8 +1065,11 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
         for (int64_t dj = -1; dj <= 1; ++dj)
           for (int64_t dk = -1; dk <= 1; ++dk) {
             const auto [r0, r1] = run_of(key(uint64_t(c0[0] + di), uint64_t(c0[1] + dj), uint64_t(c0[2] + dk)));
-            for (uint32_t r = r0; r < r1; ++r) {
-              if (entries_[r].second <= a) continue;
+            // A run is sorted by element: start past a.
+            const uint32_t rs = uint32_t(std::upper_bound(entries_.begin() + r0, entries_.begin() + r1, a,
+                                                          [](uint32_t v, const std::pair<uint64_t, uint32_t>& en) { return v < en.second; }) -
+                                         entries_.begin());
+            for (uint32_t r = rs; r < r1; ++r) {
               const auto& q = ebox3_[r];
               if (q[0] > hx || q[1] > hy || q[2] > hz || q[3] < lx || q[4] < ly || q[5] < lz) continue;
               cand.push_back(entries_[r].second);
