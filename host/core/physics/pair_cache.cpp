@@ -975,8 +975,17 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       extent += std::max({d.x, d.y, d.z});
     }
   const double big_at = 1.5 * extent / double(std::max<size_t>(n, 1));
+  // The cells need only the largest extent of the elements in the grid (not big_at): two
+  // boxes within G have low corners within that extent plus G on each axis.
+  double ext_max = 0;
+  for (const auto* L : {&la, &lb})
+    for (uint32_t e : *L) {
+      const dvec4 d = ebox_[e].hi - ebox_[e].lo;
+      const double m = std::max({d.x, d.y, d.z});
+      if (!(m > big_at)) ext_max = std::max(ext_max, m);
+    }
   const double span = std::max({all.hi.x - all.lo.x, all.hi.y - all.lo.y, all.hi.z - all.lo.z});
-  const double cell = std::max({big_at + G, span * 1e-6, 1e-12}) * (1 + 1e-9);
+  const double cell = std::max({ext_max + G, span * 1e-6, 1e-12}) * (1 + 1e-9);
   const dvec4 o = all.lo - dvec4(2 * cell);  // every index >= 1: the neighbours below stay >= 0
   auto c = [&](double q, double org) { return uint64_t(std::floor((q - org) / cell)); };
   auto key = [](uint64_t i, uint64_t j, uint64_t k) { return (i << 42) | (j << 21) | k; };

@@ -1254,6 +1254,7 @@ struct World::Impl {
       }
       return;
     }
+    ++pushes_;  // moved_in_sweep's memo
     for (uint8_t q = 0; q < s.n; ++q) {
       const dvec4 du = (s.w[q] * inv_m[s.v[q]]) * j;
       x[s.v[q]] += dt * du;
@@ -1543,9 +1544,21 @@ struct World::Impl {
       if (pd.still) return mis_[e] = 0;
       return mis_[e] = glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
     }
-    return cache_.moved(b.ce0 + (e - b.e0), x);  // x since this sweep's query (the cache's scan)
+    // x since this sweep's query (the cache's scan); kept for the element until a push
+    // (a cloth's element has many partners on a body, one after another in the sweep).
+    if (e == mis_d_e_ && pushes_ == mis_d_p_) return mis_d_v_;
+    mis_d_e_ = e;
+    mis_d_p_ = pushes_;
+    return mis_d_v_ = cache_.moved(b.ce0 + (e - b.e0), x);
   }
+  // moved_in_sweep()'s memo of a deformable element: the pushes of deformable vertices so
+  // far (and each sweep's start) number the states of x.
+  uint64_t pushes_ = 0;
+  mutable uint64_t mis_d_p_ = UINT64_MAX;
+  mutable uint32_t mis_d_e_ = NONE;
+  mutable double mis_d_v_ = 0;
   void contact_sweep() {
+    ++pushes_;  // the cache's scan below takes this sweep's x as its reference
     const double slack = max_motion();
     if (cur_ring_.size() != bodies.size()) cur_ring_.resize(bodies.size());
     if (cm_val_.size() != elems.size()) {
