@@ -1762,24 +1762,47 @@ struct World::Impl {
     const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
     return lower_bound_pts(pa, A.n, pb, B.n, need);
   }
-  // The distance from the hull of q[0..nq) to the affine plane of triangle t, a lower bound
-  // of their distance: in the plane's normal space, the projected hull against the origin
-  // (0 for a sliver, whose normal space rounding would blur).
+  // A lower bound of the distance from the hull of q[0..nq) to triangle t: g, the distance
+  // to t's affine plane (in the plane's normal space, the projected hull against the
+  // origin), with s, how far the hull's shadow in the plane lies beyond one of t's edges
+  // (along that edge's outward normal n in the plane): for a point p = y + v of the hull (y
+  // in the plane, v normal to it) and a point z of t, |p - z|^2 = |y - z|^2 + |v|^2 >=
+  // (n.(y - z))^2 + |v|^2 >= s^2 + g^2 (n.z is at most the edge's n.a on t). So sqrt(g^2 +
+  // s^2): close to the distance for elements lying along each other, and for an element
+  // over a neighbouring facet (a cloth lying on a body), whose closest points are on the
+  // facet's edge. 0 for a sliver, whose normal space rounding would blur.
   static double plane_gap(const dvec4* t, const dvec4* q, uint8_t nq) {
     dvec4 u1 = t[1] - t[0], u2 = t[2] - t[0];
     const double l1 = glm::length(u1);
     if (!(l1 > 0)) return 0;
     u1 /= l1;
-    u2 -= glm::dot(u2, u1) * u1;
+    const double t2x = glm::dot(u2, u1);
+    u2 -= t2x * u1;
     const double l2 = glm::length(u2);
     if (!(l2 > 1e-3 * l1)) return 0;
     u2 /= l2;
     dvec4 r[3];
+    double qx[3], qy[3];
     for (uint8_t k = 0; k < nq; ++k) {
       const dvec4 d = q[k] - t[0];
-      r[k] = d - glm::dot(d, u1) * u1 - glm::dot(d, u2) * u2;
+      qx[k] = glm::dot(d, u1);
+      qy[k] = glm::dot(d, u2);
+      r[k] = d - qx[k] * u1 - qy[k] * u2;
     }
-    return nq == 3 ? origin_triangle(r[0], r[1], r[2]) : origin_segment(r[0], r[1]);
+    const double g = nq == 3 ? origin_triangle(r[0], r[1], r[2]) : origin_segment(r[0], r[1]);
+    // t in the plane's coordinates: (0, 0), (l1, 0), (t2x, l2), counterclockwise (l2 > 0).
+    const double px[3] = {0, l1, t2x}, py[3] = {0, 0, l2};
+    double s = 0;
+    for (int e = 0; e < 3; ++e) {
+      const int f = (e + 1) % 3;
+      const double ex = px[f] - px[e], ey = py[f] - py[e], el = std::sqrt(ex * ex + ey * ey);
+      if (!(el > 0)) continue;
+      const double nx = ey / el, ny = -ex / el;  // outward for a counterclockwise triangle
+      double m = std::numeric_limits<double>::infinity();
+      for (uint8_t k = 0; k < nq; ++k) m = std::min(m, nx * (qx[k] - px[e]) + ny * (qy[k] - py[e]));
+      s = std::max(s, m);
+    }
+    return std::sqrt(g * g + s * s);
   }
   // Distances from the origin to a segment and to a triangle (the Voronoi regions of the
   // triangle's features, dot products only: any dimension).
