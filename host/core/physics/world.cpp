@@ -2054,6 +2054,9 @@ double World::stable_step() const {
   for (size_t b = 0; b < impl_->bodies.size(); ++b) t = std::min(t, stable_step(b));
   return t;
 }
+double World::element_lower_bound(const glm::dvec4* a, uint8_t na, const glm::dvec4* b, uint8_t nb) {
+  return Impl::lower_bound_pts(a, na, b, nb, std::numeric_limits<double>::infinity());
+}
 double World::step_bound(size_t b) const {
   const auto& body = impl_->bodies.at(b);
   return semi_implicit_step_bound(body.bound_mass, body.bound_stiffness);

@@ -121,6 +121,11 @@ class World {
   double stable_step(size_t body) const;
   double stable_step() const;
   double step_bound(size_t body) const;
+  // The lower bound of two elements' distance (a, b: 2 or 3 points, a segment or a
+  // triangle) that the contact sweep, the safety pass and the kept pairs judge pairs by:
+  // the boxes' gap, the gap of the projections on the centroids' line, each triangle's
+  // plane gap. Never above the exact distance (tests).
+  static double element_lower_bound(const glm::dvec4* a, uint8_t na, const glm::dvec4* b, uint8_t nb);
 
  private:
   struct Impl;

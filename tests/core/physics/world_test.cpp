@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "core/physics/world.h"
+#include "core/proximity.h"
 #include "meshes.h"
 
 namespace sb::core::physics {
@@ -258,6 +259,56 @@ TEST(PhysicsWorld, SetGravityTurnsTheFallAndKeepsTheMotion) {
   EXPECT_LT((c1 - c0).y / dt, -0.9);
   EXPECT_THROW(w.set_gravity(dvec4(0, NAN, 0, 0)), std::invalid_argument);
   EXPECT_EQ(w.params().gravity, g);
+}
+
+// The element lower bound every judgement of a pair rests on (the safety pass's certificate
+// among them) is never above the exact 4D distance: random triangles and segments at three
+// scales, half placed beside a triangle across one of its edges, a little off its plane
+// (its plane gap's edge term is what shows those apart), half anywhere near it.
+TEST(PhysicsWorld, TheElementLowerBoundNeverExceedsTheDistance) {
+  std::mt19937_64 rng(20261218);
+  std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
+  auto rnd = [&] { return dvec4(u(rng), u(rng), u(rng), u(rng)); };
+  auto exact = [](const dvec4* a, uint8_t na, const dvec4* b, uint8_t nb) {
+    if (na == 3 && nb == 3) return triangle_triangle_distance(&a[0].x, &a[1].x, &a[2].x, &b[0].x, &b[1].x, &b[2].x, 4);
+    if (na == 2 && nb == 3) return segment_triangle_distance(&a[0].x, &a[1].x, &b[0].x, &b[1].x, &b[2].x, 4);
+    if (na == 3 && nb == 2) return segment_triangle_distance(&b[0].x, &b[1].x, &a[0].x, &a[1].x, &a[2].x, 4);
+    return closest_points_segment_segment(&a[0].x, &a[1].x, &b[0].x, &b[1].x, 4).distance;
+  };
+  int beside = 0;
+  for (const double scale : {1e-3, 1.0, 1e3})
+    for (int trial = 0; trial < 4000; ++trial) {
+      const dvec4 base = rnd() * scale * 10.0;
+      const dvec4 t[3] = {base, base + rnd() * 0.1 * scale, base + rnd() * 0.1 * scale};
+      const uint8_t nq = trial % 3 == 0 ? 2 : 3;
+      dvec4 q[3];
+      if (trial % 2 == 0) {
+        const dvec4 c = (t[0] + t[1] + t[2]) / 3.0;
+        for (uint8_t k = 0; k < nq; ++k) q[k] = c + rnd() * 0.15 * scale;
+      } else {
+        // Beside edge (e, f) of t: outward in t's plane by up to 0.03, off the plane by up
+        // to 0.02, spread along the edge.
+        const int e = trial % 3, f = (e + 1) % 3, o = 3 - e - f;
+        const dvec4 along = t[f] - t[e];
+        const dvec4 a1 = glm::normalize(along);
+        dvec4 a2 = t[o] - t[e];
+        a2 = glm::normalize(a2 - glm::dot(a2, a1) * a1);
+        dvec4 out = -(a2 - glm::dot(a2, a1) * a1);
+        out = glm::normalize(out);
+        dvec4 nrm = rnd();
+        nrm -= glm::dot(nrm, a1) * a1 + glm::dot(nrm, a2) * a2;
+        nrm = glm::normalize(nrm);
+        for (uint8_t k = 0; k < nq; ++k)
+          q[k] = t[e] + u01(rng) * along + (u01(rng) * 0.03 * scale) * out + (u(rng) * 0.02 * scale) * nrm +
+                 rnd() * 0.005 * scale;
+        ++beside;
+      }
+      const double d = exact(t, 3, q, nq);
+      const double lb1 = World::element_lower_bound(t, 3, q, nq), lb2 = World::element_lower_bound(q, nq, t, 3);
+      EXPECT_LE(lb1, d * (1 + 1e-9) + 1e-12 * scale) << "scale " << scale << " trial " << trial;
+      EXPECT_LE(lb2, d * (1 + 1e-9) + 1e-12 * scale) << "scale " << scale << " trial " << trial;
+    }
+  EXPECT_EQ(beside, 6000);
 }
 
 }  // namespace
