@@ -465,38 +465,28 @@ double PairCache::step_drift(const Frame& f, const Frame& g) const {
 // q0 it ranges over, and those are points of the listed pairs' elements of g's side (or of
 // f's, the frames exchanged), so the ball at x0 of those elements' vertices serves: a bent
 // cloth's neighbouring patches disagree most far from their shared border, where their
-// listed pairs are not. The smaller of this and step_drift.
-double PairCache::group_drift(uint32_t a, uint32_t c, size_t g, const Positions& x0) {
+// listed pairs are not. +infinity when the groups are not those of the present frames.
+double PairCache::group_drift(uint32_t a, uint32_t c, size_t g, const Positions& x0) const {
+  const size_t ng = frames_.size() * frames_.size();
+  if (gvert_start_.size() != 2 * ng + 1 || g >= ng) return std::numeric_limits<double>::infinity();
   const Frame &f = frames_[a], &h = frames_[c];
-  const double base = step_drift(f, h);
-  const size_t ng = frames_.size() * frames_.size();  // the groups of the present frames only
-  if (gvert_start_.size() != 2 * ng + 1 || g >= ng) return base;
-  if (!gball_) {  // the balls of every group at x0, once per motion()
-    gball_ = true;
-    gz_.resize(2 * ng);
-    grho_.resize(2 * ng);
-    for (size_t k = 0; k < 2 * ng; ++k) {
-      const uint32_t k0 = gvert_start_[k], k1 = gvert_start_[k + 1];
-      if (k0 == k1) {
-        grho_[k] = std::numeric_limits<double>::infinity();
-        continue;
-      }
-      dvec4 z(0);
-      for (uint32_t q = k0; q < k1; ++q) z += x0[gvert_[q]];
-      z /= double(k1 - k0);
-      double r = 0;
-      for (uint32_t q = k0; q < k1; ++q) r = std::max(r, glm::dot(x0[gvert_[q]] - z, x0[gvert_[q]] - z));
-      gz_[k] = z;
-      grho_[k] = std::sqrt(r) * (1 + 1e-12);
-    }
-  }
   const double dR = frob(f.R - h.R), dc = glm::length(f.c0 - h.c0);
-  // f's map against h's over h's side (points q0 of the higher frame's elements), and h's
-  // against f's over f's side.
-  auto disagree = [](const Frame& p, const Frame& q, const dvec4& z) { return glm::length(p.c1 + p.R * (z - p.c0) - (q.c1 + q.R * (z - q.c0))); };
-  double d = base;
-  if (std::isfinite(grho_[2 * g + 1])) d = std::min(d, disagree(f, h, gz_[2 * g + 1]) + dR * grho_[2 * g + 1] + f.u * dc);
-  if (std::isfinite(grho_[2 * g])) d = std::min(d, disagree(h, f, gz_[2 * g]) + dR * grho_[2 * g] + h.u * dc);
+  double d = std::numeric_limits<double>::infinity();
+  for (size_t side = 0; side < 2; ++side) {
+    const uint32_t k0 = gvert_start_[2 * g + side], k1 = gvert_start_[2 * g + side + 1];
+    if (k0 == k1) continue;
+    // The ball about the vertices' box: its centre, half its diagonal (one pass).
+    dvec4 lo = x0[gvert_[k0]], hi = lo;
+    for (uint32_t q = k0 + 1; q < k1; ++q) {
+      lo = glm::min(lo, x0[gvert_[q]]);
+      hi = glm::max(hi, x0[gvert_[q]]);
+    }
+    const dvec4 z = 0.5 * (lo + hi);
+    const double rho = 0.5 * glm::length(hi - lo) * (1 + 1e-12) + 1e-300;
+    // Side 1 (the higher frame h's points): f's map against h's; side 0: h's against f's.
+    const Frame &p = side ? f : h, &o = side ? h : f;
+    d = std::min(d, glm::length(p.c1 + p.R * (z - p.c0) - (o.c1 + o.R * (z - o.c0))) + dR * rho + p.u * dc);
+  }
   return d;
 }
 
@@ -609,7 +599,6 @@ PairCache::Pose appended(const PairCache::Pose& P, const glm::dvec4& c0, const g
 void PairCache::motion(const Positions& x0, const Positions& x) {
   const size_t nf = frames_.size();
   const bool rot = nf <= kMatrixFrames;  // many frames: translations only (D from P0)
-  gball_ = false;  // group_drift's balls are taken at this x0
   for (Frame& f : frames_) f.c0 = f.c1 = dvec4(0);
   for (const Body& b : bodies_)
     for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i) {
@@ -697,7 +686,10 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
       for (size_t c = a + 1; c < nf; ++c) {
         const size_t g = a * nf + c;
         const Frame& C = frames_[c];
-        if (active_[g]) D1_[g] = D0_[g] + group_drift(uint32_t(a), uint32_t(c), g, x0);
+        if (active_[g]) {
+          // The frames' bound or the one of the group's balls, the smaller.
+          D1_[g] = D0_[g] + std::min(step_drift(A, C), group_drift(uint32_t(a), uint32_t(c), g, x0));
+        }
         const double al = allow_[g];
         if (!(al < std::numeric_limits<double>::infinity())) continue;
         if (A.body == C.body) {
@@ -1159,7 +1151,6 @@ void PairCache::init_budgets() {
         }
         gvert_start_[tag + 1] = uint32_t(gvert_.size());
       }
-    gball_ = false;
   }
   // Split each pair's present slack: half to each element (one frame), a third to each
   // element and to the frame pair (two frames); a pair with little slack is watched.

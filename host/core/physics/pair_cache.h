@@ -133,8 +133,8 @@ class PairCache {
   void fit_rotations(const Positions& x0, const Positions& x);  // each frame's R and u this step
   double step_drift(const Frame& f, const Frame& g) const;       // D's growth this step
   // The same for the listed pairs of frame pair g (frames a < c) only, from the balls at
-  // x0 of their elements' vertices on each side (no larger than step_drift).
-  double group_drift(uint32_t a, uint32_t c, size_t g, const Positions& x0);
+  // x0 of their elements' vertices on each side.
+  double group_drift(uint32_t a, uint32_t c, size_t g, const Positions& x0) const;
   static double pose_drift(const Pose& a, const Pose& b, double ra, double rb);
   double skin(const Positions& x, const Positions& ref, bool self, uint32_t b_only) const;
   uint8_t drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev);
@@ -200,11 +200,8 @@ class PairCache {
   std::vector<uint32_t> elem_start_, elem_pairs_, group_start_, group_pairs_, fill_, always_, seen_;
   // Per frame pair g and side s (0: its lower frame's elements, 1: the higher's), the
   // vertices of the elements of that side in g's listed pairs: gvert_[gvert_start_[2 g + s]
-  // ...); their ball at x0 (centre, radius), taken once per motion() (gball_).
+  // ...).
   std::vector<uint32_t> gvert_start_, gvert_, gmark_;
-  std::vector<glm::dvec4> gz_;
-  std::vector<double> grho_;
-  bool gball_ = false;
   // Pairs with less slack than kWatch x their threshold: looked at every scan instead of
   // holding their elements' budgets down (an element beside one stays cold).
   std::vector<uint32_t> watch_;
