@@ -1226,9 +1226,10 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     double lb = bound(p) - tol(p.K);
     if (lb > thr) return;
     // The contact sweep skips a listed pair whose bound reaches delta_pair: an exact
-    // distance helps only below that, and hardly for a pair found in contact lately. A
-    // watched pair gets a fresh bound (the cheap ones first) when its slack is gone.
-    const bool worth = safety || ((lb < pair_delta(p) || p.watch) && (!p.near || step_ - p.tight >= 8));
+    // distance helps only below that, and hardly for a pair found in contact lately. So
+    // does a watched pair's (its fresh bound every 8 steps comes from the watch loop
+    // below): handing it to the sweep costs a comparison there, a bound here far more.
+    const bool worth = safety || (lb < pair_delta(p) && (!p.near || step_ - p.tight >= 8));
     if (p.tight != step_ && worth && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
     if (!safety && i >= nadj && lb <= 0.25 * pair_delta(p)) stash_.push_back({p.a, p.b});
     if (safety) {
