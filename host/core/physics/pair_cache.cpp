@@ -305,10 +305,7 @@ uint32_t PairCache::patch(uint32_t v0, uint32_t vn, const Positions& x, uint32_t
   return made;
 }
 
-double PairCache::d_of(uint32_t F, uint32_t G, bool committed) const {
-  if (F == G) return 0;
-  const size_t nf = frames_.size();
-  if (nf <= kMatrixFrames) return (committed ? D0_ : D1_)[size_t(std::min(F, G)) * nf + std::max(F, G)];
+double PairCache::d_of_many(uint32_t F, uint32_t G, bool committed) const {
   const Frame &a = frames_[F], &b = frames_[G];
   double d = a.P0 + b.P0;
   if (!committed) d += glm::length(a.T) + glm::length(b.T);

@@ -21,6 +21,7 @@
 // more room than any before.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <utility>
@@ -128,7 +129,14 @@ class PairCache {
     uint32_t tried = 0;  // watched: 1 + the step (low bits) of its last fresh bound, 0: none
   };
 
-  double d_of(uint32_t F, uint32_t G, bool committed) const;  // D of two frames
+  // D of two frames (inline: every look at a pair asks for it).
+  double d_of(uint32_t F, uint32_t G, bool committed) const {
+    if (F == G) return 0;
+    const size_t nf = frames_.size();
+    if (nf <= kMatrixFrames) return (committed ? D0_ : D1_)[size_t(std::min(F, G)) * nf + std::max(F, G)];
+    return d_of_many(F, G, committed);
+  }
+  double d_of_many(uint32_t F, uint32_t G, bool committed) const;  // many frames: from P0
   uint32_t patch(uint32_t v0, uint32_t vn, const Positions& x, uint32_t want);
   void fit_rotations(const Positions& x0, const Positions& x);  // each frame's R and u this step
   double step_drift(const Frame& f, const Frame& g) const;       // D's growth this step
