@@ -1334,6 +1334,7 @@ struct World::Impl {
       }
       return;
     }
+    ++pushes_;  // moved_in_sweep's memo
     for (uint8_t q = 0; q < s.n; ++q) {
       const dvec4 du = (s.w[q] * inv_m[s.v[q]]) * j;
       x[s.v[q]] += dt * du;
@@ -1546,9 +1547,21 @@ struct World::Impl {
       if (pd.still) return mis_[e] = 0;
       return mis_[e] = glm::length(pd.v + pd.WR * elem_c_[e]) + pd.f * elem_rho_[e];
     }
-    return cache_.moved(b.ce0 + (e - b.e0), x);  // x since this sweep's query (the cache's scan)
+    // x since this sweep's query (the cache's scan); kept for the element until a push
+    // (a cloth's element has many partners on a body, one after another in the sweep).
+    if (e == mis_d_e_ && pushes_ == mis_d_p_) return mis_d_v_;
+    mis_d_e_ = e;
+    mis_d_p_ = pushes_;
+    return mis_d_v_ = cache_.moved(b.ce0 + (e - b.e0), x);
   }
+  // moved_in_sweep()'s memo of a deformable element: the pushes of deformable vertices so
+  // far (and each sweep's start) number the states of x.
+  uint64_t pushes_ = 0;
+  mutable uint64_t mis_d_p_ = UINT64_MAX;
+  mutable uint32_t mis_d_e_ = NONE;
+  mutable double mis_d_v_ = 0;
   void contact_sweep() {
+    ++pushes_;  // the cache's scan below takes this sweep's x as its reference
     const double slack = max_motion();
     if (mis_ver_.size() != elems.size()) {
       mis_ver_.assign(elems.size(), 0);
@@ -1630,9 +1643,13 @@ struct World::Impl {
       // Two solid bodies: most such pairs rest near delta without being within it (links
       // on links), so their exact distance spares the feature tests; when it is beyond
       // delta, the direction between the closest points that alternating projections
-      // reach is kept for the next look (its gap is then close to the distance). A
-      // deformable body's pairs within this are mostly in contact: the features straight
-      // away.
+      // reach is kept for the next look (its gap is then close to the distance). So do a
+      // cloth's pairs with a body it lies on: their lower bound is below delta over a
+      // facet's neighbours (their planes pass under the cloth), most are not within it (a
+      // few dozen of some thousand pushed a sweep), and the exact distance tightens the
+      // key, so that the next sweeps and steps skip the pair while its motion leaves it
+      // beyond delta. A deformable body's own pairs within this are mostly in contact: the
+      // features straight away.
       if (pl) {
         ++solid_exact_;
         const double dc = distance_cur(ea, eb);
@@ -1646,6 +1663,12 @@ struct World::Impl {
         features(ea, eb, delta, slack);
         pl->pushed = contacts_ != before;
         return;
+      }
+      if (kept) {
+        ++solid_exact_;
+        const double dc = distance_cur(ea, eb);
+        tighten(*kept, dc, ma, mb);
+        if (dc >= delta) return;
       }
       features(ea, eb, delta, slack);
     }
@@ -1770,6 +1793,7 @@ struct World::Impl {
     dvec4 c{0};
     Box box;
     dvec4 u1{0}, u2{0};
+    double l1 = 0, t2x = 0, l2 = 0;  // the triangle in u1, u2: (0, 0), (l1, 0), (t2x, l2)
     int8_t plane = -1;  // -1: not taken yet, 0: a sliver (no plane gap), 1: u1, u2
   };
   // lower_bound(x, ...) with each element's Prep kept while its body is where it was (a
@@ -1875,33 +1899,57 @@ struct World::Impl {
       const double l1 = glm::length(u1);
       if (!(l1 > 0)) return false;
       u1 /= l1;
-      u2 -= glm::dot(u2, u1) * u1;
+      const double t2x = glm::dot(u2, u1);
+      u2 -= t2x * u1;
       const double l2 = glm::length(u2);
       if (!(l2 > 1e-3 * l1)) return false;
       s.u1 = u1;
       s.u2 = u2 / l2;
+      s.l1 = l1, s.t2x = t2x, s.l2 = l2;
       s.plane = 1;
     }
     return s.plane == 1;
   }
-  // The distance from the hull of q[0..nq) to the affine plane of triangle t, a lower bound
-  // of their distance: in the plane's normal space, the projected hull against the origin
-  // (0 for a sliver, whose normal space rounding would blur).
+  // A lower bound of the distance from the hull of q[0..nq) to triangle t: g, the distance
+  // to t's affine plane (in the plane's normal space, the projected hull against the
+  // origin), with s, how far the hull's shadow in the plane lies beyond one of t's edges
+  // (along that edge's outward normal n in the plane): for a point p = y + v of the hull (y
+  // in the plane, v normal to it) and a point z of t, |p - z|^2 = |y - z|^2 + |v|^2 >=
+  // (n.(y - z))^2 + |v|^2 >= s^2 + g^2 (n.z is at most the edge's n.a on t). So sqrt(g^2 +
+  // s^2): close to the distance for elements lying along each other, and for an element
+  // over a neighbouring facet (a cloth lying on a body), whose closest points are on the
+  // facet's edge. 0 for a sliver, whose normal space rounding would blur.
   static double plane_gap(const dvec4* t, Prep& ts, const dvec4* q, uint8_t nq, dvec4* dir = nullptr) {
     if (!prep_plane(t, ts)) return 0;
     const dvec4 u1 = ts.u1, u2 = ts.u2;
     dvec4 r[3];
+    double qx[3], qy[3];
     for (uint8_t k = 0; k < nq; ++k) {
       const dvec4 d = q[k] - t[0];
-      r[k] = d - glm::dot(d, u1) * u1 - glm::dot(d, u2) * u2;
+      qx[k] = glm::dot(d, u1);
+      qy[k] = glm::dot(d, u2);
+      r[k] = d - qx[k] * u1 - qy[k] * u2;
     }
     const dvec4 z = nq == 3 ? origin_triangle(r[0], r[1], r[2]) : origin_segment(r[0], r[1]);
     const double g = glm::length(z);
-    // z is the closest point of the projected hull to the origin: every point of that
-    // (convex) hull has n.r >= |z| for n = z / |z|, and t's own points have n.r = 0 (n
-    // lies in the plane's normal space), so the gap along n is the plane gap.
-    if (dir && g > 0) *dir = z / g;
-    return g;
+    const double px[3] = {0, ts.l1, ts.t2x}, py[3] = {0, 0, ts.l2};  // counterclockwise (l2 > 0)
+    double s = 0, sx = 0, sy = 0;
+    for (int e = 0; e < 3; ++e) {
+      const int f = (e + 1) % 3;
+      const double ex = px[f] - px[e], ey = py[f] - py[e], el = std::sqrt(ex * ex + ey * ey);
+      if (!(el > 0)) continue;
+      const double nx = ey / el, ny = -ex / el;  // outward for a counterclockwise triangle
+      double m = std::numeric_limits<double>::infinity();
+      for (uint8_t k = 0; k < nq; ++k) m = std::min(m, nx * (qx[k] - px[e]) + ny * (qy[k] - py[e]));
+      if (m > s) s = m, sx = nx, sy = ny;
+    }
+    const double lb = std::sqrt(g * g + s * s);
+    // The direction d = (z + s n) / lb: every point p of the (convex) hull has z.v >= g^2
+    // (z is the projected hull's point closest to the origin) and n.(p - w) >= s for every
+    // point w of t, which has z.w = 0 (z lies in the plane's normal space), so the gap along
+    // d is at least (g^2 + s^2) / lb = lb.
+    if (dir && lb > 0) *dir = (z + s * (sx * u1 + sy * u2)) / lb;
+    return lb;
   }
   // The closest points to the origin of a segment and of a triangle (the Voronoi regions
   // of the triangle's features, dot products only: any dimension).
@@ -2184,6 +2232,9 @@ double World::stable_step() const {
   double t = std::numeric_limits<double>::infinity();
   for (size_t b = 0; b < impl_->bodies.size(); ++b) t = std::min(t, stable_step(b));
   return t;
+}
+double World::element_lower_bound(const glm::dvec4* a, uint8_t na, const glm::dvec4* b, uint8_t nb) {
+  return Impl::lower_bound_pts(a, na, b, nb, std::numeric_limits<double>::infinity());
 }
 double World::step_bound(size_t b) const {
   const auto& body = impl_->bodies.at(b);
