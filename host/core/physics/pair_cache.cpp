@@ -305,10 +305,7 @@ uint32_t PairCache::patch(uint32_t v0, uint32_t vn, const Positions& x, uint32_t
   return made;
 }
 
-double PairCache::d_of(uint32_t F, uint32_t G, bool committed) const {
-  if (F == G) return 0;
-  const size_t nf = frames_.size();
-  if (nf <= kMatrixFrames) return (committed ? D0_ : D1_)[size_t(std::min(F, G)) * nf + std::max(F, G)];
+double PairCache::d_of_many(uint32_t F, uint32_t G, bool committed) const {
   const Frame &a = frames_[F], &b = frames_[G];
   double d = a.P0 + b.P0;
   if (!committed) d += glm::length(a.T) + glm::length(b.T);
@@ -458,6 +455,36 @@ double PairCache::step_drift(const Frame& f, const Frame& g) const {
   const double a = glm::length(f.c1 + f.R * (g.c0 - f.c0) - g.c1) + dR * g.r0 + f.u * dc;
   const double b = glm::length(g.c1 + g.R * (f.c0 - g.c0) - f.c1) + dR * f.r0 + g.u * dc;
   return std::min(a, b);
+}
+
+// D's growth this step for the listed pairs of frames f < g only (group g of the budgets):
+// the derivation of step_drift holds with any centre z and radius rho that hold the points
+// q0 it ranges over, and those are points of the listed pairs' elements of g's side (or of
+// f's, the frames exchanged), so the ball at x0 of those elements' vertices serves: a bent
+// cloth's neighbouring patches disagree most far from their shared border, where their
+// listed pairs are not. +infinity when the groups are not those of the present frames.
+double PairCache::group_drift(uint32_t a, uint32_t c, size_t g, const Positions& x0) const {
+  const size_t ng = frames_.size() * frames_.size();
+  if (gvert_start_.size() != 2 * ng + 1 || g >= ng) return std::numeric_limits<double>::infinity();
+  const Frame &f = frames_[a], &h = frames_[c];
+  const double dR = frob(f.R - h.R), dc = glm::length(f.c0 - h.c0);
+  double d = std::numeric_limits<double>::infinity();
+  for (size_t side = 0; side < 2; ++side) {
+    const uint32_t k0 = gvert_start_[2 * g + side], k1 = gvert_start_[2 * g + side + 1];
+    if (k0 == k1) continue;
+    // The ball about the vertices' box: its centre, half its diagonal (one pass).
+    dvec4 lo = x0[gvert_[k0]], hi = lo;
+    for (uint32_t q = k0 + 1; q < k1; ++q) {
+      lo = glm::min(lo, x0[gvert_[q]]);
+      hi = glm::max(hi, x0[gvert_[q]]);
+    }
+    const dvec4 z = 0.5 * (lo + hi);
+    const double rho = 0.5 * glm::length(hi - lo) * (1 + 1e-12) + 1e-300;
+    // Side 1 (the higher frame h's points): f's map against h's; side 0: h's against f's.
+    const Frame &p = side ? f : h, &o = side ? h : f;
+    d = std::min(d, glm::length(p.c1 + p.R * (z - p.c0) - (o.c1 + o.R * (z - o.c0))) + dR * rho + p.u * dc);
+  }
+  return d;
 }
 
 // How far two frames' poses disagree on the region of either (radius ra about a.c, rb
@@ -656,7 +683,10 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
       for (size_t c = a + 1; c < nf; ++c) {
         const size_t g = a * nf + c;
         const Frame& C = frames_[c];
-        if (active_[g]) D1_[g] = D0_[g] + step_drift(A, C);
+        if (active_[g]) {
+          // The frames' bound or the one of the group's balls, the smaller.
+          D1_[g] = D0_[g] + std::min(step_drift(A, C), group_drift(uint32_t(a), uint32_t(c), g, x0));
+        }
         const double al = allow_[g];
         if (!(al < std::numeric_limits<double>::infinity())) continue;
         if (A.body == C.body) {
@@ -934,8 +964,17 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       extent += std::max({d.x, d.y, d.z});
     }
   const double big_at = 1.5 * extent / double(std::max<size_t>(n, 1));
+  // The cells need only the largest extent of the elements in the grid (not big_at): two
+  // boxes within G have low corners within that extent plus G on each axis.
+  double ext_max = 0;
+  for (const auto* L : {&la, &lb})
+    for (uint32_t e : *L) {
+      const dvec4 d = ebox_[e].hi - ebox_[e].lo;
+      const double m = std::max({d.x, d.y, d.z});
+      if (!(m > big_at)) ext_max = std::max(ext_max, m);
+    }
   const double span = std::max({all.hi.x - all.lo.x, all.hi.y - all.lo.y, all.hi.z - all.lo.z});
-  const double cell = std::max({big_at + G, span * 1e-6, 1e-12}) * (1 + 1e-9);
+  const double cell = std::max({ext_max + G, span * 1e-6, 1e-12}) * (1 + 1e-9);
   const dvec4 o = all.lo - dvec4(2 * cell);  // every index >= 1: the neighbours below stay >= 0
   auto c = [&](double q, double org) { return uint64_t(std::floor((q - org) / cell)); };
   auto key = [](uint64_t i, uint64_t j, uint64_t k) { return (i << 42) | (j << 21) | k; };
@@ -964,22 +1003,26 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
     const Box& bx = ebox_[entries_[r].second];
     ebox3_[r] = {bx.lo.x, bx.lo.y, bx.lo.z, bx.hi.x, bx.hi.y, bx.hi.z};
   }
-  // Cell -> its run in entries_, by open addressing (a power of two, at least twice the cells).
+  // Cell -> its run in entries_, by open addressing (a power of two, at least twice the
+  // cells). The slot is the product's top bits (every bit of the key reaches them; low bits
+  // would ignore i, so the cells of one (j, k) down a row all collided).
   size_t cap = 16;
-  while (cap < 2 * entries_.size()) cap *= 2;
+  int bits = 4;
+  while (cap < 2 * entries_.size()) cap *= 2, ++bits;
+  auto slot = [bits](uint64_t k) { return size_t((k * 0x9E3779B97F4A7C15ull) >> (64 - bits)); };
   hkeys_.assign(cap, UINT64_MAX);
   hrun_.resize(cap);
   for (size_t s0 = 0; s0 < entries_.size();) {
     size_t t = s0;
     while (t < entries_.size() && entries_[t].first == entries_[s0].first) ++t;
-    size_t h = size_t((entries_[s0].first * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+    size_t h = slot(entries_[s0].first);
     while (hkeys_[h] != UINT64_MAX) h = (h + 1) & (cap - 1);
     hkeys_[h] = entries_[s0].first;
     hrun_[h] = {uint32_t(s0), uint32_t(t)};
     s0 = t;
   }
   auto run_of = [&](uint64_t k) -> std::pair<uint32_t, uint32_t> {
-    size_t h = size_t((k * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+    size_t h = slot(k);
     while (hkeys_[h] != UINT64_MAX) {
       if (hkeys_[h] == k) return hrun_[h];
       h = (h + 1) & (cap - 1);
@@ -1020,8 +1063,11 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
         for (int64_t dj = -1; dj <= 1; ++dj)
           for (int64_t dk = -1; dk <= 1; ++dk) {
             const auto [r0, r1] = run_of(key(uint64_t(c0[0] + di), uint64_t(c0[1] + dj), uint64_t(c0[2] + dk)));
-            for (uint32_t r = r0; r < r1; ++r) {
-              if (entries_[r].second <= a) continue;
+            // A run is sorted by element: start past a.
+            const uint32_t rs = uint32_t(std::upper_bound(entries_.begin() + r0, entries_.begin() + r1, a,
+                                                          [](uint32_t v, const std::pair<uint64_t, uint32_t>& en) { return v < en.second; }) -
+                                         entries_.begin());
+            for (uint32_t r = rs; r < r1; ++r) {
               const auto& q = ebox3_[r];
               if (q[0] > hx || q[1] > hy || q[2] > hz || q[3] < lx || q[4] < ly || q[5] < lz) continue;
               cand.push_back(entries_[r].second);
@@ -1078,6 +1124,30 @@ void PairCache::init_budgets() {
     const Pair& p = pair_at(i);
     const uint32_t A = eframe_[p.a], B = eframe_[p.b];
     if (A != B && nf <= kMatrixFrames) group_pairs_[fill_[size_t(std::min(A, B)) * nf + std::max(A, B)]++] = i;
+  }
+  // Each group's vertices per side (each once), for group_drift.
+  {
+    const size_t ng = group_start_.size() - 1;
+    gvert_start_.assign(2 * ng + 1, 0);
+    gvert_.clear();
+    gmark_.assign(xref_self_.size(), UINT32_MAX);
+    for (size_t g = 0; g < ng; ++g)
+      for (uint32_t side = 0; side < 2; ++side) {
+        const uint32_t tag = uint32_t(2 * g + side);
+        for (uint32_t k = group_start_[g]; k < group_start_[g + 1]; ++k) {
+          const Pair& p = pair_at(group_pairs_[k]);
+          // The side's element: the one whose frame is the group's lower (side 0) or higher.
+          const bool a_lo = eframe_[p.a] < eframe_[p.b];
+          const uint32_t e = (side == 0) == a_lo ? p.a : p.b;
+          for (uint8_t j = 0; j < elems_[e].n; ++j) {
+            const uint32_t v = elems_[e].v[j];
+            if (gmark_[v] == tag) continue;
+            gmark_[v] = tag;
+            gvert_.push_back(v);
+          }
+        }
+        gvert_start_[tag + 1] = uint32_t(gvert_.size());
+      }
   }
   // Split each pair's present slack: half to each element (one frame), a third to each
   // element and to the frame pair (two frames); a pair with little slack is watched.
@@ -1153,9 +1223,10 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     double lb = bound(p) - tol(p.K);
     if (lb > thr) return;
     // The contact sweep skips a listed pair whose bound reaches delta_pair: an exact
-    // distance helps only below that, and hardly for a pair found in contact lately. A
-    // watched pair gets a fresh bound (the cheap ones first) when its slack is gone.
-    const bool worth = safety || ((lb < pair_delta(p) || p.watch) && (!p.near || step_ - p.tight >= 8));
+    // distance helps only below that, and hardly for a pair found in contact lately. So
+    // does a watched pair's (its fresh bound every 8 steps comes from the watch loop
+    // below): handing it to the sweep costs a comparison there, a bound here far more.
+    const bool worth = safety || (lb < pair_delta(p) && (!p.near || step_ - p.tight >= 8));
     if (p.tight != step_ && worth && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
     if (!safety && i >= nadj && lb <= 0.25 * pair_delta(p)) stash_.push_back({p.a, p.b});
     if (safety) {
