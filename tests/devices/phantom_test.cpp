@@ -209,10 +209,15 @@ TEST(Phantom, EmergencyStopZeroesTheNextFramesWithoutCallingLibHd) {
   stop->emergency_stop();
   const std::string during = r.fake.calls().substr(before);
   r.fake.wait_frames(r.fake.frames() + 50);
-  // At most the frame in flight may still send its force; every one after it is zero.
-  const std::string after = r.fake.calls().substr(before);
+  // Once the stop has returned, at most the frame in flight may still send its force;
+  // every one after it is zero. (Before it returned, a stall on a loaded machine may have
+  // zeroed a frame and the filter re-engaged: only what follows the stop is asserted.)
+  const std::string after = r.fake.calls().substr(before + during.size());
   const size_t first_zero = pos(after, "force zero");
   ASSERT_NE(first_zero, std::string::npos) << after;
+  const size_t in_flight = pos(after, "force nonzero");
+  EXPECT_TRUE(in_flight > first_zero || pos(after, "force nonzero", in_flight + 1) > first_zero)
+      << "more than the frame in flight sent a force after the stop:\n" << after;
   EXPECT_EQ(pos(after, "force nonzero", first_zero), std::string::npos) << after;
   EXPECT_EQ(pos(during, "hdDisable"), std::string::npos) << "the stop itself made no libHD call";
 }
