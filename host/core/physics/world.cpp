@@ -1190,13 +1190,14 @@ struct World::Impl {
       }
       // The safety pass: every entry's pair moved at most the two bodies' largest motion.
       const double pm_body = safety ? body_motion_[sp.A] + body_motion_[sp.B] : 0.0;
+      const KeyView kv = sp.D == NONE ? key_view(sp) : KeyView{};
       for (const uint32_t qi : sp.active) {
         KeptPairs::Entry& q = list[qi];
         double mo;
         if (safety) {
           // Certified by the bodies' motion already (then also by the pair's, which is at
           // most that): the elements' own motions are not needed.
-          const double lk = sp.D == NONE ? key_bound(sp, q, std::max(floor, pm_body))
+          const double lk = sp.D == NONE ? key_bound(kv, q, std::max(floor, pm_body))
                                          : entry_bound(sp, q, std::max(floor, pm_body), mo);
           if (lk >= floor && lk > pm_body) continue;
         }
@@ -1223,28 +1224,47 @@ struct World::Impl {
     auto before = [](const Near& p, const Near& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; };
     if (!std::is_sorted(near_c_.begin(), near_c_.end(), before)) std::sort(near_c_.begin(), near_c_.end(), before);
   }
+  // What key_bound() reads of a rigid G's list, copied out once per query: a loop that
+  // also stores (into near_c_, or an entry's keys) could alias sp's and the element
+  // arrays' members, so reading them there would reload them for every entry (the same
+  // values either way, so the same bits).
+  struct KeyView {
+    uint64_t gen;
+    uint32_t epoch;
+    double margin, dm;
+    dmat4 dM;
+    dvec4 dt;
+    SolidPair::Memo* mep;
+    SolidPair::Memo* mref;
+    const dvec4* ec;   // G's element centroids
+    const double* er;  // and radii
+    const SolidPair* sp;  // its ring of epochs
+  };
+  KeyView key_view(SolidPair& sp) const {
+    const uint32_t eg = bodies[sp.G].e0;
+    return {sp.mgen, sp.epoch, sp.margin, sp.dm, sp.dM, sp.dt, sp.mep.data(), sp.mref.data(),
+            elem_c_.data() + eg, elem_rho_.data() + eg, &sp};
+  }
   // entry_bound() of a rigid G's entry, written out for the queries' thousands of entries
   // (the memos by the entry's near element, the epoch key first): the same value.
-  [[gnu::always_inline]] double key_bound(SolidPair& sp, const KeptPairs::Entry& q, double need) const {
-    const uint32_t eg = bodies[sp.G].e0;
-    const uint64_t gen = sp.mgen;
+  [[gnu::always_inline]] static double key_bound(const KeyView& k, const KeptPairs::Entry& q, double need) {
     double l = -std::numeric_limits<double>::infinity();
-    if (sp.epoch - q.epoch < kEpochs) {  // recent(): the key since the entry's epoch
+    if (k.epoch - q.epoch < kEpochs) {  // recent(): the key since the entry's epoch
       const uint32_t slot = q.epoch % kEpochs;
-      SolidPair::Memo& mm = sp.mep[q.jn * kEpochs + slot];
-      if (mm.gen != gen) {
-        mm.gen = gen;
-        mm.v = KeptPairs::element_motion(sp.ring_dM[slot], sp.ring_dt[slot], sp.ring_f[slot], elem_c_[eg + q.j],
-                                         elem_rho_[eg + q.j]) +
-               sp.margin;
+      SolidPair::Memo& mm = k.mep[q.jn * kEpochs + slot];
+      if (mm.gen != k.gen) {
+        mm.gen = k.gen;
+        mm.v = KeptPairs::element_motion(k.sp->ring_dM[slot], k.sp->ring_dt[slot], k.sp->ring_f[slot], k.ec[q.j],
+                                         k.er[q.j]) +
+               k.margin;
       }
       l = q.ke - mm.v;
       if (l > need) return l;
     }
-    SolidPair::Memo& mr = sp.mref[q.jn];  // entry_motion(): the key since the reference
-    if (mr.gen != gen) {
-      mr.gen = gen;
-      mr.v = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[eg + q.j], elem_rho_[eg + q.j]) + sp.margin;
+    SolidPair::Memo& mr = k.mref[q.jn];  // entry_motion(): the key since the reference
+    if (mr.gen != k.gen) {
+      mr.gen = k.gen;
+      mr.v = KeptPairs::element_motion(k.dM, k.dt, k.dm, k.ec[q.j], k.er[q.j]) + k.margin;
     }
     return std::max(l, q.k - mr.v);
   }
@@ -1253,43 +1273,13 @@ struct World::Impl {
   void contact_candidates(SolidPair& sp, uint32_t si, double need) {
     const KeptPairs::Entry* list = sp.list.entries().data();
     const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0;
-    // key_bound() on locals: near_c_'s stores could alias sp's and the element arrays'
-    // members, so its loads would be repeated for every entry (the same operations on the
-    // same values, so the same bits).
-    const uint64_t gen = sp.mgen;
-    const uint32_t epoch = sp.epoch;
-    const double margin = sp.margin, dm = sp.dm;
-    const dmat4 dM = sp.dM;
-    const dvec4 dt = sp.dt;
+    const KeyView kv = key_view(sp);
     const bool swap = sp.swap;
-    SolidPair::Memo* const mep = sp.mep.data();
-    SolidPair::Memo* const mref = sp.mref.data();
-    const dvec4* const ec = elem_c_.data() + eg;
-    const double* const er = elem_rho_.data() + eg;
     const uint32_t* const act = sp.active.data();
     for (size_t a = 0, na = sp.active.size(); a < na; ++a) {
       const uint32_t qi = act[a];
       const KeptPairs::Entry& q = list[qi];
-      double lk = -std::numeric_limits<double>::infinity();
-      bool done = false;
-      if (epoch - q.epoch < kEpochs) {  // recent(): the key since the entry's epoch
-        const uint32_t slot = q.epoch % kEpochs;
-        SolidPair::Memo& mm = mep[q.jn * kEpochs + slot];
-        if (mm.gen != gen) {
-          mm.gen = gen;
-          mm.v = KeptPairs::element_motion(sp.ring_dM[slot], sp.ring_dt[slot], sp.ring_f[slot], ec[q.j], er[q.j]) +
-                 margin;
-        }
-        lk = q.ke - mm.v;
-        done = lk > need;
-      }
-      if (done) continue;
-      SolidPair::Memo& mr = mref[q.jn];  // entry_motion(): the key since the reference
-      if (mr.gen != gen) {
-        mr.gen = gen;
-        mr.v = KeptPairs::element_motion(dM, dt, dm, ec[q.j], er[q.j]) + margin;
-      }
-      lk = std::max(lk, q.k - mr.v);
+      const double lk = key_bound(kv, q, need);
       if (lk <= need)
         near_c_.push_back(swap ? Near{eg + q.j, eh + q.i, lk, si, qi} : Near{eh + q.i, eg + q.j, lk, si, qi});
     }
