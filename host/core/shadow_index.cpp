@@ -1402,9 +1402,23 @@ uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, doubl
   };
 #endif
   // A subtree wholly inside the depth window holds nothing to report.
-  auto visit_4d = [&](uint32_t i) {
-    return reach(i) && !(filter.depth && node_w_inside(v, nodes[i], filter.lo, filter.hi));
+  // The depth window's test reads the double node only where its float box's w range,
+  // less twice the rounding margin (float boxes, R in float), could lie inside the
+  // window: elsewhere the double test says no as well, so the same subtrees are skipped
+  // without loading the node (most nodes a within-query meets are not inside).
+  auto w_inside = [&](uint32_t i) {
+#if defined(__SSE2__)
+    if (use_f) {
+      const float* b = boxf + 8 * size_t(i);
+      double c = 0, h = 0;
+      for (int k = 0; k < 4; ++k) c += v.r[3][k] * double(b[k]), h += v.abs_r[3][k] * double(b[4 + k]);
+      const double m = 2.0 * double(margin);
+      if (c - h + m < filter.lo || c + h - m > filter.hi) return false;
+    }
+#endif
+    return node_w_inside(v, nodes[i], filter.lo, filter.hi);
   };
+  auto visit_4d = [&](uint32_t i) { return reach(i) && !(filter.depth && w_inside(i)); };
   // With the frame's exact shadow boxes (view_shadow): a point-box distance and the
   // box's own w range. The boxes are rounded outwards, p's rounding is covered by 1e-6 of
   // its size.
@@ -1443,7 +1457,17 @@ uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, doubl
     }
     if (top + 2 > kStack) continue;
     const uint32_t l = at + 1, r = n.first;
+#if defined(__SSE2__)
+    // The right child is popped after the left one's subtree: its node (first, count)
+    // comes in meanwhile instead of on the chain of misses when it is popped.
+    if (visit(r)) {
+      stack[top++] = r;
+      _mm_prefetch(reinterpret_cast<const char*>(nodes + r), _MM_HINT_T0);
+      _mm_prefetch(reinterpret_cast<const char*>(nodes + r) + 64, _MM_HINT_T0);
+    }
+#else
     if (visit(r)) stack[top++] = r;
+#endif
     if (visit(l)) stack[top++] = l;
   }
   return found;
