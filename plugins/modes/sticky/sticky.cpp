@@ -85,24 +85,36 @@ struct ProjCache {
   }
 };
 
-// full: also the normal and the size (two more square roots, only where needed).
-Hit triangle_hit(ProjCache& pc, const SbShadowView& v, const SbShadowItem& it, uint32_t f, const double* p,
-                 bool full = false) {
+// The faces of the touched item that the walk and the check meet, one 128-byte record
+// (two cache lines) each: its vertices' projections (from the projection cache) and its
+// edge neighbours (from the host), filled once a face and view. In real time the caches
+// are cold after every sleep of the servo thread, and a face looked up costs its two lines
+// instead of the triangle's, the neighbours' (through the service) and its three vertex
+// lookups' (stamp, id and projection each). Direct-mapped by face id; the projection
+// cache's epoch.
+struct alignas(64) FaceRec {
+  uint32_t face = 0, stamp = 0;
+  uint32_t nb[3] = {};   // SB_NO_NEIGHBOR at a boundary, or all of them where the host refused
+  uint32_t vid[3] = {};
+  double q[3][4] = {};   // each vertex's shadow x, y, z and w
+};
+static_assert(sizeof(FaceRec) == 128, "two cache lines a face");
+constexpr uint32_t kFaceSlots = 1024;
+inline uint32_t face_slot(uint32_t f) { return (f * 2654435761u) >> 22; }  // top 10 bits
+
+// The nearest point of a face's triangle to p. full: also the normal and the size (two
+// more square roots, only where needed).
+Hit face_hit(const FaceRec& r, const double* p, bool full = false) {
   Hit h;
-  h.face = f;
-  const uint32_t* t = it.triangles + 3 * size_t(f);
-  double q[3][3], w[3];
-  for (int k = 0; k < 3; ++k) {
-    const double* c = pc.get(v, it, t[k]);
-    q[k][0] = c[0], q[k][1] = c[1], q[k][2] = c[2], w[k] = c[3];
-  }
+  h.face = r.face;
+  const double(&q)[3][4] = r.q;
   closest_on_triangle(p, q[0], q[1], q[2], h.bary);
   double d2 = 0;
   for (int i = 0; i < 3; ++i) {
     h.pos[i] = h.bary[0] * q[0][i] + h.bary[1] * q[1][i] + h.bary[2] * q[2][i];
     d2 += (h.pos[i] - p[i]) * (h.pos[i] - p[i]);
   }
-  h.w = h.bary[0] * w[0] + h.bary[1] * w[1] + h.bary[2] * w[2];
+  h.w = h.bary[0] * q[0][3] + h.bary[1] * q[1][3] + h.bary[2] * q[2][3];
   h.d = std::sqrt(d2);
   if (!full) return h;
   double e1[3], e2[3];
@@ -268,6 +280,8 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
         std::memcmp(v.rotation, pc_rotation_, sizeof(pc_rotation_)) == 0)
       return;
     pc_.invalidate();
+    if (pc_.epoch == 1)  // wrapped: no record may keep a stamp of the new epochs
+      for (FaceRec& r : faces_) r.stamp = 0;
     pc_view_ = &v, pc_generation_ = v.generation, pc_item_ = item_, pc_positions_ = it.positions;
     pc_projection_ = v.projection, pc_eye_ = v.eye_distance;
     std::memcpy(pc_rotation_, v.rotation, sizeof(pc_rotation_));
@@ -337,26 +351,54 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
 
   // [SECTION] Surfaces: the local model
 
+  // Face f's record under the current view, filled on a miss. The reference lasts until the
+  // next call (another face may take the slot): copy what must outlive it.
+  const FaceRec& face(const SbShadowView& v, const SbShadowItem& it, uint32_t f) {
+    FaceRec& r = faces_[face_slot(f)];
+    if (r.stamp == pc_.epoch && r.face == f) return r;
+    const uint32_t* t = it.triangles + 3 * size_t(f);
+    for (int k = 0; k < 3; ++k) {
+      r.vid[k] = t[k];
+      const double* c = pc_.get(v, it, t[k]);
+      for (int i = 0; i < 4; ++i) r.q[k][i] = c[i];
+    }
+    if (query_->triangle_neighbors(&v, item_, f, r.nb) != SB_OK) r.nb[0] = r.nb[1] = r.nb[2] = SB_NO_NEIGHBOR;
+    r.face = f, r.stamp = pc_.epoch;
+    return r;
+  }
+  Hit hit(const SbShadowView& v, const SbShadowItem& it, uint32_t f, const double* p, bool full = false) {
+    return face_hit(face(v, it, f), p, full);
+  }
+  // Face f's edge neighbours into nb, and their records asked for ahead of use.
+  void neighbours(const SbShadowView& v, const SbShadowItem& it, uint32_t f, uint32_t* nb) {
+    const FaceRec& r = face(v, it, f);
+    for (int e = 0; e < 3; ++e) nb[e] = r.nb[e];
+    for (int e = 0; e < 3; ++e) {
+      const char* a = reinterpret_cast<const char*>(&faces_[face_slot(nb[e])]);
+      __builtin_prefetch(a), __builtin_prefetch(a + 64);
+      if (nb[e] < it.triangle_count) __builtin_prefetch(it.triangles + 3 * size_t(nb[e]));  // for a miss's fill
+    }
+  }
+
   // An empty visited set (a new generation of stamps).
   void new_visited_set() {
     if (++stamp_now_ == 0) {  // wrapped: clear once every 2^32 generations
-      std::memset(stamp_, 0, sizeof(stamp_));
+      for (auto& e : visited_) e.stamp = 0;
       stamp_now_ = 1;
     }
   }
   bool visited(uint32_t f) const {
     uint32_t h = (f * 2654435761u) & (kHash - 1);
-    while (stamp_[h] == stamp_now_) {
-      if (slot_[h] == f) return true;
+    while (visited_[h].stamp == stamp_now_) {
+      if (visited_[h].face == f) return true;
       h = (h + 1) & (kHash - 1);
     }
     return false;
   }
   void mark(uint32_t f) {
     uint32_t h = (f * 2654435761u) & (kHash - 1);
-    while (stamp_[h] == stamp_now_) h = (h + 1) & (kHash - 1);
-    stamp_[h] = stamp_now_;
-    slot_[h] = f;
+    while (visited_[h].stamp == stamp_now_) h = (h + 1) & (kHash - 1);
+    visited_[h] = {stamp_now_, f};
   }
   void heap_push(double d, uint32_t f, uint32_t at) {
     if (heap_n_ >= kHeap) return;
@@ -392,7 +434,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
     new_visited_set();
     heap_n_ = 0;
     const uint32_t cap = uint32_t(std::clamp<double>(params_.value(MAX_FACES), 4, kMaxFaces));
-    Hit best = triangle_hit(pc_, v, it, element_, p, true);
+    Hit best = hit(v, it, element_, p, true);
     // The walk looks under a face beyond the nearest point, never more than the slack
     // parameter: the local model's size is then independent of the resolution.
     const double slack = std::min(params_.value(SLACK), 0.3 * best.size);
@@ -409,12 +451,12 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
       heap_pop(&d, &f, &at);
       if (d > best.d + slack) break;  // the heap is ordered: nothing nearer is left
       uint32_t nb[3];
-      if (query_->triangle_neighbors(&v, item_, f, nb) != SB_OK) continue;
+      neighbours(v, it, f, nb);
       for (int e = 0; e < 3 && n < cap; ++e) {
         const uint32_t g = nb[e];
         if (g == SB_NO_NEIGHBOR || g >= it.triangle_count || visited(g)) continue;
         mark(g);
-        Hit h = triangle_hit(pc_, v, it, g, p);
+        Hit h = hit(v, it, g, p);
         local_[n] = g;
         parent_[n] = at;
         if (h.d < best.d) best = h, best_at_ = n;
@@ -439,7 +481,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
       // last face, and goes on next tick (the face sequence stays mesh-adjacent).
       uint32_t at = best_at_;
       while (at != 0 && !share_vertex(it, local_[at], prev)) at = parent_[at];
-      h = triangle_hit(pc_, v, it, local_[at], p);
+      h = hit(v, it, local_[at], p);
     }
     if (h.face != prev && !share_vertex(it, h.face, prev)) bump(sheet_jumps_);
     element_ = h.face;
@@ -452,7 +494,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
     }
     double f[3];
     normal_force(p, h.pos, f);
-    if (params_.value(PREDICTIVE) != 0) predictive_force(triangle_hit(pc_, v, it, h.face, p, true), f);
+    if (params_.value(PREDICTIVE) != 0) predictive_force(hit(v, it, h.face, p, true), f);
     output(f);
     // Illusory intersections: another sheet of the shadow close to the contact point.
     ++check_counter_;
@@ -499,21 +541,29 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
                                                                       h.w + w_gap, near, kNear, &count)
                                : query_->points_within(&v, h.pos, params_.value(GAP), near, kNear, &count);
     if (rc != SB_OK) return;
-    bool found = false;
-    double other_w = 0;
-    bool piece_built = false;
-    for (uint32_t k = 0; k < std::min(count, kNear); ++k) {
+    // Our item's candidates off the walk's faces, up to the first of another item (which
+    // is another sheet whatever follows): is each on our sheet's piece inside the ball?
+    uint32_t targets = 0;
+    uint32_t target_face[kNear];
+    double target_pos[kNear][3];
+    const uint32_t kept = std::min(count, kNear);
+    for (uint32_t k = 0; k < kept; ++k) {
       const SbClosestPoint& c = near[k];
       if (std::abs(c.w - h.w) <= w_gap) continue;
-      if (c.item == item_) {  // our sheet where it is steep in w?
-        bool mine = false;
-        for (uint32_t j = 0; j < local_n_ && !mine; ++j) mine = local_[j] == c.element;
-        if (!mine) {
-          if (!piece_built) build_own_piece(v, v.items[item_], h), piece_built = true;
-          mine = !piece_complete_ || visited(c.element);
-        }
-        if (mine) continue;
-      }
+      if (c.item != item_) break;
+      if (in_local_model(c.element)) continue;
+      target_face[targets] = c.element;
+      for (int i = 0; i < 3; ++i) target_pos[targets][i] = c.position[i];
+      ++targets;
+    }
+    if (targets) build_own_piece(v, v.items[item_], h, target_face, target_pos, targets);
+    bool found = false;
+    double other_w = 0;
+    for (uint32_t k = 0; k < kept; ++k) {
+      const SbClosestPoint& c = near[k];
+      if (std::abs(c.w - h.w) <= w_gap) continue;
+      // Our sheet where it is steep in w?
+      if (c.item == item_ && (in_local_model(c.element) || !piece_complete_ || visited(c.element))) continue;
       found = true;
       other_w = c.w;
       break;
@@ -534,20 +584,26 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   // contact's depth.
   double depth_of_own_sheet_at(const SbShadowView& v, const SbShadowItem& it, const Hit& h, const double* x) {
     const double reached = 1e-3 * params_.value(GAP) + 1e-12;
-    Hit at = triangle_hit(pc_, v, it, h.face, x);
+    Hit at = hit(v, it, h.face, x);
     for (int step = 0; step < 64 && at.d > reached; ++step) {
       uint32_t nb[3];
-      if (query_->triangle_neighbors(&v, item_, at.face, nb) != SB_OK) break;
+      neighbours(v, it, at.face, nb);
       Hit best = at;
       for (uint32_t g : nb) {
         if (g == SB_NO_NEIGHBOR || g >= it.triangle_count) continue;
-        const Hit t = triangle_hit(pc_, v, it, g, x);
+        const Hit t = hit(v, it, g, x);
         if (t.d < best.d) best = t;
       }
       if (best.face == at.face) break;
       at = best;
     }
     return at.d <= reached ? at.w : h.w;
+  }
+
+  bool in_local_model(uint32_t f) const {
+    for (uint32_t j = 0; j < local_n_; ++j)
+      if (local_[j] == f) return true;
+    return false;
   }
 
   // Our sheet's piece inside the check's ball: the faces reached from the contact face
@@ -557,26 +613,61 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   // distance: with its box instead, a coarse mesh's piece leaks along the sheet to the
   // other one (a test caught it). At most kMaxFaces; when the cap is hit the piece is
   // incomplete and the check raises nothing (no false crossing).
-  void build_own_piece(const SbShadowView& v, const SbShadowItem& it, const Hit& h) {
+  // Only whether the target faces (candidates at target_pos) are in it matters, so the
+  // piece grows best first towards the nearest target and stops once every target is
+  // visited: the answer for each target is the whole piece's (a target reached is in it;
+  // one not reached when the piece is exhausted is not; the cap is hit first only where
+  // the whole piece has more faces than the cap), at a few faces a target instead of the
+  // whole piece (up to kMaxFaces) at each check.
+  void build_own_piece(const SbShadowView& v, const SbShadowItem& it, const Hit& h, const uint32_t* target_face,
+                       const double (*target_pos)[3], uint32_t targets) {
     new_visited_set();
+    heap_n_ = 0;
     const double reach = params_.value(GAP) * (1 + 1e-9) + 1e-12;  // the query's own radius, rounding aside
-    uint32_t queue[kMaxFaces];
-    uint32_t head = 0, n = 0;
-    queue[n++] = element_;
+    bool reached[kNear] = {};
+    auto to_targets2 = [&](const double* x) {  // to the nearest target not yet reached
+      double best = INFINITY;
+      for (uint32_t k = 0; k < targets; ++k) {
+        if (reached[k]) continue;
+        double d2 = 0;
+        for (int i = 0; i < 3; ++i) d2 += (x[i] - target_pos[k][i]) * (x[i] - target_pos[k][i]);
+        best = std::min(best, d2);
+      }
+      return best;
+    };
+    uint32_t left = targets;  // the host reports each triangle once: distinct faces
+    uint32_t n = 1;
     mark(element_);
+    for (int i = 0; i < 3; ++i) piece_pos_[0][i] = h.pos[i];
+    heap_push(to_targets2(h.pos), element_, 0);
     piece_complete_ = true;
-    while (head < n) {
+    while (heap_n_ > 0 && left > 0) {
+      double d;
+      uint32_t f, at;
+      heap_pop(&d, &f, &at);
+      // Keys are distances to the targets left when pushed: one reached since may have
+      // made this face's stale (lazy re-keying; the order is a heuristic only).
+      const double now = to_targets2(piece_pos_[at]);
+      if (now > d && heap_n_ > 0 && now > heap_d_[0]) {
+        heap_push(now, f, at);
+        continue;
+      }
       uint32_t nb[3];
-      if (query_->triangle_neighbors(&v, item_, queue[head++], nb) != SB_OK) continue;
+      neighbours(v, it, f, nb);
       for (uint32_t g : nb) {
         if (g == SB_NO_NEIGHBOR || g >= it.triangle_count || visited(g)) continue;
         mark(g);
-        if (triangle_hit(pc_, v, it, g, h.pos).d > reach) continue;
+        for (uint32_t k = 0; k < targets; ++k)
+          if (target_face[k] == g) reached[k] = true, --left;
+        const Hit t = hit(v, it, g, h.pos);
+        if (t.d > reach) continue;
         if (n == kMaxFaces) {
           piece_complete_ = false;
           return;
         }
-        queue[n++] = g;
+        for (int i = 0; i < 3; ++i) piece_pos_[n][i] = t.pos[i];
+        heap_push(to_targets2(t.pos), g, n);
+        ++n;
       }
     }
   }
@@ -764,8 +855,10 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   bool near_other_ = false;
   uint32_t check_counter_ = 0;
 
-  uint32_t stamp_[kHash] = {};
-  uint32_t slot_[kHash] = {};
+  struct VisitedSlot {
+    uint32_t stamp, face;  // side by side: one cache line a probe
+  };
+  VisitedSlot visited_[kHash] = {};
   uint32_t stamp_now_ = 0;
   double heap_d_[kHeap];
   uint32_t heap_f_[kHeap];
@@ -774,11 +867,13 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   uint32_t best_at_ = 0;
   uint32_t heap_n_ = 0;
   uint32_t local_[kMaxFaces];
+  double piece_pos_[kMaxFaces][3];  // build_own_piece: each face's point nearest the contact
   uint32_t local_n_ = 0;
 
   sb::sticky::Kalman1 kf_[3];
 
   ProjCache pc_;
+  FaceRec faces_[kFaceSlots];
   const SbShadowView* pc_view_ = nullptr;
   uint64_t pc_generation_ = 0;
   uint32_t pc_item_ = ~0u;
