@@ -141,6 +141,53 @@ void drag_1m(const std::shared_ptr<const core::Surface>& s) {
               c.versions, c.recycled, c.full_copies, c.buffers);
 }
 
+// The mode call alone, as the servo loop makes it (the whole tick's other parts left out):
+// each call's wall time into a preallocated ring, split by whether the call saw a new frame
+// (a new view or geometry version: every projection the mode keeps starts again).
+class TimedMode final : public sb::IMode {
+ public:
+  explicit TimedMode(sb::IMode* inner) : inner_(inner), ns_(1u << 16), fresh_(1u << 16) {}
+  void destroy() noexcept override {}
+  void* query_interface(const char* id) noexcept override { return inner_->query_interface(id); }
+  sb::IParameters* parameters() noexcept override { return nullptr; }
+  int32_t activate() noexcept override { return SB_OK; }
+  void deactivate() noexcept override {}
+  int32_t tick(const SbTickInput* in, SbTickOutput* out) noexcept override {
+    const bool fresh = in->view && in->view->generation != last_generation_;
+    if (in->view) last_generation_ = in->view->generation;
+    const auto t0 = Clock::now();
+    const int32_t rc = inner_->tick(in, out);
+    const auto t1 = Clock::now();
+    const size_t i = n_++ & (ns_.size() - 1);
+    ns_[i] = uint32_t(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count());
+    fresh_[i] = fresh;
+    return rc;
+  }
+  int32_t frame(const SbFrameInput*) noexcept override { return SB_OK; }
+  // Median and p99.9 [us] of every call kept, and of the calls that saw a new frame.
+  void summary(double* med, double* p999, double* fresh_med, double* fresh_p999, size_t* fresh_n) const {
+    std::vector<double> all, fr;
+    for (size_t i = 0; i < std::min(n_, ns_.size()); ++i) {
+      all.push_back(ns_[i] * 1e-3);
+      if (fresh_[i]) fr.push_back(ns_[i] * 1e-3);
+    }
+    auto q = [](std::vector<double> v, double f) {
+      if (v.empty()) return 0.0;
+      std::sort(v.begin(), v.end());
+      return v[std::min(v.size() - 1, size_t(std::ceil(f * double(v.size()))) - 1)];
+    };
+    *med = q(all, 0.5), *p999 = q(all, 0.999), *fresh_med = q(fr, 0.5), *fresh_p999 = q(fr, 0.999);
+    *fresh_n = fr.size();
+  }
+
+ private:
+  sb::IMode* inner_;
+  std::vector<uint32_t> ns_;
+  std::vector<uint8_t> fresh_;
+  size_t n_ = 0;
+  uint64_t last_generation_ = ~uint64_t(0);
+};
+
 void tick_1m(const std::shared_ptr<const core::Surface>& s) {
   core::View4 view;
   std::mt19937 rng(3);
@@ -153,7 +200,8 @@ void tick_1m(const std::shared_ptr<const core::Surface>& s) {
   std::string error;
   auto sticky = harness().host.create_mode("sticky", &error);
   sticky->get()->activate();
-  ScriptedProbe mode(sticky->get(), &path);
+  ScriptedProbe scripted(sticky->get(), &path);
+  TimedMode mode(&scripted);
   // The scene lives on the side thread, which is its main thread (it publishes).
   std::unique_ptr<EditRig> rig;
   std::thread([&] {
@@ -194,14 +242,19 @@ void tick_1m(const std::shared_ptr<const core::Surface>& s) {
   const SbModeStats st = stats_of(sticky->get());
   sticky->get()->deactivate();
   dev->close();
+  double mode_med = 0, mode_p999 = 0, fresh_med = 0, fresh_p999 = 0;
+  size_t fresh_n = 0;
+  mode.summary(&mode_med, &mode_p999, &fresh_med, &fresh_p999, &fresh_n);
   std::printf("tick, %zu triangles, real time (%.0f s, %s): %llu ticks while the view turned %llu times and 100 "
               "grabbed vertices moved %llu times (every 16 ms by the clock): sticky median %.3f us, p99.9 %.3f us, "
               "max %.1f us; bare tick (same run, real time) median %.3f us, p99.9 %.3f us; p99.9 ratio %.2f; contact "
-              "%llu ticks\n",
+              "%llu ticks; the mode call alone median %.3f us, p99.9 %.3f us (the %zu calls on a new frame: median "
+              "%.3f us, p99.9 %.3f us); crossing events %llu\n",
               s->triangles.size(), seconds, scheduling.c_str(), (unsigned long long)busy.ticks,
               (unsigned long long)calls, (unsigned long long)drags, busy.median_us, busy.p999_us, busy.max_us,
               bare.median_us, bare.p999_us, bare.p999_us > 0 ? busy.p999_us / bare.p999_us : 0.0,
-              (unsigned long long)st.contact_ticks);
+              (unsigned long long)st.contact_ticks, mode_med, mode_p999, fresh_n, fresh_med, fresh_p999,
+              (unsigned long long)st.crossing_events);
   // Destroyed on a thread whose role lets it (the frames' worker joins here).
   std::thread([&] { rig.reset(); }).join();
 }
