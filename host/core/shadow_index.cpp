@@ -1496,17 +1496,38 @@ inline bool box3_may_reach(const double (*q)[3], int count, const double* p, dou
   return d2 <= radius2 * (1 + 1e-9) + 1e-300;
 }
 
+// The vertices one query has projected, direct-mapped by id: a leaf's triangles share
+// about half their vertices (5.8 distinct of 11.4 a leaf at 1M triangles), and each one
+// projected again is a position to load, cold in a real-time tick.
+struct VertexMemo {
+  static constexpr uint32_t kSlots = 32;
+  uint32_t id[kSlots];
+  double q[kSlots][4];
+  VertexMemo() { std::fill(id, id + kSlots, kNoVertex); }
+  void get(const QueryView& v, const Surface& s, uint32_t vid, double* q3, double* w) {
+    const uint32_t h = (vid * 2654435761u) >> 27;
+    if (id[h] != vid) {
+      project_q(v, &s.positions[vid].x, q[h], &q[h][3]);
+      id[h] = vid;
+    }
+    q3[0] = q[h][0], q3[1] = q[h][1], q3[2] = q[h][2], *w = q[h][3];
+  }
+};
+
 // triangle_hit with early outs; the same result whenever it returns true. projected: the
-// view's vertices (ViewShadow::vertices) or null to project here; w_window: when set, a
-// triangle whose three vertices' w lie inside it (so every point of it does) is skipped.
+// view's vertices (ViewShadow::vertices) or null to project here (through memo when given:
+// the same values); w_window: when set, a triangle whose three vertices' w lie inside it
+// (so every point of it does) is skipped.
 bool triangle_hit_within(const Surface& s, uint32_t f, const QueryView& v, const double* projected, const double* p,
-                         double radius2, const double* w_window, IndexHit* out) {
+                         double radius2, const double* w_window, IndexHit* out, VertexMemo* memo = nullptr) {
   const glm::u32vec3& tri = s.triangles[f];
   double q[3][3], w[3];
   for (int k = 0; k < 3; ++k) {
     if (projected) {
       const double* c = projected + 4 * size_t(tri[k]);
       q[k][0] = c[0], q[k][1] = c[1], q[k][2] = c[2], w[k] = c[3];
+    } else if (memo) {
+      memo->get(v, s, tri[k], q[k], &w[k]);
     } else {
       project_q(v, &s.positions[tri[k]].x, q[k], &w[k]);
     }
@@ -1555,9 +1576,11 @@ uint32_t surface_within_outside_depth(const Surface& s, const SurfaceIndex& idx,
                                       const ViewShadow* shadow) {
   const double* q = shadow ? shadow->vertices.data() : nullptr;
   const double window[2] = {w_lo, w_hi};
+  VertexMemo memo;
   return within_in(
       idx.bvh, v, p, radius,
-      [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, q, p, r2, window, h); }, sink,
+      [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, q, p, r2, window, h, &memo); },
+      sink,
       ctx, WithinFilter{true, w_lo, w_hi, limit}, shadow);
 }
 
