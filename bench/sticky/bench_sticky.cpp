@@ -3,6 +3,8 @@
 //               the thesis' size, 4x and 16x; continuity (sheet jumps) alongside
 //   BM_Tick     servo tick (simulated device -> scripted probe -> sticky -> filter -> device)
 //               median / p99.9 on the spun trefoil (~2800 triangles) and a 1M-triangle torus
+//   BM_ModeTickCold, BM_OtherSheetSearchCold   the 1M mode tick and the check's search for
+//               other sheets alone with cold caches (a pass over other memory before each)
 //   BM_Build    shadow index build (BVH + adjacency) for 1M triangles
 #include <algorithm>
 #include <atomic>
@@ -264,6 +266,108 @@ void BM_ModeTick(benchmark::State& state) {
   mode->get()->deactivate();
 }
 BENCHMARK(BM_ModeTick)->Args({0, 4})->Args({0, 100})->Args({1, 4})->Args({1, 100})->Iterations(200000)->Unit(benchmark::kNanosecond);
+
+// The same mode tick on the 1M torus with cold caches, as in real time after the servo
+// thread's sleep: before each tick a pass over arg 1 MB of other memory (2: the core's L2
+// and more; 8: much of the shared L3 too), timed tick by tick; arg 0 = check_every.
+// Counters: the ticks' median, p99 and p99.9 [us] (the flush left out).
+void BM_ModeTickCold(benchmark::State& state) {
+  std::shared_ptr<const core::Surface> s = million_torus();
+  core::View4 view;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> a(-3.1, 3.1);
+  view.rotation = core::so4_from_angles({a(rng), a(rng), a(rng), a(rng), a(rng), a(rng)});
+  const auto path = surface_walk(*s, view, 20000, 4, 9);
+  std::vector<core::ShadowItemData> items(1);
+  items[0].surface = s;
+  core::ShadowFrame frame(1, view, std::move(items));
+  std::string error;
+  auto mode = harness().host.create_mode("sticky", &error);
+  loader::set_param_text(mode->get()->parameters(), "check_every", std::to_string(state.range(0)), &error);
+  mode->get()->activate();
+  SbTickInput in{};
+  in.struct_size = sizeof in;
+  in.view = &frame.abi();
+  in.probe.dt_s = 1e-3;
+  in.probe.su_per_m = 10;
+  std::vector<char> other(size_t(state.range(1)) << 20);
+  std::vector<double> us;
+  us.reserve(size_t(state.max_iterations));
+  size_t i = 0;
+  const size_t n = path.size();
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (size_t b = 0; b < other.size(); b += 64) other[b] = char(other[b] + 1);
+    const size_t k = i % (2 * n - 2);
+    const glm::dvec3& p = path[k < n ? k : 2 * n - 2 - k];
+    in.probe.t_s = double(i++) * 1e-3;
+    in.probe.position[0] = p.x, in.probe.position[1] = p.y, in.probe.position[2] = p.z;
+    SbTickOutput out{};
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    mode->get()->tick(&in, &out);
+    us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    benchmark::DoNotOptimize(out.force_n[0]);
+  }
+  std::sort(us.begin(), us.end());
+  auto q = [&](double f) { return us.empty() ? 0.0 : us[std::min(us.size() - 1, size_t(f * double(us.size())))]; };
+  state.counters["median_us"] = q(0.5);
+  state.counters["p99_us"] = q(0.99);
+  state.counters["p999_us"] = q(0.999);
+  const SbModeStats st = stats_of(mode->get());
+  state.counters["crossings"] = double(st.crossing_events);
+  mode->get()->deactivate();
+  benchmark::DoNotOptimize(other.data());
+}
+BENCHMARK(BM_ModeTickCold)->Args({4, 2})->Args({4, 8})->Args({100, 8})->Iterations(8000)->Unit(benchmark::kMicrosecond);
+
+// The sticky check's search for other sheets alone (points_within_outside_depth through the
+// service: within 0.02 su of the contact, w outside its +- 0.02, at most 16), on the 1M
+// torus along the walk's contacts, with cold caches as above (arg MB of other memory
+// before each query). Counters: the queries' median, p99 and p99.9 [us], hits a query.
+void BM_OtherSheetSearchCold(benchmark::State& state) {
+  std::shared_ptr<const core::Surface> s = million_torus();
+  core::View4 view;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> a(-3.1, 3.1);
+  view.rotation = core::so4_from_angles({a(rng), a(rng), a(rng), a(rng), a(rng), a(rng)});
+  const auto path = surface_walk(*s, view, 20000, 4, 9);
+  std::vector<core::ShadowItemData> items(1);
+  items[0].surface = s;
+  core::ShadowFrame frame(1, view, std::move(items));
+  sb::IShadowQuery2& q2 = harness().query;
+  std::vector<SbClosestPoint> contacts;
+  for (size_t k = 0; k < path.size(); k += 4) {
+    SbClosestPoint c{};
+    c.struct_size = sizeof c;
+    if (q2.closest_point(&frame.abi(), &path[k].x, 0.05, &c) == SB_OK) contacts.push_back(c);
+  }
+  std::vector<char> other(size_t(state.range(0)) << 20);
+  std::vector<double> us;
+  us.reserve(size_t(state.max_iterations));
+  uint64_t hits = 0;
+  size_t i = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (size_t b = 0; b < other.size(); b += 64) other[b] = char(other[b] + 1);
+    const SbClosestPoint& c = contacts[i++ % contacts.size()];
+    SbClosestPoint near[16];
+    uint32_t count = 0;
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    q2.points_within_outside_depth(&frame.abi(), c.position, 0.02, c.w - 0.02, c.w + 0.02, near, 16, &count);
+    us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    hits += count;
+  }
+  std::sort(us.begin(), us.end());
+  auto q = [&](double f) { return us.empty() ? 0.0 : us[std::min(us.size() - 1, size_t(f * double(us.size())))]; };
+  state.counters["median_us"] = q(0.5);
+  state.counters["p99_us"] = q(0.99);
+  state.counters["p999_us"] = q(0.999);
+  state.counters["hits"] = double(hits) / double(std::max<size_t>(i, 1));
+  benchmark::DoNotOptimize(other.data());
+}
+BENCHMARK(BM_OtherSheetSearchCold)->Arg(0)->Arg(2)->Arg(8)->Iterations(4000)->Unit(benchmark::kMicrosecond);
 
 // The other-sheet check's query alone: surface_within(intersection_gap = 0.02) at points of
 // the surface under a random view (the contact points of the tick runs), per query.
