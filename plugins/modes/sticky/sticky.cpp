@@ -808,7 +808,8 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
     for (int i = 0; i < 3; ++i) f[i] = 0;
     if (!(r > 0)) return;
     for (int i = 0; i < 3; ++i) n[i] /= r;
-    const double mag = params_.value(ALPHA) * std::pow(r, 1 + params_.value(BETA));
+    const double e = 1 + params_.value(BETA);
+    const double mag = params_.value(ALPHA) * (e == 1 ? r : std::pow(r, e));  // pow(r, 1) is r
     const double m_per_su = in_->probe.su_per_m > 0 ? 1.0 / in_->probe.su_per_m : 0.0;
     const double vr = dot3(in_->probe.velocity, n) * m_per_su;  // radial velocity [m/s]
     for (int i = 0; i < 3; ++i) f[i] = mag * n[i] - params_.value(DAMPING) * vr * n[i];
