@@ -427,7 +427,10 @@ BENCHMARK(BM_Build)->Unit(benchmark::kMillisecond)->Iterations(5);
 }  // namespace
 
 int main(int argc, char** argv) {
-  print_table_4_1();
+  // SB_BENCH_STICKY_NO_TABLE=1: the benchmarks alone (a profile of one of them without
+  // the table's walks in it).
+  const char* no_table = std::getenv("SB_BENCH_STICKY_NO_TABLE");
+  if (!no_table || std::strcmp(no_table, "1") != 0) print_table_4_1();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
