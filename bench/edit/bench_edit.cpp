@@ -242,6 +242,7 @@ void tick_1m(const std::shared_ptr<const core::Surface>& s) {
   const SbModeStats st = stats_of(sticky->get());
   sticky->get()->deactivate();
   dev->close();
+  const core::SurfaceVersions::Counts vc = rig->scene.surface_version_counts(rig->id);
   double mode_med = 0, mode_p999 = 0, fresh_med = 0, fresh_p999 = 0;
   size_t fresh_n = 0;
   mode.summary(&mode_med, &mode_p999, &fresh_med, &fresh_p999, &fresh_n);
@@ -249,12 +250,12 @@ void tick_1m(const std::shared_ptr<const core::Surface>& s) {
               "grabbed vertices moved %llu times (every 16 ms by the clock): sticky median %.3f us, p99.9 %.3f us, "
               "max %.1f us; bare tick (same run, real time) median %.3f us, p99.9 %.3f us; p99.9 ratio %.2f; contact "
               "%llu ticks; the mode call alone median %.3f us, p99.9 %.3f us (the %zu calls on a new frame: median "
-              "%.3f us, p99.9 %.3f us); crossing events %llu\n",
+              "%.3f us, p99.9 %.3f us); crossing events %llu; %zu versions of the surface, %zu copied whole\n",
               s->triangles.size(), seconds, scheduling.c_str(), (unsigned long long)busy.ticks,
               (unsigned long long)calls, (unsigned long long)drags, busy.median_us, busy.p999_us, busy.max_us,
               bare.median_us, bare.p999_us, bare.p999_us > 0 ? busy.p999_us / bare.p999_us : 0.0,
               (unsigned long long)st.contact_ticks, mode_med, mode_p999, fresh_n, fresh_med, fresh_p999,
-              (unsigned long long)st.crossing_events);
+              (unsigned long long)st.crossing_events, vc.versions, vc.full_copies);
   // Destroyed on a thread whose role lets it (the frames' worker joins here).
   std::thread([&] { rig.reset(); }).join();
 }
