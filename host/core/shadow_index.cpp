@@ -1402,9 +1402,23 @@ uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, doubl
   };
 #endif
   // A subtree wholly inside the depth window holds nothing to report.
-  auto visit_4d = [&](uint32_t i) {
-    return reach(i) && !(filter.depth && node_w_inside(v, nodes[i], filter.lo, filter.hi));
+  // The depth window's test reads the double node only where its float box's w range,
+  // less twice the rounding margin (float boxes, R in float), could lie inside the
+  // window: elsewhere the double test says no as well, so the same subtrees are skipped
+  // without loading the node (most nodes a within-query meets are not inside).
+  auto w_inside = [&](uint32_t i) {
+#if defined(__SSE2__)
+    if (use_f) {
+      const float* b = boxf + 8 * size_t(i);
+      double c = 0, h = 0;
+      for (int k = 0; k < 4; ++k) c += v.r[3][k] * double(b[k]), h += v.abs_r[3][k] * double(b[4 + k]);
+      const double m = 2.0 * double(margin);
+      if (c - h + m < filter.lo || c + h - m > filter.hi) return false;
+    }
+#endif
+    return node_w_inside(v, nodes[i], filter.lo, filter.hi);
   };
+  auto visit_4d = [&](uint32_t i) { return reach(i) && !(filter.depth && w_inside(i)); };
   // With the frame's exact shadow boxes (view_shadow): a point-box distance and the
   // box's own w range. The boxes are rounded outwards, p's rounding is covered by 1e-6 of
   // its size.
@@ -1443,7 +1457,17 @@ uint32_t within_impl(const Bvh4& bvh, const QueryView& v, const double* p, doubl
     }
     if (top + 2 > kStack) continue;
     const uint32_t l = at + 1, r = n.first;
+#if defined(__SSE2__)
+    // The right child is popped after the left one's subtree: its node (first, count)
+    // comes in meanwhile instead of on the chain of misses when it is popped.
+    if (visit(r)) {
+      stack[top++] = r;
+      _mm_prefetch(reinterpret_cast<const char*>(nodes + r), _MM_HINT_T0);
+      _mm_prefetch(reinterpret_cast<const char*>(nodes + r) + 64, _MM_HINT_T0);
+    }
+#else
     if (visit(r)) stack[top++] = r;
+#endif
     if (visit(l)) stack[top++] = l;
   }
   return found;
@@ -1472,17 +1496,38 @@ inline bool box3_may_reach(const double (*q)[3], int count, const double* p, dou
   return d2 <= radius2 * (1 + 1e-9) + 1e-300;
 }
 
+// The vertices one query has projected, direct-mapped by id: a leaf's triangles share
+// about half their vertices (5.8 distinct of 11.4 a leaf at 1M triangles), and each one
+// projected again is a position to load, cold in a real-time tick.
+struct VertexMemo {
+  static constexpr uint32_t kSlots = 32;
+  uint32_t id[kSlots];
+  double q[kSlots][4];
+  VertexMemo() { std::fill(id, id + kSlots, kNoVertex); }
+  void get(const QueryView& v, const Surface& s, uint32_t vid, double* q3, double* w) {
+    const uint32_t h = (vid * 2654435761u) >> 27;
+    if (id[h] != vid) {
+      project_q(v, &s.positions[vid].x, q[h], &q[h][3]);
+      id[h] = vid;
+    }
+    q3[0] = q[h][0], q3[1] = q[h][1], q3[2] = q[h][2], *w = q[h][3];
+  }
+};
+
 // triangle_hit with early outs; the same result whenever it returns true. projected: the
-// view's vertices (ViewShadow::vertices) or null to project here; w_window: when set, a
-// triangle whose three vertices' w lie inside it (so every point of it does) is skipped.
+// view's vertices (ViewShadow::vertices) or null to project here (through memo when given:
+// the same values); w_window: when set, a triangle whose three vertices' w lie inside it
+// (so every point of it does) is skipped.
 bool triangle_hit_within(const Surface& s, uint32_t f, const QueryView& v, const double* projected, const double* p,
-                         double radius2, const double* w_window, IndexHit* out) {
+                         double radius2, const double* w_window, IndexHit* out, VertexMemo* memo = nullptr) {
   const glm::u32vec3& tri = s.triangles[f];
   double q[3][3], w[3];
   for (int k = 0; k < 3; ++k) {
     if (projected) {
       const double* c = projected + 4 * size_t(tri[k]);
       q[k][0] = c[0], q[k][1] = c[1], q[k][2] = c[2], w[k] = c[3];
+    } else if (memo) {
+      memo->get(v, s, tri[k], q[k], &w[k]);
     } else {
       project_q(v, &s.positions[tri[k]].x, q[k], &w[k]);
     }
@@ -1531,9 +1576,11 @@ uint32_t surface_within_outside_depth(const Surface& s, const SurfaceIndex& idx,
                                       const ViewShadow* shadow) {
   const double* q = shadow ? shadow->vertices.data() : nullptr;
   const double window[2] = {w_lo, w_hi};
+  VertexMemo memo;
   return within_in(
       idx.bvh, v, p, radius,
-      [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, q, p, r2, window, h); }, sink,
+      [&](uint32_t f, double r2, IndexHit* h) { return triangle_hit_within(s, f, v, q, p, r2, window, h, &memo); },
+      sink,
       ctx, WithinFilter{true, w_lo, w_hi, limit}, shadow);
 }
 
