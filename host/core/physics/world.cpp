@@ -201,11 +201,17 @@ struct World::Impl {
     bool reverted = false;
     uint32_t ce0 = 0;  // deformable: its first element in the pair cache's numbering
     uint64_t ver = 1;  // rigid: changes whenever x or this sweep's changes do (cur()'s memo)
+    uint64_t posed = 0;  // rigid: the ver of its last pose (pos())
+    bool stale = false;  // rigid: x[i] holds that pose only where x_posed_[i] says so
   };
 
   std::vector<Body> bodies;
   // Flat per-vertex arrays over all bodies.
-  std::vector<dvec4> x, x0, v, f;
+  // x: mutable for pos(), which fills in a rigid vertex's x from its body's new pose when
+  // first read (x_posed_: the pose each x[i] holds).
+  mutable std::vector<dvec4> x;
+  std::vector<dvec4> x0, v, f;
+  mutable std::vector<uint64_t> x_posed_;
   std::vector<double> m, inv_m;
   std::vector<uint32_t> body_of, owner_of;
   std::vector<uint8_t> touched, reverted;
@@ -430,6 +436,7 @@ struct World::Impl {
       reverted.push_back(0);
       cur_ver_.push_back(0);
       cur_x_.push_back(pos[i]);
+      x_posed_.push_back(0);
     }
     for (const auto& e : new_elems) {
       for (uint8_t k = 0; k < e.n; ++k)
@@ -501,15 +508,40 @@ struct World::Impl {
   static dmat4 wedge(const dvec4& force, const dvec4& r) {  // the bivector f r^T - r f^T
     return glm::outerProduct(force, r) - glm::outerProduct(r, force);
   }
+  // A rigid body's new pose (c, R) reaches x lazily: a step poses each link three or four
+  // times (integration, each sweep that pushed it), and its sweeps read a few hundred of
+  // its vertices, so x[i] is computed when first read (pos()) and the whole body only
+  // once, before the safety pass (pose_all()). The same expression c + R r either way, so
+  // the same bits as posing every vertex each time.
   void pose(Body& b) {
-    // The pose in locals: stores to x could alias b's members, so the loop would reload
-    // R and c for every vertex (the same operations either way, so the same bits).
-    const dmat4 R = b.R;
-    const dvec4 c = b.c;
-    const dvec4* r = b.r.data();
-    dvec4* out = x.data() + b.v0;
-    for (uint32_t i = 0, n = b.vn; i < n; ++i) out[i] = c + R * r[i];
     b.ver = ++ver_;
+    b.posed = b.ver;
+    b.stale = true;
+  }
+  void pose_all() {
+    for (Body& b : bodies) {
+      if (!b.stale) continue;
+      b.stale = false;
+      // The pose in locals: stores to x could alias b's members, so the loop would reload
+      // R and c for every vertex (the same operations either way, so the same bits).
+      const dmat4 R = b.R;
+      const dvec4 c = b.c;
+      const dvec4* r = b.r.data();
+      dvec4* out = x.data() + b.v0;
+      for (uint32_t i = 0, n = b.vn; i < n; ++i) out[i] = c + R * r[i];
+    }
+  }
+  // Vertex i's position x[i], a rigid body's posed now if its pose changed since (x of
+  // every other body is always up to date: never stale).
+  [[gnu::always_inline]] const dvec4& pos(uint32_t i) const {
+    const Body& b = bodies[body_of[i]];
+    if (!b.stale || x_posed_[i] == b.posed) [[likely]]
+      return x[i];
+    return pos_update(i, b);
+  }
+  [[gnu::noinline]] const dvec4& pos_update(uint32_t i, const Body& b) const {
+    x_posed_[i] = b.posed;
+    return x[i] = b.c + b.R * b.r[i - b.v0];
   }
   double rigid_kinetic(const Body& b) const {
     const dmat4 Lb = glm::transpose(b.R) * b.L * b.R;
@@ -566,7 +598,7 @@ struct World::Impl {
         b.W = omega_world(b, b.L, b.R);
         b.v_c = b.P / b.mass;
         if (grab.on && grab.body == bi) {
-          const dvec4 xr = x[b.v0 + grab.vertex], r = xr - b.c;
+          const dvec4 xr = x0[b.v0 + grab.vertex], r = xr - b.c;  // x0: this step's start
           const double inv = rigid_inv_mass(b, r, glm::length(grab.target - xr) > 0
                                                       ? glm::normalize(grab.target - xr)
                                                       : dvec4(0, 1, 0, 0));
@@ -736,6 +768,11 @@ struct World::Impl {
   Box elem_box(const std::vector<dvec4>& pos, uint32_t e) const {
     Box b;
     for (uint8_t k = 0; k < elems[e].n; ++k) b.add(pos[elems[e].v[k]]);
+    return b;
+  }
+  Box elem_box_pos(uint32_t e) const {  // elem_box(x, e) through pos()
+    Box b;
+    for (uint8_t k = 0; k < elems[e].n; ++k) b.add(pos(elems[e].v[k]));
     return b;
   }
 
@@ -1119,6 +1156,7 @@ struct World::Impl {
   void near_pairs(bool safety) {
     near_c_.clear();
     near_s_.clear();
+    direct_.clear();
     const uint32_t nb = uint32_t(bodies.size());
     // The trees hold only pairs with a rigid or fixed body: a world of cloths has none.
     bool any_solid = false;
@@ -1185,7 +1223,7 @@ struct World::Impl {
         for (uint32_t qi = 0; qi < list.size(); ++qi) sp.active[qi] = qi;
       }
       if (!safety && sp.D == NONE) {
-        contact_candidates(sp, si, need_c);
+        direct_.push_back(si);  // its candidates below, or in contact_sweep()
         continue;
       }
       // The safety pass: every entry's pair moved at most the two bodies' largest motion.
@@ -1218,6 +1256,16 @@ struct World::Impl {
         if (lb >= floor && lb > pm) continue;
         near_s_.push_back({ea, eb});
       }
+    }
+    // Two solid bodies' candidates in contact_sweep(), straight from their lists, when
+    // that is element order: no other candidates, and no two of these lists share their
+    // first body (each list is sorted by A's element, then B's, and A grows along solid_);
+    // else into near_c_ here.
+    bool direct = near_c_.empty();
+    for (size_t k = 1; k < direct_.size() && direct; ++k) direct = solid_[direct_[k]].A != solid_[direct_[k - 1]].A;
+    if (!direct) {
+      for (const uint32_t si : direct_) contact_candidates(solid_[si], si, delta + max_motion());
+      direct_.clear();
     }
     // Element order (Gauss-Seidel order matters for stacked links): each list is sorted,
     // and the lists come in body order, so this sorts only when a body has two partners.
@@ -1270,6 +1318,7 @@ struct World::Impl {
   }
   // The contact sweep's candidates of two solid bodies' list: the active entries whose
   // key bound is at most need.
+  std::vector<uint32_t> direct_;  // near_pairs(false): the lists contact_sweep() takes directly
   void contact_candidates(SolidPair& sp, uint32_t si, double need) {
     const KeptPairs::Entry* list = sp.list.entries().data();
     const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0;
@@ -1338,9 +1387,21 @@ struct World::Impl {
       return cur_x_[i];
     return cur_update(i, b);
   }
+  // cur() of element e's vertices (p[0], p[1], p[n - 1]: a segment's second repeated), with
+  // one look at their body (the sweep's bounds ask for thousands of elements).
+  [[gnu::always_inline]] void cur_elem(const Element& e, dvec4* p) const {
+    const Body& b = bodies[e.body];
+    const uint32_t v[3] = {e.v[0], e.v[1], e.v[e.n - 1]};
+    if (b.p.material != Material::Rigid) {
+      for (int k = 0; k < 3; ++k) p[k] = x[v[k]];
+      return;
+    }
+    for (int k = 0; k < 3; ++k) p[k] = cur_ver_[v[k]] == b.ver ? cur_x_[v[k]] : cur_update(v[k], b);
+  }
   [[gnu::noinline]] dvec4 cur_update(uint32_t i, const Body& b) const {
     cur_ver_[i] = b.ver;
-    return cur_x_[i] = x[i] + params.dt * ((b.dv + b.sv) + (b.dW + b.sW) * (x[i] - b.c));
+    const dvec4& p = pos(i);
+    return cur_x_[i] = p + params.dt * ((b.dv + b.sv) + (b.dW + b.sW) * (p - b.c));
   }
   dvec4 point(const Side& s) const {
     dvec4 p(0);
@@ -1629,8 +1690,10 @@ struct World::Impl {
     }
     // The pair cache holds the deformable bodies' elements only: without one it has
     // nothing to give (and its scan would still copy every position).
-    if (cache_bodies_)
+    if (cache_bodies_) {
+      pose_all();  // the cache reads x as a whole
       for (const auto& [ca, cb, lb] : cache_.contact_pairs(x0, x)) contact_pair(cache_elem_[ca], cache_elem_[cb], lb, slack);
+    }
     near_pairs(false);
     // Most kept candidates lie beyond delta by more than what their bodies' pushes in this
     // sweep can have moved them (contact_pair's first test, done here on the pair's two
@@ -1650,6 +1713,7 @@ struct World::Impl {
       if (n.lb - ma - mb >= delta) continue;
       contact_pair(n.a, n.b, n.lb, slack, &n);
     }
+    for (const uint32_t si : direct_) contact_direct(si, slack);
     for (Body& b : bodies) {
       if (b.p.material != Material::Rigid) continue;
       if (b.dv == dvec4(0) && b.sv == dvec4(0) && b.dW == dmat4(0.0) && b.sW == dmat4(0.0)) continue;
@@ -1660,6 +1724,33 @@ struct World::Impl {
       b.dv = b.sv = dvec4(0);
       b.dW = b.sW = dmat4(0.0);
       repose(b);
+    }
+  }
+  // contact_candidates() and the loop above in one pass over a list (the same pairs in the
+  // same order, the same tests on the same values, without near_c_ between them).
+  void contact_direct(uint32_t si, double slack) {
+    SolidPair& sp = solid_[si];
+    const double delta = params.thickness, need = delta + max_motion();
+    const KeptPairs::Entry* list = sp.list.entries().data();
+    const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0, A = sp.A, B = sp.B;
+    const KeyView kv = key_view(sp);
+    const bool swap = sp.swap;
+    const uint32_t* const act = sp.active.data();
+    uint64_t seen_ver = 0;
+    double ma = 0, mb = 0;
+    for (size_t a = 0, na = sp.active.size(); a < na; ++a) {
+      const uint32_t qi = act[a];
+      const KeptPairs::Entry& q = list[qi];
+      const double lk = key_bound(kv, q, need);
+      if (!(lk <= need)) continue;
+      if (ver_ != seen_ver) {
+        seen_ver = ver_;
+        ma = moved_in_sweep_body(A);
+        mb = moved_in_sweep_body(B);
+      }
+      if (lk - ma - mb >= delta) continue;
+      const Near n = swap ? Near{eg + q.j, eh + q.i, lk, si, qi} : Near{eh + q.i, eg + q.j, lk, si, qi};
+      contact_pair(n.a, n.b, lk, slack, &n);
     }
   }
   // One candidate pair of the sweep (lb: a lower bound of its distance at the query).
@@ -1736,13 +1827,13 @@ struct World::Impl {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
     const double mu = 0.5 * (bodies[A.body].p.friction + bodies[B.body].p.friction);
-    const Box ba = elem_box(x, ea), bb = elem_box(x, eb);
+    const Box ba = elem_box_pos(ea), bb = elem_box_pos(eb);
     if (box_distance(ba, bb) > delta + slack) return;
     for (uint8_t k = 0; k < A.n; ++k)
-      if (owner_of[A.v[k]] == ea && !shares(B, A.v[k]) && point_box(x[A.v[k]], bb) < delta + slack)
+      if (owner_of[A.v[k]] == ea && !shares(B, A.v[k]) && point_box(pos(A.v[k]), bb) < delta + slack)
         vertex_element(A.v[k], eb, delta, mu);
     for (uint8_t k = 0; k < B.n; ++k)
-      if (owner_of[B.v[k]] == eb && !shares(A, B.v[k]) && point_box(x[B.v[k]], ba) < delta + slack)
+      if (owner_of[B.v[k]] == eb && !shares(A, B.v[k]) && point_box(pos(B.v[k]), ba) < delta + slack)
         vertex_element(B.v[k], ea, delta, mu);
     if (!adjacent(ea, eb)) interior_features(ea, eb, delta, mu);
     const uint8_t na = A.n == 3 ? 3 : 1, nb = B.n == 3 ? 3 : 1;
@@ -1756,10 +1847,10 @@ struct World::Impl {
         const Edge& F = edges[e2];
         if (E.a == F.a || E.a == F.b || E.b == F.a || E.b == F.b) continue;
         Box be, bf;
-        be.add(x[E.a]);
-        be.add(x[E.b]);
-        bf.add(x[F.a]);
-        bf.add(x[F.b]);
+        be.add(pos(E.a));
+        be.add(pos(E.b));
+        bf.add(pos(F.a));
+        bf.add(pos(F.b));
         if (box_distance(be, bf) < delta + slack) edge_edge(e1, e2, delta, mu);
       }
     }
@@ -1878,16 +1969,17 @@ struct World::Impl {
   double lower_bound_x(uint32_t ea, uint32_t eb, double need) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
-    const dvec4 pa[3] = {x[A.v[0]], x[A.v[1]], x[A.v[A.n - 1]]};
-    const dvec4 pb[3] = {x[B.v[0]], x[B.v[1]], x[B.v[B.n - 1]]};
+    const dvec4 pa[3] = {pos(A.v[0]), pos(A.v[1]), pos(A.v[A.n - 1])};
+    const dvec4 pb[3] = {pos(B.v[0]), pos(B.v[1]), pos(B.v[B.n - 1])};
     Prep ta, tb;
     return lower_bound_prep(pa, A.n, prep_at(ea, pa, ta), pb, B.n, prep_at(eb, pb, tb), need);
   }
   double distance_cur(uint32_t ea, uint32_t eb) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
-    const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
-    const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
+    dvec4 pa[3], pb[3];
+    cur_elem(A, pa);
+    cur_elem(B, pb);
     return distance_pts(pa, A.n, pb, B.n);
   }
   static double distance_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb) {
@@ -1899,8 +1991,9 @@ struct World::Impl {
   double lower_bound_cur(uint32_t ea, uint32_t eb, double need, dvec4* dir = nullptr) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
-    const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
-    const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
+    dvec4 pa[3], pb[3];
+    cur_elem(A, pa);
+    cur_elem(B, pb);
     return lower_bound_pts(pa, A.n, pb, B.n, need, dir);
   }
   // The gap of the elements' projections on the unit direction n (from a towards b) at
@@ -1909,10 +2002,13 @@ struct World::Impl {
   double dir_gap_cur(uint32_t ea, uint32_t eb, const dvec4& n) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
-    const dvec4 o = cur(A.v[0]);
+    dvec4 pa[3], pb[3];
+    cur_elem(A, pa);
+    cur_elem(B, pb);
+    const dvec4 o = pa[0];
     double hi = 0, lo = std::numeric_limits<double>::infinity();
-    for (uint8_t k = 1; k < A.n; ++k) hi = std::max(hi, glm::dot(n, cur(A.v[k]) - o));
-    for (uint8_t k = 0; k < B.n; ++k) lo = std::min(lo, glm::dot(n, cur(B.v[k]) - o));
+    for (uint8_t k = 1; k < A.n; ++k) hi = std::max(hi, glm::dot(n, pa[k] - o));
+    for (uint8_t k = 0; k < B.n; ++k) lo = std::min(lo, glm::dot(n, pb[k] - o));
     return lo - hi;
   }
   // A direction from element a towards b close to the one between their closest points
@@ -1920,8 +2016,9 @@ struct World::Impl {
   dvec4 separating_dir_cur(uint32_t ea, uint32_t eb) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
-    const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
-    const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
+    dvec4 pa[3], pb[3];
+    cur_elem(A, pa);
+    cur_elem(B, pb);
     auto closest = [](const dvec4* t, uint8_t n, const dvec4& p) {
       if (n == 3) {
         const auto r = closest_point_triangle(&p.x, &t[0].x, &t[1].x, &t[2].x, 4);
@@ -2133,7 +2230,15 @@ struct World::Impl {
     stats.contacts = 0;
     stats.clamped = 0;
     contacts_ = 0;
-    x0 = x;
+    // x0 = x, by a swap: a rigid body's x then holds an older pose, which pose() marks
+    // out of date (pos() and pose_all() fill it in from c and R, as integrate() moves them).
+    std::swap(x0, x);
+    for (Body& b : bodies) {
+      if (b.p.material == Material::Rigid)
+        pose(b);
+      else
+        std::copy(x0.begin() + b.v0, x0.begin() + b.v0 + b.vn, x.begin() + b.v0);
+    }
     std::fill(touched.begin(), touched.end(), uint8_t(0));
     std::fill(reverted.begin(), reverted.end(), uint8_t(0));
     for (Body& b : bodies) b.reverted = false;
@@ -2147,6 +2252,7 @@ struct World::Impl {
     }
     if (stats.contacts == 0) stats.contacts = contacts_;
     limit_rigid_reach();
+    pose_all();
     safety_pass();
     for (uint32_t i = 0; i < x.size(); ++i)
       if (reverted[i]) v[i] = dvec4(0);
