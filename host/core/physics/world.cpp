@@ -847,6 +847,8 @@ struct World::Impl {
     dmat4 part_M{1.0};
     dvec4 part_t{0};
     std::vector<uint32_t> active;
+    double part_need_s = 0;          // delta at the partition
+    std::vector<uint32_t> active_s;  // the active entries whose bound was within part_need_s + part_tau
     // Rigid G: each element's motion bound at this query (entry_motion, since_epoch per
     // epoch slot), computed once per element of G and shared by all its entries (an
     // element of G has a dozen or more partners in a resting contact), kept by its place
@@ -1212,10 +1214,15 @@ struct World::Impl {
           sp.part_M = c.M;
           sp.part_t = c.t;
           sp.active.clear();
+          sp.active_s.clear();
+          sp.part_need_s = delta;
+          const double cut = sp.part_need + sp.part_tau + margin, cut_s = sp.part_need_s + sp.part_tau + margin;
           for (uint32_t qi = 0; qi < list.size(); ++qi) {
             double mo;
-            if (entry_bound(sp, list[qi], sp.part_need + sp.part_tau + margin, mo) <= sp.part_need + sp.part_tau + margin)
+            if (const double l = entry_bound(sp, list[qi], cut, mo); l <= cut) {
               sp.active.push_back(qi);
+              if (l <= cut_s) sp.active_s.push_back(qi);
+            }
           }
         }
       } else {  // a deformable D: every entry
@@ -1229,7 +1236,11 @@ struct World::Impl {
       // The safety pass: every entry's pair moved at most the two bodies' largest motion.
       const double pm_body = safety ? body_motion_[sp.A] + body_motion_[sp.B] : 0.0;
       const KeyView kv = sp.D == NONE ? key_view(sp) : KeyView{};
-      for (const uint32_t qi : sp.active) {
+      // A safety query needs at most delta (each body moves at most delta / 2 a step): the
+      // entries whose bound exceeded part_need_s + part_tau at the partition are then
+      // certified as the others beyond part_need are (they are still beyond part_need_s).
+      const bool safety_subset = safety && sp.D == NONE && need <= sp.part_need_s;
+      for (const uint32_t qi : safety_subset ? sp.active_s : sp.active) {
         KeptPairs::Entry& q = list[qi];
         double mo;
         if (safety) {
@@ -1727,11 +1738,13 @@ struct World::Impl {
     }
   }
   // contact_candidates() and the loop above in one pass over a list (the same pairs in the
-  // same order, the same tests on the same values, without near_c_ between them).
+  // same order, the same tests on the same values, without near_c_ between them), with
+  // contact_pair()'s commonest outcome written out: a pair shown beyond delta by the gap
+  // along its last direction (its key tightened as tighten() does).
   void contact_direct(uint32_t si, double slack) {
     SolidPair& sp = solid_[si];
     const double delta = params.thickness, need = delta + max_motion();
-    const KeptPairs::Entry* list = sp.list.entries().data();
+    KeptPairs::Entry* list = sp.list.entries().data();
     const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0, A = sp.A, B = sp.B;
     const KeyView kv = key_view(sp);
     const bool swap = sp.swap;
@@ -1750,6 +1763,14 @@ struct World::Impl {
       }
       if (lk - ma - mb >= delta) continue;
       const Near n = swap ? Near{eg + q.j, eh + q.i, lk, si, qi} : Near{eh + q.i, eg + q.j, lk, si, qi};
+      const double me_a = moved_in_sweep(n.a), me_b = moved_in_sweep(n.b);
+      if (lk - me_a - me_b >= delta) continue;
+      if (const SolidPair::Look& lo = sp.look[qi]; !lo.pushed && lo.n != dvec4(0)) {
+        if (const double lc = dir_gap_cur(n.a, n.b, lo.n); lc >= delta) {
+          measured(sp, list[qi], lc - me_a - me_b, entry_motion(sp, q));
+          continue;
+        }
+      }
       contact_pair(n.a, n.b, lk, slack, &n);
     }
   }
