@@ -13,6 +13,7 @@
 
 #include "core/physics/body_bvh.h"
 #include "core/physics/pair_cache.h"
+#include "core/physics/world.h"
 #include "core/proximity.h"
 #include "brute_force.h"
 #include "meshes.h"
@@ -337,6 +338,82 @@ TEST(PhysicsCertificate, TheSafetyPassAfterPushesLooksAtTheNewPositions) {
     sc.cache.commit();
   }
   EXPECT_GT(close_seen, 0u);
+}
+
+// The safety pass over pairs of solid bodies, in the World: a rigid sphere wedged between
+// a fixed floor and a fixed ceiling 0.6 delta farther apart than its diameter (all in the
+// hyperplane w = 0, where a plate is a wall), pulled about by the hand within w = 0. No
+// pose keeps both gaps at delta, so the contact sweep's pushes bounce it from one plate to
+// the other and leave one gap short: what keeps the sphere out of the plates is the
+// safety pass alone (without it the sphere sinks into the floor within ten steps), through the kept lists of both pairs (their
+// keys, the partition of their entries, the entries a safety query scans). After every
+// step, over every pair of triangles of different bodies, with exact 4D distances d0
+// (step start) and d1 (end) and m the two bodies' largest vertex motions: d0 + d1 - m > 0
+// (no passage during the step) and d1 >= min(delta / 4, d0), what the pass certifies or
+// undoes; and the pass had to undo steps.
+TEST(PhysicsCertificate, ARigidSphereWedgedBetweenFixedPlatesIsHeldByTheSafetyPass) {
+  WorldParams wp;
+  World w(wp);
+  const double delta = wp.thickness, floor = 0.25 * delta, r = 0.1, gap = 0.3 * delta;
+  auto plate = [](double y) {
+    Surface s;
+    s.positions = {dvec4(-0.5, y, -0.5, 0), dvec4(0.5, y, -0.5, 0), dvec4(-0.5, y, 0.5, 0), dvec4(0.5, y, 0.5, 0)};
+    s.triangles = {{0, 1, 3}, {0, 3, 2}};
+    return s;
+  };
+  BodyParams fixed, rigid;
+  rigid.material = Material::Rigid;
+  std::vector<std::pair<size_t, std::vector<glm::u32vec3>>> bodies;
+  auto add = [&](const Surface& s, const BodyParams& p) { bodies.push_back({w.add_surface(s, p), s.triangles}); };
+  add(plate(-r - gap), fixed);
+  add(test::sphere(6, 10, r, dvec4(0)), rigid);
+  add(plate(r + gap), fixed);
+  std::mt19937_64 rng(4243);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<std::vector<dvec4>> prev;
+  for (const auto& b : bodies) prev.push_back(w.positions(b.first));
+  auto box_gap3 = [](const dvec4* p, const dvec4* q) {
+    const dvec4 plo = glm::min(glm::min(p[0], p[1]), p[2]), phi = glm::max(glm::max(p[0], p[1]), p[2]);
+    const dvec4 qlo = glm::min(glm::min(q[0], q[1]), q[2]), qhi = glm::max(glm::max(q[0], q[1]), q[2]);
+    return glm::length(glm::max(glm::max(plo - qhi, qlo - phi), dvec4(0)));
+  };
+  uint32_t undone = 0;
+  for (int step = 0; step < 200; ++step) {
+    if (step % 10 == 0) {  // the hand pulls a random vertex towards a random point of w = 0
+      const uint32_t v = uint32_t(rng() % w.positions(bodies[1].first).size());
+      const dvec4 p = w.positions(bodies[1].first)[v];
+      w.grab(bodies[1].first, v, p + 0.2 * dvec4(u(rng), u(rng), u(rng), 0), 2e3);
+    }
+    w.step();
+    undone += w.stats().clamped;
+    std::vector<double> motion;
+    for (size_t a = 0; a < bodies.size(); ++a) {
+      double m = 0;
+      const auto& x = w.positions(bodies[a].first);
+      for (size_t i = 0; i < x.size(); ++i) m = std::max(m, glm::length(x[i] - prev[a][i]));
+      motion.push_back(m);
+    }
+    for (size_t a = 0; a < bodies.size(); ++a)
+      for (size_t b = a + 1; b < bodies.size(); ++b) {
+        const auto& xa = w.positions(bodies[a].first);
+        const auto& xb = w.positions(bodies[b].first);
+        const double m = motion[a] + motion[b];
+        for (const auto& ta : bodies[a].second)
+          for (const auto& tb : bodies[b].second) {
+            const dvec4 A1[3] = {xa[ta[0]], xa[ta[1]], xa[ta[2]]}, B1[3] = {xb[tb[0]], xb[tb[1]], xb[tb[2]]};
+            const dvec4 A0[3] = {prev[a][ta[0]], prev[a][ta[1]], prev[a][ta[2]]};
+            const dvec4 B0[3] = {prev[b][tb[0]], prev[b][tb[1]], prev[b][tb[2]]};
+            const double b1 = box_gap3(A1, B1), b0 = box_gap3(A0, B0);
+            if (b1 >= std::min(floor, b0) && b0 + b1 - m > 0) continue;
+            const double d1 = triangle_triangle_distance(&A1[0].x, &A1[1].x, &A1[2].x, &B1[0].x, &B1[1].x, &B1[2].x, 4);
+            const double d0 = triangle_triangle_distance(&A0[0].x, &A0[1].x, &A0[2].x, &B0[0].x, &B0[1].x, &B0[2].x, 4);
+            ASSERT_GT(d0 + d1 - m, 0) << "step " << step << ": bodies " << a << ", " << b << " may have met";
+            ASSERT_GE(d1, std::min(floor, d0) * (1 - 1e-9)) << "step " << step << ": bodies " << a << ", " << b;
+          }
+      }
+    for (size_t a = 0; a < bodies.size(); ++a) prev[a] = w.positions(bodies[a].first);
+  }
+  EXPECT_GT(undone, 0u);  // the sweep alone does not hold it
 }
 
 }  // namespace
