@@ -1963,6 +1963,8 @@ struct World::Impl {
     Box box;
     dvec4 u1{0}, u2{0};
     double l1 = 0, t2x = 0, l2 = 0;  // the triangle in u1, u2: (0, 0), (l1, 0), (t2x, l2)
+    double enx[3] = {0, 0, 0}, eny[3] = {0, 0, 0};  // its edges' outward unit normals there
+    uint8_t edges = 0;                              // bit e: edge e has a length
     int8_t plane = -1;  // -1: not taken yet, 0: a sliver (no plane gap), 1: u1, u2
   };
   // lower_bound(x, ...) with each element's Prep kept while its body is where it was (a
@@ -2082,6 +2084,15 @@ struct World::Impl {
       s.u2 = u2 / l2;
       s.l1 = l1, s.t2x = t2x, s.l2 = l2;
       s.plane = 1;
+      const double px[3] = {0, l1, t2x}, py[3] = {0, 0, l2};  // counterclockwise (l2 > 0)
+      s.edges = 0;
+      for (int e = 0; e < 3; ++e) {
+        const int f = (e + 1) % 3;
+        const double ex = px[f] - px[e], ey = py[f] - py[e], el = std::sqrt(ex * ex + ey * ey);
+        if (!(el > 0)) continue;
+        s.enx[e] = ey / el, s.eny[e] = -ex / el;  // outward for a counterclockwise triangle
+        s.edges |= uint8_t(1 << e);
+      }
     }
     return s.plane == 1;
   }
@@ -2107,13 +2118,11 @@ struct World::Impl {
     }
     const dvec4 z = nq == 3 ? origin_triangle(r[0], r[1], r[2]) : origin_segment(r[0], r[1]);
     const double g = glm::length(z);
-    const double px[3] = {0, ts.l1, ts.t2x}, py[3] = {0, 0, ts.l2};  // counterclockwise (l2 > 0)
+    const double px[3] = {0, ts.l1, ts.t2x}, py[3] = {0, 0, ts.l2};
     double s = 0, sx = 0, sy = 0;
     for (int e = 0; e < 3; ++e) {
-      const int f = (e + 1) % 3;
-      const double ex = px[f] - px[e], ey = py[f] - py[e], el = std::sqrt(ex * ex + ey * ey);
-      if (!(el > 0)) continue;
-      const double nx = ey / el, ny = -ex / el;  // outward for a counterclockwise triangle
+      if (!(ts.edges & (1 << e))) continue;
+      const double nx = ts.enx[e], ny = ts.eny[e];  // prep_plane()'s edge normals
       double m = std::numeric_limits<double>::infinity();
       for (uint8_t k = 0; k < nq; ++k) m = std::min(m, nx * (qx[k] - px[e]) + ny * (qy[k] - py[e]));
       if (m > s) s = m, sx = nx, sy = ny;
