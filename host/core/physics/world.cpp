@@ -1409,6 +1409,20 @@ struct World::Impl {
     }
     for (int k = 0; k < 3; ++k) p[k] = cur_ver_[v[k]] == b.ver ? cur_x_[v[k]] : cur_update(v[k], b);
   }
+  // Where cur() of element e's n vertices is kept (no copies: the direction gap, the
+  // sweep's commonest look, reads each once).
+  [[gnu::always_inline]] void cur_refs(const Element& e, const dvec4** p) const {
+    const Body& b = bodies[e.body];
+    if (b.p.material != Material::Rigid) {
+      for (uint8_t k = 0; k < e.n; ++k) p[k] = &x[e.v[k]];
+      return;
+    }
+    for (uint8_t k = 0; k < e.n; ++k) {
+      const uint32_t v = e.v[k];
+      if (cur_ver_[v] != b.ver) cur_update(v, b);
+      p[k] = &cur_x_[v];
+    }
+  }
   [[gnu::noinline]] dvec4 cur_update(uint32_t i, const Body& b) const {
     cur_ver_[i] = b.ver;
     const dvec4& p = pos(i);
@@ -2025,13 +2039,13 @@ struct World::Impl {
   double dir_gap_cur(uint32_t ea, uint32_t eb, const dvec4& n) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
-    dvec4 pa[3], pb[3];
-    cur_elem(A, pa);
-    cur_elem(B, pb);
-    const dvec4 o = pa[0];
+    const dvec4 *pa[3], *pb[3];
+    cur_refs(A, pa);
+    cur_refs(B, pb);
+    const dvec4 o = *pa[0];
     double hi = 0, lo = std::numeric_limits<double>::infinity();
-    for (uint8_t k = 1; k < A.n; ++k) hi = std::max(hi, glm::dot(n, pa[k] - o));
-    for (uint8_t k = 0; k < B.n; ++k) lo = std::min(lo, glm::dot(n, pb[k] - o));
+    for (uint8_t k = 1; k < A.n; ++k) hi = std::max(hi, glm::dot(n, *pa[k] - o));
+    for (uint8_t k = 0; k < B.n; ++k) lo = std::min(lo, glm::dot(n, *pb[k] - o));
     return lo - hi;
   }
   // A direction from element a towards b close to the one between their closest points
