@@ -242,4 +242,71 @@ double triangle_triangle_distance(const double* a0, const double* a1, const doub
   return best;
 }
 
+double triangle_triangle_distance_below(const double* a0, const double* a1, const double* a2, const double* b0,
+                                        const double* b1, const double* b2, double cap, uint32_t dim) {
+  if (bad_dim(dim)) return NAN;
+  const double* A[3] = {a0, a1, a2};
+  const double* B[3] = {b0, b1, b2};
+  // Each triangle's face boxes: vertices 0-2, edges 3-5 (edge k from vertex k to k + 1),
+  // the triangle 6.
+  double alo[7][kMaxDim], ahi[7][kMaxDim], blo[7][kMaxDim], bhi[7][kMaxDim];
+  auto boxes = [dim](const double* const* P, double (*lo)[kMaxDim], double (*hi)[kMaxDim]) {
+    for (uint32_t i = 0; i < dim; ++i) {
+      for (int k = 0; k < 3; ++k) lo[k][i] = hi[k][i] = P[k][i];
+      for (int k = 0; k < 3; ++k) {
+        lo[3 + k][i] = std::min(P[k][i], P[(k + 1) % 3][i]);
+        hi[3 + k][i] = std::max(P[k][i], P[(k + 1) % 3][i]);
+      }
+      lo[6][i] = std::min({P[0][i], P[1][i], P[2][i]});
+      hi[6][i] = std::max({P[0][i], P[1][i], P[2][i]});
+    }
+  };
+  boxes(A, alo, ahi);
+  boxes(B, blo, bhi);
+  double best = INFINITY, skipped = INFINITY;
+  // Whether face pair (fa of a, fb of b) can hold a candidate below min(best, cap).
+  auto want = [&](int fa, int fb) {
+    double s = 0;
+    for (uint32_t i = 0; i < dim; ++i) {
+      const double g = std::max(alo[fa][i] - bhi[fb][i], blo[fb][i] - ahi[fa][i]);
+      if (g > 0) s += g * g;
+    }
+    const double g = std::sqrt(s);
+    if (g < std::min(best, cap)) return true;
+    skipped = std::min(skipped, g);
+    return false;
+  };
+  // The candidates of triangle_triangle_distance, vertex against interior first (the
+  // least for elements lying along each other, so that the rest is passed over sooner).
+  for (int i = 0; i < 3; ++i) {
+    if (want(i, 6)) best = std::min(best, interior_point_triangle(A[i], b0, b1, b2, dim));
+    if (want(6, i)) best = std::min(best, interior_point_triangle(B[i], a0, a1, a2, dim));
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) {
+      if (want(i, 3 + k)) best = std::min(best, closest_point_segment(A[i], B[k], B[(k + 1) % 3], dim).distance);
+      if (want(3 + k, i)) best = std::min(best, closest_point_segment(B[i], A[k], A[(k + 1) % 3], dim).distance);
+      if (want(3 + i, 3 + k))
+        best = std::min(best, interior_segment_segment(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim));
+    }
+  for (int i = 0; i < 3; ++i) {
+    if (want(3 + i, 6)) best = std::min(best, interior_segment_triangle(A[i], A[(i + 1) % 3], b0, b1, b2, dim));
+    if (want(6, 3 + i)) best = std::min(best, interior_segment_triangle(B[i], B[(i + 1) % 3], a0, a1, a2, dim));
+  }
+  if (dim >= 4 && want(6, 6)) {
+    double x0[kMaxDim], g4[4][kMaxDim];
+    for (uint32_t i = 0; i < dim; ++i) {
+      x0[i] = a0[i] - b0[i];
+      g4[0][i] = a1[i] - a0[i], g4[1][i] = a2[i] - a0[i];
+      g4[2][i] = b0[i] - b1[i], g4[3][i] = b0[i] - b2[i];
+    }
+    auto g = [&](int k) -> const double* { return g4[k]; };
+    double lam[4];
+    if (affine_minimiser(x0, g, 4, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1 && lam[2] > 0 &&
+        lam[3] > 0 && lam[2] + lam[3] < 1)
+      best = std::min(best, residual(x0, g, lam, 4, dim));
+  }
+  return std::min(best, skipped);
+}
+
 }  // namespace sb::core

@@ -47,6 +47,13 @@ PointTriangle closest_point_triangle(const double* p, const double* a, const dou
 double triangle_triangle_distance(const double* a0, const double* a1, const double* a2, const double* b0,
                                   const double* b1, const double* b2, uint32_t dim);
 
+// The same distance d when d < cap, else a lower bound of it of at least cap: every
+// face pair whose boxes lie min(cap, the least found so far) apart or more is passed over
+// (its distance is at least that gap), the least such gap bounding the result. For callers
+// that ask whether two elements are within cap, and keep a lower bound otherwise.
+double triangle_triangle_distance_below(const double* a0, const double* a1, const double* a2, const double* b0,
+                                        const double* b1, const double* b2, double cap, uint32_t dim);
+
 // Distance between segment [p0, p1] and triangle (a, b, c) in R^dim.
 double segment_triangle_distance(const double* p0, const double* p1, const double* a, const double* b,
                                  const double* c, uint32_t dim);

@@ -30,10 +30,11 @@ bool adjacent(const PairCache::Elem& a, const PairCache::Elem& b) {
 // Rounding allowance of a budget comparison (path lengths only grow: relative to K).
 double tol(double K) { return 1e-12 * (std::fabs(K) + 1.0); }
 
-// Exact 4D distance of two elements.
-double elem_distance(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B) {
+// Exact 4D distance of two elements when it is below cap (two triangles: else a lower
+// bound of at least cap).
+double elem_distance(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B, double cap) {
   const double *a0 = &p[A.v[0]].x, *a1 = &p[A.v[1]].x, *b0 = &p[B.v[0]].x, *b1 = &p[B.v[1]].x;
-  if (A.n == 3 && B.n == 3) return triangle_triangle_distance(a0, a1, &p[A.v[2]].x, b0, b1, &p[B.v[2]].x, 4);
+  if (A.n == 3 && B.n == 3) return triangle_triangle_distance_below(a0, a1, &p[A.v[2]].x, b0, b1, &p[B.v[2]].x, cap, 4);
   if (A.n == 2 && B.n == 3) return segment_triangle_distance(a0, a1, b0, b1, &p[B.v[2]].x, 4);
   if (A.n == 3 && B.n == 2) return segment_triangle_distance(b0, b1, a0, a1, &p[A.v[2]].x, 4);
   return closest_points_segment_segment(a0, a1, b0, b1, 4).distance;
@@ -335,7 +336,9 @@ double PairCache::tighten(Pair& p, const Positions& x0, bool adj) {
       return bound(p);
     }
   }
-  const double d = adj ? feature_distance(x0, A, B) : elem_distance(x0, A, B);
+  // Exact below twice the threshold (the budgets need no more: a pair beyond it keeps a
+  // threshold of slack), a lower bound of at least that above.
+  const double d = adj ? feature_distance(x0, A, B) : elem_distance(x0, A, B, 2 * contact_threshold(p));
   ++counters_.tightened;
   p.K = std::max(p.K, d + base);
   p.tight = step_;

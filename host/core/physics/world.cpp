@@ -1723,7 +1723,9 @@ struct World::Impl {
       }
       if (kept) {
         ++solid_exact_;
-        const double dc = distance_cur(ea, eb);
+        // Exact below 2 delta (the sweeps look at pairs within 1.5 delta), else a lower bound
+        // of at least that: the decision is the same, and the key as good for the sweeps.
+        const double dc = distance_cur_below(ea, eb, 2 * delta);
         tighten(*kept, dc, ma, mb);
         if (dc >= delta) return;
       }
@@ -1888,6 +1890,16 @@ struct World::Impl {
     const Element& B = elems[eb];
     const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
     const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
+    return distance_pts(pa, A.n, pb, B.n);
+  }
+  // distance_cur() when below cap; two triangles: else a lower bound of at least cap.
+  double distance_cur_below(uint32_t ea, uint32_t eb, double cap) const {
+    const Element& A = elems[ea];
+    const Element& B = elems[eb];
+    const dvec4 pa[3] = {cur(A.v[0]), cur(A.v[1]), cur(A.v[A.n - 1])};
+    const dvec4 pb[3] = {cur(B.v[0]), cur(B.v[1]), cur(B.v[B.n - 1])};
+    if (A.n == 3 && B.n == 3)
+      return triangle_triangle_distance_below(&pa[0].x, &pa[1].x, &pa[2].x, &pb[0].x, &pb[1].x, &pb[2].x, cap, 4);
     return distance_pts(pa, A.n, pb, B.n);
   }
   static double distance_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb) {
