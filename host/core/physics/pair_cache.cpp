@@ -201,6 +201,8 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
   xref_.resize(v0 + vn);
   xref_self_.resize(v0 + vn);
   const uint32_t e0 = uint32_t(elems_.size());
+  bodies_.back().e0 = e0;
+  bodies_.back().en = uint32_t(elems.size());
   elems_.insert(elems_.end(), elems.begin(), elems.end());
   for (const Elem& e : elems) {
     edelta_.push_back(self_delta);
@@ -210,10 +212,40 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
   }
   std::sort(border_.begin(), border_.end());
   border_.erase(std::unique(border_.begin(), border_.end()), border_.end());
+  // Each element corner's reference point: its vertex's own, or the border_ entry of the
+  // vertex in the element's frame.
+  xref_border_.resize(border_.size());
+  xfull_.resize(v0 + vn);
+  ecref_.resize(elems_.size());
+  for (size_t e = 0; e < elems_.size(); ++e)
+    for (uint8_t k = 0; k < elems_[e].n; ++k) {
+      const uint32_t v = elems_[e].v[k];
+      if (vframe_[v] == eframe_[e]) {
+        ecref_[e][k] = v;
+      } else {
+        const auto it = std::lower_bound(border_.begin(), border_.end(), std::pair<uint32_t, uint32_t>{v, eframe_[e]});
+        ecref_[e][k] = kBorder | uint32_t(it - border_.begin());
+      }
+    }
+  // Each vertex's elements (a re-reference finds the elements of a point it takes afresh).
+  velem_start_.assign(v0 + vn + 1, 0);
+  for (const Elem& el : elems_)
+    for (uint8_t k = 0; k < el.n; ++k) ++velem_start_[el.v[k] + 1];
+  for (size_t v = 0; v < v0 + vn; ++v) velem_start_[v + 1] += velem_start_[v];
+  velem_.resize(velem_start_.back());
+  {
+    std::vector<uint32_t> fill(velem_start_.begin(), velem_start_.end() - 1);
+    for (uint32_t e = 0; e < elems_.size(); ++e)
+      for (uint8_t k = 0; k < elems_[e].n; ++k) velem_[fill[elems_[e].v[k]]++] = e;
+  }
+  emark_.assign(elems_.size(), 0);
+  emoved_.assign(elems_.size(), 0);
+  grids_.assign(bodies_.size(), SelfGrid{});
   // The per-frame-pair accumulators grow with the frame count (kept while it is small).
   const size_t nf = frames_.size();
   off_.resize(v0 + vn, 0.0);
   active_.assign(nf <= kMatrixFrames ? nf * nf : 0, 0);
+  gfull_.assign(nf <= kMatrixFrames ? nf * nf : 0, 0);
   sides_.assign(nf <= kMatrixFrames ? nf * nf : 0, 3);
   sides1_ = sides_;
   if (nf <= kMatrixFrames) {
@@ -262,10 +294,17 @@ void PairCache::add_body(bool movable, bool self_colliding, double self_delta, u
   for (const auto& bv : border_) ++fvert_start_[bv.second + 1];
   for (size_t f = 0; f < nfr; ++f) fvert_start_[f + 1] += fvert_start_[f];
   fvert_.resize(fvert_start_[nfr]);
+  fvert_ref_.resize(fvert_start_[nfr]);
   fill_.assign(fvert_start_.begin(), fvert_start_.end() - 1);
   for (const Body& bd : bodies_)
-    for (uint32_t i = bd.v0; i < bd.v0 + bd.vn; ++i) fvert_[fill_[vframe_[i]]++] = i;
-  for (const auto& bv : border_) fvert_[fill_[bv.second]++] = bv.first;
+    for (uint32_t i = bd.v0; i < bd.v0 + bd.vn; ++i) {
+      fvert_ref_[fill_[vframe_[i]]] = i;
+      fvert_[fill_[vframe_[i]]++] = i;
+    }
+  for (size_t k = 0; k < border_.size(); ++k) {
+    fvert_ref_[fill_[border_[k].second]] = kBorder | uint32_t(k);
+    fvert_[fill_[border_[k].second]++] = border_[k].first;
+  }
   vdrift_.resize(v0 + vn);
   vproj_.resize(v0 + vn);
   built_ = valid_ = budgets_ = false;
@@ -511,9 +550,10 @@ double PairCache::skin(const Positions& x, const Positions& ref, bool self, uint
       m = std::max(m, glm::dot(e, e));
     }
   }
-  for (const auto& [i, g] : border_) {
+  for (size_t k = 0; k < border_.size(); ++k) {
+    const auto [i, g] = border_[k];
     if (b_only != UINT32_MAX && frames_[g].body != b_only) continue;
-    const dvec4 e = x[i] - (self ? frames_[g].self1 : frames_[g].inter1)(ref[i]);
+    const dvec4 e = x[i] - (self ? frames_[g].self1(xref_border_[k]) : frames_[g].inter1(ref[i]));
     m = std::max(m, glm::dot(e, e));
   }
   return std::sqrt(m);
@@ -563,13 +603,14 @@ bool PairCache::region_drift_side(uint32_t f, uint32_t g, double allow, const Bo
   if (!(l > 0)) return false;
   const dvec4 n = dc / l;
   double s_g = std::numeric_limits<double>::infinity();
-  for (uint32_t k = fvert_start_[g]; k < fvert_start_[g + 1]; ++k) s_g = std::min(s_g, glm::dot(n, xref_self_[fvert_[k]]));
+  for (uint32_t k = fvert_start_[g]; k < fvert_start_[g + 1]; ++k) s_g = std::min(s_g, glm::dot(n, ref_point(fvert_ref_[k])));
   const glm::dmat4 A = F.self1.Q - Gf.self1.Q;
   const dvec4 t = F.self1.m - F.self1.Q * F.self1.c - Gf.self1.m + Gf.self1.Q * Gf.self1.c;  // delta(y) = t + A y
   for (uint32_t k = fvert_start_[f]; k < fvert_start_[f + 1]; ++k) {
     const uint32_t v = fvert_[k];
-    vdrift_[v] = glm::length(t + A * xref_self_[v]);
-    vproj_[v] = glm::dot(n, xref_self_[v]);
+    const dvec4& y = ref_point(fvert_ref_[k]);  // the point of f's elements at v
+    vdrift_[v] = glm::length(t + A * y);
+    vproj_[v] = glm::dot(n, y);
   }
   const double need = 1.5 * b.self_delta, keep = 2 * b.h_self + need;
   for (uint32_t k = felem_start_[f]; k < felem_start_[f + 1]; ++k) {
@@ -673,10 +714,13 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
         body.self_valid = false;
     }
   }
+  // A body whose vertices left their skin may keep its list by a local re-reference (at the
+  // end, when the rest holds).
   for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
     Body& b = bodies_[bi];
+    b.skin_fail = false;
     if (!b.self) continue;
-    if (b.self_valid && skin(x, xref_self_, true, bi) > b.h_self) b.self_valid = false;
+    if (b.self_valid && skin(x, xref_self_, true, bi) > b.h_self) b.skin_fail = true;
   }
   if (inter_valid_ && bodies_.size() > 1 && skin(x, xref_, false, UINT32_MAX) > h_) inter_valid_ = false;
   if (nf <= kMatrixFrames) {
@@ -688,7 +732,7 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
         const Frame& C = frames_[c];
         if (active_[g]) {
           // The frames' bound or the one of the group's balls, the smaller.
-          D1_[g] = D0_[g] + std::min(step_drift(A, C), group_drift(uint32_t(a), uint32_t(c), g, x0));
+          D1_[g] = D0_[g] + (gfull_[g] ? step_drift(A, C) : std::min(step_drift(A, C), group_drift(uint32_t(a), uint32_t(c), g, x0)));
         }
         const double al = allow_[g];
         if (!(al < std::numeric_limits<double>::infinity())) continue;
@@ -709,9 +753,194 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
         body.self_valid = false;
     }
   }
+  for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
+    Body& b = bodies_[bi];
+    if (b.skin_fail && b.self_valid) b.self_valid = rereference(bi, x0, x);
+  }
   valid_ = inter_valid_;
   for (const Body& b : bodies_)
     if (b.self && !b.self_valid) valid_ = false;
+}
+
+// A body's own list kept by a local re-reference instead of a rebuild, when only the skin
+// failed (the frames' blends and drifts hold): every reference point (a vertex's own, or a
+// border_ entry's) whose vertex has moved more than half the skin h off where its frame puts
+// it is taken afresh, as the point that the frame's committed pose carries to the vertex's
+// position at x0 (so the frame puts it there at x0, and off it at x by this step's
+// residual), and every element with such a corner gets the pairs it has within G of the
+// others at the references now (docs/PHYSICS.md, "Pairs kept between steps"). The poses,
+// and so every drift test, are unchanged; the frames' radii and gaps were reserved for
+// points moving rho_self from the rebuild's. New pairs are watched until the next rebuild.
+// False (then a rebuild) when a point would move further, the step's residual is above
+// h / 2, or too much of the body has moved.
+bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x) {
+  const Body& b = bodies_[bi];
+  const size_t nf = frames_.size();
+  if (!budgets_ || nf > kMatrixFrames || bi >= grids_.size() || !grids_[bi].ok) return false;
+  SelfGrid& gr = grids_[bi];
+  const double lim = b.h_self;
+  if (++emark_stamp_ == 0) {
+    std::fill(emark_.begin(), emark_.end(), 0u);
+    emark_stamp_ = 1;
+  }
+  hot_.clear();
+  auto mark = [&](uint32_t v, uint32_t f) {  // the elements of frame f with corner v
+    for (uint32_t k = velem_start_[v]; k < velem_start_[v + 1]; ++k) {
+      const uint32_t e = velem_[k];
+      if (eframe_[e] != f || emark_[e] == emark_stamp_) continue;
+      emark_[e] = emark_stamp_;
+      hot_.push_back(e);
+    }
+  };
+  auto retake = [&](dvec4& ref, uint32_t v, const Frame& F) {
+    const dvec4 X = F.self.c + glm::inverse(F.self.Q) * (x0[v] - F.self.m);
+    if (!(glm::length(X - xfull_[v]) <= b.rho_self)) return false;
+    if (!(glm::length(x0[v] - F.self(X)) <= 0.25 * lim) || !(glm::length(x[v] - F.self1(X)) <= lim)) return false;
+    ref = X;
+    return true;
+  };
+  for (uint32_t v = b.v0; v < b.v0 + b.vn; ++v) {
+    const Frame& F = frames_[vframe_[v]];
+    if (glm::length(x[v] - F.self1(xref_self_[v])) <= lim) continue;
+    if (!retake(xref_self_[v], v, F)) return false;
+    mark(v, vframe_[v]);
+  }
+  for (size_t k = 0; k < border_.size(); ++k) {
+    const auto [v, g] = border_[k];
+    if (frames_[g].body != bi) continue;
+    const Frame& F = frames_[g];
+    if (glm::length(x[v] - F.self1(xref_border_[k])) <= lim) continue;
+    if (!retake(xref_border_[k], v, F)) return false;
+    mark(v, g);
+  }
+  if (hot_.empty() || 4 * (gr.moved.size() + hot_.size()) > b.en || 4 * extra_keys_.size() > pairs_.size()) return false;
+  for (uint32_t e : hot_)
+    if (!emoved_[e]) {
+      emoved_[e] = 1;
+      gr.moved.push_back(e);
+    }
+  // An element's box and centroid ball at its reference points.
+  auto refbox = [&](uint32_t e) {
+    const Elem& el = elems_[e];
+    RefBox q;
+    q.lo = q.hi = ref_point(ecref_[e][0]);
+    q.c = dvec4(0);
+    for (uint8_t k = 0; k < el.n; ++k) {
+      const dvec4& y = ref_point(ecref_[e][k]);
+      q.lo = glm::min(q.lo, y);
+      q.hi = glm::max(q.hi, y);
+      q.c += y;
+    }
+    q.c /= double(el.n);
+    q.r = 0;
+    for (uint8_t k = 0; k < el.n; ++k) q.r = std::max(q.r, glm::length(ref_point(ecref_[e][k]) - q.c));
+    return q;
+  };
+  const double G = gr.G, G_in = gr.G_in;
+  auto cell = [&](double q, double org) {
+    const double c = std::floor((q - org) / gr.cell);
+    return uint64_t(std::clamp(c, 0.0, double((1 << 21) - 1)));
+  };
+  auto key3 = [](uint64_t i, uint64_t j, uint64_t k) { return (i << 42) | (j << 21) | k; };
+  // The moved elements by the grid's cell of their present reference boxes' low corners
+  // (sorted: a cell's run by binary search), and the largest extent among them.
+  double ext_mv = 0;
+  mv_.clear();
+  for (uint32_t e : gr.moved) {
+    const RefBox q = refbox(e);
+    const dvec4 d = q.hi - q.lo;
+    ext_mv = std::max({ext_mv, d.x, d.y, d.z});
+    mv_.push_back({key3(cell(q.lo.x, gr.o.x), cell(q.lo.y, gr.o.y), cell(q.lo.z, gr.o.z)), e});
+  }
+  std::sort(mv_.begin(), mv_.end());
+  std::vector<RefBox>& mbox = mbox_;  // the moved elements' boxes, in mv_'s order
+  mbox.resize(mv_.size());
+  for (size_t r = 0; r < mv_.size(); ++r) mbox[r] = refbox(mv_[r].second);
+  // Whether a pair of a (whose budget-listed partners are stamped in pmark_) is listed.
+  auto listed = [&](uint32_t a, uint32_t c) {
+    if (pmark_[c] == pstamp_) return true;
+    const uint32_t lo = std::min(a, c), hi = std::max(a, c);
+    return std::binary_search(extra_keys_.begin(), extra_keys_.end(), uint64_t(lo) << 32 | hi);
+  };
+  auto add = [&](uint32_t lo, uint32_t hi) {
+    Pair p{lo, hi, 0, NEVER, false, true};
+    p.watch = p.extra = true;
+    const uint32_t A = eframe_[lo], B = eframe_[hi];
+    if (A != B) {
+      // D from now on over the frames' whole balls (the group's ball may not hold the new
+      // pair's points), and kept from now on if it was not.
+      const size_t g = size_t(std::min(A, B)) * nf + std::max(A, B);
+      active_[g] = 1;
+      gfull_[g] = 1;
+      D1_[g] = D0_[g] + step_drift(frames_[std::min(A, B)], frames_[std::max(A, B)]);
+    }
+    p.K = cheap_bound(x0, elems_[lo], elems_[hi]) + S0_[lo] + S0_[hi] + d_of(A, B, true);
+    pairs_.push_back(p);
+    watch_.push_back(uint32_t(adjacent_.size() + pairs_.size() - 1));
+    seen_.push_back(0);
+    const uint64_t key = uint64_t(lo) << 32 | hi;
+    extra_keys_.insert(std::lower_bound(extra_keys_.begin(), extra_keys_.end(), key), key);
+  };
+  pmark_.resize(elems_.size(), 0);
+  for (uint32_t a : hot_) {
+    const RefBox ra = refbox(a);
+    if (++pstamp_ == 0) {
+      std::fill(pmark_.begin(), pmark_.end(), 0u);
+      pstamp_ = 1;
+    }
+    for (uint32_t k = elem_start_[a]; k < elem_start_[a + 1]; ++k) {
+      const Pair& p = pair_at(elem_pairs_[k]);
+      pmark_[p.a == a ? p.b : p.a] = pstamp_;
+    }
+    auto test = [&](uint32_t c, const RefBox& rc) {
+      if (c == a) return;
+      const dvec4 gap = glm::max(glm::max(ra.lo - rc.hi, rc.lo - ra.hi), dvec4(0));
+      const double g2 = glm::dot(gap, gap);
+      if (g2 > G * G) return;
+      const double lbd = std::max(std::sqrt(g2), glm::length(ra.c - rc.c) - ra.r - rc.r);
+      if (lbd > (G_in < G && eframe_[a] == eframe_[c] ? G_in : G) || adjacent(elems_[a], elems_[c])) return;
+      if (!listed(a, c)) add(std::min(a, c), std::max(a, c));
+    };
+    // The grid's elements (those not moved since it was built: their reference boxes are
+    // the grid's) whose low corners lie within G plus the largest extent below a's box, or
+    // G above it, by cell; the grid's big elements; the moved elements the same way.
+    const double lo_w = G + gr.ext_max;
+    const double lx = ra.lo.x - G, ly = ra.lo.y - G, lz = ra.lo.z - G, hx = ra.hi.x + G, hy = ra.hi.y + G, hz = ra.hi.z + G;
+    const uint64_t i0 = cell(ra.lo.x - lo_w, gr.o.x), i1 = cell(ra.hi.x + G, gr.o.x);
+    const uint64_t j0 = cell(ra.lo.y - lo_w, gr.o.y), j1 = cell(ra.hi.y + G, gr.o.y);
+    const uint64_t k0 = cell(ra.lo.z - lo_w, gr.o.z), k1 = cell(ra.hi.z + G, gr.o.z);
+    const size_t cap = gr.hkeys.size();
+    auto slot = [&](uint64_t k) { return size_t((k * 0x9E3779B97F4A7C15ull) >> (64 - gr.bits)); };
+    for (uint64_t i = i0; i <= i1; ++i)
+      for (uint64_t j = j0; j <= j1; ++j)
+        for (uint64_t k = k0; k <= k1; ++k) {
+          const uint64_t key = key3(i, j, k);
+          size_t h = slot(key);
+          while (gr.hkeys[h] != UINT64_MAX && gr.hkeys[h] != key) h = (h + 1) & (cap - 1);
+          if (gr.hkeys[h] != key) continue;
+          for (uint32_t r = gr.hrun[h].first; r < gr.hrun[h].second; ++r) {
+            const auto& q = gr.box3[r];  // its shadow box (the grid's: it has not moved)
+            if (q[0] > hx || q[1] > hy || q[2] > hz || q[3] < lx || q[4] < ly || q[5] < lz) continue;
+            const uint32_t c = gr.entries[r].second;
+            if (!emoved_[c]) test(c, refbox(c));
+          }
+        }
+    for (uint32_t c : gr.big)
+      if (!emoved_[c]) test(c, refbox(c));
+    const double lo_m = G + ext_mv;
+    const uint64_t mi0 = cell(ra.lo.x - lo_m, gr.o.x), mj0 = cell(ra.lo.y - lo_m, gr.o.y), mk0 = cell(ra.lo.z - lo_m, gr.o.z);
+    for (uint64_t i = mi0; i <= i1; ++i)
+      for (uint64_t j = mj0; j <= j1; ++j) {
+        auto r = std::lower_bound(mv_.begin(), mv_.end(), std::pair<uint64_t, uint32_t>{key3(i, j, mk0), 0});
+        for (; r != mv_.end() && r->first <= key3(i, j, k1); ++r) {
+          const RefBox& q = mbox[size_t(r - mv_.begin())];
+          if (q.lo.x > hx || q.lo.y > hy || q.lo.z > hz || q.hi.x < lx || q.hi.y < ly || q.hi.z < lz) continue;
+          test(r->second, q);
+        }
+      }
+  }
+  ++rereferences_;
+  return true;
 }
 
 bool PairCache::covers() const { return valid_; }
@@ -829,16 +1058,34 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
     const uint32_t off = uint32_t(next_.size());
     if (had && B.self_valid) {
       next_.insert(next_.end(), o, oe);
+      // Its extra pairs (a local re-reference's, past the lists' ends) join its list.
+      const size_t tail = size_t(inter_off_) + inter_len_;
+      bool any = false;
+      for (size_t k = tail; k < pairs_.size(); ++k)
+        if (elems_[pairs_[k].a].body == b) {
+          next_.push_back(pairs_[k]);
+          next_.back().extra = false;
+          any = true;
+        }
+      if (any)
+        std::sort(next_.begin() + off, next_.end(), [](const Pair& p, const Pair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
     } else {
       // The reference: x0, each frame's pose the identity about its centre there (so its
-      // pose at x is this step's motion).
-      for (uint32_t i = B.v0; i < B.v0 + B.vn; ++i) xref_self_[i] = x0[i];
+      // pose at x is this step's motion). A local re-reference may later move a reference
+      // point up to rho_self from x0: the frames' radii and gaps leave room for it.
+      B.rho_self = delta_;
+      for (uint32_t i = B.v0; i < B.v0 + B.vn; ++i) xref_self_[i] = xfull_[i] = x0[i];
+      for (size_t k = 0; k < border_.size(); ++k)
+        if (frames_[border_[k].second].body == b) xref_border_[k] = x0[border_[k].first];
+      for (uint32_t e = B.e0; e < B.e0 + B.en; ++e) emoved_[e] = 0;
+      grids_[b].ok = false;
+      grids_[b].moved.clear();
       for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f) {
         Frame& F = frames_[f];
         F.self = Pose{fball_[f], fball_[f], glm::dmat4(1.0)};
         F.self1 = appended(F.self, F.c0, F.c1, F.R);
         F.q_self1 = frob(F.self1.Q - glm::dmat4(1.0));
-        F.r_self = fradius_[f];
+        F.r_self = fradius_[f] + B.rho_self;
       }
       double w_now = 0;
       const double h_now = skin(x, xref_self_, true, uint32_t(b));
@@ -848,7 +1095,9 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
           w_now = std::max(w_now, pose_drift(F.self1, frames_[g].self1, F.r_self, frames_[g].r_self));
         if (nf > kMatrixFrames) w_now = std::max(w_now, 2 * glm::length(F.self1.m - F.self1.c));
       }
-      B.h_self = std::max(0.5 * delta_, h_now) * (1 + 1e-9) + 1e-300;
+      // The skin: a vertex past it is taken afresh by a local re-reference (cheap), so a
+      // tighter one than the lists between bodies' (a smaller G, fewer pairs) pays.
+      B.h_self = std::max(kSelfSkin * delta_, h_now) * (1 + 1e-9) + 1e-300;
       B.W_self = std::max(0.5 * delta_, w_now) * (1 + 1e-9) + 1e-300;
       const double need = 1.5 * B.self_delta;  // the contact sweep's threshold
       // Pairs of elements of one frame: no drift. G is grown by the frames' blend (kUMax).
@@ -857,7 +1106,8 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
       if (nf <= kMatrixFrames)
         for (uint32_t f = B.f0; f < B.f0 + B.fn; ++f)
           for (uint32_t g = f + 1; g < B.f0 + B.fn; ++g)
-            allow_[size_t(f) * nf + g] = std::max(B.W_self, (1 - kUMax) * frame_gap(f, g) - need - 2 * B.h_self);
+            allow_[size_t(f) * nf + g] =
+                std::max(B.W_self, (1 - kUMax) * (frame_gap(f, g) - 2 * B.rho_self) - need - 2 * B.h_self);
       // At the reference the poses agree (every side holds there); at x the sides that hold
       // (one at least: W_self covers what x shows).
       if (nf <= kMatrixFrames)
@@ -870,7 +1120,8 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
       la.clear();
       for (uint32_t e = e_first[b]; e < e_first[b + 1]; ++e) la.push_back(e);
       fresh_.clear();
-      if (!la.empty()) collect(la, {}, true, B.fn > 1 ? (need + 2 * B.h_self + B.W_self) / (1 - kUMax) : G_in, G_in);
+      if (!la.empty())
+        collect(la, {}, true, B.fn > 1 ? (need + 2 * B.h_self + B.W_self) / (1 - kUMax) : G_in, G_in, &grids_[b]);
       settle(o, oe);
     }
     B.off = off;
@@ -935,6 +1186,7 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
   inter_off_ = off;
   inter_len_ = uint32_t(next_.size()) - off;
   pairs_.swap(next_);
+  extra_keys_.clear();  // every extra pair joined its body's list or was dropped with it
   built_ = valid_ = true;
   budgets_ = false;
 }
@@ -954,7 +1206,7 @@ double PairCache::frame_gap(uint32_t f, uint32_t g) const {
 // elements within G have their corners in the same or neighbouring cells. Appends the
 // pairs sorted by (a, b) when la and lb are sorted and every la is below every lb.
 void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G,
-                        double G_in) {
+                        double G_in, SelfGrid* keep) {
   const double inf = std::numeric_limits<double>::infinity();
   Box all{dvec4(inf), dvec4(-inf)};
   double extent = 0;
@@ -1050,6 +1302,20 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
   for (uint32_t p : big)
     if (self || (p & TAG)) big_b.push_back(p & ~TAG);
   std::sort(big_b.begin(), big_b.end());
+  if (keep) {  // a body's own grid, for its local re-references
+    keep->ok = true;
+    keep->cell = cell;
+    keep->G = G;
+    keep->G_in = G_in;
+    keep->ext_max = ext_max;
+    keep->o = o;
+    keep->bits = bits;
+    keep->entries = entries_;
+    keep->hkeys = hkeys_;
+    keep->hrun = hrun_;
+    keep->box3 = ebox3_;
+    keep->big = big_b;
+  }
   std::vector<uint32_t>& cand = cand_;
   for (uint32_t a : la) {
     cand.clear();
@@ -1119,6 +1385,7 @@ void PairCache::init_budgets() {
     }
   }
   active_.assign(lam_g_.size(), 0);
+  gfull_.assign(lam_g_.size(), 0);
   for (size_t g = 0; g + 1 < group_start_.size(); ++g) active_[g] = group_start_[g + 1] > 0;
   for (size_t g = 0; g + 1 < group_start_.size(); ++g) group_start_[g + 1] += group_start_[g];
   group_pairs_.resize(group_start_.back());
@@ -1290,7 +1557,7 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
         tighten(p, x0, i < nadj);
         slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
       }
-      if (!(slack >= 2 * kWatch * thr)) {
+      if (p.extra || !(slack >= 2 * kWatch * thr)) {  // an extra pair is in no budget list
         watch_[w++] = i;
         continue;
       }

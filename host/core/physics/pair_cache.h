@@ -87,6 +87,9 @@ class PairCache {
 
   size_t pair_count() const { return pairs_.size() + adjacent_.size(); }
   uint64_t rebuilds() const { return rebuilds_; }
+  // Local re-references of a cloth's own list (vertices past half their skin taken afresh,
+  // their elements' new pairs listed) that stood in for a rebuild.
+  uint64_t rereferences() const { return rereferences_; }
   // Work since construction (for benchmarks): pairs looked at (past a budget), exact
   // distances taken (tightenings), pairs handed to the contact sweep and to the safety pass.
   struct Counters {
@@ -99,11 +102,28 @@ class PairCache {
     bool movable, self;
     double self_delta;
     uint32_t v0, vn;
+    uint32_t e0 = 0, en = 0;  // its elements [e0, e0 + en)
     uint32_t f0 = 0, fn = 1;  // its frames [f0, f0 + fn)
     // This body's own pairs (self-colliding): where they lie in pairs_, their reference.
     uint32_t off = 0, len = 0;
     double h_self = 0, W_self = 0;
+    double rho_self = 0;  // how far a reference point may move from the rebuild's (rereference)
     bool self_valid = false;
+    bool skin_fail = false;  // this motion(): a vertex past its skin (the rest held)
+  };
+  // A self-colliding body's grid at its list's last rebuild (collect's, over the reference
+  // boxes then), kept for local re-references: the elements whose reference has changed
+  // since (moved) are tested against every partner directly, the others through the grid.
+  struct SelfGrid {
+    bool ok = false;
+    double cell = 0, G = 0, G_in = 0, ext_max = 0;
+    glm::dvec4 o{0};
+    int bits = 0;
+    std::vector<std::pair<uint64_t, uint32_t>> entries;
+    std::vector<uint64_t> hkeys;
+    std::vector<std::pair<uint32_t, uint32_t>> hrun;
+    std::vector<std::array<double, 6>> box3;  // per entry: its element's shadow box
+    std::vector<uint32_t> big, moved;
   };
   struct Frame {  // a set of one body's vertices whose best-fit rigid motion measures their motion
     uint32_t body = 0, count = 0;
@@ -126,6 +146,7 @@ class PairCache {
     bool near = false;  // that exact distance was within the pair's avoidance distance
     bool self = false;  // of one body (its avoidance distance: edelta_ of its elements)
     bool watch = false;  // looked at every scan (in watch_), outside the budgets' split
+    bool extra = false;  // listed by a local re-reference: watched (in no budget list) until a rebuild
     uint32_t tried = 0;  // watched: 1 + the step (low bits) of its last fresh bound, 0: none
   };
 
@@ -149,6 +170,12 @@ class PairCache {
   bool region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b);
   void motion(const Positions& x0, const Positions& x);  // S1_, D1_, each frame's T, valid_
   void rebuild(const Positions& x0, const Positions& x);
+  bool rereference(uint32_t bi, const Positions& x0, const Positions& x);
+  // A reference point: a vertex's own (its frame's) or, tagged kBorder, a border_ entry's.
+  const glm::dvec4& ref_point(uint32_t code) const {
+    return code & kBorder ? xref_border_[code & ~kBorder] : xref_self_[code];
+  }
+  static constexpr uint32_t kBorder = 0x80000000u;
   void settle(const Pair* old_begin, const Pair* old_end);
   double tighten(Pair& p, const Positions& x0, bool adjacent);
   double bound(const Pair& p) const;
@@ -164,7 +191,8 @@ class PairCache {
   void scan(const Positions& x0, const Positions& x, bool safety);
   Pair& pair_at(uint32_t i) { return i < adjacent_.size() ? adjacent_[i] : pairs_[i - adjacent_.size()]; }
   const Pair& pair_at(uint32_t i) const { return i < adjacent_.size() ? adjacent_[i] : pairs_[i - adjacent_.size()]; }
-  void collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G, double G_in);
+  void collect(const std::vector<uint32_t>& la, const std::vector<uint32_t>& lb, bool self, double G, double G_in,
+               SelfGrid* keep = nullptr);
   double frame_gap(uint32_t f, uint32_t g) const;
 
   double delta_;
@@ -190,6 +218,28 @@ class PairCache {
   double eps_ = 0;                       // this step: the largest u of any frame
   std::vector<std::array<double, 26>> mom_;  // fit scratch: per frame sum y y^T (10), sum d y^T (16)
   Positions xref_, xref_self_;  // references of the list between bodies, of each body's own
+  // Each body's own list: each border_ entry's reference point (its element's frame's), and
+  // every vertex's position at the rebuild (a re-reference moves a point at most rho_self
+  // from it).
+  Positions xref_border_, xfull_;
+  std::vector<std::array<uint32_t, 3>> ecref_;  // per element corner: its reference point's code
+  std::vector<uint32_t> fvert_ref_;             // per fvert_ entry: its reference point's code
+  std::vector<uint32_t> velem_start_, velem_;   // per vertex: its elements (CSR)
+  std::vector<SelfGrid> grids_;                 // per body (self-colliding ones)
+  std::vector<uint8_t> gfull_;   // per frame pair: D from the frames' balls (an extra pair is listed)
+  std::vector<uint64_t> extra_keys_;  // (a << 32 | b) of the extra pairs, sorted
+  std::vector<uint32_t> emark_, hot_;  // rereference scratch
+  std::vector<uint8_t> emoved_;        // per element: in its body's grid's moved list
+  std::vector<std::pair<uint64_t, uint32_t>> mv_;  // rereference scratch: moved elements by cell
+  struct RefBox {  // an element's box and centroid ball at its reference points
+    glm::dvec4 lo, hi, c;
+    double r;
+  };
+  std::vector<RefBox> mbox_;  // and their boxes
+  std::vector<uint32_t> pmark_;  // per element: stamped when a partner of the element matched
+  uint32_t pstamp_ = 0;
+  uint32_t emark_stamp_ = 0;
+  uint64_t rereferences_ = 0;
   double h_ = 0, W_ = 0;
   bool built_ = false, valid_ = false, inter_valid_ = false;
   uint32_t inter_off_ = 0, inter_len_ = 0;
@@ -238,6 +288,8 @@ class PairCache {
   // shrinks no distance by more than this fraction (G is grown by it); a step's fitted
   // rotation is used only while its u stays under half of it.
   static constexpr double kUMax = 0.01;
+  // A cloth's own list's skin h, in delta (0.5 between bodies).
+  static constexpr double kSelfSkin = 0.35;
 };
 
 }  // namespace sb::core::physics

@@ -177,6 +177,44 @@ TEST(PhysicsPairCache, AClothTurningAsOneKeepsItsListAndVisitsNoPair) {
   EXPECT_EQ(sc.cache.counters().visited, visited_early);
 }
 
+// Vertices that leave their patches: one cloth body of two parallel 16 x 16 sheets 0.058
+// apart (farther than the list's reach G, so no pair across them is listed at its
+// rebuild), everything still but for one vertex of each sheet, one above the other, moving
+// towards each other 0.0018 a step until they nearly touch. Each leaves its skin (h =
+// delta / 2) every eight steps or so while the patches' poses hold, so the list is kept by
+// local re-references (the vertex's reference point taken afresh), and the pairs between
+// the two spikes' elements must be listed by them: the brute force fails if a
+// re-reference does not add them (the list's slack, 2h + W, is less than the two
+// vertices' approach).
+TEST(PhysicsPairCache, VerticesLeavingTheirPatchesGetTheirNewPairsListed) {
+  const double delta = 0.03, gap = 0.058;
+  Scene sc(delta);
+  const int n = 16;
+  const double size = 0.3;
+  Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+  const uint32_t nv = uint32_t(two.positions.size());
+  const size_t nt = two.triangles.size();
+  for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, gap, 0, 0));
+  for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+  sc.add(two, true, true, 0.3 * size / (n - 1));
+  const uint32_t low = uint32_t(7 * n + 7), high = low + nv;  // an interior vertex of each sheet
+  size_t close_seen = 0;
+  for (int step = 0; step < 16; ++step) {
+    const Positions x0 = sc.x;
+    Positions x = x0;
+    x[low].y += 0.0018;
+    x[high].y -= 0.0018;
+    sc.x = x;
+    check_step(sc, x0, x, step, close_seen);
+    if (HasFatalFailure()) return;
+    sc.cache.commit();
+  }
+  EXPECT_LT(glm::length(sc.x[high] - sc.x[low]), 0.25 * 0.3 * size / (n - 1));
+  EXPECT_GT(close_seen, 0u);
+  EXPECT_GT(sc.cache.rereferences(), 0u);
+  EXPECT_EQ(sc.cache.rebuilds(), 1u);
+}
+
 // A pair that starts within a quarter of its threshold of it is watched (looked at every
 // scan, outside the budgets); moved apart, it rejoins the budgets (its frame pair's share
 // cut to its slack), and moved back it must be reported again before the list's drift
