@@ -1020,13 +1020,13 @@ struct World::Impl {
     // the contact (a link swinging on a link) by that much before the list is rebuilt.
     const double far = sp.D == NONE ? reach + 2 * params.thickness : reach;
     old_dir_.clear();
-    if (sp.D == NONE && sp.look.size() == sp.list.entries().size())
+    if (sp.look.size() == sp.list.entries().size())
       for (size_t qi = 0; qi < sp.look.size(); ++qi)
         if (sp.look[qi].n != dvec4(0) || sp.look[qi].pushed)
           old_dir_.push_back({entry_key(sp, sp.list.entries()[qi]), sp.look[qi]});
     sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
                     [&](uint32_t i, uint32_t j) { return lower_bound_x(eh + i, eg + j, reach); });
-    if (sp.D == NONE) carry_looks(sp);
+    carry_looks(sp);  // a deformable D's pairs keep their directions too (no pushed flag)
   }
   // After a rebuild of two solid bodies' list: each new entry takes what the old list
   // held for the same two elements (a direction of those elements, whichever list it
@@ -1685,14 +1685,18 @@ struct World::Impl {
         pl->pushed = contacts_ != before;
         return;
       }
+      // A cloth's pair with a body it lies on keeps the direction of its last bound as
+      // well: the gap along it comes first (the cloth slides a millimetre or so a step over
+      // the body, and the gap along the old direction follows it).
+      SolidPair::Look* dl = pl ? pl : kept ? &solid_[kept->sp].look[kept->entry] : nullptr;
       double lc = -std::numeric_limits<double>::infinity();
-      if (pl && pl->n != dvec4(0)) lc = dir_gap_cur(ea, eb, pl->n);
+      if (dl && dl->n != dvec4(0)) lc = dir_gap_cur(ea, eb, dl->n);
       if (!(lc >= delta)) {
         dvec4 n(0);
-        const double lf = lower_bound_cur(ea, eb, delta, pl ? &n : nullptr);
+        const double lf = lower_bound_cur(ea, eb, delta, dl ? &n : nullptr);
         if (!(lc >= lf)) {
           lc = lf;
-          if (pl && n != dvec4(0)) pl->n = n;
+          if (dl && n != dvec4(0)) dl->n = n;
         }
       }
       if (kept) tighten(*kept, lc, ma, mb);
