@@ -572,14 +572,15 @@ double PairCache::skin(const Positions& x, const Positions& ref, bool self, uint
 // a step, its bound then holds at every instant between, by convexity): the cheap one (the
 // poses' disagreement at the side's centre plus |Q_a - Q_c| its radius), else, inside one
 // body's own list, the finer one above.
-uint8_t PairCache::drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev) {
+uint8_t PairCache::drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev, bool at0) {
   const Frame &A = frames_[a], &C = frames_[c];
-  const Pose &PA = self ? A.self1 : A.inter1, &PC = self ? C.self1 : C.inter1;
+  const Pose &PA = self ? (at0 ? A.self : A.self1) : A.inter1, &PC = self ? (at0 ? C.self : C.self1) : C.inter1;
   const double ra = self ? A.r_self : A.r_inter, rc = self ? C.r_self : C.r_inter;
   // First from per-frame numbers (tau = m - c, q = |Q - I|): over a ball of radius r
   // about A's centre the poses disagree by at most |tau_A - tau_C| + q_C |c_A - c_C| +
   // (q_A + q_C) r (and the same with A and C swapped). Most far frames pass here.
-  const double qa = self ? A.q_self1 : A.q_inter1, qc = self ? C.q_self1 : C.q_inter1;
+  const double qa = at0 ? frob(PA.Q - glm::dmat4(1.0)) : self ? A.q_self1 : A.q_inter1;
+  const double qc = at0 ? frob(PC.Q - glm::dmat4(1.0)) : self ? C.q_self1 : C.q_inter1;
   const dvec4 dtv = (PA.m - PA.c) - (PC.m - PC.c);
   const double dt2 = glm::dot(dtv, dtv), dc = glm::length(PA.c - PC.c);
   const double room1 = allow - qc * dc - (qa + qc) * ra, room2 = allow - qa * dc - (qa + qc) * rc;
@@ -589,23 +590,24 @@ uint8_t PairCache::drift_sides(uint32_t a, uint32_t c, double allow, bool self, 
   if (out) return out;
   const double dQ = frob(PA.Q - PC.Q);
   if ((prev & 1) && (glm::length(PA(PA.c) - PC(PA.c)) + dQ * ra <= allow ||
-                     (self && region_drift_side(a, c, allow, bodies_[A.body]))))
+                     (self && region_drift_side(a, c, allow, bodies_[A.body], at0))))
     out |= 1;
   if ((prev & 2) && (glm::length(PA(PC.c) - PC(PC.c)) + dQ * rc <= allow ||
-                     (self && region_drift_side(c, a, allow, bodies_[A.body]))))
+                     (self && region_drift_side(c, a, allow, bodies_[A.body], at0))))
     out |= 2;
   return out;
 }
-bool PairCache::region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b) {
+bool PairCache::region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b, bool at0) {
   const Frame &F = frames_[f], &Gf = frames_[g];
+  const Pose &PF = at0 ? F.self : F.self1, &PG = at0 ? Gf.self : Gf.self1;
   const dvec4 dc = Gf.self.c - F.self.c;
   const double l = glm::length(dc);
   if (!(l > 0)) return false;
   const dvec4 n = dc / l;
   double s_g = std::numeric_limits<double>::infinity();
   for (uint32_t k = fvert_start_[g]; k < fvert_start_[g + 1]; ++k) s_g = std::min(s_g, glm::dot(n, ref_point(fvert_ref_[k])));
-  const glm::dmat4 A = F.self1.Q - Gf.self1.Q;
-  const dvec4 t = F.self1.m - F.self1.Q * F.self1.c - Gf.self1.m + Gf.self1.Q * Gf.self1.c;  // delta(y) = t + A y
+  const glm::dmat4 A = PF.Q - PG.Q;
+  const dvec4 t = PF.m - PF.Q * PF.c - PG.m + PG.Q * PG.c;  // delta(y) = t + A y
   for (uint32_t k = fvert_start_[f]; k < fvert_start_[f + 1]; ++k) {
     const uint32_t v = fvert_[k];
     const dvec4& y = ref_point(fvert_ref_[k]);  // the point of f's elements at v
@@ -768,9 +770,10 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
 // it is taken afresh, as the point that the frame's committed pose carries to the vertex's
 // position at x0 (so the frame puts it there at x0, and off it at x by this step's
 // residual), and every element with such a corner gets the pairs it has within G of the
-// others at the references now (docs/PHYSICS.md, "Pairs kept between steps"). The poses,
-// and so every drift test, are unchanged; the frames' radii and gaps were reserved for
-// points moving rho_self from the rebuild's. New pairs are watched until the next rebuild.
+// others at the references now (docs/PHYSICS.md, "Pairs kept between steps"). The poses are
+// unchanged, and the drift tests over the frames' balls with them (the radii and gaps were
+// reserved for points moving rho_self from the rebuild's); the finer one, which reads the
+// points, is taken again. New pairs are watched until the next rebuild.
 // False (then a rebuild) when a point would move further, the step's residual is above
 // h / 2, or too much of the body has moved.
 bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x) {
@@ -784,7 +787,9 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
     emark_stamp_ = 1;
   }
   hot_.clear();
+  ftouch_.assign(nf, 0);
   auto mark = [&](uint32_t v, uint32_t f) {  // the elements of frame f with corner v
+    ftouch_[f] = 1;  // f's region has a new point
     for (uint32_t k = velem_start_[v]; k < velem_start_[v + 1]; ++k) {
       const uint32_t e = velem_[k];
       if (eframe_[e] != f || emark_[e] == emark_stamp_) continue;
@@ -814,6 +819,19 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
     mark(v, g);
   }
   if (hot_.empty() || 4 * (gr.moved.size() + hot_.size()) > b.en || 4 * extra_keys_.size() > pairs_.size()) return false;
+  // The finer drift test reads the reference points: it is taken again with the new ones,
+  // at both ends of the step, for the frame pairs with a region that has one (the cheaper
+  // tests bound over the frames' reserved balls and do not depend on them).
+  for (uint32_t f = b.f0; f < b.f0 + b.fn; ++f)
+    for (uint32_t g = f + 1; g < b.f0 + b.fn; ++g) {
+      const size_t k = size_t(f) * nf + g;
+      if (!(ftouch_[f] || ftouch_[g]) || !(allow_[k] < std::numeric_limits<double>::infinity())) continue;
+      const uint8_t s0 = drift_sides(f, g, allow_[k], true, 3, true);
+      const uint8_t s1 = s0 ? drift_sides(f, g, allow_[k], true, s0) : 0;
+      if (!s1) return false;
+      sides_[k] = s0;
+      sides1_[k] = s1;
+    }
   for (uint32_t e : hot_)
     if (!emoved_[e]) {
       emoved_[e] = 1;

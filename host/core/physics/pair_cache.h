@@ -166,8 +166,9 @@ class PairCache {
   double group_drift(uint32_t a, uint32_t c, size_t g, const Positions& x0) const;
   static double pose_drift(const Pose& a, const Pose& b, double ra, double rb);
   double skin(const Positions& x, const Positions& ref, bool self, uint32_t b_only) const;
-  uint8_t drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev);
-  bool region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b);
+  // at0: at the committed poses (the step's start) instead of this step's (self lists only).
+  uint8_t drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev, bool at0 = false);
+  bool region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b, bool at0 = false);
   void motion(const Positions& x0, const Positions& x);  // S1_, D1_, each frame's T, valid_
   void rebuild(const Positions& x0, const Positions& x);
   bool rereference(uint32_t bi, const Positions& x0, const Positions& x);
@@ -230,6 +231,7 @@ class PairCache {
   std::vector<uint64_t> extra_keys_;  // (a << 32 | b) of the extra pairs, sorted
   std::vector<uint32_t> emark_, hot_;  // rereference scratch
   std::vector<uint8_t> emoved_;        // per element: in its body's grid's moved list
+  std::vector<uint8_t> ftouch_;        // rereference scratch: per frame, a point of its region retaken
   std::vector<std::pair<uint64_t, uint32_t>> mv_;  // rereference scratch: moved elements by cell
   struct RefBox {  // an element's box and centroid ball at its reference points
     glm::dvec4 lo, hi, c;
