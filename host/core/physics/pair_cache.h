@@ -14,11 +14,12 @@
 // that was within G at the reference positions; while no vertex has strayed more than h
 // from where its frame's pose since the reference puts it and no two frames' poses
 // disagree by more than W (far frames: what separated them), a pair not in the list is
-// farther than (1 - kUMax) G - 2h - W, more than any test needs. docs/PHYSICS.md has the
-// arguments in full.
+// farther than (1 - kUMax) G - 2h - W, more than any test needs; a cloth's vertex past h
+// may instead have its reference point taken afresh (a local re-reference: its elements'
+// new pairs listed). docs/PHYSICS.md has the arguments in full.
 //
-// [owner thread] Owned by World::Impl; no globals. Allocates only when a rebuild needs
-// more room than any before.
+// [owner thread] Owned by World::Impl; no globals. Allocates only when a rebuild or a
+// local re-reference needs more room than any before.
 #pragma once
 
 #include <algorithm>
@@ -87,8 +88,8 @@ class PairCache {
 
   size_t pair_count() const { return pairs_.size() + adjacent_.size(); }
   uint64_t rebuilds() const { return rebuilds_; }
-  // Local re-references of a cloth's own list (vertices past half their skin taken afresh,
-  // their elements' new pairs listed) that stood in for a rebuild.
+  // Local re-references of a cloth's own list (the reference points of vertices past their
+  // skin taken afresh, their elements' new pairs listed) that stood in for a rebuild.
   uint64_t rereferences() const { return rereferences_; }
   // Work since construction (for benchmarks): pairs looked at (past a budget), exact
   // distances taken (tightenings), pairs handed to the contact sweep and to the safety pass.
@@ -113,7 +114,7 @@ class PairCache {
   };
   // A self-colliding body's grid at its list's last rebuild (collect's, over the reference
   // boxes then), kept for local re-references: the elements whose reference has changed
-  // since (moved) are tested against every partner directly, the others through the grid.
+  // since (moved) are matched among themselves by cell, the others through the grid.
   struct SelfGrid {
     bool ok = false;
     double cell = 0, G = 0, G_in = 0, ext_max = 0;
@@ -238,7 +239,7 @@ class PairCache {
     double r;
   };
   std::vector<RefBox> mbox_;  // and their boxes
-  std::vector<uint32_t> pmark_;  // per element: stamped when a partner of the element matched
+  std::vector<uint32_t> pmark_;  // rereference scratch: the listed partners of the element matched, stamped
   uint32_t pstamp_ = 0;
   uint32_t emark_stamp_ = 0;
   uint64_t rereferences_ = 0;
