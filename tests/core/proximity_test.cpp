@@ -215,7 +215,9 @@ TEST(triangle_triangle_distance_below, is_the_distance_below_the_cap_and_a_lower
         const double r = triangle_triangle_distance_below(A[0].data(), A[1].data(), A[2].data(), B[0].data(),
                                                           B[1].data(), B[2].data(), cap, dim);
         EXPECT_LE(r, d * (1 + 1e-12) + 1e-15) << "dim " << dim << " case " << k << " cap " << f;
-        if (d < cap) EXPECT_NEAR(r, d, 1e-12 * (1 + d)) << "dim " << dim << " case " << k << " cap " << f;
+        if (d < cap) {
+          EXPECT_NEAR(r, d, 1e-12 * (1 + d)) << "dim " << dim << " case " << k << " cap " << f;
+        }
         EXPECT_GE(r, std::min(d, cap) * (1 - 1e-12) - 1e-15) << "dim " << dim << " case " << k << " cap " << f;
       }
     }
