@@ -227,43 +227,59 @@ void BM_Tick(benchmark::State& state) {
 }
 BENCHMARK(BM_Tick)->Args({0, 20000, 1})->Args({1, 20000, 1})->Args({1, 20000, 0})->Args({1, 20000, 2})->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(5);
 
-// The sticky mode's tick alone (no servo loop, no device), on the spun trefoil (arg 0) or
-// the 1M torus (arg 1); arg 2 = check_every (100: the other-sheet check nearly off).
-void BM_ModeTick(benchmark::State& state) {
-  std::shared_ptr<const core::Surface> s =
-      state.range(0) == 0 ? build("spun_knot", {{"resolution_u", "20"}, {"resolution_v", "70"}}) : million_torus();
-  core::View4 view;
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> a(-3.1, 3.1);
-  view.rotation = core::so4_from_angles({a(rng), a(rng), a(rng), a(rng), a(rng), a(rng)});
-  const auto path = surface_walk(*s, view, state.range(0) == 0 ? 2000 : 20000, 4, 9);
-  std::vector<core::ShadowItemData> items(1);
-  items[0].surface = s;
-  core::ShadowFrame frame(1, view, std::move(items));
-  std::string error;
-  auto mode = harness().host.create_mode("sticky", &error);
-  loader::set_param_text(mode->get()->parameters(), "check_every", std::to_string(state.range(1)), &error);
-  mode->get()->activate();
+// The sticky mode ticked by hand (no servo loop, no device) on one surface in a seeded
+// random view, its probe walking a closed path over the surface there and back.
+struct ModeOnSurface {
+  std::vector<glm::dvec3> path;
+  std::unique_ptr<core::ShadowFrame> frame;
+  std::unique_ptr<loader::ModeInstance> mode;
   SbTickInput in{};
-  in.struct_size = sizeof in;
-  in.view = &frame.abi();
-  in.probe.dt_s = 1e-3;
-  in.probe.su_per_m = 10;
   size_t i = 0;
-  const size_t n = path.size();
-  for (auto _ : state) {
+  ModeOnSurface(const std::shared_ptr<const core::Surface>& s, size_t points, int64_t check_every) {
+    core::View4 view;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> a(-3.1, 3.1);
+    view.rotation = core::so4_from_angles({a(rng), a(rng), a(rng), a(rng), a(rng), a(rng)});
+    path = surface_walk(*s, view, points, 4, 9);
+    std::vector<core::ShadowItemData> items(1);
+    items[0].surface = s;
+    frame = std::make_unique<core::ShadowFrame>(1, view, std::move(items));
+    std::string error;
+    mode = harness().host.create_mode("sticky", &error);
+    loader::set_param_text(mode->get()->parameters(), "check_every", std::to_string(check_every), &error);
+    mode->get()->activate();
+    in.struct_size = sizeof in;
+    in.view = &frame->abi();
+    in.probe.dt_s = 1e-3;
+    in.probe.su_per_m = 10;
+  }
+  // The probe at the walk's next point (there and back: continuous), one tick later.
+  void next_probe() {
+    const size_t n = path.size();
     const size_t k = i % (2 * n - 2);
     const glm::dvec3& p = path[k < n ? k : 2 * n - 2 - k];
     in.probe.t_s = double(i++) * 1e-3;
     in.probe.position[0] = p.x, in.probe.position[1] = p.y, in.probe.position[2] = p.z;
+  }
+};
+
+// The sticky mode's tick alone (no servo loop, no device), on the spun trefoil (arg 0) or
+// the 1M torus (arg 1); arg 2 = check_every (100: the other-sheet check nearly off).
+void BM_ModeTick(benchmark::State& state) {
+  ModeOnSurface rig(state.range(0) == 0 ? build("spun_knot", {{"resolution_u", "20"}, {"resolution_v", "70"}})
+                                        : million_torus(),
+                    state.range(0) == 0 ? 2000 : 20000, state.range(1));
+  sb::IMode* mode = rig.mode->get();
+  for (auto _ : state) {
+    rig.next_probe();
     SbTickOutput out{};
-    mode->get()->tick(&in, &out);
+    mode->tick(&rig.in, &out);
     benchmark::DoNotOptimize(out.force_n[0]);
   }
-  const SbModeStats st = stats_of(mode->get());
+  const SbModeStats st = stats_of(mode);
   state.counters["crossings"] = double(st.crossing_events);
   state.counters["jumps"] = double(st.sheet_jumps);
-  mode->get()->deactivate();
+  mode->deactivate();
 }
 BENCHMARK(BM_ModeTick)->Args({0, 4})->Args({0, 100})->Args({1, 4})->Args({1, 100})->Iterations(200000)->Unit(benchmark::kNanosecond);
 
@@ -272,40 +288,19 @@ BENCHMARK(BM_ModeTick)->Args({0, 4})->Args({0, 100})->Args({1, 4})->Args({1, 100
 // and more; 8: much of the shared L3 too), timed tick by tick; arg 0 = check_every.
 // Counters: the ticks' median, p99 and p99.9 [us] (the flush left out).
 void BM_ModeTickCold(benchmark::State& state) {
-  std::shared_ptr<const core::Surface> s = million_torus();
-  core::View4 view;
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> a(-3.1, 3.1);
-  view.rotation = core::so4_from_angles({a(rng), a(rng), a(rng), a(rng), a(rng), a(rng)});
-  const auto path = surface_walk(*s, view, 20000, 4, 9);
-  std::vector<core::ShadowItemData> items(1);
-  items[0].surface = s;
-  core::ShadowFrame frame(1, view, std::move(items));
-  std::string error;
-  auto mode = harness().host.create_mode("sticky", &error);
-  loader::set_param_text(mode->get()->parameters(), "check_every", std::to_string(state.range(0)), &error);
-  mode->get()->activate();
-  SbTickInput in{};
-  in.struct_size = sizeof in;
-  in.view = &frame.abi();
-  in.probe.dt_s = 1e-3;
-  in.probe.su_per_m = 10;
+  ModeOnSurface rig(million_torus(), 20000, state.range(0));
+  sb::IMode* mode = rig.mode->get();
   std::vector<char> other(size_t(state.range(1)) << 20);
   std::vector<double> us;
   us.reserve(size_t(state.max_iterations));
-  size_t i = 0;
-  const size_t n = path.size();
   for (auto _ : state) {
     state.PauseTiming();
     for (size_t b = 0; b < other.size(); b += 64) other[b] = char(other[b] + 1);
-    const size_t k = i % (2 * n - 2);
-    const glm::dvec3& p = path[k < n ? k : 2 * n - 2 - k];
-    in.probe.t_s = double(i++) * 1e-3;
-    in.probe.position[0] = p.x, in.probe.position[1] = p.y, in.probe.position[2] = p.z;
+    rig.next_probe();
     SbTickOutput out{};
     state.ResumeTiming();
     const auto t0 = std::chrono::steady_clock::now();
-    mode->get()->tick(&in, &out);
+    mode->tick(&rig.in, &out);
     us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     benchmark::DoNotOptimize(out.force_n[0]);
   }
@@ -314,9 +309,9 @@ void BM_ModeTickCold(benchmark::State& state) {
   state.counters["median_us"] = q(0.5);
   state.counters["p99_us"] = q(0.99);
   state.counters["p999_us"] = q(0.999);
-  const SbModeStats st = stats_of(mode->get());
+  const SbModeStats st = stats_of(mode);
   state.counters["crossings"] = double(st.crossing_events);
-  mode->get()->deactivate();
+  mode->deactivate();
   benchmark::DoNotOptimize(other.data());
 }
 BENCHMARK(BM_ModeTickCold)->Args({4, 2})->Args({4, 8})->Args({100, 8})->Iterations(8000)->Unit(benchmark::kMicrosecond);

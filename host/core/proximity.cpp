@@ -202,6 +202,22 @@ double interior_segment_triangle(const double* p0, const double* p1, const doubl
   return INFINITY;
 }
 
+double interior_triangle_triangle(const double* a0, const double* a1, const double* a2, const double* b0,
+                                  const double* b1, const double* b2, uint32_t dim) {
+  double x0[kMaxDim], g4[4][kMaxDim];
+  for (uint32_t i = 0; i < dim; ++i) {
+    x0[i] = a0[i] - b0[i];
+    g4[0][i] = a1[i] - a0[i], g4[1][i] = a2[i] - a0[i];
+    g4[2][i] = b0[i] - b1[i], g4[3][i] = b0[i] - b2[i];
+  }
+  auto g = [&](int k) -> const double* { return g4[k]; };
+  double lam[4];
+  if (affine_minimiser(x0, g, 4, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1 && lam[2] > 0 &&
+      lam[3] > 0 && lam[2] + lam[3] < 1)
+    return residual(x0, g, lam, 4, dim);
+  return INFINITY;
+}
+
 }  // namespace
 
 double triangle_triangle_distance(const double* a0, const double* a1, const double* a2, const double* b0,
@@ -226,19 +242,7 @@ double triangle_triangle_distance(const double* a0, const double* a1, const doub
     best = std::min(best, interior_segment_triangle(B[i], B[(i + 1) % 3], a0, a1, a2, dim));
   }
   // Interior against interior: an isolated point for generic triangles in R^4.
-  if (dim >= 4) {
-    double x0[kMaxDim], g4[4][kMaxDim];
-    for (uint32_t i = 0; i < dim; ++i) {
-      x0[i] = a0[i] - b0[i];
-      g4[0][i] = a1[i] - a0[i], g4[1][i] = a2[i] - a0[i];
-      g4[2][i] = b0[i] - b1[i], g4[3][i] = b0[i] - b2[i];
-    }
-    auto g = [&](int k) -> const double* { return g4[k]; };
-    double lam[4];
-    if (affine_minimiser(x0, g, 4, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1 && lam[2] > 0 &&
-        lam[3] > 0 && lam[2] + lam[3] < 1)
-      best = std::min(best, residual(x0, g, lam, 4, dim));
-  }
+  if (dim >= 4) best = std::min(best, interior_triangle_triangle(a0, a1, a2, b0, b1, b2, dim));
   return best;
 }
 
@@ -293,19 +297,7 @@ double triangle_triangle_distance_below(const double* a0, const double* a1, cons
     if (want(3 + i, 6)) best = std::min(best, interior_segment_triangle(A[i], A[(i + 1) % 3], b0, b1, b2, dim));
     if (want(6, 3 + i)) best = std::min(best, interior_segment_triangle(B[i], B[(i + 1) % 3], a0, a1, a2, dim));
   }
-  if (dim >= 4 && want(6, 6)) {
-    double x0[kMaxDim], g4[4][kMaxDim];
-    for (uint32_t i = 0; i < dim; ++i) {
-      x0[i] = a0[i] - b0[i];
-      g4[0][i] = a1[i] - a0[i], g4[1][i] = a2[i] - a0[i];
-      g4[2][i] = b0[i] - b1[i], g4[3][i] = b0[i] - b2[i];
-    }
-    auto g = [&](int k) -> const double* { return g4[k]; };
-    double lam[4];
-    if (affine_minimiser(x0, g, 4, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1 && lam[2] > 0 &&
-        lam[3] > 0 && lam[2] + lam[3] < 1)
-      best = std::min(best, residual(x0, g, lam, 4, dim));
-  }
+  if (dim >= 4 && want(6, 6)) best = std::min(best, interior_triangle_triangle(a0, a1, a2, b0, b1, b2, dim));
   return std::min(best, skipped);
 }
 
