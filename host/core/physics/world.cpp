@@ -1802,7 +1802,10 @@ struct World::Impl {
       if (lb - ma - mb >= delta) return;
       // Where this sweep has put them. Two solid bodies: first the gap along the direction
       // that bounded the pair last (it moved little since), then the full bound.
-      SolidPair::Look* pl = kept && solid_[kept->sp].D == NONE ? &solid_[kept->sp].look[kept->entry] : nullptr;
+      // dl: a kept pair's look (its direction); pl: the same for two solid bodies, whose
+      // looks also remember a push.
+      SolidPair::Look* dl = kept ? &solid_[kept->sp].look[kept->entry] : nullptr;
+      SolidPair::Look* pl = dl && solid_[kept->sp].D == NONE ? dl : nullptr;
       if (pl && pl->pushed) {
         // Pushed at its last look, so most likely still within delta: the features straight
         // away (bounds would only delay them; a pair not within delta gets no push).
@@ -1814,7 +1817,6 @@ struct World::Impl {
       // A cloth's pair with a body it lies on keeps the direction of its last bound as
       // well: the gap along it comes first (the cloth slides a millimetre or so a step over
       // the body, and the gap along the old direction follows it).
-      SolidPair::Look* dl = pl ? pl : kept ? &solid_[kept->sp].look[kept->entry] : nullptr;
       double lc = -std::numeric_limits<double>::infinity();
       if (dl && dl->n != dvec4(0)) lc = dir_gap_cur(ea, eb, dl->n);
       if (!(lc >= delta)) {
@@ -1855,7 +1857,7 @@ struct World::Impl {
         ++solid_exact_;
         // Exact below 2 delta (the sweeps look at pairs within 1.5 delta), else a lower bound
         // of at least that: the decision is the same, and the key as good for the sweeps.
-        const double dc = distance_cur_below(ea, eb, 2 * delta);
+        const double dc = distance_cur(ea, eb, 2 * delta);
         tighten(*kept, dc, ma, mb);
         if (dc >= delta) return;
       }
@@ -2017,22 +2019,15 @@ struct World::Impl {
     Prep ta, tb;
     return lower_bound_prep(pa, A.n, prep_at(ea, pa, ta), pb, B.n, prep_at(eb, pb, tb), need);
   }
-  double distance_cur(uint32_t ea, uint32_t eb) const {
+  // The exact distance of two elements at cur(); with a finite cap, two triangles' only
+  // when it is below cap (else a lower bound of at least cap).
+  double distance_cur(uint32_t ea, uint32_t eb, double cap = std::numeric_limits<double>::infinity()) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
     dvec4 pa[3], pb[3];
     cur_elem(A, pa);
     cur_elem(B, pb);
-    return distance_pts(pa, A.n, pb, B.n);
-  }
-  // distance_cur() when below cap; two triangles: else a lower bound of at least cap.
-  double distance_cur_below(uint32_t ea, uint32_t eb, double cap) const {
-    const Element& A = elems[ea];
-    const Element& B = elems[eb];
-    dvec4 pa[3], pb[3];
-    cur_elem(A, pa);
-    cur_elem(B, pb);
-    if (A.n == 3 && B.n == 3)
+    if (A.n == 3 && B.n == 3 && cap < std::numeric_limits<double>::infinity())
       return triangle_triangle_distance_below(&pa[0].x, &pa[1].x, &pa[2].x, &pb[0].x, &pb[1].x, &pb[2].x, cap, 4);
     return distance_pts(pa, A.n, pb, B.n);
   }
@@ -2240,22 +2235,17 @@ struct World::Impl {
     }
     // Elements lying along each other (cloth on a body, a link on a link): each one's
     // distance to the other's plane is close to their distance.
-    if (lb < need && na == 3) {
+    // sign: +1 when t is a's triangle (the gap's direction points from t to the other).
+    auto try_plane = [&](const dvec4* t, Prep& ts, const dvec4* q, uint8_t nq, double sign) {
       dvec4 n;
-      const double g = plane_gap(pa, sa, pb, nb, dir ? &n : nullptr);
+      const double g = plane_gap(t, ts, q, nq, dir ? &n : nullptr);
       if (g > lb) {
         lb = g;
-        if (dir) *dir = n;
+        if (dir) *dir = sign * n;
       }
-    }
-    if (lb < need && nb == 3) {
-      dvec4 n;
-      const double g = plane_gap(pb, sb, pa, na, dir ? &n : nullptr);
-      if (g > lb) {
-        lb = g;
-        if (dir) *dir = -n;
-      }
-    }
+    };
+    if (lb < need && na == 3) try_plane(pa, sa, pb, nb, 1.0);
+    if (lb < need && nb == 3) try_plane(pb, sb, pa, na, -1.0);
     return lb;
   }
   void safety_pass() {
