@@ -855,11 +855,8 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
     return q;
   };
   const double G = gr.G, G_in = gr.G_in;
-  auto cell = [&](double q, double org) {
-    const double c = std::floor((q - org) / gr.cell);
-    return uint64_t(std::clamp(c, 0.0, double((1 << 21) - 1)));
-  };
-  auto key3 = [](uint64_t i, uint64_t j, uint64_t k) { return (i << 42) | (j << 21) | k; };
+  const CellGrid& cg = gr.grid;
+  auto key3 = CellGrid::key;
   // The moved elements by the grid's cell of their present reference boxes' low corners
   // (sorted: a cell's run by binary search), and the largest extent among them.
   double ext_mv = 0;
@@ -868,7 +865,7 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
     const RefBox q = refbox(e);
     const dvec4 d = q.hi - q.lo;
     ext_mv = std::max({ext_mv, d.x, d.y, d.z});
-    mv_.push_back({key3(cell(q.lo.x, gr.o.x), cell(q.lo.y, gr.o.y), cell(q.lo.z, gr.o.z)), e});
+    mv_.push_back({key3(cg.index(q.lo.x, cg.o.x), cg.index(q.lo.y, cg.o.y), cg.index(q.lo.z, cg.o.z)), e});
   }
   std::sort(mv_.begin(), mv_.end());
   std::vector<RefBox>& mbox = mbox_;  // the moved elements' boxes, in mv_'s order
@@ -924,29 +921,24 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
     // G above it, by cell; the grid's big elements; the moved elements the same way.
     const double lo_w = G + gr.ext_max;
     const double lx = ra.lo.x - G, ly = ra.lo.y - G, lz = ra.lo.z - G, hx = ra.hi.x + G, hy = ra.hi.y + G, hz = ra.hi.z + G;
-    const uint64_t i0 = cell(ra.lo.x - lo_w, gr.o.x), i1 = cell(ra.hi.x + G, gr.o.x);
-    const uint64_t j0 = cell(ra.lo.y - lo_w, gr.o.y), j1 = cell(ra.hi.y + G, gr.o.y);
-    const uint64_t k0 = cell(ra.lo.z - lo_w, gr.o.z), k1 = cell(ra.hi.z + G, gr.o.z);
-    const size_t cap = gr.hkeys.size();
-    auto slot = [&](uint64_t k) { return size_t((k * 0x9E3779B97F4A7C15ull) >> (64 - gr.bits)); };
+    const uint64_t i0 = cg.index(ra.lo.x - lo_w, cg.o.x), i1 = cg.index(ra.hi.x + G, cg.o.x);
+    const uint64_t j0 = cg.index(ra.lo.y - lo_w, cg.o.y), j1 = cg.index(ra.hi.y + G, cg.o.y);
+    const uint64_t k0 = cg.index(ra.lo.z - lo_w, cg.o.z), k1 = cg.index(ra.hi.z + G, cg.o.z);
     for (uint64_t i = i0; i <= i1; ++i)
       for (uint64_t j = j0; j <= j1; ++j)
         for (uint64_t k = k0; k <= k1; ++k) {
-          const uint64_t key = key3(i, j, k);
-          size_t h = slot(key);
-          while (gr.hkeys[h] != UINT64_MAX && gr.hkeys[h] != key) h = (h + 1) & (cap - 1);
-          if (gr.hkeys[h] != key) continue;
-          for (uint32_t r = gr.hrun[h].first; r < gr.hrun[h].second; ++r) {
-            const auto& q = gr.box3[r];  // its shadow box (the grid's: it has not moved)
+          const auto [r0, r1] = cg.run_of(key3(i, j, k));
+          for (uint32_t r = r0; r < r1; ++r) {
+            const auto& q = cg.box3[r];  // its shadow box (the grid's: it has not moved)
             if (q[0] > hx || q[1] > hy || q[2] > hz || q[3] < lx || q[4] < ly || q[5] < lz) continue;
-            const uint32_t c = gr.entries[r].second;
+            const uint32_t c = cg.entries[r].second;
             if (!emoved_[c]) test(c, refbox(c));
           }
         }
     for (uint32_t c : gr.big)
       if (!emoved_[c]) test(c, refbox(c));
     const double lo_m = G + ext_mv;
-    const uint64_t mi0 = cell(ra.lo.x - lo_m, gr.o.x), mj0 = cell(ra.lo.y - lo_m, gr.o.y), mk0 = cell(ra.lo.z - lo_m, gr.o.z);
+    const uint64_t mi0 = cg.index(ra.lo.x - lo_m, cg.o.x), mj0 = cg.index(ra.lo.y - lo_m, cg.o.y), mk0 = cg.index(ra.lo.z - lo_m, cg.o.z);
     for (uint64_t i = mi0; i <= i1; ++i)
       for (uint64_t j = mj0; j <= j1; ++j) {
         auto r = std::lower_bound(mv_.begin(), mv_.end(), std::pair<uint64_t, uint32_t>{key3(i, j, mk0), 0});
@@ -1216,6 +1208,35 @@ double PairCache::frame_gap(uint32_t f, uint32_t g) const {
                   glm::length(fball_[f] - fball_[g]) - fradius_[f] - fradius_[g]);
 }
 
+// Each cell's run in entries, by open addressing (a power of two slots, at least twice the
+// cells). The slot is the product's top bits (every bit of the key reaches them; low bits
+// would ignore i, so the cells of one (j, k) down a row all collided).
+void PairCache::CellGrid::index_runs() {
+  size_t cap = 16;
+  bits = 4;
+  while (cap < 2 * entries.size()) cap *= 2, ++bits;
+  hkeys.assign(cap, UINT64_MAX);
+  hrun.resize(cap);
+  for (size_t s0 = 0; s0 < entries.size();) {
+    size_t t = s0;
+    while (t < entries.size() && entries[t].first == entries[s0].first) ++t;
+    size_t h = size_t((entries[s0].first * 0x9E3779B97F4A7C15ull) >> (64 - bits));
+    while (hkeys[h] != UINT64_MAX) h = (h + 1) & (cap - 1);
+    hkeys[h] = entries[s0].first;
+    hrun[h] = {uint32_t(s0), uint32_t(t)};
+    s0 = t;
+  }
+}
+std::pair<uint32_t, uint32_t> PairCache::CellGrid::run_of(uint64_t k) const {
+  const size_t cap = hkeys.size();
+  size_t h = size_t((k * 0x9E3779B97F4A7C15ull) >> (64 - bits));
+  while (hkeys[h] != UINT64_MAX) {
+    if (hkeys[h] == k) return hrun[h];
+    h = (h + 1) & (cap - 1);
+  }
+  return {0, 0};
+}
+
 // Pairs of la x lb (or of la with itself) whose reference boxes come within G (G_in when
 // both elements have one frame), through a grid over the 3D shadow (a 4D contact is also
 // a shadow contact; w is the last test). Each element sits in the one cell of its box's
@@ -1247,13 +1268,14 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       if (!(m > big_at)) ext_max = std::max(ext_max, m);
     }
   const double span = std::max({all.hi.x - all.lo.x, all.hi.y - all.lo.y, all.hi.z - all.lo.z});
-  const double cell = std::max({ext_max + G, span * 1e-6, 1e-12}) * (1 + 1e-9);
-  const dvec4 o = all.lo - dvec4(2 * cell);  // every index >= 1: the neighbours below stay >= 0
-  auto c = [&](double q, double org) { return uint64_t(std::floor((q - org) / cell)); };
-  auto key = [](uint64_t i, uint64_t j, uint64_t k) { return (i << 42) | (j << 21) | k; };
+  CellGrid& gr = grid_;
+  // At most about a million cells an axis (within the key's 21 bits).
+  gr.cell = std::max({ext_max + G, span * 1e-6, 1e-12}) * (1 + 1e-9);
+  gr.o = all.lo - dvec4(2 * gr.cell);  // every index >= 1: the neighbours below stay >= 0
+  const dvec4 o = gr.o;
   std::vector<uint32_t>& big = big_;
   big.clear();
-  entries_.clear();
+  gr.entries.clear();
   const uint32_t TAG = 0x80000000u;
   for (int side = 0; side < 2; ++side)
     for (uint32_t e : side ? lb : la) {
@@ -1263,45 +1285,20 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
         big.push_back(side ? e | TAG : e);
         continue;
       }
-      const uint64_t i = c(bx.lo.x, o.x), j = c(bx.lo.y, o.y), k = c(bx.lo.z, o.z);
+      const uint64_t i = gr.index(bx.lo.x, o.x), j = gr.index(bx.lo.y, o.y), k = gr.index(bx.lo.z, o.z);
       cell0_[e] = {int64_t(i), int64_t(j), int64_t(k)};
       if (!self && side == 0) continue;  // la's elements look up lb's cells
-      entries_.push_back({key(i, j, k), e});
+      gr.entries.push_back({CellGrid::key(i, j, k), e});
     }
-  std::sort(entries_.begin(), entries_.end());
+  std::sort(gr.entries.begin(), gr.entries.end());
   // The entries' shadow boxes beside them (the scan over a cell's run rejects most
   // partners without touching their elements).
-  ebox3_.resize(entries_.size());
-  for (size_t r = 0; r < entries_.size(); ++r) {
-    const Box& bx = ebox_[entries_[r].second];
-    ebox3_[r] = {bx.lo.x, bx.lo.y, bx.lo.z, bx.hi.x, bx.hi.y, bx.hi.z};
+  gr.box3.resize(gr.entries.size());
+  for (size_t r = 0; r < gr.entries.size(); ++r) {
+    const Box& bx = ebox_[gr.entries[r].second];
+    gr.box3[r] = {bx.lo.x, bx.lo.y, bx.lo.z, bx.hi.x, bx.hi.y, bx.hi.z};
   }
-  // Cell -> its run in entries_, by open addressing (a power of two, at least twice the
-  // cells). The slot is the product's top bits (every bit of the key reaches them; low bits
-  // would ignore i, so the cells of one (j, k) down a row all collided).
-  size_t cap = 16;
-  int bits = 4;
-  while (cap < 2 * entries_.size()) cap *= 2, ++bits;
-  auto slot = [bits](uint64_t k) { return size_t((k * 0x9E3779B97F4A7C15ull) >> (64 - bits)); };
-  hkeys_.assign(cap, UINT64_MAX);
-  hrun_.resize(cap);
-  for (size_t s0 = 0; s0 < entries_.size();) {
-    size_t t = s0;
-    while (t < entries_.size() && entries_[t].first == entries_[s0].first) ++t;
-    size_t h = slot(entries_[s0].first);
-    while (hkeys_[h] != UINT64_MAX) h = (h + 1) & (cap - 1);
-    hkeys_[h] = entries_[s0].first;
-    hrun_[h] = {uint32_t(s0), uint32_t(t)};
-    s0 = t;
-  }
-  auto run_of = [&](uint64_t k) -> std::pair<uint32_t, uint32_t> {
-    size_t h = slot(k);
-    while (hkeys_[h] != UINT64_MAX) {
-      if (hkeys_[h] == k) return hrun_[h];
-      h = (h + 1) & (cap - 1);
-    }
-    return {0, 0};
-  };
+  gr.index_runs();
   auto consider = [&](uint32_t a, uint32_t b) {  // a < b
     const Elem &A = elems_[a], &B = elems_[b];
     const dvec4 gap = glm::max(glm::max(ebox_[a].lo - ebox_[b].hi, ebox_[b].lo - ebox_[a].hi), dvec4(0));
@@ -1322,16 +1319,10 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
   std::sort(big_b.begin(), big_b.end());
   if (keep) {  // a body's own grid, for its local re-references
     keep->ok = true;
-    keep->cell = cell;
     keep->G = G;
     keep->G_in = G_in;
     keep->ext_max = ext_max;
-    keep->o = o;
-    keep->bits = bits;
-    keep->entries = entries_;
-    keep->hkeys = hkeys_;
-    keep->hrun = hrun_;
-    keep->box3 = ebox3_;
+    keep->grid = gr;
     keep->big = big_b;
   }
   std::vector<uint32_t>& cand = cand_;
@@ -1349,15 +1340,16 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       for (int64_t di = -1; di <= 1; ++di)
         for (int64_t dj = -1; dj <= 1; ++dj)
           for (int64_t dk = -1; dk <= 1; ++dk) {
-            const auto [r0, r1] = run_of(key(uint64_t(c0[0] + di), uint64_t(c0[1] + dj), uint64_t(c0[2] + dk)));
+            const auto [r0, r1] =
+                gr.run_of(CellGrid::key(uint64_t(c0[0] + di), uint64_t(c0[1] + dj), uint64_t(c0[2] + dk)));
             // A run is sorted by element: start past a.
-            const uint32_t rs = uint32_t(std::upper_bound(entries_.begin() + r0, entries_.begin() + r1, a,
+            const uint32_t rs = uint32_t(std::upper_bound(gr.entries.begin() + r0, gr.entries.begin() + r1, a,
                                                           [](uint32_t v, const std::pair<uint64_t, uint32_t>& en) { return v < en.second; }) -
-                                         entries_.begin());
+                                         gr.entries.begin());
             for (uint32_t r = rs; r < r1; ++r) {
-              const auto& q = ebox3_[r];
+              const auto& q = gr.box3[r];
               if (q[0] > hx || q[1] > hy || q[2] > hz || q[3] < lx || q[4] < ly || q[5] < lz) continue;
-              cand.push_back(entries_[r].second);
+              cand.push_back(gr.entries[r].second);
             }
           }
       for (uint32_t b : big_b)

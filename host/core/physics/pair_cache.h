@@ -23,6 +23,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <cstdint>
 #include <utility>
@@ -115,15 +116,28 @@ class PairCache {
   // A self-colliding body's grid at its list's last rebuild (collect's, over the reference
   // boxes then), kept for local re-references: the elements whose reference has changed
   // since (moved) are matched among themselves by cell, the others through the grid.
+  // collect()'s grid over the 3D shadow: each element in the cell of its box's low corner,
+  // the entries sorted by cell, and each cell's run found by open addressing.
+  struct CellGrid {
+    double cell = 0;
+    glm::dvec4 o{0};  // the origin of cell (0, 0, 0)
+    int bits = 0;     // the table has 2^bits slots
+    std::vector<std::pair<uint64_t, uint32_t>> entries;  // (cell key, element), sorted
+    std::vector<uint64_t> hkeys;                          // per slot: a cell key, UINT64_MAX if none
+    std::vector<std::pair<uint32_t, uint32_t>> hrun;     // per slot: that cell's run in entries
+    std::vector<std::array<double, 6>> box3;              // per entry: its element's shadow box
+    // The cell index of coordinate q on the axis whose origin is org (within the key's 21 bits).
+    uint64_t index(double q, double org) const {
+      return uint64_t(std::clamp(std::floor((q - org) / cell), 0.0, double((1 << 21) - 1)));
+    }
+    static uint64_t key(uint64_t i, uint64_t j, uint64_t k) { return (i << 42) | (j << 21) | k; }
+    void index_runs();                                  // hkeys and hrun from the sorted entries
+    std::pair<uint32_t, uint32_t> run_of(uint64_t key) const;  // {0, 0}: an empty cell
+  };
   struct SelfGrid {
     bool ok = false;
-    double cell = 0, G = 0, G_in = 0, ext_max = 0;
-    glm::dvec4 o{0};
-    int bits = 0;
-    std::vector<std::pair<uint64_t, uint32_t>> entries;
-    std::vector<uint64_t> hkeys;
-    std::vector<std::pair<uint32_t, uint32_t>> hrun;
-    std::vector<std::array<double, 6>> box3;  // per entry: its element's shadow box
+    double G = 0, G_in = 0, ext_max = 0;
+    CellGrid grid;
     std::vector<uint32_t> big, moved;
   };
   struct Frame {  // a set of one body's vertices whose best-fit rigid motion measures their motion
@@ -279,11 +293,8 @@ class PairCache {
   std::vector<uint32_t> bucket_;
   std::vector<Pair> sorted_;
   std::vector<uint32_t> e_first_, la_, lb_, big_;
-  std::vector<std::pair<uint64_t, uint32_t>> entries_;
-  std::vector<uint64_t> hkeys_;
-  std::vector<std::pair<uint32_t, uint32_t>> hrun_;
+  CellGrid grid_;
   std::vector<uint32_t> lb_big_, cand_;
-  std::vector<std::array<double, 6>> ebox3_;
   std::vector<uint32_t> order_;
   static constexpr size_t kMatrixFrames = 128;
   static constexpr uint32_t kPatchVertices = 64;
