@@ -144,14 +144,9 @@ void drag_1m(const std::shared_ptr<const core::Surface>& s) {
 // The mode call alone, as the servo loop makes it (the whole tick's other parts left out):
 // each call's wall time into a preallocated ring, split by whether the call saw a new frame
 // (a new view or geometry version: every projection the mode keeps starts again).
-class TimedMode final : public sb::IMode {
+class TimedMode final : public WrappedMode {
  public:
-  explicit TimedMode(sb::IMode* inner) : inner_(inner), ns_(1u << 16), fresh_(1u << 16) {}
-  void destroy() noexcept override {}
-  void* query_interface(const char* id) noexcept override { return inner_->query_interface(id); }
-  sb::IParameters* parameters() noexcept override { return nullptr; }
-  int32_t activate() noexcept override { return SB_OK; }
-  void deactivate() noexcept override {}
+  explicit TimedMode(sb::IMode* inner) : WrappedMode(inner), ns_(1u << 16), fresh_(1u << 16) {}
   int32_t tick(const SbTickInput* in, SbTickOutput* out) noexcept override {
     const bool fresh = in->view && in->view->generation != last_generation_;
     if (in->view) last_generation_ = in->view->generation;
@@ -163,7 +158,6 @@ class TimedMode final : public sb::IMode {
     fresh_[i] = fresh;
     return rc;
   }
-  int32_t frame(const SbFrameInput*) noexcept override { return SB_OK; }
   // Median and p99.9 [us] of every call kept, and of the calls that saw a new frame.
   void summary(double* med, double* p999, double* fresh_med, double* fresh_p999, size_t* fresh_n) const {
     std::vector<double> all, fr;
@@ -181,7 +175,6 @@ class TimedMode final : public sb::IMode {
   }
 
  private:
-  sb::IMode* inner_;
   std::vector<uint32_t> ns_;
   std::vector<uint8_t> fresh_;
   size_t n_ = 0;

@@ -83,16 +83,28 @@ inline std::vector<glm::dvec3> surface_walk(const core::Surface& s, const core::
   return path;
 }
 
-// Wraps the sticky mode: replaces the device probe with the scripted path, so the servo
-// loop's whole chain runs while the probe is known to be on the surface.
-class ScriptedProbe final : public sb::IMode {
+// A benchmark's wrapper around a mode the benchmark activates itself: the inner mode's
+// interfaces, no lifecycle or parameters of its own; the wrapper says what its tick adds.
+class WrappedMode : public sb::IMode {
  public:
-  ScriptedProbe(sb::IMode* inner, const std::vector<glm::dvec3>* path) : inner_(inner), path_(path) {}
+  explicit WrappedMode(sb::IMode* inner) : inner_(inner) {}
   void destroy() noexcept override {}
   void* query_interface(const char* id) noexcept override { return inner_->query_interface(id); }
   sb::IParameters* parameters() noexcept override { return nullptr; }
   int32_t activate() noexcept override { return SB_OK; }
   void deactivate() noexcept override {}
+  int32_t frame(const SbFrameInput*) noexcept override { return SB_OK; }
+
+ protected:
+  ~WrappedMode() = default;  // as IMode's: never deleted through the base
+  sb::IMode* inner_;
+};
+
+// Wraps the sticky mode: replaces the device probe with the scripted path, so the servo
+// loop's whole chain runs while the probe is known to be on the surface.
+class ScriptedProbe final : public WrappedMode {
+ public:
+  ScriptedProbe(sb::IMode* inner, const std::vector<glm::dvec3>* path) : WrappedMode(inner), path_(path) {}
   int32_t tick(const SbTickInput* in, SbTickOutput* out) noexcept override {
     SbTickInput copy = *in;
     const size_t n = path_->size();
@@ -104,10 +116,8 @@ class ScriptedProbe final : public sb::IMode {
     last_[0] = p.x, last_[1] = p.y, last_[2] = p.z;
     return inner_->tick(&copy, out);
   }
-  int32_t frame(const SbFrameInput*) noexcept override { return SB_OK; }
 
  private:
-  sb::IMode* inner_;
   const std::vector<glm::dvec3>* path_;
   size_t k_ = 0;
   double last_[3] = {0, 0, 0};
