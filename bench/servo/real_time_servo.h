@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <functional>
 #include <string>
 #include <thread>
@@ -44,6 +45,9 @@ inline haptics::TickStats run_real_time(core::ShadowFrameExchange& frames, sb::I
   using Clock = std::chrono::steady_clock;
   haptics::ServoConfig cfg;
   cfg.tick_budget_us = 1e9;
+  // SB_BENCH_SPIN_US: how long the servo thread busy-waits before each deadline (the
+  // loop's default 50 us; 1100 never sleeps): shows what the caches lose in each sleep.
+  if (const char* spin = std::getenv("SB_BENCH_SPIN_US")) cfg.spin_us = std::atof(spin);
   haptics::ServoLoop loop(frames, cfg);
   loop.set_device(dev);
   loop.set_mode(mode);

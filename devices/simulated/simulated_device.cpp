@@ -169,6 +169,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
       record_count_.store(0);
       record_dropped_.store(0);
       step_ = 0;
+      target_step_ = -1;
       target(0.0, x_);
       v_[0] = v_[1] = v_[2] = 0.0;
       for (double& f : force_) f = 0.0;
@@ -341,9 +342,21 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
   // [haptic] The path's buttons at time t: those of the latest point at or before t.
   uint32_t buttons_at(double t) const {
     if (path_.empty() || t < path_.front().t) return 0;
-    const auto it = std::upper_bound(path_.begin(), path_.end(), t,
-                                     [](double v, const PathPoint& p) { return v < p.t; });
-    return (it - 1)->buttons;
+    return path_[point_after(t) - 1].buttons;
+  }
+
+  // [haptic] The index of the first path point later than t (upper_bound), searched from
+  // the last answer: the clock moves forward by a fraction of a point a substep, so the
+  // answer is mostly the last one or the next.
+  size_t point_after(double t) const {
+    size_t i = path_hint_ > 0 && path_hint_ <= path_.size() && path_[path_hint_ - 1].t <= t ? path_hint_ : 0;
+    for (int k = 0; k < 8 && i < path_.size() && path_[i].t <= t; ++k) ++i;
+    if (i < path_.size() && path_[i].t <= t)
+      i = size_t(std::upper_bound(path_.begin() + ptrdiff_t(i), path_.end(), t,
+                                  [](double v, const PathPoint& p) { return v < p.t; }) -
+                 path_.begin());
+    path_hint_ = i;
+    return i;
   }
 
   // [haptic] The target position at time t [m].
@@ -352,10 +365,9 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
     if (!path_.empty()) {
       if (t <= path_.front().t) return copy3(path_.front().p, out);
       if (t >= path_.back().t) return copy3(path_.back().p, out);
-      const auto it = std::upper_bound(path_.begin(), path_.end(), t,
-                                       [](double v, const PathPoint& p) { return v < p.t; });
-      const PathPoint& b = *it;
-      const PathPoint& a = *(it - 1);
+      const size_t after = point_after(t);
+      const PathPoint& b = path_[after];
+      const PathPoint& a = path_[after - 1];
       const double s = (t - a.t) / (b.t - a.t);
       for (int i = 0; i < 3; ++i) out[i] = a.p[i] + s * (b.p[i] - a.p[i]);
       return;
@@ -387,11 +399,13 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
     if (!std::isfinite(t_s)) return;
     const int64_t goal = int64_t(std::llround(t_s / h_));
     if (goal - step_ > 10000000) step_ = goal - 10000000;  // a huge jump: skip, stay bounded
+    // Each substep's end target is the next one's start: the path is evaluated once a
+    // substep (a figure costs three sines), at the integer clock's instants.
+    if (target_step_ != step_) target(double(step_) * h_, target_at_step_);
     double p0[3], p1[3];
+    copy3(target_at_step_, p0);
     while (step_ < goal) {
-      const double t = double(step_) * h_;
-      target(t, p0);
-      target(t + h_, p1);
+      target(double(step_ + 1) * h_, p1);
       for (int i = 0; i < 3; ++i) {
         const double vt = (p1[i] - p0[i]) / h_;
         const double a = (k_ * (p0[i] - x_[i]) + c_ * (vt - v_[i]) + force_[i]) / mass_;
@@ -402,8 +416,11 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
           v_[i] = 0.0;
         }
       }
+      copy3(p1, p0);
       ++step_;
     }
+    copy3(p0, target_at_step_);
+    target_step_ = step_;
   }
 
   static constexpr double ZERO[3] = {0, 0, 0};
@@ -477,6 +494,7 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
   sb::ParamTable params_;
   bool open_ = false;
   std::vector<PathPoint> path_;
+  mutable size_t path_hint_ = 0;  // point_after's last answer (haptic thread, or main before the servo starts)
   bool loop_ = false;  // figure=trace on a closed path: round and round
   // Snapshot of the parameters at open(), read by the haptic thread.
   int figure_ = FIG_CIRCLE;
@@ -485,6 +503,8 @@ class SimulatedDevice final : public sb::IDevice, public sb::ISimulatedRecord, p
   int substeps_ = 10;
   // Hand state, haptic thread only.
   int64_t step_ = 0;
+  int64_t target_step_ = -1;  // target_at_step_ is the target at this substep (-1: none yet)
+  double target_at_step_[3] = {0, 0, 0};
   double x_[3] = {0, 0, 0}, v_[3] = {0, 0, 0}, force_[3] = {0, 0, 0};
   double last_t_ = 0;
   std::atomic<bool> output_enabled_{false};
