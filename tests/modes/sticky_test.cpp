@@ -649,6 +649,128 @@ TEST(sticky, a_traversal_of_the_trefoil_diagram_yields_its_gauss_code_over_under
 
 // [SECTION] Predictive assistance
 
+// A probe path over surface s under view: from face centroid to a neighbour's centroid
+// through their shared edge's midpoint, a random number of ticks a hop (1 to 40: fast
+// and slow stretches), off the surface by an offset that drifts and a jitter of random
+// size each tick.
+std::vector<glm::dvec3> random_probe_path(const core::Surface& s, const core::View4& view, size_t ticks, uint32_t seed) {
+  const auto nb = core::triangle_adjacency(s);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto centroid = [&](uint32_t f) {
+    const auto& t = s.triangles[f];
+    return (s.positions[t[0]] + s.positions[t[1]] + s.positions[t[2]]) / 3.0;
+  };
+  std::vector<glm::dvec3> path;
+  uint32_t f = uint32_t(rng() % s.triangles.size());
+  glm::dvec3 offset(0.002, -0.001, 0.0015);
+  while (path.size() < ticks) {
+    const int e = int(rng() % 3);
+    const uint32_t g = nb[f][e];
+    if (g == core::kNoNeighbor) continue;
+    const auto& t = s.triangles[f];
+    const glm::dvec4 a = centroid(f), mid = 0.5 * (s.positions[t[e]] + s.positions[t[(e + 1) % 3]]), b = centroid(g);
+    const int n = 1 + int(rng() % 40);
+    const double jitter = std::pow(10.0, -6 + 3 * (u(rng) + 1) / 2);  // 1e-6 to 1e-3 su
+    for (int i = 0; i < 2 * n && path.size() < ticks; ++i) {
+      const double x = double(i % n) / n;
+      const glm::dvec4 q = i < n ? a + (mid - a) * x : mid + (b - mid) * x;
+      offset += 1e-4 * glm::dvec3(u(rng), u(rng), u(rng));
+      offset = glm::clamp(offset, -0.01, 0.01);
+      path.push_back(core::project(view, q).position + offset + jitter * glm::dvec3(u(rng), u(rng), u(rng)));
+    }
+    f = g;
+  }
+  return path;
+}
+
+// The mode keeps each face's vertices and neighbours while the item's topology stays (its
+// id and topology version): the same contact faces, barycentrics, depths, forces and
+// events, tick for tick, as a mode shown the same frames with the topology version bumped
+// in each (so it asks the host for every face again), over random probe paths on three
+// surfaces (the flat torus and the spun trefoil, whose frames carry their sheet crossings,
+// and the 60 x 60 Clifford torus, whose check searches the shadow), a new frame every 24
+// ticks with the view turned and 20 random vertices moved (a new geometry version), and
+// halfway a new topology (the triangles in another order, its topology version bumped).
+TEST(sticky, faces_kept_across_views_and_versions_of_one_topology_give_the_answers_of_faces_asked_again) {
+  const std::vector<std::shared_ptr<const core::Surface>> surfaces = {
+      std::make_shared<const core::Surface>(std::move(build("flat_torus", {}).surfaces.at(0))), test::spun_trefoil(),
+      clifford_60()};
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-1, 1);
+  size_t ticks = 0, contact = 0, crossings = 0;
+  for (size_t k = 0; k < surfaces.size(); ++k) {
+    core::View4 view;
+    view.rotation = random_rotation(rng);
+    const auto path = random_probe_path(*surfaces[k], view, 1920, uint32_t(200 + k));
+    // f = 40 (x - p), at most 3 N: the contact point x from the force.
+    const std::map<std::string, std::string> params = {{"alpha", "40"}, {"damping", "0"}, {"max_force", "3"}};
+    ModeDriver kept(params), asked(params);
+    auto moved = std::make_shared<core::Surface>(*surfaces[k]);
+    core::View4 turned = view;
+    std::unique_ptr<core::ShadowFrame> kept_frame, asked_frame;
+    uint64_t version = 0, topology = 1;
+    for (size_t i = 0; i < path.size(); ++i) {
+      if (i % 24 == 0) {
+        ++version;
+        auto next = std::make_shared<core::Surface>(*moved);
+        for (int m = 0; m < 20; ++m) {
+          glm::dvec4& x = next->positions[rng() % next->positions.size()];
+          x += 1e-3 * glm::dvec4(u(rng), u(rng), u(rng), u(rng));
+        }
+        if (i == path.size() / 2) {  // halfway: the same shape, its triangles in another order
+          std::shuffle(next->triangles.begin(), next->triangles.end(), rng);
+          next->grid_u = next->grid_v = 0;
+          topology = 2;
+        }
+        moved = next;
+        turned.rotation = core::plane_rotation(core::Plane::XW, 1e-4 * double(i)) * view.rotation;
+        auto frame_with = [&](uint64_t topology_version) {
+          std::vector<core::ShadowItemData> items(1);
+          items[0].surface = moved;
+          items[0].id = 7, items[0].geometry_version = version, items[0].topology_version = topology_version;
+          return std::make_unique<core::ShadowFrame>(version, turned, std::move(items));
+        };
+        kept_frame = frame_with(topology);
+        asked_frame = frame_with(version);
+      }
+      const double p[3] = {path[i].x, path[i].y, path[i].z};
+      const SbTickOutput a = kept.step(kept_frame->abi(), p), b = asked.step(asked_frame->abi(), p);
+      const SbModeStats sa = kept.read(), sb = asked.read();
+      ++ticks;
+      contact += sa.in_contact;
+      ASSERT_EQ(sa.in_contact, sb.in_contact) << "surface " << k << " tick " << i;
+      ASSERT_EQ(sa.contact_element, sb.contact_element) << "surface " << k << " tick " << i;
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(sa.contact_bary[c], sb.contact_bary[c]) << "surface " << k << " tick " << i;
+        ASSERT_EQ(a.force_n[c], b.force_n[c]) << "surface " << k << " tick " << i;
+      }
+      ASSERT_EQ(sa.contact_w, sb.contact_w) << "surface " << k << " tick " << i;
+      ASSERT_EQ(a.event_count, b.event_count) << "surface " << k << " tick " << i;
+      if (sa.in_contact) {  // and the contact point is on the face the frame names so
+        const auto& t = moved->triangles.at(sa.contact_element);
+        glm::dvec3 x(0);
+        for (int c = 0; c < 3; ++c) x += sa.contact_bary[c] * core::project(turned, moved->positions[t[c]]).position;
+        glm::dvec3 f = 40.0 * (x - path[i]);
+        if (glm::length(f) > 3) f *= 3 / glm::length(f);  // max_force
+        for (int c = 0; c < 3; ++c) ASSERT_NEAR(a.force_n[c], f[c], 1e-9) << "surface " << k << " tick " << i;
+      }
+      for (uint32_t e = 0; e < a.event_count; ++e) {
+        EXPECT_EQ(a.events[e].type, b.events[e].type);
+        EXPECT_EQ(a.events[e].a, b.events[e].a);
+        EXPECT_EQ(a.events[e].b, b.events[e].b);
+      }
+    }
+    const SbModeStats sa = kept.read(), sb = asked.read();
+    EXPECT_EQ(sa.crossing_events, sb.crossing_events);
+    EXPECT_EQ(sa.local_model_faces_median, sb.local_model_faces_median);
+    EXPECT_EQ(sa.local_model_faces_max, sb.local_model_faces_max);
+    crossings += sa.crossing_events;
+  }
+  EXPECT_GT(contact, ticks * 9 / 10);  // the paths stay on the surfaces
+  EXPECT_GE(crossings, 5u);            // and pass other sheets
+}
+
 TEST(sticky, predictive_force_lies_in_the_contact_facet_and_pulls_along_the_motion) {
   core::Geometry g = build("flat_torus", {});
   auto s = std::make_shared<const core::Surface>(std::move(g.surfaces.at(0)));

@@ -91,7 +91,9 @@ struct ProjCache {
 // are cold after every sleep of the servo thread, and a face looked up costs its two lines
 // instead of the triangle's, the neighbours' (through the service) and its three vertex
 // lookups' (stamp, id and projection each). Direct-mapped by face id; the projection
-// cache's epoch.
+// cache's epoch. Its vertices and neighbours are the item's topology: a record stamped
+// since the topology's first epoch is projected again under a new view or geometry
+// version of that topology, its neighbours kept.
 struct alignas(64) FaceRec {
   uint32_t face = 0, stamp = 0;
   uint32_t nb[3] = {};   // SB_NO_NEIGHBOR at a boundary, or all of them where the host refused
@@ -182,6 +184,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
     crossing_count_ = 0;
     passages_ = 0;
     near_other_ = false;
+    pc_item_id_ = 0;  // the records' topology is asked again from the next view on
     for (auto& k : kf_) k = sb::sticky::Kalman1{};
     for (auto& h : hist_) h.store(0, std::memory_order_relaxed);
     contact_ticks_.store(0, std::memory_order_relaxed);
@@ -280,8 +283,19 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
         std::memcmp(v.rotation, pc_rotation_, sizeof(pc_rotation_)) == 0)
       return;
     pc_.invalidate();
-    if (pc_.epoch == 1)  // wrapped: no record may keep a stamp of the new epochs
+    if (pc_.epoch == 1) {  // wrapped: no record may keep a stamp of the new epochs
       for (FaceRec& r : faces_) r.stamp = 0;
+      topology_epoch_ = 1;
+    }
+    // The same topology: the item's id (never reused, 0 where the host gives none) and its
+    // topology version, which a host of ABI 1.1 bumps whenever its counts or triangles
+    // change. Otherwise the records of earlier epochs hold another topology.
+    const bool known = it.struct_size >= SB_SHADOW_ITEM_SIZE_1_1 && it.item_id != 0;
+    if (!known || it.item_id != pc_item_id_ || it.topology_version != pc_topology_version_) {
+      topology_epoch_ = pc_.epoch;
+      pc_item_id_ = known ? it.item_id : 0;
+      pc_topology_version_ = known ? it.topology_version : 0;
+    }
     pc_view_ = &v, pc_generation_ = v.generation, pc_item_ = item_, pc_positions_ = it.positions;
     pc_projection_ = v.projection, pc_eye_ = v.eye_distance;
     std::memcpy(pc_rotation_, v.rotation, sizeof(pc_rotation_));
@@ -356,6 +370,17 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   const FaceRec& face(const SbShadowView& v, const SbShadowItem& it, uint32_t f) {
     FaceRec& r = faces_[face_slot(f)];
     if (r.stamp == pc_.epoch && r.face == f) return r;
+    // Filled under an earlier view or version of this topology: its vertices projected
+    // again, its neighbours kept (unless the host refused them: asked again).
+    if (r.face == f && r.stamp >= topology_epoch_ &&
+        (r.nb[0] != SB_NO_NEIGHBOR || r.nb[1] != SB_NO_NEIGHBOR || r.nb[2] != SB_NO_NEIGHBOR)) {
+      for (int k = 0; k < 3; ++k) {
+        const double* c = pc_.get(v, it, r.vid[k]);
+        for (int i = 0; i < 4; ++i) r.q[k][i] = c[i];
+      }
+      r.stamp = pc_.epoch;
+      return r;
+    }
     const uint32_t* t = it.triangles + 3 * size_t(f);
     for (int k = 0; k < 3; ++k) {
       r.vid[k] = t[k];
@@ -878,6 +903,9 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   const SbShadowView* pc_view_ = nullptr;
   uint64_t pc_generation_ = 0;
   uint32_t pc_item_ = ~0u;
+  // The topology the records stamped since topology_epoch_ hold (item id 0: unknown).
+  uint64_t pc_item_id_ = 0, pc_topology_version_ = 0;
+  uint32_t topology_epoch_ = 1;
   const double* pc_positions_ = nullptr;
   uint32_t pc_projection_ = ~0u;
   double pc_eye_ = 0;
