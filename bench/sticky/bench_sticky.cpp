@@ -230,28 +230,37 @@ BENCHMARK(BM_Tick)->Args({0, 20000, 1})->Args({1, 20000, 1})->Args({1, 20000, 0}
 // The sticky mode ticked by hand (no servo loop, no device) on one surface in a seeded
 // random view, its probe walking a closed path over the surface there and back.
 struct ModeOnSurface {
+  std::shared_ptr<const core::Surface> surface;
+  core::View4 view;
   std::vector<glm::dvec3> path;
   std::unique_ptr<core::ShadowFrame> frame;
   std::unique_ptr<loader::ModeInstance> mode;
   SbTickInput in{};
   size_t i = 0;
-  ModeOnSurface(const std::shared_ptr<const core::Surface>& s, size_t points, int64_t check_every) {
-    core::View4 view;
+  ModeOnSurface(const std::shared_ptr<const core::Surface>& s, size_t points, int64_t check_every) : surface(s) {
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> a(-3.1, 3.1);
     view.rotation = core::so4_from_angles({a(rng), a(rng), a(rng), a(rng), a(rng), a(rng)});
     path = surface_walk(*s, view, points, 4, 9);
-    std::vector<core::ShadowItemData> items(1);
-    items[0].surface = s;
-    frame = std::make_unique<core::ShadowFrame>(1, view, std::move(items));
+    turn(0);
     std::string error;
     mode = harness().host.create_mode("sticky", &error);
     loader::set_param_text(mode->get()->parameters(), "check_every", std::to_string(check_every), &error);
     mode->get()->activate();
     in.struct_size = sizeof in;
-    in.view = &frame->abi();
     in.probe.dt_s = 1e-3;
     in.probe.su_per_m = 10;
+  }
+  // A new frame, the view turned by 1e-7 g rad (as a user turning it: the walk stays on the
+  // surface), the surface the same item of the same topology (its id and versions).
+  void turn(uint64_t g) {
+    core::View4 turned = view;
+    turned.rotation = core::plane_rotation(core::Plane::XW, 1e-7 * double(g)) * view.rotation;
+    std::vector<core::ShadowItemData> items(1);
+    items[0].surface = surface;
+    items[0].id = 1, items[0].geometry_version = 1, items[0].topology_version = 1;
+    frame = std::make_unique<core::ShadowFrame>(1 + g, turned, std::move(items));
+    in.view = &frame->abi();
   }
   // The probe at the walk's next point (there and back: continuous), one tick later.
   void next_probe() {
@@ -285,16 +294,20 @@ BENCHMARK(BM_ModeTick)->Args({0, 4})->Args({0, 100})->Args({1, 4})->Args({1, 100
 
 // The same mode tick on the 1M torus with cold caches, as in real time after the servo
 // thread's sleep: before each tick a pass over arg 1 MB of other memory (2: the core's L2
-// and more; 8: much of the shared L3 too), timed tick by tick; arg 0 = check_every.
-// Counters: the ticks' median, p99 and p99.9 [us] (the flush left out).
+// and more; 8: much of the shared L3 too), timed tick by tick; arg 0 = check_every; arg 2
+// (when given) = a new view every that many ticks, as bench_edit's turn every 16 ms.
+// Counters: the ticks' median, p99 and p99.9 [us] (the flush and the new frames left out).
 void BM_ModeTickCold(benchmark::State& state) {
   ModeOnSurface rig(million_torus(), 20000, state.range(0));
+  const int64_t turn_every = state.range(2);
+  uint64_t turns = 0;
   sb::IMode* mode = rig.mode->get();
   std::vector<char> other(size_t(state.range(1)) << 20);
   std::vector<double> us;
   us.reserve(size_t(state.max_iterations));
   for (auto _ : state) {
     state.PauseTiming();
+    if (turn_every > 0 && rig.i > 0 && rig.i % size_t(turn_every) == 0) rig.turn(++turns);
     for (size_t b = 0; b < other.size(); b += 64) other[b] = char(other[b] + 1);
     rig.next_probe();
     SbTickOutput out{};
@@ -314,7 +327,7 @@ void BM_ModeTickCold(benchmark::State& state) {
   mode->deactivate();
   benchmark::DoNotOptimize(other.data());
 }
-BENCHMARK(BM_ModeTickCold)->Args({4, 2})->Args({4, 8})->Args({100, 8})->Iterations(8000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ModeTickCold)->Args({4, 2, 0})->Args({4, 8, 0})->Args({100, 8, 0})->Args({4, 2, 16})->Iterations(8000)->Unit(benchmark::kMicrosecond);
 
 // The sticky check's search for other sheets alone (points_within_outside_depth through the
 // service: within 0.02 su of the contact, w outside its +- 0.02, at most 16), on the 1M
