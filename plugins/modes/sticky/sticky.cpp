@@ -65,21 +65,23 @@ struct Hit {
 // looked up. Invalidated (a new epoch) whenever the view, the item or its positions change.
 struct ProjCache {
   static constexpr uint32_t kSlots = 512;
+  struct alignas(64) Slot {  // one cache line a lookup
+    uint32_t stamp = 0, id = 0;
+    double q[4] = {};  // shadow x, y, z and w
+  };
   uint32_t epoch = 1;
-  uint32_t stamp[kSlots] = {};
-  uint32_t id[kSlots] = {};
-  double q[kSlots][4] = {};  // shadow x, y, z and w
+  Slot slot[kSlots];
   const double* get(const SbShadowView& v, const SbShadowItem& it, uint32_t vid) {
-    const uint32_t h = (vid * 2654435761u) >> 23;  // top 9 bits: 512 slots
-    if (stamp[h] != epoch || id[h] != vid) {
-      project(v, it.positions + 4 * size_t(vid), q[h], &q[h][3]);
-      stamp[h] = epoch, id[h] = vid;
+    Slot& e = slot[(vid * 2654435761u) >> 23];  // top 9 bits: 512 slots
+    if (e.stamp != epoch || e.id != vid) {
+      project(v, it.positions + 4 * size_t(vid), e.q, &e.q[3]);
+      e.stamp = epoch, e.id = vid;
     }
-    return q[h];
+    return e.q;
   }
   void invalidate() {
     if (++epoch == 0) {  // wrapped: clear once every 2^32 epochs
-      std::memset(stamp, 0, sizeof(stamp));
+      for (Slot& e : slot) e.stamp = 0;
       epoch = 1;
     }
   }
