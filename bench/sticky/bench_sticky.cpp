@@ -296,18 +296,21 @@ BENCHMARK(BM_ModeTick)->Args({0, 4})->Args({0, 100})->Args({1, 4})->Args({1, 100
 // thread's sleep: before each tick a pass over arg 1 MB of other memory (2: the core's L2
 // and more; 8: much of the shared L3 too), timed tick by tick; arg 0 = check_every; arg 2
 // (when given) = a new view every that many ticks, as bench_edit's turn every 16 ms.
-// Counters: the ticks' median, p99 and p99.9 [us] (the flush and the new frames left out).
+// Counters: the ticks' median, p99 and p99.9 [us] (the flush and the new frames left out),
+// and the median and p99 of the ticks on a new frame.
 void BM_ModeTickCold(benchmark::State& state) {
   ModeOnSurface rig(million_torus(), 20000, state.range(0));
   const int64_t turn_every = state.range(2);
   uint64_t turns = 0;
   sb::IMode* mode = rig.mode->get();
   std::vector<char> other(size_t(state.range(1)) << 20);
-  std::vector<double> us;
+  std::vector<double> us, fresh_us;  // fresh: the ticks on a new frame
   us.reserve(size_t(state.max_iterations));
+  fresh_us.reserve(size_t(state.max_iterations));
   for (auto _ : state) {
     state.PauseTiming();
-    if (turn_every > 0 && rig.i > 0 && rig.i % size_t(turn_every) == 0) rig.turn(++turns);
+    const bool fresh = turn_every > 0 && rig.i > 0 && rig.i % size_t(turn_every) == 0;
+    if (fresh) rig.turn(++turns);
     for (size_t b = 0; b < other.size(); b += 64) other[b] = char(other[b] + 1);
     rig.next_probe();
     SbTickOutput out{};
@@ -315,13 +318,17 @@ void BM_ModeTickCold(benchmark::State& state) {
     const auto t0 = std::chrono::steady_clock::now();
     mode->tick(&rig.in, &out);
     us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    if (fresh) fresh_us.push_back(us.back());
     benchmark::DoNotOptimize(out.force_n[0]);
   }
-  std::sort(us.begin(), us.end());
-  auto q = [&](double f) { return us.empty() ? 0.0 : us[std::min(us.size() - 1, size_t(f * double(us.size())))]; };
-  state.counters["median_us"] = q(0.5);
-  state.counters["p99_us"] = q(0.99);
-  state.counters["p999_us"] = q(0.999);
+  auto q = [](std::vector<double>& v, double f) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, size_t(f * double(v.size())))];
+  };
+  state.counters["median_us"] = q(us, 0.5);
+  state.counters["p99_us"] = q(us, 0.99);
+  state.counters["p999_us"] = q(us, 0.999);
+  if (turn_every > 0) state.counters["fresh_median_us"] = q(fresh_us, 0.5), state.counters["fresh_p99_us"] = q(fresh_us, 0.99);
   const SbModeStats st = stats_of(mode);
   state.counters["crossings"] = double(st.crossing_events);
   mode->deactivate();
