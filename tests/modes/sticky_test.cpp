@@ -4,6 +4,8 @@
 //     along closed paths through every self-intersection curve of the shadow;
 //   - no snagging along a fold (silhouette) of the spun trefoil;
 //   - the trefoil diagram traversed yields its Gauss code's over/under sequence;
+//   - faces kept across views and versions of one topology give the answers of faces
+//     asked again, tick for tick;
 //   - the Kalman filter beats the raw finite difference on velocity.
 #include <algorithm>
 #include <cmath>
