@@ -865,59 +865,56 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
 
   sb::IHost* host_;
   sb::ParamTable params_;
+
+  // What every tick reads or writes, side by side: a few cache lines, cold after each
+  // sleep of the servo thread. The tables follow.
   sb::IShadowQuery* query_ = nullptr;
   sb::IShadowQuery2* query2_ = nullptr;
-  bool piece_complete_ = true;  // build_own_piece did not hit its cap
   const SbTickInput* in_ = nullptr;
   SbTickOutput* out_ = nullptr;
-
   bool in_contact_ = false;
+  bool near_other_ = false;
+  bool piece_complete_ = true;  // build_own_piece did not hit its cap
   uint32_t item_ = 0, element_ = 0;
+  uint32_t check_counter_ = 0, passages_ = 0, crossing_count_ = 0;
+  uint32_t stamp_now_ = 0, heap_n_ = 0, best_at_ = 0, local_n_ = 0;
   double seg_t_ = 0, contact_w_ = 0, last_pos_[3] = {0, 0, 0}, bary_[3] = {1, 0, 0};
   uint64_t generation_ = ~uint64_t(0);
   double curve_z_ = 0;
+  // What the projection cache and the face records hold: the view, the item, its positions.
+  const SbShadowView* pc_view_ = nullptr;
+  uint64_t pc_generation_ = 0;
+  uint32_t pc_item_ = ~0u;
+  uint32_t pc_projection_ = ~0u;
+  // The topology the records stamped since topology_epoch_ hold (item id 0: unknown).
+  uint64_t pc_item_id_ = 0, pc_topology_version_ = 0;
+  uint32_t topology_epoch_ = 1;
+  const double* pc_positions_ = nullptr;
+  double pc_eye_ = 0;
+  double pc_rotation_[16] = {};
+  sb::sticky::Kalman1 kf_[3];
+  std::atomic<uint64_t> contact_ticks_{0}, sheet_jumps_{0}, crossing_events_{0};
+  std::atomic<uint32_t> max_faces_seen_{0};
+  std::atomic<uint32_t> pub_contact_{0}, pub_item_{0}, pub_element_{0};
+  std::atomic<double> pub_bary_[3] = {}, pub_w_{0};
 
   SbCrossingInfo crossings_[kMaxCrossings];
-  uint32_t crossing_count_ = 0;
-  uint32_t passages_ = 0;
-  bool near_other_ = false;
-  uint32_t check_counter_ = 0;
 
   struct VisitedSlot {
     uint32_t stamp, face;  // side by side: one cache line a probe
   };
   VisitedSlot visited_[kHash] = {};
-  uint32_t stamp_now_ = 0;
   double heap_d_[kHeap];
   uint32_t heap_f_[kHeap];
   uint32_t heap_at_[kHeap];
   uint32_t parent_[kMaxFaces];  // walk tree: local_[i] was reached from local_[parent_[i]]
-  uint32_t best_at_ = 0;
-  uint32_t heap_n_ = 0;
   uint32_t local_[kMaxFaces];
   double piece_pos_[kMaxFaces][3];  // build_own_piece: each face's point nearest the contact
-  uint32_t local_n_ = 0;
-
-  sb::sticky::Kalman1 kf_[3];
 
   ProjCache pc_;
   FaceRec faces_[kFaceSlots];
-  const SbShadowView* pc_view_ = nullptr;
-  uint64_t pc_generation_ = 0;
-  uint32_t pc_item_ = ~0u;
-  // The topology the records stamped since topology_epoch_ hold (item id 0: unknown).
-  uint64_t pc_item_id_ = 0, pc_topology_version_ = 0;
-  uint32_t topology_epoch_ = 1;
-  const double* pc_positions_ = nullptr;
-  uint32_t pc_projection_ = ~0u;
-  double pc_eye_ = 0;
-  double pc_rotation_[16] = {};
 
   std::atomic<uint64_t> hist_[kHist] = {};
-  std::atomic<uint64_t> contact_ticks_{0}, sheet_jumps_{0}, crossing_events_{0};
-  std::atomic<uint32_t> max_faces_seen_{0};
-  std::atomic<uint32_t> pub_contact_{0}, pub_item_{0}, pub_element_{0};
-  std::atomic<double> pub_bary_[3] = {}, pub_w_{0};
 };
 
 }  // namespace
