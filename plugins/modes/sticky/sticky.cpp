@@ -65,21 +65,23 @@ struct Hit {
 // looked up. Invalidated (a new epoch) whenever the view, the item or its positions change.
 struct ProjCache {
   static constexpr uint32_t kSlots = 512;
+  struct alignas(64) Slot {  // one cache line a lookup
+    uint32_t stamp = 0, id = 0;
+    double q[4] = {};  // shadow x, y, z and w
+  };
   uint32_t epoch = 1;
-  uint32_t stamp[kSlots] = {};
-  uint32_t id[kSlots] = {};
-  double q[kSlots][4] = {};  // shadow x, y, z and w
+  Slot slot[kSlots];
   const double* get(const SbShadowView& v, const SbShadowItem& it, uint32_t vid) {
-    const uint32_t h = (vid * 2654435761u) >> 23;  // top 9 bits: 512 slots
-    if (stamp[h] != epoch || id[h] != vid) {
-      project(v, it.positions + 4 * size_t(vid), q[h], &q[h][3]);
-      stamp[h] = epoch, id[h] = vid;
+    Slot& e = slot[(vid * 2654435761u) >> 23];  // top 9 bits: 512 slots
+    if (e.stamp != epoch || e.id != vid) {
+      project(v, it.positions + 4 * size_t(vid), e.q, &e.q[3]);
+      e.stamp = epoch, e.id = vid;
     }
-    return q[h];
+    return e.q;
   }
   void invalidate() {
     if (++epoch == 0) {  // wrapped: clear once every 2^32 epochs
-      std::memset(stamp, 0, sizeof(stamp));
+      for (Slot& e : slot) e.stamp = 0;
       epoch = 1;
     }
   }
@@ -91,7 +93,9 @@ struct ProjCache {
 // are cold after every sleep of the servo thread, and a face looked up costs its two lines
 // instead of the triangle's, the neighbours' (through the service) and its three vertex
 // lookups' (stamp, id and projection each). Direct-mapped by face id; the projection
-// cache's epoch.
+// cache's epoch. Its vertices and neighbours are the item's topology: a record stamped
+// since the topology's first epoch is projected again under a new view or geometry
+// version of that topology, its neighbours kept.
 struct alignas(64) FaceRec {
   uint32_t face = 0, stamp = 0;
   uint32_t nb[3] = {};   // SB_NO_NEIGHBOR at a boundary, or all of them where the host refused
@@ -182,6 +186,7 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
     crossing_count_ = 0;
     passages_ = 0;
     near_other_ = false;
+    pc_item_id_ = 0;  // the records' topology is asked again from the next view on
     for (auto& k : kf_) k = sb::sticky::Kalman1{};
     for (auto& h : hist_) h.store(0, std::memory_order_relaxed);
     contact_ticks_.store(0, std::memory_order_relaxed);
@@ -280,8 +285,19 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
         std::memcmp(v.rotation, pc_rotation_, sizeof(pc_rotation_)) == 0)
       return;
     pc_.invalidate();
-    if (pc_.epoch == 1)  // wrapped: no record may keep a stamp of the new epochs
+    if (pc_.epoch == 1) {  // wrapped: no record may keep a stamp of the new epochs
       for (FaceRec& r : faces_) r.stamp = 0;
+      topology_epoch_ = 1;
+    }
+    // The same topology: the item's id (never reused, 0 where the host gives none) and its
+    // topology version, which a host of ABI 1.1 bumps whenever its counts or triangles
+    // change. Otherwise the records of earlier epochs hold another topology.
+    const bool known = it.struct_size >= SB_SHADOW_ITEM_SIZE_1_1 && it.item_id != 0;
+    if (!known || it.item_id != pc_item_id_ || it.topology_version != pc_topology_version_) {
+      topology_epoch_ = pc_.epoch;
+      pc_item_id_ = known ? it.item_id : 0;
+      pc_topology_version_ = known ? it.topology_version : 0;
+    }
     pc_view_ = &v, pc_generation_ = v.generation, pc_item_ = item_, pc_positions_ = it.positions;
     pc_projection_ = v.projection, pc_eye_ = v.eye_distance;
     std::memcpy(pc_rotation_, v.rotation, sizeof(pc_rotation_));
@@ -356,6 +372,17 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
   const FaceRec& face(const SbShadowView& v, const SbShadowItem& it, uint32_t f) {
     FaceRec& r = faces_[face_slot(f)];
     if (r.stamp == pc_.epoch && r.face == f) return r;
+    // Filled under an earlier view or version of this topology: its vertices projected
+    // again, its neighbours kept (unless the host refused them: asked again).
+    if (r.face == f && r.stamp >= topology_epoch_ &&
+        (r.nb[0] != SB_NO_NEIGHBOR || r.nb[1] != SB_NO_NEIGHBOR || r.nb[2] != SB_NO_NEIGHBOR)) {
+      for (int k = 0; k < 3; ++k) {
+        const double* c = pc_.get(v, it, r.vid[k]);
+        for (int i = 0; i < 4; ++i) r.q[k][i] = c[i];
+      }
+      r.stamp = pc_.epoch;
+      return r;
+    }
     const uint32_t* t = it.triangles + 3 * size_t(f);
     for (int k = 0; k < 3; ++k) {
       r.vid[k] = t[k];
@@ -838,56 +865,56 @@ class Sticky final : public sb::IMode, public sb::IModeStats {
 
   sb::IHost* host_;
   sb::ParamTable params_;
+
+  // What every tick reads or writes, side by side: a few cache lines, cold after each
+  // sleep of the servo thread. The tables follow.
   sb::IShadowQuery* query_ = nullptr;
   sb::IShadowQuery2* query2_ = nullptr;
-  bool piece_complete_ = true;  // build_own_piece did not hit its cap
   const SbTickInput* in_ = nullptr;
   SbTickOutput* out_ = nullptr;
-
   bool in_contact_ = false;
+  bool near_other_ = false;
+  bool piece_complete_ = true;  // build_own_piece did not hit its cap
   uint32_t item_ = 0, element_ = 0;
+  uint32_t check_counter_ = 0, passages_ = 0, crossing_count_ = 0;
+  uint32_t stamp_now_ = 0, heap_n_ = 0, best_at_ = 0, local_n_ = 0;
   double seg_t_ = 0, contact_w_ = 0, last_pos_[3] = {0, 0, 0}, bary_[3] = {1, 0, 0};
   uint64_t generation_ = ~uint64_t(0);
   double curve_z_ = 0;
+  // What the projection cache and the face records hold: the view, the item, its positions.
+  const SbShadowView* pc_view_ = nullptr;
+  uint64_t pc_generation_ = 0;
+  uint32_t pc_item_ = ~0u;
+  uint32_t pc_projection_ = ~0u;
+  // The topology the records stamped since topology_epoch_ hold (item id 0: unknown).
+  uint64_t pc_item_id_ = 0, pc_topology_version_ = 0;
+  uint32_t topology_epoch_ = 1;
+  const double* pc_positions_ = nullptr;
+  double pc_eye_ = 0;
+  double pc_rotation_[16] = {};
+  sb::sticky::Kalman1 kf_[3];
+  std::atomic<uint64_t> contact_ticks_{0}, sheet_jumps_{0}, crossing_events_{0};
+  std::atomic<uint32_t> max_faces_seen_{0};
+  std::atomic<uint32_t> pub_contact_{0}, pub_item_{0}, pub_element_{0};
+  std::atomic<double> pub_bary_[3] = {}, pub_w_{0};
 
   SbCrossingInfo crossings_[kMaxCrossings];
-  uint32_t crossing_count_ = 0;
-  uint32_t passages_ = 0;
-  bool near_other_ = false;
-  uint32_t check_counter_ = 0;
 
   struct VisitedSlot {
     uint32_t stamp, face;  // side by side: one cache line a probe
   };
   VisitedSlot visited_[kHash] = {};
-  uint32_t stamp_now_ = 0;
   double heap_d_[kHeap];
   uint32_t heap_f_[kHeap];
   uint32_t heap_at_[kHeap];
   uint32_t parent_[kMaxFaces];  // walk tree: local_[i] was reached from local_[parent_[i]]
-  uint32_t best_at_ = 0;
-  uint32_t heap_n_ = 0;
   uint32_t local_[kMaxFaces];
   double piece_pos_[kMaxFaces][3];  // build_own_piece: each face's point nearest the contact
-  uint32_t local_n_ = 0;
-
-  sb::sticky::Kalman1 kf_[3];
 
   ProjCache pc_;
   FaceRec faces_[kFaceSlots];
-  const SbShadowView* pc_view_ = nullptr;
-  uint64_t pc_generation_ = 0;
-  uint32_t pc_item_ = ~0u;
-  const double* pc_positions_ = nullptr;
-  uint32_t pc_projection_ = ~0u;
-  double pc_eye_ = 0;
-  double pc_rotation_[16] = {};
 
   std::atomic<uint64_t> hist_[kHist] = {};
-  std::atomic<uint64_t> contact_ticks_{0}, sheet_jumps_{0}, crossing_events_{0};
-  std::atomic<uint32_t> max_faces_seen_{0};
-  std::atomic<uint32_t> pub_contact_{0}, pub_item_{0}, pub_element_{0};
-  std::atomic<double> pub_bary_[3] = {}, pub_w_{0};
 };
 
 }  // namespace
