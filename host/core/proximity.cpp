@@ -218,6 +218,44 @@ double interior_triangle_triangle(const double* a0, const double* a1, const doub
   return INFINITY;
 }
 
+// The unit direction from a's point to b's at the closest points of faces fa of A and fb
+// of B (numbered 0-2 vertices, 3-5 edges from vertex k to k + 1, 6 the triangle), or zeros
+// (no face pair, a singular solve, or points that coincide).
+void face_pair_direction(const double* const* A, const double* const* B, int fa, int fb, uint32_t dim, double* dir) {
+  for (uint32_t i = 0; i < dim; ++i) dir[i] = 0;
+  if (fa < 0 || fb < 0) return;
+  const double* P[3];
+  const double* Q[3];
+  auto face = [](const double* const* T, int f, const double** F) {
+    if (f < 3) return F[0] = T[f], 1;
+    if (f < 6) return F[0] = T[f - 3], F[1] = T[(f - 2) % 3], 2;
+    return F[0] = T[0], F[1] = T[1], F[2] = T[2], 3;
+  };
+  const int np = face(A, fa, P), nq = face(B, fb, Q);
+  // p = P0 + sum lam_k (P_k - P0), q = Q0 + sum mu_k (Q_k - Q0); p - q = x0 + sum of the
+  // directions, minimised over the hulls (the candidate found it inside both faces; a
+  // vertex against an edge is clamped to the edge).
+  double x0[kMaxDim], g4[4][kMaxDim], lam[4];
+  int n = 0;
+  for (uint32_t i = 0; i < dim; ++i) x0[i] = P[0][i] - Q[0][i];
+  for (int k = 1; k < np; ++k, ++n)
+    for (uint32_t i = 0; i < dim; ++i) g4[n][i] = P[k][i] - P[0][i];
+  for (int k = 1; k < nq; ++k, ++n)
+    for (uint32_t i = 0; i < dim; ++i) g4[n][i] = Q[0][i] - Q[k][i];
+  auto g = [&](int k) -> const double* { return g4[k]; };
+  if (n > 0 && !affine_minimiser(x0, g, n, dim, lam)) return;
+  if (n == 1) lam[0] = std::clamp(lam[0], 0.0, 1.0);
+  double l2 = 0;
+  for (uint32_t i = 0; i < dim; ++i) {
+    double v = x0[i];
+    for (int k = 0; k < n; ++k) v += lam[k] * g4[k][i];
+    dir[i] = -v;  // q - p
+    l2 += v * v;
+  }
+  const double l = std::sqrt(l2);
+  for (uint32_t i = 0; i < dim; ++i) dir[i] = l > 0 ? dir[i] / l : 0.0;
+}
+
 }  // namespace
 
 double triangle_triangle_distance(const double* a0, const double* a1, const double* a2, const double* b0,
@@ -247,7 +285,7 @@ double triangle_triangle_distance(const double* a0, const double* a1, const doub
 }
 
 double triangle_triangle_distance_below(const double* a0, const double* a1, const double* a2, const double* b0,
-                                        const double* b1, const double* b2, double cap, uint32_t dim) {
+                                        const double* b1, const double* b2, double cap, uint32_t dim, double* dir) {
   if (bad_dim(dim)) return NAN;
   const double* A[3] = {a0, a1, a2};
   const double* B[3] = {b0, b1, b2};
@@ -268,6 +306,11 @@ double triangle_triangle_distance_below(const double* a0, const double* a1, cons
   boxes(A, alo, ahi);
   boxes(B, blo, bhi);
   double best = INFINITY, skipped = INFINITY;
+  // The face pair of the least candidate so far (faces numbered as the boxes), for dir.
+  int best_fa = -1, best_fb = -1;
+  auto take = [&](double d, int fa, int fb) {
+    if (d < best) best = d, best_fa = fa, best_fb = fb;
+  };
   // Whether face pair (fa of a, fb of b) can hold a candidate below min(best, cap).
   auto want = [&](int fa, int fb) {
     double s = 0;
@@ -283,21 +326,21 @@ double triangle_triangle_distance_below(const double* a0, const double* a1, cons
   // The candidates of triangle_triangle_distance, vertex against interior first (the
   // least for elements lying along each other, so that the rest is passed over sooner).
   for (int i = 0; i < 3; ++i) {
-    if (want(i, 6)) best = std::min(best, interior_point_triangle(A[i], b0, b1, b2, dim));
-    if (want(6, i)) best = std::min(best, interior_point_triangle(B[i], a0, a1, a2, dim));
+    if (want(i, 6)) take(interior_point_triangle(A[i], b0, b1, b2, dim), i, 6);
+    if (want(6, i)) take(interior_point_triangle(B[i], a0, a1, a2, dim), 6, i);
   }
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) {
-      if (want(i, 3 + k)) best = std::min(best, closest_point_segment(A[i], B[k], B[(k + 1) % 3], dim).distance);
-      if (want(3 + k, i)) best = std::min(best, closest_point_segment(B[i], A[k], A[(k + 1) % 3], dim).distance);
-      if (want(3 + i, 3 + k))
-        best = std::min(best, interior_segment_segment(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim));
+      if (want(i, 3 + k)) take(closest_point_segment(A[i], B[k], B[(k + 1) % 3], dim).distance, i, 3 + k);
+      if (want(3 + k, i)) take(closest_point_segment(B[i], A[k], A[(k + 1) % 3], dim).distance, 3 + k, i);
+      if (want(3 + i, 3 + k)) take(interior_segment_segment(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim), 3 + i, 3 + k);
     }
   for (int i = 0; i < 3; ++i) {
-    if (want(3 + i, 6)) best = std::min(best, interior_segment_triangle(A[i], A[(i + 1) % 3], b0, b1, b2, dim));
-    if (want(6, 3 + i)) best = std::min(best, interior_segment_triangle(B[i], B[(i + 1) % 3], a0, a1, a2, dim));
+    if (want(3 + i, 6)) take(interior_segment_triangle(A[i], A[(i + 1) % 3], b0, b1, b2, dim), 3 + i, 6);
+    if (want(6, 3 + i)) take(interior_segment_triangle(B[i], B[(i + 1) % 3], a0, a1, a2, dim), 6, 3 + i);
   }
-  if (dim >= 4 && want(6, 6)) best = std::min(best, interior_triangle_triangle(a0, a1, a2, b0, b1, b2, dim));
+  if (dim >= 4 && want(6, 6)) take(interior_triangle_triangle(a0, a1, a2, b0, b1, b2, dim), 6, 6);
+  if (dir) face_pair_direction(A, B, best_fa, best_fb, dim, dir);
   return std::min(best, skipped);
 }
 

@@ -51,8 +51,13 @@ double triangle_triangle_distance(const double* a0, const double* a1, const doub
 // face pair whose boxes lie min(cap, the least found so far) apart or more is passed over
 // (its distance is at least that gap), the least such gap bounding the result. For callers
 // that ask whether two elements are within cap, and keep a lower bound otherwise.
+// dir (dim doubles), if given: the unit direction from a's point to b's at the closest
+// points of the least candidate found (along it the triangles' projections lie that far
+// apart; the next look at a pair that moved a little bounds it along this direction), or
+// zeros when none was found or the points coincide.
 double triangle_triangle_distance_below(const double* a0, const double* a1, const double* a2, const double* b0,
-                                        const double* b1, const double* b2, double cap, uint32_t dim);
+                                        const double* b1, const double* b2, double cap, uint32_t dim,
+                                        double* dir = nullptr);
 
 // Distance between segment [p0, p1] and triangle (a, b, c) in R^dim.
 double segment_triangle_distance(const double* p0, const double* p1, const double* a, const double* b,

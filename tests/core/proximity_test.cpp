@@ -223,6 +223,54 @@ TEST(triangle_triangle_distance_below, is_the_distance_below_the_cap_and_a_lower
     }
 }
 
+// The direction between the closest points that the capped distance gives: a unit vector
+// along which the triangles' projections lie as far apart as their distance (within
+// rounding), on the same random and lying-along pairs, whenever the distance is below the
+// cap and positive; the gap along it never exceeds the distance.
+TEST(triangle_triangle_distance_below, gives_the_direction_along_which_the_projections_are_the_distance_apart) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int along = 0;
+  for (uint32_t dim : {3u, 4u})
+    for (int k = 0; k < 400; ++k) {
+      Pt A[3], B[3];
+      for (auto& p : A) p = random_point(rng, dim);
+      for (auto& p : B) p = random_point(rng, dim);
+      if (k % 2 == 1) {  // B small, over A's plane at a height, tilted a little
+        const Pt c = bary(A[0], A[1], A[2], 0.2 + 0.3 * std::fabs(u(rng)), 0.2 + 0.3 * std::fabs(u(rng)));
+        Pt n = random_point(rng, dim);
+        const double h = 0.05 * std::fabs(u(rng));
+        for (int q = 0; q < 3; ++q)
+          for (uint32_t i = 0; i < dim; ++i)
+            B[q][i] = c[i] + 0.1 * (A[q][i] - c[i]) + 0.3 * h * u(rng) + h * n[i];
+      }
+      const double d = triangle_triangle_distance(A[0].data(), A[1].data(), A[2].data(), B[0].data(), B[1].data(),
+                                                  B[2].data(), dim);
+      for (double f : {0.5, 1.5, -1.0}) {
+        const double cap = f < 0 ? INFINITY : f * d;
+        double n[4] = {0, 0, 0, 0};
+        triangle_triangle_distance_below(A[0].data(), A[1].data(), A[2].data(), B[0].data(), B[1].data(),
+                                         B[2].data(), cap, dim, n);
+        double nn = 0, hi = -INFINITY, lo = INFINITY;
+        for (uint32_t i = 0; i < dim; ++i) nn += n[i] * n[i];
+        for (int q = 0; q < 3; ++q) {
+          double pa = 0, pb = 0;
+          for (uint32_t i = 0; i < dim; ++i) pa += n[i] * A[q][i], pb += n[i] * B[q][i];
+          hi = std::max(hi, pa);
+          lo = std::min(lo, pb);
+        }
+        if (nn == 0) continue;  // none given (only when the capped search found no candidate)
+        EXPECT_NEAR(nn, 1.0, 1e-12) << "dim " << dim << " case " << k << " cap " << f;
+        EXPECT_LE(lo - hi, d * (1 + 1e-12) + 1e-12) << "dim " << dim << " case " << k << " cap " << f;
+        if (d < cap && d > 1e-9) {
+          EXPECT_NEAR(lo - hi, d, 1e-9 * (1 + d)) << "dim " << dim << " case " << k << " cap " << f;
+          ++along;
+        }
+      }
+    }
+  EXPECT_GT(along, 1000);  // the direction was checked on most pairs
+}
+
 TEST(segment_triangle_distance, a_segment_piercing_a_triangle_in_3d_is_at_distance_zero) {
   const double a[3] = {-1, -1, 0}, b[3] = {2, -1, 0}, c[3] = {-1, 2, 0};
   const double p0[3] = {0.1, 0.1, -1}, p1[3] = {0.1, 0.1, 1};

@@ -1857,9 +1857,17 @@ struct World::Impl {
         ++solid_exact_;
         // Exact below 2 delta (the sweeps look at pairs within 1.5 delta), else a lower bound
         // of at least that: the decision is the same, and the key as good for the sweeps.
-        const double dc = distance_cur(ea, eb, 2 * delta);
+        // A pair beyond delta keeps the direction between its closest points: the cloth
+        // slides along the body, which the key charges in full, while the gap along that
+        // direction drops only by the motion across it (the pairs over a facet's neighbours,
+        // whose lower bound fell short, are then shown beyond delta at the next look).
+        dvec4 n(0);
+        const double dc = distance_cur(ea, eb, 2 * delta, &n);
         tighten(*kept, dc, ma, mb);
-        if (dc >= delta) return;
+        if (dc >= delta) {
+          if (n != dvec4(0)) dl->n = n;
+          return;
+        }
       }
       features(ea, eb, delta, slack);
     }
@@ -2021,14 +2029,19 @@ struct World::Impl {
   }
   // The exact distance of two elements at cur(); with a finite cap, two triangles' only
   // when it is below cap (else a lower bound of at least cap).
-  double distance_cur(uint32_t ea, uint32_t eb, double cap = std::numeric_limits<double>::infinity()) const {
+  // dir: if given (two triangles, a finite cap), the unit direction from a's closest point
+  // to b's, or zero (triangle_triangle_distance_below).
+  double distance_cur(uint32_t ea, uint32_t eb, double cap = std::numeric_limits<double>::infinity(),
+                      dvec4* dir = nullptr) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
     dvec4 pa[3], pb[3];
     cur_elem(A, pa);
     cur_elem(B, pb);
     if (A.n == 3 && B.n == 3 && cap < std::numeric_limits<double>::infinity())
-      return triangle_triangle_distance_below(&pa[0].x, &pa[1].x, &pa[2].x, &pb[0].x, &pb[1].x, &pb[2].x, cap, 4);
+      return triangle_triangle_distance_below(&pa[0].x, &pa[1].x, &pa[2].x, &pb[0].x, &pb[1].x, &pb[2].x, cap, 4,
+                                              dir ? &dir->x : nullptr);
+    if (dir) *dir = dvec4(0);
     return distance_pts(pa, A.n, pb, B.n);
   }
   static double distance_pts(const dvec4* pa, uint8_t na, const dvec4* pb, uint8_t nb) {
