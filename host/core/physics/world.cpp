@@ -860,6 +860,9 @@ struct World::Impl {
       double v;
     };
     mutable std::vector<Memo> mref, mep;
+    // Deformable D: each element's displacement since each epoch slot (since_epoch), once
+    // per element and query (a cloth element lying on a body has a dozen or more entries).
+    mutable std::vector<Memo> dep;
     // Two solid bodies: per entry, what its last look found. n: the unit direction (from
     // A's element towards B's) whose projection gap gave the pair's last bound at cur()
     // (zero: none yet); the gap along it where the elements are now is a lower bound
@@ -1028,6 +1031,8 @@ struct World::Impl {
   void solid_epoch(SolidPair& sp) {
     if (sp.D != NONE) {  // after solid_motion(): D's vertices now
       sp.y_ring[++sp.epoch % kEpochs] = sp.y_now;
+      sp.mgen = ++mot_gen_;  // the displacements since each epoch are this query's from here on
+      sp.dep.resize(size_t(bodies[sp.D].en) * kEpochs, {0, 0.0});
       return;
     }
     const BodyBvh::Carry c = carry_of(sp);
@@ -1098,11 +1103,17 @@ struct World::Impl {
   double since_epoch(const SolidPair& sp, const KeptPairs::Entry& q) const {
     if (sp.D != NONE) {  // the largest displacement of the D element's vertices since then
       const Body& d = bodies[sp.D];
-      const Element& el = elems[d.e0 + (sp.D == sp.H ? q.i : q.j)];
-      const std::vector<dvec4>& y = sp.y_ring[q.epoch % kEpochs];
-      double m = 0;
-      for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, dist4(sp.y_now[el.v[k] - d.v0], y[el.v[k] - d.v0]));
-      return m + sp.margin;
+      const uint32_t ed = sp.D == sp.H ? q.i : q.j, s = q.epoch % kEpochs;
+      SolidPair::Memo& mm = sp.dep[size_t(ed) * kEpochs + s];
+      if (mm.gen != sp.mgen) {
+        const Element& el = elems[d.e0 + ed];
+        const std::vector<dvec4>& y = sp.y_ring[s];
+        double m = 0;
+        for (uint8_t k = 0; k < el.n; ++k) m = std::max(m, dist4(sp.y_now[el.v[k] - d.v0], y[el.v[k] - d.v0]));
+        mm.gen = sp.mgen;
+        mm.v = m + sp.margin;
+      }
+      return mm.v;
     }
     const uint32_t e = bodies[sp.G].e0 + q.j, s = q.epoch % kEpochs, c = q.jn * kEpochs + s;
     SolidPair::Memo& mm = sp.mep[c];
@@ -1349,6 +1360,9 @@ struct World::Impl {
   // moved_in_sweep(): at the query's positions the rigid sides were at most that far
   // from there; a deformable side's motion bound is taken again at its present positions
   // (pushes of this sweep move its x).
+  uint32_t tig_e_ = NONE, tig_sp_ = NONE;  // tighten()'s memo of a deformable element's motions
+  uint64_t tig_p_ = UINT64_MAX;
+  double tig_m_ = 0, tig_pm_ = 0;
   void tighten(const Near& n, double l, double ma, double mb) {
     SolidPair& sp = solid_[n.sp];
     KeptPairs::Entry& q = sp.list.entries()[n.entry];
@@ -1360,14 +1374,22 @@ struct World::Impl {
     const uint32_t ed = a_is_d ? n.a : n.b;
     const Body& d = bodies[sp.D];
     // m: the D element's motion since the reference, p: since this query (the sweep's
-    // pushes); at the query's positions the distance was at least l - ms - p.
-    double m = 0, p = 0;
-    for (uint8_t j = 0; j < elems[ed].n; ++j) {
-      const uint32_t v = elems[ed].v[j];
-      const dvec4 y = in_solid(sp.S, x[v]);
-      m = std::max(m, dist4(y, sp.y_ref[v - d.v0]));
-      p = std::max(p, dist4(y, sp.y_now[v - d.v0]));
+    // pushes); at the query's positions the distance was at least l - ms - p. Kept for the
+    // element until a push moves x (its partners on the body come one after another; S's
+    // pose changes only between sweeps, each of which starts a new count of pushes).
+    if (ed != tig_e_ || n.sp != tig_sp_ || pushes_ != tig_p_) {
+      tig_e_ = ed;
+      tig_sp_ = n.sp;
+      tig_p_ = pushes_;
+      tig_m_ = tig_pm_ = 0;
+      for (uint8_t j = 0; j < elems[ed].n; ++j) {
+        const uint32_t v = elems[ed].v[j];
+        const dvec4 y = in_solid(sp.S, x[v]);
+        tig_m_ = std::max(tig_m_, dist4(y, sp.y_ref[v - d.v0]));
+        tig_pm_ = std::max(tig_pm_, dist4(y, sp.y_now[v - d.v0]));
+      }
     }
+    const double m = tig_m_, p = tig_pm_;
     const double ms = a_is_d ? mb : ma;
     q.k = std::max(q.k, l - ms - m - sp.margin);
     const double fresh = l - ms - p - sp.margin;
