@@ -4,6 +4,8 @@
 // among the safety pass's uncertified pairs, and every pair closer than its avoidance
 // distance at the step's end among the contact sweep's candidates.
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -22,6 +24,62 @@ using namespace test;
 using glm::dvec4;
 using Positions = PairCache::Positions;
 
+
+// The budget's bound for elements sharing a vertex against every feature the contact sweep
+// may test for them, by brute force: never above the least of them, and (elements sharing
+// one vertex in a common 3-space, a cloth's fan about a vertex bent a little) equal to it
+// but for the few pairs whose opposite face crosses the other element. Triangles sharing
+// one or two vertices, a segment and a triangle, two segments; in R^3 and R^4.
+TEST(PhysicsPairCache, TheBoundOfElementsSharingAVertexNeverExceedsTheirFeatures) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto brute = [](const Positions& p, const PairCache::Elem& A, const PairCache::Elem& B) {
+    auto in = [](const PairCache::Elem& E, uint32_t q) { return std::find(E.v, E.v + E.n, q) != E.v + E.n; };
+    auto vertex_elem = [&](uint32_t q, const PairCache::Elem& E) {
+      return E.n == 3 ? closest_point_triangle(&p[q].x, &p[E.v[0]].x, &p[E.v[1]].x, &p[E.v[2]].x, 4).distance
+                      : closest_point_segment(&p[q].x, &p[E.v[0]].x, &p[E.v[1]].x, 4).distance;
+    };
+    double d = std::numeric_limits<double>::infinity();
+    for (uint8_t k = 0; k < A.n; ++k)
+      if (!in(B, A.v[k])) d = std::min(d, vertex_elem(A.v[k], B));
+    for (uint8_t k = 0; k < B.n; ++k)
+      if (!in(A, B.v[k])) d = std::min(d, vertex_elem(B.v[k], A));
+    for (uint8_t i = 0; i < (A.n == 3 ? 3 : 1); ++i)
+      for (uint8_t j = 0; j < (B.n == 3 ? 3 : 1); ++j) {
+        const uint32_t a0 = A.v[i], a1 = A.v[(i + 1) % A.n], b0 = B.v[j], b1 = B.v[(j + 1) % B.n];
+        if (a0 == b0 || a0 == b1 || a1 == b0 || a1 == b1) continue;
+        d = std::min(d, closest_points_segment_segment(&p[a0].x, &p[a1].x, &p[b0].x, &p[b1].x, 4).distance);
+      }
+    return d;
+  };
+  int equal = 0, flat_one = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const bool flat = k % 2 == 0;  // in the 3-space w = 0, a fan about vertex 0 bent a little
+    Positions p(5);
+    for (int q = 0; q < 5; ++q) {
+      if (flat) {
+        const double a = 0.9 * q + 0.3 * u(rng), r = q == 0 ? 0.0 : 1.0 + 0.2 * u(rng);
+        p[q] = dvec4(r * std::cos(a), 0.15 * r * u(rng), r * std::sin(a), 0);
+      } else {
+        p[q] = dvec4(u(rng), u(rng), u(rng), u(rng));
+      }
+    }
+    PairCache::Elem A, B;
+    switch (k % 8 / 2) {
+      case 0: A = {{0, 1, 2}, 3, 0}, B = {{0, 3, 4}, 3, 0}; break;  // one vertex
+      case 1: A = {{0, 1, 2}, 3, 0}, B = {{2, 0, 3}, 3, 0}; break;  // an edge
+      case 2: A = {{1, 0, 2}, 3, 0}, B = {{0, 3, 0}, 2, 0}; break;  // a triangle and a segment
+      default: A = {{0, 1, 0}, 2, 0}, B = {{3, 0, 0}, 2, 0}; break;  // two segments
+    }
+    const double lb = PairCache::adjacent_feature_bound(p, A, B), d = brute(p, A, B);
+    EXPECT_LE(lb, d * (1 + 1e-12) + 1e-15) << "case " << k;
+    if (flat && k % 8 / 2 != 1) {
+      ++flat_one;
+      if (lb >= d * (1 - 1e-9)) ++equal;
+    }
+  }
+  EXPECT_GE(equal, flat_one * 9 / 10);  // as close as the features for a cloth that does not cross itself
+}
 
 TEST(PhysicsPairCache, EveryPairThatComesCloseIsReported) {
   const double delta = 0.02;
