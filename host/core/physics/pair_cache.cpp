@@ -48,8 +48,8 @@ double vertex_elem(const PairCache::Positions& p, uint32_t q, const PairCache::E
 // (a vertex of one not in the other against the other, two edges with no common end) lies
 // in Ao x B or A x Bo: a vertex or an edge without s lies in Ao (Bo), and an edge through s
 // meets only edges without s. So the lesser of those two distances, each between convex
-// sets, bounds the features' from below (equal for elements lying in a common 3-space that
-// do not cross). False when the elements share more than one vertex.
+// sets (and any lower bound of them), bounds the features' from below (equal for elements
+// lying in a common 3-space that do not cross). False when they share more than one vertex.
 bool opposite_faces(const PairCache::Elem& A, const PairCache::Elem& B, PairCache::Elem& Ao, PairCache::Elem& Bo) {
   uint8_t shared = 0;
   Ao = {{0, 0, 0}, 0, A.body};
@@ -64,20 +64,10 @@ bool opposite_faces(const PairCache::Elem& A, const PairCache::Elem& B, PairCach
     if (!shares(A, B.v[k])) Bo.v[Bo.n++] = B.v[k];
   return shared == 1;
 }
-// The exact distance of two elements, one of which may be a point (n = 1).
-double convex_distance(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B) {
-  if (A.n == 1) return vertex_elem(p, A.v[0], B);
-  if (B.n == 1) return vertex_elem(p, B.v[0], A);
-  return elem_distance(p, A, B, std::numeric_limits<double>::infinity());
-}
 // Elements sharing a vertex: the least distance among the features the contact sweep
 // tests for them (a vertex of one not in the other against the other, edges with no
-// common end), or for elements sharing one vertex a lower bound of it as close (the faces
-// opposite it against the other elements). +infinity when there are none (two triangles
-// sharing an edge and all).
+// common end). +infinity when there are none (two triangles sharing an edge and all).
 double feature_distance(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B) {
-  PairCache::Elem Ao, Bo;
-  if (opposite_faces(A, B, Ao, Bo)) return std::min(convex_distance(p, Ao, B), convex_distance(p, A, Bo));
   double d = std::numeric_limits<double>::infinity();
   for (uint8_t k = 0; k < A.n; ++k)
     if (!shares(B, A.v[k])) d = std::min(d, vertex_elem(p, A.v[k], B));
@@ -173,9 +163,10 @@ double separation_bound(const PairCache::Positions& p, const PairCache::Elem& A,
   return lb;
 }
 
-// A lower bound of feature_distance by the same projections: for elements sharing one
-// vertex, each face opposite it against the other element; else each vertex against the
-// other element along the line to its closest point there, edges as segment pairs.
+// A lower bound of feature_distance by the same projections, when it is at least want (it
+// stops at the first part below want): for elements sharing one vertex, each face opposite
+// it against the other element; else each vertex against the other element along the line
+// to its closest point there, edges as segment pairs.
 double feature_bound(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B, double want) {
   PairCache::Elem Ao, Bo;
   if (opposite_faces(A, B, Ao, Bo)) {
@@ -211,8 +202,8 @@ double feature_bound(const PairCache::Positions& p, const PairCache::Elem& A, co
 
 }  // namespace
 
-double PairCache::adjacent_feature_bound(const Positions& x, const Elem& a, const Elem& b) {
-  return feature_distance(x, a, b);
+double PairCache::adjacent_feature_bound(const Positions& x, const Elem& a, const Elem& b, double want) {
+  return feature_bound(x, a, b, want);
 }
 
 void PairCache::add_body(bool movable, bool self_colliding, double self_delta, uint32_t v0, uint32_t vn,

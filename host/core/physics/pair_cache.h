@@ -87,10 +87,12 @@ class PairCache {
   // The step the last uncertified() saw is final: accumulate path lengths and translations.
   void commit();
 
-  // The lower bound that a pair of elements sharing a vertex gets its budget from: of the
-  // least distance among the features the contact sweep tests for them (a vertex of one not
-  // in the other against the other, edges with no common end), at positions x.
-  static double adjacent_feature_bound(const Positions& x, const Elem& a, const Elem& b);
+  // The cheap lower bound that a pair of elements sharing a vertex takes its budget from at
+  // a look, before their exact distance: of the least distance among the features the
+  // contact sweep tests for them (a vertex of one not in the other against the other, edges
+  // with no common end), at positions x, when it is at least `want` (it stops below want,
+  // with a value that only says it could not show that).
+  static double adjacent_feature_bound(const Positions& x, const Elem& a, const Elem& b, double want);
 
   size_t pair_count() const { return pairs_.size() + adjacent_.size(); }
   uint64_t rebuilds() const { return rebuilds_; }

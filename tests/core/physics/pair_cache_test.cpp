@@ -25,11 +25,11 @@ using glm::dvec4;
 using Positions = PairCache::Positions;
 
 
-// The budget's bound for elements sharing a vertex against every feature the contact sweep
-// may test for them, by brute force: never above the least of them, and (elements sharing
-// one vertex in a common 3-space, a cloth's fan about a vertex bent a little) equal to it
-// but for the few pairs whose opposite face crosses the other element. Triangles sharing
-// one or two vertices, a segment and a triangle, two segments; in R^3 and R^4.
+// The cheap bound of elements sharing a vertex against every feature the contact sweep may
+// test for them, by brute force: when it shows what it is asked to show, never above the
+// least of them; and for elements sharing one vertex in a common 3-space (a cloth's fan
+// about a vertex, bent a little) asked to show 0.9 of it, it shows that for most.
+// Triangles sharing one or two vertices, a segment and a triangle, two segments; R^3, R^4.
 TEST(PhysicsPairCache, TheBoundOfElementsSharingAVertexNeverExceedsTheirFeatures) {
   std::mt19937_64 rng(13);
   std::uniform_real_distribution<double> u(-1, 1);
@@ -52,7 +52,7 @@ TEST(PhysicsPairCache, TheBoundOfElementsSharingAVertexNeverExceedsTheirFeatures
       }
     return d;
   };
-  int equal = 0, flat_one = 0;
+  int shown = 0, flat_one = 0;
   for (int k = 0; k < 4000; ++k) {
     const bool flat = k % 2 == 0;  // in the 3-space w = 0, a fan about vertex 0 bent a little
     Positions p(5);
@@ -71,14 +71,16 @@ TEST(PhysicsPairCache, TheBoundOfElementsSharingAVertexNeverExceedsTheirFeatures
       case 2: A = {{1, 0, 2}, 3, 0}, B = {{0, 3, 0}, 2, 0}; break;  // a triangle and a segment
       default: A = {{0, 1, 0}, 2, 0}, B = {{3, 0, 0}, 2, 0}; break;  // two segments
     }
-    const double lb = PairCache::adjacent_feature_bound(p, A, B), d = brute(p, A, B);
-    EXPECT_LE(lb, d * (1 + 1e-12) + 1e-15) << "case " << k;
+    const double d = brute(p, A, B);
+    for (double want : {0.0, 0.5 * d, 0.999 * d, d, 2 * d, std::numeric_limits<double>::infinity()})
+      if (const double lb = PairCache::adjacent_feature_bound(p, A, B, want); lb >= want)
+        EXPECT_LE(lb, d * (1 + 1e-12) + 1e-15) << "case " << k << " want " << want / d;
     if (flat && k % 8 / 2 != 1) {
       ++flat_one;
-      if (lb >= d * (1 - 1e-9)) ++equal;
+      if (PairCache::adjacent_feature_bound(p, A, B, 0.9 * d) >= 0.9 * d) ++shown;
     }
   }
-  EXPECT_GE(equal, flat_one * 9 / 10);  // as close as the features for a cloth that does not cross itself
+  EXPECT_GE(shown, flat_one * 3 / 4);  // close to the features for a cloth that does not cross itself
 }
 
 TEST(PhysicsPairCache, EveryPairThatComesCloseIsReported) {
