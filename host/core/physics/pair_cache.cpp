@@ -1036,7 +1036,6 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
   ebox_.resize(elems_.size());
   eball_.resize(elems_.size());
   eradius_.resize(elems_.size());
-  cell0_.resize(elems_.size());
   fbox_.assign(nf, Box{dvec4(inf), dvec4(-inf)});
   for (size_t e = 0; e < elems_.size(); ++e) {
     const Elem& el = elems_[e];
@@ -1319,7 +1318,6 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
         continue;
       }
       const uint64_t i = gr.index(bx.lo.x, o.x), j = gr.index(bx.lo.y, o.y), k = gr.index(bx.lo.z, o.z);
-      cell0_[e] = {int64_t(i), int64_t(j), int64_t(k)};
       if (!self && side == 0) continue;  // la's elements look up lb's cells
       gr.entries.push_back({CellGrid::key(i, j, k), e});
     }
@@ -1367,14 +1365,18 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       for (uint32_t b : self ? la : lb)
         if (b > a) cand.push_back(b);
     } else {
-      const auto& c0 = cell0_[a];
       const double lx = bx.lo.x - G, ly = bx.lo.y - G, lz = bx.lo.z - G;
       const double hx = bx.hi.x + G, hy = bx.hi.y + G, hz = bx.hi.z + G;
-      for (int64_t di = -1; di <= 1; ++di)
-        for (int64_t dj = -1; dj <= 1; ++dj)
-          for (int64_t dk = -1; dk <= 1; ++dk) {
-            const auto [r0, r1] =
-                gr.run_of(CellGrid::key(uint64_t(c0[0] + di), uint64_t(c0[1] + dj), uint64_t(c0[2] + dk)));
+      // A partner within G has its low corner within G plus the largest extent below a's
+      // box and G above it: on each axis two of the three neighbouring cells, mostly (a
+      // cell is that wide), in the same order as the neighbourhood.
+      const uint64_t i0 = gr.index(lx - ext_max, o.x), i1 = gr.index(hx, o.x);
+      const uint64_t j0 = gr.index(ly - ext_max, o.y), j1 = gr.index(hy, o.y);
+      const uint64_t k0 = gr.index(lz - ext_max, o.z), k1 = gr.index(hz, o.z);
+      for (uint64_t ci = i0; ci <= i1; ++ci)
+        for (uint64_t cj = j0; cj <= j1; ++cj)
+          for (uint64_t ck = k0; ck <= k1; ++ck) {
+            const auto [r0, r1] = gr.run_of(CellGrid::key(ci, cj, ck));
             // A run is sorted by element: start past a.
             const uint32_t rs = uint32_t(std::upper_bound(gr.entries.begin() + r0, gr.entries.begin() + r1, a,
                                                           [](uint32_t v, const std::pair<uint64_t, uint32_t>& en) { return v < en.second; }) -

@@ -296,7 +296,6 @@ class PairCache {
   std::vector<Box> ebox_, bbox_, fbox_;
   Positions fball_, eball_;  // frame and element balls' centres and radii
   std::vector<double> fradius_, eradius_;
-  std::vector<std::array<int64_t, 3>> cell0_;  // each element's grid cell in collect
   std::vector<uint32_t> bucket_;
   std::vector<Pair> sorted_;
   std::vector<uint32_t> e_first_, la_, lb_, big_;
