@@ -226,10 +226,20 @@ void face_pair_direction(const double* const* A, const double* const* B, int fa,
   if (fa < 0 || fb < 0) return;
   const double* P[3];
   const double* Q[3];
-  auto face = [](const double* const* T, int f, const double** F) {
-    if (f < 3) return F[0] = T[f], 1;
-    if (f < 6) return F[0] = T[f - 3], F[1] = T[(f - 2) % 3], 2;
-    return F[0] = T[0], F[1] = T[1], F[2] = T[2], 3;
+  auto face = [](const double* const* T, int f, const double** F) {  // its vertices, how many
+    if (f < 3) {
+      F[0] = T[f];
+      return 1;
+    }
+    if (f < 6) {
+      F[0] = T[f - 3];
+      F[1] = T[(f - 2) % 3];
+      return 2;
+    }
+    F[0] = T[0];
+    F[1] = T[1];
+    F[2] = T[2];
+    return 3;
   };
   const int np = face(A, fa, P), nq = face(B, fb, Q);
   // p = P0 + sum lam_k (P_k - P0), q = Q0 + sum mu_k (Q_k - Q0); p - q = x0 + sum of the
@@ -333,7 +343,8 @@ double triangle_triangle_distance_below(const double* a0, const double* a1, cons
     for (int k = 0; k < 3; ++k) {
       if (want(i, 3 + k)) take(closest_point_segment(A[i], B[k], B[(k + 1) % 3], dim).distance, i, 3 + k);
       if (want(3 + k, i)) take(closest_point_segment(B[i], A[k], A[(k + 1) % 3], dim).distance, 3 + k, i);
-      if (want(3 + i, 3 + k)) take(interior_segment_segment(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim), 3 + i, 3 + k);
+      if (want(3 + i, 3 + k))
+        take(interior_segment_segment(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim), 3 + i, 3 + k);
     }
   for (int i = 0; i < 3; ++i) {
     if (want(3 + i, 6)) take(interior_segment_triangle(A[i], A[(i + 1) % 3], b0, b1, b2, dim), 3 + i, 6);

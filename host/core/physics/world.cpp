@@ -1355,14 +1355,14 @@ struct World::Impl {
         near_c_.push_back(swap ? Near{eg + q.j, eh + q.i, lk, si, qi} : Near{eh + q.i, eg + q.j, lk, si, qi});
     }
   }
+  uint32_t tig_e_ = NONE, tig_sp_ = NONE;  // tighten()'s memo of a deformable element's motions
+  uint64_t tig_p_ = UINT64_MAX;
+  double tig_m_ = 0, tig_pm_ = 0;
   // Tightens the keys of the kept pair behind near_c_[n] from a lower bound l of the
   // elements' distance where this sweep has put them (cur()), ma and mb their
   // moved_in_sweep(): at the query's positions the rigid sides were at most that far
   // from there; a deformable side's motion bound is taken again at its present positions
   // (pushes of this sweep move its x).
-  uint32_t tig_e_ = NONE, tig_sp_ = NONE;  // tighten()'s memo of a deformable element's motions
-  uint64_t tig_p_ = UINT64_MAX;
-  double tig_m_ = 0, tig_pm_ = 0;
   void tighten(const Near& n, double l, double ma, double mb) {
     SolidPair& sp = solid_[n.sp];
     KeptPairs::Entry& q = sp.list.entries()[n.entry];
