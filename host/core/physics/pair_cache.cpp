@@ -43,6 +43,27 @@ double vertex_elem(const PairCache::Positions& p, uint32_t q, const PairCache::E
   if (E.n == 3) return closest_point_triangle(&p[q].x, &p[E.v[0]].x, &p[E.v[1]].x, &p[E.v[2]].x, 4).distance;
   return closest_point_segment(&p[q].x, &p[E.v[0]].x, &p[E.v[1]].x, 4).distance;
 }
+// Elements sharing exactly one vertex s: Ao and Bo, the faces of A and B opposite s (their
+// other vertices, a point or a segment). Every feature the contact sweep tests for the pair
+// (a vertex of one not in the other against the other, two edges with no common end) lies
+// in Ao x B or A x Bo: a vertex or an edge without s lies in Ao (Bo), and an edge through s
+// meets only edges without s. So the lesser of those two distances, each between convex
+// sets (and any lower bound of them), bounds the features' from below (equal for elements
+// lying in a common 3-space that do not cross). False when they share more than one vertex.
+bool opposite_faces(const PairCache::Elem& A, const PairCache::Elem& B, PairCache::Elem& Ao, PairCache::Elem& Bo) {
+  uint8_t shared = 0;
+  Ao = {{0, 0, 0}, 0, A.body};
+  Bo = {{0, 0, 0}, 0, B.body};
+  for (uint8_t k = 0; k < A.n; ++k) {
+    if (shares(B, A.v[k]))
+      ++shared;
+    else
+      Ao.v[Ao.n++] = A.v[k];
+  }
+  for (uint8_t k = 0; k < B.n; ++k)
+    if (!shares(A, B.v[k])) Bo.v[Bo.n++] = B.v[k];
+  return shared == 1;
+}
 // Elements sharing a vertex: the least distance among the features the contact sweep
 // tests for them (a vertex of one not in the other against the other, edges with no
 // common end). +infinity when there are none (two triangles sharing an edge and all).
@@ -87,6 +108,7 @@ double cheap_bound(const PairCache::Positions& p, const PairCache::Elem& A, cons
 // The point of segment [a, b] or triangle (a, b, c) closest to p (Voronoi regions of the
 // features, dot products only: any dimension).
 dvec4 closest_on(const dvec4& p, const dvec4* v, uint8_t n) {
+  if (n == 1) return v[0];
   const dvec4 &a = v[0], &b = v[1];
   const dvec4 ab = b - a, ap = p - a;
   if (n == 2) {
@@ -141,9 +163,16 @@ double separation_bound(const PairCache::Positions& p, const PairCache::Elem& A,
   return lb;
 }
 
-// A lower bound of feature_distance by the same projections: each vertex against the
-// other element along the line to its closest point there, edges as segment pairs.
+// A lower bound of feature_distance by the same projections, when it is at least want (it
+// stops at the first part below want): for elements sharing one vertex, each face opposite
+// it against the other element; else each vertex against the other element along the line
+// to its closest point there, edges as segment pairs.
 double feature_bound(const PairCache::Positions& p, const PairCache::Elem& A, const PairCache::Elem& B, double want) {
+  PairCache::Elem Ao, Bo;
+  if (opposite_faces(A, B, Ao, Bo)) {
+    const double d = separation_bound(p, Ao, B, want);
+    return d < want ? d : std::min(d, separation_bound(p, A, Bo, want));
+  }
   double d = std::numeric_limits<double>::infinity();
   dvec4 a[3], b[3];
   for (uint8_t k = 0; k < A.n; ++k) a[k] = p[A.v[k]];
@@ -172,6 +201,10 @@ double feature_bound(const PairCache::Positions& p, const PairCache::Elem& A, co
 }
 
 }  // namespace
+
+double PairCache::adjacent_feature_bound(const Positions& x, const Elem& a, const Elem& b, double want) {
+  return feature_bound(x, a, b, want);
+}
 
 void PairCache::add_body(bool movable, bool self_colliding, double self_delta, uint32_t v0, uint32_t vn,
                          const std::vector<Elem>& elems, const Positions& x) {
@@ -1003,7 +1036,6 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
   ebox_.resize(elems_.size());
   eball_.resize(elems_.size());
   eradius_.resize(elems_.size());
-  cell0_.resize(elems_.size());
   fbox_.assign(nf, Box{dvec4(inf), dvec4(-inf)});
   for (size_t e = 0; e < elems_.size(); ++e) {
     const Elem& el = elems_[e];
@@ -1286,7 +1318,6 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
         continue;
       }
       const uint64_t i = gr.index(bx.lo.x, o.x), j = gr.index(bx.lo.y, o.y), k = gr.index(bx.lo.z, o.z);
-      cell0_[e] = {int64_t(i), int64_t(j), int64_t(k)};
       if (!self && side == 0) continue;  // la's elements look up lb's cells
       gr.entries.push_back({CellGrid::key(i, j, k), e});
     }
@@ -1334,14 +1365,18 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       for (uint32_t b : self ? la : lb)
         if (b > a) cand.push_back(b);
     } else {
-      const auto& c0 = cell0_[a];
       const double lx = bx.lo.x - G, ly = bx.lo.y - G, lz = bx.lo.z - G;
       const double hx = bx.hi.x + G, hy = bx.hi.y + G, hz = bx.hi.z + G;
-      for (int64_t di = -1; di <= 1; ++di)
-        for (int64_t dj = -1; dj <= 1; ++dj)
-          for (int64_t dk = -1; dk <= 1; ++dk) {
-            const auto [r0, r1] =
-                gr.run_of(CellGrid::key(uint64_t(c0[0] + di), uint64_t(c0[1] + dj), uint64_t(c0[2] + dk)));
+      // A partner within G has its low corner within G plus the largest extent below a's
+      // box and G above it: on each axis two of the three neighbouring cells, mostly (a
+      // cell is that wide), in the same order as the neighbourhood.
+      const uint64_t i0 = gr.index(lx - ext_max, o.x), i1 = gr.index(hx, o.x);
+      const uint64_t j0 = gr.index(ly - ext_max, o.y), j1 = gr.index(hy, o.y);
+      const uint64_t k0 = gr.index(lz - ext_max, o.z), k1 = gr.index(hz, o.z);
+      for (uint64_t ci = i0; ci <= i1; ++ci)
+        for (uint64_t cj = j0; cj <= j1; ++cj)
+          for (uint64_t ck = k0; ck <= k1; ++ck) {
+            const auto [r0, r1] = gr.run_of(CellGrid::key(ci, cj, ck));
             // A run is sorted by element: start past a.
             const uint32_t rs = uint32_t(std::upper_bound(gr.entries.begin() + r0, gr.entries.begin() + r1, a,
                                                           [](uint32_t v, const std::pair<uint64_t, uint32_t>& en) { return v < en.second; }) -

@@ -87,6 +87,13 @@ class PairCache {
   // The step the last uncertified() saw is final: accumulate path lengths and translations.
   void commit();
 
+  // The cheap lower bound that a pair of elements sharing a vertex takes its budget from at
+  // a look, before their exact distance: of the least distance among the features the
+  // contact sweep tests for them (a vertex of one not in the other against the other, edges
+  // with no common end), at positions x, when it is at least `want` (it stops below want,
+  // with a value that only says it could not show that).
+  static double adjacent_feature_bound(const Positions& x, const Elem& a, const Elem& b, double want);
+
   size_t pair_count() const { return pairs_.size() + adjacent_.size(); }
   uint64_t rebuilds() const { return rebuilds_; }
   // Local re-references of a cloth's own list (the reference points of vertices past their
@@ -289,7 +296,6 @@ class PairCache {
   std::vector<Box> ebox_, bbox_, fbox_;
   Positions fball_, eball_;  // frame and element balls' centres and radii
   std::vector<double> fradius_, eradius_;
-  std::vector<std::array<int64_t, 3>> cell0_;  // each element's grid cell in collect
   std::vector<uint32_t> bucket_;
   std::vector<Pair> sorted_;
   std::vector<uint32_t> e_first_, la_, lb_, big_;
