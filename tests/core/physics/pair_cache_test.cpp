@@ -72,9 +72,11 @@ TEST(PhysicsPairCache, TheBoundOfElementsSharingAVertexNeverExceedsTheirFeatures
       default: A = {{0, 1, 0}, 2, 0}, B = {{3, 0, 0}, 2, 0}; break;  // two segments
     }
     const double d = brute(p, A, B);
-    for (double want : {0.0, 0.5 * d, 0.999 * d, d, 2 * d, std::numeric_limits<double>::infinity()})
-      if (const double lb = PairCache::adjacent_feature_bound(p, A, B, want); lb >= want)
+    for (double want : {0.0, 0.5 * d, 0.999 * d, d, 2 * d, std::numeric_limits<double>::infinity()}) {
+      if (const double lb = PairCache::adjacent_feature_bound(p, A, B, want); lb >= want) {
         EXPECT_LE(lb, d * (1 + 1e-12) + 1e-15) << "case " << k << " want " << want / d;
+      }
+    }
     if (flat && k % 8 / 2 != 1) {
       ++flat_one;
       if (PairCache::adjacent_feature_bound(p, A, B, 0.9 * d) >= 0.9 * d) ++shown;
