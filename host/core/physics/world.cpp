@@ -1572,11 +1572,20 @@ struct World::Impl {
   // vertex-element or edge-edge feature sees those. Minimise over both parameterisations
   // (normal equations, at most 4x4) and push when the minimum lies inside both.
   void interior_pair(Side SA, Side SB, double delta, double mu) {
+    // interior_features() pairs a triangle or an edge with a triangle.
+    if (SA.n == 3)
+      interior_pair_n<3, 3>(SA, SB, delta, mu);
+    else
+      interior_pair_n<2, 3>(SA, SB, delta, mu);
+  }
+  // The same for sides of NA and NB vertices (the loops unrolled: the same operations).
+  template <uint8_t NA, uint8_t NB>
+  void interior_pair_n(Side SA, Side SB, double delta, double mu) {
     dvec4 d[4];
-    int k = 0;
+    constexpr int k = NA - 1 + NB - 1;
     const dvec4 a0 = cur(SA.v[0]), b0 = cur(SB.v[0]);
-    for (uint8_t i = 1; i < SA.n; ++i) d[k++] = cur(SA.v[i]) - a0;
-    for (uint8_t j = 1; j < SB.n; ++j) d[k++] = b0 - cur(SB.v[j]);
+    for (uint8_t i = 1; i < NA; ++i) d[i - 1] = cur(SA.v[i]) - a0;
+    for (uint8_t j = 1; j < NB; ++j) d[NA - 1 + j - 1] = b0 - cur(SB.v[j]);
     const dvec4 r0 = a0 - b0;
     double M[4][5];
     double scale = 0;
@@ -1599,7 +1608,7 @@ struct World::Impl {
         for (int j = c; j <= k; ++j) M[r][j] -= f * M[c][j];
       }
     }
-    const int na = SA.n - 1;
+    constexpr int na = NA - 1;
     SA.w[0] = 1;
     SB.w[0] = 1;
     for (int i = 0; i < k; ++i) {
@@ -1609,9 +1618,9 @@ struct World::Impl {
       S.w[q] = z;
       S.w[0] -= z;
     }
-    for (uint8_t q = 0; q < SA.n; ++q)
+    for (uint8_t q = 0; q < NA; ++q)
       if (!(SA.w[q] > 0)) return;  // not interior: another feature has it
-    for (uint8_t q = 0; q < SB.n; ++q)
+    for (uint8_t q = 0; q < NB; ++q)
       if (!(SB.w[q] > 0)) return;
     if (glm::length(point(SA) - point(SB)) >= delta) return;
     resolve(SA, SB, delta, mu);
@@ -2051,6 +2060,25 @@ struct World::Impl {
   double dir_gap_cur(uint32_t ea, uint32_t eb, const dvec4& n) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
+    // The sweep's commonest case, written out: two rigid triangles (the same operations on
+    // the same values as the general loop below).
+    const Body& ba = bodies[A.body];
+    const Body& bb = bodies[B.body];
+    if (A.n == 3 && B.n == 3 && ba.p.material == Material::Rigid && bb.p.material == Material::Rigid) {
+      for (int k = 0; k < 3; ++k) {
+        if (cur_ver_[A.v[k]] != ba.ver) [[unlikely]]
+          cur_update(A.v[k], ba);
+        if (cur_ver_[B.v[k]] != bb.ver) [[unlikely]]
+          cur_update(B.v[k], bb);
+      }
+      const dvec4* cx = cur_x_.data();
+      const dvec4 o = cx[A.v[0]];
+      const double hi = std::max(std::max(0.0, glm::dot(n, cx[A.v[1]] - o)), glm::dot(n, cx[A.v[2]] - o));
+      const double lo = std::min(std::min(std::min(std::numeric_limits<double>::infinity(), glm::dot(n, cx[B.v[0]] - o)),
+                                          glm::dot(n, cx[B.v[1]] - o)),
+                                 glm::dot(n, cx[B.v[2]] - o));
+      return lo - hi;
+    }
     const dvec4 *pa[3], *pb[3];
     cur_refs(A, pa);
     cur_refs(B, pb);
@@ -2132,6 +2160,12 @@ struct World::Impl {
   // over a neighbouring facet (a cloth lying on a body), whose closest points are on the
   // facet's edge. 0 for a sliver, whose normal space rounding would blur.
   static double plane_gap(const dvec4* t, Prep& ts, const dvec4* q, uint8_t nq, dvec4* dir = nullptr) {
+    return nq == 3 ? plane_gap_n<3>(t, ts, q, dir) : plane_gap_n<2>(t, ts, q, dir);
+  }
+  // The same for a hull of NQ points (the loops unrolled: the same operations).
+  template <uint8_t NQ>
+  static double plane_gap_n(const dvec4* t, Prep& ts, const dvec4* q, dvec4* dir) {
+    constexpr uint8_t nq = NQ;
     if (!prep_plane(t, ts)) return 0;
     const dvec4 u1 = ts.u1, u2 = ts.u2;
     dvec4 r[3];
@@ -2142,7 +2176,11 @@ struct World::Impl {
       qy[k] = glm::dot(d, u2);
       r[k] = d - qx[k] * u1 - qy[k] * u2;
     }
-    const dvec4 z = nq == 3 ? origin_triangle(r[0], r[1], r[2]) : origin_segment(r[0], r[1]);
+    dvec4 z;
+    if constexpr (NQ == 3)
+      z = origin_triangle(r[0], r[1], r[2]);
+    else
+      z = origin_segment(r[0], r[1]);
     const double g = glm::length(z);
     const double px[3] = {0, ts.l1, ts.t2x}, py[3] = {0, 0, ts.l2};
     double s = 0, sx = 0, sy = 0;
@@ -2210,6 +2248,13 @@ struct World::Impl {
   // The same from the elements' Preps (kept per element while its body does not move).
   static double lower_bound_prep(const dvec4* pa, uint8_t na, Prep& sa, const dvec4* pb, uint8_t nb, Prep& sb,
                                  double need, dvec4* dir = nullptr) {
+    if (na == 3) return nb == 3 ? lower_bound_prep_n<3, 3>(pa, sa, pb, sb, need, dir) : lower_bound_prep_n<3, 2>(pa, sa, pb, sb, need, dir);
+    return nb == 3 ? lower_bound_prep_n<2, 3>(pa, sa, pb, sb, need, dir) : lower_bound_prep_n<2, 2>(pa, sa, pb, sb, need, dir);
+  }
+  // The same for NA and NB points (the loops unrolled: the same operations).
+  template <uint8_t NA, uint8_t NB>
+  static double lower_bound_prep_n(const dvec4* pa, Prep& sa, const dvec4* pb, Prep& sb, double need, dvec4* dir) {
+    constexpr uint8_t na = NA, nb = NB;
     const dvec4 ca = sa.c, cb = sb.c;
     const Box &ba = sa.box, &bb = sb.box;
     // The gap of the projections on the line through the centroids (at least the gap of
@@ -2236,16 +2281,17 @@ struct World::Impl {
     // Elements lying along each other (cloth on a body, a link on a link): each one's
     // distance to the other's plane is close to their distance.
     // sign: +1 when t is a's triangle (the gap's direction points from t to the other).
-    auto try_plane = [&](const dvec4* t, Prep& ts, const dvec4* q, uint8_t nq, double sign) {
-      dvec4 n;
-      const double g = plane_gap(t, ts, q, nq, dir ? &n : nullptr);
+    auto take = [&](double g, const dvec4& n, double sign) {
       if (g > lb) {
         lb = g;
         if (dir) *dir = sign * n;
       }
     };
-    if (lb < need && na == 3) try_plane(pa, sa, pb, nb, 1.0);
-    if (lb < need && nb == 3) try_plane(pb, sb, pa, na, -1.0);
+    dvec4 n;
+    if constexpr (NA == 3)
+      if (lb < need) take(plane_gap_n<NB>(pa, sa, pb, dir ? &n : nullptr), n, 1.0);
+    if constexpr (NB == 3)
+      if (lb < need) take(plane_gap_n<NA>(pb, sb, pa, dir ? &n : nullptr), n, -1.0);
     return lb;
   }
   void safety_pass() {
