@@ -6,15 +6,20 @@
 namespace sb::core {
 namespace {
 
+// D: the dimension when it is known at compile time (R^4, the physics': the loops then
+// unroll, the same operations in the same order, so the same bits), 0 when only dim says.
+template <uint32_t D>
 double dot(const double* x, const double* y, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   double s = 0;
   for (uint32_t i = 0; i < dim; ++i) s += x[i] * y[i];
   return s;
 }
 
 // |x0 + sum_k lambda_k g(k)|: the length of a point of an affine hull, g(k) its directions.
-template <typename G>
+template <uint32_t D, typename G>
 double residual(const double* x0, const G& g, const double* lambda, int n, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   double s = 0;
   for (uint32_t i = 0; i < dim; ++i) {
     double v = x0[i];
@@ -27,13 +32,14 @@ double residual(const double* x0, const G& g, const double* lambda, int n, uint3
 // The unconstrained minimiser of |x0 + sum_k lambda_k g(k)|^2, k < n <= 4: the normal
 // equations (Gram matrix) by Gaussian elimination with partial pivoting. False when the
 // directions are (nearly) dependent: a degenerate face, whose lower faces hold the minimum.
-template <typename G>
+template <uint32_t D, typename G>
 bool affine_minimiser(const double* x0, const G& g, int n, uint32_t dim, double* lambda) {
+  if constexpr (D != 0) dim = D;
   double m[4][5];
   double scale = 0;
   for (int r = 0; r < n; ++r) {
-    for (int c = 0; c < n; ++c) m[r][c] = dot(g(r), g(c), dim);
-    m[r][n] = -dot(g(r), x0, dim);
+    for (int c = 0; c < n; ++c) m[r][c] = dot<D>(g(r), g(c), dim);
+    m[r][n] = -dot<D>(g(r), x0, dim);
     scale = std::max(scale, m[r][r]);
   }
   if (!(scale > 0)) return false;
@@ -64,7 +70,14 @@ bool bad_dim(uint32_t dim) { return dim == 0 || dim > kMaxDim; }
 
 }  // namespace
 
+// The functions of proximity.h for dimension D (0: any dim); the public ones below call
+// them with D = 4 when dim is 4.
+namespace {
+namespace dim_t {
+
+template <uint32_t D>
 PointSegment closest_point_segment(const double* p, const double* a, const double* b, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   double ab2 = 0, abp = 0;
   for (uint32_t i = 0; i < dim; ++i) ab2 += (b[i] - a[i]) * (b[i] - a[i]), abp += (b[i] - a[i]) * (p[i] - a[i]);
   PointSegment r;
@@ -79,8 +92,10 @@ PointSegment closest_point_segment(const double* p, const double* a, const doubl
   return r;
 }
 
+template <uint32_t D>
 SegmentSegment closest_points_segment_segment(const double* p0, const double* p1, const double* q0,
                                               const double* q1, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   SegmentSegment best;
   if (bad_dim(dim)) return best.distance = NAN, best;
   best.distance = INFINITY;
@@ -88,13 +103,13 @@ SegmentSegment closest_points_segment_segment(const double* p0, const double* p1
   auto consider = [&](double s, double t, double d) {
     if (d < best.distance) best.s = s, best.t = t, best.distance = d;
   };
-  PointSegment e = closest_point_segment(p0, q0, q1, dim);
+  PointSegment e = closest_point_segment<D>(p0, q0, q1, dim);
   consider(0, e.t, e.distance);
-  e = closest_point_segment(p1, q0, q1, dim);
+  e = closest_point_segment<D>(p1, q0, q1, dim);
   consider(1, e.t, e.distance);
-  e = closest_point_segment(q0, p0, p1, dim);
+  e = closest_point_segment<D>(q0, p0, p1, dim);
   consider(e.t, 0, e.distance);
-  e = closest_point_segment(q1, p0, p1, dim);
+  e = closest_point_segment<D>(q1, p0, p1, dim);
   consider(e.t, 1, e.distance);
   // Interior critical point [5.2-5.4]: (p0 - q0) + s d1 - t d2 orthogonal to d1 and d2.
   double x0[kMaxDim], d1[kMaxDim], d2[kMaxDim];
@@ -102,19 +117,21 @@ SegmentSegment closest_points_segment_segment(const double* p0, const double* p1
     for (uint32_t i = 0; i < dim; ++i) x0[i] = p0[i] - q0[i], d1[i] = p1[i] - p0[i], d2[i] = q0[i] - q1[i];
     auto g = [&](int k) -> const double* { return k == 0 ? d1 : d2; };
     double lam[2];
-    if (affine_minimiser(x0, g, 2, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[1] < 1)
-      consider(lam[0], lam[1], residual(x0, g, lam, 2, dim));
+    if (affine_minimiser<D>(x0, g, 2, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[1] < 1)
+      consider(lam[0], lam[1], residual<D>(x0, g, lam, 2, dim));
   }
   return best;
 }
 
+template <uint32_t D>
 PointTriangle closest_point_triangle(const double* p, const double* a, const double* b, const double* c,
                                      uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   PointTriangle best;
   if (bad_dim(dim)) return best.distance = NAN, best;
   best.distance = INFINITY;
   auto edge = [&](const double* u, const double* v, int iu, int iv) {
-    const PointSegment e = closest_point_segment(p, u, v, dim);
+    const PointSegment e = closest_point_segment<D>(p, u, v, dim);
     if (e.distance < best.distance) {
       best.distance = e.distance;
       best.bary[0] = best.bary[1] = best.bary[2] = 0;
@@ -131,8 +148,8 @@ PointTriangle closest_point_triangle(const double* p, const double* a, const dou
     for (uint32_t i = 0; i < dim; ++i) x0[i] = a[i] - p[i], e1[i] = b[i] - a[i], e2[i] = c[i] - a[i];
     auto g = [&](int k) -> const double* { return k == 0 ? e1 : e2; };
     double lam[2];
-    if (affine_minimiser(x0, g, 2, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1) {
-      const double d = residual(x0, g, lam, 2, dim);
+    if (affine_minimiser<D>(x0, g, 2, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1) {
+      const double d = residual<D>(x0, g, lam, 2, dim);
       if (d < best.distance) {
         best.distance = d;
         best.bary[0] = 1 - lam[0] - lam[1], best.bary[1] = lam[0], best.bary[2] = lam[1];
@@ -142,15 +159,17 @@ PointTriangle closest_point_triangle(const double* p, const double* a, const dou
   return best;
 }
 
+template <uint32_t D>
 double segment_triangle_distance(const double* p0, const double* p1, const double* a, const double* b,
                                  const double* c, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   if (bad_dim(dim)) return NAN;
   // The segment's endpoints against the triangle, the segment against its edges...
-  double best = std::min(closest_point_triangle(p0, a, b, c, dim).distance,
-                         closest_point_triangle(p1, a, b, c, dim).distance);
-  best = std::min(best, closest_points_segment_segment(p0, p1, a, b, dim).distance);
-  best = std::min(best, closest_points_segment_segment(p0, p1, b, c, dim).distance);
-  best = std::min(best, closest_points_segment_segment(p0, p1, c, a, dim).distance);
+  double best = std::min(closest_point_triangle<D>(p0, a, b, c, dim).distance,
+                         closest_point_triangle<D>(p1, a, b, c, dim).distance);
+  best = std::min(best, closest_points_segment_segment<D>(p0, p1, a, b, dim).distance);
+  best = std::min(best, closest_points_segment_segment<D>(p0, p1, b, c, dim).distance);
+  best = std::min(best, closest_points_segment_segment<D>(p0, p1, c, a, dim).distance);
   // ... and the segment's interior against the triangle's (where it pierces it in 3D).
   {
     double x0[kMaxDim], d[kMaxDim], e1[kMaxDim], e2[kMaxDim];
@@ -158,52 +177,58 @@ double segment_triangle_distance(const double* p0, const double* p1, const doubl
       x0[i] = p0[i] - a[i], d[i] = p1[i] - p0[i], e1[i] = a[i] - b[i], e2[i] = a[i] - c[i];
     auto g = [&](int k) -> const double* { return k == 0 ? d : k == 1 ? e1 : e2; };
     double lam[3];
-    if (affine_minimiser(x0, g, 3, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[2] > 0 &&
+    if (affine_minimiser<D>(x0, g, 3, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[2] > 0 &&
         lam[1] + lam[2] < 1)
-      best = std::min(best, residual(x0, g, lam, 3, dim));
+      best = std::min(best, residual<D>(x0, g, lam, 3, dim));
   }
   return best;
 }
 
-namespace {
-
 // The interior candidates of the face pairs, each the unconstrained minimum over the
 // affine hulls when it lies strictly inside both faces, else INFINITY.
 
+template <uint32_t D>
 double interior_point_triangle(const double* p, const double* a, const double* b, const double* c, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   double x0[kMaxDim], e1[kMaxDim], e2[kMaxDim];
   for (uint32_t i = 0; i < dim; ++i) x0[i] = a[i] - p[i], e1[i] = b[i] - a[i], e2[i] = c[i] - a[i];
   auto g = [&](int k) -> const double* { return k == 0 ? e1 : e2; };
   double lam[2];
-  if (affine_minimiser(x0, g, 2, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1)
-    return residual(x0, g, lam, 2, dim);
+  if (affine_minimiser<D>(x0, g, 2, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1)
+    return residual<D>(x0, g, lam, 2, dim);
   return INFINITY;
 }
 
+template <uint32_t D>
 double interior_segment_segment(const double* p0, const double* p1, const double* q0, const double* q1, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   double x0[kMaxDim], d1[kMaxDim], d2[kMaxDim];
   for (uint32_t i = 0; i < dim; ++i) x0[i] = p0[i] - q0[i], d1[i] = p1[i] - p0[i], d2[i] = q0[i] - q1[i];
   auto g = [&](int k) -> const double* { return k == 0 ? d1 : d2; };
   double lam[2];
-  if (affine_minimiser(x0, g, 2, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[1] < 1)
-    return residual(x0, g, lam, 2, dim);
+  if (affine_minimiser<D>(x0, g, 2, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[1] < 1)
+    return residual<D>(x0, g, lam, 2, dim);
   return INFINITY;
 }
 
+template <uint32_t D>
 double interior_segment_triangle(const double* p0, const double* p1, const double* a, const double* b,
                                  const double* c, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   double x0[kMaxDim], d[kMaxDim], e1[kMaxDim], e2[kMaxDim];
   for (uint32_t i = 0; i < dim; ++i) x0[i] = p0[i] - a[i], d[i] = p1[i] - p0[i], e1[i] = a[i] - b[i], e2[i] = a[i] - c[i];
   auto g = [&](int k) -> const double* { return k == 0 ? d : k == 1 ? e1 : e2; };
   double lam[3];
-  if (affine_minimiser(x0, g, 3, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[2] > 0 &&
+  if (affine_minimiser<D>(x0, g, 3, dim, lam) && lam[0] > 0 && lam[0] < 1 && lam[1] > 0 && lam[2] > 0 &&
       lam[1] + lam[2] < 1)
-    return residual(x0, g, lam, 3, dim);
+    return residual<D>(x0, g, lam, 3, dim);
   return INFINITY;
 }
 
+template <uint32_t D>
 double interior_triangle_triangle(const double* a0, const double* a1, const double* a2, const double* b0,
                                   const double* b1, const double* b2, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   double x0[kMaxDim], g4[4][kMaxDim];
   for (uint32_t i = 0; i < dim; ++i) {
     x0[i] = a0[i] - b0[i];
@@ -212,16 +237,16 @@ double interior_triangle_triangle(const double* a0, const double* a1, const doub
   }
   auto g = [&](int k) -> const double* { return g4[k]; };
   double lam[4];
-  if (affine_minimiser(x0, g, 4, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1 && lam[2] > 0 &&
+  if (affine_minimiser<D>(x0, g, 4, dim, lam) && lam[0] > 0 && lam[1] > 0 && lam[0] + lam[1] < 1 && lam[2] > 0 &&
       lam[3] > 0 && lam[2] + lam[3] < 1)
-    return residual(x0, g, lam, 4, dim);
+    return residual<D>(x0, g, lam, 4, dim);
   return INFINITY;
 }
 
-}  // namespace
-
+template <uint32_t D>
 double triangle_triangle_distance(const double* a0, const double* a1, const double* a2, const double* b0,
                                   const double* b1, const double* b2, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   if (bad_dim(dim)) return NAN;
   // Each face pair once: vertex-edge (with vertex-vertex), vertex-interior, edge-edge,
   // edge-interior and (dim >= 4) interior-interior. A pair's minimum lies in the interior
@@ -231,23 +256,25 @@ double triangle_triangle_distance(const double* a0, const double* a1, const doub
   const double* B[3] = {b0, b1, b2};
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) {
-      best = std::min(best, closest_point_segment(A[i], B[k], B[(k + 1) % 3], dim).distance);
-      best = std::min(best, closest_point_segment(B[i], A[k], A[(k + 1) % 3], dim).distance);
-      best = std::min(best, interior_segment_segment(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim));
+      best = std::min(best, closest_point_segment<D>(A[i], B[k], B[(k + 1) % 3], dim).distance);
+      best = std::min(best, closest_point_segment<D>(B[i], A[k], A[(k + 1) % 3], dim).distance);
+      best = std::min(best, interior_segment_segment<D>(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim));
     }
   for (int i = 0; i < 3; ++i) {
-    best = std::min(best, interior_point_triangle(A[i], b0, b1, b2, dim));
-    best = std::min(best, interior_point_triangle(B[i], a0, a1, a2, dim));
-    best = std::min(best, interior_segment_triangle(A[i], A[(i + 1) % 3], b0, b1, b2, dim));
-    best = std::min(best, interior_segment_triangle(B[i], B[(i + 1) % 3], a0, a1, a2, dim));
+    best = std::min(best, interior_point_triangle<D>(A[i], b0, b1, b2, dim));
+    best = std::min(best, interior_point_triangle<D>(B[i], a0, a1, a2, dim));
+    best = std::min(best, interior_segment_triangle<D>(A[i], A[(i + 1) % 3], b0, b1, b2, dim));
+    best = std::min(best, interior_segment_triangle<D>(B[i], B[(i + 1) % 3], a0, a1, a2, dim));
   }
   // Interior against interior: an isolated point for generic triangles in R^4.
-  if (dim >= 4) best = std::min(best, interior_triangle_triangle(a0, a1, a2, b0, b1, b2, dim));
+  if (dim >= 4) best = std::min(best, interior_triangle_triangle<D>(a0, a1, a2, b0, b1, b2, dim));
   return best;
 }
 
+template <uint32_t D>
 double triangle_triangle_distance_below(const double* a0, const double* a1, const double* a2, const double* b0,
                                         const double* b1, const double* b2, double cap, uint32_t dim) {
+  if constexpr (D != 0) dim = D;
   if (bad_dim(dim)) return NAN;
   const double* A[3] = {a0, a1, a2};
   const double* B[3] = {b0, b1, b2};
@@ -283,22 +310,53 @@ double triangle_triangle_distance_below(const double* a0, const double* a1, cons
   // The candidates of triangle_triangle_distance, vertex against interior first (the
   // least for elements lying along each other, so that the rest is passed over sooner).
   for (int i = 0; i < 3; ++i) {
-    if (want(i, 6)) best = std::min(best, interior_point_triangle(A[i], b0, b1, b2, dim));
-    if (want(6, i)) best = std::min(best, interior_point_triangle(B[i], a0, a1, a2, dim));
+    if (want(i, 6)) best = std::min(best, interior_point_triangle<D>(A[i], b0, b1, b2, dim));
+    if (want(6, i)) best = std::min(best, interior_point_triangle<D>(B[i], a0, a1, a2, dim));
   }
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) {
-      if (want(i, 3 + k)) best = std::min(best, closest_point_segment(A[i], B[k], B[(k + 1) % 3], dim).distance);
-      if (want(3 + k, i)) best = std::min(best, closest_point_segment(B[i], A[k], A[(k + 1) % 3], dim).distance);
+      if (want(i, 3 + k)) best = std::min(best, closest_point_segment<D>(A[i], B[k], B[(k + 1) % 3], dim).distance);
+      if (want(3 + k, i)) best = std::min(best, closest_point_segment<D>(B[i], A[k], A[(k + 1) % 3], dim).distance);
       if (want(3 + i, 3 + k))
-        best = std::min(best, interior_segment_segment(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim));
+        best = std::min(best, interior_segment_segment<D>(A[i], A[(i + 1) % 3], B[k], B[(k + 1) % 3], dim));
     }
   for (int i = 0; i < 3; ++i) {
-    if (want(3 + i, 6)) best = std::min(best, interior_segment_triangle(A[i], A[(i + 1) % 3], b0, b1, b2, dim));
-    if (want(6, 3 + i)) best = std::min(best, interior_segment_triangle(B[i], B[(i + 1) % 3], a0, a1, a2, dim));
+    if (want(3 + i, 6)) best = std::min(best, interior_segment_triangle<D>(A[i], A[(i + 1) % 3], b0, b1, b2, dim));
+    if (want(6, 3 + i)) best = std::min(best, interior_segment_triangle<D>(B[i], B[(i + 1) % 3], a0, a1, a2, dim));
   }
-  if (dim >= 4 && want(6, 6)) best = std::min(best, interior_triangle_triangle(a0, a1, a2, b0, b1, b2, dim));
+  if (dim >= 4 && want(6, 6)) best = std::min(best, interior_triangle_triangle<D>(a0, a1, a2, b0, b1, b2, dim));
   return std::min(best, skipped);
+}
+
+}  // namespace dim_t
+}  // namespace
+
+PointSegment closest_point_segment(const double* p, const double* a, const double* b, uint32_t dim) {
+  return dim == 4 ? dim_t::closest_point_segment<4>(p, a, b, dim) : dim_t::closest_point_segment<0>(p, a, b, dim);
+}
+SegmentSegment closest_points_segment_segment(const double* p0, const double* p1, const double* q0,
+                                              const double* q1, uint32_t dim) {
+  return dim == 4 ? dim_t::closest_points_segment_segment<4>(p0, p1, q0, q1, dim)
+                  : dim_t::closest_points_segment_segment<0>(p0, p1, q0, q1, dim);
+}
+PointTriangle closest_point_triangle(const double* p, const double* a, const double* b, const double* c,
+                                     uint32_t dim) {
+  return dim == 4 ? dim_t::closest_point_triangle<4>(p, a, b, c, dim) : dim_t::closest_point_triangle<0>(p, a, b, c, dim);
+}
+double segment_triangle_distance(const double* p0, const double* p1, const double* a, const double* b,
+                                 const double* c, uint32_t dim) {
+  return dim == 4 ? dim_t::segment_triangle_distance<4>(p0, p1, a, b, c, dim)
+                  : dim_t::segment_triangle_distance<0>(p0, p1, a, b, c, dim);
+}
+double triangle_triangle_distance(const double* a0, const double* a1, const double* a2, const double* b0,
+                                  const double* b1, const double* b2, uint32_t dim) {
+  return dim == 4 ? dim_t::triangle_triangle_distance<4>(a0, a1, a2, b0, b1, b2, dim)
+                  : dim_t::triangle_triangle_distance<0>(a0, a1, a2, b0, b1, b2, dim);
+}
+double triangle_triangle_distance_below(const double* a0, const double* a1, const double* a2, const double* b0,
+                                        const double* b1, const double* b2, double cap, uint32_t dim) {
+  return dim == 4 ? dim_t::triangle_triangle_distance_below<4>(a0, a1, a2, b0, b1, b2, cap, dim)
+                  : dim_t::triangle_triangle_distance_below<0>(a0, a1, a2, b0, b1, b2, cap, dim);
 }
 
 }  // namespace sb::core
