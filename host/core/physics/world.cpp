@@ -83,7 +83,7 @@ using glm::dvec4;
 
 constexpr uint32_t NONE = UINT32_MAX;
 
-double dist4(const dvec4& a, const dvec4& b) { return glm::length(a - b); }
+[[gnu::always_inline]] inline double dist4(const dvec4& a, const dvec4& b) { return glm::length(a - b); }
 bool finite4(const dvec4& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
 }
@@ -151,8 +151,9 @@ struct Box {
     hi = glm::max(hi, p);
   }
 };
-// A lower bound of the distance between anything in a and anything in b.
-double box_distance(const Box& a, const Box& b) {
+// A lower bound of the distance between anything in a and anything in b (inline: the
+// element bounds ask for it hundreds of thousands of times a second).
+[[gnu::always_inline]] inline double box_distance(const Box& a, const Box& b) {
   const dvec4 gap = glm::max(glm::max(a.lo - b.hi, b.lo - a.hi), dvec4(0));
   return glm::length(gap);
 }
@@ -1307,7 +1308,16 @@ struct World::Impl {
   // entry_bound() of a rigid G's entry, written out for the queries' thousands of entries
   // (the memos by the entry's near element, the epoch key first): the same value.
   [[gnu::always_inline]] static double key_bound(const KeyView& k, const KeptPairs::Entry& q, double need) {
+    double le, mo;
+    return key_bound(k, q, need, le, mo);
+  }
+  // The same, with its parts: le, the key since the entry's epoch (-infinity when that is
+  // not remembered), and mo, entry_motion() (when the bound needed it, else NaN).
+  [[gnu::always_inline]] static double key_bound(const KeyView& k, const KeptPairs::Entry& q, double need, double& le,
+                                                 double& mo) {
     double l = -std::numeric_limits<double>::infinity();
+    le = l;
+    mo = NAN;
     if (k.epoch - q.epoch < kEpochs) {  // recent(): the key since the entry's epoch
       const uint32_t slot = q.epoch % kEpochs;
       SolidPair::Memo& mm = k.mep[q.jn * kEpochs + slot];
@@ -1317,7 +1327,7 @@ struct World::Impl {
                                          k.er[q.j]) +
                k.margin;
       }
-      l = q.ke - mm.v;
+      le = l = q.ke - mm.v;
       if (l > need) return l;
     }
     SolidPair::Memo& mr = k.mref[q.jn];  // entry_motion(): the key since the reference
@@ -1325,6 +1335,7 @@ struct World::Impl {
       mr.gen = k.gen;
       mr.v = KeptPairs::element_motion(k.dM, k.dt, k.dm, k.ec[q.j], k.er[q.j]) + k.margin;
     }
+    mo = mr.v;
     return std::max(l, q.k - mr.v);
   }
   // The contact sweep's candidates of two solid bodies' list: the active entries whose
@@ -1776,8 +1787,9 @@ struct World::Impl {
     double ma = 0, mb = 0;
     for (size_t a = 0, na = sp.active.size(); a < na; ++a) {
       const uint32_t qi = act[a];
-      const KeptPairs::Entry& q = list[qi];
-      const double lk = key_bound(kv, q, need);
+      KeptPairs::Entry& q = list[qi];
+      double le, mo;
+      const double lk = key_bound(kv, q, need, le, mo);
       if (!(lk <= need)) continue;
       if (ver_ != seen_ver) {
         seen_ver = ver_;
@@ -1790,7 +1802,14 @@ struct World::Impl {
       if (lk - me_a - me_b >= delta) continue;
       if (const SolidPair::Look& lo = sp.look[qi]; !lo.pushed && lo.n != dvec4(0)) {
         if (const double lc = dir_gap_cur(n.a, n.b, lo.n); lc >= delta) {
-          measured(sp, list[qi], lc - me_a - me_b, entry_motion(sp, q));
+          // measured() from the key's parts (the same memos, so the same values).
+          const double l = lc - me_a - me_b;
+          q.k = std::max(q.k, l - mo);
+          const double fresh = l - kv.margin;
+          if (!(kv.epoch - q.epoch < kEpochs) || fresh > le) {
+            q.ke = fresh;
+            q.epoch = kv.epoch;
+          }
           continue;
         }
       }
@@ -2351,8 +2370,9 @@ struct World::Impl {
     limit_rigid_reach();
     pose_all();
     safety_pass();
-    for (uint32_t i = 0; i < x.size(); ++i)
-      if (reverted[i]) v[i] = dvec4(0);
+    if (stats.clamped)  // else no vertex was reverted
+      for (uint32_t i = 0; i < x.size(); ++i)
+        if (reverted[i]) v[i] = dvec4(0);
     cache_.commit();
     for (Body& b : bodies) std::copy(x.begin() + b.v0, x.begin() + b.v0 + b.vn, b.out.begin());
     ++stats.steps;
