@@ -255,11 +255,17 @@ class KeptPairs {
   }
 
  private:
+  // entries_ in the order of (first(q), second(q)), first(q) < n1, second(q) < n2.
+  template <class First, class Second>
+  void sort_entries(size_t n1, size_t n2, First first, Second second);
+
   std::vector<Entry> entries_;
   std::vector<uint32_t> near_;
   std::vector<double> near_reach_;
   std::vector<uint32_t> seen_;  // scratch: per element of b, whether it is near (then its place in near_)
   std::vector<double> least_;  // scratch: per element of b, the least bound of its pairs
+  std::vector<uint32_t> count_;  // scratch of sort_entries(): per key, where its run starts
+  std::vector<Entry> sorted_;    // and the entries by their second key
   BodyBvh::CarryMemo memo_;    // scratch: b's boxes carried in the traversal
   double reach_ = 0, far_ = 0;
   bool valid_ = false;
@@ -294,9 +300,25 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
   // Every entry's j is near (its bound is at most reach <= far).
   for (Entry& q : entries_) q.jn = seen_[q.j];
   if (by_j)
-    std::sort(entries_.begin(), entries_.end(), [](const Entry& p, const Entry& q) { return p.j != q.j ? p.j < q.j : p.i < q.i; });
+    sort_entries(b.size(), a.size(), [](const Entry& q) { return q.j; }, [](const Entry& q) { return q.i; });
   else
-    std::sort(entries_.begin(), entries_.end(), [](const Entry& p, const Entry& q) { return p.i != q.i ? p.i < q.i : p.j < q.j; });
+    sort_entries(a.size(), b.size(), [](const Entry& q) { return q.i; }, [](const Entry& q) { return q.j; });
+}
+
+// The pairs are distinct, so this order is the only one: two stable counting sorts (a
+// radix sort), by the second key, then by the first (a tree's element numbers, below n2
+// and n1).
+template <class First, class Second>
+void KeptPairs::sort_entries(size_t n1, size_t n2, First first, Second second) {
+  auto by = [this](const std::vector<Entry>& from, std::vector<Entry>& to, size_t n, auto key) {
+    count_.assign(n + 1, 0);
+    for (const Entry& q : from) ++count_[key(q) + 1];
+    for (size_t k = 1; k <= n; ++k) count_[k] += count_[k - 1];
+    to.resize(from.size());
+    for (const Entry& q : from) to[count_[key(q)]++] = q;
+  };
+  by(entries_, sorted_, n2, second);
+  by(sorted_, entries_, n1, first);
 }
 
 }  // namespace sb::core::physics
