@@ -805,6 +805,7 @@ struct World::Impl {
   std::vector<Near> near_c_;                           // the contact sweep's
   std::vector<std::pair<uint32_t, uint32_t>> near_s_;  // the safety pass's
   std::vector<double> body_motion_;                    // largest vertex motion this step
+  bool body_motion_stale_ = true;                      // motion_ changed since it was taken
 
   // The element pairs of each pair of bodies with a rigid or fixed one, kept between
   // queries (KeptPairs). H hosts the traversal (a non-rigid body if there is one), G is
@@ -1167,12 +1168,7 @@ struct World::Impl {
     if (!any_solid) return;
     if (solid_bodies_ != nb) layout_solid();
     const double delta = params.thickness, floor = 0.25 * delta;
-    if (safety) {
-      body_motion_.assign(nb, 0.0);
-      for (uint32_t bi = 0; bi < nb; ++bi)
-        for (uint32_t i = bodies[bi].v0; i < bodies[bi].v0 + bodies[bi].vn; ++i)
-          body_motion_[bi] = std::max(body_motion_[bi], motion_[i]);
-    }
+    if (safety && body_motion_stale_) take_body_motion();
     for (uint32_t bi = 0; bi < nb; ++bi) {
       const Body& b = bodies[bi];
       refitted_[bi] = 0;
@@ -1941,6 +1937,15 @@ struct World::Impl {
   // everything gives back the previous, valid state, so the loop ends.
 
   std::vector<double> motion_;
+  // body_motion_ from motion_ (after a revert: the safety pass takes both at once first).
+  void take_body_motion() {
+    const uint32_t nb = uint32_t(bodies.size());
+    body_motion_.assign(nb, 0.0);
+    for (uint32_t bi = 0; bi < nb; ++bi)
+      for (uint32_t i = bodies[bi].v0; i < bodies[bi].v0 + bodies[bi].vn; ++i)
+        body_motion_[bi] = std::max(body_motion_[bi], motion_[i]);
+    body_motion_stale_ = false;
+  }
   double elem_motion(uint32_t e) const {
     double q = 0;
     for (uint8_t k = 0; k < elems[e].n; ++k) q = std::max(q, motion_[elems[e].v[k]]);
@@ -1980,6 +1985,7 @@ struct World::Impl {
         for (uint32_t q = b.v0; q < b.v0 + b.vn; ++q) {
           x[q] = x0[q];
           motion_[q] = 0;
+          body_motion_stale_ = true;
         }
         stats.clamped += b.vn;
         any = true;
@@ -1990,6 +1996,7 @@ struct World::Impl {
       x[i] = x0[i];
       v[i] = dvec4(0);
       motion_[i] = 0;
+      body_motion_stale_ = true;
       ++stats.clamped;
       any = true;
     }
@@ -2039,14 +2046,16 @@ struct World::Impl {
     }
     return prep_[e];
   }
-  double lower_bound_x(uint32_t ea, uint32_t eb, double need) const {
+  [[gnu::always_inline]] double lower_bound_x(uint32_t ea, uint32_t eb, double need) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
     const dvec4 pa[3] = {pos(A.v[0]), pos(A.v[1]), pos(A.v[A.n - 1])};
     const dvec4 pb[3] = {pos(B.v[0]), pos(B.v[1]), pos(B.v[B.n - 1])};
-    Prep ta, tb;
-    return lower_bound_prep(pa, A.n, prep_at(ea, pa, ta), pb, B.n, prep_at(eb, pb, tb), need);
+    return lower_bound_prep(pa, A.n, prep_at(ea, pa, scratch_a_), pb, B.n, prep_at(eb, pb, scratch_b_), need);
   }
+  // lower_bound_x()'s Preps of deformable elements (members: a rebuild asks for thousands
+  // of bounds, and a Prep on the stack would be initialised for each).
+  mutable Prep scratch_a_, scratch_b_;
   // The exact distance of two elements at cur(); with a finite cap, two triangles' only
   // when it is below cap (else a lower bound of at least cap).
   double distance_cur(uint32_t ea, uint32_t eb, double cap = std::numeric_limits<double>::infinity()) const {
@@ -2076,7 +2085,7 @@ struct World::Impl {
   // The gap of the elements' projections on the unit direction n (from a towards b) at
   // their cur() positions: a lower bound of their distance for any unit n, since a
   // projection is 1-Lipschitz and each element projects into its vertices' interval.
-  double dir_gap_cur(uint32_t ea, uint32_t eb, const dvec4& n) const {
+  [[gnu::always_inline]] double dir_gap_cur(uint32_t ea, uint32_t eb, const dvec4& n) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
     // The sweep's commonest case, written out: two rigid triangles (the same operations on
@@ -2314,8 +2323,16 @@ struct World::Impl {
     return lb;
   }
   void safety_pass() {
+    // Each vertex's motion this step, and each body's largest (near_pairs(true) reads it).
     motion_.resize(x.size());
-    for (size_t i = 0; i < x.size(); ++i) motion_[i] = glm::length(x[i] - x0[i]);
+    body_motion_.assign(bodies.size(), 0.0);
+    for (uint32_t bi = 0; bi < bodies.size(); ++bi) {
+      double m = 0;
+      for (uint32_t i = bodies[bi].v0; i < bodies[bi].v0 + bodies[bi].vn; ++i)
+        m = std::max(m, motion_[i] = glm::length(x[i] - x0[i]));
+      body_motion_[bi] = m;
+    }
+    body_motion_stale_ = false;
     // The cache certifies most pairs from their budgets; the rest are tested here. A revert
     // can carry a vertex out of the cache's skin: then it rebuilds and the pass runs again.
     for (bool again = true; again || (cache_bodies_ && !cache_.covers());) {
