@@ -199,7 +199,9 @@ class KeptPairs {
   // max(reach, min(far, the least bound of j's pairs) - margin), a distance that every
   // unlisted pair of j exceeded at the reference (a near element whose pairs all lay
   // beyond reach may move further before its unlisted pairs come within a query's need).
-  // lb must never exceed the pair's distance at the reference (within margin's rounding).
+  // lb must never exceed the pair's distance at the reference (within margin's rounding);
+  // lb(i, j, g) is also given g, the carried boxes' gap less margin (a lower bound it may
+  // return as it is).
   template <class LB>
   void rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry& c, double reach, double far,
                double margin, bool by_j, uint32_t epoch, BodyBvh::Stack& stack, LB&& lb);
@@ -284,7 +286,12 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
   valid_ = true;
   BodyBvh::near_pairs_memo(a, b, c, far_ + margin, stack, &memo_, [&](uint32_t i, uint32_t j, double gap) {
     // The carried boxes' gap (widened for rounding) is a bound too: lb only within reach.
-    const double l = gap - margin > reach ? gap - margin : lb(i, j);
+    const double g = gap - margin;
+    double l;
+    if constexpr (std::is_invocable_v<LB&, uint32_t, uint32_t, double>)
+      l = g > reach ? g : lb(i, j, g);
+    else
+      l = g > reach ? g : lb(i, j);
     if (l <= reach) entries_.push_back({i, j, l - margin, l - margin, epoch, 0});
     if (l <= far_) {
       seen_[j] = 1;

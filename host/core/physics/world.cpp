@@ -1065,8 +1065,18 @@ struct World::Impl {
       for (size_t qi = 0; qi < sp.look.size(); ++qi)
         if (sp.look[qi].n != dvec4(0) || sp.look[qi].pushed)
           old_dir_.push_back({entry_key(sp, sp.list.entries()[qi]), sp.look[qi]});
+    // Two solid bodies: the full bound only for pairs that cheaper bounds (the carried
+    // boxes' gap, then the elements' boxes and centroid line) leave within the contact
+    // sweeps' need + delta / 2. A pair beyond it is outside the sweeps' active entries
+    // (near_pairs(): bound within need + delta / 4) until it has come delta / 4 closer, and
+    // a sweep's look measures it afresh; meanwhile its key is the looser lower bound (any
+    // lower bound serves), and it is listed when that bound is within reach. A deformable
+    // D's pairs are all looked at each sweep: tight keys up to reach.
+    const double tight = sp.D == NONE ? std::min(reach, 1.5 * params.thickness + max_motion()) : reach;
     sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
-                    [&](uint32_t i, uint32_t j) { return lower_bound_x(eh + i, eg + j, reach); });
+                    [&](uint32_t i, uint32_t j, double boxes) {
+                      return boxes > tight ? boxes : lower_bound_x(eh + i, eg + j, tight);
+                    });
     carry_looks(sp);  // a deformable D's pairs keep their directions too (no pushed flag)
   }
   // After a rebuild of two solid bodies' list: each new entry takes what the old list
