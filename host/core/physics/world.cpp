@@ -843,7 +843,11 @@ struct World::Impl {
     // Rigid G: this query's motion bounds since the reference of any point of G and of
     // any point of a near element (list.near()), and the least of each near element's
     // reach (list.near_reach()) less its motion.
-    double body_mot = 0, near_mot = 0, near_slack = 0;
+    // near_slack may be a lower bound of it (near_slack_exact false), from the near
+    // elements' largest radius about G's centre (near_radius) and their least reach.
+    double body_mot = 0, near_slack = 0;
+    bool near_slack_exact = false;
+    double near_radius = 0, near_reach_min = 0;
     bool part_valid = false;
     double part_need = 0, part_tau = 0;
     dmat4 part_M{1.0};
@@ -971,7 +975,10 @@ struct World::Impl {
       sp.dM = c.M - sp.ref.M;
       sp.dt = c.t - sp.ref.t;
       sp.dm = KeptPairs::norm2_bound(sp.dM);
-      sp.near_slack = near_slack(sp, margin);
+      // A lower bound of near_slack(), taken exactly only when it does not suffice
+      // (solid_covers()).
+      sp.near_slack = sp.near_reach_min - (near_bound(sp, sp.dt, sp.dm) + margin);
+      sp.near_slack_exact = false;
       new_motion(sp);
       return sp.body_mot = sp.dm * bodies[sp.G].r_max + glm::length(sp.dt) + margin;
     }
@@ -998,14 +1005,29 @@ struct World::Impl {
     const uint32_t eg = bodies[sp.G].e0;
     const std::vector<uint32_t>& nr = sp.list.near();
     const std::vector<double>& rc = sp.list.near_reach();
-    double s = std::numeric_limits<double>::infinity(), m = 0;
+    double s = std::numeric_limits<double>::infinity();
     for (size_t n = 0; n < nr.size(); ++n) {
       const double mo = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[eg + nr[n]], elem_rho_[eg + nr[n]]) + margin;
-      m = std::max(m, mo);
       s = std::min(s, rc[n] - mo);
     }
-    sp.near_mot = m;
     return s;
+  }
+  // An upper bound of every near element's element_motion() under (dM, dt, dm >= |dM|_2):
+  // |dM o + dt| + dm rho <= dm (|o| + rho) + |dt| (widened by 1e-12 of itself: it stays
+  // above the elements' bounds as computed), so a test it passes the exact one passes too.
+  static double near_bound(const SolidPair& sp, const dvec4& dt, double dm) {
+    return (dm * sp.near_radius + glm::length(dt)) * (1 + 1e-12);
+  }
+  // After a rebuild of a rigid G's list: near_bound()'s radius and near_slack()'s least reach.
+  void near_extent(SolidPair& sp) {
+    const uint32_t eg = bodies[sp.G].e0;
+    sp.near_radius = 0;
+    sp.near_reach_min = std::numeric_limits<double>::infinity();
+    for (size_t n = 0; n < sp.list.near().size(); ++n) {
+      const uint32_t e = eg + sp.list.near()[n];
+      sp.near_radius = std::max(sp.near_radius, glm::length(elem_c_[e]) + elem_rho_[e]);
+      sp.near_reach_min = std::min(sp.near_reach_min, sp.list.near_reach()[n]);
+    }
   }
   // The largest motion of a point of a near element of G under the change (dM, dt).
   double near_motion(const SolidPair& sp, const dmat4& dM, const dvec4& dt, double dm) const {
@@ -1020,9 +1042,13 @@ struct World::Impl {
   // near_reach() then; any other element was
   // farther than far from all of H then and moved at most body_mot. A deformable D: each
   // unlisted pair was farther than reach and moved at most the largest vertex motion.
-  bool solid_covers(const SolidPair& sp, double worst, double need) const {
+  bool solid_covers(SolidPair& sp, double worst, double need) {
     if (!sp.list.valid()) return false;
     if (sp.D != NONE) return sp.list.reach() - worst >= need;
+    if (!(sp.near_slack >= need) && !sp.near_slack_exact) {
+      sp.near_slack = near_slack(sp, sp.margin);
+      sp.near_slack_exact = true;
+    }
     return sp.list.far() - sp.body_mot >= need && sp.near_slack >= need;
   }
   // A rigid pair's new epoch (this query): the carry now, and its change since each
@@ -1077,6 +1103,7 @@ struct World::Impl {
                     [&](uint32_t i, uint32_t j, double boxes) {
                       return boxes > tight ? boxes : lower_bound_x(eh + i, eg + j, tight);
                     });
+    if (sp.D == NONE) near_extent(sp);
     carry_looks(sp);  // a deformable D's pairs keep their directions too (no pushed flag)
   }
   // After a rebuild of two solid bodies' list: each new entry takes what the old list
@@ -1213,7 +1240,11 @@ struct World::Impl {
         const BodyBvh::Carry c = carry_of(sp);
         // Every entry's element of G is near: it moved at most this since the partition.
         const dmat4 dMp = c.M - sp.part_M;
-        const double since = near_motion(sp, dMp, c.t - sp.part_t, KeptPairs::norm2_bound(dMp)) + margin;
+        const dvec4 dtp = c.t - sp.part_t;
+        const double dmp = KeptPairs::norm2_bound(dMp);
+        // near_bound() first: when it leaves the entries within part_tau, so does the exact.
+        const double rough = near_bound(sp, dtp, dmp) + margin;
+        const double since = rough <= sp.part_tau ? rough : near_motion(sp, dMp, dtp, dmp) + margin;
         if (!sp.part_valid || since > sp.part_tau || need > sp.part_need) {
           sp.part_valid = true;
           sp.part_need = std::max(need, need_c);
@@ -1224,9 +1255,9 @@ struct World::Impl {
           sp.active_s.clear();
           sp.part_need_s = delta;
           const double cut = sp.part_need + sp.part_tau + margin, cut_s = sp.part_need_s + sp.part_tau + margin;
+          const KeyView kv = key_view(sp);  // entry_bound(), written out for the whole list
           for (uint32_t qi = 0; qi < list.size(); ++qi) {
-            double mo;
-            if (const double l = entry_bound(sp, list[qi], cut, mo); l <= cut) {
+            if (const double l = key_bound(kv, list[qi], cut); l <= cut) {
               sp.active.push_back(qi);
               if (l <= cut_s) sp.active_s.push_back(qi);
             }
