@@ -1225,6 +1225,13 @@ struct World::Impl {
       SolidPair& sp = solid_[si];
       const double margin = sp.margin = near_margin(body_box_[sp.A], body_box_[sp.B]);
       if (sp.D == NONE) new_motion(sp);  // the margin enters every motion bound
+      // A rigid body's bound in place of its largest motion decides as that would while the
+      // two sum below the floor (need is the floor then, and every key at least the floor
+      // exceeds the pair's motion): else both bodies' motions are taken.
+      if (safety && !(body_motion_[sp.A] + body_motion_[sp.B] < floor)) {
+        body_motion_exact(sp.A);
+        body_motion_exact(sp.B);
+      }
       const double need = safety ? std::max(floor, body_motion_[sp.A] + body_motion_[sp.B]) : delta + max_motion();
       // Bodies apart: no pair within need now (the list, if any, keeps its reference).
       if (box_distance(body_box_[sp.A], body_box_[sp.B]) > need + margin) continue;
@@ -1977,19 +1984,38 @@ struct World::Impl {
   // motions, so the candidate pairs stay valid; repeat until nothing fails. Undoing
   // everything gives back the previous, valid state, so the loop ends.
 
-  std::vector<double> motion_;
-  // body_motion_ from motion_ (after a revert: the safety pass takes both at once first).
+  // A vertex's motion this step, |x - x0| (a revert sets x = x0: 0 then), and each
+  // body's largest: a deformable body's taken over its vertices, a rigid body's first
+  // bounded by |c - c0| + |R - R0|_2 r_max (plus 1e-12 of the magnitudes, above the
+  // rounding of x and x0 = c + R r), and taken over its vertices only when a pair needs
+  // it (body_motion_exact(): near_pairs(true)).
+  double vertex_motion(uint32_t i) const { return glm::length(x[i] - x0[i]); }
+  std::vector<uint8_t> body_motion_taken_;  // body_motion_ is the largest vertex motion
   void take_body_motion() {
     const uint32_t nb = uint32_t(bodies.size());
     body_motion_.assign(nb, 0.0);
-    for (uint32_t bi = 0; bi < nb; ++bi)
-      for (uint32_t i = bodies[bi].v0; i < bodies[bi].v0 + bodies[bi].vn; ++i)
-        body_motion_[bi] = std::max(body_motion_[bi], motion_[i]);
+    body_motion_taken_.assign(nb, 0);
+    for (uint32_t bi = 0; bi < nb; ++bi) {
+      const Body& b = bodies[bi];
+      if (b.p.material == Material::Rigid) {
+        const double d = glm::length(b.c - b.c0) + KeptPairs::norm2_bound(b.R - b.R0) * b.r_max;
+        body_motion_[bi] = d * (1 + 1e-12) + 1e-12 * (1 + glm::length(b.c) + glm::length(b.c0) + 2 * b.r_max);
+        continue;
+      }
+      body_motion_exact(bi);
+    }
     body_motion_stale_ = false;
+  }
+  void body_motion_exact(uint32_t bi) {
+    if (body_motion_taken_[bi]) return;
+    body_motion_taken_[bi] = 1;
+    double m = 0;
+    for (uint32_t i = bodies[bi].v0; i < bodies[bi].v0 + bodies[bi].vn; ++i) m = std::max(m, vertex_motion(i));
+    body_motion_[bi] = m;
   }
   double elem_motion(uint32_t e) const {
     double q = 0;
-    for (uint8_t k = 0; k < elems[e].n; ++k) q = std::max(q, motion_[elems[e].v[k]]);
+    for (uint8_t k = 0; k < elems[e].n; ++k) q = std::max(q, vertex_motion(elems[e].v[k]));
     return q;
   }
   double elem_distance(const std::vector<dvec4>& pos, uint32_t ea, uint32_t eb) const {
@@ -2023,11 +2049,8 @@ struct World::Impl {
         b.R = b.R0;
         b.P = dvec4(0);
         b.L = dmat4(0.0);
-        for (uint32_t q = b.v0; q < b.v0 + b.vn; ++q) {
-          x[q] = x0[q];
-          motion_[q] = 0;
-          body_motion_stale_ = true;
-        }
+        for (uint32_t q = b.v0; q < b.v0 + b.vn; ++q) x[q] = x0[q];
+        body_motion_stale_ = true;
         stats.clamped += b.vn;
         any = true;
         continue;
@@ -2036,7 +2059,6 @@ struct World::Impl {
       reverted[i] = 1;
       x[i] = x0[i];
       v[i] = dvec4(0);
-      motion_[i] = 0;
       body_motion_stale_ = true;
       ++stats.clamped;
       any = true;
@@ -2364,16 +2386,7 @@ struct World::Impl {
     return lb;
   }
   void safety_pass() {
-    // Each vertex's motion this step, and each body's largest (near_pairs(true) reads it).
-    motion_.resize(x.size());
-    body_motion_.assign(bodies.size(), 0.0);
-    for (uint32_t bi = 0; bi < bodies.size(); ++bi) {
-      double m = 0;
-      for (uint32_t i = bodies[bi].v0; i < bodies[bi].v0 + bodies[bi].vn; ++i)
-        m = std::max(m, motion_[i] = glm::length(x[i] - x0[i]));
-      body_motion_[bi] = m;
-    }
-    body_motion_stale_ = false;
+    take_body_motion();  // each body's largest vertex motion, or a bound of it
     // The cache certifies most pairs from their budgets; the rest are tested here. A revert
     // can carry a vertex out of the cache's skin: then it rebuilds and the pass runs again.
     for (bool again = true; again || (cache_bodies_ && !cache_.covers());) {
