@@ -244,6 +244,20 @@ class KeptPairs {
     for (int i = 0; i < 4; ++i) f += glm::dot(B[i], B[i]);
     return s * std::sqrt(std::sqrt(std::sqrt(f))) * (1 + 1e-12);
   }
+  // An upper bound of element_motion(dM, dt, dm, o, rho) for every element with |o| + rho
+  // <= radius: |dM o + dt| + dm rho <= dm (|o| + rho) + |dt|, widened by 1e-12 of itself
+  // so that it stays above the elements' bounds as computed.
+  static double elements_motion(const glm::dvec4& dt, double dm, double radius) {
+    return (dm * radius + glm::length(dt)) * (1 + 1e-12);
+  }
+  // How far any vertex x = c + R r (|r| <= r_max) of a rigid body moves between poses (c0,
+  // R0) and (c1, R1), as computed (x0 and x1 each rounded): |x1 - x0| <= |c1 - c0| +
+  // |R1 - R0|_2 r_max, widened by 1e-12 of itself and of the magnitudes for the rounding.
+  static double pose_motion(const glm::dvec4& c0, const glm::dmat4& R0, const glm::dvec4& c1, const glm::dmat4& R1,
+                            double r_max) {
+    const double d = glm::length(c1 - c0) + norm2_bound(R1 - R0) * r_max;
+    return d * (1 + 1e-12) + 1e-12 * (1 + glm::length(c0) + glm::length(c1) + 2 * r_max);
+  }
   // How far any point o + u (|u| <= rho) can have moved under the change p -> p + dM p + dt,
   // with dm >= |dM|_2: |dM o + dt| + dm rho.
   static double element_motion(const glm::dmat4& dM, const glm::dvec4& dt, double dm, const glm::dvec4& o,

@@ -1012,11 +1012,10 @@ struct World::Impl {
     }
     return s;
   }
-  // An upper bound of every near element's element_motion() under (dM, dt, dm >= |dM|_2):
-  // |dM o + dt| + dm rho <= dm (|o| + rho) + |dt| (widened by 1e-12 of itself: it stays
-  // above the elements' bounds as computed), so a test it passes the exact one passes too.
+  // An upper bound of every near element's element_motion() under (dM, dt, dm >= |dM|_2),
+  // so a test it passes the exact one passes too.
   static double near_bound(const SolidPair& sp, const dvec4& dt, double dm) {
-    return (dm * sp.near_radius + glm::length(dt)) * (1 + 1e-12);
+    return KeptPairs::elements_motion(dt, dm, sp.near_radius);
   }
   // After a rebuild of a rigid G's list: near_bound()'s radius and near_slack()'s least reach.
   void near_extent(SolidPair& sp) {
@@ -1986,9 +1985,8 @@ struct World::Impl {
 
   // A vertex's motion this step, |x - x0| (a revert sets x = x0: 0 then), and each
   // body's largest: a deformable body's taken over its vertices, a rigid body's first
-  // bounded by |c - c0| + |R - R0|_2 r_max (plus 1e-12 of the magnitudes, above the
-  // rounding of x and x0 = c + R r), and taken over its vertices only when a pair needs
-  // it (body_motion_exact(): near_pairs(true)).
+  // bounded by KeptPairs::pose_motion(), and taken over its vertices only when a pair
+  // needs it (body_motion_exact(): near_pairs(true)).
   double vertex_motion(uint32_t i) const { return glm::length(x[i] - x0[i]); }
   std::vector<uint8_t> body_motion_taken_;  // body_motion_ is the largest vertex motion
   void take_body_motion() {
@@ -1998,8 +1996,7 @@ struct World::Impl {
     for (uint32_t bi = 0; bi < nb; ++bi) {
       const Body& b = bodies[bi];
       if (b.p.material == Material::Rigid) {
-        const double d = glm::length(b.c - b.c0) + KeptPairs::norm2_bound(b.R - b.R0) * b.r_max;
-        body_motion_[bi] = d * (1 + 1e-12) + 1e-12 * (1 + glm::length(b.c) + glm::length(b.c0) + 2 * b.r_max);
+        body_motion_[bi] = KeptPairs::pose_motion(b.c0, b.R0, b.c, b.R, b.r_max);
         continue;
       }
       body_motion_exact(bi);

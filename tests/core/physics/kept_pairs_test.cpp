@@ -92,6 +92,61 @@ TEST(PhysicsKeptPairs, MotionBoundsCoverEveryPoint) {
   }
 }
 
+// One bound for all the near elements' motions (the world tests their reach and the
+// partition against it before taking them one by one): above each element's bound under
+// changes of turns and translations, and without its turn's term it fails.
+TEST(PhysicsKeptPairs, OneBoundCoversEveryElementsMotion) {
+  std::mt19937_64 rng(59);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Mesh sphere = of(test::sphere(6, 10, 0.3, dvec4(0)));
+  std::vector<dvec4> o;
+  std::vector<double> rho;
+  centroids(sphere, o, rho);
+  double radius = 0;
+  for (size_t k = 0; k < o.size(); ++k) radius = std::max(radius, glm::length(o[k]) + rho[k]);
+  size_t turn_mattered = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const dmat4 R0 = random_rotation(rng);
+    const dmat4 dM = small_rotation(rng, 1e-4 + 0.1 * std::abs(u(rng))) * R0 - R0;
+    const dvec4 dt = (trial % 2 ? 1e-2 : 1e-6) * dvec4(u(rng), u(rng), u(rng), u(rng));
+    const double dm = KeptPairs::norm2_bound(dM);
+    const double bound = KeptPairs::elements_motion(dt, dm, radius);
+    double worst = 0;
+    for (size_t k = 0; k < o.size(); ++k) worst = std::max(worst, KeptPairs::element_motion(dM, dt, dm, o[k], rho[k]));
+    EXPECT_LE(worst, bound) << "trial " << trial;
+    if (worst > glm::length(dt) * (1 + 1e-12)) ++turn_mattered;
+  }
+  EXPECT_GT(turn_mattered, 100u);
+}
+
+// The safety pass's bound of a rigid body's largest vertex motion between two poses (it
+// stands in for the vertices' while a pair's two bounds sum below delta / 4): above every
+// vertex's motion as the world computes it (c + R r at both poses), for turns about far
+// and near points, at small and large coordinates, and without the turn's term it fails.
+TEST(PhysicsKeptPairs, PoseMotionCoversEveryVertex) {
+  std::mt19937_64 rng(53);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Mesh sphere = of(test::sphere(6, 10, 0.3, dvec4(0)));
+  double r_max = 0;
+  for (const dvec4& r : sphere.p) r_max = std::max(r_max, glm::length(r));
+  size_t turn_mattered = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const double scale = trial % 2 ? 1.0 : 1e3;  // world coordinates near 1 and near 1000
+    const dmat4 R0 = random_rotation(rng);
+    const dmat4 R1 = small_rotation(rng, 1e-4 + 0.05 * std::abs(u(rng))) * R0;
+    const dvec4 c0 = scale * dvec4(u(rng), u(rng), u(rng), u(rng));
+    // A turn about the centre, or about a point on the body (its centre then moves too).
+    const dvec4 z = trial % 3 ? c0 : c0 + R0 * sphere.p[size_t(rng() % sphere.p.size())];
+    const dvec4 c1 = z + R1 * glm::transpose(R0) * (c0 - z) + 1e-5 * dvec4(u(rng), u(rng), u(rng), u(rng));
+    const double bound = KeptPairs::pose_motion(c0, R0, c1, R1, r_max);
+    double worst = 0;
+    for (const dvec4& r : sphere.p) worst = std::max(worst, glm::length((c1 + R1 * r) - (c0 + R0 * r)));
+    EXPECT_LE(worst, bound) << "trial " << trial;
+    if (worst > glm::length(c1 - c0) * (1 + 1e-12) + 1e-12 * (1 + glm::length(c0) + glm::length(c1))) ++turn_mattered;
+  }
+  EXPECT_GT(turn_mattered, 100u);  // the bound's turn term is what covers those
+}
+
 // A sphere (the host, fixed in its frame) and a ribbon carried into its frame: the list
 // built at a reference carry, then three poses each within the skin of the reference, the
 // keys tightened at each from the exact distances (as the world does at a look).
