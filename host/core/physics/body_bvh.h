@@ -199,7 +199,9 @@ class KeptPairs {
   // max(reach, min(far, the least bound of j's pairs) - margin), a distance that every
   // unlisted pair of j exceeded at the reference (a near element whose pairs all lay
   // beyond reach may move further before its unlisted pairs come within a query's need).
-  // lb must never exceed the pair's distance at the reference (within margin's rounding).
+  // lb must never exceed the pair's distance at the reference (within margin's rounding);
+  // lb(i, j, g) is also given g, the carried boxes' gap less margin (a lower bound it may
+  // return as it is).
   template <class LB>
   void rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry& c, double reach, double far,
                double margin, bool by_j, uint32_t epoch, BodyBvh::Stack& stack, LB&& lb);
@@ -242,6 +244,20 @@ class KeptPairs {
     for (int i = 0; i < 4; ++i) f += glm::dot(B[i], B[i]);
     return s * std::sqrt(std::sqrt(std::sqrt(f))) * (1 + 1e-12);
   }
+  // An upper bound of element_motion(dM, dt, dm, o, rho) for every element with |o| + rho
+  // <= radius: |dM o + dt| + dm rho <= dm (|o| + rho) + |dt|, widened by 1e-12 of itself
+  // so that it stays above the elements' bounds as computed.
+  static double elements_motion(const glm::dvec4& dt, double dm, double radius) {
+    return (dm * radius + glm::length(dt)) * (1 + 1e-12);
+  }
+  // How far any vertex x = c + R r (|r| <= r_max) of a rigid body moves between poses (c0,
+  // R0) and (c1, R1), as computed (x0 and x1 each rounded): |x1 - x0| <= |c1 - c0| +
+  // |R1 - R0|_2 r_max, widened by 1e-12 of itself and of the magnitudes for the rounding.
+  static double pose_motion(const glm::dvec4& c0, const glm::dmat4& R0, const glm::dvec4& c1, const glm::dmat4& R1,
+                            double r_max) {
+    const double d = glm::length(c1 - c0) + norm2_bound(R1 - R0) * r_max;
+    return d * (1 + 1e-12) + 1e-12 * (1 + glm::length(c0) + glm::length(c1) + 2 * r_max);
+  }
   // How far any point o + u (|u| <= rho) can have moved under the change p -> p + dM p + dt,
   // with dm >= |dM|_2: |dM o + dt| + dm rho.
   static double element_motion(const glm::dmat4& dM, const glm::dvec4& dt, double dm, const glm::dvec4& o,
@@ -255,11 +271,17 @@ class KeptPairs {
   }
 
  private:
+  // entries_ in the order of (first(q), second(q)), first(q) < n1, second(q) < n2.
+  template <class First, class Second>
+  void sort_entries(size_t n1, size_t n2, First first, Second second);
+
   std::vector<Entry> entries_;
   std::vector<uint32_t> near_;
   std::vector<double> near_reach_;
   std::vector<uint32_t> seen_;  // scratch: per element of b, whether it is near (then its place in near_)
   std::vector<double> least_;  // scratch: per element of b, the least bound of its pairs
+  std::vector<uint32_t> count_;  // scratch of sort_entries(): per key, where its run starts
+  std::vector<Entry> sorted_;    // and the entries by their second key
   BodyBvh::CarryMemo memo_;    // scratch: b's boxes carried in the traversal
   double reach_ = 0, far_ = 0;
   bool valid_ = false;
@@ -278,7 +300,12 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
   valid_ = true;
   BodyBvh::near_pairs_memo(a, b, c, far_ + margin, stack, &memo_, [&](uint32_t i, uint32_t j, double gap) {
     // The carried boxes' gap (widened for rounding) is a bound too: lb only within reach.
-    const double l = gap - margin > reach ? gap - margin : lb(i, j);
+    const double g = gap - margin;
+    double l;
+    if constexpr (std::is_invocable_v<LB&, uint32_t, uint32_t, double>)
+      l = g > reach ? g : lb(i, j, g);
+    else
+      l = g > reach ? g : lb(i, j);
     if (l <= reach) entries_.push_back({i, j, l - margin, l - margin, epoch, 0});
     if (l <= far_) {
       seen_[j] = 1;
@@ -294,9 +321,25 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
   // Every entry's j is near (its bound is at most reach <= far).
   for (Entry& q : entries_) q.jn = seen_[q.j];
   if (by_j)
-    std::sort(entries_.begin(), entries_.end(), [](const Entry& p, const Entry& q) { return p.j != q.j ? p.j < q.j : p.i < q.i; });
+    sort_entries(b.size(), a.size(), [](const Entry& q) { return q.j; }, [](const Entry& q) { return q.i; });
   else
-    std::sort(entries_.begin(), entries_.end(), [](const Entry& p, const Entry& q) { return p.i != q.i ? p.i < q.i : p.j < q.j; });
+    sort_entries(a.size(), b.size(), [](const Entry& q) { return q.i; }, [](const Entry& q) { return q.j; });
+}
+
+// The pairs are distinct, so this order is the only one: two stable counting sorts (a
+// radix sort), by the second key, then by the first (a tree's element numbers, below n2
+// and n1).
+template <class First, class Second>
+void KeptPairs::sort_entries(size_t n1, size_t n2, First first, Second second) {
+  auto by = [this](const std::vector<Entry>& from, std::vector<Entry>& to, size_t n, auto key) {
+    count_.assign(n + 1, 0);
+    for (const Entry& q : from) ++count_[key(q) + 1];
+    for (size_t k = 1; k <= n; ++k) count_[k] += count_[k - 1];
+    to.resize(from.size());
+    for (const Entry& q : from) to[count_[key(q)]++] = q;
+  };
+  by(entries_, sorted_, n2, second);
+  by(sorted_, entries_, n1, first);
 }
 
 }  // namespace sb::core::physics

@@ -83,7 +83,7 @@ using glm::dvec4;
 
 constexpr uint32_t NONE = UINT32_MAX;
 
-double dist4(const dvec4& a, const dvec4& b) { return glm::length(a - b); }
+[[gnu::always_inline]] inline double dist4(const dvec4& a, const dvec4& b) { return glm::length(a - b); }
 bool finite4(const dvec4& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
 }
@@ -151,8 +151,9 @@ struct Box {
     hi = glm::max(hi, p);
   }
 };
-// A lower bound of the distance between anything in a and anything in b.
-double box_distance(const Box& a, const Box& b) {
+// A lower bound of the distance between anything in a and anything in b (inline: the
+// element bounds ask for it hundreds of thousands of times a second).
+[[gnu::always_inline]] inline double box_distance(const Box& a, const Box& b) {
   const dvec4 gap = glm::max(glm::max(a.lo - b.hi, b.lo - a.hi), dvec4(0));
   return glm::length(gap);
 }
@@ -804,6 +805,7 @@ struct World::Impl {
   std::vector<Near> near_c_;                           // the contact sweep's
   std::vector<std::pair<uint32_t, uint32_t>> near_s_;  // the safety pass's
   std::vector<double> body_motion_;                    // largest vertex motion this step
+  bool body_motion_stale_ = true;                      // motion_ changed since it was taken
 
   // The element pairs of each pair of bodies with a rigid or fixed one, kept between
   // queries (KeptPairs). H hosts the traversal (a non-rigid body if there is one), G is
@@ -841,7 +843,11 @@ struct World::Impl {
     // Rigid G: this query's motion bounds since the reference of any point of G and of
     // any point of a near element (list.near()), and the least of each near element's
     // reach (list.near_reach()) less its motion.
-    double body_mot = 0, near_mot = 0, near_slack = 0;
+    // near_slack may be a lower bound of it (near_slack_exact false), from the near
+    // elements' largest radius about G's centre (near_radius) and their least reach.
+    double body_mot = 0, near_slack = 0;
+    bool near_slack_exact = false;
+    double near_radius = 0, near_reach_min = 0;
     bool part_valid = false;
     double part_need = 0, part_tau = 0;
     dmat4 part_M{1.0};
@@ -972,7 +978,10 @@ struct World::Impl {
       sp.dM = c.M - sp.ref.M;
       sp.dt = c.t - sp.ref.t;
       sp.dm = KeptPairs::norm2_bound(sp.dM);
-      sp.near_slack = near_slack(sp, margin);
+      // A lower bound of near_slack(), taken exactly only when it does not suffice
+      // (solid_covers()).
+      sp.near_slack = sp.near_reach_min - (near_bound(sp, sp.dt, sp.dm) + margin);
+      sp.near_slack_exact = false;
       new_motion(sp);
       return sp.body_mot = sp.dm * bodies[sp.G].r_max + glm::length(sp.dt) + margin;
     }
@@ -999,14 +1008,28 @@ struct World::Impl {
     const uint32_t eg = bodies[sp.G].e0;
     const std::vector<uint32_t>& nr = sp.list.near();
     const std::vector<double>& rc = sp.list.near_reach();
-    double s = std::numeric_limits<double>::infinity(), m = 0;
+    double s = std::numeric_limits<double>::infinity();
     for (size_t n = 0; n < nr.size(); ++n) {
       const double mo = KeptPairs::element_motion(sp.dM, sp.dt, sp.dm, elem_c_[eg + nr[n]], elem_rho_[eg + nr[n]]) + margin;
-      m = std::max(m, mo);
       s = std::min(s, rc[n] - mo);
     }
-    sp.near_mot = m;
     return s;
+  }
+  // An upper bound of every near element's element_motion() under (dM, dt, dm >= |dM|_2),
+  // so a test it passes the exact one passes too.
+  static double near_bound(const SolidPair& sp, const dvec4& dt, double dm) {
+    return KeptPairs::elements_motion(dt, dm, sp.near_radius);
+  }
+  // After a rebuild of a rigid G's list: near_bound()'s radius and near_slack()'s least reach.
+  void near_extent(SolidPair& sp) {
+    const uint32_t eg = bodies[sp.G].e0;
+    sp.near_radius = 0;
+    sp.near_reach_min = std::numeric_limits<double>::infinity();
+    for (size_t n = 0; n < sp.list.near().size(); ++n) {
+      const uint32_t e = eg + sp.list.near()[n];
+      sp.near_radius = std::max(sp.near_radius, glm::length(elem_c_[e]) + elem_rho_[e]);
+      sp.near_reach_min = std::min(sp.near_reach_min, sp.list.near_reach()[n]);
+    }
   }
   // The largest motion of a point of a near element of G under the change (dM, dt).
   double near_motion(const SolidPair& sp, const dmat4& dM, const dvec4& dt, double dm) const {
@@ -1021,9 +1044,13 @@ struct World::Impl {
   // near_reach() then; any other element was
   // farther than far from all of H then and moved at most body_mot. A deformable D: each
   // unlisted pair was farther than reach and moved at most the largest vertex motion.
-  bool solid_covers(const SolidPair& sp, double worst, double need) const {
+  bool solid_covers(SolidPair& sp, double worst, double need) {
     if (!sp.list.valid()) return false;
     if (sp.D != NONE) return sp.list.reach() - worst >= need;
+    if (!(sp.near_slack >= need) && !sp.near_slack_exact) {
+      sp.near_slack = near_slack(sp, sp.margin);
+      sp.near_slack_exact = true;
+    }
     return sp.list.far() - sp.body_mot >= need && sp.near_slack >= need;
   }
   // A rigid pair's new epoch (this query): the carry now, and its change since each
@@ -1068,8 +1095,19 @@ struct World::Impl {
       for (size_t qi = 0; qi < sp.look.size(); ++qi)
         if (sp.look[qi].n != dvec4(0) || sp.look[qi].pushed)
           old_dir_.push_back({entry_key(sp, sp.list.entries()[qi]), sp.look[qi]});
+    // Two solid bodies: the full bound only for pairs that cheaper bounds (the carried
+    // boxes' gap, then the elements' boxes and centroid line) leave within the contact
+    // sweeps' need + delta / 2. A pair beyond it is outside the sweeps' active entries
+    // (near_pairs(): bound within need + delta / 4) until it has come delta / 4 closer, and
+    // a sweep's look measures it afresh; meanwhile its key is the looser lower bound (any
+    // lower bound serves), and it is listed when that bound is within reach. A deformable
+    // D's pairs are all looked at each sweep: tight keys up to reach.
+    const double tight = sp.D == NONE ? std::min(reach, 1.5 * params.thickness + max_motion()) : reach;
     sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
-                    [&](uint32_t i, uint32_t j) { return lower_bound_x(eh + i, eg + j, reach); });
+                    [&](uint32_t i, uint32_t j, double boxes) {
+                      return boxes > tight ? boxes : lower_bound_x(eh + i, eg + j, tight);
+                    });
+    if (sp.D == NONE) near_extent(sp);
     carry_looks(sp);  // a deformable D's pairs keep their directions too (no pushed flag)
   }
   // After a rebuild of two solid bodies' list: each new entry takes what the old list
@@ -1177,12 +1215,7 @@ struct World::Impl {
     if (!any_solid) return;
     if (solid_bodies_ != nb) layout_solid();
     const double delta = params.thickness, floor = 0.25 * delta;
-    if (safety) {
-      body_motion_.assign(nb, 0.0);
-      for (uint32_t bi = 0; bi < nb; ++bi)
-        for (uint32_t i = bodies[bi].v0; i < bodies[bi].v0 + bodies[bi].vn; ++i)
-          body_motion_[bi] = std::max(body_motion_[bi], motion_[i]);
-    }
+    if (safety && body_motion_stale_) take_body_motion();
     for (uint32_t bi = 0; bi < nb; ++bi) {
       const Body& b = bodies[bi];
       refitted_[bi] = 0;
@@ -1202,6 +1235,13 @@ struct World::Impl {
       SolidPair& sp = solid_[si];
       const double margin = sp.margin = near_margin(body_box_[sp.A], body_box_[sp.B]);
       if (sp.D == NONE) new_motion(sp);  // the margin enters every motion bound
+      // A rigid body's bound in place of its largest motion decides as that would while the
+      // two sum below the floor (need is the floor then, and every key at least the floor
+      // exceeds the pair's motion): else both bodies' motions are taken.
+      if (safety && !(body_motion_[sp.A] + body_motion_[sp.B] < floor)) {
+        body_motion_exact(sp.A);
+        body_motion_exact(sp.B);
+      }
       const double need = safety ? std::max(floor, body_motion_[sp.A] + body_motion_[sp.B]) : delta + max_motion();
       // Bodies apart: no pair within need now (the list, if any, keeps its reference).
       if (box_distance(body_box_[sp.A], body_box_[sp.B]) > need + margin) continue;
@@ -1217,7 +1257,11 @@ struct World::Impl {
         const BodyBvh::Carry c = carry_of(sp);
         // Every entry's element of G is near: it moved at most this since the partition.
         const dmat4 dMp = c.M - sp.part_M;
-        const double since = near_motion(sp, dMp, c.t - sp.part_t, KeptPairs::norm2_bound(dMp)) + margin;
+        const dvec4 dtp = c.t - sp.part_t;
+        const double dmp = KeptPairs::norm2_bound(dMp);
+        // near_bound() first: when it leaves the entries within part_tau, so does the exact.
+        const double rough = near_bound(sp, dtp, dmp) + margin;
+        const double since = rough <= sp.part_tau ? rough : near_motion(sp, dMp, dtp, dmp) + margin;
         if (!sp.part_valid || since > sp.part_tau || need > sp.part_need) {
           sp.part_valid = true;
           sp.part_need = std::max(need, need_c);
@@ -1228,9 +1272,9 @@ struct World::Impl {
           sp.active_s.clear();
           sp.part_need_s = delta;
           const double cut = sp.part_need + sp.part_tau + margin, cut_s = sp.part_need_s + sp.part_tau + margin;
+          const KeyView kv = key_view(sp);  // entry_bound(), written out for the whole list
           for (uint32_t qi = 0; qi < list.size(); ++qi) {
-            double mo;
-            if (const double l = entry_bound(sp, list[qi], cut, mo); l <= cut) {
+            if (const double l = key_bound(kv, list[qi], cut); l <= cut) {
               sp.active.push_back(qi);
               if (l <= cut_s) sp.active_s.push_back(qi);
             }
@@ -1318,7 +1362,16 @@ struct World::Impl {
   // entry_bound() of a rigid G's entry, written out for the queries' thousands of entries
   // (the memos by the entry's near element, the epoch key first): the same value.
   [[gnu::always_inline]] static double key_bound(const KeyView& k, const KeptPairs::Entry& q, double need) {
+    double le, mo;
+    return key_bound(k, q, need, le, mo);
+  }
+  // The same, with its parts: le, the key since the entry's epoch (-infinity when that is
+  // not remembered), and mo, entry_motion() (when the bound needed it, else NaN).
+  [[gnu::always_inline]] static double key_bound(const KeyView& k, const KeptPairs::Entry& q, double need, double& le,
+                                                 double& mo) {
     double l = -std::numeric_limits<double>::infinity();
+    le = l;
+    mo = NAN;
     if (k.epoch - q.epoch < kEpochs) {  // recent(): the key since the entry's epoch
       const uint32_t slot = q.epoch % kEpochs;
       SolidPair::Memo& mm = k.mep[q.jn * kEpochs + slot];
@@ -1328,7 +1381,7 @@ struct World::Impl {
                                          k.er[q.j]) +
                k.margin;
       }
-      l = q.ke - mm.v;
+      le = l = q.ke - mm.v;
       if (l > need) return l;
     }
     SolidPair::Memo& mr = k.mref[q.jn];  // entry_motion(): the key since the reference
@@ -1336,6 +1389,7 @@ struct World::Impl {
       mr.gen = k.gen;
       mr.v = KeptPairs::element_motion(k.dM, k.dt, k.dm, k.ec[q.j], k.er[q.j]) + k.margin;
     }
+    mo = mr.v;
     return std::max(l, q.k - mr.v);
   }
   // The contact sweep's candidates of two solid bodies' list: the active entries whose
@@ -1594,11 +1648,20 @@ struct World::Impl {
   // vertex-element or edge-edge feature sees those. Minimise over both parameterisations
   // (normal equations, at most 4x4) and push when the minimum lies inside both.
   void interior_pair(Side SA, Side SB, double delta, double mu) {
+    // interior_features() pairs a triangle or an edge with a triangle.
+    if (SA.n == 3)
+      interior_pair_n<3, 3>(SA, SB, delta, mu);
+    else
+      interior_pair_n<2, 3>(SA, SB, delta, mu);
+  }
+  // The same for sides of NA and NB vertices (the loops unrolled: the same operations).
+  template <uint8_t NA, uint8_t NB>
+  void interior_pair_n(Side SA, Side SB, double delta, double mu) {
     dvec4 d[4];
-    int k = 0;
+    constexpr int k = NA - 1 + NB - 1;
     const dvec4 a0 = cur(SA.v[0]), b0 = cur(SB.v[0]);
-    for (uint8_t i = 1; i < SA.n; ++i) d[k++] = cur(SA.v[i]) - a0;
-    for (uint8_t j = 1; j < SB.n; ++j) d[k++] = b0 - cur(SB.v[j]);
+    for (uint8_t i = 1; i < NA; ++i) d[i - 1] = cur(SA.v[i]) - a0;
+    for (uint8_t j = 1; j < NB; ++j) d[NA - 1 + j - 1] = b0 - cur(SB.v[j]);
     const dvec4 r0 = a0 - b0;
     double M[4][5];
     double scale = 0;
@@ -1621,7 +1684,7 @@ struct World::Impl {
         for (int j = c; j <= k; ++j) M[r][j] -= f * M[c][j];
       }
     }
-    const int na = SA.n - 1;
+    constexpr int na = NA - 1;
     SA.w[0] = 1;
     SB.w[0] = 1;
     for (int i = 0; i < k; ++i) {
@@ -1631,9 +1694,9 @@ struct World::Impl {
       S.w[q] = z;
       S.w[0] -= z;
     }
-    for (uint8_t q = 0; q < SA.n; ++q)
+    for (uint8_t q = 0; q < NA; ++q)
       if (!(SA.w[q] > 0)) return;  // not interior: another feature has it
-    for (uint8_t q = 0; q < SB.n; ++q)
+    for (uint8_t q = 0; q < NB; ++q)
       if (!(SB.w[q] > 0)) return;
     if (glm::length(point(SA) - point(SB)) >= delta) return;
     resolve(SA, SB, delta, mu);
@@ -1789,8 +1852,9 @@ struct World::Impl {
     double ma = 0, mb = 0;
     for (size_t a = 0, na = sp.active.size(); a < na; ++a) {
       const uint32_t qi = act[a];
-      const KeptPairs::Entry& q = list[qi];
-      const double lk = key_bound(kv, q, need);
+      KeptPairs::Entry& q = list[qi];
+      double le, mo;
+      const double lk = key_bound(kv, q, need, le, mo);
       if (!(lk <= need)) continue;
       if (ver_ != seen_ver) {
         seen_ver = ver_;
@@ -1803,7 +1867,14 @@ struct World::Impl {
       if (lk - me_a - me_b >= delta) continue;
       if (const SolidPair::Look& lo = sp.look[qi]; !lo.pushed && lo.n != dvec4(0)) {
         if (const double lc = dir_gap_cur(n.a, n.b, lo.n); lc >= delta) {
-          measured(sp, list[qi], lc - me_a - me_b, entry_motion(sp, q));
+          // measured() from the key's parts (the same memos, so the same values).
+          const double l = lc - me_a - me_b;
+          q.k = std::max(q.k, l - mo);
+          const double fresh = l - kv.margin;
+          if (!(kv.epoch - q.epoch < kEpochs) || fresh > le) {
+            q.ke = fresh;
+            q.epoch = kv.epoch;
+          }
           continue;
         }
       }
@@ -1942,10 +2013,36 @@ struct World::Impl {
   // motions, so the candidate pairs stay valid; repeat until nothing fails. Undoing
   // everything gives back the previous, valid state, so the loop ends.
 
-  std::vector<double> motion_;
+  // A vertex's motion this step, |x - x0| (a revert sets x = x0: 0 then), and each
+  // body's largest: a deformable body's taken over its vertices, a rigid body's first
+  // bounded by KeptPairs::pose_motion(), and taken over its vertices only when a pair
+  // needs it (body_motion_exact(): near_pairs(true)).
+  double vertex_motion(uint32_t i) const { return glm::length(x[i] - x0[i]); }
+  std::vector<uint8_t> body_motion_taken_;  // body_motion_ is the largest vertex motion
+  void take_body_motion() {
+    const uint32_t nb = uint32_t(bodies.size());
+    body_motion_.assign(nb, 0.0);
+    body_motion_taken_.assign(nb, 0);
+    for (uint32_t bi = 0; bi < nb; ++bi) {
+      const Body& b = bodies[bi];
+      if (b.p.material == Material::Rigid) {
+        body_motion_[bi] = KeptPairs::pose_motion(b.c0, b.R0, b.c, b.R, b.r_max);
+        continue;
+      }
+      body_motion_exact(bi);
+    }
+    body_motion_stale_ = false;
+  }
+  void body_motion_exact(uint32_t bi) {
+    if (body_motion_taken_[bi]) return;
+    body_motion_taken_[bi] = 1;
+    double m = 0;
+    for (uint32_t i = bodies[bi].v0; i < bodies[bi].v0 + bodies[bi].vn; ++i) m = std::max(m, vertex_motion(i));
+    body_motion_[bi] = m;
+  }
   double elem_motion(uint32_t e) const {
     double q = 0;
-    for (uint8_t k = 0; k < elems[e].n; ++k) q = std::max(q, motion_[elems[e].v[k]]);
+    for (uint8_t k = 0; k < elems[e].n; ++k) q = std::max(q, vertex_motion(elems[e].v[k]));
     return q;
   }
   double elem_distance(const std::vector<dvec4>& pos, uint32_t ea, uint32_t eb) const {
@@ -1979,10 +2076,8 @@ struct World::Impl {
         b.R = b.R0;
         b.P = dvec4(0);
         b.L = dmat4(0.0);
-        for (uint32_t q = b.v0; q < b.v0 + b.vn; ++q) {
-          x[q] = x0[q];
-          motion_[q] = 0;
-        }
+        for (uint32_t q = b.v0; q < b.v0 + b.vn; ++q) x[q] = x0[q];
+        body_motion_stale_ = true;
         stats.clamped += b.vn;
         any = true;
         continue;
@@ -1991,7 +2086,7 @@ struct World::Impl {
       reverted[i] = 1;
       x[i] = x0[i];
       v[i] = dvec4(0);
-      motion_[i] = 0;
+      body_motion_stale_ = true;
       ++stats.clamped;
       any = true;
     }
@@ -2041,14 +2136,16 @@ struct World::Impl {
     }
     return prep_[e];
   }
-  double lower_bound_x(uint32_t ea, uint32_t eb, double need) const {
+  [[gnu::always_inline]] double lower_bound_x(uint32_t ea, uint32_t eb, double need) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
     const dvec4 pa[3] = {pos(A.v[0]), pos(A.v[1]), pos(A.v[A.n - 1])};
     const dvec4 pb[3] = {pos(B.v[0]), pos(B.v[1]), pos(B.v[B.n - 1])};
-    Prep ta, tb;
-    return lower_bound_prep(pa, A.n, prep_at(ea, pa, ta), pb, B.n, prep_at(eb, pb, tb), need);
+    return lower_bound_prep(pa, A.n, prep_at(ea, pa, scratch_a_), pb, B.n, prep_at(eb, pb, scratch_b_), need);
   }
+  // lower_bound_x()'s Preps of deformable elements (members: a rebuild asks for thousands
+  // of bounds, and a Prep on the stack would be initialised for each).
+  mutable Prep scratch_a_, scratch_b_;
   // The exact distance of two elements at cur(); with a finite cap, two triangles' only
   // when it is below cap (else a lower bound of at least cap).
   // dir: if given (two triangles, a finite cap), the unit direction from a's closest point
@@ -2083,9 +2180,28 @@ struct World::Impl {
   // The gap of the elements' projections on the unit direction n (from a towards b) at
   // their cur() positions: a lower bound of their distance for any unit n, since a
   // projection is 1-Lipschitz and each element projects into its vertices' interval.
-  double dir_gap_cur(uint32_t ea, uint32_t eb, const dvec4& n) const {
+  [[gnu::always_inline]] double dir_gap_cur(uint32_t ea, uint32_t eb, const dvec4& n) const {
     const Element& A = elems[ea];
     const Element& B = elems[eb];
+    // The sweep's commonest case, written out: two rigid triangles (the same operations on
+    // the same values as the general loop below).
+    const Body& ba = bodies[A.body];
+    const Body& bb = bodies[B.body];
+    if (A.n == 3 && B.n == 3 && ba.p.material == Material::Rigid && bb.p.material == Material::Rigid) {
+      for (int k = 0; k < 3; ++k) {
+        if (cur_ver_[A.v[k]] != ba.ver) [[unlikely]]
+          cur_update(A.v[k], ba);
+        if (cur_ver_[B.v[k]] != bb.ver) [[unlikely]]
+          cur_update(B.v[k], bb);
+      }
+      const dvec4* cx = cur_x_.data();
+      const dvec4 o = cx[A.v[0]];
+      const double hi = std::max(std::max(0.0, glm::dot(n, cx[A.v[1]] - o)), glm::dot(n, cx[A.v[2]] - o));
+      const double lo = std::min(std::min(std::min(std::numeric_limits<double>::infinity(), glm::dot(n, cx[B.v[0]] - o)),
+                                          glm::dot(n, cx[B.v[1]] - o)),
+                                 glm::dot(n, cx[B.v[2]] - o));
+      return lo - hi;
+    }
     const dvec4 *pa[3], *pb[3];
     cur_refs(A, pa);
     cur_refs(B, pb);
@@ -2167,6 +2283,12 @@ struct World::Impl {
   // over a neighbouring facet (a cloth lying on a body), whose closest points are on the
   // facet's edge. 0 for a sliver, whose normal space rounding would blur.
   static double plane_gap(const dvec4* t, Prep& ts, const dvec4* q, uint8_t nq, dvec4* dir = nullptr) {
+    return nq == 3 ? plane_gap_n<3>(t, ts, q, dir) : plane_gap_n<2>(t, ts, q, dir);
+  }
+  // The same for a hull of NQ points (the loops unrolled: the same operations).
+  template <uint8_t NQ>
+  static double plane_gap_n(const dvec4* t, Prep& ts, const dvec4* q, dvec4* dir) {
+    constexpr uint8_t nq = NQ;
     if (!prep_plane(t, ts)) return 0;
     const dvec4 u1 = ts.u1, u2 = ts.u2;
     dvec4 r[3];
@@ -2177,7 +2299,11 @@ struct World::Impl {
       qy[k] = glm::dot(d, u2);
       r[k] = d - qx[k] * u1 - qy[k] * u2;
     }
-    const dvec4 z = nq == 3 ? origin_triangle(r[0], r[1], r[2]) : origin_segment(r[0], r[1]);
+    dvec4 z;
+    if constexpr (NQ == 3)
+      z = origin_triangle(r[0], r[1], r[2]);
+    else
+      z = origin_segment(r[0], r[1]);
     const double g = glm::length(z);
     const double px[3] = {0, ts.l1, ts.t2x}, py[3] = {0, 0, ts.l2};
     double s = 0, sx = 0, sy = 0;
@@ -2245,6 +2371,13 @@ struct World::Impl {
   // The same from the elements' Preps (kept per element while its body does not move).
   static double lower_bound_prep(const dvec4* pa, uint8_t na, Prep& sa, const dvec4* pb, uint8_t nb, Prep& sb,
                                  double need, dvec4* dir = nullptr) {
+    if (na == 3) return nb == 3 ? lower_bound_prep_n<3, 3>(pa, sa, pb, sb, need, dir) : lower_bound_prep_n<3, 2>(pa, sa, pb, sb, need, dir);
+    return nb == 3 ? lower_bound_prep_n<2, 3>(pa, sa, pb, sb, need, dir) : lower_bound_prep_n<2, 2>(pa, sa, pb, sb, need, dir);
+  }
+  // The same for NA and NB points (the loops unrolled: the same operations).
+  template <uint8_t NA, uint8_t NB>
+  static double lower_bound_prep_n(const dvec4* pa, Prep& sa, const dvec4* pb, Prep& sb, double need, dvec4* dir) {
+    constexpr uint8_t na = NA, nb = NB;
     const dvec4 ca = sa.c, cb = sb.c;
     const Box &ba = sa.box, &bb = sb.box;
     // The gap of the projections on the line through the centroids (at least the gap of
@@ -2271,21 +2404,21 @@ struct World::Impl {
     // Elements lying along each other (cloth on a body, a link on a link): each one's
     // distance to the other's plane is close to their distance.
     // sign: +1 when t is a's triangle (the gap's direction points from t to the other).
-    auto try_plane = [&](const dvec4* t, Prep& ts, const dvec4* q, uint8_t nq, double sign) {
-      dvec4 n;
-      const double g = plane_gap(t, ts, q, nq, dir ? &n : nullptr);
+    auto take = [&](double g, const dvec4& n, double sign) {
       if (g > lb) {
         lb = g;
         if (dir) *dir = sign * n;
       }
     };
-    if (lb < need && na == 3) try_plane(pa, sa, pb, nb, 1.0);
-    if (lb < need && nb == 3) try_plane(pb, sb, pa, na, -1.0);
+    dvec4 n;
+    if constexpr (NA == 3)
+      if (lb < need) take(plane_gap_n<NB>(pa, sa, pb, dir ? &n : nullptr), n, 1.0);
+    if constexpr (NB == 3)
+      if (lb < need) take(plane_gap_n<NA>(pb, sb, pa, dir ? &n : nullptr), n, -1.0);
     return lb;
   }
   void safety_pass() {
-    motion_.resize(x.size());
-    for (size_t i = 0; i < x.size(); ++i) motion_[i] = glm::length(x[i] - x0[i]);
+    take_body_motion();  // each body's largest vertex motion, or a bound of it
     // The cache certifies most pairs from their budgets; the rest are tested here. A revert
     // can carry a vertex out of the cache's skin: then it rebuilds and the pass runs again.
     for (bool again = true; again || (cache_bodies_ && !cache_.covers());) {
@@ -2340,8 +2473,9 @@ struct World::Impl {
     limit_rigid_reach();
     pose_all();
     safety_pass();
-    for (uint32_t i = 0; i < x.size(); ++i)
-      if (reverted[i]) v[i] = dvec4(0);
+    if (stats.clamped)  // else no vertex was reverted
+      for (uint32_t i = 0; i < x.size(); ++i)
+        if (reverted[i]) v[i] = dvec4(0);
     cache_.commit();
     for (Body& b : bodies) std::copy(x.begin() + b.v0, x.begin() + b.v0 + b.vn, b.out.begin());
     ++stats.steps;
