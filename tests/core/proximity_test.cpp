@@ -189,25 +189,29 @@ TEST(triangle_triangle_distance, generic_triangles_in_r4_meet_at_an_interior_poi
   EXPECT_NEAR(triangle_triangle_distance(a0, a1, a2, d0, d1, d2, 4), std::sqrt(10.0), 1e-12);
 }
 
+// Two random triangles, or (lying) a small one over the other's plane at a height, tilted a
+// little, as a cloth lies on a body's facet.
+void random_triangle_pair(std::mt19937& rng, uint32_t dim, bool lying, Pt* A, Pt* B) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int q = 0; q < 3; ++q) A[q] = random_point(rng, dim);
+  for (int q = 0; q < 3; ++q) B[q] = random_point(rng, dim);
+  if (!lying) return;
+  const Pt c = bary(A[0], A[1], A[2], 0.2 + 0.3 * std::fabs(u(rng)), 0.2 + 0.3 * std::fabs(u(rng)));
+  Pt n = random_point(rng, dim);
+  const double h = 0.05 * std::fabs(u(rng));
+  for (int q = 0; q < 3; ++q)
+    for (uint32_t i = 0; i < dim; ++i) B[q][i] = c[i] + 0.1 * (A[q][i] - c[i]) + 0.3 * h * u(rng) + h * n[i];
+}
+
 // The capped distance against the full one: exact below the cap, a lower bound of at least
 // the cap above it, on random pairs and on pairs lying along each other (a small triangle
 // over a large one, nearly parallel, as a cloth lies on a body's facet), in R^3 and R^4.
 TEST(triangle_triangle_distance_below, is_the_distance_below_the_cap_and_a_lower_bound_of_at_least_it_above) {
   std::mt19937 rng(29);
-  std::uniform_real_distribution<double> u(-1, 1);
   for (uint32_t dim : {3u, 4u})
     for (int k = 0; k < 400; ++k) {
       Pt A[3], B[3];
-      for (auto& p : A) p = random_point(rng, dim);
-      for (auto& p : B) p = random_point(rng, dim);
-      if (k % 2 == 1) {  // B small, over A's plane at a height, tilted a little
-        const Pt c = bary(A[0], A[1], A[2], 0.2 + 0.3 * std::fabs(u(rng)), 0.2 + 0.3 * std::fabs(u(rng)));
-        Pt n = random_point(rng, dim);
-        const double h = 0.05 * std::fabs(u(rng));
-        for (int q = 0; q < 3; ++q)
-          for (uint32_t i = 0; i < dim; ++i)
-            B[q][i] = c[i] + 0.1 * (A[q][i] - c[i]) + 0.3 * h * u(rng) + h * n[i];
-      }
+      random_triangle_pair(rng, dim, k % 2 == 1, A, B);
       const double d = triangle_triangle_distance(A[0].data(), A[1].data(), A[2].data(), B[0].data(), B[1].data(),
                                                   B[2].data(), dim);
       for (double f : {0.0, 0.3, 0.9, 0.999, 1.001, 1.5, 4.0, -1.0}) {
@@ -229,21 +233,11 @@ TEST(triangle_triangle_distance_below, is_the_distance_below_the_cap_and_a_lower
 // cap and positive; the gap along it never exceeds the distance.
 TEST(triangle_triangle_distance_below, gives_the_direction_along_which_the_projections_are_the_distance_apart) {
   std::mt19937 rng(31);
-  std::uniform_real_distribution<double> u(-1, 1);
   int along = 0;
   for (uint32_t dim : {3u, 4u})
     for (int k = 0; k < 400; ++k) {
       Pt A[3], B[3];
-      for (auto& p : A) p = random_point(rng, dim);
-      for (auto& p : B) p = random_point(rng, dim);
-      if (k % 2 == 1) {  // B small, over A's plane at a height, tilted a little
-        const Pt c = bary(A[0], A[1], A[2], 0.2 + 0.3 * std::fabs(u(rng)), 0.2 + 0.3 * std::fabs(u(rng)));
-        Pt n = random_point(rng, dim);
-        const double h = 0.05 * std::fabs(u(rng));
-        for (int q = 0; q < 3; ++q)
-          for (uint32_t i = 0; i < dim; ++i)
-            B[q][i] = c[i] + 0.1 * (A[q][i] - c[i]) + 0.3 * h * u(rng) + h * n[i];
-      }
+      random_triangle_pair(rng, dim, k % 2 == 1, A, B);
       const double d = triangle_triangle_distance(A[0].data(), A[1].data(), A[2].data(), B[0].data(), B[1].data(),
                                                   B[2].data(), dim);
       for (double f : {0.5, 1.5, -1.0}) {
