@@ -952,11 +952,12 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
     // The grid's elements (those not moved since it was built: their reference boxes are
     // the grid's) whose low corners lie within G plus the largest extent below a's box, or
     // G above it, by cell; the grid's big elements; the moved elements the same way.
-    const double lo_w = G + gr.ext_max;
+    // (Widened by 1e-9 of a cell, as in collect(): a corner on a cell's border is not missed.)
+    const double lo_w = G + gr.ext_max + 1e-9 * cg.cell, hi_w = G + 1e-9 * cg.cell;
     const double lx = ra.lo.x - G, ly = ra.lo.y - G, lz = ra.lo.z - G, hx = ra.hi.x + G, hy = ra.hi.y + G, hz = ra.hi.z + G;
-    const uint64_t i0 = cg.index(ra.lo.x - lo_w, cg.o.x), i1 = cg.index(ra.hi.x + G, cg.o.x);
-    const uint64_t j0 = cg.index(ra.lo.y - lo_w, cg.o.y), j1 = cg.index(ra.hi.y + G, cg.o.y);
-    const uint64_t k0 = cg.index(ra.lo.z - lo_w, cg.o.z), k1 = cg.index(ra.hi.z + G, cg.o.z);
+    const uint64_t i0 = cg.index(ra.lo.x - lo_w, cg.o.x), i1 = cg.index(ra.hi.x + hi_w, cg.o.x);
+    const uint64_t j0 = cg.index(ra.lo.y - lo_w, cg.o.y), j1 = cg.index(ra.hi.y + hi_w, cg.o.y);
+    const uint64_t k0 = cg.index(ra.lo.z - lo_w, cg.o.z), k1 = cg.index(ra.hi.z + hi_w, cg.o.z);
     for (uint64_t i = i0; i <= i1; ++i)
       for (uint64_t j = j0; j <= j1; ++j)
         for (uint64_t k = k0; k <= k1; ++k) {
@@ -1370,9 +1371,12 @@ void PairCache::collect(const std::vector<uint32_t>& la, const std::vector<uint3
       // A partner within G has its low corner within G plus the largest extent below a's
       // box and G above it: on each axis two of the three neighbouring cells, mostly (a
       // cell is that wide), in the same order as the neighbourhood.
-      const uint64_t i0 = gr.index(lx - ext_max, o.x), i1 = gr.index(hx, o.x);
-      const uint64_t j0 = gr.index(ly - ext_max, o.y), j1 = gr.index(hy, o.y);
-      const uint64_t k0 = gr.index(lz - ext_max, o.z), k1 = gr.index(hz, o.z);
+      // (Widened by 1e-9 of a cell: more than the rounding of these sums, since a cell is at
+      // least a millionth of the span, so a corner on a cell's border is not missed.)
+      const double lo_w = ext_max + 1e-9 * gr.cell;
+      const uint64_t i0 = gr.index(lx - lo_w, o.x), i1 = gr.index(hx + 1e-9 * gr.cell, o.x);
+      const uint64_t j0 = gr.index(ly - lo_w, o.y), j1 = gr.index(hy + 1e-9 * gr.cell, o.y);
+      const uint64_t k0 = gr.index(lz - lo_w, o.z), k1 = gr.index(hz + 1e-9 * gr.cell, o.z);
       for (uint64_t ci = i0; ci <= i1; ++ci)
         for (uint64_t cj = j0; cj <= j1; ++cj)
           for (uint64_t ck = k0; ck <= k1; ++ck) {
