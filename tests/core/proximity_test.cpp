@@ -203,28 +203,36 @@ void random_triangle_pair(std::mt19937& rng, uint32_t dim, bool lying, Pt* A, Pt
     for (uint32_t i = 0; i < dim; ++i) B[q][i] = c[i] + 0.1 * (A[q][i] - c[i]) + 0.3 * h * u(rng) + h * n[i];
 }
 
-// The capped distance against the full one: exact below the cap, a lower bound of at least
-// the cap above it, on random pairs and on pairs lying along each other (a small triangle
-// over a large one, nearly parallel, as a cloth lies on a body's facet), in R^3 and R^4.
-TEST(triangle_triangle_distance_below, is_the_distance_below_the_cap_and_a_lower_bound_of_at_least_it_above) {
-  std::mt19937 rng(29);
+// f(dim, k, A, B, d) for 400 triangle pairs in each of R^3 and R^4 (seeded), every other one
+// lying along its partner, with their distance.
+template <class F>
+void for_triangle_pairs(uint32_t seed, F&& f) {
+  std::mt19937 rng(seed);
   for (uint32_t dim : {3u, 4u})
     for (int k = 0; k < 400; ++k) {
       Pt A[3], B[3];
       random_triangle_pair(rng, dim, k % 2 == 1, A, B);
-      const double d = triangle_triangle_distance(A[0].data(), A[1].data(), A[2].data(), B[0].data(), B[1].data(),
-                                                  B[2].data(), dim);
-      for (double f : {0.0, 0.3, 0.9, 0.999, 1.001, 1.5, 4.0, -1.0}) {
-        const double cap = f < 0 ? INFINITY : f * d;
-        const double r = triangle_triangle_distance_below(A[0].data(), A[1].data(), A[2].data(), B[0].data(),
-                                                          B[1].data(), B[2].data(), cap, dim);
-        EXPECT_LE(r, d * (1 + 1e-12) + 1e-15) << "dim " << dim << " case " << k << " cap " << f;
-        if (d < cap) {
-          EXPECT_NEAR(r, d, 1e-12 * (1 + d)) << "dim " << dim << " case " << k << " cap " << f;
-        }
-        EXPECT_GE(r, std::min(d, cap) * (1 - 1e-12) - 1e-15) << "dim " << dim << " case " << k << " cap " << f;
-      }
+      f(dim, k, A, B,
+        triangle_triangle_distance(A[0].data(), A[1].data(), A[2].data(), B[0].data(), B[1].data(), B[2].data(), dim));
     }
+}
+
+// The capped distance against the full one: exact below the cap, a lower bound of at least
+// the cap above it, on random pairs and on pairs lying along each other (a small triangle
+// over a large one, nearly parallel, as a cloth lies on a body's facet), in R^3 and R^4.
+TEST(triangle_triangle_distance_below, is_the_distance_below_the_cap_and_a_lower_bound_of_at_least_it_above) {
+  for_triangle_pairs(29, [](uint32_t dim, int k, const Pt* A, const Pt* B, double d) {
+    for (double f : {0.0, 0.3, 0.9, 0.999, 1.001, 1.5, 4.0, -1.0}) {
+      const double cap = f < 0 ? INFINITY : f * d;
+      const double r = triangle_triangle_distance_below(A[0].data(), A[1].data(), A[2].data(), B[0].data(),
+                                                        B[1].data(), B[2].data(), cap, dim);
+      EXPECT_LE(r, d * (1 + 1e-12) + 1e-15) << "dim " << dim << " case " << k << " cap " << f;
+      if (d < cap) {
+        EXPECT_NEAR(r, d, 1e-12 * (1 + d)) << "dim " << dim << " case " << k << " cap " << f;
+      }
+      EXPECT_GE(r, std::min(d, cap) * (1 - 1e-12) - 1e-15) << "dim " << dim << " case " << k << " cap " << f;
+    }
+  });
 }
 
 // The direction between the closest points that the capped distance gives: a unit vector
@@ -232,36 +240,30 @@ TEST(triangle_triangle_distance_below, is_the_distance_below_the_cap_and_a_lower
 // rounding), on the same random and lying-along pairs, whenever the distance is below the
 // cap and positive; the gap along it never exceeds the distance.
 TEST(triangle_triangle_distance_below, gives_the_direction_along_which_the_projections_are_the_distance_apart) {
-  std::mt19937 rng(31);
   int along = 0;
-  for (uint32_t dim : {3u, 4u})
-    for (int k = 0; k < 400; ++k) {
-      Pt A[3], B[3];
-      random_triangle_pair(rng, dim, k % 2 == 1, A, B);
-      const double d = triangle_triangle_distance(A[0].data(), A[1].data(), A[2].data(), B[0].data(), B[1].data(),
-                                                  B[2].data(), dim);
-      for (double f : {0.5, 1.5, -1.0}) {
-        const double cap = f < 0 ? INFINITY : f * d;
-        double n[4] = {0, 0, 0, 0};
-        triangle_triangle_distance_below(A[0].data(), A[1].data(), A[2].data(), B[0].data(), B[1].data(),
-                                         B[2].data(), cap, dim, n);
-        double nn = 0, hi = -INFINITY, lo = INFINITY;
-        for (uint32_t i = 0; i < dim; ++i) nn += n[i] * n[i];
-        for (int q = 0; q < 3; ++q) {
-          double pa = 0, pb = 0;
-          for (uint32_t i = 0; i < dim; ++i) pa += n[i] * A[q][i], pb += n[i] * B[q][i];
-          hi = std::max(hi, pa);
-          lo = std::min(lo, pb);
-        }
-        if (nn == 0) continue;  // none given (only when the capped search found no candidate)
-        EXPECT_NEAR(nn, 1.0, 1e-12) << "dim " << dim << " case " << k << " cap " << f;
-        EXPECT_LE(lo - hi, d * (1 + 1e-12) + 1e-12) << "dim " << dim << " case " << k << " cap " << f;
-        if (d < cap && d > 1e-9) {
-          EXPECT_NEAR(lo - hi, d, 1e-9 * (1 + d)) << "dim " << dim << " case " << k << " cap " << f;
-          ++along;
-        }
+  for_triangle_pairs(31, [&](uint32_t dim, int k, const Pt* A, const Pt* B, double d) {
+    for (double f : {0.5, 1.5, -1.0}) {
+      const double cap = f < 0 ? INFINITY : f * d;
+      double n[4] = {0, 0, 0, 0};
+      triangle_triangle_distance_below(A[0].data(), A[1].data(), A[2].data(), B[0].data(), B[1].data(),
+                                       B[2].data(), cap, dim, n);
+      double nn = 0, hi = -INFINITY, lo = INFINITY;
+      for (uint32_t i = 0; i < dim; ++i) nn += n[i] * n[i];
+      for (int q = 0; q < 3; ++q) {
+        double pa = 0, pb = 0;
+        for (uint32_t i = 0; i < dim; ++i) pa += n[i] * A[q][i], pb += n[i] * B[q][i];
+        hi = std::max(hi, pa);
+        lo = std::min(lo, pb);
+      }
+      if (nn == 0) continue;  // none given (only when the capped search found no candidate)
+      EXPECT_NEAR(nn, 1.0, 1e-12) << "dim " << dim << " case " << k << " cap " << f;
+      EXPECT_LE(lo - hi, d * (1 + 1e-12) + 1e-12) << "dim " << dim << " case " << k << " cap " << f;
+      if (d < cap && d > 1e-9) {
+        EXPECT_NEAR(lo - hi, d, 1e-9 * (1 + d)) << "dim " << dim << " case " << k << " cap " << f;
+        ++along;
       }
     }
+  });
   EXPECT_GT(along, 1000);  // the direction was checked on most pairs
 }
 

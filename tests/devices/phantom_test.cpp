@@ -211,14 +211,18 @@ TEST(Phantom, EmergencyStopZeroesTheNextFramesWithoutCallingLibHd) {
   r.fake.wait_frames(r.fake.frames() + 50);
   // Once the stop has returned, at most the frame in flight may still send its force;
   // every one after it is zero. (Before it returned, a stall on a loaded machine may have
-  // zeroed a frame and the filter re-engaged: only what follows the stop is asserted.)
-  const std::string after = r.fake.calls().substr(before + during.size());
-  const size_t first_zero = pos(after, "force zero");
-  ASSERT_NE(first_zero, std::string::npos) << after;
+  // zeroed a frame and the filter re-engaged: only what follows the stop is asserted.) The
+  // fake logs a force only when it changes: where the force was already zero when the stop
+  // came, nothing follows it, and the last force logged is that zero.
+  const std::string all = r.fake.calls();
+  const std::string after = all.substr(before + during.size());
+  EXPECT_NE(all.rfind("force zero"), std::string::npos) << all;
+  EXPECT_EQ(all.rfind("force "), all.rfind("force zero")) << "the force now is zero:\n" << after;
   const size_t in_flight = pos(after, "force nonzero");
-  EXPECT_TRUE(in_flight > first_zero || pos(after, "force nonzero", in_flight + 1) > first_zero)
-      << "more than the frame in flight sent a force after the stop:\n" << after;
-  EXPECT_EQ(pos(after, "force nonzero", first_zero), std::string::npos) << after;
+  if (in_flight != std::string::npos) {
+    EXPECT_EQ(pos(after, "force nonzero", in_flight + 1), std::string::npos)
+        << "more than the frame in flight sent a force after the stop:\n" << after;
+  }
   EXPECT_EQ(pos(during, "hdDisable"), std::string::npos) << "the stop itself made no libHD call";
 }
 
