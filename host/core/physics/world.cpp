@@ -1191,11 +1191,18 @@ struct World::Impl {
   // (mo: its motion bound since the reference) tightens both keys.
   void measured(SolidPair& sp, KeptPairs::Entry& q, double l, double mo) {
     if (std::isnan(mo)) mo = entry_motion(sp, q);  // entry_bound() did not need it
+    const bool r = recent(sp, q);
+    tighten_keys(q, l, mo, sp.margin, r, r ? q.ke - since_epoch(sp, q) : 0.0, sp.epoch);
+  }
+  // measured()'s update from its parts: mo, the motion since the reference; le, the epoch
+  // key's bound now (read only when recent); epoch, this query's.
+  static void tighten_keys(KeptPairs::Entry& q, double l, double mo, double margin, bool recent, double le,
+                           uint32_t epoch) {
     q.k = std::max(q.k, l - mo);
-    const double fresh = l - sp.margin;
-    if (!recent(sp, q) || fresh > q.ke - since_epoch(sp, q)) {
+    const double fresh = l - margin;
+    if (!recent || fresh > le) {
       q.ke = fresh;
-      q.epoch = sp.epoch;
+      q.epoch = epoch;
     }
   }
   // For every pair of bodies with a rigid or fixed body (not two fixed), the element pairs
@@ -1868,13 +1875,7 @@ struct World::Impl {
       if (const SolidPair::Look& lo = sp.look[qi]; !lo.pushed && lo.n != dvec4(0)) {
         if (const double lc = dir_gap_cur(n.a, n.b, lo.n); lc >= delta) {
           // measured() from the key's parts (the same memos, so the same values).
-          const double l = lc - me_a - me_b;
-          q.k = std::max(q.k, l - mo);
-          const double fresh = l - kv.margin;
-          if (!(kv.epoch - q.epoch < kEpochs) || fresh > le) {
-            q.ke = fresh;
-            q.epoch = kv.epoch;
-          }
+          tighten_keys(q, lc - me_a - me_b, mo, kv.margin, kv.epoch - q.epoch < kEpochs, le, kv.epoch);
           continue;
         }
       }
