@@ -46,6 +46,13 @@ set(SB_KNOT_CENSUS_RGA /usr/share/regina-normal/examples/knot-census.rga CACHE F
 add_library(sb_warnings INTERFACE)
 target_compile_options(sb_warnings INTERFACE -Wall -Wextra -Wpedantic -Wnon-virtual-dtor)
 
+# Hot code that the sanitised tests run millions of times is compiled optimised in debug
+# builds too (still instrumented): set_source_files_properties(... COMPILE_OPTIONS
+# "${SB_DEBUG_OPTIMISED}"). Line tables only there: the sanitisers' traces keep their files
+# and lines, and full debug info at -O2 more than doubled such a file's compile time
+# (physics/world.cpp: 96 s -> 41 s) while showing few of its locals anyway.
+set(SB_DEBUG_OPTIMISED "$<$<CONFIG:Debug>:-O2>;$<$<CONFIG:Debug>:-g1>")
+
 include(plugin_api/ShadowbenchPlugin.cmake)
 
 add_subdirectory(plugin_api)

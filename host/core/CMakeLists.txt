@@ -40,7 +40,7 @@ add_subdirectory(export)
 # The exact distance kernels run millions of times in the sanitised tests' random drags
 # and relaxations: optimised in debug builds too (still instrumented), so those tests stay
 # seconds, not minutes.
-set_source_files_properties(proximity.cpp bead_relax.cpp surface_intersections.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+set_source_files_properties(proximity.cpp bead_relax.cpp surface_intersections.cpp PROPERTIES COMPILE_OPTIONS "${SB_DEBUG_OPTIMISED}")
 # Likewise the knot analysis and invariants: the census tests name thousands of views.
-set_source_files_properties(knots/crossings.cpp knots/invariants.cpp knots/signature.cpp fox_colourings.cpp knots/colourings.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+set_source_files_properties(knots/crossings.cpp knots/invariants.cpp knots/signature.cpp fox_colourings.cpp knots/colourings.cpp PROPERTIES COMPILE_OPTIONS "${SB_DEBUG_OPTIMISED}")
 add_subdirectory(physics)

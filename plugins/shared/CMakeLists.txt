@@ -46,7 +46,7 @@ target_link_libraries(sb_knot_builder PUBLIC sb_math)
 target_compile_options(sb_knot_builder PRIVATE -Wall -Wextra -Wpedantic)
 # Optimised in debug builds too (still instrumented): the census tests build thousands of knots.
 # (and the 9.7 MB census table read once per test process).
-set_source_files_properties(knot_builder.cpp knot_census.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+set_source_files_properties(knot_builder.cpp knot_census.cpp PROPERTIES COMPILE_OPTIONS "${SB_DEBUG_OPTIMISED}")
 set_target_properties(sb_knot_builder PROPERTIES
   POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden

@@ -101,7 +101,9 @@ TEST(ShadowFrameExchange, null_before_first_publish_then_latest) {
 // properties hold on every schedule, so this cannot be flaky; under ASan a frame freed
 // while held is a reported use-after-free.
 TEST(ShadowFrameExchange, reader_sees_increasing_intact_frames_under_concurrent_publish) {
-  constexpr uint64_t FRAMES = 200000;
+  // Each frame builds its surface's shadow index (a new surface each time): 25k frames are
+  // tens of thousands of exchanges under the reader's spin, in seconds under the sanitisers.
+  constexpr uint64_t FRAMES = 25000;
   ShadowFrameExchange x;
   std::atomic<bool> done{false};
   uint64_t reads = 0, went_back = 0, torn = 0, last = 0;

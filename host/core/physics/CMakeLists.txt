@@ -5,4 +5,4 @@ target_include_directories(sb_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 target_link_libraries(sb_physics PUBLIC sb_core glm::glm PRIVATE sb_proximity sb_warnings)
 # The step runs tens of thousands of times in the sanitised tests: optimised in debug
 # builds too (still instrumented), as proximity.cpp is.
-set_source_files_properties(world.cpp pair_cache.cpp body_bvh.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+set_source_files_properties(world.cpp pair_cache.cpp body_bvh.cpp PROPERTIES COMPILE_OPTIONS "${SB_DEBUG_OPTIMISED}")

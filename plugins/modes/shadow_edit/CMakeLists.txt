@@ -10,4 +10,4 @@ set_target_properties(shadow_edit_core PROPERTIES POSITION_INDEPENDENT_CODE ON C
 sb_add_plugin(shadow_edit SOURCES shadow_edit.cpp)
 target_link_libraries(shadow_edit PRIVATE shadow_edit_core)
 # The drag checks' pre-filters: optimised in debug builds too (see host/core).
-set_source_files_properties(edit_core.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+set_source_files_properties(edit_core.cpp PROPERTIES COMPILE_OPTIONS "${SB_DEBUG_OPTIMISED}")

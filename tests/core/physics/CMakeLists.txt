@@ -18,6 +18,6 @@ gtest_discover_tests(test_core_physics_no_penetration TEST_PREFIX "core.physics.
                      DISCOVERY_TIMEOUT 30)
 # 30 simulated seconds with a brute-force pass after every step: optimised in debug builds
 # too (still sanitised), so the test stays seconds, not minutes.
-set_source_files_properties(no_penetration_test.cpp contact_test.cpp pair_cache_test.cpp body_bvh_test.cpp kept_pairs_test.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+set_source_files_properties(no_penetration_test.cpp contact_test.cpp pair_cache_test.cpp body_bvh_test.cpp kept_pairs_test.cpp PROPERTIES COMPILE_OPTIONS "${SB_DEBUG_OPTIMISED}")
 sb_add_physics_test(certificate)    # the pair cache's certificates at the edges of their arguments
-set_source_files_properties(certificate_test.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")
+set_source_files_properties(certificate_test.cpp PROPERTIES COMPILE_OPTIONS "${SB_DEBUG_OPTIMISED}")
