@@ -11,11 +11,12 @@ sb_add_physics_test(pair_cache)     # the kept pairs' certificates against brute
 sb_add_physics_test(body_bvh)       # the bodies' trees against brute force at random poses
 sb_add_physics_test(kept_pairs)     # the kept lists of two bodies against brute force after motions
 # Random drags against an independent brute-force 4D check: 30 simulated seconds, about
-# 2.5 min of CPU under the sanitisers with the step and the checker at -O2 (labelled slow).
+# 2.5 min of CPU under the sanitisers with the step and the checker at -O2 (labelled slow;
+# a high COST starts it first on a fresh machine, which has no test timings yet).
 add_executable(test_core_physics_no_penetration no_penetration_test.cpp)
 target_link_libraries(test_core_physics_no_penetration PRIVATE sb_physics GTest::gtest_main sb_warnings)
 gtest_discover_tests(test_core_physics_no_penetration TEST_PREFIX "core.physics." PROPERTIES LABELS slow TIMEOUT 1200
-                     DISCOVERY_TIMEOUT 30)
+                     COST 1000 DISCOVERY_TIMEOUT 30)
 # 30 simulated seconds with a brute-force pass after every step: optimised in debug builds
 # too (still sanitised), so the test stays seconds, not minutes.
 set_source_files_properties(no_penetration_test.cpp contact_test.cpp pair_cache_test.cpp body_bvh_test.cpp kept_pairs_test.cpp PROPERTIES COMPILE_OPTIONS "${SB_DEBUG_OPTIMISED}")
