@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -62,6 +63,12 @@ class BodyBvh {
   template <class F>
   static void near_pairs_memo(const BodyBvh& a, const BodyBvh& b, const Carry& c, double d, Stack& stack,
                               CarryMemo* memo, F&& f);
+  // Every element i whose box is within d of the box q (in this tree's frame) calls f(i,
+  // gap), in the tree's fixed order (a single element's re-listing: no second tree).
+  // Returns the least gap of q to a node or element box that the query passed over
+  // (beyond d; +infinity if none): every element not called is at least that far from q.
+  template <class F>
+  double near_box(const Box& q, double d, Stack& stack, F&& f) const;
 
  private:
   struct Node {
@@ -171,6 +178,36 @@ void BodyBvh::near_pairs_memo(const BodyBvh& a, const BodyBvh& b, const Carry& c
   }
 }
 
+template <class F>
+double BodyBvh::near_box(const Box& q, double d, Stack& stack, F&& f) const {
+  double passed = std::numeric_limits<double>::infinity();
+  if (empty()) return passed;
+  stack.clear();
+  stack.push_back({0, 0});
+  while (!stack.empty()) {
+    const uint32_t k = stack.back().first;
+    stack.pop_back();
+    const Node& nd = nodes_[k];
+    if (const double g = box_gap(nd.box, q); g > d) {
+      passed = std::min(passed, g);
+      continue;
+    }
+    if (nd.count) {
+      for (uint32_t p = nd.first; p < nd.first + nd.count; ++p) {
+        const double g = box_gap(leaf_boxes_[p], q);
+        if (g <= d)
+          f(order_[p], g);
+        else
+          passed = std::min(passed, g);
+      }
+      continue;
+    }
+    stack.push_back({nd.first + 1, 0});
+    stack.push_back({nd.first, 0});
+  }
+  return passed;
+}
+
 // The element pairs of two bodies kept between queries (docs/PHYSICS.md, "Kept pairs"):
 // every pair whose distance at a reference state was at most reach(), each with a key k
 // such that its distance at any later state is at least k - m, m a bound of how far its
@@ -216,6 +253,36 @@ class KeptPairs {
   bool covers(double m, double need) const { return valid_ && reach_ - m >= need; }
   std::vector<Entry>& entries() { return entries_; }
   const std::vector<Entry>& entries() const { return entries_; }
+
+  // A deformable side's list, built and kept element by element, each element at a
+  // reference of its own (docs/PHYSICS.md, "Re-listing a deformable body's elements"):
+  // start_local(n), n elements on that side, lists nothing (each element's reach 0, so the
+  // first covers test re-lists them all). elem_reach()[e], per element e of that side:
+  // every pair of e that is not listed was farther than it at e's reference.
+  void start_local(size_t n) {
+    entries_.clear();
+    near_.clear();
+    near_reach_.clear();
+    elem_reach_.assign(n, 0.0);
+    reach_ = far_ = 0;
+    valid_ = true;
+  }
+  const std::vector<double>& elem_reach() const { return elem_reach_; }
+  // The entries of each element e of `elems` (increasing; elements of tree a when d_is_a,
+  // else of b; the other tree is s) replaced by its pairs that s's box query (s.near_box of
+  // box(e), e's box in s's frame widened for rounding by the caller, within far + margin)
+  // reports with a lower bound lb(i, j, g) <= reach (i of a, j of b; g the boxes' gap less
+  // margin), keyed lb - margin at `epoch`; elem_reach()[e] becomes max(reach, l - margin),
+  // l the least of the unlisted pairs' bounds and of the gaps the query passed over (every
+  // unlisted pair was at least l away), at e's new reference (the caller's state now).
+  // The list keeps its order (by (i, j), or (j, i) when by_j). old_of()[n], for entry
+  // n of the new list: its place in the old one, or UINT32_MAX for a re-listed element's
+  // (the caller's per-entry data follows it). near() and near_reach() stay the rebuild's
+  // (a rigid G's; a deformable side's list does not use them), as does Entry::jn.
+  template <class Q, class LB>
+  void relist(const BodyBvh& s, bool d_is_a, bool by_j, const std::vector<uint32_t>& elems, Q&& box, double reach,
+              double far, double margin, uint32_t epoch, BodyBvh::Stack& stack, LB&& lb);
+  const std::vector<uint32_t>& old_of() const { return old_of_; }
 
   // How far any point within `radius` of the origin of b's frame can have moved, in a's
   // frame, between carry `ref` and carry `now`: |(M - M_ref) p + (t - t_ref)| <=
@@ -283,6 +350,10 @@ class KeptPairs {
   std::vector<uint32_t> count_;  // scratch of sort_entries(): per key, where its run starts
   std::vector<Entry> sorted_;    // and the entries by their second key
   BodyBvh::CarryMemo memo_;    // scratch: b's boxes carried in the traversal
+  std::vector<double> elem_reach_;
+  std::vector<uint8_t> marked_;  // scratch of relist(): per element of the deformable side
+  std::vector<Entry> fresh_;     // and its new entries
+  std::vector<uint32_t> old_of_;
   double reach_ = 0, far_ = 0;
   bool valid_ = false;
 };
@@ -324,6 +395,49 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
     sort_entries(b.size(), a.size(), [](const Entry& q) { return q.j; }, [](const Entry& q) { return q.i; });
   else
     sort_entries(a.size(), b.size(), [](const Entry& q) { return q.i; }, [](const Entry& q) { return q.j; });
+}
+
+template <class Q, class LB>
+void KeptPairs::relist(const BodyBvh& s, bool d_is_a, bool by_j, const std::vector<uint32_t>& elems, Q&& box,
+                       double reach, double far, double margin, uint32_t epoch, BodyBvh::Stack& stack, LB&& lb) {
+  marked_.assign(elem_reach_.size(), 0);
+  fresh_.clear();
+  far = std::max(far, reach);
+  for (const uint32_t e : elems) {
+    marked_[e] = 1;
+    double least = std::numeric_limits<double>::infinity();
+    const double passed = s.near_box(box(e), far + margin, stack, [&](uint32_t o, double gap) {
+      const uint32_t i = d_is_a ? e : o, j = d_is_a ? o : e;
+      const double g = gap - margin;
+      const double l = g > reach ? g : lb(i, j, g);
+      if (l <= reach)
+        fresh_.push_back({i, j, l - margin, l - margin, epoch, 0});
+      else
+        least = std::min(least, l);
+    });
+    elem_reach_[e] = std::max(reach, std::min(least, passed - margin) - margin);
+  }
+  auto key = [by_j](const Entry& q) { return by_j ? (uint64_t(q.j) << 32 | q.i) : (uint64_t(q.i) << 32 | q.j); };
+  std::sort(fresh_.begin(), fresh_.end(), [&](const Entry& p, const Entry& q) { return key(p) < key(q); });
+  // One merge of the old list's kept entries with the fresh ones (the pairs are distinct).
+  sorted_.clear();
+  old_of_.clear();
+  size_t f = 0;
+  for (uint32_t n = 0; n < entries_.size(); ++n) {
+    const Entry& q = entries_[n];
+    if (marked_[d_is_a ? q.i : q.j]) continue;
+    while (f < fresh_.size() && key(fresh_[f]) < key(q)) {
+      sorted_.push_back(fresh_[f++]);
+      old_of_.push_back(UINT32_MAX);
+    }
+    sorted_.push_back(q);
+    old_of_.push_back(n);
+  }
+  for (; f < fresh_.size(); ++f) {
+    sorted_.push_back(fresh_[f]);
+    old_of_.push_back(UINT32_MAX);
+  }
+  entries_.swap(sorted_);
 }
 
 // The pairs are distinct, so this order is the only one: two stable counting sorts (a

@@ -2,6 +2,8 @@
 // poses (seeded) near each other; every pair of elements whose exact 4D distance is within
 // d must be reported by the traversal (the first carried into the second's frame by the
 // rigid motion between them, or both in one frame after a refit), at several distances.
+#include <limits>
+#include <map>
 #include <random>
 #include <set>
 
@@ -130,6 +132,45 @@ TEST(PhysicsBodyBvh, RefitFollowsADeformedMesh) {
       }
   }
   EXPECT_GT(close, 20u);
+}
+
+// One box against a tree (a single element's re-listing): exactly the elements whose boxes
+// lie within d of it are reported, each with its gap, at random query boxes about a sphere,
+// and the least gap the query passed over is at most every other element's.
+TEST(PhysicsBodyBvh, ABoxQueryReportsExactlyTheElementsWithinTheDistance) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Mesh sphere = of(test::sphere(8, 12, 0.3, dvec4(0)));
+  const auto boxes = boxes_of(sphere.p, sphere.t);
+  BodyBvh t;
+  t.build(boxes);
+  BodyBvh::Stack stack;
+  size_t reported = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const dvec4 c = (0.3 + 0.05 * u(rng)) * glm::normalize(dvec4(u(rng), u(rng), u(rng), u(rng)));
+    const dvec4 h = 0.05 * glm::abs(dvec4(u(rng), u(rng), u(rng), u(rng)));
+    const BodyBvh::Box q{c - h, c + h};
+    const double d = 0.05 * std::abs(u(rng));
+    std::map<uint32_t, double> got;
+    const double passed =
+        t.near_box(q, d, stack, [&](uint32_t i, double g) { EXPECT_TRUE(got.emplace(i, g).second) << "twice: " << i; });
+    EXPECT_GT(passed, d);
+    double least = std::numeric_limits<double>::infinity();
+    for (uint32_t i = 0; i < boxes.size(); ++i) {
+      const double g = box_gap(boxes[i], q);
+      if (g > d) {
+        EXPECT_FALSE(got.count(i)) << "element " << i << " at " << g << " reported within " << d;
+        least = std::min(least, g);
+        continue;
+      }
+      ASSERT_TRUE(got.count(i)) << "element " << i << " at " << g << " not reported within " << d;
+      EXPECT_EQ(got[i], g);
+    }
+    // What the query passed over bounds every element it did not report.
+    EXPECT_LE(passed, least);
+    reported += got.size();
+  }
+  EXPECT_GT(reported, 150u);
 }
 
 }  // namespace

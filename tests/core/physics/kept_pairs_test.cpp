@@ -7,6 +7,7 @@
 // at the next one. The near elements keep the list complete while the far side of a body
 // turning about its contact moves past the skin. Also the motion bounds themselves against
 // the points' displacements.
+#include <array>
 #include <random>
 #include <set>
 #include <string>
@@ -499,6 +500,93 @@ TEST(PhysicsKeptPairs, EveryPairWithinTheDistanceIsListedAfterADeformation) {
     }
   }
   EXPECT_GT(close, 20u);
+}
+
+// The same cloth over the fixed sphere, half of it sliding (turning about the sphere's
+// centre) and sinking onto it, about a centimetre a step, the rest still, all with a
+// jitter; its elements re-listed one at a time: each element keeps its vertices' positions
+// at its own reference, and when its motion since then leaves less than d of its
+// elem_reach(), it alone is re-listed there. Every pair within d is then reported (key less
+// motion at most d), every key stays a lower bound, the list stays in its order, and the
+// steps re-list a few elements each, not all.
+TEST(PhysicsKeptPairs, ElementsReListedOneByOneKeepEveryPairWithinTheDistance) {
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Surface cl = test::cloth_grid(12, 0.6, dvec4(-0.3, 0.0, -0.3, 0));
+  const Mesh sphere = of(test::sphere(8, 12, 0.25, dvec4(0)));
+  BodyBvh ts, tc;
+  ts.build(boxes_of(sphere.p, sphere.t));
+  tc.build(boxes_of(cl.positions, cl.triangles));
+  const double d = 0.015, skin = 0.01, reach = d + skin, far = reach + 0.02, margin = 1e-9;
+  const uint32_t ne = uint32_t(cl.triangles.size());
+  size_t close = 0, relisted = 0, steps = 0;
+  BodyBvh::Stack stack;
+  for (int trial = 0; trial < 2; ++trial) {
+    std::vector<dvec4> w = cl.positions;
+    for (auto& p : w) {
+      const double r2 = p.x * p.x + p.z * p.z;
+      p.y = 0.31 - 0.8 * r2 + 0.01 * u(rng);  // 6 cm above the sphere's top
+      p.w = 0.02 * u(rng);
+    }
+    KeptPairs kept;
+    kept.start_local(ne);
+    std::vector<std::array<dvec4, 3>> ref(ne);  // each element's vertices at its reference
+    auto take_ref = [&](uint32_t e) {
+      const auto& t = cl.triangles[e];
+      ref[e] = {w[t.x], w[t.y], w[t.z]};
+    };
+    auto motion = [&](uint32_t e) {
+      const auto& t = cl.triangles[e];
+      return std::max({glm::length(w[t.x] - ref[e][0]), glm::length(w[t.y] - ref[e][1]),
+                       glm::length(w[t.z] - ref[e][2])}) +
+             margin;
+    };
+    const dmat4 turn = small_rotation(rng, 0.012);
+    // Step 0 lists every element where it starts (start_local: each element's reach 0).
+    for (int step = 0; step < 12; ++step, steps += step > 1) {
+      // The side x > 0 slides and sinks onto the sphere, the other half stays, the middle
+      // in between (a shear).
+      for (auto& p : w) {
+        if (step == 0) break;
+        const double s = std::clamp(p.x / 0.3 + 0.5, 0.0, 1.0);
+        p += s * (turn * p - p - dvec4(0, 0.008, 0, 0)) + 0.0005 * dvec4(u(rng), u(rng), u(rng), u(rng));
+      }
+      std::vector<uint32_t> out;
+      for (uint32_t e = 0; e < ne; ++e)
+        if (!(kept.elem_reach()[e] - motion(e) >= d)) out.push_back(e);
+      if (step > 0) relisted += out.size();
+      for (uint32_t e : out) take_ref(e);
+      kept.relist(ts, true, false, out, [&](uint32_t e) { return boxes_of(w, {cl.triangles[e]})[0]; }, reach, far,
+                  margin, 0, stack, [&](uint32_t i, uint32_t j, double) {
+                    return box_bound(w, cl.triangles[i], sphere.p, sphere.t[j]);
+                  });
+      ASSERT_EQ(kept.old_of().size(), kept.entries().size());
+      std::set<std::pair<uint32_t, uint32_t>> reported;
+      for (size_t n = 0; n < kept.entries().size(); ++n) {
+        auto& q = kept.entries()[n];
+        if (n > 0) {
+          const auto& p = kept.entries()[n - 1];
+          EXPECT_TRUE(p.i < q.i || (p.i == q.i && p.j < q.j)) << "entry " << n << " out of order";
+        }
+        const double mo = motion(q.i);
+        const double dist = tri_distance(w, cl.triangles[q.i], sphere.p, sphere.t[q.j]);
+        EXPECT_LE(q.k - mo, dist + 1e-12);
+        if (q.k - mo <= d) reported.insert({q.i, q.j});
+      }
+      const auto bc = boxes_of(w, cl.triangles), bs = boxes_of(sphere.p, sphere.t);
+      for (uint32_t i = 0; i < ne; ++i)
+        for (uint32_t j = 0; j < sphere.t.size(); ++j) {
+          if (box_gap(bc[i], bs[j]) > d) continue;
+          const double dist = tri_distance(w, cl.triangles[i], sphere.p, sphere.t[j]);
+          if (dist > d) continue;
+          ++close;
+          EXPECT_TRUE(reported.count({i, j})) << "trial " << trial << " step " << step << ": pair " << i << "," << j;
+        }
+    }
+  }
+  EXPECT_GT(close, 200u);
+  EXPECT_GT(relisted, steps);           // the slide re-lists elements
+  EXPECT_LT(relisted, steps * ne / 4);  // a few at a time
 }
 
 }  // namespace
