@@ -7,7 +7,9 @@
 // falls and swings, folding as it goes; only its own pairs cost. Per step over the measured
 // steps: pairs the kept list's budgets sent to a look (visited), exact distances
 // (tightened), candidates of the contact sweep, pairs the safety pass tested (uncertified,
-// exact: its exact tests), rebuilds of the list.
+// exact: its exact tests), rebuilds of the list; with a rigid or fixed body, rebuilds of a
+// list, exact distances, the safety pass's bounds, re-listings of a cloth's elements alone
+// and the elements they re-listed.
 #include <algorithm>
 
 #include <benchmark/benchmark.h>
@@ -44,6 +46,8 @@ void measure(World& w, benchmark::State& state, int warm = 100) {
   state.counters["solid_rebuilds"] = double(s1.solid_rebuilds - s0.solid_rebuilds) / n;
   state.counters["solid_exact"] = double(s1.solid_exact - s0.solid_exact) / n;
   state.counters["solid_looked"] = double(s1.solid_looked - s0.solid_looked) / n;
+  state.counters["solid_relists"] = double(s1.solid_relists - s0.solid_relists) / n;
+  state.counters["solid_relisted"] = double(s1.solid_relisted - s0.solid_relisted) / n;
 }
 
 // A 1 kg, 1 su cloth: T0 and the step bound stay above dt = 1 ms.

@@ -450,7 +450,8 @@ struct World::Impl {
     b.sn = uint32_t(new_springs.size());
     b.out = pos;
     // A tree over the elements in the body's frame: a rigid body's r (built once, never
-    // refitted), the world for the others (a deformable one's refitted before each use).
+    // refitted), the world for a fixed one. A deformable body's, at rest, is not queried:
+    // its pairs with a solid body are listed element by element in the solid's tree.
     std::vector<BodyBvh::Box> boxes(new_elems.size());
     for (size_t k = 0; k < new_elems.size(); ++k) {
       Box bx;
@@ -486,7 +487,6 @@ struct World::Impl {
     }
     bodies.push_back(std::move(b));
     body_box_.resize(bodies.size());
-    refitted_.resize(bodies.size(), 0);
     pending_.resize(bodies.size());
     return id;
   }
@@ -780,11 +780,10 @@ struct World::Impl {
   // [SECTION] Broad phase: pairs with rigid and fixed bodies, kept from the bodies' trees
   //
   // A rigid body's elements never change in its frame (r), so its tree is built once; a
-  // fixed body's once in the world; a deformable body's is refitted in the world before a
-  // query. For two bodies, one tree's boxes are carried into the other's frame by the
-  // rigid motion between them (a rigid one into the frame of a non-rigid partner); the
-  // pairs of leaves that come within the threshold are then tested in the world with the
-  // element lower bounds. A pair never reported is farther than the threshold: the
+  // fixed body's once in the world. For two solid bodies, one tree's boxes are carried into
+  // the other's frame by the rigid motion between them; a deformable body's elements are
+  // each looked up in the solid's tree by their box in its frame. The pairs of leaves that
+  // come within the threshold are then tested in the world with the element lower bounds. A pair never reported is farther than the threshold: the
   // carried boxes contain the carried elements, and the threshold is widened for the
   // rounding of the frames (near_margin). The pairs found are kept per pair of bodies
   // (KeptPairs) with distance keys and served to every query until the bodies' relative
@@ -792,8 +791,6 @@ struct World::Impl {
   // fixed body").
 
   std::vector<Box> body_box_;      // each body's world box at this query
-  std::vector<uint8_t> refitted_;  // deformable: its tree holds this query's boxes
-  std::vector<BodyBvh::Box> boxes_;
   BodyBvh::Stack stack_;
   // A pair the contact sweep looks at: world elements, a lower bound of their distance at
   // the sweep's start, and where its kept key is (to tighten it), with its motion bound.
@@ -820,7 +817,9 @@ struct World::Impl {
     uint32_t D = NONE, S = NONE;  // the deformable and the solid body, if one is deformable
     KeptPairs list;
     BodyBvh::Carry ref;        // rigid G: its carry into H's frame at the reference
-    std::vector<dvec4> y_ref;  // deformable D: its vertices in S's frame at the reference
+    // Deformable D: each element's vertices in S's frame at the element's own reference
+    // (3 slots an element; a segment's first two): the rebuild's, or its last re-listing's.
+    std::vector<dvec4> e_ref;
     // Deformable D: its vertices in S's frame at this query, and at each of the last
     // kEpochs queries (epoch e in slot e % kEpochs).
     std::vector<dvec4> y_now;
@@ -887,8 +886,7 @@ struct World::Impl {
   std::vector<double> elem_rho_;  // and its radius about it
   uint32_t solid_bodies_ = 0;     // bodies when solid_ was laid out
   std::vector<double> emot_;      // deformable D: each element's motion bound at this query
-  std::vector<double> vmot_;      // and each vertex's
-  uint64_t solid_rebuilds_ = 0, solid_looked_ = 0, solid_exact_ = 0;
+  uint64_t solid_rebuilds_ = 0, solid_looked_ = 0, solid_exact_ = 0, solid_relists_ = 0, solid_relisted_ = 0;
   uint64_t mot_gen_ = 0;  // SolidPair::mgen's source (unique over all pairs)
   // A rigid G's motion caches, one per near element of its list (Entry::jn), their stamps
   // out of date.
@@ -904,16 +902,6 @@ struct World::Impl {
   // kept, and the list serves until the motion since then passes the skin.
   double skin() const { return params.thickness; }
 
-  void refit_tree(uint32_t bi) {
-    const Body& b = bodies[bi];
-    boxes_.resize(b.en);
-    for (uint32_t k = 0; k < b.en; ++k) {
-      const Box bx = elem_box(x, b.e0 + k);
-      boxes_[k] = {bx.lo, bx.hi};
-    }
-    trees_[bi].refit(boxes_);
-    refitted_[bi] = 1;
-  }
   // The motion from body b's tree frame to the world: p -> R p + c (rigid), identity else.
   BodyBvh::Carry frame(uint32_t bi) const {
     BodyBvh::Carry c;
@@ -972,7 +960,7 @@ struct World::Impl {
   // included); a rigid G's changes since the reference, a deformable D's per element
   // into emot_.
   double solid_motion(SolidPair& sp, double margin) {
-    if (!sp.list.valid()) return std::numeric_limits<double>::infinity();
+    if (!sp.list.valid() && sp.D == NONE) return std::numeric_limits<double>::infinity();
     if (sp.D == NONE) {
       const BodyBvh::Carry c = carry_of(sp);
       sp.dM = c.M - sp.ref.M;
@@ -987,20 +975,23 @@ struct World::Impl {
     }
     const Body& d = bodies[sp.D];
     sp.y_now.resize(d.vn);
-    vmot_.resize(d.vn);
-    double worst = 0;
-    for (uint32_t i = 0; i < d.vn; ++i) {
-      sp.y_now[i] = in_solid(sp.S, x[d.v0 + i]);
-      worst = std::max(worst, vmot_[i] = dist4(sp.y_now[i], sp.y_ref[i]));
-    }
+    for (uint32_t i = 0; i < d.vn; ++i) sp.y_now[i] = in_solid(sp.S, x[d.v0 + i]);
+    // Each element's vertices' largest displacement since the element's reference (the
+    // square root of the largest square: the same bits as the largest distance).
     emot_.resize(d.en);
+    if (!sp.list.valid()) return std::numeric_limits<double>::infinity();  // no references yet
+    double worst = 0;
     for (uint32_t k = 0; k < d.en; ++k) {
       const Element& e = elems[d.e0 + k];
+      const dvec4* ref = &sp.e_ref[3 * size_t(k)];
       double q = 0;
-      for (uint8_t j = 0; j < e.n; ++j) q = std::max(q, vmot_[e.v[j] - d.v0]);
-      emot_[k] = q + margin;
+      for (uint8_t j = 0; j < e.n; ++j) {
+        const dvec4 u = sp.y_now[e.v[j] - d.v0] - ref[j];
+        q = std::max(q, glm::dot(u, u));
+      }
+      worst = std::max(worst, emot_[k] = std::sqrt(q) + margin);
     }
-    return worst + margin;
+    return worst;
   }
   // The least, over the near elements of G, of its reach less the motion of its points
   // since the reference (margin added to each motion).
@@ -1043,10 +1034,32 @@ struct World::Impl {
   // near_slack since the reference, and its unlisted pairs were farther than its
   // near_reach() then; any other element was
   // farther than far from all of H then and moved at most body_mot. A deformable D: each
-  // unlisted pair was farther than reach and moved at most the largest vertex motion.
-  bool solid_covers(SolidPair& sp, double worst, double need) {
+  // element's unlisted pairs were farther than its elem_reach() at its reference, and it
+  // has moved at most emot_ since; the elements that this no longer covers go into
+  // relist_ (with those within delta / 2 of it).
+  std::vector<uint32_t> relist_;
+  bool solid_covers(SolidPair& sp, double need) {
+    if (sp.D != NONE) {
+      relist_.clear();
+      if (!sp.list.valid()) {  // every element listed afresh
+        ++solid_rebuilds_;
+        sp.list.start_local(bodies[sp.D].en);
+        sp.e_ref.resize(3 * size_t(bodies[sp.D].en));
+        sp.look.clear();
+        for (uint32_t k = 0; k < bodies[sp.D].en; ++k) relist_.push_back(k);
+        return false;
+      }
+      const std::vector<double>& er = sp.list.elem_reach();
+      bool covered = true;
+      for (uint32_t k = 0; k < er.size() && covered; ++k) covered = er[k] - emot_[k] >= need;
+      if (covered) return true;
+      // A re-listing costs a pass over the list: the elements within delta / 2 of leaving
+      // their reach come along, so that they do not each cost one of their own soon after.
+      for (uint32_t k = 0; k < er.size(); ++k)
+        if (!(er[k] - emot_[k] >= need + 0.5 * params.thickness)) relist_.push_back(k);
+      return false;
+    }
     if (!sp.list.valid()) return false;
-    if (sp.D != NONE) return sp.list.reach() - worst >= need;
     if (!(sp.near_slack >= need) && !sp.near_slack_exact) {
       sp.near_slack = near_slack(sp, sp.margin);
       sp.near_slack_exact = true;
@@ -1073,23 +1086,17 @@ struct World::Impl {
       sp.ring_f[k] = frobenius(sp.ring_dM[k]);
     }
   }
+  // Two solid bodies' list built afresh at the present poses (a deformable body's is built
+  // element by element: solid_relist()).
   void solid_rebuild(SolidPair& sp, double reach, double margin) {
     ++solid_rebuilds_;
     sp.part_valid = false;
-    for (uint32_t q : {sp.H, sp.G})
-      if (deformable(q) && !refitted_[q]) refit_tree(q);
-    if (sp.D == NONE) {
-      sp.ref = carry_of(sp);
-    } else {
-      const Body& d = bodies[sp.D];
-      sp.y_ref.resize(d.vn);
-      for (uint32_t i = 0; i < d.vn; ++i) sp.y_ref[i] = in_solid(sp.S, x[d.v0 + i]);
-    }
+    sp.ref = carry_of(sp);
     const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0;
     // The epoch the entries are measured at: this query's (solid_epoch() comes next). A
     // rigid G's near elements reach 2 delta further: the rest of G may then turn about
     // the contact (a link swinging on a link) by that much before the list is rebuilt.
-    const double far = sp.D == NONE ? reach + 2 * params.thickness : reach;
+    const double far = reach + 2 * params.thickness;
     old_dir_.clear();
     if (sp.look.size() == sp.list.entries().size())
       for (size_t qi = 0; qi < sp.look.size(); ++qi)
@@ -1100,16 +1107,79 @@ struct World::Impl {
     // sweeps' need + delta / 2. A pair beyond it is outside the sweeps' active entries
     // (near_pairs(): bound within need + delta / 4) until it has come delta / 4 closer, and
     // a sweep's look measures it afresh; meanwhile its key is the looser lower bound (any
-    // lower bound serves), and it is listed when that bound is within reach. A deformable
-    // D's pairs are all looked at each sweep: tight keys up to reach.
-    const double tight = sp.D == NONE ? std::min(reach, 1.5 * params.thickness + max_motion()) : reach;
+    // lower bound serves), and it is listed when that bound is within reach.
+    const double tight = std::min(reach, 1.5 * params.thickness + max_motion());
     sp.list.rebuild(trees_[sp.H], trees_[sp.G], carry_of(sp), reach, far, margin, sp.swap, sp.epoch + 1, stack_,
                     [&](uint32_t i, uint32_t j, double boxes) {
                       return boxes > tight ? boxes : lower_bound_x(eh + i, eg + j, tight);
                     });
-    if (sp.D == NONE) near_extent(sp);
-    carry_looks(sp);  // a deformable D's pairs keep their directions too (no pushed flag)
+    near_extent(sp);
+    carry_looks(sp);
   }
+  // Element k of the deformable D: its reference is where it is now (S's frame).
+  void take_ref(SolidPair& sp, uint32_t k) {
+    const Body& d = bodies[sp.D];
+    const Element& e = elems[d.e0 + k];
+    for (uint8_t j = 0; j < 3; ++j) sp.e_ref[3 * size_t(k) + j] = in_solid(sp.S, x[e.v[std::min<uint8_t>(j, e.n - 1)]]);
+  }
+  // A deformable D's elements in relist_ (after solid_covers()) re-listed where they are
+  // now, each at a reference of its own: their pairs with S that S's tree finds within
+  // reach of the element's box in S's frame (its vertices there, widened by the margin for
+  // the rounding of the frame), each listed when its lower bound is within reach
+  // (docs/PHYSICS.md, "Re-listing a deformable body's elements"). The rest of the list,
+  // and each entry's look, stay (a look belongs to its two elements).
+  void solid_relist(SolidPair& sp, double reach, double margin) {
+    ++solid_relists_;
+    solid_relisted_ += relist_.size();
+    const Body& d = bodies[sp.D];
+    const bool d_is_a = sp.D == sp.H;
+    const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0;
+    // The full bound only within the contact sweeps' need + delta / 2, as for two solid
+    // bodies (solid_rebuild()): a pair beyond it is measured by the sweep that finds it
+    // within the need; until then its key is the boxes' gap.
+    const double tight = std::min(reach, 1.5 * params.thickness + max_motion());
+    for (const uint32_t k : relist_) {
+      take_ref(sp, k);
+      emot_[k] = margin;  // solid_motion()'s value now: no displacement since the reference
+    }
+    // The looks of the re-listed elements' old entries, by pair (the list's order).
+    const auto& old = sp.list.entries();
+    old_dir_.clear();
+    mark_.assign(d.en, 0);
+    for (const uint32_t k : relist_) mark_[k] = 1;
+    for (size_t qi = 0; qi < old.size(); ++qi)
+      if (mark_[d_is_a ? old[qi].i : old[qi].j] && (sp.look[qi].n != dvec4(0) || sp.look[qi].pushed))
+        old_dir_.push_back({entry_key(sp, old[qi]), sp.look[qi]});
+    sp.list.relist(
+        trees_[sp.S], d_is_a, sp.swap, relist_,
+        [&](uint32_t k) {
+          const Element& e = elems[d.e0 + k];
+          BodyBvh::Box b{sp.y_now[e.v[0] - d.v0], sp.y_now[e.v[0] - d.v0]};
+          for (uint8_t j = 1; j < e.n; ++j) {
+            b.lo = glm::min(b.lo, sp.y_now[e.v[j] - d.v0]);
+            b.hi = glm::max(b.hi, sp.y_now[e.v[j] - d.v0]);
+          }
+          return BodyBvh::Box{b.lo - dvec4(margin), b.hi + dvec4(margin)};
+        },
+        reach, reach, margin, sp.epoch + 1, stack_, [&](uint32_t i, uint32_t j, double boxes) {
+          return boxes > tight ? boxes : lower_bound_x(eh + i, eg + j, tight);
+        });
+    look_.swap(sp.look);
+    sp.look.resize(sp.list.entries().size());
+    const std::vector<uint32_t>& from = sp.list.old_of();
+    size_t o = 0;
+    for (size_t qi = 0; qi < from.size(); ++qi) {
+      if (from[qi] != UINT32_MAX) {
+        sp.look[qi] = look_[from[qi]];
+        continue;
+      }
+      const uint64_t key = entry_key(sp, sp.list.entries()[qi]);
+      while (o < old_dir_.size() && old_dir_[o].first < key) ++o;
+      sp.look[qi] = o < old_dir_.size() && old_dir_[o].first == key ? old_dir_[o].second : SolidPair::Look{};
+    }
+  }
+  std::vector<uint8_t> mark_;          // solid_relist()'s scratch: per element of D, re-listed
+  std::vector<SolidPair::Look> look_;  // and the old list's looks
   // After a rebuild of two solid bodies' list: each new entry takes what the old list
   // held for the same two elements (a direction of those elements, whichever list it
   // sits in), else nothing. Both lists are in the same order (by element of H, then G,
@@ -1225,7 +1295,6 @@ struct World::Impl {
     if (safety && body_motion_stale_) take_body_motion();
     for (uint32_t bi = 0; bi < nb; ++bi) {
       const Body& b = bodies[bi];
-      refitted_[bi] = 0;
       Box bx;
       if (rigid(bi)) {
         bx.lo = b.c - dvec4(b.r_max);
@@ -1252,9 +1321,15 @@ struct World::Impl {
       const double need = safety ? std::max(floor, body_motion_[sp.A] + body_motion_[sp.B]) : delta + max_motion();
       // Bodies apart: no pair within need now (the list, if any, keeps its reference).
       if (box_distance(body_box_[sp.A], body_box_[sp.B]) > need + margin) continue;
-      if (!solid_covers(sp, solid_motion(sp, margin), need)) {
-        solid_rebuild(sp, std::max(need, delta + max_motion()) + skin(), margin);
-        solid_motion(sp, margin);
+      solid_motion(sp, margin);
+      if (!solid_covers(sp, need)) {
+        const double reach = std::max(need, delta + max_motion()) + skin();
+        if (sp.D != NONE) {  // only the elements that left their reach
+          solid_relist(sp, reach, margin);
+        } else {
+          solid_rebuild(sp, reach, margin);
+          solid_motion(sp, margin);
+        }
       }
       const double need_c = delta + max_motion();
       auto& list = sp.list.entries();
@@ -1317,6 +1392,15 @@ struct World::Impl {
         // A lower bound of the pair's distance now.
         const double lk = entry_bound(sp, q, safety ? std::max(floor, pm) : need_c, mo);
         if (!safety) {
+          // An epoch key halfway through the ring moves to this query's epoch (its bound now,
+          // less the margin): a pair that no sweep measures (its bound within 1.5 delta, but
+          // beyond delta by more than the sweep's motion) would otherwise fall back, once its
+          // epoch leaves the ring, to its key since the element's own reference, charged with
+          // all the element's motion since then (up to delta).
+          if (sp.epoch - q.epoch >= kEpochs / 2) {
+            q.ke = std::max(lk, q.k - entry_motion(sp, q)) - margin;
+            q.epoch = sp.epoch;
+          }
           // The sweep computes the pair's bounds where its pushes have put the elements
           // when it comes to it, and tightens the keys from them.
           if (lk <= need_c) near_c_.push_back({ea, eb, lk, si, qi});
@@ -1446,7 +1530,7 @@ struct World::Impl {
       for (uint8_t j = 0; j < elems[ed].n; ++j) {
         const uint32_t v = elems[ed].v[j];
         const dvec4 y = in_solid(sp.S, x[v]);
-        tig_m_ = std::max(tig_m_, dist4(y, sp.y_ref[v - d.v0]));
+        tig_m_ = std::max(tig_m_, dist4(y, sp.e_ref[3 * size_t(ed - d.e0) + j]));
         tig_pm_ = std::max(tig_pm_, dist4(y, sp.y_now[v - d.v0]));
       }
     }
@@ -2487,6 +2571,8 @@ struct World::Impl {
     stats.pairs_uncertified = pc.uncertified;
     stats.list_rebuilds = cache_.rebuilds();
     stats.solid_rebuilds = solid_rebuilds_;
+    stats.solid_relists = solid_relists_;
+    stats.solid_relisted = solid_relisted_;
     stats.solid_exact = solid_exact_;
     stats.solid_looked = solid_looked_;
     stats.last_step_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -109,6 +109,9 @@ class World {
     // Pairs with a rigid or fixed body (kept lists per pair of bodies): rebuilds of a list,
     // the contact sweep's exact distances of kept pairs, the safety pass's bounds computed.
     uint64_t solid_rebuilds = 0, solid_exact = 0, solid_looked = 0;
+    // A deformable body's list with a solid one: its local re-listings, and the elements
+    // they re-listed.
+    uint64_t solid_relists = 0, solid_relisted = 0;
   };
   Stats stats() const;
   const WorldParams& params() const;
