@@ -1134,10 +1134,6 @@ struct World::Impl {
     const Body& d = bodies[sp.D];
     const bool d_is_a = sp.D == sp.H;
     const uint32_t eh = bodies[sp.H].e0, eg = bodies[sp.G].e0;
-    // The full bound only within the contact sweeps' need + delta / 2, as for two solid
-    // bodies (solid_rebuild()): a pair beyond it is measured by the sweep that finds it
-    // within the need; until then its key is the boxes' gap.
-    const double tight = std::min(reach, 1.5 * params.thickness + max_motion());
     for (const uint32_t k : relist_) {
       take_ref(sp, k);
       emot_[k] = margin;  // solid_motion()'s value now: no displacement since the reference
@@ -1162,7 +1158,9 @@ struct World::Impl {
           return BodyBvh::Box{b.lo - dvec4(margin), b.hi + dvec4(margin)};
         },
         reach, reach, margin, sp.epoch + 1, stack_, [&](uint32_t i, uint32_t j, double boxes) {
-          return boxes > tight ? boxes : lower_bound_x(eh + i, eg + j, tight);
+          // Tight keys up to reach (every entry of a deformable D is looked at each query;
+          // keys of the boxes' gap beyond 2 delta cost more later looks than they spare).
+          return boxes > reach ? boxes : lower_bound_x(eh + i, eg + j, reach);
         });
     look_.swap(sp.look);
     sp.look.resize(sp.list.entries().size());

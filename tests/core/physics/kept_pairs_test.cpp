@@ -522,6 +522,11 @@ TEST(PhysicsKeptPairs, ElementsReListedOneByOneKeepEveryPairWithinTheDistance) {
   size_t close = 0, relisted = 0, steps = 0;
   BodyBvh::Stack stack;
   for (int trial = 0; trial < 2; ++trial) {
+    // The cloth as the list's first side, then as its second (the list by the sphere's
+    // elements first).
+    const bool cloth_first = trial == 0;
+    auto cloth_of = [&](const KeptPairs::Entry& q) { return cloth_first ? q.i : q.j; };
+    auto sphere_of = [&](const KeptPairs::Entry& q) { return cloth_first ? q.j : q.i; };
     std::vector<dvec4> w = cl.positions;
     for (auto& p : w) {
       const double r2 = p.x * p.x + p.z * p.z;
@@ -556,9 +561,10 @@ TEST(PhysicsKeptPairs, ElementsReListedOneByOneKeepEveryPairWithinTheDistance) {
         if (!(kept.elem_reach()[e] - motion(e) >= d)) out.push_back(e);
       if (step > 0) relisted += out.size();
       for (uint32_t e : out) take_ref(e);
-      kept.relist(ts, true, false, out, [&](uint32_t e) { return boxes_of(w, {cl.triangles[e]})[0]; }, reach, far,
-                  margin, 0, stack, [&](uint32_t i, uint32_t j, double) {
-                    return box_bound(w, cl.triangles[i], sphere.p, sphere.t[j]);
+      kept.relist(ts, cloth_first, false, out, [&](uint32_t e) { return boxes_of(w, {cl.triangles[e]})[0]; }, reach,
+                  far, margin, 0, stack, [&](uint32_t i, uint32_t j, double) {
+                    const uint32_t c = cloth_first ? i : j, t = cloth_first ? j : i;
+                    return box_bound(w, cl.triangles[c], sphere.p, sphere.t[t]);
                   });
       ASSERT_EQ(kept.old_of().size(), kept.entries().size());
       std::set<std::pair<uint32_t, uint32_t>> reported;
@@ -568,10 +574,10 @@ TEST(PhysicsKeptPairs, ElementsReListedOneByOneKeepEveryPairWithinTheDistance) {
           const auto& p = kept.entries()[n - 1];
           EXPECT_TRUE(p.i < q.i || (p.i == q.i && p.j < q.j)) << "entry " << n << " out of order";
         }
-        const double mo = motion(q.i);
-        const double dist = tri_distance(w, cl.triangles[q.i], sphere.p, sphere.t[q.j]);
+        const double mo = motion(cloth_of(q));
+        const double dist = tri_distance(w, cl.triangles[cloth_of(q)], sphere.p, sphere.t[sphere_of(q)]);
         EXPECT_LE(q.k - mo, dist + 1e-12);
-        if (q.k - mo <= d) reported.insert({q.i, q.j});
+        if (q.k - mo <= d) reported.insert({cloth_of(q), sphere_of(q)});
       }
       const auto bc = boxes_of(w, cl.triangles), bs = boxes_of(sphere.p, sphere.t);
       for (uint32_t i = 0; i < ne; ++i)
