@@ -2413,7 +2413,20 @@ struct World::Impl {
     const double t = l > 0 ? std::clamp(-glm::dot(a, ab) / l, 0.0, 1.0) : 0.0;
     return a + t * ab;
   }
+  // A nearly degenerate triangle (its points nearly on a line: the projection of a
+  // triangle of a 3D scene into another's normal space, which holds only the 3D normal and
+  // w) gets its region decided by rounding, and the point found can lie far from the
+  // closest one; its hull is then about its edges' union, so the closest of the region
+  // tests' point and the edges' closest points is taken (never farther than the true one:
+  // a plane gap must not exceed the distance).
   static dvec4 origin_triangle(const dvec4& a, const dvec4& b, const dvec4& c) {
+    dvec4 z = origin_triangle_regions(a, b, c);
+    double zz = glm::dot(z, z);
+    for (const dvec4 e : {origin_segment(a, b), origin_segment(b, c), origin_segment(a, c)})
+      if (const double ee = glm::dot(e, e); ee < zz) z = e, zz = ee;
+    return z;
+  }
+  static dvec4 origin_triangle_regions(const dvec4& a, const dvec4& b, const dvec4& c) {
     const dvec4 ab = b - a, ac = c - a, ap = -a;
     const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
     if (d1 <= 0 && d2 <= 0) return a;

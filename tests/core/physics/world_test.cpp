@@ -311,5 +311,43 @@ TEST(PhysicsWorld, TheElementLowerBoundNeverExceedsTheDistance) {
   EXPECT_EQ(beside, 6000);
 }
 
+// Elements of a 3D scene (every w = 0, as a shadow's objects mostly are): a triangle's
+// normal space holds only its 3D normal and w, so the other element's vertices project
+// onto one line there and the projected hull is a degenerate triangle, the case where a
+// closest-point routine's region tests are decided by rounding. The pair below (a cloth's
+// triangle against a sphere's, from the cloth on the held sphere) is one where the bound
+// came out 0.017 against a distance of 0.0093; the random pairs are small triangles near
+// each other, many crossing the other's plane.
+TEST(PhysicsWorld, TheElementLowerBoundNeverExceedsTheDistanceInA3DScene) {
+  const dvec4 a[3] = {{-0x1.4cb8d8f5ec957p-5, -0x1.63503260d9ecbp-6, -0x1.4492b55b94a9ep-2, 0},
+                      {-0x1.d1dd24458856cp-6, -0x1.263b8322915d7p-6, -0x1.398c102e43c64p-2, 0},
+                      {-0x1.20efa3ff8f45ap-5, -0x1.5b82838a5b284p-9, -0x1.391bd2f38674dp-2, 0}};
+  const dvec4 b[3] = {{-0x1.dd184ae8244b7p-5, 0x1.cde22b0b6964cp-6, -0x1.2bd93a38db4d5p-2, 0},
+                      {0x1.a5b67d1d3f541p-18, -0x1.3e3cf29edb14dp-10, -0x1.33337e85fb872p-2, 0},
+                      {-0x1.df6746bb5ce4dp-5, -0x1.3e3e67c3c8c2p-10, -0x1.2d4cb02bf71f7p-2, 0}};
+  const double dab = triangle_triangle_distance(&a[0].x, &a[1].x, &a[2].x, &b[0].x, &b[1].x, &b[2].x, 4);
+  EXPECT_NEAR(dab, 0.00931, 1e-5);
+  EXPECT_LE(World::element_lower_bound(a, 3, b, 3), dab);
+  EXPECT_LE(World::element_lower_bound(b, 3, a, 3), dab);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto rnd3 = [&] { return dvec4(u(rng), u(rng), u(rng), 0); };
+  size_t close = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const dvec4 c = rnd3();
+    const dvec4 t[3] = {c + 0.03 * rnd3(), c + 0.03 * rnd3(), c + 0.03 * rnd3()};
+    const dvec4 o = c + 0.04 * rnd3();
+    const dvec4 q[3] = {o + 0.03 * rnd3(), o + 0.03 * rnd3(), o + 0.03 * rnd3()};
+    const double d = triangle_triangle_distance(&t[0].x, &t[1].x, &t[2].x, &q[0].x, &q[1].x, &q[2].x, 4);
+    close += d < 0.01;
+    EXPECT_LE(World::element_lower_bound(t, 3, q, 3), d * (1 + 1e-9) + 1e-15) << "trial " << trial;
+    EXPECT_LE(World::element_lower_bound(q, 3, t, 3), d * (1 + 1e-9) + 1e-15) << "trial " << trial;
+    EXPECT_LE(World::element_lower_bound(t, 3, q, 2),
+              segment_triangle_distance(&q[0].x, &q[1].x, &t[0].x, &t[1].x, &t[2].x, 4) * (1 + 1e-9) + 1e-15)
+        << "trial " << trial;
+  }
+  EXPECT_GT(close, 2000u);
+}
+
 }  // namespace
 }  // namespace sb::core::physics
