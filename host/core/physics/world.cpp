@@ -2387,7 +2387,20 @@ struct World::Impl {
       z = origin_triangle(r[0], r[1], r[2]);
     else
       z = origin_segment(r[0], r[1]);
-    const double g = glm::length(z);
+    // g certified whatever z is: the hull's points project on z's direction u no nearer
+    // than its vertices' least projection, so min(|z|, that) is a lower bound of its
+    // distance to the origin (|z| itself when z is the closest point). For a nearly
+    // degenerate projected triangle the region tests are decided by rounding and z can lie
+    // far from the closest point: a 3D scene's triangle projects into another's normal
+    // space (its 3D normal and w) onto one line.
+    double g = glm::length(z);
+    if (g > 0) {
+      const dvec4 u = z / g;
+      double m = std::numeric_limits<double>::infinity();
+      for (uint8_t k = 0; k < nq; ++k) m = std::min(m, glm::dot(u, r[k]));
+      g = std::max(0.0, std::min(g, m));
+      z = g * u;
+    }
     const double px[3] = {0, ts.l1, ts.t2x}, py[3] = {0, 0, ts.l2};
     double s = 0, sx = 0, sy = 0;
     for (int e = 0; e < 3; ++e) {
@@ -2399,7 +2412,7 @@ struct World::Impl {
     }
     const double lb = std::sqrt(g * g + s * s);
     // The direction d = (z + s n) / lb: every point p of the (convex) hull has z.v >= g^2
-    // (z is the projected hull's point closest to the origin) and n.(p - w) >= s for every
+    // (z = g u, and u.v >= g over the projected hull) and n.(p - w) >= s for every
     // point w of t, which has z.w = 0 (z lies in the plane's normal space), so the gap along
     // d is at least (g^2 + s^2) / lb = lb.
     if (dir && lb > 0) *dir = (z + s * (sx * u1 + sy * u2)) / lb;
@@ -2413,20 +2426,7 @@ struct World::Impl {
     const double t = l > 0 ? std::clamp(-glm::dot(a, ab) / l, 0.0, 1.0) : 0.0;
     return a + t * ab;
   }
-  // A nearly degenerate triangle (its points nearly on a line: the projection of a
-  // triangle of a 3D scene into another's normal space, which holds only the 3D normal and
-  // w) gets its region decided by rounding, and the point found can lie far from the
-  // closest one; its hull is then about its edges' union, so the closest of the region
-  // tests' point and the edges' closest points is taken (never farther than the true one:
-  // a plane gap must not exceed the distance).
   static dvec4 origin_triangle(const dvec4& a, const dvec4& b, const dvec4& c) {
-    dvec4 z = origin_triangle_regions(a, b, c);
-    double zz = glm::dot(z, z);
-    for (const dvec4 e : {origin_segment(a, b), origin_segment(b, c), origin_segment(a, c)})
-      if (const double ee = glm::dot(e, e); ee < zz) z = e, zz = ee;
-    return z;
-  }
-  static dvec4 origin_triangle_regions(const dvec4& a, const dvec4& b, const dvec4& c) {
     const dvec4 ab = b - a, ac = c - a, ap = -a;
     const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
     if (d1 <= 0 && d2 <= 0) return a;
