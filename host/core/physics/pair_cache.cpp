@@ -924,7 +924,9 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
     }
     p.K = cheap_bound(x0, elems_[lo], elems_[hi]) + S0_[lo] + S0_[hi] + d_of(A, B, true);
     pairs_.push_back(p);
-    watch_.push_back(uint32_t(adjacent_.size() + pairs_.size() - 1));
+    // No trigger yet: this scan's watch loop looks at it (and gives it one).
+    const double none = -std::numeric_limits<double>::infinity();
+    watch_.push_back({uint32_t(adjacent_.size() + pairs_.size() - 1), lo, hi, kNoGroup, none, none, none});
     seen_.push_back(0);
     const uint64_t key = uint64_t(lo) << 32 | hi;
     extra_keys_.insert(std::lower_bound(extra_keys_.begin(), extra_keys_.end(), key), key);
@@ -1478,7 +1480,7 @@ void PairCache::init_budgets() {
     const double slack = p.K - contact_threshold(p) - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
     p.watch = slack < kWatch * contact_threshold(p);
     if (p.watch) {
-      watch_.push_back(i);
+      watch_.push_back(watch_entry(i));
       continue;
     }
     const double part = A == B ? 0.5 * slack : slack / 3;
@@ -1490,6 +1492,28 @@ void PairCache::init_budgets() {
     }
   }
   seen_.assign(np, 0);
+}
+
+// A watched pair's trigger: its present slack (with a second rounding allowance) split
+// as the budgets split it, so that while S_a <= ta, S_b <= tb and D_g <= tg its bound
+// exceeds its threshold, as a look would find. None (looked at every scan) when it has no
+// slack, or when D comes from path lengths (many frames: no per-pair accumulator).
+PairCache::Watch PairCache::watch_entry(uint32_t i) const {
+  const Pair& p = pair_at(i);
+  const double none = -std::numeric_limits<double>::infinity();
+  Watch w{i, p.a, p.b, kNoGroup, none, none, none};
+  const uint32_t A = eframe_[p.a], B = eframe_[p.b];
+  const size_t nf = frames_.size();
+  if (A != B && nf > kMatrixFrames) return w;
+  if (A != B) w.g = uint32_t(size_t(std::min(A, B)) * nf + std::max(A, B));
+  const double Dg = w.g == kNoGroup ? 0.0 : D1_[w.g];
+  const double slack = p.K - contact_threshold(p) - 2 * tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
+  if (!(slack > 0)) return w;
+  const double part = slack / (w.g == kNoGroup ? 2 : 3);
+  w.ta = S1_[p.a] + part;
+  w.tb = S1_[p.b] + part;
+  if (w.g != kNoGroup) w.tg = Dg + part;
+  return w;
 }
 
 double PairCache::lam_group(uint32_t A, uint32_t B) const {
@@ -1543,8 +1567,8 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     if (lb > thr) return;
     // The contact sweep skips a listed pair whose bound reaches delta_pair: an exact
     // distance helps only below that, and hardly for a pair found in contact lately. So
-    // does a watched pair's (its fresh bound every 8 steps comes from the watch loop
-    // below): handing it to the sweep costs a comparison there, a bound here far more.
+    // does a watched pair's (its fresh bound, at most every 2 steps, comes from the watch
+    // loop below): handing it to the sweep costs a comparison there, a bound here far more.
     const bool worth = safety || (lb < pair_delta(p) && (!p.near || step_ - p.tight >= 8));
     if (p.tight != step_ && worth && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
     if (!safety && i >= nadj && lb <= 0.25 * pair_delta(p)) stash_.push_back({p.a, p.b});
@@ -1566,15 +1590,15 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     const double thr = contact_threshold(p);
     const double Dg = d_of(A, B, false);
     auto slack_of = [&] { return p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg; };
-    if (p.watch) return std::numeric_limits<double>::infinity();  // looked at every scan
+    if (p.watch) return std::numeric_limits<double>::infinity();  // its own trigger
     double slack = slack_of();
     if (slack < (hot_kind == 0 ? 0.25 * thr : 0.0) && p.tight != step_) {
       tighten(p, x0, i < nadj);
       slack = slack_of();
     }
-    if (slack < kWatch * thr) {  // from now on looked at every scan (visited this one)
+    if (slack < kWatch * thr) {  // from now on watched (looked at this scan)
       p.watch = true;
-      watch_.push_back(i);
+      watch_.push_back(watch_entry(i));
       return std::numeric_limits<double>::infinity();
     }
     const double part = slack / (two ? 3 : 2);
@@ -1588,26 +1612,34 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     }
     return p.K - thr - tol(p.K) - lam_e_[p.a] - lam_e_[p.b];
   };
-  // Watched pairs: each looked at; one whose slack has grown (a fresh bound, tried every
-  // 8 steps while it is short) rejoins the budgets with a share of it, its elements' and
-  // frame pair's budgets cut to that share (never below their present S and D).
+  // Watched pairs: each certified by its trigger or looked at; one looked at whose slack
+  // has grown (a fresh bound, tried at most every 2 steps while it is short) rejoins the
+  // budgets with a share of it, its elements' and frame pair's budgets cut to that share
+  // (never below their present S and D); one that stays watched gets a new trigger.
   {
     size_t w = 0;
     for (size_t k = 0; k < watch_.size(); ++k) {
-      const uint32_t i = watch_[k];
-      visit(i);
+      const Watch& t = watch_[k];
+      if (S1_[t.a] <= t.ta && S1_[t.b] <= t.tb && (t.g == kNoGroup || D1_[t.g] <= t.tg)) {
+        watch_[w++] = t;
+        continue;
+      }
+      const uint32_t i = t.i;
       Pair& p = pair_at(i);
       const uint32_t A = eframe_[p.a], B = eframe_[p.b];
       const bool two = A != B && nf <= kMatrixFrames;
       const double thr = contact_threshold(p), Dg = d_of(A, B, false);
       double slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
-      if (slack < 2 * kWatch * thr && p.tight != step_ && (p.tried == 0 || uint32_t(step_ + 1) - p.tried >= 8)) {
+      // The fresh bound before the look, so that the sweep gets what the pair shows now (its
+      // trigger may have held it untouched for many steps).
+      if (slack < 2 * kWatch * thr && p.tight != step_ && (p.tried == 0 || uint32_t(step_ + 1) - p.tried >= 2)) {
         p.tried = uint32_t(step_ + 1);
         tighten(p, x0, i < nadj);
-        slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
       }
+      visit(i);
+      slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;  // the fresh bound's or the look's
       if (p.extra || !(slack >= 2 * kWatch * thr)) {  // an extra pair is in no budget list
-        watch_[w++] = i;
+        watch_[w++] = watch_entry(i);
         continue;
       }
       const double part = slack / (two ? 3 : 2);

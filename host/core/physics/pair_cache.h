@@ -167,7 +167,7 @@ class PairCache {
     uint64_t tight;   // the step whose exact distance K holds (no second try that step)
     bool near = false;  // that exact distance was within the pair's avoidance distance
     bool self = false;  // of one body (its avoidance distance: edelta_ of its elements)
-    bool watch = false;  // looked at every scan (in watch_), outside the budgets' split
+    bool watch = false;  // in watch_ (its own trigger), outside the budgets' split
     bool extra = false;  // listed by a local re-reference: watched (in no budget list) until a rebuild
     uint32_t tried = 0;  // watched: 1 + the step (low bits) of its last fresh bound, 0: none
   };
@@ -284,9 +284,19 @@ class PairCache {
   // vertices of the elements of that side in g's listed pairs: gvert_[gvert_start_[2 g + s]
   // ...).
   std::vector<uint32_t> gvert_start_, gvert_, gmark_;
-  // Pairs with less slack than kWatch x their threshold: looked at every scan instead of
-  // holding their elements' budgets down (an element beside one stays cold).
-  std::vector<uint32_t> watch_;
+  // Pairs with less slack than kWatch x their threshold: kept out of the budgets (an
+  // element beside one stays cold), each with a trigger of its own instead: the slack it had
+  // at its last look split into shares of its elements' S (ta, tb) and its frame pair's D
+  // (tg; g is that D's index, kNoGroup inside one frame), so that it is certified while
+  // S_a <= ta, S_b <= tb and D_g <= tg, and looked at when one of them grows past (every
+  // scan when it had no slack).
+  struct Watch {
+    uint32_t i, a, b, g;
+    double ta, tb, tg;
+  };
+  static constexpr uint32_t kNoGroup = UINT32_MAX;
+  Watch watch_entry(uint32_t i) const;  // pair i with its trigger from its present slack
+  std::vector<Watch> watch_;
   static constexpr double kWatch = 0.25;
   uint32_t stamp_ = 0;
   // Rebuild scratch.

@@ -307,5 +307,68 @@ TEST(PhysicsPairCache, AWatchedPairThatRejoinsTheBudgetsIsStillReported) {
   EXPECT_GT(close_seen, 0u);
 }
 
+// A watched pair is certified by its own trigger (its elements' S and its frame pair's D
+// within their shares of its slack) and looked at once any of the three grows past its
+// share. Each case starts a pair 0.2 x its avoidance distance above its threshold (so it is
+// watched, with nothing else near: no budget of its elements or frames goes hot) and lets
+// only one of the three grow until the pair is within its avoidance distance, which the
+// brute force must then see among the candidates. S of the lower or the upper element: one
+// cloth of two parallel sheets (its own pairs across them; its skin, 0.35 x the thickness,
+// wide enough that the list holds throughout), one vertex of one sheet moving towards the
+// other. D: two single triangles (bodies) parallel in w, one translating towards the other.
+TEST(PhysicsPairCache, AWatchedPairIsLookedAtWhenItsElementsOrFramesMove) {
+  for (int which : {0, 1}) {  // the moving vertex: of the lower sheet (S_a), of the upper (S_b)
+    SCOPED_TRACE(which ? "S of the upper element" : "S of the lower element");
+    const int n = 16;
+    const double size = 0.3, self_delta = 0.1 * size / (n - 1), gap = 1.5 * self_delta + 0.2 * self_delta;
+    Scene sc(4 * self_delta);
+    Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+    const uint32_t nv = uint32_t(two.positions.size());
+    const size_t nt = two.triangles.size();
+    for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, gap, 0, 0));
+    for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+    sc.add(two, true, true, self_delta);
+    const uint32_t moving = uint32_t(7 * n + 7) + (which ? nv : 0), opposite = which ? moving - nv : moving + nv;
+    size_t close_seen = 0, near_steps = 0;
+    for (int step = 0; step < 20; ++step) {
+      const Positions x0 = sc.x;
+      Positions x = x0;
+      x[moving].y += (which ? -1 : 1) * 0.05 * self_delta;
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+      if (std::fabs(x[moving].y - x[opposite].y) < self_delta) ++near_steps;
+    }
+    EXPECT_GT(near_steps, 2u) << "case " << which;
+    EXPECT_EQ(sc.cache.rebuilds(), 1u) << "case " << which;
+    EXPECT_EQ(sc.cache.rereferences(), 0u) << "case " << which;
+  }
+  {
+    SCOPED_TRACE("D of the frame pair");
+    const double delta = 0.04;
+    Scene sc(delta);
+    Surface tri;
+    tri.positions = {dvec4(0, 0, 0, 0), dvec4(0.1, 0, 0, 0), dvec4(0, 0, 0.1, 0)};
+    tri.triangles = {{0, 1, 2}};
+    sc.add(tri, true, false, delta);
+    for (auto& q : tri.positions) q.w = 1.7 * delta;
+    sc.add(tri, true, false, delta);
+    size_t close_seen = 0, near_steps = 0;
+    for (int step = 0; step < 20; ++step) {
+      const Positions x0 = sc.x;
+      Positions x = x0;
+      for (uint32_t i = 3; i < 6; ++i) x[i].w -= 0.05 * delta;
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+      if (x[3].w < delta) ++near_steps;
+    }
+    EXPECT_GT(near_steps, 2u);
+    EXPECT_EQ(sc.cache.rebuilds(), 1u);
+  }
+}
+
 }  // namespace
 }  // namespace sb::core::physics
