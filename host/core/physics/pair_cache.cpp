@@ -717,17 +717,7 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
   // Each element: its vertices' largest residual off its frame's motion (the vertices' own
   // when they share its frame), plus the blend's shrinking inside the step (eps r0, r0 of
   // its frame bounding its vertices' distance to the frame's centre).
-  for (size_t e = 0; e < elems_.size(); ++e) {
-    const Elem& el = elems_[e];
-    const uint32_t F = eframe_[e];
-    const Frame& fr = frames_[F];
-    double m = 0;
-    for (uint8_t k = 0; k < el.n; ++k) {
-      const uint32_t v = el.v[k];
-      m = std::max(m, vframe_[v] == F ? off_[v] : glm::length(x[v] - fr.c1 - fr.R * (x0[v] - fr.c0)));
-    }
-    S1_[e] = S0_[e] + m + eps_ * fr.r0;
-  }
+  for (uint32_t e = 0; e < elems_.size(); ++e) S1_[e] = step_S(e, x0, x);
   // The lists: each frame's pose since each reference with this step appended; a list
   // covers x while every vertex lies within its skin of where its frames put it, no
   // frame's blend shrinks more than kUMax, and frames drift apart no more than allowed.
@@ -788,6 +778,70 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
         body.self_valid = false;
     }
   }
+  for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
+    Body& b = bodies_[bi];
+    if (b.skin_fail && b.self_valid) b.self_valid = rereference(bi, x0, x);
+  }
+  valid_ = inter_valid_;
+  for (const Body& b : bodies_)
+    if (b.self && !b.self_valid) valid_ = false;
+}
+
+// Element e's S with this step's motion: its vertices' largest residual off its frame's map
+// (the vertices' own, off_, when they share its frame) and the blend's shrinking (eps r0).
+double PairCache::step_S(uint32_t e, const Positions& x0, const Positions& x) const {
+  const Elem& el = elems_[e];
+  const uint32_t F = eframe_[e];
+  const Frame& fr = frames_[F];
+  double m = 0;
+  for (uint8_t k = 0; k < el.n; ++k) {
+    const uint32_t v = el.v[k];
+    m = std::max(m, vframe_[v] == F ? off_[v] : glm::length(x[v] - fr.c1 - fr.R * (x0[v] - fr.c0)));
+  }
+  return S0_[e] + m + eps_ * fr.r0;
+}
+
+// A later scan of the step, after the sweep's pushes (or the safety pass's undos) moved
+// the vertices `moved` since the last one: the frames' maps that the step's first scan
+// fitted are kept (any rigid map per frame is sound while S and D are measured against
+// it), so D, the poses and the lists' blend and drift tests stand as that scan left them,
+// and only the moved vertices' residuals, their elements' S and their skins are taken
+// again (every other vertex lay within its skins after the last scan: it re-referenced
+// or rebuilt the lists otherwise).
+void PairCache::motion_pushed(const Positions& x0, const Positions& x, const std::vector<uint32_t>& moved) {
+  if (++emark_stamp_ == 0) {
+    std::fill(emark_.begin(), emark_.end(), 0u);
+    emark_stamp_ = 1;
+  }
+  vmoved_.resize(off_.size(), 0);
+  for (uint32_t v : moved) {
+    const Frame& f = frames_[vframe_[v]];
+    off_[v] = glm::length(x[v] - f.c1 - f.R * (x0[v] - f.c0));
+    vmoved_[v] = 1;
+  }
+  for (Body& b : bodies_) b.skin_fail = false;
+  const bool inter = inter_valid_ && bodies_.size() > 1;
+  for (uint32_t v : moved) {
+    for (uint32_t k = velem_start_[v]; k < velem_start_[v + 1]; ++k) {
+      const uint32_t e = velem_[k];
+      if (emark_[e] == emark_stamp_) continue;
+      emark_[e] = emark_stamp_;
+      S1_[e] = step_S(e, x0, x);
+    }
+    const Frame& f = frames_[vframe_[v]];
+    Body& b = bodies_[f.body];
+    if (b.self && b.self_valid && glm::length(x[v] - f.self1(xref_self_[v])) > b.h_self) b.skin_fail = true;
+    if (inter && glm::length(x[v] - f.inter1(xref_[v])) > h_) inter_valid_ = false;
+  }
+  for (size_t k = 0; k < border_.size(); ++k) {
+    const auto [v, g] = border_[k];
+    if (!vmoved_[v]) continue;
+    const Frame& f = frames_[g];
+    Body& b = bodies_[f.body];
+    if (b.self && b.self_valid && glm::length(x[v] - f.self1(xref_border_[k])) > b.h_self) b.skin_fail = true;
+    if (inter && glm::length(x[v] - f.inter1(xref_[v])) > h_) inter_valid_ = false;
+  }
+  for (uint32_t v : moved) vmoved_[v] = 0;
   for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
     Body& b = bodies_[bi];
     if (b.skin_fail && b.self_valid) b.self_valid = rereference(bi, x0, x);
@@ -1526,11 +1580,22 @@ double PairCache::lam_group(uint32_t A, uint32_t B) const {
 // floor (delta_pair / 4, non-adjacent pairs), false for the contact sweep's threshold.
 void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
   // Nothing moved since the last scan of this step (a sweep without contacts): its
-  // motion stands.
-  const bool same = seen_step_ == step_ && xs_.size() == x.size() &&
-                    std::equal(x.begin(), x.end(), xs_.begin());
+  // motion stands. Some of the cache's vertices moved (pushes, undos): its motion with
+  // the first scan's maps (motion_pushed).
+  const bool later = seen_step_ == step_ && built_ && valid_ && xs_.size() == x.size() && xs0_.size() == x0.size() &&
+                     std::equal(x0.begin(), x0.end(), xs0_.begin());
+  const bool same = later && std::equal(x.begin(), x.end(), xs_.begin());
   if (!same) {
-    motion(x0, x);
+    if (later) {
+      moved_.clear();
+      for (const Body& b : bodies_)
+        for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i)
+          if (x[i] != xs_[i]) moved_.push_back(i);
+      motion_pushed(x0, x, moved_);
+    } else {
+      motion(x0, x);
+      xs0_ = x0;
+    }
     xs_ = x;
     seen_step_ = step_;
   }

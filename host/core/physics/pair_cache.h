@@ -192,6 +192,8 @@ class PairCache {
   uint8_t drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev, bool at0 = false);
   bool region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b, bool at0 = false);
   void motion(const Positions& x0, const Positions& x);  // S1_, D1_, each frame's T, valid_
+  void motion_pushed(const Positions& x0, const Positions& x, const std::vector<uint32_t>& moved);
+  double step_S(uint32_t e, const Positions& x0, const Positions& x) const;  // S1_ of element e
   void rebuild(const Positions& x0, const Positions& x);
   bool rereference(uint32_t bi, const Positions& x0, const Positions& x);
   // A reference point: a vertex's own (its frame's) or, tagged kBorder, a border_ entry's.
@@ -273,7 +275,9 @@ class PairCache {
   PairList out_, stash_;  // stash_: the safety pass's pairs as the last contact scan saw them
   uint64_t stash_step_ = UINT64_MAX;
   CandidateList out_c_;
-  Positions xs_;  // x at the last scan (the step seen_step_)
+  Positions xs_, xs0_;  // x and x0 at the last scan (the step seen_step_)
+  std::vector<uint32_t> moved_;  // the cache's vertices moved since the last scan of the step
+  std::vector<uint8_t> vmoved_;  // motion_pushed scratch: per vertex, in moved_
   uint64_t seen_step_ = UINT64_MAX;
   // Budgets (see scan): per element, per frame pair; pair indices per element and per frame
   // pair (adjacent pairs first, then the others); a visit stamp per pair.

@@ -370,5 +370,50 @@ TEST(PhysicsPairCache, AWatchedPairIsLookedAtWhenItsElementsOrFramesMove) {
   }
 }
 
+// A later scan of a step keeps the first scan's maps of the frames and takes again only
+// what the vertices moved since (the sweep's pushes) change: their elements' S and their
+// skins. One cloth of two parallel sheets, scanned twice in each step, first unmoved, then
+// with one vertex of the upper sheet pushed down towards the lower one: 0.9 x the avoidance
+// distance from 1.7 x it, within its skin (its elements' S must grow, or the pairs stay
+// certified by their triggers); and, the sheets far apart (no pair across them listed), a
+// vertex of each pushed within the avoidance distance of the other, out of their skins (the
+// list must be re-referenced or rebuilt, or the pairs stay unlisted).
+TEST(PhysicsPairCache, ALaterScanOfAStepSeesWhatThePushesMoved) {
+  for (int far : {0, 1}) {
+    SCOPED_TRACE(far ? "out of the skins" : "within the skins");
+    const int n = 16;
+    const double size = 0.3, self_delta = 0.1 * size / (n - 1);
+    const double gap = far ? 20 * self_delta : 1.7 * self_delta;
+    Scene sc(4 * self_delta);
+    Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+    const uint32_t nv = uint32_t(two.positions.size());
+    const size_t nt = two.triangles.size();
+    for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, gap, 0, 0));
+    for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+    sc.add(two, true, true, self_delta);
+    const uint32_t low = uint32_t(7 * n + 7), high = low + nv;
+    size_t close_seen = 0;
+    for (int step = 0; step < 3; ++step) {
+      const Positions x0 = sc.x;
+      check_step(sc, x0, x0, step, close_seen);
+      if (HasFatalFailure()) return;
+      if (step == 2) {
+        Positions x = x0;
+        if (far) {
+          x[low].y += 0.5 * (gap - 0.8 * self_delta);
+          x[high].y -= 0.5 * (gap - 0.8 * self_delta);
+        } else {
+          x[high].y -= 0.9 * self_delta;
+        }
+        sc.x = x;
+        check_step(sc, x0, x, step, close_seen);
+        if (HasFatalFailure()) return;
+      }
+      sc.cache.commit();
+    }
+    EXPECT_LT(std::fabs(sc.x[high].y - sc.x[low].y), self_delta);
+  }
+}
+
 }  // namespace
 }  // namespace sb::core::physics
