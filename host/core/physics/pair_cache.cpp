@@ -1197,7 +1197,7 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
       // The skin: a vertex past it is taken afresh by a local re-reference (cheap), so a
       // tighter one than the lists between bodies' (a smaller G, fewer pairs) pays.
       B.h_self = std::max(kSelfSkin * delta_, h_now) * (1 + 1e-9) + 1e-300;
-      B.W_self = std::max(0.5 * delta_, w_now) * (1 + 1e-9) + 1e-300;
+      B.W_self = std::max(kSelfDrift * delta_, w_now) * (1 + 1e-9) + 1e-300;
       const double need = 1.5 * B.self_delta;  // the contact sweep's threshold
       // Pairs of elements of one frame: no drift. G is grown by the frames' blend (kUMax).
       const double G_in = (need + 2 * B.h_self) / (1 - kUMax);

@@ -324,6 +324,10 @@ class PairCache {
   static constexpr double kUMax = 0.01;
   // A cloth's own list's skin h, in delta (0.5 between bodies).
   static constexpr double kSelfSkin = 0.35;
+  // Its drift allowance W between neighbouring patches, in delta: a cloth bending over a
+  // body or hanging turns its patches against each other, and a drift past W rebuilds the
+  // list, while a larger W lists more pairs across the patches' borders (G grows by it).
+  static constexpr double kSelfDrift = 1.0;
 };
 
 }  // namespace sb::core::physics
