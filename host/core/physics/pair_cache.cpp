@@ -1022,11 +1022,11 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
             const auto& q = cg.box3[r];  // its shadow box (the grid's: it has not moved)
             if (q[0] > hx || q[1] > hy || q[2] > hz || q[3] < lx || q[4] < ly || q[5] < lz) continue;
             const uint32_t c = cg.entries[r].second;
-            if (!emoved_[c]) test(c, refbox(c));
+            if (!emoved_[c]) test(c, gr.rbox[c - b.e0]);
           }
         }
     for (uint32_t c : gr.big)
-      if (!emoved_[c]) test(c, refbox(c));
+      if (!emoved_[c]) test(c, gr.rbox[c - b.e0]);
     const double lo_m = G + ext_mv;
     const uint64_t mi0 = cg.index(ra.lo.x - lo_m, cg.o.x), mj0 = cg.index(ra.lo.y - lo_m, cg.o.y), mk0 = cg.index(ra.lo.z - lo_m, cg.o.z);
     for (uint64_t i = mi0; i <= i1; ++i)
@@ -1221,6 +1221,9 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
       fresh_.clear();
       if (!la.empty())
         collect(la, {}, true, B.fn > 1 ? (need + 2 * B.h_self + B.W_self) / (1 - kUMax) : G_in, G_in, &grids_[b]);
+      // Its elements' boxes and balls at the reference, x0 (refbox's, in the same order).
+      grids_[b].rbox.resize(B.en);
+      for (uint32_t e = B.e0; e < B.e0 + B.en; ++e) grids_[b].rbox[e - B.e0] = RefBox{ebox_[e].lo, ebox_[e].hi, eball_[e], eradius_[e]};
       settle(o, oe);
     }
     B.off = off;

@@ -141,11 +141,18 @@ class PairCache {
     void index_runs();                                  // hkeys and hrun from the sorted entries
     std::pair<uint32_t, uint32_t> run_of(uint64_t key) const;  // {0, 0}: an empty cell
   };
+  struct RefBox {  // an element's box and centroid ball at its reference points
+    glm::dvec4 lo, hi, c;
+    double r;
+  };
   struct SelfGrid {
     bool ok = false;
     double G = 0, G_in = 0, ext_max = 0;
     CellGrid grid;
     std::vector<uint32_t> big, moved;
+    // Per element of the body (from its first): its RefBox at the rebuild, which stays its
+    // RefBox while it is not in moved (its reference points are the rebuild's positions).
+    std::vector<RefBox> rbox;
   };
   struct Frame {  // a set of one body's vertices whose best-fit rigid motion measures their motion
     uint32_t body = 0, count = 0;
@@ -257,10 +264,6 @@ class PairCache {
   std::vector<uint8_t> emoved_;        // per element: in its body's grid's moved list
   std::vector<uint8_t> ftouch_;        // rereference scratch: per frame, a point of its region retaken
   std::vector<std::pair<uint64_t, uint32_t>> mv_;  // rereference scratch: moved elements by cell
-  struct RefBox {  // an element's box and centroid ball at its reference points
-    glm::dvec4 lo, hi, c;
-    double r;
-  };
   std::vector<RefBox> mbox_;  // and their boxes
   std::vector<uint32_t> pmark_;  // rereference scratch: the listed partners of the element matched, stamped
   uint32_t pstamp_ = 0;
