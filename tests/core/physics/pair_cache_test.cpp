@@ -277,6 +277,47 @@ TEST(PhysicsPairCache, VerticesLeavingTheirPatchesGetTheirNewPairsListed) {
   EXPECT_EQ(sc.cache.rebuilds(), 1u);
 }
 
+// A spike after a rebuild at other positions: two sheets of one cloth start 0.1 apart, the
+// upper one comes down to 0.032 in one step (beyond the list's reach inside a patch, and a
+// patch holds both sheets), and a new thickness rebuilds the list there; then one vertex of
+// the lower sheet rises towards the upper one by local re-references alone, which must
+// match its elements against the unmoved elements' boxes at the new reference (those of
+// the first rebuild lie 0.068 too far, and the pairs go unlisted).
+TEST(PhysicsPairCache, AVertexLeavingItsPatchAfterARebuildGetsItsNewPairsListed) {
+  const double delta = 0.03, gap = 0.032, start = 0.1;
+  Scene sc(delta);
+  const int n = 16;
+  const double size = 0.3;
+  Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+  const uint32_t nv = uint32_t(two.positions.size());
+  const size_t nt = two.triangles.size();
+  for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, start, 0, 0));
+  for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+  sc.add(two, true, true, 0.3 * size / (n - 1));
+  const uint32_t low = uint32_t(7 * n + 7);
+  size_t close_seen = 0;
+  uint64_t rebuilt = 0;
+  for (int step = 0; step < 19; ++step) {
+    const Positions x0 = sc.x;
+    Positions x = x0;
+    if (step == 1) {
+      for (uint32_t i = nv; i < 2 * nv; ++i) x[i].y -= start - gap;
+    } else if (step == 2) {
+      sc.cache.set_thickness(1.05 * delta);
+    } else if (step > 2) {
+      x[low].y += 0.0018;
+    }
+    sc.x = x;
+    check_step(sc, x0, x, step, close_seen);
+    if (HasFatalFailure()) return;
+    sc.cache.commit();
+    if (step == 2) rebuilt = sc.cache.rebuilds();
+  }
+  EXPECT_LT(gap - sc.x[low].y, 0.3 * size / (n - 1));  // within its avoidance distance at the end
+  EXPECT_GT(sc.cache.rereferences(), 0u);
+  EXPECT_EQ(sc.cache.rebuilds(), rebuilt);  // its pairs came from re-references
+}
+
 // A pair that starts within a quarter of its threshold of it is watched (looked at every
 // scan, outside the budgets); moved apart, it rejoins the budgets (its frame pair's share
 // cut to its slack), and moved back it must be reported again before the list's drift
