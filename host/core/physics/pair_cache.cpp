@@ -1584,9 +1584,8 @@ double PairCache::lam_group(uint32_t A, uint32_t B) const {
 void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
   // Nothing moved since the last scan of this step (a sweep without contacts): its
   // motion stands. Some of the cache's vertices moved (pushes, undos): its motion with
-  // the first scan's maps (motion_pushed).
-  const bool later = seen_step_ == step_ && built_ && valid_ && xs_.size() == x.size() && xs0_.size() == x0.size() &&
-                     std::equal(x0.begin(), x0.end(), xs0_.begin());
+  // the first scan's maps (motion_pushed). (x0 is the step's start: the same all step.)
+  const bool later = seen_step_ == step_ && built_ && valid_ && xs_.size() == x.size();
   const bool same = later && std::equal(x.begin(), x.end(), xs_.begin());
   if (!same) {
     if (later) {
@@ -1597,7 +1596,6 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
       motion_pushed(x0, x, moved_);
     } else {
       motion(x0, x);
-      xs0_ = x0;
     }
     xs_ = x;
     seen_step_ = step_;

@@ -278,7 +278,7 @@ class PairCache {
   PairList out_, stash_;  // stash_: the safety pass's pairs as the last contact scan saw them
   uint64_t stash_step_ = UINT64_MAX;
   CandidateList out_c_;
-  Positions xs_, xs0_;  // x and x0 at the last scan (the step seen_step_)
+  Positions xs_;  // x at the last scan (the step seen_step_)
   std::vector<uint32_t> moved_;  // the cache's vertices moved since the last scan of the step
   std::vector<uint8_t> vmoved_;  // motion_pushed scratch: per vertex, in moved_
   uint64_t seen_step_ = UINT64_MAX;
