@@ -669,6 +669,21 @@ PairCache::Pose appended(const PairCache::Pose& P, const glm::dvec4& c0, const g
 }
 }  // namespace
 
+// Element e's S with this step's motion: its vertices' largest residual off its frame's map
+// (the vertices' own, off_, when they share its frame) and the blend's shrinking (eps r0).
+// (Inline: motion() takes it for every element.)
+inline double PairCache::step_S(uint32_t e, const Positions& x0, const Positions& x) const {
+  const Elem& el = elems_[e];
+  const uint32_t F = eframe_[e];
+  const Frame& fr = frames_[F];
+  double m = 0;
+  for (uint8_t k = 0; k < el.n; ++k) {
+    const uint32_t v = el.v[k];
+    m = std::max(m, vframe_[v] == F ? off_[v] : glm::length(x[v] - fr.c1 - fr.R * (x0[v] - fr.c0)));
+  }
+  return S0_[e] + m + eps_ * fr.r0;
+}
+
 // This step's frames (each frame's mean displacement T and best-fit rotation R), path
 // lengths and whether the lists still cover x. Everything from positions: a revert (x back
 // to x0) is seen as it is.
@@ -785,20 +800,6 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
   valid_ = inter_valid_;
   for (const Body& b : bodies_)
     if (b.self && !b.self_valid) valid_ = false;
-}
-
-// Element e's S with this step's motion: its vertices' largest residual off its frame's map
-// (the vertices' own, off_, when they share its frame) and the blend's shrinking (eps r0).
-double PairCache::step_S(uint32_t e, const Positions& x0, const Positions& x) const {
-  const Elem& el = elems_[e];
-  const uint32_t F = eframe_[e];
-  const Frame& fr = frames_[F];
-  double m = 0;
-  for (uint8_t k = 0; k < el.n; ++k) {
-    const uint32_t v = el.v[k];
-    m = std::max(m, vframe_[v] == F ? off_[v] : glm::length(x[v] - fr.c1 - fr.R * (x0[v] - fr.c0)));
-  }
-  return S0_[e] + m + eps_ * fr.r0;
 }
 
 // A later scan of the step, after the sweep's pushes (or the safety pass's undos) moved
