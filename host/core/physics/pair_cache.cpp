@@ -1647,7 +1647,9 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
   };
   // A hot element (or frame pair) gets a fresh share of each of its pairs' present slack,
   // its partners' budgets cut to their share (never below their present S: they stay
-  // certified); a pair with little slack left first gets its exact distance (once a step).
+  // certified); a pair with none left first gets a fresh bound (once a step), and one with
+  // little is watched, its trigger taken from what it has (a fresh bound for it would
+  // cost more than the looks its trigger saves; the watch loop gives it one when it fires).
   const size_t nf = frames_.size();
   auto share = [&](uint32_t i, int hot_kind, uint32_t e) {
     Pair& p = pair_at(i);
@@ -1659,7 +1661,7 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     auto slack_of = [&] { return p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg; };
     if (p.watch) return std::numeric_limits<double>::infinity();  // its own trigger
     double slack = slack_of();
-    if (slack < (hot_kind == 0 ? 0.25 * thr : 0.0) && p.tight != step_) {
+    if (slack < 0.0 && p.tight != step_) {
       tighten(p, x0, i < nadj);
       slack = slack_of();
     }
