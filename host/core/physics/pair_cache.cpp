@@ -669,6 +669,21 @@ PairCache::Pose appended(const PairCache::Pose& P, const glm::dvec4& c0, const g
 }
 }  // namespace
 
+// Element e's S with this step's motion: its vertices' largest residual off its frame's map
+// (the vertices' own, off_, when they share its frame) and the blend's shrinking (eps r0).
+// (Inline: motion() takes it for every element.)
+inline double PairCache::step_S(uint32_t e, const Positions& x0, const Positions& x) const {
+  const Elem& el = elems_[e];
+  const uint32_t F = eframe_[e];
+  const Frame& fr = frames_[F];
+  double m = 0;
+  for (uint8_t k = 0; k < el.n; ++k) {
+    const uint32_t v = el.v[k];
+    m = std::max(m, vframe_[v] == F ? off_[v] : glm::length(x[v] - fr.c1 - fr.R * (x0[v] - fr.c0)));
+  }
+  return S0_[e] + m + eps_ * fr.r0;
+}
+
 // This step's frames (each frame's mean displacement T and best-fit rotation R), path
 // lengths and whether the lists still cover x. Everything from positions: a revert (x back
 // to x0) is seen as it is.
@@ -717,17 +732,7 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
   // Each element: its vertices' largest residual off its frame's motion (the vertices' own
   // when they share its frame), plus the blend's shrinking inside the step (eps r0, r0 of
   // its frame bounding its vertices' distance to the frame's centre).
-  for (size_t e = 0; e < elems_.size(); ++e) {
-    const Elem& el = elems_[e];
-    const uint32_t F = eframe_[e];
-    const Frame& fr = frames_[F];
-    double m = 0;
-    for (uint8_t k = 0; k < el.n; ++k) {
-      const uint32_t v = el.v[k];
-      m = std::max(m, vframe_[v] == F ? off_[v] : glm::length(x[v] - fr.c1 - fr.R * (x0[v] - fr.c0)));
-    }
-    S1_[e] = S0_[e] + m + eps_ * fr.r0;
-  }
+  for (uint32_t e = 0; e < elems_.size(); ++e) S1_[e] = step_S(e, x0, x);
   // The lists: each frame's pose since each reference with this step appended; a list
   // covers x while every vertex lies within its skin of where its frames put it, no
   // frame's blend shrinks more than kUMax, and frames drift apart no more than allowed.
@@ -788,6 +793,56 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
         body.self_valid = false;
     }
   }
+  for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
+    Body& b = bodies_[bi];
+    if (b.skin_fail && b.self_valid) b.self_valid = rereference(bi, x0, x);
+  }
+  valid_ = inter_valid_;
+  for (const Body& b : bodies_)
+    if (b.self && !b.self_valid) valid_ = false;
+}
+
+// A later scan of the step, after the sweep's pushes (or the safety pass's undos) moved
+// the vertices `moved` since the last one: the frames' maps that the step's first scan
+// fitted are kept (any rigid map per frame is sound while S and D are measured against
+// it), so D, the poses and the lists' blend and drift tests stand as that scan left them,
+// and only the moved vertices' residuals, their elements' S and their skins are taken
+// again (every other vertex lay within its skins after the last scan: it re-referenced
+// or rebuilt the lists otherwise).
+void PairCache::motion_pushed(const Positions& x0, const Positions& x, const std::vector<uint32_t>& moved) {
+  if (++emark_stamp_ == 0) {
+    std::fill(emark_.begin(), emark_.end(), 0u);
+    emark_stamp_ = 1;
+  }
+  vmoved_.resize(off_.size(), 0);
+  for (uint32_t v : moved) {
+    const Frame& f = frames_[vframe_[v]];
+    off_[v] = glm::length(x[v] - f.c1 - f.R * (x0[v] - f.c0));
+    vmoved_[v] = 1;
+  }
+  for (Body& b : bodies_) b.skin_fail = false;
+  const bool inter = inter_valid_ && bodies_.size() > 1;
+  for (uint32_t v : moved) {
+    for (uint32_t k = velem_start_[v]; k < velem_start_[v + 1]; ++k) {
+      const uint32_t e = velem_[k];
+      if (emark_[e] == emark_stamp_) continue;
+      emark_[e] = emark_stamp_;
+      S1_[e] = step_S(e, x0, x);
+    }
+    const Frame& f = frames_[vframe_[v]];
+    Body& b = bodies_[f.body];
+    if (b.self && b.self_valid && glm::length(x[v] - f.self1(xref_self_[v])) > b.h_self) b.skin_fail = true;
+    if (inter && glm::length(x[v] - f.inter1(xref_[v])) > h_) inter_valid_ = false;
+  }
+  for (size_t k = 0; k < border_.size(); ++k) {
+    const auto [v, g] = border_[k];
+    if (!vmoved_[v]) continue;
+    const Frame& f = frames_[g];
+    Body& b = bodies_[f.body];
+    if (b.self && b.self_valid && glm::length(x[v] - f.self1(xref_border_[k])) > b.h_self) b.skin_fail = true;
+    if (inter && glm::length(x[v] - f.inter1(xref_[v])) > h_) inter_valid_ = false;
+  }
+  for (uint32_t v : moved) vmoved_[v] = 0;
   for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
     Body& b = bodies_[bi];
     if (b.skin_fail && b.self_valid) b.self_valid = rereference(bi, x0, x);
@@ -924,7 +979,9 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
     }
     p.K = cheap_bound(x0, elems_[lo], elems_[hi]) + S0_[lo] + S0_[hi] + d_of(A, B, true);
     pairs_.push_back(p);
-    watch_.push_back(uint32_t(adjacent_.size() + pairs_.size() - 1));
+    // No trigger yet: this scan's watch loop looks at it (and gives it one).
+    const double none = -std::numeric_limits<double>::infinity();
+    watch_.push_back({uint32_t(adjacent_.size() + pairs_.size() - 1), lo, hi, kNoGroup, none, none, none});
     seen_.push_back(0);
     const uint64_t key = uint64_t(lo) << 32 | hi;
     extra_keys_.insert(std::lower_bound(extra_keys_.begin(), extra_keys_.end(), key), key);
@@ -966,11 +1023,11 @@ bool PairCache::rereference(uint32_t bi, const Positions& x0, const Positions& x
             const auto& q = cg.box3[r];  // its shadow box (the grid's: it has not moved)
             if (q[0] > hx || q[1] > hy || q[2] > hz || q[3] < lx || q[4] < ly || q[5] < lz) continue;
             const uint32_t c = cg.entries[r].second;
-            if (!emoved_[c]) test(c, refbox(c));
+            if (!emoved_[c]) test(c, gr.rbox[c - b.e0]);
           }
         }
     for (uint32_t c : gr.big)
-      if (!emoved_[c]) test(c, refbox(c));
+      if (!emoved_[c]) test(c, gr.rbox[c - b.e0]);
     const double lo_m = G + ext_mv;
     const uint64_t mi0 = cg.index(ra.lo.x - lo_m, cg.o.x), mj0 = cg.index(ra.lo.y - lo_m, cg.o.y), mk0 = cg.index(ra.lo.z - lo_m, cg.o.z);
     for (uint64_t i = mi0; i <= i1; ++i)
@@ -1141,7 +1198,7 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
       // The skin: a vertex past it is taken afresh by a local re-reference (cheap), so a
       // tighter one than the lists between bodies' (a smaller G, fewer pairs) pays.
       B.h_self = std::max(kSelfSkin * delta_, h_now) * (1 + 1e-9) + 1e-300;
-      B.W_self = std::max(0.5 * delta_, w_now) * (1 + 1e-9) + 1e-300;
+      B.W_self = std::max(kSelfDrift * delta_, w_now) * (1 + 1e-9) + 1e-300;
       const double need = 1.5 * B.self_delta;  // the contact sweep's threshold
       // Pairs of elements of one frame: no drift. G is grown by the frames' blend (kUMax).
       const double G_in = (need + 2 * B.h_self) / (1 - kUMax);
@@ -1165,6 +1222,9 @@ void PairCache::rebuild(const Positions& x0, const Positions& x) {
       fresh_.clear();
       if (!la.empty())
         collect(la, {}, true, B.fn > 1 ? (need + 2 * B.h_self + B.W_self) / (1 - kUMax) : G_in, G_in, &grids_[b]);
+      // Its elements' boxes and balls at the reference, x0 (refbox's, in the same order).
+      grids_[b].rbox.resize(B.en);
+      for (uint32_t e = B.e0; e < B.e0 + B.en; ++e) grids_[b].rbox[e - B.e0] = RefBox{ebox_[e].lo, ebox_[e].hi, eball_[e], eradius_[e]};
       settle(o, oe);
     }
     B.off = off;
@@ -1478,7 +1538,7 @@ void PairCache::init_budgets() {
     const double slack = p.K - contact_threshold(p) - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
     p.watch = slack < kWatch * contact_threshold(p);
     if (p.watch) {
-      watch_.push_back(i);
+      watch_.push_back(watch_entry(i));
       continue;
     }
     const double part = A == B ? 0.5 * slack : slack / 3;
@@ -1492,6 +1552,28 @@ void PairCache::init_budgets() {
   seen_.assign(np, 0);
 }
 
+// A watched pair's trigger: its present slack (with a second rounding allowance) split
+// as the budgets split it, so that while S_a <= ta, S_b <= tb and D_g <= tg its bound
+// exceeds its threshold, as a look would find. None (looked at every scan) when it has no
+// slack, or when D comes from path lengths (many frames: no per-pair accumulator).
+PairCache::Watch PairCache::watch_entry(uint32_t i) const {
+  const Pair& p = pair_at(i);
+  const double none = -std::numeric_limits<double>::infinity();
+  Watch w{i, p.a, p.b, kNoGroup, none, none, none};
+  const uint32_t A = eframe_[p.a], B = eframe_[p.b];
+  const size_t nf = frames_.size();
+  if (A != B && nf > kMatrixFrames) return w;
+  if (A != B) w.g = uint32_t(size_t(std::min(A, B)) * nf + std::max(A, B));
+  const double Dg = w.g == kNoGroup ? 0.0 : D1_[w.g];
+  const double slack = p.K - contact_threshold(p) - 2 * tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
+  if (!(slack > 0)) return w;
+  const double part = slack / (w.g == kNoGroup ? 2 : 3);
+  w.ta = S1_[p.a] + part;
+  w.tb = S1_[p.b] + part;
+  if (w.g != kNoGroup) w.tg = Dg + part;
+  return w;
+}
+
 double PairCache::lam_group(uint32_t A, uint32_t B) const {
   if (A == B) return 0;
   const size_t nf = frames_.size();
@@ -1502,11 +1584,20 @@ double PairCache::lam_group(uint32_t A, uint32_t B) const {
 // floor (delta_pair / 4, non-adjacent pairs), false for the contact sweep's threshold.
 void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
   // Nothing moved since the last scan of this step (a sweep without contacts): its
-  // motion stands.
-  const bool same = seen_step_ == step_ && xs_.size() == x.size() &&
-                    std::equal(x.begin(), x.end(), xs_.begin());
+  // motion stands. Some of the cache's vertices moved (pushes, undos): its motion with
+  // the first scan's maps (motion_pushed). (x0 is the step's start: the same all step.)
+  const bool later = seen_step_ == step_ && built_ && valid_ && xs_.size() == x.size();
+  const bool same = later && std::equal(x.begin(), x.end(), xs_.begin());
   if (!same) {
-    motion(x0, x);
+    if (later) {
+      moved_.clear();
+      for (const Body& b : bodies_)
+        for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i)
+          if (x[i] != xs_[i]) moved_.push_back(i);
+      motion_pushed(x0, x, moved_);
+    } else {
+      motion(x0, x);
+    }
     xs_ = x;
     seen_step_ = step_;
   }
@@ -1543,8 +1634,8 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     if (lb > thr) return;
     // The contact sweep skips a listed pair whose bound reaches delta_pair: an exact
     // distance helps only below that, and hardly for a pair found in contact lately. So
-    // does a watched pair's (its fresh bound every 8 steps comes from the watch loop
-    // below): handing it to the sweep costs a comparison there, a bound here far more.
+    // does a watched pair's (its fresh bound, at most every 2 steps, comes from the watch
+    // loop below): handing it to the sweep costs a comparison there, a bound here far more.
     const bool worth = safety || (lb < pair_delta(p) && (!p.near || step_ - p.tight >= 8));
     if (p.tight != step_ && worth && (lb = tighten(p, x0, i < nadj) - tol(p.K)) > thr) return;
     if (!safety && i >= nadj && lb <= 0.25 * pair_delta(p)) stash_.push_back({p.a, p.b});
@@ -1556,7 +1647,9 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
   };
   // A hot element (or frame pair) gets a fresh share of each of its pairs' present slack,
   // its partners' budgets cut to their share (never below their present S: they stay
-  // certified); a pair with little slack left first gets its exact distance (once a step).
+  // certified); a pair with none left first gets a fresh bound (once a step), and one with
+  // little is watched, its trigger taken from what it has (a fresh bound for it would
+  // cost more than the looks its trigger saves; the watch loop gives it one when it fires).
   const size_t nf = frames_.size();
   auto share = [&](uint32_t i, int hot_kind, uint32_t e) {
     Pair& p = pair_at(i);
@@ -1566,15 +1659,15 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     const double thr = contact_threshold(p);
     const double Dg = d_of(A, B, false);
     auto slack_of = [&] { return p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg; };
-    if (p.watch) return std::numeric_limits<double>::infinity();  // looked at every scan
+    if (p.watch) return std::numeric_limits<double>::infinity();  // its own trigger
     double slack = slack_of();
-    if (slack < (hot_kind == 0 ? 0.25 * thr : 0.0) && p.tight != step_) {
+    if (slack < 0.0 && p.tight != step_) {
       tighten(p, x0, i < nadj);
       slack = slack_of();
     }
-    if (slack < kWatch * thr) {  // from now on looked at every scan (visited this one)
+    if (slack < kWatch * thr) {  // from now on watched (looked at this scan)
       p.watch = true;
-      watch_.push_back(i);
+      watch_.push_back(watch_entry(i));
       return std::numeric_limits<double>::infinity();
     }
     const double part = slack / (two ? 3 : 2);
@@ -1588,26 +1681,34 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
     }
     return p.K - thr - tol(p.K) - lam_e_[p.a] - lam_e_[p.b];
   };
-  // Watched pairs: each looked at; one whose slack has grown (a fresh bound, tried every
-  // 8 steps while it is short) rejoins the budgets with a share of it, its elements' and
-  // frame pair's budgets cut to that share (never below their present S and D).
+  // Watched pairs: each certified by its trigger or looked at; one looked at whose slack
+  // has grown (a fresh bound, tried at most every 2 steps while it is short) rejoins the
+  // budgets with a share of it, its elements' and frame pair's budgets cut to that share
+  // (never below their present S and D); one that stays watched gets a new trigger.
   {
     size_t w = 0;
     for (size_t k = 0; k < watch_.size(); ++k) {
-      const uint32_t i = watch_[k];
-      visit(i);
+      const Watch& t = watch_[k];
+      if (S1_[t.a] <= t.ta && S1_[t.b] <= t.tb && (t.g == kNoGroup || D1_[t.g] <= t.tg)) {
+        watch_[w++] = t;
+        continue;
+      }
+      const uint32_t i = t.i;
       Pair& p = pair_at(i);
       const uint32_t A = eframe_[p.a], B = eframe_[p.b];
       const bool two = A != B && nf <= kMatrixFrames;
       const double thr = contact_threshold(p), Dg = d_of(A, B, false);
       double slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
-      if (slack < 2 * kWatch * thr && p.tight != step_ && (p.tried == 0 || uint32_t(step_ + 1) - p.tried >= 8)) {
+      // The fresh bound before the look, so that the sweep gets what the pair shows now (its
+      // trigger may have held it untouched for many steps).
+      if (slack < 2 * kWatch * thr && p.tight != step_ && (p.tried == 0 || uint32_t(step_ + 1) - p.tried >= 2)) {
         p.tried = uint32_t(step_ + 1);
         tighten(p, x0, i < nadj);
-        slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;
       }
+      visit(i);
+      slack = p.K - thr - tol(p.K) - S1_[p.a] - S1_[p.b] - Dg;  // the fresh bound's or the look's
       if (p.extra || !(slack >= 2 * kWatch * thr)) {  // an extra pair is in no budget list
-        watch_[w++] = i;
+        watch_[w++] = watch_entry(i);
         continue;
       }
       const double part = slack / (two ? 3 : 2);

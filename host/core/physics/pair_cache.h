@@ -141,11 +141,18 @@ class PairCache {
     void index_runs();                                  // hkeys and hrun from the sorted entries
     std::pair<uint32_t, uint32_t> run_of(uint64_t key) const;  // {0, 0}: an empty cell
   };
+  struct RefBox {  // an element's box and centroid ball at its reference points
+    glm::dvec4 lo, hi, c;
+    double r;
+  };
   struct SelfGrid {
     bool ok = false;
     double G = 0, G_in = 0, ext_max = 0;
     CellGrid grid;
     std::vector<uint32_t> big, moved;
+    // Per element of the body (from its first): its RefBox at the rebuild, which stays its
+    // RefBox while it is not in moved (its reference points are the rebuild's positions).
+    std::vector<RefBox> rbox;
   };
   struct Frame {  // a set of one body's vertices whose best-fit rigid motion measures their motion
     uint32_t body = 0, count = 0;
@@ -167,7 +174,7 @@ class PairCache {
     uint64_t tight;   // the step whose exact distance K holds (no second try that step)
     bool near = false;  // that exact distance was within the pair's avoidance distance
     bool self = false;  // of one body (its avoidance distance: edelta_ of its elements)
-    bool watch = false;  // looked at every scan (in watch_), outside the budgets' split
+    bool watch = false;  // in watch_ (its own trigger), outside the budgets' split
     bool extra = false;  // listed by a local re-reference: watched (in no budget list) until a rebuild
     uint32_t tried = 0;  // watched: 1 + the step (low bits) of its last fresh bound, 0: none
   };
@@ -192,6 +199,8 @@ class PairCache {
   uint8_t drift_sides(uint32_t a, uint32_t c, double allow, bool self, uint8_t prev, bool at0 = false);
   bool region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b, bool at0 = false);
   void motion(const Positions& x0, const Positions& x);  // S1_, D1_, each frame's T, valid_
+  void motion_pushed(const Positions& x0, const Positions& x, const std::vector<uint32_t>& moved);
+  double step_S(uint32_t e, const Positions& x0, const Positions& x) const;  // S1_ of element e
   void rebuild(const Positions& x0, const Positions& x);
   bool rereference(uint32_t bi, const Positions& x0, const Positions& x);
   // A reference point: a vertex's own (its frame's) or, tagged kBorder, a border_ entry's.
@@ -255,10 +264,6 @@ class PairCache {
   std::vector<uint8_t> emoved_;        // per element: in its body's grid's moved list
   std::vector<uint8_t> ftouch_;        // rereference scratch: per frame, a point of its region retaken
   std::vector<std::pair<uint64_t, uint32_t>> mv_;  // rereference scratch: moved elements by cell
-  struct RefBox {  // an element's box and centroid ball at its reference points
-    glm::dvec4 lo, hi, c;
-    double r;
-  };
   std::vector<RefBox> mbox_;  // and their boxes
   std::vector<uint32_t> pmark_;  // rereference scratch: the listed partners of the element matched, stamped
   uint32_t pstamp_ = 0;
@@ -274,6 +279,8 @@ class PairCache {
   uint64_t stash_step_ = UINT64_MAX;
   CandidateList out_c_;
   Positions xs_;  // x at the last scan (the step seen_step_)
+  std::vector<uint32_t> moved_;  // the cache's vertices moved since the last scan of the step
+  std::vector<uint8_t> vmoved_;  // motion_pushed scratch: per vertex, in moved_
   uint64_t seen_step_ = UINT64_MAX;
   // Budgets (see scan): per element, per frame pair; pair indices per element and per frame
   // pair (adjacent pairs first, then the others); a visit stamp per pair.
@@ -284,9 +291,19 @@ class PairCache {
   // vertices of the elements of that side in g's listed pairs: gvert_[gvert_start_[2 g + s]
   // ...).
   std::vector<uint32_t> gvert_start_, gvert_, gmark_;
-  // Pairs with less slack than kWatch x their threshold: looked at every scan instead of
-  // holding their elements' budgets down (an element beside one stays cold).
-  std::vector<uint32_t> watch_;
+  // Pairs with less slack than kWatch x their threshold: kept out of the budgets (an
+  // element beside one stays cold), each with a trigger of its own instead: the slack it had
+  // at its last look split into shares of its elements' S (ta, tb) and its frame pair's D
+  // (tg; g is that D's index, kNoGroup inside one frame), so that it is certified while
+  // S_a <= ta, S_b <= tb and D_g <= tg, and looked at when one of them grows past (every
+  // scan when it had no slack).
+  struct Watch {
+    uint32_t i, a, b, g;
+    double ta, tb, tg;
+  };
+  static constexpr uint32_t kNoGroup = UINT32_MAX;
+  Watch watch_entry(uint32_t i) const;  // pair i with its trigger from its present slack
+  std::vector<Watch> watch_;
   static constexpr double kWatch = 0.25;
   uint32_t stamp_ = 0;
   // Rebuild scratch.
@@ -310,6 +327,10 @@ class PairCache {
   static constexpr double kUMax = 0.01;
   // A cloth's own list's skin h, in delta (0.5 between bodies).
   static constexpr double kSelfSkin = 0.35;
+  // Its drift allowance W between neighbouring patches, in delta: a cloth bending over a
+  // body or hanging turns its patches against each other, and a drift past W rebuilds the
+  // list, while a larger W lists more pairs across the patches' borders (G grows by it).
+  static constexpr double kSelfDrift = 1.0;
 };
 
 }  // namespace sb::core::physics

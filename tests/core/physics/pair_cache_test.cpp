@@ -277,6 +277,47 @@ TEST(PhysicsPairCache, VerticesLeavingTheirPatchesGetTheirNewPairsListed) {
   EXPECT_EQ(sc.cache.rebuilds(), 1u);
 }
 
+// A spike after a rebuild at other positions: two sheets of one cloth start 0.1 apart, the
+// upper one comes down to 0.032 in one step (beyond the list's reach inside a patch, and a
+// patch holds both sheets), and a new thickness rebuilds the list there; then one vertex of
+// the lower sheet rises towards the upper one by local re-references alone, which must
+// match its elements against the unmoved elements' boxes at the new reference (those of
+// the first rebuild lie 0.068 too far, and the pairs go unlisted).
+TEST(PhysicsPairCache, AVertexLeavingItsPatchAfterARebuildGetsItsNewPairsListed) {
+  const double delta = 0.03, gap = 0.032, start = 0.1;
+  Scene sc(delta);
+  const int n = 16;
+  const double size = 0.3;
+  Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+  const uint32_t nv = uint32_t(two.positions.size());
+  const size_t nt = two.triangles.size();
+  for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, start, 0, 0));
+  for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+  sc.add(two, true, true, 0.3 * size / (n - 1));
+  const uint32_t low = uint32_t(7 * n + 7);
+  size_t close_seen = 0;
+  uint64_t rebuilt = 0;
+  for (int step = 0; step < 19; ++step) {
+    const Positions x0 = sc.x;
+    Positions x = x0;
+    if (step == 1) {
+      for (uint32_t i = nv; i < 2 * nv; ++i) x[i].y -= start - gap;
+    } else if (step == 2) {
+      sc.cache.set_thickness(1.05 * delta);
+    } else if (step > 2) {
+      x[low].y += 0.0018;
+    }
+    sc.x = x;
+    check_step(sc, x0, x, step, close_seen);
+    if (HasFatalFailure()) return;
+    sc.cache.commit();
+    if (step == 2) rebuilt = sc.cache.rebuilds();
+  }
+  EXPECT_LT(gap - sc.x[low].y, 0.3 * size / (n - 1));  // within its avoidance distance at the end
+  EXPECT_GT(sc.cache.rereferences(), 0u);
+  EXPECT_EQ(sc.cache.rebuilds(), rebuilt);  // its pairs came from re-references
+}
+
 // A pair that starts within a quarter of its threshold of it is watched (looked at every
 // scan, outside the budgets); moved apart, it rejoins the budgets (its frame pair's share
 // cut to its slack), and moved back it must be reported again before the list's drift
@@ -305,6 +346,114 @@ TEST(PhysicsPairCache, AWatchedPairThatRejoinsTheBudgetsIsStillReported) {
   }
   EXPECT_GT(reported, 0u);
   EXPECT_GT(close_seen, 0u);
+}
+
+// A watched pair is certified by its own trigger (its elements' S and its frame pair's D
+// within their shares of its slack) and looked at once any of the three grows past its
+// share. Each case starts a pair 0.2 x its avoidance distance above its threshold (so it is
+// watched, with nothing else near: no budget of its elements or frames goes hot) and lets
+// only one of the three grow until the pair is within its avoidance distance, which the
+// brute force must then see among the candidates. S of the lower or the upper element: one
+// cloth of two parallel sheets (its own pairs across them; its skin, 0.35 x the thickness,
+// wide enough that the list holds throughout), one vertex of one sheet moving towards the
+// other. D: two single triangles (bodies) parallel in w, one translating towards the other.
+TEST(PhysicsPairCache, AWatchedPairIsLookedAtWhenItsElementsOrFramesMove) {
+  for (int which : {0, 1}) {  // the moving vertex: of the lower sheet (S_a), of the upper (S_b)
+    SCOPED_TRACE(which ? "S of the upper element" : "S of the lower element");
+    const int n = 16;
+    const double size = 0.3, self_delta = 0.1 * size / (n - 1), gap = 1.5 * self_delta + 0.2 * self_delta;
+    Scene sc(4 * self_delta);
+    Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+    const uint32_t nv = uint32_t(two.positions.size());
+    const size_t nt = two.triangles.size();
+    for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, gap, 0, 0));
+    for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+    sc.add(two, true, true, self_delta);
+    const uint32_t moving = uint32_t(7 * n + 7) + (which ? nv : 0), opposite = which ? moving - nv : moving + nv;
+    size_t close_seen = 0, near_steps = 0;
+    for (int step = 0; step < 20; ++step) {
+      const Positions x0 = sc.x;
+      Positions x = x0;
+      x[moving].y += (which ? -1 : 1) * 0.05 * self_delta;
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+      if (std::fabs(x[moving].y - x[opposite].y) < self_delta) ++near_steps;
+    }
+    EXPECT_GT(near_steps, 2u) << "case " << which;
+    EXPECT_EQ(sc.cache.rebuilds(), 1u) << "case " << which;
+    EXPECT_EQ(sc.cache.rereferences(), 0u) << "case " << which;
+  }
+  {
+    SCOPED_TRACE("D of the frame pair");
+    const double delta = 0.04;
+    Scene sc(delta);
+    Surface tri;
+    tri.positions = {dvec4(0, 0, 0, 0), dvec4(0.1, 0, 0, 0), dvec4(0, 0, 0.1, 0)};
+    tri.triangles = {{0, 1, 2}};
+    sc.add(tri, true, false, delta);
+    for (auto& q : tri.positions) q.w = 1.7 * delta;
+    sc.add(tri, true, false, delta);
+    size_t close_seen = 0, near_steps = 0;
+    for (int step = 0; step < 20; ++step) {
+      const Positions x0 = sc.x;
+      Positions x = x0;
+      for (uint32_t i = 3; i < 6; ++i) x[i].w -= 0.05 * delta;
+      sc.x = x;
+      check_step(sc, x0, x, step, close_seen);
+      if (HasFatalFailure()) return;
+      sc.cache.commit();
+      if (x[3].w < delta) ++near_steps;
+    }
+    EXPECT_GT(near_steps, 2u);
+    EXPECT_EQ(sc.cache.rebuilds(), 1u);
+  }
+}
+
+// A later scan of a step keeps the first scan's maps of the frames and takes again only
+// what the vertices moved since (the sweep's pushes) change: their elements' S and their
+// skins. One cloth of two parallel sheets, scanned twice in each step, first unmoved, then
+// with one vertex of the upper sheet pushed down towards the lower one: 0.9 x the avoidance
+// distance from 1.7 x it, within its skin (its elements' S must grow, or the pairs stay
+// certified by their triggers); and, the sheets far apart (no pair across them listed), a
+// vertex of each pushed within the avoidance distance of the other, out of their skins (the
+// list must be re-referenced or rebuilt, or the pairs stay unlisted).
+TEST(PhysicsPairCache, ALaterScanOfAStepSeesWhatThePushesMoved) {
+  for (int far : {0, 1}) {
+    SCOPED_TRACE(far ? "out of the skins" : "within the skins");
+    const int n = 16;
+    const double size = 0.3, self_delta = 0.1 * size / (n - 1);
+    const double gap = far ? 20 * self_delta : 1.7 * self_delta;
+    Scene sc(4 * self_delta);
+    Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
+    const uint32_t nv = uint32_t(two.positions.size());
+    const size_t nt = two.triangles.size();
+    for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, gap, 0, 0));
+    for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+    sc.add(two, true, true, self_delta);
+    const uint32_t low = uint32_t(7 * n + 7), high = low + nv;
+    size_t close_seen = 0;
+    for (int step = 0; step < 3; ++step) {
+      const Positions x0 = sc.x;
+      check_step(sc, x0, x0, step, close_seen);
+      if (HasFatalFailure()) return;
+      if (step == 2) {
+        Positions x = x0;
+        if (far) {
+          x[low].y += 0.5 * (gap - 0.8 * self_delta);
+          x[high].y -= 0.5 * (gap - 0.8 * self_delta);
+        } else {
+          x[high].y -= 0.9 * self_delta;
+        }
+        sc.x = x;
+        check_step(sc, x0, x, step, close_seen);
+        if (HasFatalFailure()) return;
+      }
+      sc.cache.commit();
+    }
+    EXPECT_LT(std::fabs(sc.x[high].y - sc.x[low].y), self_delta);
+  }
 }
 
 }  // namespace
