@@ -793,6 +793,13 @@ void PairCache::motion(const Positions& x0, const Positions& x) {
         body.self_valid = false;
     }
   }
+  rereference_or_invalidate(x0, x);
+}
+
+// The end of motion() and motion_pushed(): a body whose vertices left their skin (and whose
+// list holds otherwise) keeps its list by a local re-reference if it can; valid_ then says
+// whether every list covers x.
+void PairCache::rereference_or_invalidate(const Positions& x0, const Positions& x) {
   for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
     Body& b = bodies_[bi];
     if (b.skin_fail && b.self_valid) b.self_valid = rereference(bi, x0, x);
@@ -843,13 +850,7 @@ void PairCache::motion_pushed(const Positions& x0, const Positions& x, const std
     if (inter && glm::length(x[v] - f.inter1(xref_[v])) > h_) inter_valid_ = false;
   }
   for (uint32_t v : moved) vmoved_[v] = 0;
-  for (uint32_t bi = 0; bi < bodies_.size(); ++bi) {
-    Body& b = bodies_[bi];
-    if (b.skin_fail && b.self_valid) b.self_valid = rereference(bi, x0, x);
-  }
-  valid_ = inter_valid_;
-  for (const Body& b : bodies_)
-    if (b.self && !b.self_valid) valid_ = false;
+  rereference_or_invalidate(x0, x);
 }
 
 // A body's own list kept by a local re-reference instead of a rebuild, when only the skin

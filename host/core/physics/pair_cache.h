@@ -200,6 +200,7 @@ class PairCache {
   bool region_drift_side(uint32_t f, uint32_t g, double allow, const Body& b, bool at0 = false);
   void motion(const Positions& x0, const Positions& x);  // S1_, D1_, each frame's T, valid_
   void motion_pushed(const Positions& x0, const Positions& x, const std::vector<uint32_t>& moved);
+  void rereference_or_invalidate(const Positions& x0, const Positions& x);  // their common end
   double step_S(uint32_t e, const Positions& x0, const Positions& x) const;  // S1_ of element e
   void rebuild(const Positions& x0, const Positions& x);
   bool rereference(uint32_t bi, const Positions& x0, const Positions& x);
