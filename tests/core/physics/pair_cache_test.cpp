@@ -239,6 +239,18 @@ TEST(PhysicsPairCache, AClothTurningAsOneKeepsItsListAndVisitsNoPair) {
   EXPECT_EQ(sc.cache.counters().visited, visited_early);
 }
 
+// One cloth body of two parallel n x n sheets kSheetSize wide, the second `gap` above the
+// first (its vertices numbered after the first's, in the same order).
+constexpr double kSheetSize = 0.3;
+Surface two_sheets(int n, double gap) {
+  Surface two = test::cloth_grid(n, kSheetSize, dvec4(-0.15, 0.0, -0.15, 0));
+  const uint32_t nv = uint32_t(two.positions.size());
+  const size_t nt = two.triangles.size();
+  for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, gap, 0, 0));
+  for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+  return two;
+}
+
 // Vertices that leave their patches: one cloth body of two parallel 16 x 16 sheets 0.058
 // apart (farther than the list's reach G, so no pair across them is listed at its
 // rebuild), everything still but for one vertex of each sheet, one above the other, moving
@@ -252,13 +264,9 @@ TEST(PhysicsPairCache, VerticesLeavingTheirPatchesGetTheirNewPairsListed) {
   const double delta = 0.03, gap = 0.058;
   Scene sc(delta);
   const int n = 16;
-  const double size = 0.3;
-  Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
-  const uint32_t nv = uint32_t(two.positions.size());
-  const size_t nt = two.triangles.size();
-  for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, gap, 0, 0));
-  for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
-  sc.add(two, true, true, 0.3 * size / (n - 1));
+  const Surface two = two_sheets(n, gap);
+  const uint32_t nv = uint32_t(two.positions.size() / 2);
+  sc.add(two, true, true, 0.3 * kSheetSize / (n - 1));
   const uint32_t low = uint32_t(7 * n + 7), high = low + nv;  // an interior vertex of each sheet
   size_t close_seen = 0;
   for (int step = 0; step < 16; ++step) {
@@ -271,7 +279,7 @@ TEST(PhysicsPairCache, VerticesLeavingTheirPatchesGetTheirNewPairsListed) {
     if (HasFatalFailure()) return;
     sc.cache.commit();
   }
-  EXPECT_LT(glm::length(sc.x[high] - sc.x[low]), 0.25 * 0.3 * size / (n - 1));
+  EXPECT_LT(glm::length(sc.x[high] - sc.x[low]), 0.25 * 0.3 * kSheetSize / (n - 1));
   EXPECT_GT(close_seen, 0u);
   EXPECT_GT(sc.cache.rereferences(), 0u);
   EXPECT_EQ(sc.cache.rebuilds(), 1u);
@@ -287,13 +295,9 @@ TEST(PhysicsPairCache, AVertexLeavingItsPatchAfterARebuildGetsItsNewPairsListed)
   const double delta = 0.03, gap = 0.032, start = 0.1;
   Scene sc(delta);
   const int n = 16;
-  const double size = 0.3;
-  Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
-  const uint32_t nv = uint32_t(two.positions.size());
-  const size_t nt = two.triangles.size();
-  for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, start, 0, 0));
-  for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
-  sc.add(two, true, true, 0.3 * size / (n - 1));
+  const Surface two = two_sheets(n, start);
+  const uint32_t nv = uint32_t(two.positions.size() / 2);
+  sc.add(two, true, true, 0.3 * kSheetSize / (n - 1));
   const uint32_t low = uint32_t(7 * n + 7);
   size_t close_seen = 0;
   uint64_t rebuilt = 0;
@@ -313,7 +317,7 @@ TEST(PhysicsPairCache, AVertexLeavingItsPatchAfterARebuildGetsItsNewPairsListed)
     sc.cache.commit();
     if (step == 2) rebuilt = sc.cache.rebuilds();
   }
-  EXPECT_LT(gap - sc.x[low].y, 0.3 * size / (n - 1));  // within its avoidance distance at the end
+  EXPECT_LT(gap - sc.x[low].y, 0.3 * kSheetSize / (n - 1));  // within its avoidance distance at the end
   EXPECT_GT(sc.cache.rereferences(), 0u);
   EXPECT_EQ(sc.cache.rebuilds(), rebuilt);  // its pairs came from re-references
 }
