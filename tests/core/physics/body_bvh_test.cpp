@@ -121,15 +121,10 @@ TEST(PhysicsBodyBvh, RefitFollowsADeformedMesh) {
     std::set<std::pair<uint32_t, uint32_t>> got;
     const double d = 0.015;
     BodyBvh::near_pairs(tc, ts, BodyBvh::Carry{}, d, stack, [&](uint32_t i, uint32_t j) { got.insert({i, j}); });
-    const auto bc = boxes_of(w, cl.triangles), bs = boxes_of(sphere.p, sphere.t);
-    for (uint32_t i = 0; i < cl.triangles.size(); ++i)
-      for (uint32_t j = 0; j < sphere.t.size(); ++j) {
-        if (box_gap(bc[i], bs[j]) > d) continue;
-        const double dist = tri_distance(w, cl.triangles[i], sphere.p, sphere.t[j]);
-        if (dist > d) continue;
-        ++close;
-        EXPECT_TRUE(got.count({i, j})) << "trial " << trial << ": pair " << i << "," << j << " at " << dist;
-      }
+    for_pairs_within(w, cl.triangles, sphere.p, sphere.t, d, [&](uint32_t i, uint32_t j, double dist) {
+      ++close;
+      EXPECT_TRUE(got.count({i, j})) << "trial " << trial << ": pair " << i << "," << j << " at " << dist;
+    });
   }
   EXPECT_GT(close, 20u);
 }

@@ -49,6 +49,19 @@ inline double tri_distance(const std::vector<dvec4>& a, const glm::u32vec3& ta, 
   return triangle_triangle_distance(&a[ta.x].x, &a[ta.y].x, &a[ta.z].x, &b[tb.x].x, &b[tb.y].x, &b[tb.z].x, 4);
 }
 
+// f(i, j, distance) for every pair of a triangle i of (a, ta) and j of (b, tb) within d
+// (their exact 4D distance; the boxes' gap first).
+template <class F>
+void for_pairs_within(const std::vector<dvec4>& a, const std::vector<glm::u32vec3>& ta, const std::vector<dvec4>& b,
+                      const std::vector<glm::u32vec3>& tb, double d, F&& f) {
+  const auto ba = boxes_of(a, ta), bb = boxes_of(b, tb);
+  for (uint32_t i = 0; i < ta.size(); ++i)
+    for (uint32_t j = 0; j < tb.size(); ++j) {
+      if (box_gap(ba[i], bb[j]) > d) continue;
+      if (const double dist = tri_distance(a, ta[i], b, tb[j]); dist <= d) f(i, j, dist);
+    }
+}
+
 // A random rotation of R^4: Gram-Schmidt on a random matrix, sign fixed into SO(4).
 inline dmat4 random_rotation(std::mt19937_64& rng) {
   std::normal_distribution<double> n(0, 1);

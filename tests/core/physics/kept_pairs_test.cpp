@@ -579,15 +579,10 @@ TEST(PhysicsKeptPairs, ElementsReListedOneByOneKeepEveryPairWithinTheDistance) {
         EXPECT_LE(q.k - mo, dist + 1e-12);
         if (q.k - mo <= d) reported.insert({cloth_of(q), sphere_of(q)});
       }
-      const auto bc = boxes_of(w, cl.triangles), bs = boxes_of(sphere.p, sphere.t);
-      for (uint32_t i = 0; i < ne; ++i)
-        for (uint32_t j = 0; j < sphere.t.size(); ++j) {
-          if (box_gap(bc[i], bs[j]) > d) continue;
-          const double dist = tri_distance(w, cl.triangles[i], sphere.p, sphere.t[j]);
-          if (dist > d) continue;
-          ++close;
-          EXPECT_TRUE(reported.count({i, j})) << "trial " << trial << " step " << step << ": pair " << i << "," << j;
-        }
+      for_pairs_within(w, cl.triangles, sphere.p, sphere.t, d, [&](uint32_t i, uint32_t j, double) {
+        ++close;
+        EXPECT_TRUE(reported.count({i, j})) << "trial " << trial << " step " << step << ": pair " << i << "," << j;
+      });
     }
   }
   EXPECT_GT(close, 200u);
