@@ -103,11 +103,10 @@ TEST(PhysicsBodyBvh, RefitFollowsADeformedMesh) {
   // every close pair against a sphere in the world frame (identity carry).
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1, 1);
-  const Surface cl = test::cloth_grid(12, 0.6, dvec4(-0.3, 0.0, -0.3, 0));
-  const Mesh sphere = of(test::sphere(8, 12, 0.25, dvec4(0)));
-  BodyBvh ts, tc;
-  ts.build(boxes_of(sphere.p, sphere.t));
-  tc.build(boxes_of(cl.positions, cl.triangles));
+  ClothAndSphere scene;
+  const Surface& cl = scene.cl;
+  const Mesh& sphere = scene.sphere;
+  BodyBvh &ts = scene.ts, &tc = scene.tc;
   size_t close = 0;
   for (int trial = 0; trial < 6; ++trial) {
     std::vector<dvec4> w = cl.positions;

@@ -18,6 +18,7 @@
 #include "core/physics/body_bvh.h"
 #include "core/physics/pair_cache.h"
 #include "core/proximity.h"
+#include "meshes.h"
 
 namespace sb::core::physics::test {
 
@@ -61,6 +62,18 @@ void for_pairs_within(const std::vector<dvec4>& a, const std::vector<glm::u32vec
       if (const double dist = tri_distance(a, ta[i], b, tb[j]); dist <= d) f(i, j, dist);
     }
 }
+
+// A 12 x 12 cloth 0.6 wide at y = 0 and a sphere of radius 0.25 about the origin, with a
+// tree over each (the cloth's at its flat start): the trees' and kept lists' cloth tests.
+struct ClothAndSphere {
+  Surface cl = test::cloth_grid(12, 0.6, dvec4(-0.3, 0.0, -0.3, 0));
+  Mesh sphere = of(test::sphere(8, 12, 0.25, dvec4(0)));
+  BodyBvh ts, tc;
+  ClothAndSphere() {
+    ts.build(boxes_of(sphere.p, sphere.t));
+    tc.build(boxes_of(cl.positions, cl.triangles));
+  }
+};
 
 // A random rotation of R^4: Gram-Schmidt on a random matrix, sign fixed into SO(4).
 inline dmat4 random_rotation(std::mt19937_64& rng) {

@@ -453,11 +453,10 @@ TEST(PhysicsKeptPairs, MotionBoundsCoverAffineStates) {
 TEST(PhysicsKeptPairs, EveryPairWithinTheDistanceIsListedAfterADeformation) {
   std::mt19937_64 rng(29);
   std::uniform_real_distribution<double> u(-1, 1);
-  const Surface cl = test::cloth_grid(12, 0.6, dvec4(-0.3, 0.0, -0.3, 0));
-  const Mesh sphere = of(test::sphere(8, 12, 0.25, dvec4(0)));
-  BodyBvh ts, tc;
-  ts.build(boxes_of(sphere.p, sphere.t));
-  tc.build(boxes_of(cl.positions, cl.triangles));
+  ClothAndSphere scene;
+  const Surface& cl = scene.cl;
+  const Mesh& sphere = scene.sphere;
+  BodyBvh &ts = scene.ts, &tc = scene.tc;
   const double d = 0.015, skin = 0.01, margin = 1e-9;
   size_t close = 0;
   BodyBvh::Stack stack;
@@ -512,11 +511,10 @@ TEST(PhysicsKeptPairs, EveryPairWithinTheDistanceIsListedAfterADeformation) {
 TEST(PhysicsKeptPairs, ElementsReListedOneByOneKeepEveryPairWithinTheDistance) {
   std::mt19937_64 rng(31);
   std::uniform_real_distribution<double> u(-1, 1);
-  const Surface cl = test::cloth_grid(12, 0.6, dvec4(-0.3, 0.0, -0.3, 0));
-  const Mesh sphere = of(test::sphere(8, 12, 0.25, dvec4(0)));
-  BodyBvh ts, tc;
-  ts.build(boxes_of(sphere.p, sphere.t));
-  tc.build(boxes_of(cl.positions, cl.triangles));
+  ClothAndSphere scene;
+  const Surface& cl = scene.cl;
+  const Mesh& sphere = scene.sphere;
+  BodyBvh& ts = scene.ts;
   const double d = 0.015, skin = 0.01, reach = d + skin, far = reach + 0.02, margin = 1e-9;
   const uint32_t ne = uint32_t(cl.triangles.size());
   size_t close = 0, relisted = 0, steps = 0;

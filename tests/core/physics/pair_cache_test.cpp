@@ -365,13 +365,10 @@ TEST(PhysicsPairCache, AWatchedPairIsLookedAtWhenItsElementsOrFramesMove) {
   for (int which : {0, 1}) {  // the moving vertex: of the lower sheet (S_a), of the upper (S_b)
     SCOPED_TRACE(which ? "S of the upper element" : "S of the lower element");
     const int n = 16;
-    const double size = 0.3, self_delta = 0.1 * size / (n - 1), gap = 1.5 * self_delta + 0.2 * self_delta;
+    const double self_delta = 0.1 * kSheetSize / (n - 1), gap = 1.5 * self_delta + 0.2 * self_delta;
     Scene sc(4 * self_delta);
-    Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
-    const uint32_t nv = uint32_t(two.positions.size());
-    const size_t nt = two.triangles.size();
-    for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, gap, 0, 0));
-    for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+    const Surface two = two_sheets(n, gap);
+    const uint32_t nv = uint32_t(two.positions.size() / 2);
     sc.add(two, true, true, self_delta);
     const uint32_t moving = uint32_t(7 * n + 7) + (which ? nv : 0), opposite = which ? moving - nv : moving + nv;
     size_t close_seen = 0, near_steps = 0;
@@ -427,14 +424,11 @@ TEST(PhysicsPairCache, ALaterScanOfAStepSeesWhatThePushesMoved) {
   for (int far : {0, 1}) {
     SCOPED_TRACE(far ? "out of the skins" : "within the skins");
     const int n = 16;
-    const double size = 0.3, self_delta = 0.1 * size / (n - 1);
+    const double self_delta = 0.1 * kSheetSize / (n - 1);
     const double gap = far ? 20 * self_delta : 1.7 * self_delta;
     Scene sc(4 * self_delta);
-    Surface two = test::cloth_grid(n, size, dvec4(-0.15, 0.0, -0.15, 0));
-    const uint32_t nv = uint32_t(two.positions.size());
-    const size_t nt = two.triangles.size();
-    for (uint32_t i = 0; i < nv; ++i) two.positions.push_back(two.positions[i] + dvec4(0, gap, 0, 0));
-    for (size_t t = 0; t < nt; ++t) two.triangles.push_back(two.triangles[t] + glm::u32vec3(nv));
+    const Surface two = two_sheets(n, gap);
+    const uint32_t nv = uint32_t(two.positions.size() / 2);
     sc.add(two, true, true, self_delta);
     const uint32_t low = uint32_t(7 * n + 7), high = low + nv;
     size_t close_seen = 0;
