@@ -322,6 +322,14 @@ TEST(PhysicsPairCache, AVertexLeavingItsPatchAfterARebuildGetsItsNewPairsListed)
   EXPECT_EQ(sc.cache.rebuilds(), rebuilt);  // its pairs came from re-references
 }
 
+// One triangle in the plane w = 0 (legs 0.1 along x and z).
+Surface one_triangle() {
+  Surface tri;
+  tri.positions = {dvec4(0, 0, 0, 0), dvec4(0.1, 0, 0, 0), dvec4(0, 0, 0.1, 0)};
+  tri.triangles = {{0, 1, 2}};
+  return tri;
+}
+
 // A pair that starts within a quarter of its threshold of it is watched (looked at every
 // scan, outside the budgets); moved apart, it rejoins the budgets (its frame pair's share
 // cut to its slack), and moved back it must be reported again before the list's drift
@@ -329,9 +337,7 @@ TEST(PhysicsPairCache, AVertexLeavingItsPatchAfterARebuildGetsItsNewPairsListed)
 TEST(PhysicsPairCache, AWatchedPairThatRejoinsTheBudgetsIsStillReported) {
   const double delta = 0.04;
   Scene sc(delta);
-  Surface tri;
-  tri.positions = {dvec4(0, 0, 0, 0), dvec4(0.1, 0, 0, 0), dvec4(0, 0, 0.1, 0)};
-  tri.triangles = {{0, 1, 2}};
+  Surface tri = one_triangle();
   sc.add(tri, true, false, delta);
   for (auto& q : tri.positions) q.w = 0.07;
   sc.add(tri, true, false, delta);
@@ -390,9 +396,7 @@ TEST(PhysicsPairCache, AWatchedPairIsLookedAtWhenItsElementsOrFramesMove) {
     SCOPED_TRACE("D of the frame pair");
     const double delta = 0.04;
     Scene sc(delta);
-    Surface tri;
-    tri.positions = {dvec4(0, 0, 0, 0), dvec4(0.1, 0, 0, 0), dvec4(0, 0, 0.1, 0)};
-    tri.triangles = {{0, 1, 2}};
+    Surface tri = one_triangle();
     sc.add(tri, true, false, delta);
     for (auto& q : tri.positions) q.w = 1.7 * delta;
     sc.add(tri, true, false, delta);
