@@ -228,7 +228,7 @@ class KeptPairs {
     uint32_t jn;      // j's place in near() (per-element data of the list's few elements)
   };
   // Lists every pair (i, j) that the traversal of a and b (b carried by c) reports within
-  // far + margin (far >= reach) and whose lower bound lb(i, j) (at the reference state,
+  // far + margin (far >= reach) and whose lower bound lb(i, j, g) (at the reference state,
   // the caller's) is at most reach, with k = ke = lb - margin at `epoch` (the reference);
   // in order of (i, j), or (j, i) when by_j. near(): the elements j of b with a reported
   // pair whose bound is at most far, in increasing order: every other element of b was
@@ -237,8 +237,7 @@ class KeptPairs {
   // unlisted pair of j exceeded at the reference (a near element whose pairs all lay
   // beyond reach may move further before its unlisted pairs come within a query's need).
   // lb must never exceed the pair's distance at the reference (within margin's rounding);
-  // lb(i, j, g) is also given g, the carried boxes' gap less margin (a lower bound it may
-  // return as it is).
+  // g is the carried boxes' gap less margin (a lower bound it may return as it is).
   template <class LB>
   void rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry& c, double reach, double far,
                double margin, bool by_j, uint32_t epoch, BodyBvh::Stack& stack, LB&& lb);
@@ -372,11 +371,7 @@ void KeptPairs::rebuild(const BodyBvh& a, const BodyBvh& b, const BodyBvh::Carry
   BodyBvh::near_pairs_memo(a, b, c, far_ + margin, stack, &memo_, [&](uint32_t i, uint32_t j, double gap) {
     // The carried boxes' gap (widened for rounding) is a bound too: lb only within reach.
     const double g = gap - margin;
-    double l;
-    if constexpr (std::is_invocable_v<LB&, uint32_t, uint32_t, double>)
-      l = g > reach ? g : lb(i, j, g);
-    else
-      l = g > reach ? g : lb(i, j);
+    const double l = g > reach ? g : lb(i, j, g);
     if (l <= reach) entries_.push_back({i, j, l - margin, l - margin, epoch, 0});
     if (l <= far_) {
       seen_[j] = 1;

@@ -177,7 +177,7 @@ TEST(PhysicsKeptPairs, EveryPairWithinTheDistanceIsListedAfterARigidMotion) {
     // Half the trials with the exact distance as the bound: the tightest keys, so that a
     // motion bound that is too small shows.
     const bool exact = trial % 2 == 0;
-    kept.rebuild(ts, tr, ref, d + skin, d + skin, margin, false, 0, stack, [&](uint32_t i, uint32_t j) {
+    kept.rebuild(ts, tr, ref, d + skin, d + skin, margin, false, 0, stack, [&](uint32_t i, uint32_t j, double) {
       return exact ? tri_distance(sphere.p, sphere.t[i], w_ref, ribbon.t[j])
                    : box_bound(sphere.p, sphere.t[i], w_ref, ribbon.t[j]);
     });
@@ -264,7 +264,7 @@ struct TouchingRibbon {
     }
     ref.t = hi * n;
     const std::vector<dvec4> w_ref = carried(ribbon, ref);
-    kept.rebuild(ts, tr, ref, reach, far, margin, false, 0, stack, [&](uint32_t i, uint32_t j) {
+    kept.rebuild(ts, tr, ref, reach, far, margin, false, 0, stack, [&](uint32_t i, uint32_t j, double) {
       return tri_distance(sphere.p, sphere.t[i], w_ref, ribbon.t[j]);
     });
     return ref;
@@ -469,7 +469,7 @@ TEST(PhysicsKeptPairs, EveryPairWithinTheDistanceIsListedAfterADeformation) {
     }
     tc.refit(boxes_of(ref, cl.triangles));
     KeptPairs kept;
-    kept.rebuild(tc, ts, BodyBvh::Carry{}, d + skin, d + skin, margin, false, 0, stack, [&](uint32_t i, uint32_t j) {
+    kept.rebuild(tc, ts, BodyBvh::Carry{}, d + skin, d + skin, margin, false, 0, stack, [&](uint32_t i, uint32_t j, double) {
       return box_bound(ref, cl.triangles[i], sphere.p, sphere.t[j]);
     });
     std::vector<dvec4> w = ref;
