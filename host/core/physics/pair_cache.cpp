@@ -1588,17 +1588,17 @@ void PairCache::scan(const Positions& x0, const Positions& x, bool safety) {
   // motion stands. Some of the cache's vertices moved (pushes, undos): its motion with
   // the first scan's maps (motion_pushed). (x0 is the step's start: the same all step.)
   const bool later = seen_step_ == step_ && built_ && valid_ && xs_.size() == x.size();
-  const bool same = later && std::equal(x.begin(), x.end(), xs_.begin());
+  moved_.clear();
+  if (later)
+    for (const Body& b : bodies_)
+      for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i)
+        if (x[i] != xs_[i]) moved_.push_back(i);
+  const bool same = later && moved_.empty();
   if (!same) {
-    if (later) {
-      moved_.clear();
-      for (const Body& b : bodies_)
-        for (uint32_t i = b.v0; i < b.v0 + b.vn; ++i)
-          if (x[i] != xs_[i]) moved_.push_back(i);
+    if (later)
       motion_pushed(x0, x, moved_);
-    } else {
+    else
       motion(x0, x);
-    }
     xs_ = x;
     seen_step_ = step_;
   }
