@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <core/export/atomic_file.h>
-#include <core/physics/world.h>  // material and integrator names
+#include <core/physics/materials.h>
 #include <read_file.h>
 
 #include "json_text.h"

@@ -62,10 +62,7 @@ sb_add_fuzzer(path_file HARNESS path_fuzz.cpp CORPUS path
               INCLUDES ${CMAKE_SOURCE_DIR}/devices/simulated ${shared_dir})
 # The scene and profile readers as the host runs them, without the application.
 set(workshop_sources ${CMAKE_SOURCE_DIR}/host/app/workshop_files.cpp ${CMAKE_SOURCE_DIR}/host/render/render_options.cpp
-    ${CMAKE_SOURCE_DIR}/host/core/export/atomic_file.cpp
-    # materials and integrators are named by the physics world
-    ${CMAKE_SOURCE_DIR}/host/core/physics/world.cpp ${CMAKE_SOURCE_DIR}/host/core/physics/pair_cache.cpp ${CMAKE_SOURCE_DIR}/host/core/proximity.cpp)
-list(APPEND workshop_sources ${CMAKE_SOURCE_DIR}/host/core/physics/body_bvh.cpp)  # the world's trees
+    ${CMAKE_SOURCE_DIR}/host/core/export/atomic_file.cpp ${CMAKE_SOURCE_DIR}/host/core/physics/materials.cpp)
 set(workshop_includes ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/host/core ${shared_dir}
     ${SB_PLUGIN_API_INCLUDE})
 sb_add_fuzzer(scene HARNESS scene_fuzz.cpp CORPUS scene STD c++20 SOURCES ${workshop_sources} INCLUDES ${workshop_includes})

@@ -1,7 +1,7 @@
 // The 4D world (thesis 5.3, 6.2, appendix 7).
 //
 // Index
-//   [SECTION] Names and step bounds
+//   [SECTION] Step bounds
 //   [SECTION] Building bodies: masses, springs, elements, rigid frames
 //   [SECTION] Integration: cloth [7.1-7.4], rigid bodies in R^4 x SO(4), the hand
 //   [SECTION] Provot's dynamic inverse and the per-step motion clamp
@@ -36,32 +36,7 @@
 
 namespace sb::core::physics {
 
-// [SECTION] Names and step bounds
-
-std::optional<Material> material_from_name(std::string_view n) {
-  if (n == "fixed") return Material::Fixed;
-  if (n == "rigid") return Material::Rigid;
-  if (n == "cloth") return Material::Cloth;
-  if (n == "immersion") return Material::Immersion;
-  return std::nullopt;
-}
-const char* material_name(Material m) {
-  switch (m) {
-    case Material::Fixed: return "fixed";
-    case Material::Rigid: return "rigid";
-    case Material::Cloth: return "cloth";
-    case Material::Immersion: return "immersion";
-  }
-  return "fixed";
-}
-std::optional<Integrator> integrator_from_name(std::string_view n) {
-  if (n == "explicit_euler") return Integrator::ExplicitEuler;
-  if (n == "semi_implicit_euler") return Integrator::SemiImplicitEuler;
-  return std::nullopt;
-}
-const char* integrator_name(Integrator i) {
-  return i == Integrator::ExplicitEuler ? "explicit_euler" : "semi_implicit_euler";
-}
+// [SECTION] Step bounds
 
 double stable_step_t0(double mass, double stiffness) {
   if (!(stiffness > 0) || !(mass > 0)) return std::numeric_limits<double>::infinity();

@@ -9,24 +9,14 @@
 
 #include <cstdint>
 #include <memory>
-#include <optional>
-#include <string_view>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 #include "core/geometry.h"
+#include "core/physics/materials.h"
 
 namespace sb::core::physics {
-
-// Scene-file names: fixed rigid cloth immersion.
-enum class Material { Fixed, Rigid, Cloth, Immersion };
-std::optional<Material> material_from_name(std::string_view name);
-const char* material_name(Material m);
-
-enum class Integrator { ExplicitEuler, SemiImplicitEuler };
-std::optional<Integrator> integrator_from_name(std::string_view name);  // explicit_euler semi_implicit_euler
-const char* integrator_name(Integrator i);
 
 struct WorldParams {                   // units: su (scene units, treated as metres), s, kg, N
   glm::dvec4 gravity{0, -9.81, 0, 0};  // [su/s^2] along the shadow's -y (the host rotates it into object space)
