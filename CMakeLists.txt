@@ -53,6 +53,14 @@ target_compile_options(sb_warnings INTERFACE -Wall -Wextra -Wpedantic -Wnon-virt
 # (physics/world.cpp: 96 s -> 41 s) while showing few of its locals anyway.
 set(SB_DEBUG_OPTIMISED "$<$<CONFIG:Debug>:-O2>;$<$<CONFIG:Debug>:-g1>")
 
+# gold links the sanitised test binaries (about a hundred, up to 190 MB of debug info each)
+# in about a quarter less CPU than the default bfd: used where the toolchain has it.
+include(CheckLinkerFlag)
+check_linker_flag(CXX -fuse-ld=gold SB_HAVE_GOLD)
+if(SB_HAVE_GOLD)
+  add_link_options(-fuse-ld=gold)
+endif()
+
 include(plugin_api/ShadowbenchPlugin.cmake)
 
 add_subdirectory(plugin_api)
