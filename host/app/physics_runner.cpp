@@ -442,8 +442,10 @@ void PhysicsRunner::publish_positions() {
 // [SECTION] sb.physics.v1
 
 namespace {
-bool finite4(const double* v) {
-  return v && std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]) && std::isfinite(v[3]);
+// A target the world takes: 4 finite coordinates within its range (false for null).
+bool in_range4(const double* v) {
+  const double m = physics::Limits::max_coordinate;
+  return v && std::abs(v[0]) <= m && std::abs(v[1]) <= m && std::abs(v[2]) <= m && std::abs(v[3]) <= m;
 }
 }  // namespace
 
@@ -456,7 +458,8 @@ uint32_t PhysicsRunner::simulated(uint64_t id) noexcept {
 // The hand's calls only post a request (the world takes it at its next step): they never
 // wait for a step in progress.
 int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4, double stiffness) noexcept {
-  if (!sim_ || !finite4(target4) || !std::isfinite(stiffness) || !(stiffness > 0)) return SB_ERR_INVALID_ARGUMENT;
+  if (!sim_ || !in_range4(target4) || !(stiffness > 0 && stiffness <= physics::Limits::max_stiffness))
+    return SB_ERR_INVALID_ARGUMENT;
   for (size_t k = 0; k < bodies_.size(); ++k) {
     const Body& b = bodies_[k];
     if (b.part != id) continue;
@@ -472,7 +475,7 @@ int32_t PhysicsRunner::grab(uint64_t id, uint32_t vertex, const double* target4,
 }
 
 int32_t PhysicsRunner::move_grab(const double* target4) noexcept {
-  if (!finite4(target4)) return SB_ERR_INVALID_ARGUMENT;
+  if (!in_range4(target4)) return SB_ERR_INVALID_ARGUMENT;
   if (!sim_ || !mail_.grabbing) return SB_ERR_STATE;
   mail_.target = glm::dvec4(target4[0], target4[1], target4[2], target4[3]);
   post(mail_);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <unordered_map>
 
 #include <nlohmann/json.hpp>
@@ -411,19 +412,23 @@ uint64_t read_id(const json& v, const std::string& ptr) {
   return v.get<uint64_t>();
 }
 
-// A number that must be finite and at least min (or above it when strict).
-double read_number(const json& j, const std::string& ptr, const char* what, double min, bool strict, const char* unit) {
+// A number that must be finite, at least min (or above it when strict) and at most max.
+double read_number(const json& j, const std::string& ptr, const char* what, double min, bool strict, const char* unit,
+                   double max = std::numeric_limits<double>::infinity()) {
   if (!j.is_number() || !std::isfinite(j.get<double>()))
     throw FileError{ptr, std::string(what) + " must be a number [" + unit + "]"};
   const double v = j.get<double>();
   if (strict ? !(v > min) : !(v >= min))
     throw FileError{ptr, std::string(what) + " must be " + (strict ? "above " : "at least ") + json(min).dump() +
                              " [" + unit + "], not " + j.dump()};
+  if (!(v <= max))
+    throw FileError{ptr, std::string(what) + " must be at most " + json(max).dump() + " [" + unit + "], not " + j.dump()};
   return v;
 }
 
 // An item's "material": a name, or {"name", "density", "stiffness", "damping", "friction"}.
 MaterialSpec read_material(const json& j, const std::string& ptr) {
+  using L = core::physics::Limits;
   MaterialSpec m;
   const json* name = &j;
   if (j.is_object()) {
@@ -432,10 +437,10 @@ MaterialSpec read_material(const json& j, const std::string& ptr) {
     for (const auto& [k, v] : j.items()) {
       const std::string kp = ptr + "/" + pointer_token(k);
       if (k == "name") continue;
-      else if (k == "density") m.density = read_number(v, kp, "density", 0, true, "kg/su^2");
-      else if (k == "stiffness") m.stiffness = read_number(v, kp, "stiffness", 0, false, "N/su");
-      else if (k == "damping") m.damping = read_number(v, kp, "damping", 0, false, "1/s");
-      else if (k == "friction") m.friction = read_number(v, kp, "friction", 0, false, "Coulomb coefficient");
+      else if (k == "density") m.density = read_number(v, kp, "density", L::min_density, false, "kg/su^2", L::max_density);
+      else if (k == "stiffness") m.stiffness = read_number(v, kp, "stiffness", 0, false, "N/su", L::max_stiffness);
+      else if (k == "damping") m.damping = read_number(v, kp, "damping", 0, false, "1/s", L::max_damping);
+      else if (k == "friction") m.friction = read_number(v, kp, "friction", 0, false, "Coulomb coefficient", L::max_friction);
       else throw FileError{kp, "unknown material parameter \"" + k + "\" (density, stiffness, damping, friction)"};
     }
   }
@@ -449,13 +454,14 @@ MaterialSpec read_material(const json& j, const std::string& ptr) {
 
 // The scene's "physics": {"gravity", "dt", "thickness", "integrator"}.
 PhysicsSpec read_physics(const json& j) {
+  using L = core::physics::Limits;
   require_object(j, "/physics", "\"physics\"");
   PhysicsSpec p;
   for (const auto& [k, v] : j.items()) {
     const std::string kp = "/physics/" + pointer_token(k);
-    if (k == "gravity") p.gravity = read_number(v, kp, "gravity", 0, false, "su/s^2");
-    else if (k == "dt") p.dt = read_number(v, kp, "dt", 0, true, "s");
-    else if (k == "thickness") p.thickness = read_number(v, kp, "thickness", 0, true, "su");
+    if (k == "gravity") p.gravity = read_number(v, kp, "gravity", 0, false, "su/s^2", L::max_gravity);
+    else if (k == "dt") p.dt = read_number(v, kp, "dt", L::min_dt, false, "s", L::max_dt);
+    else if (k == "thickness") p.thickness = read_number(v, kp, "thickness", 0, true, "su", L::max_thickness);
     else if (k == "integrator") {
       if (!v.is_string() || !core::physics::integrator_from_name(v.get<std::string>()))
         throw FileError{kp, "integrator must be \"semi_implicit_euler\" or \"explicit_euler\""};
@@ -464,7 +470,6 @@ PhysicsSpec read_physics(const json& j) {
       throw FileError{kp, "unknown physics parameter \"" + k + "\" (gravity, dt, thickness, integrator)"};
     }
   }
-  if (p.dt && *p.dt > 0.1) throw FileError{"/physics/dt", "dt must be at most 0.1 [s]"};
   return p;
 }
 

@@ -66,8 +66,15 @@ TEST(PhysicsFiles, BadMaterialNamesTheFileLineAndReasonAndTheItemStaysFixed) {
   ASSERT_TRUE(s) << error;
   EXPECT_EQ(s->items[1].material.name, "fixed");
   EXPECT_EQ(s->items[1].material_source, "s.json:6");
-  EXPECT_NE(s->items[1].material_error.find("density must be above 0"), std::string::npos) << s->items[1].material_error;
+  EXPECT_NE(s->items[1].material_error.find("density must be at least 1e-06"), std::string::npos) << s->items[1].material_error;
   EXPECT_NE(s->items[1].material_error.find("kg/su^2"), std::string::npos);
+  // The world's ranges, named: beyond them a step could overflow (a stiffness of 1e200
+  // made a cloth's positions NaN in one step).
+  s = parse_scene_text(scene_text(R"({"name": "cloth", "stiffness": 1e200})"), "s.json", &error);
+  ASSERT_TRUE(s) << error;
+  EXPECT_EQ(s->items[1].material.name, "fixed");
+  EXPECT_NE(s->items[1].material_error.find("stiffness must be at most 1000000000"), std::string::npos)
+      << s->items[1].material_error;
 
   for (const char* bad : {R"({"name": "cloth", "stiffness": "hard"})", R"({"density": 1})", "3",
                           R"({"name": "cloth", "springiness": 1})"}) {
@@ -88,7 +95,8 @@ TEST(PhysicsFiles, WorldParametersAreReadAndBadOnesKeepTheDefaults) {
   EXPECT_DOUBLE_EQ(*s->physics.thickness, 0.02);
   EXPECT_EQ(s->physics.integrator, "explicit_euler");
   for (const char* bad : {R"({"dt": 0})", R"({"dt": -1})", R"({"gravity": -9.81})", R"({"integrator": "rk4"})",
-                          R"({"thickness": 0})", R"({"tide": 1})", "[]"}) {
+                          R"({"thickness": 0})", R"({"tide": 1})", "[]", R"({"dt": 1e-300})", R"({"dt": 0.5})",
+                          R"({"gravity": 1e300})", R"({"thickness": 1e9})"}) {
     s = parse_scene_text(scene_text("", bad), "s.json", &error);
     ASSERT_TRUE(s) << error << " for " << bad;
     EXPECT_FALSE(s->physics_error.empty()) << bad;

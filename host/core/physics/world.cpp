@@ -25,6 +25,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -59,8 +60,20 @@ using glm::dvec4;
 constexpr uint32_t NONE = UINT32_MAX;
 
 [[gnu::always_inline]] inline double dist4(const dvec4& a, const dvec4& b) { return glm::length(a - b); }
-bool finite4(const dvec4& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
+// |each component| <= m (false for NaN and infinities).
+bool within4(const dvec4& p, double m) {
+  return std::abs(p.x) <= m && std::abs(p.y) <= m && std::abs(p.z) <= m && std::abs(p.w) <= m;
+}
+std::string range_text(double m) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", m);
+  return buf;
+}
+// lo <= v <= hi, else std::invalid_argument naming the parameter and its range.
+void require_in(const char* what, double v, double lo, double hi) {
+  if (!(v >= lo && v <= hi))
+    throw std::invalid_argument(std::string(what) + " must be from " + range_text(lo) + " to " + range_text(hi) +
+                                ", not " + range_text(v));
 }
 
 // Cyclic Jacobi on a symmetric 4x4: eigenvalues `d`, eigenvectors as the columns of `V`.
@@ -226,9 +239,14 @@ struct World::Impl {
   double max_motion() const { return 0.5 * params.thickness; }
 
   void check_params(const BodyParams& p) const {
-    if (!(p.density > 0) || !std::isfinite(p.density)) throw std::invalid_argument("density must be positive");
-    for (double k : {p.stiffness, p.shear_stiffness, p.bend_stiffness, p.damping, p.friction})
-      if (!(k >= 0) || !std::isfinite(k)) throw std::invalid_argument("stiffness, damping, friction must be >= 0");
+    using L = Limits;
+    require_in("density [kg/su^2]", p.density, L::min_density, L::max_density);
+    require_in("stiffness [N/su]", p.stiffness, 0, L::max_stiffness);
+    require_in("shear stiffness [N/su]", p.shear_stiffness, 0, L::max_stiffness);
+    require_in("bending stiffness [N/su]", p.bend_stiffness, 0, L::max_stiffness);
+    require_in("damping [1/s]", p.damping, 0, L::max_damping);
+    require_in("friction", p.friction, 0, L::max_friction);
+    require_in("tau_c", p.tau_c, 0, L::max_tau_c);
   }
 
   size_t add(const std::vector<dvec4>& pos, const std::vector<glm::u32vec3>& tris, bool curve, bool closed,
@@ -236,7 +254,9 @@ struct World::Impl {
     check_params(p);
     const uint32_t nv = uint32_t(pos.size());
     for (const auto& q : pos)
-      if (!finite4(q)) throw std::invalid_argument("non-finite vertex position");
+      if (!within4(q, Limits::max_coordinate))
+        throw std::invalid_argument("a vertex position is not finite or beyond " + range_text(Limits::max_coordinate) +
+                                    " [su]");
     for (const auto& t : tris)
       if (t.x >= nv || t.y >= nv || t.z >= nv) throw std::invalid_argument("triangle index out of range");
     Body b;
@@ -2595,9 +2615,11 @@ struct World::Impl {
 // [SECTION] Queries
 
 World::World(const WorldParams& p) : impl_(std::make_unique<Impl>()) {
-  if (!(p.dt > 0) || !std::isfinite(p.dt)) throw std::invalid_argument("dt must be positive");
-  if (!(p.thickness > 0) || !std::isfinite(p.thickness)) throw std::invalid_argument("thickness must be positive");
-  if (!finite4(p.gravity)) throw std::invalid_argument("gravity must be finite");
+  require_in("dt [s]", p.dt, Limits::min_dt, Limits::max_dt);
+  if (!(p.thickness > 0)) throw std::invalid_argument("thickness must be above 0 [su]");
+  require_in("thickness [su]", p.thickness, 0, Limits::max_thickness);
+  if (!within4(p.gravity, Limits::max_gravity))
+    throw std::invalid_argument("gravity must be finite and within " + range_text(Limits::max_gravity) + " [su/s^2]");
   impl_->params = p;
 }
 World::~World() = default;
@@ -2618,14 +2640,19 @@ void World::set_velocities(size_t b, const std::vector<glm::dvec4>& vel) {
   if (!impl_->deformable(uint32_t(b))) throw std::invalid_argument("set_velocities: not a cloth or immersion");
   if (vel.size() != body.vn) throw std::invalid_argument("set_velocities: one velocity per vertex");
   for (const auto& q : vel)
-    if (!finite4(q)) throw std::invalid_argument("set_velocities: non-finite velocity");
+    if (!within4(q, Limits::max_speed))
+      throw std::invalid_argument("set_velocities: a velocity is not finite or beyond " + range_text(Limits::max_speed) +
+                                  " [su/s]");
   std::copy(vel.begin(), vel.end(), impl_->v.begin() + body.v0);
 }
 void World::set_rigid_velocity(size_t b, const glm::dvec4& linear, const glm::dmat4& angular) {
   auto& body = impl_->bodies.at(b);
   if (body.p.material != Material::Rigid) throw std::invalid_argument("set_rigid_velocity: not a rigid body");
-  if (!finite4(linear) || !finite4(angular[0]) || !finite4(angular[1]) || !finite4(angular[2]) || !finite4(angular[3]))
-    throw std::invalid_argument("set_rigid_velocity: non-finite velocity");
+  const double m = Limits::max_speed;
+  if (!within4(linear, m) || !within4(angular[0], m) || !within4(angular[1], m) || !within4(angular[2], m) ||
+      !within4(angular[3], m))
+    throw std::invalid_argument("set_rigid_velocity: a velocity is not finite or beyond " + range_text(m) +
+                                " [su/s, 1/s]");
   const glm::dmat4 W = 0.5 * (angular - glm::transpose(angular));
   // L = W J + J W with J in the world frame: R diag(J) R^T.
   glm::dmat4 D(0.0);
@@ -2655,8 +2682,10 @@ void World::grab(size_t body, uint32_t vertex, const glm::dvec4& target, double 
   auto& g = impl_->grab;
   if (body >= impl_->bodies.size() || vertex >= impl_->bodies[body].vn)
     throw std::out_of_range("grab: no such body or vertex");
-  if (!finite4(target) || !(stiffness >= 0) || !std::isfinite(stiffness))
-    throw std::invalid_argument("grab: target and stiffness must be finite");
+  if (!within4(target, Limits::max_coordinate))
+    throw std::invalid_argument("grab: the target is not finite or beyond " + range_text(Limits::max_coordinate) +
+                                " [su]");
+  require_in("grab: stiffness [N/su]", stiffness, 0, Limits::max_stiffness);
   g.on = impl_->bodies[body].p.material != Material::Fixed;
   g.body = uint32_t(body);
   g.vertex = vertex;
@@ -2665,7 +2694,7 @@ void World::grab(size_t body, uint32_t vertex, const glm::dvec4& target, double 
   g.force_on_body = glm::dvec4(0);
 }
 void World::move_grab(const glm::dvec4& target) {
-  if (finite4(target)) impl_->grab.target = target;
+  if (within4(target, Limits::max_coordinate)) impl_->grab.target = target;
 }
 void World::release() {
   impl_->grab.on = false;
@@ -2677,7 +2706,8 @@ World::Energy World::energy() const { return impl_->energy(); }
 World::Stats World::stats() const { return impl_->stats; }
 const WorldParams& World::params() const { return impl_->params; }
 void World::set_gravity(const glm::dvec4& g) {
-  if (!finite4(g)) throw std::invalid_argument("gravity must be finite");
+  if (!within4(g, Limits::max_gravity))
+    throw std::invalid_argument("gravity must be finite and within " + range_text(Limits::max_gravity) + " [su/s^2]");
   impl_->params.gravity = g;
 }
 double World::stable_step(size_t b) const {

@@ -50,10 +50,11 @@ class IPhysics {
   // [main] Grabs vertex `vertex` of item id with a spring of stiffness [N/su] towards
   // target4 (4 doubles, object space, read during the call). Replaces an earlier grab.
   // SB_ERR_INVALID_ARGUMENT: unknown or fixed item, vertex past #V, non-finite or
-  // non-positive input (nothing changes).
+  // non-positive input, a stiffness above 1e9 or a coordinate beyond 1e6 (the world's
+  // ranges: docs/PHYSICS.md) (nothing changes).
   virtual int32_t grab(uint64_t id, uint32_t vertex, const double* target4, double stiffness) noexcept = 0;
   // [main] Moves the grab's target (4 doubles, object space). SB_ERR_STATE without a grab,
-  // SB_ERR_INVALID_ARGUMENT for null or non-finite input.
+  // SB_ERR_INVALID_ARGUMENT for null or non-finite input, or a coordinate beyond 1e6.
   virtual int32_t move_grab(const double* target4) noexcept = 0;
   // [main] Lets go (nothing when nothing is held).
   virtual void release() noexcept = 0;

@@ -233,6 +233,84 @@ TEST(PhysicsWorld, RefusesBadInputAndNamesMaterials) {
   EXPECT_EQ(integrator_from_name("explicit_euler"), Integrator::ExplicitEuler);
 }
 
+// Beyond the world's ranges (materials.h) a step's forces or energies could overflow: a
+// stiffness of 1e200 made a cloth's positions NaN in one step. Each is refused, and
+// nothing is added or changed.
+TEST(PhysicsWorld, RefusesParametersBeyondItsRanges) {
+  const Surface s = test::cloth_grid(3, 1.0, dvec4(0));
+  BodyParams cloth;
+  cloth.material = Material::Cloth;
+  for (auto bad : std::vector<void (*)(BodyParams&)>{
+           [](BodyParams& p) { p.stiffness = 1e200; }, [](BodyParams& p) { p.shear_stiffness = 1e10; },
+           [](BodyParams& p) { p.bend_stiffness = std::nan(""); }, [](BodyParams& p) { p.density = 1e-300; },
+           [](BodyParams& p) { p.density = 1e7; }, [](BodyParams& p) { p.damping = 1e300; },
+           [](BodyParams& p) { p.friction = INFINITY; }, [](BodyParams& p) { p.tau_c = -1; },
+           [](BodyParams& p) { p.tau_c = std::nan(""); }}) {
+    World w;
+    BodyParams p = cloth;
+    bad(p);
+    EXPECT_THROW(w.add_surface(s, p), std::invalid_argument);
+    EXPECT_EQ(w.body_count(), 0u);
+  }
+  for (auto bad : std::vector<void (*)(WorldParams&)>{
+           [](WorldParams& p) { p.dt = 1e-300; }, [](WorldParams& p) { p.dt = 1; },
+           [](WorldParams& p) { p.thickness = 1e9; }, [](WorldParams& p) { p.gravity.w = -1e300; }}) {
+    WorldParams p;
+    bad(p);
+    EXPECT_THROW(World{p}, std::invalid_argument);
+  }
+  World w;
+  Surface far = s;
+  far.positions[1].x = 1e200;
+  EXPECT_THROW(w.add_surface(far, cloth), std::invalid_argument);
+  const size_t b = w.add_surface(s, cloth);
+  EXPECT_THROW(w.set_velocities(b, std::vector<dvec4>(s.positions.size(), dvec4(1e200, 0, 0, 0))),
+               std::invalid_argument);
+  EXPECT_THROW(w.grab(b, 0, dvec4(0), 1e200), std::invalid_argument);
+  EXPECT_THROW(w.grab(b, 0, dvec4(0, 1e200, 0, 0), 100), std::invalid_argument);
+  EXPECT_FALSE(w.grabbing());
+  EXPECT_THROW(w.set_gravity(dvec4(0, -1e300, 0, 0)), std::invalid_argument);
+  EXPECT_EQ(w.params().gravity, WorldParams{}.gravity);
+  w.grab(b, 0, dvec4(0), 100);
+  w.move_grab(dvec4(1e200, 0, 0, 0));  // ignored, as a non-finite target is
+  w.step();
+  for (const dvec4& q : w.positions(b)) EXPECT_LT(glm::length(q), 10.0);
+}
+
+// At the edges of the ranges, with the integrator the thesis shows diverging, a cloth
+// dragged about by the stiffest hand over a rigid sphere keeps every position, velocity
+// and energy finite: the motion clamp bounds each step, whatever the springs do.
+TEST(PhysicsWorld, EveryValueStaysFiniteAtTheEdgesOfTheRanges) {
+  for (const double dt : {Limits::min_dt, 1e-3, Limits::max_dt}) {
+    WorldParams wp;
+    wp.dt = dt;
+    wp.integrator = Integrator::ExplicitEuler;
+    wp.gravity = dvec4(Limits::max_gravity, -Limits::max_gravity, 0, Limits::max_gravity);
+    World w(wp);
+    BodyParams cloth;
+    cloth.material = Material::Cloth;
+    cloth.stiffness = cloth.shear_stiffness = cloth.bend_stiffness = Limits::max_stiffness;
+    cloth.density = Limits::min_density;
+    cloth.damping = 0;
+    cloth.tau_c = 0;  // Provot off
+    const size_t c = w.add_surface(test::cloth_grid(8, 1.0, dvec4(-0.5, 0.32, -0.5, 0)), cloth);
+    BodyParams rigid;
+    rigid.material = Material::Rigid;
+    rigid.density = Limits::max_density;
+    const size_t r = w.add_surface(test::sphere(4, 8, 0.3, dvec4(0)), rigid);
+    w.grab(c, 0, dvec4(0.5, 0.5, 0, 0.1), Limits::max_stiffness);
+    for (int k = 0; k < 120; ++k) {
+      if (k % 10 == 0) w.move_grab(dvec4(std::sin(0.2 * k), 0.3, std::cos(0.26 * k), 0.1));
+      w.step();
+    }
+    for (size_t b : {c, r})
+      for (const dvec4& q : w.positions(b)) ASSERT_TRUE(std::isfinite(glm::dot(q, q))) << dt;
+    const World::Energy e = w.energy();
+    EXPECT_TRUE(std::isfinite(e.total())) << dt;
+    EXPECT_TRUE(std::isfinite(glm::dot(w.grab_force(), w.grab_force()))) << dt;
+  }
+}
+
 // set_gravity turns the fall from the next step on and keeps the motion: a rigid body's
 // centre's second difference is dt^2 g exactly before and after, and its velocity runs on.
 TEST(PhysicsWorld, SetGravityTurnsTheFallAndKeepsTheMotion) {
