@@ -52,6 +52,12 @@ bool read_link_code(const std::string& code, bool knot_only, LinkCode* out, std:
     if (error) *error = "the code is empty (give a PD, DT or Gauss code)";
     return false;
   }
+  if (code.size() > CODE_MAX_CHARS) {
+    if (error)
+      *error = "code '" + shown(code) + "' is " + std::to_string(code.size()) + " characters long, over the limit of " +
+               std::to_string(CODE_MAX_CHARS);
+    return false;
+  }
   if (code.find('[') != std::string::npos || code.find('(') != std::string::npos) {
     kind = "PD";
   } else if (code.find('<') != std::string::npos || code.find('>') != std::string::npos) {
@@ -61,10 +67,11 @@ bool read_link_code(const std::string& code, bool knot_only, LinkCode* out, std:
   } else {
     // Numbers: a Gauss code names each crossing twice, a DT code each even number once.
     std::istringstream in(code);
-    std::map<long, int> seen;
+    std::map<unsigned long, int> seen;
     for (std::string t; in >> t;) {
       try {
-        seen[std::labs(std::stol(t))]++;
+        const long v = std::stol(t);
+        seen[v < 0 ? 0ul - static_cast<unsigned long>(v) : static_cast<unsigned long>(v)]++;  // labs(LONG_MIN) overflows
       } catch (...) {
         if (error) *error = "code '" + shown(code) + "': '" + t + "' is not a number, and the code is not PD text";
         return false;
@@ -79,6 +86,12 @@ bool read_link_code(const std::string& code, bool knot_only, LinkCode* out, std:
                      : kind == "DT"             ? regina::Link::fromDT(code)
                      : kind == "Gauss"          ? regina::Link::fromGauss(code)
                                                 : regina::Link::fromOrientedGauss(code);
+    if (l.size() > CODE_MAX_CROSSINGS) {
+      if (error)
+        *error = "code '" + shown(code) + "' (read as a " + kind + " code) has " + std::to_string(l.size()) +
+                 " crossings, over the limit of " + std::to_string(CODE_MAX_CROSSINGS);
+      return false;
+    }
     if (knot_only && l.countComponents() != 1) {
       if (error)
         *error = "code '" + shown(code) + "' (read as a " + kind + " code) is a link of " +

@@ -18,8 +18,14 @@ struct LinkCode {
   std::string read_as;                 // "PD", "DT", "Gauss" or "oriented Gauss"
 };
 
+// What a code may ask for: the curve is laid out in time about quadratic in the crossings
+// (300: about a second), so a pasted or generated code cannot stall a scene's build.
+constexpr size_t CODE_MAX_CHARS = 65536;
+constexpr size_t CODE_MAX_CROSSINGS = 300;
+
 // Reads a code of any of the four kinds (told apart by their text). knot_only refuses
-// links. False and *error: a sentence naming the code and the reason.
+// links. False and *error: a sentence naming the code and the reason (a code longer than
+// CODE_MAX_CHARS or with more than CODE_MAX_CROSSINGS crossings is refused).
 bool read_link_code(const std::string& code, bool knot_only, LinkCode* out, std::string* error);
 
 // The census diagram from its DT code, or its mirror image.

@@ -401,6 +401,37 @@ TEST(codes, malformed_and_unrealisable_codes_are_refused_naming_the_code_and_the
   EXPECT_TRUE(sb::knots::read_link_code("PD[X[1, 3, 2, 4], X[3, 1, 4, 2]]", false, &out, &err)) << err;
 }
 
+// The DT code of the (2, n) torus knot, n odd: n + 1, n + 3, ..., 2n, 2, 4, ..., n - 1.
+std::string torus_knot_dt(int n) {
+  std::string code;
+  for (int v = n + 1; v <= 2 * n; v += 2) code += std::to_string(v) + " ";
+  for (int v = 2; v < n; v += 2) code += std::to_string(v) + " ";
+  return code;
+}
+
+TEST(codes, a_code_over_the_crossing_or_length_limit_is_refused_before_its_long_build) {
+  sb::knots::LinkCode out;
+  std::string err;
+  // 301 crossings: a minute or more to lay out at 3001; refused at once, naming the limit.
+  EXPECT_TRUE(sb::knots::read_link_code(torus_knot_dt(299), true, &out, &err)) << err;
+  EXPECT_EQ(out.pd.size(), 299u);
+  EXPECT_FALSE(sb::knots::read_link_code(torus_knot_dt(301), true, &out, &err));
+  EXPECT_NE(err.find("301 crossings, over the limit of 300"), std::string::npos) << err;
+  std::string padded = "4 6 2";
+  padded.resize(sb::knots::CODE_MAX_CHARS + 1, ' ');
+  EXPECT_FALSE(sb::knots::read_link_code(padded, true, &out, &err));
+  EXPECT_NE(err.find("65537 characters long, over the limit of 65536"), std::string::npos) << err;
+}
+
+TEST(codes, the_most_negative_long_is_a_number_of_a_code_like_any_other) {
+  // Telling Gauss from DT took |k| of each number: |LONG_MIN| overflows (the sanitizers'
+  // report). Regina then refuses the code for what it is.
+  sb::knots::LinkCode out;
+  std::string err;
+  EXPECT_FALSE(sb::knots::read_link_code("-9223372036854775808 9223372036854775807", true, &out, &err));
+  EXPECT_NE(err.find("is refused"), std::string::npos) << err;
+}
+
 TEST(codes, a_link_code_builds_one_curve_per_component_with_its_linking_number) {
   sb::knots::LinkCode code;
   std::string err;
