@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include <core/so4.h>
 #include <read_file.h>
 
 #include "json_text.h"
@@ -38,9 +39,29 @@ std::optional<PluginChoice> read_choice(const json& j) {
 
 }  // namespace
 
+std::string rotation_problem(const std::array<double, 16>& row_major) {
+  glm::dmat4 r(1.0);
+  for (int row = 0; row < 4; ++row)
+    for (int col = 0; col < 4; ++col) r[col][row] = row_major[size_t(row * 4 + col)];
+  std::string why;
+  return core::checked_rotation(r, &why) ? std::string() : why;
+}
+
+std::string camera_problem(const std::array<double, 7>& c) {
+  for (double v : c)
+    if (!std::isfinite(v)) return "every number must be finite";
+  if (!(c[5] > 0)) return "the distance must be positive";
+  if (!(c[6] > 0 && c[6] < 3.14159)) return "the field of view must be between 0 and pi radians";
+  return "";
+}
+
 std::optional<SessionScript> read_session(const std::string& path, std::string* error) {
   std::string text;
   if (!files::read_text_file(path, SESSION_MAX_BYTES, "a session recording", &text, error)) return std::nullopt;
+  return parse_session_text(text, path, error);
+}
+
+std::optional<SessionScript> parse_session_text(const std::string& text, const std::string& path, std::string* error) {
   SessionScript s;
   size_t start = 0;
   int line = 0;
@@ -56,6 +77,10 @@ std::optional<SessionScript> read_session(const std::string& path, std::string* 
     start = end + 1;
     ++line;
     if (one.find_first_not_of(" \t\r") == std::string::npos) continue;
+    // Copying and writing a value recurse once a level: a line of a million '[' would
+    // overflow the stack after the parser (which does not recurse) accepted it.
+    if (json_line_too_deep(one, JSON_MAX_DEPTH))
+      return fail("arrays and objects nested more than " + std::to_string(JSON_MAX_DEPTH) + " deep");
     json j;
     try {
       j = json::parse(one);
@@ -126,11 +151,13 @@ std::optional<SessionScript> read_session(const std::string& path, std::string* 
     if (j.contains("view")) {
       std::array<double, 16> r{};
       if (!read_numbers(j["view"], &r)) return fail("\"view\" must be 16 finite numbers (row-major SO(4))");
+      if (const std::string why = rotation_problem(r); !why.empty()) return fail("\"view\": " + why);
       fr.rotation = r;
     }
     if (j.contains("camera")) {
       std::array<double, 7> c{};
       if (!read_numbers(j["camera"], &c)) return fail("\"camera\" must be 7 finite numbers");
+      if (const std::string why = camera_problem(c); !why.empty()) return fail("\"camera\": " + why);
       fr.camera = c;
     }
     if (j.contains("render")) {

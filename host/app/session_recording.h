@@ -45,8 +45,17 @@ struct SessionScript {
   std::vector<SessionFrame> frames;  // by frame, ascending
 };
 
+// Why 16 numbers (row-major) are not a view rotation (core::checked_rotation), or "".
+// A replay and a follower take a view from outside only when this is "".
+std::string rotation_problem(const std::array<double, 16>& row_major);
+// Why 7 numbers are not a camera (target x y z, yaw, pitch, distance, fov), or "": a
+// distance that is not positive or a field of view outside (0, pi) makes no picture.
+std::string camera_problem(const std::array<double, 7>& camera);
+
 // Reads a recording; nullopt with *error = "FILE:LINE: reason".
 std::optional<SessionScript> read_session(const std::string& path, std::string* error);
+// The same from its text; path names it in errors and places a relative trace.
+std::optional<SessionScript> parse_session_text(const std::string& text, const std::string& path, std::string* error);
 
 class SessionRecorder {
  public:

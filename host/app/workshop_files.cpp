@@ -182,8 +182,9 @@ std::string json_reason(const std::exception& e) {
   return what.rfind("[json.exception.", 0) == 0 && cut != std::string::npos ? what.substr(cut + 2) : what;
 }
 
-// The first line where text nests deeper than max_depth (outside strings), or 0.
-int line_too_deep(const std::string& text, int max_depth) {
+}  // namespace
+
+int json_line_too_deep(const std::string& text, int max_depth) {
   int depth = 0, line = 1;
   for (size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
@@ -201,6 +202,8 @@ int line_too_deep(const std::string& text, int max_depth) {
   }
   return 0;
 }
+
+namespace {
 
 // The first number literal (outside strings) that overflows a double, and its line.
 bool find_overflow(const std::string& text, int* line_out, std::string* token) {
@@ -228,7 +231,7 @@ bool find_overflow(const std::string& text, int* line_out, std::string* token) {
 }
 
 bool parse_json(const std::string& path, const std::string& text, json* out, std::string* error) {
-  if (const int deep = line_too_deep(text, JSON_MAX_DEPTH)) {
+  if (const int deep = json_line_too_deep(text, JSON_MAX_DEPTH)) {
     *error = path + ":" + std::to_string(deep) + ": arrays and objects nested more than " +
              std::to_string(JSON_MAX_DEPTH) + " deep";
     return false;

@@ -151,5 +151,8 @@ bool save_atomically(const std::string& path, const std::string& text, std::stri
 int json_line_of(const std::string& text, const std::string& pointer);
 // The same for many pointers in one pass over the text.
 std::vector<int> json_lines_of(const std::string& text, const std::vector<std::string>& pointers);
+// The first line where JSON text nests arrays and objects deeper than max_depth (outside
+// strings), or 0.
+int json_line_too_deep(const std::string& text, int max_depth);
 
 }  // namespace sb::app

@@ -146,12 +146,26 @@ TEST_F(WorkshopProfiles, a_session_recording_reads_back_and_a_hostile_one_names_
       {"{\"shadowbench_session\": 1}\n{\"f\": -1}\n", ":2:"},
       {"{\"shadowbench_session\": 1}\n\n{\"f\": 0,\n", ":3:"},
       {"{\"shadowbench_session\": 1, \"scene\": {\"shadowbench_scene\": 1, \"items\": 4}}\n", ":1:"},
+      // A view that is not a rotation, a camera that shows nothing: refused, not replayed.
+      {"{\"shadowbench_session\": 1}\n{\"f\": 0, \"view\": [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]}\n", ":2: \"view\": not a rotation"},
+      {"{\"shadowbench_session\": 1}\n{\"f\": 0, \"camera\": [0,0,0, 0,0, 0, 0.7]}\n", ":2: \"camera\": the distance"},
+      {"{\"shadowbench_session\": 1}\n{\"f\": 0, \"camera\": [0,0,0, 0,0, 4, 0]}\n", ":2: \"camera\": the field of view"},
   };
   for (const auto& b : bad) {
     const std::string p = write("bad.jsonl", b[0]);
     EXPECT_FALSE(read_session(p, &error)) << b[0];
     EXPECT_NE(error.find(p + b[1]), std::string::npos) << error;
   }
+}
+
+TEST_F(WorkshopProfiles, a_session_line_nested_a_hundred_thousand_deep_is_refused_not_a_stack_overflow) {
+  // The parser takes it; copying the frame's commands (a recursion a level) overflowed the stack.
+  std::string text = "{\"shadowbench_session\": 1}\n{\"f\": 0, \"commands\": ";
+  text += std::string(100000, '[') + std::string(100000, ']') + "}\n";
+  const std::string p = write("deep.jsonl", text);
+  std::string error;
+  EXPECT_FALSE(read_session(p, &error));
+  EXPECT_EQ(error, p + ":2: arrays and objects nested more than 64 deep");
 }
 
 TEST(workshop_link, broker_addresses_parse_and_bad_ones_are_refused) {
