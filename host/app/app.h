@@ -125,6 +125,7 @@ class Application {
   size_t replay_next_ = 0;
   std::unique_ptr<StationLink> link_;
   std::string lead_last_view_, lead_last_scene_, lead_last_station_, follow_last_scene_;
+  std::string follow_last_refusal_;  // the leader's last view refusal said, so it is said once
   // What the leader's scene message depends on, so that a quiet frame compares numbers
   // instead of serialising the scene: the items' geometry and parameters, and the render
   // options; the station, the rotation and the camera likewise for theirs.

@@ -400,10 +400,25 @@ void Application::before_frame(uint64_t frame, uint64_t ticks, double) {
       std::array<double, 7> c{};
       bool ok = j.is_object() && j.contains("rotation") && j["rotation"].is_array() && j["rotation"].size() == 16;
       for (size_t k = 0; ok && k < 16; ++k) ok = j["rotation"][k].is_number() && std::isfinite(r[k] = j["rotation"][k].get<double>());
-      if (ok) scene_.set_rotation(from_row_major(r.data()));
+      // A leader's matrix that is not a rotation, or a camera that shows nothing, is
+      // refused: the follower keeps its own, and says so when the refusal is new.
+      std::string refused;
+      if (ok) {
+        if (const std::string why = rotation_problem(r); why.empty()) scene_.set_rotation(from_row_major(r.data()));
+        else refused = "rotation: " + why;
+      }
       bool cam = j.is_object() && j.contains("camera") && j["camera"].is_array() && j["camera"].size() == 7;
       for (size_t k = 0; cam && k < 7; ++k) cam = j["camera"][k].is_number() && std::isfinite(c[k] = j["camera"][k].get<double>());
-      if (cam && renderer) renderer->set_camera(camera_of(c));
+      if (cam) {
+        if (const std::string why = camera_problem(c); why.empty()) {
+          if (renderer) renderer->set_camera(camera_of(c));
+        } else {
+          refused += (refused.empty() ? "camera: " : "; camera: ") + why;
+        }
+      }
+      if (!refused.empty() && refused != follow_last_refusal_)
+        message(SB_LOG_WARN, "the leader's view is refused (" + refused + "); this station keeps its own");
+      follow_last_refusal_ = refused;
     }
   }
   std::array<double, 16> rotation{};

@@ -14,7 +14,6 @@ namespace sb::app {
 namespace {
 
 constexpr const char* kKinds[] = {"profile", "station", "view", "scene"};
-constexpr size_t kInboxMax = 4096;  // a follower that stops reading drops the oldest
 constexpr uint64_t kPayloadMax = uint64_t(16) << 20;  // a scene file's limit (SCENE_MAX_BYTES)
 
 struct LibInit {
@@ -130,9 +129,14 @@ void StationLink::on_message(mosquitto*, void* self, const mosquitto_message* m)
   bool known = false;
   for (const char* k : kKinds) known |= msg.what == k;
   if (!known) return;
+  // A follower applies only the latest of each kind, so a newer one replaces the one
+  // waiting: a leader sending faster than the follower draws holds at most one payload
+  // of each kind here (4 x kPayloadMax), not a queue of them.
   std::lock_guard<std::mutex> lock(link->mutex_);
-  if (link->inbox_.size() >= kInboxMax) link->inbox_.erase(link->inbox_.begin());
-  link->inbox_.push_back(std::move(msg));
+  bool replaced = false;
+  for (Message& waiting : link->inbox_)
+    if (waiting.what == msg.what) waiting.payload = std::move(msg.payload), replaced = true;
+  if (!replaced) link->inbox_.push_back(std::move(msg));
   ++link->received_;
 }
 

@@ -40,7 +40,8 @@ class StationLink {
   // [main] Queues a retained message on shadowbench/<room>/<what>; never waits. While
   // the broker is away the latest of each kind is kept and sent on reconnection.
   void publish(const std::string& what, const std::string& payload);
-  // [main] Messages received since the last call, oldest first.
+  // [main] The latest message of each kind received since the last call (a newer one
+  // replaces an older one of its kind that was not taken yet).
   std::vector<Message> take();
   bool connected() const { return connected_.load(); }
   uint64_t received() const { return received_.load(); }
@@ -61,7 +62,7 @@ class StationLink {
   std::atomic<uint64_t> received_{0}, connects_{0};
   std::atomic<uint64_t> sent_{0}, acked_{0};  // QoS 1 messages handed over and acknowledged
   std::mutex mutex_;  // guards inbox_ and latest_ (the network thread and main)
-  std::vector<Message> inbox_;
+  std::vector<Message> inbox_;   // at most one of each kind
   std::vector<Message> latest_;  // the leader's last message of each kind
 };
 

@@ -384,4 +384,54 @@ TEST_F(WorkshopRuns, a_link_outlives_its_broker_and_catches_up_when_it_returns) 
   waitpid(mosq, nullptr, 0);
 }
 
+TEST_F(WorkshopRuns, a_hostile_leader_neither_queues_without_bound_nor_turns_a_follower_to_a_non_rotation) {
+  using sb::app::StationLink;
+  const char* broker = "/usr/sbin/mosquitto";
+  if (!fs::exists(broker)) GTEST_SKIP() << "no " << broker << " (Debian package mosquitto): the MQTT test cannot run";
+  const int port = free_port();
+  pid_t mosq = spawn({broker, "-p", std::to_string(port)}, dir_ / "broker.txt");
+  ASSERT_TRUE(eventually([&] { return port_open(port); }, 5));
+  const std::string at = "127.0.0.1:" + std::to_string(port);
+  std::string error;
+  auto lead = StationLink::open(at, "h", StationLink::Role::Lead, &error);
+  auto follow = StationLink::open(at, "h", StationLink::Role::Follow, &error);
+  ASSERT_TRUE(lead && follow) << error;
+  ASSERT_TRUE(eventually([&] { return lead->connected() && follow->connected(); }, 10));
+  // Subscribed once a first message comes through.
+  lead->publish("station", "{\"index\": 0}");
+  ASSERT_TRUE(eventually([&] { return follow->received() >= 1; }, 10));
+  // Scenes faster than the follower takes them: it holds the latest, not a queue (each
+  // could be 16 MiB; 4096 of them were kept).
+  for (int i = 0; i < 50; ++i) lead->publish("scene", "{\"n\": " + std::to_string(i) + "}");
+  ASSERT_TRUE(eventually([&] { return follow->received() >= 51; }, 10)) << follow->received();
+  const std::vector<StationLink::Message> got = follow->take();
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].what, "station");
+  EXPECT_EQ(got[1].payload, "{\"n\": 49}");
+  // Retained for the follower run: a sheared matrix (its nearest rotation turns xy by 45
+  // degrees), a camera at its target, an out-of-range station, a scene and a profile that
+  // do not read.
+  lead->publish("view", "{\"rotation\": [1,0,0,0, 1,1,0,0, 0,0,1,0, 0,0,0,1], \"camera\": [0,0,0, 0,0, 0, 0.7]}");
+  lead->publish("station", "{\"index\": 18446744073709551615}");
+  lead->publish("scene", "{\"shadowbench_scene\": 1, \"items\": 4}");
+  lead->publish("profile", std::string(100000, '[') + std::string(100000, ']'));
+  ASSERT_TRUE(eventually([&] { return follow->received() >= 55; }, 10)) << follow->received();
+  follow.reset();
+  lead.reset();  // waits for the broker's acknowledgements
+  const fs::path saved = dir_ / "follow.json";
+  const int rc = run("--headless --follow " + at + " --room h --object flat_torus:resolution_u=6,resolution_v=6 "
+                     "--device simulated --no-sonifier --frames 2 --save-scene " + saved.string());
+  kill(mosq, SIGKILL);
+  waitpid(mosq, nullptr, 0);
+  EXPECT_EQ(rc, 0) << log();
+  EXPECT_NE(log().find("the leader's view is refused (rotation: not a rotation: not orthonormal"), std::string::npos)
+      << log();
+  EXPECT_NE(log().find("camera: the distance must be positive"), std::string::npos) << log();
+  EXPECT_NE(log().find("the leader's scene:1:"), std::string::npos) << log();
+  const json f = read_json(saved);
+  ASSERT_EQ(f["view"]["rotation"].size(), 16u) << log();
+  for (size_t k = 0; k < 16; ++k) EXPECT_EQ(f["view"]["rotation"][k].get<double>(), k % 5 == 0 ? 1.0 : 0.0) << k;
+  EXPECT_EQ(f["items"].size(), 1u);  // its own flat torus: the leader's scene did not read
+}
+
 }  // namespace
