@@ -388,6 +388,12 @@ int Application::run() {
   return rc != 0 ? rc : (wrote && saved && recording_written_ && workshop_ok_ ? 0 : 1);
 }
 
+namespace {
+// Ticks a scripted run hands the servo thread at once: a few ms of work, a quarter second
+// even if every tick ran to the 1 ms tick budget, so a stop is honoured in time.
+constexpr uint64_t kLockstepChunkTicks = 256;
+}  // namespace
+
 int Application::run_scripted() {
   haptics::ServoLoop* servo = session_->servo();
   FrameLoop& frame = *frame_loop_;
@@ -415,11 +421,19 @@ int Application::run_scripted() {
       n = due > ticks_done ? due - ticks_done : 0;
     }
     if (const auto due = replay_ticks(frames_done)) n = *due > ticks_done ? *due - ticks_done : 0;
-    if (n > 0 && servo->run_ticks(n) != SB_OK) {
-      message(SB_LOG_ERROR, "the servo loop stopped");
-      return 1;
+    // In chunks, with the stop flag looked at between them: the servo thread runs a
+    // chunk to its end, and a frame may ask for any number of ticks (a recording's
+    // 10^18 would otherwise hold a stop until the watchdog's last resort).
+    for (uint64_t ran = 0; ran < n && !stop_requested();) {
+      const uint64_t chunk = std::min<uint64_t>(n - ran, kLockstepChunkTicks);
+      if (servo->run_ticks(chunk) != SB_OK) {
+        message(SB_LOG_ERROR, "the servo loop stopped");
+        return 1;
+      }
+      ran += chunk;
+      ticks_done += chunk;
     }
-    ticks_done += n;
+    if (stop_requested()) break;
     const double t_s = double(ticks_done) / rate;
     control_step(t_s);
     run_script_steps(ticks_done);

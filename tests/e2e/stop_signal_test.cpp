@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -14,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 extern char** environ;
@@ -28,9 +30,9 @@ struct Stopped {
 };
 
 // Starts shadowbench with args, waits until it has listed its plugins (the refused
-// fixture's warning: the handlers are installed before the scan), sends SIGTERM, and
-// waits for the process to end.
-Stopped stop_while_loading(const std::vector<std::string>& args) {
+// fixture's warning: the handlers are installed before the scan) and delay_s more, sends
+// SIGTERM, and waits for the process to end (killing it 20 s after the signal: a hang).
+Stopped stop_while_loading(const std::vector<std::string>& args, double delay_s = 0) {
   Stopped r;
   int out[2];
   if (::pipe(out) != 0) return r;
@@ -55,9 +57,17 @@ Stopped stop_while_loading(const std::vector<std::string>& args) {
   char buf[4096];
   bool killed = false;
   std::chrono::steady_clock::time_point t0;
-  for (ssize_t n; (n = ::read(out[0], buf, sizeof buf)) > 0;) {
+  for (;;) {
+    pollfd p{out[0], POLLIN, 0};
+    if (::poll(&p, 1, 100) == 0) {
+      if (killed && std::chrono::steady_clock::now() - t0 > std::chrono::seconds(20)) ::kill(pid, SIGKILL);  // a hang
+      continue;
+    }
+    const ssize_t n = ::read(out[0], buf, sizeof buf);
+    if (n <= 0) break;
     r.output.append(buf, size_t(n));
     if (!killed && r.output.find("refused") != std::string::npos) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
       t0 = std::chrono::steady_clock::now();
       ::kill(pid, SIGTERM);
       killed = true;
@@ -99,6 +109,23 @@ TEST(stop_signals, sigterm_inside_one_long_object_build_ends_the_process_at_once
   EXPECT_EQ(r.status, 128 + SIGTERM) << r.output;
   EXPECT_LT(r.after_kill_s, 5.0) << r.output;
   EXPECT_NE(r.output.find("stopped"), std::string::npos) << r.output;
+}
+
+TEST(stop_signals, sigterm_while_a_replayed_frame_asks_for_a_trillion_ticks_ends_the_process_at_once) {
+  // The servo thread ran a frame's ticks in one command: a stop waited for all of them,
+  // until the watchdog's last resort (3 s, the emergency stop, status 143). A stop during
+  // a run ends it as its end would (docs/USER.md): outputs written, status 0.
+  const fs::path script = fs::temp_directory_path() / ("sb_stop_" + std::to_string(::getpid()) + ".jsonl");
+  {
+    std::ofstream f(script);
+    f << "{\"shadowbench_session\": 1}\n{\"f\": 0, \"ticks\": 1000000000000}\n";
+  }
+  const Stopped r = stop_while_loading({"--replay-session", script.string()}, 2.0);
+  fs::remove(script);
+  ASSERT_GE(r.after_kill_s, 0) << r.output;
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_LT(r.after_kill_s, 2.0) << r.output;
+  EXPECT_EQ(r.output.find("the shutdown did not finish"), std::string::npos) << r.output;
 }
 
 }  // namespace
