@@ -24,9 +24,12 @@ endif()
 # Seconds each target runs in ctest: five of them stay under a minute together.
 set(SB_FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs in ctest")
 
-# sb_add_fuzzer(<name> HARNESS <file> SOURCES <reader sources> INCLUDES <dirs> CORPUS <format>)
+# sb_add_fuzzer(<name> HARNESS <file> SOURCES <reader sources> INCLUDES <dirs> CORPUS <format>
+#               [SYSTEM_INCLUDES <dirs whose warnings are not ours>] [DEFINES <NAME=VALUE>]
+#               [LIBS <libraries to link>]
+#               [DEPENDS <targets of sb_fuzz_objects whose objects are in SOURCES>])
 function(sb_add_fuzzer name)
-  cmake_parse_arguments(ARG "" "HARNESS;CORPUS;STD" "SOURCES;INCLUDES" ${ARGN})
+  cmake_parse_arguments(ARG "" "HARNESS;CORPUS;STD" "SOURCES;INCLUDES;SYSTEM_INCLUDES;DEFINES;LIBS;DEPENDS" ${ARGN})
   if(NOT ARG_STD)
     set(ARG_STD c++17)
   endif()
@@ -35,21 +38,62 @@ function(sb_add_fuzzer name)
   foreach(dir ${ARG_INCLUDES})
     list(APPEND includes -I${dir})
   endforeach()
+  foreach(dir ${ARG_SYSTEM_INCLUDES})
+    list(APPEND includes -isystem ${dir})
+  endforeach()
+  foreach(def ${ARG_DEFINES})
+    list(APPEND includes -D${def})
+  endforeach()
   add_custom_command(
     OUTPUT ${fuzzer}
     COMMAND ${SB_FUZZ_CLANGXX} -std=${ARG_STD} -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
-            -Wall -Wextra ${includes} ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_HARNESS} ${ARG_SOURCES} -o ${fuzzer}
+            -Wall -Wextra ${includes} ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_HARNESS} ${ARG_SOURCES} ${ARG_LIBS} -o ${fuzzer}
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_HARNESS} ${ARG_SOURCES}
     IMPLICIT_DEPENDS CXX ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_HARNESS}
-    COMMENT "Building the ${name} fuzzer with clang++")
+    COMMENT "Building the ${name} fuzzer with clang++"
+    VERBATIM)
   add_custom_target(${name}_fuzzer ALL DEPENDS ${fuzzer})
+  if(ARG_DEPENDS)
+    add_dependencies(${name}_fuzzer ${ARG_DEPENDS})
+  endif()
   # A scratch corpus copy: libFuzzer writes new inputs into the first corpus folder.
   add_test(NAME fuzz.${name}
            COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1:abort_on_error=0
+                   LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_suppressions.txt
                    UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
                    sh -c "rm -rf work_${name} && mkdir -p work_${name} && ${fuzzer} -max_total_time=${SB_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=1024 -max_len=4096 -print_final_stats=1 work_${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${ARG_CORPUS}"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(fuzz.${name} PROPERTIES LABELS "fuzz" TIMEOUT 120)
+endfunction()
+
+# sb_fuzz_objects(<target> STD <std> SOURCES <files> INCLUDES <dirs>): sources that several
+# fuzzers share, each compiled once (and again only when it changes) by the custom target
+# <target>; the object files are in <target>_OBJECTS for sb_add_fuzzer's SOURCES, and
+# DEPENDS <target> orders the fuzzers after them.
+function(sb_fuzz_objects target)
+  cmake_parse_arguments(ARG "" "STD" "SOURCES;INCLUDES" ${ARGN})
+  set(includes)
+  foreach(dir ${ARG_INCLUDES})
+    list(APPEND includes -I${dir})
+  endforeach()
+  set(objects)
+  foreach(src ${ARG_SOURCES})
+    file(RELATIVE_PATH rel ${CMAKE_SOURCE_DIR} ${src})
+    string(MAKE_C_IDENTIFIER ${rel} id)
+    set(obj ${CMAKE_CURRENT_BINARY_DIR}/${target}/${id}.o)
+    add_custom_command(
+      OUTPUT ${obj}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/${target}
+      COMMAND ${SB_FUZZ_CLANGXX} -std=${ARG_STD} -g -O1 -fsanitize=fuzzer-no-link,address,undefined
+              -fno-sanitize-recover=all -Wall -Wextra ${includes} -c ${src} -o ${obj}
+      DEPENDS ${src}
+      IMPLICIT_DEPENDS CXX ${src}
+      COMMENT "Compiling ${rel} for the fuzzers with clang++"
+      VERBATIM)
+    list(APPEND objects ${obj})
+  endforeach()
+  add_custom_target(${target} DEPENDS ${objects})
+  set(${target}_OBJECTS ${objects} PARENT_SCOPE)
 endfunction()
 
 set(shared_dir ${CMAKE_SOURCE_DIR}/plugins/shared)
@@ -62,8 +106,13 @@ sb_add_fuzzer(path_file HARNESS path_fuzz.cpp CORPUS path
               INCLUDES ${CMAKE_SOURCE_DIR}/devices/simulated ${shared_dir})
 # The scene and profile readers as the host runs them, without the application.
 set(workshop_sources ${CMAKE_SOURCE_DIR}/host/app/workshop_files.cpp ${CMAKE_SOURCE_DIR}/host/render/render_options.cpp
-    ${CMAKE_SOURCE_DIR}/host/core/export/atomic_file.cpp ${CMAKE_SOURCE_DIR}/host/core/physics/materials.cpp)
+    ${CMAKE_SOURCE_DIR}/host/core/export/atomic_file.cpp ${CMAKE_SOURCE_DIR}/host/core/so4.cpp
+    ${CMAKE_SOURCE_DIR}/host/core/physics/materials.cpp)
 set(workshop_includes ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/host/core ${shared_dir}
     ${SB_PLUGIN_API_INCLUDE})
-sb_add_fuzzer(scene HARNESS scene_fuzz.cpp CORPUS scene STD c++20 SOURCES ${workshop_sources} INCLUDES ${workshop_includes})
-sb_add_fuzzer(profile HARNESS profile_fuzz.cpp CORPUS profile STD c++20 SOURCES ${workshop_sources} INCLUDES ${workshop_includes})
+# Compiled once for the scene, profile and session fuzzers.
+sb_fuzz_objects(fuzz_workshop_objects STD c++20 SOURCES ${workshop_sources} INCLUDES ${workshop_includes})
+sb_add_fuzzer(scene HARNESS scene_fuzz.cpp CORPUS scene STD c++20 SOURCES ${fuzz_workshop_objects_OBJECTS}
+              INCLUDES ${workshop_includes} DEPENDS fuzz_workshop_objects)
+sb_add_fuzzer(profile HARNESS profile_fuzz.cpp CORPUS profile STD c++20 SOURCES ${fuzz_workshop_objects_OBJECTS}
+              INCLUDES ${workshop_includes} DEPENDS fuzz_workshop_objects)
