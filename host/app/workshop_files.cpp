@@ -11,6 +11,7 @@
 
 #include <core/export/atomic_file.h>
 #include <core/physics/materials.h>
+#include <core/so4.h>
 #include <read_file.h>
 
 #include "json_text.h"
@@ -646,6 +647,8 @@ std::optional<SceneSpec> parse_scene_text(const std::string& text, const std::st
         s.rotation = m;
       }
       s.view = read_string(v, "planes", "/view", false);
+      // Read here too, so that a bad one names its line (installing the scene reads it again).
+      if (std::string why; !s.view.empty() && !core::parse_view(s.view, &why)) throw FileError{"/view/planes", why};
       if (v.contains("projection")) {
         s.projection = read_string(v, "projection", "/view", false);
         if (s.projection != "orthographic" && s.projection != "perspective")

@@ -74,6 +74,19 @@ TEST_F(WorkshopFiles, deep_nesting_is_refused_with_its_line) {
   EXPECT_EQ(error, "s.json:2: arrays and objects nested more than 64 deep");
 }
 
+// A bad planes string was refused only when the scene was installed, without its line.
+TEST_F(WorkshopFiles, a_view_planes_string_that_does_not_read_is_refused_with_its_line) {
+  std::string error;
+  const auto read = [&](const std::string& view) {
+    return parse_scene_text("{\"shadowbench_scene\": 1,\n\"view\": {\n" + view + "}}", "s.json", &error);
+  };
+  EXPECT_TRUE(read("\"planes\": \"xw=0.7, yz=0.3\"")) << error;
+  EXPECT_FALSE(read("\"planes\": \"xw=0.7,,yz=0.3\""));
+  EXPECT_EQ(error.rfind("s.json:3: view \"xw=0.7,,yz=0.3\": token 2 is empty", 0), 0u) << error;
+  EXPECT_FALSE(read("\"planes\": \"xw=1e400\""));
+  EXPECT_EQ(error.rfind("s.json:3: view \"xw=1e400\": token 1 \"xw=1e400\" has no valid angle", 0), 0u) << error;
+}
+
 // A directory read as empty text ("not valid JSON ... unexpected end of input"); a FIFO
 // blocked every reader forever; /dev/zero was read until memory ran out.
 TEST_F(WorkshopFiles, only_regular_files_within_the_size_limit_are_read) {
