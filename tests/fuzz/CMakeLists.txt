@@ -116,3 +116,11 @@ sb_add_fuzzer(scene HARNESS scene_fuzz.cpp CORPUS scene STD c++20 SOURCES ${fuzz
               INCLUDES ${workshop_includes} DEPENDS fuzz_workshop_objects)
 sb_add_fuzzer(profile HARNESS profile_fuzz.cpp CORPUS profile STD c++20 SOURCES ${fuzz_workshop_objects_OBJECTS}
               INCLUDES ${workshop_includes} DEPENDS fuzz_workshop_objects)
+# Knot and link codes as `knot:code=` and `link:code=` take them (Regina's reader, then the
+# curve built from its diagram), and knot names as `knot:name=` looks them up in the census.
+sb_add_fuzzer(knot_code HARNESS knot_code_fuzz.cpp CORPUS knot_code
+              SOURCES ${shared_dir}/knot_codes.cpp ${shared_dir}/knot_builder.cpp ${shared_dir}/knot_census.cpp
+              INCLUDES ${shared_dir} SYSTEM_INCLUDES ${REGINA_INCLUDE_DIR}/regina-normal
+              DEFINES SB_KNOT_CENSUS="${SB_KNOT_CENSUS_TSV}" SB_GENERATED_ASSETS_DIR="${CMAKE_BINARY_DIR}/assets"
+              LIBS ${REGINA_LIBRARY} ${LIBXML2_LINK_LIBRARIES} ${GMPXX_LIBRARY} ${GMP_LIBRARY}
+              DEPENDS knot_census_table)
