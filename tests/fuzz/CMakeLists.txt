@@ -124,3 +124,7 @@ sb_add_fuzzer(knot_code HARNESS knot_code_fuzz.cpp CORPUS knot_code
               DEFINES SB_KNOT_CENSUS="${SB_KNOT_CENSUS_TSV}" SB_GENERATED_ASSETS_DIR="${CMAKE_BINARY_DIR}/assets"
               LIBS ${REGINA_LIBRARY} ${LIBXML2_LINK_LIBRARIES} ${GMPXX_LIBRARY} ${GMP_LIBRARY}
               DEPENDS knot_census_table)
+# Session recordings as `--replay-session` reads them (the header's scene by the scene reader).
+sb_add_fuzzer(session HARNESS session_fuzz.cpp CORPUS session STD c++20
+              SOURCES ${fuzz_workshop_objects_OBJECTS} ${CMAKE_SOURCE_DIR}/host/app/session_recording.cpp
+              INCLUDES ${workshop_includes} DEPENDS fuzz_workshop_objects)
