@@ -128,3 +128,8 @@ sb_add_fuzzer(knot_code HARNESS knot_code_fuzz.cpp CORPUS knot_code
 sb_add_fuzzer(session HARNESS session_fuzz.cpp CORPUS session STD c++20
               SOURCES ${fuzz_workshop_objects_OBJECTS} ${CMAKE_SOURCE_DIR}/host/app/session_recording.cpp
               INCLUDES ${workshop_includes} DEPENDS fuzz_workshop_objects)
+# The command line and the text it and scene items take: views, plugin choices, render options.
+sb_add_fuzzer(cli HARNESS cli_fuzz.cpp CORPUS cli STD c++20
+              SOURCES ${CMAKE_SOURCE_DIR}/host/app/cli.cpp ${CMAKE_SOURCE_DIR}/host/core/so4.cpp
+                      ${CMAKE_SOURCE_DIR}/host/render/render_options.cpp
+              INCLUDES ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/host ${shared_dir} ${SB_PLUGIN_API_INCLUDE})
