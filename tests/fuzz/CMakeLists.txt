@@ -21,7 +21,7 @@ if(NOT SB_FUZZ_OK)
   return()
 endif()
 
-# Seconds each target runs in ctest: five of them stay under a minute together.
+# Seconds each target runs in ctest: the ten of them take under two minutes together.
 set(SB_FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs in ctest")
 
 # sb_add_fuzzer(<name> HARNESS <file> SOURCES <reader sources> INCLUDES <dirs> CORPUS <format>
@@ -133,3 +133,6 @@ sb_add_fuzzer(cli HARNESS cli_fuzz.cpp CORPUS cli STD c++20
               SOURCES ${CMAKE_SOURCE_DIR}/host/app/cli.cpp ${CMAKE_SOURCE_DIR}/host/core/so4.cpp
                       ${CMAKE_SOURCE_DIR}/host/render/render_options.cpp
               INCLUDES ${CMAKE_SOURCE_DIR}/host/app ${CMAKE_SOURCE_DIR}/host ${shared_dir} ${SB_PLUGIN_API_INCLUDE})
+# WAV sounds as IAudio::load_sound reads them.
+sb_add_fuzzer(wav HARNESS wav_fuzz.cpp CORPUS wav
+              SOURCES ${CMAKE_SOURCE_DIR}/host/audio/wav_file.cpp INCLUDES ${CMAKE_SOURCE_DIR}/host/audio ${shared_dir})
