@@ -21,7 +21,7 @@ if(NOT SB_FUZZ_OK)
   return()
 endif()
 
-# Seconds each target runs in ctest: the ten of them take under two minutes together.
+# Seconds each target runs in ctest: the nine of them take about two minutes together.
 set(SB_FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs in ctest")
 
 # sb_add_fuzzer(<name> HARNESS <file> SOURCES <reader sources> INCLUDES <dirs> CORPUS <format>
