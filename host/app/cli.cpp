@@ -1,4 +1,5 @@
 #include "cli.h"
+#include "servo_rate.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -291,8 +292,13 @@ std::optional<Options> parse_command_line(int argc, const char* const* argv, std
     else if (arg == "--tick-budget-us" || arg == "--servo-rate") {
       double d = 0;
       if (!value(&v)) return std::nullopt;
-      if (!parse_double(v, &d) || !(d > 0)) {
+      // from_chars reads "inf": a rate of inf Hz made every tick's period 0.
+      if (!parse_double(v, &d) || !(d > 0) || !std::isfinite(d)) {
         *error = arg + " needs a positive number, got '" + v + "'";
+        return std::nullopt;
+      }
+      if (arg == "--servo-rate" && !servo_rate_ok(d)) {
+        *error = "--servo-rate " + std::string(v) + ": " + SERVO_RATE_RANGE;
         return std::nullopt;
       }
       (arg == "--tick-budget-us" ? o.tick_budget_us : o.servo_rate_hz) = d;

@@ -2,11 +2,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 
 #include <core/so4.h>
 #include <read_file.h>
 
 #include "json_text.h"
+#include "servo_rate.h"
 
 namespace sb::app {
 namespace fs = std::filesystem;
@@ -51,7 +53,7 @@ std::string camera_problem(const std::array<double, 7>& c) {
   for (double v : c)
     if (!std::isfinite(v)) return "every number must be finite";
   if (!(c[5] > 0)) return "the distance must be positive";
-  if (!(c[6] > 0 && c[6] < 3.14159)) return "the field of view must be between 0 and pi radians";
+  if (!(c[6] > 0 && c[6] < std::numbers::pi)) return "the field of view must be between 0 and pi radians";
   return "";
 }
 
@@ -127,8 +129,8 @@ std::optional<SessionScript> parse_session_text(const std::string& text, const s
         s.size = std::make_pair(z[0].get<int>(), z[1].get<int>());
       }
       if (j.contains("servo_rate_hz")) {
-        if (!j["servo_rate_hz"].is_number() || !(j["servo_rate_hz"].get<double>() > 0))
-          return fail("\"servo_rate_hz\" must be a positive number");
+        if (!j["servo_rate_hz"].is_number() || !servo_rate_ok(j["servo_rate_hz"].get<double>()))
+          return fail(std::string("\"servo_rate_hz\": ") + SERVO_RATE_RANGE);
         s.servo_rate_hz = j["servo_rate_hz"].get<double>();
       }
       continue;

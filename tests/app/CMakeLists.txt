@@ -15,6 +15,7 @@ function(sb_add_app_test name)
 endfunction()
 
 sb_add_app_test(scene_service)
+sb_add_app_test(cli)
 sb_add_app_test(shadow_query_service)
 # The application's parts: workshop files (profiles, scenes) and what the host does with them.
 add_executable(test_app_workshop_files_force_cap workshop_files_force_cap_test.cpp)

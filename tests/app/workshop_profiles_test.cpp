@@ -146,6 +146,8 @@ TEST_F(WorkshopProfiles, a_session_recording_reads_back_and_a_hostile_one_names_
       {"{\"shadowbench_session\": 1}\n{\"f\": -1}\n", ":2:"},
       {"{\"shadowbench_session\": 1}\n\n{\"f\": 0,\n", ":3:"},
       {"{\"shadowbench_session\": 1, \"scene\": {\"shadowbench_scene\": 1, \"items\": 4}}\n", ":1:"},
+      // A rate of 1e300 Hz asked for 1.7e298 ticks a frame (and llround of that is not a number).
+      {"{\"shadowbench_session\": 1, \"servo_rate_hz\": 1e300}\n", ":1: \"servo_rate_hz\": the servo rate must be from 1 to 100000 Hz"},
       // A view that is not a rotation, a camera that shows nothing: refused, not replayed.
       {"{\"shadowbench_session\": 1}\n{\"f\": 0, \"view\": [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]}\n", ":2: \"view\": not a rotation"},
       {"{\"shadowbench_session\": 1}\n{\"f\": 0, \"camera\": [0,0,0, 0,0, 0, 0.7]}\n", ":2: \"camera\": the distance"},
