@@ -229,6 +229,11 @@ bool apply_command(AppCommands& c, const nlohmann::json& j, std::string* error) 
         *error = "command 'set_calibration': an entry is not a number";
         return false;
       }
+      // Checked before the cast to int: 4294967297 would have become axis 1.
+      if (d[i].get<int64_t>() < 0 || d[i].get<int64_t>() > 2) {
+        *error = "command 'set_calibration': each axis is 0, 1 or 2";
+        return false;
+      }
       cal.centre_m[i] = b[i].get<double>();
       cal.axis[i] = d[i].get<int>();
       cal.sign[i] = s[i].get<double>();

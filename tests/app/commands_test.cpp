@@ -164,6 +164,7 @@ TEST(app_commands, a_hostile_command_is_refused_with_a_sentence_and_changes_noth
       "{\"cmd\": \"set_item_visible\", \"item\": 0}",
       "{\"cmd\": \"set_calibration\", \"su_per_m\": 10, \"centre_m\": [0, 0], \"axis\": [0, 1, 2], \"sign\": [1, 1, 1]}",
       "{\"cmd\": \"set_calibration\", \"su_per_m\": 10, \"centre_m\": [0, 0, 0], \"axis\": [0.5, 1, 2], \"sign\": [1, 1, 1]}",
+      "{\"cmd\": \"set_calibration\", \"su_per_m\": 10, \"centre_m\": [0, 0, 0], \"axis\": [4294967296, 1, 2], \"sign\": [1, 1, 1]}",
       "{\"cmd\": \"go_to_station\", \"station\": \"one\"}",
       "{\"cmd\": \"select_mode\"}",
   };
