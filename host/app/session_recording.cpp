@@ -2,10 +2,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 
+#include <core/so4.h>
 #include <read_file.h>
 
 #include "json_text.h"
+#include "servo_rate.h"
 
 namespace sb::app {
 namespace fs = std::filesystem;
@@ -38,9 +41,29 @@ std::optional<PluginChoice> read_choice(const json& j) {
 
 }  // namespace
 
+std::string rotation_problem(const std::array<double, 16>& row_major) {
+  glm::dmat4 r(1.0);
+  for (int row = 0; row < 4; ++row)
+    for (int col = 0; col < 4; ++col) r[col][row] = row_major[size_t(row * 4 + col)];
+  std::string why;
+  return core::checked_rotation(r, &why) ? std::string() : why;
+}
+
+std::string camera_problem(const std::array<double, 7>& c) {
+  for (double v : c)
+    if (!std::isfinite(v)) return "every number must be finite";
+  if (!(c[5] > 0)) return "the distance must be positive";
+  if (!(c[6] > 0 && c[6] < std::numbers::pi)) return "the field of view must be between 0 and pi radians";
+  return "";
+}
+
 std::optional<SessionScript> read_session(const std::string& path, std::string* error) {
   std::string text;
   if (!files::read_text_file(path, SESSION_MAX_BYTES, "a session recording", &text, error)) return std::nullopt;
+  return parse_session_text(text, path, error);
+}
+
+std::optional<SessionScript> parse_session_text(const std::string& text, const std::string& path, std::string* error) {
   SessionScript s;
   size_t start = 0;
   int line = 0;
@@ -56,6 +79,10 @@ std::optional<SessionScript> read_session(const std::string& path, std::string* 
     start = end + 1;
     ++line;
     if (one.find_first_not_of(" \t\r") == std::string::npos) continue;
+    // Copying and writing a value recurse once a level: a line of a million '[' would
+    // overflow the stack after the parser (which does not recurse) accepted it.
+    if (json_line_too_deep(one, JSON_MAX_DEPTH))
+      return fail("arrays and objects nested more than " + std::to_string(JSON_MAX_DEPTH) + " deep");
     json j;
     try {
       j = json::parse(one);
@@ -102,8 +129,8 @@ std::optional<SessionScript> read_session(const std::string& path, std::string* 
         s.size = std::make_pair(z[0].get<int>(), z[1].get<int>());
       }
       if (j.contains("servo_rate_hz")) {
-        if (!j["servo_rate_hz"].is_number() || !(j["servo_rate_hz"].get<double>() > 0))
-          return fail("\"servo_rate_hz\" must be a positive number");
+        if (!j["servo_rate_hz"].is_number() || !servo_rate_ok(j["servo_rate_hz"].get<double>()))
+          return fail(std::string("\"servo_rate_hz\": ") + SERVO_RATE_RANGE);
         s.servo_rate_hz = j["servo_rate_hz"].get<double>();
       }
       continue;
@@ -126,11 +153,13 @@ std::optional<SessionScript> read_session(const std::string& path, std::string* 
     if (j.contains("view")) {
       std::array<double, 16> r{};
       if (!read_numbers(j["view"], &r)) return fail("\"view\" must be 16 finite numbers (row-major SO(4))");
+      if (const std::string why = rotation_problem(r); !why.empty()) return fail("\"view\": " + why);
       fr.rotation = r;
     }
     if (j.contains("camera")) {
       std::array<double, 7> c{};
       if (!read_numbers(j["camera"], &c)) return fail("\"camera\" must be 7 finite numbers");
+      if (const std::string why = camera_problem(c); !why.empty()) return fail("\"camera\": " + why);
       fr.camera = c;
     }
     if (j.contains("render")) {
