@@ -50,6 +50,12 @@ std::string fmt_point(glm::dvec2 p) {
   return buf;
 }
 
+std::string fmt_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
 // [SECTION] Candidate pairs (uniform grid)
 
 // The most candidate pairs (and grid entries) one view may cost, for n segments: a
@@ -183,7 +189,7 @@ Attempt attempt_view(const std::vector<Seg>& segs, const std::vector<Comp>& comp
     if (std::abs(zp - zq) < Z_TOL * L) {
       // Checked first: no perturbation of a 3D curve's view can separate these.
       at.degenerate = "two strands meet in shadow space near " + fmt_point(pos) +
-                      " (z gap " + std::to_string(std::abs(zp - zq)) + ")";
+                      " (z gap " + fmt_number(std::abs(zp - zq)) + ", the tolerance " + fmt_number(Z_TOL * L) + ")";
       at.strands_meet = true;
       return at;
     }
@@ -357,19 +363,21 @@ std::optional<KnotDiagram> analyse(const std::vector<const Curve*>& curves, cons
 
   std::mt19937_64 rng(0x6b6e6f7473ull);  // "knots": deterministic perturbations
   std::string first_reason;
-  bool meets = false;
   constexpr int ATTEMPTS = 12;
   for (int attempt = 0; attempt < ATTEMPTS; ++attempt) {
     glm::dmat4 rot = view.rotation;
     double magnitude = 0.0;
     if (attempt > 0) {
-      // A tiny rotation applied after the view (in screen coordinates): tilts (YZ, ZX) change
-      // the projection of every curve; XW/YW/ZW help 4D curves. Growing with each try.
+      // A tiny rotation of the shadow itself (screen coordinates, w fixed): it turns the
+      // shadow in R^3 rigidly, so the shadow's knot type and chirality are this view's
+      // exactly, whatever the view; the tilts (YZ, ZX) change the projection to the plane.
+      // Never XW/YW/ZW: those change the shadow, and a 3D curve's shadow that a 4D view
+      // all but flattens (det of the 3x3 block near 0) would come out either chirality.
+      // Growing with each try.
       magnitude = 1e-4 * std::pow(2.0, attempt - 1);
       std::uniform_real_distribution<double> u(-1.0, 1.0);
       glm::dmat4 p(1.0);
-      for (Plane pl : {Plane::YZ, Plane::ZX, Plane::XW, Plane::YW, Plane::ZW, Plane::XY})
-        p = plane_rotation(pl, magnitude * u(rng)) * p;
+      for (Plane pl : {Plane::YZ, Plane::ZX, Plane::XY}) p = plane_rotation(pl, magnitude * u(rng)) * p;
       rot = p * view.rotation;
     }
     View4 v = view;
@@ -421,13 +429,18 @@ std::optional<KnotDiagram> analyse(const std::vector<const Curve*>& curves, cons
       return d;
     }
     if (first_reason.empty()) first_reason = at.degenerate;
-    meets = meets || at.strands_meet;
+    // Strands that meet in shadow space stay met under a rigid turn of the shadow: this
+    // view's shadow is not an embedded curve and has no knot type (picking a side would
+    // name some nearby view's shadow, of either type).
+    if (at.strands_meet)
+      return fail("crossing analysis: the curve intersects itself in shadow space in this view" +
+                  std::string(attempt > 0 ? " (and in every nudged view)" : "") + ": " + at.degenerate +
+                  "; its shadow is not a knot diagram here (a curve in R^4, or one in R^3 that a 4D view "
+                  "flattens, crosses itself in its 3D shadow only in such views: turn the view a little)");
     if (attempt == ATTEMPTS - 1)
       return fail("crossing analysis: no generic view found after " + std::to_string(ATTEMPTS) +
-                  " perturbations; " + (at.strands_meet ? "the curve intersects itself in shadow space: " : "") +
-                  at.degenerate);
+                  " perturbations; " + at.degenerate);
   }
-  (void)meets;
   return fail("crossing analysis: unreachable");
 }
 

@@ -250,6 +250,39 @@ TEST(jones, torus_knots_and_figure_eight_match_reference_in_20_random_so4_views)
   check_random_views(figure_eight(300), "4_1", 3);
 }
 
+// Views that all but flatten a 3D curve's shadow (a plane through w turned by nearly a
+// right angle: det of the 3x3 block tiny, of either sign): the shadow is still the curve's
+// image under that block, so its Jones polynomial is the curve's when det > 0 and the
+// mirror's when det < 0, or, where the shadow is too flat to read, no diagram and a reason.
+// Never the other chirality.
+TEST(jones, nearly_flattening_4d_views_keep_the_shadows_chirality) {
+  std::mt19937_64 rng(2718);
+  std::uniform_real_distribution<double> ang(-PI, PI);
+  int read = 0, total = 0;
+  for (const Curve& c : {torus_2q(3, 300), torus_2q(5, 300), figure_eight(300)}) {
+    const Polynomial base = jones(must_analyse(c));
+    for (Plane flat : {Plane::XW, Plane::YW, Plane::ZW})
+      for (double delta : {1e-5, 1e-6, 1e-7, 1e-8, 1e-9})
+        for (double side : {-1.0, 1.0}) {
+          View4 v;
+          v.rotation = plane_rotation(flat, PI / 2 + side * delta) *
+                       so4_from_angles({ang(rng), ang(rng), ang(rng), 0.0, 0.0, 0.0});
+          const double det = det3(v.rotation);
+          ++total;
+          std::string err;
+          const auto d = analyse({&c}, v, &err);
+          if (!d) {
+            EXPECT_FALSE(err.empty());
+            continue;
+          }
+          ++read;
+          EXPECT_EQ(jones(*d), det > 0 ? base : mirror(base))
+              << "det " << det << " delta " << delta << " (" << d->crossings.size() << " crossings): " << d->note;
+        }
+  }
+  EXPECT_GE(read, total / 2) << "of " << total << " nearly flat views";
+}
+
 TEST(jones, mirror_image_gives_mirrored_jones) {
   for (const Curve& c : {torus_2q(3), torus_2q(5), figure_eight()}) {
     const Polynomial a = jones(must_analyse(c)), b = jones(must_analyse(mirrored(c)));
