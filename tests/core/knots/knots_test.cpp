@@ -283,6 +283,31 @@ TEST(jones, nearly_flattening_4d_views_keep_the_shadows_chirality) {
   EXPECT_GE(read, total / 2) << "of " << total << " nearly flat views";
 }
 
+// Perspective: the shadow of a curve wholly in front of the 4D eye is its image under a
+// projective map, the knot itself (det > 0 here), however near the eye. A curve reaching
+// the eye has no closed shadow, so no diagram is read from it: the polygon through its
+// projected points is no image of the curve (with the eye at w = 0.3 or 0.1 it is an
+// unknot's diagram).
+TEST(analyse, a_perspective_view_with_the_curve_reaching_the_eye_is_refused) {
+  const Curve c = torus_2q(3, 300);  // |x| <= 3
+  const Polynomial base = jones(must_analyse(c));
+  View4 v;
+  v.rotation = plane_rotation(Plane::XW, 0.6) * plane_rotation(Plane::YZ, 0.3);  // w up to 3 sin 0.6 = 1.7
+  v.projection = Projection::Perspective;
+  v.eye_distance = 8.0;
+  ASSERT_GT(det3(v.rotation), 0.0);
+  EXPECT_EQ(jones(must_analyse(c, v)), base);
+  v.eye_distance = 1.7;
+  EXPECT_EQ(jones(must_analyse(c, v)), base);
+  for (double eye : {1.0, 0.3, 0.1}) {
+    v.eye_distance = eye;
+    std::string err;
+    const auto d = analyse({&c}, v, &err);
+    EXPECT_FALSE(d) << "eye at w = " << eye << ": " << (d ? to_string(jones(*d)) : "");
+    EXPECT_NE(err.find("4D eye"), std::string::npos) << err;
+  }
+}
+
 TEST(jones, mirror_image_gives_mirrored_jones) {
   for (const Curve& c : {torus_2q(3), torus_2q(5), figure_eight()}) {
     const Polynomial a = jones(must_analyse(c)), b = jones(must_analyse(mirrored(c)));
