@@ -192,6 +192,10 @@ ShadowPoint project(const View4& view, const glm::dvec4& p) {
   return {glm::dvec3(q) * s, q.w};
 }
 
+bool reaches_eye(const View4& view, const glm::dvec4& p) {
+  return view.projection == Projection::Perspective && !((view.rotation * p).w < view.eye_distance);
+}
+
 glm::dvec3 project_tangent(const View4& view, const glm::dvec4& p, const glm::dvec4& t) {
   const glm::dvec4 dq = view.rotation * t;
   if (view.projection == Projection::Orthographic) return glm::dvec3(dq);

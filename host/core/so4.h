@@ -70,6 +70,9 @@ struct ShadowPoint {
 
 // Projects one point: q = R p; orthographic: (q.x, q.y, q.z); perspective: q.xyz * d/(d - q.w).
 ShadowPoint project(const View4& view, const glm::dvec4& p);
+// Perspective only: p is at or behind the 4D eye (q.w >= d), where project() sends it
+// through infinity; a curve or mesh with such a point has no shadow in this view.
+bool reaches_eye(const View4& view, const glm::dvec4& p);
 // Maps a 4D tangent t at p into the shadow (the projection's Jacobian at p).
 glm::dvec3 project_tangent(const View4& view, const glm::dvec4& p, const glm::dvec4& t);
 

@@ -14,6 +14,7 @@
 #include <array>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <numeric>
 #include <set>
@@ -890,6 +891,16 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Shadow
     d.problem = "the mesh names vertices it does not have";
     return d;
   }
+  // Perspective: a vertex at or behind the 4D eye is sent through infinity, so the
+  // projected mesh is no shadow of the surface (its folds and overlaps would be blamed).
+  for (const glm::dvec4& p : s.positions)
+    if (reaches_eye(view, p)) {
+      char why[160];
+      std::snprintf(why, sizeof why, "a vertex at w = %.3g, the eye at w = %.3g", (view.rotation * p).w, view.eye_distance);
+      d.problem = "not a generic view: the surface reaches the 4D eye (" + std::string(why) +
+                  "), so its perspective shadow is not a map of it; move the eye farther out";
+      return d;
+    }
   find_folds(m, &d);
   d.triple_points = triple_points(m, curves);
   if (d.coincident_pairs > 0)

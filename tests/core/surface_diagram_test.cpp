@@ -177,6 +177,25 @@ TEST(surface_diagram, double_curve_counts_agree_across_resolutions) {
   EXPECT_GE(compared, 10);
 }
 
+// Perspective with the 4D eye inside the surface: vertices behind the eye are sent through
+// infinity and the projected mesh is no shadow, so no invariants, and the reason is the eye
+// (not the folds or overlaps the broken projection shows).
+TEST(surface_diagram, a_perspective_view_with_the_surface_reaching_the_eye_has_no_invariants) {
+  const auto spun = surface("spun_knot", res(20, 70));
+  std::mt19937 rng(41);
+  for (double eye : {1.0, 0.5}) {
+    View4 v;
+    v.rotation = test::random_rotation(rng);
+    v.projection = Projection::Perspective;
+    v.eye_distance = eye;
+    const SurfaceDiagram d = surface_diagram(*spun, v);
+    SCOPED_TRACE(text(d));
+    EXPECT_FALSE(d.generic);
+    EXPECT_FALSE(d.has_invariants());
+    EXPECT_NE(d.problem.find("4D eye"), std::string::npos);
+  }
+}
+
 // The Clifford torus (cos u, sin u, cos v, sin v) seen along w: its shadow is an annulus
 // covered twice, folded along two circles. No curve count is given as if it were generic.
 TEST(surface_diagram, identity_view_of_the_clifford_torus_is_not_generic) {

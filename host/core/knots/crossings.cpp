@@ -358,16 +358,14 @@ std::optional<KnotDiagram> analyse(const std::vector<const Curve*>& curves, cons
   for (int c = 0; c < 4; ++c)
     for (int r = 0; r < 4; ++r)
       if (!std::isfinite(view.rotation[c][r])) return fail("crossing analysis: the view rotation is not finite");
-  // Perspective: a point at or behind the 4D eye (w >= d) is sent through infinity, so the
-  // polygon through the projected points is no shadow of the curve. The perturbations keep
-  // w, so this holds for every attempt.
-  if (view.projection == Projection::Perspective)
-    for (size_t c = 0; c < pts.size(); ++c)
-      for (const auto& p : pts[c])
-        if (const double w = (view.rotation * p).w; !(w < view.eye_distance))
-          return fail("crossing analysis: curve " + std::to_string(c) + " reaches the 4D eye (a point at w = " +
-                      fmt_number(w) + ", the eye at w = " + fmt_number(view.eye_distance) +
-                      "): its perspective shadow is not a closed curve; move the eye farther out");
+  // Perspective: the polygon through projected points is the shadow only when no point is
+  // sent through infinity. The perturbations keep w, so this holds for every attempt.
+  for (size_t c = 0; c < pts.size(); ++c)
+    for (const auto& p : pts[c])
+      if (reaches_eye(view, p))
+        return fail("crossing analysis: curve " + std::to_string(c) + " reaches the 4D eye (a point at w = " +
+                    fmt_number((view.rotation * p).w) + ", the eye at w = " + fmt_number(view.eye_distance) +
+                    "): its perspective shadow is not a closed curve; move the eye farther out");
   bool all_closed = true;
   for (const Curve* c : curves) all_closed = all_closed && c->closed;
 
