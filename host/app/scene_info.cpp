@@ -7,6 +7,7 @@
 #include <core/export/atomic_file.h>
 #include <core/export/export.h>
 #include <core/derived_data.h>
+#include <core/knots/curve_embedding.h>
 #include <core/knots/knot_diagram.h>
 #include <core/surface_intersections.h>
 
@@ -89,10 +90,14 @@ json item_info(const SceneItem& it, size_t index, const core::View4& view, const
         // The name is of the 3D shadow in this view: every closed curve in R^4 is unknotted.
         if (in_r4(it)) j["in_r4"] = true;
       }
-      j["embedded"] = true;  // analyse refuses curves whose strands meet
+      j["embedded"] = true;  // a diagram read: no strands meet in the shadow, so none in R^4
       if (d->perturbed) j["note"] = d->note;
     } else {
-      j["embedded"] = false;
+      // No diagram in this view says nothing of the curve itself (its shadow may cross
+      // itself here only, or reach the eye): whether it meets itself in R^4 is asked apart.
+      std::vector<const core::Curve*> curves;
+      for (const auto& c : it.curves) curves.push_back(c.get());
+      j["embedded"] = !core::knots::curves_meet(curves);
       j["note"] = a->error;
     }
   }

@@ -17,6 +17,7 @@ add_library(sb_core STATIC
   knots/signature.cpp
   knots/diagram_drawing.cpp
   knots/colourings.cpp
+  knots/curve_embedding.cpp
 )
 target_include_directories(sb_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(sb_core PUBLIC sb_plugin_api glm::glm OpenMeshCore Threads::Threads sb_bead_relax PRIVATE sb_math sb_warnings

@@ -5,6 +5,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <core/derived_data.h>
 #include <core/knots/knot_diagram.h>
@@ -111,6 +112,21 @@ TEST(scene_info, a_knot_lists_its_colourings_as_surfaces_do) {
   const std::string js = scene_info(h.scene, true, SB_KNOTS_TABLE);
   EXPECT_NE(js.find("\"5\": 25"), std::string::npos) << js;
   EXPECT_EQ(d.counts().knot_colourings - before.knot_colourings, 1u);
+}
+
+// A 4D view that flattens a knot's 3-space (xw by a right angle) leaves no diagram: the
+// shadow crosses itself in this view only. The curve itself is still embedded, and --info
+// says so (the note says why there is no diagram).
+TEST(scene_info, a_knot_seen_flattened_by_a_4d_view_has_no_diagram_and_is_still_embedded) {
+  Harness h({"knot", {{"name", "3_1"}}});
+  ASSERT_EQ(h.scene.items().size(), 1u);
+  h.scene.set_rotation(core::plane_rotation(core::Plane::XW, 1.5707963267948966));
+  const nlohmann::json item = nlohmann::json::parse(scene_info(h.scene, true, SB_KNOTS_TABLE))["items"][0];
+  EXPECT_TRUE(item["crossings"].is_null()) << item.dump();
+  EXPECT_EQ(item["embedded"], true) << item.dump();
+  EXPECT_NE(item.value("note", "").find("shadow space"), std::string::npos) << item.dump();
+  const std::string text = scene_info(h.scene, false, SB_KNOTS_TABLE);
+  EXPECT_NE(text.find("  embedded yes\n"), std::string::npos) << text;
 }
 
 // A scene whose knot codes are malformed or not a planar diagram: each such item is refused

@@ -1,6 +1,7 @@
 // Tests of host/core/knots: crossings, writhe, codes, degenerate views, Jones, Alexander,
 // identification. Reference values: tests/data/knots/reference.json (Regina 7.3).
 #include "core/knots/knot_diagram.h"
+#include "core/knots/curve_embedding.h"
 
 #include <cmath>
 #include <fstream>
@@ -208,6 +209,24 @@ TEST(analyse, real_self_intersection_is_an_error_not_a_code) {
   const auto d = analyse({&c}, View4{}, &err);
   EXPECT_FALSE(d.has_value());
   EXPECT_NE(err.find("intersects itself"), std::string::npos) << err;
+}
+
+// curves_meet is the curve's own fact, whatever the view: the planar figure-of-eight
+// meets itself, the trefoil does not, nor does it when squashed flat in x (a shadow that a
+// 4D view would flatten), and two linked circles do not meet each other.
+TEST(curves_meet, finds_a_real_self_intersection_and_no_other) {
+  const Curve eight = closed_curve([](double t) { return glm::dvec3(std::sin(t), std::sin(t) * std::cos(t), 0.0); }, 200);
+  EXPECT_TRUE(curves_meet({&eight}));
+  const Curve trefoil = torus_2q(3, 300);
+  EXPECT_FALSE(curves_meet({&trefoil}));
+  Curve squashed = trefoil;
+  for (auto& p : squashed.positions) p.x *= 1e-6;
+  EXPECT_FALSE(curves_meet({&squashed}));
+  const Curve a = closed_curve([](double t) { return glm::dvec3(std::cos(t), std::sin(t), 0.0); }, 64),
+              b = closed_curve([](double t) { return glm::dvec3(1 + std::cos(t), 0.0, std::sin(t)); }, 64);
+  EXPECT_FALSE(curves_meet({&a, &b}));
+  const Curve c = closed_curve([](double t) { return glm::dvec3(1 + std::cos(t), std::sin(t), 0.0); }, 64);
+  EXPECT_TRUE(curves_meet({&a, &c}));  // coplanar circles crossing in two points
 }
 
 TEST(analyse, bad_input_gets_a_clear_error) {
