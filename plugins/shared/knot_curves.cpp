@@ -25,6 +25,11 @@ struct Braid {
   const char* name;
   int strands;
   std::vector<int> word;  // +i = sigma_i, -i = sigma_i^-1 (1-based, KnotInfo's notation)
+  // The fewest points whose arc-length samples still draw this knot: with fewer, straight
+  // pieces cut its strands through each other (9_33 at 20 points is 5_2, 8_18 at 25 a
+  // trefoil). Measured with margin; tests/core/knots/census_test.cpp names every count from
+  // it to 400.
+  uint32_t min_points = 16;
 };
 
 // Braid words: KnotInfo's braid notation (3_1 .. 8_19), checked against reference.json by
@@ -36,14 +41,14 @@ const std::vector<Braid>& catalogue() {
       {"3_1", 2, {1, 1, 1}},
       {"4_1", 3, {1, -2, 1, -2}},
       {"5_1", 2, {1, 1, 1, 1, 1}},
-      {"5_2", 3, {1, 1, 1, 2, -1, 2}},
-      {"6_1", 4, {1, 1, 2, -1, -3, 2, -3}},
-      {"6_2", 3, {1, 1, 1, -2, 1, -2}},
-      {"6_3", 3, {1, 1, -2, 1, -2, -2}},
+      {"5_2", 3, {1, 1, 1, 2, -1, 2}, 24},
+      {"6_1", 4, {1, 1, 2, -1, -3, 2, -3}, 40},
+      {"6_2", 3, {1, 1, 1, -2, 1, -2}, 24},
+      {"6_3", 3, {1, 1, -2, 1, -2, -2}, 24},
       {"7_1", 2, {1, 1, 1, 1, 1, 1, 1}},
-      {"8_18", 3, {1, -2, 1, -2, 1, -2, 1, -2}},
+      {"8_18", 3, {1, -2, 1, -2, 1, -2, 1, -2}, 32},
       {"8_19", 3, {1, 2, 1, 2, 1, 2, 1, 2}},
-      {"9_33", 4, {2, 2, -1, 2, -1, -3, 2, -1, -3}},
+      {"9_33", 4, {2, 2, -1, 2, -1, -3, 2, -1, -3}, 40},
   };
   return c;
 }
@@ -196,6 +201,11 @@ bool knot_curve(const std::string& name, bool mirror, uint32_t points, std::vect
     return fail(error, xyz, "knot_curve: unknown knot '" + name + "' (known: " + list + ")");
   }
   const Braid& b = *std::find_if(catalogue().begin(), catalogue().end(), [&](const Braid& k) { return name == k.name; });
+  if (points < b.min_points)
+    return fail(error, xyz,
+                "knot_curve: " + std::to_string(points) + " points would draw another knot than " + name +
+                    " (straight pieces between so few samples cut its strands through each other); at least " +
+                    std::to_string(b.min_points) + " are needed");
   const std::vector<Closure> cs = closures(b);
   const Closure& c = cs.front();  // a knot: one cycle
   *xyz = sample_by_arc_length([&](double u, double* p) { eval(c, u, p); }, double(c.start.size()), points);

@@ -15,7 +15,9 @@ namespace sb::knots {
 // Catalogue names in Rolfsen order: "0_1", "3_1", "4_1", ..., "9_33".
 std::vector<std::string> knot_names();
 
-// The catalogue knot `name` as a smooth closed curve of `points` points (>= 16) in R^3,
+// The catalogue knot `name` as a smooth closed curve of `points` points in R^3 (at least
+// 16, and up to 40 for the knots whose polygon through fewer samples is another knot:
+// the error says how many),
 // written to *xyz as x0 y0 z0 x1 y1 z1 ... (the last point does not repeat the first;
 // the curve is closed). mirror negates z (the mirror image). The curve is scaled to fit
 // roughly in [-1.5, 1.5]^3. Returns false and sets *error (a sentence naming the

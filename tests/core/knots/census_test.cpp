@@ -306,6 +306,32 @@ TEST(naming, a_mirrored_knot_is_named_as_the_mirror_image_when_chiral_and_never_
     }
 }
 
+// The catalogue's curves at any point count they accept are their knots: a polygon through
+// too few samples cuts strands through each other (9_33 at 20 points was 5_2, 8_18 at 25
+// a trefoil), so those counts are refused with the count that is needed. Every count from
+// the least accepted to 64, then every 29th to 400, is named (fast path) as itself.
+TEST(naming, every_point_count_a_catalogue_knot_accepts_draws_that_knot) {
+  std::mt19937_64 rng(61);
+  for (const std::string& name : sb::knots::knot_names()) {
+    std::vector<double> xyz;
+    std::string err;
+    uint32_t least = 16;
+    while (!sb::knots::knot_curve(name, false, least, &xyz, &err)) {
+      EXPECT_NE(err.find("at least"), std::string::npos) << name << ": " << err;
+      ASSERT_LT(++least, 400u) << name << ": " << err;
+    }
+    for (uint32_t points = least; points <= 400; points += points < 64 ? 1 : 29) {
+      ASSERT_TRUE(sb::knots::knot_curve(name, false, points, &xyz, &err)) << name << " at " << points << ": " << err;
+      const Curve c = curve_of(xyz);
+      const auto d = analyse({&c}, random_view(rng), &err);
+      ASSERT_TRUE(d) << name << " at " << points << ": " << err;
+      const KnotIdentity id = identify_diagram(*d, jones(*d), alexander(*d), SB_KNOT_CENSUS, false, false);
+      const bool among = std::find(id.candidates.begin(), id.candidates.end(), name) != id.candidates.end();
+      EXPECT_TRUE(id.name == name || among) << name << " at " << points << " points: " << id.verdict;
+    }
+  }
+}
+
 // A messy view's diagram, simplified by Reidemeister moves, drawn in the plane: the drawing
 // has the simplified diagram's crossings and its own analysis names the same knot.
 TEST(naming, the_simplified_diagram_of_a_messy_view_is_drawn_with_its_own_crossings_and_names_the_knot) {
