@@ -919,8 +919,10 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Shadow
   b.build_sheets();
   std::vector<Relation> rels;
   std::vector<double> splits;
+  bool sides_flip = false;
   for (size_t ci = 0; ci < curves.size() && b.problem.empty(); ++ci) {
     const ShadowCurve& c = curves[ci];
+    Relation last{UINT32_MAX, UINT32_MAX, UINT32_MAX};
     for (size_t k = 0; k < segment_count(c); ++k) {
       const uint32_t A = b.labels[ci].over[k], B = b.labels[ci].under[k];
       const dvec3 p0 = c.points[k], p1 = c.points[seg_end_point(c, k)];
@@ -928,7 +930,8 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Shadow
       const glm::u32vec3 &ta = s.triangles[A], &tb = s.triangles[B];
       const dvec3 na = double(m.orientation[A]) * glm::cross(m.p[ta.y] - m.p[ta.x], m.p[ta.z] - m.p[ta.x]);
       const dvec3 nb = glm::cross(m.p[tb.y] - m.p[tb.x], m.p[tb.z] - m.p[tb.x]);
-      const bool front_left = glm::dot(na, glm::cross(nb, p1 - p0)) > 0;
+      const double side = glm::dot(na, glm::cross(nb, p1 - p0));
+      const bool front_left = side > 0;
       // One relation per piece of the segment between the triple points on it: where it
       // passes under a break of the over sheet or crosses another cut of the under one
       // (a coarse mesh puts several on one segment; the midpoint alone would miss pieces).
@@ -948,9 +951,25 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Shadow
         const uint32_t over = b.sheet_at(A, x);
         uint32_t left = 0, right = 0;
         if (!b.sides_at(B, chord, seg_in_chord + f, &left, &right)) left = right = b.sheet_at(B, x);
-        rels.push_back({over, front_left ? right : left, front_left ? left : right});
+        const Relation r{over, front_left ? right : left, front_left ? left : right};
+        // Along a double curve the over sheet's normal points to the same side of the under
+        // sheet: two pieces in a row with the same three sheets and back and front swapped
+        // mean a side was misread (seen in views near the axes: one segment of eighty), and
+        // one such relation changes the group; the colourings, blind to the order, do not
+        // show it, the Alexander polynomial does (the spun trefoil's came out 1).
+        if (last.over == r.over && r.back != r.front && last.back == r.front && last.front == r.back)
+          sides_flip = true;
+        last = r;
+        rels.push_back(r);
       }
     }
+  }
+  if (b.problem.empty() && sides_flip) {
+    d.generic = false;
+    d.problem = "not a generic view: the sides of the sheets read along a double curve swap from one piece to the "
+                "next, so the relations read there are not the surface's";
+    d.sheets = 0;
+    return d;
   }
   if (!b.problem.empty()) {
     d.problem = b.problem;

@@ -177,6 +177,31 @@ TEST(surface_diagram, double_curve_counts_agree_across_resolutions) {
   EXPECT_GE(compared, 10);
 }
 
+// Views near the axes (right angles in several planes, nudged by 1e-4): one piece of a
+// double curve of the spun trefoil read its sheets' sides swapped, and the Alexander
+// polynomial came out 1 while the 3-colourings (blind to that order) were the trefoil's.
+// Such a view now says it is not generic; any invariants it gives are the spun trefoil's.
+TEST(surface_diagram, a_view_near_the_axes_gives_the_spun_trefoils_invariants_or_none) {
+  std::string err;
+  const auto r = parse_view("xy=0.01,yz=-3.141492653589793,zx=-1.5707963267948966,xw=-1.5707963267948966,"
+                            "yw=0.0001,zw=-1.5706963267948966",
+                            &err);
+  ASSERT_TRUE(r) << err;
+  View4 v;
+  v.rotation = *r;
+  for (const Params& p : {res(20, 70), res(28, 100)}) {
+    const SurfaceDiagram d = surface_diagram(*surface("spun_knot", p), v);
+    SCOPED_TRACE(text(d));
+    if (!d.has_invariants()) {
+      EXPECT_NE(d.problem.find("not a generic view"), std::string::npos);
+      continue;
+    }
+    EXPECT_EQ(count_for(d, 3), 9u);
+    ASSERT_TRUE(d.alexander);
+    EXPECT_EQ(d.alexander->coeffs, (std::vector<long long>{1, -1, 1}));
+  }
+}
+
 // Perspective with the 4D eye inside the surface: vertices behind the eye are sent through
 // infinity and the projected mesh is no shadow, so no invariants, and the reason is the eye
 // (not the folds or overlaps the broken projection shows).
