@@ -226,6 +226,15 @@ bool torus_knot_curve(int p, int q, double R, double r, uint32_t points, std::ve
                     " are not coprime (gcd " + std::to_string(gcd(p, q)) + "): T(p,q) would be a link, not a knot");
   if (!(r > 0 && R > r)) return fail(error, xyz, "torus_knot_curve: need R > r > 0 for an embedded torus");
   if (points < 16) return fail(error, xyz, "torus_knot_curve: at least 16 points are needed");
+  // Four samples per turn of the larger winding keep each chord within a quarter turn both
+  // about the axis and about the tube, so it cannot cut across the neighbouring strands:
+  // T(2,11) at 16 points was 5_1.
+  const uint32_t least = 4 * uint32_t(std::max(std::abs(p), std::abs(q)));
+  if (points < least)
+    return fail(error, xyz,
+                "torus_knot_curve: T(" + std::to_string(p) + "," + std::to_string(q) + ") at " + std::to_string(points) +
+                    " points would be another knot (straight pieces that long cut across its strands); at least " +
+                    std::to_string(least) + " are needed");
   // (R + r cos qt) cos pt, (R + r cos qt) sin pt, -r sin qt: p turns about the z axis,
   // q about the core circle.
   *xyz = sample_by_arc_length(

@@ -29,7 +29,8 @@ bool knot_curve(const std::string& name, bool mirror, uint32_t points, std::vect
 // (R + r cos(q t)) cos(p t), (R + r cos(q t)) sin(p t), -r sin(q t), t in [0, 2 pi): for
 // p, q > 0 the closure of the positive braid (sigma_1 ... sigma_{p-1})^q, the chirality of
 // reference.json (T(2,3) = 3_1 there); q < 0 gives the mirror image.
-// p winds around the axis (z), q around the tube. Requires gcd(p,q) = 1, p >= 1 and
+// p winds around the axis (z), q around the tube. At least 4 max(|p|, |q|) points (fewer
+// draw another knot). Requires gcd(p,q) = 1, p >= 1 and
 // q >= 1 (q = 1 or p = 1 gives the unknot); false and *error otherwise.
 bool torus_knot_curve(int p, int q, double R, double r, uint32_t points, std::vector<double>* xyz,
                       std::string* error);

@@ -332,6 +332,31 @@ TEST(naming, every_point_count_a_catalogue_knot_accepts_draws_that_knot) {
   }
 }
 
+// Torus knots at the fewest points they accept (4 per turn of the larger winding) and a
+// few more are the torus knot sampled finely (the same Jones polynomial); fewer are refused
+// (T(2,11) at 16 points was 5_1).
+TEST(naming, a_torus_knot_at_any_point_count_it_accepts_is_that_torus_knot) {
+  std::mt19937_64 rng(62);
+  std::vector<double> xyz;
+  std::string err;
+  EXPECT_FALSE(sb::knots::torus_knot_curve(2, 11, 2.0, 0.7, 16, &xyz, &err));
+  EXPECT_NE(err.find("at least 44"), std::string::npos) << err;
+  for (const auto& [p, q] : std::vector<std::pair<int, int>>{{2, 3}, {2, 7}, {2, 11}, {2, 13}, {3, 4}, {3, 5}, {3, 7}, {4, 5}}) {
+    auto jones_at = [&](uint32_t points) {
+      EXPECT_TRUE(sb::knots::torus_knot_curve(p, q, 2.0, 0.7, points, &xyz, &err)) << err;
+      const Curve c = curve_of(xyz);
+      const auto d = analyse({&c}, random_view(rng), &err);
+      EXPECT_TRUE(d) << err;
+      return d ? jones(*d) : Polynomial{};
+    };
+    const Polynomial fine = jones_at(1200);
+    const uint32_t least = std::max(16u, 4 * uint32_t(std::max(p, q)));
+    EXPECT_FALSE(sb::knots::torus_knot_curve(p, q, 2.0, 0.7, least - 1, &xyz, &err));
+    for (uint32_t points : {least, least + 1, least + 3, least + 7, 2 * least})
+      EXPECT_EQ(jones_at(points), fine) << "T(" << p << "," << q << ") at " << points << " points";
+  }
+}
+
 // A messy view's diagram, simplified by Reidemeister moves, drawn in the plane: the drawing
 // has the simplified diagram's crossings and its own analysis names the same knot.
 TEST(naming, the_simplified_diagram_of_a_messy_view_is_drawn_with_its_own_crossings_and_names_the_knot) {
