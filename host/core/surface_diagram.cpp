@@ -919,6 +919,21 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Shadow
   b.build_sheets();
   std::vector<Relation> rels;
   std::vector<double> splits;
+  // Per chord: the over sheets' normals against the under sheet's left, summed along it
+  // (weighted by length, so a short step back is outvoted by the chord it lies in).
+  std::vector<double> chord_side(b.chords.size(), 0.0);
+  for (size_t ci = 0; ci < curves.size() && b.problem.empty(); ++ci) {
+    const ShadowCurve& c = curves[ci];
+    for (size_t k = 0; k < segment_count(c); ++k) {
+      const uint32_t A = b.labels[ci].over[k], B = b.labels[ci].under[k];
+      const glm::u32vec3 &ta = s.triangles[A], &tb = s.triangles[B];
+      const dvec3 na = double(m.orientation[A]) * glm::cross(m.p[ta.y] - m.p[ta.x], m.p[ta.z] - m.p[ta.x]);
+      const dvec3 nb = glm::cross(m.p[tb.y] - m.p[tb.x], m.p[tb.z] - m.p[tb.x]);
+      const dvec3 d = c.points[seg_end_point(c, k)] - c.points[k];
+      const double scale = glm::length(na) * glm::length(nb);
+      if (scale > 0) chord_side[b.labels[ci].chord_of[k]] += glm::dot(na, glm::cross(nb, d)) / scale;
+    }
+  }
   bool sides_flip = false;
   for (size_t ci = 0; ci < curves.size() && b.problem.empty(); ++ci) {
     const ShadowCurve& c = curves[ci];
@@ -926,12 +941,11 @@ SurfaceDiagram surface_diagram(const Surface& s, const View4& view, const Shadow
     for (size_t k = 0; k < segment_count(c); ++k) {
       const uint32_t A = b.labels[ci].over[k], B = b.labels[ci].under[k];
       const dvec3 p0 = c.points[k], p1 = c.points[seg_end_point(c, k)];
-      // Front: the under side that the over sheet's (oriented) normal points to.
-      const glm::u32vec3 &ta = s.triangles[A], &tb = s.triangles[B];
-      const dvec3 na = double(m.orientation[A]) * glm::cross(m.p[ta.y] - m.p[ta.x], m.p[ta.z] - m.p[ta.x]);
-      const dvec3 nb = glm::cross(m.p[tb.y] - m.p[tb.x], m.p[tb.z] - m.p[tb.x]);
-      const double side = glm::dot(na, glm::cross(nb, p1 - p0));
-      const bool front_left = side > 0;
+      // Front: the under side that the over sheet's (oriented) normal points to. The
+      // chord's left and right (sides_at) are its faces as a whole, so the side is judged
+      // for the whole chord: a chained double curve can step back along one short
+      // segment, whose own direction would read the sides swapped.
+      const bool front_left = chord_side[b.labels[ci].chord_of[k]] > 0;
       // One relation per piece of the segment between the triple points on it: where it
       // passes under a break of the over sheet or crosses another cut of the under one
       // (a coarse mesh puts several on one segment; the midpoint alone would miss pieces).

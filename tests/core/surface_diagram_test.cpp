@@ -177,10 +177,10 @@ TEST(surface_diagram, double_curve_counts_agree_across_resolutions) {
   EXPECT_GE(compared, 10);
 }
 
-// Views near the axes (right angles in several planes, nudged by 1e-4): one piece of a
-// double curve of the spun trefoil read its sheets' sides swapped, and the Alexander
-// polynomial came out 1 while the 3-colourings (blind to that order) were the trefoil's.
-// Such a view now says it is not generic; any invariants it gives are the spun trefoil's.
+// Views near the axes (right angles in several planes, nudged by 1e-4), and the untying
+// demonstration's: one piece of a double curve of the spun trefoil read its sheets' sides
+// swapped, and the Alexander polynomial came out 1 while the 3-colourings (blind to that
+// order) were the trefoil's. Any invariants such a view gives are the spun trefoil's.
 TEST(surface_diagram, a_view_near_the_axes_gives_the_spun_trefoils_invariants_or_none) {
   std::string err;
   const auto r = parse_view("xy=0.01,yz=-3.141492653589793,zx=-1.5707963267948966,xw=-1.5707963267948966,"
@@ -200,6 +200,17 @@ TEST(surface_diagram, a_view_near_the_axes_gives_the_spun_trefoils_invariants_or
     ASSERT_TRUE(d.alexander);
     EXPECT_EQ(d.alexander->coeffs, (std::vector<long long>{1, -1, 1}));
   }
+  // The untying demonstration's scene (16 x 80, xw = 0.6, yz = 0.4): a double curve steps
+  // back along one short segment there; the chord it lies in decides the side, and the
+  // view is generic with the spun trefoil's polynomial (it read 1).
+  const auto r2 = parse_view("xw=0.6,yz=0.4", &err);
+  ASSERT_TRUE(r2) << err;
+  v.rotation = *r2;
+  const SurfaceDiagram demo = surface_diagram(*surface("spun_knot", res(16, 80)), v);
+  ASSERT_TRUE(demo.has_invariants()) << text(demo);
+  EXPECT_EQ(count_for(demo, 3), 9u);
+  ASSERT_TRUE(demo.alexander);
+  EXPECT_EQ(demo.alexander->coeffs, (std::vector<long long>{1, -1, 1})) << text(demo);
 }
 
 // Perspective with the 4D eye inside the surface: vertices behind the eye are sent through
