@@ -177,6 +177,61 @@ TEST(surface_diagram, double_curve_counts_agree_across_resolutions) {
   EXPECT_GE(compared, 10);
 }
 
+// Views near the axes (right angles in several planes, nudged by 1e-4), and the untying
+// demonstration's: one piece of a double curve of the spun trefoil read its sheets' sides
+// swapped, and the Alexander polynomial came out 1 while the 3-colourings (blind to that
+// order) were the trefoil's. Any invariants such a view gives are the spun trefoil's.
+TEST(surface_diagram, a_view_near_the_axes_gives_the_spun_trefoils_invariants_or_none) {
+  std::string err;
+  const auto r = parse_view("xy=0.01,yz=-3.141492653589793,zx=-1.5707963267948966,xw=-1.5707963267948966,"
+                            "yw=0.0001,zw=-1.5706963267948966",
+                            &err);
+  ASSERT_TRUE(r) << err;
+  View4 v;
+  v.rotation = *r;
+  for (const Params& p : {res(20, 70), res(28, 100)}) {
+    const SurfaceDiagram d = surface_diagram(*surface("spun_knot", p), v);
+    SCOPED_TRACE(text(d));
+    if (!d.has_invariants()) {
+      EXPECT_NE(d.problem.find("not a generic view"), std::string::npos);
+      continue;
+    }
+    EXPECT_EQ(count_for(d, 3), 9u);
+    ASSERT_TRUE(d.alexander);
+    EXPECT_EQ(d.alexander->coeffs, (std::vector<long long>{1, -1, 1}));
+  }
+  // The untying demonstration's scene (16 x 80, xw = 0.6, yz = 0.4): a double curve steps
+  // back along one short segment there; the chord it lies in decides the side, and the
+  // view is generic with the spun trefoil's polynomial (it read 1).
+  const auto r2 = parse_view("xw=0.6,yz=0.4", &err);
+  ASSERT_TRUE(r2) << err;
+  v.rotation = *r2;
+  const SurfaceDiagram demo = surface_diagram(*surface("spun_knot", res(16, 80)), v);
+  ASSERT_TRUE(demo.has_invariants()) << text(demo);
+  EXPECT_EQ(count_for(demo, 3), 9u);
+  ASSERT_TRUE(demo.alexander);
+  EXPECT_EQ(demo.alexander->coeffs, (std::vector<long long>{1, -1, 1})) << text(demo);
+}
+
+// Perspective with the 4D eye inside the surface: vertices behind the eye are sent through
+// infinity and the projected mesh is no shadow, so no invariants, and the reason is the eye
+// (not the folds or overlaps the broken projection shows).
+TEST(surface_diagram, a_perspective_view_with_the_surface_reaching_the_eye_has_no_invariants) {
+  const auto spun = surface("spun_knot", res(20, 70));
+  std::mt19937 rng(41);
+  for (double eye : {1.0, 0.5}) {
+    View4 v;
+    v.rotation = test::random_rotation(rng);
+    v.projection = Projection::Perspective;
+    v.eye_distance = eye;
+    const SurfaceDiagram d = surface_diagram(*spun, v);
+    SCOPED_TRACE(text(d));
+    EXPECT_FALSE(d.generic);
+    EXPECT_FALSE(d.has_invariants());
+    EXPECT_NE(d.problem.find("4D eye"), std::string::npos);
+  }
+}
+
 // The Clifford torus (cos u, sin u, cos v, sin v) seen along w: its shadow is an annulus
 // covered twice, folded along two circles. No curve count is given as if it were generic.
 TEST(surface_diagram, identity_view_of_the_clifford_torus_is_not_generic) {

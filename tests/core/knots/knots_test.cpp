@@ -1,6 +1,7 @@
 // Tests of host/core/knots: crossings, writhe, codes, degenerate views, Jones, Alexander,
 // identification. Reference values: tests/data/knots/reference.json (Regina 7.3).
 #include "core/knots/knot_diagram.h"
+#include "core/knots/curve_embedding.h"
 
 #include <cmath>
 #include <fstream>
@@ -210,6 +211,24 @@ TEST(analyse, real_self_intersection_is_an_error_not_a_code) {
   EXPECT_NE(err.find("intersects itself"), std::string::npos) << err;
 }
 
+// curves_meet is the curve's own fact, whatever the view: the planar figure-of-eight
+// meets itself, the trefoil does not, nor does it when squashed flat in x (a shadow that a
+// 4D view would flatten), and two linked circles do not meet each other.
+TEST(curves_meet, finds_a_real_self_intersection_and_no_other) {
+  const Curve eight = closed_curve([](double t) { return glm::dvec3(std::sin(t), std::sin(t) * std::cos(t), 0.0); }, 200);
+  EXPECT_TRUE(curves_meet({&eight}));
+  const Curve trefoil = torus_2q(3, 300);
+  EXPECT_FALSE(curves_meet({&trefoil}));
+  Curve squashed = trefoil;
+  for (auto& p : squashed.positions) p.x *= 1e-6;
+  EXPECT_FALSE(curves_meet({&squashed}));
+  const Curve a = closed_curve([](double t) { return glm::dvec3(std::cos(t), std::sin(t), 0.0); }, 64),
+              b = closed_curve([](double t) { return glm::dvec3(1 + std::cos(t), 0.0, std::sin(t)); }, 64);
+  EXPECT_FALSE(curves_meet({&a, &b}));
+  const Curve c = closed_curve([](double t) { return glm::dvec3(1 + std::cos(t), std::sin(t), 0.0); }, 64);
+  EXPECT_TRUE(curves_meet({&a, &c}));  // coplanar circles crossing in two points
+}
+
 TEST(analyse, bad_input_gets_a_clear_error) {
   Curve c;
   c.closed = true;
@@ -248,6 +267,64 @@ TEST(jones, torus_knots_and_figure_eight_match_reference_in_20_random_so4_views)
   check_random_views(torus_2q(3, 300), "3_1", 1);
   check_random_views(torus_2q(5, 300), "5_1", 2);
   check_random_views(figure_eight(300), "4_1", 3);
+}
+
+// Views that all but flatten a 3D curve's shadow (a plane through w turned by nearly a
+// right angle: det of the 3x3 block tiny, of either sign): the shadow is still the curve's
+// image under that block, so its Jones polynomial is the curve's when det > 0 and the
+// mirror's when det < 0, or, where the shadow is too flat to read, no diagram and a reason.
+// Never the other chirality.
+TEST(jones, nearly_flattening_4d_views_keep_the_shadows_chirality) {
+  std::mt19937_64 rng(2718);
+  std::uniform_real_distribution<double> ang(-PI, PI);
+  int read = 0, total = 0;
+  for (const Curve& c : {torus_2q(3, 300), torus_2q(5, 300), figure_eight(300)}) {
+    const Polynomial base = jones(must_analyse(c));
+    for (Plane flat : {Plane::XW, Plane::YW, Plane::ZW})
+      for (double delta : {1e-5, 1e-6, 1e-7, 1e-8, 1e-9})
+        for (double side : {-1.0, 1.0}) {
+          View4 v;
+          v.rotation = plane_rotation(flat, PI / 2 + side * delta) *
+                       so4_from_angles({ang(rng), ang(rng), ang(rng), 0.0, 0.0, 0.0});
+          const double det = det3(v.rotation);
+          ++total;
+          std::string err;
+          const auto d = analyse({&c}, v, &err);
+          if (!d) {
+            EXPECT_FALSE(err.empty());
+            continue;
+          }
+          ++read;
+          EXPECT_EQ(jones(*d), det > 0 ? base : mirror(base))
+              << "det " << det << " delta " << delta << " (" << d->crossings.size() << " crossings): " << d->note;
+        }
+  }
+  EXPECT_GE(read, total / 2) << "of " << total << " nearly flat views";
+}
+
+// Perspective: the shadow of a curve wholly in front of the 4D eye is its image under a
+// projective map, the knot itself (det > 0 here), however near the eye. A curve reaching
+// the eye has no closed shadow, so no diagram is read from it: the polygon through its
+// projected points is no image of the curve (with the eye at w = 0.3 or 0.1 it is an
+// unknot's diagram).
+TEST(analyse, a_perspective_view_with_the_curve_reaching_the_eye_is_refused) {
+  const Curve c = torus_2q(3, 300);  // |x| <= 3
+  const Polynomial base = jones(must_analyse(c));
+  View4 v;
+  v.rotation = plane_rotation(Plane::XW, 0.6) * plane_rotation(Plane::YZ, 0.3);  // w up to 3 sin 0.6 = 1.7
+  v.projection = Projection::Perspective;
+  v.eye_distance = 8.0;
+  ASSERT_GT(det3(v.rotation), 0.0);
+  EXPECT_EQ(jones(must_analyse(c, v)), base);
+  v.eye_distance = 1.7;
+  EXPECT_EQ(jones(must_analyse(c, v)), base);
+  for (double eye : {1.0, 0.3, 0.1}) {
+    v.eye_distance = eye;
+    std::string err;
+    const auto d = analyse({&c}, v, &err);
+    EXPECT_FALSE(d) << "eye at w = " << eye << ": " << (d ? to_string(jones(*d)) : "");
+    EXPECT_NE(err.find("4D eye"), std::string::npos) << err;
+  }
 }
 
 TEST(jones, mirror_image_gives_mirrored_jones) {
