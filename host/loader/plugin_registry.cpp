@@ -160,6 +160,84 @@ std::string check_library_file(const std::string& path) {
   return "";
 }
 
+// [SECTION] checks after dlopen
+// The descriptor is the plugin's data: a hostile or broken one may point anywhere. Before
+// the host reads a string or calls create, each pointer must lie inside the library's own
+// mapped segments: create in an executable one, each string in a readable one with its
+// NUL before the segment ends. A pointer past them would be a crash in the host (reading
+// a name for the plugin list, calling create), not a refusal.
+struct Segment {
+  uintptr_t begin = 0, end = 0;
+  bool executable = false;
+};
+
+struct SegmentSearch {
+  uintptr_t base = 0;
+  std::vector<Segment>* out = nullptr;
+  bool found = false;
+};
+
+// The PT_LOAD segments of the library dlopen gave handle for; empty when they cannot be found.
+std::vector<Segment> library_segments(void* handle) {
+  std::vector<Segment> segments;
+  link_map* lm = nullptr;
+  if (dlinfo(handle, RTLD_DI_LINKMAP, &lm) != 0 || !lm) return segments;
+  SegmentSearch search{uintptr_t(lm->l_addr), &segments, false};
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void* data) -> int {
+        auto* s = static_cast<SegmentSearch*>(data);
+        if (uintptr_t(info->dlpi_addr) != s->base || s->found) return 0;
+        for (ElfW(Half) i = 0; i < info->dlpi_phnum; ++i) {
+          const ElfW(Phdr)& ph = info->dlpi_phdr[i];
+          if (ph.p_type != PT_LOAD || !(ph.p_flags & PF_R)) continue;
+          const uintptr_t begin = uintptr_t(info->dlpi_addr) + uintptr_t(ph.p_vaddr);
+          s->out->push_back({begin, begin + uintptr_t(ph.p_memsz), (ph.p_flags & PF_X) != 0});
+        }
+        s->found = !s->out->empty();
+        return s->found ? 1 : 0;
+      },
+      &search);
+  return segments;
+}
+
+const Segment* segment_holding(const std::vector<Segment>& segments, const void* p, size_t bytes) {
+  const uintptr_t a = uintptr_t(p);
+  for (const Segment& s : segments)
+    if (a >= s.begin && a < s.end && bytes <= s.end - a) return &s;
+  return nullptr;
+}
+
+// "" when the string field is null (allowed where the caller says) or a NUL-terminated
+// string inside the library, else the refusal reason.
+std::string string_problem(const std::vector<Segment>& segments, const char* field, const char* text) {
+  if (!text) return "";
+  const Segment* s = segment_holding(segments, text, 1);
+  if (!s) return std::string("descriptor's ") + field + " points outside the library";
+  if (!std::memchr(text, '\0', s->end - uintptr_t(text)))
+    return std::string("descriptor's ") + field + " is not a terminated string";
+  return "";
+}
+
+// "" when the descriptor and its strings lie inside the library, else the reason.
+std::string descriptor_strings_problem(const std::vector<Segment>& segments, const SbPluginDescriptor* d) {
+  if (segments.empty()) return "";  // nothing to check against (not expected on Linux)
+  if (!segment_holding(segments, d, SB_PLUGIN_DESCRIPTOR_MIN_SIZE)) return "descriptor does not lie inside the library";
+  const struct {
+    const char* field;
+    const char* text;
+  } strings[] = {{"id", d->id}, {"name", d->name}, {"version", d->version}, {"description", d->description}};
+  for (const auto& s : strings)
+    if (std::string why = string_problem(segments, s.field, s.text); !why.empty()) return why;
+  return "";
+}
+
+// True when fn is code of the library (or nothing can be checked).
+bool is_library_code(const std::vector<Segment>& segments, const void* fn) {
+  if (segments.empty()) return true;
+  const Segment* s = segment_holding(segments, fn, 1);
+  return s && s->executable;
+}
+
 bool valid_id(const char* id) {
   if (!id || !*id) return false;
   for (const char* c = id; *c; ++c) {
@@ -220,6 +298,8 @@ void PluginRegistry::load_file(const std::string& path) {
   if (d->struct_size < SB_PLUGIN_DESCRIPTOR_MIN_SIZE)
     return refuse("descriptor too short (" + std::to_string(d->struct_size) + " bytes, need " +
                   std::to_string(SB_PLUGIN_DESCRIPTOR_MIN_SIZE) + ")");
+  const std::vector<Segment> segments = library_segments(handle);
+  if (std::string why = descriptor_strings_problem(segments, d); !why.empty()) return refuse(std::move(why));
   if (!d->id) return refuse("descriptor has a null id");
   if (!valid_id(d->id)) return refuse(std::string("descriptor id '") + d->id + "' is not [a-z0-9_]{1,64}");
   rec.id = d->id;
@@ -230,6 +310,8 @@ void PluginRegistry::load_file(const std::string& path) {
   if (d->kind < SB_KIND_OBJECT || d->kind > SB_KIND_SONIFIER)
     return refuse("unknown plugin kind " + std::to_string(d->kind));
   if (!d->create) return refuse("descriptor has no create function");
+  if (!is_library_code(segments, reinterpret_cast<const void*>(d->create)))
+    return refuse("descriptor's create function is not code in the library");
   if (const PluginRecord* other = find(rec.id))
     return refuse("duplicate id '" + rec.id + "', already loaded from " + other->path);
   rec.descriptor = d;

@@ -66,6 +66,11 @@ TEST(plugin_loading, broken_plugins_are_refused_with_file_and_reason_and_the_res
       {"fixture_duplicate.so", "duplicate id 'flat_torus'"},
       {"fixture_no_entry.so", "no entry symbol"},
       {"fixture_not_elf.so", "not an ELF shared library"},
+      {"fixture_zero_size.so", "descriptor too short (0 bytes)"},
+      {"fixture_future_minor.so", "built for ABI 1.9, newer than this host's 1.1"},
+      {"fixture_dangling_name.so", "descriptor's name points outside the library"},
+      {"fixture_dangling_create.so", "descriptor's create function is not code in the library"},
+      {"fixture_data_create.so", "descriptor's create function is not code in the library"},
   };
   for (const Expect& e : cases) {
     const PluginRecord* r = record_for_file(reg, e.file);
@@ -75,6 +80,9 @@ TEST(plugin_loading, broken_plugins_are_refused_with_file_and_reason_and_the_res
     EXPECT_NE(r->path.find(SB_TEST_FIXTURE_DIR), std::string::npos);
   }
   for (const std::string& id : shipped_ids()) EXPECT_NE(reg.find(id), nullptr) << id;
+  // A longer descriptor than this host's (a later minor's appended fields) is read as far
+  // as this host knows.
+  EXPECT_NE(reg.find("fixture_long"), nullptr);
   // The duplicate did not replace the original.
   EXPECT_EQ(reg.find("flat_torus")->path.find(SB_TEST_FIXTURE_DIR), std::string::npos);
 }
