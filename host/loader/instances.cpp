@@ -100,6 +100,17 @@ class GeometrySink final : public sb::IGeometrySink {
       const SbSurface* s = &copy;
       if (s->dim != 3 && s->dim != 4) return fail("add_surface: dim must be 3 or 4, got " + std::to_string(s->dim));
       if (!s->positions || !s->triangles) return fail("add_surface: null positions or triangles");
+      // Counts first: the arrays are read that far, so a lie would read past them.
+      if (s->vertex_count > MAX_SURFACE_VERTICES)
+        return fail("add_surface: " + std::to_string(s->vertex_count) + " vertices, more than " +
+                    std::to_string(MAX_SURFACE_VERTICES));
+      if (s->triangle_count > MAX_SURFACE_TRIANGLES)
+        return fail("add_surface: " + std::to_string(s->triangle_count) + " triangles, more than " +
+                    std::to_string(MAX_SURFACE_TRIANGLES));
+      // A grid claim the analysis and the exports would trust must be true.
+      if ((s->grid_u || s->grid_v) && uint64_t(s->grid_u) * s->grid_v != s->vertex_count)
+        return fail("add_surface: a " + std::to_string(s->grid_u) + " x " + std::to_string(s->grid_v) +
+                    " grid is not its " + std::to_string(s->vertex_count) + " vertices");
       core::Surface surf;
       surf.name = s->name ? s->name : "surface " + std::to_string(out_->surfaces.size() + 1);
       surf.source_dim = s->dim;
@@ -111,7 +122,11 @@ class GeometrySink final : public sb::IGeometrySink {
       }
       if (s->uv) {
         surf.uv.resize(s->vertex_count);
-        for (uint32_t i = 0; i < s->vertex_count; ++i) surf.uv[i] = {s->uv[2 * i], s->uv[2 * i + 1]};
+        for (uint32_t i = 0; i < s->vertex_count; ++i) {
+          surf.uv[i] = {s->uv[2 * i], s->uv[2 * i + 1]};
+          if (!std::isfinite(surf.uv[i].x) || !std::isfinite(surf.uv[i].y))
+            return fail("add_surface: uv of vertex " + std::to_string(i) + " is not finite");
+        }
       }
       if (s->tangent_u && s->tangent_v) {
         surf.tangent_u.resize(s->vertex_count);
@@ -119,6 +134,8 @@ class GeometrySink final : public sb::IGeometrySink {
         for (uint32_t i = 0; i < s->vertex_count; ++i) {
           surf.tangent_u[i] = read_point(s->tangent_u + size_t(i) * s->dim, s->dim);
           surf.tangent_v[i] = read_point(s->tangent_v + size_t(i) * s->dim, s->dim);
+          if (!finite4(surf.tangent_u[i]) || !finite4(surf.tangent_v[i]))
+            return fail("add_surface: tangent of vertex " + std::to_string(i) + " is not finite");
         }
       }
       surf.triangles.reserve(s->triangle_count);
@@ -127,6 +144,11 @@ class GeometrySink final : public sb::IGeometrySink {
         if (t[0] >= s->vertex_count || t[1] >= s->vertex_count || t[2] >= s->vertex_count)
           return fail("add_surface: triangle " + std::to_string(f) + " names a vertex past " +
                       std::to_string(s->vertex_count));
+        // A triangle through one vertex twice has no face: no normal, no orientation, and
+        // the intersection analysis would meet it as a sliver along its one edge.
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
+          return fail("add_surface: triangle " + std::to_string(f) + " repeats a vertex (" + std::to_string(t[0]) +
+                      ", " + std::to_string(t[1]) + ", " + std::to_string(t[2]) + ")");
         surf.triangles.push_back({t[0], t[1], t[2]});
       }
       surf.grid_u = s->grid_u;
@@ -151,6 +173,9 @@ class GeometrySink final : public sb::IGeometrySink {
       const SbCurve* c = &copy;
       if (c->dim != 3 && c->dim != 4) return fail("add_curve: dim must be 3 or 4, got " + std::to_string(c->dim));
       if (!c->positions || c->point_count < 2) return fail("add_curve: needs at least 2 points");
+      if (c->point_count > MAX_CURVE_POINTS)
+        return fail("add_curve: " + std::to_string(c->point_count) + " points, more than " +
+                    std::to_string(MAX_CURVE_POINTS));
       core::Curve curve;
       curve.name = c->name ? c->name : "curve " + std::to_string(out_->curves.size() + 1);
       curve.source_dim = c->dim;
@@ -160,7 +185,15 @@ class GeometrySink final : public sb::IGeometrySink {
         if (!finite4(p)) return fail("add_curve: point " + std::to_string(i) + " is not finite");
         curve.positions.push_back(p);
       }
-      if (c->arc_length) curve.arc_length.assign(c->arc_length, c->arc_length + c->point_count);
+      if (c->arc_length) {
+        // Cumulative from point 0: finite, starting at 0, never decreasing.
+        for (uint32_t i = 0; i < c->point_count; ++i) {
+          const double s = c->arc_length[i];
+          if (!std::isfinite(s) || (i == 0 ? s != 0.0 : s < c->arc_length[i - 1]))
+            return fail("add_curve: arc_length at point " + std::to_string(i) + " is not a cumulative length");
+        }
+        curve.arc_length.assign(c->arc_length, c->arc_length + c->point_count);
+      }
       out_->curves.push_back(std::move(curve));
       return SB_OK;
     } catch (const std::exception& e) {

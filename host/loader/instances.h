@@ -111,8 +111,18 @@ class PluginHost {
   std::string assets_;
 };
 
+// The most one part a plugin hands in may hold: past these the claimed count is taken as
+// a lie (the host would read that many values from the plugin's arrays) and the part is
+// refused before anything is read. Every shipped object stays well below (docs/ABI.md,
+// "Parameter ranges").
+constexpr uint32_t MAX_SURFACE_VERTICES = 1u << 22;
+constexpr uint32_t MAX_SURFACE_TRIANGLES = 1u << 23;
+constexpr uint32_t MAX_CURVE_POINTS = 1000000;
+
 // [main] Builds an object's geometry; validates what the plugin emitted (dimension,
-// finite coordinates, indices in range). False and *error on failure.
+// counts, finite coordinates, tangents, uv and arc lengths, indices in range, no
+// triangle that repeats a vertex, a grid that matches the vertex count). False and
+// *error on failure.
 bool build_geometry(ObjectInstance& object, core::Geometry* out, std::string* error);
 // [any but haptic] Copies and checks one part a plugin hands in, as build's sink does (the
 // same reasons, e.g. "add_surface: vertex 7 is not finite"). False with *error.
