@@ -10,8 +10,9 @@
 namespace sb::app {
 
 namespace {
-// The same budget the shipped objects keep (docs/ABI.md, "Parameter ranges").
-constexpr uint32_t kMaxVertices = 1u << 22, kMaxTriangles = 1u << 23, kMaxCurvePoints = 1000000;
+// The loader's limits on one part, which build's sink enforces too.
+constexpr uint32_t kMaxVertices = loader::MAX_SURFACE_VERTICES, kMaxTriangles = loader::MAX_SURFACE_TRIANGLES,
+                   kMaxCurvePoints = loader::MAX_CURVE_POINTS;
 
 bool finite(const double* p, size_t n) {
   for (size_t i = 0; i < n; ++i)
