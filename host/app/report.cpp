@@ -41,7 +41,7 @@ std::string Report::to_json() const {
   j["force_n"] = {{"max", force_max_n}};
   j["safety"] = {{"clamped", safety_clamped},   {"faults", safety_faults},
                  {"overruns", safety_overruns}, {"stalls", safety_stalls},
-                 {"device_stalls", device_stalls}, {"heat_invalid", safety_heat_invalid},
+                 {"device_stalls", device_stalls}, {"device_jumps", device_jumps}, {"heat_invalid", safety_heat_invalid},
                  {"rearms", safety_rearms},     {"fault_latched", safety_fault_latched},
                  {"force_cap_n", force_cap_n}};
   j["servo_scheduling"] = servo_scheduling;

@@ -39,6 +39,7 @@ struct Report {
   double force_cap_n = 0;              // the host's force cap in use [N]
   uint64_t events_dropped = 0;
   uint64_t device_stalls = 0;          // ticks whose read_state blocked past the budget (in stalls too)
+  uint64_t device_jumps = 0;           // samples further from the previous one than the device moves in a tick
   uint64_t log_lines_dropped = 0;      // haptic-thread log lines the full ring lost
   std::string servo_scheduling;        // what the servo thread got: "SCHED_FIFO 80, memory locked, core 3"
   std::vector<ReportEvent> events;

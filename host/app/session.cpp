@@ -222,8 +222,9 @@ void Session::remove_sonifier(const std::string& id) {
 
 void Session::check_failed_plugins() {
   if (servo_) {
-    if (sb::IMode* failed = servo_->take_failed_mode(); failed && mode_ && mode_->get() == failed)
-      mode_->disable("tick returned an error");
+    std::string why;
+    if (sb::IMode* failed = servo_->take_failed_mode(&why); failed && mode_ && mode_->get() == failed)
+      mode_->disable(why);
     retire_disabled_plugins();
     settle_parked_devices();
     report_safety_notices();
@@ -431,6 +432,7 @@ bool Session::shutdown(uint64_t log_lines_dropped, const std::function<void(doub
     report_.safety_fault_latched = servo_->fault_latched();
     report_.force_cap_n = servo_->force_cap_n();
     report_.device_stalls = servo_->device_stalls();
+    report_.device_jumps = servo_->device_jumps();
     report_.servo_scheduling = servo_->servo_scheduling();
     report_.log_lines_dropped = log_lines_dropped;
     report_.events_dropped = servo_->dropped_events();

@@ -229,6 +229,7 @@ int32_t ServoLoop::start(RunKind kind) {
   filter_.reset();
   tick_index_ = 0;
   have_last_t_ = false;
+  have_last_position_ = false;
   last_faulted_ = false;
   ticks_done_.store(0, std::memory_order_release);
   quit_.store(false);
@@ -315,7 +316,17 @@ void ServoLoop::run_command(uint64_t ticks, bool quit) {
 
 // [SECTION] Main-thread readers
 
-IMode* ServoLoop::take_failed_mode() { return failed_mode_.exchange(nullptr, std::memory_order_acq_rel); }
+IMode* ServoLoop::take_failed_mode(std::string* why) {
+  IMode* m = failed_mode_.exchange(nullptr, std::memory_order_acq_rel);
+  if (m && why) {
+    const int32_t rc = failed_mode_status_.load(std::memory_order_relaxed);
+    if (failed_mode_wrote_past_.exchange(false, std::memory_order_relaxed))
+      *why = "tick wrote past the SbTickOutput it was given (" + std::to_string(sizeof(SbTickOutput)) + " bytes)";
+    else
+      *why = "tick returned status " + std::to_string(rc) + (rc > 0 || rc < SB_ERR_SIZE ? ", not an SbStatus" : "");
+  }
+  return m;
+}
 
 IDevice* ServoLoop::take_failed_device(std::string* why) {
   IDevice* d = failed_device_.exchange(nullptr, std::memory_order_acq_rel);
@@ -323,8 +334,13 @@ IDevice* ServoLoop::take_failed_device(std::string* why) {
     const std::string span = " on every tick for " + std::to_string(failed_device_ticks_.load()) + " ticks (" +
                              std::to_string(config_.device_fail_s) + " s)";
     const int32_t rc = failed_device_status_.load();
-    if (failed_device_stalled_.load())
+    if (failed_device_wrote_past_.load())
+      *why = "read_state wrote past the SbDeviceState it was given (" + std::to_string(sizeof(SbDeviceState)) +
+             " bytes)";
+    else if (failed_device_stalled_.load())
       *why = "read_state took longer than the tick budget" + span;
+    else if (failed_device_jumped_.load())
+      *why = "read_state gave positions that jump further in one tick than across the device's workspace" + span;
     else if (rc != SB_OK)
       *why = "read_state returned status " + std::to_string(rc) + span;
     else if (failed_device_flags_.load() & SB_STATE_FAULT)
@@ -438,6 +454,17 @@ void ServoLoop::configure_filter_for(const SbDeviceCaps& caps) {
   p.continuous_force_n = force ? std::min(caps.continuous_force_n, p.max_force_n) : 0.0;
   p.reports_heat = (caps.flags & SB_DEVICE_REPORTS_HEAT) != 0;
   filter_.configure(p);
+  // No device moves further in a tick than across its workspace box (a pointer device's
+  // cursor steps once a frame, at most across the window, which is the box), nor half a
+  // metre (a 500 m/s hand at 1 kHz); a box that is no box gives the half metre.
+  double diag2 = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const double e = caps.workspace_max_m[i] - caps.workspace_min_m[i];
+    diag2 += e * e;
+  }
+  const double diag = std::sqrt(diag2);
+  jump_limit_m_ = std::isfinite(diag) && diag > 0.0 ? std::min(diag, 0.5) : 0.5;
+  have_last_position_ = false;
 }
 
 void ServoLoop::apply_requests() {
@@ -517,8 +544,16 @@ void ServoLoop::record_tick_ns(uint64_t ns) {
   if (ns > tick_ns_max_.load(std::memory_order_relaxed)) tick_ns_max_.store(ns, std::memory_order_relaxed);
 }
 
+bool ServoLoop::position_jumped(const double* p_m) {
+  const double d[3] = {p_m[0] - last_position_m_[0], p_m[1] - last_position_m_[1], p_m[2] - last_position_m_[2]};
+  const bool jumped = have_last_position_ && length3(d) > jump_limit_m_;
+  for (int i = 0; i < 3; ++i) last_position_m_[i] = p_m[i];
+  have_last_position_ = true;
+  return jumped;
+}
+
 bool ServoLoop::device_failing(bool read_failed, bool stalled, double t_s, int64_t read_ns, int32_t rc,
-                               uint32_t flags) {
+                               uint32_t flags, bool jumped, bool wrote_past) {
   const bool failed = read_failed || stalled;
   if (device_ != fail_device_) {
     fail_device_ = device_;
@@ -536,6 +571,8 @@ bool ServoLoop::device_failing(bool read_failed, bool stalled, double t_s, int64
   fail_status_ = rc;
   fail_flags_ = flags;
   fail_stalled_ = !read_failed;
+  fail_jumped_ = jumped;
+  fail_wrote_past_ = wrote_past;
   const double limit = config_.device_fail_s;
   return t_s - fail_since_t_s_ >= limit || double(fail_wall_ns_) * 1e-9 >= limit;
 }
@@ -547,6 +584,8 @@ void ServoLoop::drop_failed_device() {
   failed_device_flags_.store(fail_flags_, std::memory_order_relaxed);
   failed_device_ticks_.store(fail_ticks_, std::memory_order_relaxed);
   failed_device_stalled_.store(fail_stalled_, std::memory_order_relaxed);
+  failed_device_jumped_.store(fail_jumped_, std::memory_order_relaxed);
+  failed_device_wrote_past_.store(fail_wrote_past_, std::memory_order_relaxed);
   failed_device_.store(device_, std::memory_order_release);
   device_ = nullptr;  // the loop goes on without it; main hears of it and closes it
   filter_.reengage();
@@ -570,7 +609,9 @@ void ServoLoop::tick_once(double t_s) {
   double out_dev[3] = {0, 0, 0};
 
   if (device_) {
-    SbDeviceState st{};
+    // Slack after the state: a device that writes past it is dropped, the host's stack intact.
+    state_buf_.clear();
+    SbDeviceState& st = state_buf_.value;
     st.struct_size = sizeof st;
     const auto r0 = Clock::now();
     const int32_t rc = device_->read_state(t_s, &st);
@@ -578,10 +619,21 @@ void ServoLoop::tick_once(double t_s) {
     // last force that long on a real device, and a scripted run must show it.
     const int64_t read_ns = ns_between(r0, Clock::now());
     const bool read_stalled = read_ns > budget_ns_.load(std::memory_order_relaxed);
+    const bool wrote_past = state_buf_.wrote_past();
     const bool finite = finite3(st.position_m) && finite3(st.velocity_m_per_s);
-    const bool failed = rc != SB_OK || (st.flags & SB_STATE_FAULT) || ((st.flags & SB_STATE_VALID) && !finite);
+    // A valid sample further from the last one than any device moves in a tick (a glitch,
+    // a garbage read) says nothing about where the hand is: no force from it.
+    const bool jumped = (st.flags & SB_STATE_VALID) && finite && position_jumped(st.position_m);
+    if (!(st.flags & SB_STATE_VALID) || !finite) have_last_position_ = false;  // nothing to compare with
+    const bool failed = rc != SB_OK || wrote_past || (st.flags & SB_STATE_FAULT) ||
+                        ((st.flags & SB_STATE_VALID) && (!finite || jumped));
     const bool valid = !failed && (st.flags & SB_STATE_VALID);
-    const bool drop_device = device_failing(failed, read_stalled, t_s, read_ns, rc, st.flags);
+    if (jumped) {
+      c_device_jumps_.fetch_add(1, std::memory_order_relaxed);
+      push_event(SB_EVENT_CUSTOM, t_s, 0, 0, "device_jump");
+    }
+    const bool drop_device =
+        device_failing(failed, read_stalled, t_s, read_ns, rc, st.flags, jumped, wrote_past) || wrote_past;
     snap.valid = valid;
     snap.buttons = valid ? st.buttons : last_buttons_;
 
@@ -614,15 +666,22 @@ void ServoLoop::tick_once(double t_s) {
       double requested[3] = {0, 0, 0};
       bool overran = false;
       if (mode_) {
-        SbTickOutput out;
-        std::memset(&out, 0, sizeof out);  // the ABI promises a zero-filled output
+        tick_out_.clear();  // the ABI promises a zero-filled output; the slack catches overruns
+        SbTickOutput& out = tick_out_.value;
         out.struct_size = sizeof out;
         const auto m0 = Clock::now();
-        const int32_t mrc = mode_->tick(&in, &out);
+        int32_t mrc = mode_->tick(&in, &out);
         const auto m1 = Clock::now();
         // Wall time even in lockstep: a mode that is too slow for real use must show it.
         overran = ns_between(m0, m1) > budget_ns_.load(std::memory_order_relaxed);
+        // A mode that wrote past its output wrote where it was not told to: nothing it
+        // wrote is used, and it fails as if it had returned an error.
+        if (mrc == SB_OK && tick_out_.wrote_past()) {
+          mrc = SB_ERR_SIZE;
+          failed_mode_wrote_past_.store(true, std::memory_order_relaxed);
+        }
         if (mrc != SB_OK) {
+          failed_mode_status_.store(mrc, std::memory_order_relaxed);
           failed_mode_.store(mode_, std::memory_order_release);
           mode_ = nullptr;
           filter_.reengage();

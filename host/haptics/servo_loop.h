@@ -30,6 +30,7 @@
 #include <shadowbench/mode.h>
 
 #include "calibration.h"
+#include "core/padded_struct.h"
 #include "realtime_thread.h"
 #include "safety_filter.h"
 #include "spsc_queue.h"
@@ -150,9 +151,10 @@ class ServoLoop {
   // [main]
   bool running() const { return state_ != State::Stopped; }
 
-  // [main] The mode whose tick returned an error (it is no longer ticked), or null.
+  // [main] The mode whose tick returned an error or wrote past its SbTickOutput (it is
+  // no longer ticked), or null. *why (if given) says which, e.g. "tick returned status -4".
   // The caller deactivates and disables it.
-  IMode* take_failed_mode();
+  IMode* take_failed_mode(std::string* why = nullptr);
   // [main] The device the haptic thread dropped because its reads kept failing
   // (ServoConfig::device_fail_s), or null: its force was zeroed and its output disabled,
   // and the loop ticks without a device from then on. *why (if given) says what failed,
@@ -163,6 +165,9 @@ class ServoLoop {
   // locked, core 3", "SCHED_OTHER nice -5 (SCHED_FIFO not permitted), ..." or how a
   // lockstep run is ticked; "" before start() (or while the thread is still asking).
   std::string servo_scheduling() const;
+  // [any] Valid samples that jumped further from the previous one than the device can move
+  // in a tick (jump_limit_m); each gives zero force and a re-engage, like an invalid one.
+  uint64_t device_jumps() const { return c_device_jumps_.load(std::memory_order_relaxed); }
   // [any] Ticks whose read_state took longer than the tick budget (measured in wall time,
   // lockstep too); each zeroes the force like a stall and is counted in
   // safety_counters().stalls as well.
@@ -222,7 +227,11 @@ class ServoLoop {
   void configure_filter_for(const SbDeviceCaps& caps);  // [haptic or stopped main]
   void adopt_view_centre();                 // [haptic] start of a tick
   // [haptic] After a read: counts a failing run; true once it lasted device_fail_s.
-  bool device_failing(bool read_failed, bool stalled, double t_s, int64_t read_ns, int32_t rc, uint32_t flags);
+  bool device_failing(bool read_failed, bool stalled, double t_s, int64_t read_ns, int32_t rc, uint32_t flags,
+                      bool jumped, bool wrote_past);
+  // [haptic] True when p_m lies further than jump_limit_m_ from the previous finite
+  // sample; remembers p_m as the previous one either way.
+  bool position_jumped(const double* p_m);
   void drop_failed_device();                // [haptic] zero, output off, no more calls
 
   core::ShadowFrameExchange& frames_;
@@ -259,6 +268,13 @@ class ServoLoop {
   int32_t fail_status_ = SB_OK;   // the last failed read's status
   uint32_t fail_flags_ = 0;       // ... and its state flags
   bool fail_stalled_ = false;     // ... which were fine, but the read blocked
+  bool fail_jumped_ = false;      // ... which jumped
+  bool fail_wrote_past_ = false;  // ... which wrote past its SbDeviceState
+  double last_position_m_[3] = {0, 0, 0};  // the previous finite valid sample [m]
+  bool have_last_position_ = false;
+  double jump_limit_m_ = 0.5;     // the furthest a sample may be from the previous one [m]
+  core::PaddedStruct<SbDeviceState> state_buf_{};  // read_state's output, with slack
+  core::PaddedStruct<SbTickOutput> tick_out_{};    // tick's output, with slack
   SbShadowView empty_view_{};   // handed to modes before the first frame is published
   Callback callback_;
 
@@ -270,6 +286,10 @@ class ServoLoop {
   std::atomic<int64_t> budget_ns_{1000000};
   std::atomic<double> rate_hz_{1000.0};
   std::atomic<IMode*> failed_mode_{nullptr};
+  std::atomic<int32_t> failed_mode_status_{0};
+  std::atomic<bool> failed_mode_wrote_past_{false};
+  std::atomic<bool> failed_device_jumped_{false}, failed_device_wrote_past_{false};
+  std::atomic<uint64_t> c_device_jumps_{0};
   std::atomic<IDevice*> failed_device_{nullptr};
   std::atomic<int32_t> failed_device_status_{0};
   std::atomic<uint32_t> failed_device_flags_{0};

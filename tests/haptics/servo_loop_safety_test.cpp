@@ -6,6 +6,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <thread>
@@ -42,6 +43,8 @@ class ScriptedDevice final : public IDevice {
   }
   SbDeviceCaps caps{};
   std::atomic<bool> valid{true};
+  std::function<void(double t, double* p)> position_at = [](double, double* p) { p[0] = p[1] = p[2] = 0; };
+  std::atomic<uint32_t> write_past_bytes{0};  // read_state writes this many bytes past its struct
   std::function<double(double)> heat_at = [](double) { return -1.0; };  // heat at servo time t
   std::vector<std::array<double, 3>> forces;  // haptic thread; read after run_ticks/stop
 
@@ -61,6 +64,9 @@ class ScriptedDevice final : public IDevice {
     out->flags = valid.load() ? uint32_t(SB_STATE_VALID) : 0u;
     out->t_s = t_s;
     out->heat = heat_at(t_s);
+    position_at(t_s, out->position_m);
+    // What a plugin built against a longer SbDeviceState, or a careless one, would do.
+    if (const uint32_t n = write_past_bytes.load()) std::memset(reinterpret_cast<char*>(out) + sizeof *out, 0x5a, n);
     return SB_OK;
   }
   int32_t write_force(const SbForce* f) noexcept override {
@@ -318,6 +324,128 @@ TEST(ServoLoopHandOver, ATimedOutSetDeviceIsReportedAndTheOldDeviceStaysInUseUnt
   EXPECT_GT(r.device.forces.size(), old_before);
   EXPECT_FALSE(next.forces.empty());  // the request landed
   EXPECT_TRUE(third.forces.empty());
+}
+
+// [SECTION] devices and modes that misbehave
+
+// The hand where the device says after a long push, then one sample 1 m away (a glitch):
+// that tick's force is zero and the filter starts over (gate, then ramp), so the force
+// the mode asks for at the far position never reaches the hand at once.
+TEST(ServoLoopSafety, ASampleThatJumpsFurtherThanTheWorkspaceGivesZeroForceAndStartsOver) {
+  LoopRig r;
+  std::atomic<double> offset{0.0};
+  r.device.position_at = [&](double, double* p) { p[0] = offset.load(), p[1] = p[2] = 0; };
+  ASSERT_EQ(r.loop->set_device(&r.device), SB_OK);
+  AmplitudeMode m;
+  ASSERT_TRUE(r.loop->set_mode(&m.mode));
+  ASSERT_EQ(r.loop->start(RunKind::Lockstep), SB_OK);
+  r.push(m, 1.0, 2500);  // engaged and fully ramped
+  ASSERT_NEAR(len(r.device.forces.back()), 1.0, 1e-9);
+  offset = 1.0;
+  r.loop->run_ticks(1);
+  EXPECT_EQ(len(r.device.forces.back()), 0.0);
+  EXPECT_EQ(r.loop->device_jumps(), 1u);
+  r.loop->run_ticks(100);  // the hand stays there: no more jumps, but the gate waits for a small request
+  EXPECT_EQ(r.loop->device_jumps(), 1u);
+  EXPECT_EQ(len(r.device.forces.back()), 0.0);
+  // A move within the box is no jump.
+  offset = 1.1;
+  r.loop->run_ticks(1);
+  EXPECT_EQ(r.loop->device_jumps(), 1u);
+  r.loop->stop();
+  EXPECT_EQ(r.loop->take_failed_device(), nullptr);
+}
+
+// Garbage samples (finite, VALID, anywhere) never give force, and the device is dropped
+// once they have gone on for device_fail_s, with the reason.
+TEST(ServoLoopSafety, ADeviceThatReadsGarbageIsNeverObeyedAndIsDropped) {
+  LoopRig r;
+  uint64_t k = 0;
+  r.device.position_at = [&](double, double* p) {
+    const double v = (k++ % 2 ? 1.0 : -1.0) * 300.0;
+    p[0] = v, p[1] = -v, p[2] = v;
+  };
+  ASSERT_EQ(r.loop->set_device(&r.device), SB_OK);
+  AmplitudeMode m;
+  m.amplitude = 0.0;  // a calm mode: the gate would engage at once on good samples
+  ASSERT_TRUE(r.loop->set_mode(&m.mode));
+  ASSERT_EQ(r.loop->start(RunKind::Lockstep), SB_OK);
+  r.loop->run_ticks(10);
+  m.amplitude = 1.0;
+  r.loop->run_ticks(1200);
+  r.loop->stop();
+  double peak = 0;
+  for (const auto& f : r.device.forces) peak = std::max(peak, len(f));
+  EXPECT_EQ(peak, 0.0);
+  std::string why;
+  EXPECT_EQ(r.loop->take_failed_device(&why), &r.device);
+  EXPECT_NE(why.find("jump"), std::string::npos) << why;
+}
+
+// A read_state that writes past the SbDeviceState it was given: the host's memory is
+// untouched (the slack took it), the sample is not used, and the device is dropped at once.
+TEST(ServoLoopSafety, AReadThatWritesPastItsStateIsDroppedAtOnce) {
+  LoopRig r;
+  ASSERT_EQ(r.loop->set_device(&r.device), SB_OK);
+  AmplitudeMode m;
+  ASSERT_TRUE(r.loop->set_mode(&m.mode));
+  ASSERT_EQ(r.loop->start(RunKind::Lockstep), SB_OK);
+  r.push(m, 1.0, 2500);
+  ASSERT_NEAR(len(r.device.forces.back()), 1.0, 1e-9);
+  r.device.write_past_bytes = 64;
+  const size_t before = r.device.forces.size();
+  r.loop->run_ticks(10);
+  r.loop->stop();
+  // The tick it happened: zero, and the zero of letting go; then no more calls in 9 ticks.
+  ASSERT_GT(r.device.forces.size(), before);
+  EXPECT_LE(r.device.forces.size(), before + 2);
+  for (size_t i = before; i < r.device.forces.size(); ++i) EXPECT_EQ(len(r.device.forces[i]), 0.0);
+  std::string why;
+  EXPECT_EQ(r.loop->take_failed_device(&why), &r.device);
+  EXPECT_NE(why.find("read_state wrote past the SbDeviceState"), std::string::npos) << why;
+}
+
+// A tick that writes past its SbTickOutput, or returns a status that is no SbStatus:
+// nothing it wrote is used, the mode is no longer ticked, and the reason says which.
+TEST(ServoLoopSafety, ATickThatWritesPastItsOutputOrReturnsNonsenseFailsTheMode) {
+  struct Case {
+    bool write_past;
+    int32_t status;
+    const char* why;
+  };
+  for (const Case& c : {Case{true, SB_OK, "tick wrote past the SbTickOutput"},
+                        Case{false, 42, "tick returned status 42, not an SbStatus"},
+                        Case{false, SB_ERR_DEVICE, "tick returned status -4"}}) {
+    LoopRig r;
+    ASSERT_EQ(r.loop->set_device(&r.device), SB_OK);
+    std::atomic<bool> misbehave{false};
+    std::atomic<uint64_t> ticks{0};
+    std::atomic<double> amplitude{0.0};
+    FnMode mode([&](const SbTickInput*, SbTickOutput* out) -> int32_t {
+      ticks.fetch_add(1);
+      out->force_n[0] = amplitude.load();
+      if (!misbehave.load()) return SB_OK;
+      if (c.write_past) std::memset(reinterpret_cast<char*>(out) + sizeof *out, 0x5a, 32);
+      return c.status;
+    });
+    ASSERT_TRUE(r.loop->set_mode(&mode));
+    ASSERT_EQ(r.loop->start(RunKind::Lockstep), SB_OK);
+    r.loop->run_ticks(10);  // engage, then push 1 N to the end of the ramp
+    amplitude = 1.0;
+    r.loop->run_ticks(2500);
+    ASSERT_NEAR(len(r.device.forces.back()), 1.0, 1e-9);
+    misbehave = true;
+    r.loop->run_ticks(1);
+    const uint64_t at = ticks.load();
+    r.loop->run_ticks(10);
+    r.loop->stop();
+    EXPECT_EQ(ticks.load(), at) << c.why;  // never ticked again
+    EXPECT_EQ(len(r.device.forces.back()), 0.0) << c.why;
+    std::string why;
+    EXPECT_EQ(r.loop->take_failed_mode(&why), &mode);
+    EXPECT_NE(why.find(c.why), std::string::npos) << why;
+    r.loop->set_mode(nullptr);
+  }
 }
 
 }  // namespace
