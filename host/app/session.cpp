@@ -127,6 +127,13 @@ bool Session::select_device(const PluginChoice& choice) {
                              std::to_string(int(haptics::DEFAULT_FORCE_CAP_N)) + " N, at most " +
                              std::to_string(int(haptics::ABSOLUTE_FORCE_CAP_N)) + " N)");
   }
+  if (const char* bad_box = haptics::workspace_problem(caps); bad_box && !profile_.calibration) {
+    char box[200];
+    std::snprintf(box, sizeof box, "[%g, %g] x [%g, %g] x [%g, %g] m", caps.workspace_min_m[0], caps.workspace_max_m[0],
+                  caps.workspace_min_m[1], caps.workspace_max_m[1], caps.workspace_min_m[2], caps.workspace_max_m[2]);
+    message_(SB_LOG_WARN, "device plugin '" + choice.id + "' (" + dev->path() + ") declares the workspace " + box +
+                             ": " + bad_box + "; using the default mapping (10 su/m about the origin)");
+  }
   heat_reported_ = false;
   // The profile's calibration when it has one, else the workspace box mapped onto the shadow.
   const haptics::Calibration cal = profile_.calibration ? *profile_.calibration

@@ -16,19 +16,35 @@ bool calibration_valid(const Calibration& c) {
   return std::isfinite(c.su_per_m) && c.su_per_m > 0.0;
 }
 
+const char* workspace_problem(const SbDeviceCaps& caps) {
+  double largest = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const double lo = caps.workspace_min_m[i], hi = caps.workspace_max_m[i];
+    if (!std::isfinite(lo) || !std::isfinite(hi)) return "a bound is not a finite number";
+    // Halves first: hi - lo of two huge bounds overflows to inf.
+    const double extent = 2.0 * (0.5 * hi - 0.5 * lo);
+    if (extent < 0.0) return "a minimum lies above its maximum";
+    largest = std::max(largest, extent);
+  }
+  if (largest > MAX_WORKSPACE_EXTENT_M) return "an extent is larger than 100 m";
+  if (largest == 0.0) return "the box is a single point";
+  return nullptr;
+}
+
 Calibration calibration_for_workspace(const SbDeviceCaps& caps, double half_extent_su) {
   Calibration c;
-  // A workspace that is not a box of finite numbers says nothing usable: the default
-  // mapping, rather than a centre of NaN that would make every probe position NaN.
-  for (int i = 0; i < 3; ++i)
-    if (!std::isfinite(caps.workspace_min_m[i]) || !std::isfinite(caps.workspace_max_m[i])) return c;
+  // A workspace that is not a box of device size says nothing usable: the default mapping,
+  // rather than a centre of NaN or inf, or a scale of 0, that would make every probe
+  // position NaN (or the hand reach nothing).
+  if (workspace_problem(caps)) return c;
   double half = 0.0;
   for (int i = 0; i < 3; ++i) {
-    c.centre_m[i] = 0.5 * (caps.workspace_min_m[i] + caps.workspace_max_m[i]);
-    const double h = 0.5 * (caps.workspace_max_m[i] - caps.workspace_min_m[i]);
+    c.centre_m[i] = 0.5 * caps.workspace_min_m[i] + 0.5 * caps.workspace_max_m[i];
+    const double h = 0.5 * caps.workspace_max_m[i] - 0.5 * caps.workspace_min_m[i];
     half = i == 0 ? h : std::min(half, h);
   }
-  if (half > 0.0 && half_extent_su > 0.0) c.su_per_m = half_extent_su / half;
+  if (half > 0.0 && std::isfinite(half_extent_su) && half_extent_su > 0.0) c.su_per_m = half_extent_su / half;
+  if (!calibration_valid(c)) return Calibration{};  // a scale that overflowed
   return c;
 }
 

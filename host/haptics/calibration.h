@@ -19,8 +19,13 @@ struct Calibration {
 
 // [any] True if axis is a permutation of {0,1,2}, signs are +-1 and the scale is > 0.
 bool calibration_valid(const Calibration& c);
+// [any] Why a device's declared workspace box is no usable box, or null when it is one:
+// every bound finite, no extent negative, none above MAX_WORKSPACE_EXTENT_M, not all zero.
+constexpr double MAX_WORKSPACE_EXTENT_M = 100.0;
+const char* workspace_problem(const SbDeviceCaps& caps);
 // [any] Centre = the workspace box centre; scale maps the box's smallest half-extent to
-// half_extent_su. Identity axes.
+// half_extent_su. Identity axes. A box workspace_problem refuses gives the default mapping
+// (centre at the origin, 10 su/m), so the calibration is always valid.
 Calibration calibration_for_workspace(const SbDeviceCaps& caps, double half_extent_su);
 
 // [any] Device position [m] -> shadow position [su].

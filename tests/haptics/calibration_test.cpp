@@ -79,6 +79,28 @@ TEST(Calibration, ForWorkspaceIgnoresABoxThatIsNotFinite) {
   }
 }
 
+// Boxes no device has (inverted, a kilometre, 1e308 wide, a point, or the scene radius
+// itself nonsense) give a valid calibration, the default one where the box says nothing.
+TEST(Calibration, ForWorkspaceGivesAValidMappingWhateverTheBox) {
+  struct Box {
+    double lo, hi, radius;
+    bool usable;
+  };
+  for (const Box& b : {Box{0.1, -0.1, 1.0, false}, Box{-500.0, 500.0, 1.0, false}, Box{-1e308, 1e308, 1.0, false},
+                       Box{1e308, 1e308, 1.0, false}, Box{0.02, 0.02, 1.0, false}, Box{-0.1, 0.1, 1e308, true},
+                       Box{-0.1, 0.1, -1.0, true}, Box{-1e-300, 1e-300, 1e300, true}}) {
+    SbDeviceCaps caps{};
+    for (int i = 0; i < 3; ++i) caps.workspace_min_m[i] = b.lo, caps.workspace_max_m[i] = b.hi;
+    EXPECT_EQ(workspace_problem(caps) == nullptr, b.usable) << b.lo << " .. " << b.hi;
+    const Calibration c = calibration_for_workspace(caps, b.radius);
+    EXPECT_TRUE(calibration_valid(c)) << b.lo << " .. " << b.hi << ", radius " << b.radius;
+    if (!b.usable) {
+      EXPECT_EQ(c.su_per_m, Calibration{}.su_per_m);
+      EXPECT_EQ(c.centre_m[0], 0.0);
+    }
+  }
+}
+
 TEST(Calibration, ForWorkspaceCentresAndScales) {
   SbDeviceCaps caps{};
   for (int i = 0; i < 3; ++i) {
