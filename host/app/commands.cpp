@@ -15,7 +15,8 @@ namespace {
 
 // The index of parameter `key`, or -1.
 int param_index(sb::IParameters* params, std::string_view key) {
-  for (uint32_t i = 0; i < params->count(); ++i) {
+  const uint32_t n = loader::param_count(params);
+  for (uint32_t i = 0; i < n; ++i) {
     SbParamInfo info{};
     info.struct_size = sizeof info;
     if (params->info(i, &info) == SB_OK && info.id && key == info.id) return int(i);

@@ -61,7 +61,7 @@ std::string text_of(const nlohmann::json& v) {
 nlohmann::json describe_parameters(sb::IParameters* params) {
   nlohmann::json arr = nlohmann::json::array();
   if (!params) return arr;
-  const uint32_t n = params->count();
+  const uint32_t n = loader::param_count(params);
   for (uint32_t i = 0; i < n; ++i) {
     SbParamInfo info{};
     info.struct_size = sizeof info;

@@ -20,14 +20,14 @@ std::vector<std::pair<std::string, std::string>> carried_params(sb::IParameters*
   std::vector<std::pair<std::string, std::string>> out;
   if (!old) return out;
   std::vector<std::string> settable;
-  for (uint32_t i = 0; fresh && i < fresh->count(); ++i) {
+  for (uint32_t i = 0, n = loader::param_count(fresh); i < n; ++i) {
     const SbParamInfo info = info_of(fresh, i);
     if (info.id && !(info.flags & SB_PARAM_READONLY)) settable.push_back(info.id);
   }
   std::vector<loader::ParamValue> values = loader::read_params(old);
   for (const loader::ParamValue& v : values) {
     bool readonly = false;
-    for (uint32_t i = 0; i < old->count(); ++i) {
+    for (uint32_t i = 0, n = loader::param_count(old); i < n; ++i) {
       const SbParamInfo info = info_of(old, i);
       if (info.id && v.id == info.id) readonly = info.flags & SB_PARAM_READONLY;
     }

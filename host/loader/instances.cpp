@@ -262,10 +262,14 @@ bool build_geometry(ObjectInstance& object, core::Geometry* out, std::string* er
 
 // [SECTION] parameters
 
+uint32_t param_count(sb::IParameters* params) {
+  return params ? std::min(params->count(), MAX_PLUGIN_PARAMETERS) : 0u;
+}
+
 std::vector<ParamValue> read_params(sb::IParameters* params) {
   std::vector<ParamValue> out;
-  if (!params) return out;
-  for (uint32_t i = 0; i < params->count(); ++i) {
+  const uint32_t n = param_count(params);
+  for (uint32_t i = 0; i < n; ++i) {
     SbParamInfo info{};
     info.struct_size = sizeof info;
     if (params->info(i, &info) != SB_OK || !info.id) continue;
@@ -275,8 +279,11 @@ std::vector<ParamValue> read_params(sb::IParameters* params) {
     if (info.type == SB_PARAM_STRING) {
       uint32_t needed = 0;
       params->get_string(i, nullptr, 0, &needed);
-      std::vector<char> buf(needed + 1, '\0');
+      // The size as told, within limits (UINT32_MAX + 1 would be an empty buffer), and a
+      // NUL of the host's own at the end whatever the plugin wrote.
+      std::vector<char> buf(size_t(std::min(needed, MAX_PARAM_STRING_BYTES)) + 1, '\0');
       params->get_string(i, buf.data(), uint32_t(buf.size()), &needed);
+      buf.back() = '\0';
       v.text = buf.data();
     } else {
       params->get(i, &v.number);
@@ -289,7 +296,8 @@ std::vector<ParamValue> read_params(sb::IParameters* params) {
 namespace {
 
 int find_param(sb::IParameters* params, std::string_view key, SbParamInfo* info) {
-  for (uint32_t i = 0; i < params->count(); ++i) {
+  const uint32_t n = param_count(params);
+  for (uint32_t i = 0; i < n; ++i) {
     *info = SbParamInfo{};
     info->struct_size = sizeof(SbParamInfo);
     if (params->info(i, info) == SB_OK && info->id && key == info->id) return int(i);

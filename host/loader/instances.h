@@ -136,6 +136,14 @@ struct ParamValue {
   double number = 0;
   std::string text;  // STRING parameters
 };
+// How many parameters the host reads from a plugin: count(), but never more than
+// MAX_PLUGIN_PARAMETERS (a count that lies would make every loop over them endless), and
+// never more than a STRING value's MAX_PARAM_STRING_BYTES (a size that lies would be one
+// huge allocation).
+constexpr uint32_t MAX_PLUGIN_PARAMETERS = 1024;
+constexpr uint32_t MAX_PARAM_STRING_BYTES = 1u << 20;
+// [main] params->count() within MAX_PLUGIN_PARAMETERS; 0 for null.
+uint32_t param_count(sb::IParameters* params);
 // [main] All current values, in declaration order (empty for null params).
 std::vector<ParamValue> read_params(sb::IParameters* params);
 // [main] Sets key from text ("12", "true", "0.5", a choice label, a path). False and a

@@ -72,6 +72,33 @@ TEST(instances, every_kind_of_bad_geometry_fails_the_build_naming_the_file_and_t
   }
 }
 
+// A parameter table that starts lying after `lie` is set: the host's reads stay bounded
+// (at most MAX_PLUGIN_PARAMETERS entries, strings of at most MAX_PARAM_STRING_BYTES, always
+// terminated) and give what the honest part of the table holds.
+TEST(instances, a_parameter_table_that_lies_is_read_within_bounds) {
+  for (const char* lie : {"huge_count", "huge_string", "unterminated_string"}) {
+    PluginRegistry registry;
+    HostLog log;
+    log.set_echo(false);
+    ServiceTable services;
+    PluginHost host{registry, log, services, "/nonexistent-assets"};
+    registry.load_file(SB_TEST_BAD_PARAMS_SO);
+    std::string error;
+    auto obj = host.create_object("test_bad_params", &error);
+    ASSERT_TRUE(obj) << error;
+    IParameters* p = obj->get()->parameters();
+    ASSERT_TRUE(set_param_text(p, "lie", lie, &error)) << error;
+    EXPECT_LE(param_count(p), MAX_PLUGIN_PARAMETERS) << lie;
+    const std::vector<ParamValue> values = read_params(p);
+    ASSERT_EQ(values.size(), 2u) << lie;  // the indices past the real table are refused by it
+    EXPECT_EQ(values[0].id, "lie");
+    EXPECT_EQ(values[1].id, "label");
+    EXPECT_LE(values[1].text.size(), MAX_PARAM_STRING_BYTES) << lie;
+    // Setting by id still works with the count lying.
+    EXPECT_TRUE(set_param_text(p, "label", "x", &error)) << lie << ": " << error;
+  }
+}
+
 // The checks refuse only what is wrong: every shipped object's default geometry passes.
 TEST(instances, every_shipped_object_passes_the_checks_at_its_defaults) {
   PluginRegistry registry;
