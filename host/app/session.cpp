@@ -228,6 +228,14 @@ void Session::remove_sonifier(const std::string& id) {
 }
 
 void Session::check_failed_plugins() {
+  if (std::string where; servo_ && servo_->take_hang(&where)) {
+    // The watchdog stopped every device with an emergency stop; one without is told here.
+    if (device_ && device_->get()) device_->get()->set_output_enabled(0);
+    message_(SB_LOG_ERROR, "the servo tick was stuck in " + where + " for " +
+                              std::to_string(int64_t(servo_->hang_ms())) +
+                              " ms: zero force commanded and the device's output switched off; "
+                              "choose the device again to use it");
+  }
   if (servo_) {
     std::string why;
     if (sb::IMode* failed = servo_->take_failed_mode(&why); failed && mode_ && mode_->get() == failed)

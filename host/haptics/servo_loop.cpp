@@ -243,6 +243,8 @@ int32_t ServoLoop::start(RunKind kind) {
   else scheduling_.clear();  // the servo thread fills it in
   if (!scheduling_.empty()) scheduling_ready_.store(true, std::memory_order_release);
   if (device_) device_->set_output_enabled(1);  // the filter's gate and ramp protect the start
+  tick_begin_ns_.store(0);
+  hang_phase_.store(0);
   if (device_thread) {
     state_ = State::DeviceThread;
     const int32_t rc = device_->start_servo(&callback_);
@@ -251,17 +253,64 @@ int32_t ServoLoop::start(RunKind kind) {
       state_ = State::Stopped;
       return rc;
     }
-    return SB_OK;
+  } else {
+    state_ = kind == RunKind::Lockstep ? State::Lockstep : State::RealTime;
+    try {
+      thread_ = std::thread([this] { state_ == State::Lockstep ? lockstep_main() : realtime_main(); });
+    } catch (...) {
+      if (device_) device_->set_output_enabled(0);
+      state_ = State::Stopped;
+      return SB_ERR_STATE;
+    }
   }
-  state_ = kind == RunKind::Lockstep ? State::Lockstep : State::RealTime;
-  try {
-    thread_ = std::thread([this] { state_ == State::Lockstep ? lockstep_main() : realtime_main(); });
-  } catch (...) {
-    if (device_) device_->set_output_enabled(0);
-    state_ = State::Stopped;
-    return SB_ERR_STATE;
+  if (state_ != State::Lockstep && config_.hang_ms > 0) {
+    watchdog_quit_.store(false);
+    try {
+      watchdog_ = std::thread([this] { watchdog_main(); });
+    } catch (...) {  // no watchdog: the loop still runs, as before there was one
+    }
   }
   return SB_OK;
+}
+
+void ServoLoop::stop_watchdog() {
+  if (!watchdog_.joinable()) return;
+  watchdog_quit_.store(true, std::memory_order_release);
+  watchdog_.join();
+}
+
+// Wakes every 2 ms and looks at the running tick; never touches the haptic state. It
+// calls only emergency_stop_all, which any thread may call at any moment.
+void ServoLoop::watchdog_main() {
+  const int64_t hang_ns = int64_t(std::min(config_.hang_ms, 1e9) * 1e6);
+  int64_t fired_for = 0;  // the start of the tick it last fired for
+  while (!watchdog_quit_.load(std::memory_order_acquire)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    const int64_t begin = tick_begin_ns_.load(std::memory_order_acquire);
+    if (begin == 0 || begin == fired_for) continue;
+    if (Clock::now().time_since_epoch().count() - begin < hang_ns) continue;
+    fired_for = begin;
+    const uint32_t phase = tick_phase_.load(std::memory_order_acquire);
+    emergency_stop_all();
+    c_hangs_.fetch_add(1, std::memory_order_relaxed);
+    hang_notice_.store(phase, std::memory_order_release);
+    hang_phase_.store(phase, std::memory_order_release);
+  }
+}
+
+bool ServoLoop::hung_in(uint32_t phase) {
+  uint32_t expected = phase;
+  return hang_phase_.load(std::memory_order_relaxed) == phase &&
+         hang_phase_.compare_exchange_strong(expected, 0, std::memory_order_acq_rel);
+}
+
+bool ServoLoop::take_hang(std::string* where) {
+  const uint32_t phase = hang_notice_.exchange(0, std::memory_order_acq_rel);
+  if (phase == 0) return false;
+  if (where)
+    *where = phase == PHASE_MODE ? "the mode's tick" : phase == PHASE_DEVICE ? "the device's read_state or write_force"
+                                                                               : "the servo loop";
+  return true;
 }
 
 void ServoLoop::stop() {
@@ -292,6 +341,7 @@ void ServoLoop::stop() {
     grant_ = RealtimeGrant{};
   }
   frames_.release();  // the reader has stopped; drop its hazard pointer
+  stop_watchdog();  // after the join: a tick stuck until now was still watched
   state_ = State::Stopped;
   zero_request_.store(false);
 }
@@ -320,7 +370,10 @@ IMode* ServoLoop::take_failed_mode(std::string* why) {
   IMode* m = failed_mode_.exchange(nullptr, std::memory_order_acq_rel);
   if (m && why) {
     const int32_t rc = failed_mode_status_.load(std::memory_order_relaxed);
-    if (failed_mode_wrote_past_.exchange(false, std::memory_order_relaxed))
+    if (failed_mode_hung_.exchange(false, std::memory_order_relaxed))
+      *why = "tick did not return for " + std::to_string(int64_t(config_.hang_ms)) +
+             " ms (zero force was commanded through the emergency stop meanwhile)";
+    else if (failed_mode_wrote_past_.exchange(false, std::memory_order_relaxed))
       *why = "tick wrote past the SbTickOutput it was given (" + std::to_string(sizeof(SbTickOutput)) + " bytes)";
     else
       *why = "tick returned status " + std::to_string(rc) + (rc > 0 || rc < SB_ERR_SIZE ? ", not an SbStatus" : "");
@@ -334,7 +387,10 @@ IDevice* ServoLoop::take_failed_device(std::string* why) {
     const std::string span = " on every tick for " + std::to_string(failed_device_ticks_.load()) + " ticks (" +
                              std::to_string(config_.device_fail_s) + " s)";
     const int32_t rc = failed_device_status_.load();
-    if (failed_device_wrote_past_.load())
+    if (failed_device_hung_.exchange(false))
+      *why = "read_state did not return for " + std::to_string(int64_t(config_.hang_ms)) +
+             " ms (zero force was commanded through the emergency stop meanwhile)";
+    else if (failed_device_wrote_past_.load())
       *why = "read_state wrote past the SbDeviceState it was given (" + std::to_string(sizeof(SbDeviceState)) +
              " bytes)";
     else if (failed_device_stalled_.load())
@@ -596,6 +652,8 @@ void ServoLoop::tick_once(double t_s) {
   // Whichever thread ticks (ours or a device's) is the haptic thread: logging goes to the
   // lock-free ring and debug builds can check the ABI's thread notes.
   core::this_thread_role() = core::ThreadRole::Haptic;
+  tick_phase_.store(PHASE_HOST, std::memory_order_relaxed);
+  tick_begin_ns_.store(t0.time_since_epoch().count(), std::memory_order_release);
   apply_requests();
   adopt_view_centre();
   const double period = 1.0 / rate_hz_.load(std::memory_order_relaxed);
@@ -614,7 +672,11 @@ void ServoLoop::tick_once(double t_s) {
     SbDeviceState& st = state_buf_.value;
     st.struct_size = sizeof st;
     const auto r0 = Clock::now();
+    tick_phase_.store(PHASE_DEVICE, std::memory_order_release);
     const int32_t rc = device_->read_state(t_s, &st);
+    tick_phase_.store(PHASE_HOST, std::memory_order_release);
+    // Stuck past hang_ms: the watchdog has stopped the device already; it is dropped now.
+    const bool read_hung = hung_in(PHASE_DEVICE);
     // Wall time even in lockstep, as for the mode call: a read that blocks would hold the
     // last force that long on a real device, and a scripted run must show it.
     const int64_t read_ns = ns_between(r0, Clock::now());
@@ -625,7 +687,7 @@ void ServoLoop::tick_once(double t_s) {
     // a garbage read) says nothing about where the hand is: no force from it.
     const bool jumped = (st.flags & SB_STATE_VALID) && finite && position_jumped(st.position_m);
     if (!(st.flags & SB_STATE_VALID) || !finite) have_last_position_ = false;  // nothing to compare with
-    const bool failed = rc != SB_OK || wrote_past || (st.flags & SB_STATE_FAULT) ||
+    const bool failed = rc != SB_OK || wrote_past || read_hung || (st.flags & SB_STATE_FAULT) ||
                         ((st.flags & SB_STATE_VALID) && (!finite || jumped));
     const bool valid = !failed && (st.flags & SB_STATE_VALID);
     if (jumped) {
@@ -633,7 +695,8 @@ void ServoLoop::tick_once(double t_s) {
       push_event(SB_EVENT_CUSTOM, t_s, 0, 0, "device_jump");
     }
     const bool drop_device =
-        device_failing(failed, read_stalled, t_s, read_ns, rc, st.flags, jumped, wrote_past) || wrote_past;
+        device_failing(failed, read_stalled, t_s, read_ns, rc, st.flags, jumped, wrote_past) || wrote_past || read_hung;
+    if (read_hung) failed_device_hung_.store(true, std::memory_order_relaxed);
     snap.valid = valid;
     snap.buttons = valid ? st.buttons : last_buttons_;
 
@@ -670,13 +733,18 @@ void ServoLoop::tick_once(double t_s) {
         SbTickOutput& out = tick_out_.value;
         out.struct_size = sizeof out;
         const auto m0 = Clock::now();
+        tick_phase_.store(PHASE_MODE, std::memory_order_release);
         int32_t mrc = mode_->tick(&in, &out);
+        tick_phase_.store(PHASE_HOST, std::memory_order_release);
         const auto m1 = Clock::now();
         // Wall time even in lockstep: a mode that is too slow for real use must show it.
         overran = ns_between(m0, m1) > budget_ns_.load(std::memory_order_relaxed);
         // A mode that wrote past its output wrote where it was not told to: nothing it
         // wrote is used, and it fails as if it had returned an error.
-        if (mrc == SB_OK && tick_out_.wrote_past()) {
+        if (hung_in(PHASE_MODE)) {  // stuck past hang_ms: the watchdog has stopped the device
+          mrc = SB_ERR_STATE;
+          failed_mode_hung_.store(true, std::memory_order_relaxed);
+        } else if (mrc == SB_OK && tick_out_.wrote_past()) {
           mrc = SB_ERR_SIZE;
           failed_mode_wrote_past_.store(true, std::memory_order_relaxed);
         }
@@ -721,7 +789,9 @@ void ServoLoop::tick_once(double t_s) {
     SbForce f{};
     f.struct_size = sizeof f;
     for (int i = 0; i < 3; ++i) f.force_n[i] = out_dev[i];
+    tick_phase_.store(PHASE_DEVICE, std::memory_order_release);
     device_->write_force(&f);
+    tick_phase_.store(PHASE_HOST, std::memory_order_release);
     if (zero_request_.load(std::memory_order_relaxed)) zero_ack_.store(true, std::memory_order_release);
     if (drop_device) drop_failed_device();
 
@@ -750,6 +820,7 @@ void ServoLoop::tick_once(double t_s) {
   c_faulted_.store(filter_.faulted(), std::memory_order_relaxed);
   ++tick_index_;
   record_tick_ns(uint64_t(std::max<int64_t>(0, ns_between(t0, Clock::now()))));
+  tick_begin_ns_.store(0, std::memory_order_release);
   ticks_done_.store(tick_index_, std::memory_order_release);
 }
 

@@ -63,6 +63,13 @@ struct ServoConfig {
   // lockstep, device_fail_s of wall time spent blocked in those reads). A state that is
   // merely not VALID (the mouse outside the window) is no failure.
   double device_fail_s = 1.0;
+  // RealTime, or a device's own servo thread: a tick stuck inside the device's read_state
+  // or the mode's tick for this long is a hang [ms]. A watchdog thread then commands zero
+  // force at once through every guarded device's emergency stop (crash_guard.h), without
+  // waiting for the tick, which may never return; if it does, the mode (or the device) it
+  // was stuck in fails. 0: no watchdog. Lockstep runs have none: no hand waits on them,
+  // and a slow machine must not change what a scripted run computes.
+  double hang_ms = 250.0;
 };
 
 enum class RunKind { RealTime, Lockstep };
@@ -165,6 +172,15 @@ class ServoLoop {
   // locked, core 3", "SCHED_OTHER nice -5 (SCHED_FIFO not permitted), ..." or how a
   // lockstep run is ticked; "" before start() (or while the thread is still asking).
   std::string servo_scheduling() const;
+  // [main] True once for each hang the watchdog saw (ServoConfig::hang_ms), the zero force
+  // already commanded; *where (if given) says what the tick was inside: "the mode's tick",
+  // "the device's read_state" or "the servo loop". The caller should switch the device's
+  // output off (a device without an emergency stop is told nothing by the watchdog).
+  bool take_hang(std::string* where = nullptr);
+  // [any] ServoConfig::hang_ms as configured [ms].
+  double hang_ms() const { return config_.hang_ms; }
+  // [any] Hangs the watchdog saw since construction.
+  uint64_t hangs() const { return c_hangs_.load(std::memory_order_relaxed); }
   // [any] Valid samples that jumped further from the previous one than the device can move
   // in a tick (jump_limit_m); each gives zero force and a re-engage, like an invalid one.
   uint64_t device_jumps() const { return c_device_jumps_.load(std::memory_order_relaxed); }
@@ -233,6 +249,10 @@ class ServoLoop {
   // sample; remembers p_m as the previous one either way.
   bool position_jumped(const double* p_m);
   void drop_failed_device();                // [haptic] zero, output off, no more calls
+  void watchdog_main();                     // [watchdog] thread body, RealTime and DeviceThread
+  void stop_watchdog();                     // [main]
+  // [haptic] True when the watchdog found the running tick stuck in phase (consumes it).
+  bool hung_in(uint32_t phase);
 
   core::ShadowFrameExchange& frames_;
   const ServoConfig config_;
@@ -246,6 +266,7 @@ class ServoLoop {
   uint64_t request_counter_ = 0;
   uint64_t command_counter_ = 0;
   std::thread thread_;
+  std::thread watchdog_;
   Pending pending_;
 
   // [SECTION] Haptic-thread state (main touches it only while stopped).
@@ -290,6 +311,15 @@ class ServoLoop {
   std::atomic<bool> failed_mode_wrote_past_{false};
   std::atomic<bool> failed_device_jumped_{false}, failed_device_wrote_past_{false};
   std::atomic<uint64_t> c_device_jumps_{0};
+  std::atomic<bool> failed_mode_hung_{false}, failed_device_hung_{false};
+  // The watchdog's view of the running tick: its start (steady clock ns, 0 between ticks)
+  // and what it is inside (a TickPhase); a hang found is posted to hang_phase_ for the
+  // haptic thread and to hang_notice_ for main.
+  enum TickPhase : uint32_t { PHASE_HOST = 1, PHASE_DEVICE = 2, PHASE_MODE = 3 };
+  std::atomic<int64_t> tick_begin_ns_{0};
+  std::atomic<uint32_t> tick_phase_{0}, hang_phase_{0}, hang_notice_{0};
+  std::atomic<bool> watchdog_quit_{false};
+  std::atomic<uint64_t> c_hangs_{0};
   std::atomic<IDevice*> failed_device_{nullptr};
   std::atomic<int32_t> failed_device_status_{0};
   std::atomic<uint32_t> failed_device_flags_{0};

@@ -12,7 +12,10 @@
 #include <thread>
 #include <vector>
 
+#include <shadowbench/emergency_stop.h>
+
 #include "haptics/calibration.h"
+#include "haptics/crash_guard.h"
 #include "plugin_fixture.h"
 
 namespace {
@@ -73,6 +76,32 @@ class ScriptedDevice final : public IDevice {
     if (forces.size() < forces.capacity()) forces.push_back({f->force_n[0], f->force_n[1], f->force_n[2]});
     return SB_OK;
   }
+  int32_t start_servo(IServoCallback*) noexcept override { return SB_ERR_UNSUPPORTED; }
+  void stop_servo() noexcept override {}
+};
+
+// An emergency stop that counts its calls (any thread).
+struct CountingStop final : IEmergencyStop {
+  std::atomic<int> calls{0};
+  void emergency_stop() noexcept override { calls.fetch_add(1); }
+};
+
+// A ScriptedDevice that offers the emergency stop.
+class StoppableDevice final : public IDevice {
+ public:
+  ScriptedDevice inner;
+  CountingStop stop;
+  void destroy() noexcept override {}
+  void* query_interface(const char* id) noexcept override {
+    return id && std::strcmp(id, SB_INTERFACE_EMERGENCY_STOP) == 0 ? static_cast<IEmergencyStop*>(&stop) : nullptr;
+  }
+  IParameters* parameters() noexcept override { return nullptr; }
+  int32_t capabilities(SbDeviceCaps* out) noexcept override { return inner.capabilities(out); }
+  int32_t open() noexcept override { return SB_OK; }
+  void close() noexcept override {}
+  void set_output_enabled(uint32_t on) noexcept override { inner.set_output_enabled(on); }
+  int32_t read_state(double t_s, SbDeviceState* out) noexcept override { return inner.read_state(t_s, out); }
+  int32_t write_force(const SbForce* f) noexcept override { return inner.write_force(f); }
   int32_t start_servo(IServoCallback*) noexcept override { return SB_ERR_UNSUPPORTED; }
   void stop_servo() noexcept override {}
 };
@@ -446,6 +475,44 @@ TEST(ServoLoopSafety, ATickThatWritesPastItsOutputOrReturnsNonsenseFailsTheMode)
     EXPECT_NE(why.find(c.why), std::string::npos) << why;
     r.loop->set_mode(nullptr);
   }
+}
+
+// A tick that never comes back, in a real-time run: the watchdog commands zero force
+// through the emergency stop while the tick is still stuck (the hand is not left with the
+// last force), and the mode fails once the tick returns.
+TEST(ServoLoopSafety, ATickThatHangsIsStoppedByTheWatchdogWithoutWaitingForIt) {
+  ServoConfig cfg = Rig::quiet_config();
+  cfg.hang_ms = 100;
+  core::ShadowFrameExchange frames;
+  StoppableDevice device;
+  auto loop = std::make_unique<haptics::ServoLoop>(frames, cfg);
+  ASSERT_EQ(loop->set_device(&device), SB_OK);
+  ASSERT_TRUE(haptics::guard_device(&device));
+  StallableMode a;
+  ASSERT_TRUE(loop->set_mode(&a.mode));
+  ASSERT_EQ(loop->start(RunKind::RealTime), SB_OK);
+  spin_until([&] { return a.ticks.load() > 5; });
+  EXPECT_EQ(device.stop.calls.load(), 0);  // ticks of a few microseconds: no hang
+  a.hold = true;
+  spin_until([&] { return a.held.load(); });
+  const auto held_at = std::chrono::steady_clock::now();
+  spin_until([&] { return device.stop.calls.load() > 0 || std::chrono::steady_clock::now() - held_at > std::chrono::seconds(5); });
+  EXPECT_EQ(device.stop.calls.load(), 1) << "the watchdog did not fire while the tick hung";
+  EXPECT_TRUE(a.held.load());
+  std::string where;
+  EXPECT_TRUE(loop->take_hang(&where));
+  EXPECT_EQ(where, "the mode's tick");
+  EXPECT_FALSE(loop->take_hang());  // once per hang
+  a.hold = false;
+  std::string why;
+  IMode* failed = nullptr;
+  spin_until([&] { return (failed = loop->take_failed_mode(&why)) != nullptr; });
+  EXPECT_EQ(failed, &a.mode);
+  EXPECT_NE(why.find("tick did not return for 100 ms"), std::string::npos) << why;
+  loop->stop();
+  haptics::unguard_device(&device);
+  EXPECT_EQ(loop->hangs(), 1u);
+  loop->set_mode(nullptr);
 }
 
 }  // namespace
