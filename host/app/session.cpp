@@ -381,6 +381,17 @@ void Session::sonify(double t_s) {
   std::vector<std::pair<SbEvent, uint64_t>> events;  // each with the id of its item, or 0
   servo_->drain_item_events([&](const SbEvent& e, uint64_t item) { events.emplace_back(e, item); });
   for (const auto& ev : scene_service_.take_item_events()) events.push_back(ev);
+  // An event's name must be a static string (events.h): one that points elsewhere (the
+  // mode's heap, freed memory, nowhere) would be read by the report and every sonifier.
+  for (auto& [e, item] : events) {
+    if (!e.name || loader::is_static_string(e.name)) continue;
+    e.name = "invalid_name";
+    if (!bad_name_reported_) {
+      bad_name_reported_ = true;
+      message_(SB_LOG_ERROR, "mode '" + mode_id + "'" + (mode_ ? " (" + mode_->path() + ")" : std::string()) +
+                                " emitted an event whose name is not a static string; it is named invalid_name");
+    }
+  }
   std::vector<sb::ISonifierItemEvents*> with_items;  // ABI 1.1 sonifiers that take the id
   for (auto& s : sonifiers_)
     with_items.push_back(s->get() && s->abi_minor() >= 1

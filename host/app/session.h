@@ -124,6 +124,7 @@ class Session {
   std::vector<ParkedDevice> parked_devices_;
   sb::IDevice* served_ = nullptr;  // what the loop and the crash guard hold: recorder_ or device_
   bool heat_reported_ = false;     // the current device's nonsense heat was reported
+  bool bad_name_reported_ = false;  // an event name that was no static string was reported
   std::vector<std::unique_ptr<loader::SonifierInstance>> sonifiers_;
   std::function<void()> on_mode_gone_;
   haptics::Calibration calibration_;  // in use for the current device

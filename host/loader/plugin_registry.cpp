@@ -249,6 +249,30 @@ bool valid_id(const char* id) {
 
 }  // namespace
 
+bool is_static_string(const char* text) {
+  if (!text) return false;
+  struct Search {
+    uintptr_t at;
+    uintptr_t end = 0;  // the end of the readable segment holding at, 0 when none does
+  } search{uintptr_t(text)};
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void* data) -> int {
+        auto* s = static_cast<Search*>(data);
+        for (ElfW(Half) i = 0; i < info->dlpi_phnum; ++i) {
+          const ElfW(Phdr)& ph = info->dlpi_phdr[i];
+          if (ph.p_type != PT_LOAD || !(ph.p_flags & PF_R)) continue;
+          const uintptr_t begin = uintptr_t(info->dlpi_addr) + uintptr_t(ph.p_vaddr);
+          if (s->at >= begin && s->at < begin + uintptr_t(ph.p_memsz)) {
+            s->end = begin + uintptr_t(ph.p_memsz);
+            return 1;
+          }
+        }
+        return 0;
+      },
+      &search);
+  return search.end != 0 && std::memchr(text, '\0', search.end - search.at) != nullptr;
+}
+
 void PluginRegistry::scan(const std::vector<std::string>& dirs) {
   for (const std::string& dir : dirs) {
     std::error_code ec;

@@ -60,6 +60,12 @@ class PluginRegistry {
   std::vector<PluginRecord> records_;
 };
 
+// [any but haptic] True when text is a NUL-terminated string inside a readable segment of
+// a loaded library or the executable: what the ABI calls a static string (SbEvent::name).
+// A pointer into the heap, a stack or nowhere is not one. Walks the loaded objects'
+// program headers (dl_iterate_phdr, which takes the loader's lock).
+bool is_static_string(const char* text);
+
 // <prefix>/RELATIVE when this executable is <prefix>/bin/NAME and that folder exists (an
 // installed host), else "".
 std::string installed_dir(const char* relative);

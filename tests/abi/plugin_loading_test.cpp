@@ -276,6 +276,17 @@ TEST(plugin_loading, wrong_kind_and_unknown_ids_are_refused_with_a_sentence) {
   EXPECT_NE(error.find("no loaded plugin"), std::string::npos) << error;
 }
 
+// What the ABI calls a static string (SbEvent::name): inside a loaded object's image.
+TEST(plugin_loading, a_static_string_is_one_in_a_loaded_image_and_nothing_else_is) {
+  EXPECT_TRUE(is_static_string("a literal"));
+  EXPECT_FALSE(is_static_string(nullptr));
+  EXPECT_FALSE(is_static_string(reinterpret_cast<const char*>(uintptr_t(16))));
+  const std::string heap(64, 'h');
+  EXPECT_FALSE(is_static_string(heap.c_str()));
+  char stack[8] = "stack";
+  EXPECT_FALSE(is_static_string(stack));
+}
+
 TEST(plugin_loading, path_lists_split_on_colons) {
   EXPECT_EQ(split_path_list("a:b::c"), (std::vector<std::string>{"a", "b", "c"}));
   EXPECT_TRUE(split_path_list("").empty());

@@ -17,7 +17,8 @@ gtest_discover_tests(test_e2e_scripted_run PROPERTIES LABELS e2e RUN_SERIAL TRUE
 add_executable(test_e2e_fail_safe fail_safe_test.cpp)
 target_link_libraries(test_e2e_fail_safe PRIVATE GTest::gtest_main sb_warnings)
 target_include_directories(test_e2e_fail_safe PRIVATE ${CMAKE_SOURCE_DIR}/devices/simulated)
-add_dependencies(test_e2e_fail_safe shadowbench simulated flat_torus test_misbehave test_misbehave_sonifier)
+add_dependencies(test_e2e_fail_safe shadowbench simulated flat_torus test_misbehave test_misbehave_sonifier
+                 test_hostile_mode)
 target_compile_definitions(test_e2e_fail_safe PRIVATE
   SB_BIN="$<TARGET_FILE:shadowbench>"
   SB_FIXTURE_MODES_DIR="${CMAKE_BINARY_DIR}/fixtures/modes"

@@ -149,6 +149,43 @@ TEST_F(FailSafe, a_sonifier_that_returns_the_exception_status_is_treated_the_sam
   expect_a_failed_sonifier_is_never_called_again("status", path("calls.txt"), path("r.json"));
 }
 
+// A mode that breaks the ABI from tick 2600 on without crashing (test_hostile_mode): the
+// run goes on to its end, the report is written, and the log names the mode and what it
+// did. `stops` says whether the mode is disabled for it, with the force zero from that tick.
+void expect_a_hostile_mode_is_survived(const std::string& misbehave, const std::string& says, bool stops,
+                                       const std::string& dir) {
+  const RunResult r = run_shadowbench("--headless --object flat_torus --ticks 3000 --tick-budget-us 1000000 "
+                                      "--no-sonifier --report " + dir + "/r.json --device simulated:figure=still,record=" +
+                                      dir + "/forces.csv --mode test_hostile_mode:at_tick=2600,misbehave=" + misbehave);
+  ASSERT_TRUE(r.exited_ok()) << misbehave << ": " << r.output;
+  EXPECT_NE(r.output.find(says), std::string::npos) << misbehave << ": " << r.output;
+  EXPECT_TRUE(std::ifstream(dir + "/r.json").good()) << misbehave;
+  const auto forces = read_forces(dir + "/forces.csv");
+  ASSERT_GE(forces.size(), 3000u);
+  EXPECT_NEAR(length(forces[2599]), 1.5, 1e-9) << misbehave << ": the force was on before";
+  if (!stops) return;
+  EXPECT_NE(r.output.find("test_hostile_mode.so"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("plugin disabled"), std::string::npos) << r.output;
+  for (size_t i = 2600; i < forces.size(); ++i)
+    ASSERT_EQ(length(forces[i]), 0.0) << misbehave << ", tick " << i << ": the failed mode still pushes";
+}
+
+TEST_F(FailSafe, a_mode_whose_event_names_point_anywhere_is_survived_and_named) {
+  expect_a_hostile_mode_is_survived("bad_event_name", "mode 'test_hostile_mode' (", false, dir_.string());
+}
+
+TEST_F(FailSafe, a_mode_that_claims_a_million_events_a_tick_is_read_for_eight) {
+  expect_a_hostile_mode_is_survived("huge_events", "", false, dir_.string());
+}
+
+TEST_F(FailSafe, a_mode_that_writes_past_its_tick_output_is_disabled_at_once) {
+  expect_a_hostile_mode_is_survived("write_past", "tick wrote past the SbTickOutput", true, dir_.string());
+}
+
+TEST_F(FailSafe, a_mode_that_returns_no_status_of_the_abi_is_disabled_at_once) {
+  expect_a_hostile_mode_is_survived("bad_status", "tick returned status 42, not an SbStatus", true, dir_.string());
+}
+
 // Runs the host with a mode that crashes on the haptic thread at tick 2500 (force 1.5 N by
 // then), the simulated device under the --record wrapper; returns what the device was
 // left with.
