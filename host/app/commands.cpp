@@ -19,7 +19,7 @@ int param_index(sb::IParameters* params, std::string_view key) {
   for (uint32_t i = 0; i < n; ++i) {
     SbParamInfo info{};
     info.struct_size = sizeof info;
-    if (params->info(i, &info) == SB_OK && info.id && key == info.id) return int(i);
+    if (loader::read_param_info(params, i, &info) == SB_OK && info.id && key == info.id) return int(i);
   }
   return -1;
 }
@@ -92,11 +92,11 @@ void Commands::param_changed(size_t item, uint32_t param_index) {
   info.struct_size = sizeof info;
   sb::IParameters* p = items[item].object->get()->parameters();
   // A value the panel's widget already set: told as the set_param that gives it again.
-  if (!in_set_param_ && on_command && p && p->info(param_index, &info) == SB_OK && info.id) {
+  if (!in_set_param_ && on_command && p && loader::read_param_info(p, param_index, &info) == SB_OK && info.id) {
     for (const loader::ParamValue& v : loader::read_params(p))
       if (v.id == info.id) tell({{"cmd", "set_param"}, {"item", item}, {"key", v.id}, {"value", loader::format_param(v, p)}});
   }
-  if (!p || p->info(param_index, &info) != SB_OK || !(info.flags & SB_PARAM_REBUILD)) return;
+  if (!p || loader::read_param_info(p, param_index, &info) != SB_OK || !(info.flags & SB_PARAM_REBUILD)) return;
   if (items[item].edited) {
     // A rebuild would discard the edits: the UI asks first (answer_rebuild).
     rebuild_pending_.insert(items[item].object.get());

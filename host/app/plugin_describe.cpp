@@ -65,7 +65,7 @@ nlohmann::json describe_parameters(sb::IParameters* params) {
   for (uint32_t i = 0; i < n; ++i) {
     SbParamInfo info{};
     info.struct_size = sizeof info;
-    if (params->info(i, &info) != SB_OK || !info.id) continue;
+    if (loader::read_param_info(params, i, &info) != SB_OK || !info.id) continue;
     nlohmann::json p;
     p["id"] = info.id;
     p["label"] = info.label ? info.label : "";

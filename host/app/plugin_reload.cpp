@@ -9,7 +9,7 @@ namespace {
 SbParamInfo info_of(sb::IParameters* p, uint32_t i) {
   SbParamInfo info{};
   info.struct_size = sizeof info;
-  if (p->info(i, &info) != SB_OK) info.id = nullptr;
+  if (loader::read_param_info(p, i, &info) != SB_OK) info.id = nullptr;
   return info;
 }
 

@@ -7,6 +7,7 @@
 
 #include <shadowbench/mode_stats.h>
 
+#include <core/padded_struct.h>
 #include <haptics/crash_guard.h>
 
 namespace sb::app {
@@ -67,7 +68,8 @@ bool Session::select_device(const PluginChoice& choice) {
   }
   SbDeviceCaps model{};
   model.struct_size = sizeof model;
-  if (dev->get()->capabilities(&model) == SB_OK && (model.flags & SB_DEVICE_USES_POINTER) &&
+  if (core::fill_padded(&model, [&](SbDeviceCaps* c) { return dev->get()->capabilities(c); }) == SB_OK &&
+      (model.flags & SB_DEVICE_USES_POINTER) &&
       !services_.get(SB_SERVICE_POINTER)) {
     message_(options_.scripted() ? SB_LOG_INFO : SB_LOG_ERROR,
             "device '" + choice.id + "' needs a window and there is none");
@@ -96,7 +98,8 @@ bool Session::select_device(const PluginChoice& choice) {
   haptics::guard_device(served);  // from now until close, a crash zeroes its force
   SbDeviceCaps caps{};
   caps.struct_size = sizeof caps;
-  const bool have_caps = dev->get()->capabilities(&caps) == SB_OK;
+  const int32_t caps_rc = core::fill_padded(&caps, [&](SbDeviceCaps* c) { return dev->get()->capabilities(c); });
+  const bool have_caps = caps_rc == SB_OK;
   // Hand the new device to the loop first: it zeroes the old one's force and lets go.
   const int32_t handed = servo_->set_device(served);
   // Timed out: the loop took the new device but may still use the old one (parked below).
@@ -111,6 +114,10 @@ bool Session::select_device(const PluginChoice& choice) {
                     caps.continuous_force_n);
       message_(SB_LOG_ERROR, "device plugin '" + choice.id + "' (" + dev->path() + ") declares " + values + ": " +
                                 bad_limits + "; device refused, going on with the previous one");
+    } else if (caps_rc == SB_ERR_SIZE || rc == SB_ERR_SIZE) {
+      message_(SB_LOG_ERROR, "device plugin '" + choice.id + "' (" + dev->path() +
+                                "): capabilities wrote past the SbDeviceCaps it was given; device refused, going on "
+                                "with the previous one");
     } else if (rc == SB_ERR_STATE) {
       message_(SB_LOG_ERROR, "device '" + choice.id + "': the servo loop is still busy with an earlier change; "
                             "going on with the previous one");
@@ -362,7 +369,7 @@ void Session::calibrate_for_workspace() {
   if (!device_ || !device_->get()) return;
   SbDeviceCaps caps{};
   caps.struct_size = sizeof caps;
-  device_->get()->capabilities(&caps);
+  core::fill_padded(&caps, [&](SbDeviceCaps* c) { return device_->get()->capabilities(c); });
   set_calibration(haptics::calibration_for_workspace(caps, 1.1 * scene_.shadow_radius()));
 }
 

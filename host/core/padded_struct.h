@@ -6,7 +6,10 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
+
+#include <shadowbench/abi.h>
 
 namespace sb::core {
 
@@ -23,5 +26,24 @@ struct PaddedStruct {
     return any != 0;
   }
 };
+
+// Has fill (a plugin call) fill a zeroed T whose struct_size is set, with slack after it,
+// and copies the result to *out: the call's status, or SB_ERR_SIZE (with *out zeroed) when
+// it wrote past the struct. For main-thread calls such as IDevice::capabilities and
+// IParameters::info, whose structs the host keeps on its stack.
+template <class T, class Fill>
+int32_t fill_padded(T* out, Fill&& fill) {
+  PaddedStruct<T> buf;
+  buf.clear();
+  buf.value.struct_size = sizeof(T);
+  const int32_t rc = fill(&buf.value);
+  if (buf.wrote_past()) {
+    *out = T{};
+    out->struct_size = sizeof(T);
+    return SB_ERR_SIZE;
+  }
+  *out = buf.value;
+  return rc;
+}
 
 }  // namespace sb::core

@@ -136,7 +136,7 @@ int32_t ServoLoop::set_device(IDevice* device) {
   SbDeviceCaps caps{};
   caps.struct_size = sizeof caps;
   if (device) {
-    const int32_t rc = device->capabilities(&caps);
+    const int32_t rc = core::fill_padded(&caps, [&](SbDeviceCaps* c) { return device->capabilities(c); });
     if (rc != SB_OK) return rc;
     // Whatever a plugin declares, a force device needs limits that mean something.
     if (device_limits_problem(caps)) return SB_ERR_INVALID_ARGUMENT;

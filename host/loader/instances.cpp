@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include <core/padded_struct.h>
 #include <core/thread_role.h>
 
 namespace sb::loader {
@@ -266,13 +267,17 @@ uint32_t param_count(sb::IParameters* params) {
   return params ? std::min(params->count(), MAX_PLUGIN_PARAMETERS) : 0u;
 }
 
+int32_t read_param_info(sb::IParameters* params, uint32_t i, SbParamInfo* out) {
+  return core::fill_padded(out, [&](SbParamInfo* info) { return params->info(i, info); });
+}
+
 std::vector<ParamValue> read_params(sb::IParameters* params) {
   std::vector<ParamValue> out;
   const uint32_t n = param_count(params);
   for (uint32_t i = 0; i < n; ++i) {
     SbParamInfo info{};
     info.struct_size = sizeof info;
-    if (params->info(i, &info) != SB_OK || !info.id) continue;
+    if (read_param_info(params, i, &info) != SB_OK || !info.id) continue;
     ParamValue v;
     v.id = info.id;
     v.type = info.type;
@@ -300,7 +305,7 @@ int find_param(sb::IParameters* params, std::string_view key, SbParamInfo* info)
   for (uint32_t i = 0; i < n; ++i) {
     *info = SbParamInfo{};
     info->struct_size = sizeof(SbParamInfo);
-    if (params->info(i, info) == SB_OK && info->id && key == info->id) return int(i);
+    if (read_param_info(params, i, info) == SB_OK && info->id && key == info->id) return int(i);
   }
   return -1;
 }

@@ -144,6 +144,9 @@ constexpr uint32_t MAX_PLUGIN_PARAMETERS = 1024;
 constexpr uint32_t MAX_PARAM_STRING_BYTES = 1u << 20;
 // [main] params->count() within MAX_PLUGIN_PARAMETERS; 0 for null.
 uint32_t param_count(sb::IParameters* params);
+// [main] params->info(i, out) into a struct with slack after it: the call's status, or
+// SB_ERR_SIZE (and *out zeroed) when the plugin wrote past the SbParamInfo.
+int32_t read_param_info(sb::IParameters* params, uint32_t i, SbParamInfo* out);
 // [main] All current values, in declaration order (empty for null params).
 std::vector<ParamValue> read_params(sb::IParameters* params);
 // [main] Sets key from text ("12", "true", "0.5", a choice label, a path). False and a

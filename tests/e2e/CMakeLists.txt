@@ -15,14 +15,15 @@ gtest_discover_tests(test_e2e_scripted_run PROPERTIES LABELS e2e RUN_SERIAL TRUE
 # Failing safe: a disabled mode stops at once; crashes zero the device (fixture plugins
 # misbehave on command; the simulated device's last_force_file outlives the host).
 add_executable(test_e2e_fail_safe fail_safe_test.cpp)
-target_link_libraries(test_e2e_fail_safe PRIVATE GTest::gtest_main sb_warnings)
+target_link_libraries(test_e2e_fail_safe PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json sb_warnings)
 target_include_directories(test_e2e_fail_safe PRIVATE ${CMAKE_SOURCE_DIR}/devices/simulated)
 add_dependencies(test_e2e_fail_safe shadowbench simulated flat_torus test_misbehave test_misbehave_sonifier
-                 test_hostile_mode)
+                 test_hostile_mode test_hostile_device)
 target_compile_definitions(test_e2e_fail_safe PRIVATE
   SB_BIN="$<TARGET_FILE:shadowbench>"
   SB_FIXTURE_MODES_DIR="${CMAKE_BINARY_DIR}/fixtures/modes"
-  SB_FIXTURE_SONIFIERS_DIR="${CMAKE_BINARY_DIR}/fixtures/sonifiers")
+  SB_FIXTURE_SONIFIERS_DIR="${CMAKE_BINARY_DIR}/fixtures/sonifiers"
+  SB_FIXTURE_DEVICES_DIR="${CMAKE_BINARY_DIR}/fixtures/devices")
 gtest_discover_tests(test_e2e_fail_safe PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 60)
 
 # The WAV a run writes, read by Python's wave module (a strict reader: plain PCM only).

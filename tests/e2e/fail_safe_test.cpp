@@ -18,6 +18,8 @@
 #include <vector>
 
 
+#include <nlohmann/json.hpp>
+
 #include "simulated_record.h"
 
 namespace {
@@ -32,7 +34,8 @@ struct RunResult {
 // env: assignments put before the command (e.g. "ASAN_OPTIONS=...").
 RunResult run_shadowbench(const std::string& args, const std::string& env = "") {
   const std::string cmd = (env.empty() ? "" : env + " ") + std::string(SB_BIN) + " --plugin-dir " +
-                          SB_FIXTURE_MODES_DIR + " --plugin-dir " + SB_FIXTURE_SONIFIERS_DIR + " " + args + " 2>&1";
+                          SB_FIXTURE_MODES_DIR + " --plugin-dir " + SB_FIXTURE_SONIFIERS_DIR + " --plugin-dir " +
+                          SB_FIXTURE_DEVICES_DIR + " " + args + " 2>&1";
   RunResult r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -184,6 +187,60 @@ TEST_F(FailSafe, a_mode_that_writes_past_its_tick_output_is_disabled_at_once) {
 
 TEST_F(FailSafe, a_mode_that_returns_no_status_of_the_abi_is_disabled_at_once) {
   expect_a_hostile_mode_is_survived("bad_status", "tick returned status 42, not an SbStatus", true, dir_.string());
+}
+
+// A device that breaks the ABI (test_hostile_device) under a mode that pushes 1.5 N: the
+// host never crashes, says what the device did naming it, and keeps the force out of it.
+struct HostileDeviceRun {
+  RunResult r;
+  nlohmann::json report;
+};
+HostileDeviceRun run_hostile_device(const std::string& misbehave, const std::string& dir, int at_tick = 2600) {
+  HostileDeviceRun run;
+  run.r = run_shadowbench("--headless --object flat_torus --ticks 3000 --tick-budget-us 1000000 --no-sonifier "
+                          "--report " + dir + "/r.json --mode test_hostile_mode --device test_hostile_device:at_tick=" +
+                          std::to_string(at_tick) + ",misbehave=" + misbehave);
+  std::ifstream in(dir + "/r.json");
+  if (in) run.report = nlohmann::json::parse(in, nullptr, false);
+  return run;
+}
+
+TEST_F(FailSafe, a_device_whose_capabilities_write_past_their_struct_is_refused_with_a_sentence) {
+  const HostileDeviceRun run = run_hostile_device("caps_write_past", dir_.string());
+  ASSERT_TRUE(WIFEXITED(run.r.status)) << run.r.output;  // refused, not crashed
+  EXPECT_NE(run.r.output.find("'test_hostile_device' (" SB_FIXTURE_DEVICES_DIR "/test_hostile_device.so): capabilities "
+                              "wrote past the SbDeviceCaps"),
+            std::string::npos)
+      << run.r.output;
+}
+
+TEST_F(FailSafe, a_device_whose_read_writes_past_its_state_is_disabled_and_the_run_goes_on) {
+  const HostileDeviceRun run = run_hostile_device("state_write_past", dir_.string());
+  ASSERT_TRUE(run.r.exited_ok()) << run.r.output;
+  EXPECT_NE(run.r.output.find("device 'test_hostile_device' disabled: read_state wrote past the SbDeviceState"),
+            std::string::npos)
+      << run.r.output;
+}
+
+TEST_F(FailSafe, a_device_that_jumps_a_metre_is_counted_and_one_that_reads_garbage_is_disabled) {
+  const HostileDeviceRun jump = run_hostile_device("jump", dir_.string());
+  ASSERT_TRUE(jump.r.exited_ok()) << jump.r.output;
+  ASSERT_TRUE(jump.report.is_object()) << jump.r.output;
+  EXPECT_EQ(jump.report["safety"]["device_jumps"], 1) << jump.report["safety"].dump();
+  const HostileDeviceRun garbage = run_hostile_device("garbage", dir_.string(), 1000);  // 2 s of it
+  ASSERT_TRUE(garbage.r.exited_ok()) << garbage.r.output;
+  EXPECT_NE(garbage.r.output.find("device 'test_hostile_device' disabled: read_state gave positions that jump"),
+            std::string::npos)
+      << garbage.r.output;
+}
+
+TEST_F(FailSafe, a_device_that_declares_no_usable_workspace_gets_the_default_mapping_and_a_warning) {
+  for (const char* m : {"huge_workspace", "point_workspace"}) {
+    const HostileDeviceRun run = run_hostile_device(m, dir_.string());
+    ASSERT_TRUE(run.r.exited_ok()) << m << ": " << run.r.output;
+    EXPECT_NE(run.r.output.find("declares the workspace"), std::string::npos) << m << ": " << run.r.output;
+    EXPECT_NE(run.r.output.find("using the default mapping"), std::string::npos) << m << ": " << run.r.output;
+  }
 }
 
 // Runs the host with a mode that crashes on the haptic thread at tick 2500 (force 1.5 N by
