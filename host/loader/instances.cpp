@@ -1,6 +1,10 @@
 #include "instances.h"
 
+#include <sys/uio.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +14,58 @@
 #include <core/thread_role.h>
 
 namespace sb::loader {
+
+namespace {
+
+// The methods of each kind's interface, in declaration order: the vtable's slots.
+const std::vector<const char*>& interface_methods(uint32_t kind) {
+  static const std::vector<const char*> object{"destroy", "query_interface", "parameters", "build"};
+  static const std::vector<const char*> mode{"destroy", "query_interface", "parameters", "activate",
+                                             "deactivate", "tick", "frame"};
+  static const std::vector<const char*> device{"destroy", "query_interface", "parameters", "capabilities",
+                                               "open", "close", "set_output_enabled", "read_state",
+                                               "write_force", "start_servo", "stop_servo"};
+  static const std::vector<const char*> sonifier{"destroy", "query_interface", "parameters", "activate",
+                                                 "deactivate", "on_event", "update"};
+  switch (kind) {
+    case SB_KIND_OBJECT: return object;
+    case SB_KIND_MODE: return mode;
+    case SB_KIND_DEVICE: return device;
+    default: return sonifier;
+  }
+}
+
+// Copies n bytes at p of this process, false where they are not mapped (the kernel checks;
+// a plain read would be a SIGSEGV). True without copying where the kernel will not say.
+bool read_own_memory(const void* p, void* out, size_t n, bool* known) {
+  iovec local{out, n}, remote{const_cast<void*>(p), n};
+  const ssize_t got = process_vm_readv(::getpid(), &local, 1, &remote, 1, 0);
+  *known = got >= 0 || errno == EFAULT;
+  return got == ssize_t(n);
+}
+
+// "" when iface looks like an instance of the kind's interface (C++ pure virtual, Itanium
+// layout: its first word points at a table of one code address per method, in the
+// plugin's image), else what is wrong. A pointer from create that is none would crash
+// the host at its first call.
+std::string instance_problem(void* iface, uint32_t kind) {
+  const void* vtable = nullptr;
+  bool known = true;
+  if (!read_own_memory(iface, &vtable, sizeof vtable, &known)) {
+    if (!known) return "";  // the kernel will not tell: nothing checked
+    return "create returned a pointer that is no instance (its memory cannot be read)";
+  }
+  const std::vector<const char*>& methods = interface_methods(kind);
+  if (bytes_in_loaded_image(vtable, false) < methods.size() * sizeof(void*))
+    return "create returned an instance whose method table is not in a loaded library";
+  const void* const* slots = static_cast<const void* const*>(vtable);
+  for (size_t i = 0; i < methods.size(); ++i)
+    if (bytes_in_loaded_image(slots[i], true) == 0)
+      return std::string("create returned an instance whose ") + methods[i] + " is not code";
+  return "";
+}
+
+}  // namespace
 
 void* PluginHost::create_raw(std::string_view id, uint32_t kind, std::unique_ptr<HostContext>* ctx,
                              const PluginRecord** rec_out, std::string* error) {
@@ -36,6 +92,12 @@ void* PluginHost::create_raw(std::string_view id, uint32_t kind, std::unique_ptr
   if (!iface) {
     *error = rec->path + ": create failed" +
              ((*ctx)->last_error().empty() ? std::string() : ": " + (*ctx)->last_error());
+    return nullptr;
+  }
+  if (std::string why = instance_problem(iface, kind); !why.empty()) {
+    // Not destroyed: its destroy is one of the calls that cannot be trusted.
+    registry_.disable_library(rec->path, rec->path + ": " + why + "; plugin disabled");
+    *error = rec->path + ": " + why + "; plugin disabled";
     return nullptr;
   }
   *rec_out = rec;

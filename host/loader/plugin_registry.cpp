@@ -249,18 +249,19 @@ bool valid_id(const char* id) {
 
 }  // namespace
 
-bool is_static_string(const char* text) {
-  if (!text) return false;
+size_t bytes_in_loaded_image(const void* p, bool executable) {
   struct Search {
     uintptr_t at;
-    uintptr_t end = 0;  // the end of the readable segment holding at, 0 when none does
-  } search{uintptr_t(text)};
+    bool executable;
+    uintptr_t end = 0;  // the end of the segment holding at, 0 when none does
+  } search{uintptr_t(p), executable};
+  if (!p) return 0;
   dl_iterate_phdr(
       [](dl_phdr_info* info, size_t, void* data) -> int {
         auto* s = static_cast<Search*>(data);
         for (ElfW(Half) i = 0; i < info->dlpi_phnum; ++i) {
           const ElfW(Phdr)& ph = info->dlpi_phdr[i];
-          if (ph.p_type != PT_LOAD || !(ph.p_flags & PF_R)) continue;
+          if (ph.p_type != PT_LOAD || !(ph.p_flags & PF_R) || (s->executable && !(ph.p_flags & PF_X))) continue;
           const uintptr_t begin = uintptr_t(info->dlpi_addr) + uintptr_t(ph.p_vaddr);
           if (s->at >= begin && s->at < begin + uintptr_t(ph.p_memsz)) {
             s->end = begin + uintptr_t(ph.p_memsz);
@@ -270,7 +271,12 @@ bool is_static_string(const char* text) {
         return 0;
       },
       &search);
-  return search.end != 0 && std::memchr(text, '\0', search.end - search.at) != nullptr;
+  return search.end ? search.end - search.at : 0;
+}
+
+bool is_static_string(const char* text) {
+  const size_t n = bytes_in_loaded_image(text, false);
+  return n != 0 && std::memchr(text, '\0', n) != nullptr;
 }
 
 void PluginRegistry::scan(const std::vector<std::string>& dirs) {

@@ -65,6 +65,9 @@ class PluginRegistry {
 // A pointer into the heap, a stack or nowhere is not one. Walks the loaded objects'
 // program headers (dl_iterate_phdr, which takes the loader's lock).
 bool is_static_string(const char* text);
+// [any but haptic] How many bytes from p on lie inside one loaded image's readable
+// segment (0 when p is in none); with executable, only an executable segment counts.
+size_t bytes_in_loaded_image(const void* p, bool executable);
 
 // <prefix>/RELATIVE when this executable is <prefix>/bin/NAME and that folder exists (an
 // installed host), else "".

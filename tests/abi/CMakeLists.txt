@@ -1,7 +1,7 @@
 # Broken and unusual plugins for the loader tests, kept out of the shipped plugin folder.
 set(SB_ABI_FIXTURE_DIR ${CMAKE_BINARY_DIR}/fixtures/abi)
 foreach(fixture WRONG_MAJOR SHORT NULL_ID DUPLICATE NO_ENTRY ZERO_SIZE LONG FUTURE_MINOR DANGLING_NAME
-                DANGLING_CREATE DATA_CREATE)
+                DANGLING_CREATE DATA_CREATE BAD_INSTANCE NULL_METHOD)
   string(TOLOWER "fixture_${fixture}" target)
   add_library(${target} MODULE fixtures/bad_descriptor.cpp)
   target_include_directories(${target} PRIVATE ${SB_PLUGIN_API_INCLUDE})

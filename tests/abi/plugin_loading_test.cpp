@@ -276,6 +276,26 @@ TEST(plugin_loading, wrong_kind_and_unknown_ids_are_refused_with_a_sentence) {
   EXPECT_NE(error.find("no loaded plugin"), std::string::npos) << error;
 }
 
+// An instance from create that is none, or whose method table holds something that is no
+// code: refused at creation (before any call would crash the host), the plugin disabled.
+TEST(plugin_loading, an_instance_that_is_no_instance_is_refused_and_its_plugin_disabled) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"fixture_bad_instance", "create returned a pointer that is no instance"},
+      {"fixture_null_method", "create returned an instance whose build is not code"},
+  };
+  for (const auto& [id, reason] : cases) {
+    Harness h;
+    h.registry.scan({SB_TEST_FIXTURE_DIR});
+    ASSERT_NE(h.registry.find(id), nullptr) << id << " did not load";
+    std::string error;
+    EXPECT_EQ(h.host.create_object(id, &error), nullptr) << id;
+    EXPECT_NE(error.find(reason), std::string::npos) << id << ": " << error;
+    EXPECT_NE(error.find(std::string(id) + ".so"), std::string::npos) << error;
+    EXPECT_EQ(h.registry.find(id), nullptr) << id << " is still loaded";
+  }
+  // A real plugin's instance passes: every shipped kind is created in the tests above.
+}
+
 // What the ABI calls a static string (SbEvent::name): inside a loaded object's image.
 TEST(plugin_loading, a_static_string_is_one_in_a_loaded_image_and_nothing_else_is) {
   EXPECT_TRUE(is_static_string("a literal"));
