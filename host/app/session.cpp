@@ -7,6 +7,7 @@
 
 #include <shadowbench/mode_stats.h>
 
+#include <core/padded_struct.h>
 #include <haptics/crash_guard.h>
 
 namespace sb::app {
@@ -67,7 +68,8 @@ bool Session::select_device(const PluginChoice& choice) {
   }
   SbDeviceCaps model{};
   model.struct_size = sizeof model;
-  if (dev->get()->capabilities(&model) == SB_OK && (model.flags & SB_DEVICE_USES_POINTER) &&
+  if (core::fill_padded(&model, [&](SbDeviceCaps* c) { return dev->get()->capabilities(c); }) == SB_OK &&
+      (model.flags & SB_DEVICE_USES_POINTER) &&
       !services_.get(SB_SERVICE_POINTER)) {
     message_(options_.scripted() ? SB_LOG_INFO : SB_LOG_ERROR,
             "device '" + choice.id + "' needs a window and there is none");
@@ -96,7 +98,8 @@ bool Session::select_device(const PluginChoice& choice) {
   haptics::guard_device(served);  // from now until close, a crash zeroes its force
   SbDeviceCaps caps{};
   caps.struct_size = sizeof caps;
-  const bool have_caps = dev->get()->capabilities(&caps) == SB_OK;
+  const int32_t caps_rc = core::fill_padded(&caps, [&](SbDeviceCaps* c) { return dev->get()->capabilities(c); });
+  const bool have_caps = caps_rc == SB_OK;
   // Hand the new device to the loop first: it zeroes the old one's force and lets go.
   const int32_t handed = servo_->set_device(served);
   // Timed out: the loop took the new device but may still use the old one (parked below).
@@ -111,6 +114,10 @@ bool Session::select_device(const PluginChoice& choice) {
                     caps.continuous_force_n);
       message_(SB_LOG_ERROR, "device plugin '" + choice.id + "' (" + dev->path() + ") declares " + values + ": " +
                                 bad_limits + "; device refused, going on with the previous one");
+    } else if (caps_rc == SB_ERR_SIZE || rc == SB_ERR_SIZE) {
+      message_(SB_LOG_ERROR, "device plugin '" + choice.id + "' (" + dev->path() +
+                                "): capabilities wrote past the SbDeviceCaps it was given; device refused, going on "
+                                "with the previous one");
     } else if (rc == SB_ERR_STATE) {
       message_(SB_LOG_ERROR, "device '" + choice.id + "': the servo loop is still busy with an earlier change; "
                             "going on with the previous one");
@@ -126,6 +133,13 @@ bool Session::select_device(const PluginChoice& choice) {
     message_(SB_LOG_WARN, "device '" + choice.id + "' " + line + " (the profile's haptics.max_force_n, default " +
                              std::to_string(int(haptics::DEFAULT_FORCE_CAP_N)) + " N, at most " +
                              std::to_string(int(haptics::ABSOLUTE_FORCE_CAP_N)) + " N)");
+  }
+  if (const char* bad_box = haptics::workspace_problem(caps); bad_box && !profile_.calibration) {
+    char box[200];
+    std::snprintf(box, sizeof box, "[%g, %g] x [%g, %g] x [%g, %g] m", caps.workspace_min_m[0], caps.workspace_max_m[0],
+                  caps.workspace_min_m[1], caps.workspace_max_m[1], caps.workspace_min_m[2], caps.workspace_max_m[2]);
+    message_(SB_LOG_WARN, "device plugin '" + choice.id + "' (" + dev->path() + ") declares the workspace " + box +
+                             ": " + bad_box + "; using the default mapping (10 su/m about the origin)");
   }
   heat_reported_ = false;
   // The profile's calibration when it has one, else the workspace box mapped onto the shadow.
@@ -221,9 +235,18 @@ void Session::remove_sonifier(const std::string& id) {
 }
 
 void Session::check_failed_plugins() {
+  if (std::string where; servo_ && servo_->take_hang(&where)) {
+    // The watchdog stopped every device with an emergency stop; one without is told here.
+    if (device_ && device_->get()) device_->get()->set_output_enabled(0);
+    message_(SB_LOG_ERROR, "the servo tick was stuck in " + where + " for " +
+                              std::to_string(int64_t(servo_->hang_ms())) +
+                              " ms: zero force commanded and the device's output switched off; "
+                              "choose the device again to use it");
+  }
   if (servo_) {
-    if (sb::IMode* failed = servo_->take_failed_mode(); failed && mode_ && mode_->get() == failed)
-      mode_->disable("tick returned an error");
+    std::string why;
+    if (sb::IMode* failed = servo_->take_failed_mode(&why); failed && mode_ && mode_->get() == failed)
+      mode_->disable(why);
     retire_disabled_plugins();
     settle_parked_devices();
     report_safety_notices();
@@ -346,7 +369,7 @@ void Session::calibrate_for_workspace() {
   if (!device_ || !device_->get()) return;
   SbDeviceCaps caps{};
   caps.struct_size = sizeof caps;
-  device_->get()->capabilities(&caps);
+  core::fill_padded(&caps, [&](SbDeviceCaps* c) { return device_->get()->capabilities(c); });
   set_calibration(haptics::calibration_for_workspace(caps, 1.1 * scene_.shadow_radius()));
 }
 
@@ -365,6 +388,17 @@ void Session::sonify(double t_s) {
   std::vector<std::pair<SbEvent, uint64_t>> events;  // each with the id of its item, or 0
   servo_->drain_item_events([&](const SbEvent& e, uint64_t item) { events.emplace_back(e, item); });
   for (const auto& ev : scene_service_.take_item_events()) events.push_back(ev);
+  // An event's name must be a static string (events.h): one that points elsewhere (the
+  // mode's heap, freed memory, nowhere) would be read by the report and every sonifier.
+  for (auto& [e, item] : events) {
+    if (!e.name || loader::is_static_string(e.name)) continue;
+    e.name = "invalid_name";
+    if (!bad_name_reported_) {
+      bad_name_reported_ = true;
+      message_(SB_LOG_ERROR, "mode '" + mode_id + "'" + (mode_ ? " (" + mode_->path() + ")" : std::string()) +
+                                " emitted an event whose name is not a static string; it is named invalid_name");
+    }
+  }
   std::vector<sb::ISonifierItemEvents*> with_items;  // ABI 1.1 sonifiers that take the id
   for (auto& s : sonifiers_)
     with_items.push_back(s->get() && s->abi_minor() >= 1
@@ -431,6 +465,7 @@ bool Session::shutdown(uint64_t log_lines_dropped, const std::function<void(doub
     report_.safety_fault_latched = servo_->fault_latched();
     report_.force_cap_n = servo_->force_cap_n();
     report_.device_stalls = servo_->device_stalls();
+    report_.device_jumps = servo_->device_jumps();
     report_.servo_scheduling = servo_->servo_scheduling();
     report_.log_lines_dropped = log_lines_dropped;
     report_.events_dropped = servo_->dropped_events();

@@ -1,14 +1,71 @@
 #include "instances.h"
 
+#include <sys/uio.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 
+#include <core/padded_struct.h>
 #include <core/thread_role.h>
 
 namespace sb::loader {
+
+namespace {
+
+// The methods of each kind's interface, in declaration order: the vtable's slots.
+const std::vector<const char*>& interface_methods(uint32_t kind) {
+  static const std::vector<const char*> object{"destroy", "query_interface", "parameters", "build"};
+  static const std::vector<const char*> mode{"destroy", "query_interface", "parameters", "activate",
+                                             "deactivate", "tick", "frame"};
+  static const std::vector<const char*> device{"destroy", "query_interface", "parameters", "capabilities",
+                                               "open", "close", "set_output_enabled", "read_state",
+                                               "write_force", "start_servo", "stop_servo"};
+  static const std::vector<const char*> sonifier{"destroy", "query_interface", "parameters", "activate",
+                                                 "deactivate", "on_event", "update"};
+  switch (kind) {
+    case SB_KIND_OBJECT: return object;
+    case SB_KIND_MODE: return mode;
+    case SB_KIND_DEVICE: return device;
+    default: return sonifier;
+  }
+}
+
+// Copies n bytes at p of this process, false where they are not mapped (the kernel checks;
+// a plain read would be a SIGSEGV). True without copying where the kernel will not say.
+bool read_own_memory(const void* p, void* out, size_t n, bool* known) {
+  iovec local{out, n}, remote{const_cast<void*>(p), n};
+  const ssize_t got = process_vm_readv(::getpid(), &local, 1, &remote, 1, 0);
+  *known = got >= 0 || errno == EFAULT;
+  return got == ssize_t(n);
+}
+
+// "" when iface looks like an instance of the kind's interface (C++ pure virtual, Itanium
+// layout: its first word points at a table of one code address per method, in the
+// plugin's image), else what is wrong. A pointer from create that is none would crash
+// the host at its first call.
+std::string instance_problem(void* iface, uint32_t kind) {
+  const void* vtable = nullptr;
+  bool known = true;
+  if (!read_own_memory(iface, &vtable, sizeof vtable, &known)) {
+    if (!known) return "";  // the kernel will not tell: nothing checked
+    return "create returned a pointer that is no instance (its memory cannot be read)";
+  }
+  const std::vector<const char*>& methods = interface_methods(kind);
+  if (bytes_in_loaded_image(vtable, false) < methods.size() * sizeof(void*))
+    return "create returned an instance whose method table is not in a loaded library";
+  const void* const* slots = static_cast<const void* const*>(vtable);
+  for (size_t i = 0; i < methods.size(); ++i)
+    if (bytes_in_loaded_image(slots[i], true) == 0)
+      return std::string("create returned an instance whose ") + methods[i] + " is not code";
+  return "";
+}
+
+}  // namespace
 
 void* PluginHost::create_raw(std::string_view id, uint32_t kind, std::unique_ptr<HostContext>* ctx,
                              const PluginRecord** rec_out, std::string* error) {
@@ -35,6 +92,12 @@ void* PluginHost::create_raw(std::string_view id, uint32_t kind, std::unique_ptr
   if (!iface) {
     *error = rec->path + ": create failed" +
              ((*ctx)->last_error().empty() ? std::string() : ": " + (*ctx)->last_error());
+    return nullptr;
+  }
+  if (std::string why = instance_problem(iface, kind); !why.empty()) {
+    // Not destroyed: its destroy is one of the calls that cannot be trusted.
+    registry_.disable_library(rec->path, rec->path + ": " + why + "; plugin disabled");
+    *error = rec->path + ": " + why + "; plugin disabled";
     return nullptr;
   }
   *rec_out = rec;
@@ -100,6 +163,17 @@ class GeometrySink final : public sb::IGeometrySink {
       const SbSurface* s = &copy;
       if (s->dim != 3 && s->dim != 4) return fail("add_surface: dim must be 3 or 4, got " + std::to_string(s->dim));
       if (!s->positions || !s->triangles) return fail("add_surface: null positions or triangles");
+      // Counts first: the arrays are read that far, so a lie would read past them.
+      if (s->vertex_count > MAX_SURFACE_VERTICES)
+        return fail("add_surface: " + std::to_string(s->vertex_count) + " vertices, more than " +
+                    std::to_string(MAX_SURFACE_VERTICES));
+      if (s->triangle_count > MAX_SURFACE_TRIANGLES)
+        return fail("add_surface: " + std::to_string(s->triangle_count) + " triangles, more than " +
+                    std::to_string(MAX_SURFACE_TRIANGLES));
+      // A grid claim the analysis and the exports would trust must be true.
+      if ((s->grid_u || s->grid_v) && uint64_t(s->grid_u) * s->grid_v != s->vertex_count)
+        return fail("add_surface: a " + std::to_string(s->grid_u) + " x " + std::to_string(s->grid_v) +
+                    " grid is not its " + std::to_string(s->vertex_count) + " vertices");
       core::Surface surf;
       surf.name = s->name ? s->name : "surface " + std::to_string(out_->surfaces.size() + 1);
       surf.source_dim = s->dim;
@@ -111,7 +185,11 @@ class GeometrySink final : public sb::IGeometrySink {
       }
       if (s->uv) {
         surf.uv.resize(s->vertex_count);
-        for (uint32_t i = 0; i < s->vertex_count; ++i) surf.uv[i] = {s->uv[2 * i], s->uv[2 * i + 1]};
+        for (uint32_t i = 0; i < s->vertex_count; ++i) {
+          surf.uv[i] = {s->uv[2 * i], s->uv[2 * i + 1]};
+          if (!std::isfinite(surf.uv[i].x) || !std::isfinite(surf.uv[i].y))
+            return fail("add_surface: uv of vertex " + std::to_string(i) + " is not finite");
+        }
       }
       if (s->tangent_u && s->tangent_v) {
         surf.tangent_u.resize(s->vertex_count);
@@ -119,6 +197,8 @@ class GeometrySink final : public sb::IGeometrySink {
         for (uint32_t i = 0; i < s->vertex_count; ++i) {
           surf.tangent_u[i] = read_point(s->tangent_u + size_t(i) * s->dim, s->dim);
           surf.tangent_v[i] = read_point(s->tangent_v + size_t(i) * s->dim, s->dim);
+          if (!finite4(surf.tangent_u[i]) || !finite4(surf.tangent_v[i]))
+            return fail("add_surface: tangent of vertex " + std::to_string(i) + " is not finite");
         }
       }
       surf.triangles.reserve(s->triangle_count);
@@ -127,6 +207,11 @@ class GeometrySink final : public sb::IGeometrySink {
         if (t[0] >= s->vertex_count || t[1] >= s->vertex_count || t[2] >= s->vertex_count)
           return fail("add_surface: triangle " + std::to_string(f) + " names a vertex past " +
                       std::to_string(s->vertex_count));
+        // A triangle through one vertex twice has no face: no normal, no orientation, and
+        // the intersection analysis would meet it as a sliver along its one edge.
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
+          return fail("add_surface: triangle " + std::to_string(f) + " repeats a vertex (" + std::to_string(t[0]) +
+                      ", " + std::to_string(t[1]) + ", " + std::to_string(t[2]) + ")");
         surf.triangles.push_back({t[0], t[1], t[2]});
       }
       surf.grid_u = s->grid_u;
@@ -151,6 +236,9 @@ class GeometrySink final : public sb::IGeometrySink {
       const SbCurve* c = &copy;
       if (c->dim != 3 && c->dim != 4) return fail("add_curve: dim must be 3 or 4, got " + std::to_string(c->dim));
       if (!c->positions || c->point_count < 2) return fail("add_curve: needs at least 2 points");
+      if (c->point_count > MAX_CURVE_POINTS)
+        return fail("add_curve: " + std::to_string(c->point_count) + " points, more than " +
+                    std::to_string(MAX_CURVE_POINTS));
       core::Curve curve;
       curve.name = c->name ? c->name : "curve " + std::to_string(out_->curves.size() + 1);
       curve.source_dim = c->dim;
@@ -160,7 +248,15 @@ class GeometrySink final : public sb::IGeometrySink {
         if (!finite4(p)) return fail("add_curve: point " + std::to_string(i) + " is not finite");
         curve.positions.push_back(p);
       }
-      if (c->arc_length) curve.arc_length.assign(c->arc_length, c->arc_length + c->point_count);
+      if (c->arc_length) {
+        // Cumulative from point 0: finite, starting at 0, never decreasing.
+        for (uint32_t i = 0; i < c->point_count; ++i) {
+          const double s = c->arc_length[i];
+          if (!std::isfinite(s) || (i == 0 ? s != 0.0 : s < c->arc_length[i - 1]))
+            return fail("add_curve: arc_length at point " + std::to_string(i) + " is not a cumulative length");
+        }
+        curve.arc_length.assign(c->arc_length, c->arc_length + c->point_count);
+      }
       out_->curves.push_back(std::move(curve));
       return SB_OK;
     } catch (const std::exception& e) {
@@ -229,21 +325,32 @@ bool build_geometry(ObjectInstance& object, core::Geometry* out, std::string* er
 
 // [SECTION] parameters
 
+uint32_t param_count(sb::IParameters* params) {
+  return params ? std::min(params->count(), MAX_PLUGIN_PARAMETERS) : 0u;
+}
+
+int32_t read_param_info(sb::IParameters* params, uint32_t i, SbParamInfo* out) {
+  return core::fill_padded(out, [&](SbParamInfo* info) { return params->info(i, info); });
+}
+
 std::vector<ParamValue> read_params(sb::IParameters* params) {
   std::vector<ParamValue> out;
-  if (!params) return out;
-  for (uint32_t i = 0; i < params->count(); ++i) {
+  const uint32_t n = param_count(params);
+  for (uint32_t i = 0; i < n; ++i) {
     SbParamInfo info{};
     info.struct_size = sizeof info;
-    if (params->info(i, &info) != SB_OK || !info.id) continue;
+    if (read_param_info(params, i, &info) != SB_OK || !info.id) continue;
     ParamValue v;
     v.id = info.id;
     v.type = info.type;
     if (info.type == SB_PARAM_STRING) {
       uint32_t needed = 0;
       params->get_string(i, nullptr, 0, &needed);
-      std::vector<char> buf(needed + 1, '\0');
+      // The size as told, within limits (UINT32_MAX + 1 would be an empty buffer), and a
+      // NUL of the host's own at the end whatever the plugin wrote.
+      std::vector<char> buf(size_t(std::min(needed, MAX_PARAM_STRING_BYTES)) + 1, '\0');
       params->get_string(i, buf.data(), uint32_t(buf.size()), &needed);
+      buf.back() = '\0';
       v.text = buf.data();
     } else {
       params->get(i, &v.number);
@@ -256,10 +363,11 @@ std::vector<ParamValue> read_params(sb::IParameters* params) {
 namespace {
 
 int find_param(sb::IParameters* params, std::string_view key, SbParamInfo* info) {
-  for (uint32_t i = 0; i < params->count(); ++i) {
+  const uint32_t n = param_count(params);
+  for (uint32_t i = 0; i < n; ++i) {
     *info = SbParamInfo{};
     info->struct_size = sizeof(SbParamInfo);
-    if (params->info(i, info) == SB_OK && info->id && key == info->id) return int(i);
+    if (read_param_info(params, i, info) == SB_OK && info->id && key == info->id) return int(i);
   }
   return -1;
 }

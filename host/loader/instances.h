@@ -111,8 +111,18 @@ class PluginHost {
   std::string assets_;
 };
 
+// The most one part a plugin hands in may hold: past these the claimed count is taken as
+// a lie (the host would read that many values from the plugin's arrays) and the part is
+// refused before anything is read. Every shipped object stays well below (docs/ABI.md,
+// "Parameter ranges").
+constexpr uint32_t MAX_SURFACE_VERTICES = 1u << 22;
+constexpr uint32_t MAX_SURFACE_TRIANGLES = 1u << 23;
+constexpr uint32_t MAX_CURVE_POINTS = 1000000;
+
 // [main] Builds an object's geometry; validates what the plugin emitted (dimension,
-// finite coordinates, indices in range). False and *error on failure.
+// counts, finite coordinates, tangents, uv and arc lengths, indices in range, no
+// triangle that repeats a vertex, a grid that matches the vertex count). False and
+// *error on failure.
 bool build_geometry(ObjectInstance& object, core::Geometry* out, std::string* error);
 // [any but haptic] Copies and checks one part a plugin hands in, as build's sink does (the
 // same reasons, e.g. "add_surface: vertex 7 is not finite"). False with *error.
@@ -126,6 +136,17 @@ struct ParamValue {
   double number = 0;
   std::string text;  // STRING parameters
 };
+// How many parameters the host reads from a plugin: count(), but never more than
+// MAX_PLUGIN_PARAMETERS (a count that lies would make every loop over them endless), and
+// never more than a STRING value's MAX_PARAM_STRING_BYTES (a size that lies would be one
+// huge allocation).
+constexpr uint32_t MAX_PLUGIN_PARAMETERS = 1024;
+constexpr uint32_t MAX_PARAM_STRING_BYTES = 1u << 20;
+// [main] params->count() within MAX_PLUGIN_PARAMETERS; 0 for null.
+uint32_t param_count(sb::IParameters* params);
+// [main] params->info(i, out) into a struct with slack after it: the call's status, or
+// SB_ERR_SIZE (and *out zeroed) when the plugin wrote past the SbParamInfo.
+int32_t read_param_info(sb::IParameters* params, uint32_t i, SbParamInfo* out);
 // [main] All current values, in declaration order (empty for null params).
 std::vector<ParamValue> read_params(sb::IParameters* params);
 // [main] Sets key from text ("12", "true", "0.5", a choice label, a path). False and a

@@ -66,6 +66,11 @@ TEST(plugin_loading, broken_plugins_are_refused_with_file_and_reason_and_the_res
       {"fixture_duplicate.so", "duplicate id 'flat_torus'"},
       {"fixture_no_entry.so", "no entry symbol"},
       {"fixture_not_elf.so", "not an ELF shared library"},
+      {"fixture_zero_size.so", "descriptor too short (0 bytes)"},
+      {"fixture_future_minor.so", "built for ABI 1.9, newer than this host's 1.1"},
+      {"fixture_dangling_name.so", "descriptor's name points outside the library"},
+      {"fixture_dangling_create.so", "descriptor's create function is not code in the library"},
+      {"fixture_data_create.so", "descriptor's create function is not code in the library"},
   };
   for (const Expect& e : cases) {
     const PluginRecord* r = record_for_file(reg, e.file);
@@ -75,6 +80,9 @@ TEST(plugin_loading, broken_plugins_are_refused_with_file_and_reason_and_the_res
     EXPECT_NE(r->path.find(SB_TEST_FIXTURE_DIR), std::string::npos);
   }
   for (const std::string& id : shipped_ids()) EXPECT_NE(reg.find(id), nullptr) << id;
+  // A longer descriptor than this host's (a later minor's appended fields) is read as far
+  // as this host knows.
+  EXPECT_NE(reg.find("fixture_long"), nullptr);
   // The duplicate did not replace the original.
   EXPECT_EQ(reg.find("flat_torus")->path.find(SB_TEST_FIXTURE_DIR), std::string::npos);
 }
@@ -266,6 +274,37 @@ TEST(plugin_loading, wrong_kind_and_unknown_ids_are_refused_with_a_sentence) {
   EXPECT_NE(error.find("is of kind object, not mode"), std::string::npos) << error;
   EXPECT_FALSE(h.host.create_object("no_such_object", &error));
   EXPECT_NE(error.find("no loaded plugin"), std::string::npos) << error;
+}
+
+// An instance from create that is none, or whose method table holds something that is no
+// code: refused at creation (before any call would crash the host), the plugin disabled.
+TEST(plugin_loading, an_instance_that_is_no_instance_is_refused_and_its_plugin_disabled) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"fixture_bad_instance", "create returned a pointer that is no instance"},
+      {"fixture_null_method", "create returned an instance whose build is not code"},
+  };
+  for (const auto& [id, reason] : cases) {
+    Harness h;
+    h.registry.scan({SB_TEST_FIXTURE_DIR});
+    ASSERT_NE(h.registry.find(id), nullptr) << id << " did not load";
+    std::string error;
+    EXPECT_EQ(h.host.create_object(id, &error), nullptr) << id;
+    EXPECT_NE(error.find(reason), std::string::npos) << id << ": " << error;
+    EXPECT_NE(error.find(std::string(id) + ".so"), std::string::npos) << error;
+    EXPECT_EQ(h.registry.find(id), nullptr) << id << " is still loaded";
+  }
+  // A real plugin's instance passes: every shipped kind is created in the tests above.
+}
+
+// What the ABI calls a static string (SbEvent::name): inside a loaded object's image.
+TEST(plugin_loading, a_static_string_is_one_in_a_loaded_image_and_nothing_else_is) {
+  EXPECT_TRUE(is_static_string("a literal"));
+  EXPECT_FALSE(is_static_string(nullptr));
+  EXPECT_FALSE(is_static_string(reinterpret_cast<const char*>(uintptr_t(16))));
+  const std::string heap(64, 'h');
+  EXPECT_FALSE(is_static_string(heap.c_str()));
+  char stack[8] = "stack";
+  EXPECT_FALSE(is_static_string(stack));
 }
 
 TEST(plugin_loading, path_lists_split_on_colons) {
