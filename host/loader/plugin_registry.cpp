@@ -171,32 +171,35 @@ struct Segment {
   bool executable = false;
 };
 
-struct SegmentSearch {
-  uintptr_t base = 0;
-  std::vector<Segment>* out = nullptr;
-  bool found = false;
-};
+// Calls visit(image_base, segment) for each readable PT_LOAD segment of each loaded image
+// (the executable and every library) until it returns true.
+template <class Visit>
+void for_each_loaded_segment(Visit&& visit) {
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void* data) -> int {
+        auto& v = *static_cast<Visit*>(data);
+        for (ElfW(Half) i = 0; i < info->dlpi_phnum; ++i) {
+          const ElfW(Phdr)& ph = info->dlpi_phdr[i];
+          if (ph.p_type != PT_LOAD || !(ph.p_flags & PF_R)) continue;
+          const uintptr_t begin = uintptr_t(info->dlpi_addr) + uintptr_t(ph.p_vaddr);
+          if (v(uintptr_t(info->dlpi_addr), Segment{begin, begin + uintptr_t(ph.p_memsz), (ph.p_flags & PF_X) != 0}))
+            return 1;
+        }
+        return 0;
+      },
+      &visit);
+}
 
 // The PT_LOAD segments of the library dlopen gave handle for; empty when they cannot be found.
 std::vector<Segment> library_segments(void* handle) {
   std::vector<Segment> segments;
   link_map* lm = nullptr;
   if (dlinfo(handle, RTLD_DI_LINKMAP, &lm) != 0 || !lm) return segments;
-  SegmentSearch search{uintptr_t(lm->l_addr), &segments, false};
-  dl_iterate_phdr(
-      [](dl_phdr_info* info, size_t, void* data) -> int {
-        auto* s = static_cast<SegmentSearch*>(data);
-        if (uintptr_t(info->dlpi_addr) != s->base || s->found) return 0;
-        for (ElfW(Half) i = 0; i < info->dlpi_phnum; ++i) {
-          const ElfW(Phdr)& ph = info->dlpi_phdr[i];
-          if (ph.p_type != PT_LOAD || !(ph.p_flags & PF_R)) continue;
-          const uintptr_t begin = uintptr_t(info->dlpi_addr) + uintptr_t(ph.p_vaddr);
-          s->out->push_back({begin, begin + uintptr_t(ph.p_memsz), (ph.p_flags & PF_X) != 0});
-        }
-        s->found = !s->out->empty();
-        return s->found ? 1 : 0;
-      },
-      &search);
+  const uintptr_t base = uintptr_t(lm->l_addr);
+  for_each_loaded_segment([&](uintptr_t image, const Segment& s) {
+    if (image == base) segments.push_back(s);
+    return false;
+  });
   return segments;
 }
 
@@ -250,28 +253,15 @@ bool valid_id(const char* id) {
 }  // namespace
 
 size_t bytes_in_loaded_image(const void* p, bool executable) {
-  struct Search {
-    uintptr_t at;
-    bool executable;
-    uintptr_t end = 0;  // the end of the segment holding at, 0 when none does
-  } search{uintptr_t(p), executable};
   if (!p) return 0;
-  dl_iterate_phdr(
-      [](dl_phdr_info* info, size_t, void* data) -> int {
-        auto* s = static_cast<Search*>(data);
-        for (ElfW(Half) i = 0; i < info->dlpi_phnum; ++i) {
-          const ElfW(Phdr)& ph = info->dlpi_phdr[i];
-          if (ph.p_type != PT_LOAD || !(ph.p_flags & PF_R) || (s->executable && !(ph.p_flags & PF_X))) continue;
-          const uintptr_t begin = uintptr_t(info->dlpi_addr) + uintptr_t(ph.p_vaddr);
-          if (s->at >= begin && s->at < begin + uintptr_t(ph.p_memsz)) {
-            s->end = begin + uintptr_t(ph.p_memsz);
-            return 1;
-          }
-        }
-        return 0;
-      },
-      &search);
-  return search.end ? search.end - search.at : 0;
+  const uintptr_t at = uintptr_t(p);
+  uintptr_t end = 0;  // the end of the segment holding p, 0 when none does
+  for_each_loaded_segment([&](uintptr_t, const Segment& s) {
+    if ((executable && !s.executable) || at < s.begin || at >= s.end) return false;
+    end = s.end;
+    return true;
+  });
+  return end ? end - at : 0;
 }
 
 bool is_static_string(const char* text) {
